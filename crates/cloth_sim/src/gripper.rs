@@ -1,0 +1,1 @@
+//! The gripper from URDF (OWNER: the simulation helper).

@@ -1,0 +1,31 @@
+//! # cloth_sim — garment templates and the drape to rest
+//!
+//! The first stage of drape (paper §III-A, §III-C; Fig. 2, 4): garments built from 2-D
+//! sewing-pattern panels, each with its grasp point labels and geometry table, hung from the
+//! gripper at one grasp point label and simulated under gravity with extended position-based
+//! dynamics (XPBD, "small steps": Macklin et al. 2019) until they come to rest.
+//!
+//! Inputs: a [`Garment`] (a built-in template or a user OBJ + labels file), the grasp point
+//! label to hold it by, a [`Gripper`](gripper::Gripper) (URDF collision geometry) and a
+//! [`DrapeConfig`](sim::DrapeConfig). Output: the draped mesh (vertices, faces) as plain
+//! arrays plus [`DrapeStats`](sim::DrapeStats).
+//!
+//! World frame: metres, z up, gravity along −z. The held label's vertex hangs at the origin,
+//! the garment below it.
+//!
+//! Module layout (one idea each):
+//! - [`garment`]: panels, templates, meshing, stitching, grasp point labels, geometry tables,
+//!   OBJ + labels import/export.
+//! - [`material`]: per-material compliance and areal density presets.
+//! - [`sim`]: the XPBD solver, self-collision and the drape-to-rest loop.
+//! - [`gripper`]: the gripper from URDF (urdf-rs → parry3d shapes).
+
+pub mod error;
+pub mod garment;
+pub mod gripper;
+pub mod material;
+pub mod sim;
+
+pub use error::{Error, Result};
+pub use garment::{Category, Garment, GeometryTable, GraspLabel, Size};
+pub use material::Material;

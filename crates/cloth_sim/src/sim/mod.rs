@@ -1,0 +1,1 @@
+//! The XPBD drape (OWNER: the simulation helper).
