@@ -1,1 +1,21 @@
-//! drape
+//! # drape — recognising a hanging garment's category and grasp point from depth images
+//!
+//! The composition of the paper's pipeline (Li, Chen, Allen, *Recognition of Deformable Object
+//! Category and Pose*, Fig. 2): garment templates are draped at each grasp point label
+//! ([`cloth_sim`]), photographed by the 90-camera dome ([`depth_render`]), and stored as MCAP
+//! datasets ([`dataset`]); dense SIFT ([`features`]), sparse codes over a learned codebook
+//! ([`sparse_code`]) and the two-layer SVM classifier ([`classifier`]) then learn category and
+//! pose from them.
+//!
+//! Modules:
+//! - [`ros2`]: CDR encoding of the ROS 2 messages in a shard.
+//! - [`dataset`]: shards (one MCAP file per garment and grasp point label) and the manifest.
+//! - [`generate`]: the batch job behind `drape generate`: drape, render, add sensor noise, write.
+
+pub mod dataset;
+pub mod error;
+pub mod generate;
+pub mod preview;
+pub mod ros2;
+
+pub use error::{Error, Result};

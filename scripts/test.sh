@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The README's second command: installs what the tests need (idempotent), then runs the whole
+# test suite in the one profile the project uses for tests, benches and the wheel (release).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-test-deps.sh
+# One persistent target directory outside the clone makes repeat runs incremental; a cold run
+# (an empty directory) passes as well, in about 15 minutes on 2 cores.
+export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
+export CARGO_TERM_COLOR=never
+cargo test --release --workspace --no-fail-fast

@@ -1,0 +1,342 @@
+//! Datasets on disk: one MCAP file per (garment, grasp point label) shard, plus a manifest.
+//!
+//! A shard holds every view of one drape as a depth sensor would publish it, in ROS 2 CDR with
+//! `ros2msg` schemas, chunked and zstd-compressed, so rosbag2, Foxglove and the official MCAP
+//! readers open it directly:
+//!
+//! | topic | type | content |
+//! |---|---|---|
+//! | `/camera/depth/image` | `sensor_msgs/msg/Image` | `32FC1`, metres, NaN = no return (REP 117) |
+//! | `/camera/depth/mask` | `sensor_msgs/msg/Image` | `mono8`, 255 on the garment |
+//! | `/camera/depth/camera_info` | `sensor_msgs/msg/CameraInfo` | pinhole intrinsics |
+//! | `/camera/pose` | `geometry_msgs/msg/PoseStamped` | world ← camera optical frame, frame `world` |
+//!
+//! View *i* is stamped `i / 30` s, so a shard replays as a 30 Hz stream. Metadata record
+//! `drape.shard` holds garment, category, label, material, size, sensor model, seed and drape
+//! statistics; `drape.views` maps each view index to its height group and azimuth. The draped
+//! mesh travels as the attachment `drape.ply`.
+//!
+//! Files are written to a temporary name and renamed when complete, so a killed run never leaves
+//! a half-written shard under a final name.
+
+use crate::error::{Error, IoContext, Result};
+use crate::ros2::{CameraInfo, Header, Image, PoseStamped, schema};
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::fs;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+pub const TOPIC_DEPTH: &str = "/camera/depth/image";
+pub const TOPIC_MASK: &str = "/camera/depth/mask";
+pub const TOPIC_INFO: &str = "/camera/depth/camera_info";
+pub const TOPIC_POSE: &str = "/camera/pose";
+const VIEW_PERIOD_NS: u64 = 1_000_000_000 / 30;
+
+/// Pinhole intrinsics of a view, pixels.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pinhole {
+    pub width: u32,
+    pub height: u32,
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+}
+
+/// One view of a shard, as plain arrays.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewRecord {
+    pub intrinsics: Pinhole,
+    /// Row-major depth, metres, NaN where the sensor has no return.
+    pub depth: Vec<f32>,
+    /// Row-major object mask, 255 on the garment.
+    pub mask: Vec<u8>,
+    /// Camera optical frame in the world: position (m) and unit quaternion (x, y, z, w).
+    pub position: [f64; 3],
+    pub orientation: [f64; 4],
+    /// Height group 1–5 on the dome (top to bottom), 0 for the rotating capture.
+    pub height_group: u8,
+    pub azimuth_deg: f64,
+}
+
+/// What a shard says about itself (the `drape.shard` metadata record).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardMeta {
+    pub garment: String,
+    pub category: String,
+    pub label: u32,
+    pub size: String,
+    /// Material parameters as JSON.
+    pub material: String,
+    pub sensor: String,
+    pub seed: u64,
+    /// Drape statistics as JSON.
+    pub drape_stats: String,
+    pub code_version: String,
+}
+
+impl ShardMeta {
+    fn to_map(&self) -> BTreeMap<String, String> {
+        let v = serde_json::to_value(self).expect("ShardMeta serialises");
+        v.as_object()
+            .unwrap()
+            .iter()
+            .map(|(k, v)| (k.clone(), v.as_str().map(str::to_owned).unwrap_or_else(|| v.to_string())))
+            .collect()
+    }
+    fn from_map(path: &Path, m: &BTreeMap<String, String>) -> Result<Self> {
+        let get = |k: &str| {
+            m.get(k).cloned().ok_or_else(|| Error::Dataset {
+                path: path.into(),
+                message: format!("metadata drape.shard lacks field {k:?}"),
+            })
+        };
+        let num = |k: &str| -> Result<u64> {
+            let s = get(k)?;
+            s.parse().map_err(|_| Error::Dataset {
+                path: path.into(),
+                message: format!("metadata drape.shard field {k:?} = {s:?} is not an integer"),
+            })
+        };
+        Ok(Self {
+            garment: get("garment")?,
+            category: get("category")?,
+            label: num("label")? as u32,
+            size: get("size")?,
+            material: get("material")?,
+            sensor: get("sensor")?,
+            seed: num("seed")?,
+            drape_stats: get("drape_stats")?,
+            code_version: get("code_version")?,
+        })
+    }
+}
+
+/// A shard read back: its metadata, views and draped mesh.
+#[derive(Clone, Debug)]
+pub struct Shard {
+    pub meta: ShardMeta,
+    pub views: Vec<ViewRecord>,
+    /// The draped mesh as PLY bytes, if the shard carries it.
+    pub mesh_ply: Option<Vec<u8>>,
+}
+
+fn tmp_path(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.partial"))
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, then a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = tmp_path(path);
+    fs::write(&tmp, bytes).at(&tmp)?;
+    fs::rename(&tmp, path).at(path)
+}
+
+/// Writes one shard atomically.
+pub fn write_shard(path: &Path, meta: &ShardMeta, views: &[ViewRecord], mesh_ply: Option<&[u8]>) -> Result<()> {
+    let tmp = tmp_path(path);
+    let mcap_err = |source| Error::Mcap { path: path.into(), source };
+    {
+        let file = fs::File::create(&tmp).at(&tmp)?;
+        let opts = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("ros2")
+            .chunk_size(Some(4 << 20))
+            // One thread per shard: generation already runs shards in parallel.
+            .compression_threads(0);
+        let mut w = opts.create(BufWriter::new(file)).map_err(mcap_err)?;
+        let mut channel = |w: &mut mcap::Writer<_>, topic: &str, ty: &str| -> Result<u16> {
+            let def = schema(ty).expect("known message type");
+            let sid = w.add_schema(ty, "ros2msg", def.as_bytes()).map_err(mcap_err)?;
+            w.add_channel(sid, topic, "cdr", &BTreeMap::new()).map_err(mcap_err)
+        };
+        let c_depth = channel(&mut w, TOPIC_DEPTH, "sensor_msgs/msg/Image")?;
+        let c_mask = channel(&mut w, TOPIC_MASK, "sensor_msgs/msg/Image")?;
+        let c_info = channel(&mut w, TOPIC_INFO, "sensor_msgs/msg/CameraInfo")?;
+        let c_pose = channel(&mut w, TOPIC_POSE, "geometry_msgs/msg/PoseStamped")?;
+        let mut view_meta = BTreeMap::new();
+        for (i, v) in views.iter().enumerate() {
+            let t = i as u64 * VIEW_PERIOD_NS;
+            let (wd, ht) = (v.intrinsics.width, v.intrinsics.height);
+            let n = (wd * ht) as usize;
+            if v.depth.len() != n || v.mask.len() != n {
+                return Err(Error::Invalid {
+                    field: "view.depth",
+                    value: format!("{} depth / {} mask values", v.depth.len(), v.mask.len()),
+                    message: format!("view {i} must hold {wd}×{ht} = {n} pixels"),
+                });
+            }
+            let header = Header::at(t, "camera_depth_optical_frame");
+            let depth = Image {
+                header: header.clone(),
+                height: ht,
+                width: wd,
+                encoding: "32FC1".into(),
+                is_bigendian: 0,
+                step: wd * 4,
+                data: v.depth.iter().flat_map(|d| d.to_le_bytes()).collect(),
+            };
+            let mask = Image {
+                header: header.clone(),
+                height: ht,
+                width: wd,
+                encoding: "mono8".into(),
+                is_bigendian: 0,
+                step: wd,
+                data: v.mask.clone(),
+            };
+            let p = v.intrinsics;
+            let info = CameraInfo::pinhole(header, wd, ht, p.fx, p.fy, p.cx, p.cy);
+            let pose =
+                PoseStamped { header: Header::at(t, "world"), position: v.position, orientation: v.orientation };
+            for (ch, data) in
+                [(c_depth, depth.encode()), (c_mask, mask.encode()), (c_info, info.encode()), (c_pose, pose.encode())]
+            {
+                let h = mcap::records::MessageHeader { channel_id: ch, sequence: i as u32, log_time: t, publish_time: t };
+                w.write_to_known_channel(&h, &data).map_err(mcap_err)?;
+            }
+            view_meta.insert(
+                format!("{i:03}"),
+                serde_json::json!({"height_group": v.height_group, "azimuth_deg": v.azimuth_deg}).to_string(),
+            );
+        }
+        w.write_metadata(&mcap::records::Metadata { name: "drape.shard".into(), metadata: meta.to_map() })
+            .map_err(mcap_err)?;
+        w.write_metadata(&mcap::records::Metadata { name: "drape.views".into(), metadata: view_meta })
+            .map_err(mcap_err)?;
+        if let Some(ply) = mesh_ply {
+            w.attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: "drape.ply".into(),
+                media_type: "application/x-ply".into(),
+                data: Cow::Borrowed(ply),
+            })
+            .map_err(mcap_err)?;
+        }
+        w.finish().map_err(mcap_err)?;
+    }
+    fs::rename(&tmp, path).at(path)
+}
+
+/// Reads a whole shard back.
+pub fn read_shard(path: &Path) -> Result<Shard> {
+    let buf = fs::read(path).at(path)?;
+    let mcap_err = |source| Error::Mcap { path: path.into(), source };
+    let corrupt = |message: String| Error::Dataset { path: path.into(), message };
+    let summary = mcap::Summary::read(&buf).map_err(mcap_err)?.ok_or_else(|| corrupt("no summary section".into()))?;
+    let mut metas = BTreeMap::new();
+    for idx in &summary.metadata_indexes {
+        let m = mcap::read::metadata(&buf, idx).map_err(mcap_err)?;
+        metas.insert(m.name.clone(), m.metadata);
+    }
+    let shard_meta = metas.get("drape.shard").ok_or_else(|| corrupt("no drape.shard metadata record".into()))?;
+    let meta = ShardMeta::from_map(path, shard_meta)?;
+    let empty = BTreeMap::new();
+    let view_meta = metas.get("drape.views").unwrap_or(&empty);
+    let mut mesh_ply = None;
+    for idx in &summary.attachment_indexes {
+        if idx.name == "drape.ply" {
+            mesh_ply = Some(mcap::read::attachment(&buf, idx).map_err(mcap_err)?.data.into_owned());
+        }
+    }
+
+    let mut depth: BTreeMap<u32, Image> = BTreeMap::new();
+    let mut mask: BTreeMap<u32, Image> = BTreeMap::new();
+    let mut info: BTreeMap<u32, CameraInfo> = BTreeMap::new();
+    let mut pose: BTreeMap<u32, PoseStamped> = BTreeMap::new();
+    for (n, msg) in mcap::MessageStream::new(&buf).map_err(mcap_err)?.enumerate() {
+        let msg = msg.map_err(mcap_err)?;
+        let topic = msg.channel.topic.as_str();
+        let cdr = |source| Error::Cdr { path: path.into(), topic: topic.into(), index: n, source };
+        match topic {
+            TOPIC_DEPTH => drop(depth.insert(msg.sequence, Image::decode(&msg.data).map_err(cdr)?)),
+            TOPIC_MASK => drop(mask.insert(msg.sequence, Image::decode(&msg.data).map_err(cdr)?)),
+            TOPIC_INFO => drop(info.insert(msg.sequence, CameraInfo::decode(&msg.data).map_err(cdr)?)),
+            TOPIC_POSE => drop(pose.insert(msg.sequence, PoseStamped::decode(&msg.data).map_err(cdr)?)),
+            _ => {}
+        }
+    }
+    let mut views = Vec::with_capacity(depth.len());
+    for (seq, d) in depth {
+        let missing = |t: &str| corrupt(format!("view {seq} has a depth image but no {t} message"));
+        let m = mask.remove(&seq).ok_or_else(|| missing(TOPIC_MASK))?;
+        let ci = info.remove(&seq).ok_or_else(|| missing(TOPIC_INFO))?;
+        let p = pose.remove(&seq).ok_or_else(|| missing(TOPIC_POSE))?;
+        if d.encoding != "32FC1" || d.data.len() != (d.width * d.height * 4) as usize {
+            return Err(corrupt(format!("view {seq}: depth encoding {:?} with {} bytes for {}×{}", d.encoding, d.data.len(), d.width, d.height)));
+        }
+        let vm: serde_json::Value =
+            view_meta.get(&format!("{seq:03}")).and_then(|s| serde_json::from_str(s).ok()).unwrap_or_default();
+        views.push(ViewRecord {
+            intrinsics: Pinhole { width: d.width, height: d.height, fx: ci.k[0], fy: ci.k[4], cx: ci.k[2], cy: ci.k[5] },
+            depth: d.data.chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect(),
+            mask: m.data,
+            position: p.position,
+            orientation: p.orientation,
+            height_group: vm["height_group"].as_u64().unwrap_or(0) as u8,
+            azimuth_deg: vm["azimuth_deg"].as_f64().unwrap_or(0.0),
+        });
+    }
+    Ok(Shard { meta, views, mesh_ply })
+}
+
+/// The manifest of a dataset directory (`manifest.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Manifest format version; readers refuse others.
+    pub format: u32,
+    pub code_version: String,
+    /// The generation config, as JSON; a rerun with another config is refused unless forced.
+    pub config: serde_json::Value,
+    pub shards: Vec<ManifestShard>,
+    /// False while a generation is under way (or was killed); the listed shards are complete.
+    pub complete: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ManifestShard {
+    /// File name relative to the dataset directory.
+    pub file: String,
+    pub garment: String,
+    pub category: String,
+    pub label: u32,
+    pub views: usize,
+}
+
+pub const MANIFEST_FORMAT: u32 = 1;
+pub const MANIFEST: &str = "manifest.json";
+
+/// A dataset directory: its manifest, and shards streamed one at a time.
+pub struct Dataset {
+    pub dir: PathBuf,
+    pub manifest: Manifest,
+}
+
+/// Reads and checks a manifest file.
+pub fn read_manifest(path: &Path) -> Result<Manifest> {
+    let text = fs::read_to_string(path).at(path)?;
+    let manifest: Manifest = serde_json::from_str(&text)
+        .map_err(|e| Error::Dataset { path: path.into(), message: format!("manifest is not valid: {e}") })?;
+    if manifest.format != MANIFEST_FORMAT {
+        return Err(Error::Dataset {
+            path: path.into(),
+            message: format!("manifest format {} (this drape reads format {MANIFEST_FORMAT})", manifest.format),
+        });
+    }
+    Ok(manifest)
+}
+
+impl Dataset {
+    pub fn open(dir: &Path) -> Result<Self> {
+        Ok(Self { dir: dir.into(), manifest: read_manifest(&dir.join(MANIFEST))? })
+    }
+
+    /// Streams the shards in manifest order; only one is in memory at a time.
+    pub fn shards(&self) -> impl Iterator<Item = Result<Shard>> + '_ {
+        self.manifest.shards.iter().map(|s| read_shard(&self.dir.join(&s.file)))
+    }
+}

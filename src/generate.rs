@@ -1,0 +1,363 @@
+//! The batch job behind `drape generate`: for every (garment, grasp point label) shard, drape
+//! the garment to rest ([`cloth_sim`]), photograph it from every view with the gripper in the
+//! scene ([`depth_render`]), apply the sensor model, and write the shard ([`crate::dataset`]).
+//!
+//! Shards run in parallel; each is written under a temporary name and renamed when complete,
+//! so a killed run leaves only finished shards, and a rerun skips them and redoes the rest. The
+//! manifest records the generation config: a rerun with another config is refused unless
+//! forced, so a dataset never mixes two configurations. Every random choice (material
+//! perturbation, sensor noise) is seeded from the dataset seed and the shard's identity, so the
+//! same seed gives identical files whatever the number of jobs.
+
+use crate::dataset::{self, Manifest, ManifestShard, Pinhole, ShardMeta, ViewRecord};
+use crate::error::{Error, IoContext, Result};
+use cloth_sim::{Garment, Size, gripper::Gripper, sim};
+use depth_render::{DepthFrame, Intrinsics, Mesh, RenderConfig, Renderer, SensorModel, View};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fs;
+use std::path::Path;
+use std::sync::Mutex;
+
+/// Which views each shard holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ViewSpec {
+    /// The 90-camera dome (height groups 1–5).
+    Dome,
+    /// A camera at fixed height while the garment turns about the vertical axis: N views a turn.
+    Rotate(usize),
+}
+
+impl std::str::FromStr for ViewSpec {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        let bad = |m: &str| Error::Invalid { field: "views", value: s.into(), message: m.into() };
+        match s {
+            "dome" => Ok(ViewSpec::Dome),
+            _ => match s.strip_prefix("rotate:") {
+                Some(n) => match n.parse::<usize>() {
+                    Ok(n) if n > 0 => Ok(ViewSpec::Rotate(n)),
+                    _ => Err(bad("rotate:N needs N ≥ 1 views per turn")),
+                },
+                None => Err(bad("expected `dome` or `rotate:N`")),
+            },
+        }
+    }
+}
+
+/// Everything that determines a dataset's content.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerateConfig {
+    pub garments: Vec<String>,
+    /// Grasp point labels to drape; `None` = every label of each garment.
+    pub labels: Option<Vec<u32>>,
+    pub size: Size,
+    /// Target mesh edge length, metres.
+    pub edge_length: f32,
+    pub views: ViewSpec,
+    /// `ideal` or `kinect`.
+    pub sensor: String,
+    pub seed: u64,
+    /// Relative perturbation of stiffness and density, uniform in ±this (0 = the presets).
+    pub perturb_material: f64,
+    pub drape: sim::DrapeConfig,
+    pub intrinsics: Intrinsics,
+    pub dome: depth_render::DomeConfig,
+    pub rotation: depth_render::RotationConfig,
+}
+
+impl Default for GenerateConfig {
+    fn default() -> Self {
+        Self {
+            garments: vec!["sweater".into(), "jeans".into(), "shorts".into()],
+            labels: None,
+            size: Size::M,
+            edge_length: 0.015,
+            views: ViewSpec::Dome,
+            sensor: "ideal".into(),
+            seed: 0,
+            perturb_material: 0.0,
+            drape: sim::DrapeConfig::default(),
+            intrinsics: Intrinsics::default(),
+            dome: depth_render::DomeConfig::default(),
+            rotation: depth_render::RotationConfig::default(),
+        }
+    }
+}
+
+impl GenerateConfig {
+    pub fn sensor_model(&self) -> Result<SensorModel> {
+        match self.sensor.as_str() {
+            "ideal" => Ok(SensorModel::Ideal),
+            "kinect" => Ok(SensorModel::Kinect(Default::default())),
+            s => Err(Error::Invalid { field: "sensor", value: s.into(), message: "expected `ideal` or `kinect`".into() }),
+        }
+    }
+}
+
+/// What happened to each shard.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct GenerateReport {
+    pub written: usize,
+    pub skipped: usize,
+    pub not_at_rest: Vec<String>,
+}
+
+/// Progress events, for a progress bar.
+pub enum Progress<'a> {
+    Planned { shards: usize, skipped: usize },
+    Stage { shard: &'a str, stage: &'static str },
+    Done { shard: &'a str },
+}
+
+/// A stable 64-bit hash (FNV-1a) for per-shard seeds; std's hasher is not stable across releases.
+fn fnv(parts: &[&[u8]]) -> u64 {
+    let mut h = 0xcbf29ce484222325u64;
+    for p in parts {
+        for &b in *p {
+            h = (h ^ b as u64).wrapping_mul(0x100000001b3);
+        }
+        h = (h ^ 0xff).wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+pub fn shard_file(garment: &str, label: u32) -> String {
+    format!("{garment}_{label:03}.mcap")
+}
+
+/// The garment of a shard with its material perturbed as the config says, seeded per shard.
+pub fn perturbed(garment: &Garment, cfg: &GenerateConfig, label: u32) -> Garment {
+    let mut g = garment.clone();
+    if cfg.perturb_material > 0.0 {
+        let seed = fnv(&[b"material", &cfg.seed.to_le_bytes(), g.name.as_bytes(), &label.to_le_bytes()]);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let p = cfg.perturb_material;
+        let mut f = || 1.0 + rng.random_range(-p..=p);
+        // Compliance is inverse stiffness: ±p on stiffness scales compliance by 1/(1 ± p).
+        g.material.stretch_compliance /= f();
+        g.material.bend_compliance /= f();
+        g.material.density *= f();
+    }
+    g
+}
+
+/// Camera rotation (world ← optical, row-major) as a unit quaternion (x, y, z, w).
+fn quaternion(r: &[[f64; 3]; 3]) -> [f64; 4] {
+    let m = Matrix3::from_fn(|i, j| r[i][j]);
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
+    [q.i, q.j, q.k, q.w]
+}
+
+/// One shard: drape, render, sense. Returns the views, metadata and PLY bytes.
+pub fn make_shard(
+    garment: &Garment,
+    label: u32,
+    cfg: &GenerateConfig,
+    gripper: &Gripper,
+    renderer: &Renderer,
+    mut stage: impl FnMut(&'static str),
+) -> Result<(ShardMeta, Vec<ViewRecord>, Vec<u8>, bool)> {
+    let g = perturbed(garment, cfg, label);
+    stage("drape");
+    let drape = sim::drape(&g, label, gripper, &cfg.drape)?;
+    stage("render");
+    // Aim the cameras at the middle of the hanging garment.
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for v in &drape.vertices {
+        for k in 0..3 {
+            lo[k] = lo[k].min(v[k] as f64);
+            hi[k] = hi[k].max(v[k] as f64);
+        }
+    }
+    let target = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0];
+    let views: Vec<View> = match cfg.views {
+        ViewSpec::Dome => depth_render::dome(&cfg.dome, target),
+        ViewSpec::Rotate(n) => {
+            let rc = depth_render::RotationConfig { views_per_turn: n, ..cfg.rotation.clone() };
+            depth_render::rotation_capture(&rc, target)
+        }
+    };
+    let grip_meshes = gripper.visual_meshes();
+    let mut meshes = vec![Mesh { vertices: &drape.vertices, faces: &drape.faces, is_object: true }];
+    for (v, f) in &grip_meshes {
+        meshes.push(Mesh { vertices: v, faces: f, is_object: false });
+    }
+    let mut frames: Vec<DepthFrame> = renderer.render(&meshes, &views, &cfg.intrinsics)?;
+    stage("sensor");
+    let sensor = cfg.sensor_model()?;
+    let base = fnv(&[b"sensor", &cfg.seed.to_le_bytes(), g.name.as_bytes(), &label.to_le_bytes()]);
+    for (i, f) in frames.iter_mut().enumerate() {
+        sensor.apply(f, &cfg.intrinsics, base.wrapping_add(i as u64));
+    }
+    let intr = &cfg.intrinsics;
+    let pin = Pinhole { width: intr.width, height: intr.height, fx: intr.fx, fy: intr.fy, cx: intr.cx, cy: intr.cy };
+    let records = frames
+        .into_iter()
+        .zip(&views)
+        .map(|(f, v)| ViewRecord {
+            intrinsics: pin,
+            depth: f.depth,
+            mask: f.mask,
+            position: v.world_from_camera.1,
+            orientation: quaternion(&v.world_from_camera.0),
+            height_group: v.height_group,
+            azimuth_deg: v.azimuth_deg,
+        })
+        .collect();
+    let meta = ShardMeta {
+        garment: g.name.clone(),
+        category: serde_json::to_value(g.category).unwrap().as_str().unwrap_or_default().to_string(),
+        label,
+        size: format!("{:?}", g.size),
+        material: serde_json::to_string(&g.material).unwrap(),
+        sensor: cfg.sensor.clone(),
+        seed: cfg.seed,
+        drape_stats: serde_json::to_string(&drape.stats).unwrap(),
+        code_version: env!("CARGO_PKG_VERSION").into(),
+    };
+    Ok((meta, records, drape.to_ply_bytes(), drape.stats.rest_reached))
+}
+
+/// First field where two configs differ, for a readable refusal.
+fn first_difference(old: &serde_json::Value, new: &serde_json::Value, prefix: &str) -> Option<(String, String, String)> {
+    match (old, new) {
+        (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
+            let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| {
+                let (x, y) = (a.get(k).unwrap_or(&serde_json::Value::Null), b.get(k).unwrap_or(&serde_json::Value::Null));
+                let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                first_difference(x, y, &p)
+            })
+        }
+        _ if old != new => Some((prefix.to_string(), old.to_string(), new.to_string())),
+        _ => None,
+    }
+}
+
+/// Generates (or resumes) the dataset in `out`.
+pub fn generate(
+    out: &Path,
+    cfg: &GenerateConfig,
+    force: bool,
+    jobs: usize,
+    render: &RenderConfig,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<GenerateReport> {
+    cfg.sensor_model()?;
+    fs::create_dir_all(out).at(out)?;
+    let manifest_path = out.join(dataset::MANIFEST);
+    let config_json = serde_json::to_value(cfg).expect("config serialises");
+    if manifest_path.exists() {
+        let old = dataset::read_manifest(&manifest_path)?;
+        if let Some((field, o, n)) = first_difference(&old.config, &config_json, "") {
+            if !force {
+                return Err(Error::ConfigChanged { path: manifest_path, field, old: o, new: n });
+            }
+        }
+    }
+    let garments: Vec<Garment> = cfg
+        .garments
+        .iter()
+        .map(|name| cloth_sim::garment::template(name, cfg.size, cfg.edge_length))
+        .collect::<Result<_, _>>()?;
+    let mut plan: Vec<(&Garment, u32)> = Vec::new();
+    for g in &garments {
+        let labels: Vec<u32> = match &cfg.labels {
+            Some(l) => l.clone(),
+            None => g.labels.iter().map(|l| l.id).collect(),
+        };
+        for l in labels {
+            g.label(l)?;
+            plan.push((g, l));
+        }
+    }
+    // Remove partial files a killed run left; they are redone.
+    for e in fs::read_dir(out).at(out)? {
+        let e = e.at(out)?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.ends_with(".partial") {
+            fs::remove_file(e.path()).at(e.path())?;
+        }
+    }
+    let mut todo = Vec::new();
+    let mut skipped = 0;
+    for &(g, l) in &plan {
+        let path = out.join(shard_file(&g.name, l));
+        if path.exists() && !force {
+            let bytes = fs::read(&path).at(&path)?;
+            match mcap::Summary::read(&bytes) {
+                Ok(Some(_)) => {
+                    skipped += 1;
+                    continue;
+                }
+                _ => {
+                    return Err(Error::Dataset {
+                        path,
+                        message: "this finished shard is corrupt (it was damaged after it was written); delete it or rerun with --force".into(),
+                    });
+                }
+            }
+        }
+        todo.push((g, l));
+    }
+    let mut manifest = Manifest {
+        format: dataset::MANIFEST_FORMAT,
+        code_version: env!("CARGO_PKG_VERSION").into(),
+        config: config_json,
+        shards: Vec::new(),
+        complete: false,
+    };
+    dataset::write_atomic(&manifest_path, serde_json::to_string_pretty(&manifest).unwrap().as_bytes())?;
+    progress(Progress::Planned { shards: plan.len(), skipped });
+
+    let gripper = Gripper::default_two_finger();
+    let renderer = Renderer::new(render)?;
+    let not_at_rest = Mutex::new(Vec::new());
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().expect("thread pool");
+    let results: Vec<Result<()>> = pool.install(|| {
+        todo.par_iter()
+            .map(|&(g, l)| {
+                let name = shard_file(&g.name, l);
+                let (meta, views, ply, rest) =
+                    make_shard(g, l, cfg, &gripper, &renderer, |s| progress(Progress::Stage { shard: &name, stage: s }))?;
+                progress(Progress::Stage { shard: &name, stage: "write" });
+                dataset::write_shard(&out.join(&name), &meta, &views, Some(&ply))?;
+                if !rest {
+                    not_at_rest.lock().unwrap().push(name.clone());
+                }
+                progress(Progress::Done { shard: &name });
+                Ok(())
+            })
+            .collect()
+    });
+    let written = results.iter().filter(|r| r.is_ok()).count();
+    if let Some(e) = results.into_iter().find_map(|r| r.err()) {
+        return Err(e);
+    }
+    let n_views = match cfg.views {
+        ViewSpec::Dome => cfg.dome.total_views(),
+        ViewSpec::Rotate(n) => n * cfg.rotation.turns,
+    };
+    manifest.shards = plan
+        .iter()
+        .map(|&(g, l)| ManifestShard {
+            file: shard_file(&g.name, l),
+            garment: g.name.clone(),
+            category: serde_json::to_value(g.category).unwrap().as_str().unwrap_or_default().to_string(),
+            label: l,
+            views: n_views,
+        })
+        .collect();
+    manifest.complete = true;
+    dataset::write_atomic(&manifest_path, serde_json::to_string_pretty(&manifest).unwrap().as_bytes())?;
+    let mut not_at_rest = not_at_rest.into_inner().unwrap();
+    not_at_rest.sort();
+    Ok(GenerateReport { written, skipped, not_at_rest })
+}
+
