@@ -4,7 +4,31 @@
 //! OWNER: the garment helper. The shared types below are the contract with `sim` and the
 //! root package; their fields may grow but not change meaning.
 
-use crate::material::Material;
+//!
+//! # Building a garment
+//! A template is a [`panel::Pattern`]: 2-D sewing-pattern panels in metres (front, back,
+//! sleeve halves, legs) with named edges, the seams that join them, the openings left open,
+//! and the grasp point label sites in panel coordinates. [`template`] grades the pattern to
+//! the [`Size`], meshes every panel at the target edge length (equilateral lattice inside,
+//! Delaunay along the boundary: [`triangulate`]), welds the panels along their seams into one
+//! two-layer mesh laid flat ([`stitch`]), maps each label site to its nearest vertex in the
+//! region of interest, validates the result ([`topology`]) and computes the geometry table
+//! ([`geometry`]). A user's garment comes from an OBJ mesh plus a labels file ([`io`]).
+//!
+//! Conventions: metres; flat layout in the xy plane (x across, 0 on the centre line; y up
+//! from the hem), the front layer at z = +gap/2, the back layer at z = −gap/2, seams between
+//! the layers at z = 0; triangles counter-clockwise seen from outside.
+
+pub mod geometry;
+pub mod io;
+pub mod panel;
+pub mod stitch;
+pub mod templates;
+pub mod topology;
+pub mod triangulate;
+
+use crate::error::{Error, Result};
+use crate::material::{Material, preset_for};
 use serde::{Deserialize, Serialize};
 
 /// Garment category (the first layer's classes).
@@ -52,7 +76,7 @@ pub struct GeometryTable {
 }
 
 /// A garment ready to drape: its rest mesh, labels, material and geometry table.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Garment {
     /// Template name (`sweater`, `jeans`, …) or the user's name.
     pub name: String,
@@ -67,4 +91,253 @@ pub struct Garment {
     pub labels: Vec<GraspLabel>,
     pub material: Material,
     pub geometry: GeometryTable,
+}
+
+impl Category {
+    pub const ALL: [Category; 5] =
+        [Category::Sweater, Category::Jeans, Category::Shorts, Category::Tshirt, Category::Towel];
+
+    /// Lower-case name, as in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Category::Sweater => "sweater",
+            Category::Jeans => "jeans",
+            Category::Shorts => "shorts",
+            Category::Tshirt => "tshirt",
+            Category::Towel => "towel",
+        }
+    }
+
+    /// Parses a category name (`t-shirt` is accepted for `tshirt`).
+    pub fn from_name(name: &str) -> Option<Category> {
+        let n = name.to_ascii_lowercase();
+        Category::ALL.into_iter().find(|c| c.name() == n || (n == "t-shirt" && *c == Category::Tshirt))
+    }
+}
+
+impl Size {
+    pub const ALL: [Size; 3] = [Size::S, Size::M, Size::L];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Size::S => "S",
+            Size::M => "M",
+            Size::L => "L",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Size> {
+        Size::ALL.into_iter().find(|s| s.name().eq_ignore_ascii_case(name))
+    }
+}
+
+/// One entry of the template catalogue.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TemplateInfo {
+    /// Template name, as passed to [`template`].
+    pub name: &'static str,
+    pub category: Category,
+    /// Number of grasp point labels.
+    pub labels: usize,
+    /// The openings (one boundary loop each).
+    pub openings: Vec<&'static str>,
+    /// Sizes available.
+    pub sizes: [Size; 3],
+    /// The paper's largest label distance (Fig. 7), cm, where it gives one.
+    pub paper_max_label_distance_cm: Option<f64>,
+}
+
+/// The built-in templates: the paper's three garments, then the t-shirt and the towel.
+pub fn catalogue() -> Vec<TemplateInfo> {
+    Category::ALL
+        .into_iter()
+        .map(|c| {
+            let (p, _) = templates::pattern(c, Size::M);
+            TemplateInfo {
+                name: c.name(),
+                category: c,
+                labels: p.labels.len(),
+                openings: p.openings,
+                sizes: Size::ALL,
+                paper_max_label_distance_cm: match c {
+                    Category::Sweater => Some(70.0),
+                    Category::Jeans => Some(65.0),
+                    Category::Shorts => Some(51.0),
+                    _ => None,
+                },
+            }
+        })
+        .collect()
+}
+
+/// How a built-in template is meshed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TemplateConfig {
+    pub size: Size,
+    /// Target triangle edge length, metres (default 0.015; allowed 0.004 ..= 0.05).
+    pub edge_length: f32,
+    /// Distance between the front and back layers of the flat rest state, metres
+    /// (default 0.005; allowed 0.0005 ..= 0.02 and below the edge length).
+    pub layer_gap: f32,
+}
+
+impl Default for TemplateConfig {
+    fn default() -> Self {
+        TemplateConfig { size: Size::M, edge_length: 0.015, layer_gap: 0.005 }
+    }
+}
+
+impl TemplateConfig {
+    pub fn validate(&self) -> Result<()> {
+        let h = self.edge_length;
+        if !(h.is_finite() && (0.004..=0.05).contains(&h)) {
+            return Err(Error::Config {
+                field: "edge_length",
+                value: format!("{h}"),
+                message: "must lie in [0.004, 0.05] m (the default is 0.015 m = 1.5 cm)".into(),
+            });
+        }
+        let g = self.layer_gap;
+        if !(g.is_finite() && (0.0005..=0.02).contains(&g) && g < h) {
+            return Err(Error::Config {
+                field: "layer_gap",
+                value: format!("{g}"),
+                message: format!("must lie in [0.0005, 0.02] m and below edge_length = {h} m"),
+            });
+        }
+        Ok(())
+    }
+}
+
+fn known_names() -> String {
+    Category::ALL.iter().map(|c| c.name()).collect::<Vec<_>>().join(", ")
+}
+
+/// The built-in garment `name` at `size`, meshed at `edge_length` metres (≈ 0.015 by default).
+pub fn template(name: &str, size: Size, edge_length: f32) -> Result<Garment> {
+    build(name, &TemplateConfig { size, edge_length, ..TemplateConfig::default() })
+}
+
+/// The built-in garment `name` meshed as `config` says.
+pub fn build(name: &str, config: &TemplateConfig) -> Result<Garment> {
+    let category = Category::from_name(name)
+        .ok_or_else(|| Error::UnknownGarment { name: name.to_string(), known: known_names() })?;
+    config.validate()?;
+    let h = config.edge_length as f64;
+    let (pattern, roi) = templates::pattern(category, config.size);
+    let st = stitch::stitch(&pattern, h, config.layer_gap as f64)?;
+    let label_vertices = stitch::map_labels(&pattern, &st, &roi, h)?;
+    let labels = label_vertices
+        .iter()
+        .zip(&pattern.labels)
+        .enumerate()
+        .map(|(i, (&v, site))| GraspLabel { id: i as u32 + 1, vertex: v, panel: Some((site.panel.clone(), site.at)) })
+        .collect();
+    let g = Garment::new(category.name(), category, config.size, st.vertices, st.faces, labels, preset_for(category))?;
+    let loops = g.boundary_loops().len();
+    if loops != pattern.openings.len() {
+        return Err(Error::Mesh(format!(
+            "{name}: {loops} boundary loops but the pattern has {} openings ({:?})",
+            pattern.openings.len(),
+            pattern.openings
+        )));
+    }
+    Ok(g)
+}
+
+impl Garment {
+    /// Validates the mesh ([`topology::validate`]), the labels (ids 1..=n in order, distinct
+    /// existing vertices) and the material, then computes the geometry table.
+    pub fn new(
+        name: impl Into<String>,
+        category: Category,
+        size: Size,
+        vertices: Vec<[f32; 3]>,
+        faces: Vec<[u32; 3]>,
+        labels: Vec<GraspLabel>,
+        material: Material,
+    ) -> Result<Garment> {
+        let name = name.into();
+        topology::validate(&vertices, &faces)?;
+        check_labels(&name, vertices.len(), &labels)?;
+        material.validate()?;
+        let lv: Vec<u32> = labels.iter().map(|l| l.vertex).collect();
+        let geometry = GeometryTable::compute(&vertices, &faces, &lv);
+        Ok(Garment { name, category, size, vertices, faces, labels, material, geometry })
+    }
+
+    /// The grasp point label `id` (1-based).
+    pub fn label(&self, id: u32) -> Result<&GraspLabel> {
+        if id == 0 || id as usize > self.labels.len() {
+            return Err(Error::LabelOutOfRange { garment: self.name.clone(), label: id, count: self.labels.len() });
+        }
+        Ok(&self.labels[id as usize - 1])
+    }
+
+    /// Largest Euclidean distance between two labels on the flat garment, cm.
+    pub fn max_label_distance_cm(&self) -> f64 {
+        self.geometry.max_euclidean_cm()
+    }
+
+    /// Per-vertex label id (0 where no label sits).
+    pub fn vertex_labels(&self) -> Vec<u32> {
+        let mut out = vec![0; self.vertices.len()];
+        for l in &self.labels {
+            out[l.vertex as usize] = l.id;
+        }
+        out
+    }
+
+    /// The boundary loops (openings), each a closed vertex cycle.
+    pub fn boundary_loops(&self) -> Vec<Vec<u32>> {
+        topology::boundary_loops(&self.faces)
+    }
+
+    /// V − E + F (2 − number of openings for a garment of sphere topology).
+    pub fn euler_characteristic(&self) -> i64 {
+        topology::euler_characteristic(self.vertices.len(), &self.faces)
+    }
+
+    /// Total surface area, m².
+    pub fn surface_area(&self) -> f64 {
+        self.faces.iter().map(|&t| topology::triangle_area(&self.vertices, t)).sum()
+    }
+
+    /// Mean and largest edge length, metres.
+    pub fn edge_lengths(&self) -> (f64, f64) {
+        let edges = topology::edge_map(&self.faces);
+        let (mut sum, mut max) = (0.0, 0.0f64);
+        for &(a, b) in edges.keys() {
+            let (p, q) = (self.vertices[a as usize], self.vertices[b as usize]);
+            let l = (0..3).map(|k| ((p[k] - q[k]) as f64).powi(2)).sum::<f64>().sqrt();
+            sum += l;
+            max = max.max(l);
+        }
+        (sum / edges.len() as f64, max)
+    }
+}
+
+fn check_labels(name: &str, n_vertices: usize, labels: &[GraspLabel]) -> Result<()> {
+    let mut seen = std::collections::HashMap::new();
+    for (i, l) in labels.iter().enumerate() {
+        if l.id as usize != i + 1 {
+            return Err(Error::Mesh(format!(
+                "{name}: grasp point labels must be numbered 1..={} in order; position {} holds label {}",
+                labels.len(),
+                i + 1,
+                l.id
+            )));
+        }
+        if l.vertex as usize >= n_vertices {
+            return Err(Error::Mesh(format!(
+                "{name}: label {} is on vertex {}, but the mesh has {n_vertices} vertices",
+                l.id, l.vertex
+            )));
+        }
+        if let Some(prev) = seen.insert(l.vertex, l.id) {
+            return Err(Error::Mesh(format!("{name}: labels {prev} and {} are both on vertex {}", l.id, l.vertex)));
+        }
+    }
+    Ok(())
 }

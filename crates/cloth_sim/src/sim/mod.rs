@@ -1,1 +1,514 @@
-//! The XPBD drape (OWNER: the simulation helper).
+//! The drape to rest: the garment hung from the gripper at one grasp point label and
+//! simulated under gravity with XPBD until it stops moving (paper §III-A: "we simulate the
+//! garment hanging under gravity from the grasp point").
+//!
+//! # Initial state
+//! [`InitialState::Hanging`] (default): the flat garment is turned rigidly so that its plane
+//! is vertical (world y–z, the layers stacked along x — the direction the jaws close) and the
+//! direction from the grasp point to the garment's centroid points straight down; the grasp
+//! vertex sits at the world origin. Cloth that starts above the hold falls when released.
+//! [`InitialState::Flat`]: the mesh as given, translated so the held vertex is at the origin
+//! (a cloth laid flat and released; used for the MuJoCo comparison). The gripper's collision
+//! shapes take part only in the hanging start (laid flat the cloth would lie in the jaws).
+//! A seeded jitter (default 0.1 mm) breaks exact symmetries of the flat start.
+//!
+//! # The hold
+//! Every vertex within the gripper's jaw radius (Euclidean rest distance, so both layers
+//! between the jaws) of the grasp vertex is attached to the tool frame (infinite mass).
+//!
+//! # At rest
+//! The run stops when the largest vertex speed (displacement over a step / Δt) stays below
+//! `rest_speed` for `rest_steps` consecutive steps, or after `max_steps`; [`DrapeStats`] says
+//! which. Non-finite or exploding positions end the run with [`Error::Diverged`].
+//!
+//! Everything runs single-threaded in a fixed order, so a run is bit-identical for the same
+//! inputs and seed; [`drape_labels`] parallelises over grasp point labels with rayon.
+
+pub mod collision;
+pub mod fixtures;
+mod io;
+pub mod metrics;
+mod solver;
+pub mod topology;
+
+use crate::error::{Error, Result};
+use crate::garment::Garment;
+use crate::gripper::Gripper;
+use crate::material::Material;
+use collision::{HashGrid, Pair, find_pairs, rest_thickness};
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use solver::{State, StepParams, Tether};
+use topology::{Topology, v3};
+
+/// How the cloth starts (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InitialState {
+    #[default]
+    Hanging,
+    Flat,
+}
+
+/// Turn the gripper about the vertical axis once the garment is at rest, then let it settle
+/// again (the paper's real experiment rotates the hanging garment).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Rotation {
+    /// Total turn, degrees (positive = counter-clockwise seen from above).
+    pub angle_deg: f64,
+    /// Duration of the turn, s (constant angular speed).
+    pub seconds: f64,
+}
+
+/// Configuration of the drape. `Default` gives the settings the tests and benches use.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct DrapeConfig {
+    /// Step length Δt, s.
+    pub dt: f64,
+    /// XPBD substeps per step.
+    pub substeps: usize,
+    /// Step budget.
+    pub max_steps: usize,
+    /// At rest when the largest vertex speed is below this, m/s …
+    pub rest_speed: f64,
+    /// … for this many consecutive steps.
+    pub rest_steps: usize,
+    /// Cloth thickness kept between layers (self-collision) and to the gripper, m.
+    pub thickness: f64,
+    pub self_collision: bool,
+    pub gripper_collision: bool,
+    /// Long-range attachment tethers (strain limiting from the hold).
+    pub tethers: bool,
+    /// Largest distance a vertex may travel in one step, m (bounds the collision margin).
+    pub max_step_travel: f64,
+    /// Seed of the initial jitter.
+    pub seed: u64,
+    /// Amplitude of the seeded initial jitter, m.
+    pub jitter: f64,
+    /// Gravitational acceleration along −z, m/s².
+    pub gravity: f64,
+    pub initial: InitialState,
+    pub rotate_after: Option<Rotation>,
+    /// Compute kinetic, gravitational and elastic energy every step (for [`StepInfo`]).
+    pub record_energy: bool,
+}
+
+impl Default for DrapeConfig {
+    fn default() -> Self {
+        Self {
+            dt: 1.0 / 60.0,
+            substeps: 10,
+            max_steps: 3000,
+            rest_speed: 1e-3,
+            rest_steps: 10,
+            thickness: 0.003,
+            self_collision: true,
+            gripper_collision: true,
+            tethers: true,
+            max_step_travel: 0.01,
+            seed: 0,
+            jitter: 1e-4,
+            gravity: 9.81,
+            initial: InitialState::Hanging,
+            rotate_after: None,
+            record_energy: false,
+        }
+    }
+}
+
+impl DrapeConfig {
+    pub fn validate(&self) -> Result<()> {
+        fn bad(field: &'static str, value: impl ToString, message: &str) -> Result<()> {
+            Err(Error::Config { field, value: value.to_string(), message: message.into() })
+        }
+        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.1) {
+            return bad("dt", self.dt, "must lie in (0, 0.1] s");
+        }
+        if !(1..=1000).contains(&self.substeps) {
+            return bad("substeps", self.substeps, "must lie in 1..=1000");
+        }
+        if self.max_steps == 0 {
+            return bad("max_steps", 0, "must be ≥ 1");
+        }
+        if !(self.rest_speed.is_finite() && self.rest_speed > 0.0) {
+            return bad("rest_speed", self.rest_speed, "must be a positive speed in m/s");
+        }
+        if self.rest_steps == 0 {
+            return bad("rest_steps", 0, "must be ≥ 1");
+        }
+        if !(self.thickness.is_finite() && (0.0..=0.05).contains(&self.thickness)) {
+            return bad("thickness", self.thickness, "must lie in [0, 0.05] m");
+        }
+        if !(self.max_step_travel.is_finite() && self.max_step_travel > 0.0 && self.max_step_travel <= 0.1) {
+            return bad("max_step_travel", self.max_step_travel, "must lie in (0, 0.1] m");
+        }
+        if !(self.jitter.is_finite() && (0.0..=0.01).contains(&self.jitter)) {
+            return bad("jitter", self.jitter, "must lie in [0, 0.01] m");
+        }
+        if !self.gravity.is_finite() {
+            return bad("gravity", self.gravity, "must be finite");
+        }
+        if let Some(r) = self.rotate_after {
+            if !r.angle_deg.is_finite() {
+                return bad("rotate_after.angle_deg", r.angle_deg, "must be finite");
+            }
+            if !(r.seconds.is_finite() && r.seconds > 0.0) {
+                return bad("rotate_after.seconds", r.seconds, "must be positive");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Statistics of one drape.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DrapeStats {
+    pub steps: usize,
+    pub simulated_seconds: f64,
+    /// True when the rest criterion was met, false when the step budget ran out.
+    pub rest_reached: bool,
+    /// Largest vertex speed over the last step, m/s.
+    pub final_max_speed: f64,
+    /// Largest |l/L − 1| over all edges at the end.
+    pub max_strain: f64,
+    /// Mean |l/L − 1| over all edges at the end.
+    pub mean_strain: f64,
+    pub wall_seconds: f64,
+}
+
+/// The draped garment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Drape {
+    /// World positions, m (z up, held grasp point vertex at the origin).
+    pub vertices: Vec<[f32; 3]>,
+    pub faces: Vec<[u32; 3]>,
+    /// Grasp point label id at each vertex, 0 = none.
+    pub vertex_labels: Vec<u32>,
+    /// Held label id (0 for a bare mesh).
+    pub label_id: u32,
+    /// The vertices attached to the gripper.
+    pub held: Vec<u32>,
+    /// Final gripper yaw about z, rad.
+    pub yaw: f64,
+    pub stats: DrapeStats,
+}
+
+/// Energies of the free vertices, J.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Energy {
+    pub kinetic: f64,
+    /// m·g·z, relative to z = 0.
+    pub gravitational: f64,
+    /// Stretch and bending, Σ C²/(2α) over compliant constraints.
+    pub elastic: f64,
+}
+
+impl Energy {
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.gravitational + self.elastic
+    }
+}
+
+/// What an observer sees after every step.
+#[derive(Clone, Copy, Debug)]
+pub struct StepInfo {
+    /// 1-based step count.
+    pub step: usize,
+    /// Largest vertex speed over the step, m/s.
+    pub max_speed: f64,
+    /// Gripper yaw, rad (changes while rotating).
+    pub yaw: f64,
+    /// Only with `record_energy`.
+    pub energy: Option<Energy>,
+}
+
+/// How a bare mesh is held.
+#[derive(Clone, Copy, Debug)]
+pub struct Hold<'a> {
+    /// The grasp vertex.
+    pub vertex: u32,
+    /// Jaw radius, m (0 pins the single vertex).
+    pub radius: f64,
+    /// Collision geometry (used in the hanging start), if any.
+    pub gripper: Option<&'a Gripper>,
+}
+
+/// Drapes `garment` held at grasp point label `label_id` (1-based).
+pub fn drape(garment: &Garment, label_id: u32, gripper: &Gripper, cfg: &DrapeConfig) -> Result<Drape> {
+    drape_with_progress(garment, label_id, gripper, cfg, |_| {})
+}
+
+/// [`drape`] with an observer called after every step (progress bars, energy curves).
+pub fn drape_with_progress(
+    garment: &Garment,
+    label_id: u32,
+    gripper: &Gripper,
+    cfg: &DrapeConfig,
+    observer: impl FnMut(&StepInfo),
+) -> Result<Drape> {
+    let count = garment.labels.len();
+    let label = garment.labels.iter().find(|l| l.id == label_id).ok_or_else(|| Error::LabelOutOfRange {
+        garment: garment.name.clone(),
+        label: label_id,
+        count,
+    })?;
+    if label.vertex as usize >= garment.vertices.len() {
+        return Err(Error::Mesh(format!(
+            "label {label_id} maps to vertex {} but the mesh has {} vertices",
+            label.vertex,
+            garment.vertices.len()
+        )));
+    }
+    let hold = Hold { vertex: label.vertex, radius: gripper.jaw_radius(), gripper: Some(gripper) };
+    let mut d = drape_mesh(&garment.vertices, &garment.faces, &garment.material, hold, cfg, observer)?;
+    for l in &garment.labels {
+        if let Some(slot) = d.vertex_labels.get_mut(l.vertex as usize) {
+            *slot = l.id;
+        }
+    }
+    d.label_id = label_id;
+    Ok(d)
+}
+
+/// Drapes several grasp point labels in parallel (rayon); each run is itself deterministic,
+/// so the results do not depend on the thread count.
+pub fn drape_labels(
+    garment: &Garment,
+    labels: &[u32],
+    gripper: &Gripper,
+    cfg: &DrapeConfig,
+) -> Vec<Result<Drape>> {
+    use rayon::prelude::*;
+    labels.par_iter().map(|&l| drape(garment, l, gripper, cfg)).collect()
+}
+
+/// Rigid transform of the flat garment into the hanging start (module docs).
+fn hanging_frame(rest: &[DVec3], grasp: usize) -> [DVec3; 3] {
+    let n = rest.len() as f64;
+    let c = rest.iter().copied().sum::<DVec3>() / n;
+    let mut cov = nalgebra::Matrix3::<f64>::zeros();
+    for p in rest {
+        let d = *p - c;
+        let d = nalgebra::Vector3::new(d.x, d.y, d.z);
+        cov += d * d.transpose();
+    }
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let col = |k: usize| {
+        let v = eig.eigenvectors.column(order[k]);
+        DVec3::new(v[0], v[1], v[2])
+    };
+    let normal = col(0).normalize();
+    let mut down = c - rest[grasp];
+    down -= normal * normal.dot(down);
+    if down.length() < 0.01 {
+        down = col(2);
+    }
+    let bz = (-down).normalize();
+    let bx = normal;
+    let by = bz.cross(bx);
+    [bx, by, bz]
+}
+
+/// Drapes a bare mesh (no labels) held at one vertex: the core of [`drape`].
+pub fn drape_mesh(
+    vertices: &[[f32; 3]],
+    faces: &[[u32; 3]],
+    material: &Material,
+    hold: Hold,
+    cfg: &DrapeConfig,
+    mut observer: impl FnMut(&StepInfo),
+) -> Result<Drape> {
+    let start = std::time::Instant::now();
+    cfg.validate()?;
+    material.validate()?;
+    let topo = Topology::new(vertices, faces, material)?;
+    let n = vertices.len();
+    let grasp = hold.vertex as usize;
+    if grasp >= n {
+        return Err(Error::Mesh(format!("hold vertex {grasp} out of range ({n} vertices)")));
+    }
+    let rest: Vec<DVec3> = vertices.iter().map(|&p| v3(p)).collect();
+    let held: Vec<u32> =
+        (0..n as u32).filter(|&i| (rest[i as usize] - rest[grasp]).length() <= hold.radius || i as usize == grasp).collect();
+
+    // Initial state.
+    let use_gripper = cfg.gripper_collision && cfg.initial == InitialState::Hanging && hold.gripper.is_some();
+    let mut x: Vec<DVec3> = match cfg.initial {
+        InitialState::Hanging => {
+            let [bx, by, bz] = hanging_frame(&rest, grasp);
+            rest.iter()
+                .map(|p| {
+                    let d = *p - rest[grasp];
+                    DVec3::new(bx.dot(d), by.dot(d), bz.dot(d))
+                })
+                .collect()
+        }
+        InitialState::Flat => rest.iter().map(|p| *p - rest[grasp]).collect(),
+    };
+    let mut w: Vec<f64> = topo.mass.iter().map(|m| 1.0 / m).collect();
+    for &h in &held {
+        w[h as usize] = 0.0;
+    }
+    if cfg.jitter > 0.0 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed);
+        for i in 0..n {
+            let j = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            if w[i] > 0.0 {
+                x[i] += j * cfg.jitter;
+            }
+        }
+    }
+    let held_start: Vec<DVec3> = held.iter().map(|&h| x[h as usize]).collect();
+    let tethers: Vec<Tether> = if cfg.tethers {
+        let (dist, src) = topo.dijkstra(&held);
+        (0..n)
+            .filter(|&i| w[i] > 0.0 && dist[i].is_finite())
+            .map(|i| Tether { vertex: i as u32, anchor: src[i], length: dist[i] })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let thickness: Vec<f64> =
+        if cfg.self_collision { rest_thickness(&rest, faces, cfg.thickness) } else { vec![0.0; n] };
+    let thick_max = thickness.iter().copied().fold(0.0, f64::max);
+
+    let mut state = State { v: vec![DVec3::ZERO; n], prev: x.clone(), x, w };
+    let gravity = DVec3::new(0.0, 0.0, -cfg.gravity);
+    let mut grid = HashGrid::new((2.0 * (cfg.thickness + cfg.max_step_travel)).max(0.005));
+    let mut stamp = Vec::new();
+    let mut pairs: Vec<Pair> = Vec::new();
+    let mut near = Vec::new();
+
+    let mut yaw = 0.0;
+    let mut colliders = if use_gripper { hold.gripper.unwrap().world_colliders(yaw) } else { Vec::new() };
+    let reach = |cs: &[(parry3d::math::Pose, parry3d::shape::SharedShape)]| -> f64 {
+        cs.iter()
+            .map(|(pose, s)| {
+                let a = s.compute_aabb(pose);
+                (a.mins.length().max(a.maxs.length())) as f64
+            })
+            .fold(0.0, f64::max)
+    };
+    let mut gripper_reach = reach(&colliders);
+
+    let mut step_no = 0;
+    let mut calm = 0;
+    let mut rest_reached = false;
+    let mut last_speed = 0.0f64;
+    let mut max_speed = f64::INFINITY;
+    // Rotation phase bookkeeping: None = not started/none, Some(k) = steps done.
+    let rotation = cfg.rotate_after;
+    let mut rotating: Option<usize> = None;
+    let mut rotated = rotation.is_none();
+    let x_start_buf = &mut Vec::with_capacity(n);
+    while step_no < cfg.max_steps {
+        // Gripper motion (kinematic) during the rotation phase.
+        if let (Some(r), Some(k)) = (rotation, rotating) {
+            let total_steps = (r.seconds / cfg.dt).ceil().max(1.0) as usize;
+            let k = k + 1;
+            yaw = r.angle_deg.to_radians() * (k.min(total_steps) as f64 / total_steps as f64);
+            let (sn, cs) = yaw.sin_cos();
+            for (h, p0) in held.iter().zip(&held_start) {
+                state.x[*h as usize] = DVec3::new(cs * p0.x - sn * p0.y, sn * p0.x + cs * p0.y, p0.z);
+            }
+            if use_gripper {
+                colliders = hold.gripper.unwrap().world_colliders(yaw);
+                gripper_reach = reach(&colliders);
+            }
+            rotating = if k >= total_steps { None } else { Some(k) };
+            if rotating.is_none() {
+                rotated = true;
+                calm = 0;
+            }
+        }
+        let margin = (1.25 * last_speed * cfg.dt + cfg.gravity.abs() * cfg.dt * cfg.dt + 1e-4).min(cfg.max_step_travel);
+        if cfg.self_collision {
+            find_pairs(&state.x, faces, thick_max + 2.0 * margin, &mut grid, &mut stamp, &mut pairs);
+        }
+        near.clear();
+        if use_gripper {
+            let r = gripper_reach + margin + cfg.thickness;
+            near.extend((0..n as u32).filter(|&i| state.w[i as usize] > 0.0 && state.x[i as usize].length() <= r));
+        }
+        x_start_buf.clear();
+        x_start_buf.extend_from_slice(&state.x);
+        let params = StepParams {
+            h: cfg.dt / cfg.substeps as f64,
+            substeps: cfg.substeps,
+            gravity,
+            damping: material.damping,
+            max_speed: margin / cfg.dt,
+            faces,
+            pairs: &pairs,
+            thickness: &thickness,
+            colliders: &colliders,
+            near_gripper: &near,
+            gripper_gap: 0.5 * cfg.thickness,
+            tethers: &tethers,
+        };
+        solver::step(&topo, &mut state, &params);
+        step_no += 1;
+
+        // Divergence check and rest measure.
+        let mut ms = 0.0f64;
+        for i in 0..n {
+            let p = state.x[i];
+            if !p.is_finite() || p.length() > 1e3 {
+                return Err(Error::Diverged {
+                    step: step_no,
+                    hint: format!(
+                        "vertex {i} at ({:.3e}, {:.3e}, {:.3e}); check the material (density {}, stretch_compliance {}, \
+                         bend_compliance {}, damping {}), gravity {} and dt {}",
+                        p.x, p.y, p.z, material.density, material.stretch_compliance, material.bend_compliance,
+                        material.damping, cfg.gravity, cfg.dt
+                    ),
+                });
+            }
+            if state.w[i] > 0.0 {
+                ms = ms.max((p - x_start_buf[i]).length_squared());
+            }
+        }
+        max_speed = ms.sqrt() / cfg.dt;
+        last_speed = max_speed;
+        let energy = cfg.record_energy.then(|| metrics::energy(&topo, &state.x, &state.v, &state.w, cfg.gravity));
+        observer(&StepInfo { step: step_no, max_speed, yaw, energy });
+        if rotating.is_some() {
+            continue;
+        }
+        if max_speed < cfg.rest_speed {
+            calm += 1;
+        } else {
+            calm = 0;
+        }
+        if calm >= cfg.rest_steps {
+            if rotated {
+                rest_reached = true;
+                break;
+            }
+            rotating = Some(0);
+        }
+    }
+    let out: Vec<[f32; 3]> = state.x.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
+    let (max_strain, mean_strain) = metrics::edge_strain(&out, &topo.edges, &topo.edge_rest);
+    Ok(Drape {
+        vertices: out,
+        faces: faces.to_vec(),
+        vertex_labels: vec![0; n],
+        label_id: 0,
+        held,
+        yaw,
+        stats: DrapeStats {
+            steps: step_no,
+            simulated_seconds: step_no as f64 * cfg.dt,
+            rest_reached,
+            final_max_speed: max_speed,
+            max_strain,
+            mean_strain,
+            wall_seconds: start.elapsed().as_secs_f64(),
+        },
+    })
+}

@@ -1,0 +1,114 @@
+#!/usr/bin/env python3
+"""Side-by-side training / prediction timings: this crate vs. LIBLINEAR, scikit-learn
+LinearSVC (linear) and LIBSVM with one thread (RBF), on the same data in one run.
+
+    cargo build --release -p classifier --example svm_peer
+    python3 crates/classifier/scripts/peer_bench.py TARGET_DIR/release/examples/svm_peer [--big]
+
+Each timing is the best of `REPEATS` runs (the machine is shared and noisy); ratios
+are peer time / our time (> 1 means we are faster). Ours is run with RAYON_NUM_THREADS
+= 1 and = 2.
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+os.environ["OMP_NUM_THREADS"] = "1"
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "tests", "oracle"))
+import numpy as np  # noqa: E402
+import svm_oracle  # noqa: E402
+
+REPEATS = 3
+
+
+def best(fn, repeats=REPEATS):
+    t, out = float("inf"), None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        t = min(t, time.perf_counter() - t0)
+    return t, out
+
+
+def ours(binary, d, args, threads, repeats=REPEATS):
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    out = subprocess.run([binary, "train", d] + [str(a) for a in args] + [str(repeats)], env=env, check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
+def linear_peers(d, c, tol, repeats=REPEATS):
+    from liblinear.liblinearutil import problem, parameter, train, predict
+    from sklearn.svm import LinearSVC
+    xtr, ytr, xte, yte = svm_oracle.load(d)
+    res = {}
+    xs, xts = svm_oracle.to_csr(xtr), svm_oracle.to_csr(xte)
+    prob = problem(ytr.astype(np.float64), xs)
+    t, m = best(lambda: svm_oracle.captured(lambda: train(prob, parameter(f"-s 1 -c {c} -e {tol} -B 1 -q")))[0], repeats)
+    t0 = time.perf_counter()
+    (p, acc, _), _, _ = svm_oracle.captured(lambda: predict(yte.astype(np.float64), xts, m, "-q"))
+    res["liblinear"] = {"train_seconds": t, "predict_seconds": time.perf_counter() - t0, "accuracy": acc[0]}
+    # LinearSVC wraps LIBLINEAR's -s 1 solver; same C and tolerance, dense input.
+    svc = LinearSVC(C=c, tol=tol, loss="squared_hinge", dual=True, intercept_scaling=1.0, max_iter=1000)
+    t, _ = best(lambda: svc.fit(xtr, ytr), repeats)
+    t0 = time.perf_counter()
+    acc = 100.0 * float(np.mean(svc.predict(xte) == yte))
+    res["sklearn_linearsvc"] = {"train_seconds": t, "predict_seconds": time.perf_counter() - t0, "accuracy": acc}
+    return res
+
+
+def rbf_peer(d, c, g, tol, repeats=REPEATS):
+    from libsvm.svmutil import svm_problem, svm_parameter, svm_train, svm_predict
+    xtr, ytr, xte, yte = svm_oracle.load(d)
+    prob = svm_problem(ytr.astype(np.float64), svm_oracle.to_csr(xtr))
+    t, m = best(lambda: svm_oracle.captured(lambda: svm_train(prob, svm_parameter(f"-s 0 -t 2 -c {c} -g {g} -e {tol} -m 200 -q")))[0], repeats)
+    t0 = time.perf_counter()
+    (p, acc, _), _, _ = svm_oracle.captured(lambda: svm_predict(yte.astype(np.float64), svm_oracle.to_csr(xte), m, "-q"))
+    return {"libsvm_1thread": {"train_seconds": t, "predict_seconds": time.perf_counter() - t0, "accuracy": acc[0], "total_sv": m.get_nr_sv()}}
+
+
+def report(name, n_test, peers, mine):
+    print(f"\n## {name}")
+    fastest = min(v["train_seconds"] for v in peers.values())
+    for k, v in list(peers.items()) + list(mine.items()):
+        extra = f", nSV {v['total_sv']}" if "total_sv" in v else ""
+        print(f"  {k:22s} train {v['train_seconds']:8.3f} s  acc {v['accuracy']:6.2f} %  predict {n_test / v['predict_seconds']:10.0f} img/s{extra}")
+    for k, v in mine.items():
+        print(f"  speed-up of {k} over the faster peer: {fastest / v['train_seconds']:.2f}x")
+    sys.stdout.flush()
+
+
+def main():
+    binary = sys.argv[1]
+    big = "--big" in sys.argv
+    tmp = tempfile.mkdtemp(prefix="classifier-peer-")
+    dg = os.path.join(tmp, "digits")
+    svm_oracle.main.__globals__["sys"].argv = ["", "digits", dg]
+    svm_oracle.main()
+    n_test = svm_oracle.load(dg)[3].shape[0]
+    report("digits, linear, C = 1, L2 loss, tol 0.1, bias 1", n_test, linear_peers(dg, 1, 0.1),
+           {f"ours_{t}thread": ours(binary, dg, ["linear", 1, 0.1], t) for t in (1, 2)})
+    report("digits, RBF, C = 1, gamma = 0.1, tol 1e-3", n_test, rbf_peer(dg, 1, 0.1, 1e-3),
+           {f"ours_{t}thread": ours(binary, dg, ["rbf", 1, 0.1, 1e-3], t) for t in (1, 2)})
+
+    # ScSPM-shaped: k = 1024 atoms -> 21,504 dims (the issue's shape); fewer images
+    # than its 3,000 x 50 classes so that the peers finish in about two minutes.
+    n_tr, n_cls = (60, 50) if big else (20, 50)
+    ds = os.path.join(tmp, "scspm_linear")
+    subprocess.run([binary, "gen-scspm", ds, str(n_tr), "10", str(n_cls), "1024", "0.12"], check=True)
+    n_test = svm_oracle.load(ds)[3].shape[0]
+    report(f"ScSPM-shaped {n_tr * n_cls} x 21504, {n_cls} classes, linear, C = 1, tol 0.1", n_test,
+           linear_peers(ds, 1, 0.1, 1), {f"ours_{t}thread": ours(binary, ds, ["linear", 1, 0.1], t, 1) for t in (1, 2)})
+    n_rbf = 200 if big else 100
+    ds = os.path.join(tmp, "scspm_rbf")
+    subprocess.run([binary, "gen-scspm", ds, str(n_rbf), "50", "3", "1024", "0.12"], check=True)
+    n_test = svm_oracle.load(ds)[3].shape[0]
+    report(f"ScSPM-shaped {3 * n_rbf} x 21504, 3 classes, RBF, C = 1, gamma = 1, tol 1e-3", n_test,
+           rbf_peer(ds, 1, 1.0, 1e-3, 1), {f"ours_{t}thread": ours(binary, ds, ["rbf", 1, 1.0, 1e-3], t, 1) for t in (1, 2)})
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,313 @@
+//! Borrowed views of a sample matrix (n samples × d features), dense row-major or CSR.
+
+use crate::error::{ClassifierError, Result};
+use crate::linalg;
+
+/// A borrowed n × d sample matrix.
+#[derive(Clone, Copy, Debug)]
+pub enum FeatureMatrix<'a> {
+    /// Row-major dense values, `values.len() == n * d`.
+    Dense { values: &'a [f32], d: usize },
+    /// Compressed sparse rows: row `i` holds `indices[indptr[i]..indptr[i+1]]`
+    /// (column ids `< d`, strictly increasing) with `values` alongside.
+    Csr {
+        indptr: &'a [usize],
+        indices: &'a [u32],
+        values: &'a [f32],
+        d: usize,
+    },
+}
+
+impl<'a> FeatureMatrix<'a> {
+    /// Dense view; checks that `values.len()` is a multiple of `d`.
+    pub fn dense(values: &'a [f32], d: usize) -> Result<Self> {
+        if d == 0 {
+            return Err(crate::error::invalid("d", d, "≥ 1"));
+        }
+        if values.len() % d != 0 {
+            return Err(ClassifierError::DimensionMismatch {
+                what: "feature values (not a multiple of d)",
+                expected: (values.len() / d + 1) * d,
+                got: values.len(),
+            });
+        }
+        Ok(FeatureMatrix::Dense { values, d })
+    }
+
+    /// CSR view; checks the structure.
+    pub fn csr(indptr: &'a [usize], indices: &'a [u32], values: &'a [f32], d: usize) -> Result<Self> {
+        if d == 0 {
+            return Err(crate::error::invalid("d", d, "≥ 1"));
+        }
+        if indptr.is_empty() || indptr[0] != 0 {
+            return Err(ClassifierError::MalformedCsr("indptr must start with 0".into()));
+        }
+        if indices.len() != values.len() || *indptr.last().unwrap() != indices.len() {
+            return Err(ClassifierError::MalformedCsr(format!(
+                "indptr ends at {}, indices has {}, values has {}",
+                indptr.last().unwrap(),
+                indices.len(),
+                values.len()
+            )));
+        }
+        for r in 0..indptr.len() - 1 {
+            if indptr[r + 1] < indptr[r] {
+                return Err(ClassifierError::MalformedCsr(format!("indptr decreases at row {r}")));
+            }
+            let idx = &indices[indptr[r]..indptr[r + 1]];
+            for (t, &c) in idx.iter().enumerate() {
+                if c as usize >= d {
+                    return Err(ClassifierError::MalformedCsr(format!("row {r}: column {c} ≥ d = {d}")));
+                }
+                if t > 0 && idx[t - 1] >= c {
+                    return Err(ClassifierError::MalformedCsr(format!(
+                        "row {r}: column ids not strictly increasing"
+                    )));
+                }
+            }
+        }
+        Ok(FeatureMatrix::Csr {
+            indptr,
+            indices,
+            values,
+            d,
+        })
+    }
+
+    /// Number of samples.
+    pub fn n_samples(&self) -> usize {
+        match self {
+            FeatureMatrix::Dense { values, d } => values.len() / d,
+            FeatureMatrix::Csr { indptr, .. } => indptr.len() - 1,
+        }
+    }
+
+    /// Number of features.
+    pub fn n_features(&self) -> usize {
+        match self {
+            FeatureMatrix::Dense { d, .. } | FeatureMatrix::Csr { d, .. } => *d,
+        }
+    }
+
+    /// Errors on the first NaN / infinite stored value.
+    pub fn check_finite(&self, what: &'static str) -> Result<()> {
+        match self {
+            FeatureMatrix::Dense { values, d } => {
+                if let Some(p) = values.iter().position(|v| !v.is_finite()) {
+                    return Err(ClassifierError::NonFinite {
+                        what,
+                        row: p / d,
+                        col: p % d,
+                        value: values[p] as f64,
+                    });
+                }
+            }
+            FeatureMatrix::Csr {
+                indptr,
+                indices,
+                values,
+                ..
+            } => {
+                if let Some(p) = values.iter().position(|v| !v.is_finite()) {
+                    let row = indptr.partition_point(|&s| s <= p) - 1;
+                    return Err(ClassifierError::NonFinite {
+                        what,
+                        row,
+                        col: indices[p] as usize,
+                        value: values[p] as f64,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `x_i · w[..d]`.
+    #[inline]
+    pub(crate) fn dot(&self, i: usize, w: &[f64]) -> f64 {
+        match self {
+            FeatureMatrix::Dense { values, d } => linalg::dot_f32_f64(&values[i * d..(i + 1) * d], &w[..*d]),
+            FeatureMatrix::Csr {
+                indptr,
+                indices,
+                values,
+                ..
+            } => {
+                let (s, e) = (indptr[i], indptr[i + 1]);
+                let mut acc = 0.0;
+                for (c, v) in indices[s..e].iter().zip(&values[s..e]) {
+                    acc += *v as f64 * w[*c as usize];
+                }
+                acc
+            }
+        }
+    }
+
+    /// `w[..d] += a x_i`.
+    #[inline]
+    pub(crate) fn axpy(&self, i: usize, a: f64, w: &mut [f64]) {
+        match self {
+            FeatureMatrix::Dense { values, d } => {
+                linalg::axpy_f32_f64(a, &values[i * d..(i + 1) * d], &mut w[..*d])
+            }
+            FeatureMatrix::Csr {
+                indptr,
+                indices,
+                values,
+                ..
+            } => {
+                let (s, e) = (indptr[i], indptr[i + 1]);
+                for (c, v) in indices[s..e].iter().zip(&values[s..e]) {
+                    w[*c as usize] += a * *v as f64;
+                }
+            }
+        }
+    }
+
+    /// `‖x_i‖²`.
+    pub(crate) fn sq_norm(&self, i: usize) -> f64 {
+        match self {
+            FeatureMatrix::Dense { values, d } => linalg::sq_norm_f32(&values[i * d..(i + 1) * d]),
+            FeatureMatrix::Csr { indptr, values, .. } => values[indptr[i]..indptr[i + 1]]
+                .iter()
+                .map(|v| *v as f64 * *v as f64)
+                .sum(),
+        }
+    }
+
+    /// `x_i · x_j` (used by the exact QP oracle).
+    pub(crate) fn dot_rows(&self, i: usize, j: usize) -> f64 {
+        match self {
+            FeatureMatrix::Dense { values, d } => values[i * d..(i + 1) * d]
+                .iter()
+                .zip(&values[j * d..(j + 1) * d])
+                .map(|(a, b)| *a as f64 * *b as f64)
+                .sum(),
+            FeatureMatrix::Csr {
+                indptr,
+                indices,
+                values,
+                ..
+            } => {
+                let (mut a, ae) = (indptr[i], indptr[i + 1]);
+                let (mut b, be) = (indptr[j], indptr[j + 1]);
+                let mut acc = 0.0;
+                while a < ae && b < be {
+                    match indices[a].cmp(&indices[b]) {
+                        std::cmp::Ordering::Less => a += 1,
+                        std::cmp::Ordering::Greater => b += 1,
+                        std::cmp::Ordering::Equal => {
+                            acc += values[a] as f64 * values[b] as f64;
+                            a += 1;
+                            b += 1;
+                        }
+                    }
+                }
+                acc
+            }
+        }
+    }
+}
+
+/// Sorted distinct class ids and each sample's class index into them.
+pub(crate) fn encode_labels(y: &[u32], n: usize) -> Result<(Vec<u32>, Vec<usize>)> {
+    if n == 0 {
+        return Err(ClassifierError::Empty { what: "training set" });
+    }
+    if y.len() != n {
+        return Err(ClassifierError::DimensionMismatch {
+            what: "labels vs. samples",
+            expected: n,
+            got: y.len(),
+        });
+    }
+    let mut classes: Vec<u32> = y.to_vec();
+    classes.sort_unstable();
+    classes.dedup();
+    if classes.len() < 2 {
+        return Err(ClassifierError::OneClass { class: classes[0] });
+    }
+    let idx = y.iter().map(|c| classes.binary_search(c).unwrap()).collect();
+    Ok((classes, idx))
+}
+
+/// Pooled sparse codes are mostly zeros at the fine pyramid levels; below this fill
+/// ratio dense inputs are converted to CSR so that the solvers touch only non-zeros.
+pub(crate) const SPARSE_BELOW_DENSITY: f64 = 0.3;
+
+/// Owned CSR matrix.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Csr {
+    pub indptr: Vec<usize>,
+    pub indices: Vec<u32>,
+    pub values: Vec<f32>,
+    pub d: usize,
+}
+
+impl Csr {
+    /// CSR copy of dense row-major `values` if its fill ratio is below `SPARSE_BELOW_DENSITY`.
+    pub(crate) fn from_dense_if_sparse(values: &[f32], d: usize) -> Option<Csr> {
+        if values.is_empty() || d == 0 {
+            return None;
+        }
+        let nnz = values.iter().filter(|v| **v != 0.0).count();
+        if nnz as f64 >= SPARSE_BELOW_DENSITY * values.len() as f64 {
+            return None;
+        }
+        let mut c = Csr {
+            indptr: Vec::with_capacity(values.len() / d + 1),
+            indices: Vec::with_capacity(nnz),
+            values: Vec::with_capacity(nnz),
+            d,
+        };
+        c.indptr.push(0);
+        for row in values.chunks_exact(d) {
+            for (j, &v) in row.iter().enumerate() {
+                if v != 0.0 {
+                    c.indices.push(j as u32);
+                    c.values.push(v);
+                }
+            }
+            c.indptr.push(c.indices.len());
+        }
+        Some(c)
+    }
+
+    pub(crate) fn view(&self) -> FeatureMatrix<'_> {
+        FeatureMatrix::Csr {
+            indptr: &self.indptr,
+            indices: &self.indices,
+            values: &self.values,
+            d: self.d,
+        }
+    }
+
+    /// `x_i · buf` where `buf` is a dense row.
+    #[inline]
+    pub(crate) fn dot_dense(&self, i: usize, buf: &[f32]) -> f64 {
+        let (s, e) = (self.indptr[i], self.indptr[i + 1]);
+        let mut acc = [0.0f32; 4];
+        let idx = &self.indices[s..e];
+        let val = &self.values[s..e];
+        let mut t = 0;
+        while t + 4 <= idx.len() {
+            for k in 0..4 {
+                acc[k] += val[t + k] * buf[idx[t + k] as usize];
+            }
+            t += 4;
+        }
+        let mut sum = acc.iter().map(|&a| a as f64).sum::<f64>();
+        while t < idx.len() {
+            sum += (val[t] * buf[idx[t] as usize]) as f64;
+            t += 1;
+        }
+        sum
+    }
+
+    /// Writes row `i` into the dense `buf` (all other entries must be zero).
+    pub(crate) fn scatter(&self, i: usize, buf: &mut [f32]) {
+        for t in self.indptr[i]..self.indptr[i + 1] {
+            buf[self.indices[t] as usize] = self.values[t];
+        }
+    }
+}

@@ -1,0 +1,82 @@
+//! Typed errors: every variant names the offending field and value.
+
+use thiserror::Error;
+
+/// Errors of the classifier stage.
+#[derive(Debug, Error)]
+pub enum ClassifierError {
+    /// A configuration value is outside its domain.
+    #[error("{field} = {value} must be {requirement}")]
+    InvalidParameter {
+        field: &'static str,
+        value: String,
+        requirement: &'static str,
+    },
+    /// Two inputs disagree in size.
+    #[error("{what}: expected {expected}, got {got}")]
+    DimensionMismatch {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// A feature, code or coordinate is NaN or infinite.
+    #[error("{what}: value {value} at row {row}, column {col} is not finite")]
+    NonFinite {
+        what: &'static str,
+        row: usize,
+        col: usize,
+        value: f64,
+    },
+    /// The input is empty where at least one sample is needed.
+    #[error("{what} is empty")]
+    Empty { what: &'static str },
+    /// Training labels contain a single class.
+    #[error("training labels contain only one class ({class}); at least two are needed")]
+    OneClass { class: u32 },
+    /// A descriptor position lies outside the crop's unit square.
+    #[error("position {index} = ({x}, {y}) lies outside the crop [0, 1]²")]
+    PositionOutOfCrop { index: usize, x: f32, y: f32 },
+    /// A sparse matrix has inconsistent structure.
+    #[error("malformed CSR matrix: {0}")]
+    MalformedCsr(String),
+    /// A grasp point label id is not in the geometry table.
+    #[error("grasp point label {label} is not in the geometry table (labels 1..={n_labels})")]
+    UnknownLabel { label: u32, n_labels: usize },
+    /// A category has no layer-2 model or geometry.
+    #[error("category {category}: {reason}")]
+    Category { category: u32, reason: String },
+    /// `predict` before `fit`.
+    #[error("model is not fitted; call fit first")]
+    NotFitted,
+    /// The exact QP solver (clarabel) failed.
+    #[error("clarabel QP solver: {0}")]
+    Solver(String),
+    /// File I/O.
+    #[error("I/O error on {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is a classifier file of another format version.
+    #[error("{path}: classifier file version {found} is not supported (this build reads version {expected})")]
+    VersionMismatch {
+        path: String,
+        found: u32,
+        expected: u32,
+    },
+    /// The file is not a classifier file, truncated or damaged.
+    #[error("{path}: corrupt classifier file: {reason}")]
+    Corrupt { path: String, reason: String },
+}
+
+/// Result alias of this crate.
+pub type Result<T> = std::result::Result<T, ClassifierError>;
+
+pub(crate) fn invalid(field: &'static str, value: impl ToString, requirement: &'static str) -> ClassifierError {
+    ClassifierError::InvalidParameter {
+        field,
+        value: value.to_string(),
+        requirement,
+    }
+}

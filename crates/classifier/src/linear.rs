@@ -1,0 +1,432 @@
+//! Linear SVM trained by dual coordinate descent (Hsieh, Chang, Lin, Keerthi,
+//! Sundararajan, ICML 2008), as LIBLINEAR's `-s 1` (L2-loss) and `-s 3` (L1-loss).
+//!
+//! For a binary problem with `y_i ∈ {±1}` the dual is
+//! `min_α ½ αᵀ Q̄ α − eᵀα, 0 ≤ α_i ≤ U`, with `Q̄ = Q + D`, `Q_ij = y_i y_j x_iᵀx_j`,
+//! and `U = C, D = 0` (L1 loss, hinge) or `U = ∞, D_ii = 1/(2C)` (L2 loss, squared hinge).
+//! The bias is LIBLINEAR's: an extra constant feature of value `B`, regularised with
+//! the rest of `w`. Coordinates are visited in a fresh random permutation each epoch;
+//! bounded coordinates whose projected gradient points outside the box are shrunk
+//! away, and the active set is restored once the shrunk problem converges (the final
+//! check is on the full problem). Multi-class is one-vs-rest, one machine per class
+//! (a binary problem trains one machine whose positive class is `classes[1]`); the
+//! machines are independent, so they train in parallel and stay deterministic.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::data::{FeatureMatrix, encode_labels};
+use crate::error::{ClassifierError, Result, invalid};
+
+/// Which loss the slack pays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Loss {
+    /// Hinge loss `max(0, 1 − y wᵀx)` (LIBLINEAR `-s 3`).
+    L1,
+    /// Squared hinge loss `max(0, 1 − y wᵀx)²` (LIBLINEAR `-s 1`, its default).
+    L2,
+}
+
+/// Dual solver of each binary problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LinearSolver {
+    /// Dual coordinate descent (fast, the default).
+    DualCd,
+    /// clarabel interior point on the dense dual QP; exact, for small problems only
+    /// (it forms the n × n Gram matrix).
+    Clarabel,
+}
+
+/// Linear SVM hyper-parameters (defaults: LIBLINEAR's, with a unit bias feature).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LinearSvmConfig {
+    /// Misclassification cost `C > 0`.
+    pub c: f64,
+    /// Slack loss.
+    pub loss: Loss,
+    /// Value `B` of the appended bias feature; `None` = no bias term.
+    pub bias: Option<f64>,
+    /// Stopping tolerance on the projected-gradient gap `max PG − min PG` (LIBLINEAR `-e`).
+    pub tol: f64,
+    /// Maximum epochs over the data per binary machine.
+    pub max_iter: usize,
+    /// Seed of the coordinate permutations.
+    pub seed: u64,
+    /// Shrink bounded coordinates.
+    pub shrinking: bool,
+    /// Solver of the dual.
+    pub solver: LinearSolver,
+}
+
+impl Default for LinearSvmConfig {
+    fn default() -> Self {
+        LinearSvmConfig {
+            c: 1.0,
+            loss: Loss::L2,
+            bias: Some(1.0),
+            tol: 0.1,
+            max_iter: 1000,
+            seed: 0,
+            shrinking: true,
+            solver: LinearSolver::DualCd,
+        }
+    }
+}
+
+impl LinearSvmConfig {
+    pub(crate) fn validate(&self) -> Result<()> {
+        if !(self.c > 0.0 && self.c.is_finite()) {
+            return Err(invalid("c", self.c, "finite and > 0"));
+        }
+        if !(self.tol > 0.0 && self.tol.is_finite()) {
+            return Err(invalid("tol", self.tol, "finite and > 0"));
+        }
+        if self.max_iter == 0 {
+            return Err(invalid("max_iter", self.max_iter, "≥ 1"));
+        }
+        if let Some(b) = self.bias
+            && !(b > 0.0 && b.is_finite())
+        {
+            return Err(invalid("bias", b, "finite and > 0 (use None for no bias)"));
+        }
+        Ok(())
+    }
+}
+
+/// One trained binary machine.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BinaryMachine {
+    /// Weights, `d` values plus the bias weight last when the bias is on.
+    pub w: Vec<f64>,
+    /// Dual objective `½ αᵀQ̄α − eᵀα` at the solution.
+    pub dual_objective: f64,
+    /// Epochs used (0 for clarabel).
+    pub iterations: usize,
+    /// Number of α_i > 0.
+    pub n_support: usize,
+}
+
+/// Trained linear model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LinearModel {
+    /// Sorted class ids.
+    pub classes: Vec<u32>,
+    /// Feature count `d`.
+    pub n_features: usize,
+    /// Bias feature value, if any.
+    pub bias: Option<f64>,
+    /// One machine (binary) or one per class (one-vs-rest).
+    pub machines: Vec<BinaryMachine>,
+}
+
+/// Linear SVM estimator.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LinearSvm {
+    /// Hyper-parameters.
+    pub config: LinearSvmConfig,
+    model: Option<LinearModel>,
+}
+
+pub(crate) struct BinaryProblem<'a> {
+    pub x: FeatureMatrix<'a>,
+    pub y: Vec<f64>,
+    pub bias: Option<f64>,
+}
+
+impl BinaryProblem<'_> {
+    #[inline]
+    fn dot(&self, i: usize, w: &[f64]) -> f64 {
+        let d = self.x.n_features();
+        let mut s = self.x.dot(i, w);
+        if let Some(b) = self.bias {
+            s += w[d] * b;
+        }
+        s
+    }
+    #[inline]
+    fn axpy(&self, i: usize, a: f64, w: &mut [f64]) {
+        let d = self.x.n_features();
+        self.x.axpy(i, a, w);
+        if let Some(b) = self.bias {
+            w[d] += a * b;
+        }
+    }
+    fn w_len(&self) -> usize {
+        self.x.n_features() + usize::from(self.bias.is_some())
+    }
+}
+
+/// `(diag, upper)` of the dual box for a loss.
+fn loss_terms(loss: Loss, c: f64) -> (f64, f64) {
+    match loss {
+        Loss::L1 => (0.0, c),
+        Loss::L2 => (0.5 / c, f64::INFINITY),
+    }
+}
+
+/// Dual coordinate descent on one binary problem (LIBLINEAR's `solve_l2r_l1l2_svc`).
+pub(crate) fn dual_cd(p: &BinaryProblem<'_>, cfg: &LinearSvmConfig, seed: u64) -> (BinaryMachine, Vec<f64>) {
+    let l = p.x.n_samples();
+    let (diag, upper) = loss_terms(cfg.loss, cfg.c);
+    let mut w = vec![0.0; p.w_len()];
+    let mut alpha = vec![0.0; l];
+    let bias_sq = p.bias.map_or(0.0, |b| b * b);
+    let qd: Vec<f64> = (0..l).map(|i| diag + p.x.sq_norm(i) + bias_sq).collect();
+    let mut index: Vec<usize> = (0..l).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut active = l;
+    let (mut pg_max_old, mut pg_min_old) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut iter = 0;
+    while iter < cfg.max_iter {
+        let (mut pg_max_new, mut pg_min_new) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in 0..active {
+            let j = rng.random_range(i..active);
+            index.swap(i, j);
+        }
+        let mut s = 0;
+        while s < active {
+            let i = index[s];
+            let yi = p.y[i];
+            let g = yi * p.dot(i, &w) - 1.0 + alpha[i] * diag;
+            let mut pg = 0.0;
+            if alpha[i] == 0.0 {
+                if g > pg_max_old && cfg.shrinking {
+                    active -= 1;
+                    index.swap(s, active);
+                    continue;
+                } else if g < 0.0 {
+                    pg = g;
+                }
+            } else if alpha[i] == upper {
+                if g < pg_min_old && cfg.shrinking {
+                    active -= 1;
+                    index.swap(s, active);
+                    continue;
+                } else if g > 0.0 {
+                    pg = g;
+                }
+            } else {
+                pg = g;
+            }
+            pg_max_new = pg_max_new.max(pg);
+            pg_min_new = pg_min_new.min(pg);
+            if pg.abs() > 1e-12 {
+                let old = alpha[i];
+                alpha[i] = (alpha[i] - g / qd[i]).max(0.0).min(upper);
+                let delta = (alpha[i] - old) * yi;
+                p.axpy(i, delta, &mut w);
+            }
+            s += 1;
+        }
+        iter += 1;
+        if pg_max_new - pg_min_new <= cfg.tol {
+            if active == l {
+                break;
+            }
+            // Converged on the shrunk problem: verify on the full one.
+            active = l;
+            pg_max_old = f64::INFINITY;
+            pg_min_old = f64::NEG_INFINITY;
+            continue;
+        }
+        pg_max_old = if pg_max_new <= 0.0 { f64::INFINITY } else { pg_max_new };
+        pg_min_old = if pg_min_new >= 0.0 { f64::NEG_INFINITY } else { pg_min_new };
+    }
+    let dual_objective = dual_objective_from_w(&w, &alpha, diag);
+    let n_support = alpha.iter().filter(|&&a| a > 0.0).count();
+    (
+        BinaryMachine {
+            w,
+            dual_objective,
+            iterations: iter,
+            n_support,
+        },
+        alpha,
+    )
+}
+
+/// `½ αᵀQ̄α − eᵀα = ½ (‖w‖² + Σ α_i (α_i D_ii − 2))` with `w = Σ α_i y_i x_i`.
+fn dual_objective_from_w(w: &[f64], alpha: &[f64], diag: f64) -> f64 {
+    let ww: f64 = w.iter().map(|v| v * v).sum();
+    let s: f64 = alpha.iter().map(|a| a * (a * diag - 2.0)).sum();
+    0.5 * (ww + s)
+}
+
+/// Exact dual by clarabel (dense Gram matrix; small problems).
+pub(crate) fn dual_clarabel(p: &BinaryProblem<'_>, cfg: &LinearSvmConfig) -> Result<(BinaryMachine, Vec<f64>)> {
+    let l = p.x.n_samples();
+    let (diag, upper) = loss_terms(cfg.loss, cfg.c);
+    let bias_sq = p.bias.map_or(0.0, |b| b * b);
+    let mut q = vec![0.0; l * l];
+    for i in 0..l {
+        for j in i..l {
+            let v = p.y[i] * p.y[j] * (p.x.dot_rows(i, j) + bias_sq) + if i == j { diag } else { 0.0 };
+            q[i * l + j] = v;
+            q[j * l + i] = v;
+        }
+    }
+    let alpha = crate::qp::solve_svm_dual(&q, l, None, upper)?;
+    let mut w = vec![0.0; p.w_len()];
+    for (i, &a) in alpha.iter().enumerate() {
+        if a != 0.0 {
+            p.axpy(i, a * p.y[i], &mut w);
+        }
+    }
+    let dual_objective = dual_objective_from_w(&w, &alpha, diag);
+    let n_support = alpha.iter().filter(|&&a| a > 0.0).count();
+    Ok((
+        BinaryMachine {
+            w,
+            dual_objective,
+            iterations: 0,
+            n_support,
+        },
+        alpha,
+    ))
+}
+
+/// Per-machine seed: distinct streams, independent of scheduling.
+fn machine_seed(seed: u64, m: usize) -> u64 {
+    seed ^ (m as u64).wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+impl LinearSvm {
+    /// Unfitted estimator.
+    pub fn new(config: LinearSvmConfig) -> Self {
+        LinearSvm { config, model: None }
+    }
+
+    /// Trains on dense row-major `x` (n × d) with class ids `y`.
+    pub fn fit(&mut self, x: &[f32], d: usize, y: &[u32]) -> Result<()> {
+        let view = FeatureMatrix::dense(x, d)?;
+        view.check_finite("training features")?;
+        match crate::data::Csr::from_dense_if_sparse(x, d) {
+            Some(csr) => self.fit_matrix(csr.view(), y),
+            None => self.fit_matrix(view, y),
+        }
+    }
+
+    /// Trains on a dense or CSR matrix.
+    pub fn fit_matrix(&mut self, x: FeatureMatrix<'_>, y: &[u32]) -> Result<()> {
+        self.config.validate()?;
+        x.check_finite("training features")?;
+        let (classes, yi) = encode_labels(y, x.n_samples())?;
+        let n_machines = if classes.len() == 2 { 1 } else { classes.len() };
+        let positive = |m: usize| if n_machines == 1 { 1 } else { m };
+        let machines: Vec<Result<BinaryMachine>> = (0..n_machines)
+            .into_par_iter()
+            .map(|m| {
+                let pos = positive(m);
+                let prob = BinaryProblem {
+                    x,
+                    y: yi.iter().map(|&c| if c == pos { 1.0 } else { -1.0 }).collect(),
+                    bias: self.config.bias,
+                };
+                match self.config.solver {
+                    LinearSolver::DualCd => Ok(dual_cd(&prob, &self.config, machine_seed(self.config.seed, m)).0),
+                    LinearSolver::Clarabel => dual_clarabel(&prob, &self.config).map(|r| r.0),
+                }
+            })
+            .collect();
+        let machines = machines.into_iter().collect::<Result<Vec<_>>>()?;
+        self.model = Some(LinearModel {
+            classes,
+            n_features: x.n_features(),
+            bias: self.config.bias,
+            machines,
+        });
+        Ok(())
+    }
+
+    /// The trained model.
+    pub fn model(&self) -> Option<&LinearModel> {
+        self.model.as_ref()
+    }
+
+    /// Wraps an existing model (e.g. deserialised).
+    pub fn from_model(config: LinearSvmConfig, model: LinearModel) -> Self {
+        LinearSvm {
+            config,
+            model: Some(model),
+        }
+    }
+
+    /// Decision values, n × (1 if binary else n_classes), row-major. Binary: `> 0` ⇒ `classes[1]`.
+    pub fn decision_function(&self, x: &[f32], d: usize) -> Result<Vec<f64>> {
+        let view = FeatureMatrix::dense(x, d)?;
+        match crate::data::Csr::from_dense_if_sparse(x, d) {
+            Some(csr) => self.decision_function_matrix(csr.view()),
+            None => self.decision_function_matrix(view),
+        }
+    }
+
+    /// Decision values of a dense or CSR matrix.
+    pub fn decision_function_matrix(&self, x: FeatureMatrix<'_>) -> Result<Vec<f64>> {
+        let m = self.model.as_ref().ok_or(ClassifierError::NotFitted)?;
+        m.decision_function(x)
+    }
+
+    /// Predicted class ids.
+    pub fn predict(&self, x: &[f32], d: usize) -> Result<Vec<u32>> {
+        let m = self.model.as_ref().ok_or(ClassifierError::NotFitted)?;
+        let dv = self.decision_function(x, d)?;
+        Ok(m.classes_from_decisions(&dv))
+    }
+
+    /// Predicted class ids of a dense or CSR matrix.
+    pub fn predict_matrix(&self, x: FeatureMatrix<'_>) -> Result<Vec<u32>> {
+        let m = self.model.as_ref().ok_or(ClassifierError::NotFitted)?;
+        let dv = m.decision_function(x)?;
+        Ok(m.classes_from_decisions(&dv))
+    }
+}
+
+impl LinearModel {
+    /// Decision values (see [`LinearSvm::decision_function`]).
+    pub fn decision_function(&self, x: FeatureMatrix<'_>) -> Result<Vec<f64>> {
+        if x.n_features() != self.n_features {
+            return Err(ClassifierError::DimensionMismatch {
+                what: "features per sample vs. trained model",
+                expected: self.n_features,
+                got: x.n_features(),
+            });
+        }
+        x.check_finite("features")?;
+        let k = self.machines.len();
+        let n = x.n_samples();
+        let mut out = vec![0.0; n * k];
+        let d = self.n_features;
+        out.par_chunks_mut(k).enumerate().for_each(|(i, row)| {
+            for (r, mach) in row.iter_mut().zip(&self.machines) {
+                let mut s = x.dot(i, &mach.w);
+                if let Some(b) = self.bias {
+                    s += mach.w[d] * b;
+                }
+                *r = s;
+            }
+        });
+        Ok(out)
+    }
+
+    pub(crate) fn classes_from_decisions(&self, dv: &[f64]) -> Vec<u32> {
+        let k = self.machines.len();
+        dv.chunks(k)
+            .map(|row| {
+                if k == 1 {
+                    self.classes[usize::from(row[0] > 0.0)]
+                } else {
+                    // First maximum wins, as LIBLINEAR.
+                    let mut best = 0;
+                    for (j, v) in row.iter().enumerate() {
+                        if *v > row[best] {
+                            best = j;
+                        }
+                    }
+                    self.classes[best]
+                }
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,290 @@
+//! Triangulation of one panel at a target edge length `h`.
+//!
+//! The boundary is given already sampled (segments ≤ h, so seams can be welded vertex by
+//! vertex). The interior is filled with an equilateral lattice of spacing h (rows h·√3/2
+//! apart, anchored at the panel origin so that coincident front and back panels mesh
+//! identically); lattice points closer than 0.55·h to the boundary are dropped. Then every
+//! boundary segment is a Gabriel edge (no other point lies in its diametral disk, whose
+//! radius is ≤ h/2), so it is an edge of the Delaunay triangulation of all points
+//! (Bowyer–Watson, below); triangles outside a non-convex outline are discarded by their
+//! centroid. What is left is a conforming triangulation of the panel whose triangles are
+//! equilateral in the interior and Delaunay (max–min angle) in the band along the boundary.
+
+use super::panel::{boundary_distance, inside};
+
+const NONE: usize = usize::MAX;
+
+/// A meshed panel: points (boundary loop first, in order), counter-clockwise triangles.
+#[derive(Clone, Debug)]
+pub struct PanelMesh {
+    pub points: Vec<[f64; 2]>,
+    pub n_boundary: usize,
+    pub triangles: Vec<[usize; 3]>,
+}
+
+/// Meshes the counter-clockwise polygon `boundary` (already sampled) at edge length `h`.
+/// Errors name what failed (a bug in a pattern, not a user error, when it happens).
+pub fn mesh_polygon(boundary: &[[f64; 2]], h: f64) -> Result<PanelMesh, String> {
+    let mut points = boundary.to_vec();
+    let n_boundary = points.len();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in boundary {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let row = h * 3f64.sqrt() / 2.0;
+    let (j0, j1) = ((lo[1] / row).floor() as i64, (hi[1] / row).ceil() as i64);
+    for j in j0..=j1 {
+        let y = j as f64 * row;
+        let shift = if j.rem_euclid(2) == 1 { 0.5 } else { 0.0 };
+        let (i0, i1) = ((lo[0] / h).floor() as i64 - 1, (hi[0] / h).ceil() as i64 + 1);
+        for i in i0..=i1 {
+            let p = [(i as f64 + shift) * h, y];
+            if inside(boundary, p) && boundary_distance(boundary, p) >= 0.55 * h {
+                points.push(p);
+            }
+        }
+    }
+    let all = delaunay(&points);
+    let mut triangles = Vec::with_capacity(all.len());
+    for t in all {
+        let c = centroid(&points, t);
+        if inside(boundary, c) {
+            triangles.push(t);
+        }
+    }
+    check(&points, n_boundary, &triangles)?;
+    Ok(PanelMesh { points, n_boundary, triangles })
+}
+
+fn centroid(p: &[[f64; 2]], t: [usize; 3]) -> [f64; 2] {
+    [(p[t[0]][0] + p[t[1]][0] + p[t[2]][0]) / 3.0, (p[t[0]][1] + p[t[1]][1] + p[t[2]][1]) / 3.0]
+}
+
+/// The panel mesh must be a disk: every boundary segment an edge, every point used,
+/// V − E + F = 1, no sliver.
+fn check(points: &[[f64; 2]], n_boundary: usize, tris: &[[usize; 3]]) -> Result<(), String> {
+    use std::collections::HashSet;
+    let mut directed = HashSet::new();
+    let mut used = vec![false; points.len()];
+    for t in tris {
+        if orient(points[t[0]], points[t[1]], points[t[2]]) <= 0.0 {
+            return Err(format!("degenerate triangle {t:?}"));
+        }
+        for k in 0..3 {
+            directed.insert((t[k], t[(k + 1) % 3]));
+            used[t[k]] = true;
+        }
+    }
+    for i in 0..n_boundary {
+        let j = (i + 1) % n_boundary;
+        if !directed.contains(&(i, j)) {
+            return Err(format!("boundary segment {i}–{j} at {:?} is missing", points[i]));
+        }
+    }
+    if let Some(i) = used.iter().position(|u| !u) {
+        return Err(format!("point {i} at {:?} is in no triangle", points[i]));
+    }
+    let mut undirected = HashSet::new();
+    for &(a, b) in &directed {
+        undirected.insert((a.min(b), a.max(b)));
+    }
+    let euler = points.len() as i64 - undirected.len() as i64 + tris.len() as i64;
+    if euler != 1 {
+        return Err(format!("panel mesh is not a disk (Euler characteristic {euler})"));
+    }
+    Ok(())
+}
+
+/// Twice the signed area of abc (> 0 when counter-clockwise).
+pub fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+/// > 0 when d lies inside the circumcircle of the counter-clockwise triangle abc.
+fn incircle(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
+    let (adx, ady) = (a[0] - d[0], a[1] - d[1]);
+    let (bdx, bdy) = (b[0] - d[0], b[1] - d[1]);
+    let (cdx, cdy) = (c[0] - d[0], c[1] - d[1]);
+    let (al, bl, cl) = (adx * adx + ady * ady, bdx * bdx + bdy * bdy, cdx * cdx + cdy * cdy);
+    adx * (bdy * cl - bl * cdy) - ady * (bdx * cl - bl * cdx) + al * (bdx * cdy - bdy * cdx)
+}
+
+/// Delaunay triangulation (Bowyer–Watson with triangle adjacency and walking point location),
+/// counter-clockwise triangles over the input indices.
+pub fn delaunay(input: &[[f64; 2]]) -> Vec<[usize; 3]> {
+    let n = input.len();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in input {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let c = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
+    let r = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9) * 20.0;
+    let mut pts = input.to_vec();
+    pts.push([c[0] - 2.0 * r, c[1] - r]);
+    pts.push([c[0] + 2.0 * r, c[1] - r]);
+    pts.push([c[0], c[1] + 2.0 * r]);
+
+    let mut verts: Vec<[usize; 3]> = vec![[n, n + 1, n + 2]];
+    let mut nbrs: Vec<[usize; 3]> = vec![[NONE; 3]];
+    let mut alive: Vec<bool> = vec![true];
+    let mut stamp: Vec<usize> = vec![0];
+    let mut free: Vec<usize> = Vec::new();
+    let mut last = 0usize;
+    let mut cavity: Vec<usize> = Vec::new();
+    let mut rim: Vec<(usize, usize, usize)> = Vec::new();
+    let mut created: Vec<usize> = Vec::new();
+
+    for (pi, &p) in input.iter().enumerate() {
+        // Walk towards p from the last created triangle.
+        let mut t = last;
+        let mut steps = 0usize;
+        'walk: loop {
+            steps += 1;
+            if steps > 4 * verts.len() + 16 {
+                // Fallback (never expected on Delaunay meshes): linear search.
+                t = (0..verts.len())
+                    .find(|&t| {
+                        alive[t] && (0..3).all(|k| orient(pts[verts[t][(k + 1) % 3]], pts[verts[t][(k + 2) % 3]], p) >= 0.0)
+                    })
+                    .expect("point inside the super triangle");
+                break;
+            }
+            for k in 0..3 {
+                let (a, b) = (verts[t][(k + 1) % 3], verts[t][(k + 2) % 3]);
+                if orient(pts[a], pts[b], p) < 0.0 && nbrs[t][k] != NONE {
+                    t = nbrs[t][k];
+                    continue 'walk;
+                }
+            }
+            break;
+        }
+        // Cavity: triangles whose circumcircle contains p, grown from the containing one.
+        let mark = pi + 1;
+        cavity.clear();
+        rim.clear();
+        cavity.push(t);
+        stamp[t] = mark;
+        let mut head = 0;
+        while head < cavity.len() {
+            let ct = cavity[head];
+            head += 1;
+            for k in 0..3 {
+                let nb = nbrs[ct][k];
+                if nb != NONE && stamp[nb] != mark {
+                    let v = verts[nb];
+                    if incircle(pts[v[0]], pts[v[1]], pts[v[2]], p) > 0.0 {
+                        stamp[nb] = mark;
+                        cavity.push(nb);
+                        continue;
+                    }
+                }
+                // Not in the cavity (the incircle test is deterministic, so a neighbour
+                // rejected once is never added later): a rim edge.
+                if nb == NONE || stamp[nb] != mark {
+                    rim.push((verts[ct][(k + 1) % 3], verts[ct][(k + 2) % 3], nb));
+                }
+            }
+        }
+        for &ct in &cavity {
+            alive[ct] = false;
+            free.push(ct);
+        }
+        created.clear();
+        for &(a, b, outside) in &rim {
+            let id = if let Some(id) = free.pop() {
+                id
+            } else {
+                verts.push([0; 3]);
+                nbrs.push([NONE; 3]);
+                alive.push(false);
+                stamp.push(0);
+                verts.len() - 1
+            };
+            verts[id] = [a, b, pi];
+            nbrs[id] = [NONE, NONE, outside];
+            alive[id] = true;
+            stamp[id] = 0;
+            if outside != NONE {
+                for k in 0..3 {
+                    let (x, y) = (verts[outside][(k + 1) % 3], verts[outside][(k + 2) % 3]);
+                    if x == b && y == a {
+                        nbrs[outside][k] = id;
+                    }
+                }
+            }
+            created.push(id);
+        }
+        // Link the fan around p: triangle (a, b, p) meets (b, c, p) across (b, p) and
+        // (z, a, p) across (p, a).
+        for &id in &created {
+            let [a, b, _] = verts[id];
+            for &other in &created {
+                let [oa, ob, _] = verts[other];
+                if oa == b {
+                    nbrs[id][0] = other;
+                }
+                if ob == a {
+                    nbrs[id][1] = other;
+                }
+            }
+        }
+        last = *created.first().expect("cavity has a rim");
+    }
+    (0..verts.len())
+        .filter(|&t| alive[t] && verts[t].iter().all(|&v| v < n))
+        .map(|t| verts[t])
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn delaunay_of_a_square_grid_has_two_triangles_per_cell() {
+        let mut pts = Vec::new();
+        for j in 0..5 {
+            for i in 0..7 {
+                // Tiny shear to avoid the grid's cocircular quadruples.
+                pts.push([i as f64 + 0.01 * j as f64, j as f64 + 0.013 * i as f64]);
+            }
+        }
+        let t = delaunay(&pts);
+        assert_eq!(t.len(), 2 * 6 * 4);
+        for tri in &t {
+            assert!(orient(pts[tri[0]], pts[tri[1]], pts[tri[2]]) > 0.0);
+            // Empty circumcircle.
+            for (i, &p) in pts.iter().enumerate() {
+                if !tri.contains(&i) {
+                    assert!(incircle(pts[tri[0]], pts[tri[1]], pts[tri[2]], p) <= 1e-9);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_l_shaped_panel_meshes_as_a_disk_with_the_right_area() {
+        let outline = [[0.0, 0.0], [0.3, 0.0], [0.3, 0.1], [0.1, 0.1], [0.1, 0.3], [0.0, 0.3]];
+        let h = 0.015;
+        let mut boundary = Vec::new();
+        for i in 0..outline.len() {
+            let (a, b): ([f64; 2], [f64; 2]) = (outline[i], outline[(i + 1) % outline.len()]);
+            let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            let n = (l / h).ceil() as usize;
+            for k in 0..n {
+                let t = k as f64 / n as f64;
+                boundary.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+            }
+        }
+        let m = mesh_polygon(&boundary, h).unwrap();
+        let area: f64 =
+            m.triangles.iter().map(|t| 0.5 * orient(m.points[t[0]], m.points[t[1]], m.points[t[2]])).sum();
+        assert!((area - 0.05).abs() < 1e-12, "area {area}");
+    }
+}

@@ -1,0 +1,252 @@
+//! Self-collision (vertex–triangle proximity with remembered sides) and the self-intersection
+//! count used by the tests.
+//!
+//! Once per step a spatial hash of the vertices finds every (vertex, triangle) pair closer
+//! than the query radius `thickness + margin`, where the margin bounds how far the pair can
+//! approach within the step (speeds are capped so that it does). Each pair remembers on which
+//! side of the triangle the vertex was at the start of the step; every substep then projects
+//! the hard inequality "vertex stays `thickness` away on that side" (Bridson et al. 2002's
+//! proximity test, as a position-based constraint). A vertex can therefore not tunnel through a
+//! layer even when it moves farther than the thickness in one step.
+
+use glam::DVec3;
+use parry3d::math::{Pose, Vector};
+use parry3d::query::intersection_test;
+use parry3d::shape::Triangle;
+
+/// Dense hash grid over points (Teschner et al. 2003), built by counting sort so iteration
+/// order (and hence the solver) is deterministic.
+pub struct HashGrid {
+    cell: f64,
+    start: Vec<u32>,
+    entries: Vec<u32>,
+    mask: usize,
+}
+
+#[inline]
+fn cell_hash(i: i64, j: i64, k: i64) -> usize {
+    let h = (i.wrapping_mul(92_837_111)) ^ (j.wrapping_mul(689_287_499)) ^ (k.wrapping_mul(283_923_481));
+    h.unsigned_abs() as usize
+}
+
+impl HashGrid {
+    pub fn new(cell: f64) -> Self {
+        Self { cell, start: Vec::new(), entries: Vec::new(), mask: 0 }
+    }
+
+    #[inline]
+    pub fn coord(&self, x: f64) -> i64 {
+        (x / self.cell).floor() as i64
+    }
+
+    pub fn build(&mut self, points: &[DVec3]) {
+        let size = (2 * points.len()).next_power_of_two().max(16);
+        self.mask = size - 1;
+        self.start.clear();
+        self.start.resize(size + 1, 0);
+        self.entries.resize(points.len(), 0);
+        let key = |p: &DVec3| cell_hash(self.coord(p.x), self.coord(p.y), self.coord(p.z)) & self.mask;
+        let keys: Vec<usize> = points.iter().map(key).collect();
+        for &k in &keys {
+            self.start[k + 1] += 1;
+        }
+        for i in 0..size {
+            self.start[i + 1] += self.start[i];
+        }
+        let mut fill = self.start.clone();
+        for (i, &k) in keys.iter().enumerate() {
+            self.entries[fill[k] as usize] = i as u32;
+            fill[k] += 1;
+        }
+    }
+
+    /// Points in the hash bucket of cell (i, j, k) (may include points of other cells).
+    #[inline]
+    pub fn bucket(&self, i: i64, j: i64, k: i64) -> &[u32] {
+        let h = cell_hash(i, j, k) & self.mask;
+        &self.entries[self.start[h] as usize..self.start[h + 1] as usize]
+    }
+}
+
+/// Closest point on triangle (a, b, c) to p: barycentric weights and whether the closest
+/// point lies strictly inside the face (Ericson, Real-Time Collision Detection §5.1.5).
+#[inline]
+pub fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> ([f64; 3], bool) {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ([1.0, 0.0, 0.0], false);
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return ([0.0, 1.0, 0.0], false);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return ([1.0 - v, v, 0.0], false);
+    }
+    let cp = p - c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return ([0.0, 0.0, 1.0], false);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return ([1.0 - w, 0.0, w], false);
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return ([0.0, 1.0 - w, w], false);
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    ([1.0 - v - w, v, w], true)
+}
+
+/// A vertex–triangle proximity found at the start of a step.
+#[derive(Clone, Copy, Debug)]
+pub struct Pair {
+    pub vertex: u32,
+    pub tri: u32,
+    /// +1 or −1: the side of the triangle (along its normal) the vertex started on.
+    pub side: f64,
+}
+
+/// Finds all vertex–triangle pairs within `radius` (vertex not in the triangle).
+pub fn find_pairs(
+    x: &[DVec3],
+    faces: &[[u32; 3]],
+    radius: f64,
+    grid: &mut HashGrid,
+    stamp: &mut Vec<u32>,
+    out: &mut Vec<Pair>,
+) {
+    out.clear();
+    grid.build(x);
+    stamp.clear();
+    stamp.resize(x.len(), u32::MAX);
+    let r2 = radius * radius;
+    for (t, f) in faces.iter().enumerate() {
+        let (a, b, c) = (x[f[0] as usize], x[f[1] as usize], x[f[2] as usize]);
+        let lo = a.min(b).min(c) - DVec3::splat(radius);
+        let hi = a.max(b).max(c) + DVec3::splat(radius);
+        let n = (b - a).cross(c - a);
+        let nl = n.length();
+        if nl < 1e-20 {
+            continue;
+        }
+        let n = n / nl;
+        for i in grid.coord(lo.x)..=grid.coord(hi.x) {
+            for j in grid.coord(lo.y)..=grid.coord(hi.y) {
+                for k in grid.coord(lo.z)..=grid.coord(hi.z) {
+                    for &v in grid.bucket(i, j, k) {
+                        if stamp[v as usize] == t as u32 || f.contains(&v) {
+                            continue;
+                        }
+                        let p = x[v as usize];
+                        if p.cmplt(lo).any() || p.cmpgt(hi).any() {
+                            continue;
+                        }
+                        stamp[v as usize] = t as u32;
+                        let (w, _) = closest_on_triangle(p, a, b, c);
+                        let q = a * w[0] + b * w[1] + c * w[2];
+                        if (p - q).length_squared() > r2 {
+                            continue;
+                        }
+                        let s = n.dot(p - q);
+                        out.push(Pair { vertex: v, tri: t as u32, side: if s >= 0.0 { 1.0 } else { -1.0 } });
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Per-vertex contact thickness: the configured thickness, lowered where the rest mesh itself
+/// puts a non-incident triangle closer (seams, where the two layers meet), so the rest state
+/// is collision-free and the seam folds are not pried open.
+pub fn rest_thickness(rest: &[DVec3], faces: &[[u32; 3]], thickness: f64) -> Vec<f64> {
+    let mut grid = HashGrid::new(thickness.max(1e-4) * 2.0);
+    let mut stamp = Vec::new();
+    let mut pairs = Vec::new();
+    find_pairs(rest, faces, thickness, &mut grid, &mut stamp, &mut pairs);
+    let mut h = vec![thickness; rest.len()];
+    for p in &pairs {
+        let f = faces[p.tri as usize];
+        let (w, _) = closest_on_triangle(rest[p.vertex as usize], rest[f[0] as usize], rest[f[1] as usize], rest[f[2] as usize]);
+        let q = rest[f[0] as usize] * w[0] + rest[f[1] as usize] * w[1] + rest[f[2] as usize] * w[2];
+        let d = (rest[p.vertex as usize] - q).length();
+        let hv = &mut h[p.vertex as usize];
+        *hv = hv.min(0.9 * d);
+    }
+    h
+}
+
+/// Counts pairs of triangles that share no vertex and intersect (parry3d triangle–triangle
+/// test: a pair counts when the triangles overlap or touch). Triangles sharing a vertex or an
+/// edge always touch there and are not counted.
+pub fn count_self_intersections(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> usize {
+    if faces.is_empty() {
+        return 0;
+    }
+    let x: Vec<DVec3> = vertices.iter().map(|&p| super::topology::v3(p)).collect();
+    // Hash triangle centroids; the query reach is the largest triangle's circumradius bound.
+    let cent: Vec<DVec3> =
+        faces.iter().map(|f| (x[f[0] as usize] + x[f[1] as usize] + x[f[2] as usize]) / 3.0).collect();
+    let reach = faces
+        .iter()
+        .zip(&cent)
+        .map(|(f, c)| f.iter().map(|&v| (x[v as usize] - *c).length()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    let mut grid = HashGrid::new((2.0 * reach).max(1e-6));
+    grid.build(&cent);
+    let tri = |f: &[u32; 3]| {
+        let p = |i: u32| {
+            let v = vertices[i as usize];
+            Vector::new(v[0], v[1], v[2])
+        };
+        Triangle::new(p(f[0]), p(f[1]), p(f[2]))
+    };
+    let id = Pose::IDENTITY;
+    let mut stamp = vec![u32::MAX; faces.len()];
+    let mut count = 0;
+    for (t, f) in faces.iter().enumerate() {
+        let c = cent[t];
+        let r = 2.0 * reach;
+        let ta = tri(f);
+        for i in grid.coord(c.x - r)..=grid.coord(c.x + r) {
+            for j in grid.coord(c.y - r)..=grid.coord(c.y + r) {
+                for k in grid.coord(c.z - r)..=grid.coord(c.z + r) {
+                    for &u in grid.bucket(i, j, k) {
+                        let u = u as usize;
+                        if u <= t || stamp[u] == t as u32 {
+                            continue;
+                        }
+                        stamp[u] = t as u32;
+                        let g = &faces[u];
+                        if g.iter().any(|v| f.contains(v)) {
+                            continue;
+                        }
+                        if (cent[u] - c).length() > r {
+                            continue;
+                        }
+                        if intersection_test(&id, &ta, &id, &tri(g)).map(|r| r.intersecting).unwrap_or(false) {
+                            count += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    count
+}

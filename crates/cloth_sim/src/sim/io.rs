@@ -1,0 +1,82 @@
+//! PLY and OBJ writers for the draped mesh, written atomically (temp file, then rename) so a
+//! reader never sees a half-written file.
+
+use super::Drape;
+use crate::error::{Error, Result};
+use std::io::Write;
+use std::path::Path;
+
+fn atomic_write(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+    let io = |source| Error::Io { path: path.to_path_buf(), source };
+    let name = path.file_name().ok_or_else(|| {
+        io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name"))
+    })?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".tmp{}", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
+    let result = (|| {
+        let f = std::fs::File::create(&tmp)?;
+        let mut w = std::io::BufWriter::new(f);
+        write(&mut w)?;
+        w.flush()?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+impl Drape {
+    /// Binary little-endian PLY: vertex x, y, z (float, m) and `label` (uint, the grasp point
+    /// label id at that vertex, 0 = none); faces as uchar-counted uint lists.
+    pub fn write_ply(&self, path: &Path) -> Result<()> {
+        atomic_write(path, |w| {
+            write!(
+                w,
+                "ply\nformat binary_little_endian 1.0\ncomment drape: held label {} (stats: steps {}, rest {})\n\
+                 element vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uint label\n\
+                 element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+                self.label_id,
+                self.stats.steps,
+                self.stats.rest_reached,
+                self.vertices.len(),
+                self.faces.len()
+            )?;
+            for (v, l) in self.vertices.iter().zip(&self.vertex_labels) {
+                for c in v {
+                    w.write_all(&c.to_le_bytes())?;
+                }
+                w.write_all(&l.to_le_bytes())?;
+            }
+            for f in &self.faces {
+                w.write_all(&[3u8])?;
+                for i in f {
+                    w.write_all(&i.to_le_bytes())?;
+                }
+            }
+            Ok(())
+        })
+    }
+
+    /// Wavefront OBJ; grasp point labels as `# label ID VERTEX` comments (1-based vertex).
+    pub fn write_obj(&self, path: &Path) -> Result<()> {
+        atomic_write(path, |w| {
+            writeln!(w, "# drape: held label {}, {} steps, rest reached {}", self.label_id, self.stats.steps, self.stats.rest_reached)?;
+            for (i, &l) in self.vertex_labels.iter().enumerate() {
+                if l != 0 {
+                    writeln!(w, "# label {} {}", l, i + 1)?;
+                }
+            }
+            for v in &self.vertices {
+                writeln!(w, "v {} {} {}", v[0], v[1], v[2])?;
+            }
+            for f in &self.faces {
+                writeln!(w, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1)?;
+            }
+            Ok(())
+        })
+    }
+}

@@ -1,0 +1,75 @@
+//! Measurements on a draped mesh: edge strain, centre of mass, energy, self-intersections.
+
+use super::topology::{Topology, dihedral, v3, wrap_angle};
+use glam::DVec3;
+
+pub use super::collision::count_self_intersections;
+
+/// (max, mean) of |l/L − 1| over the edges, `rest` holding the rest lengths L.
+pub fn edge_strain(vertices: &[[f32; 3]], edges: &[[u32; 2]], rest: &[f64]) -> (f64, f64) {
+    let mut max = 0.0f64;
+    let mut sum = 0.0;
+    for (e, &l0) in edges.iter().zip(rest) {
+        let l = (v3(vertices[e[1] as usize]) - v3(vertices[e[0] as usize])).length();
+        let s = (l / l0 - 1.0).abs();
+        max = max.max(s);
+        sum += s;
+    }
+    (max, if edges.is_empty() { 0.0 } else { sum / edges.len() as f64 })
+}
+
+/// (max, mean) edge strain of `draped` against the rest mesh `rest` (same faces).
+pub fn strain_against(rest: &[[f32; 3]], draped: &[[f32; 3]], faces: &[[u32; 3]]) -> (f64, f64) {
+    let mut edges: Vec<[u32; 2]> =
+        faces.iter().flat_map(|f| (0..3).map(move |k| [f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])])).collect();
+    edges.sort_unstable();
+    edges.dedup();
+    let l0: Vec<f64> = edges.iter().map(|e| (v3(rest[e[1] as usize]) - v3(rest[e[0] as usize])).length()).collect();
+    edge_strain(draped, &edges, &l0)
+}
+
+/// Centre of mass of a cloth of uniform areal density (lumped vertex masses from areas).
+pub fn center_of_mass(vertices: &[[f32; 3]], faces: &[[u32; 3]], rest: &[[f32; 3]]) -> [f64; 3] {
+    let mut m = vec![0.0; vertices.len()];
+    for f in faces {
+        let [a, b, c] = f.map(|i| v3(rest[i as usize]));
+        let area = 0.5 * (b - a).cross(c - a).length();
+        for &i in f {
+            m[i as usize] += area / 3.0;
+        }
+    }
+    let total: f64 = m.iter().sum();
+    let c = vertices.iter().zip(&m).map(|(p, &mi)| v3(*p) * mi).sum::<DVec3>() / total;
+    [c.x, c.y, c.z]
+}
+
+/// Mechanical energy of the free vertices (held vertices, w = 0, do no work).
+pub fn energy(topo: &Topology, x: &[DVec3], v: &[DVec3], w: &[f64], gravity: f64) -> super::Energy {
+    let mut kinetic = 0.0;
+    let mut grav = 0.0;
+    for i in 0..x.len() {
+        if w[i] > 0.0 {
+            let m = topo.mass[i];
+            kinetic += 0.5 * m * v[i].length_squared();
+            grav += m * gravity * x[i].z;
+        }
+    }
+    let mut elastic = 0.0;
+    for (k, e) in topo.edges.iter().enumerate() {
+        let a = topo.edge_compliance[k];
+        if a > 0.0 {
+            let c = (x[e[1] as usize] - x[e[0] as usize]).length() - topo.edge_rest[k];
+            elastic += 0.5 * c * c / a;
+        }
+    }
+    for (k, h) in topo.hinges.iter().enumerate() {
+        let a = topo.hinge_compliance[k];
+        if a > 0.0 {
+            if let Some((t, _)) = dihedral(h.map(|i| x[i as usize])) {
+                let c = wrap_angle(t - topo.hinge_rest[k]);
+                elastic += 0.5 * c * c / a;
+            }
+        }
+    }
+    super::Energy { kinetic, gravitational: grav, elastic }
+}

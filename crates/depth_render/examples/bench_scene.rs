@@ -1,0 +1,89 @@
+//! Writes the benchmark scene (a 5,041-vertex folded cloth and the 90 dome cameras) to a
+//! directory for `benches/open3d_compare.py`, and times this crate's backends on it.
+//!
+//! `cargo run --release -p depth_render --example bench_scene -- OUT_DIR [REPEATS]`
+//!
+//! Files: `mesh.json` (counts), `vertices.f32` (n × 3 little-endian f32), `faces.u32`
+//! (m × 3 little-endian u32), `cameras.json` (intrinsics and world_from_camera per view),
+//! `depth_<backend>.f32` (the first 6 views, 6 × 480 × 640 f32, NaN = no return),
+//! `timings.json` (seconds for 90 views, best of REPEATS, per backend).
+
+use std::io::Write;
+use std::time::Instant;
+
+use depth_render::synthetic::folded_cloth;
+use depth_render::*;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let out = std::path::PathBuf::from(args.next().ok_or("usage: bench_scene OUT_DIR [REPEATS]")?);
+    let repeats: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(5);
+    std::fs::create_dir_all(&out)?;
+    let cloth = folded_cloth(71, 0.6, 0.9);
+    let intr = Intrinsics::default();
+    let views = dome(&DomeConfig::default(), [0.0, 0.0, -0.45])?;
+
+    std::fs::write(
+        out.join("mesh.json"),
+        format!(
+            "{{\"vertices\": {}, \"faces\": {}}}",
+            cloth.vertices.len(),
+            cloth.faces.len()
+        ),
+    )?;
+    std::fs::write(out.join("vertices.f32"), bytemuck::cast_slice(&cloth.vertices))?;
+    std::fs::write(out.join("faces.u32"), bytemuck::cast_slice(&cloth.faces))?;
+    let cams = serde_json::json!({ "intrinsics": intr, "views": views });
+    std::fs::write(out.join("cameras.json"), serde_json::to_string(&cams)?)?;
+
+    let mut candidates: Vec<(String, RenderConfig)> = vec![(
+        "reference".into(),
+        RenderConfig {
+            backend: Backend::Reference,
+            ..RenderConfig::default()
+        },
+    )];
+    for (name, api) in [("wgpu_vulkan", WgpuBackends::Vulkan), ("wgpu_gl", WgpuBackends::Gl)] {
+        candidates.push((
+            name.into(),
+            RenderConfig {
+                backend: Backend::Wgpu,
+                wgpu_backends: api,
+                ..RenderConfig::default()
+            },
+        ));
+    }
+    let meshes = [cloth.as_mesh(true)];
+    let mut timings = serde_json::Map::new();
+    for (name, cfg) in candidates {
+        let r = match Renderer::new(&cfg) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("{name}: unavailable ({e})");
+                continue;
+            }
+        };
+        let first = r.render(&meshes, &views, &intr)?; // warm-up: buffers, pipeline, caches
+        let mut best = f64::INFINITY;
+        for _ in 0..repeats {
+            let t = Instant::now();
+            let frames = r.render(&meshes, &views, &intr)?;
+            best = best.min(t.elapsed().as_secs_f64());
+            std::hint::black_box(frames);
+        }
+        eprintln!("{name} [{}]: 90 views in {best:.4} s", r.description());
+        timings.insert(
+            name.clone(),
+            serde_json::json!({ "seconds_90_views": best, "device": r.description() }),
+        );
+        let mut f = std::fs::File::create(out.join(format!("depth_{name}.f32")))?;
+        for frame in &first[..6] {
+            f.write_all(bytemuck::cast_slice(&frame.depth))?;
+        }
+    }
+    std::fs::write(
+        out.join("timings.json"),
+        serde_json::to_string_pretty(&timings)?,
+    )?;
+    Ok(())
+}

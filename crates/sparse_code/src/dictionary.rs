@@ -1,0 +1,411 @@
+//! Online dictionary learning (Mairal, Bach, Ponce & Sapiro, JMLR 2010, Algorithms 1–2; the
+//! paper's refs [13], [14]).
+//!
+//! The codebook minimises the expected Lasso loss `E_x[min_w ½‖x − Dᵀw‖² + λ‖w‖₁]` over
+//! unit-norm atoms. Mini-batch t of b descriptors is coded against `D_{t−1}` (exact Lasso,
+//! [`crate::Solver::ActiveSet`]), then the sufficient statistics are updated with forgetting
+//! factor β_t,
+//! `A ← β_t A + (1/b) Σ w wᵀ` (k × k) and `B ← β_t B + (1/b) Σ x wᵀ` (d × k, stored as rows b_j),
+//! and one block-coordinate sweep minimises the surrogate `½ tr(DᵀDA) − tr(DᵀB)` atom by atom:
+//! `u_j = d_j + (b_j − D a_j)/A_jj`, `d_j = u_j/‖u_j‖` (the exact minimiser of the surrogate
+//! in d_j on the unit sphere). An atom with `A_jj` below [`DictConfig::resample_threshold`]
+//! has not been used recently and is replaced by a random descriptor of the batch plus 1 %
+//! noise. The default β_t is the schedule of scikit-learn's `MiniBatchDictionaryLearning`
+//! (Mairal 2010 §3.4.3's down-weighting of the first, poorly coded batches); a fixed β can
+//! be chosen instead.
+//!
+//! Memory is `O(k² + kd)` whatever the number of descriptors, so [`DictionaryLearner::partial_fit`]
+//! can stream a training set larger than memory.
+//!
+//! `A` and `B` are stored scaled by `1/s` with a running scalar `s = Π β`, so forgetting costs
+//! O(1) instead of O(k²); the sweep only needs ratios `b_j/A_jj` and `a_j/A_jj`, in which `s`
+//! cancels.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use rand::seq::{IndexedRandom, SliceRandom};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+use crate::codebook::Codebook;
+use crate::codes::Codes;
+use crate::error::{Result, SparseCodeError, check_rows, invalid};
+use crate::lasso::{Encoder, LassoConfig, Solver};
+
+/// Configuration of online dictionary learning.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct DictConfig {
+    /// Codebook size k (default 1024, the setting).
+    pub n_atoms: usize,
+    /// Lasso λ in `½‖x − Dᵀw‖² + λ‖w‖₁` (see [`LassoConfig::lambda`] for other conventions).
+    pub lambda: f32,
+    /// Descriptors per mini-batch b.
+    pub batch_size: usize,
+    /// Fixed forgetting factor β in (0, 1]; `None` uses the scikit-learn/Mairal schedule.
+    pub forgetting_factor: Option<f64>,
+    /// Passes over the data in [`DictionaryLearner::fit`].
+    pub n_passes: usize,
+    /// Seed of initialisation, shuffling and atom resampling.
+    pub seed: u64,
+    /// Shuffle the descriptors before each pass of `fit`.
+    pub shuffle: bool,
+    /// Non-negative codes (`w ≥ 0`).
+    pub non_negative: bool,
+    /// Relative duality-gap tolerance of the coding step.
+    pub tol: f64,
+    /// Iteration cap of the coding step.
+    pub max_iter: usize,
+    /// Atoms with `A_jj` below this are resampled from the data (scikit-learn and SPAMS use 1e-6).
+    pub resample_threshold: f64,
+}
+
+impl Default for DictConfig {
+    fn default() -> Self {
+        Self {
+            n_atoms: 1024,
+            lambda: 0.15,
+            batch_size: 256,
+            forgetting_factor: None,
+            n_passes: 1,
+            seed: 0,
+            shuffle: true,
+            non_negative: false,
+            tol: 1e-6,
+            max_iter: 1000,
+            resample_threshold: 1e-6,
+        }
+    }
+}
+
+impl DictConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        if self.n_atoms == 0 {
+            return Err(invalid("n_atoms", self.n_atoms, "≥ 1"));
+        }
+        if self.batch_size == 0 {
+            return Err(invalid("batch_size", self.batch_size, "≥ 1"));
+        }
+        if self.n_passes == 0 {
+            return Err(invalid("n_passes", self.n_passes, "≥ 1"));
+        }
+        if let Some(b) = self.forgetting_factor {
+            if !(b > 0.0 && b <= 1.0) {
+                return Err(invalid("forgetting_factor", b, "in (0, 1]"));
+            }
+        }
+        if !(self.resample_threshold >= 0.0 && self.resample_threshold.is_finite()) {
+            return Err(invalid("resample_threshold", self.resample_threshold, "finite and ≥ 0"));
+        }
+        self.lasso_config().validate()
+    }
+
+    /// The coding configuration used for the mini-batches and by `transform`.
+    pub fn lasso_config(&self) -> LassoConfig {
+        LassoConfig {
+            lambda: self.lambda,
+            solver: Solver::ActiveSet,
+            tol: self.tol,
+            max_iter: self.max_iter,
+            non_negative: self.non_negative,
+            batch_size: 64,
+        }
+    }
+}
+
+/// Online dictionary learner; see the module documentation.
+pub struct DictionaryLearner {
+    cfg: DictConfig,
+    codebook: Option<Codebook>,
+    /// `A / s`, k × k.
+    a: Vec<f32>,
+    /// `B / s`, row j is `b_j` (k × d).
+    b: Vec<f32>,
+    s: f64,
+    step: usize,
+    rng: ChaCha8Rng,
+    batch_costs: Vec<f64>,
+    n_resampled: usize,
+}
+
+impl DictionaryLearner {
+    /// A learner that initialises its codebook from data samples on the first batch.
+    pub fn new(cfg: DictConfig) -> Result<Self> {
+        cfg.validate()?;
+        let rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+        Ok(Self {
+            cfg,
+            codebook: None,
+            a: Vec::new(),
+            b: Vec::new(),
+            s: 1.0,
+            step: 0,
+            rng,
+            batch_costs: Vec::new(),
+            n_resampled: 0,
+        })
+    }
+
+    /// A learner starting from a given codebook (`n_atoms` must equal its k).
+    pub fn with_init(cfg: DictConfig, init: Codebook) -> Result<Self> {
+        if init.k != cfg.n_atoms {
+            return Err(SparseCodeError::DimensionMismatch {
+                what: "initial codebook atoms vs n_atoms",
+                got: init.k,
+                expected: cfg.n_atoms,
+            });
+        }
+        let mut me = Self::new(cfg)?;
+        me.reset_statistics(init);
+        Ok(me)
+    }
+
+    fn reset_statistics(&mut self, cb: Codebook) {
+        let (k, d) = (cb.k, cb.d);
+        self.a = vec![0.0; k * k];
+        self.b = vec![0.0; k * d];
+        self.s = 1.0;
+        self.step = 0;
+        self.codebook = Some(cb);
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &DictConfig {
+        &self.cfg
+    }
+
+    /// The current codebook.
+    pub fn codebook(&self) -> Result<&Codebook> {
+        self.codebook.as_ref().ok_or(SparseCodeError::NotFitted)
+    }
+
+    /// Mean Lasso objective of each mini-batch seen so far, measured when it was coded (before
+    /// the dictionary update it caused).
+    pub fn batch_costs(&self) -> &[f64] {
+        &self.batch_costs
+    }
+
+    /// Number of atom resamplings so far.
+    pub fn n_resampled(&self) -> usize {
+        self.n_resampled
+    }
+
+    /// Mini-batches processed since initialisation.
+    pub fn n_steps(&self) -> usize {
+        self.step
+    }
+
+    /// Learns a codebook from `n` descriptors (`x`: `n × d` row-major) with `n_passes` passes.
+    /// Starts from the initial codebook given to [`Self::with_init`], otherwise from `n_atoms`
+    /// descriptors drawn without replacement (seeded); the statistics are reset either way.
+    pub fn fit(&mut self, x: &[f32], n: usize, d: usize) -> Result<&Codebook> {
+        let rows = check_rows("descriptors", x, d)?;
+        if rows != n {
+            return Err(SparseCodeError::DimensionMismatch {
+                what: "descriptor rows (x.len() / d)",
+                got: rows,
+                expected: n,
+            });
+        }
+        let init = match self.codebook.take() {
+            Some(cb) if cb.d == d => cb,
+            Some(cb) => {
+                return Err(SparseCodeError::DimensionMismatch {
+                    what: "descriptor dimension vs codebook d",
+                    got: d,
+                    expected: cb.d,
+                });
+            }
+            None => self.init_from_samples(x, d)?,
+        };
+        self.reset_statistics(init);
+        let bs = self.cfg.batch_size;
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut batch = Vec::with_capacity(bs * d);
+        for _ in 0..self.cfg.n_passes {
+            if self.cfg.shuffle {
+                order.shuffle(&mut self.rng);
+            }
+            for chunk in order.chunks(bs) {
+                batch.clear();
+                for &i in chunk {
+                    batch.extend_from_slice(&x[i * d..(i + 1) * d]);
+                }
+                self.step_batch(&batch, d)?;
+            }
+        }
+        self.codebook()
+    }
+
+    /// One online step on a mini-batch (`batch`: rows of length `d`), for streaming training
+    /// sets. The first call without an initial codebook initialises it from the batch's rows
+    /// (reused with 1 % noise if the batch has fewer than `n_atoms` rows). Returns the batch's
+    /// mean objective before the update.
+    pub fn partial_fit(&mut self, batch: &[f32], d: usize) -> Result<f64> {
+        check_rows("batch", batch, d)?;
+        match &self.codebook {
+            None => {
+                let init = self.init_from_samples(batch, d)?;
+                self.reset_statistics(init);
+            }
+            Some(cb) if cb.d != d => {
+                return Err(SparseCodeError::DimensionMismatch {
+                    what: "batch descriptor dimension vs codebook d",
+                    got: d,
+                    expected: cb.d,
+                });
+            }
+            Some(_) => {}
+        }
+        self.step_batch(batch, d)
+    }
+
+    /// Codes descriptors against the current codebook with the learner's Lasso settings.
+    pub fn transform(&self, x: &[f32]) -> Result<Codes> {
+        let cb = self.codebook()?;
+        crate::lasso::encode(cb, x, &self.cfg.lasso_config())
+    }
+
+    fn init_from_samples(&mut self, x: &[f32], d: usize) -> Result<Codebook> {
+        let n = check_rows("descriptors", x, d)?;
+        let k = self.cfg.n_atoms;
+        // Zero descriptors cannot be atoms.
+        let usable: Vec<usize> = (0..n)
+            .filter(|&i| x[i * d..(i + 1) * d].iter().any(|&v| v != 0.0))
+            .collect();
+        if usable.is_empty() {
+            return Err(SparseCodeError::Empty {
+                what: "non-zero descriptors to initialise the codebook from",
+            });
+        }
+        let mut atoms = Vec::with_capacity(k * d);
+        if usable.len() >= k {
+            for &i in usable.choose_multiple(&mut self.rng, k) {
+                atoms.extend_from_slice(&x[i * d..(i + 1) * d]);
+            }
+        } else {
+            for j in 0..k {
+                let i = usable[j % usable.len()];
+                let row = &x[i * d..(i + 1) * d];
+                if j < usable.len() {
+                    atoms.extend_from_slice(row);
+                } else {
+                    let noisy = noisy_copy(row, &mut self.rng);
+                    atoms.extend_from_slice(&noisy);
+                }
+            }
+        }
+        Codebook::from_unnormalized(k, d, atoms)
+    }
+
+    fn step_batch(&mut self, batch: &[f32], d: usize) -> Result<f64> {
+        let nb = batch.len() / d;
+        let cb = self.codebook.as_ref().ok_or(SparseCodeError::NotFitted)?;
+        let k = cb.k;
+        let codes = Encoder::new(cb, &self.cfg.lasso_config())?.encode(batch)?;
+        let cost = codes.mean_objective(cb, batch, self.cfg.lambda);
+        self.batch_costs.push(cost);
+
+        // Forgetting factor β_t.
+        let beta = match self.cfg.forgetting_factor {
+            Some(b) => b,
+            None => {
+                let (t, bs) = (self.step as f64, self.cfg.batch_size as f64);
+                let theta = if self.step + 1 < self.cfg.batch_size {
+                    (t + 1.0) * bs
+                } else {
+                    bs * bs + t + 1.0 - bs
+                };
+                (theta + 1.0 - bs) / (theta + 1.0)
+            }
+        };
+        self.s *= beta;
+        if self.s < 1e-20 {
+            let s = self.s as f32;
+            self.a.iter_mut().for_each(|v| *v *= s);
+            self.b.iter_mut().for_each(|v| *v *= s);
+            self.s = 1.0;
+        }
+        let inc = (1.0 / (nb as f64 * self.s)) as f32;
+        for i in 0..nb {
+            let (idx, val) = codes.row(i);
+            let x = &batch[i * d..(i + 1) * d];
+            for (&p, &vp) in idx.iter().zip(val) {
+                let p = p as usize;
+                let vp = vp * inc;
+                let arow = &mut self.a[p * k..(p + 1) * k];
+                for (&q, &vq) in idx.iter().zip(val) {
+                    arow[q as usize] += vp * vq;
+                }
+                for (bt, &xt) in self.b[p * d..(p + 1) * d].iter_mut().zip(x) {
+                    *bt += vp * xt;
+                }
+            }
+        }
+        self.step += 1;
+        self.update_atoms(batch, d);
+        Ok(cost)
+    }
+
+    /// One block-coordinate sweep over the atoms (Mairal 2010, Algorithm 2).
+    fn update_atoms(&mut self, batch: &[f32], d: usize) {
+        let cb = self.codebook.as_mut().expect("initialised");
+        let k = cb.k;
+        let nb = batch.len() / d;
+        let mut da = vec![0.0f32; d];
+        let mut u = vec![0.0f64; d];
+        for j in 0..k {
+            let ajj = self.a[j * k + j] as f64;
+            if ajj * self.s < self.cfg.resample_threshold || ajj <= 0.0 {
+                let i = self.rng.random_range(0..nb);
+                let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
+                set_unit(&mut cb.atoms[j * d..(j + 1) * d], &row.iter().map(|&v| v as f64).collect::<Vec<_>>());
+                self.n_resampled += 1;
+                continue;
+            }
+            matmul(
+                MatMut::from_row_major_slice_mut(&mut da, 1, d),
+                Accum::Replace,
+                MatRef::from_row_major_slice(&self.a[j * k..(j + 1) * k], 1, k),
+                MatRef::from_row_major_slice(&cb.atoms, k, d),
+                1.0f32,
+                Par::Seq,
+            );
+            let dj = &cb.atoms[j * d..(j + 1) * d];
+            let bj = &self.b[j * d..(j + 1) * d];
+            for t in 0..d {
+                u[t] = dj[t] as f64 + (bj[t] as f64 - da[t] as f64) / ajj;
+            }
+            let norm = u.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm > 1e-10 {
+                set_unit(&mut cb.atoms[j * d..(j + 1) * d], &u);
+            } else {
+                let i = self.rng.random_range(0..nb);
+                let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
+                set_unit(&mut cb.atoms[j * d..(j + 1) * d], &row.iter().map(|&v| v as f64).collect::<Vec<_>>());
+                self.n_resampled += 1;
+            }
+        }
+    }
+}
+
+fn set_unit(dst: &mut [f32], u: &[f64]) {
+    let norm = u.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+    for (o, &v) in dst.iter_mut().zip(u) {
+        *o = (v / norm) as f32;
+    }
+}
+
+/// A copy of `row` with Gaussian noise of 1 % of its standard deviation (scikit-learn's
+/// resampling rule), so that a resampled atom never duplicates a descriptor exactly.
+fn noisy_copy(row: &[f32], rng: &mut ChaCha8Rng) -> Vec<f32> {
+    let n = row.len() as f64;
+    let mean = row.iter().map(|&v| v as f64).sum::<f64>() / n;
+    let var = row.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n;
+    let std = if var > 0.0 { var.sqrt() } else { 1.0 };
+    let normal = Normal::new(0.0, 0.01 * std).expect("positive std");
+    row.iter().map(|&v| v + normal.sample(rng) as f32).collect()
+}

@@ -1,0 +1,392 @@
+//! Exact Lasso solver exploiting sparsity: active-set coordinate descent on the Gram matrix
+//! with a sign-consistent Newton (Cholesky) polish.
+//!
+//! Only the residual correlations `c = Dx − Gw` (length k) are kept for the whole problem.
+//! Each outer iteration scans `c` for the atom violating the optimality condition
+//! `|c_j| ≤ λ` the most (the same choice LARS makes), adds it to the working set A, and solves
+//! the Lasso restricted to A — a |A|-dimensional problem on `G_AA` — by cyclic coordinate
+//! descent followed by one exact solve `G_SS w_S = (Dx)_S − λ·sign(w_S)` on the non-zero
+//! support S (accepted only when the signs agree, which makes it the exact restricted optimum,
+//! as in feature-sign search). `c` is then updated by |A| rank-one steps, so an outer
+//! iteration costs `O(k·|A|)` and a code with s non-zeros about `O(k·s²)`, against `O(k²)`
+//! for one sweep of full coordinate descent. The loop ends when the duality gap certifies
+//! the requested relative accuracy.
+
+/// Per-thread scratch space, reused across descriptors.
+#[derive(Default)]
+pub(crate) struct Workspace {
+    c: Vec<f64>,
+    mask: Vec<bool>,
+    active: Vec<usize>,
+    w: Vec<f64>,
+    w_old: Vec<f64>,
+    gaa: Vec<f64>,
+    b: Vec<f64>,
+    cr: Vec<f64>,
+    chol: Vec<f64>,
+    z: Vec<f64>,
+    theta: Vec<f64>,
+    w_fs: Vec<f64>,
+    support: Vec<usize>,
+    order: Vec<usize>,
+}
+
+/// One descriptor's problem data shared by all descriptors of a batch.
+pub(crate) struct Problem<'a> {
+    /// `k × k` Gram matrix `G = DDᵀ` (symmetric, so row j is column j).
+    pub g: &'a [f32],
+    pub k: usize,
+    pub lambda: f64,
+    pub non_negative: bool,
+    pub tol: f64,
+    pub max_iter: usize,
+}
+
+impl Problem<'_> {
+    #[inline]
+    fn soft(&self, z: f64) -> f64 {
+        if self.non_negative {
+            (z - self.lambda).max(0.0)
+        } else if z > self.lambda {
+            z - self.lambda
+        } else if z < -self.lambda {
+            z + self.lambda
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Solves one Lasso problem given `dx = Dx` and `xx = ‖x‖²`, optionally warm-started from a
+/// previous code; appends the code (increasing atom order) to `idx`/`val` and returns its
+/// certified relative duality gap.
+pub(crate) fn solve(
+    p: &Problem,
+    dx: &[f32],
+    xx: f64,
+    warm: Option<(&[u32], &[f32])>,
+    ws: &mut Workspace,
+    idx: &mut Vec<u32>,
+    val: &mut Vec<f32>,
+) -> f64 {
+    let k = p.k;
+    ws.c.clear();
+    ws.c.extend(dx.iter().map(|&v| v as f64));
+    ws.mask.clear();
+    ws.mask.resize(k, false);
+    ws.active.clear();
+    ws.w.clear();
+    if let Some((wi, wv)) = warm {
+        for (&j, &v) in wi.iter().zip(wv) {
+            let j = j as usize;
+            let v = if p.non_negative { v.max(0.0) } else { v } as f64;
+            if v != 0.0 && j < k && !ws.mask[j] {
+                ws.mask[j] = true;
+                ws.active.push(j);
+                ws.w.push(v);
+                axpy(&mut ws.c, -v, &p.g[j * k..(j + 1) * k]);
+            }
+        }
+    }
+    let mut tight = false;
+    let mut rel_gap;
+    let mut iter = 0;
+    loop {
+        let (cmax, best) = scan(p, &ws.c, &ws.mask);
+        rel_gap = current_gap(p, dx, xx, ws, cmax);
+        if rel_gap <= p.tol || iter >= p.max_iter {
+            break;
+        }
+        iter += 1;
+        let mut new_sign = 0.0;
+        match best {
+            Some(j) => {
+                ws.mask[j] = true;
+                ws.active.push(j);
+                ws.w.push(0.0);
+                new_sign = ws.c[j].signum();
+            }
+            // Optimality holds off the working set, so the gap is the restricted solve's
+            // inexactness: solve it more tightly.
+            None => tight = true,
+        }
+        ws.w_old.clear();
+        ws.w_old.extend_from_slice(&ws.w);
+        if tight || !feature_sign(p, dx, ws, new_sign) {
+            solve_restricted(p, dx, ws, tight);
+        }
+        for t in 0..ws.active.len() {
+            let delta = ws.w[t] - ws.w_old[t];
+            if delta != 0.0 {
+                let j = ws.active[t];
+                axpy(&mut ws.c, -delta, &p.g[j * k..(j + 1) * k]);
+            }
+        }
+        // Atoms that left the support leave the working set (LARS' drop step).
+        let mut keep = 0;
+        for t in 0..ws.active.len() {
+            if ws.w[t] != 0.0 {
+                ws.active[keep] = ws.active[t];
+                ws.w[keep] = ws.w[t];
+                keep += 1;
+            } else {
+                ws.mask[ws.active[t]] = false;
+            }
+        }
+        ws.active.truncate(keep);
+        ws.w.truncate(keep);
+    }
+    // Certify the code that is actually returned: the f32-rounded one.
+    for t in 0..ws.active.len() {
+        let r = ws.w[t] as f32 as f64;
+        let delta = r - ws.w[t];
+        if delta != 0.0 {
+            let j = ws.active[t];
+            axpy(&mut ws.c, -delta, &p.g[j * k..(j + 1) * k]);
+            ws.w[t] = r;
+        }
+    }
+    let (cmax, _) = scan(p, &ws.c, &ws.mask);
+    rel_gap = current_gap(p, dx, xx, ws, cmax);
+    ws.order.clear();
+    ws.order.extend(0..ws.active.len());
+    let active = &ws.active;
+    ws.order.sort_unstable_by_key(|&t| active[t]);
+    for &t in &ws.order {
+        idx.push(ws.active[t] as u32);
+        val.push(ws.w[t] as f32);
+    }
+    for &j in &ws.active {
+        ws.mask[j] = false;
+    }
+    rel_gap
+}
+
+#[inline]
+fn axpy(c: &mut [f64], a: f64, g: &[f32]) {
+    for (ci, &gi) in c.iter_mut().zip(g) {
+        *ci += a * gi as f64;
+    }
+}
+
+/// `‖c‖_∞` over all atoms and the most violating atom outside the working set.
+fn scan(p: &Problem, c: &[f64], mask: &[bool]) -> (f64, Option<usize>) {
+    let mut cmax = 0.0f64;
+    let mut best = None;
+    let mut best_v = p.lambda;
+    for (j, (&cj, &m)) in c.iter().zip(mask).enumerate() {
+        let a = if p.non_negative { cj } else { cj.abs() };
+        if a > cmax {
+            cmax = a;
+        }
+        if !m && a > best_v {
+            best_v = a;
+            best = Some(j);
+        }
+    }
+    // A violation at rounding level cannot lower the objective measurably.
+    if best_v <= p.lambda * (1.0 + 1e-12) {
+        best = None;
+    }
+    (cmax, best)
+}
+
+fn current_gap(p: &Problem, dx: &[f32], xx: f64, ws: &Workspace, cmax: f64) -> f64 {
+    let (mut w_dx, mut w_gw, mut l1) = (0.0, 0.0, 0.0);
+    for (&j, &w) in ws.active.iter().zip(&ws.w) {
+        let dxj = dx[j] as f64;
+        w_dx += w * dxj;
+        w_gw += w * (dxj - ws.c[j]);
+        l1 += w.abs();
+    }
+    let (primal, gap) = super::gap::primal_and_gap(xx, w_dx, w_gw, l1, cmax, p.lambda);
+    super::gap::relative(primal, gap)
+}
+
+/// Fills `ws.gaa` (`G_AA`) and `ws.b` (`(Dx)_A`) for the current working set.
+fn gather(p: &Problem, dx: &[f32], ws: &mut Workspace) {
+    let k = p.k;
+    ws.gaa.clear();
+    for &a in &ws.active {
+        let row = &p.g[a * k..(a + 1) * k];
+        ws.gaa.extend(ws.active.iter().map(|&b| row[b] as f64));
+    }
+    ws.b.clear();
+    ws.b.extend(ws.active.iter().map(|&a| dx[a] as f64));
+}
+
+/// Feature-sign search (Lee, Battle, Raina & Ng 2007) on the working set, the last atom of
+/// which was just added with sign `new_sign`: solve the quadratic of the current sign pattern
+/// exactly, and while the solution changes a sign, move to the first zero crossing (the
+/// objective decreases along the segment) and drop that atom. Returns false when it cannot
+/// make progress (singular support, or the new atom's own sign flips at once), leaving
+/// `ws.w` unchanged, so that coordinate descent takes over.
+fn feature_sign(p: &Problem, dx: &[f32], ws: &mut Workspace, new_sign: f64) -> bool {
+    gather(p, dx, ws);
+    let m = ws.active.len();
+    ws.theta.clear();
+    ws.theta.extend(ws.w.iter().map(|&w| if w != 0.0 { w.signum() } else { 0.0 }));
+    if new_sign != 0.0 {
+        ws.theta[m - 1] = new_sign;
+    }
+    let mut w = std::mem::take(&mut ws.w_fs);
+    w.clear();
+    w.extend_from_slice(&ws.w);
+    let mut ok = false;
+    for _ in 0..=2 * m {
+        ws.support.clear();
+        ws.support.extend((0..m).filter(|&i| ws.theta[i] != 0.0));
+        if ws.support.is_empty() {
+            ok = true;
+            break;
+        }
+        if !solve_support(p, ws) {
+            break;
+        }
+        // First sign change along w → z.
+        let mut t_min = f64::INFINITY;
+        let mut arg = usize::MAX;
+        for (a, &i) in ws.support.iter().enumerate() {
+            let z = ws.z[a];
+            if z * ws.theta[i] <= 0.0 {
+                let t = w[i] / (w[i] - z);
+                if t < t_min {
+                    t_min = t;
+                    arg = i;
+                }
+            }
+        }
+        if arg == usize::MAX {
+            for (a, &i) in ws.support.iter().enumerate() {
+                w[i] = ws.z[a];
+            }
+            ok = true;
+            break;
+        }
+        if !(t_min > 0.0) {
+            break;
+        }
+        for (a, &i) in ws.support.iter().enumerate() {
+            w[i] += t_min * (ws.z[a] - w[i]);
+        }
+        w[arg] = 0.0;
+        ws.theta[arg] = 0.0;
+    }
+    if ok {
+        ws.w.copy_from_slice(&w);
+    }
+    ws.w_fs = w;
+    ok
+}
+
+/// Cholesky solve of `G_SS z = b_S − λθ_S` on `ws.support` into `ws.z`; false if singular.
+fn solve_support(p: &Problem, ws: &mut Workspace) -> bool {
+    let m = ws.active.len();
+    let s = ws.support.len();
+    ws.chol.clear();
+    ws.chol.resize(s * s, 0.0);
+    for (a, &i) in ws.support.iter().enumerate() {
+        for (b, &j) in ws.support.iter().enumerate().take(a + 1) {
+            ws.chol[a * s + b] = ws.gaa[i * m + j];
+        }
+    }
+    for a in 0..s {
+        for b in 0..=a {
+            let mut sum = ws.chol[a * s + b];
+            for t in 0..b {
+                sum -= ws.chol[a * s + t] * ws.chol[b * s + t];
+            }
+            if a == b {
+                if !(sum > 1e-10) {
+                    return false;
+                }
+                ws.chol[a * s + a] = sum.sqrt();
+            } else {
+                ws.chol[a * s + b] = sum / ws.chol[b * s + b];
+            }
+        }
+    }
+    ws.z.clear();
+    ws.z.extend(ws.support.iter().map(|&i| ws.b[i] - p.lambda * ws.theta[i]));
+    for a in 0..s {
+        let mut v = ws.z[a];
+        for t in 0..a {
+            v -= ws.chol[a * s + t] * ws.z[t];
+        }
+        ws.z[a] = v / ws.chol[a * s + a];
+    }
+    for a in (0..s).rev() {
+        let mut v = ws.z[a];
+        for t in a + 1..s {
+            v -= ws.chol[t * s + a] * ws.z[t];
+        }
+        ws.z[a] = v / ws.chol[a * s + a];
+    }
+    ws.z.iter().all(|z| z.is_finite())
+}
+
+/// Lasso restricted to the working set: coordinate descent on `G_AA`, then the exact
+/// sign-consistent solve on the non-zero support.
+fn solve_restricted(p: &Problem, dx: &[f32], ws: &mut Workspace, tight: bool) {
+    let m = ws.active.len();
+    gather(p, dx, ws);
+    // cr = b − G_AA w
+    ws.cr.clear();
+    for i in 0..m {
+        let gi = &ws.gaa[i * m..(i + 1) * m];
+        ws.cr.push(ws.b[i] - gi.iter().zip(&ws.w).map(|(g, w)| g * w).sum::<f64>());
+    }
+    let (eps, max_sweeps) = if tight { (1e-15, 100_000) } else { (1e-7, 1_000) };
+    for _ in 0..max_sweeps {
+        let mut max_delta = 0.0f64;
+        let mut max_w = 0.0f64;
+        for i in 0..m {
+            let gii = ws.gaa[i * m + i];
+            if gii <= 0.0 {
+                continue;
+            }
+            let wi = ws.w[i];
+            let new = p.soft(ws.cr[i] + gii * wi) / gii;
+            let delta = new - wi;
+            if delta != 0.0 {
+                let gi = &ws.gaa[i * m..(i + 1) * m];
+                for (cr, &g) in ws.cr.iter_mut().zip(gi) {
+                    *cr -= delta * g;
+                }
+                ws.w[i] = new;
+                max_delta = max_delta.max(delta.abs());
+            }
+            max_w = max_w.max(new.abs());
+        }
+        if max_delta <= eps * max_w.max(1e-300) {
+            break;
+        }
+    }
+    polish(p, ws);
+}
+
+/// Exact solve on the support with the current signs; kept only if the signs are reproduced
+/// (then it is the optimum of the restricted problem on that orthant, hence no worse).
+fn polish(p: &Problem, ws: &mut Workspace) {
+    let m = ws.active.len();
+    ws.support.clear();
+    ws.support.extend((0..m).filter(|&i| ws.w[i] != 0.0));
+    if ws.support.is_empty() {
+        return;
+    }
+    ws.theta.clear();
+    ws.theta.extend(ws.w.iter().map(|&w| w.signum()));
+    if !solve_support(p, ws) {
+        return; // (near-)singular support: keep the coordinate-descent point
+    }
+    let consistent = ws
+        .support
+        .iter()
+        .zip(&ws.z)
+        .all(|(&i, &z)| z != 0.0 && z.signum() == ws.w[i].signum());
+    if consistent {
+        for (&i, &z) in ws.support.iter().zip(&ws.z) {
+            ws.w[i] = z;
+        }
+    }
+}
