@@ -8,7 +8,10 @@
 use std::path::Path;
 use std::time::Instant;
 
-use classifier::{CodesView, LinearSvm, LinearSvmConfig, PyramidConfig, RbfSvm, RbfSvmConfig, spatial_pyramid_pool};
+use classifier::{
+    CodesView, LinearSvm, LinearSvmConfig, PyramidConfig, RbfSvm, RbfSvmConfig,
+    spatial_pyramid_pool,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -16,17 +19,29 @@ fn write(p: &Path, bytes: Vec<u8>) {
     std::fs::write(p, bytes).unwrap();
 }
 fn rf32(p: &Path) -> Vec<f32> {
-    std::fs::read(p).unwrap().chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect()
+    std::fs::read(p)
+        .unwrap()
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect()
 }
 fn ru32(p: &Path) -> Vec<u32> {
-    std::fs::read(p).unwrap().chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect()
+    std::fs::read(p)
+        .unwrap()
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
+        .collect()
 }
 
 fn generate(dir: &Path, n_tr: usize, n_te: usize, n_classes: usize, k: usize, signal: f64) {
     std::fs::create_dir_all(dir).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let prefs: Vec<Vec<Vec<u32>>> = (0..n_classes)
-        .map(|_| (0..16).map(|_| (0..4).map(|_| rng.random_range(0..k as u32)).collect()).collect())
+        .map(|_| {
+            (0..16)
+                .map(|_| (0..4).map(|_| rng.random_range(0..k as u32)).collect())
+                .collect()
+        })
         .collect();
     let cfg = PyramidConfig::default();
     let d = cfg.output_dim(k);
@@ -56,7 +71,12 @@ fn generate(dir: &Path, n_tr: usize, n_te: usize, n_classes: usize, k: usize, si
             indptr.push(idx.len());
             pos.push(p);
         }
-        let codes = CodesView::Csr { indptr: &indptr, indices: &idx, values: &val, k };
+        let codes = CodesView::Csr {
+            indptr: &indptr,
+            indices: &idx,
+            values: &val,
+            k,
+        };
         x.extend(spatial_pyramid_pool(codes, &pos, &cfg).unwrap());
         y.push(c as u32);
     }
@@ -67,7 +87,10 @@ fn generate(dir: &Path, n_tr: usize, n_te: usize, n_classes: usize, k: usize, si
     write(&dir.join("X_test.f32"), b(&x[split * d..]));
     write(&dir.join("y_train.u32"), bu(&y[..split]));
     write(&dir.join("y_test.u32"), bu(&y[split..]));
-    let meta = format!("{{\"n_train\": {split}, \"n_test\": {}, \"d\": {d}}}", y.len() - split);
+    let meta = format!(
+        "{{\"n_train\": {split}, \"n_test\": {}, \"d\": {d}}}",
+        y.len() - split
+    );
     std::fs::write(dir.join("meta.json"), meta).unwrap();
 }
 
@@ -75,17 +98,42 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     let dir = Path::new(&a[2]);
     match a[1].as_str() {
-        "gen-scspm" => generate(dir, a[3].parse().unwrap(), a[4].parse().unwrap(), a[5].parse().unwrap(), a[6].parse().unwrap(), a[7].parse().unwrap()),
+        "gen-scspm" => generate(
+            dir,
+            a[3].parse().unwrap(),
+            a[4].parse().unwrap(),
+            a[5].parse().unwrap(),
+            a[6].parse().unwrap(),
+            a[7].parse().unwrap(),
+        ),
         "train" => {
             let meta = std::fs::read_to_string(dir.join("meta.json")).unwrap();
-            let d: usize = meta.split("\"d\":").nth(1).unwrap().trim().trim_end_matches('}').trim().parse().unwrap();
-            let (xtr, ytr, xte, yte) = (rf32(&dir.join("X_train.f32")), ru32(&dir.join("y_train.u32")), rf32(&dir.join("X_test.f32")), ru32(&dir.join("y_test.u32")));
+            let d: usize = meta
+                .split("\"d\":")
+                .nth(1)
+                .unwrap()
+                .trim()
+                .trim_end_matches('}')
+                .trim()
+                .parse()
+                .unwrap();
+            let (xtr, ytr, xte, yte) = (
+                rf32(&dir.join("X_train.f32")),
+                ru32(&dir.join("y_train.u32")),
+                rf32(&dir.join("X_test.f32")),
+                ru32(&dir.join("y_test.u32")),
+            );
             let c: f64 = a[4].parse().unwrap();
-            let (mut best, mut pred_s, mut pred, mut extra) = (f64::INFINITY, 0.0, vec![], String::new());
+            let (mut best, mut pred_s, mut pred, mut extra) =
+                (f64::INFINITY, 0.0, vec![], String::new());
             let repeats: usize = a.last().unwrap().parse().unwrap();
             for _ in 0..repeats {
                 if a[3] == "linear" {
-                    let mut m = LinearSvm::new(LinearSvmConfig { c, tol: a[5].parse().unwrap(), ..Default::default() });
+                    let mut m = LinearSvm::new(LinearSvmConfig {
+                        c,
+                        tol: a[5].parse().unwrap(),
+                        ..Default::default()
+                    });
                     let t = Instant::now();
                     m.fit(&xtr, d, &ytr).unwrap();
                     best = best.min(t.elapsed().as_secs_f64());
@@ -93,7 +141,12 @@ fn main() {
                     pred = m.predict(&xte, d).unwrap();
                     pred_s = t.elapsed().as_secs_f64();
                 } else {
-                    let mut m = RbfSvm::new(RbfSvmConfig { c, gamma: a[5].parse().unwrap(), tol: a[6].parse().unwrap(), ..Default::default() });
+                    let mut m = RbfSvm::new(RbfSvmConfig {
+                        c,
+                        gamma: a[5].parse().unwrap(),
+                        tol: a[6].parse().unwrap(),
+                        ..Default::default()
+                    });
                     let t = Instant::now();
                     m.fit(&xtr, d, &ytr).unwrap();
                     best = best.min(t.elapsed().as_secs_f64());
@@ -103,7 +156,8 @@ fn main() {
                     extra = format!(", \"total_sv\": {}", m.model().unwrap().n_support());
                 }
             }
-            let acc = 100.0 * pred.iter().zip(&yte).filter(|(p, t)| p == t).count() as f64 / yte.len() as f64;
+            let acc = 100.0 * pred.iter().zip(&yte).filter(|(p, t)| p == t).count() as f64
+                / yte.len() as f64;
             println!(
                 "{{\"train_seconds\": {best}, \"predict_seconds\": {pred_s}, \"n_test\": {}, \"accuracy\": {acc}, \"threads\": {}{extra}}}",
                 yte.len(),

@@ -82,29 +82,41 @@ def report(name, n_test, peers, mine):
 
 
 def main():
-    binary = sys.argv[1]
-    big = "--big" in sys.argv
+    argv = list(sys.argv)
+    binary = argv[1]
+    big = "--big" in argv
     tmp = tempfile.mkdtemp(prefix="classifier-peer-")
     dg = os.path.join(tmp, "digits")
     svm_oracle.main.__globals__["sys"].argv = ["", "digits", dg]
     svm_oracle.main()
     n_test = svm_oracle.load(dg)[3].shape[0]
+    if "--skip-digits" in argv:
+        n_test = 0
+    else:
+        digits_reports(binary, dg, n_test)
+    scspm_reports(binary, tmp, big)
+
+
+def digits_reports(binary, dg, n_test):
     report("digits, linear, C = 1, L2 loss, tol 0.1, bias 1", n_test, linear_peers(dg, 1, 0.1),
            {f"ours_{t}thread": ours(binary, dg, ["linear", 1, 0.1], t) for t in (1, 2)})
     report("digits, RBF, C = 1, gamma = 0.1, tol 1e-3", n_test, rbf_peer(dg, 1, 0.1, 1e-3),
            {f"ours_{t}thread": ours(binary, dg, ["rbf", 1, 0.1, 1e-3], t) for t in (1, 2)})
 
+
+
+def scspm_reports(binary, tmp, big):
     # ScSPM-shaped: k = 1024 atoms -> 21,504 dims (the shape); fewer images
     # than its 3,000 x 50 classes so that the peers finish in about two minutes.
     n_tr, n_cls = (60, 50) if big else (20, 50)
     ds = os.path.join(tmp, "scspm_linear")
-    subprocess.run([binary, "gen-scspm", ds, str(n_tr), "10", str(n_cls), "1024", "0.12"], check=True)
+    subprocess.run([binary, "gen-scspm", ds, str(n_tr), "10", str(n_cls), "1024", "0.05"], check=True)
     n_test = svm_oracle.load(ds)[3].shape[0]
     report(f"ScSPM-shaped {n_tr * n_cls} x 21504, {n_cls} classes, linear, C = 1, tol 0.1", n_test,
            linear_peers(ds, 1, 0.1, 1), {f"ours_{t}thread": ours(binary, ds, ["linear", 1, 0.1], t, 1) for t in (1, 2)})
     n_rbf = 200 if big else 100
     ds = os.path.join(tmp, "scspm_rbf")
-    subprocess.run([binary, "gen-scspm", ds, str(n_rbf), "50", "3", "1024", "0.12"], check=True)
+    subprocess.run([binary, "gen-scspm", ds, str(n_rbf), "50", "3", "1024", "0.05"], check=True)
     n_test = svm_oracle.load(ds)[3].shape[0]
     report(f"ScSPM-shaped {3 * n_rbf} x 21504, 3 classes, RBF, C = 1, gamma = 1, tol 1e-3", n_test,
            rbf_peer(ds, 1, 1.0, 1e-3, 1), {f"ours_{t}thread": ours(binary, ds, ["rbf", 1, 1.0, 1e-3], t, 1) for t in (1, 2)})

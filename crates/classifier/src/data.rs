@@ -3,6 +3,34 @@
 use crate::error::{ClassifierError, Result};
 use crate::linalg;
 
+/// Storage type of a weight vector (f32 while training keeps w cache-resident; f64 in models).
+pub(crate) trait Weight: Copy {
+    fn get(self) -> f64;
+    fn add(&mut self, v: f64);
+}
+
+impl Weight for f64 {
+    #[inline]
+    fn get(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn add(&mut self, v: f64) {
+        *self += v;
+    }
+}
+
+impl Weight for f32 {
+    #[inline]
+    fn get(self) -> f64 {
+        self as f64
+    }
+    #[inline]
+    fn add(&mut self, v: f64) {
+        *self = (*self as f64 + v) as f32;
+    }
+}
+
 /// A borrowed n × d sample matrix.
 #[derive(Clone, Copy, Debug)]
 pub enum FeatureMatrix<'a> {
@@ -35,12 +63,19 @@ impl<'a> FeatureMatrix<'a> {
     }
 
     /// CSR view; checks the structure.
-    pub fn csr(indptr: &'a [usize], indices: &'a [u32], values: &'a [f32], d: usize) -> Result<Self> {
+    pub fn csr(
+        indptr: &'a [usize],
+        indices: &'a [u32],
+        values: &'a [f32],
+        d: usize,
+    ) -> Result<Self> {
         if d == 0 {
             return Err(crate::error::invalid("d", d, "≥ 1"));
         }
         if indptr.is_empty() || indptr[0] != 0 {
-            return Err(ClassifierError::MalformedCsr("indptr must start with 0".into()));
+            return Err(ClassifierError::MalformedCsr(
+                "indptr must start with 0".into(),
+            ));
         }
         if indices.len() != values.len() || *indptr.last().unwrap() != indices.len() {
             return Err(ClassifierError::MalformedCsr(format!(
@@ -52,12 +87,16 @@ impl<'a> FeatureMatrix<'a> {
         }
         for r in 0..indptr.len() - 1 {
             if indptr[r + 1] < indptr[r] {
-                return Err(ClassifierError::MalformedCsr(format!("indptr decreases at row {r}")));
+                return Err(ClassifierError::MalformedCsr(format!(
+                    "indptr decreases at row {r}"
+                )));
             }
             let idx = &indices[indptr[r]..indptr[r + 1]];
             for (t, &c) in idx.iter().enumerate() {
                 if c as usize >= d {
-                    return Err(ClassifierError::MalformedCsr(format!("row {r}: column {c} ≥ d = {d}")));
+                    return Err(ClassifierError::MalformedCsr(format!(
+                        "row {r}: column {c} ≥ d = {d}"
+                    )));
                 }
                 if t > 0 && idx[t - 1] >= c {
                     return Err(ClassifierError::MalformedCsr(format!(
@@ -124,31 +163,60 @@ impl<'a> FeatureMatrix<'a> {
 
     /// `x_i · w[..d]`.
     #[inline]
-    pub(crate) fn dot(&self, i: usize, w: &[f64]) -> f64 {
+    pub(crate) fn dot<W: Weight>(&self, i: usize, w: &[W]) -> f64 {
         match self {
-            FeatureMatrix::Dense { values, d } => linalg::dot_f32_f64(&values[i * d..(i + 1) * d], &w[..*d]),
+            FeatureMatrix::Dense { values, d } => {
+                let x = &values[i * d..(i + 1) * d];
+                let w = &w[..*d];
+                let mut acc = [0.0f64; 8];
+                let (xc, wc) = (x.chunks_exact(8), w.chunks_exact(8));
+                let (xr, wr) = (xc.remainder(), wc.remainder());
+                for (a, b) in xc.zip(wc) {
+                    for k in 0..8 {
+                        acc[k] += a[k] as f64 * b[k].get();
+                    }
+                }
+                let mut s: f64 = acc.iter().sum();
+                for (a, b) in xr.iter().zip(wr) {
+                    s += *a as f64 * b.get();
+                }
+                s
+            }
             FeatureMatrix::Csr {
                 indptr,
                 indices,
                 values,
                 ..
             } => {
+                // Four chains hide the add latency behind the gathers.
                 let (s, e) = (indptr[i], indptr[i + 1]);
-                let mut acc = 0.0;
-                for (c, v) in indices[s..e].iter().zip(&values[s..e]) {
-                    acc += *v as f64 * w[*c as usize];
+                let (idx, val) = (&indices[s..e], &values[s..e]);
+                let mut acc = [0.0f64; 4];
+                let mut t = 0;
+                while t + 4 <= idx.len() {
+                    for k in 0..4 {
+                        acc[k] += val[t + k] as f64 * w[idx[t + k] as usize].get();
+                    }
+                    t += 4;
                 }
-                acc
+                let mut sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+                while t < idx.len() {
+                    sum += val[t] as f64 * w[idx[t] as usize].get();
+                    t += 1;
+                }
+                sum
             }
         }
     }
 
     /// `w[..d] += a x_i`.
     #[inline]
-    pub(crate) fn axpy(&self, i: usize, a: f64, w: &mut [f64]) {
+    pub(crate) fn axpy<W: Weight>(&self, i: usize, a: f64, w: &mut [W]) {
         match self {
             FeatureMatrix::Dense { values, d } => {
-                linalg::axpy_f32_f64(a, &values[i * d..(i + 1) * d], &mut w[..*d])
+                for (wi, xi) in w[..*d].iter_mut().zip(&values[i * d..(i + 1) * d]) {
+                    wi.add(a * *xi as f64);
+                }
             }
             FeatureMatrix::Csr {
                 indptr,
@@ -158,7 +226,31 @@ impl<'a> FeatureMatrix<'a> {
             } => {
                 let (s, e) = (indptr[i], indptr[i + 1]);
                 for (c, v) in indices[s..e].iter().zip(&values[s..e]) {
-                    w[*c as usize] += a * *v as f64;
+                    w[*c as usize].add(a * *v as f64);
+                }
+            }
+        }
+    }
+
+    /// Calls `f(column, value)` for the non-zeros of row `i`.
+    #[inline]
+    pub(crate) fn for_each_nz(&self, i: usize, mut f: impl FnMut(usize, f64)) {
+        match self {
+            FeatureMatrix::Dense { values, d } => {
+                for (j, v) in values[i * d..(i + 1) * d].iter().enumerate() {
+                    if *v != 0.0 {
+                        f(j, *v as f64);
+                    }
+                }
+            }
+            FeatureMatrix::Csr {
+                indptr,
+                indices,
+                values,
+                ..
+            } => {
+                for t in indptr[i]..indptr[i + 1] {
+                    f(indices[t] as usize, values[t] as f64);
                 }
             }
         }
@@ -212,7 +304,9 @@ impl<'a> FeatureMatrix<'a> {
 /// Sorted distinct class ids and each sample's class index into them.
 pub(crate) fn encode_labels(y: &[u32], n: usize) -> Result<(Vec<u32>, Vec<usize>)> {
     if n == 0 {
-        return Err(ClassifierError::Empty { what: "training set" });
+        return Err(ClassifierError::Empty {
+            what: "training set",
+        });
     }
     if y.len() != n {
         return Err(ClassifierError::DimensionMismatch {
@@ -227,7 +321,10 @@ pub(crate) fn encode_labels(y: &[u32], n: usize) -> Result<(Vec<u32>, Vec<usize>
     if classes.len() < 2 {
         return Err(ClassifierError::OneClass { class: classes[0] });
     }
-    let idx = y.iter().map(|c| classes.binary_search(c).unwrap()).collect();
+    let idx = y
+        .iter()
+        .map(|c| classes.binary_search(c).unwrap())
+        .collect();
     Ok((classes, idx))
 }
 
@@ -248,6 +345,11 @@ impl Csr {
     /// CSR copy of dense row-major `values` if its fill ratio is below `SPARSE_BELOW_DENSITY`.
     pub(crate) fn from_dense_if_sparse(values: &[f32], d: usize) -> Option<Csr> {
         if values.is_empty() || d == 0 {
+            return None;
+        }
+        // Count on a strided sample first: dense inputs bail out after a few percent of a pass.
+        let probe = values.iter().step_by(61).filter(|v| **v != 0.0).count();
+        if probe as f64 >= 1.5 * SPARSE_BELOW_DENSITY * values.len().div_ceil(61) as f64 {
             return None;
         }
         let nnz = values.iter().filter(|v| **v != 0.0).count();
@@ -302,12 +404,5 @@ impl Csr {
             t += 1;
         }
         sum
-    }
-
-    /// Writes row `i` into the dense `buf` (all other entries must be zero).
-    pub(crate) fn scatter(&self, i: usize, buf: &mut [f32]) {
-        for t in self.indptr[i]..self.indptr[i + 1] {
-            buf[self.indices[t] as usize] = self.values[t];
-        }
     }
 }

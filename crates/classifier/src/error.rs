@@ -59,7 +59,9 @@ pub enum ClassifierError {
         source: std::io::Error,
     },
     /// The file is a classifier file of another format version.
-    #[error("{path}: classifier file version {found} is not supported (this build reads version {expected})")]
+    #[error(
+        "{path}: classifier file version {found} is not supported (this build reads version {expected})"
+    )]
     VersionMismatch {
         path: String,
         found: u32,
@@ -73,7 +75,11 @@ pub enum ClassifierError {
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, ClassifierError>;
 
-pub(crate) fn invalid(field: &'static str, value: impl ToString, requirement: &'static str) -> ClassifierError {
+pub(crate) fn invalid(
+    field: &'static str,
+    value: impl ToString,
+    requirement: &'static str,
+) -> ClassifierError {
     ClassifierError::InvalidParameter {
         field,
         value: value.to_string(),

@@ -2,35 +2,6 @@
 //! the reductions; sums are carried in f64 so long (21·k-dimensional) rows keep
 //! the precision the dual solvers' stopping rules need.
 
-/// `Σ x_i w_i` of an f32 row against f64 weights.
-#[inline]
-pub(crate) fn dot_f32_f64(x: &[f32], w: &[f64]) -> f64 {
-    debug_assert_eq!(x.len(), w.len());
-    let mut acc = [0.0f64; 8];
-    let xc = x.chunks_exact(8);
-    let wc = w.chunks_exact(8);
-    let (xr, wr) = (xc.remainder(), wc.remainder());
-    for (a, b) in xc.zip(wc) {
-        for k in 0..8 {
-            acc[k] += a[k] as f64 * b[k];
-        }
-    }
-    let mut s: f64 = acc.iter().sum();
-    for (a, b) in xr.iter().zip(wr) {
-        s += *a as f64 * *b;
-    }
-    s
-}
-
-/// `w += a x`.
-#[inline]
-pub(crate) fn axpy_f32_f64(a: f64, x: &[f32], w: &mut [f64]) {
-    debug_assert_eq!(x.len(), w.len());
-    for (wi, xi) in w.iter_mut().zip(x) {
-        *wi += a * *xi as f64;
-    }
-}
-
 /// `Σ x_i y_i` of two f32 rows, products in f32 lanes, partial sums flushed to f64
 /// every block so rounding error stays ~1e-7 relative regardless of length.
 #[inline]
@@ -64,4 +35,3 @@ pub(crate) fn dot_f32(x: &[f32], y: &[f32]) -> f64 {
 pub(crate) fn sq_norm_f32(x: &[f32]) -> f64 {
     dot_f32(x, x)
 }
-

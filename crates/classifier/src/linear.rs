@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::data::{FeatureMatrix, encode_labels};
+use crate::data::{FeatureMatrix, Weight, encode_labels};
 use crate::error::{ClassifierError, Result, invalid};
 
 /// Which loss the slack pays.
@@ -133,24 +133,26 @@ pub(crate) struct BinaryProblem<'a> {
     pub x: FeatureMatrix<'a>,
     pub y: Vec<f64>,
     pub bias: Option<f64>,
+    /// `‖x_i‖²`, shared by the one-vs-rest machines.
+    pub sq_norms: &'a [f64],
 }
 
 impl BinaryProblem<'_> {
     #[inline]
-    fn dot(&self, i: usize, w: &[f64]) -> f64 {
+    fn dot<W: Weight>(&self, i: usize, w: &[W]) -> f64 {
         let d = self.x.n_features();
         let mut s = self.x.dot(i, w);
         if let Some(b) = self.bias {
-            s += w[d] * b;
+            s += w[d].get() * b;
         }
         s
     }
     #[inline]
-    fn axpy(&self, i: usize, a: f64, w: &mut [f64]) {
+    fn axpy<W: Weight>(&self, i: usize, a: f64, w: &mut [W]) {
         let d = self.x.n_features();
         self.x.axpy(i, a, w);
         if let Some(b) = self.bias {
-            w[d] += a * b;
+            w[d].add(a * b);
         }
     }
     fn w_len(&self) -> usize {
@@ -167,13 +169,17 @@ fn loss_terms(loss: Loss, c: f64) -> (f64, f64) {
 }
 
 /// Dual coordinate descent on one binary problem (LIBLINEAR's `solve_l2r_l1l2_svc`).
-pub(crate) fn dual_cd(p: &BinaryProblem<'_>, cfg: &LinearSvmConfig, seed: u64) -> (BinaryMachine, Vec<f64>) {
+pub(crate) fn dual_cd(
+    p: &BinaryProblem<'_>,
+    cfg: &LinearSvmConfig,
+    seed: u64,
+) -> (BinaryMachine, Vec<f64>) {
     let l = p.x.n_samples();
     let (diag, upper) = loss_terms(cfg.loss, cfg.c);
-    let mut w = vec![0.0; p.w_len()];
+    let mut w = vec![0.0f64; p.w_len()];
     let mut alpha = vec![0.0; l];
     let bias_sq = p.bias.map_or(0.0, |b| b * b);
-    let qd: Vec<f64> = (0..l).map(|i| diag + p.x.sq_norm(i) + bias_sq).collect();
+    let qd: Vec<f64> = p.sq_norms.iter().map(|s| diag + s + bias_sq).collect();
     let mut index: Vec<usize> = (0..l).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut active = l;
@@ -231,8 +237,16 @@ pub(crate) fn dual_cd(p: &BinaryProblem<'_>, cfg: &LinearSvmConfig, seed: u64) -
             pg_min_old = f64::NEG_INFINITY;
             continue;
         }
-        pg_max_old = if pg_max_new <= 0.0 { f64::INFINITY } else { pg_max_new };
-        pg_min_old = if pg_min_new >= 0.0 { f64::NEG_INFINITY } else { pg_min_new };
+        pg_max_old = if pg_max_new <= 0.0 {
+            f64::INFINITY
+        } else {
+            pg_max_new
+        };
+        pg_min_old = if pg_min_new >= 0.0 {
+            f64::NEG_INFINITY
+        } else {
+            pg_min_new
+        };
     }
     let dual_objective = dual_objective_from_w(&w, &alpha, diag);
     let n_support = alpha.iter().filter(|&&a| a > 0.0).count();
@@ -255,14 +269,18 @@ fn dual_objective_from_w(w: &[f64], alpha: &[f64], diag: f64) -> f64 {
 }
 
 /// Exact dual by clarabel (dense Gram matrix; small problems).
-pub(crate) fn dual_clarabel(p: &BinaryProblem<'_>, cfg: &LinearSvmConfig) -> Result<(BinaryMachine, Vec<f64>)> {
+pub(crate) fn dual_clarabel(
+    p: &BinaryProblem<'_>,
+    cfg: &LinearSvmConfig,
+) -> Result<(BinaryMachine, Vec<f64>)> {
     let l = p.x.n_samples();
     let (diag, upper) = loss_terms(cfg.loss, cfg.c);
     let bias_sq = p.bias.map_or(0.0, |b| b * b);
     let mut q = vec![0.0; l * l];
     for i in 0..l {
         for j in i..l {
-            let v = p.y[i] * p.y[j] * (p.x.dot_rows(i, j) + bias_sq) + if i == j { diag } else { 0.0 };
+            let v =
+                p.y[i] * p.y[j] * (p.x.dot_rows(i, j) + bias_sq) + if i == j { diag } else { 0.0 };
             q[i * l + j] = v;
             q[j * l + i] = v;
         }
@@ -289,13 +307,18 @@ pub(crate) fn dual_clarabel(p: &BinaryProblem<'_>, cfg: &LinearSvmConfig) -> Res
 
 /// Per-machine seed: distinct streams, independent of scheduling.
 fn machine_seed(seed: u64, m: usize) -> u64 {
-    seed ^ (m as u64).wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+    seed ^ (m as u64)
+        .wrapping_add(1)
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
 }
 
 impl LinearSvm {
     /// Unfitted estimator.
     pub fn new(config: LinearSvmConfig) -> Self {
-        LinearSvm { config, model: None }
+        LinearSvm {
+            config,
+            model: None,
+        }
     }
 
     /// Trains on dense row-major `x` (n × d) with class ids `y`.
@@ -315,17 +338,24 @@ impl LinearSvm {
         let (classes, yi) = encode_labels(y, x.n_samples())?;
         let n_machines = if classes.len() == 2 { 1 } else { classes.len() };
         let positive = |m: usize| if n_machines == 1 { 1 } else { m };
+        let sq_norms: Vec<f64> = (0..x.n_samples()).map(|i| x.sq_norm(i)).collect();
         let machines: Vec<Result<BinaryMachine>> = (0..n_machines)
             .into_par_iter()
             .map(|m| {
                 let pos = positive(m);
                 let prob = BinaryProblem {
                     x,
-                    y: yi.iter().map(|&c| if c == pos { 1.0 } else { -1.0 }).collect(),
+                    y: yi
+                        .iter()
+                        .map(|&c| if c == pos { 1.0 } else { -1.0 })
+                        .collect(),
                     bias: self.config.bias,
+                    sq_norms: &sq_norms,
                 };
                 match self.config.solver {
-                    LinearSolver::DualCd => Ok(dual_cd(&prob, &self.config, machine_seed(self.config.seed, m)).0),
+                    LinearSolver::DualCd => {
+                        Ok(dual_cd(&prob, &self.config, machine_seed(self.config.seed, m)).0)
+                    }
                     LinearSolver::Clarabel => dual_clarabel(&prob, &self.config).map(|r| r.0),
                 }
             })

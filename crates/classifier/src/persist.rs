@@ -46,10 +46,11 @@ struct KindOnly {
 
 pub(crate) fn save<T: Serialize>(path: &Path, kind: &str, model: &T) -> Result<()> {
     let ps = path.display().to_string();
-    let payload = serde_json::to_vec(&EnvelopeRef { kind, model }).map_err(|e| ClassifierError::Corrupt {
-        path: ps.clone(),
-        reason: format!("serialisation failed: {e}"),
-    })?;
+    let payload =
+        serde_json::to_vec(&EnvelopeRef { kind, model }).map_err(|e| ClassifierError::Corrupt {
+            path: ps.clone(),
+            reason: format!("serialisation failed: {e}"),
+        })?;
     let mut bytes = Vec::with_capacity(HEADER_LEN + payload.len());
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -70,7 +71,9 @@ pub(crate) fn load<T: DeserializeOwned>(path: &Path, kind: &str) -> Result<T> {
         reason,
     };
     if bytes.len() < HEADER_LEN || &bytes[..8] != MAGIC {
-        return Err(corrupt("not a drape classifier file (bad magic or header)".into()));
+        return Err(corrupt(
+            "not a drape classifier file (bad magic or header)".into(),
+        ));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
     if version != FORMAT_VERSION {
@@ -92,12 +95,12 @@ pub(crate) fn load<T: DeserializeOwned>(path: &Path, kind: &str) -> Result<T> {
     if fnv1a64(payload) != sum {
         return Err(corrupt("checksum mismatch".into()));
     }
-    let head: KindOnly =
-        serde_json::from_slice(payload).map_err(|e| corrupt(format!("payload does not parse: {e}")))?;
+    let head: KindOnly = serde_json::from_slice(payload)
+        .map_err(|e| corrupt(format!("payload does not parse: {e}")))?;
     if head.kind != kind {
         return Err(corrupt(format!("file holds a {}, not a {kind}", head.kind)));
     }
-    let env: Envelope<T> =
-        serde_json::from_slice(payload).map_err(|e| corrupt(format!("payload does not parse: {e}")))?;
+    let env: Envelope<T> = serde_json::from_slice(payload)
+        .map_err(|e| corrupt(format!("payload does not parse: {e}")))?;
     Ok(env.model)
 }

@@ -11,7 +11,13 @@ use crate::error::Result;
 const N_FOLDS: usize = 5;
 
 /// Fits `(A, B)` for one pair: cross-validated decision values, then the sigmoid.
-pub(crate) fn fit_pair<F, Tr, De>(idx: &[usize], y: &[f64], seed: u64, train: Tr, decide: De) -> Result<(f64, f64)>
+pub(crate) fn fit_pair<F, Tr, De>(
+    idx: &[usize],
+    y: &[f64],
+    seed: u64,
+    train: Tr,
+    decide: De,
+) -> Result<(f64, f64)>
 where
     Tr: Fn(&[usize], &[f64]) -> Result<F>,
     De: Fn(&F, &[usize], &[f64], usize) -> f64,
@@ -179,7 +185,10 @@ mod tests {
             y.push(if u < p { 1.0 } else { -1.0 });
         }
         let (a, b) = sigmoid_train(&dec, &y);
-        assert!((a - a0).abs() < 0.15 && (b - b0).abs() < 0.15, "A = {a}, B = {b}");
+        assert!(
+            (a - a0).abs() < 0.15 && (b - b0).abs() < 0.15,
+            "A = {a}, B = {b}"
+        );
     }
 
     #[test]

@@ -51,14 +51,20 @@ pub struct PruningTrace {
 }
 
 /// [`label_pruning`] returning the trace.
-pub fn label_pruning_trace(predicted: &[u32], coords: &[[f64; 3]], xi: f64) -> Result<PruningTrace> {
+pub fn label_pruning_trace(
+    predicted: &[u32],
+    coords: &[[f64; 3]],
+    xi: f64,
+) -> Result<PruningTrace> {
     if predicted.is_empty() {
         return Err(ClassifierError::Empty {
             what: "predicted label set Ω",
         });
     }
     if coords.is_empty() {
-        return Err(ClassifierError::Empty { what: "geometry table" });
+        return Err(ClassifierError::Empty {
+            what: "geometry table",
+        });
     }
     if !(xi >= 0.0 && xi.is_finite()) {
         return Err(invalid("xi", xi, "finite and ≥ 0"));

@@ -56,9 +56,17 @@ impl PyramidConfig {
 }
 
 /// Max-pools `|codes|` over the pyramid cells; returns `cfg.output_dim(k)` values.
-pub fn spatial_pyramid_pool(codes: CodesView<'_>, positions: &[[f32; 2]], cfg: &PyramidConfig) -> Result<Vec<f32>> {
+pub fn spatial_pyramid_pool(
+    codes: CodesView<'_>,
+    positions: &[[f32; 2]],
+    cfg: &PyramidConfig,
+) -> Result<Vec<f32>> {
     if cfg.levels.is_empty() {
-        return Err(invalid("levels", "[]", "a non-empty list of cells per side"));
+        return Err(invalid(
+            "levels",
+            "[]",
+            "a non-empty list of cells per side",
+        ));
     }
     if let Some(&l) = cfg.levels.iter().find(|&&l| l == 0) {
         return Err(invalid("levels", l, "≥ 1 cells per side"));
@@ -99,7 +107,11 @@ pub fn spatial_pyramid_pool(codes: CodesView<'_>, positions: &[[f32; 2]], cfg: &
     }
     for (i, p) in positions.iter().enumerate() {
         if !(0.0..=1.0).contains(&p[0]) || !(0.0..=1.0).contains(&p[1]) {
-            return Err(ClassifierError::PositionOutOfCrop { index: i, x: p[0], y: p[1] });
+            return Err(ClassifierError::PositionOutOfCrop {
+                index: i,
+                x: p[0],
+                y: p[1],
+            });
         }
     }
     // Cell offset (in units of k) of each descriptor at each level.
@@ -162,7 +174,11 @@ pub fn spatial_pyramid_pool(codes: CodesView<'_>, positions: &[[f32; 2]], cfg: &
         }
     }
     if cfg.normalize {
-        let norm = out.iter().map(|v| (*v as f64) * (*v as f64)).sum::<f64>().sqrt();
+        let norm = out
+            .iter()
+            .map(|v| (*v as f64) * (*v as f64))
+            .sum::<f64>()
+            .sqrt();
         if norm > 0.0 {
             let inv = 1.0 / norm;
             for v in &mut out {

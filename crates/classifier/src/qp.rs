@@ -12,9 +12,17 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 use crate::error::{ClassifierError, Result};
 
 /// Solves the dual; `q` is dense symmetric n × n (row-major). Returns α clipped to the box.
-pub(crate) fn solve_svm_dual(q: &[f64], n: usize, equality_y: Option<&[f64]>, upper: f64) -> Result<Vec<f64>> {
+pub(crate) fn solve_svm_dual(
+    q: &[f64],
+    n: usize,
+    equality_y: Option<&[f64]>,
+    upper: f64,
+) -> Result<Vec<f64>> {
     if n == 0 || q.len() != n * n {
-        return Err(ClassifierError::Solver(format!("Q has {} entries for n = {n}", q.len())));
+        return Err(ClassifierError::Solver(format!(
+            "Q has {} entries for n = {n}",
+            q.len()
+        )));
     }
     // Upper triangle of P, column by column.
     let mut colptr = Vec::with_capacity(n + 1);
@@ -75,12 +83,19 @@ pub(crate) fn solve_svm_dual(q: &[f64], n: usize, equality_y: Option<&[f64]>, up
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        s => return Err(ClassifierError::Solver(format!("terminated with status {s:?}"))),
+        s => {
+            return Err(ClassifierError::Solver(format!(
+                "terminated with status {s:?}"
+            )));
+        }
     }
     // Interior-point iterates never touch the bounds; snap the ~1e-10 residue so that
     // support vectors and bound sets mean what they mean for SMO / dual CD.
     let x = &solver.solution.x;
-    let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+    let scale = x
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
     let snap = 1e-8 * if upper.is_finite() { upper } else { scale };
     Ok(x.iter()
         .map(|&a| {

@@ -154,7 +154,9 @@ const PARALLEL_ROW_WORK: usize = 1 << 16;
 
 impl QMatrix for RbfQ<'_> {
     fn row(&mut self, i: usize) -> Arc<[f32]> {
-        let (x, d, idx, sq, y, gamma, csr) = (self.x, self.d, self.idx, self.sq, self.y, self.gamma, self.csr);
+        let (x, d, idx, sq, y, gamma, csr) = (
+            self.x, self.d, self.idx, self.sq, self.y, self.gamma, self.csr,
+        );
         self.cache.get(i, || {
             let oi = idx[i];
             let xi = &x[oi * d..(oi + 1) * d];
@@ -192,7 +194,10 @@ struct DenseQ {
 
 impl QMatrix for DenseQ {
     fn row(&mut self, i: usize) -> Arc<[f32]> {
-        self.q[i * self.l..(i + 1) * self.l].iter().map(|&v| v as f32).collect()
+        self.q[i * self.l..(i + 1) * self.l]
+            .iter()
+            .map(|&v| v as f32)
+            .collect()
     }
     fn diag(&self, i: usize) -> f64 {
         self.q[i * self.l + i]
@@ -283,7 +288,16 @@ fn fit_binary(
 }
 
 /// Decision value of a binary fit at training-matrix row `t` (for cross-validation).
-fn decision_at(x: &[f32], d: usize, sq: &[f64], idx: &[usize], y: &[f64], fit: &PairFit, gamma: f64, t: usize) -> f64 {
+fn decision_at(
+    x: &[f32],
+    d: usize,
+    sq: &[f64],
+    idx: &[usize],
+    y: &[f64],
+    fit: &PairFit,
+    gamma: f64,
+    t: usize,
+) -> f64 {
     let xt = &x[t * d..(t + 1) * d];
     let mut s = -fit.rho;
     for (k, &a) in fit.alpha.iter().enumerate() {
@@ -299,7 +313,10 @@ fn decision_at(x: &[f32], d: usize, sq: &[f64], idx: &[usize], y: &[f64], fit: &
 impl RbfSvm {
     /// Unfitted estimator.
     pub fn new(config: RbfSvmConfig) -> Self {
-        RbfSvm { config, model: None }
+        RbfSvm {
+            config,
+            model: None,
+        }
     }
 
     /// Wraps an existing model (e.g. deserialised).
@@ -323,12 +340,16 @@ impl RbfSvm {
         let n = xm.n_samples();
         let (classes, yi) = encode_labels(y, n)?;
         let k = classes.len();
-        let sq: Vec<f64> = (0..n).map(|i| linalg::sq_norm_f32(&x[i * d..(i + 1) * d])).collect();
+        let sq: Vec<f64> = (0..n)
+            .map(|i| linalg::sq_norm_f32(&x[i * d..(i + 1) * d]))
+            .collect();
         let csr = Csr::from_dense_if_sparse(x, d);
         let members: Vec<Vec<usize>> = (0..k)
             .map(|c| (0..n).filter(|&i| yi[i] == c).collect())
             .collect();
-        let pairs: Vec<(usize, usize)> = (0..k).flat_map(|a| (a + 1..k).map(move |b| (a, b))).collect();
+        let pairs: Vec<(usize, usize)> = (0..k)
+            .flat_map(|a| (a + 1..k).map(move |b| (a, b)))
+            .collect();
         let concurrent = pairs.len().min(rayon::current_num_threads()).max(1);
         let cache_bytes = (self.config.cache_mb * 1024.0 * 1024.0 / concurrent as f64) as usize;
         let cfg = &self.config;
@@ -336,14 +357,19 @@ impl RbfSvm {
             .par_iter()
             .map(|&(a, b)| {
                 let idx: Vec<usize> = members[a].iter().chain(&members[b]).copied().collect();
-                let y: Vec<f64> = idx.iter().map(|&i| if yi[i] == a { 1.0 } else { -1.0 }).collect();
+                let y: Vec<f64> = idx
+                    .iter()
+                    .map(|&i| if yi[i] == a { 1.0 } else { -1.0 })
+                    .collect();
                 let fit = fit_binary(x, d, csr.as_ref(), &sq, &idx, &y, cfg, cache_bytes)?;
                 let platt = if cfg.probability {
                     Some(crate::platt::fit_pair(
                         &idx,
                         &y,
                         cfg.seed ^ ((a * k + b) as u64),
-                        |tr_idx: &[usize], tr_y: &[f64]| fit_binary(x, d, csr.as_ref(), &sq, tr_idx, tr_y, cfg, cache_bytes),
+                        |tr_idx: &[usize], tr_y: &[f64]| {
+                            fit_binary(x, d, csr.as_ref(), &sq, tr_idx, tr_y, cfg, cache_bytes)
+                        },
                         |f: &PairFit, tr_idx: &[usize], tr_y: &[f64], t: usize| {
                             decision_at(x, d, &sq, tr_idx, tr_y, f, cfg.gamma, t)
                         },
@@ -428,7 +454,11 @@ impl RbfSvm {
     pub fn predict_proba(&self, x: &[f32], d: usize) -> Result<Vec<f64>> {
         let m = self.fitted()?;
         if m.pairs.iter().any(|p| p.platt.is_none()) {
-            return Err(invalid("probability", false, "true at fit time to predict probabilities"));
+            return Err(invalid(
+                "probability",
+                false,
+                "true at fit time to predict probabilities",
+            ));
         }
         let dv = m.decision_function(x, d)?;
         let k = m.classes.len();

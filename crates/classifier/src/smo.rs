@@ -112,7 +112,11 @@ impl<Q: QMatrix> Solver<'_, Q> {
             }
         }
         let i = gmax_idx;
-        let q_i = if i != usize::MAX { Some(self.row(i)) } else { None };
+        let q_i = if i != usize::MAX {
+            Some(self.row(i))
+        } else {
+            None
+        };
         for j in 0..self.active {
             let (grad_diff, quad_sign) = if self.y[j] > 0.0 {
                 if self.is_lower(j) {
@@ -147,9 +151,17 @@ impl<Q: QMatrix> Solver<'_, Q> {
 
     fn be_shrunk(&self, t: usize, gmax1: f64, gmax2: f64) -> bool {
         if self.is_upper(t) {
-            if self.y[t] > 0.0 { -self.g[t] > gmax1 } else { -self.g[t] > gmax2 }
+            if self.y[t] > 0.0 {
+                -self.g[t] > gmax1
+            } else {
+                -self.g[t] > gmax2
+            }
         } else if self.is_lower(t) {
-            if self.y[t] > 0.0 { self.g[t] > gmax2 } else { self.g[t] > gmax1 }
+            if self.y[t] > 0.0 {
+                self.g[t] > gmax2
+            } else {
+                self.g[t] > gmax1
+            }
         } else {
             false
         }
@@ -236,15 +248,27 @@ impl<Q: QMatrix> Solver<'_, Q> {
         for t in 0..self.active {
             let yg = self.y[t] * self.g[t];
             if self.is_upper(t) {
-                if self.y[t] < 0.0 { ub = ub.min(yg) } else { lb = lb.max(yg) }
+                if self.y[t] < 0.0 {
+                    ub = ub.min(yg)
+                } else {
+                    lb = lb.max(yg)
+                }
             } else if self.is_lower(t) {
-                if self.y[t] > 0.0 { ub = ub.min(yg) } else { lb = lb.max(yg) }
+                if self.y[t] > 0.0 {
+                    ub = ub.min(yg)
+                } else {
+                    lb = lb.max(yg)
+                }
             } else {
                 n_free += 1;
                 sum_free += yg;
             }
         }
-        if n_free > 0 { sum_free / n_free as f64 } else { (ub + lb) / 2.0 }
+        if n_free > 0 {
+            sum_free / n_free as f64
+        } else {
+            (ub + lb) / 2.0
+        }
     }
 
     fn update_pair(&mut self, i: usize, j: usize) {
@@ -331,7 +355,13 @@ impl<Q: QMatrix> Solver<'_, Q> {
 }
 
 /// Solves the C-SVC dual for labels `y ∈ {±1}` starting from α = 0.
-pub(crate) fn solve<Q: QMatrix>(q: &mut Q, y: &[f64], c: f64, eps: f64, shrinking: bool) -> SmoSolution {
+pub(crate) fn solve<Q: QMatrix>(
+    q: &mut Q,
+    y: &[f64],
+    c: f64,
+    eps: f64,
+    shrinking: bool,
+) -> SmoSolution {
     let l = y.len();
     let qd: Vec<f64> = (0..l).map(|i| q.diag(i)).collect();
     let mut s = Solver {
@@ -397,7 +427,12 @@ pub(crate) fn solve<Q: QMatrix>(q: &mut Q, y: &[f64], c: f64, eps: f64, shrinkin
 }
 
 /// ρ of a given α (e.g. from the exact QP) by the same rule SMO uses, with ∇f = Qα − e.
-pub(crate) fn rho_from_alpha<Q: QMatrix>(q: &mut Q, y: &[f64], alpha: &[f64], c: f64) -> (f64, f64) {
+pub(crate) fn rho_from_alpha<Q: QMatrix>(
+    q: &mut Q,
+    y: &[f64],
+    alpha: &[f64],
+    c: f64,
+) -> (f64, f64) {
     let l = y.len();
     let mut g = vec![-1.0; l];
     for i in 0..l {

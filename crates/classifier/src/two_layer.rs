@@ -83,7 +83,9 @@ pub struct Vote {
 /// thresholds like 0.6 that binary floating point cannot represent).
 pub fn vote(predictions: &[u32], threshold: f64) -> Result<Vote> {
     if predictions.is_empty() {
-        return Err(ClassifierError::Empty { what: "grasp image group" });
+        return Err(ClassifierError::Empty {
+            what: "grasp image group",
+        });
     }
     if !(threshold > 0.0 && threshold <= 1.0) {
         return Err(invalid("vote_threshold", threshold, "in (0, 1]"));
@@ -102,8 +104,16 @@ pub fn vote(predictions: &[u32], threshold: f64) -> Result<Vote> {
     let m = predictions.len() as f64;
     let share = top as f64 / m;
     let reaches = top as f64 >= threshold * m - 1e-12 * m;
-    let winner = if leaders.len() == 1 && reaches { Some(leaders[0]) } else { None };
-    Ok(Vote { winner, share, counts })
+    let winner = if leaders.len() == 1 && reaches {
+        Some(leaders[0])
+    } else {
+        None
+    };
+    Ok(Vote {
+        winner,
+        share,
+        counts,
+    })
 }
 
 /// The answer for one grasp (a group of depth images).
@@ -163,7 +173,12 @@ impl TwoLayerClassifier {
                         "a non-empty column range inside the feature vector",
                     ));
                 }
-                Ok((x.chunks(d).flat_map(|r| r[start..start + len].iter().copied()).collect(), len))
+                Ok((
+                    x.chunks(d)
+                        .flat_map(|r| r[start..start + len].iter().copied())
+                        .collect(),
+                    len,
+                ))
             }
         }
     }
@@ -197,10 +212,15 @@ impl TwoLayerClassifier {
             });
         }
         for (i, (&c, &l)) in category.iter().zip(label).enumerate() {
-            let g = geometry.get(c as usize).ok_or_else(|| ClassifierError::Category {
-                category: c,
-                reason: format!("image {i}: no geometry table (geometry has {} categories)", geometry.len()),
-            })?;
+            let g = geometry
+                .get(c as usize)
+                .ok_or_else(|| ClassifierError::Category {
+                    category: c,
+                    reason: format!(
+                        "image {i}: no geometry table (geometry has {} categories)",
+                        geometry.len()
+                    ),
+                })?;
             if l == 0 || l as usize > g.len() {
                 return Err(ClassifierError::UnknownLabel {
                     label: l,
@@ -219,7 +239,10 @@ impl TwoLayerClassifier {
             .par_iter()
             .map(|&c| {
                 let rows: Vec<usize> = (0..n).filter(|&i| category[i] == c).collect();
-                let xc: Vec<f32> = rows.iter().flat_map(|&i| x[i * d..(i + 1) * d].iter().copied()).collect();
+                let xc: Vec<f32> = rows
+                    .iter()
+                    .flat_map(|&i| x[i * d..(i + 1) * d].iter().copied())
+                    .collect();
                 let yc: Vec<u32> = rows.iter().map(|&i| label[i]).collect();
                 if yc.iter().all(|&l| l == yc[0]) {
                     return Ok((c, Layer2::Constant(yc[0])));
@@ -258,10 +281,13 @@ impl TwoLayerClassifier {
                 image_labels: Vec::new(),
             });
         };
-        let idx = self.layer2.binary_search_by_key(&cat, |e| e.0).map_err(|_| ClassifierError::Category {
-            category: cat,
-            reason: "no layer-2 model".into(),
-        })?;
+        let idx = self
+            .layer2
+            .binary_search_by_key(&cat, |e| e.0)
+            .map_err(|_| ClassifierError::Category {
+                category: cat,
+                reason: "no layer-2 model".into(),
+            })?;
         let image_labels = match &self.layer2[idx].1 {
             Layer2::Constant(l) => vec![*l; image_categories.len()],
             Layer2::Svm(svm) => svm.predict(x, d)?,

@@ -15,53 +15,137 @@ fn toy() -> (Vec<f32>, Vec<u32>) {
 fn bad_input_errors_name_field_and_value() {
     let (x, y) = toy();
     let one = vec![3u32; 6];
-    let e = LinearSvm::new(LinearSvmConfig::default()).fit(&x, 2, &one).unwrap_err();
+    let e = LinearSvm::new(LinearSvmConfig::default())
+        .fit(&x, 2, &one)
+        .unwrap_err();
     assert!(matches!(e, ClassifierError::OneClass { class: 3 }), "{e}");
-    let e = RbfSvm::new(RbfSvmConfig::default()).fit(&x, 2, &one).unwrap_err();
+    let e = RbfSvm::new(RbfSvmConfig::default())
+        .fit(&x, 2, &one)
+        .unwrap_err();
     assert!(matches!(e, ClassifierError::OneClass { class: 3 }), "{e}");
 
     let mut xn = x.clone();
     xn[5] = f32::NAN;
-    let e = LinearSvm::new(LinearSvmConfig::default()).fit(&xn, 2, &y).unwrap_err();
-    assert!(matches!(e, ClassifierError::NonFinite { row: 2, col: 1, .. }), "{e}");
-    let e = RbfSvm::new(RbfSvmConfig::default()).fit(&xn, 2, &y).unwrap_err();
-    assert!(matches!(e, ClassifierError::NonFinite { row: 2, col: 1, .. }), "{e}");
+    let e = LinearSvm::new(LinearSvmConfig::default())
+        .fit(&xn, 2, &y)
+        .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::NonFinite { row: 2, col: 1, .. }),
+        "{e}"
+    );
+    let e = RbfSvm::new(RbfSvmConfig::default())
+        .fit(&xn, 2, &y)
+        .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::NonFinite { row: 2, col: 1, .. }),
+        "{e}"
+    );
 
-    let e = LinearSvm::new(LinearSvmConfig::default()).fit(&x[..11], 2, &y).unwrap_err();
-    assert!(matches!(e, ClassifierError::DimensionMismatch { .. }), "{e}");
-    let e = LinearSvm::new(LinearSvmConfig::default()).fit(&x, 2, &y[..5]).unwrap_err();
-    assert!(matches!(e, ClassifierError::DimensionMismatch { expected: 6, got: 5, .. }), "{e}");
-    let e = RbfSvm::new(RbfSvmConfig::default()).fit(&x, 3, &y).unwrap_err();
-    assert!(matches!(e, ClassifierError::DimensionMismatch { .. }), "{e}");
-    let e = LinearSvm::new(LinearSvmConfig::default()).fit(&[], 2, &[]).unwrap_err();
+    let e = LinearSvm::new(LinearSvmConfig::default())
+        .fit(&x[..11], 2, &y)
+        .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::DimensionMismatch { .. }),
+        "{e}"
+    );
+    let e = LinearSvm::new(LinearSvmConfig::default())
+        .fit(&x, 2, &y[..5])
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ClassifierError::DimensionMismatch {
+                expected: 6,
+                got: 5,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = RbfSvm::new(RbfSvmConfig::default())
+        .fit(&x, 3, &y)
+        .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::DimensionMismatch { .. }),
+        "{e}"
+    );
+    let e = LinearSvm::new(LinearSvmConfig::default())
+        .fit(&[], 2, &[])
+        .unwrap_err();
     assert!(matches!(e, ClassifierError::Empty { .. }), "{e}");
 
     for c in [0.0, -1.0, f64::NAN] {
-        let e = LinearSvm::new(LinearSvmConfig { c, ..Default::default() }).fit(&x, 2, &y).unwrap_err();
+        let e = LinearSvm::new(LinearSvmConfig {
+            c,
+            ..Default::default()
+        })
+        .fit(&x, 2, &y)
+        .unwrap_err();
         assert!(e.to_string().starts_with(&format!("c = {c}")), "{e}");
-        let e = RbfSvm::new(RbfSvmConfig { c, ..Default::default() }).fit(&x, 2, &y).unwrap_err();
+        let e = RbfSvm::new(RbfSvmConfig {
+            c,
+            ..Default::default()
+        })
+        .fit(&x, 2, &y)
+        .unwrap_err();
         assert!(e.to_string().starts_with(&format!("c = {c}")), "{e}");
     }
     for gamma in [0.0, -0.5] {
-        let e = RbfSvm::new(RbfSvmConfig { gamma, ..Default::default() }).fit(&x, 2, &y).unwrap_err();
-        assert_eq!(e.to_string(), format!("gamma = {gamma} must be finite and > 0"));
+        let e = RbfSvm::new(RbfSvmConfig {
+            gamma,
+            ..Default::default()
+        })
+        .fit(&x, 2, &y)
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("gamma = {gamma} must be finite and > 0")
+        );
     }
-    let e = LinearSvm::new(LinearSvmConfig { tol: 0.0, ..Default::default() }).fit(&x, 2, &y).unwrap_err();
+    let e = LinearSvm::new(LinearSvmConfig {
+        tol: 0.0,
+        ..Default::default()
+    })
+    .fit(&x, 2, &y)
+    .unwrap_err();
     assert!(e.to_string().contains("tol = 0"), "{e}");
-    let e = LinearSvm::new(LinearSvmConfig { bias: Some(-1.0), ..Default::default() }).fit(&x, 2, &y).unwrap_err();
+    let e = LinearSvm::new(LinearSvmConfig {
+        bias: Some(-1.0),
+        ..Default::default()
+    })
+    .fit(&x, 2, &y)
+    .unwrap_err();
     assert!(e.to_string().contains("bias = -1"), "{e}");
 
     // Predicting before fitting, and with the wrong width.
-    assert!(matches!(LinearSvm::new(LinearSvmConfig::default()).predict(&x, 2), Err(ClassifierError::NotFitted)));
-    assert!(matches!(RbfSvm::new(RbfSvmConfig::default()).predict(&x, 2), Err(ClassifierError::NotFitted)));
+    assert!(matches!(
+        LinearSvm::new(LinearSvmConfig::default()).predict(&x, 2),
+        Err(ClassifierError::NotFitted)
+    ));
+    assert!(matches!(
+        RbfSvm::new(RbfSvmConfig::default()).predict(&x, 2),
+        Err(ClassifierError::NotFitted)
+    ));
     let mut lin = LinearSvm::new(LinearSvmConfig::default());
     lin.fit(&x, 2, &y).unwrap();
-    assert!(matches!(lin.predict(&x, 3), Err(ClassifierError::DimensionMismatch { .. })));
-    assert!(matches!(lin.predict(&[0.0, f32::INFINITY], 2), Err(ClassifierError::NonFinite { .. })));
+    assert!(matches!(
+        lin.predict(&x, 3),
+        Err(ClassifierError::DimensionMismatch { .. })
+    ));
+    assert!(matches!(
+        lin.predict(&[0.0, f32::INFINITY], 2),
+        Err(ClassifierError::NonFinite { .. })
+    ));
     let mut rbf = RbfSvm::new(RbfSvmConfig::default());
     rbf.fit(&x, 2, &y).unwrap();
-    assert!(matches!(rbf.predict(&x[..6], 3), Err(ClassifierError::DimensionMismatch { .. })));
-    assert!(rbf.predict_proba(&x, 2).is_err(), "probabilities need probability = true");
+    assert!(matches!(
+        rbf.predict(&x[..6], 3),
+        Err(ClassifierError::DimensionMismatch { .. })
+    ));
+    assert!(
+        rbf.predict_proba(&x, 2).is_err(),
+        "probabilities need probability = true"
+    );
 
     // Malformed CSR.
     assert!(FeatureMatrix::csr(&[0, 2], &[1, 0], &[1.0, 1.0], 2).is_err());
@@ -73,9 +157,15 @@ fn bad_input_errors_name_field_and_value() {
 fn training_is_deterministic_across_thread_counts_and_cache_sizes() {
     let ds = scspm_dataset(30, 0, 4, 32, 0.12);
     let fit_both = |threads: usize, cache_mb: f64| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
-            let mut lin = LinearSvm::new(LinearSvmConfig { seed: 5, ..Default::default() });
+            let mut lin = LinearSvm::new(LinearSvmConfig {
+                seed: 5,
+                ..Default::default()
+            });
             lin.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
             let mut rbf = RbfSvm::new(RbfSvmConfig {
                 cache_mb,
@@ -93,7 +183,10 @@ fn training_is_deterministic_across_thread_counts_and_cache_sizes() {
     assert_eq!(r1, r2);
     assert_eq!(r1.model(), r3.model());
     // A different seed permutes differently: same optimum, different iterates.
-    let mut l4 = LinearSvm::new(LinearSvmConfig { seed: 6, ..Default::default() });
+    let mut l4 = LinearSvm::new(LinearSvmConfig {
+        seed: 6,
+        ..Default::default()
+    });
     l4.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
     assert_ne!(l1.model(), l4.model());
 }
@@ -121,14 +214,27 @@ fn binary_decision_sign_and_decision_shapes() {
 
 /// Three categories × 6 grasp point labels; each (category, label) pair is one
 /// ScSPM-shaped image class. Returns train/test images with both annotations.
-fn garments() -> (Vec<f32>, usize, Vec<u32>, Vec<u32>, Vec<f32>, Vec<u32>, Vec<u32>, Vec<Vec<[f64; 3]>>) {
+fn garments() -> (
+    Vec<f32>,
+    usize,
+    Vec<u32>,
+    Vec<u32>,
+    Vec<f32>,
+    Vec<u32>,
+    Vec<u32>,
+    Vec<Vec<[f64; 3]>>,
+) {
     let (n_cat, n_lab, n_train, n_test) = (3usize, 6usize, 16usize, 10usize);
     let (x, y, d) = scspm_images(11, n_train + n_test, n_cat * n_lab, 32, 150, 0.2);
     let split = n_train * n_cat * n_lab;
     let cat = |c: u32| c / n_lab as u32;
     let lab = |c: u32| c % n_lab as u32 + 1;
     let geometry: Vec<Vec<[f64; 3]>> = (0..n_cat)
-        .map(|c| (0..n_lab).map(|l| [l as f64 * 0.1, c as f64, (l % 2) as f64 * 0.05]).collect())
+        .map(|c| {
+            (0..n_lab)
+                .map(|l| [l as f64 * 0.1, c as f64, (l % 2) as f64 * 0.05])
+                .collect()
+        })
         .collect();
     (
         x[..split * d].to_vec(),
@@ -162,7 +268,10 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
     let (mut decided, mut right_cat, mut right_label) = (0, 0, 0);
     for class in 0..n_classes {
         let rows: Vec<usize> = (0..cte.len()).filter(|&i| i % n_classes == class).collect();
-        let group: Vec<f32> = rows.iter().flat_map(|&i| xte[i * d..(i + 1) * d].iter().copied()).collect();
+        let group: Vec<f32> = rows
+            .iter()
+            .flat_map(|&i| xte[i * d..(i + 1) * d].iter().copied())
+            .collect();
         let dec = clf.predict_group(&group, d).unwrap();
         assert_eq!(dec.image_categories.len(), rows.len());
         if let Some(c) = dec.category {
@@ -180,7 +289,10 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
         }
     }
     println!("decided {decided}/18, category right {right_cat}, label right {right_label}");
-    assert!(decided >= 15 && right_cat >= decided - 1 && right_label >= 12, "{decided} {right_cat} {right_label}");
+    assert!(
+        decided >= 15 && right_cat >= decided - 1 && right_label >= 12,
+        "{decided} {right_cat} {right_label}"
+    );
 
     // Save / load: same decisions.
     let dir = tmpdir("two-layer");
@@ -189,7 +301,10 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
     let back = TwoLayerClassifier::load(&path).unwrap();
     assert_eq!(back, clf);
     let g: Vec<f32> = xte[..5 * d].to_vec();
-    assert_eq!(back.predict_group(&g, d).unwrap(), clf.predict_group(&g, d).unwrap());
+    assert_eq!(
+        back.predict_group(&g, d).unwrap(),
+        clf.predict_group(&g, d).unwrap()
+    );
 
     // Version mismatch, corruption, truncation, foreign files, wrong kind.
     let bytes = std::fs::read(&path).unwrap();
@@ -197,7 +312,17 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
     v2[8..12].copy_from_slice(&2u32.to_le_bytes());
     std::fs::write(&path, &v2).unwrap();
     let e = TwoLayerClassifier::load(&path).unwrap_err();
-    assert!(matches!(e, ClassifierError::VersionMismatch { found: 2, expected: 1, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            ClassifierError::VersionMismatch {
+                found: 2,
+                expected: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let mut flipped = bytes.clone();
     let mid = bytes.len() / 2;
     flipped[mid] ^= 0x20;
@@ -222,15 +347,37 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
 fn two_layer_input_errors_and_layer1_columns() {
     let (xtr, d, ctr, ltr, xte, _, _, geometry) = garments();
     let mut clf = TwoLayerClassifier::new(TwoLayerConfig::default());
-    assert!(matches!(clf.predict_group(&xte[..d], d), Err(ClassifierError::NotFitted)));
+    assert!(matches!(
+        clf.predict_group(&xte[..d], d),
+        Err(ClassifierError::NotFitted)
+    ));
     let mut bad = ltr.clone();
     bad[0] = 7;
     let e = clf.fit(&xtr, d, &ctr, &bad, geometry.clone()).unwrap_err();
-    assert!(matches!(e, ClassifierError::UnknownLabel { label: 7, n_labels: 6 }), "{e}");
-    let e = clf.fit(&xtr, d, &ctr, &ltr, geometry[..2].to_vec()).unwrap_err();
-    assert!(matches!(e, ClassifierError::Category { category: 2, .. }), "{e}");
-    let e = clf.fit(&xtr, d, &ctr[1..], &ltr, geometry.clone()).unwrap_err();
-    assert!(matches!(e, ClassifierError::DimensionMismatch { .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            ClassifierError::UnknownLabel {
+                label: 7,
+                n_labels: 6
+            }
+        ),
+        "{e}"
+    );
+    let e = clf
+        .fit(&xtr, d, &ctr, &ltr, geometry[..2].to_vec())
+        .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::Category { category: 2, .. }),
+        "{e}"
+    );
+    let e = clf
+        .fit(&xtr, d, &ctr[1..], &ltr, geometry.clone())
+        .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::DimensionMismatch { .. }),
+        "{e}"
+    );
     let e = TwoLayerClassifier::new(TwoLayerConfig {
         vote_threshold: 0.0,
         ..Default::default()
@@ -248,5 +395,8 @@ fn two_layer_input_errors_and_layer1_columns() {
     assert_eq!(clf.layer1().unwrap().model().unwrap().n_features, 32);
     let dec = clf.predict_group(&xte[..3 * d], d).unwrap();
     assert_eq!(dec.image_categories.len(), 3);
-    assert!(matches!(clf.predict_group(&xte[..3 * d], d - 1), Err(ClassifierError::DimensionMismatch { .. })));
+    assert!(matches!(
+        clf.predict_group(&xte[..3 * d], d - 1),
+        Err(ClassifierError::DimensionMismatch { .. })
+    ));
 }

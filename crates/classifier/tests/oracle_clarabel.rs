@@ -11,7 +11,10 @@ fn subset(ds: &Dataset, classes: &[u32], per_class: usize) -> (Vec<f32>, Vec<u32
     let mut x = Vec::new();
     let mut y = Vec::new();
     for &c in classes {
-        let rows: Vec<usize> = (0..ds.ytr.len()).filter(|&i| ds.ytr[i] == c).take(per_class).collect();
+        let rows: Vec<usize> = (0..ds.ytr.len())
+            .filter(|&i| ds.ytr[i] == c)
+            .take(per_class)
+            .collect();
         for i in rows {
             x.extend_from_slice(&ds.xtr[i * ds.d..(i + 1) * ds.d]);
             y.push(c);
@@ -30,7 +33,10 @@ fn smo_matches_clarabel_dual_objective() {
     let (x, y) = subset(&ds, &[3, 8], 150);
     let scspm = scspm_dataset(100, 0, 2, 32, 0.12);
     for (c, gamma) in [(0.1, 0.02), (1.0, 0.02), (10.0, 0.1), (1.0, 0.5)] {
-        for (name, xs, ys, d) in [("digits 3/8", &x, &y, ds.d), ("ScSPM-shaped", &scspm.xtr, &scspm.ytr, scspm.d)] {
+        for (name, xs, ys, d) in [
+            ("digits 3/8", &x, &y, ds.d),
+            ("ScSPM-shaped", &scspm.xtr, &scspm.ytr, scspm.d),
+        ] {
             let fit = |solver| {
                 let mut s = RbfSvm::new(RbfSvmConfig {
                     c,
@@ -44,14 +50,27 @@ fn smo_matches_clarabel_dual_objective() {
             };
             let smo = fit(RbfSolver::Smo);
             let exact = fit(RbfSolver::Clarabel);
-            let (ps, pe) = (&smo.model().unwrap().pairs[0], &exact.model().unwrap().pairs[0]);
+            let (ps, pe) = (
+                &smo.model().unwrap().pairs[0],
+                &exact.model().unwrap().pairs[0],
+            );
             let r = rel(ps.dual_objective, pe.dual_objective);
             println!(
                 "{name} C={c} γ={gamma}: SMO {:.8} clarabel {:.8} rel {r:.1e}; ρ {:.5} vs {:.5}",
                 ps.dual_objective, pe.dual_objective, ps.rho, pe.rho
             );
-            assert!(r < 1e-4, "{name} C={c} γ={gamma}: SMO {} vs clarabel {}", ps.dual_objective, pe.dual_objective);
-            assert!((ps.rho - pe.rho).abs() < 1e-2 * (1.0 + pe.rho.abs()), "ρ {} vs {}", ps.rho, pe.rho);
+            assert!(
+                r < 1e-4,
+                "{name} C={c} γ={gamma}: SMO {} vs clarabel {}",
+                ps.dual_objective,
+                pe.dual_objective
+            );
+            assert!(
+                (ps.rho - pe.rho).abs() < 1e-2 * (1.0 + pe.rho.abs()),
+                "ρ {} vs {}",
+                ps.rho,
+                pe.rho
+            );
             // Same classifier on the training set.
             let a = smo.predict(xs, d).unwrap();
             let b = exact.predict(xs, d).unwrap();
@@ -90,8 +109,16 @@ fn dual_cd_matches_clarabel_dual_objective() {
                 .enumerate()
             {
                 let r = rel(a.dual_objective, b.dual_objective);
-                println!("{loss:?} C={c} machine {m}: CD {:.8} clarabel {:.8} rel {r:.1e}", a.dual_objective, b.dual_objective);
-                assert!(r < 1e-4, "{loss:?} C={c} machine {m}: CD {} vs clarabel {}", a.dual_objective, b.dual_objective);
+                println!(
+                    "{loss:?} C={c} machine {m}: CD {:.8} clarabel {:.8} rel {r:.1e}",
+                    a.dual_objective, b.dual_objective
+                );
+                assert!(
+                    r < 1e-4,
+                    "{loss:?} C={c} machine {m}: CD {} vs clarabel {}",
+                    a.dual_objective,
+                    b.dual_objective
+                );
             }
         }
     }

@@ -25,18 +25,42 @@ fn compare(dir: &std::path::Path, ds: &Dataset, loss: Loss, c: f64, tol: f64) {
     let acc = accuracy(&pred, &ds.yte);
     let lib_acc = lib["accuracy"].as_f64().unwrap();
     println!("{loss:?} C={c}: ours {acc:.3} %, LIBLINEAR {lib_acc:.3} %");
-    assert!((acc - lib_acc).abs() <= 0.5, "{loss:?} C={c}: accuracy {acc} vs LIBLINEAR {lib_acc}");
+    assert!(
+        (acc - lib_acc).abs() <= 0.5,
+        "{loss:?} C={c}: accuracy {acc} vs LIBLINEAR {lib_acc}"
+    );
 
     let model = svm.model().unwrap();
-    let labels: Vec<u32> = lib["labels"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as u32).collect();
-    let objs: Vec<f64> = lib["objectives"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-    assert_eq!(objs.len(), model.machines.len(), "one LIBLINEAR objective per one-vs-rest machine");
+    let labels: Vec<u32> = lib["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as u32)
+        .collect();
+    let objs: Vec<f64> = lib["objectives"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(
+        objs.len(),
+        model.machines.len(),
+        "one LIBLINEAR objective per one-vs-rest machine"
+    );
     for (m, mach) in model.machines.iter().enumerate() {
         let lib_m = labels.iter().position(|&l| l == model.classes[m]).unwrap();
         let (ours, theirs) = (mach.dual_objective, objs[lib_m]);
         let rel = (ours - theirs).abs() / theirs.abs();
-        println!("  class {}: dual {ours:.6} vs {theirs:.6} (rel {rel:.2e})", model.classes[m]);
-        assert!(rel < 1e-3, "{loss:?} C={c} class {}: dual {ours} vs LIBLINEAR {theirs}", model.classes[m]);
+        println!(
+            "  class {}: dual {ours:.6} vs {theirs:.6} (rel {rel:.2e})",
+            model.classes[m]
+        );
+        assert!(
+            rel < 1e-3,
+            "{loss:?} C={c} class {}: dual {ours} vs LIBLINEAR {theirs}",
+            model.classes[m]
+        );
     }
 }
 
@@ -76,10 +100,22 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
     dense.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
     let mut sparse = LinearSvm::new(cfg);
     sparse
-        .fit_matrix(FeatureMatrix::csr(&indptr, &indices, &values, ds.d).unwrap(), &ds.ytr)
+        .fit_matrix(
+            FeatureMatrix::csr(&indptr, &indices, &values, ds.d).unwrap(),
+            &ds.ytr,
+        )
         .unwrap();
-    for (a, b) in dense.model().unwrap().machines.iter().zip(&sparse.model().unwrap().machines) {
+    for (a, b) in dense
+        .model()
+        .unwrap()
+        .machines
+        .iter()
+        .zip(&sparse.model().unwrap().machines)
+    {
         assert!((a.dual_objective - b.dual_objective).abs() <= 1e-9 * a.dual_objective.abs());
     }
-    assert_eq!(dense.predict(&ds.xte, ds.d).unwrap(), sparse.predict(&ds.xte, ds.d).unwrap());
+    assert_eq!(
+        dense.predict(&ds.xte, ds.d).unwrap(),
+        sparse.predict(&ds.xte, ds.d).unwrap()
+    );
 }

@@ -9,7 +9,11 @@ use common::*;
 use serde_json::json;
 
 fn compare(dir: &std::path::Path, ds: &Dataset, c: f64, gamma: f64) -> RbfSvm {
-    let lib = oracle_json(dir, "libsvm", json!({"c": c, "g": gamma, "e": 1e-3, "h": 1}));
+    let lib = oracle_json(
+        dir,
+        "libsvm",
+        json!({"c": c, "g": gamma, "e": 1e-3, "h": 1}),
+    );
     let mut svm = RbfSvm::new(RbfSvmConfig {
         c,
         gamma,
@@ -23,13 +27,29 @@ fn compare(dir: &std::path::Path, ds: &Dataset, c: f64, gamma: f64) -> RbfSvm {
     let model = svm.model().unwrap();
     let (nsv, lib_nsv) = (model.n_support() as f64, lib["total_sv"].as_f64().unwrap());
     println!("C={c} γ={gamma}: accuracy {acc:.3} vs {lib_acc:.3} %, nSV {nsv} vs {lib_nsv}");
-    assert!((acc - lib_acc).abs() <= 0.5, "accuracy {acc} vs LIBSVM {lib_acc}");
-    assert!((nsv - lib_nsv).abs() <= 0.02 * lib_nsv, "nSV {nsv} vs LIBSVM {lib_nsv}");
+    assert!(
+        (acc - lib_acc).abs() <= 0.5,
+        "accuracy {acc} vs LIBSVM {lib_acc}"
+    );
+    assert!(
+        (nsv - lib_nsv).abs() <= 0.02 * lib_nsv,
+        "nSV {nsv} vs LIBSVM {lib_nsv}"
+    );
 
     // LIBSVM's pairs follow its own label order; the dual objective is symmetric in
     // the pair's orientation, so pairs are matched as unordered class sets.
-    let labels: Vec<u32> = lib["labels"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as u32).collect();
-    let objs: Vec<f64> = lib["objectives"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let labels: Vec<u32> = lib["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as u32)
+        .collect();
+    let objs: Vec<f64> = lib["objectives"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
     let k = labels.len();
     let mut lib_pairs = Vec::new();
     for i in 0..k {
@@ -42,7 +62,11 @@ fn compare(dir: &std::path::Path, ds: &Dataset, c: f64, gamma: f64) -> RbfSvm {
         let key = (model.classes[p.a], model.classes[p.b]);
         let theirs = objs[lib_pairs.iter().position(|&q| q == key).unwrap()];
         let rel = (p.dual_objective - theirs).abs() / theirs.abs();
-        assert!(rel < 1e-3, "pair {key:?}: dual {} vs LIBSVM {theirs}", p.dual_objective);
+        assert!(
+            rel < 1e-3,
+            "pair {key:?}: dual {} vs LIBSVM {theirs}",
+            p.dual_objective
+        );
     }
     svm
 }
@@ -66,7 +90,11 @@ fn scspm_shaped_matches_libsvm() {
 #[test]
 fn platt_probabilities_agree_with_libsvm() {
     let (dir, ds) = digits();
-    let lib = oracle_json(&dir, "libsvm", json!({"c": 1.0, "g": 0.1, "e": 1e-3, "h": 1, "b": 1}));
+    let lib = oracle_json(
+        &dir,
+        "libsvm",
+        json!({"c": 1.0, "g": 0.1, "e": 1e-3, "h": 1, "b": 1}),
+    );
     let mut svm = RbfSvm::new(RbfSvmConfig {
         c: 1.0,
         gamma: 0.1,
@@ -76,7 +104,12 @@ fn platt_probabilities_agree_with_libsvm() {
     svm.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
     let p = svm.predict_proba(&ds.xte, ds.d).unwrap();
     let k = 10;
-    let labels: Vec<usize> = lib["labels"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
+    let labels: Vec<usize> = lib["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as usize)
+        .collect();
     let lp = lib["probabilities"].as_array().unwrap();
     // The folds of the internal cross-validation differ (random), so probabilities agree
     // only approximately; the mean absolute difference stays small.
@@ -95,7 +128,18 @@ fn platt_probabilities_agree_with_libsvm() {
     let agree = p
         .chunks(k)
         .zip(&pred)
-        .filter(|(row, c)| row.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap().0 == **c as usize)
+        .filter(|(row, c)| {
+            row.iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .unwrap()
+                .0
+                == **c as usize
+        })
         .count();
-    assert!(agree as f64 >= 0.97 * pred.len() as f64, "{agree} of {}", pred.len());
+    assert!(
+        agree as f64 >= 0.97 * pred.len() as f64,
+        "{agree} of {}",
+        pred.len()
+    );
 }

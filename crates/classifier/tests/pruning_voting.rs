@@ -11,7 +11,14 @@ fn line(n: usize) -> Vec<[f64; 3]> {
 #[test]
 fn outliers_are_removed() {
     // Labels 2, 3 near the origin; 5 and 6 far away.
-    let coords = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [3.0, 0.0, 0.0], [20.0, 0.0, 0.0], [0.0, 20.0, 0.0]];
+    let coords = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [3.0, 0.0, 0.0],
+        [20.0, 0.0, 0.0],
+        [0.0, 20.0, 0.0],
+    ];
     let omega = [2, 2, 2, 3, 3, 3, 2, 3, 5, 6, 2, 3];
     let t = label_pruning_trace(&omega, &coords, 0.5).unwrap();
     // Iteration 1 drops 6, 5 and three 2s (c₂ = (12/7, 0), shift 2.06 ≥ ξ, 7 ≥ 6 left);
@@ -65,12 +72,21 @@ fn small_sets_keep_one_label_and_single_prediction_is_returned() {
 #[test]
 fn pruning_errors() {
     let coords = line(4);
-    assert!(matches!(label_pruning(&[], &coords, 1.0), Err(ClassifierError::Empty { .. })));
+    assert!(matches!(
+        label_pruning(&[], &coords, 1.0),
+        Err(ClassifierError::Empty { .. })
+    ));
     assert!(matches!(
         label_pruning(&[0], &coords, 1.0),
-        Err(ClassifierError::UnknownLabel { label: 0, n_labels: 4 })
+        Err(ClassifierError::UnknownLabel {
+            label: 0,
+            n_labels: 4
+        })
     ));
-    assert!(matches!(label_pruning(&[5], &coords, 1.0), Err(ClassifierError::UnknownLabel { label: 5, .. })));
+    assert!(matches!(
+        label_pruning(&[5], &coords, 1.0),
+        Err(ClassifierError::UnknownLabel { label: 5, .. })
+    ));
     let e = label_pruning(&[1], &coords, -1.0).unwrap_err();
     assert!(e.to_string().contains("xi = -1"), "{e}");
     let e = label_pruning(&[1], &[[f64::NAN, 0.0, 0.0]], 1.0).unwrap_err();
@@ -99,6 +115,11 @@ fn voting_edges() {
     // Unanimous.
     assert_eq!(vote(&[4], 1.0).unwrap().winner, Some(4));
     assert!(vote(&[], 0.6).is_err());
-    assert!(vote(&[1], 0.0).unwrap_err().to_string().contains("vote_threshold = 0"));
+    assert!(
+        vote(&[1], 0.0)
+            .unwrap_err()
+            .to_string()
+            .contains("vote_threshold = 0")
+    );
     assert!(vote(&[1], 1.5).is_err());
 }

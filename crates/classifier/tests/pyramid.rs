@@ -12,7 +12,15 @@ fn hand_computed_two_levels() {
         levels: vec![1, 2],
         normalize: false,
     };
-    let r = spatial_pyramid_pool(CodesView::Dense { values: &codes, k: 2 }, &pos, &cfg).unwrap();
+    let r = spatial_pyramid_pool(
+        CodesView::Dense {
+            values: &codes,
+            k: 2,
+        },
+        &pos,
+        &cfg,
+    )
+    .unwrap();
     // Level 1: max |w| overall; level 2 row-major cells (y outer): (0,0), (1,0), (0,1) empty, (1,1).
     assert_eq!(r, vec![3.0, 2.0, 1.0, 2.0, 3.0, 0.5, 0.0, 0.0, 0.5, 0.25]);
 
@@ -20,7 +28,15 @@ fn hand_computed_two_levels() {
         levels: vec![1, 2],
         normalize: true,
     };
-    let n = spatial_pyramid_pool(CodesView::Dense { values: &codes, k: 2 }, &pos, &cfg).unwrap();
+    let n = spatial_pyramid_pool(
+        CodesView::Dense {
+            values: &codes,
+            k: 2,
+        },
+        &pos,
+        &cfg,
+    )
+    .unwrap();
     let norm = (9.0f64 + 4.0 + 1.0 + 4.0 + 9.0 + 0.25 + 0.25 + 0.0625).sqrt();
     for (a, b) in n.iter().zip(&r) {
         assert!((*a as f64 - *b as f64 / norm).abs() < 1e-7);
@@ -32,7 +48,12 @@ fn default_pyramid_is_21k_with_unit_norm_and_fine_cells() {
     let k = 3;
     // One descriptor at (0.9, 0.2): 4×4 cell x = 3, y = 0 → cell 3 of level 4.
     let codes = [0.0, 2.0, 0.0];
-    let r = spatial_pyramid_pool(CodesView::Dense { values: &codes, k }, &[[0.9, 0.2]], &PyramidConfig::default()).unwrap();
+    let r = spatial_pyramid_pool(
+        CodesView::Dense { values: &codes, k },
+        &[[0.9, 0.2]],
+        &PyramidConfig::default(),
+    )
+    .unwrap();
     assert_eq!(r.len(), 21 * k);
     let nz: Vec<usize> = (0..r.len()).filter(|&i| r[i] != 0.0).collect();
     // level 1 cell 0, level 2 cell 1 (x = 1, y = 0), level 4 cell 3.
@@ -81,21 +102,84 @@ fn csr_equals_dense_and_no_descriptors_gives_zeros() {
 #[test]
 fn bad_inputs_are_errors() {
     let cfg = PyramidConfig::default();
-    let e = spatial_pyramid_pool(CodesView::Dense { values: &[1.0, 2.0], k: 2 }, &[[1.5, 0.0]], &cfg).unwrap_err();
-    assert!(matches!(e, ClassifierError::PositionOutOfCrop { index: 0, .. }), "{e}");
-    let e = spatial_pyramid_pool(CodesView::Dense { values: &[1.0, 2.0], k: 2 }, &[[f32::NAN, 0.0]], &cfg).unwrap_err();
-    assert!(matches!(e, ClassifierError::PositionOutOfCrop { .. }), "{e}");
-    let e = spatial_pyramid_pool(CodesView::Dense { values: &[1.0, f32::NAN], k: 2 }, &[[0.5, 0.5]], &cfg).unwrap_err();
-    assert!(matches!(e, ClassifierError::NonFinite { row: 0, col: 1, .. }), "{e}");
-    let e = spatial_pyramid_pool(CodesView::Dense { values: &[1.0, 2.0, 3.0], k: 2 }, &[[0.5, 0.5]], &cfg).unwrap_err();
-    assert!(matches!(e, ClassifierError::DimensionMismatch { .. }), "{e}");
-    let e = spatial_pyramid_pool(CodesView::Dense { values: &[1.0, 2.0], k: 2 }, &[], &cfg).unwrap_err();
-    assert!(matches!(e, ClassifierError::DimensionMismatch { .. }), "{e}");
+    let e = spatial_pyramid_pool(
+        CodesView::Dense {
+            values: &[1.0, 2.0],
+            k: 2,
+        },
+        &[[1.5, 0.0]],
+        &cfg,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::PositionOutOfCrop { index: 0, .. }),
+        "{e}"
+    );
+    let e = spatial_pyramid_pool(
+        CodesView::Dense {
+            values: &[1.0, 2.0],
+            k: 2,
+        },
+        &[[f32::NAN, 0.0]],
+        &cfg,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::PositionOutOfCrop { .. }),
+        "{e}"
+    );
+    let e = spatial_pyramid_pool(
+        CodesView::Dense {
+            values: &[1.0, f32::NAN],
+            k: 2,
+        },
+        &[[0.5, 0.5]],
+        &cfg,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::NonFinite { row: 0, col: 1, .. }),
+        "{e}"
+    );
+    let e = spatial_pyramid_pool(
+        CodesView::Dense {
+            values: &[1.0, 2.0, 3.0],
+            k: 2,
+        },
+        &[[0.5, 0.5]],
+        &cfg,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::DimensionMismatch { .. }),
+        "{e}"
+    );
+    let e = spatial_pyramid_pool(
+        CodesView::Dense {
+            values: &[1.0, 2.0],
+            k: 2,
+        },
+        &[],
+        &cfg,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ClassifierError::DimensionMismatch { .. }),
+        "{e}"
+    );
     let bad = PyramidConfig {
         levels: vec![1, 0],
         normalize: true,
     };
-    let e = spatial_pyramid_pool(CodesView::Dense { values: &[1.0], k: 1 }, &[[0.5, 0.5]], &bad).unwrap_err();
+    let e = spatial_pyramid_pool(
+        CodesView::Dense {
+            values: &[1.0],
+            k: 1,
+        },
+        &[[0.5, 0.5]],
+        &bad,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("levels = 0"), "{e}");
     let e = spatial_pyramid_pool(
         CodesView::Csr {

@@ -1,21 +1,45 @@
-//! Quick look at a drape of a generated pillowcase: `cargo run --release --example probe -- W H EDGE LABEL`.
+//! Quick look at a drape of a generated cloth: `cargo run --release --example probe -- KIND W H EDGE LABEL SUBSTEPS SELFCOLL`.
 use cloth_sim::gripper::Gripper;
 use cloth_sim::material::Material;
 use cloth_sim::sim::{self, DrapeConfig, fixtures, metrics};
 
 fn main() {
-    let a: Vec<f64> = std::env::args().skip(1).map(|s| s.parse().unwrap()).collect();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let a: Vec<f64> = args[1..].iter().map(|s| s.parse().unwrap()).collect();
     let (w, h, e, label) = (a[0], a[1], a[2], a[3] as u32);
-    let g = fixtures::pillowcase_garment(w, h, e, 0.006, Material::knit());
+    let g = if args[0] == "pillow" {
+        fixtures::pillowcase_garment(w, h, e, 0.006, Material::knit())
+    } else {
+        let nx = (w / e).round() as usize + 1;
+        let ny = (h / e).round() as usize + 1;
+        let (v, f) = fixtures::grid(w, h, nx, ny);
+        let corner = (ny * nx - 1) as u32;
+        fixtures::garment("sq", cloth_sim::Category::Towel, v, f, &[corner, (nx / 2 + nx * (ny / 2)) as u32], Material::knit())
+    };
+    println!("rest selfint {}", metrics::count_self_intersections(&g.vertices, &g.faces));
     let mut cfg = DrapeConfig::default();
-    if a.len() > 4 { cfg.substeps = a[4] as usize; }
-    if a.len() > 5 { cfg.dt = a[5]; }
+    cfg.substeps = a[4] as usize;
+    cfg.self_collision = a[5] > 0.0;
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    if let Some(v) = env("GC") { cfg.gripper_collision = v > 0.0; }
+    if let Some(v) = env("TE") { cfg.tethers = v > 0.0; }
+    if let Some(v) = env("DT") { cfg.dt = v; }
+    if let Some(v) = env("FLAT") { if v > 0.0 { cfg.initial = sim::InitialState::Flat; } }
+    let mut g = g;
+    if let Some(v) = env("DAMP") { g.material.damping = v; }
+    if let Some(v) = env("BEND") { g.material.bend_compliance = v; }
     let grip = Gripper::default_two_finger();
     let d = sim::drape_with_progress(&g, label, &grip, &cfg, |s| if s.step % 60 == 0 { eprintln!("step {} v {:.4}", s.step, s.max_speed) }).unwrap();
     let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
-    let t = std::time::Instant::now();
     let si = metrics::count_self_intersections(&d.vertices, &d.faces);
-    println!("n {} steps {} rest {} wall {:.2}s strain max {:.4} mean {:.4} com {:?} selfint {} ({:.2}s) held {}",
-        g.vertices.len(), d.stats.steps, d.stats.rest_reached, d.stats.wall_seconds, d.stats.max_strain, d.stats.mean_strain, com, si, t.elapsed().as_secs_f64(), d.held.len());
+    println!("n {} steps {} rest {} wall {:.2}s strain max {:.4} mean {:.4} com {:?} selfint {} held {}",
+        g.vertices.len(), d.stats.steps, d.stats.rest_reached, d.stats.wall_seconds, d.stats.max_strain, d.stats.mean_strain, com, si, d.held.len());
+    let mut c2 = cfg.clone(); c2.max_steps = d.stats.steps - 1;
+    let d2 = sim::drape(&g, label, &grip, &c2).unwrap();
+    let mut best = (0.0f32, 0usize);
+    for i in 0..d.vertices.len() { let dd: f32 = (0..3).map(|k| (d.vertices[i][k]-d2.vertices[i][k]).powi(2)).sum::<f32>().sqrt(); if dd > best.0 { best = (dd, i); } }
+    println!("fastest vertex {} moved {:.5} at {:?} rest {:?}", best.1, best.0, d.vertices[best.1], g.vertices[best.1]);
+    let pairs = metrics::self_intersecting_pairs(&d.vertices, &d.faces);
+    for &(a, b) in pairs.iter().take(8) { let fa = d.faces[a as usize]; let fb = d.faces[b as usize]; println!("pair {:?} {:?} z {:.3} {:.3} rest {:?} {:?}", fa, fb, d.vertices[fa[0] as usize][2], d.vertices[fb[0] as usize][2], g.vertices[fa[0] as usize], g.vertices[fb[0] as usize]); }
     d.write_obj(std::path::Path::new("/tmp/probe.obj")).unwrap();
 }

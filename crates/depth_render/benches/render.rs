@@ -15,14 +15,17 @@ fn bench(c: &mut Criterion) {
     let meshes = [cloth.as_mesh(true)];
     let mut g = c.benchmark_group("render_90_views_640x480");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
-    for (name, backend, api) in [
-        ("reference", Backend::Reference, WgpuBackends::All),
-        ("wgpu_vulkan", Backend::Wgpu, WgpuBackends::Vulkan),
-        ("wgpu_gl", Backend::Wgpu, WgpuBackends::Gl),
+    // `_batch1`: one view per submission, to show what batching views buys.
+    for (name, backend, api, per) in [
+        ("reference", Backend::Reference, WgpuBackends::All, 16),
+        ("wgpu_vulkan", Backend::Wgpu, WgpuBackends::Vulkan, 16),
+        ("wgpu_vulkan_batch1", Backend::Wgpu, WgpuBackends::Vulkan, 1),
+        ("wgpu_gl", Backend::Wgpu, WgpuBackends::Gl, 16),
     ] {
         let cfg = RenderConfig {
             backend,
             wgpu_backends: api,
+            views_per_submission: per,
             ..RenderConfig::default()
         };
         match Renderer::new(&cfg) {

@@ -1,7 +1,7 @@
 //! Writes the benchmark scene (a 5,041-vertex folded cloth and the 90 dome cameras) to a
 //! directory for `benches/open3d_compare.py`, and times this crate's backends on it.
 //!
-//! `cargo run --release -p depth_render --example bench_scene -- OUT_DIR [REPEATS]`
+//! `cargo run --release -p depth_render --example bench_scene -- OUT_DIR [REPEATS [BACKEND]]`
 //!
 //! Files: `mesh.json` (counts), `vertices.f32` (n × 3 little-endian f32), `faces.u32`
 //! (m × 3 little-endian u32), `cameras.json` (intrinsics and world_from_camera per view),
@@ -14,10 +14,14 @@ use std::time::Instant;
 use depth_render::synthetic::folded_cloth;
 use depth_render::*;
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let out = std::path::PathBuf::from(args.next().ok_or("usage: bench_scene OUT_DIR [REPEATS]")?);
+    let out = std::path::PathBuf::from(
+        args.next()
+            .ok_or("usage: bench_scene OUT_DIR [REPEATS [BACKEND]]")?,
+    );
     let repeats: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(5);
+    let only: Option<String> = args.next();
     std::fs::create_dir_all(&out)?;
     let cloth = folded_cloth(71, 0.6, 0.9);
     let intr = Intrinsics::default();
@@ -31,7 +35,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             cloth.faces.len()
         ),
     )?;
-    std::fs::write(out.join("vertices.f32"), bytemuck::cast_slice(&cloth.vertices))?;
+    std::fs::write(
+        out.join("vertices.f32"),
+        bytemuck::cast_slice(&cloth.vertices),
+    )?;
     std::fs::write(out.join("faces.u32"), bytemuck::cast_slice(&cloth.faces))?;
     let cams = serde_json::json!({ "intrinsics": intr, "views": views });
     std::fs::write(out.join("cameras.json"), serde_json::to_string(&cams)?)?;
@@ -43,7 +50,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ..RenderConfig::default()
         },
     )];
-    for (name, api) in [("wgpu_vulkan", WgpuBackends::Vulkan), ("wgpu_gl", WgpuBackends::Gl)] {
+    for (name, api) in [
+        ("wgpu_vulkan", WgpuBackends::Vulkan),
+        ("wgpu_gl", WgpuBackends::Gl),
+    ] {
         candidates.push((
             name.into(),
             RenderConfig {
@@ -56,6 +66,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let meshes = [cloth.as_mesh(true)];
     let mut timings = serde_json::Map::new();
     for (name, cfg) in candidates {
+        if only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
+            continue;
+        }
         let r = match Renderer::new(&cfg) {
             Ok(r) => r,
             Err(e) => {

@@ -45,7 +45,11 @@ impl Intrinsics {
             return Err(Error::param("intrinsics.width", self.width, "must be ≥ 1"));
         }
         if self.height == 0 {
-            return Err(Error::param("intrinsics.height", self.height, "must be ≥ 1"));
+            return Err(Error::param(
+                "intrinsics.height",
+                self.height,
+                "must be ≥ 1",
+            ));
         }
         for (name, v) in [("intrinsics.fx", self.fx), ("intrinsics.fy", self.fy)] {
             if !(v.is_finite() && v > 0.0) {

@@ -206,7 +206,10 @@ impl GpuRenderer {
             cache: None,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("pipeline creation on {}: {e}", info.name)));
+            return Err(Error::Gpu(format!(
+                "pipeline creation on {}: {e}",
+                info.name
+            )));
         }
         let views_per_submission = views_per_submission
             .min(limits.max_texture_array_layers)
@@ -257,9 +260,8 @@ impl GpuRenderer {
                 .map(|_| DepthFrame::empty(w as usize, h as usize))
                 .collect());
         }
-        let n_indices = u32::try_from(indices.len()).map_err(|_| {
-            Error::param("total face count", indices.len() / 3, "must be < 2³²/3")
-        })?;
+        let n_indices = u32::try_from(indices.len())
+            .map_err(|_| Error::param("total face count", indices.len() / 3, "must be < 2³²/3"))?;
 
         let mut guard = self
             .state
@@ -278,7 +280,8 @@ impl GpuRenderer {
             bytemuck::cast_slice(&indices),
             wgpu::BufferUsages::INDEX,
         )?;
-        let stride = (CAMERA_BYTES).div_ceil(self.limits.min_uniform_buffer_offset_alignment as u64)
+        let stride = (CAMERA_BYTES)
+            .div_ceil(self.limits.min_uniform_buffer_offset_alignment as u64)
             * self.limits.min_uniform_buffer_offset_alignment as u64;
         let mut uniform_bytes = vec![0u8; stride as usize * views.len()];
         for (i, v) in views.iter().enumerate() {
@@ -287,7 +290,11 @@ impl GpuRenderer {
                 .copy_from_slice(bytemuck::cast_slice(&cam));
         }
         let need = uniform_bytes.len() as u64;
-        if state.uniforms.as_ref().is_none_or(|(_, cap, _)| *cap < need) {
+        if state
+            .uniforms
+            .as_ref()
+            .is_none_or(|(_, cap, _)| *cap < need)
+        {
             let cap = need.next_power_of_two().max(stride);
             let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("cameras"),
@@ -461,8 +468,8 @@ impl GpuRenderer {
         data: &[u8],
         usage: wgpu::BufferUsages,
     ) -> Result<wgpu::Buffer> {
-        let need = (data.len() as u64).div_ceil(wgpu::COPY_BUFFER_ALIGNMENT)
-            * wgpu::COPY_BUFFER_ALIGNMENT;
+        let need =
+            (data.len() as u64).div_ceil(wgpu::COPY_BUFFER_ALIGNMENT) * wgpu::COPY_BUFFER_ALIGNMENT;
         if need > self.limits.max_buffer_size {
             return Err(Error::AdapterLimit {
                 adapter: self.info.name.clone(),
@@ -473,7 +480,10 @@ impl GpuRenderer {
             });
         }
         if slot.as_ref().is_none_or(|(_, cap)| *cap < need) {
-            let cap = need.next_power_of_two().min(self.limits.max_buffer_size).max(need);
+            let cap = need
+                .next_power_of_two()
+                .min(self.limits.max_buffer_size)
+                .max(need);
             let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("scene"),
                 size: cap,

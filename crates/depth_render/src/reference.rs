@@ -47,16 +47,18 @@ pub(crate) fn render_view(
     near: f64,
 ) -> DepthFrame {
     let (w, h) = (intr.width as usize, intr.height as usize);
-    let mut inv_depth = vec![0.0f32; w * h];
+    // The z-buffer holds 1/z and becomes the depth image in place (saves a frame-sized buffer).
+    let mut depth = vec![0.0f32; w * h];
     let mut mask = vec![0u8; w * h];
     let mut target = Target {
         w,
         h,
-        inv_depth: &mut inv_depth,
+        inv_depth: &mut depth,
         mask: &mut mask,
     };
     let m = view.camera_from_world();
     let mut cam: Vec<[f64; 3]> = Vec::new();
+    let mut screen: Vec<Screen> = Vec::new();
     for mesh in meshes {
         cam.clear();
         cam.extend(mesh.vertices.iter().map(|p| {
@@ -64,22 +66,26 @@ pub(crate) fn render_view(
             let row = |r: &[f64; 4]| r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + r[3];
             [row(&m[0]), row(&m[1]), row(&m[2])]
         }));
+        // Vertices are shared by ~6 triangles: project each once.
+        screen.clear();
+        screen.extend(cam.iter().map(|&p| project(p, intr)));
         let flag = if mesh.is_object { 255 } else { 0 };
         for f in mesh.faces {
-            let tri = [cam[f[0] as usize], cam[f[1] as usize], cam[f[2] as usize]];
-            draw_clipped(&tri, intr, near, flag, &mut target);
+            let [a, b, c] = f.map(|i| i as usize);
+            if cam[a][2] >= near && cam[b][2] >= near && cam[c][2] >= near {
+                draw_triangle(screen[a], screen[b], screen[c], flag, &mut target);
+            } else {
+                draw_clipped(&[cam[a], cam[b], cam[c]], intr, near, flag, &mut target);
+            }
         }
     }
-    let depth = inv_depth
-        .iter()
-        .map(|&iz| {
-            if iz > 0.0 {
-                (1.0 / iz as f64) as f32
-            } else {
-                f32::NAN
-            }
-        })
-        .collect();
+    for d in depth.iter_mut() {
+        *d = if *d > 0.0 {
+            (1.0 / *d as f64) as f32
+        } else {
+            f32::NAN
+        };
+    }
     DepthFrame {
         width: w,
         height: h,
@@ -101,11 +107,6 @@ fn project(p: [f64; 3], intr: &Intrinsics) -> Screen {
 /// rasterizes the result as a fan.
 fn draw_clipped(tri: &[[f64; 3]; 3], intr: &Intrinsics, near: f64, flag: u8, t: &mut Target) {
     let inside = tri.map(|p| p[2] >= near);
-    if inside.iter().all(|&i| i) {
-        let s = tri.map(|p| project(p, intr));
-        draw_triangle(s[0], s[1], s[2], flag, t);
-        return;
-    }
     if !inside.iter().any(|&i| i) {
         return;
     }
@@ -120,11 +121,7 @@ fn draw_clipped(tri: &[[f64; 3]; 3], intr: &Intrinsics, near: f64, flag: u8, t: 
         }
         if ina != inb {
             let s = (near - a[2]) / (b[2] - a[2]);
-            poly[n] = [
-                a[0] + s * (b[0] - a[0]),
-                a[1] + s * (b[1] - a[1]),
-                near,
-            ];
+            poly[n] = [a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), near];
             n += 1;
         }
     }
@@ -143,19 +140,24 @@ fn draw_triangle(p0: Screen, mut p1: Screen, mut p2: Screen, flag: u8, t: &mut T
         std::mem::swap(&mut p1, &mut p2);
         area = -area;
     }
-    let x_lo = p0.x.min(p1.x).min(p2.x).ceil().max(0.0);
-    let y_lo = p0.y.min(p1.y).min(p2.y).ceil().max(0.0);
-    let x_hi = p0.x.max(p1.x).max(p2.x).floor().min(t.w as f64 - 1.0);
-    let y_hi = p0.y.max(p1.y).max(p2.y).floor().min(t.h as f64 - 1.0);
+    // Integer bounding box of the pixel centres, clamped to the image (casts instead of
+    // ceil/floor: those are libm calls on baseline x86-64).
+    let x_lo = ceil_clamped(p0.x.min(p1.x).min(p2.x), t.w);
+    let y_lo = ceil_clamped(p0.y.min(p1.y).min(p2.y), t.h);
+    let x_hi = floor_clamped(p0.x.max(p1.x).max(p2.x), t.w);
+    let y_hi = floor_clamped(p0.y.max(p1.y).max(p2.y), t.h);
+    let (Some(x_hi), Some(y_hi)) = (x_hi, y_hi) else {
+        return;
+    };
     if x_lo > x_hi || y_lo > y_hi {
         return;
     }
+    let (xf, yf) = (x_lo as f64, y_lo as f64);
     // Edge functions E_ab(p) = (b − a) × (p − a), all ≥ 0 inside once area > 0; each weighs the
     // vertex opposite its edge, and they sum to `area`.
     let edge = |a: Screen, b: Screen| {
         let (dx, dy) = (b.x - a.x, b.y - a.y);
-        let at = move |x: f64, y: f64| dx * (y - a.y) - dy * (x - a.x);
-        (at(x_lo, y_lo), -dy, dx)
+        (dx * (yf - a.y) - dy * (xf - a.x), -dy, dx)
     };
     let (e0_start, e0_dx, e0_dy) = edge(p1, p2);
     let (e1_start, e1_dx, e1_dy) = edge(p2, p0);
@@ -165,7 +167,6 @@ fn draw_triangle(p0: Screen, mut p1: Screen, mut p2: Screen, flag: u8, t: &mut T
     let iz_start = iz_of(e0_start, e1_start, e2_start);
     let iz_dx = iz_of(e0_dx, e1_dx, e2_dx);
     let iz_dy = iz_of(e0_dy, e1_dy, e2_dy);
-    let (x_lo, x_hi, y_lo, y_hi) = (x_lo as usize, x_hi as usize, y_lo as usize, y_hi as usize);
     for (row_k, y) in (y_lo..=y_hi).enumerate() {
         let k = row_k as f64;
         let mut e0 = e0_start + k * e0_dy;
@@ -173,13 +174,14 @@ fn draw_triangle(p0: Screen, mut p1: Screen, mut p2: Screen, flag: u8, t: &mut T
         let mut e2 = e2_start + k * e2_dy;
         let mut iz = iz_start + k * iz_dy;
         let row = y * t.w;
-        for x in x_lo..=x_hi {
+        let depth_row = &mut t.inv_depth[row + x_lo..=row + x_hi];
+        let mask_row = &mut t.mask[row + x_lo..=row + x_hi];
+        for (d, m) in depth_row.iter_mut().zip(mask_row.iter_mut()) {
             if e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0 {
                 let izf = iz as f32;
-                let i = row + x;
-                if izf > t.inv_depth[i] {
-                    t.inv_depth[i] = izf;
-                    t.mask[i] = flag;
+                if izf > *d {
+                    *d = izf;
+                    *m = flag;
                 }
             }
             e0 += e0_dx;
@@ -188,4 +190,28 @@ fn draw_triangle(p0: Screen, mut p1: Screen, mut p2: Screen, flag: u8, t: &mut T
             iz += iz_dx;
         }
     }
+}
+
+/// Smallest integer ≥ `v`, clamped to `[0, n)`; `n` when `v` is past the end (or NaN).
+fn ceil_clamped(v: f64, n: usize) -> usize {
+    if !(v > 0.0) {
+        return if v.is_nan() { n } else { 0 };
+    }
+    if v >= n as f64 {
+        return n;
+    }
+    let i = v as usize; // truncation = floor for v > 0
+    if (i as f64) < v { i + 1 } else { i }
+}
+
+/// Largest integer ≤ `v`, clamped to `[0, n)`; `None` when `v` < 0 (or NaN).
+fn floor_clamped(v: f64, n: usize) -> Option<usize> {
+    if !(v >= 0.0) {
+        return None;
+    }
+    Some(if v >= (n - 1) as f64 {
+        n - 1
+    } else {
+        v as usize
+    })
 }

@@ -88,7 +88,11 @@ impl RenderConfig {
     /// Checks the renderer's own fields (camera layouts are checked when views are made).
     pub fn validate(&self) -> Result<()> {
         if !(self.near_m.is_finite() && self.near_m > 0.0) {
-            return Err(Error::param("near_m", self.near_m, "must be finite and > 0"));
+            return Err(Error::param(
+                "near_m",
+                self.near_m,
+                "must be finite and > 0",
+            ));
         }
         if self.views_per_submission == 0 {
             return Err(Error::param(
@@ -126,13 +130,19 @@ impl Renderer {
             Backend::Reference => Engine::Reference,
             Backend::Wgpu => {
                 let adapter = GpuRenderer::adapter(cfg.wgpu_backends.to_wgpu())?;
-                Engine::Gpu(Box::new(GpuRenderer::new(adapter, cfg.views_per_submission)?))
+                Engine::Gpu(Box::new(GpuRenderer::new(
+                    adapter,
+                    cfg.views_per_submission,
+                )?))
             }
             Backend::Auto => match GpuRenderer::adapter(cfg.wgpu_backends.to_wgpu()) {
                 Ok(adapter) if adapter.get_info().device_type != wgpu::DeviceType::Cpu => {
                     let info = adapter.get_info();
                     log::info!("depth_render: wgpu on {} ({:?})", info.name, info.backend);
-                    Engine::Gpu(Box::new(GpuRenderer::new(adapter, cfg.views_per_submission)?))
+                    Engine::Gpu(Box::new(GpuRenderer::new(
+                        adapter,
+                        cfg.views_per_submission,
+                    )?))
                 }
                 Ok(adapter) => {
                     log::info!(

@@ -104,7 +104,10 @@ impl KinectConfig {
             ("kinect.axial_sigma_a_m", self.axial_sigma_a_m),
             ("kinect.axial_sigma_b_per_m", self.axial_sigma_b_per_m),
             ("kinect.lateral_sigma_px", self.lateral_sigma_px),
-            ("kinect.discontinuity_disparity_px", self.discontinuity_disparity_px),
+            (
+                "kinect.discontinuity_disparity_px",
+                self.discontinuity_disparity_px,
+            ),
             ("kinect.min_range_m", self.min_range_m),
         ];
         for (name, v) in nonneg {
@@ -228,7 +231,11 @@ fn analyse(k: &KinectConfig, f: &DepthFrame, intr: &Intrinsics) -> Analysis {
                 for dy in -1i64..=1 {
                     for dx in -1i64..=1 {
                         let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                        if (dx, dy) == (0, 0) || nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64
+                        if (dx, dy) == (0, 0)
+                            || nx < 0
+                            || ny < 0
+                            || nx >= w as i64
+                            || ny >= h as i64
                         {
                             continue;
                         }
@@ -468,7 +475,10 @@ mod tests {
         let row = 10 * w;
         let shadowed: Vec<usize> = (0..w).filter(|&x| a.shadow[row + x]).collect();
         assert_eq!(shadowed.len(), width.floor() as usize, "{shadowed:?}");
-        assert!(shadowed.iter().all(|&x| (93..100).contains(&x)), "{shadowed:?}");
+        assert!(
+            shadowed.iter().all(|&x| (93..100).contains(&x)),
+            "{shadowed:?}"
+        );
         SensorModel::Kinect(cfg).apply(&mut f, &i, 0).unwrap();
         assert!(f.depth[row + 99].is_nan() && f.depth[row + 94].is_nan());
         assert!(!f.depth[row + 140].is_nan() && !f.depth[row + 90].is_nan());
@@ -493,6 +503,9 @@ mod tests {
         let e = bad
             .apply(&mut plane(8, 8, 1.0), &intr(8, 8), 0)
             .unwrap_err();
-        assert_eq!(e.to_string(), "kinect.baseline_m = 0 must be finite and > 0");
+        assert_eq!(
+            e.to_string(),
+            "kinect.baseline_m = 0 must be finite and > 0"
+        );
     }
 }

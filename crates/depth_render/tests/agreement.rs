@@ -29,27 +29,50 @@ fn wgpu_matches_reference_on_a_folded_cloth() {
         .sum();
     let gripper_px: usize = expected
         .iter()
-        .map(|f| f.mask.iter().zip(&f.depth).filter(|(m, d)| **m == 0 && !d.is_nan()).count())
+        .map(|f| {
+            f.mask
+                .iter()
+                .zip(&f.depth)
+                .filter(|(m, d)| **m == 0 && !d.is_nan())
+                .count()
+        })
         .sum();
-    assert!(object_px > 90 * 20_000, "cloth too small in the images: {object_px} px");
-    assert!(gripper_px > 90 * 100, "gripper barely visible: {gripper_px} px");
+    assert!(
+        object_px > 90 * 20_000,
+        "cloth too small in the images: {object_px} px"
+    );
+    assert!(
+        gripper_px > 90 * 100,
+        "gripper barely visible: {gripper_px} px"
+    );
     for (name, r) in wgpu_backends() {
         let got = r.render(&meshes, &views, &intr).unwrap();
         assert_eq!(got.len(), 90);
         let (mut agree, mut union) = (0, 0);
         for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
             let (a, u) = agreement(g, e, 0.001);
-            assert!(a as f64 >= 0.99 * u as f64, "{name} view {k}: {a} of {u} pixels agree");
+            assert!(
+                a as f64 >= 0.99 * u as f64,
+                "{name} view {k}: {a} of {u} pixels agree"
+            );
             agree += a;
             union += u;
         }
         let frac = agree as f64 / union as f64;
-        eprintln!("{name}: {agree} of {union} foreground pixels agree ({:.4} %)", 100.0 * frac);
+        eprintln!(
+            "{name}: {agree} of {union} foreground pixels agree ({:.4} %)",
+            100.0 * frac
+        );
         assert!(frac >= 0.995, "{name}: only {:.3} % agree", 100.0 * frac);
         // A second call reuses the pipeline and buffers and must give identical frames.
         let again = r.render(&meshes, &views[..20], &intr).unwrap();
         for (a, b) in again.iter().zip(&got) {
-            assert!(a.depth.iter().zip(&b.depth).all(|(x, y)| x.to_bits() == y.to_bits()));
+            assert!(
+                a.depth
+                    .iter()
+                    .zip(&b.depth)
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+            );
         }
     }
 }
@@ -76,12 +99,20 @@ fn batching_does_not_change_frames() {
             ..RenderConfig::default()
         })
         .expect("a wgpu adapter (install mesa-vulkan-drivers)");
-        outs.push(r.render(&[cloth.as_mesh(true)], &views[..23], &intr).unwrap());
+        outs.push(
+            r.render(&[cloth.as_mesh(true)], &views[..23], &intr)
+                .unwrap(),
+        );
     }
     for o in &outs[1..] {
         assert_eq!(o.len(), 23);
         for (a, b) in o.iter().zip(&outs[0]) {
-            assert!(a.depth.iter().zip(&b.depth).all(|(x, y)| x.to_bits() == y.to_bits()));
+            assert!(
+                a.depth
+                    .iter()
+                    .zip(&b.depth)
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+            );
             assert_eq!(a.mask, b.mask);
         }
     }

@@ -10,7 +10,13 @@ use depth_render::*;
 const TOL_M: f64 = 0.002;
 
 /// Analytic depth of a parallelogram `origin + a e1 + b e2`, a, b ∈ [0, 1].
-fn plane_depth(view: &View, intr: &Intrinsics, o: [f64; 3], e1: [f64; 3], e2: [f64; 3]) -> Vec<f64> {
+fn plane_depth(
+    view: &View,
+    intr: &Intrinsics,
+    o: [f64; 3],
+    e1: [f64; 3],
+    e2: [f64; 3],
+) -> Vec<f64> {
     let n = [
         e1[1] * e2[2] - e1[2] * e2[1],
         e1[2] * e2[0] - e1[0] * e2[2],
@@ -174,7 +180,10 @@ fn occluder_is_in_depth_but_not_in_mask() {
             let (d, m) = at(320, 240);
             assert!((d - 1.0).abs() < 1e-4 && m == 0, "{name}: centre {d} {m}");
             let (d, m) = at(320 + 40, 240);
-            assert!((d - 2.0).abs() < 1e-4 && m == 255, "{name}: garment {d} {m}");
+            assert!(
+                (d - 2.0).abs() < 1e-4 && m == 255,
+                "{name}: garment {d} {m}"
+            );
             let (d, m) = at(5, 5);
             assert!(d.is_nan() && m == 0, "{name}: corner {d} {m}");
         }

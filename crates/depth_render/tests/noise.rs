@@ -43,7 +43,9 @@ fn axial_std_matches_nguyen_sigma() {
         let mean = sum / n as f64;
         let std = (sum2 / n as f64 - mean * mean).sqrt();
         let sigma = cfg.axial_sigma(z0 + q / 2.0);
-        eprintln!("z = {z0} m: measured σ = {std:.5} m, model σ(z) = {sigma:.5} m, bias {mean:.2e} m, n = {n}");
+        eprintln!(
+            "z = {z0} m: measured σ = {std:.5} m, model σ(z) = {sigma:.5} m, bias {mean:.2e} m, n = {n}"
+        );
         assert!(
             (std / sigma - 1.0).abs() < 0.10,
             "z = {z0}: measured std {std} vs σ(z) = {sigma}"
@@ -76,10 +78,16 @@ fn grazing_surfaces_and_range_limits_lose_returns() {
     // for v − cy > 315, i.e. never) keep theirs.
     for v in 240..=285 {
         for u in 0..w {
-            assert!(f.depth[v * w + u].is_nan() || v as f64 - intr.cy > 45.0, "row {v}");
+            assert!(
+                f.depth[v * w + u].is_nan() || v as f64 - intr.cy > 45.0,
+                "row {v}"
+            );
         }
     }
-    let kept = (470..480).flat_map(|v| (0..w).map(move |u| v * w + u)).filter(|&i| !f.depth[i].is_nan()).count();
+    let kept = (470..480)
+        .flat_map(|v| (0..w).map(move |u| v * w + u))
+        .filter(|&i| !f.depth[i].is_nan())
+        .count();
     assert!(kept > 10 * w * 9 / 10, "{kept}");
     assert!(f.valid_count() < before);
     // Far beyond the 4.5 m range: no returns.
@@ -112,10 +120,17 @@ fn edges_jitter_and_lose_far_side_returns() {
         lateral_sigma_px: 0.0,
         ..KinectConfig::default()
     };
-    SensorModel::Kinect(no_jitter).apply(&mut f, &intr, 5).unwrap();
+    SensorModel::Kinect(no_jitter)
+        .apply(&mut f, &intr, 5)
+        .unwrap();
     // Far-side pixels along the top edge (row 119) drop with probability ½: Binomial(200, ½).
-    let dropped = (220..420).filter(|&u| f.depth[119 * w + u].is_nan()).count();
-    assert!((70..=130).contains(&dropped), "{dropped} of 200 far-side pixels dropped");
+    let dropped = (220..420)
+        .filter(|&u| f.depth[119 * w + u].is_nan())
+        .count();
+    assert!(
+        (70..=130).contains(&dropped),
+        "{dropped} of 200 far-side pixels dropped"
+    );
     assert!((220..420).all(|u| !f.depth[118 * w + u].is_nan() && !f.depth[120 * w + u].is_nan()));
     // The projector (7.5 cm to the camera's right) cannot light a strip left of the square
     // f·b·(1/1.2 − 1/2.5) = 17.06 px wide.
@@ -125,7 +140,9 @@ fn edges_jitter_and_lose_far_side_returns() {
         assert!(!f.depth[v * w + 441].is_nan(), "row {v}");
     }
     let mut f = clean.clone();
-    SensorModel::Kinect(KinectConfig::default()).apply(&mut f, &intr, 5).unwrap();
+    SensorModel::Kinect(KinectConfig::default())
+        .apply(&mut f, &intr, 5)
+        .unwrap();
     // Edge pixels are displaced laterally: some near-side pixels read the far wall and vice versa.
     let flipped = (220..420)
         .filter(|&u| {

@@ -16,7 +16,6 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use features::{DenseSift, DepthMapping, DsiftConfig, ImageView, depth_to_intensity};
 
 #[path = "../tests/common/images.rs"]
-#[allow(dead_code)]
 mod images;
 #[cfg(feature = "vlfeat-bench")]
 #[path = "../tests/common/vlfeat.rs"]
@@ -33,7 +32,10 @@ fn crop() -> Vec<f32> {
 fn bench_single(c: &mut Criterion) {
     let image = crop();
     let mut group = c.benchmark_group("single");
-    group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(4));
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
     for &(fast, step) in &[(true, 4usize), (true, 8), (false, 4), (false, 8)] {
         let cfg = DsiftConfig {
             fast,
@@ -56,15 +58,63 @@ fn bench_single(c: &mut Criterion) {
             let ours = sift.extract(&image, W, H).unwrap();
             let (vf, vd) = vlfeat::vl_dsift(&image, W, H, &params);
             assert_eq!(ours.len(), vf.len(), "{name}: frame count");
-            assert!(ours.descriptors.iter().zip(&vd).all(|(a, b)| a.to_bits() == b.to_bits()), "{name}: descriptors not identical");
-            assert!(ours.frames.iter().zip(&vf).all(|(a, b)| [a[0] as f64, a[1] as f64, a[2] as f64] == *b), "{name}: frames not identical");
+            assert!(
+                ours.descriptors
+                    .iter()
+                    .zip(&vd)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{name}: descriptors not identical"
+            );
+            assert!(
+                ours.frames
+                    .iter()
+                    .zip(&vf)
+                    .all(|(a, b)| [a[0] as f64, a[1] as f64, a[2] as f64] == *b),
+                "{name}: frames not identical"
+            );
             eprintln!("{name}: {} frames, bit-identical to VLFeat", vf.len());
         }
-        group.bench_function(format!("{name}/drape"), |b| b.iter(|| black_box(sift.extract(black_box(&image), W, H).unwrap())));
         #[cfg(feature = "vlfeat-bench")]
-        group.bench_function(format!("{name}/vlfeat"), |b| b.iter(|| black_box(vlfeat::vl_dsift(black_box(&image), W, H, &params))));
+        paired_ratio(&name, &image, &sift, &params);
+        group.bench_function(format!("{name}/drape"), |b| {
+            b.iter(|| black_box(sift.extract(black_box(&image), W, H).unwrap()))
+        });
+        #[cfg(feature = "vlfeat-bench")]
+        group.bench_function(format!("{name}/vlfeat"), |b| {
+            b.iter(|| black_box(vlfeat::vl_dsift(black_box(&image), W, H, &params)))
+        });
     }
     group.finish();
+}
+
+/// Alternates drape and VLFeat call by call and reports the median of the per-pair time ratios:
+/// on a shared, loaded machine this is steadier than comparing two separately measured means.
+#[cfg(feature = "vlfeat-bench")]
+fn paired_ratio(name: &str, image: &[f32], sift: &DenseSift, params: &vlfeat::VlParams) {
+    use std::time::Instant;
+    let pairs = if params.fast { 21 } else { 7 };
+    let (mut ours, mut theirs, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..pairs {
+        let t = Instant::now();
+        black_box(sift.extract(image, W, H).unwrap());
+        let a = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        black_box(vlfeat::vl_dsift(image, W, H, params));
+        let b = t.elapsed().as_secs_f64();
+        ours.push(a);
+        theirs.push(b);
+        ratios.push(b / a);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    eprintln!(
+        "paired {name}: drape median {:.1} ms, VLFeat median {:.1} ms, median speed-up {:.1}x ({pairs} pairs)",
+        1e3 * median(&mut ours),
+        1e3 * median(&mut theirs),
+        median(&mut ratios)
+    );
 }
 
 fn bench_throughput(c: &mut Criterion) {
@@ -82,13 +132,26 @@ fn bench_throughput(c: &mut Criterion) {
             im
         })
         .collect();
-    let views: Vec<ImageView> = images.iter().map(|p| ImageView { pixels: p, width: W, height: H }).collect();
+    let views: Vec<ImageView> = images
+        .iter()
+        .map(|p| ImageView {
+            pixels: p,
+            width: W,
+            height: H,
+        })
+        .collect();
     let sift = DenseSift::new(DsiftConfig::default()).unwrap();
     let mut group = c.benchmark_group("throughput");
-    group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(4));
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
     group.throughput(Throughput::Elements(n as u64));
     for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         group.bench_function(format!("fast_step4_640x480_x16/threads{threads}"), |b| {
             b.iter(|| pool.install(|| black_box(sift.extract_batch(black_box(&views)).unwrap())))
         });

@@ -84,12 +84,20 @@ impl DsiftConfig {
             return Err(invalid("window_size", self.window_size, "finite and > 0"));
         }
         if !(self.smoothing_sigma.is_finite() && self.smoothing_sigma >= 0.0) {
-            return Err(invalid("smoothing_sigma", self.smoothing_sigma, "finite and ≥ 0"));
+            return Err(invalid(
+                "smoothing_sigma",
+                self.smoothing_sigma,
+                "finite and ≥ 0",
+            ));
         }
-        if let Some(b) = self.bounds {
-            if b[0] > b[2] || b[1] > b[3] {
-                return Err(invalid("bounds", format!("{b:?}"), "[min_x, min_y, max_x, max_y] with min ≤ max"));
-            }
+        if let Some(b) = self.bounds
+            && (b[0] > b[2] || b[1] > b[3])
+        {
+            return Err(invalid(
+                "bounds",
+                format!("{b:?}"),
+                "[min_x, min_y, max_x, max_y] with min ≤ max",
+            ));
         }
         if let Some(ms) = &self.multiscale {
             if ms.sizes.is_empty() {
@@ -102,7 +110,11 @@ impl DsiftConfig {
                 return Err(invalid("multiscale.magnif", ms.magnif, "finite and > 0"));
             }
             if !(ms.contrast_threshold.is_finite() && ms.contrast_threshold >= 0.0) {
-                return Err(invalid("multiscale.contrast_threshold", ms.contrast_threshold, "finite and ≥ 0"));
+                return Err(invalid(
+                    "multiscale.contrast_threshold",
+                    ms.contrast_threshold,
+                    "finite and ≥ 0",
+                ));
             }
         }
         Ok(())

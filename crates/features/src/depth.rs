@@ -77,7 +77,11 @@ pub fn depth_to_intensity(
         }
         DepthMapping::FixedRange { near_m, far_m } => {
             if !(near_m.is_finite() && far_m.is_finite() && near_m < far_m) {
-                return Err(invalid("FixedRange (near_m, far_m)", format!("({near_m}, {far_m})"), "finite with near_m < far_m"));
+                return Err(invalid(
+                    "FixedRange (near_m, far_m)",
+                    format!("({near_m}, {far_m})"),
+                    "finite with near_m < far_m",
+                ));
             }
         }
     }
@@ -90,7 +94,11 @@ pub fn depth_to_intensity(
     }
     let map: Box<dyn Fn(f32) -> f32> = match mapping {
         DepthMapping::MinMax => {
-            let (lo, hi) = on_object.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &d| (lo.min(d), hi.max(d)));
+            let (lo, hi) = on_object
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &d| {
+                    (lo.min(d), hi.max(d))
+                });
             if hi > lo {
                 Box::new(move |d| (hi - d) / (hi - lo))
             } else {
@@ -103,7 +111,9 @@ pub fn depth_to_intensity(
             let (_, &mut m, _) = v.select_nth_unstable_by(mid, f32::total_cmp);
             Box::new(move |d| (0.5 + (m - d) / range_m).clamp(0.0, 1.0))
         }
-        DepthMapping::FixedRange { near_m, far_m } => Box::new(move |d| ((far_m - d) / (far_m - near_m)).clamp(0.0, 1.0)),
+        DepthMapping::FixedRange { near_m, far_m } => {
+            Box::new(move |d| ((far_m - d) / (far_m - near_m)).clamp(0.0, 1.0))
+        }
     };
 
     let mut out = vec![0.0f32; n];
@@ -126,7 +136,9 @@ pub fn depth_to_intensity(
         let values: Vec<f32> = frontier
             .iter()
             .map(|&i| {
-                let (s, c) = neighbours(i, width, height).filter(|&j| filled[j]).fold((0.0f32, 0u32), |(s, c), j| (s + out[j], c + 1));
+                let (s, c) = neighbours(i, width, height)
+                    .filter(|&j| filled[j])
+                    .fold((0.0f32, 0u32), |(s, c), j| (s + out[j], c + 1));
                 s / c as f32
             })
             .collect();
@@ -181,7 +193,14 @@ mod tests {
     fn median_centred_has_fixed_metric_slope() {
         let depth = [1.0, 1.1, 1.2, 1.3, 1.4];
         let mask = [1; 5];
-        let i = depth_to_intensity(&depth, &mask, 5, 1, DepthMapping::MedianCentred { range_m: 0.4 }).unwrap();
+        let i = depth_to_intensity(
+            &depth,
+            &mask,
+            5,
+            1,
+            DepthMapping::MedianCentred { range_m: 0.4 },
+        )
+        .unwrap();
         assert!((i[2] - 0.5).abs() < 1e-6);
         assert!((i[0] - 1.0).abs() < 1e-5);
         assert!((i[1] - 0.75).abs() < 1e-5);
@@ -191,13 +210,29 @@ mod tests {
     #[test]
     fn bad_inputs() {
         let m = DepthMapping::MinMax;
-        assert!(matches!(depth_to_intensity(&[1.0; 4], &[1; 3], 2, 2, m), Err(FeaturesError::SizeMismatch { what: "mask", .. })));
+        assert!(matches!(
+            depth_to_intensity(&[1.0; 4], &[1; 3], 2, 2, m),
+            Err(FeaturesError::SizeMismatch { what: "mask", .. })
+        ));
         assert!(matches!(
             depth_to_intensity(&[1.0, f32::INFINITY, 1.0, 1.0], &[1; 4], 2, 2, m),
             Err(FeaturesError::NonFinite { x: 1, y: 0, .. })
         ));
-        assert!(matches!(depth_to_intensity(&[f32::NAN; 4], &[1; 4], 2, 2, m), Err(FeaturesError::EmptyObject { masked: 4 })));
-        let e = depth_to_intensity(&[1.0; 4], &[1; 4], 2, 2, DepthMapping::MedianCentred { range_m: 0.0 }).unwrap_err();
-        assert_eq!(e.to_string(), "MedianCentred.range_m = 0 must be finite and > 0");
+        assert!(matches!(
+            depth_to_intensity(&[f32::NAN; 4], &[1; 4], 2, 2, m),
+            Err(FeaturesError::EmptyObject { masked: 4 })
+        ));
+        let e = depth_to_intensity(
+            &[1.0; 4],
+            &[1; 4],
+            2,
+            2,
+            DepthMapping::MedianCentred { range_m: 0.0 },
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "MedianCentred.range_m = 0 must be finite and > 0"
+        );
     }
 }

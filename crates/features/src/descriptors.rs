@@ -70,7 +70,10 @@ impl Descriptors {
                 if w != i {
                     self.frames[w] = self.frames[i];
                     self.sizes[w] = self.sizes[i];
-                    self.descriptors.copy_within(i * DESCRIPTOR_SIZE..(i + 1) * DESCRIPTOR_SIZE, w * DESCRIPTOR_SIZE);
+                    self.descriptors.copy_within(
+                        i * DESCRIPTOR_SIZE..(i + 1) * DESCRIPTOR_SIZE,
+                        w * DESCRIPTOR_SIZE,
+                    );
                 }
                 w += 1;
             }
@@ -84,8 +87,14 @@ impl Descriptors {
     /// [`transpose_descriptor`]); frames are unchanged.
     pub fn to_matlab_order(&self) -> Vec<f32> {
         let mut out = vec![0.0; self.descriptors.len()];
-        for (src, dst) in self.descriptors.chunks_exact(DESCRIPTOR_SIZE).zip(out.chunks_exact_mut(DESCRIPTOR_SIZE)) {
-            let src: &[f32; DESCRIPTOR_SIZE] = src.try_into().expect("chunks_exact yields full descriptors");
+        for (src, dst) in self
+            .descriptors
+            .chunks_exact(DESCRIPTOR_SIZE)
+            .zip(out.chunks_exact_mut(DESCRIPTOR_SIZE))
+        {
+            let src: &[f32; DESCRIPTOR_SIZE] = src
+                .try_into()
+                .expect("chunks_exact yields full descriptors");
             dst.copy_from_slice(&transpose_descriptor(src));
         }
         out
@@ -124,11 +133,12 @@ impl DescriptorSet {
 /// `vl_dsift_transpose_descriptor`: the descriptor of the transposed image, i.e. spatial bins
 /// `(x, y) → (y, x)` and orientation `θ → 2 − θ (mod 8)` (angles mirrored about the diagonal).
 ///
-/// MATLAB stores images column-major, so its `vl_dsift` runs the C code on the transposed image
-/// and transposes each descriptor back with this function; the result is the bin order of
-/// MATLAB's `vl_sift`/`vl_dsift` output (`θ + 8·y'_bin + 32·x'_bin` in the MATLAB frame). Apply
-/// it to compare with descriptors computed in MATLAB on the same (row-major → column-major)
-/// image.
+/// Bin orders: VLFeat's C `vl_sift_calc_keypoint_descriptor` uses the same layout as C
+/// `vl_dsift` (`θ + 8·x_bin + 32·y_bin`, strides `binto = 1, binxo = 8, binyo = 32`), so C-API
+/// descriptors need no conversion. MATLAB stores images column-major, so MATLAB's `vl_sift` and
+/// `vl_dsift` run the C code on the transposed image and transpose each descriptor back with this
+/// function: apply it to compare with descriptors computed in MATLAB (or with the paper's
+/// MATLAB-era features) on the same image.
 pub fn transpose_descriptor(src: &[f32; DESCRIPTOR_SIZE]) -> [f32; DESCRIPTOR_SIZE] {
     let mut dst = [0.0f32; DESCRIPTOR_SIZE];
     for y in 0..NUM_BIN_XY {

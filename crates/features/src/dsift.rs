@@ -1,11 +1,20 @@
 //! The dense SIFT kernel: one scale, one image, VLFeat 0.9.21 `vl_dsift_process` semantics.
 //!
-//! VLFeat computes every orientation plane's convolution over the whole image and then samples
-//! it at the bin centres. Only the samples are needed, so this implementation evaluates the
-//! convolutions at the sampled rows and columns only, with each output accumulated in exactly
-//! VLFeat's order of float32 operations (so the numbers agree to the last bit where the compiler
-//! respects IEEE order, which Rust does). The eight orientation planes are stored interleaved
-//! (`[y][x][θ]`) so that the row-wise passes vectorise across x and θ.
+//! VLFeat convolves all eight orientation planes over the whole image (twice per spatial bin in
+//! the Gaussian mode) and then samples the result at the bin centres. Only the samples are
+//! needed, so this implementation evaluates each convolution at the sampled rows and columns
+//! only, with every output accumulated in exactly VLFeat's order of float32 operations; the
+//! results are bit-identical to VLFeat's (Rust, like VLFeat's C build, neither reassociates nor
+//! contracts float operations).
+//!
+//! Speed comes from doing less work, not different arithmetic:
+//! * Gaussian mode: column pass only at the rows a bin samples, row pass only at the sampled
+//!   columns (VLFeat: 2 × 128 full-image convolutions).
+//! * Fast mode: the triangular filter needs full integrals along each column (the rounding of
+//!   VLFeat's integral-image algorithm is reproduced), but the row pass runs only on sampled
+//!   rows and all outputs are formed only where sampled.
+//! * The gradient is kept quantised (bin, two weights per pixel) and expanded to the eight
+//!   planes on the fly, lanes interleaved `[x][θ]` so the passes vectorise across x and θ.
 
 use crate::vlmath::{EPSILON_F, fast_atan2, fast_sqrt, floor_i, mod_2pi};
 
@@ -57,25 +66,65 @@ impl Geometry {
     }
 }
 
+/// The gradient field quantised as VLFeat does: pixel `p` puts `w0[p]` into orientation bin
+/// `bin[p]` and `w1[p]` into bin `bin[p] + 1 (mod 8)`; the other six planes are zero there.
+/// 9 bytes per pixel instead of the 32 of eight dense planes.
+pub(crate) struct QuantizedGradient<'a> {
+    pub width: usize,
+    pub bin: &'a [u8],
+    pub w0: &'a [f32],
+    pub w1: &'a [f32],
+}
+
+impl QuantizedGradient<'_> {
+    /// Dense planes of pixels `p0 ..`, layout `[p][θ]`, exactly the contents VLFeat's `grads`
+    /// buffers hold there (zeros where nothing was written).
+    fn expand_range(&self, p0: usize, planes: &mut [f32]) {
+        for (g, px) in planes.chunks_exact_mut(NUM_BIN_T).enumerate() {
+            // Zero the lanes, then two direct stores (building the lanes in a temporary and
+            // copying it out stalls on store-to-load forwarding).
+            let p = p0 + g;
+            px.fill(0.0);
+            let b = self.bin[p] as usize;
+            px[b] = self.w0[p];
+            px[(b + 1) % NUM_BIN_T] = self.w1[p];
+        }
+    }
+
+    /// All dense planes, layout `[y][x][θ]` (for the Gaussian mode's repeated row reads).
+    fn expand(&self, planes: &mut [f32]) {
+        self.expand_range(0, planes);
+    }
+}
+
 /// Gradient modulus split linearly between the two nearest of 8 orientation bins,
 /// `vl_dsift_process`'s first loop: central differences inside, one-sided at the border,
-/// VLFeat's fast `atan2`/`sqrt`. Writes all `width · height · 8` values of `grads`, layout
-/// `[y][x][θ]`.
+/// VLFeat's fast `atan2`/`sqrt`. Fills `bin`, `w0`, `w1` (one entry per pixel).
 ///
 /// The per-pixel arithmetic is split into branch-free row loops (differences, polar
-/// quantisation, scatter into the 8 lanes) so the first two vectorise; the values are the same
-/// as VLFeat's scalar loop.
-pub(crate) fn orientation_planes(image: &[f32], width: usize, height: usize, grads: &mut [f32]) {
-    debug_assert_eq!(grads.len(), width * height * NUM_BIN_T);
+/// quantisation) so that they vectorise; the values are those of VLFeat's scalar loop.
+pub(crate) fn quantize_gradients(
+    image: &[f32],
+    width: usize,
+    height: usize,
+    bin: &mut [u8],
+    w0: &mut [f32],
+    w1: &mut [f32],
+) {
     let mut gx = vec![0.0f32; width];
     let mut gy = vec![0.0f32; width];
-    let mut bin = vec![0u32; width];
-    let mut w0 = vec![0.0f32; width];
-    let mut w1 = vec![0.0f32; width];
     for y in 0..height {
         let row = &image[y * width..(y + 1) * width];
-        let up = if y == 0 { row } else { &image[(y - 1) * width..y * width] };
-        let down = if y + 1 == height { row } else { &image[(y + 1) * width..(y + 2) * width] };
+        let up = if y == 0 {
+            row
+        } else {
+            &image[(y - 1) * width..y * width]
+        };
+        let down = if y + 1 == height {
+            row
+        } else {
+            &image[(y + 1) * width..(y + 2) * width]
+        };
         if y == 0 || y + 1 == height {
             for ((g, &d), &u) in gy.iter_mut().zip(down).zip(up) {
                 *g = d - u;
@@ -90,20 +139,17 @@ pub(crate) fn orientation_planes(image: &[f32], width: usize, height: usize, gra
         for (g, w) in gx[1..width - 1].iter_mut().zip(row.windows(3)) {
             *g = 0.5f32 * (w[2] - w[0]);
         }
-        for x in 0..width {
-            let (b, a, c) = quantize_gradient(gx[x], gy[x]);
-            bin[x] = b;
-            w0[x] = a;
-            w1[x] = c;
-        }
-        let out = &mut grads[y * width * NUM_BIN_T..(y + 1) * width * NUM_BIN_T];
-        for (x, px) in out.chunks_exact_mut(NUM_BIN_T).enumerate() {
-            // Zero the lanes, then two direct stores (building the 8 lanes in a temporary and
-            // copying it out stalls on store-to-load forwarding).
-            px.fill(0.0);
-            let b = bin[x] as usize;
-            px[b % NUM_BIN_T] = w0[x];
-            px[(b + 1) % NUM_BIN_T] = w1[x];
+        let range = y * width..(y + 1) * width;
+        for (((b, a), c), (&gx, &gy)) in bin[range.clone()]
+            .iter_mut()
+            .zip(&mut w0[range.clone()])
+            .zip(&mut w1[range])
+            .zip(gx.iter().zip(&gy))
+        {
+            let (qb, qa, qc) = quantize_gradient(gx, gy);
+            *b = (qb % NUM_BIN_T as u32) as u8;
+            *a = qa;
+            *c = qc;
         }
     }
 }
@@ -117,10 +163,11 @@ fn quantize_gradient(gx: f32, gy: f32) -> (u32, f32, f32) {
     // `numBinT / (2*VL_PI)` is an int/double division in C, and the product is taken in double.
     let bins_per_radian = NUM_BIN_T as f64 / (2.0 * std::f64::consts::PI);
     let nt = (mod_2pi(angle) as f64 * bins_per_radian) as f32;
-    // nt ≥ 0 (mod_2pi's range), where vl_floor_f is truncation.
-    let bint = floor_i(nt);
+    // nt ≥ 0 (mod_2pi's range; also −0.0), where vl_floor_f is plain truncation.
+    debug_assert!(nt >= 0.0 && floor_i(nt) == nt as i64);
+    let bint = nt as u32;
     let rbint = nt - bint as f32;
-    (bint as u32, (1.0f32 - rbint) * modulus, rbint * modulus)
+    (bint, (1.0f32 - rbint) * modulus, rbint * modulus)
 }
 
 /// `_vl_dsift_new_kernel`: triangular (bilinear) bin weight times the Gaussian window centred on
@@ -157,7 +204,10 @@ fn bin_window_mean(bin_size: usize, bin_index: usize, window_size: f32) -> f32 {
 /// image alone are 9.8 MB, and fresh allocations of that size cost page faults every call.
 #[derive(Default)]
 struct Scratch {
-    grads: Vec<f32>,
+    bin: Vec<u8>,
+    w0: Vec<f32>,
+    w1: Vec<f32>,
+    planes: Vec<f32>,
     pass1: Vec<f32>,
     pass2: Vec<f32>,
     buffer: Vec<f32>,
@@ -168,9 +218,9 @@ thread_local! {
 }
 
 /// `v[..n]`, growing `v` if needed. Contents are unspecified: callers overwrite every element.
-fn scratch(v: &mut Vec<f32>, n: usize) -> &mut [f32] {
+fn scratch<T: Copy + Default>(v: &mut Vec<T>, n: usize) -> &mut [T] {
     if v.len() < n {
-        v.resize(n, 0.0);
+        v.resize(n, T::default());
     }
     &mut v[..n]
 }
@@ -195,12 +245,34 @@ pub(crate) fn dsift_into(
     let descr = &mut descriptors[start..];
     SCRATCH.with(|s| {
         let s = &mut *s.borrow_mut();
-        let grads = scratch(&mut s.grads, geom.width * geom.height * NUM_BIN_T);
-        orientation_planes(image, geom.width, geom.height, grads);
+        let np = geom.width * geom.height;
+        let (bin, w0, w1) = (
+            scratch(&mut s.bin, np),
+            scratch(&mut s.w0, np),
+            scratch(&mut s.w1, np),
+        );
+        quantize_gradients(image, geom.width, geom.height, bin, w0, w1);
+        let grad = QuantizedGradient {
+            width: geom.width,
+            bin,
+            w0,
+            w1,
+        };
         if geom.fast {
-            flat_window(grads, geom, &xs, &ys, descr, &mut s.pass1, &mut s.pass2, &mut s.buffer);
+            flat_window(
+                &grad,
+                geom,
+                &xs,
+                &ys,
+                descr,
+                &mut s.pass1,
+                &mut s.pass2,
+                &mut s.buffer,
+            );
         } else {
-            gaussian_window(grads, geom, &xs, &ys, descr, &mut s.pass1);
+            let planes = scratch(&mut s.planes, np * NUM_BIN_T);
+            grad.expand(planes);
+            gaussian_window(planes, geom, &xs, &ys, descr, &mut s.pass1);
         }
     });
 
@@ -277,13 +349,22 @@ fn normalize_histograms(group: &mut [f32], m: usize) {
 /// convolution of every orientation plane by the bin's kernel (column pass, then row pass),
 /// replicate padding, sampled at the bin centres. Each sample is accumulated tap by tap in
 /// `vl_imconvcol_vf`'s order: `Σ_j src[clamp(c − W + j)] · k[2W − j]`.
-fn gaussian_window(grads: &[f32], geom: &Geometry, xs: &[usize], ys: &[usize], descr: &mut [f32], pass1: &mut Vec<f32>) {
+fn gaussian_window(
+    grads: &[f32],
+    geom: &Geometry,
+    xs: &[usize],
+    ys: &[usize],
+    descr: &mut [f32],
+    pass1: &mut Vec<f32>,
+) {
     let (width, height, bs) = (geom.width, geom.height, geom.bin_size);
     let lanes = width * NUM_BIN_T;
     let wr = bs - 1;
     let taps = 2 * wr + 1;
     let column_pass = scratch(pass1, ys.len() * lanes);
-    let kernels: Vec<Vec<f32>> = (0..NUM_BIN_XY).map(|b| gaussian_bin_kernel(bs, b, geom.window_size)).collect();
+    let kernels: Vec<Vec<f32>> = (0..NUM_BIN_XY)
+        .map(|b| gaussian_bin_kernel(bs, b, geom.window_size))
+        .collect();
     for (biny, yker) in kernels.iter().enumerate() {
         // Column pass at the rows this bin samples, all columns and orientations at once.
         for (k, &fy) in ys.iter().enumerate() {
@@ -308,7 +389,8 @@ fn gaussian_window(grads: &[f32], geom: &Geometry, xs: &[usize], ys: &[usize], d
                     let mut acc = [0.0f32; NUM_BIN_T];
                     if c0 >= 0 && c0 as usize + taps <= width {
                         // Interior: the taps are one contiguous window, no clamping.
-                        let window = &row[c0 as usize * NUM_BIN_T..(c0 as usize + taps) * NUM_BIN_T];
+                        let window =
+                            &row[c0 as usize * NUM_BIN_T..(c0 as usize + taps) * NUM_BIN_T];
                         for (src, &c) in window.chunks_exact(NUM_BIN_T).zip(xker.iter().rev()) {
                             for t in 0..NUM_BIN_T {
                                 acc[t] += src[t] * c;
@@ -334,7 +416,9 @@ fn gaussian_window(grads: &[f32], geom: &Geometry, xs: &[usize], ys: &[usize], d
 
 /// Sorted distinct positions `origin + b · bin_size` sampled by some bin, and the inverse map.
 fn sampled_positions(origins: &[usize], bin_size: usize, len: usize) -> (Vec<usize>, Vec<usize>) {
-    let mut pos: Vec<usize> = (0..NUM_BIN_XY).flat_map(|b| origins.iter().map(move |&o| o + b * bin_size)).collect();
+    let mut pos: Vec<usize> = (0..NUM_BIN_XY)
+        .flat_map(|b| origins.iter().map(move |&o| o + b * bin_size))
+        .collect();
     pos.sort_unstable();
     pos.dedup();
     let mut index = vec![usize::MAX; len];
@@ -349,7 +433,7 @@ fn sampled_positions(origins: &[usize], bin_size: usize, len: usize) -> (Vec<usi
 /// bin is weighted by `bin_size² · mean(Gaussian window over the bin)`.
 #[allow(clippy::too_many_arguments)]
 fn flat_window(
-    grads: &[f32],
+    grad: &QuantizedGradient,
     geom: &Geometry,
     xs: &[usize],
     ys: &[usize],
@@ -371,12 +455,20 @@ fn flat_window(
     let mut l0 = 0;
     while l0 < lanes {
         let l = STRIP_LANES.min(lanes - l0);
-        tri_conv_lanes(grads, lanes, l0, l, height, bs, &rows, buffer, |k, v| {
-            for (g, group) in v.chunks_exact(NUM_BIN_T).enumerate() {
-                let x = l0 / NUM_BIN_T + g;
-                column_pass[(x * nr + k) * NUM_BIN_T..][..NUM_BIN_T].copy_from_slice(group);
-            }
-        });
+        tri_conv_lanes(
+            &PlaneStrip { grad, l0 },
+            l,
+            height,
+            bs,
+            &rows,
+            buffer,
+            |k, v| {
+                for (g, group) in v.chunks_exact(NUM_BIN_T).enumerate() {
+                    let x = l0 / NUM_BIN_T + g;
+                    column_pass[(x * nr + k) * NUM_BIN_T..][..NUM_BIN_T].copy_from_slice(group);
+                }
+            },
+        );
         l0 += l;
     }
 
@@ -387,7 +479,12 @@ fn flat_window(
     let mut l0 = 0;
     while l0 < row_lanes {
         let l = STRIP_LANES.min(row_lanes - l0);
-        tri_conv_lanes(column_pass, row_lanes, l0, l, width, bs, &cols, buffer, |ci, v| {
+        let signal = DenseStrip {
+            data: column_pass,
+            stride: row_lanes,
+            l0,
+        };
+        tri_conv_lanes(&signal, l, width, bs, &cols, buffer, |ci, v| {
             for (g, group) in v.chunks_exact(NUM_BIN_T).enumerate() {
                 let ri = l0 / NUM_BIN_T + g;
                 row_pass[(ri * cols.len() + ci) * NUM_BIN_T..][..NUM_BIN_T].copy_from_slice(group);
@@ -397,7 +494,9 @@ fn flat_window(
     }
 
     // Bin weights: `wy *= binSizeY; wx *= binSizeX; w = wx * wy` in VLFeat's order.
-    let means: Vec<f32> = (0..NUM_BIN_XY).map(|b| bin_window_mean(bs, b, geom.window_size) * bs as f32).collect();
+    let means: Vec<f32> = (0..NUM_BIN_XY)
+        .map(|b| bin_window_mean(bs, b, geom.window_size) * bs as f32)
+        .collect();
     for (ky, &fy) in ys.iter().enumerate() {
         for (kx, &fx) in xs.iter().enumerate() {
             let d = &mut descr[(ky * xs.len() + kx) * DESCRIPTOR_SIZE..][..DESCRIPTOR_SIZE];
@@ -407,7 +506,8 @@ fn flat_window(
                     let w = wx * wy;
                     let ci = col_index[fx + binx * bs];
                     let src = &row_pass[(ri * cols.len() + ci) * NUM_BIN_T..][..NUM_BIN_T];
-                    let dst = &mut d[biny * NUM_BIN_XY * NUM_BIN_T + binx * NUM_BIN_T..][..NUM_BIN_T];
+                    let dst =
+                        &mut d[biny * NUM_BIN_XY * NUM_BIN_T + binx * NUM_BIN_T..][..NUM_BIN_T];
                     for t in 0..NUM_BIN_T {
                         dst[t] = w * src[t];
                     }
@@ -417,19 +517,77 @@ fn flat_window(
     }
 }
 
-/// `vl_imconvcoltri_f` with continuity padding along a signal of length `n` whose sample `i`
-/// is the lane group `src[i·stride + l0 ..][..l]`, for `l` independent lanes at once. For each
-/// `outputs[k]` it calls `emit(k, values)` with the `l` filtered values.
+/// A multi-lane signal for [`tri_conv_lanes`]: sample `i` is a group of lanes.
+trait LaneSignal {
+    /// `dst = sample(i)`.
+    fn load(&self, i: usize, dst: &mut [f32]);
+    /// `dst = next + sample(i)`, lane by lane.
+    fn add(&self, i: usize, next: &[f32], dst: &mut [f32]);
+}
+
+/// Lanes `[l0, l0 + l)` of a dense `[i][lane]` array with row stride `stride`.
+struct DenseStrip<'a> {
+    data: &'a [f32],
+    stride: usize,
+    l0: usize,
+}
+
+impl LaneSignal for DenseStrip<'_> {
+    fn load(&self, i: usize, dst: &mut [f32]) {
+        let o = i * self.stride + self.l0;
+        dst.copy_from_slice(&self.data[o..o + dst.len()]);
+    }
+    fn add(&self, i: usize, next: &[f32], dst: &mut [f32]) {
+        let o = i * self.stride + self.l0;
+        for ((d, &n), &x) in dst.iter_mut().zip(next).zip(&self.data[o..o + next.len()]) {
+            *d = n + x;
+        }
+    }
+}
+
+/// Image row `i` of the orientation planes, lanes `x·8 + θ` from `l0`, expanded on the fly from
+/// the quantised gradient (so the 8 dense planes are never written to memory).
+struct PlaneStrip<'a, 'g> {
+    grad: &'a QuantizedGradient<'g>,
+    l0: usize,
+}
+
+impl LaneSignal for PlaneStrip<'_, '_> {
+    fn load(&self, i: usize, dst: &mut [f32]) {
+        let p0 = i * self.grad.width + self.l0 / NUM_BIN_T;
+        self.grad.expand_range(p0, dst);
+    }
+    fn add(&self, i: usize, next: &[f32], dst: &mut [f32]) {
+        let p0 = i * self.grad.width + self.l0 / NUM_BIN_T;
+        // `next + 0.0` on the six empty planes (not a copy: it turns −0.0 into +0.0 exactly as
+        // adding VLFeat's zero-filled plane does), then the two occupied planes.
+        for (d, &n) in dst.iter_mut().zip(next) {
+            *d = n + 0.0;
+        }
+        for (g, (d, n)) in dst
+            .chunks_exact_mut(NUM_BIN_T)
+            .zip(next.chunks_exact(NUM_BIN_T))
+            .enumerate()
+        {
+            let p = p0 + g;
+            let b0 = self.grad.bin[p] as usize;
+            let b1 = (b0 + 1) % NUM_BIN_T;
+            d[b0] = n[b0] + self.grad.w0[p];
+            d[b1] = n[b1] + self.grad.w1[p];
+        }
+    }
+}
+
+/// `vl_imconvcoltri_f` with continuity padding along a signal of length `n` with `l`
+/// independent lanes, evaluated for all lanes at once. For each `outputs[k]` it calls
+/// `emit(k, values)` with the `l` filtered values.
 ///
 /// VLFeat's four steps — integrate backward, box difference forward (with the continuity
 /// correction at the far end), integrate forward, box difference backward — are kept with their
 /// float32 operations and order; the middle two are fused into one sweep (each row's difference
 /// only reads rows the sweep has not yet overwritten), and only the requested outputs are formed.
-#[allow(clippy::too_many_arguments)]
-fn tri_conv_lanes(
-    src: &[f32],
-    stride: usize,
-    l0: usize,
+fn tri_conv_lanes<S: LaneSignal>(
+    signal: &S,
     l: usize,
     n: usize,
     filter_size: usize,
@@ -443,17 +601,14 @@ fn tri_conv_lanes(
     // keeps the original last integral and then serves as the output scratch row.
     let rows = n + fsz;
     let (buf, spare) = buffer[..(rows + 1) * l].split_at_mut(rows * l);
-    let sample = |i: usize| &src[i * stride + l0..i * stride + l0 + l];
 
     // Integrate backward: B[b] = B[b+1] + x[b − fsz]; the padding rows keep adding x[0].
-    buf[(rows - 1) * l..].copy_from_slice(sample(n - 1));
+    signal.load(n - 1, &mut buf[(rows - 1) * l..]);
     for b in (0..rows - 1).rev() {
         let (lo, hi) = buf.split_at_mut((b + 1) * l);
-        let x = sample(b.saturating_sub(fsz));
-        for ((d, &next), &xv) in lo[b * l..].iter_mut().zip(&hi[..l]).zip(x) {
-            *d = next + xv;
-        }
+        signal.add(b.saturating_sub(fsz), &hi[..l], &mut lo[b * l..]);
     }
+
     let last = &mut spare[..l];
     last.copy_from_slice(&buf[(rows - 1) * l..]);
 

@@ -43,21 +43,29 @@ pub enum FeaturesError {
         value: f32,
     },
     /// `bounds` do not describe a non-empty rectangle inside the image.
-    #[error("bounds = {bounds:?} (min_x, min_y, max_x, max_y) must satisfy min ≤ max inside the {width} × {height} image")]
+    #[error(
+        "bounds = {bounds:?} (min_x, min_y, max_x, max_y) must satisfy min ≤ max inside the {width} × {height} image"
+    )]
     InvalidBounds {
         bounds: [usize; 4],
         width: usize,
         height: usize,
     },
     /// The mask selects no pixel with a usable depth reading.
-    #[error("the object mask selects no pixel with a finite, positive depth ({masked} masked pixels)")]
+    #[error(
+        "the object mask selects no pixel with a finite, positive depth ({masked} masked pixels)"
+    )]
     EmptyObject { masked: usize },
 }
 
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, FeaturesError>;
 
-pub(crate) fn invalid(field: &'static str, value: impl ToString, requirement: &'static str) -> FeaturesError {
+pub(crate) fn invalid(
+    field: &'static str,
+    value: impl ToString,
+    requirement: &'static str,
+) -> FeaturesError {
     FeaturesError::InvalidParameter {
         field,
         value: value.to_string(),

@@ -112,7 +112,12 @@ impl DenseSift {
                 height,
                 bin_size: s.bin_size,
                 step: self.config.step,
-                bounds: [bounds[0] + s.offset, bounds[1] + s.offset, bounds[2], bounds[3]],
+                bounds: [
+                    bounds[0] + s.offset,
+                    bounds[1] + s.offset,
+                    bounds[2],
+                    bounds[3],
+                ],
                 fast: self.config.fast,
                 window_size: self.config.window_size,
             };
@@ -155,7 +160,9 @@ impl DenseSift {
         let count = |x0: usize, y0: usize, x1: usize, y1: usize| {
             // Inclusive rectangle; integral has a zero first row and column.
             let w1 = width + 1;
-            integral[(y1 + 1) * w1 + x1 + 1] + integral[y0 * w1 + x0] - integral[y0 * w1 + x1 + 1] - integral[(y1 + 1) * w1 + x0]
+            integral[(y1 + 1) * w1 + x1 + 1] + integral[y0 * w1 + x0]
+                - integral[y0 * w1 + x1 + 1]
+                - integral[(y1 + 1) * w1 + x0]
         };
         let frames = d.frames.clone();
         let sizes = d.sizes.clone();
@@ -188,11 +195,18 @@ impl DenseSift {
 
     /// [`extract`](Self::extract) over many images in parallel (rayon); results in input order.
     pub fn extract_batch(&self, images: &[ImageView<'_>]) -> Result<Vec<Descriptors>> {
-        images.par_iter().map(|im| self.extract(im.pixels, im.width, im.height)).collect()
+        images
+            .par_iter()
+            .map(|im| self.extract(im.pixels, im.width, im.height))
+            .collect()
     }
 
     /// [`extract_on_object`](Self::extract_on_object) over many images in parallel.
-    pub fn extract_on_object_batch(&self, images: &[MaskedImageView<'_>], min_coverage: f32) -> Result<Vec<Descriptors>> {
+    pub fn extract_on_object_batch(
+        &self,
+        images: &[MaskedImageView<'_>],
+        min_coverage: f32,
+    ) -> Result<Vec<Descriptors>> {
         images
             .par_iter()
             .map(|im| self.extract_on_object(im.pixels, im.mask, im.width, im.height, min_coverage))
@@ -204,7 +218,11 @@ impl DenseSift {
             None => Ok([0, 0, width - 1, height - 1]),
             Some(b) => {
                 if b[0] >= width || b[1] >= height || b[0] > b[2] || b[1] > b[3] {
-                    return Err(FeaturesError::InvalidBounds { bounds: b, width, height });
+                    return Err(FeaturesError::InvalidBounds {
+                        bounds: b,
+                        width,
+                        height,
+                    });
                 }
                 Ok([b[0], b[1], b[2].min(width - 1), b[3].min(height - 1)])
             }
@@ -213,7 +231,13 @@ impl DenseSift {
 }
 
 fn check_len(what: &'static str, len: usize, width: usize, height: usize) -> Result<()> {
-    let expected = width.checked_mul(height).ok_or_else(|| invalid("width · height", format!("{width} · {height}"), "representable"))?;
+    let expected = width.checked_mul(height).ok_or_else(|| {
+        invalid(
+            "width · height",
+            format!("{width} · {height}"),
+            "representable",
+        )
+    })?;
     if len != expected {
         return Err(FeaturesError::SizeMismatch {
             what,

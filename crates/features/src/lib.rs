@@ -26,8 +26,8 @@
 //!
 //! The descriptor is `h` L2-normalised, clamped at 0.2, L2-normalised again; its "norm" is the
 //! mass `Σ h / (3m + 1)²` before normalisation. uint8 output is `min(512·d, 255)` truncated.
-//! Bin order is VLFeat's C order `t + 8·i + 32·j` ([`transpose_descriptor`] converts to the order
-//! of MATLAB's `vl_dsift`/`vl_sift`). Frame `(x, y)` is the descriptor centre, 0-based:
+//! Bin order is VLFeat's C order `t + 8·i + 32·j`, shared by the C `vl_sift`
+//! ([`transpose_descriptor`] converts to the order MATLAB's `vl_dsift`/`vl_sift` return). Frame `(x, y)` is the descriptor centre, 0-based:
 //! the first is at `bound_min + 1.5·m`, then every `step` while the frame fits the bounds.
 //!
 //! Optional `vl_phow`-style multi-scale extraction ([`MultiScale`]): per bin size `s`,

@@ -33,7 +33,8 @@ pub fn smooth(image: &[f32], width: usize, height: usize, sigma: f32) -> Vec<f32
     for y in 0..height {
         let acc = &mut columns[y * width..(y + 1) * width];
         for j in 0..taps {
-            let r = (y as isize - half as isize + j as isize).clamp(0, height as isize - 1) as usize;
+            let r =
+                (y as isize - half as isize + j as isize).clamp(0, height as isize - 1) as usize;
             let c = filter[taps - 1 - j];
             for (a, &v) in acc.iter_mut().zip(&image[r * width..(r + 1) * width]) {
                 *a += v * c;
@@ -47,7 +48,8 @@ pub fn smooth(image: &[f32], width: usize, height: usize, sigma: f32) -> Vec<f32
         for (x, d) in dst.iter_mut().enumerate() {
             let mut acc = 0.0f32;
             for j in 0..taps {
-                let col = (x as isize - half as isize + j as isize).clamp(0, width as isize - 1) as usize;
+                let col =
+                    (x as isize - half as isize + j as isize).clamp(0, width as isize - 1) as usize;
                 acc += src[col] * filter[taps - 1 - j];
             }
             *d = acc;

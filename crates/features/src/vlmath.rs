@@ -19,10 +19,15 @@ pub(crate) fn fast_resqrt(x: f32) -> f32 {
     y
 }
 
-/// `vl_fast_sqrt_f`: `x · resqrt(x)`, exactly zero below 1e-8 (compared in double, as C promotes).
+/// The smallest f32 not below the double 1e-8: for f32 `x`, `(x as f64) < 1e-8` ⇔
+/// `x < SQRT_CUTOFF` (the f32 nearest to 1e-8 lies below it). Comparing in f32 keeps the
+/// gradient loop in single-precision SIMD.
+const SQRT_CUTOFF: f32 = f32::from_bits(0x322b_cc78);
+
+/// `vl_fast_sqrt_f`: `x · resqrt(x)`, exactly zero below 1e-8 (C compares in double).
 #[inline(always)]
 pub(crate) fn fast_sqrt(x: f32) -> f32 {
-    if (x as f64) < 1e-8 {
+    if x < SQRT_CUTOFF {
         0.0
     } else {
         x * fast_resqrt(x)
@@ -36,9 +41,15 @@ pub(crate) fn fast_atan2(y: f32, x: f32) -> f32 {
     const C1: f32 = 0.9675;
     let abs_y = y.abs() + EPSILON_F;
     let (r, mut angle) = if x >= 0.0 {
-        ((x - abs_y) / (x + abs_y), (std::f64::consts::PI / 4.0) as f32)
+        (
+            (x - abs_y) / (x + abs_y),
+            (std::f64::consts::PI / 4.0) as f32,
+        )
     } else {
-        ((x + abs_y) / (abs_y - x), (3.0 * std::f64::consts::PI / 4.0) as f32)
+        (
+            (x + abs_y) / (abs_y - x),
+            (3.0 * std::f64::consts::PI / 4.0) as f32,
+        )
     };
     angle += (C3 * r * r - C1) * r;
     if y < 0.0 { -angle } else { angle }
@@ -51,7 +62,10 @@ pub(crate) fn fast_atan2(y: f32, x: f32) -> f32 {
 #[inline(always)]
 pub(crate) fn mod_2pi(x: f32) -> f32 {
     let two_pi = (2.0 * std::f64::consts::PI) as f32;
-    debug_assert!(x > -two_pi && x <= 2.0 * two_pi, "mod_2pi({x}) outside its exact range");
+    debug_assert!(
+        x > -two_pi && x <= 2.0 * two_pi,
+        "mod_2pi({x}) outside its exact range"
+    );
     if x > two_pi {
         x - two_pi
     } else if x < 0.0 {
@@ -65,12 +79,26 @@ pub(crate) fn mod_2pi(x: f32) -> f32 {
 #[inline(always)]
 pub(crate) fn floor_i(x: f32) -> i64 {
     let xi = x as i64;
-    if x >= 0.0 || xi as f32 == x { xi } else { xi - 1 }
+    if x >= 0.0 || xi as f32 == x {
+        xi
+    } else {
+        xi - 1
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sqrt_cutoff_equals_the_double_comparison() {
+        assert!((SQRT_CUTOFF as f64) >= 1e-8);
+        assert!((f32::from_bits(SQRT_CUTOFF.to_bits() - 1) as f64) < 1e-8);
+        for bits in SQRT_CUTOFF.to_bits() - 1000..SQRT_CUTOFF.to_bits() + 1000 {
+            let x = f32::from_bits(bits);
+            assert_eq!((x as f64) < 1e-8, x < SQRT_CUTOFF, "{x:e}");
+        }
+    }
 
     #[test]
     fn fast_sqrt_is_close_to_sqrt() {

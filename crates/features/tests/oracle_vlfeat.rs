@@ -7,17 +7,37 @@ mod common;
 
 use common::images::{garment_depth_crop, sharp_edges, textured};
 use common::vlfeat::{VlParams, vl_dsift, vl_imsmooth};
-use features::{DenseSift, DepthMapping, Descriptors, DsiftConfig, MultiScale, depth_to_intensity, quantize, smooth};
+use features::{
+    DenseSift, DepthMapping, Descriptors, DsiftConfig, MultiScale, depth_to_intensity, quantize,
+    smooth,
+};
 
 /// Compares our output with VLFeat's, asserting the spec's tolerances.
-fn assert_matches_vlfeat(label: &str, ours: &Descriptors, vl_frames: &[[f64; 3]], vl_descr: &[f32]) {
+fn assert_matches_vlfeat(
+    label: &str,
+    ours: &Descriptors,
+    vl_frames: &[[f64; 3]],
+    vl_descr: &[f32],
+) {
     assert_eq!(ours.len(), vl_frames.len(), "{label}: frame count");
-    assert_eq!(ours.descriptors.len(), vl_descr.len(), "{label}: descriptor length");
+    assert_eq!(
+        ours.descriptors.len(),
+        vl_descr.len(),
+        "{label}: descriptor length"
+    );
     let mut max_norm_rel_diff = 0.0f64;
     for (i, (a, b)) in ours.frames.iter().zip(vl_frames).enumerate() {
-        assert_eq!((a[0] as f64, a[1] as f64), (b[0], b[1]), "{label}: frame {i} position");
+        assert_eq!(
+            (a[0] as f64, a[1] as f64),
+            (b[0], b[1]),
+            "{label}: frame {i} position"
+        );
         let rel = (a[2] as f64 - b[2]).abs() / b[2].abs().max(1e-12);
-        max_norm_rel_diff = max_norm_rel_diff.max(if b[2].abs() < 1e-9 { (a[2] as f64 - b[2]).abs() } else { rel });
+        max_norm_rel_diff = max_norm_rel_diff.max(if b[2].abs() < 1e-9 {
+            (a[2] as f64 - b[2]).abs()
+        } else {
+            rel
+        });
     }
     let mut max_float_diff = 0.0f32;
     let mut equal = 0usize;
@@ -34,15 +54,32 @@ fn assert_matches_vlfeat(label: &str, ours: &Descriptors, vl_frames: &[[f64; 3]]
         ours.len(),
         100.0 * u8_equal_fraction
     );
-    assert!(max_float_diff <= 2e-3, "{label}: float descriptors differ by {max_float_diff}");
-    assert!(u8_equal_fraction >= 0.999, "{label}: only {u8_equal_fraction} of uint8 entries equal");
-    assert!(u8_max_diff <= 1, "{label}: uint8 entries differ by {u8_max_diff}");
-    assert!(max_norm_rel_diff <= 1e-5, "{label}: norms differ by {max_norm_rel_diff} (relative)");
+    assert!(
+        max_float_diff <= 2e-3,
+        "{label}: float descriptors differ by {max_float_diff}"
+    );
+    assert!(
+        u8_equal_fraction >= 0.999,
+        "{label}: only {u8_equal_fraction} of uint8 entries equal"
+    );
+    assert!(
+        u8_max_diff <= 1,
+        "{label}: uint8 entries differ by {u8_max_diff}"
+    );
+    assert!(
+        max_norm_rel_diff <= 1e-5,
+        "{label}: norms differ by {max_norm_rel_diff} (relative)"
+    );
 }
 
 fn compare(label: &str, image: &[f32], width: usize, height: usize, cfg: DsiftConfig) {
-    let ours = DenseSift::new(cfg.clone()).unwrap().extract(image, width, height).unwrap();
-    let bounds = cfg.bounds.map(|b| [b[0], b[1], b[2].min(width - 1), b[3].min(height - 1)]);
+    let ours = DenseSift::new(cfg.clone())
+        .unwrap()
+        .extract(image, width, height)
+        .unwrap();
+    let bounds = cfg
+        .bounds
+        .map(|b| [b[0], b[1], b[2].min(width - 1), b[3].min(height - 1)]);
     let p = VlParams {
         step: cfg.step,
         bin_size: cfg.bin_size,
@@ -65,7 +102,10 @@ fn sweep(name: &str, image: &[f32], width: usize, height: usize) {
                 fast,
                 ..DsiftConfig::default()
             };
-            let label = format!("{name} {width}x{height} step {step} bin {bin_size} {}", if fast { "fast" } else { "gaussian" });
+            let label = format!(
+                "{name} {width}x{height} step {step} bin {bin_size} {}",
+                if fast { "fast" } else { "gaussian" }
+            );
             compare(&label, image, width, height, cfg);
         }
     }
@@ -77,8 +117,21 @@ fn garment_depth_crop_matches_vlfeat() {
     let (depth, mask) = garment_depth_crop(w, h);
     let image = depth_to_intensity(&depth, &mask, w, h, DepthMapping::MinMax).unwrap();
     sweep("garment crop (min-max)", &image, w, h);
-    let image = depth_to_intensity(&depth, &mask, w, h, DepthMapping::MedianCentred { range_m: 0.2 }).unwrap();
-    compare("garment crop (median-centred) step 4 bin 4 fast", &image, w, h, DsiftConfig::default());
+    let image = depth_to_intensity(
+        &depth,
+        &mask,
+        w,
+        h,
+        DepthMapping::MedianCentred { range_m: 0.2 },
+    )
+    .unwrap();
+    compare(
+        "garment crop (median-centred) step 4 bin 4 fast",
+        &image,
+        w,
+        h,
+        DsiftConfig::default(),
+    );
 }
 
 #[test]
@@ -99,8 +152,17 @@ fn full_frame_480x640_matches_vlfeat() {
     let (depth, mask) = garment_depth_crop(w, h);
     let image = depth_to_intensity(&depth, &mask, w, h, DepthMapping::MinMax).unwrap();
     for fast in [true, false] {
-        let cfg = DsiftConfig { fast, ..DsiftConfig::default() };
-        compare(&format!("garment 640x480 step 4 bin 4 fast={fast}"), &image, w, h, cfg);
+        let cfg = DsiftConfig {
+            fast,
+            ..DsiftConfig::default()
+        };
+        compare(
+            &format!("garment 640x480 step 4 bin 4 fast={fast}"),
+            &image,
+            w,
+            h,
+            cfg,
+        );
     }
 }
 
@@ -118,7 +180,13 @@ fn window_size_and_bounds_match_vlfeat() {
                 bounds: Some([7, 3, 80, 1000]),
                 ..DsiftConfig::default()
             };
-            compare(&format!("bounds+window {window_size} fast={fast}"), &image, w, h, cfg);
+            compare(
+                &format!("bounds+window {window_size} fast={fast}"),
+                &image,
+                w,
+                h,
+                cfg,
+            );
         }
     }
 }
@@ -130,7 +198,11 @@ fn smoothing_matches_vl_imsmooth() {
     for &sigma in &[0.5f32, 4.0 / 6.0, 1.0, 10.0 / 6.0, 3.0] {
         let ours = smooth(&image, w, h, sigma);
         let vl = vl_imsmooth(&image, w, h, sigma as f64);
-        let max = ours.iter().zip(&vl).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        let max = ours
+            .iter()
+            .zip(&vl)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
         eprintln!("smooth sigma {sigma}: max |Δ| = {max:e}");
         assert!(max <= 1e-6, "sigma {sigma}: smoothing differs by {max}");
     }
@@ -175,7 +247,10 @@ fn multiscale_matches_vl_phow_composition() {
         vd.extend(d);
     }
     eprintln!("multiscale: {zeroed} low-contrast descriptors zeroed");
-    assert!(zeroed > 0, "the background should produce low-contrast frames");
+    assert!(
+        zeroed > 0,
+        "the background should produce low-contrast frames"
+    );
     assert_matches_vlfeat("phow multiscale", &ours, &vf, &vd);
     // Shared centres: the first frame of every scale sits at the same point.
     let mut firsts = Vec::new();
@@ -183,7 +258,12 @@ fn multiscale_matches_vl_phow_composition() {
         let i = ours.sizes.iter().position(|&z| z == s as f32).unwrap();
         firsts.push(ours.frames[i]);
     }
-    assert!(firsts.iter().all(|f| f[0] == firsts[0][0] && f[1] == firsts[0][1]), "{firsts:?}");
+    assert!(
+        firsts
+            .iter()
+            .all(|f| f[0] == firsts[0][0] && f[1] == firsts[0][1]),
+        "{firsts:?}"
+    );
 }
 
 /// Frames off the object are dropped; the kept ones are exactly VLFeat's descriptors at the
@@ -195,7 +275,9 @@ fn on_object_keeps_vlfeat_descriptors_of_covered_frames() {
     let image = depth_to_intensity(&depth, &mask, w, h, DepthMapping::MinMax).unwrap();
     let sift = DenseSift::new(DsiftConfig::default()).unwrap();
     for &min_coverage in &[0.5f32, 0.9] {
-        let kept = sift.extract_on_object(&image, &mask, w, h, min_coverage).unwrap();
+        let kept = sift
+            .extract_on_object(&image, &mask, w, h, min_coverage)
+            .unwrap();
         let (vf, vd) = vl_dsift(
             &image,
             w,
@@ -222,7 +304,17 @@ fn on_object_keeps_vlfeat_descriptors_of_covered_frames() {
                 ed.extend_from_slice(&vd[k * 128..(k + 1) * 128]);
             }
         }
-        assert!(!ef.is_empty() && ef.len() < vf.len(), "coverage {min_coverage}: {} of {}", ef.len(), vf.len());
-        assert_matches_vlfeat(&format!("on-object coverage {min_coverage}"), &kept, &ef, &ed);
+        assert!(
+            !ef.is_empty() && ef.len() < vf.len(),
+            "coverage {min_coverage}: {} of {}",
+            ef.len(),
+            vf.len()
+        );
+        assert_matches_vlfeat(
+            &format!("on-object coverage {min_coverage}"),
+            &kept,
+            &ef,
+            &ed,
+        );
     }
 }

@@ -79,6 +79,7 @@ fn main() {
                 batch_size: num("batch", "256").parse().unwrap(),
                 n_passes: num("passes", "1").parse().unwrap(),
                 shuffle: false,
+                sweeps: num("sweeps", "2").parse().unwrap(),
                 ..Default::default()
             };
             let mut learner = DictionaryLearner::with_init(cfg, init).unwrap();

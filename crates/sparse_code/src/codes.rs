@@ -89,8 +89,13 @@ impl Codes {
 
     /// Mean Lasso objective `(1/n) Σ_i ½‖x_i − Dᵀw_i‖² + λ‖w_i‖₁` of these codes, in f64.
     pub fn mean_objective(&self, codebook: &Codebook, x: &[f32], lambda: f32) -> f64 {
+        self.objectives(codebook, x, lambda).iter().sum::<f64>() / self.n.max(1) as f64
+    }
+
+    /// Lasso objective `½‖x_i − Dᵀw_i‖² + λ‖w_i‖₁` of every code, in f64.
+    pub fn objectives(&self, codebook: &Codebook, x: &[f32], lambda: f32) -> Vec<f64> {
         let d = codebook.d;
-        let mut total = 0.0f64;
+        let mut out = Vec::with_capacity(self.n);
         let mut r = vec![0.0f64; d];
         for i in 0..self.n {
             for (t, rt) in r.iter_mut().enumerate() {
@@ -104,8 +109,8 @@ impl Codes {
                     *rt -= v as f64 * a as f64;
                 }
             }
-            total += 0.5 * r.iter().map(|v| v * v).sum::<f64>() + lambda as f64 * l1;
+            out.push(0.5 * r.iter().map(|v| v * v).sum::<f64>() + lambda as f64 * l1);
         }
-        total / self.n.max(1) as f64
+        out
     }
 }

@@ -9,8 +9,9 @@
 //! and one block-coordinate sweep minimises the surrogate `½ tr(DᵀDA) − tr(DᵀB)` atom by atom:
 //! `u_j = d_j + (b_j − D a_j)/A_jj`, `d_j = u_j/‖u_j‖` (the exact minimiser of the surrogate
 //! in d_j on the unit sphere). An atom with `A_jj` below [`DictConfig::resample_threshold`]
-//! has not been used recently and is replaced by a random descriptor of the batch plus 1 %
-//! noise. The default β_t is the schedule of scikit-learn's `MiniBatchDictionaryLearning`
+//! has not been used recently and is replaced by one of the batch's worst-coded descriptors
+//! (largest Lasso objective; distinct descriptors for distinct atoms) plus 1 % noise — the
+//! K-SVD replacement rule, which we measured to beat scikit-learn's random draw. The default β_t is the schedule of scikit-learn's `MiniBatchDictionaryLearning`
 //! (Mairal 2010 §3.4.3's down-weighting of the first, poorly coded batches); a fixed β can
 //! be chosen instead.
 //!
@@ -21,10 +22,8 @@
 //! O(1) instead of O(k²); the sweep only needs ratios `b_j/A_jj` and `a_j/A_jj`, in which `s`
 //! cancels.
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
 use rand::seq::{IndexedRandom, SliceRandom};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -58,6 +57,10 @@ pub struct DictConfig {
     pub tol: f64,
     /// Iteration cap of the coding step.
     pub max_iter: usize,
+    /// Block-coordinate sweeps over the atoms per mini-batch. Mairal et al. use one; two
+    /// minimise the surrogate more accurately and gave a lower held-out objective in our
+    /// measurements (see BENCHMARKS.md) for a small cost.
+    pub sweeps: usize,
     /// Atoms with `A_jj` below this are resampled from the data (scikit-learn and SPAMS use 1e-6).
     pub resample_threshold: f64,
 }
@@ -76,6 +79,7 @@ impl Default for DictConfig {
             tol: 1e-6,
             max_iter: 1000,
             resample_threshold: 1e-6,
+            sweeps: 2,
         }
     }
 }
@@ -88,6 +92,9 @@ impl DictConfig {
         }
         if self.batch_size == 0 {
             return Err(invalid("batch_size", self.batch_size, "≥ 1"));
+        }
+        if self.sweeps == 0 {
+            return Err(invalid("sweeps", self.sweeps, "≥ 1"));
         }
         if self.n_passes == 0 {
             return Err(invalid("n_passes", self.n_passes, "≥ 1"));
@@ -306,7 +313,11 @@ impl DictionaryLearner {
         let cb = self.codebook.as_ref().ok_or(SparseCodeError::NotFitted)?;
         let k = cb.k;
         let codes = Encoder::new(cb, &self.cfg.lasso_config())?.encode(batch)?;
-        let cost = codes.mean_objective(cb, batch, self.cfg.lambda);
+        let objectives = codes.objectives(cb, batch, self.cfg.lambda);
+        let cost = objectives.iter().sum::<f64>() / nb as f64;
+        // Worst-coded descriptors first: the candidates for replacing unused atoms.
+        let mut worst: Vec<usize> = (0..nb).collect();
+        worst.sort_by(|&a, &b| objectives[b].total_cmp(&objectives[a]).then(a.cmp(&b)));
         self.batch_costs.push(cost);
 
         // Forgetting factor β_t.
@@ -346,34 +357,31 @@ impl DictionaryLearner {
             }
         }
         self.step += 1;
-        self.update_atoms(batch, d);
+        for _ in 0..self.cfg.sweeps {
+            self.update_atoms(batch, d, &worst);
+        }
         Ok(cost)
     }
 
     /// One block-coordinate sweep over the atoms (Mairal 2010, Algorithm 2).
-    fn update_atoms(&mut self, batch: &[f32], d: usize) {
+    fn update_atoms(&mut self, batch: &[f32], d: usize, worst: &[usize]) {
         let cb = self.codebook.as_mut().expect("initialised");
         let k = cb.k;
         let nb = batch.len() / d;
         let mut da = vec![0.0f32; d];
         let mut u = vec![0.0f64; d];
+        let mut next_worst = 0;
         for j in 0..k {
             let ajj = self.a[j * k + j] as f64;
             if ajj * self.s < self.cfg.resample_threshold || ajj <= 0.0 {
-                let i = self.rng.random_range(0..nb);
+                let i = worst[next_worst % nb];
+                next_worst += 1;
                 let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
                 set_unit(&mut cb.atoms[j * d..(j + 1) * d], &row.iter().map(|&v| v as f64).collect::<Vec<_>>());
                 self.n_resampled += 1;
                 continue;
             }
-            matmul(
-                MatMut::from_row_major_slice_mut(&mut da, 1, d),
-                Accum::Replace,
-                MatRef::from_row_major_slice(&self.a[j * k..(j + 1) * k], 1, k),
-                MatRef::from_row_major_slice(&cb.atoms, k, d),
-                1.0f32,
-                Par::Seq,
-            );
+            crate::lasso::kernels::combine_rows(&mut da, &self.a[j * k..(j + 1) * k], &cb.atoms);
             let dj = &cb.atoms[j * d..(j + 1) * d];
             let bj = &self.b[j * d..(j + 1) * d];
             for t in 0..d {
@@ -383,7 +391,8 @@ impl DictionaryLearner {
             if norm > 1e-10 {
                 set_unit(&mut cb.atoms[j * d..(j + 1) * d], &u);
             } else {
-                let i = self.rng.random_range(0..nb);
+                let i = worst[next_worst % nb];
+                next_worst += 1;
                 let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
                 set_unit(&mut cb.atoms[j * d..(j + 1) * d], &row.iter().map(|&v| v as f64).collect::<Vec<_>>());
                 self.n_resampled += 1;
@@ -409,3 +418,4 @@ fn noisy_copy(row: &[f32], rng: &mut ChaCha8Rng) -> Vec<f32> {
     let normal = Normal::new(0.0, 0.01 * std).expect("positive std");
     row.iter().map(|&v| v + normal.sample(rng) as f32).collect()
 }
+

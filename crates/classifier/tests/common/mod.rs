@@ -50,10 +50,18 @@ pub fn python(args: &[&str]) {
 }
 
 fn write_f32(p: &Path, v: &[f32]) {
-    std::fs::write(p, v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>()).unwrap();
+    std::fs::write(
+        p,
+        v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>(),
+    )
+    .unwrap();
 }
 fn write_u32(p: &Path, v: &[u32]) {
-    std::fs::write(p, v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>()).unwrap();
+    std::fs::write(
+        p,
+        v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>(),
+    )
+    .unwrap();
 }
 fn read_f32(p: &Path) -> Vec<f32> {
     std::fs::read(p)
@@ -80,7 +88,8 @@ pub fn write_dataset(dir: &Path, ds: &Dataset) {
 }
 
 pub fn read_dataset(dir: &Path) -> Dataset {
-    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("meta.json")).unwrap()).unwrap();
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("meta.json")).unwrap()).unwrap();
     Dataset {
         xtr: read_f32(&dir.join("X_train.f32")),
         ytr: read_u32(&dir.join("y_train.u32")),
@@ -111,10 +120,21 @@ pub fn accuracy(pred: &[u32], truth: &[u32]) -> f64 {
 /// ScSPM-shaped images: `n_desc` descriptors at random crop positions, each a sparse code
 /// over `k` atoms drawn partly from per-class, per-cell preferred atoms; pooled with the
 /// crate's own spatial pyramid (21·k dims, L2-normalised).
-pub fn scspm_images(seed: u64, n_per_class: usize, n_classes: usize, k: usize, n_desc: usize, signal: f64) -> (Vec<f32>, Vec<u32>, usize) {
+pub fn scspm_images(
+    seed: u64,
+    n_per_class: usize,
+    n_classes: usize,
+    k: usize,
+    n_desc: usize,
+    signal: f64,
+) -> (Vec<f32>, Vec<u32>, usize) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let prefs: Vec<Vec<Vec<u32>>> = (0..n_classes)
-        .map(|_| (0..16).map(|_| (0..4).map(|_| rng.random_range(0..k as u32)).collect()).collect())
+        .map(|_| {
+            (0..16)
+                .map(|_| (0..4).map(|_| rng.random_range(0..k as u32)).collect())
+                .collect()
+        })
         .collect();
     let cfg = PyramidConfig::default();
     let d = cfg.output_dim(k);
@@ -161,9 +181,22 @@ pub fn scspm_images(seed: u64, n_per_class: usize, n_classes: usize, k: usize, n
 }
 
 /// A train/test split of [`scspm_images`] (different seeds for the two parts).
-pub fn scspm_dataset(n_train_per_class: usize, n_test_per_class: usize, n_classes: usize, k: usize, signal: f64) -> Dataset {
+pub fn scspm_dataset(
+    n_train_per_class: usize,
+    n_test_per_class: usize,
+    n_classes: usize,
+    k: usize,
+    signal: f64,
+) -> Dataset {
     // Same class preferences (seed) for both parts; test images from a continued stream.
-    let (x, y, d) = scspm_images(7, n_train_per_class + n_test_per_class, n_classes, k, 150, signal);
+    let (x, y, d) = scspm_images(
+        7,
+        n_train_per_class + n_test_per_class,
+        n_classes,
+        k,
+        150,
+        signal,
+    );
     let n_train = n_train_per_class * n_classes;
     Dataset {
         xtr: x[..n_train * d].to_vec(),

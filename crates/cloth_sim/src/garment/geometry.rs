@@ -36,7 +36,12 @@ impl SurfaceGraph {
         for (&(a, b), users) in &edges {
             pairs.push((a, b));
             if users.len() == 2 {
-                let opposite = |f: u32| *faces[f as usize].iter().find(|&&v| v != a && v != b).expect("triangle");
+                let opposite = |f: u32| {
+                    *faces[f as usize]
+                        .iter()
+                        .find(|&&v| v != a && v != b)
+                        .expect("triangle")
+                };
                 let (c, d) = (opposite(users[0].0), opposite(users[1].0));
                 if c != d {
                     pairs.push((c.min(d), c.max(d)));
@@ -112,13 +117,17 @@ impl GeometryTable {
     /// The table of the labels at `label_vertices` (label id i+1 at index i).
     pub fn compute(vertices: &[[f32; 3]], faces: &[[u32; 3]], label_vertices: &[u32]) -> Self {
         let n = label_vertices.len();
-        let flat: Vec<[f64; 3]> = label_vertices.iter().map(|&v| vertices[v as usize].map(|c| c as f64)).collect();
+        let flat: Vec<[f64; 3]> = label_vertices
+            .iter()
+            .map(|&v| vertices[v as usize].map(|c| c as f64))
+            .collect();
         let mut euclidean_cm = vec![0.0; n * n];
         for i in 0..n {
             for j in 0..n {
                 let (a, b) = (flat[i], flat[j]);
-                euclidean_cm[i * n + j] =
-                    100.0 * ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+                euclidean_cm[i * n + j] = 100.0
+                    * ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2))
+                        .sqrt();
             }
         }
         let graph = SurfaceGraph::new(vertices, faces);
@@ -126,7 +135,10 @@ impl GeometryTable {
             .par_iter()
             .map(|&s| {
                 let d = graph.dijkstra(s);
-                label_vertices.iter().map(|&t| 100.0 * d[t as usize]).collect()
+                label_vertices
+                    .iter()
+                    .map(|&t| 100.0 * d[t as usize])
+                    .collect()
             })
             .collect();
         let mut geodesic_cm = vec![0.0; n * n];
@@ -137,7 +149,11 @@ impl GeometryTable {
                 geodesic_cm[i * n + j] = rows[i][j].min(rows[j][i]);
             }
         }
-        GeometryTable { flat, euclidean_cm, geodesic_cm }
+        GeometryTable {
+            flat,
+            euclidean_cm,
+            geodesic_cm,
+        }
     }
 
     /// Number of labels.

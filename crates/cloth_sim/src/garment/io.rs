@@ -38,12 +38,19 @@ pub const FORMAT: &str = "drape-garment-labels";
 pub const VERSION: u64 = 1;
 
 fn io_err(path: &Path, source: std::io::Error) -> Error {
-    Error::Io { path: path.to_path_buf(), source }
+    Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// Parses OBJ text (`path` only names the source in errors).
 pub fn parse_obj(text: &str, path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)> {
-    let err = |line: usize, message: String| Error::Obj { path: path.to_path_buf(), line, message };
+    let err = |line: usize, message: String| Error::Obj {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
     let mut vertices: Vec<[f32; 3]> = Vec::new();
     let mut faces: Vec<(usize, [u32; 3])> = Vec::new();
     for (ln, raw) in text.lines().enumerate() {
@@ -58,13 +65,16 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]
         match key {
             "v" => {
                 if !(args.len() == 3 || args.len() == 4 || args.len() == 6) {
-                    return Err(err(line, format!("`v` needs 3 coordinates (got {}: {content:?})", args.len())));
+                    return Err(err(
+                        line,
+                        format!("`v` needs 3 coordinates (got {}: {content:?})", args.len()),
+                    ));
                 }
                 let mut p = [0f32; 3];
                 for k in 0..3 {
-                    let x: f32 = args[k]
-                        .parse()
-                        .map_err(|_| err(line, format!("coordinate {:?} is not a number", args[k])))?;
+                    let x: f32 = args[k].parse().map_err(|_| {
+                        err(line, format!("coordinate {:?} is not a number", args[k]))
+                    })?;
                     if !x.is_finite() {
                         return Err(err(line, format!("coordinate {:?} is not finite", args[k])));
                     }
@@ -74,7 +84,10 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]
             }
             "f" => {
                 if args.len() < 3 {
-                    return Err(err(line, format!("a face needs at least 3 vertices (got {})", args.len())));
+                    return Err(err(
+                        line,
+                        format!("a face needs at least 3 vertices (got {})", args.len()),
+                    ));
                 }
                 let mut idx = Vec::with_capacity(args.len());
                 for a in &args {
@@ -91,7 +104,10 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]
                         return Err(err(line, "face index 0 (OBJ indices start at 1)".into()));
                     };
                     if v < 0 || v > u32::MAX as i64 {
-                        return Err(err(line, format!("face index {i} refers to no vertex ({n} defined so far)")));
+                        return Err(err(
+                            line,
+                            format!("face index {i} refers to no vertex ({n} defined so far)"),
+                        ));
                     }
                     idx.push(v as u32);
                 }
@@ -106,11 +122,20 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]
     let n = vertices.len();
     for &(line, f) in &faces {
         if let Some(&v) = f.iter().find(|&&v| v as usize >= n) {
-            return Err(err(line, format!("face index {} is out of range (the file has {n} vertices)", v + 1)));
+            return Err(err(
+                line,
+                format!(
+                    "face index {} is out of range (the file has {n} vertices)",
+                    v + 1
+                ),
+            ));
         }
     }
     if faces.is_empty() {
-        return Err(err(text.lines().count(), format!("no faces ({n} vertices): not a mesh")));
+        return Err(err(
+            text.lines().count(),
+            format!("no faces ({n} vertices): not a mesh"),
+        ));
     }
     Ok((vertices, faces.into_iter().map(|(_, f)| f).collect()))
 }
@@ -119,8 +144,19 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]
 pub fn write_obj(g: &Garment) -> String {
     use std::fmt::Write;
     let mut s = String::with_capacity(g.vertices.len() * 40 + g.faces.len() * 24);
-    let _ = writeln!(s, "# drape garment {:?}: {} size {}, rest state laid flat", g.name, g.category.name(), g.size.name());
-    let _ = writeln!(s, "# metres, {} vertices, {} faces; labels in the .labels.json file", g.vertices.len(), g.faces.len());
+    let _ = writeln!(
+        s,
+        "# drape garment {:?}: {} size {}, rest state laid flat",
+        g.name,
+        g.category.name(),
+        g.size.name()
+    );
+    let _ = writeln!(
+        s,
+        "# metres, {} vertices, {} faces; labels in the .labels.json file",
+        g.vertices.len(),
+        g.faces.len()
+    );
     for v in &g.vertices {
         let _ = writeln!(s, "v {} {} {}", v[0], v[1], v[2]);
     }
@@ -187,14 +223,39 @@ pub fn labels_json(g: &Garment) -> String {
 /// but letters, digits, `-` and `_` replaced by `_`), creating DIR if needed.
 pub fn export(g: &Garment, dir: &Path) -> Result<(PathBuf, PathBuf)> {
     std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let stem: String =
-        g.name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
-    let stem = if stem.is_empty() { "garment".to_string() } else { stem };
+    let stem: String = g
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let stem = if stem.is_empty() {
+        "garment".to_string()
+    } else {
+        stem
+    };
     let obj = dir.join(format!("{stem}.obj"));
     let labels = dir.join(format!("{stem}.labels.json"));
     std::fs::write(&obj, write_obj(g)).map_err(|e| io_err(&obj, e))?;
     std::fs::write(&labels, labels_json(g)).map_err(|e| io_err(&labels, e))?;
     Ok((obj, labels))
+}
+
+/// Exports every built-in template (at `config`'s size and resolution) into `dir`: what
+/// `drape garments --export DIR` writes. Returns the (OBJ, labels) paths in catalogue order.
+pub fn export_catalogue(
+    dir: &Path,
+    config: &super::TemplateConfig,
+) -> Result<Vec<(PathBuf, PathBuf)>> {
+    super::catalogue()
+        .iter()
+        .map(|t| export(&super::build(t.name, config)?, dir))
+        .collect()
 }
 
 /// Loads and validates a garment from an OBJ mesh and its labels file.
@@ -212,7 +273,11 @@ pub fn load(obj: &Path, labels: &Path) -> Result<Garment> {
     super::topology::validate(&vertices, &faces)
         .map_err(|e| Error::Mesh(format!("{}: {}", obj.display(), strip_mesh(e))))?;
     let longest = longest_edge(&vertices, &faces);
-    let lerr = |field: String, message: String| Error::Labels { path: labels.to_path_buf(), field, message };
+    let lerr = |field: String, message: String| Error::Labels {
+        path: labels.to_path_buf(),
+        field,
+        message,
+    };
     let mut out = Vec::with_capacity(spec.labels.len());
     for (id, target, panel) in spec.labels {
         let vertex = match target {
@@ -220,7 +285,10 @@ pub fn load(obj: &Path, labels: &Path) -> Result<Garment> {
                 if v as usize >= vertices.len() {
                     return Err(lerr(
                         format!("labels.{id}.vertex"),
-                        format!("vertex {v} does not exist (the mesh has {} vertices, 0-based)", vertices.len()),
+                        format!(
+                            "vertex {v} does not exist (the mesh has {} vertices, 0-based)",
+                            vertices.len()
+                        ),
                     ));
                 }
                 v
@@ -230,23 +298,44 @@ pub fn load(obj: &Path, labels: &Path) -> Result<Garment> {
                 if d > longest {
                     return Err(lerr(
                         format!("labels.{id}.point"),
-                        format!("{p:?} is {d:.4} m from the nearest vertex, farther than the longest edge ({longest:.4} m): not on the surface"),
+                        format!(
+                            "{p:?} is {d:.4} m from the nearest vertex, farther than the longest edge ({longest:.4} m): not on the surface"
+                        ),
                     ));
                 }
                 best
             }
         };
         if let Some(prev) = out.iter().find(|l: &&GraspLabel| l.vertex == vertex) {
-            return Err(lerr(format!("labels.{id}"), format!("maps to vertex {vertex}, which label {} already holds", prev.id)));
+            return Err(lerr(
+                format!("labels.{id}"),
+                format!(
+                    "maps to vertex {vertex}, which label {} already holds",
+                    prev.id
+                ),
+            ));
         }
         out.push(GraspLabel { id, vertex, panel });
     }
     let name = spec.name.unwrap_or_else(|| {
-        let stem = labels.file_name().and_then(|s| s.to_str()).unwrap_or("garment");
-        stem.trim_end_matches(".json").trim_end_matches(".labels").to_string()
+        let stem = labels
+            .file_name()
+            .and_then(|s| s.to_str())
+            .unwrap_or("garment");
+        stem.trim_end_matches(".json")
+            .trim_end_matches(".labels")
+            .to_string()
     });
     let material = spec.material.unwrap_or_else(|| preset_for(spec.category));
-    Garment::new(name, spec.category, spec.size, vertices, faces, out, material)
+    Garment::new(
+        name,
+        spec.category,
+        spec.size,
+        vertices,
+        faces,
+        out,
+        material,
+    )
 }
 
 fn strip_mesh(e: Error) -> String {
@@ -261,7 +350,12 @@ fn longest_edge(v: &[[f32; 3]], faces: &[[u32; 3]]) -> f64 {
     for t in faces {
         for k in 0..3 {
             let (a, b) = (v[t[k] as usize], v[t[(k + 1) % 3] as usize]);
-            m = m.max((0..3).map(|i| ((a[i] - b[i]) as f64).powi(2)).sum::<f64>().sqrt());
+            m = m.max(
+                (0..3)
+                    .map(|i| ((a[i] - b[i]) as f64).powi(2))
+                    .sum::<f64>()
+                    .sqrt(),
+            );
         }
     }
     m
@@ -270,7 +364,10 @@ fn longest_edge(v: &[[f32; 3]], faces: &[[u32; 3]]) -> f64 {
 fn nearest_vertex(v: &[[f32; 3]], p: [f64; 3]) -> (u32, f64) {
     let mut best = (0u32, f64::INFINITY);
     for (i, q) in v.iter().enumerate() {
-        let d = (0..3).map(|k| (q[k] as f64 - p[k]).powi(2)).sum::<f64>().sqrt();
+        let d = (0..3)
+            .map(|k| (q[k] as f64 - p[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         if d < best.1 {
             best = (i as u32, d);
         }
@@ -292,16 +389,28 @@ struct LabelsSpec {
     labels: Vec<(u32, Target, Option<(String, [f64; 2])>)>,
 }
 
-const TOP_FIELDS: [&str; 8] = ["format", "version", "name", "category", "size", "units", "material", "labels"];
+const TOP_FIELDS: [&str; 8] = [
+    "format", "version", "name", "category", "size", "units", "material", "labels",
+];
 
 /// Parses and checks a labels file (everything but the mesh-dependent checks).
 fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
-    let err = |field: &str, message: String| Error::Labels { path: path.to_path_buf(), field: field.to_string(), message };
-    let root: Value = serde_json::from_str(json).map_err(|e| err("(file)", format!("not valid JSON: {e}")))?;
-    let obj = root.as_object().ok_or_else(|| err("(file)", "the top level must be a JSON object".into()))?;
+    let err = |field: &str, message: String| Error::Labels {
+        path: path.to_path_buf(),
+        field: field.to_string(),
+        message,
+    };
+    let root: Value =
+        serde_json::from_str(json).map_err(|e| err("(file)", format!("not valid JSON: {e}")))?;
+    let obj = root
+        .as_object()
+        .ok_or_else(|| err("(file)", "the top level must be a JSON object".into()))?;
     for k in obj.keys() {
         if !TOP_FIELDS.contains(&k.as_str()) {
-            return Err(err(k, format!("unknown field (known: {})", TOP_FIELDS.join(", "))));
+            return Err(err(
+                k,
+                format!("unknown field (known: {})", TOP_FIELDS.join(", ")),
+            ));
         }
     }
     if let Some(f) = obj.get("format") {
@@ -311,7 +420,10 @@ fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
     }
     if let Some(v) = obj.get("version") {
         if v.as_u64() != Some(VERSION) {
-            return Err(err("version", format!("{v} is not supported (this is version {VERSION})")));
+            return Err(err(
+                "version",
+                format!("{v} is not supported (this is version {VERSION})"),
+            ));
         }
     }
     let name = match obj.get("name") {
@@ -319,36 +431,67 @@ fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
         Some(Value::String(s)) if !s.is_empty() => Some(s.clone()),
         Some(v) => return Err(err("name", format!("{v} must be a non-empty string"))),
     };
-    let known = Category::ALL.iter().map(|c| c.name()).collect::<Vec<_>>().join(", ");
+    let known = Category::ALL
+        .iter()
+        .map(|c| c.name())
+        .collect::<Vec<_>>()
+        .join(", ");
     let category = match obj.get("category") {
         None => return Err(err("category", format!("missing (one of: {known})"))),
-        Some(Value::String(s)) => Category::from_name(s)
-            .ok_or_else(|| err("category", format!("unknown category {s:?} (known: {known})")))?,
-        Some(v) => return Err(err("category", format!("{v} must be a string (one of: {known})"))),
+        Some(Value::String(s)) => Category::from_name(s).ok_or_else(|| {
+            err(
+                "category",
+                format!("unknown category {s:?} (known: {known})"),
+            )
+        })?,
+        Some(v) => {
+            return Err(err(
+                "category",
+                format!("{v} must be a string (one of: {known})"),
+            ));
+        }
     };
     let size = match obj.get("size") {
         None => Size::M,
-        Some(Value::String(s)) => Size::from_name(s).ok_or_else(|| err("size", format!("unknown size {s:?} (S, M or L)")))?,
+        Some(Value::String(s)) => Size::from_name(s)
+            .ok_or_else(|| err("size", format!("unknown size {s:?} (S, M or L)")))?,
         Some(v) => return Err(err("size", format!("{v} must be \"S\", \"M\" or \"L\""))),
     };
     let scale = match obj.get("units").map(|u| u.as_str()) {
         None | Some(Some("m")) => 1.0,
         Some(Some("cm")) => 0.01,
         Some(Some("mm")) => 0.001,
-        Some(_) => return Err(err("units", format!("{} must be \"m\", \"cm\" or \"mm\"", obj["units"]))),
+        Some(_) => {
+            return Err(err(
+                "units",
+                format!("{} must be \"m\", \"cm\" or \"mm\"", obj["units"]),
+            ));
+        }
     };
     let material = match obj.get("material") {
         None => None,
-        Some(Value::String(s)) => Some(Material::preset(s).map_err(|e| err("material", e.to_string()))?),
+        Some(Value::String(s)) => {
+            Some(Material::preset(s).map_err(|e| err("material", e.to_string()))?)
+        }
         Some(v @ Value::Object(_)) => Some(
             serde_json::from_value::<Material>(v.clone())
                 .map_err(|e| err("material", format!("not a material: {e}")))?,
         ),
-        Some(v) => return Err(err("material", format!("{v} must be a preset name or a material object"))),
+        Some(v) => {
+            return Err(err(
+                "material",
+                format!("{v} must be a preset name or a material object"),
+            ));
+        }
     };
     let entries = match obj.get("labels") {
         Some(Value::Object(m)) => m,
-        Some(v) => return Err(err("labels", format!("must be an object mapping label ids to labels, not {v}"))),
+        Some(v) => {
+            return Err(err(
+                "labels",
+                format!("must be an object mapping label ids to labels, not {v}"),
+            ));
+        }
         None => return Err(err("labels", "missing".into())),
     };
     if entries.is_empty() {
@@ -356,34 +499,56 @@ fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
     }
     let mut labels = Vec::with_capacity(entries.len());
     for (key, v) in entries {
-        let id: u32 = key
-            .parse()
-            .ok()
-            .filter(|&i| i >= 1)
-            .ok_or_else(|| err(&format!("labels.{key}"), "label ids must be integers ≥ 1".into()))?;
+        let id: u32 = key.parse().ok().filter(|&i| i >= 1).ok_or_else(|| {
+            err(
+                &format!("labels.{key}"),
+                "label ids must be integers ≥ 1".into(),
+            )
+        })?;
         let field = |f: &str| format!("labels.{id}{f}");
-        let o = v.as_object().ok_or_else(|| err(&field(""), format!("{v} must be an object")))?;
+        let o = v
+            .as_object()
+            .ok_or_else(|| err(&field(""), format!("{v} must be an object")))?;
         for k in o.keys() {
             if !["vertex", "point", "panel", "at"].contains(&k.as_str()) {
-                return Err(err(&field(&format!(".{k}")), "unknown field (known: vertex, point, panel, at)".into()));
+                return Err(err(
+                    &field(&format!(".{k}")),
+                    "unknown field (known: vertex, point, panel, at)".into(),
+                ));
             }
         }
-        let target = match (o.get("vertex"), o.get("point")) {
-            (Some(x), None) => Target::Vertex(
-                x.as_u64()
-                    .filter(|&i| i <= u32::MAX as u64)
-                    .ok_or_else(|| err(&field(".vertex"), format!("{x} must be a vertex index ≥ 0")))? as u32,
-            ),
-            (None, Some(p)) => Target::Point(point3(p).ok_or_else(|| err(&field(".point"), format!("{p} must be [x, y, z]")))?.map(|c| c * scale)),
-            _ => return Err(err(&field(""), "needs exactly one of \"vertex\" or \"point\"".into())),
-        };
+        let target =
+            match (o.get("vertex"), o.get("point")) {
+                (Some(x), None) => {
+                    Target::Vertex(x.as_u64().filter(|&i| i <= u32::MAX as u64).ok_or_else(
+                        || err(&field(".vertex"), format!("{x} must be a vertex index ≥ 0")),
+                    )? as u32)
+                }
+                (None, Some(p)) => Target::Point(
+                    point3(p)
+                        .ok_or_else(|| err(&field(".point"), format!("{p} must be [x, y, z]")))?
+                        .map(|c| c * scale),
+                ),
+                _ => {
+                    return Err(err(
+                        &field(""),
+                        "needs exactly one of \"vertex\" or \"point\"".into(),
+                    ));
+                }
+            };
         let panel = match (o.get("panel"), o.get("at")) {
             (None, None) => None,
             (Some(Value::String(p)), Some(a)) => {
-                let at = point2(a).ok_or_else(|| err(&field(".at"), format!("{a} must be [x, y]")))?;
+                let at =
+                    point2(a).ok_or_else(|| err(&field(".at"), format!("{a} must be [x, y]")))?;
                 Some((p.clone(), at))
             }
-            _ => return Err(err(&field(".panel"), "\"panel\" (a string) and \"at\" ([x, y]) go together".into())),
+            _ => {
+                return Err(err(
+                    &field(".panel"),
+                    "\"panel\" (a string) and \"at\" ([x, y]) go together".into(),
+                ));
+            }
         };
         labels.push((id, target, panel));
     }
@@ -392,11 +557,22 @@ fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
         if l.0 as usize != i + 1 {
             return Err(err(
                 "labels",
-                format!("label ids must be 1..={} without gaps; label {} is missing", labels.len(), i + 1),
+                format!(
+                    "label ids must be 1..={} without gaps; label {} is missing",
+                    labels.len(),
+                    i + 1
+                ),
             ));
         }
     }
-    Ok(LabelsSpec { name, category, size, scale, material, labels })
+    Ok(LabelsSpec {
+        name,
+        category,
+        size,
+        scale,
+        material,
+        labels,
+    })
 }
 
 fn point3(v: &Value) -> Option<[f64; 3]> {

@@ -94,8 +94,13 @@ pub struct Garment {
 }
 
 impl Category {
-    pub const ALL: [Category; 5] =
-        [Category::Sweater, Category::Jeans, Category::Shorts, Category::Tshirt, Category::Towel];
+    pub const ALL: [Category; 5] = [
+        Category::Sweater,
+        Category::Jeans,
+        Category::Shorts,
+        Category::Tshirt,
+        Category::Towel,
+    ];
 
     /// Lower-case name, as in files and on the command line.
     pub fn name(self) -> &'static str {
@@ -111,7 +116,9 @@ impl Category {
     /// Parses a category name (`t-shirt` is accepted for `tshirt`).
     pub fn from_name(name: &str) -> Option<Category> {
         let n = name.to_ascii_lowercase();
-        Category::ALL.into_iter().find(|c| c.name() == n || (n == "t-shirt" && *c == Category::Tshirt))
+        Category::ALL
+            .into_iter()
+            .find(|c| c.name() == n || (n == "t-shirt" && *c == Category::Tshirt))
     }
 }
 
@@ -127,7 +134,9 @@ impl Size {
     }
 
     pub fn from_name(name: &str) -> Option<Size> {
-        Size::ALL.into_iter().find(|s| s.name().eq_ignore_ascii_case(name))
+        Size::ALL
+            .into_iter()
+            .find(|s| s.name().eq_ignore_ascii_case(name))
     }
 }
 
@@ -184,7 +193,11 @@ pub struct TemplateConfig {
 
 impl Default for TemplateConfig {
     fn default() -> Self {
-        TemplateConfig { size: Size::M, edge_length: 0.015, layer_gap: 0.005 }
+        TemplateConfig {
+            size: Size::M,
+            edge_length: 0.015,
+            layer_gap: 0.005,
+        }
     }
 }
 
@@ -211,18 +224,31 @@ impl TemplateConfig {
 }
 
 fn known_names() -> String {
-    Category::ALL.iter().map(|c| c.name()).collect::<Vec<_>>().join(", ")
+    Category::ALL
+        .iter()
+        .map(|c| c.name())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The built-in garment `name` at `size`, meshed at `edge_length` metres (≈ 0.015 by default).
 pub fn template(name: &str, size: Size, edge_length: f32) -> Result<Garment> {
-    build(name, &TemplateConfig { size, edge_length, ..TemplateConfig::default() })
+    build(
+        name,
+        &TemplateConfig {
+            size,
+            edge_length,
+            ..TemplateConfig::default()
+        },
+    )
 }
 
 /// The built-in garment `name` meshed as `config` says.
 pub fn build(name: &str, config: &TemplateConfig) -> Result<Garment> {
-    let category = Category::from_name(name)
-        .ok_or_else(|| Error::UnknownGarment { name: name.to_string(), known: known_names() })?;
+    let category = Category::from_name(name).ok_or_else(|| Error::UnknownGarment {
+        name: name.to_string(),
+        known: known_names(),
+    })?;
     config.validate()?;
     let h = config.edge_length as f64;
     let (pattern, roi) = templates::pattern(category, config.size);
@@ -232,9 +258,21 @@ pub fn build(name: &str, config: &TemplateConfig) -> Result<Garment> {
         .iter()
         .zip(&pattern.labels)
         .enumerate()
-        .map(|(i, (&v, site))| GraspLabel { id: i as u32 + 1, vertex: v, panel: Some((site.panel.clone(), site.at)) })
+        .map(|(i, (&v, site))| GraspLabel {
+            id: i as u32 + 1,
+            vertex: v,
+            panel: Some((site.panel.clone(), site.at)),
+        })
         .collect();
-    let g = Garment::new(category.name(), category, config.size, st.vertices, st.faces, labels, preset_for(category))?;
+    let g = Garment::new(
+        category.name(),
+        category,
+        config.size,
+        st.vertices,
+        st.faces,
+        labels,
+        preset_for(category),
+    )?;
     let loops = g.boundary_loops().len();
     if loops != pattern.openings.len() {
         return Err(Error::Mesh(format!(
@@ -264,13 +302,26 @@ impl Garment {
         material.validate()?;
         let lv: Vec<u32> = labels.iter().map(|l| l.vertex).collect();
         let geometry = GeometryTable::compute(&vertices, &faces, &lv);
-        Ok(Garment { name, category, size, vertices, faces, labels, material, geometry })
+        Ok(Garment {
+            name,
+            category,
+            size,
+            vertices,
+            faces,
+            labels,
+            material,
+            geometry,
+        })
     }
 
     /// The grasp point label `id` (1-based).
     pub fn label(&self, id: u32) -> Result<&GraspLabel> {
         if id == 0 || id as usize > self.labels.len() {
-            return Err(Error::LabelOutOfRange { garment: self.name.clone(), label: id, count: self.labels.len() });
+            return Err(Error::LabelOutOfRange {
+                garment: self.name.clone(),
+                label: id,
+                count: self.labels.len(),
+            });
         }
         Ok(&self.labels[id as usize - 1])
     }
@@ -301,7 +352,10 @@ impl Garment {
 
     /// Total surface area, m².
     pub fn surface_area(&self) -> f64 {
-        self.faces.iter().map(|&t| topology::triangle_area(&self.vertices, t)).sum()
+        self.faces
+            .iter()
+            .map(|&t| topology::triangle_area(&self.vertices, t))
+            .sum()
     }
 
     /// Mean and largest edge length, metres.
@@ -310,7 +364,10 @@ impl Garment {
         let (mut sum, mut max) = (0.0, 0.0f64);
         for &(a, b) in edges.keys() {
             let (p, q) = (self.vertices[a as usize], self.vertices[b as usize]);
-            let l = (0..3).map(|k| ((p[k] - q[k]) as f64).powi(2)).sum::<f64>().sqrt();
+            let l = (0..3)
+                .map(|k| ((p[k] - q[k]) as f64).powi(2))
+                .sum::<f64>()
+                .sqrt();
             sum += l;
             max = max.max(l);
         }
@@ -336,7 +393,10 @@ fn check_labels(name: &str, n_vertices: usize, labels: &[GraspLabel]) -> Result<
             )));
         }
         if let Some(prev) = seen.insert(l.vertex, l.id) {
-            return Err(Error::Mesh(format!("{name}: labels {prev} and {} are both on vertex {}", l.id, l.vertex)));
+            return Err(Error::Mesh(format!(
+                "{name}: labels {prev} and {} are both on vertex {}",
+                l.id, l.vertex
+            )));
         }
     }
     Ok(())

@@ -80,12 +80,18 @@ const CURVE_SAMPLES: usize = 64;
 
 /// A straight edge.
 pub fn line(name: &'static str, a: [f64; 2], b: [f64; 2]) -> Edge {
-    Edge { name, path: vec![a, b] }
+    Edge {
+        name,
+        path: vec![a, b],
+    }
 }
 
 /// A straight polyline edge through the given corners.
 pub fn polyline(name: &'static str, pts: &[[f64; 2]]) -> Edge {
-    Edge { name, path: pts.to_vec() }
+    Edge {
+        name,
+        path: pts.to_vec(),
+    }
 }
 
 /// Points of the quadratic Bézier a → (control c) → b, including both ends.
@@ -94,7 +100,10 @@ pub fn bezier(a: [f64; 2], c: [f64; 2], b: [f64; 2]) -> Vec<[f64; 2]> {
         .map(|i| {
             let t = i as f64 / CURVE_SAMPLES as f64;
             let (u, v, w) = ((1.0 - t) * (1.0 - t), 2.0 * t * (1.0 - t), t * t);
-            [u * a[0] + v * c[0] + w * b[0], u * a[1] + v * c[1] + w * b[1]]
+            [
+                u * a[0] + v * c[0] + w * b[0],
+                u * a[1] + v * c[1] + w * b[1],
+            ]
         })
         .collect()
 }
@@ -129,7 +138,11 @@ pub fn resample(path: &[[f64; 2]], n: usize) -> Vec<[f64; 2]> {
         loop {
             let l = dist2(path[seg], path[seg + 1]);
             if seg_start + l >= target || seg + 2 == path.len() {
-                let t = if l > 0.0 { ((target - seg_start) / l).clamp(0.0, 1.0) } else { 0.0 };
+                let t = if l > 0.0 {
+                    ((target - seg_start) / l).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
                 let (p, q) = (path[seg], path[seg + 1]);
                 out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
                 break;
@@ -164,7 +177,11 @@ pub fn lerp(a: [f64; 2], b: [f64; 2], t: f64) -> [f64; 2] {
 
 impl Panel {
     pub fn new(name: impl Into<String>, layer: Layer, edges: Vec<Edge>) -> Self {
-        Panel { name: name.into(), layer, edges }
+        Panel {
+            name: name.into(),
+            layer,
+            edges,
+        }
     }
 
     /// The mirror image in the centre line x = 0, still counter-clockwise.
@@ -173,19 +190,34 @@ impl Panel {
             .edges
             .iter()
             .rev()
-            .map(|e| Edge { name: e.name, path: e.path.iter().rev().map(|p| [-p[0], p[1]]).collect() })
+            .map(|e| Edge {
+                name: e.name,
+                path: e.path.iter().rev().map(|p| [-p[0], p[1]]).collect(),
+            })
             .collect();
-        Panel { name: name.into(), layer: self.layer, edges }
+        Panel {
+            name: name.into(),
+            layer: self.layer,
+            edges,
+        }
     }
 
     /// Same outline on another layer.
     pub fn on_layer(&self, name: impl Into<String>, layer: Layer) -> Self {
-        Panel { name: name.into(), layer, edges: self.edges.clone() }
+        Panel {
+            name: name.into(),
+            layer,
+            edges: self.edges.clone(),
+        }
     }
 
     /// Replaces an edge's path (e.g. the back's shallower neckline).
     pub fn with_edge(mut self, name: &'static str, path: Vec<[f64; 2]>) -> Self {
-        let e = self.edges.iter_mut().find(|e| e.name == name).expect("edge exists");
+        let e = self
+            .edges
+            .iter_mut()
+            .find(|e| e.name == name)
+            .expect("edge exists");
         e.path = path;
         self
     }
@@ -196,7 +228,10 @@ impl Panel {
 
     /// The dense outline (each edge without its last point).
     pub fn outline(&self) -> Vec<[f64; 2]> {
-        self.edges.iter().flat_map(|e| e.path[..e.path.len() - 1].iter().copied()).collect()
+        self.edges
+            .iter()
+            .flat_map(|e| e.path[..e.path.len() - 1].iter().copied())
+            .collect()
     }
 
     /// Signed area (shoelace) of the dense outline, m²; positive when counter-clockwise.
@@ -234,7 +269,9 @@ pub fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
     let mut j = n - 1;
     for i in 0..n {
         let (a, b) = (poly[i], poly[j]);
-        if (a[1] > p[1]) != (b[1] > p[1]) && p[0] < (b[0] - a[0]) * (p[1] - a[1]) / (b[1] - a[1]) + a[0] {
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && p[0] < (b[0] - a[0]) * (p[1] - a[1]) / (b[1] - a[1]) + a[0]
+        {
             c = !c;
         }
         j = i;
@@ -246,12 +283,18 @@ pub fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
 pub fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     dist2(p, [a[0] + t * dx, a[1] + t * dy])
 }
 
 /// Distance from `p` to a closed polygon's boundary.
 pub fn boundary_distance(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
     let n = poly.len();
-    (0..n).map(|i| segment_distance(p, poly[i], poly[(i + 1) % n])).fold(f64::INFINITY, f64::min)
+    (0..n)
+        .map(|i| segment_distance(p, poly[i], poly[(i + 1) % n]))
+        .fold(f64::INFINITY, f64::min)
 }

@@ -12,6 +12,7 @@
 use super::panel::{Layer, Pattern, boundary_distance, inside, path_length, resample};
 use super::triangulate::mesh_polygon;
 use crate::error::{Error, Result};
+use rayon::prelude::*;
 
 /// The stitched rest mesh and where each vertex came from.
 #[derive(Clone, Debug)]
@@ -43,12 +44,18 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
     // Pattern consistency (a template bug if it fails).
     for p in &pattern.panels {
         if p.area() <= 0.0 {
-            return Err(pattern_bug(format!("panel {} is not counter-clockwise", p.name)));
+            return Err(pattern_bug(format!(
+                "panel {} is not counter-clockwise",
+                p.name
+            )));
         }
         for (i, e) in p.edges.iter().enumerate() {
             let next = &p.edges[(i + 1) % p.edges.len()];
             if super::panel::dist2(*e.path.last().unwrap(), next.path[0]) > 1e-12 {
-                return Err(pattern_bug(format!("panel {}: edge {} does not end where {} starts", p.name, e.name, next.name)));
+                return Err(pattern_bug(format!(
+                    "panel {}: edge {} does not end where {} starts",
+                    p.name, e.name, next.name
+                )));
             }
         }
     }
@@ -56,13 +63,23 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
     let mut counts: Vec<Vec<usize>> = pattern
         .panels
         .iter()
-        .map(|p| p.edges.iter().map(|e| ((path_length(&e.path) / h - 1e-9).ceil() as usize).max(1)).collect())
+        .map(|p| {
+            p.edges
+                .iter()
+                .map(|e| ((path_length(&e.path) / h - 1e-9).ceil() as usize).max(1))
+                .collect()
+        })
         .collect();
-    let mut sewn: Vec<Vec<bool>> = pattern.panels.iter().map(|p| vec![false; p.edges.len()]).collect();
+    let mut sewn: Vec<Vec<bool>> = pattern
+        .panels
+        .iter()
+        .map(|p| vec![false; p.edges.len()])
+        .collect();
     let mut seam_refs = Vec::new();
     for s in &pattern.seams {
         let mut side = |(pn, en): &(String, &'static str)| -> Result<(usize, usize)> {
-            let pi = panel_index(pn).ok_or_else(|| pattern_bug(format!("seam names unknown panel {pn}")))?;
+            let pi = panel_index(pn)
+                .ok_or_else(|| pattern_bug(format!("seam names unknown panel {pn}")))?;
             let ei = pattern.panels[pi]
                 .edge_index(en)
                 .ok_or_else(|| pattern_bug(format!("seam names unknown edge {pn}.{en}")))?;
@@ -73,10 +90,16 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
         };
         let a = side(&s.a)?;
         let b = side(&s.b)?;
-        let (pa, pb) = (&pattern.panels[a.0].edges[a.1].path, &pattern.panels[b.0].edges[b.1].path);
+        let (pa, pb) = (
+            &pattern.panels[a.0].edges[a.1].path,
+            &pattern.panels[b.0].edges[b.1].path,
+        );
         let (la, lb) = (path_length(pa), path_length(pb));
         if (la - lb).abs() > 1e-9 * la.max(1.0) {
-            return Err(pattern_bug(format!("seam {:?}–{:?}: lengths {la} and {lb} differ", s.a, s.b)));
+            return Err(pattern_bug(format!(
+                "seam {:?}–{:?}: lengths {la} and {lb} differ",
+                s.a, s.b
+            )));
         }
         let n = counts[a.0][a.1].max(counts[b.0][b.1]);
         counts[a.0][a.1] = n;
@@ -90,29 +113,56 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
     let mut owner: Vec<usize> = Vec::new();
     let mut local_faces: Vec<[usize; 3]> = Vec::new();
     let mut edge_samples: Vec<Vec<Vec<usize>>> = Vec::new();
-    for (pi, p) in pattern.panels.iter().enumerate() {
-        let mut boundary = Vec::new();
-        let mut starts = Vec::new();
-        for (ei, e) in p.edges.iter().enumerate() {
-            starts.push(boundary.len());
-            let pts = resample(&e.path, counts[pi][ei]);
-            boundary.extend_from_slice(&pts[..pts.len() - 1]);
-        }
-        let nb = boundary.len();
-        let samples: Vec<Vec<usize>> = (0..p.edges.len())
-            .map(|ei| (0..=counts[pi][ei]).map(|k| (starts[ei] + k) % nb).collect())
-            .collect();
-        let mesh = mesh_polygon(&boundary, h)
-            .map_err(|m| Error::Mesh(format!("triangulating panel {} at edge length {h} m: {m}", p.name)))?;
+    // Panels mesh independently (in parallel; collected in panel order, so deterministic).
+    let meshed: Vec<Result<_>> = pattern
+        .panels
+        .par_iter()
+        .enumerate()
+        .map(|(pi, p)| {
+            let mut boundary = Vec::new();
+            let mut starts = Vec::new();
+            for (ei, e) in p.edges.iter().enumerate() {
+                starts.push(boundary.len());
+                let pts = resample(&e.path, counts[pi][ei]);
+                boundary.extend_from_slice(&pts[..pts.len() - 1]);
+            }
+            let nb = boundary.len();
+            let samples: Vec<Vec<usize>> = (0..p.edges.len())
+                .map(|ei| {
+                    (0..=counts[pi][ei])
+                        .map(|k| (starts[ei] + k) % nb)
+                        .collect()
+                })
+                .collect();
+            let mesh = mesh_polygon(&boundary, h).map_err(|m| {
+                Error::Mesh(format!(
+                    "triangulating panel {} at edge length {h} m: {m}",
+                    p.name
+                ))
+            })?;
+            Ok((samples, mesh))
+        })
+        .collect();
+    for (pi, (p, res)) in pattern.panels.iter().zip(meshed).enumerate() {
+        let (samples, mesh) = res?;
         let off = planar.len();
         offsets.push(off);
         planar.extend_from_slice(&mesh.points);
         owner.extend(std::iter::repeat_n(pi, mesh.points.len()));
         for t in &mesh.triangles {
             let t = [t[0] + off, t[1] + off, t[2] + off];
-            local_faces.push(if p.layer == Layer::Back { [t[0], t[2], t[1]] } else { t });
+            local_faces.push(if p.layer == Layer::Back {
+                [t[0], t[2], t[1]]
+            } else {
+                t
+            });
         }
-        edge_samples.push(samples.into_iter().map(|s| s.into_iter().map(|i| i + off).collect()).collect());
+        edge_samples.push(
+            samples
+                .into_iter()
+                .map(|s| s.into_iter().map(|i| i + off).collect())
+                .collect(),
+        );
     }
 
     // Weld the seams.
@@ -157,8 +207,11 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
     let mut panels = Vec::with_capacity(members.len());
     for m in &members {
         let k = m.len() as f64;
-        let x = m.iter().map(|&i| planar[i][0]).sum::<f64>() / k;
-        let y = m.iter().map(|&i| planar[i][1]).sum::<f64>() / k;
+        // Snap rounding residue (arc-length resampling of a mirrored curve) onto the centre
+        // line and the hem, so that x ≥ 0 exactly decides the region of interest.
+        let snap = |c: f64| if c.abs() < 1e-12 { 0.0 } else { c };
+        let x = snap(m.iter().map(|&i| planar[i][0]).sum::<f64>() / k);
+        let y = snap(m.iter().map(|&i| planar[i][1]).sum::<f64>() / k);
         let mut mask = 0u64;
         for &i in m {
             mask |= 1 << owner[i];
@@ -172,33 +225,69 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
         flat.push([x, y]);
         panels.push(mask);
     }
-    let faces = local_faces.iter().map(|t| t.map(|i| index[i] as u32)).collect();
-    Ok(Stitched { vertices, faces, planar: flat, panels })
+    let faces = local_faces
+        .iter()
+        .map(|t| t.map(|i| index[i] as u32))
+        .collect();
+    Ok(Stitched {
+        vertices,
+        faces,
+        planar: flat,
+        panels,
+    })
 }
 
 /// Maps every label site of the pattern to the nearest vertex of its panel that lies in the
 /// region of interest (`roi` half-planes n·p ≥ c in panel coordinates). Errors when a site
 /// lies off its panel or two labels land on one vertex (the mesh is too coarse).
-pub fn map_labels(pattern: &Pattern, st: &Stitched, roi: &[([f64; 2], f64)], h: f64) -> Result<Vec<u32>> {
+pub fn map_labels(
+    pattern: &Pattern,
+    st: &Stitched,
+    roi: &[([f64; 2], f64)],
+    h: f64,
+) -> Result<Vec<u32>> {
     let mut out: Vec<u32> = Vec::with_capacity(pattern.labels.len());
     for (li, site) in pattern.labels.iter().enumerate() {
         let pi = pattern
             .panels
             .iter()
             .position(|p| p.name == site.panel)
-            .ok_or_else(|| pattern_bug(format!("label {} names unknown panel {}", li + 1, site.panel)))?;
+            .ok_or_else(|| {
+                pattern_bug(format!(
+                    "label {} names unknown panel {}",
+                    li + 1,
+                    site.panel
+                ))
+            })?;
         let outline = pattern.panels[pi].outline();
         if !inside(&outline, site.at) && boundary_distance(&outline, site.at) > 1e-6 {
-            return Err(pattern_bug(format!("label {} at {:?} lies off panel {}", li + 1, site.at, site.panel)));
+            return Err(pattern_bug(format!(
+                "label {} at {:?} lies off panel {}",
+                li + 1,
+                site.at,
+                site.panel
+            )));
         }
-        let in_roi = |q: [f64; 2]| roi.iter().all(|(n, c)| n[0] * q[0] + n[1] * q[1] >= c - 1e-9);
+        let in_roi = |q: [f64; 2]| {
+            roi.iter()
+                .all(|(n, c)| n[0] * q[0] + n[1] * q[1] >= c - 1e-9)
+        };
         let best = (0..st.planar.len())
             .filter(|&v| st.panels[v] & (1 << pi) != 0 && in_roi(st.planar[v]))
             .min_by(|&a, &b| {
-                let (da, db) = (super::panel::dist2(st.planar[a], site.at), super::panel::dist2(st.planar[b], site.at));
+                let (da, db) = (
+                    super::panel::dist2(st.planar[a], site.at),
+                    super::panel::dist2(st.planar[b], site.at),
+                );
                 da.total_cmp(&db).then(a.cmp(&b))
             })
-            .ok_or_else(|| pattern_bug(format!("label {}: panel {} has no vertex in the region of interest", li + 1, site.panel)))?;
+            .ok_or_else(|| {
+                pattern_bug(format!(
+                    "label {}: panel {} has no vertex in the region of interest",
+                    li + 1,
+                    site.panel
+                ))
+            })?;
         if let Some(prev) = out.iter().position(|&v| v == best as u32) {
             return Err(Error::Config {
                 field: "edge_length",

@@ -39,13 +39,23 @@ pub fn pattern(category: Category, size: Size) -> (Pattern, Vec<([f64; 2], f64)>
         Category::Tshirt => (top(&TSHIRT), vec![([1.0, 0.0], 0.0)]),
         Category::Jeans => (bottom(&JEANS), vec![([1.0, 0.0], 0.0)]),
         Category::Shorts => (bottom(&SHORTS), vec![([1.0, 0.0], 0.0)]),
-        Category::Towel => (towel(0.50, 0.90), vec![([1.0, 0.0], 0.0), ([0.0, 1.0], 0.0)]),
+        Category::Towel => (
+            towel(0.50, 0.90),
+            vec![([1.0, 0.0], 0.0), ([0.0, 1.0], 0.0)],
+        ),
     };
     let graded = Pattern {
         panels: p.panels.iter().map(|q| q.graded(sx, sy)).collect(),
         seams: p.seams,
         openings: p.openings,
-        labels: p.labels.into_iter().map(|l| LabelSite { panel: l.panel, at: [l.at[0] * sx, l.at[1] * sy] }).collect(),
+        labels: p
+            .labels
+            .into_iter()
+            .map(|l| LabelSite {
+                panel: l.panel,
+                at: [l.at[0] * sx, l.at[1] * sy],
+            })
+            .collect(),
     };
     (graded, roi)
 }
@@ -130,10 +140,19 @@ fn top(s: &TopSpec) -> Pattern {
     let sh = s.shoulder;
     let n = s.neck_side;
     let th = s.sleeve_angle.to_radians();
-    let ct = [sh[0] + s.sleeve_length * th.cos(), sh[1] - s.sleeve_length * th.sin()];
-    let cb = [ct[0] - s.cuff_width * th.sin(), ct[1] - s.cuff_width * th.cos()];
+    let ct = [
+        sh[0] + s.sleeve_length * th.cos(),
+        sh[1] - s.sleeve_length * th.sin(),
+    ];
+    let cb = [
+        ct[0] - s.cuff_width * th.sin(),
+        ct[1] - s.cuff_width * th.cos(),
+    ];
     let neck = |y: f64| {
-        chain(&[bezier(n, [n[0], y], [0.0, y]), bezier([0.0, y], [-n[0], y], mirror_x(n))])
+        chain(&[
+            bezier(n, [n[0], y], [0.0, y]),
+            bezier([0.0, y], [-n[0], y], mirror_x(n)),
+        ])
     };
     let body_edges = |neck_y: f64| -> Vec<Edge> {
         vec![
@@ -162,19 +181,25 @@ fn top(s: &TopSpec) -> Pattern {
     );
     let sleeve_rb = sleeve_rf.on_layer("sleeve_right_back", Layer::Back);
     let sleeve_lf = sleeve_rf.mirrored("sleeve_left_front");
-    let sleeve_lb = sleeve_rf.mirrored("sleeve_left_back").on_layer("sleeve_left_back", Layer::Back);
+    let sleeve_lb = sleeve_rf
+        .mirrored("sleeve_left_back")
+        .on_layer("sleeve_left_back", Layer::Back);
     let seam = |pa: &str, ea: &'static str, pb: &str, eb: &'static str| Seam {
         a: (pa.to_string(), ea),
         b: (pb.to_string(), eb),
     };
     let mut seams = Vec::new();
     for side in ["right", "left"] {
-        let (sf, sb) = (format!("sleeve_{side}_front"), format!("sleeve_{side}_back"));
-        let (side_e, shoulder_e, armhole_e): (&'static str, &'static str, &'static str) = if side == "right" {
-            ("side_right", "shoulder_right", "armhole_right")
-        } else {
-            ("side_left", "shoulder_left", "armhole_left")
-        };
+        let (sf, sb) = (
+            format!("sleeve_{side}_front"),
+            format!("sleeve_{side}_back"),
+        );
+        let (side_e, shoulder_e, armhole_e): (&'static str, &'static str, &'static str) =
+            if side == "right" {
+                ("side_right", "shoulder_right", "armhole_right")
+            } else {
+                ("side_left", "shoulder_left", "armhole_left")
+            };
         seams.push(seam("front", side_e, "back", side_e));
         seams.push(seam("front", shoulder_e, "back", shoulder_e));
         seams.push(seam("front", armhole_e, &sf, "armhole"));
@@ -185,7 +210,12 @@ fn top(s: &TopSpec) -> Pattern {
 
     // Labels: sleeve (cuff → armhole), shoulder (neck → shoulder point), body (top → hem).
     let mut labels = Vec::new();
-    let mut site = |panel: &str, at: [f64; 2]| labels.push(LabelSite { panel: panel.to_string(), at });
+    let mut site = |panel: &str, at: [f64; 2]| {
+        labels.push(LabelSite {
+            panel: panel.to_string(),
+            at,
+        })
+    };
     for &t in s.sleeve_stations {
         let upper = point_along(&top_fold, t);
         let lower = lerp(a, cb, t);
@@ -299,7 +329,10 @@ fn bottom(s: &BottomSpec) -> Pattern {
     let br = leg("back_right", Layer::Back, s.waist_y + s.back_rise);
     let fl = fr.mirrored("front_left");
     let bl = br.mirrored("back_left");
-    let seam = |pa: &str, e: &'static str, pb: &str| Seam { a: (pa.to_string(), e), b: (pb.to_string(), e) };
+    let seam = |pa: &str, e: &'static str, pb: &str| Seam {
+        a: (pa.to_string(), e),
+        b: (pb.to_string(), e),
+    };
     let seams = vec![
         seam("front_right", "centre", "front_left"),
         seam("back_right", "centre", "back_left"),
@@ -308,7 +341,13 @@ fn bottom(s: &BottomSpec) -> Pattern {
         seam("front_left", "inseam", "back_left"),
         seam("front_left", "outseam", "back_left"),
     ];
-    let inner_x = |y: f64| if y >= k[1] { 0.0 } else { hi[0] * (k[1] - y) / k[1] };
+    let inner_x = |y: f64| {
+        if y >= k[1] {
+            0.0
+        } else {
+            hi[0] * (k[1] - y) / k[1]
+        }
+    };
     let outer_x = |y: f64| {
         if y <= hip[1] {
             ho[0] + (hip[0] - ho[0]) * y / hip[1]
@@ -322,7 +361,10 @@ fn bottom(s: &BottomSpec) -> Pattern {
         let (x0, x1) = (inner_x(y), outer_x(y));
         for c in 0..s.label_cols {
             let x = x0 + (x1 - x0) * c as f64 / (s.label_cols - 1) as f64;
-            labels.push(LabelSite { panel: "front_right".into(), at: [x, y] });
+            labels.push(LabelSite {
+                panel: "front_right".into(),
+                at: [x, y],
+            });
         }
     }
     Pattern {
@@ -350,8 +392,16 @@ fn towel(width: f64, length: f64) -> Pattern {
     let mut labels = Vec::new();
     for r in (0..4).rev() {
         for c in 0..3 {
-            labels.push(LabelSite { panel: "towel".into(), at: [hx * c as f64 / 2.0, hy * r as f64 / 3.0] });
+            labels.push(LabelSite {
+                panel: "towel".into(),
+                at: [hx * c as f64 / 2.0, hy * r as f64 / 3.0],
+            });
         }
     }
-    Pattern { panels: vec![sheet], seams: Vec::new(), openings: vec!["edge"], labels }
+    Pattern {
+        panels: vec![sheet],
+        seams: Vec::new(),
+        openings: vec!["edge"],
+        labels,
+    }
 }

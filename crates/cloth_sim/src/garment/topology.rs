@@ -20,7 +20,9 @@ pub(crate) fn edge_map(faces: &[[u32; 3]]) -> HashMap<(u32, u32), Vec<(u32, bool
     for (f, t) in faces.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            map.entry((a.min(b), a.max(b))).or_default().push((f as u32, a < b));
+            map.entry((a.min(b), a.max(b)))
+                .or_default()
+                .push((f as u32, a < b));
         }
     }
     map
@@ -47,10 +49,19 @@ fn mesh_err(msg: String) -> Error {
 pub fn validate(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Result<()> {
     let n = vertices.len();
     if n < 3 || faces.is_empty() {
-        return Err(mesh_err(format!("{n} vertices and {} faces: a garment needs at least one triangle", faces.len())));
+        return Err(mesh_err(format!(
+            "{n} vertices and {} faces: a garment needs at least one triangle",
+            faces.len()
+        )));
     }
-    if let Some(i) = vertices.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
-        return Err(mesh_err(format!("vertex {i} has a non-finite coordinate {:?}", vertices[i])));
+    if let Some(i) = vertices
+        .iter()
+        .position(|v| v.iter().any(|c| !c.is_finite()))
+    {
+        return Err(mesh_err(format!(
+            "vertex {i} has a non-finite coordinate {:?}",
+            vertices[i]
+        )));
     }
     let e = extent(vertices);
     let size = e[0].max(e[1]).max(e[2]);
@@ -70,10 +81,14 @@ pub fn validate(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Result<()> {
     let min_area = (1e-6 * size).powi(2);
     for (f, t) in faces.iter().enumerate() {
         if let Some(&v) = t.iter().find(|&&v| v as usize >= n) {
-            return Err(mesh_err(format!("face {f} uses vertex {v}, but there are only {n} vertices")));
+            return Err(mesh_err(format!(
+                "face {f} uses vertex {v}, but there are only {n} vertices"
+            )));
         }
         if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-            return Err(mesh_err(format!("face {f} {t:?} repeats a vertex (degenerate face)")));
+            return Err(mesh_err(format!(
+                "face {f} {t:?} repeats a vertex (degenerate face)"
+            )));
         }
         let area = triangle_area(vertices, *t);
         if !(area > min_area) {
@@ -123,12 +138,19 @@ pub fn validate(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Result<()> {
     }
     let comps = components(n, faces);
     if comps > 1 {
-        return Err(mesh_err(format!("the mesh has {comps} separate pieces; a garment must be one connected piece")));
+        return Err(mesh_err(format!(
+            "the mesh has {comps} separate pieces; a garment must be one connected piece"
+        )));
     }
     Ok(())
 }
 
-fn count_fans(v: u32, fs: &[u32], faces: &[[u32; 3]], edges: &HashMap<(u32, u32), Vec<(u32, bool)>>) -> usize {
+fn count_fans(
+    v: u32,
+    fs: &[u32],
+    faces: &[[u32; 3]],
+    edges: &HashMap<(u32, u32), Vec<(u32, bool)>>,
+) -> usize {
     let mut seen: Vec<bool> = vec![false; fs.len()];
     let idx = |f: u32| fs.iter().position(|&g| g == f);
     let mut fans = 0;
@@ -175,7 +197,8 @@ pub fn components(n: usize, faces: &[[u32; 3]]) -> usize {
         }
     }
     let used: std::collections::HashSet<u32> = faces.iter().flatten().copied().collect();
-    let roots: std::collections::HashSet<u32> = used.iter().map(|&v| find(&mut parent, v)).collect();
+    let roots: std::collections::HashSet<u32> =
+        used.iter().map(|&v| find(&mut parent, v)).collect();
     roots.len()
 }
 
@@ -184,7 +207,11 @@ pub fn triangle_area(v: &[[f32; 3]], t: [u32; 3]) -> f64 {
     let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
     let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
     let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-    let x = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+    let x = [
+        u[1] * w[2] - u[2] * w[1],
+        u[2] * w[0] - u[0] * w[2],
+        u[0] * w[1] - u[1] * w[0],
+    ];
     0.5 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
 }
 

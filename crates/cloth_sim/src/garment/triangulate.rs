@@ -39,7 +39,10 @@ pub fn mesh_polygon(boundary: &[[f64; 2]], h: f64) -> Result<PanelMesh, String> 
     for j in j0..=j1 {
         let y = j as f64 * row;
         let shift = if j.rem_euclid(2) == 1 { 0.5 } else { 0.0 };
-        let (i0, i1) = ((lo[0] / h).floor() as i64 - 1, (hi[0] / h).ceil() as i64 + 1);
+        let (i0, i1) = (
+            (lo[0] / h).floor() as i64 - 1,
+            (hi[0] / h).ceil() as i64 + 1,
+        );
         for i in i0..=i1 {
             let p = [(i as f64 + shift) * h, y];
             if inside(boundary, p) && boundary_distance(boundary, p) >= 0.55 * h {
@@ -56,11 +59,18 @@ pub fn mesh_polygon(boundary: &[[f64; 2]], h: f64) -> Result<PanelMesh, String> 
         }
     }
     check(&points, n_boundary, &triangles)?;
-    Ok(PanelMesh { points, n_boundary, triangles })
+    Ok(PanelMesh {
+        points,
+        n_boundary,
+        triangles,
+    })
 }
 
 fn centroid(p: &[[f64; 2]], t: [usize; 3]) -> [f64; 2] {
-    [(p[t[0]][0] + p[t[1]][0] + p[t[2]][0]) / 3.0, (p[t[0]][1] + p[t[1]][1] + p[t[2]][1]) / 3.0]
+    [
+        (p[t[0]][0] + p[t[1]][0] + p[t[2]][0]) / 3.0,
+        (p[t[0]][1] + p[t[1]][1] + p[t[2]][1]) / 3.0,
+    ]
 }
 
 /// The panel mesh must be a disk: every boundary segment an edge, every point used,
@@ -81,7 +91,10 @@ fn check(points: &[[f64; 2]], n_boundary: usize, tris: &[[usize; 3]]) -> Result<
     for i in 0..n_boundary {
         let j = (i + 1) % n_boundary;
         if !directed.contains(&(i, j)) {
-            return Err(format!("boundary segment {i}–{j} at {:?} is missing", points[i]));
+            return Err(format!(
+                "boundary segment {i}–{j} at {:?} is missing",
+                points[i]
+            ));
         }
     }
     if let Some(i) = used.iter().position(|u| !u) {
@@ -93,7 +106,9 @@ fn check(points: &[[f64; 2]], n_boundary: usize, tris: &[[usize; 3]]) -> Result<
     }
     let euler = points.len() as i64 - undirected.len() as i64 + tris.len() as i64;
     if euler != 1 {
-        return Err(format!("panel mesh is not a disk (Euler characteristic {euler})"));
+        return Err(format!(
+            "panel mesh is not a disk (Euler characteristic {euler})"
+        ));
     }
     Ok(())
 }
@@ -108,7 +123,11 @@ fn incircle(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
     let (adx, ady) = (a[0] - d[0], a[1] - d[1]);
     let (bdx, bdy) = (b[0] - d[0], b[1] - d[1]);
     let (cdx, cdy) = (c[0] - d[0], c[1] - d[1]);
-    let (al, bl, cl) = (adx * adx + ady * ady, bdx * bdx + bdy * bdy, cdx * cdx + cdy * cdy);
+    let (al, bl, cl) = (
+        adx * adx + ady * ady,
+        bdx * bdx + bdy * bdy,
+        cdx * cdx + cdy * cdy,
+    );
     adx * (bdy * cl - bl * cdy) - ady * (bdx * cl - bl * cdx) + al * (bdx * cdy - bdy * cdx)
 }
 
@@ -150,7 +169,11 @@ pub fn delaunay(input: &[[f64; 2]]) -> Vec<[usize; 3]> {
                 // Fallback (never expected on Delaunay meshes): linear search.
                 t = (0..verts.len())
                     .find(|&t| {
-                        alive[t] && (0..3).all(|k| orient(pts[verts[t][(k + 1) % 3]], pts[verts[t][(k + 2) % 3]], p) >= 0.0)
+                        alive[t]
+                            && (0..3).all(|k| {
+                                orient(pts[verts[t][(k + 1) % 3]], pts[verts[t][(k + 2) % 3]], p)
+                                    >= 0.0
+                            })
                     })
                     .expect("point inside the super triangle");
                 break;
@@ -270,7 +293,14 @@ mod tests {
 
     #[test]
     fn an_l_shaped_panel_meshes_as_a_disk_with_the_right_area() {
-        let outline = [[0.0, 0.0], [0.3, 0.0], [0.3, 0.1], [0.1, 0.1], [0.1, 0.3], [0.0, 0.3]];
+        let outline = [
+            [0.0, 0.0],
+            [0.3, 0.0],
+            [0.3, 0.1],
+            [0.1, 0.1],
+            [0.1, 0.3],
+            [0.0, 0.3],
+        ];
         let h = 0.015;
         let mut boundary = Vec::new();
         for i in 0..outline.len() {
@@ -283,8 +313,11 @@ mod tests {
             }
         }
         let m = mesh_polygon(&boundary, h).unwrap();
-        let area: f64 =
-            m.triangles.iter().map(|t| 0.5 * orient(m.points[t[0]], m.points[t[1]], m.points[t[2]])).sum();
+        let area: f64 = m
+            .triangles
+            .iter()
+            .map(|t| 0.5 * orient(m.points[t[0]], m.points[t[1]], m.points[t[2]]))
+            .sum();
         assert!((area - 0.05).abs() < 1e-12, "area {area}");
     }
 }

@@ -196,8 +196,14 @@ pub fn rest_thickness(rest: &[DVec3], faces: &[[u32; 3]], thickness: f64) -> Vec
 /// test: a pair counts when the triangles overlap or touch). Triangles sharing a vertex or an
 /// edge always touch there and are not counted.
 pub fn count_self_intersections(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> usize {
+    self_intersecting_pairs(vertices, faces).len()
+}
+
+/// The intersecting triangle pairs counted by [`count_self_intersections`], `(i, j)` with i < j.
+pub fn self_intersecting_pairs(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    let mut found = Vec::new();
     if faces.is_empty() {
-        return 0;
+        return found;
     }
     let x: Vec<DVec3> = vertices.iter().map(|&p| super::topology::v3(p)).collect();
     // Hash triangle centroids; the query reach is the largest triangle's circumradius bound.
@@ -219,7 +225,6 @@ pub fn count_self_intersections(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> us
     };
     let id = Pose::IDENTITY;
     let mut stamp = vec![u32::MAX; faces.len()];
-    let mut count = 0;
     for (t, f) in faces.iter().enumerate() {
         let c = cent[t];
         let r = 2.0 * reach;
@@ -241,12 +246,12 @@ pub fn count_self_intersections(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> us
                             continue;
                         }
                         if intersection_test(&id, &ta, &id, &tri(g)).map(|r| r.intersecting).unwrap_or(false) {
-                            count += 1;
+                            found.push((t as u32, u as u32));
                         }
                     }
                 }
             }
         }
     }
-    count
+    found
 }

@@ -3,7 +3,7 @@
 use super::topology::{Topology, dihedral, v3, wrap_angle};
 use glam::DVec3;
 
-pub use super::collision::count_self_intersections;
+pub use super::collision::{count_self_intersections, self_intersecting_pairs};
 
 /// (max, mean) of |l/L − 1| over the edges, `rest` holding the rest lengths L.
 pub fn edge_strain(vertices: &[[f32; 3]], edges: &[[u32; 2]], rest: &[f64]) -> (f64, f64) {

@@ -100,7 +100,7 @@ impl Default for DrapeConfig {
         Self {
             dt: 1.0 / 60.0,
             substeps: 10,
-            max_steps: 3000,
+            max_steps: 1200,
             rest_speed: 1e-3,
             rest_steps: 10,
             thickness: 0.003,
@@ -325,7 +325,7 @@ pub fn drape_mesh(
     let start = std::time::Instant::now();
     cfg.validate()?;
     material.validate()?;
-    let topo = Topology::new(vertices, faces, material)?;
+    let mut topo = Topology::new(vertices, faces, material)?;
     let n = vertices.len();
     let grasp = hold.vertex as usize;
     if grasp >= n {
@@ -363,8 +363,9 @@ pub fn drape_mesh(
         }
     }
     let held_start: Vec<DVec3> = held.iter().map(|&h| x[h as usize]).collect();
+    let (dist, src) = topo.dijkstra(&held);
+    topo.order_edges_by(&dist);
     let tethers: Vec<Tether> = if cfg.tethers {
-        let (dist, src) = topo.dijkstra(&held);
         (0..n)
             .filter(|&i| w[i] > 0.0 && dist[i].is_finite())
             .map(|i| Tether { vertex: i as u32, anchor: src[i], length: dist[i] })

@@ -177,6 +177,19 @@ impl Topology {
         })
     }
 
+    /// Reorders the edges by increasing `key` of their nearer vertex (ties: index order).
+    /// Gauss–Seidel then sweeps from the hold outwards, which is what lets one substep carry
+    /// the weight of the whole garment up to the gripper (a sweep towards the hold would
+    /// propagate the correction one edge per substep and let the garment sag).
+    pub fn order_edges_by(&mut self, key: &[f64]) {
+        let mut idx: Vec<usize> = (0..self.edges.len()).collect();
+        let k = |e: &[u32; 2]| key[e[0] as usize].min(key[e[1] as usize]);
+        idx.sort_by(|&a, &b| k(&self.edges[a]).total_cmp(&k(&self.edges[b])).then(a.cmp(&b)));
+        self.edges = idx.iter().map(|&i| self.edges[i]).collect();
+        self.edge_rest = idx.iter().map(|&i| self.edge_rest[i]).collect();
+        self.edge_compliance = idx.iter().map(|&i| self.edge_compliance[i]).collect();
+    }
+
     pub fn neighbours(&self, v: usize) -> &[(u32, f64)] {
         &self.adj[self.adj_start[v] as usize..self.adj_start[v + 1] as usize]
     }

@@ -104,18 +104,29 @@ pub fn check_against_analytic(
             }
             let got = frame.depth[i];
             if hit {
-                assert!(!got.is_nan(), "{name}: pixel ({x}, {y}) should see {} m", analytic[i]);
+                assert!(
+                    !got.is_nan(),
+                    "{name}: pixel ({x}, {y}) should see {} m",
+                    analytic[i]
+                );
                 let err = (got as f64 - analytic[i]).abs();
                 assert!(
                     err <= tol_m,
                     "{name}: pixel ({x}, {y}) depth {got} vs analytic {} (error {err} m)",
                     analytic[i]
                 );
-                assert_eq!(frame.mask[i], if object { 255 } else { 0 }, "{name} ({x}, {y})");
+                assert_eq!(
+                    frame.mask[i],
+                    if object { 255 } else { 0 },
+                    "{name} ({x}, {y})"
+                );
                 max_err = max_err.max(err);
                 checked += 1;
             } else {
-                assert!(got.is_nan(), "{name}: pixel ({x}, {y}) should be empty, got {got}");
+                assert!(
+                    got.is_nan(),
+                    "{name}: pixel ({x}, {y}) should be empty, got {got}"
+                );
                 assert_eq!(frame.mask[i], 0, "{name} ({x}, {y})");
             }
         }

@@ -37,7 +37,8 @@ pub fn garment_depth_crop(width: usize, height: usize) -> (Vec<f32>, Vec<u8>) {
             }
             // Folds radiating from the grasp point: deeper and wider further down.
             let s = u / half_width; // −1 … 1 across the garment
-            let folds = 0.025 * v * (7.0 * std::f32::consts::PI * s + 3.0 * v).cos() + 0.01 * v * (17.0 * s - 5.0 * v).sin();
+            let folds = 0.025 * v * (7.0 * std::f32::consts::PI * s + 3.0 * v).cos()
+                + 0.01 * v * (17.0 * s - 5.0 * v).sin();
             // Cloth bulges towards the camera in the middle and recedes at the sides.
             let bulge = -0.05 * (1.0 - s * s) * v.sqrt();
             let tilt = 0.04 * v;
@@ -61,7 +62,11 @@ pub fn sharp_edges(width: usize, height: usize) -> Vec<f32> {
             if (width / 4..3 * width / 4).contains(&x) && (height / 5..height / 2).contains(&y) {
                 v = 0.8;
             }
-            let (cx, cy, r) = (0.65 * width as f32, 0.7 * height as f32, 0.18 * height as f32);
+            let (cx, cy, r) = (
+                0.65 * width as f32,
+                0.7 * height as f32,
+                0.18 * height as f32,
+            );
             if (fx - cx).powi(2) + (fy - cy).powi(2) < r * r {
                 v = 1.0;
             }
@@ -80,7 +85,9 @@ pub fn textured(width: usize, height: usize, seed: u64) -> Vec<f32> {
     (0..width * height)
         .map(|i| {
             let (x, y) = ((i % width) as f32, (i / width) as f32);
-            let s = 0.5 + 0.25 * (0.21 * x + 0.05 * y).sin() * (0.13 * y).cos() + 0.15 * (0.02 * x * y).sin();
+            let s = 0.5
+                + 0.25 * (0.21 * x + 0.05 * y).sin() * (0.13 * y).cos()
+                + 0.15 * (0.02 * x * y).sin();
             (s + 0.1 * (rng.next_f32() - 0.5)).clamp(0.0, 1.0)
         })
         .collect()

@@ -55,7 +55,12 @@ pub struct VlDsiftFilter {
 #[link(name = "vl")]
 unsafe extern "C" {
     fn vl_dsift_new(width: c_int, height: c_int) -> *mut VlDsiftFilter;
-    fn vl_dsift_new_basic(width: c_int, height: c_int, step: c_int, bin_size: c_int) -> *mut VlDsiftFilter;
+    fn vl_dsift_new_basic(
+        width: c_int,
+        height: c_int,
+        step: c_int,
+        bin_size: c_int,
+    ) -> *mut VlDsiftFilter;
     fn vl_dsift_delete(f: *mut VlDsiftFilter);
     fn vl_dsift_process(f: *mut VlDsiftFilter, im: *const c_float);
     fn _vl_dsift_update_buffers(f: *mut VlDsiftFilter);
@@ -91,7 +96,14 @@ pub struct VlParams {
 
 impl VlDsift {
     pub fn new(width: usize, height: usize, p: &VlParams) -> Self {
-        let raw = unsafe { vl_dsift_new_basic(width as c_int, height as c_int, p.step as c_int, p.bin_size as c_int) };
+        let raw = unsafe {
+            vl_dsift_new_basic(
+                width as c_int,
+                height as c_int,
+                p.step as c_int,
+                p.bin_size as c_int,
+            )
+        };
         assert!(!raw.is_null(), "vl_dsift_new_basic returned NULL");
         let mut f = Self { raw };
         // vl_dsift_set_flat_window / vl_dsift_set_window_size: plain field writes.
@@ -119,11 +131,17 @@ impl VlDsift {
     /// `vl_dsift_process`, returning frames `(x, y, norm)` and descriptors (C bin order).
     pub fn process(&mut self, image: &[f32]) -> (Vec<[f64; 3]>, Vec<f32>) {
         unsafe {
-            assert_eq!(image.len(), ((*self.raw).im_width * (*self.raw).im_height) as usize);
+            assert_eq!(
+                image.len(),
+                ((*self.raw).im_width * (*self.raw).im_height) as usize
+            );
             vl_dsift_process(self.raw, image.as_ptr());
             let n = (*self.raw).num_frames as usize;
             let ds = (*self.raw).descr_size as usize;
-            let frames = std::slice::from_raw_parts((*self.raw).frames, n).iter().map(|k| [k.x, k.y, k.norm]).collect();
+            let frames = std::slice::from_raw_parts((*self.raw).frames, n)
+                .iter()
+                .map(|k| [k.x, k.y, k.norm])
+                .collect();
             let descrs = std::slice::from_raw_parts((*self.raw).descrs, n * ds).to_vec();
             (frames, descrs)
         }
@@ -137,13 +155,29 @@ impl Drop for VlDsift {
 }
 
 /// One-shot `vl_dsift` on a row-major image.
-pub fn vl_dsift(image: &[f32], width: usize, height: usize, p: &VlParams) -> (Vec<[f64; 3]>, Vec<f32>) {
+pub fn vl_dsift(
+    image: &[f32],
+    width: usize,
+    height: usize,
+    p: &VlParams,
+) -> (Vec<[f64; 3]>, Vec<f32>) {
     VlDsift::new(width, height, p).process(image)
 }
 
 /// `vl_imsmooth_f` with σx = σy.
 pub fn vl_imsmooth(image: &[f32], width: usize, height: usize, sigma: f64) -> Vec<f32> {
     let mut out = vec![0.0f32; width * height];
-    unsafe { vl_imsmooth_f(out.as_mut_ptr(), width, image.as_ptr(), width, height, width, sigma, sigma) };
+    unsafe {
+        vl_imsmooth_f(
+            out.as_mut_ptr(),
+            width,
+            image.as_ptr(),
+            width,
+            height,
+            width,
+            sigma,
+            sigma,
+        )
+    };
     out
 }

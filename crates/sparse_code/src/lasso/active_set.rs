@@ -12,11 +12,15 @@
 //! for one sweep of full coordinate descent. The loop ends when the duality gap certifies
 //! the requested relative accuracy.
 
+use super::kernels::{self, axpy_sub};
+
 /// Per-thread scratch space, reused across descriptors.
 #[derive(Default)]
 pub(crate) struct Workspace {
     c: Vec<f64>,
     mask: Vec<bool>,
+    /// 1.0 outside the working set, 0.0 inside (multiplier for the vectorised scan).
+    free: Vec<f64>,
     active: Vec<usize>,
     w: Vec<f64>,
     w_old: Vec<f64>,
@@ -74,6 +78,8 @@ pub(crate) fn solve(
     ws.c.extend(dx.iter().map(|&v| v as f64));
     ws.mask.clear();
     ws.mask.resize(k, false);
+    ws.free.clear();
+    ws.free.resize(k, 1.0);
     ws.active.clear();
     ws.w.clear();
     if let Some((wi, wv)) = warm {
@@ -82,17 +88,22 @@ pub(crate) fn solve(
             let v = if p.non_negative { v.max(0.0) } else { v } as f64;
             if v != 0.0 && j < k && !ws.mask[j] {
                 ws.mask[j] = true;
+                ws.free[j] = 0.0;
                 ws.active.push(j);
                 ws.w.push(v);
-                axpy(&mut ws.c, -v, &p.g[j * k..(j + 1) * k]);
+                axpy_sub(&mut ws.c, v, &p.g[j * k..(j + 1) * k]);
             }
         }
     }
     let mut tight = false;
     let mut rel_gap;
     let mut iter = 0;
+    let mut pend_j: Vec<usize> = Vec::new();
+    let mut pend_d: Vec<f64> = Vec::new();
     loop {
-        let (cmax, best) = scan(p, &ws.c, &ws.mask);
+        let (cmax, best) = update_scan(p, &mut ws.c, &ws.free, &pend_j, &pend_d);
+        pend_j.clear();
+        pend_d.clear();
         rel_gap = current_gap(p, dx, xx, ws, cmax);
         if rel_gap <= p.tol || iter >= p.max_iter {
             break;
@@ -102,6 +113,7 @@ pub(crate) fn solve(
         match best {
             Some(j) => {
                 ws.mask[j] = true;
+                ws.free[j] = 0.0;
                 ws.active.push(j);
                 ws.w.push(0.0);
                 new_sign = ws.c[j].signum();
@@ -118,8 +130,8 @@ pub(crate) fn solve(
         for t in 0..ws.active.len() {
             let delta = ws.w[t] - ws.w_old[t];
             if delta != 0.0 {
-                let j = ws.active[t];
-                axpy(&mut ws.c, -delta, &p.g[j * k..(j + 1) * k]);
+                pend_j.push(ws.active[t]);
+                pend_d.push(delta);
             }
         }
         // Atoms that left the support leave the working set (LARS' drop step).
@@ -131,6 +143,7 @@ pub(crate) fn solve(
                 keep += 1;
             } else {
                 ws.mask[ws.active[t]] = false;
+                ws.free[ws.active[t]] = 1.0;
             }
         }
         ws.active.truncate(keep);
@@ -141,12 +154,12 @@ pub(crate) fn solve(
         let r = ws.w[t] as f32 as f64;
         let delta = r - ws.w[t];
         if delta != 0.0 {
-            let j = ws.active[t];
-            axpy(&mut ws.c, -delta, &p.g[j * k..(j + 1) * k]);
+            pend_j.push(ws.active[t]);
+            pend_d.push(delta);
             ws.w[t] = r;
         }
     }
-    let (cmax, _) = scan(p, &ws.c, &ws.mask);
+    let (cmax, _) = update_scan(p, &mut ws.c, &ws.free, &pend_j, &pend_d);
     rel_gap = current_gap(p, dx, xx, ws, cmax);
     ws.order.clear();
     ws.order.extend(0..ws.active.len());
@@ -156,39 +169,21 @@ pub(crate) fn solve(
         idx.push(ws.active[t] as u32);
         val.push(ws.w[t] as f32);
     }
-    for &j in &ws.active {
-        ws.mask[j] = false;
-    }
+
     rel_gap
 }
 
-#[inline]
-fn axpy(c: &mut [f64], a: f64, g: &[f32]) {
-    for (ci, &gi) in c.iter_mut().zip(g) {
-        *ci += a * gi as f64;
-    }
-}
-
-/// `‖c‖_∞` over all atoms and the most violating atom outside the working set.
-fn scan(p: &Problem, c: &[f64], mask: &[bool]) -> (f64, Option<usize>) {
-    let mut cmax = 0.0f64;
-    let mut best = None;
-    let mut best_v = p.lambda;
-    for (j, (&cj, &m)) in c.iter().zip(mask).enumerate() {
-        let a = if p.non_negative { cj } else { cj.abs() };
-        if a > cmax {
-            cmax = a;
-        }
-        if !m && a > best_v {
-            best_v = a;
-            best = Some(j);
-        }
-    }
+/// Applies the pending rank-one updates to `c`, then returns `‖c‖_∞` and the most violating
+/// atom outside the working set.
+fn update_scan(p: &Problem, c: &mut [f64], free: &[f64], pend_j: &[usize], pend_d: &[f64]) -> (f64, Option<usize>) {
+    let k = p.k;
+    let rows: Vec<&[f32]> = pend_j.iter().map(|&j| &p.g[j * k..(j + 1) * k]).collect();
+    let (cmax, best_v, arg) = kernels::update_scan(c, free, &rows, pend_d, p.non_negative);
     // A violation at rounding level cannot lower the objective measurably.
-    if best_v <= p.lambda * (1.0 + 1e-12) {
-        best = None;
+    if best_v <= p.lambda * (1.0 + 1e-12) || arg == usize::MAX {
+        return (cmax, None);
     }
-    (cmax, best)
+    (cmax, Some(arg))
 }
 
 fn current_gap(p: &Problem, dx: &[f32], xx: f64, ws: &Workspace, cmax: f64) -> f64 {

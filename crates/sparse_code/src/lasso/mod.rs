@@ -15,6 +15,7 @@
 pub(crate) mod active_set;
 pub(crate) mod fista;
 pub(crate) mod gap;
+pub(crate) mod kernels;
 
 pub use gap::duality_gap;
 
