@@ -106,20 +106,21 @@ def digits_reports(binary, dg, n_test):
 
 
 def scspm_reports(binary, tmp, big):
-    # ScSPM-shaped: k = 1024 atoms -> 21,504 dims (the shape); fewer images
-    # than its 3,000 x 50 classes so that the peers finish in about two minutes.
+    # ScSPM-shaped: k = 1024 atoms -> 21,504 dims. --big: the 3,000 images x 50
+    # classes (linear) and 600 x 3 classes (RBF); default: a third of the images.
     n_tr, n_cls = (60, 50) if big else (20, 50)
+    reps = 2
     ds = os.path.join(tmp, "scspm_linear")
     subprocess.run([binary, "gen-scspm", ds, str(n_tr), "10", str(n_cls), "1024", "0.05"], check=True)
     n_test = svm_oracle.load(ds)[3].shape[0]
     report(f"ScSPM-shaped {n_tr * n_cls} x 21504, {n_cls} classes, linear, C = 1, tol 0.1", n_test,
-           linear_peers(ds, 1, 0.1, 1), {f"ours_{t}thread": ours(binary, ds, ["linear", 1, 0.1], t, 1) for t in (1, 2)})
+           linear_peers(ds, 1, 0.1, reps), {f"ours_{t}thread": ours(binary, ds, ["linear", 1, 0.1], t, reps) for t in (1, 2)})
     n_rbf = 200 if big else 100
     ds = os.path.join(tmp, "scspm_rbf")
     subprocess.run([binary, "gen-scspm", ds, str(n_rbf), "50", "3", "1024", "0.05"], check=True)
     n_test = svm_oracle.load(ds)[3].shape[0]
     report(f"ScSPM-shaped {3 * n_rbf} x 21504, 3 classes, RBF, C = 1, gamma = 1, tol 1e-3", n_test,
-           rbf_peer(ds, 1, 1.0, 1e-3, 1), {f"ours_{t}thread": ours(binary, ds, ["rbf", 1, 1.0, 1e-3], t, 1) for t in (1, 2)})
+           rbf_peer(ds, 1, 1.0, 1e-3, reps), {f"ours_{t}thread": ours(binary, ds, ["rbf", 1, 1.0, 1e-3], t, reps) for t in (1, 2)})
 
 
 if __name__ == "__main__":

@@ -40,7 +40,9 @@ pub(crate) fn solve(
     let mut alpha_index: Vec<usize> = (0..l * k).map(|t| t % k).collect();
     let mut active_k = vec![k; l];
     let mut y_index: Vec<usize> = y.to_vec();
-    let qd: Vec<f64> = (0..l).map(|i| x.sq_norm(i) + bias.map_or(0.0, |b| b * b)).collect();
+    let qd: Vec<f64> = (0..l)
+        .map(|i| x.sq_norm(i) + bias.map_or(0.0, |b| b * b))
+        .collect();
     let mut index: Vec<usize> = (0..l).collect();
     let mut active = l;
     let mut eps_shrink = (10.0 * eps).max(1.0);
@@ -106,7 +108,8 @@ pub(crate) fn solve(
                         active_k[i] -= 1;
                         while active_k[i] > m {
                             let t = active_k[i];
-                            if !be_shrunk(t, alpha[al + alpha_index[ai_idx + t]], g[t], y_index[i]) {
+                            if !be_shrunk(t, alpha[al + alpha_index[ai_idx + t]], g[t], y_index[i])
+                            {
                                 alpha_index.swap(ai_idx + m, ai_idx + t);
                                 g.swap(m, t);
                                 if y_index[i] == t {
@@ -135,7 +138,13 @@ pub(crate) fn solve(
                 for m in 0..ak {
                     b[m] = g[m] - ai * alpha[al + alpha_index[ai_idx + m]];
                 }
-                sub_problem(ai, y_index[i], c_of(i, y[i]), &b[..ak], &mut alpha_new[..ak]);
+                sub_problem(
+                    ai,
+                    y_index[i],
+                    c_of(i, y[i]),
+                    &b[..ak],
+                    &mut alpha_new[..ak],
+                );
                 let mut nz = 0;
                 for m in 0..ak {
                     let cls = alpha_index[ai_idx + m];
@@ -177,11 +186,18 @@ pub(crate) fn solve(
     }
     let ww: f64 = w.iter().map(|v| v * v).sum();
     let lin: f64 = (0..l)
-        .map(|i| (0..k).filter(|&m| m != y[i]).map(|m| alpha[i * k + m]).sum::<f64>())
+        .map(|i| {
+            (0..k)
+                .filter(|&m| m != y[i])
+                .map(|m| alpha[i * k + m])
+                .sum::<f64>()
+        })
         .sum();
     let n_support = (0..l).filter(|&i| alpha[i * k + y[i]] > 0.0).count();
     CsSolution {
-        w: (0..k).map(|m| (0..dw).map(|j| w[j * k + m]).collect()).collect(),
+        w: (0..k)
+            .map(|m| (0..dw).map(|j| w[j * k + m]).collect())
+            .collect(),
         dual_objective: 0.5 * ww + lin,
         iterations: iter,
         n_support,

@@ -333,11 +333,15 @@ pub(crate) fn encode_labels(y: &[u32], n: usize) -> Result<(Vec<u32>, Vec<usize>
 pub(crate) const SPARSE_BELOW_DENSITY: f64 = 0.3;
 
 /// Owned CSR matrix.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Csr {
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Csr {
+    /// Row starts, `n + 1` entries.
     pub indptr: Vec<usize>,
+    /// Column ids of the non-zeros.
     pub indices: Vec<u32>,
+    /// Non-zero values.
     pub values: Vec<f32>,
+    /// Column count.
     pub d: usize,
 }
 

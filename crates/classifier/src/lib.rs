@@ -10,7 +10,7 @@
 //! **Linear SVM** ([`LinearSvm`]): `min_w ½‖w‖² + C Σ ξ(w; x_i, y_i)` with hinge (L1) or
 //! squared hinge (L2) loss, solved in the dual `min ½αᵀQ̄α − eᵀα, 0 ≤ α ≤ U` by
 //! coordinate descent with random permutations and shrinking (Hsieh et al. 2008,
-//! LIBLINEAR `-s 3` / `-s 1`), one-vs-rest, dense or CSR input.
+//! LIBLINEAR `-s 3` / `-s 1`), one-vs-rest or Crammer–Singer (`-s 4`), dense or CSR input.
 //!
 //! **RBF SVM** ([`RbfSvm`]): `K(x,z) = exp(−γ‖x−z‖²)`, dual
 //! `min ½αᵀQα − eᵀα, yᵀα = 0, 0 ≤ α ≤ C` by SMO with second-order working-set
@@ -34,6 +34,7 @@
 //! independent of the rayon thread count.
 
 mod cache;
+mod crammer_singer;
 mod data;
 mod error;
 mod linalg;
@@ -47,9 +48,11 @@ mod rbf;
 mod smo;
 mod two_layer;
 
-pub use data::FeatureMatrix;
+pub use data::{Csr, FeatureMatrix};
 pub use error::{ClassifierError, Result};
-pub use linear::{BinaryMachine, LinearModel, LinearSolver, LinearSvm, LinearSvmConfig, Loss};
+pub use linear::{
+    BinaryMachine, LinearModel, LinearSolver, LinearSvm, LinearSvmConfig, Loss, Multiclass,
+};
 pub use persist::{FORMAT_VERSION, MAGIC};
 pub use pruning::{PRUNED_PER_ITERATION, PruningTrace, label_pruning, label_pruning_trace};
 pub use pyramid::{CodesView, PyramidConfig, spatial_pyramid_pool};

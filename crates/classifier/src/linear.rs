@@ -11,6 +11,8 @@
 //! check is on the full problem). Multi-class is one-vs-rest, one machine per class
 //! (a binary problem trains one machine whose positive class is `classes[1]`); the
 //! machines are independent, so they train in parallel and stay deterministic.
+//! [`Multiclass::CrammerSinger`] instead solves one joint multi-class problem
+//! (see `crammer_singer.rs`).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -39,6 +41,15 @@ pub enum LinearSolver {
     Clarabel,
 }
 
+/// Multi-class scheme.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Multiclass {
+    /// One binary machine per class (LIBLINEAR's default).
+    OneVsRest,
+    /// One joint problem (Crammer–Singer, LIBLINEAR `-s 4`); `loss` is ignored.
+    CrammerSinger,
+}
+
 /// Linear SVM hyper-parameters (defaults: LIBLINEAR's, with a unit bias feature).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LinearSvmConfig {
@@ -58,6 +69,8 @@ pub struct LinearSvmConfig {
     pub shrinking: bool,
     /// Solver of the dual.
     pub solver: LinearSolver,
+    /// Multi-class scheme.
+    pub multiclass: Multiclass,
 }
 
 impl Default for LinearSvmConfig {
@@ -71,6 +84,7 @@ impl Default for LinearSvmConfig {
             seed: 0,
             shrinking: true,
             solver: LinearSolver::DualCd,
+            multiclass: Multiclass::OneVsRest,
         }
     }
 }
@@ -91,6 +105,13 @@ impl LinearSvmConfig {
         {
             return Err(invalid("bias", b, "finite and > 0 (use None for no bias)"));
         }
+        if self.multiclass == Multiclass::CrammerSinger && self.solver == LinearSolver::Clarabel {
+            return Err(invalid(
+                "solver",
+                "Clarabel",
+                "DualCd for Crammer–Singer (the exact QP path covers one-vs-rest only)",
+            ));
+        }
         Ok(())
     }
 }
@@ -100,7 +121,8 @@ impl LinearSvmConfig {
 pub struct BinaryMachine {
     /// Weights, `d` values plus the bias weight last when the bias is on.
     pub w: Vec<f64>,
-    /// Dual objective `½ αᵀQ̄α − eᵀα` at the solution.
+    /// Dual objective `½ αᵀQ̄α − eᵀα` at the solution (Crammer–Singer: the joint
+    /// problem's dual objective, the same on every machine).
     pub dual_objective: f64,
     /// Epochs used (0 for clarabel).
     pub iterations: usize,
@@ -274,6 +296,7 @@ pub(crate) fn dual_clarabel(
     cfg: &LinearSvmConfig,
 ) -> Result<(BinaryMachine, Vec<f64>)> {
     let l = p.x.n_samples();
+    crate::rbf::check_exact_size(l)?;
     let (diag, upper) = loss_terms(cfg.loss, cfg.c);
     let bias_sq = p.bias.map_or(0.0, |b| b * b);
     let mut q = vec![0.0; l * l];
@@ -336,6 +359,36 @@ impl LinearSvm {
         self.config.validate()?;
         x.check_finite("training features")?;
         let (classes, yi) = encode_labels(y, x.n_samples())?;
+        if self.config.multiclass == Multiclass::CrammerSinger {
+            let k = classes.len();
+            let sol = crate::crammer_singer::solve(
+                x,
+                self.config.bias,
+                &yi,
+                k,
+                self.config.c,
+                self.config.tol,
+                self.config.max_iter,
+                self.config.seed,
+            );
+            let machines = sol
+                .w
+                .into_iter()
+                .map(|w| BinaryMachine {
+                    w,
+                    dual_objective: sol.dual_objective,
+                    iterations: sol.iterations,
+                    n_support: sol.n_support,
+                })
+                .collect();
+            self.model = Some(LinearModel {
+                classes,
+                n_features: x.n_features(),
+                bias: self.config.bias,
+                machines,
+            });
+            return Ok(());
+        }
         let n_machines = if classes.len() == 2 { 1 } else { classes.len() };
         let positive = |m: usize| if n_machines == 1 { 1 } else { m };
         let sq_norms: Vec<f64> = (0..x.n_samples()).map(|i| x.sq_norm(i)).collect();

@@ -124,6 +124,10 @@ pub struct RbfModel {
     pub support_vectors: Vec<f32>,
     /// Index of each support vector in the training set.
     pub support_indices: Vec<usize>,
+    /// `‖sv‖²` of each support vector.
+    pub sv_sq_norms: Vec<f64>,
+    /// CSR copy of the support vectors when they are sparse (pooled codes usually are).
+    pub sparse_support_vectors: Option<Csr>,
     /// Pairs in LIBSVM order (0,1), (0,2), …, (1,2), ….
     pub pairs: Vec<PairMachine>,
 }
@@ -256,6 +260,7 @@ fn fit_binary(
             })
         }
         RbfSolver::Clarabel => {
+            check_exact_size(l)?;
             let mut qm = vec![0.0; l * l];
             for i in 0..l {
                 for j in i..l {
@@ -286,6 +291,21 @@ fn fit_binary(
         }
     }
 }
+
+/// The exact path forms the dense l × l dual; refuse sizes where that is unreasonable.
+pub(crate) fn check_exact_size(l: usize) -> Result<()> {
+    if l > MAX_EXACT_SAMPLES {
+        return Err(invalid(
+            "solver",
+            format!("Clarabel with {l} samples in one binary problem"),
+            "used for at most 4000 samples (it forms the dense dual); use the iterative solver",
+        ));
+    }
+    Ok(())
+}
+
+/// Largest binary problem the clarabel path accepts.
+pub(crate) const MAX_EXACT_SAMPLES: usize = 4000;
 
 /// Decision value of a binary fit at training-matrix row `t` (for cross-validation).
 fn decision_at(
@@ -423,12 +443,16 @@ impl RbfSvm {
                 }
             })
             .collect();
+        let sv_sq_norms = support_indices.iter().map(|&i| sq[i]).collect();
+        let sparse_support_vectors = Csr::from_dense_if_sparse(&support_vectors, d);
         self.model = Some(RbfModel {
             classes,
             n_features: d,
             gamma: self.config.gamma,
             support_vectors,
             support_indices,
+            sv_sq_norms,
+            sparse_support_vectors,
             pairs: machines,
         });
         Ok(())
@@ -498,10 +522,8 @@ impl RbfModel {
         xm.check_finite("features")?;
         let n = xm.n_samples();
         let nsv = self.n_support();
-        let sv_sq: Vec<f64> = (0..nsv)
-            .map(|s| linalg::sq_norm_f32(&self.support_vectors[s * d..(s + 1) * d]))
-            .collect();
-        let sv_csr = Csr::from_dense_if_sparse(&self.support_vectors, d);
+        let sv_sq = &self.sv_sq_norms;
+        let sv_csr = &self.sparse_support_vectors;
         let np = self.pairs.len();
         let mut out = vec![0.0; n * np];
         out.par_chunks_mut(np).enumerate().for_each(|(i, row)| {
@@ -509,7 +531,7 @@ impl RbfModel {
             let xsq = linalg::sq_norm_f32(xi);
             let kv: Vec<f64> = (0..nsv)
                 .map(|s| {
-                    let dot = match &sv_csr {
+                    let dot = match sv_csr {
                         Some(c) => c.dot_dense(s, xi),
                         None => linalg::dot_f32(xi, &self.support_vectors[s * d..(s + 1) * d]),
                     };

@@ -7,6 +7,7 @@
 //! predicts a label and Algorithm 1 ([`crate::pruning`]) reduces them to one, with the
 //! category's geometry table.
 
+use std::borrow::Cow;
 use std::path::Path;
 
 use rayon::prelude::*;
@@ -162,9 +163,9 @@ impl TwoLayerClassifier {
         }
     }
 
-    fn layer1_view(&self, x: &[f32], d: usize) -> Result<(Vec<f32>, usize)> {
+    fn layer1_view<'x>(&self, x: &'x [f32], d: usize) -> Result<(Cow<'x, [f32]>, usize)> {
         match self.config.layer1_features {
-            Layer1Features::Same => Ok((x.to_vec(), d)),
+            Layer1Features::Same => Ok((Cow::Borrowed(x), d)),
             Layer1Features::Columns { start, len } => {
                 if len == 0 || start + len > d {
                     return Err(invalid(

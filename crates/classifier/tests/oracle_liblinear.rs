@@ -3,7 +3,7 @@
 
 mod common;
 
-use classifier::{FeatureMatrix, LinearSvm, LinearSvmConfig, Loss};
+use classifier::{FeatureMatrix, LinearSvm, LinearSvmConfig, Loss, Multiclass};
 use common::*;
 use serde_json::json;
 
@@ -118,4 +118,66 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
         dense.predict(&ds.xte, ds.d).unwrap(),
         sparse.predict(&ds.xte, ds.d).unwrap()
     );
+}
+
+/// Crammer–Singer primal `½ Σ‖w_m‖² + C Σ_i max_m (e_i^m + w_mᵀx_i − w_{y_i}ᵀx_i)`.
+fn cs_primal(svm: &LinearSvm, ds: &Dataset, c: f64) -> f64 {
+    let m = svm.model().unwrap();
+    let k = m.classes.len();
+    let dv = svm.decision_function(&ds.xtr, ds.d).unwrap();
+    let ww: f64 = m
+        .machines
+        .iter()
+        .flat_map(|mc| mc.w.iter())
+        .map(|v| v * v)
+        .sum();
+    let mut loss = 0.0;
+    for (i, row) in dv.chunks(k).enumerate() {
+        let yi = m.classes.binary_search(&ds.ytr[i]).unwrap();
+        let worst = (0..k)
+            .map(|c| if c == yi { 0.0 } else { 1.0 + row[c] - row[yi] })
+            .fold(0.0f64, f64::max);
+        loss += worst;
+    }
+    0.5 * ww + c * loss
+}
+
+#[test]
+fn crammer_singer_matches_liblinear() {
+    let (dir, ds) = digits();
+    for c in [0.1, 1.0] {
+        let lib = oracle_json(
+            &dir,
+            "liblinear",
+            json!({"s": 4, "c": c, "e": 1e-3, "B": 1}),
+        );
+        let mut svm = LinearSvm::new(LinearSvmConfig {
+            c,
+            tol: 1e-3,
+            multiclass: Multiclass::CrammerSinger,
+            ..Default::default()
+        });
+        svm.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+        let acc = accuracy(&svm.predict(&ds.xte, ds.d).unwrap(), &ds.yte);
+        let lib_acc = lib["accuracy"].as_f64().unwrap();
+        let primal = cs_primal(&svm, &ds, c);
+        let lib_primal = lib["primal_cs"].as_f64().unwrap();
+        let dual = svm.model().unwrap().machines[0].dual_objective;
+        println!(
+            "CS C={c}: accuracy {acc:.3} vs {lib_acc:.3}; primal {primal:.5} vs {lib_primal:.5}; dual {dual:.5}"
+        );
+        assert!(
+            (acc - lib_acc).abs() <= 0.5,
+            "accuracy {acc} vs LIBLINEAR {lib_acc}"
+        );
+        assert!(
+            (primal - lib_primal).abs() <= 1e-3 * lib_primal,
+            "primal {primal} vs LIBLINEAR {lib_primal}"
+        );
+        // Weak duality and a small gap at this tolerance.
+        assert!(
+            -dual <= primal * (1.0 + 1e-9) && primal + dual <= 1e-2 * primal,
+            "primal {primal}, dual {dual}"
+        );
+    }
 }

@@ -503,3 +503,77 @@ fn layer_gap_sets_the_rest_state_z_offsets() {
     zs.dedup();
     assert_eq!(zs, vec![-40, 0, 40]);
 }
+
+#[test]
+fn the_whole_allowed_resolution_range_gives_a_valid_garment_or_a_typed_error() {
+    let cases = [
+        (0.05f32, None),
+        (0.035, None),
+        (0.005, Some("shorts")),
+        (0.004, Some("towel")),
+    ];
+    for (h, only) in cases {
+        for t in garment::catalogue()
+            .iter()
+            .filter(|t| only.is_none_or(|o| o == t.name))
+        {
+            match garment::template(t.name, Size::M, h) {
+                Ok(g) => {
+                    topology::validate(&g.vertices, &g.faces).unwrap();
+                    assert_eq!(
+                        g.boundary_loops().len(),
+                        t.openings.len(),
+                        "{} h={h}",
+                        t.name
+                    );
+                    assert_eq!(g.labels.len(), t.labels);
+                }
+                // Too coarse for the labels: two of them would share a vertex.
+                Err(
+                    e @ Error::Config {
+                        field: "edge_length",
+                        ..
+                    },
+                ) => {
+                    assert!(
+                        h > 0.02 && e.to_string().contains("too coarse"),
+                        "{} h={h}: {e}",
+                        t.name
+                    )
+                }
+                Err(e) => panic!("{} h={h}: {e}", t.name),
+            }
+        }
+    }
+}
+
+#[test]
+fn pattern_corners_are_not_sharp_so_the_boundary_is_delaunay() {
+    // triangulate.rs relies on corners ≥ 70° (no boundary point encroaches on a neighbouring
+    // boundary segment's diametral disk).
+    for t in garment::catalogue() {
+        for size in Size::ALL {
+            let (p, _) = templates::pattern(t.category, size);
+            for q in &p.panels {
+                let n = q.edges.len();
+                for i in 0..n {
+                    let (e, f) = (&q.edges[i].path, &q.edges[(i + 1) % n].path);
+                    let c = *e.last().unwrap();
+                    let (a, b) = (e[e.len() - 2], f[1]);
+                    let u = [a[0] - c[0], a[1] - c[1]];
+                    let w = [b[0] - c[0], b[1] - c[1]];
+                    let cos =
+                        (u[0] * w[0] + u[1] * w[1]) / ((u[0].hypot(u[1])) * (w[0].hypot(w[1])));
+                    let angle = cos.clamp(-1.0, 1.0).acos().to_degrees();
+                    assert!(
+                        angle >= 70.0,
+                        "{} {size:?} {}: corner {angle:.1}° after edge {}",
+                        t.name,
+                        q.name,
+                        q.edges[i].name
+                    );
+                }
+            }
+        }
+    }
+}

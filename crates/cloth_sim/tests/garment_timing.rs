@@ -11,6 +11,26 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 #[test]
 #[ignore]
+fn geodesic_overestimate_on_the_flat_towel() {
+    // Exact geodesic on the flat convex towel = the straight line.
+    for h in [0.015f32, 0.0075] {
+        let g = garment::template("towel", Size::M, h).unwrap();
+        let n = g.labels.len();
+        let ratios: Vec<f64> = (0..n * n)
+            .filter(|&i| g.geometry.euclidean_cm[i] > 10.0)
+            .map(|i| g.geometry.geodesic_cm[i] / g.geometry.euclidean_cm[i])
+            .collect();
+        let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+        let max = ratios.iter().copied().fold(0.0, f64::max);
+        println!(
+            "towel h = {h}: geodesic / straight over {} pairs > 10 cm: mean {mean:.4}, max {max:.4}",
+            ratios.len()
+        );
+    }
+}
+
+#[test]
+#[ignore]
 fn template_build_times_and_mesh_quality() {
     println!(
         "| template | h (m) | vertices | faces | min angle (°) | angles < 25° | build (ms, median of 5) | geometry table (ms) |"

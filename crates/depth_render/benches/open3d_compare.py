@@ -78,6 +78,9 @@ def main():
     print(f"{'backend':<14}{'90 views (s)':>14}{'ms/view':>10}{'vs Open3D':>12}   agreement with Open3D (first 6 views)")
     print(f"{'open3d':<14}{best:>14.3f}{1000 * best / len(views):>10.2f}{1.0:>11.1f}x")
     for name, t in timings.items():
+        if "seconds_90_views" not in t:
+            print(f"({name}: {t})")
+            continue
         s = t["seconds_90_views"]
         ours = np.fromfile(os.path.join(out, f"depth_{name}.f32"), dtype="<f4").reshape(6, h, w)
         either = ~np.isnan(ours) | ~np.isnan(o3d_depth)

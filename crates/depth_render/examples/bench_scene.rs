@@ -89,6 +89,21 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
             name.clone(),
             serde_json::json!({ "seconds_90_views": best, "device": r.description() }),
         );
+        if name == "reference" {
+            // The Kinect model on the same 90 frames (its cost adds to every dataset view).
+            let kinect = SensorModel::Kinect(KinectConfig::default());
+            let mut frames = first.clone();
+            let t = Instant::now();
+            for (k, f) in frames.iter_mut().enumerate() {
+                kinect.apply(f, &intr, k as u64)?;
+            }
+            let s = t.elapsed().as_secs_f64();
+            eprintln!("kinect sensor model: 90 frames in {s:.4} s");
+            timings.insert(
+                "kinect_sensor_model".into(),
+                serde_json::json!({ "seconds_90_frames": s }),
+            );
+        }
         let mut f = std::fs::File::create(out.join(format!("depth_{name}.f32")))?;
         for frame in &first[..6] {
             f.write_all(bytemuck::cast_slice(&frame.depth))?;

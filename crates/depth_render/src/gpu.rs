@@ -493,7 +493,7 @@ impl GpuRenderer {
             *slot = Some((buffer, cap));
         }
         let (buffer, _) = slot.as_ref().expect("allocated above");
-        if data.len() % 4 == 0 {
+        if data.len().is_multiple_of(4) {
             self.queue.write_buffer(buffer, 0, data);
         } else {
             let mut padded = data.to_vec();

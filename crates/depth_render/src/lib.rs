@@ -62,6 +62,9 @@
 //! # Ok::<(), depth_render::Error>(())
 //! ```
 
+// `!(x > 0.0)` is used on purpose: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod camera;
 mod error;
 mod frame;

@@ -200,107 +200,125 @@ impl SensorModel {
     }
 }
 
+const EDGE: u8 = 1;
+const FAR_SIDE: u8 = 2;
+const SHADOW: u8 = 4;
+
 /// Per-pixel facts about the ideal frame that the noise model needs.
+#[derive(Clone, Copy, Default)]
+struct Pixel {
+    /// `EDGE`: within one pixel of a discontinuity or the silhouette; `FAR_SIDE`: farther than
+    /// a neighbour across a discontinuity; `SHADOW`: not lit by the projector.
+    flags: u8,
+    /// Cosine of the angle between the viewing ray and the surface normal (1 when unknown).
+    cos_incidence: f32,
+}
+
 struct Analysis {
-    /// Within one pixel of a discontinuity or the silhouette.
-    edge: Vec<bool>,
-    /// Farther than a neighbour across a discontinuity.
-    far_side: Vec<bool>,
-    /// Not illuminated by the projector.
-    shadow: Vec<bool>,
-    /// Incidence angle between viewing ray and surface normal, degrees (0 when unknown).
-    incidence_deg: Vec<f32>,
+    pixels: Vec<Pixel>,
+}
+
+impl Analysis {
+    #[cfg(test)]
+    fn shadow(&self, i: usize) -> bool {
+        self.pixels[i].flags & SHADOW != 0
+    }
 }
 
 fn analyse(k: &KinectConfig, f: &DepthFrame, intr: &Intrinsics) -> Analysis {
     let (w, h) = (f.width, f.height);
     let fb = intr.fx * k.baseline_m;
-    let z = &f.depth;
-    let disp = |i: usize| fb / z[i] as f64;
-    let jump = |i: usize, j: usize| (disp(i) - disp(j)).abs() > k.discontinuity_disparity_px;
-    let rows: Vec<(Vec<bool>, Vec<bool>, Vec<bool>, Vec<f32>)> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            let mut edge = vec![false; w];
-            let mut far = vec![false; w];
-            let mut shadow = vec![false; w];
-            let mut inc = vec![0.0f32; w];
-            for x in 0..w {
-                let i = y * w + x;
-                let valid = !z[i].is_nan();
-                for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                        if (dx, dy) == (0, 0)
-                            || nx < 0
-                            || ny < 0
-                            || nx >= w as i64
-                            || ny >= h as i64
-                        {
-                            continue;
-                        }
-                        let j = ny as usize * w + nx as usize;
-                        let nvalid = !z[j].is_nan();
-                        if valid != nvalid {
-                            edge[x] = true;
-                        } else if valid && jump(i, j) {
-                            edge[x] = true;
-                            if z[j] < z[i] {
-                                far[x] = true;
-                            }
-                        }
-                    }
-                }
-                if valid {
-                    inc[x] = incidence_deg(f, intr, x, y, &jump) as f32;
-                }
+    // Disparity in pixels, NaN where there is no return.
+    let disp: Vec<f64> = f.depth.iter().map(|&z| fb / z as f64).collect();
+    // 3 × 3 "any neighbour has a return" / "all have one", by separable max / min filters:
+    // most of a garment image is background, which then costs no per-neighbour work.
+    let valid: Vec<u8> = disp.iter().map(|d| u8::from(!d.is_nan())).collect();
+    let (mut hmax, mut hmin) = (vec![0u8; w * h], vec![0u8; w * h]);
+    for y in 0..h {
+        let r = &valid[y * w..(y + 1) * w];
+        for x in 0..w {
+            let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
+            let (mut mx, mut mn) = (0u8, 1u8);
+            for &v in &r[x0..=x1] {
+                mx = mx.max(v);
+                mn = mn.min(v);
             }
-            if k.projector_shadow {
-                // Projector on +x: it sees pixel x at column x − d(x). Scanning right to left,
-                // a pixel whose projector column lies right of one already seen to its right is
-                // hidden from the projector by that nearer surface.
-                let mut min_col = f64::INFINITY;
-                for x in (0..w).rev() {
-                    let i = y * w + x;
-                    if z[i].is_nan() {
-                        continue;
-                    }
-                    let col = x as f64 - disp(i);
-                    if col > min_col + 1e-9 {
-                        shadow[x] = true;
-                    }
-                    min_col = min_col.min(col);
-                }
-            }
-            (edge, far, shadow, inc)
-        })
-        .collect();
-    let mut a = Analysis {
-        edge: Vec::with_capacity(w * h),
-        far_side: Vec::with_capacity(w * h),
-        shadow: Vec::with_capacity(w * h),
-        incidence_deg: Vec::with_capacity(w * h),
-    };
-    for (e, fs, s, inc) in rows {
-        a.edge.extend(e);
-        a.far_side.extend(fs);
-        a.shadow.extend(s);
-        a.incidence_deg.extend(inc);
+            hmax[y * w + x] = mx;
+            hmin[y * w + x] = mn;
+        }
     }
-    a
+    let mut pixels = vec![Pixel::default(); w * h];
+    pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
+        for x in 0..w {
+            let i = y * w + x;
+            let (mut any, mut all) = (0u8, 1u8);
+            for ny in y0..=y1 {
+                any = any.max(hmax[ny * w + x]);
+                all = all.min(hmin[ny * w + x]);
+            }
+            let d = disp[i];
+            if any == 0 || d.is_nan() {
+                row[x] = Pixel {
+                    // Background: an edge only next to the silhouette.
+                    flags: if any == 0 { 0 } else { EDGE },
+                    cos_incidence: 1.0,
+                };
+                continue;
+            }
+            let mut flags = if all == 0 { EDGE } else { 0 };
+            let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
+            for ny in y0..=y1 {
+                for &dn in &disp[ny * w + x0..=ny * w + x1] {
+                    // NaN neighbours fail this test; `all` above accounts for them.
+                    if (d - dn).abs() > k.discontinuity_disparity_px {
+                        flags |= EDGE;
+                        if dn > d {
+                            flags |= FAR_SIDE;
+                        }
+                    }
+                }
+            }
+            row[x] = Pixel {
+                flags,
+                cos_incidence: cos_incidence(&disp, f, intr, k.discontinuity_disparity_px, x, y)
+                    as f32,
+            };
+        }
+        if k.projector_shadow {
+            // Projector on +x: it sees pixel x at column x − d(x). Scanning right to left,
+            // a pixel whose projector column lies right of one already seen to its right is
+            // hidden from the projector by that nearer surface.
+            let mut min_col = f64::INFINITY;
+            for x in (0..w).rev() {
+                let d = disp[y * w + x];
+                if d.is_nan() {
+                    continue;
+                }
+                let col = x as f64 - d;
+                if col > min_col + 1e-9 {
+                    row[x].flags |= SHADOW;
+                }
+                min_col = min_col.min(col);
+            }
+        }
+    });
+    Analysis { pixels }
 }
 
-/// Angle between the viewing ray and the normal of the surface through the back-projected
-/// neighbours (central differences, one-sided next to holes and discontinuities).
-fn incidence_deg(
+/// |cos| of the angle between the viewing ray and the normal of the surface through the
+/// back-projected neighbours (central differences, one-sided next to holes and
+/// discontinuities); 1 when the neighbourhood does not define a normal.
+fn cos_incidence(
+    disp: &[f64],
     f: &DepthFrame,
     intr: &Intrinsics,
+    jump_px: f64,
     x: usize,
     y: usize,
-    jump: &dyn Fn(usize, usize) -> bool,
 ) -> f64 {
     let (w, h) = (f.width, f.height);
-    let i = y * w + x;
+    let di = disp[y * w + x];
     let point = |px: usize, py: usize| {
         let z = f.depth[py * w + px] as f64;
         [
@@ -309,39 +327,42 @@ fn incidence_deg(
             z,
         ]
     };
-    let usable = |px: usize, py: usize| {
-        let j = py * w + px;
-        !f.depth[j].is_nan() && !jump(i, j)
-    };
-    let tangent = |a: Option<(usize, usize)>, b: Option<(usize, usize)>| -> Option<[f64; 3]> {
-        let a = a.filter(|&(px, py)| usable(px, py)).unwrap_or((x, y));
-        let b = b.filter(|&(px, py)| usable(px, py)).unwrap_or((x, y));
-        if a == b {
-            return None;
+    // A neighbour usable for the tangent: has a return on the same surface.
+    let pick = |px: usize, py: usize| {
+        let dn = disp[py * w + px];
+        if !dn.is_nan() && (dn - di).abs() <= jump_px {
+            (px, py)
+        } else {
+            (x, y)
         }
-        let (pa, pb) = (point(a.0, a.1), point(b.0, b.1));
-        Some([pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]])
     };
-    let left = (x > 0).then(|| (x - 1, y));
-    let right = (x + 1 < w).then_some((x + 1, y));
-    let up = (y > 0).then(|| (x, y - 1));
-    let down = (y + 1 < h).then_some((x, y + 1));
-    let (Some(tx), Some(ty)) = (tangent(left, right), tangent(up, down)) else {
-        return 0.0;
-    };
+    let l = if x > 0 { pick(x - 1, y) } else { (x, y) };
+    let r = if x + 1 < w { pick(x + 1, y) } else { (x, y) };
+    let u = if y > 0 { pick(x, y - 1) } else { (x, y) };
+    let d = if y + 1 < h { pick(x, y + 1) } else { (x, y) };
+    if l == r || u == d {
+        return 1.0;
+    }
+    let (pl, pr, pu, pd) = (
+        point(l.0, l.1),
+        point(r.0, r.1),
+        point(u.0, u.1),
+        point(d.0, d.1),
+    );
+    let tx = [pr[0] - pl[0], pr[1] - pl[1], pr[2] - pl[2]];
+    let ty = [pd[0] - pu[0], pd[1] - pu[1], pd[2] - pu[2]];
     let n = [
         tx[1] * ty[2] - tx[2] * ty[1],
         tx[2] * ty[0] - tx[0] * ty[2],
         tx[0] * ty[1] - tx[1] * ty[0],
     ];
     let p = point(x, y);
-    let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-    let pn = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+    let nn = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    let pn = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
     if nn == 0.0 || pn == 0.0 {
-        return 0.0;
+        return 1.0;
     }
-    let c = ((n[0] * p[0] + n[1] * p[1] + n[2] * p[2]) / (nn * pn)).abs();
-    c.min(1.0).acos().to_degrees()
+    ((n[0] * p[0] + n[1] * p[1] + n[2] * p[2]).abs() / (nn * pn).sqrt()).min(1.0)
 }
 
 fn kinect(k: &KinectConfig, frame: &mut DepthFrame, intr: &Intrinsics, seed: u64) {
@@ -349,6 +370,7 @@ fn kinect(k: &KinectConfig, frame: &mut DepthFrame, intr: &Intrinsics, seed: u64
     let (w, h) = (frame.width, frame.height);
     let fb = intr.fx * k.baseline_m;
     let s = k.disparity_subpixel as f64;
+    let cos_start = k.grazing_start_deg.to_radians().cos();
     let clean_depth = frame.depth.clone();
     let clean_mask = frame.mask.clone();
     frame
@@ -361,7 +383,11 @@ fn kinect(k: &KinectConfig, frame: &mut DepthFrame, intr: &Intrinsics, seed: u64
             rng.set_stream(y as u64);
             for x in 0..w {
                 let i = y * w + x;
-                let src = if a.edge[i] && k.lateral_sigma_px > 0.0 {
+                let here = a.pixels[i];
+                if clean_depth[i].is_nan() && here.flags & EDGE == 0 {
+                    continue; // no return, and none nearby to be displaced into this pixel
+                }
+                let src = if here.flags & EDGE != 0 && k.lateral_sigma_px > 0.0 {
                     let dx: f64 = rng.sample::<f64, _>(StandardNormal) * k.lateral_sigma_px;
                     let dy: f64 = rng.sample::<f64, _>(StandardNormal) * k.lateral_sigma_px;
                     let sx = (x as f64 + dx).round().clamp(0.0, w as f64 - 1.0) as usize;
@@ -370,13 +396,19 @@ fn kinect(k: &KinectConfig, frame: &mut DepthFrame, intr: &Intrinsics, seed: u64
                 } else {
                     i
                 };
+                let p = a.pixels[src];
                 let mut z = clean_depth[src] as f64;
                 if !z.is_nan() {
-                    let grazing = ((a.incidence_deg[src] as f64 - k.grazing_start_deg)
-                        / (k.grazing_full_deg - k.grazing_start_deg))
-                        .clamp(0.0, 1.0);
-                    let dropped = a.shadow[src]
-                        || (a.far_side[src] && rng.random::<f64>() < k.discontinuity_dropout)
+                    let grazing = if (p.cos_incidence as f64) < cos_start {
+                        let deg = (p.cos_incidence as f64).acos().to_degrees();
+                        ((deg - k.grazing_start_deg) / (k.grazing_full_deg - k.grazing_start_deg))
+                            .clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let dropped = p.flags & SHADOW != 0
+                        || (p.flags & FAR_SIDE != 0
+                            && rng.random::<f64>() < k.discontinuity_dropout)
                         || (grazing > 0.0 && rng.random::<f64>() < grazing)
                         || z < k.min_range_m
                         || z > k.max_range_m;
@@ -473,7 +505,7 @@ mod tests {
         let fb = i.fx * 0.075;
         let width = fb * (1.0 / 1.5 - 1.0 / 2.0); // 6.56 px
         let row = 10 * w;
-        let shadowed: Vec<usize> = (0..w).filter(|&x| a.shadow[row + x]).collect();
+        let shadowed: Vec<usize> = (0..w).filter(|&x| a.shadow(row + x)).collect();
         assert_eq!(shadowed.len(), width.floor() as usize, "{shadowed:?}");
         assert!(
             shadowed.iter().all(|&x| (93..100).contains(&x)),

@@ -1,6 +1,9 @@
 //! Bad input gives typed errors naming the field and value, on every backend; degenerate but
 //! valid input (no meshes, no views, empty meshes) gives empty results.
 
+// `.err().expect()` rather than `expect_err`: the latter would print whole frames on failure.
+#![allow(clippy::err_expect)]
+
 mod common;
 
 use common::*;

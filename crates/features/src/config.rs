@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::depth::DepthMapping;
 use crate::error::{Result, invalid};
 
 /// Multi-scale extraction as `vl_phow` does it (VLFeat `toolbox/sift/vl_phow.m`).
@@ -55,6 +56,12 @@ pub struct DsiftConfig {
     pub smoothing_sigma: f32,
     /// `vl_phow`-style multi-scale extraction; `None` = a single scale of `bin_size`.
     pub multiscale: Option<MultiScale>,
+    /// Depth → intensity mapping used by [`DenseSift::extract_depth`](crate::DenseSift::extract_depth).
+    pub depth_mapping: DepthMapping,
+    /// Minimum fraction of a frame's support on the object mask for
+    /// [`DenseSift::extract_depth`](crate::DenseSift::extract_depth) to keep it (the paper drops
+    /// descriptors "not on the object area"; 0.5 = centred on the object, at least half on it).
+    pub min_coverage: f32,
 }
 
 impl Default for DsiftConfig {
@@ -67,6 +74,8 @@ impl Default for DsiftConfig {
             bounds: None,
             smoothing_sigma: 0.0,
             multiscale: None,
+            depth_mapping: DepthMapping::MinMax,
+            min_coverage: 0.5,
         }
     }
 }
@@ -98,6 +107,9 @@ impl DsiftConfig {
                 format!("{b:?}"),
                 "[min_x, min_y, max_x, max_y] with min ≤ max",
             ));
+        }
+        if !(0.0..=1.0).contains(&self.min_coverage) {
+            return Err(invalid("min_coverage", self.min_coverage, "in [0, 1]"));
         }
         if let Some(ms) = &self.multiscale {
             if ms.sizes.is_empty() {

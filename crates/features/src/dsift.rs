@@ -164,7 +164,7 @@ fn quantize_gradient(gx: f32, gy: f32) -> (u32, f32, f32) {
     let bins_per_radian = NUM_BIN_T as f64 / (2.0 * std::f64::consts::PI);
     let nt = (mod_2pi(angle) as f64 * bins_per_radian) as f32;
     // nt ≥ 0 (mod_2pi's range; also −0.0), where vl_floor_f is plain truncation.
-    debug_assert!(nt >= 0.0 && floor_i(nt) == nt as i64);
+    debug_assert!(nt.is_nan() || (nt >= 0.0 && floor_i(nt) == nt as i64));
     let bint = nt as u32;
     let rbint = nt - bint as f32;
     (bint, (1.0f32 - rbint) * modulus, rbint * modulus)

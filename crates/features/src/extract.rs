@@ -6,7 +6,7 @@ use std::borrow::Cow;
 use rayon::prelude::*;
 
 use crate::config::DsiftConfig;
-use crate::depth::{DepthMapping, depth_to_intensity};
+use crate::depth::depth_to_intensity;
 use crate::descriptors::{Descriptors, DescriptorsU8};
 use crate::dsift::{DESCRIPTOR_SIZE, Geometry, NUM_BIN_XY, dsift_into};
 use crate::error::{FeaturesError, Result, invalid};
@@ -178,19 +178,27 @@ impl DenseSift {
         Ok(d)
     }
 
-    /// The paper's path from a depth crop: [`depth_to_intensity`] with `mapping`, then
-    /// [`extract_on_object`](Self::extract_on_object).
+    /// The paper's path from a depth crop (metres, `NaN` = no return) and its object mask:
+    /// [`depth_to_intensity`] with the configured `depth_mapping`, then
+    /// [`extract_on_object`](Self::extract_on_object) with the configured `min_coverage`.
     pub fn extract_depth(
         &self,
         depth: &[f32],
         mask: &[u8],
         width: usize,
         height: usize,
-        mapping: DepthMapping,
-        min_coverage: f32,
     ) -> Result<Descriptors> {
-        let intensity = depth_to_intensity(depth, mask, width, height, mapping)?;
-        self.extract_on_object(&intensity, mask, width, height, min_coverage)
+        let intensity = depth_to_intensity(depth, mask, width, height, self.config.depth_mapping)?;
+        self.extract_on_object(&intensity, mask, width, height, self.config.min_coverage)
+    }
+
+    /// [`extract_depth`](Self::extract_depth) over many depth crops in parallel (rayon); the
+    /// `pixels` of each view are depths in metres.
+    pub fn extract_depth_batch(&self, crops: &[MaskedImageView<'_>]) -> Result<Vec<Descriptors>> {
+        crops
+            .par_iter()
+            .map(|c| self.extract_depth(c.pixels, c.mask, c.width, c.height))
+            .collect()
     }
 
     /// [`extract`](Self::extract) over many images in parallel (rayon); results in input order.

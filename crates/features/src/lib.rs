@@ -27,8 +27,9 @@
 //! The descriptor is `h` L2-normalised, clamped at 0.2, L2-normalised again; its "norm" is the
 //! mass `Σ h / (3m + 1)²` before normalisation. uint8 output is `min(512·d, 255)` truncated.
 //! Bin order is VLFeat's C order `t + 8·i + 32·j`, shared by the C `vl_sift`
-//! ([`transpose_descriptor`] converts to the order MATLAB's `vl_dsift`/`vl_sift` return). Frame `(x, y)` is the descriptor centre, 0-based:
-//! the first is at `bound_min + 1.5·m`, then every `step` while the frame fits the bounds.
+//! ([`transpose_descriptor`] converts to the order MATLAB's `vl_dsift`/`vl_sift` return).
+//! Frame `(x, y)` is the descriptor centre, 0-based: the first is at `bound_min + 1.5·m`, then
+//! every `step` while the frame fits the bounds.
 //!
 //! Optional `vl_phow`-style multi-scale extraction ([`MultiScale`]): per bin size `s`,
 //! Gaussian pre-smoothing by σ = s/magnif, lower bounds shifted so all scales share centres,
@@ -37,7 +38,8 @@
 //! ## Depth crops
 //! [`depth_to_intensity`] maps metric depth within the object mask to [0, 1] (near = bright,
 //! choice of [`DepthMapping`] documented there); [`DenseSift::extract_on_object`] drops frames
-//! whose support is less than `min_coverage` on the mask, as the paper does.
+//! whose support is less than `min_coverage` on the mask, as the paper does;
+//! [`DenseSift::extract_depth`] does both with the configured mapping and coverage.
 //!
 //! ## API
 //! ```

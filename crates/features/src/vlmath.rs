@@ -62,8 +62,9 @@ pub(crate) fn fast_atan2(y: f32, x: f32) -> f32 {
 #[inline(always)]
 pub(crate) fn mod_2pi(x: f32) -> f32 {
     let two_pi = (2.0 * std::f64::consts::PI) as f32;
+    // NaN (gradients of near-f32::MAX intensities overflow) passes through, as in VLFeat.
     debug_assert!(
-        x > -two_pi && x <= 2.0 * two_pi,
+        x.is_nan() || (x > -two_pi && x <= 2.0 * two_pi),
         "mod_2pi({x}) outside its exact range"
     );
     if x > two_pi {

@@ -39,6 +39,12 @@ fn bad_configuration_is_rejected_with_field_and_value() {
     .unwrap_err();
     assert!(e.to_string().starts_with("smoothing_sigma = NaN"), "{e}");
     let e = DenseSift::new(DsiftConfig {
+        min_coverage: -0.1,
+        ..DsiftConfig::default()
+    })
+    .unwrap_err();
+    assert_eq!(e.to_string(), "min_coverage = -0.1 must be in [0, 1]");
+    let e = DenseSift::new(DsiftConfig {
         bounds: Some([10, 0, 5, 20]),
         ..DsiftConfig::default()
     })
@@ -196,9 +202,21 @@ fn on_object_batch_and_depth_path_agree() {
     let (w, h) = (120, 160);
     let (depth, mask) = garment_depth_crop(w, h);
     let s = sift();
-    let direct = s
-        .extract_depth(&depth, &mask, w, h, DepthMapping::MinMax, 0.6)
-        .unwrap();
+    let s06 = DenseSift::new(DsiftConfig {
+        min_coverage: 0.6,
+        ..DsiftConfig::default()
+    })
+    .unwrap();
+    let direct = s06.extract_depth(&depth, &mask, w, h).unwrap();
+    let crops = [MaskedImageView {
+        pixels: &depth,
+        mask: &mask,
+        width: w,
+        height: h,
+    }; 2];
+    for b in s06.extract_depth_batch(&crops).unwrap() {
+        assert_eq!(b, direct);
+    }
     let image = depth_to_intensity(&depth, &mask, w, h, DepthMapping::MinMax).unwrap();
     let views = [MaskedImageView {
         pixels: &image,
@@ -322,4 +340,32 @@ fn transpose_identity() {
             }
         }
     }
+}
+
+#[test]
+fn config_serde_round_trip_and_defaults() {
+    let cfg = DsiftConfig::default();
+    assert_eq!(
+        (cfg.bin_size, cfg.step, cfg.fast, cfg.window_size),
+        (4, 4, true, 2.0)
+    );
+    let json = serde_json::to_string(&cfg).unwrap();
+    assert_eq!(serde_json::from_str::<DsiftConfig>(&json).unwrap(), cfg);
+    // Missing fields take their defaults.
+    let partial: DsiftConfig =
+        serde_json::from_str(r#"{"step": 8, "multiscale": {"sizes": [6, 8]}}"#).unwrap();
+    assert_eq!(partial.step, 8);
+    assert_eq!(partial.bin_size, 4);
+    assert_eq!(partial.multiscale.unwrap().magnif, 6.0);
+}
+
+/// Finite but extreme intensities overflow the gradient (as in VLFeat); no panic.
+#[test]
+fn extreme_finite_values_do_not_panic() {
+    let (w, h) = (20, 20);
+    let im: Vec<f32> = (0..w * h)
+        .map(|i| if i % 3 == 0 { f32::MAX } else { -f32::MAX })
+        .collect();
+    let d = sift().extract(&im, w, h).unwrap();
+    assert_eq!(d.len(), 4);
 }

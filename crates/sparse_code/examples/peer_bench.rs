@@ -21,12 +21,22 @@ fn main() {
     let cmd = args.get(1).map(String::as_str).unwrap_or("");
     let kv: HashMap<String, String> = args[2.min(args.len())..]
         .iter()
-        .filter_map(|a| a.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())))
+        .filter_map(|a| {
+            a.split_once('=')
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+        })
         .collect();
-    let get = |k: &str| kv.get(k).unwrap_or_else(|| panic!("missing argument {k}=...")).clone();
+    let get = |k: &str| {
+        kv.get(k)
+            .unwrap_or_else(|| panic!("missing argument {k}=..."))
+            .clone()
+    };
     let num = |k: &str, def: &str| kv.get(k).cloned().unwrap_or(def.to_string());
     let threads: usize = num("threads", "1").parse().unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     let d = SIFT_DIM;
     match cmd {
         "gen" => {
@@ -39,7 +49,9 @@ fn main() {
         }
         "encode" => {
             let k: usize = get("k").parse().unwrap();
-            let cb = Codebook::from_unnormalized(k, d, read_f32_descriptors(get("dict"), d).unwrap()).unwrap();
+            let cb =
+                Codebook::from_unnormalized(k, d, read_f32_descriptors(get("dict"), d).unwrap())
+                    .unwrap();
             let x = read_f32_descriptors(get("x"), d).unwrap();
             let solver = match num("solver", "active_set").as_str() {
                 "fista" => Solver::Fista,
@@ -58,7 +70,11 @@ fn main() {
             let secs = t.elapsed().as_secs_f64();
             let obj = codes.mean_objective(&cb, &x, cfg.lambda);
             let out = get("out");
-            let indptr: Vec<u8> = codes.indptr.iter().flat_map(|&p| (p as u64).to_le_bytes()).collect();
+            let indptr: Vec<u8> = codes
+                .indptr
+                .iter()
+                .flat_map(|&p| (p as u64).to_le_bytes())
+                .collect();
             std::fs::write(format!("{out}.indptr"), indptr).unwrap();
             let idx: Vec<u8> = codes.indices.iter().flat_map(|p| p.to_le_bytes()).collect();
             std::fs::write(format!("{out}.indices"), idx).unwrap();
@@ -72,7 +88,9 @@ fn main() {
         "learn" => {
             let k: usize = get("k").parse().unwrap();
             let x = read_f32_descriptors(get("x"), d).unwrap();
-            let init = Codebook::from_unnormalized(k, d, read_f32_descriptors(get("init"), d).unwrap()).unwrap();
+            let init =
+                Codebook::from_unnormalized(k, d, read_f32_descriptors(get("init"), d).unwrap())
+                    .unwrap();
             let cfg = DictConfig {
                 n_atoms: k,
                 lambda: get("lambda").parse().unwrap(),
@@ -84,7 +102,8 @@ fn main() {
             };
             let mut learner = DictionaryLearner::with_init(cfg, init).unwrap();
             let t = Instant::now();
-            pool.install(|| learner.fit(&x, x.len() / d, d).map(|_| ())).unwrap();
+            pool.install(|| learner.fit(&x, x.len() / d, d).map(|_| ()))
+                .unwrap();
             let secs = t.elapsed().as_secs_f64();
             write_f32(get("out"), &learner.codebook().unwrap().atoms).unwrap();
             println!(

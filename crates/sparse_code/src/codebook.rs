@@ -53,10 +53,14 @@ impl Codebook {
     /// Builds a codebook from arbitrary non-zero rows, scaling each to unit norm.
     pub fn from_unnormalized(k: usize, d: usize, mut atoms: Vec<f32>) -> Result<Self> {
         if k == 0 {
-            return Err(SparseCodeError::Empty { what: "codebook atoms (k = 0)" });
+            return Err(SparseCodeError::Empty {
+                what: "codebook atoms (k = 0)",
+            });
         }
         if d == 0 {
-            return Err(SparseCodeError::Empty { what: "codebook dimension (d = 0)" });
+            return Err(SparseCodeError::Empty {
+                what: "codebook dimension (d = 0)",
+            });
         }
         if atoms.len() != k * d {
             return Err(SparseCodeError::DimensionMismatch {
@@ -78,10 +82,14 @@ impl Codebook {
 
     fn unchecked_shape(k: usize, d: usize, atoms: Vec<f32>) -> Result<Self> {
         if k == 0 {
-            return Err(SparseCodeError::Empty { what: "codebook atoms (k = 0)" });
+            return Err(SparseCodeError::Empty {
+                what: "codebook atoms (k = 0)",
+            });
         }
         if d == 0 {
-            return Err(SparseCodeError::Empty { what: "codebook dimension (d = 0)" });
+            return Err(SparseCodeError::Empty {
+                what: "codebook dimension (d = 0)",
+            });
         }
         if atoms.len() != k * d {
             return Err(SparseCodeError::DimensionMismatch {
@@ -130,7 +138,10 @@ impl Codebook {
             reason,
         };
         if bytes.len() < 28 {
-            return Err(bad(format!("{} bytes is shorter than the 28-byte header and checksum", bytes.len())));
+            return Err(bad(format!(
+                "{} bytes is shorter than the 28-byte header and checksum",
+                bytes.len()
+            )));
         }
         if &bytes[..8] != CODEBOOK_MAGIC {
             return Err(bad("missing DRPCBOOK magic: not a codebook file".into()));
@@ -144,7 +155,11 @@ impl Codebook {
         }
         let (k, d) = (u32_at(12) as usize, u32_at(16) as usize);
         let expected = 20usize
-            .checked_add(k.checked_mul(d).and_then(|n| n.checked_mul(4)).unwrap_or(usize::MAX))
+            .checked_add(
+                k.checked_mul(d)
+                    .and_then(|n| n.checked_mul(4))
+                    .unwrap_or(usize::MAX),
+            )
             .and_then(|n| n.checked_add(8));
         if expected != Some(bytes.len()) {
             return Err(bad(format!(
@@ -166,7 +181,10 @@ impl Codebook {
 }
 
 pub(crate) fn row_norm(row: &[f32]) -> f32 {
-    row.iter().map(|&v| (v as f64) * (v as f64)).sum::<f64>().sqrt() as f32
+    row.iter()
+        .map(|&v| (v as f64) * (v as f64))
+        .sum::<f64>()
+        .sqrt() as f32
 }
 
 fn fnv1a(bytes: &[u8]) -> u64 {

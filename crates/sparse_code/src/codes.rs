@@ -82,7 +82,8 @@ impl Codes {
         let base = self.indices.len();
         self.indices.extend_from_slice(&other.indices);
         self.values.extend_from_slice(&other.values);
-        self.indptr.extend(other.indptr[1..].iter().map(|p| p + base));
+        self.indptr
+            .extend(other.indptr[1..].iter().map(|p| p + base));
         self.gap.extend_from_slice(&other.gap);
         self.n += other.n;
     }

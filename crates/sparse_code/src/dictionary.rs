@@ -22,8 +22,8 @@
 //! O(1) instead of O(k²); the sweep only needs ratios `b_j/A_jj` and `a_j/A_jj`, in which `s`
 //! cancels.
 
-use rand::seq::{IndexedRandom, SliceRandom};
 use rand::SeedableRng;
+use rand::seq::{IndexedRandom, SliceRandom};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -105,7 +105,11 @@ impl DictConfig {
             }
         }
         if !(self.resample_threshold >= 0.0 && self.resample_threshold.is_finite()) {
-            return Err(invalid("resample_threshold", self.resample_threshold, "finite and ≥ 0"));
+            return Err(invalid(
+                "resample_threshold",
+                self.resample_threshold,
+                "finite and ≥ 0",
+            ));
         }
         self.lasso_config().validate()
     }
@@ -377,7 +381,10 @@ impl DictionaryLearner {
                 let i = worst[next_worst % nb];
                 next_worst += 1;
                 let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
-                set_unit(&mut cb.atoms[j * d..(j + 1) * d], &row.iter().map(|&v| v as f64).collect::<Vec<_>>());
+                set_unit(
+                    &mut cb.atoms[j * d..(j + 1) * d],
+                    &row.iter().map(|&v| v as f64).collect::<Vec<_>>(),
+                );
                 self.n_resampled += 1;
                 continue;
             }
@@ -394,7 +401,10 @@ impl DictionaryLearner {
                 let i = worst[next_worst % nb];
                 next_worst += 1;
                 let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
-                set_unit(&mut cb.atoms[j * d..(j + 1) * d], &row.iter().map(|&v| v as f64).collect::<Vec<_>>());
+                set_unit(
+                    &mut cb.atoms[j * d..(j + 1) * d],
+                    &row.iter().map(|&v| v as f64).collect::<Vec<_>>(),
+                );
                 self.n_resampled += 1;
             }
         }
@@ -418,4 +428,3 @@ fn noisy_copy(row: &[f32], rng: &mut ChaCha8Rng) -> Vec<f32> {
     let normal = Normal::new(0.0, 0.01 * std).expect("positive std");
     row.iter().map(|&v| v + normal.sample(rng) as f32).collect()
 }
-

@@ -50,7 +50,11 @@ pub enum SparseCodeError {
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, SparseCodeError>;
 
-pub(crate) fn invalid(field: &'static str, value: impl ToString, requirement: &'static str) -> SparseCodeError {
+pub(crate) fn invalid(
+    field: &'static str,
+    value: impl ToString,
+    requirement: &'static str,
+) -> SparseCodeError {
     SparseCodeError::InvalidConfig {
         field,
         value: value.to_string(),

@@ -60,8 +60,13 @@ pub fn sift_like(n: usize, cfg: &SiftLikeConfig) -> Vec<f32> {
                 for cx in 0..4 {
                     let (px, py) = (cx as f64 - 1.5, cy as f64 - 1.5);
                     let dist = (px * phi.cos() + py * phi.sin() - rho).abs();
-                    let strength = (-dist * dist).exp() * gamma.sample(&mut rng) + 0.05 * gamma.sample(&mut rng);
-                    let local = if dist < 1.2 { phi } else { rng.random_range(0.0..std::f64::consts::TAU) };
+                    let strength = (-dist * dist).exp() * gamma.sample(&mut rng)
+                        + 0.05 * gamma.sample(&mut rng);
+                    let local = if dist < 1.2 {
+                        phi
+                    } else {
+                        rng.random_range(0.0..std::f64::consts::TAU)
+                    };
                     for o in 0..8 {
                         let ang = o as f64 * std::f64::consts::TAU / 8.0;
                         let dtheta = (ang - local).sin().atan2((ang - local).cos());

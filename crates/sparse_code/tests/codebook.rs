@@ -3,7 +3,9 @@
 use sparse_code::Codebook;
 
 fn sample() -> Codebook {
-    let atoms: Vec<f32> = (0..6 * 5).map(|i| ((i * 13 % 7) as f32 - 3.0) * 0.5 + 0.01).collect();
+    let atoms: Vec<f32> = (0..6 * 5)
+        .map(|i| ((i * 13 % 7) as f32 - 3.0) * 0.5 + 0.01)
+        .collect();
     Codebook::from_unnormalized(6, 5, atoms).unwrap()
 }
 

@@ -14,7 +14,9 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn run_python(script: &str, dir: &Path) -> serde_json::Value {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracle").join(script);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/oracle")
+        .join(script);
     let out = Command::new("python3").arg(&path).arg(dir).output().unwrap_or_else(|e| {
         panic!("cannot run python3 ({e}); install Python 3 with numpy, scikit-learn and spams (scripts/install-test-deps.sh)")
     });
@@ -28,26 +30,60 @@ fn run_python(script: &str, dir: &Path) -> serde_json::Value {
 }
 
 fn f(v: &serde_json::Value, key: &str) -> f64 {
-    v[key].as_f64().unwrap_or_else(|| panic!("missing {key} in oracle result"))
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("missing {key} in oracle result"))
 }
 
 /// Codebook of k data descriptors (as dictionary learning initialises it) and n other descriptors.
-fn data(k: usize, n: usize, seed: u64) -> (Codebook, Vec<f32>) {
-    let all = sift_like(k + n, &SiftLikeConfig { seed, ..Default::default() });
+fn data(k: usize, n: usize, seed: u64, centred: bool) -> (Codebook, Vec<f32>) {
+    let mut all = sift_like(
+        k + n,
+        &SiftLikeConfig {
+            seed,
+            ..Default::default()
+        },
+    );
+    if centred {
+        // Non-negative descriptors and atoms give mostly non-negative codes anyway; centring
+        // makes the w ≥ 0 constraint bind.
+        let mut mean = [0.0f64; 128];
+        for r in all.chunks_exact(128) {
+            mean.iter_mut().zip(r).for_each(|(m, &v)| *m += v as f64);
+        }
+        let m = (k + n) as f64;
+        for r in all.chunks_exact_mut(128) {
+            r.iter_mut()
+                .zip(&mean)
+                .for_each(|(v, &mu)| *v -= (mu / m) as f32);
+        }
+    }
     let cb = Codebook::from_unnormalized(k, 128, all[..k * 128].to_vec()).unwrap();
     (cb, all[k * 128..].to_vec())
 }
 
 fn lasso_vs_oracles(non_negative: bool) {
     let (k, n, lambda) = (512, 300, 0.15f32);
-    let (cb, x) = data(k, n, 11);
-    let cfg = LassoConfig { lambda, non_negative, ..Default::default() };
+    let (cb, x) = data(k, n, 11, true);
+    let cfg = LassoConfig {
+        lambda,
+        non_negative,
+        ..Default::default()
+    };
     let codes = encode(&cb, &x, &cfg).unwrap();
-    assert!(codes.max_gap() <= cfg.tol as f32, "solver-certified gap {}", codes.max_gap());
+    assert!(
+        codes.max_gap() <= cfg.tol as f32,
+        "solver-certified gap {}",
+        codes.max_gap()
+    );
     let dir = temp_dir(if non_negative { "lasso_pos" } else { "lasso" });
     write_f32(dir.join("D.f32"), &cb.atoms).unwrap();
     write_f32(dir.join("X.f32"), &x).unwrap();
-    let indptr: Vec<u8> = codes.indptr.iter().flat_map(|&p| (p as u64).to_le_bytes()).collect();
+    let indptr: Vec<u8> = codes
+        .indptr
+        .iter()
+        .flat_map(|&p| (p as u64).to_le_bytes())
+        .collect();
     std::fs::write(dir.join("codes.indptr"), indptr).unwrap();
     let idx: Vec<u8> = codes.indices.iter().flat_map(|p| p.to_le_bytes()).collect();
     std::fs::write(dir.join("codes.indices"), idx).unwrap();
@@ -70,6 +106,11 @@ fn lasso_vs_oracles(non_negative: bool) {
     assert!(f(&r, "max_gap_ours") <= 2.0 * cfg.tol, "{r}");
     if non_negative {
         assert!(f(&r, "min_code") >= 0.0);
+    } else {
+        assert!(
+            f(&r, "min_code") < 0.0,
+            "signed test should have negative codes: {r}"
+        );
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -91,12 +132,24 @@ fn non_negative_lasso_matches_sklearn_and_spams() {
 #[test]
 fn dictionary_learning_beats_sklearn_minibatch() {
     let (k, n_train, n_held, lambda) = (256, 10_000, 2_000, 0.15f32);
-    let all = sift_like(k + n_train + n_held, &SiftLikeConfig { seed: 5, ..Default::default() });
+    let all = sift_like(
+        k + n_train + n_held,
+        &SiftLikeConfig {
+            seed: 5,
+            ..Default::default()
+        },
+    );
     let d = 128;
     let init = Codebook::from_unnormalized(k, d, all[..k * d].to_vec()).unwrap();
     let train = &all[k * d..(k + n_train) * d];
     let held = &all[(k + n_train) * d..];
-    let cfg = DictConfig { n_atoms: k, lambda, batch_size: 256, shuffle: false, ..Default::default() };
+    let cfg = DictConfig {
+        n_atoms: k,
+        lambda,
+        batch_size: 256,
+        shuffle: false,
+        ..Default::default()
+    };
     let mut learner = DictionaryLearner::with_init(cfg, init.clone()).unwrap();
     learner.fit(train, n_train, d).unwrap();
     let ours = learner.codebook().unwrap();
@@ -113,11 +166,26 @@ fn dictionary_learning_beats_sklearn_minibatch() {
         "lambda": lambda, "batch_size": 256});
     std::fs::write(dir.join("header.json"), header.to_string()).unwrap();
     let r = run_python("dict_oracle.py", &dir);
-    let (ours_obj, sk, init_obj) = (f(&r, "heldout_ours"), f(&r, "heldout_sklearn"), f(&r, "heldout_init"));
+    let (ours_obj, sk, init_obj) = (
+        f(&r, "heldout_ours"),
+        f(&r, "heldout_sklearn"),
+        f(&r, "heldout_init"),
+    );
     assert!(ours_obj < init_obj, "{r}");
-    assert!(ours_obj <= sk, "held-out objective {ours_obj} > scikit-learn's {sk}");
+    assert!(
+        ours_obj <= sk,
+        "held-out objective {ours_obj} > scikit-learn's {sk}"
+    );
     // Our own coder agrees with SPAMS on the held-out objective.
-    let mine = encode(ours, held, &LassoConfig { lambda, ..Default::default() }).unwrap();
+    let mine = encode(
+        ours,
+        held,
+        &LassoConfig {
+            lambda,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let m = mine.mean_objective(ours, held, lambda);
     assert!((m - ours_obj).abs() <= 1e-6 * ours_obj, "{m} vs {ours_obj}");
     std::fs::remove_dir_all(&dir).ok();

@@ -81,6 +81,21 @@ def run_liblinear(d, p):
         "train_seconds": dt,
         "predict_seconds": pdt,
     }
+    if int(p["s"]) == 4:
+        # Crammer-Singer primal from LIBLINEAR's weights (bias weight = b / B).
+        ws, bs = [], []
+        for m in range(len(labels)):
+            w, b = model.get_decfun(m)
+            ws.append(w)
+            bs.append(b)
+        W = np.array(ws)  # k x d
+        wb = np.array(bs) / float(p["B"]) if float(p["B"]) > 0 else np.zeros(len(labels))
+        scores = xtr.astype(np.float64) @ W.T + (np.array(bs) if float(p["B"]) > 0 else 0.0)
+        yi = np.array([labels.index(int(v)) for v in ytr])
+        e = np.ones_like(scores)
+        e[np.arange(len(yi)), yi] = 0.0
+        hinge = np.max(e + scores - scores[np.arange(len(yi)), yi][:, None], axis=1)
+        out["primal_cs"] = 0.5 * (float(np.sum(W * W)) + float(np.sum(wb * wb))) + float(p["c"]) * float(np.sum(hinge))
     json.dump(out, open(os.path.join(d, "liblinear_out.json"), "w"))
 
 

@@ -3,7 +3,6 @@
 //!
 //! OWNER: the garment helper. The shared types below are the contract with `sim` and the
 //! root package; their fields may grow but not change meaning.
-
 //!
 //! # Building a garment
 //! A template is a [`panel::Pattern`]: 2-D sewing-pattern panels in metres (front, back,
@@ -17,7 +16,8 @@
 //!
 //! Conventions: metres; flat layout in the xy plane (x across, 0 on the centre line; y up
 //! from the hem), the front layer at z = +gap/2, the back layer at z = −gap/2, seams between
-//! the layers at z = 0; triangles counter-clockwise seen from outside.
+//! the layers at z = 0; triangles counter-clockwise seen from outside. The towel is a single
+//! sheet at z = 0 centred on the origin (one boundary loop, its rim).
 
 pub mod geometry;
 pub mod io;
@@ -187,7 +187,8 @@ pub struct TemplateConfig {
     /// Target triangle edge length, metres (default 0.015; allowed 0.004 ..= 0.05).
     pub edge_length: f32,
     /// Distance between the front and back layers of the flat rest state, metres
-    /// (default 0.005; allowed 0.0005 ..= 0.02 and below the edge length).
+    /// (default 0.005; allowed 0.0005 ..= 0.02 and at most twice the edge length, so that
+    /// the triangle rows along the seams between the layers tilt by at most 45°).
     pub layer_gap: f32,
 }
 
@@ -212,11 +213,14 @@ impl TemplateConfig {
             });
         }
         let g = self.layer_gap;
-        if !(g.is_finite() && (0.0005..=0.02).contains(&g) && g < h) {
+        if !(g.is_finite() && (0.0005..=0.02).contains(&g) && g <= 2.0 * h) {
             return Err(Error::Config {
                 field: "layer_gap",
                 value: format!("{g}"),
-                message: format!("must lie in [0.0005, 0.02] m and below edge_length = {h} m"),
+                message: format!(
+                    "must lie in [0.0005, 0.02] m and be at most 2 × edge_length = {} m",
+                    2.0 * h
+                ),
             });
         }
         Ok(())

@@ -3,12 +3,16 @@
 //! The boundary is given already sampled (segments ≤ h, so seams can be welded vertex by
 //! vertex). The interior is filled with an equilateral lattice of spacing h (rows h·√3/2
 //! apart, anchored at the panel origin so that coincident front and back panels mesh
-//! identically); lattice points closer than 0.55·h to the boundary are dropped. Then every
-//! boundary segment is a Gabriel edge (no other point lies in its diametral disk, whose
-//! radius is ≤ h/2), so it is an edge of the Delaunay triangulation of all points
-//! (Bowyer–Watson, below); triangles outside a non-convex outline are discarded by their
-//! centroid. What is left is a conforming triangulation of the panel whose triangles are
-//! equilateral in the interior and Delaunay (max–min angle) in the band along the boundary.
+//! identically); lattice points closer than 0.55·h to the boundary are dropped, so none lies
+//! in a boundary segment's diametral disk (radius ≤ h/2). Where the outline's corners are not
+//! sharp (all template corners are ≥ 70°) no other boundary point does either, so every
+//! boundary segment is a Gabriel edge and hence an edge of the Delaunay triangulation of all
+//! points (Bowyer–Watson, below); triangles outside a non-convex outline are discarded by
+//! their centroid. What is left is a conforming triangulation of the panel whose triangles
+//! are equilateral in the interior and Delaunay (max–min angle) in the band along the
+//! boundary. [`mesh_polygon`] verifies the result (every boundary segment an edge, every point
+//! used, a disk: V − E + F = 1, no inverted triangle) and errors rather than return a broken
+//! panel.
 
 use super::panel::{boundary_distance, inside};
 

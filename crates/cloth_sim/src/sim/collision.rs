@@ -255,3 +255,127 @@ pub fn self_intersecting_pairs(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Vec
     }
     found
 }
+
+/// Closest points of segments p0–p1 and q0–q1: parameters (s, t) in [0, 1]
+/// (Ericson, Real-Time Collision Detection §5.1.9).
+#[inline]
+pub fn closest_segments(p0: DVec3, p1: DVec3, q0: DVec3, q1: DVec3) -> (f64, f64) {
+    let d1 = p1 - p0;
+    let d2 = q1 - q0;
+    let r = p0 - q0;
+    let a = d1.length_squared();
+    let e = d2.length_squared();
+    let f = d2.dot(r);
+    if a < 1e-24 || e < 1e-24 {
+        return (0.0, 0.0);
+    }
+    let c = d1.dot(r);
+    let b = d1.dot(d2);
+    let denom = a * e - b * b;
+    let mut s = if denom > 1e-24 { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    (s, t)
+}
+
+/// An edge–edge proximity found at the start of a step (one edge on the mesh boundary).
+#[derive(Clone, Copy, Debug)]
+pub struct EdgePair {
+    pub a: [u32; 2],
+    pub b: [u32; 2],
+    /// Sign of (closest point on a − closest point on b) · (a × b) at the start of the step.
+    pub side: f64,
+}
+
+/// Edge–edge pairs between boundary edges and any edge within `radius` (sharing no vertex).
+/// Vertex–triangle proximity cannot see a layer sliding around the free border of another
+/// (an edge crossing a boundary edge with no vertex passing through a face); these pairs do.
+/// Uses the grid as built by the last [`find_pairs`] call.
+#[allow(clippy::too_many_arguments)]
+pub fn find_edge_pairs(
+    x: &[DVec3],
+    boundary: &[[u32; 2]],
+    topo: &super::topology::Topology,
+    radius: f64,
+    grid: &HashGrid,
+    stamp: &mut Vec<u32>,
+    out: &mut Vec<EdgePair>,
+) {
+    out.clear();
+    stamp.clear();
+    stamp.resize(x.len(), u32::MAX);
+    for (k, e) in boundary.iter().enumerate() {
+        let (p0, p1) = (x[e[0] as usize], x[e[1] as usize]);
+        let lo = p0.min(p1) - DVec3::splat(radius);
+        let hi = p0.max(p1) + DVec3::splat(radius);
+        for i in grid.coord(lo.x)..=grid.coord(hi.x) {
+            for j in grid.coord(lo.y)..=grid.coord(hi.y) {
+                for kk in grid.coord(lo.z)..=grid.coord(hi.z) {
+                    for &u in grid.bucket(i, j, kk) {
+                        if stamp[u as usize] == k as u32 {
+                            continue;
+                        }
+                        stamp[u as usize] = k as u32;
+                        let pu = x[u as usize];
+                        if pu.cmplt(lo).any() || pu.cmpgt(hi).any() || e.contains(&u) {
+                            continue;
+                        }
+                        for &(v, _) in topo.neighbours(u as usize) {
+                            // Each other edge once: from its lower endpoint, unless that one
+                            // lies outside the box (then from u).
+                            if e.contains(&v) {
+                                continue;
+                            }
+                            let pv = x[v as usize];
+                            let v_in = !(pv.cmplt(lo).any() || pv.cmpgt(hi).any());
+                            if v_in && v < u {
+                                continue;
+                            }
+                            let (s, t) = closest_segments(p0, p1, pu, pv);
+                            let ca = p0 + (p1 - p0) * s;
+                            let cb = pu + (pv - pu) * t;
+                            let d = ca - cb;
+                            if d.length_squared() > radius * radius {
+                                continue;
+                            }
+                            let n = (p1 - p0).cross(pv - pu);
+                            // Near-parallel edges have ill-conditioned closest points; the
+                            // vertex–triangle pairs cover them.
+                            if n.length() < 0.1 * (p1 - p0).length() * (pv - pu).length() {
+                                continue;
+                            }
+                            let side = if d.dot(n) >= 0.0 { 1.0 } else { -1.0 };
+                            out.push(EdgePair { a: *e, b: [u, v], side });
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Boundary edges (one adjacent face) of a mesh.
+pub fn boundary_edges(faces: &[[u32; 3]]) -> Vec<[u32; 2]> {
+    let mut e: Vec<[u32; 2]> =
+        faces.iter().flat_map(|f| (0..3).map(move |k| [f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])])).collect();
+    e.sort_unstable();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < e.len() {
+        let mut j = i;
+        while j < e.len() && e[j] == e[i] {
+            j += 1;
+        }
+        if j - i == 1 {
+            out.push(e[i]);
+        }
+        i = j;
+    }
+    out
+}

@@ -35,7 +35,7 @@ use crate::error::{Error, Result};
 use crate::garment::Garment;
 use crate::gripper::Gripper;
 use crate::material::Material;
-use collision::{HashGrid, Pair, find_pairs, rest_thickness};
+use collision::{EdgePair, HashGrid, Pair, boundary_edges, find_edge_pairs, find_pairs, rest_thickness};
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -383,6 +383,8 @@ pub fn drape_mesh(
     let mut stamp = Vec::new();
     let mut pairs: Vec<Pair> = Vec::new();
     let mut near = Vec::new();
+    let boundary = boundary_edges(faces);
+    let mut edge_pairs: Vec<EdgePair> = Vec::new();
 
     let mut yaw = 0.0;
     let mut colliders = if use_gripper { hold.gripper.unwrap().world_colliders(yaw) } else { Vec::new() };
@@ -428,7 +430,9 @@ pub fn drape_mesh(
         }
         let margin = (1.25 * last_speed * cfg.dt + cfg.gravity.abs() * cfg.dt * cfg.dt + 1e-4).min(cfg.max_step_travel);
         if cfg.self_collision {
-            find_pairs(&state.x, faces, thick_max + 2.0 * margin, &mut grid, &mut stamp, &mut pairs);
+            let radius = thick_max + 2.0 * margin;
+            find_pairs(&state.x, faces, radius, &mut grid, &mut stamp, &mut pairs);
+            if std::env::var("NOEE").is_err() { find_edge_pairs(&state.x, &boundary, &topo, radius, &grid, &mut stamp, &mut edge_pairs); }
         }
         near.clear();
         if use_gripper {
@@ -445,6 +449,7 @@ pub fn drape_mesh(
             max_speed: margin / cfg.dt,
             faces,
             pairs: &pairs,
+            edge_pairs: &edge_pairs,
             thickness: &thickness,
             colliders: &colliders,
             near_gripper: &near,

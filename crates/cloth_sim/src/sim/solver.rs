@@ -16,7 +16,7 @@
 //! Velocities decay as `e^{−c·h}` per substep (air drag / material damping `c`, 1/s) and are
 //! capped so that no vertex moves more than the collision margin in one step.
 
-use super::collision::{Pair, closest_on_triangle};
+use super::collision::{EdgePair, Pair, closest_on_triangle, closest_segments};
 use super::topology::{Topology, dihedral, wrap_angle};
 use glam::DVec3;
 use parry3d::math::{Pose, Vector};
@@ -44,6 +44,7 @@ pub struct StepParams<'a> {
     pub max_speed: f64,
     pub faces: &'a [[u32; 3]],
     pub pairs: &'a [Pair],
+    pub edge_pairs: &'a [EdgePair],
     pub thickness: &'a [f64],
     pub colliders: &'a [(Pose, SharedShape)],
     /// Vertices near enough to the gripper to test against it this step.
@@ -161,7 +162,40 @@ pub fn step(topo: &Topology, s: &mut State, p: &StepParams) {
             s.x[b] -= dir * (s.w[b] * bw[1] * dl);
             s.x[c] -= dir * (s.w[c] * bw[2] * dl);
         }
-        // 4b. gripper
+        // 4b. edge–edge (boundary edges)
+        for ep in p.edge_pairs {
+            let idx = [ep.a[0], ep.a[1], ep.b[0], ep.b[1]].map(|v| v as usize);
+            let [p0, p1, q0, q1] = idx.map(|v| s.x[v]);
+            let (sa, tb) = closest_segments(p0, p1, q0, q1);
+            if sa <= 0.0 || sa >= 1.0 || tb <= 0.0 || tb >= 1.0 {
+                continue;
+            }
+            let n = (p1 - p0).cross(q1 - q0);
+            let nl = n.length();
+            if nl < 0.1 * (p1 - p0).length() * (q1 - q0).length() {
+                continue;
+            }
+            let n = n * (ep.side / nl);
+            let sep = p0 + (p1 - p0) * sa - q0 - (q1 - q0) * tb;
+            let thick = p.thickness[idx[0]].min(p.thickness[idx[2]]);
+            let d = sep.dot(n);
+            if d >= thick || sep.length() >= thick {
+                continue;
+            }
+            let wts = [1.0 - sa, sa, -(1.0 - tb), -tb];
+            let mut denom = 0.0;
+            for m in 0..4 {
+                denom += s.w[idx[m]] * wts[m] * wts[m];
+            }
+            if denom < 1e-30 {
+                continue;
+            }
+            let dl = -(d - thick) / denom;
+            for m in 0..4 {
+                s.x[idx[m]] += n * (s.w[idx[m]] * wts[m] * dl);
+            }
+        }
+        // 4c. gripper
         for &vi in p.near_gripper {
             let vi = vi as usize;
             for (pose, shape) in p.colliders {

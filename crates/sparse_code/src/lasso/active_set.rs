@@ -1,16 +1,20 @@
-//! Exact Lasso solver exploiting sparsity: active-set coordinate descent on the Gram matrix
-//! with a sign-consistent Newton (Cholesky) polish.
+//! Exact Lasso solver exploiting sparsity: an active (working) set grown LARS-style, solved
+//! by feature-sign steps on the Gram matrix, with coordinate descent as the fallback.
 //!
 //! Only the residual correlations `c = Dx − Gw` (length k) are kept for the whole problem.
 //! Each outer iteration scans `c` for the atom violating the optimality condition
-//! `|c_j| ≤ λ` the most (the same choice LARS makes), adds it to the working set A, and solves
-//! the Lasso restricted to A — a |A|-dimensional problem on `G_AA` — by cyclic coordinate
-//! descent followed by one exact solve `G_SS w_S = (Dx)_S − λ·sign(w_S)` on the non-zero
-//! support S (accepted only when the signs agree, which makes it the exact restricted optimum,
-//! as in feature-sign search). `c` is then updated by |A| rank-one steps, so an outer
-//! iteration costs `O(k·|A|)` and a code with s non-zeros about `O(k·s²)`, against `O(k²)`
-//! for one sweep of full coordinate descent. The loop ends when the duality gap certifies
-//! the requested relative accuracy.
+//! `|c_j| ≤ λ` (`c_j ≤ λ` when `w ≥ 0`) the most — LARS' choice — and adds it to the working
+//! set A with the sign of `c_j`. The Lasso restricted to A is then solved by feature-sign
+//! search (Lee et al. 2007): the quadratic of the current sign pattern is solved exactly by
+//! Cholesky on `G_SS`, and while that changes a sign the iterate moves to the first zero
+//! crossing and drops the atom there. If no progress is possible (singular support, or the new
+//! atom's own sign flips at once), cyclic coordinate descent on `G_AA` followed by a
+//! sign-consistent Cholesky polish takes over. `c` is updated by one rank-|A| pass fused with
+//! the next scan, so an outer iteration costs `O(k·|A|)` and a code with s non-zeros about
+//! `O(k·s²)`, against `O(k²)` for one sweep of full coordinate descent. The loop ends when the
+//! duality gap certifies the requested relative accuracy; the support system is finally
+//! re-solved with `G_SS` and `(Dx)_S` recomputed in f64 (the batch GEMMs run in f32) and the
+//! gap of the f32 code actually returned is certified.
 
 use super::kernels::{self, axpy_sub};
 
@@ -40,6 +44,9 @@ pub(crate) struct Problem<'a> {
     /// `k × k` Gram matrix `G = DDᵀ` (symmetric, so row j is column j).
     pub g: &'a [f32],
     pub k: usize,
+    /// The `k × d` row-major atoms, for the final f64 refinement.
+    pub atoms: &'a [f32],
+    pub d: usize,
     pub lambda: f64,
     pub non_negative: bool,
     pub tol: f64,
@@ -66,6 +73,7 @@ impl Problem<'_> {
 /// certified relative duality gap.
 pub(crate) fn solve(
     p: &Problem,
+    x: &[f32],
     dx: &[f32],
     xx: f64,
     warm: Option<(&[u32], &[f32])>,
@@ -149,18 +157,7 @@ pub(crate) fn solve(
         ws.active.truncate(keep);
         ws.w.truncate(keep);
     }
-    // Certify the code that is actually returned: the f32-rounded one.
-    for t in 0..ws.active.len() {
-        let r = ws.w[t] as f32 as f64;
-        let delta = r - ws.w[t];
-        if delta != 0.0 {
-            pend_j.push(ws.active[t]);
-            pend_d.push(delta);
-            ws.w[t] = r;
-        }
-    }
-    let (cmax, _) = update_scan(p, &mut ws.c, &ws.free, &pend_j, &pend_d);
-    rel_gap = current_gap(p, dx, xx, ws, cmax);
+    rel_gap = refine_and_certify(p, x, xx, ws, &mut pend_j, &mut pend_d);
     ws.order.clear();
     ws.order.extend(0..ws.active.len());
     let active = &ws.active;
@@ -173,9 +170,93 @@ pub(crate) fn solve(
     rel_gap
 }
 
+/// Final step on the support S found: `G_SS` and `(Dx)_S` are recomputed in f64 from the atoms
+/// and the descriptor (the GEMMs ran in f32), the support system is re-solved exactly, the
+/// code is rounded to the f32 that is returned, and the duality gap of that code is computed
+/// with exact correlations on S (off S, the maintained correlations are far from λ's
+/// boundary unless the atom is nearly active, where rounding cannot change the gap's order).
+fn refine_and_certify(
+    p: &Problem,
+    x: &[f32],
+    xx: f64,
+    ws: &mut Workspace,
+    pend_j: &mut Vec<usize>,
+    pend_d: &mut Vec<f64>,
+) -> f64 {
+    let s = ws.active.len();
+    let d = p.d;
+    let dot = |a: &[f32], b: &[f32]| {
+        a.iter()
+            .zip(b)
+            .map(|(&u, &v)| u as f64 * v as f64)
+            .sum::<f64>()
+    };
+    let row = |j: usize| &p.atoms[j * d..(j + 1) * d];
+    ws.gaa.clear();
+    ws.gaa.resize(s * s, 0.0);
+    for a in 0..s {
+        for b in 0..=a {
+            let g = dot(row(ws.active[a]), row(ws.active[b]));
+            ws.gaa[a * s + b] = g;
+            ws.gaa[b * s + a] = g;
+        }
+    }
+    ws.b.clear();
+    ws.b.extend(ws.active.iter().map(|&j| dot(row(j), x)));
+    ws.support.clear();
+    ws.support.extend(0..s);
+    ws.theta.clear();
+    ws.theta.extend(ws.w.iter().map(|&w| w.signum()));
+    if s > 0 && solve_support(p, ws) {
+        let consistent =
+            ws.z.iter()
+                .zip(&ws.w)
+                .all(|(&z, &w)| z != 0.0 && z.signum() == w.signum());
+        if consistent {
+            for t in 0..s {
+                let delta = ws.z[t] - ws.w[t];
+                if delta != 0.0 {
+                    pend_j.push(ws.active[t]);
+                    pend_d.push(delta);
+                }
+                ws.w[t] = ws.z[t];
+            }
+        }
+    }
+    for t in 0..s {
+        let r = ws.w[t] as f32 as f64;
+        let delta = r - ws.w[t];
+        if delta != 0.0 {
+            pend_j.push(ws.active[t]);
+            pend_d.push(delta);
+            ws.w[t] = r;
+        }
+    }
+    let k = p.k;
+    let rows: Vec<&[f32]> = pend_j.iter().map(|&j| &p.g[j * k..(j + 1) * k]).collect();
+    let (_, mut cmax, _) = kernels::update_scan(&mut ws.c, &ws.free, &rows, pend_d, p.non_negative);
+    let (mut w_b, mut w_gw, mut l1) = (0.0, 0.0, 0.0);
+    for a in 0..s {
+        let gw: f64 = (0..s).map(|b| ws.gaa[a * s + b] * ws.w[b]).sum();
+        let c = ws.b[a] - gw;
+        cmax = cmax.max(if p.non_negative { c } else { c.abs() });
+        w_b += ws.w[a] * ws.b[a];
+        w_gw += ws.w[a] * gw;
+        l1 += ws.w[a].abs();
+    }
+    let (primal, gap) = super::gap::primal_and_gap(xx, w_b, w_gw, l1, cmax, p.lambda);
+    super::gap::relative(primal, gap)
+}
+
 /// Applies the pending rank-one updates to `c`, then returns `‖c‖_∞` and the most violating
 /// atom outside the working set.
-fn update_scan(p: &Problem, c: &mut [f64], free: &[f64], pend_j: &[usize], pend_d: &[f64]) -> (f64, Option<usize>) {
+fn update_scan(
+    p: &Problem,
+    c: &mut [f64],
+    free: &[f64],
+    pend_j: &[usize],
+    pend_d: &[f64],
+) -> (f64, Option<usize>) {
     let k = p.k;
     let rows: Vec<&[f32]> = pend_j.iter().map(|&j| &p.g[j * k..(j + 1) * k]).collect();
     let (cmax, best_v, arg) = kernels::update_scan(c, free, &rows, pend_d, p.non_negative);
@@ -220,7 +301,10 @@ fn feature_sign(p: &Problem, dx: &[f32], ws: &mut Workspace, new_sign: f64) -> b
     gather(p, dx, ws);
     let m = ws.active.len();
     ws.theta.clear();
-    ws.theta.extend(ws.w.iter().map(|&w| if w != 0.0 { w.signum() } else { 0.0 }));
+    ws.theta.extend(
+        ws.w.iter()
+            .map(|&w| if w != 0.0 { w.signum() } else { 0.0 }),
+    );
     if new_sign != 0.0 {
         ws.theta[m - 1] = new_sign;
     }
@@ -329,9 +413,14 @@ fn solve_restricted(p: &Problem, dx: &[f32], ws: &mut Workspace, tight: bool) {
     ws.cr.clear();
     for i in 0..m {
         let gi = &ws.gaa[i * m..(i + 1) * m];
-        ws.cr.push(ws.b[i] - gi.iter().zip(&ws.w).map(|(g, w)| g * w).sum::<f64>());
+        ws.cr
+            .push(ws.b[i] - gi.iter().zip(&ws.w).map(|(g, w)| g * w).sum::<f64>());
     }
-    let (eps, max_sweeps) = if tight { (1e-15, 100_000) } else { (1e-7, 1_000) };
+    let (eps, max_sweeps) = if tight {
+        (1e-15, 100_000)
+    } else {
+        (1e-7, 1_000)
+    };
     for _ in 0..max_sweeps {
         let mut max_delta = 0.0f64;
         let mut max_w = 0.0f64;

@@ -38,7 +38,11 @@ pub(crate) fn lipschitz(g: &[f64], k: usize) -> f64 {
     let mut est = 0.0;
     for _ in 0..200 {
         for i in 0..k {
-            u[i] = g[i * k..(i + 1) * k].iter().zip(&v).map(|(a, b)| a * b).sum();
+            u[i] = g[i * k..(i + 1) * k]
+                .iter()
+                .zip(&v)
+                .map(|(a, b)| a * b)
+                .sum();
         }
         let norm = u.iter().map(|x| x * x).sum::<f64>().sqrt();
         if norm == 0.0 {
@@ -72,7 +76,16 @@ pub(crate) fn solve_block(p: &BlockProblem, c0: &[f64], xx: &[f64], w: &mut [f64
     let thr = p.lambda * step;
     let mut it = 0;
     // Evaluate at the start so that a warm start that is already optimal costs nothing.
-    check(p, c0, xx, w, &mut rows, &mut gaps, &mut buf_in, &mut buf_out);
+    check(
+        p,
+        c0,
+        xx,
+        w,
+        &mut rows,
+        &mut gaps,
+        &mut buf_in,
+        &mut buf_out,
+    );
     while !rows.is_empty() && it < p.max_iter {
         let m = rows.len();
         for (r, &i) in rows.iter().enumerate() {
@@ -118,7 +131,16 @@ pub(crate) fn solve_block(p: &BlockProblem, c0: &[f64], xx: &[f64], w: &mut [f64
         }
         it += 1;
         if it % CHECK_EVERY == 0 || it == p.max_iter {
-            check(p, c0, xx, w, &mut rows, &mut gaps, &mut buf_in, &mut buf_out);
+            check(
+                p,
+                c0,
+                xx,
+                w,
+                &mut rows,
+                &mut gaps,
+                &mut buf_in,
+                &mut buf_out,
+            );
         }
     }
     gaps
@@ -165,7 +187,14 @@ fn check(
 }
 
 /// Relative gap of one dense code `w` with `gw = Gw`, `dx = Dx`.
-pub(crate) fn row_gap(w: &[f64], gw: &[f64], dx: &[f64], xx: f64, lambda: f64, non_negative: bool) -> f64 {
+pub(crate) fn row_gap(
+    w: &[f64],
+    gw: &[f64],
+    dx: &[f64],
+    xx: f64,
+    lambda: f64,
+    non_negative: bool,
+) -> f64 {
     let (mut w_dx, mut w_gw, mut l1, mut cmax) = (0.0, 0.0, 0.0, 0.0f64);
     for j in 0..w.len() {
         w_dx += w[j] * dx[j];

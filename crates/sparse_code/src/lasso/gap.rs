@@ -12,7 +12,14 @@
 ///
 /// * `xx = ‖x‖²`, `w_dx = wᵀDx`, `w_gw = wᵀGw`, `l1 = ‖w‖₁`,
 /// * `cmax = ‖c‖_∞` (or `max(0, max_j c_j)` for the non-negative Lasso).
-pub(crate) fn primal_and_gap(xx: f64, w_dx: f64, w_gw: f64, l1: f64, cmax: f64, lambda: f64) -> (f64, f64) {
+pub(crate) fn primal_and_gap(
+    xx: f64,
+    w_dx: f64,
+    w_gw: f64,
+    l1: f64,
+    cmax: f64,
+    lambda: f64,
+) -> (f64, f64) {
     let rr = (xx - 2.0 * w_dx + w_gw).max(0.0);
     let rx = xx - w_dx;
     let primal = 0.5 * rr + lambda * l1;
@@ -47,7 +54,12 @@ pub fn duality_gap(
     }
     let mut cmax = 0.0f64;
     for j in 0..codebook.k {
-        let c: f64 = codebook.atom(j).iter().zip(&r).map(|(&a, &rt)| a as f64 * rt).sum();
+        let c: f64 = codebook
+            .atom(j)
+            .iter()
+            .zip(&r)
+            .map(|(&a, &rt)| a as f64 * rt)
+            .sum();
         cmax = cmax.max(if non_negative { c } else { c.abs() });
     }
     let rr: f64 = r.iter().map(|v| v * v).sum();

@@ -1,5 +1,5 @@
-//! The two O(k) loops of the active-set solver — the rank-one update of the residual
-//! correlations and the optimality scan — compiled for AVX-512/AVX2 when the CPU has them
+//! The O(k) inner loops — the active-set solver's fused update of the residual correlations
+//! and optimality scan, and the dictionary update's row combination `D a_j` — compiled for AVX-512/AVX2 when the CPU has them
 //! (runtime detection; the portable build targets baseline x86-64, which has only SSE2).
 //! Lanes are independent, so every variant computes bit-identical results.
 
@@ -17,7 +17,13 @@ fn axpy_generic(c: &mut [f64], a: f64, g: &[f32]) {
 /// Applies `c ← c − Σ_t δ_t·G_{row t}` and scans the result in one pass over `c`; returns
 /// `(‖c‖_∞, best violation outside the working set, its index)` as `scan_generic` does.
 #[inline(always)]
-fn update_scan_generic(c: &mut [f64], free: &[f64], rows: &[&[f32]], deltas: &[f64], signed: bool) -> (f64, f64, usize) {
+fn update_scan_generic(
+    c: &mut [f64],
+    free: &[f64],
+    rows: &[&[f32]],
+    deltas: &[f64],
+    signed: bool,
+) -> (f64, f64, usize) {
     let n = c.len().min(free.len());
     let (c, free) = (&mut c[..n], &free[..n]);
     let mut m_all = [0.0f64; LANES];
@@ -106,11 +112,23 @@ mod x86 {
         super::axpy_generic(c, a, g)
     }
     #[target_feature(enable = "avx512f")]
-    pub unsafe fn update_scan_512(c: &mut [f64], free: &[f64], rows: &[&[f32]], deltas: &[f64], signed: bool) -> (f64, f64, usize) {
+    pub unsafe fn update_scan_512(
+        c: &mut [f64],
+        free: &[f64],
+        rows: &[&[f32]],
+        deltas: &[f64],
+        signed: bool,
+    ) -> (f64, f64, usize) {
         super::update_scan_generic(c, free, rows, deltas, signed)
     }
     #[target_feature(enable = "avx2")]
-    pub unsafe fn update_scan_avx2(c: &mut [f64], free: &[f64], rows: &[&[f32]], deltas: &[f64], signed: bool) -> (f64, f64, usize) {
+    pub unsafe fn update_scan_avx2(
+        c: &mut [f64],
+        free: &[f64],
+        rows: &[&[f32]],
+        deltas: &[f64],
+        signed: bool,
+    ) -> (f64, f64, usize) {
         super::update_scan_generic(c, free, rows, deltas, signed)
     }
 }
@@ -130,7 +148,9 @@ fn level() -> Level {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 return Level::Avx512;
             }
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
                 return Level::Avx2;
             }
         }
@@ -154,7 +174,13 @@ pub(crate) fn axpy_sub(c: &mut [f64], a: f64, g: &[f32]) {
 
 /// See `update_scan_generic`; with no rows it is a plain scan.
 #[inline]
-pub(crate) fn update_scan(c: &mut [f64], free: &[f64], rows: &[&[f32]], deltas: &[f64], signed: bool) -> (f64, f64, usize) {
+pub(crate) fn update_scan(
+    c: &mut [f64],
+    free: &[f64],
+    rows: &[&[f32]],
+    deltas: &[f64],
+    signed: bool,
+) -> (f64, f64, usize) {
     match level() {
         // SAFETY: the features were detected at runtime.
         #[cfg(target_arch = "x86_64")]

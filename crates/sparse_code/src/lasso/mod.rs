@@ -31,8 +31,8 @@ use crate::error::{Result, SparseCodeError, check_rows, invalid};
 /// Lasso solver.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Solver {
-    /// Exact, sparsity-exploiting: active-set coordinate descent on the Gram matrix with a
-    /// sign-consistent Cholesky polish (see `active_set`). The fastest; the default.
+    /// Exact, sparsity-exploiting: LARS-style working set on the Gram matrix solved by
+    /// feature-sign steps (coordinate descent as fallback). The fastest; the default.
     #[default]
     ActiveSet,
     /// Accelerated proximal gradient with adaptive restart, batched as GEMMs.
@@ -109,7 +109,9 @@ impl<'a> Encoder<'a> {
         cfg.validate()?;
         let (k, d) = (codebook.k, codebook.d);
         if k == 0 {
-            return Err(SparseCodeError::Empty { what: "codebook atoms (k = 0)" });
+            return Err(SparseCodeError::Empty {
+                what: "codebook atoms (k = 0)",
+            });
         }
         if codebook.atoms.len() != k * d {
             return Err(SparseCodeError::DimensionMismatch {
@@ -232,6 +234,8 @@ impl<'a> Encoder<'a> {
                 let p = active_set::Problem {
                     g: &self.gram,
                     k,
+                    atoms: &self.codebook.atoms,
+                    d,
                     lambda,
                     non_negative: self.cfg.non_negative,
                     tol: self.cfg.tol,
@@ -243,7 +247,16 @@ impl<'a> Encoder<'a> {
                     idx.clear();
                     val.clear();
                     let w0 = warm.map(|w| w.row(row0 + i));
-                    let gap = active_set::solve(&p, &c[i * k..(i + 1) * k], xx[i], w0, &mut ws, &mut idx, &mut val);
+                    let gap = active_set::solve(
+                        &p,
+                        &xb[i * d..(i + 1) * d],
+                        &c[i * k..(i + 1) * k],
+                        xx[i],
+                        w0,
+                        &mut ws,
+                        &mut idx,
+                        &mut val,
+                    );
                     out.push_row(&idx, &val, gap as f32);
                 }
             }
@@ -317,6 +330,11 @@ pub fn encode(codebook: &Codebook, x: &[f32], cfg: &LassoConfig) -> Result<Codes
 }
 
 /// As [`encode`], warm-started from `init`.
-pub fn encode_warm(codebook: &Codebook, x: &[f32], cfg: &LassoConfig, init: &Codes) -> Result<Codes> {
+pub fn encode_warm(
+    codebook: &Codebook,
+    x: &[f32],
+    cfg: &LassoConfig,
+    init: &Codes,
+) -> Result<Codes> {
     Encoder::new(codebook, cfg)?.encode_warm(x, init)
 }
