@@ -11,6 +11,7 @@ are peer time / our time (> 1 means we are faster). Ours is run with RAYON_NUM_T
 """
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -22,7 +23,7 @@ sys.path.insert(0, os.path.join(HERE, "..", "tests", "oracle"))
 import numpy as np  # noqa: E402
 import svm_oracle  # noqa: E402
 
-REPEATS = 3
+REPEATS = 10
 
 
 def best(fn, repeats=REPEATS):
@@ -95,6 +96,7 @@ def main():
     else:
         digits_reports(binary, dg, n_test)
     scspm_reports(binary, tmp, big)
+    shutil.rmtree(tmp, ignore_errors=True)
 
 
 def digits_reports(binary, dg, n_test):

@@ -3,34 +3,6 @@
 use crate::error::{ClassifierError, Result};
 use crate::linalg;
 
-/// Storage type of a weight vector (f32 while training keeps w cache-resident; f64 in models).
-pub(crate) trait Weight: Copy {
-    fn get(self) -> f64;
-    fn add(&mut self, v: f64);
-}
-
-impl Weight for f64 {
-    #[inline]
-    fn get(self) -> f64 {
-        self
-    }
-    #[inline]
-    fn add(&mut self, v: f64) {
-        *self += v;
-    }
-}
-
-impl Weight for f32 {
-    #[inline]
-    fn get(self) -> f64 {
-        self as f64
-    }
-    #[inline]
-    fn add(&mut self, v: f64) {
-        *self = (*self as f64 + v) as f32;
-    }
-}
-
 /// A borrowed n × d sample matrix.
 #[derive(Clone, Copy, Debug)]
 pub enum FeatureMatrix<'a> {
@@ -163,24 +135,10 @@ impl<'a> FeatureMatrix<'a> {
 
     /// `x_i · w[..d]`.
     #[inline]
-    pub(crate) fn dot<W: Weight>(&self, i: usize, w: &[W]) -> f64 {
+    pub(crate) fn dot(&self, i: usize, w: &[f64]) -> f64 {
         match self {
             FeatureMatrix::Dense { values, d } => {
-                let x = &values[i * d..(i + 1) * d];
-                let w = &w[..*d];
-                let mut acc = [0.0f64; 8];
-                let (xc, wc) = (x.chunks_exact(8), w.chunks_exact(8));
-                let (xr, wr) = (xc.remainder(), wc.remainder());
-                for (a, b) in xc.zip(wc) {
-                    for k in 0..8 {
-                        acc[k] += a[k] as f64 * b[k].get();
-                    }
-                }
-                let mut s: f64 = acc.iter().sum();
-                for (a, b) in xr.iter().zip(wr) {
-                    s += *a as f64 * b.get();
-                }
-                s
+                linalg::dot_f32_f64(&values[i * d..(i + 1) * d], &w[..*d])
             }
             FeatureMatrix::Csr {
                 indptr,
@@ -195,13 +153,13 @@ impl<'a> FeatureMatrix<'a> {
                 let mut t = 0;
                 while t + 4 <= idx.len() {
                     for k in 0..4 {
-                        acc[k] += val[t + k] as f64 * w[idx[t + k] as usize].get();
+                        acc[k] += val[t + k] as f64 * w[idx[t + k] as usize];
                     }
                     t += 4;
                 }
                 let mut sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
                 while t < idx.len() {
-                    sum += val[t] as f64 * w[idx[t] as usize].get();
+                    sum += val[t] as f64 * w[idx[t] as usize];
                     t += 1;
                 }
                 sum
@@ -211,12 +169,10 @@ impl<'a> FeatureMatrix<'a> {
 
     /// `w[..d] += a x_i`.
     #[inline]
-    pub(crate) fn axpy<W: Weight>(&self, i: usize, a: f64, w: &mut [W]) {
+    pub(crate) fn axpy(&self, i: usize, a: f64, w: &mut [f64]) {
         match self {
             FeatureMatrix::Dense { values, d } => {
-                for (wi, xi) in w[..*d].iter_mut().zip(&values[i * d..(i + 1) * d]) {
-                    wi.add(a * *xi as f64);
-                }
+                linalg::axpy_f32_f64(a, &values[i * d..(i + 1) * d], &mut w[..*d])
             }
             FeatureMatrix::Csr {
                 indptr,
@@ -226,7 +182,7 @@ impl<'a> FeatureMatrix<'a> {
             } => {
                 let (s, e) = (indptr[i], indptr[i + 1]);
                 for (c, v) in indices[s..e].iter().zip(&values[s..e]) {
-                    w[*c as usize].add(a * *v as f64);
+                    w[*c as usize] += a * *v as f64;
                 }
             }
         }

@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::data::{FeatureMatrix, Weight, encode_labels};
+use crate::data::{FeatureMatrix, encode_labels};
 use crate::error::{ClassifierError, Result, invalid};
 
 /// Which loss the slack pays.
@@ -161,20 +161,20 @@ pub(crate) struct BinaryProblem<'a> {
 
 impl BinaryProblem<'_> {
     #[inline]
-    fn dot<W: Weight>(&self, i: usize, w: &[W]) -> f64 {
+    fn dot(&self, i: usize, w: &[f64]) -> f64 {
         let d = self.x.n_features();
         let mut s = self.x.dot(i, w);
         if let Some(b) = self.bias {
-            s += w[d].get() * b;
+            s += w[d] * b;
         }
         s
     }
     #[inline]
-    fn axpy<W: Weight>(&self, i: usize, a: f64, w: &mut [W]) {
+    fn axpy(&self, i: usize, a: f64, w: &mut [f64]) {
         let d = self.x.n_features();
         self.x.axpy(i, a, w);
         if let Some(b) = self.bias {
-            w[d].add(a * b);
+            w[d] += a * b;
         }
     }
     fn w_len(&self) -> usize {

@@ -41,5 +41,12 @@ fn main() {
     println!("fastest vertex {} moved {:.5} at {:?} rest {:?}", best.1, best.0, d.vertices[best.1], g.vertices[best.1]);
     let pairs = metrics::self_intersecting_pairs(&d.vertices, &d.faces);
     for &(a, b) in pairs.iter().take(8) { let fa = d.faces[a as usize]; let fb = d.faces[b as usize]; println!("pair {:?} {:?} z {:.3} {:.3} rest {:?} {:?}", fa, fb, d.vertices[fa[0] as usize][2], d.vertices[fb[0] as usize][2], g.vertices[fa[0] as usize], g.vertices[fb[0] as usize]); }
+    if let Some(&(a, b)) = pairs.first() {
+        use parry3d::math::{Pose, Vector};
+        let t = |f: [u32; 3]| { let p = |i: u32| { let v = d.vertices[i as usize]; Vector::new(v[0], v[1], v[2]) }; parry3d::shape::Triangle::new(p(f[0]), p(f[1]), p(f[2])) };
+        let (ta, tb) = (t(d.faces[a as usize]), t(d.faces[b as usize]));
+        println!("parry distance {:?}", parry3d::query::distance(&Pose::IDENTITY, &ta, &Pose::IDENTITY, &tb));
+        println!("A {:?}\nB {:?}", ta, tb);
+    }
     d.write_obj(std::path::Path::new("/tmp/probe.obj")).unwrap();
 }

@@ -41,6 +41,9 @@ pub struct Material {
     /// Bending compliance (inverse bending rigidity), 1/(N·m).
     pub bend_compliance: f64,
     /// Velocity damping / air drag coefficient, 1/s (velocities decay as e^(−damping·t)).
+    /// It shapes only the way to rest, not the rest shape (a static equilibrium); the presets
+    /// use 4/s, about the critical damping of a 0.6 m garment's pendulum swing (2√(g/l)),
+    /// so drapes settle in a few simulated seconds.
     pub damping: f64,
     /// Coulomb friction coefficient against itself and the gripper.
     pub friction: f64,
@@ -59,7 +62,7 @@ impl Material {
             density: 0.300,
             stretch_compliance: 1.0 / 2000.0,
             bend_compliance: 1.0 / kes_bending(0.05),
-            damping: 1.0,
+            damping: 4.0,
             friction: 0.5,
         }
     }
@@ -71,7 +74,7 @@ impl Material {
             density: 0.450,
             stretch_compliance: 1.0 / 8000.0,
             bend_compliance: 1.0 / kes_bending(0.40),
-            damping: 1.0,
+            damping: 4.0,
             friction: 0.6,
         }
     }
@@ -83,7 +86,7 @@ impl Material {
             density: 0.250,
             stretch_compliance: 1.0 / 5000.0,
             bend_compliance: 1.0 / kes_bending(0.15),
-            damping: 1.0,
+            damping: 4.0,
             friction: 0.5,
         }
     }
@@ -95,7 +98,7 @@ impl Material {
             density: 0.160,
             stretch_compliance: 1.0 / 1500.0,
             bend_compliance: 1.0 / kes_bending(0.03),
-            damping: 1.0,
+            damping: 4.0,
             friction: 0.5,
         }
     }
@@ -107,7 +110,7 @@ impl Material {
             density: 0.400,
             stretch_compliance: 1.0 / 3000.0,
             bend_compliance: 1.0 / kes_bending(0.20),
-            damping: 1.0,
+            damping: 4.0,
             friction: 0.7,
         }
     }

@@ -103,8 +103,17 @@ struct Slot {
 }
 
 impl GpuRenderer {
-    /// The best adapter the given API backends offer (hardware before software).
+    /// The best adapter the given API backends offer (hardware before software). A hardware
+    /// adapter of the primary APIs (Vulkan, Metal, DX12) is taken without probing GL, whose
+    /// EGL probe is slow and noisy on headless machines.
     pub(crate) fn adapter(backends: wgpu::Backends) -> Result<wgpu::Adapter> {
+        let primary = backends & wgpu::Backends::PRIMARY;
+        if !primary.is_empty() && primary != backends {
+            match Self::adapter(primary) {
+                Ok(a) if a.get_info().device_type != wgpu::DeviceType::Cpu => return Ok(a),
+                _ => {}
+            }
+        }
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends,
             ..wgpu::InstanceDescriptor::new_without_display_handle()

@@ -209,3 +209,14 @@ impl Renderer {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renderer_can_be_shared_across_threads() {
+        fn shareable<T: Send + Sync>() {}
+        shareable::<Renderer>();
+    }
+}

@@ -7,8 +7,9 @@
 //!
 //! 1. **Lateral noise at depth edges**: pixels within one pixel of a depth discontinuity or of
 //!    the silhouette read their depth from a neighbour displaced by a Gaussian offset of
-//!    σ_L = 0.8 px (rounded), so edges jitter (Nguyen, Izadi, Lovell 2012 measured σ_L ≈ 0.8 px
-//!    over their range of angles).
+//!    σ_L = 0.8 px per axis (rounded to whole pixels), so edges jitter. 0.8 px is the constant
+//!    term of Nguyen, Izadi, Lovell (2012)'s lateral model; its small angle-dependent term is
+//!    omitted.
 //! 2. **Missing data**: no return where the projector cannot see the surface (its shadow
 //!    beside nearer surfaces, computed per row from the disparity order), on the far side of a
 //!    discontinuity with probability 0.5 (the correlation window straddles two depths), at
@@ -177,7 +178,9 @@ impl KinectConfig {
 }
 
 impl SensorModel {
-    /// Degrades `frame` in place, deterministically for a given `seed`.
+    /// Degrades `frame` in place, deterministically for a given `seed` (give every frame of a
+    /// dataset its own seed, e.g. derived from the shard seed and the view index, or the frames
+    /// share their noise).
     pub fn apply(&self, frame: &mut DepthFrame, intr: &Intrinsics, seed: u64) -> Result<()> {
         frame.validate()?;
         intr.validate()?;
@@ -205,41 +208,63 @@ const FAR_SIDE: u8 = 2;
 const SHADOW: u8 = 4;
 
 /// Per-pixel facts about the ideal frame that the noise model needs.
-#[derive(Clone, Copy, Default)]
-struct Pixel {
+struct Analysis {
     /// `EDGE`: within one pixel of a discontinuity or the silhouette; `FAR_SIDE`: farther than
     /// a neighbour across a discontinuity; `SHADOW`: not lit by the projector.
-    flags: u8,
-    /// Cosine of the angle between the viewing ray and the surface normal (1 when unknown).
-    cos_incidence: f32,
-}
-
-struct Analysis {
-    pixels: Vec<Pixel>,
+    flags: Vec<u8>,
+    /// Cosine of the angle between the viewing ray and the surface normal, on pixels with a
+    /// return (1 when the neighbourhood defines no normal).
+    cos_incidence: Vec<f32>,
+    /// Rows and columns that can change: the returns' bounding box grown by one pixel.
+    rows: std::ops::Range<usize>,
+    cols: std::ops::Range<usize>,
 }
 
 impl Analysis {
     #[cfg(test)]
     fn shadow(&self, i: usize) -> bool {
-        self.pixels[i].flags & SHADOW != 0
+        self.flags[i] & SHADOW != 0
     }
 }
 
 fn analyse(k: &KinectConfig, f: &DepthFrame, intr: &Intrinsics) -> Analysis {
     let (w, h) = (f.width, f.height);
+    let n = w * h;
     let fb = intr.fx * k.baseline_m;
+    // Outside the bounding box of the returns (most of a garment image) nothing can change,
+    // so all work below is confined to it.
+    let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (usize::MAX, 0, usize::MAX, 0);
+    for (y, row) in f.depth.chunks_exact(w).enumerate() {
+        if let Some(first) = row.iter().position(|d| !d.is_nan()) {
+            let last = row.iter().rposition(|d| !d.is_nan()).unwrap_or(first);
+            x_lo = x_lo.min(first);
+            x_hi = x_hi.max(last);
+            y_lo = y_lo.min(y);
+            y_hi = y;
+        }
+    }
+    let mut a = Analysis {
+        flags: vec![0u8; n],
+        cos_incidence: vec![0.0f32; n],
+        rows: 0..0,
+        cols: 0..0,
+    };
+    if x_lo == usize::MAX {
+        return a;
+    }
+    a.rows = y_lo.saturating_sub(1)..(y_hi + 2).min(h);
+    a.cols = x_lo.saturating_sub(1)..(x_hi + 2).min(w);
+    let (rows, cols) = (a.rows.clone(), a.cols.clone());
     // Disparity in pixels, NaN where there is no return.
-    let disp: Vec<f64> = f.depth.iter().map(|&z| fb / z as f64).collect();
-    // 3 × 3 "any neighbour has a return" / "all have one", by separable max / min filters:
-    // most of a garment image is background, which then costs no per-neighbour work.
-    let valid: Vec<u8> = disp.iter().map(|d| u8::from(!d.is_nan())).collect();
-    let (mut hmax, mut hmin) = (vec![0u8; w * h], vec![0u8; w * h]);
-    for y in 0..h {
-        let r = &valid[y * w..(y + 1) * w];
-        for x in 0..w {
+    let disp = |i: usize| fb / f.depth[i] as f64;
+    // 3 × 3 "any neighbour has a return" / "all have one", by separable max / min filters.
+    let (mut hmax, mut hmin) = (vec![0u8; n], vec![0u8; n]);
+    for y in rows.clone() {
+        for x in cols.clone() {
             let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
             let (mut mx, mut mn) = (0u8, 1u8);
-            for &v in &r[x0..=x1] {
+            for d in &f.depth[y * w + x0..=y * w + x1] {
+                let v = u8::from(!d.is_nan());
                 mx = mx.max(v);
                 mn = mn.min(v);
             }
@@ -247,70 +272,71 @@ fn analyse(k: &KinectConfig, f: &DepthFrame, intr: &Intrinsics) -> Analysis {
             hmin[y * w + x] = mn;
         }
     }
-    let mut pixels = vec![Pixel::default(); w * h];
-    pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
-        for x in 0..w {
-            let i = y * w + x;
-            let (mut any, mut all) = (0u8, 1u8);
-            for ny in y0..=y1 {
-                any = any.max(hmax[ny * w + x]);
-                all = all.min(hmin[ny * w + x]);
-            }
-            let d = disp[i];
-            if any == 0 || d.is_nan() {
-                row[x] = Pixel {
+    let row_start = rows.start * w;
+    let row_end = rows.end * w;
+    a.flags[row_start..row_end]
+        .par_chunks_mut(w)
+        .zip(a.cos_incidence[row_start..row_end].par_chunks_mut(w))
+        .enumerate()
+        .for_each(|(ry, (flag_row, cos_row))| {
+            let y = rows.start + ry;
+            let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
+            for x in cols.clone() {
+                let i = y * w + x;
+                let (mut any, mut all) = (0u8, 1u8);
+                for ny in y0..=y1 {
+                    any = any.max(hmax[ny * w + x]);
+                    all = all.min(hmin[ny * w + x]);
+                }
+                if f.depth[i].is_nan() {
                     // Background: an edge only next to the silhouette.
-                    flags: if any == 0 { 0 } else { EDGE },
-                    cos_incidence: 1.0,
-                };
-                continue;
-            }
-            let mut flags = if all == 0 { EDGE } else { 0 };
-            let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
-            for ny in y0..=y1 {
-                for &dn in &disp[ny * w + x0..=ny * w + x1] {
-                    // NaN neighbours fail this test; `all` above accounts for them.
-                    if (d - dn).abs() > k.discontinuity_disparity_px {
-                        flags |= EDGE;
-                        if dn > d {
-                            flags |= FAR_SIDE;
+                    flag_row[x] = if any == 0 { 0 } else { EDGE };
+                    continue;
+                }
+                let d = disp(i);
+                let mut flags = if all == 0 { EDGE } else { 0 };
+                let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
+                for ny in y0..=y1 {
+                    for j in ny * w + x0..=ny * w + x1 {
+                        let dn = disp(j);
+                        // NaN neighbours fail this test; `all` above accounts for them.
+                        if (d - dn).abs() > k.discontinuity_disparity_px {
+                            flags |= EDGE;
+                            if dn > d {
+                                flags |= FAR_SIDE;
+                            }
                         }
                     }
                 }
+                flag_row[x] = flags;
+                cos_row[x] =
+                    cos_incidence(&disp, f, intr, k.discontinuity_disparity_px, x, y) as f32;
             }
-            row[x] = Pixel {
-                flags,
-                cos_incidence: cos_incidence(&disp, f, intr, k.discontinuity_disparity_px, x, y)
-                    as f32,
-            };
-        }
-        if k.projector_shadow {
-            // Projector on +x: it sees pixel x at column x − d(x). Scanning right to left,
-            // a pixel whose projector column lies right of one already seen to its right is
-            // hidden from the projector by that nearer surface.
-            let mut min_col = f64::INFINITY;
-            for x in (0..w).rev() {
-                let d = disp[y * w + x];
-                if d.is_nan() {
-                    continue;
+            if k.projector_shadow {
+                // Projector on +x: it sees pixel x at column x − d(x). Scanning right to left,
+                // a pixel whose projector column lies right of one already seen to its right is
+                // hidden from the projector by that nearer surface.
+                let mut min_col = f64::INFINITY;
+                for x in cols.clone().rev() {
+                    if f.depth[y * w + x].is_nan() {
+                        continue;
+                    }
+                    let col = x as f64 - disp(y * w + x);
+                    if col > min_col + 1e-9 {
+                        flag_row[x] |= SHADOW;
+                    }
+                    min_col = min_col.min(col);
                 }
-                let col = x as f64 - d;
-                if col > min_col + 1e-9 {
-                    row[x].flags |= SHADOW;
-                }
-                min_col = min_col.min(col);
             }
-        }
-    });
-    Analysis { pixels }
+        });
+    a
 }
 
 /// |cos| of the angle between the viewing ray and the normal of the surface through the
 /// back-projected neighbours (central differences, one-sided next to holes and
 /// discontinuities); 1 when the neighbourhood does not define a normal.
 fn cos_incidence(
-    disp: &[f64],
+    disp: &dyn Fn(usize) -> f64,
     f: &DepthFrame,
     intr: &Intrinsics,
     jump_px: f64,
@@ -318,7 +344,7 @@ fn cos_incidence(
     y: usize,
 ) -> f64 {
     let (w, h) = (f.width, f.height);
-    let di = disp[y * w + x];
+    let di = disp(y * w + x);
     let point = |px: usize, py: usize| {
         let z = f.depth[py * w + px] as f64;
         [
@@ -329,7 +355,7 @@ fn cos_incidence(
     };
     // A neighbour usable for the tangent: has a return on the same surface.
     let pick = |px: usize, py: usize| {
-        let dn = disp[py * w + px];
+        let dn = disp(py * w + px);
         if !dn.is_nan() && (dn - di).abs() <= jump_px {
             (px, py)
         } else {
@@ -379,15 +405,18 @@ fn kinect(k: &KinectConfig, frame: &mut DepthFrame, intr: &Intrinsics, seed: u64
         .zip(frame.mask.par_chunks_mut(w))
         .enumerate()
         .for_each(|(y, (depth_row, mask_row))| {
+            if !a.rows.contains(&y) {
+                return;
+            }
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             rng.set_stream(y as u64);
-            for x in 0..w {
+            for x in a.cols.clone() {
                 let i = y * w + x;
-                let here = a.pixels[i];
-                if clean_depth[i].is_nan() && here.flags & EDGE == 0 {
+                let here = a.flags[i];
+                if clean_depth[i].is_nan() && here & EDGE == 0 {
                     continue; // no return, and none nearby to be displaced into this pixel
                 }
-                let src = if here.flags & EDGE != 0 && k.lateral_sigma_px > 0.0 {
+                let src = if here & EDGE != 0 && k.lateral_sigma_px > 0.0 {
                     let dx: f64 = rng.sample::<f64, _>(StandardNormal) * k.lateral_sigma_px;
                     let dy: f64 = rng.sample::<f64, _>(StandardNormal) * k.lateral_sigma_px;
                     let sx = (x as f64 + dx).round().clamp(0.0, w as f64 - 1.0) as usize;
@@ -396,19 +425,18 @@ fn kinect(k: &KinectConfig, frame: &mut DepthFrame, intr: &Intrinsics, seed: u64
                 } else {
                     i
                 };
-                let p = a.pixels[src];
+                let (flags, cos_incidence) = (a.flags[src], a.cos_incidence[src] as f64);
                 let mut z = clean_depth[src] as f64;
                 if !z.is_nan() {
-                    let grazing = if (p.cos_incidence as f64) < cos_start {
-                        let deg = (p.cos_incidence as f64).acos().to_degrees();
+                    let grazing = if cos_incidence < cos_start {
+                        let deg = cos_incidence.acos().to_degrees();
                         ((deg - k.grazing_start_deg) / (k.grazing_full_deg - k.grazing_start_deg))
                             .clamp(0.0, 1.0)
                     } else {
                         0.0
                     };
-                    let dropped = p.flags & SHADOW != 0
-                        || (p.flags & FAR_SIDE != 0
-                            && rng.random::<f64>() < k.discontinuity_dropout)
+                    let dropped = flags & SHADOW != 0
+                        || (flags & FAR_SIDE != 0 && rng.random::<f64>() < k.discontinuity_dropout)
                         || (grazing > 0.0 && rng.random::<f64>() < grazing)
                         || z < k.min_range_m
                         || z > k.max_range_m;

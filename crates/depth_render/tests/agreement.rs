@@ -117,3 +117,18 @@ fn batching_does_not_change_frames() {
         }
     }
 }
+
+/// `Backend::Auto` takes wgpu only on a hardware adapter: on software adapters the reference
+/// rasterizer was measured faster (BENCHMARKS.md).
+#[test]
+fn auto_prefers_reference_over_software_adapters() {
+    let auto = Renderer::new(&RenderConfig::default()).unwrap();
+    let wgpu = wgpu_backends();
+    let all_software = wgpu.iter().all(|(d, _)| d.ends_with("(Cpu)"));
+    assert_eq!(
+        auto.is_wgpu(),
+        !all_software,
+        "auto chose {}",
+        auto.description()
+    );
+}

@@ -10,7 +10,7 @@ use crate::depth::depth_to_intensity;
 use crate::descriptors::{Descriptors, DescriptorsU8};
 use crate::dsift::{DESCRIPTOR_SIZE, Geometry, NUM_BIN_XY, dsift_into};
 use crate::error::{FeaturesError, Result, invalid};
-use crate::smooth::smooth;
+use crate::smooth::smooth_unchecked;
 
 /// A borrowed row-major image (`pixels[y · width + x]`).
 #[derive(Debug, Clone, Copy)]
@@ -103,7 +103,7 @@ impl DenseSift {
         let mut out = Descriptors::default();
         for s in &scales {
             let img: Cow<[f32]> = if s.sigma > 0.0 {
-                Cow::Owned(smooth(image, width, height, s.sigma))
+                Cow::Owned(smooth_unchecked(image, width, height, s.sigma))
             } else {
                 Cow::Borrowed(image)
             };

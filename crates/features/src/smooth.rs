@@ -2,6 +2,8 @@
 //! Gaussian of half-width `ceil(3σ)`, normalised to unit sum in float32, applied separably
 //! (columns, then rows) with replicate ("continuity") padding.
 
+use crate::error::{FeaturesError, Result, invalid};
+
 /// `_vl_new_gaussian_fitler_f`: taps `g_i = exp(−½ (i/σ)²)` (double, stored as float), divided
 /// by their float32 sum accumulated from the centre outwards.
 fn gaussian_filter(sigma: f64) -> Vec<f32> {
@@ -24,7 +26,27 @@ fn gaussian_filter(sigma: f64) -> Vec<f32> {
 }
 
 /// Smooths `image` (row-major `width × height`) by an isotropic Gaussian of `sigma` pixels.
-pub fn smooth(image: &[f32], width: usize, height: usize, sigma: f32) -> Vec<f32> {
+pub fn smooth(image: &[f32], width: usize, height: usize, sigma: f32) -> Result<Vec<f32>> {
+    if width == 0 || height == 0 {
+        return Err(FeaturesError::EmptyImage { width, height });
+    }
+    if image.len() != width * height {
+        return Err(FeaturesError::SizeMismatch {
+            what: "image",
+            len: image.len(),
+            width,
+            height,
+            expected: width * height,
+        });
+    }
+    if !(sigma.is_finite() && sigma > 0.0) {
+        return Err(invalid("sigma", sigma, "finite and > 0"));
+    }
+    Ok(smooth_unchecked(image, width, height, sigma))
+}
+
+/// [`smooth`] for validated inputs.
+pub(crate) fn smooth_unchecked(image: &[f32], width: usize, height: usize, sigma: f32) -> Vec<f32> {
     let filter = gaussian_filter(sigma as f64);
     let half = (filter.len() - 1) / 2;
     let taps = filter.len();
@@ -74,11 +96,13 @@ mod tests {
     fn smoothing_preserves_constants_and_mean_of_linear_ramp() {
         let (w, h) = (17, 13);
         let img: Vec<f32> = (0..w * h).map(|i| 0.25 + 0.0 * i as f32).collect();
-        let s = smooth(&img, w, h, 2.0);
+        let s = smooth(&img, w, h, 2.0).unwrap();
         assert!(s.iter().all(|&v| (v - 0.25).abs() < 1e-6));
         // A linear ramp is reproduced away from the border (symmetric kernel).
         let ramp: Vec<f32> = (0..w * h).map(|i| (i % w) as f32).collect();
-        let s = smooth(&ramp, w, h, 1.0);
+        let s = smooth(&ramp, w, h, 1.0).unwrap();
+        assert!(smooth(&ramp, w, h, 0.0).is_err());
+        assert!(smooth(&ramp[1..], w, h, 1.0).is_err());
         assert!((s[6 * w + 8] - 8.0).abs() < 1e-4);
     }
 }

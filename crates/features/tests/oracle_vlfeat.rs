@@ -196,7 +196,7 @@ fn smoothing_matches_vl_imsmooth() {
     let (w, h) = (97, 131);
     let image = textured(w, h, 5);
     for &sigma in &[0.5f32, 4.0 / 6.0, 1.0, 10.0 / 6.0, 3.0] {
-        let ours = smooth(&image, w, h, sigma);
+        let ours = smooth(&image, w, h, sigma).unwrap();
         let vl = vl_imsmooth(&image, w, h, sigma as f64);
         let max = ours
             .iter()

@@ -210,8 +210,9 @@ impl DictionaryLearner {
     }
 
     /// Learns a codebook from `n` descriptors (`x`: `n × d` row-major) with `n_passes` passes.
-    /// Starts from the initial codebook given to [`Self::with_init`], otherwise from `n_atoms`
-    /// descriptors drawn without replacement (seeded); the statistics are reset either way.
+    /// Starts from the current codebook (the one given to [`Self::with_init`] or learned by an
+    /// earlier call), otherwise from `n_atoms` descriptors drawn without replacement (seeded);
+    /// the statistics A, B and the forgetting schedule restart either way.
     pub fn fit(&mut self, x: &[f32], n: usize, d: usize) -> Result<&Codebook> {
         let rows = check_rows("descriptors", x, d)?;
         if rows != n {
@@ -361,14 +362,15 @@ impl DictionaryLearner {
             }
         }
         self.step += 1;
-        for _ in 0..self.cfg.sweeps {
-            self.update_atoms(batch, d, &worst);
+        for sweep in 0..self.cfg.sweeps {
+            // Later sweeps leave resampled atoms alone: a second draw would discard the first.
+            self.update_atoms(batch, d, &worst, sweep == 0);
         }
         Ok(cost)
     }
 
     /// One block-coordinate sweep over the atoms (Mairal 2010, Algorithm 2).
-    fn update_atoms(&mut self, batch: &[f32], d: usize, worst: &[usize]) {
+    fn update_atoms(&mut self, batch: &[f32], d: usize, worst: &[usize], resample: bool) {
         let cb = self.codebook.as_mut().expect("initialised");
         let k = cb.k;
         let nb = batch.len() / d;
@@ -378,6 +380,9 @@ impl DictionaryLearner {
         for j in 0..k {
             let ajj = self.a[j * k + j] as f64;
             if ajj * self.s < self.cfg.resample_threshold || ajj <= 0.0 {
+                if !resample {
+                    continue;
+                }
                 let i = worst[next_worst % nb];
                 next_worst += 1;
                 let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);

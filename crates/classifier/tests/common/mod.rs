@@ -16,14 +16,30 @@ pub struct Dataset {
     pub d: usize,
 }
 
-pub fn tmpdir(name: &str) -> PathBuf {
+/// A fresh directory under the system temp dir, removed when the value drops.
+pub struct TempDir(pub PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+pub fn tmpdir(name: &str) -> TempDir {
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap()
         .as_nanos();
     let p = std::env::temp_dir().join(format!("classifier-{name}-{}-{nanos}", std::process::id()));
     std::fs::create_dir_all(&p).unwrap();
-    p
+    TempDir(p)
 }
 
 pub fn oracle_script() -> PathBuf {
@@ -100,7 +116,7 @@ pub fn read_dataset(dir: &Path) -> Dataset {
 }
 
 /// scikit-learn's bundled digits (8×8, /16), stratified 70/30 split, via the oracle script.
-pub fn digits() -> (PathBuf, Dataset) {
+pub fn digits() -> (TempDir, Dataset) {
     let dir = tmpdir("digits");
     python(&["digits", dir.to_str().unwrap()]);
     let ds = read_dataset(&dir);

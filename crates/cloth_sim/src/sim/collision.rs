@@ -10,9 +10,7 @@
 //! layer even when it moves farther than the thickness in one step.
 
 use glam::DVec3;
-use parry3d::math::{Pose, Vector};
-use parry3d::query::intersection_test;
-use parry3d::shape::Triangle;
+use parry3d::math::Vector;
 
 /// Dense hash grid over points (Teschner et al. 2003), built by counting sort so iteration
 /// order (and hence the solver) is deterministic.
@@ -192,21 +190,57 @@ pub fn rest_thickness(rest: &[DVec3], faces: &[[u32; 3]], thickness: f64) -> Vec
     h
 }
 
-/// Counts pairs of triangles that share no vertex and intersect (parry3d triangle–triangle
-/// test: a pair counts when the triangles overlap or touch). Triangles sharing a vertex or an
-/// edge always touch there and are not counted.
+/// Counts pairs of triangles that share no vertex and intersect. Triangles sharing a vertex
+/// or an edge always touch there and are not counted.
+///
+/// The test is exact in f64 (an edge of one triangle crossing the other, Möller–Trumbore):
+/// parry3d 0.31's GJK triangle–triangle `intersection_test`/`distance` reported distance 0 for
+/// disjoint centimetre-sized triangles 2 mm apart (its tolerances are not scaled for cloth), so
+/// parry only supplies the broad phase here ([`parry3d::bounding_volume::Aabb`] overlap).
+/// Coplanar overlapping pairs (measure zero for a simulated mesh) are not counted.
 pub fn count_self_intersections(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> usize {
     self_intersecting_pairs(vertices, faces).len()
 }
 
+/// Segment p–q against triangle (a, b, c), boundaries included.
+fn segment_hits_triangle(p: DVec3, q: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
+    let d = q - p;
+    let e1 = b - a;
+    let e2 = c - a;
+    let h = d.cross(e2);
+    let det = e1.dot(h);
+    if det.abs() < 1e-18 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = p - a;
+    let u = s.dot(h) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let qv = s.cross(e1);
+    let v = d.dot(qv) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    let t = e2.dot(qv) * inv;
+    (0.0..=1.0).contains(&t)
+}
+
+/// Whether two triangles intersect (non-coplanar case), exact up to f64 rounding.
+pub fn triangles_intersect(t1: [DVec3; 3], t2: [DVec3; 3]) -> bool {
+    (0..3).any(|k| segment_hits_triangle(t1[k], t1[(k + 1) % 3], t2[0], t2[1], t2[2]))
+        || (0..3).any(|k| segment_hits_triangle(t2[k], t2[(k + 1) % 3], t1[0], t1[1], t1[2]))
+}
+
 /// The intersecting triangle pairs counted by [`count_self_intersections`], `(i, j)` with i < j.
 pub fn self_intersecting_pairs(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    use parry3d::bounding_volume::{Aabb, BoundingVolume};
     let mut found = Vec::new();
     if faces.is_empty() {
         return found;
     }
     let x: Vec<DVec3> = vertices.iter().map(|&p| super::topology::v3(p)).collect();
-    // Hash triangle centroids; the query reach is the largest triangle's circumradius bound.
     let cent: Vec<DVec3> =
         faces.iter().map(|f| (x[f[0] as usize] + x[f[1] as usize] + x[f[2] as usize]) / 3.0).collect();
     let reach = faces
@@ -214,21 +248,21 @@ pub fn self_intersecting_pairs(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Vec
         .zip(&cent)
         .map(|(f, c)| f.iter().map(|&v| (x[v as usize] - *c).length()).fold(0.0, f64::max))
         .fold(0.0, f64::max);
-    let mut grid = HashGrid::new((2.0 * reach).max(1e-6));
-    grid.build(&cent);
-    let tri = |f: &[u32; 3]| {
+    let aabb = |f: &[u32; 3]| {
         let p = |i: u32| {
             let v = vertices[i as usize];
             Vector::new(v[0], v[1], v[2])
         };
-        Triangle::new(p(f[0]), p(f[1]), p(f[2]))
+        Aabb::from_points([p(f[0]), p(f[1]), p(f[2])])
     };
-    let id = Pose::IDENTITY;
+    let mut grid = HashGrid::new((2.0 * reach).max(1e-6));
+    grid.build(&cent);
     let mut stamp = vec![u32::MAX; faces.len()];
     for (t, f) in faces.iter().enumerate() {
         let c = cent[t];
         let r = 2.0 * reach;
-        let ta = tri(f);
+        let ba = aabb(f);
+        let ta = f.map(|v| x[v as usize]);
         for i in grid.coord(c.x - r)..=grid.coord(c.x + r) {
             for j in grid.coord(c.y - r)..=grid.coord(c.y + r) {
                 for k in grid.coord(c.z - r)..=grid.coord(c.z + r) {
@@ -239,13 +273,10 @@ pub fn self_intersecting_pairs(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Vec
                         }
                         stamp[u] = t as u32;
                         let g = &faces[u];
-                        if g.iter().any(|v| f.contains(v)) {
+                        if g.iter().any(|v| f.contains(v)) || !ba.intersects(&aabb(g)) {
                             continue;
                         }
-                        if (cent[u] - c).length() > r {
-                            continue;
-                        }
-                        if intersection_test(&id, &ta, &id, &tri(g)).map(|r| r.intersecting).unwrap_or(false) {
+                        if triangles_intersect(ta, g.map(|v| x[v as usize])) {
                             found.push((t as u32, u as u32));
                         }
                     }

@@ -99,7 +99,7 @@ impl Default for DrapeConfig {
     fn default() -> Self {
         Self {
             dt: 1.0 / 60.0,
-            substeps: 10,
+            substeps: 20,
             max_steps: 1200,
             rest_speed: 1e-3,
             rest_steps: 10,
@@ -432,7 +432,7 @@ pub fn drape_mesh(
         if cfg.self_collision {
             let radius = thick_max + 2.0 * margin;
             find_pairs(&state.x, faces, radius, &mut grid, &mut stamp, &mut pairs);
-            if std::env::var("NOEE").is_err() { find_edge_pairs(&state.x, &boundary, &topo, radius, &grid, &mut stamp, &mut edge_pairs); }
+            find_edge_pairs(&state.x, &boundary, &topo, radius, &grid, &mut stamp, &mut edge_pairs);
         }
         near.clear();
         if use_gripper {
@@ -448,15 +448,13 @@ pub fn drape_mesh(
             damping: material.damping,
             max_speed: margin / cfg.dt,
             faces,
-            pairs: &pairs,
-            edge_pairs: &edge_pairs,
             thickness: &thickness,
             colliders: &colliders,
             near_gripper: &near,
             gripper_gap: 0.5 * cfg.thickness,
             tethers: &tethers,
         };
-        solver::step(&topo, &mut state, &params);
+        solver::step(&topo, &mut state, &params, &mut pairs, &mut edge_pairs);
         step_no += 1;
 
         // Divergence check and rest measure.

@@ -43,8 +43,6 @@ pub struct StepParams<'a> {
     pub damping: f64,
     pub max_speed: f64,
     pub faces: &'a [[u32; 3]],
-    pub pairs: &'a [Pair],
-    pub edge_pairs: &'a [EdgePair],
     pub thickness: &'a [f64],
     pub colliders: &'a [(Pose, SharedShape)],
     /// Vertices near enough to the gripper to test against it this step.
@@ -54,7 +52,7 @@ pub struct StepParams<'a> {
 }
 
 /// Advances the state by one step of `substeps` substeps.
-pub fn step(topo: &Topology, s: &mut State, p: &StepParams) {
+pub fn step(topo: &Topology, s: &mut State, p: &StepParams, pairs: &mut [Pair], edge_pairs: &mut [EdgePair]) {
     let h = p.h;
     let inv_h2 = 1.0 / (h * h);
     let decay = (-p.damping * h).exp();
@@ -123,7 +121,7 @@ pub fn step(topo: &Topology, s: &mut State, p: &StepParams) {
             }
         }
         // 4a. self-collision
-        for pr in p.pairs {
+        for pr in pairs.iter_mut() {
             let vi = pr.vertex as usize;
             let f = p.faces[pr.tri as usize];
             let [a, b, c] = f.map(|v| v as usize);
@@ -131,12 +129,21 @@ pub fn step(topo: &Topology, s: &mut State, p: &StepParams) {
             let (bw, inside) = closest_on_triangle(xp, xa, xb, xc);
             let q = xa * bw[0] + xb * bw[1] + xc * bw[2];
             let thick = p.thickness[vi];
-            let (dir, dist) = if inside {
-                let nrm = (xb - xa).cross(xc - xa);
-                let nl = nrm.length();
-                if nl < 1e-20 {
-                    continue;
+            let nrm = (xb - xa).cross(xc - xa);
+            let nl = nrm.length();
+            if nl < 1e-20 {
+                continue;
+            }
+            // The side only matters inside the triangle's prism, and a vertex can only reach
+            // the other side by passing through the face there (forbidden) or around the
+            // border outside it (allowed): so track the side outside, freeze it inside.
+            if !inside {
+                let sd = nrm.dot(xp - q);
+                if sd != 0.0 {
+                    pr.side = sd.signum();
                 }
+            }
+            let (dir, dist) = if inside {
                 let nrm = nrm * (pr.side / nl);
                 (nrm, nrm.dot(xp - q))
             } else {
@@ -163,20 +170,26 @@ pub fn step(topo: &Topology, s: &mut State, p: &StepParams) {
             s.x[c] -= dir * (s.w[c] * bw[2] * dl);
         }
         // 4b. edge–edge (boundary edges)
-        for ep in p.edge_pairs {
+        for ep in edge_pairs.iter_mut() {
             let idx = [ep.a[0], ep.a[1], ep.b[0], ep.b[1]].map(|v| v as usize);
             let [p0, p1, q0, q1] = idx.map(|v| s.x[v]);
             let (sa, tb) = closest_segments(p0, p1, q0, q1);
-            if sa <= 0.0 || sa >= 1.0 || tb <= 0.0 || tb >= 1.0 {
-                continue;
-            }
             let n = (p1 - p0).cross(q1 - q0);
             let nl = n.length();
             if nl < 0.1 * (p1 - p0).length() * (q1 - q0).length() {
                 continue;
             }
-            let n = n * (ep.side / nl);
             let sep = p0 + (p1 - p0) * sa - q0 - (q1 - q0) * tb;
+            // As for vertex–triangle pairs: the side is tracked while the edges pass beside
+            // each other and frozen while they overlap.
+            if sa <= 0.0 || sa >= 1.0 || tb <= 0.0 || tb >= 1.0 {
+                let sd = sep.dot(n);
+                if sd != 0.0 {
+                    ep.side = sd.signum();
+                }
+                continue;
+            }
+            let n = n * (ep.side / nl);
             let thick = p.thickness[idx[0]].min(p.thickness[idx[2]]);
             let d = sep.dot(n);
             if d >= thick || sep.length() >= thick {

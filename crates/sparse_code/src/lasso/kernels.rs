@@ -26,38 +26,50 @@ fn update_scan_generic(
 ) -> (f64, f64, usize) {
     let n = c.len().min(free.len());
     let (c, free) = (&mut c[..n], &free[..n]);
+    // Rows four at a time: one pass over c per four rank-one updates, bounds checks hoisted.
+    let mut t = 0;
+    while t + 4 <= rows.len() {
+        let (r0, r1, r2, r3) = (
+            &rows[t][..n],
+            &rows[t + 1][..n],
+            &rows[t + 2][..n],
+            &rows[t + 3][..n],
+        );
+        let (a0, a1, a2, a3) = (deltas[t], deltas[t + 1], deltas[t + 2], deltas[t + 3]);
+        for j in 0..n {
+            c[j] -=
+                (a0 * r0[j] as f64 + a1 * r1[j] as f64) + (a2 * r2[j] as f64 + a3 * r3[j] as f64);
+        }
+        t += 4;
+    }
+    while t < rows.len() {
+        let (r0, a0) = (&rows[t][..n], deltas[t]);
+        for j in 0..n {
+            c[j] -= a0 * r0[j] as f64;
+        }
+        t += 1;
+    }
     let mut m_all = [0.0f64; LANES];
     let mut m_free = [0.0f64; LANES];
     let mut i_free = [usize::MAX; LANES];
     let blocks = n / LANES;
-    for b in 0..blocks {
-        let o = b * LANES;
-        let mut acc = [0.0f64; LANES];
-        acc.copy_from_slice(&c[o..o + LANES]);
-        for (row, &dt) in rows.iter().zip(deltas) {
-            let g = &row[o..o + LANES];
-            for l in 0..LANES {
-                acc[l] -= dt * g[l] as f64;
-            }
-        }
-        c[o..o + LANES].copy_from_slice(&acc);
+    for (b, (cb, fb)) in c
+        .chunks_exact(LANES)
+        .zip(free.chunks_exact(LANES))
+        .enumerate()
+    {
         for l in 0..LANES {
-            let v = if signed { acc[l] } else { acc[l].abs() };
+            let v = if signed { cb[l] } else { cb[l].abs() };
             m_all[l] = if v > m_all[l] { v } else { m_all[l] };
-            let vf = v * free[o + l];
+            let vf = v * fb[l];
             if vf > m_free[l] {
                 m_free[l] = vf;
-                i_free[l] = o + l;
+                i_free[l] = b * LANES + l;
             }
         }
     }
     for j in blocks * LANES..n {
-        let mut v = c[j];
-        for (row, &dt) in rows.iter().zip(deltas) {
-            v -= dt * row[j] as f64;
-        }
-        c[j] = v;
-        let v = if signed { v } else { v.abs() };
+        let v = if signed { c[j] } else { c[j].abs() };
         m_all[0] = m_all[0].max(v);
         if v * free[j] > m_free[0] {
             m_free[0] = v * free[j];
@@ -80,17 +92,43 @@ fn update_scan_generic(
 /// (the dictionary update's `D a_j`; `A` is sparse early in training).
 #[inline(always)]
 fn combine_rows_generic(v: &mut [f32], a: &[f32], dm: &[f32]) {
-    let d = v.len();
     v.fill(0.0);
-    for (i, &ai) in a.iter().enumerate() {
-        if ai == 0.0 {
-            continue;
-        }
-        let row = &dm[i * d..(i + 1) * d];
-        for (vt, &r) in v.iter_mut().zip(row) {
-            *vt += ai * r;
+    let mut nz = [0usize; 4];
+    let mut m = 0;
+    #[inline(always)]
+    fn flush(nz: &[usize], v: &mut [f32], a: &[f32], dm: &[f32]) {
+        let d = v.len();
+        match nz.len() {
+            4 => {
+                let (r0, r1) = (&dm[nz[0] * d..][..d], &dm[nz[1] * d..][..d]);
+                let (r2, r3) = (&dm[nz[2] * d..][..d], &dm[nz[3] * d..][..d]);
+                let (a0, a1, a2, a3) = (a[nz[0]], a[nz[1]], a[nz[2]], a[nz[3]]);
+                for t in 0..d {
+                    v[t] += (a0 * r0[t] + a1 * r1[t]) + (a2 * r2[t] + a3 * r3[t]);
+                }
+            }
+            _ => {
+                for &i in nz {
+                    let (r, ai) = (&dm[i * d..][..d], a[i]);
+                    for t in 0..d {
+                        v[t] += ai * r[t];
+                    }
+                }
+            }
         }
     }
+    // Four rows per pass over v, skipping zero coefficients.
+    for (i, &ai) in a.iter().enumerate() {
+        if ai != 0.0 {
+            nz[m] = i;
+            m += 1;
+            if m == 4 {
+                flush(&nz, v, a, dm);
+                m = 0;
+            }
+        }
+    }
+    flush(&nz[..m], v, a, dm);
 }
 
 #[cfg(target_arch = "x86_64")]

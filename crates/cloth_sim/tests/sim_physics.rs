@@ -1,0 +1,138 @@
+//! Tests that the drape is physical: static equilibrium, the analytic hang of a strip,
+//! monotone energy decay, strain bounds, no self-intersections, determinism.
+
+use cloth_sim::Category;
+use cloth_sim::gripper::Gripper;
+use cloth_sim::material::Material;
+use cloth_sim::sim::{self, DrapeConfig, Hold, InitialState, fixtures, metrics};
+
+fn square(side: f64, n: usize) -> cloth_sim::Garment {
+    let (v, f) = fixtures::grid(side, side, n, n);
+    let corner = (n * n - 1) as u32;
+    let centre = (n / 2 + n * (n / 2)) as u32;
+    fixtures::garment("square", Category::Towel, v, f, &[corner, centre], Material::knit())
+}
+
+fn horizontal_offset(p: [f64; 3]) -> f64 {
+    (p[0] * p[0] + p[1] * p[1]).sqrt()
+}
+
+#[test]
+fn sim_square_pinned_at_corner_hangs_with_com_below_hold() {
+    let g = square(0.3, 16);
+    let d = sim::drape(&g, 1, &Gripper::default_two_finger(), &DrapeConfig::default()).unwrap();
+    assert!(d.stats.rest_reached, "{:?}", d.stats);
+    // The held grasp point label's vertex hangs at the origin.
+    assert_eq!(d.vertices[g.labels[0].vertex as usize], [0.0, 0.0, 0.0]);
+    let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
+    assert!(horizontal_offset(com) < 0.01, "centre of mass {com:?} not below the hold");
+    // A square held at a corner hangs along its diagonal: the COM sits about half the
+    // diagonal (0.21 m) below the hold, less what the folds take up.
+    assert!(com[2] < -0.15 && com[2] > -0.25, "{com:?}");
+    assert_eq!(metrics::count_self_intersections(&d.vertices, &d.faces), 0);
+}
+
+#[test]
+fn sim_hanging_strip_matches_the_analytic_straight_hang() {
+    // 2 cm × 51 cm strip, laid flat along +y and held by its whole top edge, released.
+    let (ny, dy) = (35usize, 0.015);
+    let len = dy * (ny - 1) as f64;
+    let (v, f) = fixtures::grid(0.02, len, 3, ny);
+    let m = Material::knit();
+    let cfg = DrapeConfig { initial: InitialState::Flat, ..DrapeConfig::default() };
+    let hold = Hold { vertex: 1, radius: 0.0105, gripper: None };
+    let d = sim::drape_mesh(&v, &f, &m, hold, &cfg, |_| {}).unwrap();
+    assert!(d.stats.rest_reached, "{:?}", d.stats);
+    assert_eq!(d.held, vec![0, 1, 2]);
+    // Analytic hang: straight down, vertex (i, j) at (x_i − x_1, 0, −z(s_j)) where the
+    // tension ρ·g·(L − s) per unit width stretches the cloth by ε(s) = ρg(L − s)/E₂ᴅ, so
+    // z(s) = s + ρg(Ls − s²/2)/E₂ᴅ. (E₂ᴅ = 1/stretch_compliance; the extension is < 0.2 mm.)
+    let e2d = 1.0 / m.stretch_compliance;
+    let rho_g = m.density * 9.81;
+    let mut worst = 0.0f64;
+    for j in 0..ny {
+        let s = dy * j as f64;
+        let z = -(s + rho_g * (len * s - s * s / 2.0) / e2d);
+        for i in 0..3 {
+            let p = d.vertices[j * 3 + i];
+            let want = [0.01 * i as f64 - 0.01, 0.0, z];
+            let err = (0..3).map(|k| (p[k] as f64 - want[k]).powi(2)).sum::<f64>().sqrt();
+            worst = worst.max(err);
+        }
+    }
+    assert!(worst < 2e-3, "largest deviation from the analytic hang {worst} m");
+}
+
+#[test]
+fn sim_square_energy_decreases_monotonically_after_release() {
+    // Laid flat, pinned at one corner vertex, released: kinetic + gravitational + elastic
+    // energy may only fall (damping and the projections dissipate; nothing injects energy).
+    let (v, f) = fixtures::grid(0.3, 0.3, 16, 16);
+    let cfg = DrapeConfig { initial: InitialState::Flat, record_energy: true, ..DrapeConfig::default() };
+    let mut e = Vec::new();
+    let hold = Hold { vertex: 255, radius: 0.0, gripper: None };
+    let d = sim::drape_mesh(&v, &f, &Material::knit(), hold, &cfg, |s| e.push(s.energy.unwrap().total())).unwrap();
+    assert!(d.stats.rest_reached, "{:?}", d.stats);
+    let drop = e[0] - e[e.len() - 1];
+    assert!(drop > 0.05, "the cloth should lose its potential energy: {drop} J");
+    // The release transient: the first steps, while the projections resolve the initial
+    // jitter (elastic energy of the 0.1 mm jitter), may wiggle.
+    let transient = 5;
+    let tol = 1e-6 * drop;
+    let mut worst = 0.0f64;
+    for k in transient..e.len() - 1 {
+        worst = worst.max(e[k + 1] - e[k]);
+    }
+    assert!(worst <= tol, "energy rose by {worst} J after the transient (tolerance {tol} J)");
+}
+
+#[test]
+fn sim_two_layer_pillowcase_strain_and_no_self_intersections() {
+    let g = fixtures::pillowcase_garment(0.3, 0.36, 0.02, 0.006, Material::knit());
+    assert_eq!(metrics::count_self_intersections(&g.vertices, &g.faces), 0);
+    let grip = Gripper::default_two_finger();
+    for label in [1, 3] {
+        let d = sim::drape(&g, label, &grip, &DrapeConfig::default()).unwrap();
+        assert!(d.stats.rest_reached, "label {label}: {:?}", d.stats);
+        assert!(d.stats.mean_strain < 0.03, "label {label}: {:?}", d.stats);
+        assert!(d.stats.max_strain < 0.10, "label {label}: {:?}", d.stats);
+        let (mx, mean) = metrics::strain_against(&g.vertices, &d.vertices, &d.faces);
+        assert!((mx - d.stats.max_strain).abs() < 1e-9 && (mean - d.stats.mean_strain).abs() < 1e-9);
+        let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
+        assert!(horizontal_offset(com) < 0.01, "label {label}: COM {com:?}");
+        let bad = metrics::self_intersecting_pairs(&d.vertices, &d.faces);
+        assert!(bad.is_empty(), "label {label}: {} intersecting pairs, e.g. {:?}", bad.len(), &bad[..bad.len().min(4)]);
+    }
+}
+
+#[test]
+fn sim_is_bit_identical_for_the_same_seed() {
+    let g = square(0.2, 11);
+    let grip = Gripper::default_two_finger();
+    let cfg = DrapeConfig { max_steps: 120, ..DrapeConfig::default() };
+    let a = sim::drape(&g, 2, &grip, &cfg).unwrap();
+    let b = sim::drape(&g, 2, &grip, &cfg).unwrap();
+    let bits = |d: &sim::Drape| d.vertices.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a), bits(&b));
+    let c = sim::drape(&g, 2, &grip, &DrapeConfig { seed: 7, ..cfg.clone() }).unwrap();
+    assert_ne!(bits(&a), bits(&c), "the seed should change the jitter");
+    // The parallel batch gives the same bits as the serial run.
+    let batch = sim::drape_labels(&g, &[2, 2], &grip, &cfg);
+    for r in batch {
+        assert_eq!(bits(&r.unwrap()), bits(&a));
+    }
+}
+
+#[test]
+fn sim_rotating_the_gripper_turns_the_held_cloth() {
+    let g = square(0.2, 11);
+    let cfg = DrapeConfig {
+        rotate_after: Some(sim::Rotation { angle_deg: 90.0, seconds: 1.0 }),
+        ..DrapeConfig::default()
+    };
+    let d = sim::drape(&g, 1, &Gripper::default_two_finger(), &cfg).unwrap();
+    assert!(d.stats.rest_reached, "{:?}", d.stats);
+    assert!((d.yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
+    assert!(horizontal_offset(com) < 0.01, "{com:?}");
+}
