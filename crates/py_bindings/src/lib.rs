@@ -1,0 +1,1 @@
+//! Python bindings of drape (OWNER: the bindings helper).
