@@ -175,13 +175,14 @@ pub fn make_shard(
     }
     let target = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0];
     let views: Vec<View> = match cfg.views {
-        ViewSpec::Dome => depth_render::dome(&cfg.dome, target),
+        ViewSpec::Dome => depth_render::dome(&cfg.dome, target)?,
         ViewSpec::Rotate(n) => {
-            let rc = depth_render::RotationConfig { views_per_turn: n, ..cfg.rotation.clone() };
-            depth_render::rotation_capture(&rc, target)
+            // The garment turns about the vertical axis through the grasp point (the origin).
+            let rc = depth_render::RotationConfig { views_per_turn: n as u32, ..cfg.rotation.clone() };
+            depth_render::rotation_capture(&rc, [0.0, 0.0, target[2]])?
         }
     };
-    let grip_meshes = gripper.visual_meshes();
+    let grip_meshes = gripper.visual_meshes_at(drape.yaw);
     let mut meshes = vec![Mesh { vertices: &drape.vertices, faces: &drape.faces, is_object: true }];
     for (v, f) in &grip_meshes {
         meshes.push(Mesh { vertices: v, faces: f, is_object: false });
@@ -191,7 +192,7 @@ pub fn make_shard(
     let sensor = cfg.sensor_model()?;
     let base = fnv(&[b"sensor", &cfg.seed.to_le_bytes(), g.name.as_bytes(), &label.to_le_bytes()]);
     for (i, f) in frames.iter_mut().enumerate() {
-        sensor.apply(f, &cfg.intrinsics, base.wrapping_add(i as u64));
+        sensor.apply(f, &cfg.intrinsics, base.wrapping_add(i as u64))?;
     }
     let intr = &cfg.intrinsics;
     let pin = Pinhole { width: intr.width, height: intr.height, fx: intr.fx, fy: intr.fy, cx: intr.cx, cy: intr.cy };
@@ -216,10 +217,25 @@ pub fn make_shard(
         material: serde_json::to_string(&g.material).unwrap(),
         sensor: cfg.sensor.clone(),
         seed: cfg.seed,
-        drape_stats: serde_json::to_string(&drape.stats).unwrap(),
+        // Wall time is left out: the same seed must give identical files.
+        drape_stats: serde_json::to_string(&sim::DrapeStats { wall_seconds: 0.0, ..drape.stats.clone() }).unwrap(),
         code_version: env!("CARGO_PKG_VERSION").into(),
     };
-    Ok((meta, records, drape.to_ply_bytes(), drape.stats.rest_reached))
+    Ok((meta, records, ply_bytes(&drape)?, drape.stats.rest_reached))
+}
+
+/// The draped mesh as PLY bytes, through cloth_sim's writer.
+fn ply_bytes(drape: &sim::Drape) -> Result<Vec<u8>> {
+    let tmp = std::env::temp_dir().join(format!(
+        "drape-{}-{:?}-{}.ply",
+        std::process::id(),
+        std::thread::current().id(),
+        drape.label_id
+    ));
+    drape.write_ply(&tmp)?;
+    let bytes = fs::read(&tmp).at(&tmp)?;
+    fs::remove_file(&tmp).ok();
+    Ok(bytes)
 }
 
 /// First field where two configs differ, for a readable refusal.
@@ -341,8 +357,8 @@ pub fn generate(
         return Err(e);
     }
     let n_views = match cfg.views {
-        ViewSpec::Dome => cfg.dome.total_views(),
-        ViewSpec::Rotate(n) => n * cfg.rotation.turns,
+        ViewSpec::Dome => cfg.dome.ring_cameras.iter().map(|&n| n as usize).sum(),
+        ViewSpec::Rotate(n) => n * cfg.rotation.turns as usize,
     };
     manifest.shards = plan
         .iter()

@@ -15,6 +15,7 @@
 pub mod dataset;
 pub mod error;
 pub mod generate;
+pub mod pipeline;
 pub mod preview;
 pub mod ros2;
 

@@ -1,8 +1,9 @@
-//! The `drape` command line: garments, drape, generate, preview, demo.
+//! The `drape` command line: garments, drape, generate, preview, train, eval, recognize, demo.
 
 use clap::{Parser, Subcommand};
 use cloth_sim::{Size, garment, gripper::Gripper, sim};
 use drape::generate::{GenerateConfig, Progress, ViewSpec, generate};
+use drape::pipeline::{self, Model, PipelineConfig};
 use drape::{Error, Result, dataset, preview};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -95,14 +96,213 @@ enum Cmd {
         #[arg(long, default_value_t = 160)]
         tile: u32,
     },
-    /// The README's main job: a small real dataset of the built-in garments, with previews.
+    /// Train the two-layer model on a dataset: dense SIFT, online codebook, sparse codes, pyramid pooling, SVMs.
+    Train {
+        /// Dataset directory (from `drape generate`).
+        #[arg(long)]
+        data: PathBuf,
+        /// Model file to write.
+        #[arg(long, default_value = "model.drape")]
+        out: PathBuf,
+        /// A JSON file with the pipeline configuration (fields not given keep their defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Seed of descriptor sampling, dictionary learning and the SVMs.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Codebook size k.
+        #[arg(long)]
+        codebook_size: Option<usize>,
+        /// Lasso λ (½‖x − Dᵀw‖² + λ‖w‖₁).
+        #[arg(long)]
+        lambda: Option<f32>,
+        /// Dense SIFT step, pixels of the resized crop.
+        #[arg(long)]
+        step: Option<usize>,
+        /// Dense SIFT bin size, pixels.
+        #[arg(long)]
+        bin: Option<usize>,
+        /// Longer side of the resized crop, pixels.
+        #[arg(long)]
+        crop_size: Option<usize>,
+        /// Train on these height groups only, e.g. `2,3,4` (default: all).
+        #[arg(long, value_delimiter = ',')]
+        groups: Option<Vec<u8>>,
+        /// Use the small, fast configuration (k = 64, 64-pixel crops).
+        #[arg(long)]
+        small: bool,
+    },
+    /// Evaluate a model: Table I (leave-one-grasp-point-out rank), Table II (category accuracy, discard rate), Table III, Fig. 7, confusion matrices; one Markdown report.
+    Eval {
+        #[arg(long)]
+        model: PathBuf,
+        /// Simulated dataset for Table I (normally the training set).
+        #[arg(long)]
+        data: PathBuf,
+        /// Separate test set for Tables II, III and Fig. 7 (default: --data, flagged in the report).
+        #[arg(long)]
+        test: Option<PathBuf>,
+        /// Report directory.
+        #[arg(long, default_value = "out/report")]
+        out: PathBuf,
+    },
+    /// Recognise a hanging garment's category and grasp point from depth images.
+    ///
+    /// INPUT: a depth .npy (float32 metres or uint16 millimetres), a 16-bit PNG (millimetres),
+    /// a directory of them (one grasp), or an MCAP file with a sensor_msgs/msg/Image depth topic
+    /// (16UC1 or 32FC1). The garment is segmented as the nearest connected object.
+    Recognize {
+        #[arg(long)]
+        model: PathBuf,
+        input: PathBuf,
+        /// Depth topic of an MCAP input.
+        #[arg(long, default_value = dataset::TOPIC_DEPTH)]
+        topic: String,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The README's main job: generate a small real dataset and an unseen noisy test set, train, evaluate, write the report.
     Demo {
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
-        /// Grasp point labels per garment.
-        #[arg(long, default_value_t = 3)]
+        /// Grasp point labels per garment (the first N).
+        #[arg(long, default_value_t = 6)]
         labels: u32,
+        /// Views per turn of the rotating test capture (Kinect model, perturbed material, another seed).
+        #[arg(long, default_value_t = 30)]
+        test_views: usize,
+        /// Also write PNG contact sheets of the training shards.
+        #[arg(long)]
+        previews: bool,
     },
+}
+
+fn pipeline_err(e: pipeline::PipelineError) -> Error {
+    match e {
+        pipeline::PipelineError::Drape(e) => e,
+        e => Error::Invalid { field: "pipeline", value: String::new(), message: e.to_string() },
+    }
+}
+
+fn train_config(
+    config: Option<&Path>,
+    small: bool,
+    seed: Option<u64>,
+    k: Option<usize>,
+    lambda: Option<f32>,
+    step: Option<usize>,
+    bin: Option<usize>,
+    crop: Option<usize>,
+    groups: Option<Vec<u8>>,
+) -> Result<PipelineConfig> {
+    let mut cfg = if small { PipelineConfig::small() } else { PipelineConfig::default() };
+    if let Some(p) = config {
+        let text = std::fs::read_to_string(p).map_err(|source| Error::Io { path: p.into(), source })?;
+        let mut base = serde_json::to_value(&cfg).unwrap();
+        let over: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| Error::Invalid { field: "config", value: p.display().to_string(), message: e.to_string() })?;
+        merge(&mut base, over);
+        cfg = serde_json::from_value(base)
+            .map_err(|e| Error::Invalid { field: "config", value: p.display().to_string(), message: e.to_string() })?;
+    }
+    if let Some(s) = seed {
+        cfg.seed = s;
+    }
+    if let Some(k) = k {
+        cfg.dict.n_atoms = k;
+        if let classifier::Layer1Features::Columns { start: 0, .. } = cfg.classifier.layer1_features {
+            cfg.classifier.layer1_features = classifier::Layer1Features::Columns { start: 0, len: k };
+        }
+    }
+    if let Some(l) = lambda {
+        cfg.dict.lambda = l;
+    }
+    if let Some(s) = step {
+        cfg.sift.step = s;
+    }
+    if let Some(b) = bin {
+        cfg.sift.bin_size = b;
+    }
+    if let Some(c) = crop {
+        cfg.crop_size_px = c;
+    }
+    if groups.is_some() {
+        cfg.train_groups = groups;
+    }
+    cfg.validate().map_err(pipeline_err)?;
+    Ok(cfg)
+}
+
+fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
+    match (base, over) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
+            for (k, v) in o {
+                merge(b.entry(k).or_insert(serde_json::Value::Null), v);
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+fn run_train(data: &Path, out: &Path, cfg: &PipelineConfig) -> Result<Model> {
+    let model = pipeline::train::train(data, cfg, true).map_err(pipeline_err)?;
+    model.save(out).map_err(pipeline_err)?;
+    let t = &model.training;
+    println!(
+        "{}: trained on {} views of {} shards ({} skipped) in {:.1} s (sample {:.1} s, codebook {:.1} s, features {:.1} s, SVMs {:.1} s)",
+        out.display(),
+        t.views,
+        t.shards,
+        t.views_skipped,
+        t.seconds_total,
+        t.seconds_sift_sample,
+        t.seconds_codebook,
+        t.seconds_features,
+        t.seconds_svm
+    );
+    Ok(model)
+}
+
+fn run_eval(model_path: &Path, data: &Path, test: Option<&Path>, out: &Path) -> Result<PathBuf> {
+    let model = Model::load(model_path).map_err(pipeline_err)?;
+    let t = Instant::now();
+    let (_, train) = pipeline::train::dataset_features(data, &model, true).map_err(pipeline_err)?;
+    let test_dir = test.unwrap_or(data);
+    let testf = match test {
+        Some(p) => pipeline::train::dataset_features(p, &model, true).map_err(pipeline_err)?.1,
+        None => train.clone(),
+    };
+    let ev = pipeline::eval::evaluate(&model, &train, &testf, test.is_some(), true).map_err(pipeline_err)?;
+    let report = pipeline::report::write_report(out, &model, &ev, model_path, data, test_dir).map_err(pipeline_err)?;
+    println!("evaluation in {:.1} s", t.elapsed().as_secs_f64());
+    print!("{}", summary(&model, &ev));
+    println!("report: {}", report.display());
+    Ok(report)
+}
+
+fn summary(model: &Model, ev: &pipeline::eval::Evaluation) -> String {
+    let mut s = String::new();
+    for g in &model.garments {
+        let best = ev.table1.iter().filter(|c| c.garment == g.name).min_by(|a, b| a.mean_rank.total_cmp(&b.mean_rank));
+        if let Some(b) = best {
+            s += &format!("Table I  {:<8} best rank {:.2} ({})\n", g.name, b.mean_rank, b.group);
+        }
+    }
+    for r in &ev.test {
+        let pairs: Vec<_> = r.trials.iter().map(|t| (t.true_category, t.category)).collect();
+        let (a, d, _, _) = pipeline::eval::category_accuracy(&pairs);
+        let dist: Vec<Option<f64>> = r.trials.iter().map(|t| t.distance_cm).collect();
+        let w = pipeline::eval::cumulative_within(&dist, &[15.0])[0];
+        s += &format!(
+            "Table II {:<14} category accuracy {:.1} %, discarded {:.1} %, within 15 cm {:.1} %\n",
+            r.group,
+            100.0 * a,
+            100.0 * d,
+            100.0 * w
+        );
+    }
+    s
 }
 
 fn parse_size(s: &str) -> std::result::Result<Size, String> {
@@ -187,8 +387,8 @@ fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::Garments { export, size, edge_length } => {
             println!("{:<10} {:<9} {:>6} {:>9} {:>9} {:>10}", "garment", "category", "labels", "vertices", "faces", "max dist");
-            for (name, _) in garment::catalogue() {
-                let g = garment::template(name, size, edge_length)?;
+            for info in garment::catalogue() {
+                let g = garment::template(info.name, size, edge_length)?;
                 println!(
                     "{:<10} {:<9} {:>6} {:>9} {:>9} {:>7.1} cm",
                     g.name,
@@ -215,9 +415,9 @@ fn run(cli: Cli) -> Result<()> {
             std::fs::create_dir_all(&out).map_err(|source| Error::Io { path: out.clone(), source })?;
             let pb = bar(cfg.max_steps as u64, "drape");
             let t = Instant::now();
-            let d = sim::drape_with_progress(&g, label, &Gripper::default_two_finger(), &cfg, |step, speed| {
-                pb.set_position(step as u64);
-                pb.set_message(format!("max speed {:.2} mm/s", speed * 1e3));
+            let d = sim::drape_with_progress(&g, label, &Gripper::default_two_finger(), &cfg, |s: &sim::StepInfo| {
+                pb.set_position(s.step as u64);
+                pb.set_message(format!("max speed {:.2} mm/s", s.max_speed * 1e3));
             })?;
             pb.finish_and_clear();
             let stem = out.join(format!("{name}_{label:03}"));
@@ -256,19 +456,56 @@ fn run(cli: Cli) -> Result<()> {
             preview::write_preview(&s, &out, tile)?;
             println!("wrote {} ({} views of {} #{})", out.display(), s.views.len(), s.meta.garment, s.meta.label);
         }
-        Cmd::Demo { out, labels } => {
+        Cmd::Train { data, out, config, seed, codebook_size, lambda, step, bin, crop_size, groups, small } => {
+            let cfg = train_config(config.as_deref(), small, seed, codebook_size, lambda, step, bin, crop_size, groups)?;
+            run_train(&data, &out, &cfg)?;
+        }
+        Cmd::Eval { model, data, test, out } => {
+            run_eval(&model, &data, test.as_deref(), &out)?;
+        }
+        Cmd::Recognize { model, input, topic, json } => {
+            let m = Model::load(&model).map_err(pipeline_err)?;
+            let frames = pipeline::input::read_input(&input, &topic).map_err(pipeline_err)?;
+            let r = pipeline::recognize::Recognizer::new(&m).map_err(pipeline_err)?;
+            let (rec, _) = r.recognize(&frames).map_err(pipeline_err)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&rec).unwrap());
+            } else {
+                println!("{}: {}", input.display(), rec.text());
+            }
+        }
+        Cmd::Demo { out, labels, test_views, previews } => {
+            let t0 = Instant::now();
+            let jobs = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
             let data = out.join("dataset");
             let cfg = GenerateConfig { labels: Some((1..=labels).collect()), seed: 1, ..Default::default() };
-            let jobs = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-            run_generate(&data, &cfg, true, jobs, &backend("auto")?)?;
-            let ds = dataset::Dataset::open(&data)?;
-            for (entry, shard) in ds.manifest.shards.iter().zip(ds.shards()) {
-                let shard = shard?;
-                let png = out.join(entry.file.replace(".mcap", ".png"));
-                preview::write_preview(&shard, &png, 128)?;
-                println!("preview: {}", png.display());
+            println!("1/4 training set: {} garments × {labels} labels × 90 dome views (ideal sensor)", cfg.garments.len());
+            run_generate(&data, &cfg, false, jobs, &backend("auto")?)?;
+            let test = out.join("test");
+            let tcfg = GenerateConfig {
+                labels: Some((1..=labels).collect()),
+                seed: 2,
+                perturb_material: 0.3,
+                sensor: "kinect".into(),
+                views: ViewSpec::Rotate(test_views),
+                ..Default::default()
+            };
+            println!("2/4 unseen test set: seed 2, material ± 30 %, Kinect noise, rotating capture of {test_views} views");
+            run_generate(&test, &tcfg, false, jobs, &backend("auto")?)?;
+            if previews {
+                let ds = dataset::Dataset::open(&data)?;
+                for (entry, shard) in ds.manifest.shards.iter().zip(ds.shards()) {
+                    let png = out.join(entry.file.replace(".mcap", ".png"));
+                    preview::write_preview(&shard?, &png, 128)?;
+                }
             }
-            println!("demo complete: dataset in {}, previews beside it", data.display());
+            println!("3/4 training");
+            let model_path = out.join("model.drape");
+            let pcfg = PipelineConfig::default();
+            run_train(&data, &model_path, &pcfg)?;
+            println!("4/4 evaluation");
+            let report = run_eval(&model_path, &data, Some(&test), &out.join("report"))?;
+            println!("demo complete in {:.1} s: report {}", t0.elapsed().as_secs_f64(), report.display());
         }
     }
     Ok(())

@@ -71,6 +71,22 @@ def rbf_peer(d, c, g, tol, repeats=REPEATS):
     return {"libsvm_1thread": {"train_seconds": t, "predict_seconds": time.perf_counter() - t0, "accuracy": acc[0], "total_sv": m.get_nr_sv()}}
 
 
+def interleaved(peers_fn, ours_fn, reps):
+    """Alternates peer and own runs `reps` times and keeps each one's best run, so
+    that load changes on the shared machine hit both sides alike."""
+    peers, mine = None, None
+    for _ in range(reps):
+        p, m = peers_fn(), ours_fn()
+        if peers is None:
+            peers, mine = p, m
+        else:
+            for acc, new in ((peers, p), (mine, m)):
+                for k, v in new.items():
+                    if v["train_seconds"] < acc[k]["train_seconds"]:
+                        acc[k] = v
+    return peers, mine
+
+
 def report(name, n_test, peers, mine):
     print(f"\n## {name}")
     fastest = min(v["train_seconds"] for v in peers.values())
@@ -111,18 +127,20 @@ def scspm_reports(binary, tmp, big):
     # ScSPM-shaped: k = 1024 atoms -> 21,504 dims. --big: the issue's 3,000 images x 50
     # classes (linear) and 600 x 3 classes (RBF); default: a third of the images.
     n_tr, n_cls = (60, 50) if big else (20, 50)
-    reps = 2
+    reps = 3
     ds = os.path.join(tmp, "scspm_linear")
     subprocess.run([binary, "gen-scspm", ds, str(n_tr), "10", str(n_cls), "1024", "0.05"], check=True)
     n_test = svm_oracle.load(ds)[3].shape[0]
-    report(f"ScSPM-shaped {n_tr * n_cls} x 21504, {n_cls} classes, linear, C = 1, tol 0.1", n_test,
-           linear_peers(ds, 1, 0.1, reps), {f"ours_{t}thread": ours(binary, ds, ["linear", 1, 0.1], t, reps) for t in (1, 2)})
+    peers, mine = interleaved(lambda: linear_peers(ds, 1, 0.1, 1),
+                              lambda: {f"ours_{t}thread": ours(binary, ds, ["linear", 1, 0.1], t, 1) for t in (1, 2)}, reps)
+    report(f"ScSPM-shaped {n_tr * n_cls} x 21504, {n_cls} classes, linear, C = 1, tol 0.1", n_test, peers, mine)
     n_rbf = 200 if big else 100
     ds = os.path.join(tmp, "scspm_rbf")
     subprocess.run([binary, "gen-scspm", ds, str(n_rbf), "50", "3", "1024", "0.05"], check=True)
     n_test = svm_oracle.load(ds)[3].shape[0]
-    report(f"ScSPM-shaped {3 * n_rbf} x 21504, 3 classes, RBF, C = 1, gamma = 1, tol 1e-3", n_test,
-           rbf_peer(ds, 1, 1.0, 1e-3, reps), {f"ours_{t}thread": ours(binary, ds, ["rbf", 1, 1.0, 1e-3], t, reps) for t in (1, 2)})
+    peers, mine = interleaved(lambda: rbf_peer(ds, 1, 1.0, 1e-3, 1),
+                              lambda: {f"ours_{t}thread": ours(binary, ds, ["rbf", 1, 1.0, 1e-3], t, 1) for t in (1, 2)}, reps)
+    report(f"ScSPM-shaped {3 * n_rbf} x 21504, 3 classes, RBF, C = 1, gamma = 1, tol 1e-3", n_test, peers, mine)
 
 
 if __name__ == "__main__":

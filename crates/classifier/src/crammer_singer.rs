@@ -21,6 +21,7 @@ pub(crate) struct CsSolution {
 }
 
 /// `y[i]` is the class index of sample i in `0..k`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn solve(
     x: FeatureMatrix<'_>,
     bias: Option<f64>,

@@ -24,7 +24,7 @@ impl<'a> FeatureMatrix<'a> {
         if d == 0 {
             return Err(crate::error::invalid("d", d, "≥ 1"));
         }
-        if values.len() % d != 0 {
+        if !values.len().is_multiple_of(d) {
             return Err(ClassifierError::DimensionMismatch {
                 what: "feature values (not a multiple of d)",
                 expected: (values.len() / d + 1) * d,
@@ -83,6 +83,20 @@ impl<'a> FeatureMatrix<'a> {
             values,
             d,
         })
+    }
+
+    /// Re-checks a CSR view's structure (its variant fields are public, so a view may
+    /// not have come through [`FeatureMatrix::csr`]); the solvers rely on it.
+    pub fn validate(&self) -> Result<()> {
+        match *self {
+            FeatureMatrix::Dense { values, d } => FeatureMatrix::dense(values, d).map(|_| ()),
+            FeatureMatrix::Csr {
+                indptr,
+                indices,
+                values,
+                d,
+            } => FeatureMatrix::csr(indptr, indices, values, d).map(|_| ()),
+        }
     }
 
     /// Number of samples.
@@ -151,9 +165,12 @@ impl<'a> FeatureMatrix<'a> {
                 let (idx, val) = (&indices[s..e], &values[s..e]);
                 let mut acc = [0.0f64; 4];
                 let mut t = 0;
+                debug_assert!(idx.iter().all(|&c| (c as usize) < w.len()));
                 while t + 4 <= idx.len() {
                     for k in 0..4 {
-                        acc[k] += val[t + k] as f64 * w[idx[t + k] as usize];
+                        // SAFETY: column ids were validated `< d ≤ w.len()` (see `validate`).
+                        acc[k] +=
+                            val[t + k] as f64 * unsafe { *w.get_unchecked(idx[t + k] as usize) };
                     }
                     t += 4;
                 }
@@ -181,8 +198,10 @@ impl<'a> FeatureMatrix<'a> {
                 ..
             } => {
                 let (s, e) = (indptr[i], indptr[i + 1]);
+                debug_assert!(indices[s..e].iter().all(|&c| (c as usize) < w.len()));
                 for (c, v) in indices[s..e].iter().zip(&values[s..e]) {
-                    w[*c as usize] += a * *v as f64;
+                    // SAFETY: column ids were validated `< d ≤ w.len()` (see `validate`).
+                    unsafe { *w.get_unchecked_mut(*c as usize) += a * *v as f64 };
                 }
             }
         }
@@ -312,14 +331,11 @@ impl Csr {
         if probe as f64 >= 1.5 * SPARSE_BELOW_DENSITY * values.len().div_ceil(61) as f64 {
             return None;
         }
-        let nnz = values.iter().filter(|v| **v != 0.0).count();
-        if nnz as f64 >= SPARSE_BELOW_DENSITY * values.len() as f64 {
-            return None;
-        }
+        let limit = (SPARSE_BELOW_DENSITY * values.len() as f64) as usize;
         let mut c = Csr {
             indptr: Vec::with_capacity(values.len() / d + 1),
-            indices: Vec::with_capacity(nnz),
-            values: Vec::with_capacity(nnz),
+            indices: Vec::with_capacity(limit.min(1 << 24)),
+            values: Vec::with_capacity(limit.min(1 << 24)),
             d,
         };
         c.indptr.push(0);
@@ -329,6 +345,9 @@ impl Csr {
                     c.indices.push(j as u32);
                     c.values.push(v);
                 }
+            }
+            if c.indices.len() > limit {
+                return None;
             }
             c.indptr.push(c.indices.len());
         }

@@ -346,8 +346,8 @@ impl LinearSvm {
 
     /// Trains on dense row-major `x` (n × d) with class ids `y`.
     pub fn fit(&mut self, x: &[f32], d: usize, y: &[u32]) -> Result<()> {
+        // fit_matrix checks finiteness on whichever form is used (NaN / ∞ are non-zeros).
         let view = FeatureMatrix::dense(x, d)?;
-        view.check_finite("training features")?;
         match crate::data::Csr::from_dense_if_sparse(x, d) {
             Some(csr) => self.fit_matrix(csr.view(), y),
             None => self.fit_matrix(view, y),
@@ -357,6 +357,7 @@ impl LinearSvm {
     /// Trains on a dense or CSR matrix.
     pub fn fit_matrix(&mut self, x: FeatureMatrix<'_>, y: &[u32]) -> Result<()> {
         self.config.validate()?;
+        x.validate()?;
         x.check_finite("training features")?;
         let (classes, yi) = encode_labels(y, x.n_samples())?;
         if self.config.multiclass == Multiclass::CrammerSinger {
@@ -476,6 +477,7 @@ impl LinearModel {
                 got: x.n_features(),
             });
         }
+        x.validate()?;
         x.check_finite("features")?;
         let k = self.machines.len();
         let n = x.n_samples();

@@ -208,6 +208,9 @@ impl QMatrix for DenseQ {
     }
 }
 
+/// A pair's sample rows, ±1 labels, solution and Platt sigmoid.
+type TrainedPair = (Vec<usize>, Vec<f64>, PairFit, Option<(f64, f64)>);
+
 struct PairFit {
     alpha: Vec<f64>,
     rho: f64,
@@ -308,6 +311,7 @@ pub(crate) fn check_exact_size(l: usize) -> Result<()> {
 pub(crate) const MAX_EXACT_SAMPLES: usize = 4000;
 
 /// Decision value of a binary fit at training-matrix row `t` (for cross-validation).
+#[allow(clippy::too_many_arguments)]
 fn decision_at(
     x: &[f32],
     d: usize,
@@ -373,7 +377,7 @@ impl RbfSvm {
         let concurrent = pairs.len().min(rayon::current_num_threads()).max(1);
         let cache_bytes = (self.config.cache_mb * 1024.0 * 1024.0 / concurrent as f64) as usize;
         let cfg = &self.config;
-        let fits: Vec<Result<(Vec<usize>, Vec<f64>, PairFit, Option<(f64, f64)>)>> = pairs
+        let fits: Vec<Result<TrainedPair>> = pairs
             .par_iter()
             .map(|&(a, b)| {
                 let idx: Vec<usize> = members[a].iter().chain(&members[b]).copied().collect();

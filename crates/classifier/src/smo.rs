@@ -435,11 +435,11 @@ pub(crate) fn rho_from_alpha<Q: QMatrix>(
 ) -> (f64, f64) {
     let l = y.len();
     let mut g = vec![-1.0; l];
-    for i in 0..l {
-        if alpha[i] != 0.0 {
+    for (i, &a) in alpha.iter().enumerate() {
+        if a != 0.0 {
             let r = q.row(i);
-            for j in 0..l {
-                g[j] += alpha[i] * r[j] as f64;
+            for (gj, rj) in g.iter_mut().zip(r.iter()) {
+                *gj += a * *rj as f64;
             }
         }
     }

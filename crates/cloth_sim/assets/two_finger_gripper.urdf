@@ -4,7 +4,7 @@
   Frames follow the ROS tool convention: the tool link `tool0` sits at the pinch point between
   the fingertips, its +z axis is the approach direction (wrist → fingertips), the jaws close
   along x. Lengths in metres. The finger joints are prismatic; at q = 0 the jaws are closed on
-  the cloth with a 10 mm opening (room for both garment layers). The fingertips reach 15 mm
+  the cloth with a 10 mm opening (room for both garment layers). The fingertips reach 20 mm
   past the pinch point, which is the jaw radius cloth_sim uses for the hold.
 -->
 <robot name="drape_two_finger_gripper">
@@ -29,35 +29,35 @@
   <link name="left_finger">
     <visual>
       <origin xyz="0 0 0.0" rpy="0 0 0"/>
-      <geometry><box size="0.01 0.03 0.095"/></geometry>
+      <geometry><box size="0.01 0.04 0.10"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 0 0.0" rpy="0 0 0"/>
-      <geometry><box size="0.01 0.03 0.095"/></geometry>
+      <geometry><box size="0.01 0.04 0.10"/></geometry>
     </collision>
   </link>
   <link name="right_finger">
     <visual>
       <origin xyz="0 0 0.0" rpy="0 0 0"/>
-      <geometry><box size="0.01 0.03 0.095"/></geometry>
+      <geometry><box size="0.01 0.04 0.10"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 0 0.0" rpy="0 0 0"/>
-      <geometry><box size="0.01 0.03 0.095"/></geometry>
+      <geometry><box size="0.01 0.04 0.10"/></geometry>
     </collision>
   </link>
   <link name="tool0"/>
   <joint name="left_finger_joint" type="prismatic">
     <parent link="gripper_base"/>
     <child link="left_finger"/>
-    <origin xyz="0.01 0 -0.0325" rpy="0 0 0"/>
+    <origin xyz="0.01 0 -0.03" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="0" upper="0.04" effort="40" velocity="0.1"/>
   </joint>
   <joint name="right_finger_joint" type="prismatic">
     <parent link="gripper_base"/>
     <child link="right_finger"/>
-    <origin xyz="-0.01 0 -0.0325" rpy="0 0 0"/>
+    <origin xyz="-0.01 0 -0.03" rpy="0 0 0"/>
     <axis xyz="-1 0 0"/>
     <limit lower="0" upper="0.04" effort="40" velocity="0.1"/>
   </joint>

@@ -7,7 +7,9 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let a: Vec<f64> = args[1..].iter().map(|s| s.parse().unwrap()).collect();
     let (w, h, e, label) = (a[0], a[1], a[2], a[3] as u32);
-    let g = if args[0] == "pillow" {
+    let g = if args[0] == "sweater" || args[0] == "jeans" || args[0] == "shorts" || args[0] == "tshirt" || args[0] == "towel" {
+        cloth_sim::garment::template(&args[0], cloth_sim::Size::M, e as f32).unwrap()
+    } else if args[0] == "pillow" {
         fixtures::pillowcase_garment(w, h, e, 0.006, Material::knit())
     } else {
         let nx = (w / e).round() as usize + 1;
@@ -39,6 +41,13 @@ fn main() {
     let mut best = (0.0f32, 0usize);
     for i in 0..d.vertices.len() { let dd: f32 = (0..3).map(|k| (d.vertices[i][k]-d2.vertices[i][k]).powi(2)).sum::<f32>().sqrt(); if dd > best.0 { best = (dd, i); } }
     println!("fastest vertex {} moved {:.5} at {:?} rest {:?}", best.1, best.0, d.vertices[best.1], g.vertices[best.1]);
+    let mut es: Vec<(f64, [u32; 2])> = Vec::new();
+    for f in &d.faces { for k in 0..3 { let (a, b) = (f[k] as usize, f[(k + 1) % 3] as usize);
+        let l = |x: &Vec<[f32; 3]>| ((0..3).map(|c| (x[a][c] - x[b][c]).powi(2)).sum::<f32>() as f64).sqrt();
+        es.push((l(&d.vertices) / l(&g.vertices) - 1.0, [a as u32, b as u32])); } }
+    es.sort_by(|x, y| y.0.total_cmp(&x.0));
+    for (st, e) in es.iter().take(5) { let p = d.vertices[e[0] as usize]; println!("strain {:.3} edge {:?} at {:?} held {}", st, e, p, d.held.contains(&e[0]) || d.held.contains(&e[1])); }
+    println!("nonlocal {}", metrics::nonlocal_self_intersections(&d.vertices, &d.faces).len());
     let pairs = metrics::self_intersecting_pairs(&d.vertices, &d.faces);
     for &(a, b) in pairs.iter().take(8) { let fa = d.faces[a as usize]; let fb = d.faces[b as usize]; println!("pair {:?} {:?} z {:.3} {:.3} rest {:?} {:?}", fa, fb, d.vertices[fa[0] as usize][2], d.vertices[fb[0] as usize][2], g.vertices[fa[0] as usize], g.vertices[fb[0] as usize]); }
     if let Some(&(a, b)) = pairs.first() {

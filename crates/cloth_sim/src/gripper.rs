@@ -33,7 +33,10 @@ pub const DEFAULT_URDF: &str = include_str!("../assets/two_finger_gripper.urdf")
 /// The default gripper's tool link.
 pub const DEFAULT_TOOL_LINK: &str = "tool0";
 /// Default jaw radius, m: cloth within this rest distance of the grasp point is held.
-pub const DEFAULT_JAW_RADIUS: f64 = 0.015;
+pub const DEFAULT_JAW_RADIUS: f64 = 0.02;
+/// Default jaw depth, m: how far the pads reach up from the pinch point (the default
+/// gripper's fingers run 80 mm up to the palm).
+pub const DEFAULT_JAW_DEPTH: f64 = 0.08;
 
 /// A triangle mesh: vertices (m) and counter-clockwise triangles.
 pub type TriangleMesh = (Vec<[f32; 3]>, Vec<[u32; 3]>);
@@ -53,6 +56,7 @@ pub struct Gripper {
     /// Visual triangle meshes in the tool frame.
     visuals: Vec<TriangleMesh>,
     jaw_radius: f64,
+    jaw_depth: f64,
 }
 
 impl std::fmt::Debug for Gripper {
@@ -199,7 +203,13 @@ impl Gripper {
                 visuals.push((vs, fs));
             }
         }
-        Ok(Gripper { name: robot.name.clone(), colliders, visuals, jaw_radius: DEFAULT_JAW_RADIUS })
+        Ok(Gripper {
+            name: robot.name.clone(),
+            colliders,
+            visuals,
+            jaw_radius: DEFAULT_JAW_RADIUS,
+            jaw_depth: DEFAULT_JAW_DEPTH,
+        })
     }
 
     /// Sets the jaw radius (m): cloth within this rest distance of the grasp point is held.
@@ -213,6 +223,26 @@ impl Gripper {
         }
         self.jaw_radius = radius;
         Ok(self)
+    }
+
+    /// Sets the jaw depth (m): in the hanging start, cloth between the pads — within the jaw
+    /// radius of the vertical mid-plane of the jaws and up to this height above the pinch
+    /// point — is clamped too, as a parallel gripper clamps everything between its pads.
+    pub fn with_jaw_depth(mut self, depth: f64) -> Result<Gripper> {
+        if !depth.is_finite() || !(0.0..=0.5).contains(&depth) {
+            return Err(Error::Config {
+                field: "jaw_depth",
+                value: depth.to_string(),
+                message: "must lie in [0, 0.5] m".into(),
+            });
+        }
+        self.jaw_depth = depth;
+        Ok(self)
+    }
+
+    /// Jaw depth, m.
+    pub fn jaw_depth(&self) -> f64 {
+        self.jaw_depth
     }
 
     pub fn name(&self) -> &str {
@@ -586,7 +616,7 @@ mod tests {
                 zmax = zmax.max(v[2]);
             }
         }
-        assert!((zmin + 0.015).abs() < 1e-6, "{zmin}");
+        assert!((zmin + 0.02).abs() < 1e-6, "{zmin}");
         assert!((zmax - 0.15).abs() < 1e-6, "{zmax}");
         // A point between the jaws is free, one inside a finger is inside.
         let cs = g.world_colliders(0.0);

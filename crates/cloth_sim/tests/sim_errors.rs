@@ -48,11 +48,11 @@ fn sim_invalid_material_and_config_name_the_field() {
 
 #[test]
 fn sim_explosion_is_detected_not_returned() {
-    // A gravity of 1e30 m/s² overflows the positions within a few steps.
-    let cfg = DrapeConfig { gravity: 1e30, ..DrapeConfig::default() };
+    // A gravity of 1e300 m/s² overflows the velocities in the first substep.
+    let cfg = DrapeConfig { gravity: 1e300, ..DrapeConfig::default() };
     let e = sim::drape(&small(), 1, &Gripper::default_two_finger(), &cfg).unwrap_err();
     assert!(matches!(e, Error::Diverged { step, .. } if step <= 3), "{e}");
-    assert!(e.to_string().contains("diverged"), "{e}");
+    assert!(e.to_string().contains("diverged") && e.to_string().contains("gravity 1e300"), "{e}");
 }
 
 #[test]

@@ -1,1 +1,80 @@
-//! Python bindings of drape (OWNER: the bindings helper).
+//! # py_bindings — drape from Python (`import drape`)
+//!
+//! The extension module `drape._drape` (pyo3 + rust-numpy, abi3 for CPython ≥ 3.9) exposes
+//! every stage of the pipeline of Li, Chen & Allen (Fig. 2) on numpy arrays; the pure-Python
+//! package `drape` (in `crates/py_bindings/drape/`) adds the scikit-learn estimators, the lazy
+//! `Dataset` and config helpers on top. The logic stays in Rust.
+//!
+//! | Python | Rust |
+//! |---|---|
+//! | `catalogue`, `Garment` | `cloth_sim::garment` (§III-C, Fig. 3–4) |
+//! | `drape_garment` | `cloth_sim::sim::drape` (XPBD drape to rest, §III-A) |
+//! | `dome`, `rotation_capture`, `Renderer`, `apply_sensor`, `crop_to_mask` | `depth_render` (§III-B, §IV-A) |
+//! | `generate_shard`, `generate_dataset`, `read_shard`, `write_shard`, `read_manifest` | `drape::generate`, `drape::dataset` |
+//! | `DenseSift`, `depth_to_intensity` | `features` (dense SIFT, §IV-A) |
+//! | `encode`, `DictionaryLearner`, `load_codebook`, `save_codebook` | `sparse_code` (eq. 3, §IV-B-1) |
+//! | `spatial_pyramid_pool[_csr]`, `LinearSvm`, `RbfSvm`, `TwoLayer`, `label_pruning` | `classifier` (eq. 4, §IV-B-2, §IV-D, Alg. 1) |
+//! | `Recognizer` | the whole recognition path of a grasp |
+//!
+//! ## Conventions
+//! * Inputs are borrowed without a copy when they are C-contiguous numpy arrays of the dtype
+//!   named in the docstring (float32 images and features, uint8 masks, uint32 ids); anything
+//!   else raises `TypeError` (dtype) or `ValueError` (shape, layout). The Python layer
+//!   converts other layouts before calling in. Outputs are new arrays that own the Rust
+//!   buffers (no copy).
+//! * Configurations cross as JSON text of the stage's serde `Config` (`""` = the stage's
+//!   defaults; `default_config(stage)` gives them).
+//! * Errors: bad input → `ValueError`, files → `OSError`, damaged files / divergence / GPU →
+//!   `drape.DrapeError`. A Rust panic is caught at the boundary and raised as `DrapeError`
+//!   (`errors::guarded`); no unwind crosses into the interpreter.
+//! * The GIL is released during every heavy call (`Python::detach`), so Python threads run
+//!   concurrently with Rust work.
+
+mod arrays;
+mod classify;
+mod convert;
+mod dataset;
+mod errors;
+mod features;
+mod garments;
+mod recognize;
+mod scene;
+mod sparse;
+
+use pyo3::prelude::*;
+
+/// drape's native extension; import the `drape` package instead.
+#[pymodule]
+fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("DrapeError", py.get_type::<errors::DrapeError>())?;
+    m.add_function(wrap_pyfunction!(garments::catalogue, m)?)?;
+    m.add_class::<garments::PyGarment>()?;
+    m.add_function(wrap_pyfunction!(scene::drape_garment, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::dome, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::rotation_capture, m)?)?;
+    m.add_class::<scene::PyRenderer>()?;
+    m.add_function(wrap_pyfunction!(scene::apply_sensor, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::crop_to_mask, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::generate_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::generate_dataset, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset::read_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset::read_manifest, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset::write_shard, m)?)?;
+    m.add_class::<features::PyDenseSift>()?;
+    m.add_function(wrap_pyfunction!(features::depth_to_intensity, m)?)?;
+    m.add_function(wrap_pyfunction!(sparse::encode, m)?)?;
+    m.add_function(wrap_pyfunction!(sparse::load_codebook, m)?)?;
+    m.add_function(wrap_pyfunction!(sparse::save_codebook, m)?)?;
+    m.add_class::<sparse::PyDictionaryLearner>()?;
+    m.add_function(wrap_pyfunction!(classify::spatial_pyramid_pool, m)?)?;
+    m.add_function(wrap_pyfunction!(classify::spatial_pyramid_pool_csr, m)?)?;
+    m.add_class::<classify::PyLinearSvm>()?;
+    m.add_class::<classify::PyRbfSvm>()?;
+    m.add_class::<classify::PyTwoLayer>()?;
+    m.add_function(wrap_pyfunction!(classify::label_pruning, m)?)?;
+    m.add_class::<recognize::PyRecognizer>()?;
+    Ok(())
+}

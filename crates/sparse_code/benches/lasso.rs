@@ -36,16 +36,31 @@ fn benches(c: &mut Criterion) {
     g.bench_function("active_set_2000_descriptors", |b| {
         b.iter(|| pool.install(|| enc.encode(&x).unwrap()))
     });
-    let fista = LassoConfig {
-        solver: Solver::Fista,
-        tol: 1e-4,
-        max_iter: 5000,
-        ..cfg.clone()
-    };
-    let enc_f = Encoder::new(&cb, &fista).unwrap();
-    g.bench_function("fista_tol1e-4_256_descriptors", |b| {
-        b.iter(|| pool.install(|| enc_f.encode(&x[..256 * 128]).unwrap()))
-    });
+    g.finish();
+
+    // ISTA/FISTA converge slowly on coherent SIFT dictionaries (L = λ_max(G) is large), so they
+    // are benchmarked on a small problem next to the exact solver on the same problem.
+    let (cb_s, x_s) = setup(256, 64);
+    let mut g = c.benchmark_group("lasso_k256_64desc_1thread");
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(4))
+        .warm_up_time(Duration::from_secs(1));
+    for (name, solver) in [
+        ("active_set", Solver::ActiveSet),
+        ("fista", Solver::Fista),
+        ("ista", Solver::Ista),
+    ] {
+        let c = LassoConfig {
+            solver,
+            tol: 1e-4,
+            max_iter: 100_000,
+            ..cfg.clone()
+        };
+        let enc = Encoder::new(&cb_s, &c).unwrap();
+        g.bench_function(format!("{name}_tol1e-4"), |b| {
+            b.iter(|| pool.install(|| enc.encode(&x_s).unwrap()))
+        });
+    }
     g.finish();
 
     let mut g = c.benchmark_group("dictionary_k1024_1thread");

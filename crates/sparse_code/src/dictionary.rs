@@ -22,6 +22,8 @@
 //! O(1) instead of O(k²); the sweep only needs ratios `b_j/A_jj` and `a_j/A_jj`, in which `s`
 //! cancels.
 
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
 use rand::SeedableRng;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand_chacha::ChaCha8Rng;
@@ -370,51 +372,81 @@ impl DictionaryLearner {
     }
 
     /// One block-coordinate sweep over the atoms (Mairal 2010, Algorithm 2).
+    ///
+    /// Blocked for speed without changing the mathematics: for a block of [`SWEEP_BLOCK`] atoms,
+    /// `D a_j` of all of them is one GEMM `A_block · D` against the current atoms; within the
+    /// block each product is corrected by `Σ A_ji (d_i − d_i^old)` for the block's atoms
+    /// already updated, which gives exactly the Gauss–Seidel order of the unblocked sweep.
     fn update_atoms(&mut self, batch: &[f32], d: usize, worst: &[usize], resample: bool) {
         let cb = self.codebook.as_mut().expect("initialised");
         let k = cb.k;
         let nb = batch.len() / d;
-        let mut da = vec![0.0f32; d];
+        let mut e = vec![0.0f32; SWEEP_BLOCK * d];
+        let mut delta = vec![0.0f32; SWEEP_BLOCK * d];
         let mut u = vec![0.0f64; d];
         let mut next_worst = 0;
-        for j in 0..k {
-            let ajj = self.a[j * k + j] as f64;
-            if ajj * self.s < self.cfg.resample_threshold || ajj <= 0.0 {
-                if !resample {
-                    continue;
+        for s0 in (0..k).step_by(SWEEP_BLOCK) {
+            let bs = SWEEP_BLOCK.min(k - s0);
+            matmul(
+                MatMut::from_row_major_slice_mut(&mut e[..bs * d], bs, d),
+                Accum::Replace,
+                MatRef::from_row_major_slice(&self.a[s0 * k..(s0 + bs) * k], bs, k),
+                MatRef::from_row_major_slice(&cb.atoms, k, d),
+                1.0f32,
+                Par::Seq,
+            );
+            for jj in 0..bs {
+                let j = s0 + jj;
+                let old: Vec<f32> = cb.atoms[j * d..(j + 1) * d].to_vec();
+                let ajj = self.a[j * k + j] as f64;
+                let mut replace = false;
+                if ajj * self.s < self.cfg.resample_threshold || ajj <= 0.0 {
+                    if !resample {
+                        delta[jj * d..(jj + 1) * d].fill(0.0);
+                        continue;
+                    }
+                    replace = true;
+                } else {
+                    let da = &mut e[jj * d..(jj + 1) * d];
+                    for ii in 0..jj {
+                        let a = self.a[j * k + s0 + ii];
+                        if a != 0.0 {
+                            for (o, &dl) in da.iter_mut().zip(&delta[ii * d..(ii + 1) * d]) {
+                                *o += a * dl;
+                            }
+                        }
+                    }
+                    let bj = &self.b[j * d..(j + 1) * d];
+                    for t in 0..d {
+                        u[t] = old[t] as f64 + (bj[t] as f64 - da[t] as f64) / ajj;
+                    }
+                    let norm = u.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    if norm > 1e-10 {
+                        set_unit(&mut cb.atoms[j * d..(j + 1) * d], &u);
+                    } else {
+                        replace = true;
+                    }
                 }
-                let i = worst[next_worst % nb];
-                next_worst += 1;
-                let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
-                set_unit(
-                    &mut cb.atoms[j * d..(j + 1) * d],
-                    &row.iter().map(|&v| v as f64).collect::<Vec<_>>(),
-                );
-                self.n_resampled += 1;
-                continue;
-            }
-            crate::lasso::kernels::combine_rows(&mut da, &self.a[j * k..(j + 1) * k], &cb.atoms);
-            let dj = &cb.atoms[j * d..(j + 1) * d];
-            let bj = &self.b[j * d..(j + 1) * d];
-            for t in 0..d {
-                u[t] = dj[t] as f64 + (bj[t] as f64 - da[t] as f64) / ajj;
-            }
-            let norm = u.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if norm > 1e-10 {
-                set_unit(&mut cb.atoms[j * d..(j + 1) * d], &u);
-            } else {
-                let i = worst[next_worst % nb];
-                next_worst += 1;
-                let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
-                set_unit(
-                    &mut cb.atoms[j * d..(j + 1) * d],
-                    &row.iter().map(|&v| v as f64).collect::<Vec<_>>(),
-                );
-                self.n_resampled += 1;
+                if replace {
+                    let i = worst[next_worst % nb];
+                    next_worst += 1;
+                    let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
+                    set_unit(
+                        &mut cb.atoms[j * d..(j + 1) * d],
+                        &row.iter().map(|&v| v as f64).collect::<Vec<_>>(),
+                    );
+                    self.n_resampled += 1;
+                }
+                for t in 0..d {
+                    delta[jj * d + t] = cb.atoms[j * d + t] - old[t];
+                }
             }
         }
     }
 }
+
+/// Atoms per GEMM block of the dictionary sweep.
+const SWEEP_BLOCK: usize = 64;
 
 fn set_unit(dst: &mut [f32], u: &[f64]) {
     let norm = u.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);

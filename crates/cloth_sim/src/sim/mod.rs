@@ -171,10 +171,12 @@ pub struct DrapeStats {
     pub rest_reached: bool,
     /// Largest vertex speed over the last step, m/s.
     pub final_max_speed: f64,
-    /// Largest |l/L − 1| over all edges at the end.
+    /// Largest edge stretch l/L − 1 at the end (see [`metrics::edge_strain`]).
     pub max_strain: f64,
     /// Mean |l/L − 1| over all edges at the end.
     pub mean_strain: f64,
+    /// Largest edge compression 1 − l/L at the end.
+    pub max_compression: f64,
     pub wall_seconds: f64,
 }
 
@@ -349,6 +351,18 @@ pub fn drape_mesh(
         }
         InitialState::Flat => rest.iter().map(|p| *p - rest[grasp]).collect(),
     };
+    // Between the pads: in the hanging start the jaws (closing along x) clamp every vertex
+    // within the jaw radius of their mid-plane, from the pinch point up to the jaw depth.
+    let mut held = held;
+    if use_gripper {
+        let g = hold.gripper.unwrap();
+        for (i, p) in x.iter().enumerate() {
+            if p.y.abs() <= g.jaw_radius() && p.z >= 0.0 && p.z <= g.jaw_depth() && !held.contains(&(i as u32)) {
+                held.push(i as u32);
+            }
+        }
+        held.sort_unstable();
+    }
     let mut w: Vec<f64> = topo.mass.iter().map(|m| 1.0 / m).collect();
     for &h in &held {
         w[h as usize] = 0.0;
@@ -454,8 +468,19 @@ pub fn drape_mesh(
             gripper_gap: 0.5 * cfg.thickness,
             tethers: &tethers,
         };
-        solver::step(&topo, &mut state, &params, &mut pairs, &mut edge_pairs);
+        let blown = solver::step(&topo, &mut state, &params, &mut pairs, &mut edge_pairs);
         step_no += 1;
+        if let Some(i) = blown {
+            return Err(Error::Diverged {
+                step: step_no,
+                hint: format!(
+                    "velocity of vertex {i} overflowed; check the material (density {}, stretch_compliance {}, \
+                     bend_compliance {}, damping {}), gravity {:e} and dt {}",
+                    material.density, material.stretch_compliance, material.bend_compliance, material.damping,
+                    cfg.gravity, cfg.dt
+                ),
+            });
+        }
 
         // Divergence check and rest measure.
         let mut ms = 0.0f64;
@@ -466,7 +491,7 @@ pub fn drape_mesh(
                     step: step_no,
                     hint: format!(
                         "vertex {i} at ({:.3e}, {:.3e}, {:.3e}); check the material (density {}, stretch_compliance {}, \
-                         bend_compliance {}, damping {}), gravity {} and dt {}",
+                         bend_compliance {}, damping {}), gravity {:e} and dt {}",
                         p.x, p.y, p.z, material.density, material.stretch_compliance, material.bend_compliance,
                         material.damping, cfg.gravity, cfg.dt
                     ),
@@ -497,7 +522,7 @@ pub fn drape_mesh(
         }
     }
     let out: Vec<[f32; 3]> = state.x.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
-    let (max_strain, mean_strain) = metrics::edge_strain(&out, &topo.edges, &topo.edge_rest);
+    let (max_strain, mean_strain, max_compression) = metrics::edge_strain(&out, &topo.edges, &topo.edge_rest);
     Ok(Drape {
         vertices: out,
         faces: faces.to_vec(),
@@ -512,6 +537,7 @@ pub fn drape_mesh(
             final_max_speed: max_speed,
             max_strain,
             mean_strain,
+            max_compression,
             wall_seconds: start.elapsed().as_secs_f64(),
         },
     })

@@ -51,8 +51,9 @@ pub struct StepParams<'a> {
     pub tethers: &'a [Tether],
 }
 
-/// Advances the state by one step of `substeps` substeps.
-pub fn step(topo: &Topology, s: &mut State, p: &StepParams, pairs: &mut [Pair], edge_pairs: &mut [EdgePair]) {
+/// Advances the state by one step of `substeps` substeps. Returns the first vertex whose
+/// velocity stopped being finite (the step is abandoned then), `None` otherwise.
+pub fn step(topo: &Topology, s: &mut State, p: &StepParams, pairs: &mut [Pair], edge_pairs: &mut [EdgePair]) -> Option<usize> {
     let h = p.h;
     let inv_h2 = 1.0 / (h * h);
     let decay = (-p.damping * h).exp();
@@ -65,6 +66,9 @@ pub fn step(topo: &Topology, s: &mut State, p: &StepParams, pairs: &mut [Pair], 
             }
             let mut v = (s.v[i] + p.gravity * h) * decay;
             let sp = v.length();
+            if !sp.is_finite() {
+                return Some(i);
+            }
             if sp > p.max_speed {
                 v *= p.max_speed / sp;
             }
@@ -237,4 +241,5 @@ pub fn step(topo: &Topology, s: &mut State, p: &StepParams, pairs: &mut [Pair], 
             }
         }
     }
+    None
 }

@@ -43,7 +43,6 @@ pub fn duality_gap(
     lambda: f32,
     non_negative: bool,
 ) -> f64 {
-    let d = codebook.d;
     let mut r: Vec<f64> = x.iter().map(|&v| v as f64).collect();
     let mut l1 = 0.0;
     for (&j, &v) in idx.iter().zip(val) {
@@ -68,6 +67,5 @@ pub fn duality_gap(
     let primal = 0.5 * rr + lambda * l1;
     let s = if cmax > lambda { lambda / cmax } else { 1.0 };
     let dual = s * rx - 0.5 * s * s * rr;
-    let _ = d;
     relative(primal, (primal - dual).max(0.0))
 }

@@ -1,5 +1,5 @@
-//! The O(k) inner loops — the active-set solver's fused update of the residual correlations
-//! and optimality scan, and the dictionary update's row combination `D a_j` — compiled for AVX-512/AVX2 when the CPU has them
+//! The O(k) inner loop of the active-set solver — the update of the residual correlations
+//! fused with the optimality scan — compiled for AVX-512/AVX2 when the CPU has them
 //! (runtime detection; the portable build targets baseline x86-64, which has only SSE2).
 //! Lanes are independent, so every variant computes bit-identical results.
 
@@ -88,64 +88,13 @@ fn update_scan_generic(
     (cmax, best, arg)
 }
 
-/// `v = Σ_i a_i·D_i` over the rows of the row-major `k × d` matrix `dm`, skipping `a_i = 0`
-/// (the dictionary update's `D a_j`; `A` is sparse early in training).
-#[inline(always)]
-fn combine_rows_generic(v: &mut [f32], a: &[f32], dm: &[f32]) {
-    v.fill(0.0);
-    let mut nz = [0usize; 4];
-    let mut m = 0;
-    #[inline(always)]
-    fn flush(nz: &[usize], v: &mut [f32], a: &[f32], dm: &[f32]) {
-        let d = v.len();
-        match nz.len() {
-            4 => {
-                let (r0, r1) = (&dm[nz[0] * d..][..d], &dm[nz[1] * d..][..d]);
-                let (r2, r3) = (&dm[nz[2] * d..][..d], &dm[nz[3] * d..][..d]);
-                let (a0, a1, a2, a3) = (a[nz[0]], a[nz[1]], a[nz[2]], a[nz[3]]);
-                for t in 0..d {
-                    v[t] += (a0 * r0[t] + a1 * r1[t]) + (a2 * r2[t] + a3 * r3[t]);
-                }
-            }
-            _ => {
-                for &i in nz {
-                    let (r, ai) = (&dm[i * d..][..d], a[i]);
-                    for t in 0..d {
-                        v[t] += ai * r[t];
-                    }
-                }
-            }
-        }
-    }
-    // Four rows per pass over v, skipping zero coefficients.
-    for (i, &ai) in a.iter().enumerate() {
-        if ai != 0.0 {
-            nz[m] = i;
-            m += 1;
-            if m == 4 {
-                flush(&nz, v, a, dm);
-                m = 0;
-            }
-        }
-    }
-    flush(&nz[..m], v, a, dm);
-}
-
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn combine_rows_512(v: &mut [f32], a: &[f32], dm: &[f32]) {
-        super::combine_rows_generic(v, a, dm)
-    }
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn combine_rows_avx2(v: &mut [f32], a: &[f32], dm: &[f32]) {
-        super::combine_rows_generic(v, a, dm)
-    }
     #[target_feature(enable = "avx512f")]
     pub unsafe fn axpy_512(c: &mut [f64], a: f64, g: &[f32]) {
         super::axpy_generic(c, a, g)
     }
-    #[target_feature(enable = "avx2,fma")]
+    #[target_feature(enable = "avx2")]
     pub unsafe fn axpy_avx2(c: &mut [f64], a: f64, g: &[f32]) {
         super::axpy_generic(c, a, g)
     }
@@ -226,18 +175,5 @@ pub(crate) fn update_scan(
         #[cfg(target_arch = "x86_64")]
         Level::Avx2 => unsafe { x86::update_scan_avx2(c, free, rows, deltas, signed) },
         _ => update_scan_generic(c, free, rows, deltas, signed),
-    }
-}
-
-/// See `combine_rows_generic`.
-#[inline]
-pub(crate) fn combine_rows(v: &mut [f32], a: &[f32], dm: &[f32]) {
-    match level() {
-        // SAFETY: the features were detected at runtime.
-        #[cfg(target_arch = "x86_64")]
-        Level::Avx512 => unsafe { x86::combine_rows_512(v, a, dm) },
-        #[cfg(target_arch = "x86_64")]
-        Level::Avx2 => unsafe { x86::combine_rows_avx2(v, a, dm) },
-        _ => combine_rows_generic(v, a, dm),
     }
 }

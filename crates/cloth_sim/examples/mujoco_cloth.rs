@@ -1,0 +1,24 @@
+//! drape's side of the MuJoCo comparison (benches/mujoco_side_by_side.py): the 0.6 m × 0.6 m,
+//! 40 × 40-vertex cloth at 200 g/m², laid flat and pinned at one vertex, simulated until the
+//! largest vertex speed stays below 1 mm/s. Prints one JSON object (vertices, stats).
+//!
+//! `cargo run --release -p cloth_sim --example mujoco_cloth -- PIN_VERTEX`
+use cloth_sim::material::Material;
+use cloth_sim::sim::{self, DrapeConfig, Hold, InitialState, fixtures};
+
+fn main() {
+    let pin: u32 = std::env::args().nth(1).map(|s| s.parse().expect("pin vertex index")).unwrap_or(41);
+    let (v, f) = fixtures::grid(0.6, 0.6, 40, 40);
+    // Jersey-like knit at the scenario's 200 g/m².
+    let material = Material { density: 0.200, ..Material::jersey() };
+    let cfg = DrapeConfig { initial: InitialState::Flat, ..DrapeConfig::default() };
+    let hold = Hold { vertex: pin, radius: 0.0, gripper: None };
+    let d = sim::drape_mesh(&v, &f, &material, hold, &cfg, |_| {}).expect("drape");
+    let out = serde_json::json!({
+        "rest": v,
+        "vertices": d.vertices,
+        "faces": d.faces,
+        "stats": d.stats,
+    });
+    println!("{out}");
+}

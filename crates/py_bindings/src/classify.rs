@@ -1,0 +1,391 @@
+//! The classifier stage (paper §IV-B-2, §IV-D): spatial pyramid max pooling, the linear SVM
+//! (LIBLINEAR's dual coordinate descent), the RBF SVM (LIBSVM's SMO, one-vs-one, Platt
+//! probabilities) and the two-layer category / grasp point classifier. Models serialise to
+//! JSON (`to_json` / `from_json`, what the Python estimators pickle) and to drape's versioned
+//! model files (`save` / `load`).
+
+use std::path::PathBuf;
+
+use classifier::{
+    CodesView, LinearSvm, LinearSvmConfig, PyramidConfig, RbfSvm, RbfSvmConfig,
+    TwoLayerClassifier, TwoLayerConfig,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::arrays::{In, out, rows};
+use crate::convert::{dict, to_py};
+use crate::errors::{config, guarded, heavy};
+
+fn matrix<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<(In<'py, f32>, usize, usize)> {
+    let a = In::<f32>::new(obj, name, Some(2))?;
+    let (n, d) = (a.shape()[0], a.shape()[1]);
+    Ok((a, n, d))
+}
+
+fn labels<'py>(obj: &Bound<'py, PyAny>, name: &str, n: usize) -> PyResult<In<'py, u32>> {
+    let y = In::<u32>::new(obj, name, Some(1))?;
+    if y.shape()[0] != n {
+        return Err(PyValueError::new_err(format!(
+            "{name} has {} entries but x has {n} rows",
+            y.shape()[0]
+        )));
+    }
+    Ok(y)
+}
+
+/// Max-pools `|codes|` (dense float32 `[n, k]`) at crop positions (float32 `[n, 2]` in
+/// [0, 1]²) over the pyramid (`PyramidConfig` JSON; default levels 1, 2, 4, L2-normalised).
+/// Returns float32 `[Σ L² · k]`.
+#[pyfunction]
+#[pyo3(signature = (codes, positions, config = ""))]
+pub fn spatial_pyramid_pool<'py>(
+    py: Python<'py>,
+    codes: &Bound<'py, PyAny>,
+    positions: &Bound<'py, PyAny>,
+    config: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let cfg: PyramidConfig = self::config(config)?;
+    let (c, n, k) = matrix(codes, "codes")?;
+    let p = In::<f32>::new(positions, "positions", Some(2))?;
+    p.expect_dim("positions", 0, n)?;
+    let pos: Vec<[f32; 2]> = rows(&p, "positions")?;
+    let vals = c.slice();
+    let v = heavy(py, move || {
+        Ok(classifier::spatial_pyramid_pool(
+            CodesView::Dense { values: vals, k },
+            &pos,
+            &cfg,
+        )?)
+    })?;
+    let len = v.len();
+    Ok(out(py, v, &[len])?.into_any())
+}
+
+/// [`spatial_pyramid_pool`] of CSR codes (`indptr` int64 `[n+1]`, `indices` uint32, `values`
+/// float32, `k` atoms), as `encode` returns them.
+#[pyfunction]
+#[pyo3(signature = (indptr, indices, values, k, positions, config = ""))]
+#[allow(clippy::too_many_arguments)]
+pub fn spatial_pyramid_pool_csr<'py>(
+    py: Python<'py>,
+    indptr: &Bound<'py, PyAny>,
+    indices: &Bound<'py, PyAny>,
+    values: &Bound<'py, PyAny>,
+    k: usize,
+    positions: &Bound<'py, PyAny>,
+    config: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let cfg: PyramidConfig = self::config(config)?;
+    let ip = In::<i64>::new(indptr, "indptr", Some(1))?;
+    let ix = In::<u32>::new(indices, "indices", Some(1))?;
+    let vs = In::<f32>::new(values, "values", Some(1))?;
+    let p = In::<f32>::new(positions, "positions", Some(2))?;
+    let pos: Vec<[f32; 2]> = rows(&p, "positions")?;
+    let ipv: Vec<usize> = ip
+        .slice()
+        .iter()
+        .map(|&v| usize::try_from(v))
+        .collect::<Result<_, _>>()
+        .map_err(|_| PyValueError::new_err("indptr must be non-negative"))?;
+    let (ixs, vss) = (ix.slice(), vs.slice());
+    let v = heavy(py, move || {
+        Ok(classifier::spatial_pyramid_pool(
+            CodesView::Csr {
+                indptr: &ipv,
+                indices: ixs,
+                values: vss,
+                k,
+            },
+            &pos,
+            &cfg,
+        )?)
+    })?;
+    let len = v.len();
+    Ok(out(py, v, &[len])?.into_any())
+}
+
+/// Linear SVM (`LinearSvmConfig` JSON: c, loss "L1"/"L2", bias, tol, max_iter, seed,
+/// shrinking, solver, multiclass). Class ids are uint32.
+#[pyclass(name = "LinearSvm", module = "drape._drape")]
+pub struct PyLinearSvm {
+    inner: LinearSvm,
+}
+
+#[pymethods]
+impl PyLinearSvm {
+    #[new]
+    #[pyo3(signature = (config = ""))]
+    fn new(config: &str) -> PyResult<Self> {
+        let cfg: LinearSvmConfig = self::config(config)?;
+        Ok(PyLinearSvm {
+            inner: LinearSvm::new(cfg),
+        })
+    }
+
+    /// Trains on float32 `x [n, d]` with uint32 class ids `y [n]`.
+    fn fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (a, n, d) = matrix(x, "x")?;
+        let y = labels(y, "y", n)?;
+        let (m, xs, ys) = (&mut self.inner, a.slice(), y.slice());
+        heavy(py, move || Ok(m.fit(xs, d, ys)?))
+    }
+
+    /// Decision values float64 `[n, machines]` (one machine for two classes: > 0 ⇒ the
+    /// larger class id).
+    fn decision_function<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (a, n, d) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.slice());
+        let v = heavy(py, move || Ok(m.decision_function(xs, d)?))?;
+        let cols = if n == 0 { 0 } else { v.len() / n };
+        Ok(out(py, v, &[n, cols])?.into_any())
+    }
+
+    /// Predicted class ids, uint32 `[n]`.
+    fn predict<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (a, n, d) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.slice());
+        let v = heavy(py, move || Ok(m.predict(xs, d)?))?;
+        Ok(out(py, v, &[n])?.into_any())
+    }
+
+    /// The trained model as a dict (`classes`, `n_features`, `bias`, `machines` with `w`,
+    /// `dual_objective`, `iterations`, `n_support`), or None before `fit`.
+    fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner.model())
+    }
+
+    /// The estimator (configuration and model) as JSON.
+    fn to_json(&self) -> PyResult<String> {
+        Ok(guarded(|| Ok(serde_json::to_string(&self.inner)?))?)
+    }
+
+    /// The estimator from `to_json()`'s text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        Ok(PyLinearSvm {
+            inner: guarded(|| Ok(serde_json::from_str(text)?))?,
+        })
+    }
+
+    /// Writes the model to drape's versioned, checksummed model file.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let m = &self.inner;
+        heavy(py, move || Ok(m.save(&path)?))
+    }
+
+    /// Reads a model file written by `save`.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(PyLinearSvm {
+            inner: heavy(py, move || Ok(LinearSvm::load(&path)?))?,
+        })
+    }
+}
+
+/// RBF-kernel SVM (`RbfSvmConfig` JSON: c, gamma, cache_mb, tol, shrinking, probability,
+/// seed, solver), one-vs-one.
+#[pyclass(name = "RbfSvm", module = "drape._drape")]
+pub struct PyRbfSvm {
+    inner: RbfSvm,
+}
+
+#[pymethods]
+impl PyRbfSvm {
+    #[new]
+    #[pyo3(signature = (config = ""))]
+    fn new(config: &str) -> PyResult<Self> {
+        let cfg: RbfSvmConfig = self::config(config)?;
+        Ok(PyRbfSvm {
+            inner: RbfSvm::new(cfg),
+        })
+    }
+
+    /// Trains on float32 `x [n, d]` with uint32 class ids `y [n]`.
+    fn fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (a, n, d) = matrix(x, "x")?;
+        let y = labels(y, "y", n)?;
+        let (m, xs, ys) = (&mut self.inner, a.slice(), y.slice());
+        heavy(py, move || Ok(m.fit(xs, d, ys)?))
+    }
+
+    /// Pairwise decision values float64 `[n, pairs]`, pairs (0,1), (0,2), …, (1,2), … over
+    /// the sorted classes; > 0 votes for the first class of the pair.
+    fn decision_function<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (a, n, d) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.slice());
+        let v = heavy(py, move || Ok(m.decision_function(xs, d)?))?;
+        let cols = if n == 0 { 0 } else { v.len() / n };
+        Ok(out(py, v, &[n, cols])?.into_any())
+    }
+
+    /// Predicted class ids by one-vs-one voting, uint32 `[n]`.
+    fn predict<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (a, n, d) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.slice());
+        let v = heavy(py, move || Ok(m.predict(xs, d)?))?;
+        Ok(out(py, v, &[n])?.into_any())
+    }
+
+    /// Class probabilities float64 `[n, classes]` (needs `probability = true` at fit).
+    fn predict_proba<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (a, n, d) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.slice());
+        let v = heavy(py, move || Ok(m.predict_proba(xs, d)?))?;
+        let cols = if n == 0 { 0 } else { v.len() / n };
+        Ok(out(py, v, &[n, cols])?.into_any())
+    }
+
+    /// The trained model as a dict (classes, support vectors, pairs with coef and rho), or
+    /// None before `fit`.
+    fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner.model())
+    }
+
+    /// Indices of the support vectors in the training set (int64), or None before `fit`.
+    fn support_indices<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        match self.inner.model() {
+            None => Ok(None),
+            Some(m) => {
+                let v: Vec<i64> = m.support_indices.iter().map(|&i| i as i64).collect();
+                let n = v.len();
+                Ok(Some(out(py, v, &[n])?.into_any()))
+            }
+        }
+    }
+
+    /// The estimator (configuration and model) as JSON.
+    fn to_json(&self) -> PyResult<String> {
+        Ok(guarded(|| Ok(serde_json::to_string(&self.inner)?))?)
+    }
+
+    /// The estimator from `to_json()`'s text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        Ok(PyRbfSvm {
+            inner: guarded(|| Ok(serde_json::from_str(text)?))?,
+        })
+    }
+
+    /// Writes the model to drape's versioned, checksummed model file.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let m = &self.inner;
+        heavy(py, move || Ok(m.save(&path)?))
+    }
+
+    /// Reads a model file written by `save`.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(PyRbfSvm {
+            inner: heavy(py, move || Ok(RbfSvm::load(&path)?))?,
+        })
+    }
+}
+
+/// The two-layer classifier of Fig. 5 (`TwoLayerConfig` JSON: layer1 RBF SVM, layer2 linear
+/// SVM, vote_threshold, xi, layer1_features).
+#[pyclass(name = "TwoLayer", module = "drape._drape")]
+pub struct PyTwoLayer {
+    pub inner: TwoLayerClassifier,
+}
+
+pub fn decision_to_py<'py>(py: Python<'py>, d: &classifier::Decision) -> PyResult<Bound<'py, PyDict>> {
+    let m = d.image_categories.len();
+    let ml = d.image_labels.len();
+    dict(
+        py,
+        vec![
+            ("category", d.category.into_pyobject(py)?.into_any()),
+            ("label", d.label.into_pyobject(py)?.into_any()),
+            ("vote_share", d.vote_share.into_pyobject(py)?.into_any()),
+            ("image_categories", out(py, d.image_categories.clone(), &[m])?.into_any()),
+            ("image_labels", out(py, d.image_labels.clone(), &[ml])?.into_any()),
+        ],
+    )
+}
+
+#[pymethods]
+impl PyTwoLayer {
+    #[new]
+    #[pyo3(signature = (config = ""))]
+    fn new(config: &str) -> PyResult<Self> {
+        let cfg: TwoLayerConfig = self::config(config)?;
+        Ok(PyTwoLayer {
+            inner: TwoLayerClassifier::new(cfg),
+        })
+    }
+
+    /// Trains both layers: float32 `x [n, d]` image features, uint32 `category [n]`
+    /// (0-based ids), uint32 `label [n]` (1-based grasp point labels), `geometry` a list
+    /// (index = category id) of float64 `[L, 3]` label coordinates.
+    fn fit(
+        &mut self,
+        py: Python<'_>,
+        x: &Bound<'_, PyAny>,
+        category: &Bound<'_, PyAny>,
+        label: &Bound<'_, PyAny>,
+        geometry: &Bound<'_, PyList>,
+    ) -> PyResult<()> {
+        let (a, n, d) = matrix(x, "x")?;
+        let c = labels(category, "category", n)?;
+        let l = labels(label, "label", n)?;
+        let mut geo = Vec::new();
+        for (i, g) in geometry.iter().enumerate() {
+            let g = In::<f64>::new(&g, &format!("geometry[{i}]"), Some(2))?;
+            geo.push(rows::<f64, 3>(&g, "geometry")?);
+        }
+        let (m, xs, cs, ls) = (&mut self.inner, a.slice(), c.slice(), l.slice());
+        heavy(py, move || Ok(m.fit(xs, d, cs, ls, geo)?))
+    }
+
+    /// Classifies one grasp from its `m` images' features (float32 `[m, d]`): dict of
+    /// `category` (None = undecided, regrasp), `label` (None when undecided), `vote_share`,
+    /// `image_categories`, `image_labels`.
+    fn predict_group<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        let (a, _, d) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.slice());
+        let dec = heavy(py, move || Ok(m.predict_group(xs, d)?))?;
+        decision_to_py(py, &dec)
+    }
+
+    /// The estimator as JSON.
+    fn to_json(&self) -> PyResult<String> {
+        Ok(guarded(|| Ok(serde_json::to_string(&self.inner)?))?)
+    }
+
+    /// The estimator from `to_json()`'s text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        Ok(PyTwoLayer {
+            inner: guarded(|| Ok(serde_json::from_str(text)?))?,
+        })
+    }
+
+    /// Writes the trained classifier to drape's versioned, checksummed model file.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let m = &self.inner;
+        heavy(py, move || Ok(m.save(&path)?))
+    }
+
+    /// Reads a classifier file written by `save` (a corrupt file raises DrapeError).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Ok(PyTwoLayer {
+            inner: heavy(py, move || Ok(TwoLayerClassifier::load(&path)?))?,
+        })
+    }
+}
+
+/// Algorithm 1 (label pruning): reduces the grasp point labels predicted for the images of
+/// one grasp (uint32, 1-based) to one label, using the label coordinates float64 `[L, 3]`
+/// (row `l − 1` for label `l`) and the stopping threshold `xi` on the mean shift.
+#[pyfunction]
+#[pyo3(signature = (predicted, coords, xi = 0.01))]
+pub fn label_pruning(predicted: &Bound<'_, PyAny>, coords: &Bound<'_, PyAny>, xi: f64) -> PyResult<u32> {
+    let p = In::<u32>::new(predicted, "predicted", Some(1))?;
+    let c = In::<f64>::new(coords, "coords", Some(2))?;
+    let c: Vec<[f64; 3]> = rows(&c, "coords")?;
+    let ps = p.slice();
+    Ok(guarded(|| Ok(classifier::label_pruning(ps, &c, xi)?))?)
+}

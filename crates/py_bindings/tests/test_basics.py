@@ -1,0 +1,118 @@
+"""Package metadata, configuration helpers and the error mapping of every main error path."""
+
+import pathlib
+import pickle
+import re
+
+import numpy as np
+import pytest
+
+import drape
+
+
+def test_version_matches_the_crate():
+    cargo = pathlib.Path(__file__).resolve().parents[3] / "Cargo.toml"
+    version = re.search(r'^version = "([^"]+)"', cargo.read_text(), re.M).group(1)
+    assert drape.__version__ == version
+
+
+def test_drape_error_is_an_exception_class():
+    assert issubclass(drape.DrapeError, Exception)
+    assert not issubclass(drape.DrapeError, ValueError)
+
+
+def test_defaults_are_the_paper_settings():
+    d = drape.defaults("dsift")
+    assert (d["bin_size"], d["step"], d["fast"]) == (4, 4, True)
+    dome = drape.defaults("dome")
+    assert dome["ring_cameras"] == [9, 18, 36, 18, 9]
+    assert drape.defaults("two_layer")["vote_threshold"] == 0.6
+
+
+def test_unknown_config_key_is_refused():
+    with pytest.raises(ValueError, match="unknown configuration key 'bin_sz'"):
+        drape.DenseSift(bin_sz=3)
+    with pytest.raises(ValueError, match="unknown configuration key"):
+        drape.defaults("nope")
+
+
+def test_out_of_domain_config_value_names_field_and_value():
+    with pytest.raises(ValueError, match=r"step = 0 must be ≥ 1"):
+        drape.DenseSift(step=0)
+
+
+def test_wrong_dtype_raises_type_error(textured):
+    with pytest.raises(TypeError, match="real numbers"):
+        drape.DenseSift().extract(textured.astype(np.complex64))
+    with pytest.raises(TypeError):
+        drape.DenseSift().extract([["a", "b"], ["c", "d"]])
+    # The Rust layer itself refuses a wrong dtype with TypeError (no silent cast).
+    with pytest.raises(TypeError, match="float32"):
+        drape._drape.DenseSift("").extract(textured.astype(np.float64))
+
+
+def test_wrong_shape_raises_value_error(textured):
+    with pytest.raises(ValueError, match="2-D"):
+        drape.DenseSift().extract(textured.ravel())
+    with pytest.raises(ValueError, match="too small"):
+        drape.DenseSift().extract(np.zeros((5, 5), np.float32))
+    # Non-contiguous input is refused by the Rust layer and converted by the Python one.
+    with pytest.raises(ValueError, match="C-contiguous"):
+        drape._drape.DenseSift("").extract(textured[:, ::2])
+    f1 = drape.DenseSift().extract(textured[:, ::2])[1]
+    f2 = drape.DenseSift().extract(np.ascontiguousarray(textured[:, ::2]))[1]
+    np.testing.assert_array_equal(f1, f2)
+
+
+def test_nan_raises_value_error_naming_the_pixel(textured):
+    img = textured.copy()
+    img[3, 7] = np.nan
+    with pytest.raises(ValueError, match=r"x = 7, y = 3"):
+        drape.DenseSift().extract(img)
+    with pytest.raises(ValueError, match="NaN"):
+        drape.LinearSVC().fit(np.array([[0.0, np.nan], [1.0, 1.0]]), [0, 1])
+
+
+def test_unknown_garment_raises_value_error():
+    with pytest.raises(ValueError, match=r'unknown garment "cape".*sweater'):
+        drape.template("cape")
+    with pytest.raises(ValueError, match="size"):
+        drape.template("towel", "XXL")
+
+
+def test_missing_and_corrupt_files(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        drape.read_shard(tmp_path / "missing.mcap")
+    with pytest.raises(FileNotFoundError):
+        drape._drape.TwoLayer.load(str(tmp_path / "missing.model"))
+    bad = tmp_path / "corrupt.model"
+    bad.write_bytes(b"\x00garbage that is not a drape model file" * 10)
+    with pytest.raises(drape.DrapeError, match="corrupt"):
+        drape._drape.TwoLayer.load(str(bad))
+    with pytest.raises(drape.DrapeError, match="corrupt recognizer"):
+        drape.Recognizer.load(str(bad))
+    with pytest.raises(drape.DrapeError):
+        drape.recognize(str(bad), np.ones((8, 8), np.float32))
+    shard = tmp_path / "corrupt.mcap"
+    shard.write_bytes(b"not an mcap file")
+    with pytest.raises(drape.DrapeError, match="MCAP"):
+        drape.read_shard(shard)
+    cb = tmp_path / "corrupt.codebook"
+    cb.write_bytes(b"nope")
+    with pytest.raises(drape.DrapeError):
+        drape.load_codebook(cb)
+
+
+def test_unfitted_estimator_raises_not_fitted():
+    from sklearn.exceptions import NotFittedError
+
+    with pytest.raises(NotFittedError):
+        drape.LinearSVC().predict(np.zeros((2, 2)))
+    with pytest.raises(NotFittedError):
+        drape.SVC().decision_function(np.zeros((2, 2)))
+
+
+def test_garment_survives_json_round_trip(towel):
+    g = drape.Garment.from_json(towel.to_json())
+    np.testing.assert_array_equal(g.vertices, towel.vertices)
+    assert g.name == towel.name

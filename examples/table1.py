@@ -1,0 +1,180 @@
+#!/usr/bin/env python3
+"""Reproduces Table I and Fig. 7 of Li, Chen & Allen on a small generated dataset.
+
+Table I ranks the second layer's grasp point estimate by leave-one-label-out: for each garment
+and each grasp point label l, a linear SVM over the garment's labels is trained on the depth
+images of all *other* labels (from one height group of the dome, or a combination), the images
+of l are classified, Algorithm 1 reduces their predictions to one label, and the rank is the
+position of that label among the other labels sorted by their distance to l on the flat
+garment (rank 1 = the nearest label). Fig. 7 plots, per training height group, the fraction of
+held-out labels whose estimate lies within each error distance (cm).
+
+The pipeline is drape's, from Python: templates → XPBD drape at every label → dome rendering
+(+ Kinect noise) → crop → dense SIFT → codebook (online dictionary learning) → Lasso codes →
+spatial pyramid max pooling → linear SVM → Algorithm 1.
+
+    python examples/table1.py --out table1            # a small dataset (minutes)
+    python examples/table1.py --tiny --out /tmp/t1    # the test suite's configuration
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+import drape
+
+GROUP_SETS = [("Group 1", [1]), ("Group 2", [2]), ("Group 3", [3]), ("Group 4", [4]), ("Group 5", [5]),
+              ("Group 2, 3, 4", [2, 3, 4]), ("All", [1, 2, 3, 4, 5])]
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", required=True, help="output directory (dataset, table1.json, fig7.png)")
+    p.add_argument("--garments", default="sweater,jeans,shorts")
+    p.add_argument("--labels", type=int, default=0, help="use the first N labels of each garment (0 = all)")
+    p.add_argument("--edge-length", type=float, default=0.03, help="mesh edge length, metres")
+    p.add_argument("--width", type=int, default=160, help="image width (height = 3/4 of it)")
+    p.add_argument("--max-steps", type=int, default=300, help="drape step budget")
+    p.add_argument("--atoms", type=int, default=64, help="codebook size k")
+    p.add_argument("--sensor", default="kinect", choices=["ideal", "kinect"])
+    p.add_argument("--backend", default="Auto", choices=["Auto", "Wgpu", "Reference"], help="renderer")
+    p.add_argument("--tiny", action="store_true", help="the test suite's configuration (seconds)")
+    p.add_argument("--seed", type=int, default=0)
+    a = p.parse_args(argv)
+    if a.tiny:
+        a.garments, a.labels, a.edge_length, a.width, a.max_steps, a.atoms = "shorts", 4, 0.05, 96, 30, 16
+        a.backend = "Reference"
+    return a
+
+
+def generate(a: argparse.Namespace) -> str:
+    """The dataset, via drape.generate_dataset (what `drape generate` writes)."""
+    w = a.width
+    h = w * 3 // 4
+    f = 525.0 * w / 640
+    labels = None
+    if a.labels:
+        labels = list(range(1, a.labels + 1))
+    cfg = {
+        "garments": a.garments.split(","), "labels": labels, "edge_length": a.edge_length, "sensor": a.sensor,
+        "seed": a.seed, "intrinsics": {"width": w, "height": h, "fx": f, "fy": f, "cx": (w - 1) / 2, "cy": (h - 1) / 2},
+        "drape": {"max_steps": a.max_steps, "substeps": 8 if a.tiny else 20, "self_collision": not a.tiny},
+    }
+    out = os.path.join(a.out, "dataset")
+    t = time.time()
+    rep = drape.generate_dataset(out, cfg, render={"backend": a.backend}, force=True)
+    print(f"dataset: {rep['written']} shards written, {rep['skipped']} kept, in {time.time() - t:.1f} s", file=sys.stderr)
+    return out
+
+
+def features(ds: drape.Dataset, a: argparse.Namespace):
+    """Per-image pooled features, with the garment, label and height group of each image."""
+    sift = drape.DenseSift()
+    rng = np.random.default_rng(a.seed)
+    # Codebook from a sample of descriptors of every shard.
+    sample = []
+    for shard in ds:
+        for i in rng.choice(len(shard["depth"]), size=min(6, len(shard["depth"])), replace=False):
+            c = drape.crop_to_mask(shard["depth"][i], shard["mask"][i], margin=8)
+            if c is not None and min(c[0].shape) >= 16:
+                sample.append(sift.extract_depth(c[0], c[1])[1])
+    desc = np.concatenate(sample)
+    k = min(a.atoms, len(desc))
+    learner = drape.DictionaryLearner(n_components=k, alpha=0.15, batch_size=128, n_passes=2, random_state=a.seed).fit(desc)
+    rec = drape.Recognizer(learner.components_, crop_margin=8)
+    rows, meta = [], []
+    skipped = 0
+    for shard in ds:
+        for depth, mask, g in zip(shard["depth"], shard["mask"], shard["height_group"]):
+            try:
+                rows.append(rec.features(depth, mask)[0])
+            except ValueError:  # empty mask, or a crop too small for one descriptor
+                skipped += 1
+                continue
+            meta.append((shard["meta"]["garment"], int(shard["meta"]["label"]), int(g)))
+    if skipped:
+        print(f"features: skipped {skipped} views without a usable object crop", file=sys.stderr)
+    return np.stack(rows), meta
+
+
+def table1(X: np.ndarray, meta: list, garments: dict[str, drape.Garment]):
+    garment = np.array([m[0] for m in meta])
+    label = np.array([m[1] for m in meta])
+    group = np.array([m[2] for m in meta])
+    ranks: dict[str, dict[str, float]] = {}
+    errors: dict[str, dict[str, list[float]]] = {}
+    for name, g in garments.items():
+        geo = g.geometry
+        dist = geo["euclidean_cm"]
+        L = len(geo["flat"])
+        for set_name, groups in GROUP_SETS:
+            sel = (garment == name) & np.isin(group, groups)
+            present = sorted(set(label[sel].tolist()))
+            if len(present) < 3:
+                continue
+            r, e = [], []
+            for held in present:
+                train = sel & (label != held)
+                test = sel & (label == held)
+                svm = drape.LinearSVC(C=1.0).fit(X[train], label[train])
+                pred = svm.predict(X[test]).astype(np.uint32)
+                est = drape.label_pruning(pred, geo["flat"], xi=0.01)
+                # Rank of the estimate among the other labels present, nearest first.
+                others = sorted((l for l in present if l != held), key=lambda l: (dist[held - 1, l - 1], l))
+                r.append(others.index(est) + 1)
+                e.append(float(dist[held - 1, est - 1]))
+            ranks.setdefault(set_name, {})[name] = float(np.mean(r))
+            errors.setdefault(name, {})[set_name] = e
+            assert L >= len(present)
+    return ranks, errors
+
+
+def plot_fig7(errors: dict, garments: dict, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(errors), figsize=(5 * len(errors), 4), squeeze=False)
+    for ax, (name, per_set) in zip(axes[0], errors.items()):
+        dmax = garments[name].max_label_distance_cm
+        xs = np.linspace(0, dmax, 200)
+        for set_name, e in per_set.items():
+            e = np.asarray(e)
+            ax.plot(xs, [100 * (e <= x).mean() for x in xs], label=set_name)
+        ax.set_title(f"{name} (max label distance {dmax:.0f} cm)")
+        ax.set_xlabel("error offset distance (cm)")
+        ax.set_ylabel("grasp points within distance (%)")
+        ax.set_ylim(0, 100)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = parse_args(argv)
+    os.makedirs(a.out, exist_ok=True)
+    ds = drape.Dataset(generate(a))
+    X, meta = features(ds, a)
+    garments = {n: drape.template(n, edge_length=a.edge_length) for n in a.garments.split(",")}
+    ranks, errors = table1(X, meta, garments)
+    names = list(garments)
+    print("Height Group      " + "".join(f"{n:>10}" for n in names))
+    for set_name, _ in GROUP_SETS:
+        if set_name in ranks:
+            print(f"{set_name:<18}" + "".join(f"{ranks[set_name].get(n, float('nan')):>10.2f}" for n in names))
+    with open(os.path.join(a.out, "table1.json"), "w") as f:
+        json.dump({"rank1": ranks, "errors_cm": errors, "images": len(meta), "features": X.shape[1]}, f, indent=1)
+    plot_fig7(errors, garments, os.path.join(a.out, "fig7.png"))
+    print(f"wrote {os.path.join(a.out, 'table1.json')} and fig7.png", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

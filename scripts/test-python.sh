@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Builds the drape wheel (maturin, release profile, abi3), installs it into the current Python,
+# builds the Rust reference tool the bit-for-bit dense SIFT test compares against, and runs the
+# Python test suite (crates/py_bindings/tests). Idempotent; exits non-zero on any failure.
+# Uses CARGO_TARGET_DIR when set (the same directory as scripts/test.sh, so the stages are not
+# rebuilt). PYTHON selects the interpreter (default python3).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
+export CARGO_TERM_COLOR=never
+
+for mod in maturin pytest numpy; do
+  if ! "$PY" -c "import $mod" >/dev/null 2>&1; then
+    echo "test-python: $PY lacks the module '$mod' (run scripts/install-test-deps.sh)" >&2
+    exit 1
+  fi
+done
+
+wheels="$CARGO_TARGET_DIR/drape-wheels"
+rm -rf "$wheels"
+"$PY" -m maturin build --release --manifest-path crates/py_bindings/Cargo.toml \
+  --interpreter "$PY" --out "$wheels"
+"$PY" -m pip install --quiet --force-reinstall --no-deps "$wheels"/drape-*.whl
+
+cargo build --release -p py_bindings --example dsift_reference
+export DRAPE_DSIFT_REFERENCE="$CARGO_TARGET_DIR/release/examples/dsift_reference"
+
+# Run from the repository root so that `import drape` finds the installed wheel, not the
+# source folder.
+"$PY" -m pytest -q crates/py_bindings/tests "$@"

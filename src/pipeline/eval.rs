@@ -1,0 +1,322 @@
+//! The paper's evaluation protocols (§V), as pure functions over predictions and a driver.
+//!
+//! **Rank (Table I).** Held-out label `h` of a garment with labels `L`; the remaining labels
+//! `R = L \ {h}` are ordered by their flat-garment Euclidean distance to `h`. The rank of a
+//! prediction `p ∈ R` is `1 + |{r ∈ R : d(r, h) < d(p, h)}|`: 1 = the nearest remaining label,
+//! and labels at equal distance share the best rank among them. Per held-out label the views'
+//! predictions are reduced to one label by Algorithm 1 (the two-layer classifier's output),
+//! and the per-view mean rank is reported beside it.
+//!
+//! **Category accuracy (Table II).** Every test grasp (all views of one shard) votes with layer
+//! 1; a grasp whose winning share is below the threshold is discarded (regrasp). Accuracy is the
+//! fraction of decided grasps whose category is right; the discard rate the fraction of all
+//! grasps discarded.
+//!
+//! **Distance (Table III, Fig. 7).** For a grasp whose category is right, the distance between
+//! the predicted and the true label on the flat garment (cm). Fig. 7's curve at tolerance `t` is
+//! the fraction of a garment's test grasps recognised within `t` cm; discarded and
+//! mis-categorised grasps count as not recognised at any tolerance.
+
+use super::error::Result;
+use super::model::{GarmentInfo, Model};
+use super::train::{FeatureSet, fit_classifier};
+use super::PipelineConfig;
+use classifier::{LinearSvm, TwoLayerClassifier, label_pruning};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Rank of `predicted` among the labels other than `held_out`, by distance to `held_out`.
+pub fn rank_among_remaining(g: &GarmentInfo, held_out: u32, predicted: u32) -> usize {
+    let dp = g.distance_cm(predicted, held_out);
+    1 + (1..=g.labels as u32).filter(|&r| r != held_out && g.distance_cm(r, held_out) < dp).count()
+}
+
+/// Fraction of entries with a distance ≤ each threshold (`None` = never recognised).
+pub fn cumulative_within(distances: &[Option<f64>], thresholds: &[f64]) -> Vec<f64> {
+    let n = distances.len().max(1) as f64;
+    thresholds.iter().map(|&t| distances.iter().filter(|d| d.is_some_and(|d| d <= t + 1e-9)).count() as f64 / n).collect()
+}
+
+/// `(accuracy among decided, discard rate, decided, total)` from `(true, predicted)` pairs.
+pub fn category_accuracy(pairs: &[(u32, Option<u32>)]) -> (f64, f64, usize, usize) {
+    let decided: Vec<_> = pairs.iter().filter_map(|&(t, p)| p.map(|p| (t, p))).collect();
+    let correct = decided.iter().filter(|(t, p)| t == p).count();
+    let acc = if decided.is_empty() { f64::NAN } else { correct as f64 / decided.len() as f64 };
+    let discard = if pairs.is_empty() { f64::NAN } else { 1.0 - decided.len() as f64 / pairs.len() as f64 };
+    (acc, discard, decided.len(), pairs.len())
+}
+
+/// `n × (n + 1)` counts: rows = true class, columns = predicted class, the last = undecided.
+pub fn confusion(pairs: &[(u32, Option<u32>)], n: usize) -> Vec<Vec<usize>> {
+    let mut m = vec![vec![0; n + 1]; n];
+    for &(t, p) in pairs {
+        m[t as usize][p.map(|p| p as usize).unwrap_or(n)] += 1;
+    }
+    m
+}
+
+/// Height-group sets of Table I.
+pub fn table1_groups() -> Vec<(String, Vec<u8>)> {
+    let mut g: Vec<(String, Vec<u8>)> = (1..=5).map(|i| (format!("Group {i}"), vec![i])).collect();
+    g.push(("Group 2, 3, 4".into(), vec![2, 3, 4]));
+    g.push(("All".into(), vec![1, 2, 3, 4, 5]));
+    g
+}
+
+/// Training sets of Table II and Fig. 7.
+pub fn table2_groups() -> Vec<(String, Vec<u8>)> {
+    vec![("Group 3".into(), vec![3]), ("Group 2, 3, 4".into(), vec![2, 3, 4]), ("All".into(), vec![1, 2, 3, 4, 5])]
+}
+
+/// One held-out label of Table I.
+#[derive(Clone, Debug, Serialize)]
+pub struct LoloTrial {
+    pub held_out: u32,
+    /// Algorithm 1's label from the held-out views' predictions.
+    pub predicted: u32,
+    pub rank: usize,
+    pub mean_view_rank: f64,
+    pub views: usize,
+}
+
+/// Leave-one-grasp-point-out on one garment's views (`fs` holds only that garment, and only the
+/// height groups wanted): layer 2 trained on all labels but one, tested on the held-out views.
+pub fn leave_one_label_out(fs: &FeatureSet, g: &GarmentInfo, cfg: &PipelineConfig) -> Result<Vec<LoloTrial>> {
+    let mut labels: Vec<u32> = fs.meta.iter().map(|m| m.label).collect();
+    labels.sort_unstable();
+    labels.dedup();
+    if labels.len() < 3 {
+        // Training on one remaining label has no rank to score.
+        return Ok(Vec::new());
+    }
+    let trials: Vec<Result<Option<LoloTrial>>> = labels
+        .par_iter()
+        .map(|&h| {
+            let train = fs.filter(|m| m.label != h);
+            let test = fs.filter(|m| m.label == h);
+            if test.is_empty() {
+                return Ok(None);
+            }
+            let y: Vec<u32> = train.meta.iter().map(|m| m.label).collect();
+            let mut svm = LinearSvm::new(classifier::LinearSvmConfig { seed: cfg.seed, ..cfg.classifier.layer2.clone() });
+            svm.fit(&train.x, train.d, &y)?;
+            let pred = svm.predict(&test.x, test.d)?;
+            let predicted = label_pruning(&pred, &g.flat, cfg.classifier.xi)?;
+            let mean_view_rank = pred.iter().map(|&p| rank_among_remaining(g, h, p) as f64).sum::<f64>() / pred.len() as f64;
+            Ok(Some(LoloTrial { held_out: h, predicted, rank: rank_among_remaining(g, h, predicted), mean_view_rank, views: pred.len() }))
+        })
+        .collect();
+    let mut out = Vec::new();
+    for t in trials {
+        if let Some(t) = t? {
+            out.push(t);
+        }
+    }
+    Ok(out)
+}
+
+/// One row of Table I for one garment.
+#[derive(Clone, Debug, Serialize)]
+pub struct Table1Cell {
+    pub garment: String,
+    pub group: String,
+    pub cameras_per_label: f64,
+    pub mean_rank: f64,
+    pub mean_view_rank: f64,
+    pub trials: Vec<LoloTrial>,
+}
+
+/// Table I over every garment and height-group set.
+pub fn table1(fs: &FeatureSet, garments: &[GarmentInfo], cfg: &PipelineConfig) -> Result<Vec<Table1Cell>> {
+    let mut out = Vec::new();
+    for (c, g) in garments.iter().enumerate() {
+        for (name, groups) in table1_groups() {
+            let sub = fs.filter(|m| m.category == c as u32 && groups.contains(&m.height_group));
+            let trials = leave_one_label_out(&sub, g, cfg)?;
+            if trials.is_empty() {
+                continue;
+            }
+            let n = trials.len() as f64;
+            out.push(Table1Cell {
+                garment: g.name.clone(),
+                group: name,
+                cameras_per_label: trials.iter().map(|t| t.views as f64).sum::<f64>() / n,
+                mean_rank: trials.iter().map(|t| t.rank as f64).sum::<f64>() / n,
+                mean_view_rank: trials.iter().map(|t| t.mean_view_rank).sum::<f64>() / n,
+                trials,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// One test grasp (all views of one test shard).
+#[derive(Clone, Debug, Serialize)]
+pub struct Trial {
+    pub shard: usize,
+    pub garment: String,
+    pub true_category: u32,
+    pub true_label: u32,
+    pub category: Option<u32>,
+    pub label: Option<u32>,
+    pub vote_share: f64,
+    pub views: usize,
+    /// Flat-garment distance between predicted and true label (cm), when the category is right.
+    pub distance_cm: Option<f64>,
+    /// Per-view layer-1 predictions.
+    pub view_categories: Vec<u32>,
+}
+
+/// Runs the two-layer classifier on every test grasp.
+pub fn test_trials(clf: &TwoLayerClassifier, test: &FeatureSet, garments: &[GarmentInfo]) -> Result<Vec<Trial>> {
+    let mut shards: Vec<usize> = test.meta.iter().map(|m| m.shard).collect();
+    shards.dedup();
+    shards.sort_unstable();
+    shards.dedup();
+    shards
+        .par_iter()
+        .map(|&s| {
+            let sub = test.filter(|m| m.shard == s);
+            let m = &sub.meta[0];
+            let d = clf.predict_group(&sub.x, sub.d)?;
+            let g = &garments[m.category as usize];
+            let distance_cm = match (d.category, d.label) {
+                (Some(c), Some(l)) if c == m.category => Some(g.distance_cm(l, m.label)),
+                _ => None,
+            };
+            Ok(Trial {
+                shard: s,
+                garment: g.name.clone(),
+                true_category: m.category,
+                true_label: m.label,
+                category: d.category,
+                label: d.label,
+                vote_share: d.vote_share,
+                views: sub.len(),
+                distance_cm,
+                view_categories: d.image_categories,
+            })
+        })
+        .collect()
+}
+
+/// Results of one training set on the test set.
+#[derive(Clone, Debug, Serialize)]
+pub struct TestResult {
+    pub group: String,
+    pub trials: Vec<Trial>,
+}
+
+/// Everything the report shows.
+#[derive(Clone, Debug, Serialize)]
+pub struct Evaluation {
+    pub table1: Vec<Table1Cell>,
+    pub test: Vec<TestResult>,
+    /// Whether the test set is a separate dataset (else the training data itself).
+    pub unseen_test_set: bool,
+    pub train_views: usize,
+    pub test_views: usize,
+    pub seconds: f64,
+}
+
+/// Runs every protocol: Table I on `train` (simulated, the model's training data or another
+/// simulated set), Table II / III / Fig. 7 on `test`, for the training sets of Table II.
+pub fn evaluate(model: &Model, train: &FeatureSet, test: &FeatureSet, unseen: bool, show: bool) -> Result<Evaluation> {
+    let t0 = std::time::Instant::now();
+    let cfg = &model.config;
+    let pb = super::train::bar(0, "table I", show);
+    pb.enable_steady_tick(std::time::Duration::from_millis(200));
+    let t1 = table1(train, &model.garments, cfg)?;
+    pb.finish_and_clear();
+    let mut results = Vec::new();
+    for (name, groups) in table2_groups() {
+        let pb = super::train::bar(0, "table II", show);
+        pb.set_message(name.clone());
+        pb.enable_steady_tick(std::time::Duration::from_millis(200));
+        let all = groups.len() == 5 && cfg.train_groups.is_none();
+        let clf = if all {
+            model.classifier.clone()
+        } else {
+            let sub = train.filter(|m| groups.contains(&m.height_group));
+            let cats: std::collections::BTreeSet<u32> = sub.meta.iter().map(|m| m.category).collect();
+            if cats.len() < 2 {
+                continue;
+            }
+            fit_classifier(&sub, &model.garments, cfg)?
+        };
+        results.push(TestResult { group: name, trials: test_trials(&clf, test, &model.garments)? });
+        pb.finish_and_clear();
+    }
+    Ok(Evaluation { table1: t1, test: results, unseen_test_set: unseen, train_views: train.len(), test_views: test.len(), seconds: t0.elapsed().as_secs_f64() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Five labels on a line at 0, 1, 2, 4, 7 cm.
+    fn line() -> GarmentInfo {
+        let x = [0.0, 1.0, 2.0, 4.0, 7.0];
+        let n = x.len();
+        GarmentInfo {
+            name: "line".into(),
+            category: "towel".into(),
+            labels: n,
+            flat: x.iter().map(|&v| [v / 100.0, 0.0, 0.0]).collect(),
+            euclidean_cm: (0..n * n).map(|i| (x[i / n] - x[i % n] as f64).abs()).collect(),
+        }
+    }
+
+    #[test]
+    fn rank_one_is_the_nearest_remaining_label() {
+        let g = line();
+        // Held out label 3 (at 2 cm): remaining by distance 2 (1 cm), 1 (2 cm) and 4 (2 cm), 5 (5 cm).
+        assert_eq!(rank_among_remaining(&g, 3, 2), 1);
+        assert_eq!(rank_among_remaining(&g, 3, 1), 2);
+        assert_eq!(rank_among_remaining(&g, 3, 4), 2, "equal distances share the best rank");
+        assert_eq!(rank_among_remaining(&g, 3, 5), 4);
+        // Held out label 1: 2, 3, 4, 5 in order.
+        assert_eq!((2..=5).map(|p| rank_among_remaining(&g, 1, p)).collect::<Vec<_>>(), vec![1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn cumulative_counts_unrecognised_as_failures() {
+        let d = [Some(0.0), Some(3.0), None, Some(10.0)];
+        assert_eq!(cumulative_within(&d, &[0.0, 2.9, 3.0, 10.0, 100.0]), vec![0.25, 0.25, 0.5, 0.75, 0.75]);
+    }
+
+    #[test]
+    fn accuracy_and_discard_rate() {
+        let pairs = [(0, Some(0)), (0, None), (1, Some(1)), (1, Some(0)), (2, None)];
+        let (acc, discard, decided, total) = category_accuracy(&pairs);
+        assert!((acc - 2.0 / 3.0).abs() < 1e-12);
+        assert!((discard - 0.4).abs() < 1e-12);
+        assert_eq!((decided, total), (3, 5));
+        let m = confusion(&pairs, 3);
+        assert_eq!(m, vec![vec![1, 0, 0, 1], vec![1, 1, 0, 0], vec![0, 0, 0, 1]]);
+    }
+
+    #[test]
+    fn leave_one_out_on_separable_features_predicts_a_neighbour() {
+        use super::super::train::ViewMeta;
+        // Feature = one-hot-ish position along the line: label l's views sit at x_l, so a
+        // held-out label is closest in feature space to its geometric neighbours.
+        let g = line();
+        let xs = [0.0f32, 1.0, 2.0, 4.0, 7.0];
+        let mut fs = FeatureSet { d: 8, ..Default::default() };
+        for (i, &x) in xs.iter().enumerate() {
+            for v in 0..6 {
+                let x = x + (v as f32 - 2.5) * 0.05;
+                fs.x.extend((0..8).map(|c| (-(x - c as f32).powi(2) / 2.25).exp()));
+                fs.meta.push(ViewMeta { shard: i, category: 0, label: i as u32 + 1, height_group: 3 });
+            }
+        }
+        let cfg = PipelineConfig { classifier: classifier::TwoLayerConfig { layer2: classifier::LinearSvmConfig { c: 100.0, ..Default::default() }, ..Default::default() }, ..PipelineConfig::default() };
+        let trials = leave_one_label_out(&fs, &g, &cfg).unwrap();
+        assert_eq!(trials.len(), 5);
+        for t in &trials {
+            assert_ne!(t.predicted, t.held_out);
+            assert!(t.rank <= 2, "{t:?}");
+        }
+    }
+}

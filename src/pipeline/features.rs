@@ -1,0 +1,166 @@
+//! One depth view → one image feature vector (paper §IV-A, §IV-B): crop to the garment, resize
+//! the crop to a fixed size, dense SIFT on the on-object frames, Lasso codes over the codebook,
+//! spatial-pyramid max pooling.
+//!
+//! **Crop and resize.** The crop is the garment mask's bounding box plus `crop_margin_px`
+//! ([`depth_render::crop_to_mask`]), then resized so that its longer side is
+//! `crop_size_px` pixels, by a box filter that averages only valid on-object depths (a resized
+//! pixel is on the object when at least half of its source box is). Fixing the crop size makes
+//! the descriptors independent of the camera distance, resolution and focal length: a frame
+//! from a sensor with other intrinsics is handled by this same resize, and the grid of SIFT
+//! frames (hence the cost of a view) is bounded whatever the input.
+
+use super::error::Result;
+use classifier::{CodesView, PyramidConfig, spatial_pyramid_pool};
+use depth_render::{DepthFrame, crop_to_mask};
+use features::{DenseSift, Descriptors};
+use sparse_code::{Codes, Encoder};
+
+/// A depth crop resized for dense SIFT: depth in metres (NaN = no return), mask 255 on the garment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewCrop {
+    pub width: usize,
+    pub height: usize,
+    pub depth: Vec<f32>,
+    pub mask: Vec<u8>,
+}
+
+/// Crops a frame to its mask and resizes the crop (longer side = `size`); `None` when the mask
+/// is empty.
+pub fn crop_and_resize(width: usize, height: usize, depth: &[f32], mask: &[u8], margin: usize, size: usize) -> Option<ViewCrop> {
+    if depth.len() != width * height || mask.len() != width * height || size == 0 {
+        return None;
+    }
+    let frame = DepthFrame { width, height, depth: depth.to_vec(), mask: mask.to_vec() };
+    let c = crop_to_mask(&frame, margin)?;
+    Some(resize(c.width, c.height, &c.depth, &c.mask, size))
+}
+
+/// Box-filter resize to longer side `size` (averaging only valid on-object depths).
+pub fn resize(w: usize, h: usize, depth: &[f32], mask: &[u8], size: usize) -> ViewCrop {
+    let scale = size as f64 / w.max(h) as f64;
+    let ow = ((w as f64 * scale).round() as usize).clamp(1, size);
+    let oh = ((h as f64 * scale).round() as usize).clamp(1, size);
+    let (sx, sy) = (w as f64 / ow as f64, h as f64 / oh as f64);
+    let mut od = vec![f32::NAN; ow * oh];
+    let mut om = vec![0u8; ow * oh];
+    for oy in 0..oh {
+        let y0 = (oy as f64 * sy).floor() as usize;
+        let y1 = (((oy + 1) as f64 * sy).floor() as usize).max(y0 + 1).min(h);
+        for ox in 0..ow {
+            let x0 = (ox as f64 * sx).floor() as usize;
+            let x1 = (((ox + 1) as f64 * sx).floor() as usize).max(x0 + 1).min(w);
+            let (mut sum, mut valid, mut on) = (0.0f64, 0usize, 0usize);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let i = y * w + x;
+                    if mask[i] != 0 {
+                        on += 1;
+                        let d = depth[i];
+                        if d.is_finite() && d > 0.0 {
+                            sum += d as f64;
+                            valid += 1;
+                        }
+                    }
+                }
+            }
+            let area = (y1 - y0) * (x1 - x0);
+            if 2 * on >= area && on > 0 {
+                om[oy * ow + ox] = 255;
+                if valid > 0 {
+                    od[oy * ow + ox] = (sum / valid as f64) as f32;
+                }
+            }
+        }
+    }
+    ViewCrop { width: ow, height: oh, depth: od, mask: om }
+}
+
+/// Dense SIFT on a resized crop (depth mapped to intensity, off-object frames dropped).
+pub fn sift(dsift: &DenseSift, crop: &ViewCrop) -> Result<Descriptors> {
+    Ok(dsift.extract_depth(&crop.depth, &crop.mask, crop.width, crop.height)?)
+}
+
+/// Frame centres normalised to the crop, in [0, 1]², for pyramid pooling.
+pub fn positions(d: &Descriptors, crop: &ViewCrop) -> Vec<[f32; 2]> {
+    let (w, h) = ((crop.width.max(2) - 1) as f32, (crop.height.max(2) - 1) as f32);
+    d.frames.iter().map(|f| [(f[0] / w).clamp(0.0, 1.0), (f[1] / h).clamp(0.0, 1.0)]).collect()
+}
+
+/// Max-pools codes over the pyramid.
+pub fn pool(codes: &Codes, positions: &[[f32; 2]], pyramid: &PyramidConfig) -> Result<Vec<f32>> {
+    let view = CodesView::Csr { indptr: &codes.indptr, indices: &codes.indices, values: &codes.values, k: codes.k };
+    Ok(spatial_pyramid_pool(view, positions, pyramid)?)
+}
+
+/// The whole path for one masked frame; `None` when the frame has no garment or no descriptor
+/// on it.
+pub fn view_feature(
+    width: usize,
+    height: usize,
+    depth: &[f32],
+    mask: &[u8],
+    margin: usize,
+    size: usize,
+    dsift: &DenseSift,
+    encoder: &Encoder<'_>,
+    pyramid: &PyramidConfig,
+) -> Result<Option<Vec<f32>>> {
+    let Some(crop) = crop_and_resize(width, height, depth, mask, margin, size) else {
+        return Ok(None);
+    };
+    let d = match sift(dsift, &crop) {
+        Ok(d) => d,
+        // A sliver of garment too small for one descriptor, or a mask without valid depth.
+        Err(super::PipelineError::Features(
+            features::FeaturesError::TooSmall { .. } | features::FeaturesError::EmptyObject { .. },
+        )) => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    if d.is_empty() {
+        return Ok(None);
+    }
+    let codes = encoder.encode(&d.descriptors)?;
+    Ok(Some(pool(&codes, &positions(&d, &crop), pyramid)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resize_averages_valid_object_depths_only() {
+        // 4 × 2 crop → longer side 2: each output pixel averages a 2 × 2 box.
+        let depth = [1.0, 3.0, 2.0, f32::NAN, 1.0, 1.0, 5.0, 5.0];
+        let mask = [255, 255, 255, 255, 0, 255, 0, 0];
+        let r = resize(4, 2, &depth, &mask, 2);
+        assert_eq!((r.width, r.height), (2, 1));
+        // Left box: on-object depths 1, 3, 1 → mean 5/3; 3 of 4 on the object.
+        assert!((r.depth[0] - 5.0 / 3.0).abs() < 1e-6);
+        assert_eq!(r.mask[0], 255);
+        // Right box: on-object 2 and NaN → 2; exactly half on the object counts as on.
+        assert_eq!(r.depth[1], 2.0);
+        assert_eq!(r.mask[1], 255);
+        let r = resize(4, 2, &depth, &[0, 0, 0, 255, 0, 0, 0, 0], 2);
+        assert_eq!(r.mask, vec![0, 0]);
+        assert!(r.depth.iter().all(|d| d.is_nan()));
+    }
+
+    #[test]
+    fn crop_then_resize_keeps_aspect_and_bounds_the_size() {
+        let (w, h) = (64, 48);
+        let mut mask = vec![0u8; w * h];
+        let mut depth = vec![f32::NAN; w * h];
+        for y in 10..40 {
+            for x in 20..35 {
+                mask[y * w + x] = 255;
+                depth[y * w + x] = 1.0 + 0.01 * x as f32;
+            }
+        }
+        let c = crop_and_resize(w, h, &depth, &mask, 0, 12).unwrap();
+        // 15 × 30 crop → 6 × 12.
+        assert_eq!((c.width, c.height), (6, 12));
+        assert!(c.mask.iter().all(|&m| m == 255));
+        assert!(crop_and_resize(w, h, &depth, &vec![0; w * h], 0, 12).is_none());
+    }
+}

@@ -1,0 +1,130 @@
+//! # pipeline — training, the paper's evaluation protocols, and recognition (paper §IV–V)
+//!
+//! Every depth view becomes one image feature vector ([`features`]): the frame is cropped to the
+//! garment and resized to a fixed size, dense SIFT runs on the on-object frames (§IV-A), each
+//! descriptor is coded by the Lasso over a codebook learned online from a sample of training
+//! descriptors (eq. 3, §IV-B-1), and the codes are max-pooled over a 1×1, 2×2, 4×4 spatial
+//! pyramid (eq. 4). Layer 1, an RBF SVM, votes each view's garment category; layer 2, a linear
+//! SVM per category, predicts each view's grasp point label and Algorithm 1 reduces the labels of
+//! one grasp to one (§IV-D, Fig. 5).
+//!
+//! * [`train()`](train::train): dataset → [`Model`] (one versioned file, [`model`]).
+//! * [`eval`]: Table I (leave-one-grasp-point-out rank), Table II (category accuracy with the
+//!   voting threshold, discard rate), Table III (per-trial distance), Fig. 7 (cumulative
+//!   fraction within a tolerance), confusion matrices — as pure functions and a driver that
+//!   writes a Markdown report ([`report`], [`plot`]).
+//! * [`recognize`]: depth images (`.npy`, PNG16, a directory, an MCAP topic — [`input`]) → the
+//!   category, grasp label, its flat-garment coordinates and the vote share.
+
+pub mod error;
+pub mod eval;
+pub mod features;
+pub mod input;
+pub mod model;
+pub mod plot;
+pub mod recognize;
+pub mod report;
+pub mod train;
+
+pub use error::{PipelineError, Result};
+pub use model::{GarmentInfo, Model};
+
+use classifier::{Layer1Features, LinearSvmConfig, PyramidConfig, RbfSvmConfig, TwoLayerConfig};
+use features::{DepthMapping, DsiftConfig};
+use serde::{Deserialize, Serialize};
+use sparse_code::DictConfig;
+
+/// Everything that determines a model, besides the data. `Default` = the values chosen by the
+/// validation recorded in `docs/pipeline-results.md`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PipelineConfig {
+    /// Pixels added around the garment's bounding box before resizing.
+    pub crop_margin_px: usize,
+    /// Longer side of the resized crop, pixels.
+    pub crop_size_px: usize,
+    /// Dense SIFT (step, bin size, depth → intensity mapping, on-object coverage).
+    pub sift: DsiftConfig,
+    /// Online dictionary learning; its `lambda` is also the Lasso λ of every code.
+    pub dict: DictConfig,
+    /// Descriptors drawn per training view for the codebook sample.
+    pub descriptors_per_view: usize,
+    /// Upper bound on the codebook sample.
+    pub max_codebook_samples: usize,
+    pub pyramid: PyramidConfig,
+    /// Both SVM layers, the voting threshold and Algorithm 1's ξ (metres: the geometry tables
+    /// hold flat-garment coordinates in metres).
+    pub classifier: TwoLayerConfig,
+    /// Height groups of the training views used (`None` = all).
+    pub train_groups: Option<Vec<u8>>,
+    /// Seed of descriptor sampling, dictionary learning and the SVMs.
+    pub seed: u64,
+}
+
+impl Default for PipelineConfig {
+    fn default() -> Self {
+        let k = 256;
+        Self {
+            crop_margin_px: 4,
+            crop_size_px: 96,
+            sift: DsiftConfig {
+                bin_size: 4,
+                step: 3,
+                depth_mapping: DepthMapping::MedianCentred { range_m: 0.4 },
+                min_coverage: 0.5,
+                ..DsiftConfig::default()
+            },
+            dict: DictConfig { n_atoms: k, lambda: 0.15, batch_size: 256, n_passes: 2, ..DictConfig::default() },
+            descriptors_per_view: 24,
+            max_codebook_samples: 40_000,
+            pyramid: PyramidConfig::default(),
+            classifier: TwoLayerConfig {
+                layer1: RbfSvmConfig { c: 10.0, gamma: 2.0, ..RbfSvmConfig::default() },
+                layer2: LinearSvmConfig { c: 1.0, ..LinearSvmConfig::default() },
+                vote_threshold: 0.6,
+                xi: 0.01,
+                // The 1×1 pyramid level: the paper uses the pyramid in layer 2 only (§IV-B-2).
+                layer1_features: Layer1Features::Columns { start: 0, len: k },
+            },
+            train_groups: None,
+            seed: 0,
+        }
+    }
+}
+
+impl PipelineConfig {
+    /// A small, fast configuration for tests and the demo's smoke runs.
+    pub fn small() -> Self {
+        let k = 64;
+        let mut c = Self::default();
+        c.crop_size_px = 64;
+        c.sift.step = 4;
+        c.dict.n_atoms = k;
+        c.dict.n_passes = 1;
+        c.max_codebook_samples = 6_000;
+        c.classifier.layer1_features = Layer1Features::Columns { start: 0, len: k };
+        c
+    }
+
+    /// Checks the fields this module owns (the stages check theirs).
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field, value: String, message: &str| Err(PipelineError::Invalid { field, value, message: message.into() });
+        if self.crop_size_px < 3 * self.sift.bin_size + 1 {
+            return bad("crop_size_px", self.crop_size_px.to_string(), "must hold one SIFT descriptor (≥ 3·bin_size + 1)");
+        }
+        if self.descriptors_per_view == 0 {
+            return bad("descriptors_per_view", "0".into(), "must be ≥ 1");
+        }
+        if self.max_codebook_samples < self.dict.n_atoms {
+            return bad("max_codebook_samples", self.max_codebook_samples.to_string(), "must be ≥ the codebook size");
+        }
+        if let Layer1Features::Columns { start, len } = self.classifier.layer1_features {
+            let d = self.pyramid.output_dim(self.dict.n_atoms);
+            if len == 0 || start + len > d {
+                return bad("classifier.layer1_features", format!("{start}..{}", start + len), "must lie inside the pooled vector");
+            }
+        }
+        self.sift.validate()?;
+        self.dict.validate()?;
+        Ok(())
+    }
+}

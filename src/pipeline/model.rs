@@ -1,0 +1,137 @@
+//! The trained model: one versioned, checksummed file holding everything recognition needs.
+//!
+//! Layout (little-endian): magic `DRAPEMDL`, model format `u32`, payload length `u64`, FNV-1a
+//! 64 checksum of the payload `u64`, then the payload: JSON of [`Model`] (codebook, both SVM
+//! layers, the pipeline configuration, the garments' geometry tables, the code version and a
+//! training summary). JSON keeps every float exact and the file inspectable. A model written by
+//! another format or another drape version is refused with a message saying so (the feature
+//! path must be the one the SVMs were trained on).
+
+use super::PipelineConfig;
+use super::error::{IoAt, PipelineError, Result};
+use classifier::TwoLayerClassifier;
+use serde::{Deserialize, Serialize};
+use sparse_code::Codebook;
+use std::path::Path;
+
+pub const MODEL_MAGIC: &[u8; 8] = b"DRAPEMDL";
+pub const MODEL_FORMAT: u32 = 1;
+pub const CODE_VERSION: &str = env!("CARGO_PKG_VERSION");
+const HEADER: usize = 8 + 4 + 8 + 8;
+
+/// One garment the model knows: its layer-1 category id is its index in [`Model::garments`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GarmentInfo {
+    pub name: String,
+    pub category: String,
+    /// Grasp point labels 1..=n.
+    pub labels: usize,
+    /// Flat-garment coordinates of each label (metres, `flat[id − 1]`).
+    pub flat: Vec<[f64; 3]>,
+    /// Euclidean label distances on the flat garment, cm, `n × n` row-major.
+    pub euclidean_cm: Vec<f64>,
+}
+
+impl GarmentInfo {
+    pub fn distance_cm(&self, a: u32, b: u32) -> f64 {
+        self.euclidean_cm[(a as usize - 1) * self.labels + (b as usize - 1)]
+    }
+    pub fn max_distance_cm(&self) -> f64 {
+        self.euclidean_cm.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+/// What training saw and how long it took.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrainingSummary {
+    pub dataset: String,
+    pub shards: usize,
+    pub views: usize,
+    /// Views without a garment or without any descriptor on it.
+    pub views_skipped: usize,
+    pub codebook_samples: usize,
+    pub mean_descriptors_per_view: f64,
+    pub mean_nonzeros_per_code: f64,
+    pub seconds_sift_sample: f64,
+    pub seconds_codebook: f64,
+    pub seconds_features: f64,
+    pub seconds_svm: f64,
+    pub seconds_total: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Model {
+    pub format: u32,
+    pub code_version: String,
+    pub config: PipelineConfig,
+    pub codebook: Codebook,
+    pub classifier: TwoLayerClassifier,
+    pub garments: Vec<GarmentInfo>,
+    pub training: TrainingSummary,
+}
+
+#[derive(Deserialize)]
+struct Versions {
+    format: u32,
+    code_version: String,
+}
+
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+impl Model {
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let payload = serde_json::to_vec(self)
+            .map_err(|e| PipelineError::ModelFile { path: path.into(), reason: format!("serialisation failed: {e}") })?;
+        let mut bytes = Vec::with_capacity(HEADER + payload.len());
+        bytes.extend_from_slice(MODEL_MAGIC);
+        bytes.extend_from_slice(&self.format.to_le_bytes());
+        bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        bytes.extend_from_slice(&fnv1a64(&payload).to_le_bytes());
+        bytes.extend_from_slice(&payload);
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).at(dir)?;
+        }
+        crate::dataset::write_atomic(path, &bytes)?;
+        Ok(())
+    }
+
+    pub fn load(path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).at(path)?;
+        let bad = |reason: String| PipelineError::ModelFile { path: path.into(), reason };
+        if bytes.len() < HEADER || &bytes[..8] != MODEL_MAGIC {
+            return Err(bad("no DRAPEMDL header: not a model written by `drape train`".into()));
+        }
+        let format = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
+        let len = u64::from_le_bytes(bytes[12..20].try_into().unwrap()) as usize;
+        let sum = u64::from_le_bytes(bytes[20..28].try_into().unwrap());
+        let payload = &bytes[HEADER..];
+        if payload.len() != len {
+            return Err(bad(format!("payload is {} bytes, the header says {len} (truncated?)", payload.len())));
+        }
+        if fnv1a64(payload) != sum {
+            return Err(bad("checksum mismatch (the file is damaged)".into()));
+        }
+        let v: Versions = serde_json::from_slice(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
+        if format != MODEL_FORMAT || v.format != MODEL_FORMAT || v.code_version != CODE_VERSION {
+            return Err(PipelineError::ModelVersion {
+                path: path.into(),
+                found_format: format,
+                expected_format: MODEL_FORMAT,
+                found_code: v.code_version,
+                expected_code: CODE_VERSION.into(),
+            });
+        }
+        serde_json::from_slice(payload).map_err(|e| bad(format!("unreadable payload: {e}")))
+    }
+
+    /// The garment of a layer-1 category id.
+    pub fn garment(&self, category: u32) -> Option<&GarmentInfo> {
+        self.garments.get(category as usize)
+    }
+}
