@@ -16,7 +16,7 @@
 //! is masked out by the renderer).
 //!
 //! **Other resolutions and intrinsics** need no reprojection: the crop is resized to a fixed
-//! size before dense SIFT ([`super::features`]), so only the garment's shape in the image
+//! size before dense SIFT ([`super::view`]), so only the garment's shape in the image
 //! matters, and depth intensities use a metric mapping centred on the garment's median depth.
 
 use super::error::{IoAt, PipelineError, Result, input_err};

@@ -1,6 +1,6 @@
 //! # pipeline — training, the paper's evaluation protocols, and recognition (paper §IV–V)
 //!
-//! Every depth view becomes one image feature vector ([`features`]): the frame is cropped to the
+//! Every depth view becomes one image feature vector ([`view`]): the frame is cropped to the
 //! garment and resized to a fixed size, dense SIFT runs on the on-object frames (§IV-A), each
 //! descriptor is coded by the Lasso over a codebook learned online from a sample of training
 //! descriptors (eq. 3, §IV-B-1), and the codes are max-pooled over a 1×1, 2×2, 4×4 spatial
@@ -18,19 +18,19 @@
 
 pub mod error;
 pub mod eval;
-pub mod features;
 pub mod input;
 pub mod model;
 pub mod plot;
 pub mod recognize;
 pub mod report;
 pub mod train;
+pub mod view;
 
 pub use error::{PipelineError, Result};
 pub use model::{GarmentInfo, Model};
 
 use classifier::{Layer1Features, LinearSvmConfig, PyramidConfig, RbfSvmConfig, TwoLayerConfig};
-use features::{DepthMapping, DsiftConfig};
+use ::features::{DepthMapping, DsiftConfig};
 use serde::{Deserialize, Serialize};
 use sparse_code::DictConfig;
 

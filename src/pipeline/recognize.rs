@@ -2,16 +2,16 @@
 //! coordinates and the vote share.
 //!
 //! Each frame is segmented ([`super::input::segment`], unless it carries a mask), then follows
-//! the training path exactly ([`super::features`]); the frames' feature vectors go to the
+//! the training path exactly ([`super::view`]); the frames' feature vectors go to the
 //! two-layer classifier as one group (layer-1 vote with the model's threshold, layer 2 and
 //! Algorithm 1).
 
 use super::error::{PipelineError, Result, input_err};
-use super::features::{self, ViewCrop};
+use super::view::{self, ViewCrop};
 use super::input::{DepthImage, SegmentConfig, segment};
 use super::model::Model;
 use classifier::Decision;
-use features::DenseSift;
+use ::features::DenseSift;
 use serde::Serialize;
 use sparse_code::Encoder;
 use std::time::{Duration, Instant};
@@ -74,7 +74,7 @@ impl<'m> Recognizer<'m> {
         };
         t.segment += s.elapsed();
         let s = Instant::now();
-        let c = features::crop_and_resize(f.width, f.height, &f.depth, mask, self.model.config.crop_margin_px, self.model.config.crop_size_px);
+        let c = view::crop_and_resize(f.width, f.height, &f.depth, mask, self.model.config.crop_margin_px, self.model.config.crop_size_px);
         t.crop += s.elapsed();
         c
     }
@@ -83,9 +83,9 @@ impl<'m> Recognizer<'m> {
     pub fn frame_feature(&self, f: &DepthImage, t: &mut StageTimes) -> Result<Option<Vec<f32>>> {
         let Some(crop) = self.crop(f, t) else { return Ok(None) };
         let s = Instant::now();
-        let d = match features::sift(&self.dsift, &crop) {
+        let d = match view::sift(&self.dsift, &crop) {
             Ok(d) if !d.is_empty() => d,
-            Ok(_) | Err(PipelineError::Features(features::FeaturesError::TooSmall { .. } | features::FeaturesError::EmptyObject { .. })) => return Ok(None),
+            Ok(_) | Err(PipelineError::Features(::features::FeaturesError::TooSmall { .. } | ::features::FeaturesError::EmptyObject { .. })) => return Ok(None),
             Err(e) => return Err(e),
         };
         t.sift += s.elapsed();
@@ -93,7 +93,7 @@ impl<'m> Recognizer<'m> {
         let codes = self.encoder.encode(&d.descriptors)?;
         t.encode += s.elapsed();
         let s = Instant::now();
-        let v = features::pool(&codes, &features::positions(&d, &crop), &self.model.config.pyramid)?;
+        let v = view::pool(&codes, &view::positions(&d, &crop), &self.model.config.pyramid)?;
         t.pool += s.elapsed();
         Ok(Some(v))
     }

@@ -13,13 +13,13 @@
 //! Deterministic for a given seed and thread count.
 
 use super::error::{PipelineError, Result};
-use super::features::{self, ViewCrop};
+use super::view::{self, ViewCrop};
 use super::model::{CODE_VERSION, GarmentInfo, MODEL_FORMAT, Model, TrainingSummary};
 use super::PipelineConfig;
 use crate::dataset::Dataset;
 use crate::generate::GenerateConfig;
 use classifier::TwoLayerClassifier;
-use features::DenseSift;
+use ::features::DenseSift;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::SeedableRng;
 use rand::seq::index::sample;
@@ -145,7 +145,7 @@ pub fn load_views(ds: &Dataset, garments: &[GarmentInfo], cfg: &PipelineConfig, 
             .par_iter()
             .map(|v| {
                 let (w, h) = (v.intrinsics.width as usize, v.intrinsics.height as usize);
-                let c = features::crop_and_resize(w, h, &v.depth, &v.mask, cfg.crop_margin_px, cfg.crop_size_px);
+                let c = view::crop_and_resize(w, h, &v.depth, &v.mask, cfg.crop_margin_px, cfg.crop_size_px);
                 (c, v.height_group)
             })
             .collect();
@@ -178,9 +178,9 @@ pub fn sample_descriptors(views: &ViewSet, dsift: &DenseSift, per_view: usize, m
         .par_iter()
         .enumerate()
         .map(|(i, c)| {
-            let d = match features::sift(dsift, c) {
+            let d = match view::sift(dsift, c) {
                 Ok(d) => d,
-                Err(PipelineError::Features(features::FeaturesError::TooSmall { .. } | features::FeaturesError::EmptyObject { .. })) => {
+                Err(PipelineError::Features(::features::FeaturesError::TooSmall { .. } | ::features::FeaturesError::EmptyObject { .. })) => {
                     pb.inc(1);
                     return Ok(Vec::new());
                 }
@@ -219,9 +219,9 @@ pub fn pooled_features(views: &ViewSet, dsift: &DenseSift, encoder: &Encoder<'_>
         .par_iter()
         .map(|c| {
             let r = (|| {
-                let desc = match features::sift(dsift, c) {
+                let desc = match view::sift(dsift, c) {
                     Ok(d) => d,
-                    Err(PipelineError::Features(features::FeaturesError::TooSmall { .. } | features::FeaturesError::EmptyObject { .. })) => {
+                    Err(PipelineError::Features(::features::FeaturesError::TooSmall { .. } | ::features::FeaturesError::EmptyObject { .. })) => {
                         return Ok(None);
                     }
                     Err(e) => return Err(e),
@@ -230,7 +230,7 @@ pub fn pooled_features(views: &ViewSet, dsift: &DenseSift, encoder: &Encoder<'_>
                     return Ok(None);
                 }
                 let codes = encoder.encode(&desc.descriptors)?;
-                let pooled = features::pool(&codes, &features::positions(&desc, c), &cfg.pyramid)?;
+                let pooled = view::pool(&codes, &view::positions(&desc, c), &cfg.pyramid)?;
                 Ok(Some((pooled, desc.len(), codes.nnz())))
             })();
             pb.inc(1);

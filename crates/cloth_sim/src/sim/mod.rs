@@ -353,11 +353,20 @@ pub fn drape_mesh(
     };
     // Between the pads: in the hanging start the jaws (closing along x) clamp every vertex
     // within the jaw radius of their mid-plane, from the pinch point up to the jaw depth.
+    // Only cloth connected to the pinch within the pad size counts: another part of the
+    // garment that merely lies in that box in the flat layout is not between these pads.
     let mut held = held;
     if use_gripper {
         let g = hold.gripper.unwrap();
+        let (near_pinch, _) = topo.dijkstra(&held);
+        let reach = g.jaw_depth() + 2.0 * g.jaw_radius();
         for (i, p) in x.iter().enumerate() {
-            if p.y.abs() <= g.jaw_radius() && p.z >= 0.0 && p.z <= g.jaw_depth() && !held.contains(&(i as u32)) {
+            if p.y.abs() <= g.jaw_radius()
+                && p.z >= 0.0
+                && p.z <= g.jaw_depth()
+                && near_pinch[i] <= reach
+                && !held.contains(&(i as u32))
+            {
                 held.push(i as u32);
             }
         }
@@ -412,6 +421,11 @@ pub fn drape_mesh(
     };
     let mut gripper_reach = reach(&colliders);
 
+    // Cloth keeps half an edge length off the gripper: vertices are what collide, so with a
+    // smaller clearance an edge could straddle a 10 mm finger (both ends outside, its middle
+    // inside) and stay caught there, stretched.
+    let mean_edge = topo.edge_rest.iter().sum::<f64>() / topo.edge_rest.len().max(1) as f64;
+    let gripper_gap = (0.5 * cfg.thickness).max(0.5 * mean_edge);
     let mut step_no = 0;
     let mut calm = 0;
     let mut rest_reached = false;
@@ -450,7 +464,7 @@ pub fn drape_mesh(
         }
         near.clear();
         if use_gripper {
-            let r = gripper_reach + margin + cfg.thickness;
+            let r = gripper_reach + margin + gripper_gap;
             near.extend((0..n as u32).filter(|&i| state.w[i as usize] > 0.0 && state.x[i as usize].length() <= r));
         }
         x_start_buf.clear();
@@ -465,7 +479,7 @@ pub fn drape_mesh(
             thickness: &thickness,
             colliders: &colliders,
             near_gripper: &near,
-            gripper_gap: 0.5 * cfg.thickness,
+            gripper_gap,
             tethers: &tethers,
         };
         let blown = solver::step(&topo, &mut state, &params, &mut pairs, &mut edge_pairs);

@@ -113,7 +113,7 @@ pub fn view_feature(
         Ok(d) => d,
         // A sliver of garment too small for one descriptor, or a mask without valid depth.
         Err(super::PipelineError::Features(
-            features::FeaturesError::TooSmall { .. } | features::FeaturesError::EmptyObject { .. },
+            ::features::FeaturesError::TooSmall { .. } | ::features::FeaturesError::EmptyObject { .. },
         )) => return Ok(None),
         Err(e) => return Err(e),
     };
