@@ -148,7 +148,7 @@ pub fn write_shard(path: &Path, meta: &ShardMeta, views: &[ViewRecord], mesh_ply
             // One thread per shard: generation already runs shards in parallel.
             .compression_threads(0);
         let mut w = opts.create(BufWriter::new(file)).map_err(mcap_err)?;
-        let mut channel = |w: &mut mcap::Writer<_>, topic: &str, ty: &str| -> Result<u16> {
+        let channel = |w: &mut mcap::Writer<_>, topic: &str, ty: &str| -> Result<u16> {
             let def = schema(ty).expect("known message type");
             let sid = w.add_schema(ty, "ros2msg", def.as_bytes()).map_err(mcap_err)?;
             w.add_channel(sid, topic, "cdr", &BTreeMap::new()).map_err(mcap_err)

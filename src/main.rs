@@ -61,8 +61,8 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
         /// Grasp point labels, e.g. `1,5,10-20` (default: all labels of each garment).
-        #[arg(long, value_parser = parse_labels)]
-        labels: Option<Vec<u32>>,
+        #[arg(long)]
+        labels: Option<String>,
         /// `dome` (90 cameras, height groups 1–5) or `rotate:N` (fixed camera, N views per turn).
         #[arg(long, default_value = "dome")]
         views: String,
@@ -437,6 +437,12 @@ fn run(cli: Cli) -> Result<()> {
             println!("wrote {}.{{ply,obj,json}}", stem.display());
         }
         Cmd::Generate { garments, out, labels, views, sensor, seed, perturb_material, size, jobs, force, backend: b } => {
+            let labels = match labels {
+                Some(l) => Some(
+                    parse_labels(&l).map_err(|m| Error::Invalid { field: "labels", value: l.clone(), message: m })?,
+                ),
+                None => None,
+            };
             let cfg = GenerateConfig {
                 garments,
                 labels,

@@ -101,10 +101,10 @@ impl DictConfig {
         if self.n_passes == 0 {
             return Err(invalid("n_passes", self.n_passes, "≥ 1"));
         }
-        if let Some(b) = self.forgetting_factor {
-            if !(b > 0.0 && b <= 1.0) {
-                return Err(invalid("forgetting_factor", b, "in (0, 1]"));
-            }
+        if let Some(b) = self.forgetting_factor
+            && !(b > 0.0 && b <= 1.0)
+        {
+            return Err(invalid("forgetting_factor", b, "in (0, 1]"));
         }
         if !(self.resample_threshold >= 0.0 && self.resample_threshold.is_finite()) {
             return Err(invalid(

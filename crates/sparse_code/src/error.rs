@@ -67,7 +67,7 @@ pub(crate) fn check_rows(what: &'static str, x: &[f32], d: usize) -> Result<usiz
     if x.is_empty() {
         return Err(SparseCodeError::Empty { what });
     }
-    if d == 0 || x.len() % d != 0 {
+    if d == 0 || !x.len().is_multiple_of(d) {
         return Err(SparseCodeError::DimensionMismatch {
             what,
             got: x.len(),

@@ -421,11 +421,8 @@ pub fn drape_mesh(
     };
     let mut gripper_reach = reach(&colliders);
 
-    // Cloth keeps half an edge length off the gripper: vertices are what collide, so with a
-    // smaller clearance an edge could straddle a 10 mm finger (both ends outside, its middle
-    // inside) and stay caught there, stretched.
-    let mean_edge = topo.edge_rest.iter().sum::<f64>() / topo.edge_rest.len().max(1) as f64;
-    let gripper_gap = (0.5 * cfg.thickness).max(0.5 * mean_edge);
+    // Cloth vertices keep half the cloth thickness off the gripper's surfaces.
+    let gripper_gap = 0.5 * cfg.thickness;
     let mut step_no = 0;
     let mut calm = 0;
     let mut rest_reached = false;

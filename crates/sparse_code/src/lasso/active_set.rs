@@ -71,6 +71,7 @@ impl Problem<'_> {
 /// Solves one Lasso problem given `dx = Dx` and `xx = ‖x‖²`, optionally warm-started from a
 /// previous code; appends the code (increasing atom order) to `idx`/`val` and returns its
 /// certified relative duality gap.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn solve(
     p: &Problem,
     x: &[f32],
