@@ -1,7 +1,7 @@
 //! `drape preview`: a PNG contact sheet of a shard's views — what a person looks at first.
 //!
 //! Each view is downsampled to a tile, its depth colour-mapped (near = warm, far = cool, no
-//! return = black) over the range of the whole shard, and stamped with its height group
+//! return = black, the gripper grey) over the garment's own depth range in that view, and stamped with its height group
 //! (`G1`–`G5`, `R` for the rotating capture) in a tiny built-in bitmap font, so the sheet needs
 //! no font files.
 
@@ -60,6 +60,17 @@ fn turbo(t: f32) -> Rgb<u8> {
     Rgb([c(r), c(g), c(b)])
 }
 
+fn object_range(v: &crate::dataset::ViewRecord) -> (f32, f32) {
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for (&d, &m) in v.depth.iter().zip(&v.mask) {
+        if m > 0 && d.is_finite() {
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+    }
+    if !(hi > lo) { (lo, lo + 1.0) } else { (lo, hi) }
+}
+
 /// Renders the contact sheet of `shard` with tiles `tile_width` pixels wide.
 pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
     let first = shard.views.first().ok_or_else(|| Error::Invalid {
@@ -72,23 +83,13 @@ pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
     let th = (h as u64 * tw as u64 / w as u64).max(1) as u32;
     let cols = (shard.views.len() as f64).sqrt().ceil().max(1.0) as u32;
     let rows = (shard.views.len() as u32).div_ceil(cols);
-    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-    for v in &shard.views {
-        for (&d, &m) in v.depth.iter().zip(&v.mask) {
-            if m > 0 && d.is_finite() {
-                lo = lo.min(d);
-                hi = hi.max(d);
-            }
-        }
-    }
-    if !(hi > lo) {
-        hi = lo + 1.0;
-    }
     let pad = 2;
     let mut img = RgbImage::from_pixel(cols * (tw + pad) + pad, rows * (th + pad) + pad, Rgb([40, 40, 40]));
     for (i, v) in shard.views.iter().enumerate() {
         let (vw, vh) = (v.intrinsics.width, v.intrinsics.height);
         let (ox, oy) = (pad + (i as u32 % cols) * (tw + pad), pad + (i as u32 / cols) * (th + pad));
+        // Each tile spans its own depth range: the garment's relief matters, not its distance.
+        let (lo, hi) = object_range(v);
         for ty in 0..th {
             for tx in 0..tw {
                 let (x, y) = ((tx * vw / tw) as usize, (ty * vh / th) as usize);

@@ -14,6 +14,8 @@ pub enum PipelineError {
     Classifier(#[from] classifier::ClassifierError),
     #[error(transparent)]
     Cloth(#[from] cloth_sim::Error),
+    #[error(transparent)]
+    Render(#[from] depth_render::Error),
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,

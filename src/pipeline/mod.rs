@@ -23,6 +23,7 @@ pub mod model;
 pub mod plot;
 pub mod recognize;
 pub mod report;
+pub mod synthetic;
 pub mod train;
 pub mod view;
 

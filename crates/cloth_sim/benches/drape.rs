@@ -25,8 +25,13 @@ fn bench(c: &mut Criterion) {
         d.stats.wall_seconds
     );
     let mut group = c.benchmark_group("drape");
-    group.sample_size(10).measurement_time(Duration::from_secs(5)).warm_up_time(Duration::from_secs(1));
-    group.bench_function("sweater_label1_to_rest", |b| b.iter(|| sim::drape(&g, 1, &grip, &cfg).unwrap()));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(5))
+        .warm_up_time(Duration::from_secs(1));
+    group.bench_function("sweater_label1_to_rest", |b| {
+        b.iter(|| sim::drape(&g, 1, &grip, &cfg).unwrap())
+    });
     group.finish();
 }
 

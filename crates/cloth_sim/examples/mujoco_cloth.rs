@@ -7,12 +7,25 @@ use cloth_sim::material::Material;
 use cloth_sim::sim::{self, DrapeConfig, Hold, InitialState, fixtures};
 
 fn main() {
-    let pin: u32 = std::env::args().nth(1).map(|s| s.parse().expect("pin vertex index")).unwrap_or(41);
+    let pin: u32 = std::env::args()
+        .nth(1)
+        .map(|s| s.parse().expect("pin vertex index"))
+        .unwrap_or(41);
     let (v, f) = fixtures::grid(0.6, 0.6, 40, 40);
     // Jersey-like knit at the scenario's 200 g/m².
-    let material = Material { density: 0.200, ..Material::jersey() };
-    let cfg = DrapeConfig { initial: InitialState::Flat, ..DrapeConfig::default() };
-    let hold = Hold { vertex: pin, radius: 0.0, gripper: None };
+    let material = Material {
+        density: 0.200,
+        ..Material::jersey()
+    };
+    let cfg = DrapeConfig {
+        initial: InitialState::Flat,
+        ..DrapeConfig::default()
+    };
+    let hold = Hold {
+        vertex: pin,
+        radius: 0.0,
+        gripper: None,
+    };
     let d = sim::drape_mesh(&v, &f, &material, hold, &cfg, |_| {}).expect("drape");
     let out = serde_json::json!({
         "rest": v,

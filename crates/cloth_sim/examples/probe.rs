@@ -7,7 +7,12 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let a: Vec<f64> = args[1..].iter().map(|s| s.parse().unwrap()).collect();
     let (w, h, e, label) = (a[0], a[1], a[2], a[3] as u32);
-    let g = if args[0] == "sweater" || args[0] == "jeans" || args[0] == "shorts" || args[0] == "tshirt" || args[0] == "towel" {
+    let g = if args[0] == "sweater"
+        || args[0] == "jeans"
+        || args[0] == "shorts"
+        || args[0] == "tshirt"
+        || args[0] == "towel"
+    {
         cloth_sim::garment::template(&args[0], cloth_sim::Size::M, e as f32).unwrap()
     } else if args[0] == "pillow" {
         fixtures::pillowcase_garment(w, h, e, 0.006, Material::knit())
@@ -16,45 +21,135 @@ fn main() {
         let ny = (h / e).round() as usize + 1;
         let (v, f) = fixtures::grid(w, h, nx, ny);
         let corner = (ny * nx - 1) as u32;
-        fixtures::garment("sq", cloth_sim::Category::Towel, v, f, &[corner, (nx / 2 + nx * (ny / 2)) as u32], Material::knit())
+        fixtures::garment(
+            "sq",
+            cloth_sim::Category::Towel,
+            v,
+            f,
+            &[corner, (nx / 2 + nx * (ny / 2)) as u32],
+            Material::knit(),
+        )
     };
-    println!("rest selfint {}", metrics::count_self_intersections(&g.vertices, &g.faces));
+    println!(
+        "rest selfint {}",
+        metrics::count_self_intersections(&g.vertices, &g.faces)
+    );
     let mut cfg = DrapeConfig::default();
     cfg.substeps = a[4] as usize;
     cfg.self_collision = a[5] > 0.0;
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
-    if let Some(v) = env("GC") { cfg.gripper_collision = v > 0.0; }
-    if let Some(v) = env("TE") { cfg.tethers = v > 0.0; }
-    if let Some(v) = env("DT") { cfg.dt = v; }
-    if let Some(v) = env("FLAT") { if v > 0.0 { cfg.initial = sim::InitialState::Flat; } }
+    if let Some(v) = env("GC") {
+        cfg.gripper_collision = v > 0.0;
+    }
+    if let Some(v) = env("TE") {
+        cfg.tethers = v > 0.0;
+    }
+    if let Some(v) = env("DT") {
+        cfg.dt = v;
+    }
+    if let Some(v) = env("FLAT") {
+        if v > 0.0 {
+            cfg.initial = sim::InitialState::Flat;
+        }
+    }
     let mut g = g;
-    if let Some(v) = env("DAMP") { g.material.damping = v; }
-    if let Some(v) = env("BEND") { g.material.bend_compliance = v; }
+    if let Some(v) = env("DAMP") {
+        g.material.damping = v;
+    }
+    if let Some(v) = env("BEND") {
+        g.material.bend_compliance = v;
+    }
     let grip = Gripper::default_two_finger();
-    let d = sim::drape_with_progress(&g, label, &grip, &cfg, |s| if s.step % 60 == 0 { eprintln!("step {} v {:.4}", s.step, s.max_speed) }).unwrap();
+    let d = sim::drape_with_progress(&g, label, &grip, &cfg, |s| {
+        if s.step % 60 == 0 {
+            eprintln!("step {} v {:.4}", s.step, s.max_speed)
+        }
+    })
+    .unwrap();
     let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
     let si = metrics::count_self_intersections(&d.vertices, &d.faces);
-    println!("n {} steps {} rest {} wall {:.2}s strain max {:.4} mean {:.4} com {:?} selfint {} held {}",
-        g.vertices.len(), d.stats.steps, d.stats.rest_reached, d.stats.wall_seconds, d.stats.max_strain, d.stats.mean_strain, com, si, d.held.len());
-    let mut c2 = cfg.clone(); c2.max_steps = d.stats.steps - 1;
+    println!(
+        "n {} steps {} rest {} wall {:.2}s strain max {:.4} mean {:.4} com {:?} selfint {} held {}",
+        g.vertices.len(),
+        d.stats.steps,
+        d.stats.rest_reached,
+        d.stats.wall_seconds,
+        d.stats.max_strain,
+        d.stats.mean_strain,
+        com,
+        si,
+        d.held.len()
+    );
+    let mut c2 = cfg.clone();
+    c2.max_steps = d.stats.steps - 1;
     let d2 = sim::drape(&g, label, &grip, &c2).unwrap();
     let mut best = (0.0f32, 0usize);
-    for i in 0..d.vertices.len() { let dd: f32 = (0..3).map(|k| (d.vertices[i][k]-d2.vertices[i][k]).powi(2)).sum::<f32>().sqrt(); if dd > best.0 { best = (dd, i); } }
-    println!("fastest vertex {} moved {:.5} at {:?} rest {:?}", best.1, best.0, d.vertices[best.1], g.vertices[best.1]);
+    for i in 0..d.vertices.len() {
+        let dd: f32 = (0..3)
+            .map(|k| (d.vertices[i][k] - d2.vertices[i][k]).powi(2))
+            .sum::<f32>()
+            .sqrt();
+        if dd > best.0 {
+            best = (dd, i);
+        }
+    }
+    println!(
+        "fastest vertex {} moved {:.5} at {:?} rest {:?}",
+        best.1, best.0, d.vertices[best.1], g.vertices[best.1]
+    );
     let mut es: Vec<(f64, [u32; 2])> = Vec::new();
-    for f in &d.faces { for k in 0..3 { let (a, b) = (f[k] as usize, f[(k + 1) % 3] as usize);
-        let l = |x: &Vec<[f32; 3]>| ((0..3).map(|c| (x[a][c] - x[b][c]).powi(2)).sum::<f32>() as f64).sqrt();
-        es.push((l(&d.vertices) / l(&g.vertices) - 1.0, [a as u32, b as u32])); } }
+    for f in &d.faces {
+        for k in 0..3 {
+            let (a, b) = (f[k] as usize, f[(k + 1) % 3] as usize);
+            let l = |x: &Vec<[f32; 3]>| {
+                ((0..3).map(|c| (x[a][c] - x[b][c]).powi(2)).sum::<f32>() as f64).sqrt()
+            };
+            es.push((l(&d.vertices) / l(&g.vertices) - 1.0, [a as u32, b as u32]));
+        }
+    }
     es.sort_by(|x, y| y.0.total_cmp(&x.0));
-    for (st, e) in es.iter().take(5) { let p = d.vertices[e[0] as usize]; println!("strain {:.3} edge {:?} at {:?} held {}", st, e, p, d.held.contains(&e[0]) || d.held.contains(&e[1])); }
-    println!("nonlocal {}", metrics::nonlocal_self_intersections(&d.vertices, &d.faces).len());
+    for (st, e) in es.iter().take(5) {
+        let p = d.vertices[e[0] as usize];
+        println!(
+            "strain {:.3} edge {:?} at {:?} held {}",
+            st,
+            e,
+            p,
+            d.held.contains(&e[0]) || d.held.contains(&e[1])
+        );
+    }
+    println!(
+        "nonlocal {}",
+        metrics::nonlocal_self_intersections(&d.vertices, &d.faces).len()
+    );
     let pairs = metrics::self_intersecting_pairs(&d.vertices, &d.faces);
-    for &(a, b) in pairs.iter().take(8) { let fa = d.faces[a as usize]; let fb = d.faces[b as usize]; println!("pair {:?} {:?} z {:.3} {:.3} rest {:?} {:?}", fa, fb, d.vertices[fa[0] as usize][2], d.vertices[fb[0] as usize][2], g.vertices[fa[0] as usize], g.vertices[fb[0] as usize]); }
+    for &(a, b) in pairs.iter().take(8) {
+        let fa = d.faces[a as usize];
+        let fb = d.faces[b as usize];
+        println!(
+            "pair {:?} {:?} z {:.3} {:.3} rest {:?} {:?}",
+            fa,
+            fb,
+            d.vertices[fa[0] as usize][2],
+            d.vertices[fb[0] as usize][2],
+            g.vertices[fa[0] as usize],
+            g.vertices[fb[0] as usize]
+        );
+    }
     if let Some(&(a, b)) = pairs.first() {
         use parry3d::math::{Pose, Vector};
-        let t = |f: [u32; 3]| { let p = |i: u32| { let v = d.vertices[i as usize]; Vector::new(v[0], v[1], v[2]) }; parry3d::shape::Triangle::new(p(f[0]), p(f[1]), p(f[2])) };
+        let t = |f: [u32; 3]| {
+            let p = |i: u32| {
+                let v = d.vertices[i as usize];
+                Vector::new(v[0], v[1], v[2])
+            };
+            parry3d::shape::Triangle::new(p(f[0]), p(f[1]), p(f[2]))
+        };
         let (ta, tb) = (t(d.faces[a as usize]), t(d.faces[b as usize]));
-        println!("parry distance {:?}", parry3d::query::distance(&Pose::IDENTITY, &ta, &Pose::IDENTITY, &tb));
+        println!(
+            "parry distance {:?}",
+            parry3d::query::distance(&Pose::IDENTITY, &ta, &Pose::IDENTITY, &tb)
+        );
         println!("A {:?}\nB {:?}", ta, tb);
     }
     d.write_obj(std::path::Path::new("/tmp/probe.obj")).unwrap();

@@ -34,9 +34,10 @@ pub const DEFAULT_URDF: &str = include_str!("../assets/two_finger_gripper.urdf")
 pub const DEFAULT_TOOL_LINK: &str = "tool0";
 /// Default jaw radius, m: cloth within this rest distance of the grasp point is held.
 pub const DEFAULT_JAW_RADIUS: f64 = 0.02;
-/// Default jaw depth, m: how far the pads reach up from the pinch point (the default
-/// gripper's fingers run 80 mm up to the palm).
-pub const DEFAULT_JAW_DEPTH: f64 = 0.08;
+/// Default jaw depth, m: 0, only the jaw radius holds. (Clamping the cloth between the pads
+/// up to 80 mm, the default fingers' length, helped some holds and hurt others in the tests;
+/// see BENCHMARKS.md.)
+pub const DEFAULT_JAW_DEPTH: f64 = 0.0;
 
 /// A triangle mesh: vertices (m) and counter-clockwise triangles.
 pub type TriangleMesh = (Vec<[f32; 3]>, Vec<[u32; 3]>);
@@ -86,7 +87,10 @@ pub fn world_from_tool(yaw: f64) -> Isometry3<f64> {
 }
 
 fn urdf_err(path: &Path, message: impl Into<String>) -> Error {
-    Error::Urdf { path: path.to_path_buf(), message: message.into() }
+    Error::Urdf {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
 }
 
 fn pose_of(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -102,15 +106,23 @@ impl Gripper {
     /// drape's default two-finger gripper (assets/two_finger_gripper.urdf).
     pub fn default_two_finger() -> Gripper {
         let robot = urdf_rs::read_from_string(DEFAULT_URDF).expect("shipped URDF parses");
-        Self::from_robot(&robot, DEFAULT_TOOL_LINK, Path::new("assets/two_finger_gripper.urdf"), None, None)
-            .expect("shipped URDF is valid")
+        Self::from_robot(
+            &robot,
+            DEFAULT_TOOL_LINK,
+            Path::new("assets/two_finger_gripper.urdf"),
+            None,
+            None,
+        )
+        .expect("shipped URDF is valid")
     }
 
     /// Reads a user's gripper: `tool_link` names the link whose frame is the pinch point
     /// (+z = approach). `package_root` resolves `package://` and relative mesh paths.
     pub fn from_urdf(path: &Path, tool_link: &str, package_root: Option<&Path>) -> Result<Gripper> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         let robot = urdf_rs::read_from_string(&text).map_err(|e| urdf_err(path, e.to_string()))?;
         let dir = path.parent().map(Path::to_path_buf);
         Self::from_robot(&robot, tool_link, path, dir.as_deref(), package_root)
@@ -130,7 +142,10 @@ impl Gripper {
         if !names.contains(&tool_link) {
             return Err(urdf_err(
                 path,
-                format!("tool link {tool_link:?} not found (links: {})", names.join(", ")),
+                format!(
+                    "tool link {tool_link:?} not found (links: {})",
+                    names.join(", ")
+                ),
             ));
         }
         // parent_of[child] = (parent, parent_from_child at q = 0)
@@ -139,7 +154,10 @@ impl Gripper {
             let (p, c) = (j.parent.link.as_str(), j.child.link.as_str());
             for l in [p, c] {
                 if !names.contains(&l) {
-                    return Err(urdf_err(path, format!("joint {:?} names unknown link {l:?}", j.name)));
+                    return Err(urdf_err(
+                        path,
+                        format!("joint {:?} names unknown link {l:?}", j.name),
+                    ));
                 }
             }
             if parent_of.insert(c, (p, pose_of(&j.origin))).is_some() {
@@ -158,7 +176,10 @@ impl Gripper {
                     }
                 }
             }
-            Err(urdf_err(path, format!("kinematic loop through link {link:?}")))
+            Err(urdf_err(
+                path,
+                format!("kinematic loop through link {link:?}"),
+            ))
         };
         let root_from_tool = root_from(tool_link)?;
         // All links must hang off the tool link's tree.
@@ -178,7 +199,10 @@ impl Gripper {
                 r = p;
             }
             if r != tool_root {
-                return Err(urdf_err(path, format!("link {:?} is not connected to the tool link", link.name)));
+                return Err(urdf_err(
+                    path,
+                    format!("link {:?} is not connected to the tool link", link.name),
+                ));
             }
             let tool_from_link = tool_from_root * root_from(&link.name)?;
             for c in &link.collision {
@@ -336,7 +360,10 @@ pub fn resolve_mesh_path(
     };
     tried.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
         let list: Vec<String> = tried.iter().map(|p| p.display().to_string()).collect();
-        urdf_err(urdf_path, format!("mesh {uri:?} not found (tried {})", list.join(", ")))
+        urdf_err(
+            urdf_path,
+            format!("mesh {uri:?} not found (tried {})", list.join(", ")),
+        )
     })
 }
 
@@ -351,7 +378,10 @@ impl Geometry {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
             } else {
-                Err(urdf_err(urdf_path, format!("{what} = {v} must be positive")))
+                Err(urdf_err(
+                    urdf_path,
+                    format!("{what} = {v} must be positive"),
+                ))
             }
         };
         Ok(match g {
@@ -368,7 +398,9 @@ impl Geometry {
                 radius: positive("capsule radius", *radius)?,
                 length: positive("capsule length", *length)?,
             },
-            urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere(positive("sphere radius", *radius)?),
+            urdf_rs::Geometry::Sphere { radius } => {
+                Geometry::Sphere(positive("sphere radius", *radius)?)
+            }
             urdf_rs::Geometry::Mesh { filename, scale } => {
                 let file = resolve_mesh_path(filename, urdf_path, urdf_dir, package_root)?;
                 let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
@@ -379,7 +411,10 @@ impl Geometry {
                     }
                 }
                 if vs.len() < 4 || fs.is_empty() {
-                    return Err(urdf_err(&file, "mesh has fewer than 4 vertices or no faces"));
+                    return Err(urdf_err(
+                        &file,
+                        "mesh has fewer than 4 vertices or no faces",
+                    ));
                 }
                 Geometry::Mesh(vs, fs)
             }
@@ -392,21 +427,27 @@ impl Geometry {
         // parry's cylinder and capsule axis is y; URDF's is z.
         let y_to_z = Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
         Ok(match self {
-            Geometry::Box(s) => {
-                (SharedShape::cuboid(s[0] as f32 / 2.0, s[1] as f32 / 2.0, s[2] as f32 / 2.0), id)
-            }
-            Geometry::Cylinder { radius, length } => {
-                (SharedShape::cylinder(*length as f32 / 2.0, *radius as f32), y_to_z)
-            }
-            Geometry::Capsule { radius, length } => {
-                (SharedShape::capsule_z(*length as f32 / 2.0, *radius as f32), id)
-            }
+            Geometry::Box(s) => (
+                SharedShape::cuboid(s[0] as f32 / 2.0, s[1] as f32 / 2.0, s[2] as f32 / 2.0),
+                id,
+            ),
+            Geometry::Cylinder { radius, length } => (
+                SharedShape::cylinder(*length as f32 / 2.0, *radius as f32),
+                y_to_z,
+            ),
+            Geometry::Capsule { radius, length } => (
+                SharedShape::capsule_z(*length as f32 / 2.0, *radius as f32),
+                id,
+            ),
             Geometry::Sphere(r) => (SharedShape::ball(*r as f32), id),
             Geometry::Mesh(vs, _) => {
-                let pts: Vec<Vector> =
-                    vs.iter().map(|v| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32)).collect();
-                let hull = SharedShape::convex_hull(&pts)
-                    .ok_or_else(|| urdf_err(path, "collision mesh is degenerate (no convex hull)"))?;
+                let pts: Vec<Vector> = vs
+                    .iter()
+                    .map(|v| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32))
+                    .collect();
+                let hull = SharedShape::convex_hull(&pts).ok_or_else(|| {
+                    urdf_err(path, "collision mesh is degenerate (no convex hull)")
+                })?;
                 (hull, id)
             }
         })
@@ -438,7 +479,9 @@ impl Geometry {
                 }
                 (vs, fs)
             }
-            Geometry::Cylinder { radius, length } => lathe(&[[*radius, -length / 2.0], [*radius, length / 2.0]]),
+            Geometry::Cylinder { radius, length } => {
+                lathe(&[[*radius, -length / 2.0], [*radius, length / 2.0]])
+            }
             Geometry::Sphere(r) => {
                 let prof: Vec<[f64; 2]> = (1..12)
                     .map(|i| {
@@ -502,12 +545,22 @@ fn lathe_closed(profile: &[[f64; 2]], zb: f64, zt: f64) -> (Vec<[f64; 3]>, Vec<[
 
 /// Reads a mesh for URDF geometry: Wavefront OBJ or STL (binary or ASCII).
 fn read_mesh(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     match ext.as_str() {
         "obj" => read_obj(path, &String::from_utf8_lossy(&bytes)),
         "stl" => read_stl(path, &bytes),
-        _ => Err(urdf_err(path, format!("unsupported mesh format {ext:?} (use .obj or .stl)"))),
+        _ => Err(urdf_err(
+            path,
+            format!("unsupported mesh format {ext:?} (use .obj or .stl)"),
+        )),
     }
 }
 
@@ -515,11 +568,18 @@ fn read_obj(path: &Path, text: &str) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
     let mut vs = Vec::new();
     let mut fs = Vec::new();
     for (n, line) in text.lines().enumerate() {
-        let bad = |m: &str| Error::Obj { path: path.to_path_buf(), line: n + 1, message: m.to_string() };
+        let bad = |m: &str| Error::Obj {
+            path: path.to_path_buf(),
+            line: n + 1,
+            message: m.to_string(),
+        };
         let mut it = line.split_whitespace();
         match it.next() {
             Some("v") => {
-                let c: Vec<f64> = it.take(3).map(|t| t.parse::<f64>()).collect::<Result<_, _>>()
+                let c: Vec<f64> = it
+                    .take(3)
+                    .map(|t| t.parse::<f64>())
+                    .collect::<Result<_, _>>()
                     .map_err(|_| bad("vertex coordinate is not a number"))?;
                 if c.len() != 3 || c.iter().any(|x| !x.is_finite()) {
                     return Err(bad("vertex needs 3 finite coordinates"));
@@ -529,7 +589,12 @@ fn read_obj(path: &Path, text: &str) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
             Some("f") => {
                 let idx: Vec<u32> = it
                     .map(|t| {
-                        let i: i64 = t.split('/').next().unwrap_or("").parse().map_err(|_| bad("bad face index"))?;
+                        let i: i64 = t
+                            .split('/')
+                            .next()
+                            .unwrap_or("")
+                            .parse()
+                            .map_err(|_| bad("bad face index"))?;
                         let i = if i < 0 { vs.len() as i64 + i } else { i - 1 };
                         if i < 0 || i >= vs.len() as i64 {
                             return Err(bad("face index out of range"));
@@ -567,7 +632,8 @@ fn read_stl(path: &Path, bytes: &[u8]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>)>
                 let mut p = [0.0; 3];
                 for (c, pc) in p.iter_mut().enumerate() {
                     let o = base + 12 * k + 4 * c;
-                    *pc = f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
+                    *pc = f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]])
+                        as f64;
                 }
                 *slot = vs.len() as u32;
                 vs.push(p);

@@ -134,7 +134,11 @@ impl Material {
     /// Checks that every parameter is finite and physically meaningful.
     pub fn validate(&self) -> Result<()> {
         fn bad(field: &'static str, value: f64, message: &str) -> Result<()> {
-            Err(Error::Material { field, value, message: message.to_string() })
+            Err(Error::Material {
+                field,
+                value,
+                message: message.to_string(),
+            })
         }
         let d = self.density;
         if !d.is_finite() || d <= 0.0 || d > 20.0 {
@@ -142,7 +146,11 @@ impl Material {
         }
         let s = self.stretch_compliance;
         if !s.is_finite() || s < 0.0 || s > 1.0 {
-            return bad("stretch_compliance", s, "must lie in [0, 1] m/N (0 = inextensible)");
+            return bad(
+                "stretch_compliance",
+                s,
+                "must lie in [0, 1] m/N (0 = inextensible)",
+            );
         }
         let b = self.bend_compliance;
         if !b.is_finite() || b < 0.0 || b > 1e12 {
@@ -150,7 +158,11 @@ impl Material {
         }
         let c = self.damping;
         if !c.is_finite() || !(0.0..=1000.0).contains(&c) {
-            return bad("damping", c, "must lie in [0, 1000] 1/s (negative damping adds energy)");
+            return bad(
+                "damping",
+                c,
+                "must lie in [0, 1000] 1/s (negative damping adds energy)",
+            );
         }
         let f = self.friction;
         if !f.is_finite() || !(0.0..=2.0).contains(&f) {
@@ -206,7 +218,13 @@ mod tests {
         assert!(e.contains("stretch_compliance") && e.contains("-1"), "{e}");
         let mut m = Material::knit();
         m.density = f64::NAN;
-        assert!(matches!(m.validate(), Err(Error::Material { field: "density", .. })));
+        assert!(matches!(
+            m.validate(),
+            Err(Error::Material {
+                field: "density",
+                ..
+            })
+        ));
         assert!(Material::preset("silk").is_err());
     }
 }

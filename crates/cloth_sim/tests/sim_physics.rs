@@ -10,7 +10,14 @@ fn square(side: f64, n: usize) -> cloth_sim::Garment {
     let (v, f) = fixtures::grid(side, side, n, n);
     let corner = (n * n - 1) as u32;
     let centre = (n / 2 + n * (n / 2)) as u32;
-    fixtures::garment("square", Category::Towel, v, f, &[corner, centre], Material::knit())
+    fixtures::garment(
+        "square",
+        Category::Towel,
+        v,
+        f,
+        &[corner, centre],
+        Material::knit(),
+    )
 }
 
 fn horizontal_offset(p: [f64; 3]) -> f64 {
@@ -20,12 +27,21 @@ fn horizontal_offset(p: [f64; 3]) -> f64 {
 #[test]
 fn sim_square_pinned_at_corner_hangs_with_com_below_hold() {
     let g = square(0.3, 16);
-    let d = sim::drape(&g, 1, &Gripper::default_two_finger(), &DrapeConfig::default()).unwrap();
+    let d = sim::drape(
+        &g,
+        1,
+        &Gripper::default_two_finger(),
+        &DrapeConfig::default(),
+    )
+    .unwrap();
     assert!(d.stats.rest_reached, "{:?}", d.stats);
     // The held grasp point label's vertex hangs at the origin.
     assert_eq!(d.vertices[g.labels[0].vertex as usize], [0.0, 0.0, 0.0]);
     let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
-    assert!(horizontal_offset(com) < 0.01, "centre of mass {com:?} not below the hold");
+    assert!(
+        horizontal_offset(com) < 0.01,
+        "centre of mass {com:?} not below the hold"
+    );
     // A square held at a corner hangs along its diagonal: the COM sits about half the
     // diagonal (0.21 m) below the hold, less what the folds take up.
     assert!(com[2] < -0.15 && com[2] > -0.25, "{com:?}");
@@ -39,8 +55,15 @@ fn sim_hanging_strip_matches_the_analytic_straight_hang() {
     let len = dy * (ny - 1) as f64;
     let (v, f) = fixtures::grid(0.02, len, 3, ny);
     let m = Material::knit();
-    let cfg = DrapeConfig { initial: InitialState::Flat, ..DrapeConfig::default() };
-    let hold = Hold { vertex: 1, radius: 0.0105, gripper: None };
+    let cfg = DrapeConfig {
+        initial: InitialState::Flat,
+        ..DrapeConfig::default()
+    };
+    let hold = Hold {
+        vertex: 1,
+        radius: 0.0105,
+        gripper: None,
+    };
     let d = sim::drape_mesh(&v, &f, &m, hold, &cfg, |_| {}).unwrap();
     assert!(d.stats.rest_reached, "{:?}", d.stats);
     assert_eq!(d.held, vec![0, 1, 2]);
@@ -56,11 +79,17 @@ fn sim_hanging_strip_matches_the_analytic_straight_hang() {
         for i in 0..3 {
             let p = d.vertices[j * 3 + i];
             let want = [0.01 * i as f64 - 0.01, 0.0, z];
-            let err = (0..3).map(|k| (p[k] as f64 - want[k]).powi(2)).sum::<f64>().sqrt();
+            let err = (0..3)
+                .map(|k| (p[k] as f64 - want[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
             worst = worst.max(err);
         }
     }
-    assert!(worst < 2e-3, "largest deviation from the analytic hang {worst} m");
+    assert!(
+        worst < 2e-3,
+        "largest deviation from the analytic hang {worst} m"
+    );
 }
 
 #[test]
@@ -68,13 +97,27 @@ fn sim_square_energy_decreases_monotonically_after_release() {
     // Laid flat, pinned at one corner vertex, released: kinetic + gravitational + elastic
     // energy may only fall (damping and the projections dissipate; nothing injects energy).
     let (v, f) = fixtures::grid(0.3, 0.3, 16, 16);
-    let cfg = DrapeConfig { initial: InitialState::Flat, record_energy: true, ..DrapeConfig::default() };
+    let cfg = DrapeConfig {
+        initial: InitialState::Flat,
+        record_energy: true,
+        ..DrapeConfig::default()
+    };
     let mut e = Vec::new();
-    let hold = Hold { vertex: 255, radius: 0.0, gripper: None };
-    let d = sim::drape_mesh(&v, &f, &Material::knit(), hold, &cfg, |s| e.push(s.energy.unwrap().total())).unwrap();
+    let hold = Hold {
+        vertex: 255,
+        radius: 0.0,
+        gripper: None,
+    };
+    let d = sim::drape_mesh(&v, &f, &Material::knit(), hold, &cfg, |s| {
+        e.push(s.energy.unwrap().total())
+    })
+    .unwrap();
     assert!(d.stats.rest_reached, "{:?}", d.stats);
     let drop = e[0] - e[e.len() - 1];
-    assert!(drop > 0.05, "the cloth should lose its potential energy: {drop} J");
+    assert!(
+        drop > 0.05,
+        "the cloth should lose its potential energy: {drop} J"
+    );
     // The release transient: the first steps, while the projections resolve the initial
     // jitter (elastic energy of the 0.1 mm jitter), may wiggle.
     let transient = 5;
@@ -90,8 +133,15 @@ fn sim_square_energy_decreases_monotonically_after_release() {
             rises.push((k, e[k + 1] - e[k], e[k]));
         }
     }
-    assert!(worst <= tol, "rises (step, dE, E): {:?}", &rises[..rises.len().min(10)]);
-    assert!(worst <= tol, "energy rose by {worst} J after the transient (tolerance {tol} J)");
+    assert!(
+        worst <= tol,
+        "rises (step, dE, E): {:?}",
+        &rises[..rises.len().min(10)]
+    );
+    assert!(
+        worst <= tol,
+        "energy rose by {worst} J after the transient (tolerance {tol} J)"
+    );
 }
 
 #[test]
@@ -105,13 +155,20 @@ fn sim_two_layer_pillowcase_strain_and_no_self_intersections() {
         assert!(d.stats.mean_strain < 0.03, "label {label}: {:?}", d.stats);
         assert!(d.stats.max_strain < 0.10, "label {label}: {:?}", d.stats);
         let (mx, mean, _) = metrics::strain_against(&g.vertices, &d.vertices, &d.faces);
-        assert!((mx - d.stats.max_strain).abs() < 1e-9 && (mean - d.stats.mean_strain).abs() < 1e-9);
+        assert!(
+            (mx - d.stats.max_strain).abs() < 1e-9 && (mean - d.stats.mean_strain).abs() < 1e-9
+        );
         let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
         assert!(horizontal_offset(com) < 0.01, "label {label}: COM {com:?}");
         // Zero layers through layers; at most a few grazing pairs one ring apart at a seam
         // crease (the documented tolerance of metrics::nonlocal_self_intersections).
         let bad = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
-        assert!(bad.is_empty(), "label {label}: {} intersecting pairs, e.g. {:?}", bad.len(), &bad[..bad.len().min(4)]);
+        assert!(
+            bad.is_empty(),
+            "label {label}: {} intersecting pairs, e.g. {:?}",
+            bad.len(),
+            &bad[..bad.len().min(4)]
+        );
         let all = metrics::count_self_intersections(&d.vertices, &d.faces);
         assert!(all <= 4, "label {label}: {all} grazing pairs at seams");
     }
@@ -121,12 +178,30 @@ fn sim_two_layer_pillowcase_strain_and_no_self_intersections() {
 fn sim_is_bit_identical_for_the_same_seed() {
     let g = square(0.2, 11);
     let grip = Gripper::default_two_finger();
-    let cfg = DrapeConfig { max_steps: 120, ..DrapeConfig::default() };
+    let cfg = DrapeConfig {
+        max_steps: 120,
+        ..DrapeConfig::default()
+    };
     let a = sim::drape(&g, 2, &grip, &cfg).unwrap();
     let b = sim::drape(&g, 2, &grip, &cfg).unwrap();
-    let bits = |d: &sim::Drape| d.vertices.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let bits = |d: &sim::Drape| {
+        d.vertices
+            .iter()
+            .flatten()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>()
+    };
     assert_eq!(bits(&a), bits(&b));
-    let c = sim::drape(&g, 2, &grip, &DrapeConfig { seed: 7, ..cfg.clone() }).unwrap();
+    let c = sim::drape(
+        &g,
+        2,
+        &grip,
+        &DrapeConfig {
+            seed: 7,
+            ..cfg.clone()
+        },
+    )
+    .unwrap();
     assert_ne!(bits(&a), bits(&c), "the seed should change the jitter");
     // The parallel batch gives the same bits as the serial run.
     let batch = sim::drape_labels(&g, &[2, 2], &grip, &cfg);
@@ -139,7 +214,10 @@ fn sim_is_bit_identical_for_the_same_seed() {
 fn sim_rotating_the_gripper_turns_the_held_cloth() {
     let g = square(0.2, 11);
     let cfg = DrapeConfig {
-        rotate_after: Some(sim::Rotation { angle_deg: 90.0, seconds: 1.0 }),
+        rotate_after: Some(sim::Rotation {
+            angle_deg: 90.0,
+            seconds: 1.0,
+        }),
         ..DrapeConfig::default()
     };
     let d = sim::drape(&g, 1, &Gripper::default_two_finger(), &cfg).unwrap();

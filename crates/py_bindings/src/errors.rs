@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::{PyErr, Python};
 
 pyo3::create_exception!(
-    _drape,
+    drape,
     DrapeError,
     pyo3::exceptions::PyException,
     "A drape stage failed on well-formed input: a corrupt model, codebook or dataset file, a \

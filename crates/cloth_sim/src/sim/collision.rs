@@ -23,13 +23,20 @@ pub struct HashGrid {
 
 #[inline]
 fn cell_hash(i: i64, j: i64, k: i64) -> usize {
-    let h = (i.wrapping_mul(92_837_111)) ^ (j.wrapping_mul(689_287_499)) ^ (k.wrapping_mul(283_923_481));
+    let h = (i.wrapping_mul(92_837_111))
+        ^ (j.wrapping_mul(689_287_499))
+        ^ (k.wrapping_mul(283_923_481));
     h.unsigned_abs() as usize
 }
 
 impl HashGrid {
     pub fn new(cell: f64) -> Self {
-        Self { cell, start: Vec::new(), entries: Vec::new(), mask: 0 }
+        Self {
+            cell,
+            start: Vec::new(),
+            entries: Vec::new(),
+            mask: 0,
+        }
     }
 
     #[inline]
@@ -43,7 +50,8 @@ impl HashGrid {
         self.start.clear();
         self.start.resize(size + 1, 0);
         self.entries.resize(points.len(), 0);
-        let key = |p: &DVec3| cell_hash(self.coord(p.x), self.coord(p.y), self.coord(p.z)) & self.mask;
+        let key =
+            |p: &DVec3| cell_hash(self.coord(p.x), self.coord(p.y), self.coord(p.z)) & self.mask;
         let keys: Vec<usize> = points.iter().map(key).collect();
         for &k in &keys {
             self.start[k + 1] += 1;
@@ -162,7 +170,11 @@ pub fn find_pairs(
                             continue;
                         }
                         let s = n.dot(p - q);
-                        out.push(Pair { vertex: v, tri: t as u32, side: if s >= 0.0 { 1.0 } else { -1.0 } });
+                        out.push(Pair {
+                            vertex: v,
+                            tri: t as u32,
+                            side: if s >= 0.0 { 1.0 } else { -1.0 },
+                        });
                     }
                 }
             }
@@ -181,8 +193,14 @@ pub fn rest_thickness(rest: &[DVec3], faces: &[[u32; 3]], thickness: f64) -> Vec
     let mut h = vec![thickness; rest.len()];
     for p in &pairs {
         let f = faces[p.tri as usize];
-        let (w, _) = closest_on_triangle(rest[p.vertex as usize], rest[f[0] as usize], rest[f[1] as usize], rest[f[2] as usize]);
-        let q = rest[f[0] as usize] * w[0] + rest[f[1] as usize] * w[1] + rest[f[2] as usize] * w[2];
+        let (w, _) = closest_on_triangle(
+            rest[p.vertex as usize],
+            rest[f[0] as usize],
+            rest[f[1] as usize],
+            rest[f[2] as usize],
+        );
+        let q =
+            rest[f[0] as usize] * w[0] + rest[f[1] as usize] * w[1] + rest[f[2] as usize] * w[2];
         let d = (rest[p.vertex as usize] - q).length();
         let hv = &mut h[p.vertex as usize];
         *hv = hv.min(0.9 * d);
@@ -241,12 +259,18 @@ pub fn self_intersecting_pairs(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Vec
         return found;
     }
     let x: Vec<DVec3> = vertices.iter().map(|&p| super::topology::v3(p)).collect();
-    let cent: Vec<DVec3> =
-        faces.iter().map(|f| (x[f[0] as usize] + x[f[1] as usize] + x[f[2] as usize]) / 3.0).collect();
+    let cent: Vec<DVec3> = faces
+        .iter()
+        .map(|f| (x[f[0] as usize] + x[f[1] as usize] + x[f[2] as usize]) / 3.0)
+        .collect();
     let reach = faces
         .iter()
         .zip(&cent)
-        .map(|(f, c)| f.iter().map(|&v| (x[v as usize] - *c).length()).fold(0.0, f64::max))
+        .map(|(f, c)| {
+            f.iter()
+                .map(|&v| (x[v as usize] - *c).length())
+                .fold(0.0, f64::max)
+        })
         .fold(0.0, f64::max);
     let aabb = |f: &[u32; 3]| {
         let p = |i: u32| {
@@ -303,7 +327,11 @@ pub fn closest_segments(p0: DVec3, p1: DVec3, q0: DVec3, q1: DVec3) -> (f64, f64
     let c = d1.dot(r);
     let b = d1.dot(d2);
     let denom = a * e - b * b;
-    let mut s = if denom > 1e-24 { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+    let mut s = if denom > 1e-24 {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let mut t = (b * s + f) / e;
     if t < 0.0 {
         t = 0.0;
@@ -382,7 +410,11 @@ pub fn find_edge_pairs(
                                 continue;
                             }
                             let side = if d.dot(n) >= 0.0 { 1.0 } else { -1.0 };
-                            out.push(EdgePair { a: *e, b: [u, v], side });
+                            out.push(EdgePair {
+                                a: *e,
+                                b: [u, v],
+                                side,
+                            });
                         }
                     }
                 }
@@ -393,8 +425,10 @@ pub fn find_edge_pairs(
 
 /// Boundary edges (one adjacent face) of a mesh.
 pub fn boundary_edges(faces: &[[u32; 3]]) -> Vec<[u32; 2]> {
-    let mut e: Vec<[u32; 2]> =
-        faces.iter().flat_map(|f| (0..3).map(move |k| [f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])])).collect();
+    let mut e: Vec<[u32; 2]> = faces
+        .iter()
+        .flat_map(|f| (0..3).map(move |k| [f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])]))
+        .collect();
     e.sort_unstable();
     let mut out = Vec::new();
     let mut i = 0;

@@ -45,7 +45,11 @@ pub fn pillowcase(width: f64, height: f64, edge: f64, gap: f64) -> (Vec<[f32; 3]
     let ny = ((height / edge).round() as usize).max(2) + 1;
     let mut v: Vec<[f32; 3]> = Vec::new();
     let pos = |i: usize, j: usize, z: f64| {
-        [(width * i as f64 / (nx - 1) as f64) as f32, (height * j as f64 / (ny - 1) as f64) as f32, z as f32]
+        [
+            (width * i as f64 / (nx - 1) as f64) as f32,
+            (height * j as f64 / (ny - 1) as f64) as f32,
+            z as f32,
+        ]
     };
     let seam = |i: usize, j: usize| i == 0 || i == nx - 1 || j == 0;
     let mut front = vec![0u32; nx * ny];
@@ -73,7 +77,11 @@ pub fn pillowcase(width: f64, height: f64, edge: f64, gap: f64) -> (Vec<[f32; 3]
             let alt = (i + j) % 2 == 0;
             for (layer, flip) in [(&front, false), (&back, true)] {
                 let t = q.map(|x| layer[x]);
-                let tris = if alt { [[t[0], t[1], t[2]], [t[0], t[2], t[3]]] } else { [[t[0], t[1], t[3]], [t[1], t[2], t[3]]] };
+                let tris = if alt {
+                    [[t[0], t[1], t[2]], [t[0], t[2], t[3]]]
+                } else {
+                    [[t[0], t[1], t[3]], [t[1], t[2], t[3]]]
+                };
                 for mut tri in tris {
                     if flip {
                         tri.swap(1, 2);
@@ -88,11 +96,22 @@ pub fn pillowcase(width: f64, height: f64, edge: f64, gap: f64) -> (Vec<[f32; 3]
 
 /// Wraps a bare mesh as a [`Garment`] with labels at the given vertices (ids 1..) and a
 /// Euclidean geometry table (geodesic column = Euclidean; fixtures only).
-pub fn garment(name: &str, category: Category, vertices: Vec<[f32; 3]>, faces: Vec<[u32; 3]>, label_vertices: &[u32], material: Material) -> Garment {
+pub fn garment(
+    name: &str,
+    category: Category,
+    vertices: Vec<[f32; 3]>,
+    faces: Vec<[u32; 3]>,
+    label_vertices: &[u32],
+    material: Material,
+) -> Garment {
     let labels: Vec<GraspLabel> = label_vertices
         .iter()
         .enumerate()
-        .map(|(k, &v)| GraspLabel { id: k as u32 + 1, vertex: v, panel: None })
+        .map(|(k, &v)| GraspLabel {
+            id: k as u32 + 1,
+            vertex: v,
+            panel: None,
+        })
         .collect();
     let flat: Vec<[f64; 3]> = label_vertices
         .iter()
@@ -105,7 +124,10 @@ pub fn garment(name: &str, category: Category, vertices: Vec<[f32; 3]>, faces: V
     let mut euclidean_cm = vec![0.0; m * m];
     for a in 0..m {
         for b in 0..m {
-            let d: f64 = (0..3).map(|c| (flat[a][c] - flat[b][c]).powi(2)).sum::<f64>().sqrt();
+            let d: f64 = (0..3)
+                .map(|c| (flat[a][c] - flat[b][c]).powi(2))
+                .sum::<f64>()
+                .sqrt();
             euclidean_cm[a * m + b] = 100.0 * d;
         }
     }
@@ -117,14 +139,24 @@ pub fn garment(name: &str, category: Category, vertices: Vec<[f32; 3]>, faces: V
         faces,
         labels,
         material,
-        geometry: GeometryTable { flat, geodesic_cm: euclidean_cm.clone(), euclidean_cm },
+        geometry: GeometryTable {
+            flat,
+            geodesic_cm: euclidean_cm.clone(),
+            euclidean_cm,
+        },
     }
 }
 
 /// A pillowcase garment of about `width × height` m with labels at a few places: 1 top-left
 /// corner of the front opening, 2 middle of the top front edge, 3 centre of the front, 4 a
 /// bottom corner, 5 the middle of the left seam.
-pub fn pillowcase_garment(width: f64, height: f64, edge: f64, gap: f64, material: Material) -> Garment {
+pub fn pillowcase_garment(
+    width: f64,
+    height: f64,
+    edge: f64,
+    gap: f64,
+    material: Material,
+) -> Garment {
     let (v, f) = pillowcase(width, height, edge, gap);
     let nearest = |p: [f64; 3]| {
         (0..v.len() as u32)

@@ -6,10 +6,19 @@ use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
 
-fn atomic_write(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
-    let io = |source| Error::Io { path: path.to_path_buf(), source };
+fn atomic_write(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     let name = path.file_name().ok_or_else(|| {
-        io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name"))
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "path has no file name",
+        ))
     })?;
     let mut tmp_name = std::ffi::OsString::from(".");
     tmp_name.push(name);
@@ -64,7 +73,11 @@ impl Drape {
     /// Wavefront OBJ; grasp point labels as `# label ID VERTEX` comments (1-based vertex).
     pub fn write_obj(&self, path: &Path) -> Result<()> {
         atomic_write(path, |w| {
-            writeln!(w, "# drape: held label {}, {} steps, rest reached {}", self.label_id, self.stats.steps, self.stats.rest_reached)?;
+            writeln!(
+                w,
+                "# drape: held label {}, {} steps, rest reached {}",
+                self.label_id, self.stats.steps, self.stats.rest_reached
+            )?;
             for (i, &l) in self.vertex_labels.iter().enumerate() {
                 if l != 0 {
                     writeln!(w, "# label {} {}", l, i + 1)?;

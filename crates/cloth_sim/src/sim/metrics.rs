@@ -22,16 +22,33 @@ pub fn edge_strain(vertices: &[[f32; 3]], edges: &[[u32; 2]], rest: &[f64]) -> (
         min = min.min(s);
         sum += s.abs();
     }
-    (max, if edges.is_empty() { 0.0 } else { sum / edges.len() as f64 }, -min)
+    (
+        max,
+        if edges.is_empty() {
+            0.0
+        } else {
+            sum / edges.len() as f64
+        },
+        -min,
+    )
 }
 
 /// [`edge_strain`] of `draped` against the rest mesh `rest` (same faces).
-pub fn strain_against(rest: &[[f32; 3]], draped: &[[f32; 3]], faces: &[[u32; 3]]) -> (f64, f64, f64) {
-    let mut edges: Vec<[u32; 2]> =
-        faces.iter().flat_map(|f| (0..3).map(move |k| [f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])])).collect();
+pub fn strain_against(
+    rest: &[[f32; 3]],
+    draped: &[[f32; 3]],
+    faces: &[[u32; 3]],
+) -> (f64, f64, f64) {
+    let mut edges: Vec<[u32; 2]> = faces
+        .iter()
+        .flat_map(|f| (0..3).map(move |k| [f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])]))
+        .collect();
     edges.sort_unstable();
     edges.dedup();
-    let l0: Vec<f64> = edges.iter().map(|e| (v3(rest[e[1] as usize]) - v3(rest[e[0] as usize])).length()).collect();
+    let l0: Vec<f64> = edges
+        .iter()
+        .map(|e| (v3(rest[e[1] as usize]) - v3(rest[e[0] as usize])).length())
+        .collect();
     edge_strain(draped, &edges, &l0)
 }
 
@@ -46,7 +63,12 @@ pub fn center_of_mass(vertices: &[[f32; 3]], faces: &[[u32; 3]], rest: &[[f32; 3
         }
     }
     let total: f64 = m.iter().sum();
-    let c = vertices.iter().zip(&m).map(|(p, &mi)| v3(*p) * mi).sum::<DVec3>() / total;
+    let c = vertices
+        .iter()
+        .zip(&m)
+        .map(|(p, &mi)| v3(*p) * mi)
+        .sum::<DVec3>()
+        / total;
     [c.x, c.y, c.z]
 }
 
@@ -78,7 +100,11 @@ pub fn energy(topo: &Topology, x: &[DVec3], v: &[DVec3], w: &[f64], gravity: f64
             }
         }
     }
-    super::Energy { kinetic, gravitational: grav, elastic }
+    super::Energy {
+        kinetic,
+        gravitational: grav,
+        elastic,
+    }
 }
 
 /// Intersecting triangle pairs that are not neighbours one ring apart (no vertex of one shares
@@ -101,7 +127,8 @@ pub fn nonlocal_self_intersections(vertices: &[[f32; 3]], faces: &[[u32; 3]]) ->
         .into_iter()
         .filter(|&(a, b)| {
             let (fa, fb) = (faces[a as usize], faces[b as usize]);
-            !fa.iter().any(|&u| fb.iter().any(|v| nb[u as usize].contains(v)))
+            !fa.iter()
+                .any(|&u| fb.iter().any(|v| nb[u as usize].contains(v)))
         })
         .collect()
 }

@@ -15,6 +15,10 @@
 //! # The hold
 //! Every vertex within the gripper's jaw radius (Euclidean rest distance, so both layers
 //! between the jaws) of the grasp vertex is attached to the tool frame (infinite mass).
+//! Optionally (`Gripper::with_jaw_depth`, default 0 = off) the pads also clamp, in the hanging
+//! start, the cloth connected to the pinch that lies between them above it.
+//! Self-collision: vertex–triangle and boundary-edge–edge proximities with remembered sides
+//! (see [`collision`]); gripper collision: vertices against the URDF's parry3d shapes.
 //!
 //! # At rest
 //! The run stops when the largest vertex speed (displacement over a step / Δt) stays below
@@ -35,7 +39,9 @@ use crate::error::{Error, Result};
 use crate::garment::Garment;
 use crate::gripper::Gripper;
 use crate::material::Material;
-use collision::{EdgePair, HashGrid, Pair, boundary_edges, find_edge_pairs, find_pairs, rest_thickness};
+use collision::{
+    EdgePair, HashGrid, Pair, boundary_edges, find_edge_pairs, find_pairs, rest_thickness,
+};
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -121,7 +127,11 @@ impl Default for DrapeConfig {
 impl DrapeConfig {
     pub fn validate(&self) -> Result<()> {
         fn bad(field: &'static str, value: impl ToString, message: &str) -> Result<()> {
-            Err(Error::Config { field, value: value.to_string(), message: message.into() })
+            Err(Error::Config {
+                field,
+                value: value.to_string(),
+                message: message.into(),
+            })
         }
         if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.1) {
             return bad("dt", self.dt, "must lie in (0, 0.1] s");
@@ -133,7 +143,11 @@ impl DrapeConfig {
             return bad("max_steps", 0, "must be ≥ 1");
         }
         if !(self.rest_speed.is_finite() && self.rest_speed > 0.0) {
-            return bad("rest_speed", self.rest_speed, "must be a positive speed in m/s");
+            return bad(
+                "rest_speed",
+                self.rest_speed,
+                "must be a positive speed in m/s",
+            );
         }
         if self.rest_steps == 0 {
             return bad("rest_steps", 0, "must be ≥ 1");
@@ -141,8 +155,15 @@ impl DrapeConfig {
         if !(self.thickness.is_finite() && (0.0..=0.05).contains(&self.thickness)) {
             return bad("thickness", self.thickness, "must lie in [0, 0.05] m");
         }
-        if !(self.max_step_travel.is_finite() && self.max_step_travel > 0.0 && self.max_step_travel <= 0.1) {
-            return bad("max_step_travel", self.max_step_travel, "must lie in (0, 0.1] m");
+        if !(self.max_step_travel.is_finite()
+            && self.max_step_travel > 0.0
+            && self.max_step_travel <= 0.1)
+        {
+            return bad(
+                "max_step_travel",
+                self.max_step_travel,
+                "must lie in (0, 0.1] m",
+            );
         }
         if !(self.jitter.is_finite() && (0.0..=0.01).contains(&self.jitter)) {
             return bad("jitter", self.jitter, "must lie in [0, 0.01] m");
@@ -238,7 +259,12 @@ pub struct Hold<'a> {
 }
 
 /// Drapes `garment` held at grasp point label `label_id` (1-based).
-pub fn drape(garment: &Garment, label_id: u32, gripper: &Gripper, cfg: &DrapeConfig) -> Result<Drape> {
+pub fn drape(
+    garment: &Garment,
+    label_id: u32,
+    gripper: &Gripper,
+    cfg: &DrapeConfig,
+) -> Result<Drape> {
     drape_with_progress(garment, label_id, gripper, cfg, |_| {})
 }
 
@@ -251,11 +277,15 @@ pub fn drape_with_progress(
     observer: impl FnMut(&StepInfo),
 ) -> Result<Drape> {
     let count = garment.labels.len();
-    let label = garment.labels.iter().find(|l| l.id == label_id).ok_or_else(|| Error::LabelOutOfRange {
-        garment: garment.name.clone(),
-        label: label_id,
-        count,
-    })?;
+    let label = garment
+        .labels
+        .iter()
+        .find(|l| l.id == label_id)
+        .ok_or_else(|| Error::LabelOutOfRange {
+            garment: garment.name.clone(),
+            label: label_id,
+            count,
+        })?;
     if label.vertex as usize >= garment.vertices.len() {
         return Err(Error::Mesh(format!(
             "label {label_id} maps to vertex {} but the mesh has {} vertices",
@@ -263,8 +293,19 @@ pub fn drape_with_progress(
             garment.vertices.len()
         )));
     }
-    let hold = Hold { vertex: label.vertex, radius: gripper.jaw_radius(), gripper: Some(gripper) };
-    let mut d = drape_mesh(&garment.vertices, &garment.faces, &garment.material, hold, cfg, observer)?;
+    let hold = Hold {
+        vertex: label.vertex,
+        radius: gripper.jaw_radius(),
+        gripper: Some(gripper),
+    };
+    let mut d = drape_mesh(
+        &garment.vertices,
+        &garment.faces,
+        &garment.material,
+        hold,
+        cfg,
+        observer,
+    )?;
     for l in &garment.labels {
         if let Some(slot) = d.vertex_labels.get_mut(l.vertex as usize) {
             *slot = l.id;
@@ -283,7 +324,10 @@ pub fn drape_labels(
     cfg: &DrapeConfig,
 ) -> Vec<Result<Drape>> {
     use rayon::prelude::*;
-    labels.par_iter().map(|&l| drape(garment, l, gripper, cfg)).collect()
+    labels
+        .par_iter()
+        .map(|&l| drape(garment, l, gripper, cfg))
+        .collect()
 }
 
 /// Rigid transform of the flat garment into the hanging start (module docs).
@@ -331,14 +375,20 @@ pub fn drape_mesh(
     let n = vertices.len();
     let grasp = hold.vertex as usize;
     if grasp >= n {
-        return Err(Error::Mesh(format!("hold vertex {grasp} out of range ({n} vertices)")));
+        return Err(Error::Mesh(format!(
+            "hold vertex {grasp} out of range ({n} vertices)"
+        )));
     }
     let rest: Vec<DVec3> = vertices.iter().map(|&p| v3(p)).collect();
-    let held: Vec<u32> =
-        (0..n as u32).filter(|&i| (rest[i as usize] - rest[grasp]).length() <= hold.radius || i as usize == grasp).collect();
+    let held: Vec<u32> = (0..n as u32)
+        .filter(|&i| {
+            (rest[i as usize] - rest[grasp]).length() <= hold.radius || i as usize == grasp
+        })
+        .collect();
 
     // Initial state.
-    let use_gripper = cfg.gripper_collision && cfg.initial == InitialState::Hanging && hold.gripper.is_some();
+    let use_gripper =
+        cfg.gripper_collision && cfg.initial == InitialState::Hanging && hold.gripper.is_some();
     let mut x: Vec<DVec3> = match cfg.initial {
         InitialState::Hanging => {
             let [bx, by, bz] = hanging_frame(&rest, grasp);
@@ -379,7 +429,11 @@ pub fn drape_mesh(
     if cfg.jitter > 0.0 {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed);
         for i in 0..n {
-            let j = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let j = DVec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
             if w[i] > 0.0 {
                 x[i] += j * cfg.jitter;
             }
@@ -391,16 +445,28 @@ pub fn drape_mesh(
     let tethers: Vec<Tether> = if cfg.tethers {
         (0..n)
             .filter(|&i| w[i] > 0.0 && dist[i].is_finite())
-            .map(|i| Tether { vertex: i as u32, anchor: src[i], length: dist[i] })
+            .map(|i| Tether {
+                vertex: i as u32,
+                anchor: src[i],
+                length: dist[i],
+            })
             .collect()
     } else {
         Vec::new()
     };
-    let thickness: Vec<f64> =
-        if cfg.self_collision { rest_thickness(&rest, faces, cfg.thickness) } else { vec![0.0; n] };
+    let thickness: Vec<f64> = if cfg.self_collision {
+        rest_thickness(&rest, faces, cfg.thickness)
+    } else {
+        vec![0.0; n]
+    };
     let thick_max = thickness.iter().copied().fold(0.0, f64::max);
 
-    let mut state = State { v: vec![DVec3::ZERO; n], prev: x.clone(), x, w };
+    let mut state = State {
+        v: vec![DVec3::ZERO; n],
+        prev: x.clone(),
+        x,
+        w,
+    };
     let gravity = DVec3::new(0.0, 0.0, -cfg.gravity);
     let mut grid = HashGrid::new((2.0 * (cfg.thickness + cfg.max_step_travel)).max(0.005));
     let mut stamp = Vec::new();
@@ -410,7 +476,11 @@ pub fn drape_mesh(
     let mut edge_pairs: Vec<EdgePair> = Vec::new();
 
     let mut yaw = 0.0;
-    let mut colliders = if use_gripper { hold.gripper.unwrap().world_colliders(yaw) } else { Vec::new() };
+    let mut colliders = if use_gripper {
+        hold.gripper.unwrap().world_colliders(yaw)
+    } else {
+        Vec::new()
+    };
     let reach = |cs: &[(parry3d::math::Pose, parry3d::shape::SharedShape)]| -> f64 {
         cs.iter()
             .map(|(pose, s)| {
@@ -441,7 +511,8 @@ pub fn drape_mesh(
             yaw = r.angle_deg.to_radians() * (k.min(total_steps) as f64 / total_steps as f64);
             let (sn, cs) = yaw.sin_cos();
             for (h, p0) in held.iter().zip(&held_start) {
-                state.x[*h as usize] = DVec3::new(cs * p0.x - sn * p0.y, sn * p0.x + cs * p0.y, p0.z);
+                state.x[*h as usize] =
+                    DVec3::new(cs * p0.x - sn * p0.y, sn * p0.x + cs * p0.y, p0.z);
             }
             if use_gripper {
                 colliders = hold.gripper.unwrap().world_colliders(yaw);
@@ -453,16 +524,28 @@ pub fn drape_mesh(
                 calm = 0;
             }
         }
-        let margin = (1.25 * last_speed * cfg.dt + cfg.gravity.abs() * cfg.dt * cfg.dt + 1e-4).min(cfg.max_step_travel);
+        let margin = (1.25 * last_speed * cfg.dt + cfg.gravity.abs() * cfg.dt * cfg.dt + 1e-4)
+            .min(cfg.max_step_travel);
         if cfg.self_collision {
             let radius = thick_max + 2.0 * margin;
             find_pairs(&state.x, faces, radius, &mut grid, &mut stamp, &mut pairs);
-            find_edge_pairs(&state.x, &boundary, &topo, radius, &grid, &mut stamp, &mut edge_pairs);
+            find_edge_pairs(
+                &state.x,
+                &boundary,
+                &topo,
+                radius,
+                &grid,
+                &mut stamp,
+                &mut edge_pairs,
+            );
         }
         near.clear();
         if use_gripper {
             let r = gripper_reach + margin + gripper_gap;
-            near.extend((0..n as u32).filter(|&i| state.w[i as usize] > 0.0 && state.x[i as usize].length() <= r));
+            near.extend(
+                (0..n as u32)
+                    .filter(|&i| state.w[i as usize] > 0.0 && state.x[i as usize].length() <= r),
+            );
         }
         x_start_buf.clear();
         x_start_buf.extend_from_slice(&state.x);
@@ -487,8 +570,12 @@ pub fn drape_mesh(
                 hint: format!(
                     "velocity of vertex {i} overflowed; check the material (density {}, stretch_compliance {}, \
                      bend_compliance {}, damping {}), gravity {:e} and dt {}",
-                    material.density, material.stretch_compliance, material.bend_compliance, material.damping,
-                    cfg.gravity, cfg.dt
+                    material.density,
+                    material.stretch_compliance,
+                    material.bend_compliance,
+                    material.damping,
+                    cfg.gravity,
+                    cfg.dt
                 ),
             });
         }
@@ -503,8 +590,15 @@ pub fn drape_mesh(
                     hint: format!(
                         "vertex {i} at ({:.3e}, {:.3e}, {:.3e}); check the material (density {}, stretch_compliance {}, \
                          bend_compliance {}, damping {}), gravity {:e} and dt {}",
-                        p.x, p.y, p.z, material.density, material.stretch_compliance, material.bend_compliance,
-                        material.damping, cfg.gravity, cfg.dt
+                        p.x,
+                        p.y,
+                        p.z,
+                        material.density,
+                        material.stretch_compliance,
+                        material.bend_compliance,
+                        material.damping,
+                        cfg.gravity,
+                        cfg.dt
                     ),
                 });
             }
@@ -514,8 +608,15 @@ pub fn drape_mesh(
         }
         max_speed = ms.sqrt() / cfg.dt;
         last_speed = max_speed;
-        let energy = cfg.record_energy.then(|| metrics::energy(&topo, &state.x, &state.v, &state.w, cfg.gravity));
-        observer(&StepInfo { step: step_no, max_speed, yaw, energy });
+        let energy = cfg
+            .record_energy
+            .then(|| metrics::energy(&topo, &state.x, &state.v, &state.w, cfg.gravity));
+        observer(&StepInfo {
+            step: step_no,
+            max_speed,
+            yaw,
+            energy,
+        });
         if rotating.is_some() {
             continue;
         }
@@ -532,8 +633,13 @@ pub fn drape_mesh(
             rotating = Some(0);
         }
     }
-    let out: Vec<[f32; 3]> = state.x.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
-    let (max_strain, mean_strain, max_compression) = metrics::edge_strain(&out, &topo.edges, &topo.edge_rest);
+    let out: Vec<[f32; 3]> = state
+        .x
+        .iter()
+        .map(|p| [p.x as f32, p.y as f32, p.z as f32])
+        .collect();
+    let (max_strain, mean_strain, max_compression) =
+        metrics::edge_strain(&out, &topo.edges, &topo.edge_rest);
     Ok(Drape {
         vertices: out,
         faces: faces.to_vec(),

@@ -53,7 +53,13 @@ pub struct StepParams<'a> {
 
 /// Advances the state by one step of `substeps` substeps. Returns the first vertex whose
 /// velocity stopped being finite (the step is abandoned then), `None` otherwise.
-pub fn step(topo: &Topology, s: &mut State, p: &StepParams, pairs: &mut [Pair], edge_pairs: &mut [EdgePair]) -> Option<usize> {
+pub fn step(
+    topo: &Topology,
+    s: &mut State,
+    p: &StepParams,
+    pairs: &mut [Pair],
+    edge_pairs: &mut [EdgePair],
+) -> Option<usize> {
     let h = p.h;
     let inv_h2 = 1.0 / (h * h);
     let decay = (-p.damping * h).exp();
@@ -101,7 +107,9 @@ pub fn step(topo: &Topology, s: &mut State, p: &StepParams, pairs: &mut [Pair], 
             if ws.iter().all(|&w| w == 0.0) {
                 continue;
             }
-            let Some((theta, g)) = dihedral(idx.map(|v| s.x[v])) else { continue };
+            let Some((theta, g)) = dihedral(idx.map(|v| s.x[v])) else {
+                continue;
+            };
             let c = wrap_angle(theta - topo.hinge_rest[k]);
             let mut denom = topo.hinge_compliance[k] * inv_h2;
             for m in 0..4 {
@@ -163,7 +171,8 @@ pub fn step(topo: &Topology, s: &mut State, p: &StepParams, pairs: &mut [Pair], 
             }
             let cval = dist - thick;
             let wp = s.w[vi];
-            let denom = wp + bw[0] * bw[0] * s.w[a] + bw[1] * bw[1] * s.w[b] + bw[2] * bw[2] * s.w[c];
+            let denom =
+                wp + bw[0] * bw[0] * s.w[a] + bw[1] * bw[1] * s.w[b] + bw[2] * bw[2] * s.w[c];
             if denom < 1e-30 {
                 continue;
             }
@@ -219,7 +228,11 @@ pub fn step(topo: &Topology, s: &mut State, p: &StepParams, pairs: &mut [Pair], 
                 let x = s.x[vi];
                 let pt = Vector::new(x.x as f32, x.y as f32, x.z as f32);
                 let proj = shape.project_point(pose, pt, false);
-                let q = DVec3::new(proj.point.x as f64, proj.point.y as f64, proj.point.z as f64);
+                let q = DVec3::new(
+                    proj.point.x as f64,
+                    proj.point.y as f64,
+                    proj.point.z as f64,
+                );
                 let d = x - q;
                 let dl = d.length();
                 if proj.is_inside {

@@ -79,9 +79,16 @@ impl Topology {
     pub fn new(vertices: &[[f32; 3]], faces: &[[u32; 3]], material: &Material) -> Result<Topology> {
         let n = vertices.len();
         if n < 3 || faces.is_empty() {
-            return Err(Error::Mesh(format!("{n} vertices and {} faces: need a triangle mesh", faces.len())));
+            return Err(Error::Mesh(format!(
+                "{n} vertices and {} faces: need a triangle mesh",
+                faces.len()
+            )));
         }
-        if let Some((i, p)) = vertices.iter().enumerate().find(|(_, p)| p.iter().any(|c| !c.is_finite())) {
+        if let Some((i, p)) = vertices
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.iter().any(|c| !c.is_finite()))
+        {
             return Err(Error::Mesh(format!("vertex {i} = {p:?} is not finite")));
         }
         let x: Vec<DVec3> = vertices.iter().map(|&p| v3(p)).collect();
@@ -89,14 +96,21 @@ impl Topology {
         let mut area = Vec::with_capacity(faces.len());
         for (fi, f) in faces.iter().enumerate() {
             if f.iter().any(|&i| i as usize >= n) {
-                return Err(Error::Mesh(format!("face {fi} = {f:?} indexes past {n} vertices")));
+                return Err(Error::Mesh(format!(
+                    "face {fi} = {f:?} indexes past {n} vertices"
+                )));
             }
             if f[0] == f[1] || f[1] == f[2] || f[0] == f[2] {
                 return Err(Error::Mesh(format!("face {fi} = {f:?} repeats a vertex")));
             }
-            let a = 0.5 * (x[f[1] as usize] - x[f[0] as usize]).cross(x[f[2] as usize] - x[f[0] as usize]).length();
+            let a = 0.5
+                * (x[f[1] as usize] - x[f[0] as usize])
+                    .cross(x[f[2] as usize] - x[f[0] as usize])
+                    .length();
             if a < 1e-12 {
-                return Err(Error::Mesh(format!("face {fi} = {f:?} has zero area ({a:e} m²)")));
+                return Err(Error::Mesh(format!(
+                    "face {fi} = {f:?} has zero area ({a:e} m²)"
+                )));
             }
             area.push(a);
             for &i in f {
@@ -184,7 +198,11 @@ impl Topology {
     pub fn order_edges_by(&mut self, key: &[f64]) {
         let mut idx: Vec<usize> = (0..self.edges.len()).collect();
         let k = |e: &[u32; 2]| key[e[0] as usize].min(key[e[1] as usize]);
-        idx.sort_by(|&a, &b| k(&self.edges[a]).total_cmp(&k(&self.edges[b])).then(a.cmp(&b)));
+        idx.sort_by(|&a, &b| {
+            k(&self.edges[a])
+                .total_cmp(&k(&self.edges[b]))
+                .then(a.cmp(&b))
+        });
         self.edges = idx.iter().map(|&i| self.edges[i]).collect();
         self.edge_rest = idx.iter().map(|&i| self.edge_rest[i]).collect();
         self.edge_compliance = idx.iter().map(|&i| self.edge_compliance[i]).collect();
@@ -259,11 +277,20 @@ mod tests {
                 xp[v][c] += h;
                 xm[v][c] -= h;
                 let fd = (dihedral(xp).unwrap().0 - dihedral(xm).unwrap().0) / (2.0 * h);
-                assert!((fd - g[v][c]).abs() < 1e-6, "v{v} c{c}: fd {fd} vs {}", g[v][c]);
+                assert!(
+                    (fd - g[v][c]).abs() < 1e-6,
+                    "v{v} c{c}: fd {fd} vs {}",
+                    g[v][c]
+                );
             }
         }
         // A tight fold (angle near π) is well defined and keeps its sign.
-        let fold = [x[0], x[1], DVec3::new(0.5, 1.0, 0.001), DVec3::new(0.5, 1.0, -0.001)];
+        let fold = [
+            x[0],
+            x[1],
+            DVec3::new(0.5, 1.0, 0.001),
+            DVec3::new(0.5, 1.0, -0.001),
+        ];
         let (t, _) = dihedral(fold).unwrap();
         assert!(t.abs() > 3.1, "{t}");
     }

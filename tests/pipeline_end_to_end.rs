@@ -1,0 +1,227 @@
+//! The whole pipeline on tiny synthetic datasets in the real on-disk format: train, save/load,
+//! determinism, every evaluation protocol and the report, recognition from `.npy`, PNG16 and
+//! MCAP inputs, and the bad inputs the issue lists.
+
+use drape::pipeline::eval::{category_accuracy, evaluate};
+use drape::pipeline::input::{self, DepthImage, SegmentConfig, segment};
+use drape::pipeline::model::Model;
+use drape::pipeline::recognize::Recognizer;
+use drape::pipeline::synthetic::{SyntheticConfig, write_dataset};
+use drape::pipeline::train::{dataset_features, train};
+use drape::pipeline::{PipelineConfig, PipelineError};
+use drape::generate::ViewSpec;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+struct Fixture {
+    dir: PathBuf,
+    train_dir: PathBuf,
+    test_dir: PathBuf,
+    model_path: PathBuf,
+    model: Model,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("drape-pipeline-e2e-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let train_dir = dir.join("train");
+        let test_dir = dir.join("test");
+        write_dataset(&train_dir, &SyntheticConfig { labels: vec![1, 2, 3, 4], ..Default::default() }).unwrap();
+        write_dataset(
+            &test_dir,
+            &SyntheticConfig { labels: vec![1, 2, 3, 4], views: ViewSpec::Rotate(6), kinect: true, perturb: 0.05, seed: 9, ..Default::default() },
+        )
+        .unwrap();
+        let model = train(&train_dir, &PipelineConfig::small(), false).unwrap();
+        let model_path = dir.join("model.drape");
+        model.save(&model_path).unwrap();
+        Fixture { dir, train_dir, test_dir, model_path, model }
+    })
+}
+
+#[test]
+fn training_is_deterministic_and_the_model_round_trips() {
+    let f = fixture();
+    let loaded = Model::load(&f.model_path).unwrap();
+    assert_eq!(loaded, f.model);
+    assert_eq!(f.model.garments.len(), 3);
+    assert_eq!(f.model.codebook.k, 64);
+    assert_eq!(f.model.training.views + f.model.training.views_skipped, 3 * 4 * 12);
+    let again = train(&f.train_dir, &PipelineConfig::small(), false).unwrap();
+    assert_eq!(again.codebook, f.model.codebook, "same seed, same codebook");
+    assert_eq!(again.classifier, f.model.classifier, "same seed, same SVMs");
+}
+
+#[test]
+fn evaluation_protocols_and_report() {
+    let f = fixture();
+    let (_, trainf) = dataset_features(&f.train_dir, &f.model, false).unwrap();
+    let (_, testf) = dataset_features(&f.test_dir, &f.model, false).unwrap();
+    assert_eq!(testf.len(), 3 * 4 * 6);
+    // On its own training data layer 1 must be (nearly) always right.
+    let self_ev = evaluate(&f.model, &trainf, &trainf, false, false).unwrap();
+    let all = self_ev.test.iter().find(|r| r.group == "All").unwrap();
+    let pairs: Vec<_> = all.trials.iter().map(|t| (t.true_category, t.category)).collect();
+    let (acc, _, decided, total) = category_accuracy(&pairs);
+    assert_eq!(total, 12);
+    assert!(decided >= 10 && acc >= 0.9, "training-set accuracy {acc} over {decided} decided");
+    // Table I: every garment, every group; ranks within 1..=3 (3 remaining labels).
+    assert_eq!(self_ev.table1.len(), 3 * 7);
+    for c in &self_ev.table1 {
+        assert_eq!(c.trials.len(), 4);
+        for t in &c.trials {
+            assert!((1..=3).contains(&t.rank) && t.predicted != t.held_out, "{t:?}");
+        }
+    }
+    let ev = evaluate(&f.model, &trainf, &testf, true, false).unwrap();
+    assert_eq!(ev.test.len(), 3);
+    for r in &ev.test {
+        assert_eq!(r.trials.len(), 12);
+        for t in &r.trials {
+            // A distance exists exactly when the category is right, and it is the table's.
+            assert_eq!(t.distance_cm.is_some(), t.category == Some(t.true_category));
+            if let (Some(d), Some(l)) = (t.distance_cm, t.label) {
+                let g = &f.model.garments[t.true_category as usize];
+                assert_eq!(d, g.distance_cm(l, t.true_label));
+            }
+        }
+    }
+    let out = f.dir.join("report");
+    let report = drape::pipeline::report::write_report(&out, &f.model, &ev, &f.model_path, &f.train_dir, &f.test_dir).unwrap();
+    let md = std::fs::read_to_string(&report).unwrap();
+    for needle in ["Table I", "Table II", "Table III", "Fig. 7", "Confusion", "\"n_atoms\": 64"] {
+        assert!(md.contains(needle), "report lacks {needle}");
+    }
+    let png = std::fs::read(out.join("fig7.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let csv = std::fs::read_to_string(out.join("fig7.csv")).unwrap();
+    // Curves are non-decreasing in the tolerance and end at the recognised fraction.
+    let mut last: std::collections::HashMap<String, f64> = Default::default();
+    for line in csv.lines().skip(1) {
+        let p: Vec<&str> = line.split(',').collect();
+        let key = format!("{}/{}", p[0], p[1]);
+        let y: f64 = p[3].parse().unwrap();
+        assert!(y >= last.get(&key).copied().unwrap_or(0.0) - 1e-12, "{line}");
+        last.insert(key, y);
+    }
+    assert_eq!(last.len(), 9);
+}
+
+fn first_view(dir: &Path) -> (drape::dataset::Shard, DepthImage) {
+    let ds = drape::dataset::Dataset::open(dir).unwrap();
+    let shard = ds.shards().next().unwrap().unwrap();
+    let v = &shard.views[5];
+    let img = DepthImage {
+        width: v.intrinsics.width as usize,
+        height: v.intrinsics.height as usize,
+        depth: v.depth.clone(),
+        mask: None,
+        source: "view".into(),
+    };
+    (shard, img)
+}
+
+#[test]
+fn recognition_from_npy_png_directory_and_mcap() {
+    let f = fixture();
+    let r = Recognizer::new(&f.model).unwrap();
+    let (shard, img) = first_view(&f.train_dir);
+    // Segmentation finds the renderer's garment mask.
+    let seg = segment(img.width, img.height, &img.depth, &SegmentConfig::default()).unwrap();
+    let truth = &shard.views[5].mask;
+    let inter = seg.iter().zip(truth).filter(|(a, b)| **a != 0 && **b != 0).count() as f64;
+    let union = seg.iter().zip(truth).filter(|(a, b)| **a != 0 || **b != 0).count() as f64;
+    assert!(inter / union > 0.95, "IoU {}", inter / union);
+
+    let dir = f.dir.join("inputs");
+    std::fs::create_dir_all(&dir).unwrap();
+    input::write_npy_f32(&dir.join("a.npy"), img.width, img.height, &img.depth).unwrap();
+    input::write_png16(&dir.join("b.png"), img.width, img.height, &img.depth).unwrap();
+    let a = input::read_input(&dir.join("a.npy"), "").unwrap();
+    let (ra, _) = r.recognize(&a).unwrap();
+    let (rb, _) = r.recognize(&input::read_input(&dir.join("b.png"), "").unwrap()).unwrap();
+    assert_eq!(ra.frames, 1);
+    assert_eq!(ra.category.as_deref(), Some(shard.meta.category.as_str()), "a training view is recognised");
+    assert_eq!(rb.category, ra.category, "millimetre PNG gives the same category");
+    let flat = ra.flat_xyz.unwrap();
+    let g = f.model.garments.iter().find(|g| g.name == shard.meta.garment).unwrap();
+    assert_eq!(flat, g.flat[ra.label.unwrap() as usize - 1]);
+    // A directory is one grasp of two frames.
+    let (rd, _) = r.recognize(&input::read_input(&dir, "").unwrap()).unwrap();
+    assert_eq!(rd.frames, 2);
+    // An MCAP shard's depth topic: every view of the grasp.
+    let ds = drape::dataset::Dataset::open(&f.test_dir).unwrap();
+    let mcap = f.test_dir.join(&ds.manifest.shards[0].file);
+    let frames = input::read_input(&mcap, drape::dataset::TOPIC_DEPTH).unwrap();
+    assert_eq!(frames.len(), 6);
+    let (rm, _) = r.recognize(&frames).unwrap();
+    assert_eq!(rm.frames_used, 6);
+    assert!((0.0..=1.0).contains(&rm.vote_share));
+    let json = serde_json::to_value(&rm).unwrap();
+    assert!(json.get("vote_share").is_some() && json.get("label").is_some());
+}
+
+#[test]
+fn bad_inputs_are_clear_errors() {
+    let f = fixture();
+    let dir = f.dir.join("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A model from another drape version.
+    let bytes = std::fs::read(&f.model_path).unwrap();
+    let mut v: serde_json::Value = serde_json::from_slice(&bytes[28..]).unwrap();
+    v["code_version"] = "0.0.1-old".into();
+    let payload = serde_json::to_vec(&v).unwrap();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in &payload {
+        h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    let mut out = bytes[..12].to_vec();
+    out.extend((payload.len() as u64).to_le_bytes());
+    out.extend(h.to_le_bytes());
+    out.extend(&payload);
+    let old = dir.join("old.drape");
+    std::fs::write(&old, &out).unwrap();
+    let e = Model::load(&old).unwrap_err();
+    assert!(matches!(e, PipelineError::ModelVersion { .. }), "{e}");
+    assert!(e.to_string().contains("0.0.1-old") && e.to_string().contains("retrain"), "{e}");
+    // A damaged model.
+    std::fs::write(dir.join("cut.drape"), &bytes[..bytes.len() / 2]).unwrap();
+    assert!(Model::load(&dir.join("cut.drape")).unwrap_err().to_string().contains("truncated"));
+    // An image of the wrong size, and an all-NaN image.
+    input::write_npy_f32(&dir.join("small.npy"), 10, 8, &[1.0; 80]).unwrap();
+    let e = input::read_input(&dir.join("small.npy"), "").unwrap_err().to_string();
+    assert!(e.contains("10 × 8") && e.contains("at least"), "{e}");
+    input::write_npy_f32(&dir.join("nan.npy"), 64, 48, &[f32::NAN; 64 * 48]).unwrap();
+    let e = input::read_input(&dir.join("nan.npy"), "").unwrap_err().to_string();
+    assert!(e.contains("no pixel has a valid depth"), "{e}");
+    // An npy whose data is shorter than its shape.
+    let mut b = std::fs::read(dir.join("small.npy")).unwrap();
+    b.truncate(b.len() - 8);
+    std::fs::write(dir.join("short.npy"), &b).unwrap();
+    assert!(input::read_input(&dir.join("short.npy"), "").unwrap_err().to_string().contains("truncated"));
+    // An MCAP file without the topic names the topics it has.
+    let ds = drape::dataset::Dataset::open(&f.test_dir).unwrap();
+    let mcap = f.test_dir.join(&ds.manifest.shards[0].file);
+    let e = input::read_input(&mcap, "/kinect/depth").unwrap_err().to_string();
+    assert!(e.contains("no message on topic /kinect/depth") && e.contains("/camera/depth/image"), "{e}");
+    // An empty directory.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = input::read_input(&empty, "").unwrap_err().to_string();
+    assert!(e.contains("no .npy or .png"), "{e}");
+    // A frame without any garment (a far wall only) is not recognised silently.
+    let r = Recognizer::new(&f.model).unwrap();
+    let wall = DepthImage { width: 64, height: 48, depth: vec![9.0; 64 * 48], mask: None, source: "wall".into() };
+    assert!(r.recognize(&[wall]).unwrap_err().to_string().contains("no garment found"));
+    // A dataset with one label per garment, and one with a single garment.
+    let one = dir.join("one-label");
+    write_dataset(&one, &SyntheticConfig { labels: vec![2], dome_cameras: vec![1, 1, 1, 1, 1], ..Default::default() }).unwrap();
+    let e = train(&one, &PipelineConfig::small(), false).unwrap_err().to_string();
+    assert!(e.contains("only grasp point label [2]") && e.contains("at least two labels"), "{e}");
+    let single = dir.join("one-garment");
+    write_dataset(&single, &SyntheticConfig { garments: vec!["jeans".into()], labels: vec![1, 2], dome_cameras: vec![1, 1, 1, 1, 1], ..Default::default() }).unwrap();
+    let e = train(&single, &PipelineConfig::small(), false).unwrap_err().to_string();
+    assert!(e.contains("only one garment category"), "{e}");
+}
