@@ -1,7 +1,6 @@
 """Package metadata, configuration helpers and the error mapping of every main error path."""
 
 import pathlib
-import pickle
 import re
 
 import numpy as np
@@ -32,7 +31,7 @@ def test_defaults_are_the_paper_settings():
 def test_unknown_config_key_is_refused():
     with pytest.raises(ValueError, match="unknown configuration key 'bin_sz'"):
         drape.DenseSift(bin_sz=3)
-    with pytest.raises(ValueError, match="unknown configuration key"):
+    with pytest.raises(ValueError, match='stage = "nope" is not one of'):
         drape.defaults("nope")
 
 
