@@ -5,8 +5,9 @@ Table I ranks the second layer's grasp point estimate by leave-one-label-out: fo
 and each grasp point label l, a linear SVM over the garment's labels is trained on the depth
 images of all *other* labels (from one height group of the dome, or a combination), the images
 of l are classified, Algorithm 1 reduces their predictions to one label, and the rank is the
-position of that label among the other labels sorted by their distance to l on the flat
-garment (rank 1 = the nearest label). Fig. 7 plots, per training height group, the fraction of
+position of that label among the garment's labels sorted by their distance to l on the flat
+garment (rank 1 = the nearest other label; rank 0 when Algorithm 1's final lookup lands on l
+itself, which the paper's leave-one-out cannot score otherwise). Fig. 7 plots, per training height group, the fraction of
 held-out labels whose estimate lies within each error distance (cm).
 
 The pipeline is drape's, from Python: templates → XPBD drape at every label → dome rendering
@@ -125,13 +126,14 @@ def table1(X: np.ndarray, meta: list, garments: dict[str, drape.Garment]):
                 svm = drape.LinearSVC(C=1.0).fit(X[train], label[train])
                 pred = svm.predict(X[test]).astype(np.uint32)
                 est = drape.label_pruning(pred, geo["flat"], xi=0.01)
-                # Rank of the estimate among the other labels present, nearest first.
-                others = sorted((l for l in present if l != held), key=lambda l: (dist[held - 1, l - 1], l))
-                r.append(others.index(est) + 1)
+                # Rank of the estimate among the garment's labels sorted by distance to the
+                # held-out one (rank 1 = its nearest neighbour; Algorithm 1 ends on the
+                # table's label nearest its mean, which may be the held-out label: rank 0).
+                order = sorted(range(1, L + 1), key=lambda l: (dist[held - 1, l - 1], l != held, l))
+                r.append(order.index(est))
                 e.append(float(dist[held - 1, est - 1]))
             ranks.setdefault(set_name, {})[name] = float(np.mean(r))
             errors.setdefault(name, {})[set_name] = e
-            assert L >= len(present)
     return ranks, errors
 
 

@@ -34,16 +34,8 @@ pub const TOPIC_INFO: &str = "/camera/depth/camera_info";
 pub const TOPIC_POSE: &str = "/camera/pose";
 const VIEW_PERIOD_NS: u64 = 1_000_000_000 / 30;
 
-/// Pinhole intrinsics of a view, pixels.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Pinhole {
-    pub width: u32,
-    pub height: u32,
-    pub fx: f64,
-    pub fy: f64,
-    pub cx: f64,
-    pub cy: f64,
-}
+/// Pinhole intrinsics of a view: the renderer's, so a shard carries exactly what was rendered.
+pub use depth_render::Intrinsics as Pinhole;
 
 /// One view of a shard, as plain arrays.
 #[derive(Clone, Debug, PartialEq)]

@@ -175,6 +175,10 @@ enum Cmd {
         /// Also write PNG contact sheets of the training shards.
         #[arg(long)]
         previews: bool,
+        /// Use synthetic stand-in shapes instead of draped garments (seconds instead of hours on
+        /// a slow CPU; see `drape::pipeline::synthetic`): a 12-camera dome at 320 × 240.
+        #[arg(long)]
+        synthetic: bool,
     },
 }
 
@@ -480,14 +484,34 @@ fn run(cli: Cli) -> Result<()> {
                 println!("{}: {}", input.display(), rec.text());
             }
         }
-        Cmd::Demo { out, labels, test_views, previews } => {
+        Cmd::Demo { out, labels, test_views, previews, synthetic } => {
             let t0 = Instant::now();
             let jobs = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
             let data = out.join("dataset");
+            let test = out.join("test");
+            if synthetic {
+                use pipeline::synthetic::{SyntheticConfig, write_dataset};
+                let labels: Vec<u32> = (1..=labels).collect();
+                println!("1/4 synthetic training set: 3 garments × {} labels × 12 dome views", labels.len());
+                let base = SyntheticConfig { labels, width: 320, ..Default::default() };
+                write_dataset(&data, &SyntheticConfig { seed: 1, ..base.clone() }).map_err(pipeline_err)?;
+                println!("2/4 synthetic unseen test set: seed 2, shape ± 10 %, Kinect noise, rotating capture of {test_views} views");
+                write_dataset(
+                    &test,
+                    &SyntheticConfig { seed: 2, perturb: 0.1, kinect: true, views: ViewSpec::Rotate(test_views), ..base },
+                )
+                .map_err(pipeline_err)?;
+                println!("3/4 training");
+                let model_path = out.join("model.drape");
+                run_train(&data, &model_path, &PipelineConfig::default())?;
+                println!("4/4 evaluation");
+                let report = run_eval(&model_path, &data, Some(&test), &out.join("report"))?;
+                println!("demo complete in {:.1} s: report {}", t0.elapsed().as_secs_f64(), report.display());
+                return Ok(());
+            }
             let cfg = GenerateConfig { labels: Some((1..=labels).collect()), seed: 1, ..Default::default() };
             println!("1/4 training set: {} garments × {labels} labels × 90 dome views (ideal sensor)", cfg.garments.len());
             run_generate(&data, &cfg, false, jobs, &backend("auto")?)?;
-            let test = out.join("test");
             let tcfg = GenerateConfig {
                 labels: Some((1..=labels).collect()),
                 seed: 2,

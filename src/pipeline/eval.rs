@@ -1,6 +1,6 @@
 //! The paper's evaluation protocols (§V), as pure functions over predictions and a driver.
 //!
-//! **Rank (Table I).** Held-out label `h` of a garment with labels `L`; the remaining labels
+//! **Rank (Table I).** Held-out label `h` of a garment whose labels in the dataset are `L`; the remaining labels
 //! `R = L \ {h}` are ordered by their flat-garment Euclidean distance to `h`. The rank of a
 //! prediction `p ∈ R` is `1 + |{r ∈ R : d(r, h) < d(p, h)}|`: 1 = the nearest remaining label,
 //! and labels at equal distance share the best rank among them. Per held-out label the views'
@@ -25,10 +25,11 @@ use classifier::{LinearSvm, TwoLayerClassifier, label_pruning};
 use rayon::prelude::*;
 use serde::Serialize;
 
-/// Rank of `predicted` among the labels other than `held_out`, by distance to `held_out`.
-pub fn rank_among_remaining(g: &GarmentInfo, held_out: u32, predicted: u32) -> usize {
+/// Rank of `predicted` among the `labels` (the garment's labels in the dataset) other than
+/// `held_out`, by flat-garment distance to `held_out`.
+pub fn rank_among_remaining(g: &GarmentInfo, labels: &[u32], held_out: u32, predicted: u32) -> usize {
     let dp = g.distance_cm(predicted, held_out);
-    1 + (1..=g.labels as u32).filter(|&r| r != held_out && g.distance_cm(r, held_out) < dp).count()
+    1 + labels.iter().filter(|&&r| r != held_out && g.distance_cm(r, held_out) < dp).count()
 }
 
 /// Fraction of entries with a distance ≤ each threshold (`None` = never recognised).
@@ -102,8 +103,8 @@ pub fn leave_one_label_out(fs: &FeatureSet, g: &GarmentInfo, cfg: &PipelineConfi
             svm.fit(&train.x, train.d, &y)?;
             let pred = svm.predict(&test.x, test.d)?;
             let predicted = label_pruning(&pred, &g.flat, cfg.classifier.xi)?;
-            let mean_view_rank = pred.iter().map(|&p| rank_among_remaining(g, h, p) as f64).sum::<f64>() / pred.len() as f64;
-            Ok(Some(LoloTrial { held_out: h, predicted, rank: rank_among_remaining(g, h, predicted), mean_view_rank, views: pred.len() }))
+            let mean_view_rank = pred.iter().map(|&p| rank_among_remaining(g, &labels, h, p) as f64).sum::<f64>() / pred.len() as f64;
+            Ok(Some(LoloTrial { held_out: h, predicted, rank: rank_among_remaining(g, &labels, h, predicted), mean_view_rank, views: pred.len() }))
         })
         .collect();
     let mut out = Vec::new();
@@ -254,9 +255,9 @@ pub fn evaluate(model: &Model, train: &FeatureSet, test: &FeatureSet, unseen: bo
 mod tests {
     use super::*;
 
-    /// Five labels on a line at 0, 1, 2, 4, 7 cm.
+    /// Five labels on a line at 0, 1, 2, 4, 5 cm.
     fn line() -> GarmentInfo {
-        let x = [0.0, 1.0, 2.0, 4.0, 7.0];
+        let x = [0.0, 1.0, 2.0, 4.0, 5.0];
         let n = x.len();
         GarmentInfo {
             name: "line".into(),
@@ -270,13 +271,16 @@ mod tests {
     #[test]
     fn rank_one_is_the_nearest_remaining_label() {
         let g = line();
-        // Held out label 3 (at 2 cm): remaining by distance 2 (1 cm), 1 (2 cm) and 4 (2 cm), 5 (5 cm).
-        assert_eq!(rank_among_remaining(&g, 3, 2), 1);
-        assert_eq!(rank_among_remaining(&g, 3, 1), 2);
-        assert_eq!(rank_among_remaining(&g, 3, 4), 2, "equal distances share the best rank");
-        assert_eq!(rank_among_remaining(&g, 3, 5), 4);
+        // Held out label 3 (at 2 cm): remaining by distance 2 (1 cm), 1 (2 cm) and 4 (2 cm), 5 (3 cm).
+        let all = [1, 2, 3, 4, 5];
+        assert_eq!(rank_among_remaining(&g, &all, 3, 2), 1);
+        assert_eq!(rank_among_remaining(&g, &all, 3, 1), 2);
+        assert_eq!(rank_among_remaining(&g, &all, 3, 4), 2, "equal distances share the best rank");
+        assert_eq!(rank_among_remaining(&g, &all, 3, 5), 4);
         // Held out label 1: 2, 3, 4, 5 in order.
-        assert_eq!((2..=5).map(|p| rank_among_remaining(&g, 1, p)).collect::<Vec<_>>(), vec![1, 2, 3, 4]);
+        assert_eq!((2..=5).map(|p| rank_among_remaining(&g, &all, 1, p)).collect::<Vec<_>>(), vec![1, 2, 3, 4]);
+        // Only the labels of the dataset count: without label 2, label 1 is the nearest to 3.
+        assert_eq!(rank_among_remaining(&g, &[1, 3, 4, 5], 3, 1), 1);
     }
 
     #[test]
@@ -302,12 +306,12 @@ mod tests {
         // Feature = one-hot-ish position along the line: label l's views sit at x_l, so a
         // held-out label is closest in feature space to its geometric neighbours.
         let g = line();
-        let xs = [0.0f32, 1.0, 2.0, 4.0, 7.0];
+        let xs = [0.0f32, 1.0, 2.0, 4.0, 5.0];
         let mut fs = FeatureSet { d: 8, ..Default::default() };
         for (i, &x) in xs.iter().enumerate() {
             for v in 0..6 {
                 let x = x + (v as f32 - 2.5) * 0.05;
-                fs.x.extend((0..8).map(|c| (-(x - c as f32).powi(2) / 2.25).exp()));
+                fs.x.extend((0..8).map(|c| (-(x - c as f32).powi(2) / 4.0).exp()));
                 fs.meta.push(ViewMeta { shard: i, category: 0, label: i as u32 + 1, height_group: 3 });
             }
         }

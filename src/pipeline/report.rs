@@ -41,7 +41,7 @@ pub fn write_report(dir: &Path, model: &Model, ev: &Evaluation, model_path: &Pat
 
     // Table I.
     let _ = writeln!(md, "## Table I — leave-one-grasp-point-out rank (simulation)\n");
-    let _ = writeln!(md, "Layer 2 trained on every label but one; the held-out label's views are predicted and reduced to one label by Algorithm 1; rank = position of that label among the remaining labels ordered by flat-garment distance to the held-out one (1 = the nearest remaining label; equal distances share the best rank). In parentheses: the mean rank of the per-view predictions. Paper (best group): sweater 4.52, jeans 4.44, shorts 5.48.\n");
+    let _ = writeln!(md, "Layer 2 trained on every label of the dataset but one; the held-out label's views are predicted and reduced to one label by Algorithm 1; rank = position of that label among the remaining labels of the dataset ordered by flat-garment distance to the held-out one (1 = the nearest remaining label; equal distances share the best rank). In parentheses: the mean rank of the per-view predictions. Paper (best group): sweater 4.52, jeans 4.44, shorts 5.48.\n");
     let groups: Vec<String> = super::eval::table1_groups().into_iter().map(|g| g.0).collect();
     let _ = write!(md, "| Height group | views / label |");
     for x in g {

@@ -63,11 +63,25 @@ def main() -> None:
         rust.append(model.time_rust_recognize(depth, mask, a.reps))
         pyo3.append(per_call(lambda: model.recognize(depth, mask)))
         python.append(per_call(lambda: drape.recognize(model, depth, mask)))
-    r, p3, py = (statistics.median(v) for v in (rust, pyo3, python))
-    print(f"one {depth.shape[1]}×{depth.shape[0]} frame, k = 64, median of {a.rounds} rounds × {a.reps} calls")
-    print(f"rust   (inside Rust)             {1e3 * r:8.3f} ms")
-    print(f"pyo3   (Recognizer.recognize)    {1e3 * p3:8.3f} ms   overhead {100 * (p3 / r - 1):+.2f} %")
-    print(f"python (drape.recognize)         {1e3 * py:8.3f} ms   overhead {100 * (py / r - 1):+.2f} %")
+    print(f"one {depth.shape[1]}×{depth.shape[0]} frame, k = 64, {a.rounds} rounds × {a.reps} calls")
+    for stat in (statistics.median, min):
+        r, p3, py = (stat(v) for v in (rust, pyo3, python))
+        print(f"[{stat.__name__} of rounds]")
+        print(f"rust   (inside Rust)             {1e3 * r:8.3f} ms")
+        print(f"pyo3   (Recognizer.recognize)    {1e3 * p3:8.3f} ms   overhead {100 * (p3 / r - 1):+.2f} %")
+        print(f"python (drape.recognize)         {1e3 * py:8.3f} ms   overhead {100 * (py / r - 1):+.2f} %")
+    # The Python layer's own cost, without the recognition work: the wrapper's checks and the
+    # extension call on a frame whose mask is empty (fails fast in Rust with ValueError).
+    empty = np.zeros_like(mask)
+
+    def fail_fast() -> None:
+        try:
+            drape.recognize(model, depth, empty)
+        except ValueError:
+            pass
+
+    t = min(per_call(fail_fast) for _ in range(a.rounds))
+    print(f"python layer + FFI round trip alone (empty-mask call): {1e6 * t:.1f} µs")
 
 
 if __name__ == "__main__":

@@ -196,7 +196,7 @@ class SparseCoder(TransformerMixin, BaseEstimator):
         return _codes_dense(indptr, indices, values, X.shape[0], self.components_.shape[0])
 
 
-class DictionaryLearner(_RustModel, TransformerMixin, BaseEstimator):
+class DictionaryLearner(TransformerMixin, BaseEstimator):
     """Online dictionary learning (Mairal et al. 2009; paper refs [13], [14]).
 
     Minimises ``(1/N) Σ ½‖x_i − Dᵀw_i‖² + alpha‖w_i‖₁`` over unit-norm atoms by mini-batches;
@@ -209,8 +209,6 @@ class DictionaryLearner(_RustModel, TransformerMixin, BaseEstimator):
     components_ : float32 [n_components, d]; n_features_in_; n_steps_ (mini-batches seen);
     batch_costs_ (mean objective of each mini-batch when coded).
     """
-
-    _rust_type = _drape.DictionaryLearner
 
     def __init__(self, n_components: int = 1024, alpha: float = 0.15, batch_size: int = 256, n_passes: int = 1,
                  forgetting_factor: float | None = None, shuffle: bool = True, positive: bool = False,
@@ -274,13 +272,9 @@ class DictionaryLearner(_RustModel, TransformerMixin, BaseEstimator):
         return _codes_dense(indptr, indices, values, X.shape[0], self.components_.shape[0])
 
     def __getstate__(self) -> dict[str, Any]:
-        state = BaseEstimator.__getstate__(self) if hasattr(BaseEstimator, "__getstate__") else dict(self.__dict__)
-        state = dict(state)
+        state = dict(super().__getstate__())
         state.pop("_learner", None)  # its statistics are not serialisable; components_ is kept
         return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        BaseEstimator.__setstate__(self, state) if hasattr(BaseEstimator, "__setstate__") else self.__dict__.update(state)
 
 
 class SpatialPyramidPooling(TransformerMixin, BaseEstimator):

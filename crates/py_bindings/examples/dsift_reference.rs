@@ -26,11 +26,16 @@ fn run() -> Result<(), String> {
         .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
         .collect();
     let text = std::fs::read_to_string(config).map_err(|e| format!("{config}: {e}"))?;
-    let cfg: features::DsiftConfig = serde_json::from_str(&text).map_err(|e| format!("{config}: {e}"))?;
+    let cfg: features::DsiftConfig =
+        serde_json::from_str(&text).map_err(|e| format!("{config}: {e}"))?;
     let sift = features::DenseSift::new(cfg).map_err(|e| e.to_string())?;
     let d = sift.extract(&pixels, w, h).map_err(|e| e.to_string())?;
     let io = |e: std::io::Error| e.to_string();
-    write_f32(&format!("{out}.frames.f32"), d.frames.iter().flatten().copied()).map_err(io)?;
+    write_f32(
+        &format!("{out}.frames.f32"),
+        d.frames.iter().flatten().copied(),
+    )
+    .map_err(io)?;
     write_f32(&format!("{out}.descr.f32"), d.descriptors.iter().copied()).map_err(io)?;
     write_f32(&format!("{out}.sizes.f32"), d.sizes.iter().copied()).map_err(io)?;
     Ok(())

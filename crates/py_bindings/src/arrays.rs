@@ -20,9 +20,9 @@ impl<'py, T: Element> In<'py, T> {
                 .getattr("dtype")
                 .map(|d| d.to_string())
                 .unwrap_or_else(|_| obj.get_type().to_string());
+            let want = numpy::dtype::<T>(obj.py()).to_string();
             PyTypeError::new_err(format!(
-                "{name} must be a numpy array of dtype {}, got {dtype}",
-                std::any::type_name::<T>()
+                "{name} must be a numpy array of dtype {want}, got {dtype}"
             ))
         })?;
         if let Some(n) = ndim
@@ -62,7 +62,10 @@ impl<'py, T: Element> In<'py, T> {
 }
 
 /// `[f32; 3]`-style rows of an `n × N` array.
-pub fn rows<T: Element + Copy + Default, const N: usize>(a: &In<'_, T>, name: &str) -> PyResult<Vec<[T; N]>> {
+pub fn rows<T: Element + Copy + Default, const N: usize>(
+    a: &In<'_, T>,
+    name: &str,
+) -> PyResult<Vec<[T; N]>> {
     a.expect_dim(name, 1, N)?;
     Ok(a.slice()
         .chunks_exact(N)
@@ -75,7 +78,11 @@ pub fn rows<T: Element + Copy + Default, const N: usize>(a: &In<'_, T>, name: &s
 }
 
 /// Moves `data` into a new ndarray of `shape`.
-pub fn out<'py, T: Element>(py: Python<'py>, data: Vec<T>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+pub fn out<'py, T: Element>(
+    py: Python<'py>,
+    data: Vec<T>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
     let a = ArrayD::from_shape_vec(IxDyn(shape), data)
         .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
     Ok(PyArrayDyn::from_owned_array(py, a))
@@ -86,5 +93,9 @@ pub fn out_rows<'py, T: Element + Copy, const N: usize>(
     py: Python<'py>,
     rows: &[[T; N]],
 ) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
-    out(py, rows.iter().flatten().copied().collect(), &[rows.len(), N])
+    out(
+        py,
+        rows.iter().flatten().copied().collect(),
+        &[rows.len(), N],
+    )
 }

@@ -7,8 +7,8 @@
 use std::path::PathBuf;
 
 use classifier::{
-    CodesView, LinearSvm, LinearSvmConfig, PyramidConfig, RbfSvm, RbfSvmConfig,
-    TwoLayerClassifier, TwoLayerConfig,
+    CodesView, LinearSvm, LinearSvmConfig, PyramidConfig, RbfSvm, RbfSvmConfig, TwoLayerClassifier,
+    TwoLayerConfig,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -134,7 +134,11 @@ impl PyLinearSvm {
 
     /// Decision values float64 `[n, machines]` (one machine for two classes: > 0 ⇒ the
     /// larger class id).
-    fn decision_function<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn decision_function<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (a, n, d) = matrix(x, "x")?;
         let (m, xs) = (&self.inner, a.slice());
         let v = heavy(py, move || Ok(m.decision_function(xs, d)?))?;
@@ -212,7 +216,11 @@ impl PyRbfSvm {
 
     /// Pairwise decision values float64 `[n, pairs]`, pairs (0,1), (0,2), …, (1,2), … over
     /// the sorted classes; > 0 votes for the first class of the pair.
-    fn decision_function<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn decision_function<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (a, n, d) = matrix(x, "x")?;
         let (m, xs) = (&self.inner, a.slice());
         let v = heavy(py, move || Ok(m.decision_function(xs, d)?))?;
@@ -229,7 +237,11 @@ impl PyRbfSvm {
     }
 
     /// Class probabilities float64 `[n, classes]` (needs `probability = true` at fit).
-    fn predict_proba<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn predict_proba<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (a, n, d) = matrix(x, "x")?;
         let (m, xs) = (&self.inner, a.slice());
         let v = heavy(py, move || Ok(m.predict_proba(xs, d)?))?;
@@ -290,7 +302,10 @@ pub struct PyTwoLayer {
     pub inner: TwoLayerClassifier,
 }
 
-pub fn decision_to_py<'py>(py: Python<'py>, d: &classifier::Decision) -> PyResult<Bound<'py, PyDict>> {
+pub fn decision_to_py<'py>(
+    py: Python<'py>,
+    d: &classifier::Decision,
+) -> PyResult<Bound<'py, PyDict>> {
     let m = d.image_categories.len();
     let ml = d.image_labels.len();
     dict(
@@ -299,8 +314,14 @@ pub fn decision_to_py<'py>(py: Python<'py>, d: &classifier::Decision) -> PyResul
             ("category", d.category.into_pyobject(py)?.into_any()),
             ("label", d.label.into_pyobject(py)?.into_any()),
             ("vote_share", d.vote_share.into_pyobject(py)?.into_any()),
-            ("image_categories", out(py, d.image_categories.clone(), &[m])?.into_any()),
-            ("image_labels", out(py, d.image_labels.clone(), &[ml])?.into_any()),
+            (
+                "image_categories",
+                out(py, d.image_categories.clone(), &[m])?.into_any(),
+            ),
+            (
+                "image_labels",
+                out(py, d.image_labels.clone(), &[ml])?.into_any(),
+            ),
         ],
     )
 }
@@ -342,7 +363,11 @@ impl PyTwoLayer {
     /// Classifies one grasp from its `m` images' features (float32 `[m, d]`): dict of
     /// `category` (None = undecided, regrasp), `label` (None when undecided), `vote_share`,
     /// `image_categories`, `image_labels`.
-    fn predict_group<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn predict_group<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let (a, _, d) = matrix(x, "x")?;
         let (m, xs) = (&self.inner, a.slice());
         let dec = heavy(py, move || Ok(m.predict_group(xs, d)?))?;
@@ -382,7 +407,11 @@ impl PyTwoLayer {
 /// (row `l − 1` for label `l`) and the stopping threshold `xi` on the mean shift.
 #[pyfunction]
 #[pyo3(signature = (predicted, coords, xi = 0.01))]
-pub fn label_pruning(predicted: &Bound<'_, PyAny>, coords: &Bound<'_, PyAny>, xi: f64) -> PyResult<u32> {
+pub fn label_pruning(
+    predicted: &Bound<'_, PyAny>,
+    coords: &Bound<'_, PyAny>,
+    xi: f64,
+) -> PyResult<u32> {
     let p = In::<u32>::new(predicted, "predicted", Some(1))?;
     let c = In::<f64>::new(coords, "coords", Some(2))?;
     let c: Vec<[f64; 3]> = rows(&c, "coords")?;

@@ -2,7 +2,7 @@
 //! image, fast (flat window) and Gaussian modes, multi-scale (`vl_phow`), on-object filtering
 //! with a mask, and the depth → intensity mapping. Results are the Rust crate's, bit for bit.
 
-use features::{DenseSift, Descriptors, DsiftConfig, DepthMapping, ImageView};
+use features::{DenseSift, DepthMapping, Descriptors, DsiftConfig, ImageView};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
@@ -98,7 +98,9 @@ impl PyDenseSift {
         let (a, w, h) = self::image(image, "image")?;
         let m = mask_like(mask, w, h)?;
         let (s, px, ms) = (&self.inner, a.slice(), m.slice());
-        let d = heavy(py, move || Ok(s.extract_on_object(px, ms, w, h, min_coverage)?))?;
+        let d = heavy(py, move || {
+            Ok(s.extract_on_object(px, ms, w, h, min_coverage)?)
+        })?;
         descriptors_to_py(py, d)
     }
 
@@ -118,7 +120,11 @@ impl PyDenseSift {
     }
 
     /// `extract` over a list of images, in parallel (rayon); one triple per image.
-    fn extract_batch<'py>(&self, py: Python<'py>, images: &Bound<'py, PyList>) -> PyResult<Vec<Triple<'py>>> {
+    fn extract_batch<'py>(
+        &self,
+        py: Python<'py>,
+        images: &Bound<'py, PyList>,
+    ) -> PyResult<Vec<Triple<'py>>> {
         let arrays = images
             .iter()
             .enumerate()
@@ -154,6 +160,8 @@ pub fn depth_to_intensity<'py>(
     let (a, w, h) = image(depth, "depth")?;
     let m = mask_like(mask, w, h)?;
     let (px, ms) = (a.slice(), m.slice());
-    let v = heavy(py, move || Ok(features::depth_to_intensity(px, ms, w, h, mapping)?))?;
+    let v = heavy(py, move || {
+        Ok(features::depth_to_intensity(px, ms, w, h, mapping)?)
+    })?;
     Ok(out(py, v, &[h, w])?.into_any())
 }

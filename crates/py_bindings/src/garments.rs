@@ -23,7 +23,9 @@ pub fn catalogue(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 
 fn parse_size(size: &str) -> Result<Size, Failure> {
     Size::from_name(size).ok_or_else(|| {
-        Failure::Value(format!("size = {size:?} must be one of \"S\", \"M\", \"L\""))
+        Failure::Value(format!(
+            "size = {size:?} must be one of \"S\", \"M\", \"L\""
+        ))
     })
 }
 
@@ -40,7 +42,13 @@ impl PyGarment {
     /// `edge_length` metres with `layer_gap` metres between its front and back layers.
     #[staticmethod]
     #[pyo3(signature = (name, size = "M", edge_length = 0.015, layer_gap = 0.005))]
-    fn template(py: Python<'_>, name: &str, size: &str, edge_length: f32, layer_gap: f32) -> PyResult<Self> {
+    fn template(
+        py: Python<'_>,
+        name: &str,
+        size: &str,
+        edge_length: f32,
+        layer_gap: f32,
+    ) -> PyResult<Self> {
         let size = parse_size(size)?;
         let cfg = TemplateConfig {
             size,
@@ -106,7 +114,12 @@ impl PyGarment {
     /// The mesh vertex of each label, uint32 `[L]`.
     #[getter]
     fn label_vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = self.inner.labels.iter().map(|l| l.vertex).collect::<Vec<_>>();
+        let v = self
+            .inner
+            .labels
+            .iter()
+            .map(|l| l.vertex)
+            .collect::<Vec<_>>();
         let n = v.len();
         Ok(out(py, v, &[n])?.into_any())
     }
@@ -141,8 +154,14 @@ impl PyGarment {
             py,
             vec![
                 ("flat", out_rows(py, &g.flat)?.into_any()),
-                ("euclidean_cm", out(py, g.euclidean_cm.clone(), &[l, l])?.into_any()),
-                ("geodesic_cm", out(py, g.geodesic_cm.clone(), &[l, l])?.into_any()),
+                (
+                    "euclidean_cm",
+                    out(py, g.euclidean_cm.clone(), &[l, l])?.into_any(),
+                ),
+                (
+                    "geodesic_cm",
+                    out(py, g.geodesic_cm.clone(), &[l, l])?.into_any(),
+                ),
             ],
         )
     }

@@ -60,7 +60,14 @@ impl PyRecognizer {
     }
 
     /// The pooled feature vector of one frame.
-    fn frame_features(&self, enc: &Encoder<'_>, depth: &[f32], mask: &[u8], w: usize, h: usize) -> Res<Vec<f32>> {
+    fn frame_features(
+        &self,
+        enc: &Encoder<'_>,
+        depth: &[f32],
+        mask: &[u8],
+        w: usize,
+        h: usize,
+    ) -> Res<Vec<f32>> {
         let frame = depth_render::DepthFrame {
             width: w,
             height: h,
@@ -70,7 +77,9 @@ impl PyRecognizer {
         let crop = depth_render::crop_to_mask(&frame, self.model.crop_margin).ok_or_else(|| {
             Failure::Value("the frame's object mask is empty: nothing to recognise".into())
         })?;
-        let d = self.sift.extract_depth(&crop.depth, &crop.mask, crop.width, crop.height)?;
+        let d = self
+            .sift
+            .extract_depth(&crop.depth, &crop.mask, crop.width, crop.height)?;
         let codes = enc.encode(&d.descriptors)?;
         let pos: Vec<[f32; 2]> = d
             .frames
@@ -90,7 +99,14 @@ impl PyRecognizer {
     }
 
     /// Pooled features of `n` frames (rayon over frames, results in input order).
-    fn batch_features(&self, depth: &[f32], mask: &[u8], n: usize, w: usize, h: usize) -> Res<Vec<f32>> {
+    fn batch_features(
+        &self,
+        depth: &[f32],
+        mask: &[u8],
+        n: usize,
+        w: usize,
+        h: usize,
+    ) -> Res<Vec<f32>> {
         let enc = Encoder::new(&self.model.codebook, &self.model.lasso)?;
         let per = (0..n)
             .into_par_iter()
@@ -192,7 +208,13 @@ impl PyRecognizer {
 
     /// Seconds per `recognize` of these frames measured inside Rust over `reps` calls (the
     /// baseline of the Python-overhead benchmark: no argument conversion, no result objects).
-    fn time_rust_recognize(&self, py: Python<'_>, depth: &Bound<'_, PyAny>, mask: &Bound<'_, PyAny>, reps: usize) -> PyResult<f64> {
+    fn time_rust_recognize(
+        &self,
+        py: Python<'_>,
+        depth: &Bound<'_, PyAny>,
+        mask: &Bound<'_, PyAny>,
+        reps: usize,
+    ) -> PyResult<f64> {
         let (d, m, n, h, w) = frames(depth, mask)?;
         let (ds, ms) = (d.slice(), m.slice());
         heavy(py, move || {
@@ -236,7 +258,8 @@ impl PyRecognizer {
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let text = self.to_json()?;
         heavy(py, move || {
-            std::fs::write(&path, text).map_err(|e| Failure::Io(e.kind(), format!("{}: {e}", path.display())))
+            std::fs::write(&path, text)
+                .map_err(|e| Failure::Io(e.kind(), format!("{}: {e}", path.display())))
         })
     }
 

@@ -150,15 +150,25 @@ pub fn dome<'py>(py: Python<'py>, config: &str, target: [f64; 3]) -> PyResult<Bo
 /// through `target`.
 #[pyfunction]
 #[pyo3(signature = (config = "", target = [0.0, 0.0, -0.45]))]
-pub fn rotation_capture<'py>(py: Python<'py>, config: &str, target: [f64; 3]) -> PyResult<Bound<'py, PyDict>> {
+pub fn rotation_capture<'py>(
+    py: Python<'py>,
+    config: &str,
+    target: [f64; 3],
+) -> PyResult<Bound<'py, PyDict>> {
     let cfg: RotationConfig = self::config(config)?;
     let v = guarded(|| Ok(depth_render::rotation_capture(&cfg, target)?))?;
     views_to_py(py, &v)
 }
 
-fn frames_to_py<'py>(py: Python<'py>, frames: Vec<DepthFrame>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+fn frames_to_py<'py>(
+    py: Python<'py>,
+    frames: Vec<DepthFrame>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let n = frames.len();
-    let (w, h) = frames.first().map(|f| (f.width, f.height)).unwrap_or((0, 0));
+    let (w, h) = frames
+        .first()
+        .map(|f| (f.width, f.height))
+        .unwrap_or((0, 0));
     let mut depth = Vec::with_capacity(n * w * h);
     let mut mask = Vec::with_capacity(n * w * h);
     for f in frames {
@@ -294,7 +304,10 @@ pub fn apply_sensor<'py>(
         dd.extend_from_slice(&f.depth);
         mm.extend_from_slice(&f.mask);
     }
-    Ok((out(py, dd, &shape)?.into_any(), out(py, mm, &shape)?.into_any()))
+    Ok((
+        out(py, dd, &shape)?.into_any(),
+        out(py, mm, &shape)?.into_any(),
+    ))
 }
 
 /// Crops a frame (depth float32 `[h, w]`, mask uint8 `[h, w]`) to the bounding box of its
@@ -385,18 +398,30 @@ pub fn generate_dataset<'py>(
     let rcfg: RenderConfig = self::config(render)?;
     let report = heavy(py, move || {
         let jobs = if jobs == 0 {
-            std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
         } else {
             jobs
         };
-        Ok(generate::generate(&out_dir, &cfg, force, jobs, &rcfg, &|_| {})?)
+        Ok(generate::generate(
+            &out_dir,
+            &cfg,
+            force,
+            jobs,
+            &rcfg,
+            &|_| {},
+        )?)
     })?;
     dict(
         py,
         vec![
             ("written", report.written.into_pyobject(py)?.into_any()),
             ("skipped", report.skipped.into_pyobject(py)?.into_any()),
-            ("not_at_rest", report.not_at_rest.into_pyobject(py)?.into_any()),
+            (
+                "not_at_rest",
+                report.not_at_rest.into_pyobject(py)?.into_any(),
+            ),
         ],
     )
 }

@@ -18,11 +18,14 @@ def test_table1_example_tiny(tmp_path):
     res = json.loads((out / "table1.json").read_text())
     ranks = res["rank1"]
     assert "All" in ranks and set(ranks["All"]) == {"shorts"}
-    # 4 labels: each held-out label's estimate is one of the 3 others, so 1 ≤ rank ≤ 3.
+    import drape
+
+    n_labels = len(drape.template("shorts", edge_length=0.05).label_ids)
     for per_garment in ranks.values():
         for v in per_garment.values():
-            assert 1.0 <= v <= 3.0
+            assert 0.0 <= v <= n_labels - 1
     errs = np.array(res["errors_cm"]["shorts"]["All"])
-    assert len(errs) == 4 and (errs > 0).all()
+    assert len(errs) == 4 and (errs >= 0).all()
+    assert errs.max() <= drape.template("shorts", edge_length=0.05).max_label_distance_cm + 1e-9
     png = (out / "fig7.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000

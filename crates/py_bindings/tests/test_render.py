@@ -44,8 +44,13 @@ def test_kinect_sensor_is_seeded_and_noisy(plane_scene):
     assert not np.array_equal(np.nan_to_num(a[0]), np.nan_to_num(c[0]))
     ok = ~np.isnan(a[0]) & ~np.isnan(depth)
     err = a[0][ok] - depth[ok]
-    # σ(z) = 0.0012 + 0.0019 (z − 0.4)² ≈ 3.5 mm at 1.5 m (plus quantisation): errors of mm.
-    assert 0.0005 < err.std() < 0.02
+    # Axial σ(z) = 0.0012 + 0.0019 (z − 0.4)² ≈ 3.5 mm at 1.5 m, plus disparity quantisation of
+    # step q = z² / (8 · fx · baseline) = 75 mm at this tiny focal length (q/√12 ≈ 22 mm).
+    z = 1.5
+    sigma = 0.0012 + 0.0019 * (z - 0.4) ** 2
+    q = z * z / (8 * 50.0 * 0.075)
+    bound = np.hypot(sigma, q / np.sqrt(12))
+    assert 0.3 * bound < err.std() < 1.5 * bound
     ideal = drape.apply_sensor(depth, mask, "ideal", intrinsics=intr)
     np.testing.assert_array_equal(ideal[0], depth)
 

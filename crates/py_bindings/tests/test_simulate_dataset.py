@@ -60,3 +60,18 @@ def test_write_then_read_shard_and_dataset(shard, tmp_path):
     with pytest.raises(ValueError, match=r"\[n, 60, 80\]"):
         drape.write_shard(tmp_path / "x.mcap", shard["meta"], shard["depth"][:, :10], shard["mask"], shard["position"],
                           shard["orientation"], shard["height_group"], shard["azimuth_deg"], shard["intrinsics"])
+
+
+def test_shard_equals_the_dataset_generator(towel, shard, tmp_path):
+    """`generate_shard` gives what `drape generate` (drape.generate_dataset, the CLI's code path)
+    writes for the same configuration and seed."""
+    cfg = {"garments": ["towel"], "labels": [2], "size": "S", "edge_length": 0.05, "drape": FAST_DRAPE,
+           "views": {"rotate": 4}, "intrinsics": {"width": 80, "height": 60, "fx": 65.0, "fy": 65.0, "cx": 39.5, "cy": 29.5},
+           "sensor": "kinect", "seed": 5}
+    rep = drape.generate_dataset(tmp_path / "ds", cfg, render={"backend": "Reference"}, jobs=1)
+    assert rep["written"] == 1
+    ds = drape.Dataset(tmp_path / "ds")
+    got = ds[0]
+    np.testing.assert_array_equal(np.nan_to_num(got["depth"], nan=-1), np.nan_to_num(shard["depth"], nan=-1))
+    np.testing.assert_array_equal(got["mask"], shard["mask"])
+    assert got["meta"] == shard["meta"]
