@@ -100,9 +100,10 @@ fn evaluation_protocols_and_report() {
     // Curves are non-decreasing in the tolerance and end at the recognised fraction.
     let mut last: std::collections::HashMap<String, f64> = Default::default();
     for line in csv.lines().skip(1) {
-        let p: Vec<&str> = line.split(',').collect();
-        let key = format!("{}/{}", p[0], p[1]);
-        let y: f64 = p[3].parse().unwrap();
+        // `"panel","curve",x,y` (the curve names hold commas).
+        let p: Vec<&str> = line.rsplitn(3, ',').collect();
+        let key = p[2].to_string();
+        let y: f64 = p[0].parse().unwrap();
         assert!(y >= last.get(&key).copied().unwrap_or(0.0) - 1e-12, "{line}");
         last.insert(key, y);
     }

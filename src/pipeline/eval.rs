@@ -5,6 +5,7 @@
 //! prediction `p ∈ R` is `1 + |{r ∈ R : d(r, h) < d(p, h)}|`: 1 = the nearest remaining label,
 //! and labels at equal distance share the best rank among them. Per held-out label the views'
 //! predictions are reduced to one label by Algorithm 1 (the two-layer classifier's output),
+//! its final lookup restricted to the remaining labels,
 //! and the per-view mean rank is reported beside it.
 //!
 //! **Category accuracy (Table II).** Every test grasp (all views of one shard) votes with layer
@@ -102,7 +103,19 @@ pub fn leave_one_label_out(fs: &FeatureSet, g: &GarmentInfo, cfg: &PipelineConfi
             let mut svm = LinearSvm::new(classifier::LinearSvmConfig { seed: cfg.seed, ..cfg.classifier.layer2.clone() });
             svm.fit(&train.x, train.d, &y)?;
             let pred = svm.predict(&test.x, test.d)?;
-            let predicted = label_pruning(&pred, &g.flat, cfg.classifier.xi)?;
+            // Algorithm 1's final nearest-label lookup runs over the trained labels only (the
+            // held-out label and labels absent from the dataset are moved out of reach), so
+            // the output is a remaining label and has a rank.
+            let table: Vec<[f64; 3]> = g
+                .flat
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| {
+                    let l = i as u32 + 1;
+                    if l != h && labels.binary_search(&l).is_ok() { p } else { [1e6; 3] }
+                })
+                .collect();
+            let predicted = label_pruning(&pred, &table, cfg.classifier.xi)?;
             let mean_view_rank = pred.iter().map(|&p| rank_among_remaining(g, &labels, h, p) as f64).sum::<f64>() / pred.len() as f64;
             Ok(Some(LoloTrial { held_out: h, predicted, rank: rank_among_remaining(g, &labels, h, predicted), mean_view_rank, views: pred.len() }))
         })

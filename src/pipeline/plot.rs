@@ -47,7 +47,7 @@ pub fn cumulative_plot(panels: &[Panel], x_label: &str, y_label: &str, png: &Pat
     for p in panels {
         for (name, ys) in &p.curves {
             for (x, y) in p.x.iter().zip(ys) {
-                text.push_str(&format!("{},{},{x:.3},{y:.6}\n", p.title, name));
+                text.push_str(&format!("\"{}\",\"{}\",{x:.3},{y:.6}\n", p.title, name));
             }
         }
     }

@@ -73,7 +73,7 @@ pub fn write_report(dir: &Path, model: &Model, ev: &Evaluation, model_path: &Pat
             }
             if let Some(c) = c {
                 for t in &c.trials {
-                    let _ = writeln!(t1csv, "{},{},{},{},{},{:.4},{}", c.garment, c.group, t.held_out, t.predicted, t.rank, t.mean_view_rank, t.views);
+                    let _ = writeln!(t1csv, "{},\"{}\",{},{},{},{:.4},{}", c.garment, c.group, t.held_out, t.predicted, t.rank, t.mean_view_rank, t.views);
                 }
             }
         }
