@@ -21,7 +21,15 @@ fn model() -> Model {
         return Model::load(std::path::Path::new(&p)).expect("DRAPE_BENCH_MODEL loads");
     }
     let dir = std::env::temp_dir().join(format!("drape-bench-{}", std::process::id()));
-    write_dataset(&dir, &SyntheticConfig { labels: (1..=6).collect(), width: 320, ..Default::default() }).unwrap();
+    write_dataset(
+        &dir,
+        &SyntheticConfig {
+            labels: (1..=6).collect(),
+            width: 320,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let m = drape::pipeline::train::train(&dir, &PipelineConfig::default(), false).unwrap();
     std::fs::remove_dir_all(&dir).ok();
     m
@@ -30,24 +38,61 @@ fn model() -> Model {
 fn frame() -> DepthImage {
     let intr = depth_render::Intrinsics::default();
     let mesh = depth_render::synthetic::folded_cloth(71, 0.5, 0.7);
-    let views = depth_render::rotation_capture(&depth_render::RotationConfig { views_per_turn: 8, ..Default::default() }, [0.0, 0.0, -0.35]).unwrap();
-    let r = Renderer::new(&RenderConfig { backend: Backend::Reference, ..Default::default() }).unwrap();
-    let mut f = r.render(&[mesh.as_mesh(true)], &views[1..2], &intr).unwrap().remove(0);
-    SensorModel::Kinect(Default::default()).apply(&mut f, &intr, 3).unwrap();
-    DepthImage { width: f.width, height: f.height, depth: f.depth, mask: None, source: "bench".into() }
+    let views = depth_render::rotation_capture(
+        &depth_render::RotationConfig {
+            views_per_turn: 8,
+            ..Default::default()
+        },
+        [0.0, 0.0, -0.35],
+    )
+    .unwrap();
+    let r = Renderer::new(&RenderConfig {
+        backend: Backend::Reference,
+        ..Default::default()
+    })
+    .unwrap();
+    let mut f = r
+        .render(&[mesh.as_mesh(true)], &views[1..2], &intr)
+        .unwrap()
+        .remove(0);
+    SensorModel::Kinect(Default::default())
+        .apply(&mut f, &intr, 3)
+        .unwrap();
+    DepthImage {
+        width: f.width,
+        height: f.height,
+        depth: f.depth,
+        mask: None,
+        source: "bench".into(),
+    }
 }
 
 fn bench(c: &mut Criterion) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let m = model();
+    // One core: every rayon task of the recognition path runs on this single worker.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let one = |f: &mut (dyn FnMut() + Send)| pool.install(f);
     let f = frame();
     let r = Recognizer::new(&m).unwrap();
     let cfg = &m.config;
-    pool.install(|| {
+    {
         let mut g = c.benchmark_group("recognize_640x480_one_core");
-        g.sample_size(20).measurement_time(Duration::from_secs(4)).warm_up_time(Duration::from_secs(1));
+        g.sample_size(20)
+            .measurement_time(Duration::from_secs(4))
+            .warm_up_time(Duration::from_secs(1));
         let seg = drape::pipeline::input::segment(f.width, f.height, &f.depth, &r.segment).unwrap();
-        let crop = view::crop_and_resize(f.width, f.height, &f.depth, &seg, cfg.crop_margin_px, cfg.crop_size_px).unwrap();
+        let crop = view::crop_and_resize(
+            f.width,
+            f.height,
+            &f.depth,
+            &seg,
+            cfg.crop_margin_px,
+            cfg.crop_size_px,
+        )
+        .unwrap();
         let desc = view::sift(&r.dsift, &crop).unwrap();
         let codes = r.encoder.encode(&desc.descriptors).unwrap();
         let pos = view::positions(&desc, &crop);
@@ -59,25 +104,73 @@ fn bench(c: &mut Criterion) {
             desc.len(),
             codes.mean_nnz(),
             pooled.len(),
-            m.classifier.layer1().and_then(|l| l.model()).map(|m| m.n_support()).unwrap_or(0)
+            m.classifier
+                .layer1()
+                .and_then(|l| l.model())
+                .map(|m| m.n_support())
+                .unwrap_or(0)
         );
-        g.bench_function("1_segment", |b| b.iter(|| drape::pipeline::input::segment(f.width, f.height, black_box(&f.depth), &r.segment)));
-        g.bench_function("2_crop_resize", |b| {
-            b.iter(|| view::crop_and_resize(f.width, f.height, black_box(&f.depth), &seg, cfg.crop_margin_px, cfg.crop_size_px))
+        g.bench_function("1_segment", |b| {
+            b.iter(|| {
+                one(&mut || {
+                    drop(black_box(drape::pipeline::input::segment(
+                        f.width,
+                        f.height,
+                        black_box(&f.depth),
+                        &r.segment,
+                    )))
+                })
+            })
         });
-        g.bench_function("3_dense_sift", |b| b.iter(|| view::sift(&r.dsift, black_box(&crop)).unwrap()));
-        g.bench_function("4_lasso_codes", |b| b.iter(|| r.encoder.encode(black_box(&desc.descriptors)).unwrap()));
-        g.bench_function("5_pyramid_pool", |b| b.iter(|| view::pool(black_box(&codes), &pos, &cfg.pyramid).unwrap()));
-        g.bench_function("6_both_layers", |b| b.iter(|| r.classify(black_box(&pooled)).unwrap()));
+        g.bench_function("2_crop_resize", |b| {
+            b.iter(|| {
+                one(&mut || {
+                    drop(black_box(view::crop_and_resize(
+                        f.width,
+                        f.height,
+                        black_box(&f.depth),
+                        &seg,
+                        cfg.crop_margin_px,
+                        cfg.crop_size_px,
+                    )))
+                })
+            })
+        });
+        g.bench_function("3_dense_sift", |b| {
+            b.iter(|| one(&mut || drop(black_box(view::sift(&r.dsift, black_box(&crop)).unwrap()))))
+        });
+        g.bench_function("4_lasso_codes", |b| {
+            b.iter(|| {
+                one(&mut || {
+                    drop(black_box(
+                        r.encoder.encode(black_box(&desc.descriptors)).unwrap(),
+                    ))
+                })
+            })
+        });
+        g.bench_function("5_pyramid_pool", |b| {
+            b.iter(|| {
+                one(&mut || {
+                    drop(black_box(
+                        view::pool(black_box(&codes), &pos, &cfg.pyramid).unwrap(),
+                    ))
+                })
+            })
+        });
+        g.bench_function("6_both_layers", |b| {
+            b.iter(|| one(&mut || drop(black_box(r.classify(black_box(&pooled)).unwrap()))))
+        });
         g.bench_function("total", |b| {
             b.iter(|| {
-                let mut t = StageTimes::default();
-                let v = r.frame_feature(black_box(&f), &mut t).unwrap().unwrap();
-                r.classify(&v).unwrap()
+                one(&mut || {
+                    let mut t = StageTimes::default();
+                    let v = r.frame_feature(black_box(&f), &mut t).unwrap().unwrap();
+                    drop(black_box(r.classify(&v).unwrap()));
+                })
             })
         });
         g.finish();
-    });
+    }
 }
 
 criterion_group!(benches, bench);

@@ -9,3 +9,5 @@ bash scripts/install-test-deps.sh
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
 export CARGO_TERM_COLOR=never
 cargo test --release --workspace --no-fail-fast
+# The Python package: builds the wheel into the same target directory, installs it, runs pytest.
+bash scripts/test-python.sh

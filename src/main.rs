@@ -182,10 +182,14 @@ enum Cmd {
     },
 }
 
-fn pipeline_err(e: pipeline::PipelineError) -> Error {
+/// Errors of any stage, printed with their causes by `main`.
+type CliResult<T> = std::result::Result<T, Box<dyn std::error::Error + Send + Sync>>;
+
+fn pipeline_err(e: pipeline::PipelineError) -> Box<dyn std::error::Error + Send + Sync> {
     match e {
-        pipeline::PipelineError::Drape(e) => e,
-        e => Error::Invalid { field: "pipeline", value: String::new(), message: e.to_string() },
+        // The root package's own errors keep their type (and their causes).
+        pipeline::PipelineError::Drape(e) => Box::new(e),
+        e => Box::new(e),
     }
 }
 
@@ -199,24 +203,39 @@ fn train_config(
     bin: Option<usize>,
     crop: Option<usize>,
     groups: Option<Vec<u8>>,
-) -> Result<PipelineConfig> {
-    let mut cfg = if small { PipelineConfig::small() } else { PipelineConfig::default() };
+) -> CliResult<PipelineConfig> {
+    let mut cfg = if small {
+        PipelineConfig::small()
+    } else {
+        PipelineConfig::default()
+    };
     if let Some(p) = config {
-        let text = std::fs::read_to_string(p).map_err(|source| Error::Io { path: p.into(), source })?;
+        let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
+            path: p.into(),
+            source,
+        })?;
         let mut base = serde_json::to_value(&cfg).unwrap();
-        let over: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| Error::Invalid { field: "config", value: p.display().to_string(), message: e.to_string() })?;
+        let over: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Invalid {
+            field: "config",
+            value: p.display().to_string(),
+            message: e.to_string(),
+        })?;
         merge(&mut base, over);
-        cfg = serde_json::from_value(base)
-            .map_err(|e| Error::Invalid { field: "config", value: p.display().to_string(), message: e.to_string() })?;
+        cfg = serde_json::from_value(base).map_err(|e| Error::Invalid {
+            field: "config",
+            value: p.display().to_string(),
+            message: e.to_string(),
+        })?;
     }
     if let Some(s) = seed {
         cfg.seed = s;
     }
     if let Some(k) = k {
         cfg.dict.n_atoms = k;
-        if let classifier::Layer1Features::Columns { start: 0, .. } = cfg.classifier.layer1_features {
-            cfg.classifier.layer1_features = classifier::Layer1Features::Columns { start: 0, len: k };
+        if let classifier::Layer1Features::Columns { start: 0, .. } = cfg.classifier.layer1_features
+        {
+            cfg.classifier.layer1_features =
+                classifier::Layer1Features::Columns { start: 0, len: k };
         }
     }
     if let Some(l) = lambda {
@@ -249,7 +268,7 @@ fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
     }
 }
 
-fn run_train(data: &Path, out: &Path, cfg: &PipelineConfig) -> Result<Model> {
+fn run_train(data: &Path, out: &Path, cfg: &PipelineConfig) -> CliResult<Model> {
     let model = pipeline::train::train(data, cfg, true).map_err(pipeline_err)?;
     model.save(out).map_err(pipeline_err)?;
     let t = &model.training;
@@ -268,17 +287,23 @@ fn run_train(data: &Path, out: &Path, cfg: &PipelineConfig) -> Result<Model> {
     Ok(model)
 }
 
-fn run_eval(model_path: &Path, data: &Path, test: Option<&Path>, out: &Path) -> Result<PathBuf> {
+fn run_eval(model_path: &Path, data: &Path, test: Option<&Path>, out: &Path) -> CliResult<PathBuf> {
     let model = Model::load(model_path).map_err(pipeline_err)?;
     let t = Instant::now();
     let (_, train) = pipeline::train::dataset_features(data, &model, true).map_err(pipeline_err)?;
     let test_dir = test.unwrap_or(data);
     let testf = match test {
-        Some(p) => pipeline::train::dataset_features(p, &model, true).map_err(pipeline_err)?.1,
+        Some(p) => {
+            pipeline::train::dataset_features(p, &model, true)
+                .map_err(pipeline_err)?
+                .1
+        }
         None => train.clone(),
     };
-    let ev = pipeline::eval::evaluate(&model, &train, &testf, test.is_some(), true).map_err(pipeline_err)?;
-    let report = pipeline::report::write_report(out, &model, &ev, model_path, data, test_dir).map_err(pipeline_err)?;
+    let ev = pipeline::eval::evaluate(&model, &train, &testf, test.is_some(), true)
+        .map_err(pipeline_err)?;
+    let report = pipeline::report::write_report(out, &model, &ev, model_path, data, test_dir)
+        .map_err(pipeline_err)?;
     println!("evaluation in {:.1} s", t.elapsed().as_secs_f64());
     print!("{}", summary(&model, &ev));
     println!("report: {}", report.display());
@@ -288,13 +313,24 @@ fn run_eval(model_path: &Path, data: &Path, test: Option<&Path>, out: &Path) -> 
 fn summary(model: &Model, ev: &pipeline::eval::Evaluation) -> String {
     let mut s = String::new();
     for g in &model.garments {
-        let best = ev.table1.iter().filter(|c| c.garment == g.name).min_by(|a, b| a.mean_rank.total_cmp(&b.mean_rank));
+        let best = ev
+            .table1
+            .iter()
+            .filter(|c| c.garment == g.name)
+            .min_by(|a, b| a.mean_rank.total_cmp(&b.mean_rank));
         if let Some(b) = best {
-            s += &format!("Table I  {:<8} best rank {:.2} ({})\n", g.name, b.mean_rank, b.group);
+            s += &format!(
+                "Table I  {:<8} best rank {:.2} ({})\n",
+                g.name, b.mean_rank, b.group
+            );
         }
     }
     for r in &ev.test {
-        let pairs: Vec<_> = r.trials.iter().map(|t| (t.true_category, t.category)).collect();
+        let pairs: Vec<_> = r
+            .trials
+            .iter()
+            .map(|t| (t.true_category, t.category))
+            .collect();
         let (a, d, _, _) = pipeline::eval::category_accuracy(&pairs);
         let dist: Vec<Option<f64>> = r.trials.iter().map(|t| t.distance_cm).collect();
         let w = pipeline::eval::cumulative_within(&dist, &[15.0])[0];
@@ -321,7 +357,11 @@ fn parse_size(s: &str) -> std::result::Result<Size, String> {
 fn parse_labels(s: &str) -> std::result::Result<Vec<u32>, String> {
     let mut out = Vec::new();
     for part in s.split(',').filter(|p| !p.is_empty()) {
-        let num = |t: &str| t.trim().parse::<u32>().map_err(|_| format!("label {t:?} in {s:?} is not a number"));
+        let num = |t: &str| {
+            t.trim()
+                .parse::<u32>()
+                .map_err(|_| format!("label {t:?} in {s:?} is not a number"))
+        };
         match part.split_once('-') {
             Some((a, b)) => {
                 let (a, b) = (num(a)?, num(b)?);
@@ -342,24 +382,39 @@ fn backend(s: &str) -> Result<depth_render::RenderConfig> {
         "wgpu" => depth_render::Backend::Wgpu,
         "reference" => depth_render::Backend::Reference,
         _ => {
-            return Err(Error::Invalid { field: "backend", value: s.into(), message: "expected auto, wgpu or reference".into() });
+            return Err(Error::Invalid {
+                field: "backend",
+                value: s.into(),
+                message: "expected auto, wgpu or reference".into(),
+            });
         }
     };
-    Ok(depth_render::RenderConfig { backend, ..Default::default() })
+    Ok(depth_render::RenderConfig {
+        backend,
+        ..Default::default()
+    })
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(len);
     pb.set_style(
-        ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})")
-            .unwrap()
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{prefix:>10} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
+        )
+        .unwrap()
+        .progress_chars("=> "),
     );
     pb.set_prefix(what.to_string());
     pb
 }
 
-fn run_generate(out: &Path, cfg: &GenerateConfig, force: bool, jobs: usize, render: &depth_render::RenderConfig) -> Result<()> {
+fn run_generate(
+    out: &Path,
+    cfg: &GenerateConfig,
+    force: bool,
+    jobs: usize,
+    render: &depth_render::RenderConfig,
+) -> Result<()> {
     let pb = bar(0, "shards");
     let t = Instant::now();
     let report = generate(out, cfg, force, jobs, render, &|p| match p {
@@ -367,7 +422,9 @@ fn run_generate(out: &Path, cfg: &GenerateConfig, force: bool, jobs: usize, rend
             pb.set_length(shards as u64);
             pb.set_position(skipped as u64);
             if skipped > 0 {
-                pb.println(format!("resuming: {skipped} of {shards} shards already complete"));
+                pb.println(format!(
+                    "resuming: {skipped} of {shards} shards already complete"
+                ));
             }
         }
         Progress::Stage { shard, stage } => pb.set_message(format!("{shard}: {stage}")),
@@ -382,15 +439,26 @@ fn run_generate(out: &Path, cfg: &GenerateConfig, force: bool, jobs: usize, rend
         t.elapsed().as_secs_f64()
     );
     if !report.not_at_rest.is_empty() {
-        println!("warning: {} drapes hit the step budget before rest: {}", report.not_at_rest.len(), report.not_at_rest.join(", "));
+        println!(
+            "warning: {} drapes hit the step budget before rest: {}",
+            report.not_at_rest.len(),
+            report.not_at_rest.join(", ")
+        );
     }
     Ok(())
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn run(cli: Cli) -> CliResult<()> {
     match cli.cmd {
-        Cmd::Garments { export, size, edge_length } => {
-            println!("{:<10} {:<9} {:>6} {:>9} {:>9} {:>10}", "garment", "category", "labels", "vertices", "faces", "max dist");
+        Cmd::Garments {
+            export,
+            size,
+            edge_length,
+        } => {
+            println!(
+                "{:<10} {:<9} {:>6} {:>9} {:>9} {:>10}",
+                "garment", "category", "labels", "vertices", "faces", "max dist"
+            );
             for info in garment::catalogue() {
                 let g = garment::template(info.name, size, edge_length)?;
                 println!(
@@ -403,26 +471,45 @@ fn run(cli: Cli) -> Result<()> {
                     g.max_label_distance_cm()
                 );
                 if let Some(dir) = &export {
-                    std::fs::create_dir_all(dir).map_err(|source| Error::Io { path: dir.clone(), source })?;
+                    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+                        path: dir.clone(),
+                        source,
+                    })?;
                     let (obj, labels) = garment::io::export(&g, dir)?;
                     println!("           → {} + {}", obj.display(), labels.display());
                 }
             }
         }
-        Cmd::Drape { garment: name, label, out, size, edge_length, max_steps } => {
+        Cmd::Drape {
+            garment: name,
+            label,
+            out,
+            size,
+            edge_length,
+            max_steps,
+        } => {
             let g = garment::template(&name, size, edge_length)?;
             g.label(label)?;
             let mut cfg = sim::DrapeConfig::default();
             if let Some(m) = max_steps {
                 cfg.max_steps = m;
             }
-            std::fs::create_dir_all(&out).map_err(|source| Error::Io { path: out.clone(), source })?;
+            std::fs::create_dir_all(&out).map_err(|source| Error::Io {
+                path: out.clone(),
+                source,
+            })?;
             let pb = bar(cfg.max_steps as u64, "drape");
             let t = Instant::now();
-            let d = sim::drape_with_progress(&g, label, &Gripper::default_two_finger(), &cfg, |s: &sim::StepInfo| {
-                pb.set_position(s.step as u64);
-                pb.set_message(format!("max speed {:.2} mm/s", s.max_speed * 1e3));
-            })?;
+            let d = sim::drape_with_progress(
+                &g,
+                label,
+                &Gripper::default_two_finger(),
+                &cfg,
+                |s: &sim::StepInfo| {
+                    pb.set_position(s.step as u64);
+                    pb.set_message(format!("max speed {:.2} mm/s", s.max_speed * 1e3));
+                },
+            )?;
             pb.finish_and_clear();
             let stem = out.join(format!("{name}_{label:03}"));
             d.write_ply(&stem.with_extension("ply"))?;
@@ -431,7 +518,11 @@ fn run(cli: Cli) -> Result<()> {
             dataset::write_atomic(&stem.with_extension("json"), stats.as_bytes())?;
             println!(
                 "{name} #{label}: {} after {} steps ({:.2} s simulated, {:.2} s wall), max strain {:.2} %, mean {:.2} %",
-                if d.stats.rest_reached { "at rest" } else { "NOT at rest (step budget)" },
+                if d.stats.rest_reached {
+                    "at rest"
+                } else {
+                    "NOT at rest (step budget)"
+                },
                 d.stats.steps,
                 d.stats.simulated_seconds,
                 t.elapsed().as_secs_f64(),
@@ -440,11 +531,25 @@ fn run(cli: Cli) -> Result<()> {
             );
             println!("wrote {}.{{ply,obj,json}}", stem.display());
         }
-        Cmd::Generate { garments, out, labels, views, sensor, seed, perturb_material, size, jobs, force, backend: b } => {
+        Cmd::Generate {
+            garments,
+            out,
+            labels,
+            views,
+            sensor,
+            seed,
+            perturb_material,
+            size,
+            jobs,
+            force,
+            backend: b,
+        } => {
             let labels = match labels {
-                Some(l) => Some(
-                    parse_labels(&l).map_err(|m| Error::Invalid { field: "labels", value: l.clone(), message: m })?,
-                ),
+                Some(l) => Some(parse_labels(&l).map_err(|m| Error::Invalid {
+                    field: "labels",
+                    value: l.clone(),
+                    message: m,
+                })?),
                 None => None,
             };
             let cfg = GenerateConfig {
@@ -457,23 +562,65 @@ fn run(cli: Cli) -> Result<()> {
                 perturb_material,
                 ..Default::default()
             };
-            let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+            let jobs = jobs.unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            });
             run_generate(&out, &cfg, force, jobs, &backend(&b)?)?;
         }
         Cmd::Preview { shard, out, tile } => {
             let s = dataset::read_shard(&shard)?;
             let out = out.unwrap_or_else(|| shard.with_extension("png"));
             preview::write_preview(&s, &out, tile)?;
-            println!("wrote {} ({} views of {} #{})", out.display(), s.views.len(), s.meta.garment, s.meta.label);
+            println!(
+                "wrote {} ({} views of {} #{})",
+                out.display(),
+                s.views.len(),
+                s.meta.garment,
+                s.meta.label
+            );
         }
-        Cmd::Train { data, out, config, seed, codebook_size, lambda, step, bin, crop_size, groups, small } => {
-            let cfg = train_config(config.as_deref(), small, seed, codebook_size, lambda, step, bin, crop_size, groups)?;
+        Cmd::Train {
+            data,
+            out,
+            config,
+            seed,
+            codebook_size,
+            lambda,
+            step,
+            bin,
+            crop_size,
+            groups,
+            small,
+        } => {
+            let cfg = train_config(
+                config.as_deref(),
+                small,
+                seed,
+                codebook_size,
+                lambda,
+                step,
+                bin,
+                crop_size,
+                groups,
+            )?;
             run_train(&data, &out, &cfg)?;
         }
-        Cmd::Eval { model, data, test, out } => {
+        Cmd::Eval {
+            model,
+            data,
+            test,
+            out,
+        } => {
             run_eval(&model, &data, test.as_deref(), &out)?;
         }
-        Cmd::Recognize { model, input, topic, json } => {
+        Cmd::Recognize {
+            model,
+            input,
+            topic,
+            json,
+        } => {
             let m = Model::load(&model).map_err(pipeline_err)?;
             let frames = pipeline::input::read_input(&input, &topic).map_err(pipeline_err)?;
             let r = pipeline::recognize::Recognizer::new(&m).map_err(pipeline_err)?;
@@ -484,21 +631,51 @@ fn run(cli: Cli) -> Result<()> {
                 println!("{}: {}", input.display(), rec.text());
             }
         }
-        Cmd::Demo { out, labels, test_views, previews, synthetic } => {
+        Cmd::Demo {
+            out,
+            labels,
+            test_views,
+            previews,
+            synthetic,
+        } => {
             let t0 = Instant::now();
-            let jobs = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+            let jobs = std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1);
             let data = out.join("dataset");
             let test = out.join("test");
             if synthetic {
                 use pipeline::synthetic::{SyntheticConfig, write_dataset};
                 let labels: Vec<u32> = (1..=labels).collect();
-                println!("1/4 synthetic training set: 3 garments × {} labels × 12 dome views", labels.len());
-                let base = SyntheticConfig { labels, width: 320, ..Default::default() };
-                write_dataset(&data, &SyntheticConfig { seed: 1, ..base.clone() }).map_err(pipeline_err)?;
-                println!("2/4 synthetic unseen test set: seed 2, shape ± 10 %, Kinect noise, rotating capture of {test_views} views");
+                println!(
+                    "1/4 synthetic training set: 3 garments × {} labels × 12 dome views",
+                    labels.len()
+                );
+                let base = SyntheticConfig {
+                    labels,
+                    width: 320,
+                    ..Default::default()
+                };
+                write_dataset(
+                    &data,
+                    &SyntheticConfig {
+                        seed: 1,
+                        ..base.clone()
+                    },
+                )
+                .map_err(pipeline_err)?;
+                println!(
+                    "2/4 synthetic unseen test set: seed 2, shape ± 10 %, Kinect noise, rotating capture of {test_views} views"
+                );
                 write_dataset(
                     &test,
-                    &SyntheticConfig { seed: 2, perturb: 0.1, kinect: true, views: ViewSpec::Rotate(test_views), ..base },
+                    &SyntheticConfig {
+                        seed: 2,
+                        perturb: 0.1,
+                        kinect: true,
+                        views: ViewSpec::Rotate(test_views),
+                        ..base
+                    },
                 )
                 .map_err(pipeline_err)?;
                 println!("3/4 training");
@@ -506,11 +683,22 @@ fn run(cli: Cli) -> Result<()> {
                 run_train(&data, &model_path, &PipelineConfig::default())?;
                 println!("4/4 evaluation");
                 let report = run_eval(&model_path, &data, Some(&test), &out.join("report"))?;
-                println!("demo complete in {:.1} s: report {}", t0.elapsed().as_secs_f64(), report.display());
+                println!(
+                    "demo complete in {:.1} s: report {}",
+                    t0.elapsed().as_secs_f64(),
+                    report.display()
+                );
                 return Ok(());
             }
-            let cfg = GenerateConfig { labels: Some((1..=labels).collect()), seed: 1, ..Default::default() };
-            println!("1/4 training set: {} garments × {labels} labels × 90 dome views (ideal sensor)", cfg.garments.len());
+            let cfg = GenerateConfig {
+                labels: Some((1..=labels).collect()),
+                seed: 1,
+                ..Default::default()
+            };
+            println!(
+                "1/4 training set: {} garments × {labels} labels × 90 dome views (ideal sensor)",
+                cfg.garments.len()
+            );
             run_generate(&data, &cfg, false, jobs, &backend("auto")?)?;
             let tcfg = GenerateConfig {
                 labels: Some((1..=labels).collect()),
@@ -520,7 +708,9 @@ fn run(cli: Cli) -> Result<()> {
                 views: ViewSpec::Rotate(test_views),
                 ..Default::default()
             };
-            println!("2/4 unseen test set: seed 2, material ± 30 %, Kinect noise, rotating capture of {test_views} views");
+            println!(
+                "2/4 unseen test set: seed 2, material ± 30 %, Kinect noise, rotating capture of {test_views} views"
+            );
             run_generate(&test, &tcfg, false, jobs, &backend("auto")?)?;
             if previews {
                 let ds = dataset::Dataset::open(&data)?;
@@ -535,7 +725,11 @@ fn run(cli: Cli) -> Result<()> {
             run_train(&data, &model_path, &pcfg)?;
             println!("4/4 evaluation");
             let report = run_eval(&model_path, &data, Some(&test), &out.join("report"))?;
-            println!("demo complete in {:.1} s: report {}", t0.elapsed().as_secs_f64(), report.display());
+            println!(
+                "demo complete in {:.1} s: report {}",
+                t0.elapsed().as_secs_f64(),
+                report.display()
+            );
         }
     }
     Ok(())
@@ -545,7 +739,7 @@ fn main() {
     let cli = Cli::parse();
     if let Err(e) = run(cli) {
         eprintln!("error: {e}");
-        let mut src = std::error::Error::source(&e);
+        let mut src = e.source();
         while let Some(s) = src {
             eprintln!("  caused by: {s}");
             src = s.source();

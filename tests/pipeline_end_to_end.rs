@@ -2,6 +2,7 @@
 //! determinism, every evaluation protocol and the report, recognition from `.npy`, PNG16 and
 //! MCAP inputs, and the bad inputs the issue lists.
 
+use drape::generate::ViewSpec;
 use drape::pipeline::eval::{category_accuracy, evaluate};
 use drape::pipeline::input::{self, DepthImage, SegmentConfig, segment};
 use drape::pipeline::model::Model;
@@ -9,7 +10,6 @@ use drape::pipeline::recognize::Recognizer;
 use drape::pipeline::synthetic::{SyntheticConfig, write_dataset};
 use drape::pipeline::train::{dataset_features, train};
 use drape::pipeline::{PipelineConfig, PipelineError};
-use drape::generate::ViewSpec;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -28,16 +28,36 @@ fn fixture() -> &'static Fixture {
         let _ = std::fs::remove_dir_all(&dir);
         let train_dir = dir.join("train");
         let test_dir = dir.join("test");
-        write_dataset(&train_dir, &SyntheticConfig { labels: vec![1, 2, 3, 4], ..Default::default() }).unwrap();
+        write_dataset(
+            &train_dir,
+            &SyntheticConfig {
+                labels: vec![1, 2, 3, 4],
+                ..Default::default()
+            },
+        )
+        .unwrap();
         write_dataset(
             &test_dir,
-            &SyntheticConfig { labels: vec![1, 2, 3, 4], views: ViewSpec::Rotate(6), kinect: true, perturb: 0.05, seed: 9, ..Default::default() },
+            &SyntheticConfig {
+                labels: vec![1, 2, 3, 4],
+                views: ViewSpec::Rotate(6),
+                kinect: true,
+                perturb: 0.05,
+                seed: 9,
+                ..Default::default()
+            },
         )
         .unwrap();
         let model = train(&train_dir, &PipelineConfig::small(), false).unwrap();
         let model_path = dir.join("model.drape");
         model.save(&model_path).unwrap();
-        Fixture { dir, train_dir, test_dir, model_path, model }
+        Fixture {
+            dir,
+            train_dir,
+            test_dir,
+            model_path,
+            model,
+        }
     })
 }
 
@@ -48,7 +68,10 @@ fn training_is_deterministic_and_the_model_round_trips() {
     assert_eq!(loaded, f.model);
     assert_eq!(f.model.garments.len(), 3);
     assert_eq!(f.model.codebook.k, 64);
-    assert_eq!(f.model.training.views + f.model.training.views_skipped, 3 * 4 * 12);
+    assert_eq!(
+        f.model.training.views + f.model.training.views_skipped,
+        3 * 4 * 12
+    );
     let again = train(&f.train_dir, &PipelineConfig::small(), false).unwrap();
     assert_eq!(again.codebook, f.model.codebook, "same seed, same codebook");
     assert_eq!(again.classifier, f.model.classifier, "same seed, same SVMs");
@@ -63,16 +86,26 @@ fn evaluation_protocols_and_report() {
     // On its own training data layer 1 must be (nearly) always right.
     let self_ev = evaluate(&f.model, &trainf, &trainf, false, false).unwrap();
     let all = self_ev.test.iter().find(|r| r.group == "All").unwrap();
-    let pairs: Vec<_> = all.trials.iter().map(|t| (t.true_category, t.category)).collect();
+    let pairs: Vec<_> = all
+        .trials
+        .iter()
+        .map(|t| (t.true_category, t.category))
+        .collect();
     let (acc, _, decided, total) = category_accuracy(&pairs);
     assert_eq!(total, 12);
-    assert!(decided >= 10 && acc >= 0.9, "training-set accuracy {acc} over {decided} decided");
+    assert!(
+        decided >= 10 && acc >= 0.9,
+        "training-set accuracy {acc} over {decided} decided"
+    );
     // Table I: every garment, every group; ranks within 1..=3 (3 remaining labels).
     assert_eq!(self_ev.table1.len(), 3 * 7);
     for c in &self_ev.table1 {
         assert_eq!(c.trials.len(), 4);
         for t in &c.trials {
-            assert!((1..=3).contains(&t.rank) && t.predicted != t.held_out, "{t:?}");
+            assert!(
+                (1..=3).contains(&t.rank) && t.predicted != t.held_out,
+                "{t:?}"
+            );
         }
     }
     let ev = evaluate(&f.model, &trainf, &testf, true, false).unwrap();
@@ -89,9 +122,24 @@ fn evaluation_protocols_and_report() {
         }
     }
     let out = f.dir.join("report");
-    let report = drape::pipeline::report::write_report(&out, &f.model, &ev, &f.model_path, &f.train_dir, &f.test_dir).unwrap();
+    let report = drape::pipeline::report::write_report(
+        &out,
+        &f.model,
+        &ev,
+        &f.model_path,
+        &f.train_dir,
+        &f.test_dir,
+    )
+    .unwrap();
     let md = std::fs::read_to_string(&report).unwrap();
-    for needle in ["Table I", "Table II", "Table III", "Fig. 7", "Confusion", "\"n_atoms\": 64"] {
+    for needle in [
+        "Table I",
+        "Table II",
+        "Table III",
+        "Fig. 7",
+        "Confusion",
+        "\"n_atoms\": 64",
+    ] {
         assert!(md.contains(needle), "report lacks {needle}");
     }
     let png = std::fs::read(out.join("fig7.png")).unwrap();
@@ -104,7 +152,10 @@ fn evaluation_protocols_and_report() {
         let p: Vec<&str> = line.rsplitn(3, ',').collect();
         let key = p[2].to_string();
         let y: f64 = p[0].parse().unwrap();
-        assert!(y >= last.get(&key).copied().unwrap_or(0.0) - 1e-12, "{line}");
+        assert!(
+            y >= last.get(&key).copied().unwrap_or(0.0) - 1e-12,
+            "{line}"
+        );
         last.insert(key, y);
     }
     assert_eq!(last.len(), 9);
@@ -132,8 +183,16 @@ fn recognition_from_npy_png_directory_and_mcap() {
     // Segmentation finds the renderer's garment mask.
     let seg = segment(img.width, img.height, &img.depth, &SegmentConfig::default()).unwrap();
     let truth = &shard.views[5].mask;
-    let inter = seg.iter().zip(truth).filter(|(a, b)| **a != 0 && **b != 0).count() as f64;
-    let union = seg.iter().zip(truth).filter(|(a, b)| **a != 0 || **b != 0).count() as f64;
+    let inter = seg
+        .iter()
+        .zip(truth)
+        .filter(|(a, b)| **a != 0 && **b != 0)
+        .count() as f64;
+    let union = seg
+        .iter()
+        .zip(truth)
+        .filter(|(a, b)| **a != 0 || **b != 0)
+        .count() as f64;
     assert!(inter / union > 0.95, "IoU {}", inter / union);
 
     let dir = f.dir.join("inputs");
@@ -142,12 +201,26 @@ fn recognition_from_npy_png_directory_and_mcap() {
     input::write_png16(&dir.join("b.png"), img.width, img.height, &img.depth).unwrap();
     let a = input::read_input(&dir.join("a.npy"), "").unwrap();
     let (ra, _) = r.recognize(&a).unwrap();
-    let (rb, _) = r.recognize(&input::read_input(&dir.join("b.png"), "").unwrap()).unwrap();
+    let (rb, _) = r
+        .recognize(&input::read_input(&dir.join("b.png"), "").unwrap())
+        .unwrap();
     assert_eq!(ra.frames, 1);
-    assert_eq!(ra.category.as_deref(), Some(shard.meta.category.as_str()), "a training view is recognised");
-    assert_eq!(rb.category, ra.category, "millimetre PNG gives the same category");
+    assert_eq!(
+        ra.category.as_deref(),
+        Some(shard.meta.category.as_str()),
+        "a training view is recognised"
+    );
+    assert_eq!(
+        rb.category, ra.category,
+        "millimetre PNG gives the same category"
+    );
     let flat = ra.flat_xyz.unwrap();
-    let g = f.model.garments.iter().find(|g| g.name == shard.meta.garment).unwrap();
+    let g = f
+        .model
+        .garments
+        .iter()
+        .find(|g| g.name == shard.meta.garment)
+        .unwrap();
     assert_eq!(flat, g.flat[ra.label.unwrap() as usize - 1]);
     // A directory is one grasp of two frames.
     let (rd, _) = r.recognize(&input::read_input(&dir, "").unwrap()).unwrap();
@@ -186,27 +259,49 @@ fn bad_inputs_are_clear_errors() {
     std::fs::write(&old, &out).unwrap();
     let e = Model::load(&old).unwrap_err();
     assert!(matches!(e, PipelineError::ModelVersion { .. }), "{e}");
-    assert!(e.to_string().contains("0.0.1-old") && e.to_string().contains("retrain"), "{e}");
+    assert!(
+        e.to_string().contains("0.0.1-old") && e.to_string().contains("retrain"),
+        "{e}"
+    );
     // A damaged model.
     std::fs::write(dir.join("cut.drape"), &bytes[..bytes.len() / 2]).unwrap();
-    assert!(Model::load(&dir.join("cut.drape")).unwrap_err().to_string().contains("truncated"));
+    assert!(
+        Model::load(&dir.join("cut.drape"))
+            .unwrap_err()
+            .to_string()
+            .contains("truncated")
+    );
     // An image of the wrong size, and an all-NaN image.
     input::write_npy_f32(&dir.join("small.npy"), 10, 8, &[1.0; 80]).unwrap();
-    let e = input::read_input(&dir.join("small.npy"), "").unwrap_err().to_string();
+    let e = input::read_input(&dir.join("small.npy"), "")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("10 × 8") && e.contains("at least"), "{e}");
     input::write_npy_f32(&dir.join("nan.npy"), 64, 48, &[f32::NAN; 64 * 48]).unwrap();
-    let e = input::read_input(&dir.join("nan.npy"), "").unwrap_err().to_string();
+    let e = input::read_input(&dir.join("nan.npy"), "")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("no pixel has a valid depth"), "{e}");
     // An npy whose data is shorter than its shape.
     let mut b = std::fs::read(dir.join("small.npy")).unwrap();
     b.truncate(b.len() - 8);
     std::fs::write(dir.join("short.npy"), &b).unwrap();
-    assert!(input::read_input(&dir.join("short.npy"), "").unwrap_err().to_string().contains("truncated"));
+    assert!(
+        input::read_input(&dir.join("short.npy"), "")
+            .unwrap_err()
+            .to_string()
+            .contains("truncated")
+    );
     // An MCAP file without the topic names the topics it has.
     let ds = drape::dataset::Dataset::open(&f.test_dir).unwrap();
     let mcap = f.test_dir.join(&ds.manifest.shards[0].file);
-    let e = input::read_input(&mcap, "/kinect/depth").unwrap_err().to_string();
-    assert!(e.contains("no message on topic /kinect/depth") && e.contains("/camera/depth/image"), "{e}");
+    let e = input::read_input(&mcap, "/kinect/depth")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no message on topic /kinect/depth") && e.contains("/camera/depth/image"),
+        "{e}"
+    );
     // An empty directory.
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
@@ -214,15 +309,84 @@ fn bad_inputs_are_clear_errors() {
     assert!(e.contains("no .npy or .png"), "{e}");
     // A frame without any garment (a far wall only) is not recognised silently.
     let r = Recognizer::new(&f.model).unwrap();
-    let wall = DepthImage { width: 64, height: 48, depth: vec![9.0; 64 * 48], mask: None, source: "wall".into() };
-    assert!(r.recognize(&[wall]).unwrap_err().to_string().contains("no garment found"));
+    let wall = DepthImage {
+        width: 64,
+        height: 48,
+        depth: vec![9.0; 64 * 48],
+        mask: None,
+        source: "wall".into(),
+    };
+    assert!(
+        r.recognize(&[wall])
+            .unwrap_err()
+            .to_string()
+            .contains("no garment found")
+    );
     // A dataset with one label per garment, and one with a single garment.
     let one = dir.join("one-label");
-    write_dataset(&one, &SyntheticConfig { labels: vec![2], dome_cameras: vec![1, 1, 1, 1, 1], ..Default::default() }).unwrap();
-    let e = train(&one, &PipelineConfig::small(), false).unwrap_err().to_string();
-    assert!(e.contains("only grasp point label [2]") && e.contains("at least two labels"), "{e}");
+    write_dataset(
+        &one,
+        &SyntheticConfig {
+            labels: vec![2],
+            dome_cameras: vec![1, 1, 1, 1, 1],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let e = train(&one, &PipelineConfig::small(), false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("only grasp point label [2]") && e.contains("at least two labels"),
+        "{e}"
+    );
     let single = dir.join("one-garment");
-    write_dataset(&single, &SyntheticConfig { garments: vec!["jeans".into()], labels: vec![1, 2], dome_cameras: vec![1, 1, 1, 1, 1], ..Default::default() }).unwrap();
-    let e = train(&single, &PipelineConfig::small(), false).unwrap_err().to_string();
+    write_dataset(
+        &single,
+        &SyntheticConfig {
+            garments: vec!["jeans".into()],
+            labels: vec![1, 2],
+            dome_cameras: vec![1, 1, 1, 1, 1],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let e = train(&single, &PipelineConfig::small(), false)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("only one garment category"), "{e}");
+}
+
+#[test]
+fn cli_recognize_prints_json_and_reports_errors() {
+    let f = fixture();
+    let dir = f.dir.join("cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (shard, img) = first_view(&f.train_dir);
+    let npy = dir.join("view.npy");
+    input::write_npy_f32(&npy, img.width, img.height, &img.depth).unwrap();
+    let exe = env!("CARGO_BIN_EXE_drape");
+    let out = std::process::Command::new(exe)
+        .args(["recognize", "--model"])
+        .arg(&f.model_path)
+        .arg(&npy)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["category"].as_str(), Some(shard.meta.category.as_str()));
+    assert_eq!(v["frames"], 1);
+    // A missing model is an error with exit status 1 and the path in the message.
+    let out = std::process::Command::new(exe)
+        .args(["recognize", "--model", "/nonexistent/m.drape"])
+        .arg(&npy)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/m.drape"));
 }

@@ -27,13 +27,23 @@ pub enum PipelineError {
     #[error(
         "{path}: model written by drape {found_code} (model format {found_format}); this is drape {expected_code} (format {expected_format}): retrain it with `drape train`"
     )]
-    ModelVersion { path: PathBuf, found_format: u32, expected_format: u32, found_code: String, expected_code: String },
+    ModelVersion {
+        path: PathBuf,
+        found_format: u32,
+        expected_format: u32,
+        found_code: String,
+        expected_code: String,
+    },
     #[error("{path}: {reason}")]
     Input { path: PathBuf, reason: String },
     #[error("{path}: cannot train on this dataset: {reason}")]
     Dataset { path: PathBuf, reason: String },
     #[error("invalid {field} = {value}: {message}")]
-    Invalid { field: &'static str, value: String, message: String },
+    Invalid {
+        field: &'static str,
+        value: String,
+        message: String,
+    },
     #[error("{path}: plot: {reason}")]
     Plot { path: PathBuf, reason: String },
 }
@@ -46,10 +56,16 @@ pub(crate) trait IoAt<T> {
 
 impl<T> IoAt<T> for std::io::Result<T> {
     fn at(self, path: impl Into<PathBuf>) -> Result<T> {
-        self.map_err(|source| PipelineError::Io { path: path.into(), source })
+        self.map_err(|source| PipelineError::Io {
+            path: path.into(),
+            source,
+        })
     }
 }
 
 pub(crate) fn input_err(path: impl Into<PathBuf>, reason: impl Into<String>) -> PipelineError {
-    PipelineError::Input { path: path.into(), reason: reason.into() }
+    PipelineError::Input {
+        path: path.into(),
+        reason: reason.into(),
+    }
 }

@@ -18,33 +18,61 @@
 //! the fraction of a garment's test grasps recognised within `t` cm; discarded and
 //! mis-categorised grasps count as not recognised at any tolerance.
 
+use super::PipelineConfig;
 use super::error::Result;
 use super::model::{GarmentInfo, Model};
 use super::train::{FeatureSet, fit_classifier};
-use super::PipelineConfig;
 use classifier::{LinearSvm, TwoLayerClassifier, label_pruning};
 use rayon::prelude::*;
 use serde::Serialize;
 
 /// Rank of `predicted` among the `labels` (the garment's labels in the dataset) other than
 /// `held_out`, by flat-garment distance to `held_out`.
-pub fn rank_among_remaining(g: &GarmentInfo, labels: &[u32], held_out: u32, predicted: u32) -> usize {
+pub fn rank_among_remaining(
+    g: &GarmentInfo,
+    labels: &[u32],
+    held_out: u32,
+    predicted: u32,
+) -> usize {
     let dp = g.distance_cm(predicted, held_out);
-    1 + labels.iter().filter(|&&r| r != held_out && g.distance_cm(r, held_out) < dp).count()
+    1 + labels
+        .iter()
+        .filter(|&&r| r != held_out && g.distance_cm(r, held_out) < dp)
+        .count()
 }
 
 /// Fraction of entries with a distance ≤ each threshold (`None` = never recognised).
 pub fn cumulative_within(distances: &[Option<f64>], thresholds: &[f64]) -> Vec<f64> {
     let n = distances.len().max(1) as f64;
-    thresholds.iter().map(|&t| distances.iter().filter(|d| d.is_some_and(|d| d <= t + 1e-9)).count() as f64 / n).collect()
+    thresholds
+        .iter()
+        .map(|&t| {
+            distances
+                .iter()
+                .filter(|d| d.is_some_and(|d| d <= t + 1e-9))
+                .count() as f64
+                / n
+        })
+        .collect()
 }
 
 /// `(accuracy among decided, discard rate, decided, total)` from `(true, predicted)` pairs.
 pub fn category_accuracy(pairs: &[(u32, Option<u32>)]) -> (f64, f64, usize, usize) {
-    let decided: Vec<_> = pairs.iter().filter_map(|&(t, p)| p.map(|p| (t, p))).collect();
+    let decided: Vec<_> = pairs
+        .iter()
+        .filter_map(|&(t, p)| p.map(|p| (t, p)))
+        .collect();
     let correct = decided.iter().filter(|(t, p)| t == p).count();
-    let acc = if decided.is_empty() { f64::NAN } else { correct as f64 / decided.len() as f64 };
-    let discard = if pairs.is_empty() { f64::NAN } else { 1.0 - decided.len() as f64 / pairs.len() as f64 };
+    let acc = if decided.is_empty() {
+        f64::NAN
+    } else {
+        correct as f64 / decided.len() as f64
+    };
+    let discard = if pairs.is_empty() {
+        f64::NAN
+    } else {
+        1.0 - decided.len() as f64 / pairs.len() as f64
+    };
     (acc, discard, decided.len(), pairs.len())
 }
 
@@ -67,7 +95,11 @@ pub fn table1_groups() -> Vec<(String, Vec<u8>)> {
 
 /// Training sets of Table II and Fig. 7.
 pub fn table2_groups() -> Vec<(String, Vec<u8>)> {
-    vec![("Group 3".into(), vec![3]), ("Group 2, 3, 4".into(), vec![2, 3, 4]), ("All".into(), vec![1, 2, 3, 4, 5])]
+    vec![
+        ("Group 3".into(), vec![3]),
+        ("Group 2, 3, 4".into(), vec![2, 3, 4]),
+        ("All".into(), vec![1, 2, 3, 4, 5]),
+    ]
 }
 
 /// One held-out label of Table I.
@@ -83,7 +115,11 @@ pub struct LoloTrial {
 
 /// Leave-one-grasp-point-out on one garment's views (`fs` holds only that garment, and only the
 /// height groups wanted): layer 2 trained on all labels but one, tested on the held-out views.
-pub fn leave_one_label_out(fs: &FeatureSet, g: &GarmentInfo, cfg: &PipelineConfig) -> Result<Vec<LoloTrial>> {
+pub fn leave_one_label_out(
+    fs: &FeatureSet,
+    g: &GarmentInfo,
+    cfg: &PipelineConfig,
+) -> Result<Vec<LoloTrial>> {
     let mut labels: Vec<u32> = fs.meta.iter().map(|m| m.label).collect();
     labels.sort_unstable();
     labels.dedup();
@@ -100,7 +136,10 @@ pub fn leave_one_label_out(fs: &FeatureSet, g: &GarmentInfo, cfg: &PipelineConfi
                 return Ok(None);
             }
             let y: Vec<u32> = train.meta.iter().map(|m| m.label).collect();
-            let mut svm = LinearSvm::new(classifier::LinearSvmConfig { seed: cfg.seed, ..cfg.classifier.layer2.clone() });
+            let mut svm = LinearSvm::new(classifier::LinearSvmConfig {
+                seed: cfg.seed,
+                ..cfg.classifier.layer2.clone()
+            });
             svm.fit(&train.x, train.d, &y)?;
             let pred = svm.predict(&test.x, test.d)?;
             // Algorithm 1's final nearest-label lookup runs over the trained labels only (the
@@ -112,12 +151,26 @@ pub fn leave_one_label_out(fs: &FeatureSet, g: &GarmentInfo, cfg: &PipelineConfi
                 .enumerate()
                 .map(|(i, &p)| {
                     let l = i as u32 + 1;
-                    if l != h && labels.binary_search(&l).is_ok() { p } else { [1e6; 3] }
+                    if l != h && labels.binary_search(&l).is_ok() {
+                        p
+                    } else {
+                        [1e6; 3]
+                    }
                 })
                 .collect();
             let predicted = label_pruning(&pred, &table, cfg.classifier.xi)?;
-            let mean_view_rank = pred.iter().map(|&p| rank_among_remaining(g, &labels, h, p) as f64).sum::<f64>() / pred.len() as f64;
-            Ok(Some(LoloTrial { held_out: h, predicted, rank: rank_among_remaining(g, &labels, h, predicted), mean_view_rank, views: pred.len() }))
+            let mean_view_rank = pred
+                .iter()
+                .map(|&p| rank_among_remaining(g, &labels, h, p) as f64)
+                .sum::<f64>()
+                / pred.len() as f64;
+            Ok(Some(LoloTrial {
+                held_out: h,
+                predicted,
+                rank: rank_among_remaining(g, &labels, h, predicted),
+                mean_view_rank,
+                views: pred.len(),
+            }))
         })
         .collect();
     let mut out = Vec::new();
@@ -141,7 +194,11 @@ pub struct Table1Cell {
 }
 
 /// Table I over every garment and height-group set.
-pub fn table1(fs: &FeatureSet, garments: &[GarmentInfo], cfg: &PipelineConfig) -> Result<Vec<Table1Cell>> {
+pub fn table1(
+    fs: &FeatureSet,
+    garments: &[GarmentInfo],
+    cfg: &PipelineConfig,
+) -> Result<Vec<Table1Cell>> {
     let mut out = Vec::new();
     for (c, g) in garments.iter().enumerate() {
         for (name, groups) in table1_groups() {
@@ -182,7 +239,11 @@ pub struct Trial {
 }
 
 /// Runs the two-layer classifier on every test grasp.
-pub fn test_trials(clf: &TwoLayerClassifier, test: &FeatureSet, garments: &[GarmentInfo]) -> Result<Vec<Trial>> {
+pub fn test_trials(
+    clf: &TwoLayerClassifier,
+    test: &FeatureSet,
+    garments: &[GarmentInfo],
+) -> Result<Vec<Trial>> {
     let mut shards: Vec<usize> = test.meta.iter().map(|m| m.shard).collect();
     shards.dedup();
     shards.sort_unstable();
@@ -235,7 +296,13 @@ pub struct Evaluation {
 
 /// Runs every protocol: Table I on `train` (simulated, the model's training data or another
 /// simulated set), Table II / III / Fig. 7 on `test`, for the training sets of Table II.
-pub fn evaluate(model: &Model, train: &FeatureSet, test: &FeatureSet, unseen: bool, show: bool) -> Result<Evaluation> {
+pub fn evaluate(
+    model: &Model,
+    train: &FeatureSet,
+    test: &FeatureSet,
+    unseen: bool,
+    show: bool,
+) -> Result<Evaluation> {
     let t0 = std::time::Instant::now();
     let cfg = &model.config;
     let pb = super::train::bar(0, "table I", show);
@@ -252,16 +319,27 @@ pub fn evaluate(model: &Model, train: &FeatureSet, test: &FeatureSet, unseen: bo
             model.classifier.clone()
         } else {
             let sub = train.filter(|m| groups.contains(&m.height_group));
-            let cats: std::collections::BTreeSet<u32> = sub.meta.iter().map(|m| m.category).collect();
+            let cats: std::collections::BTreeSet<u32> =
+                sub.meta.iter().map(|m| m.category).collect();
             if cats.len() < 2 {
                 continue;
             }
             fit_classifier(&sub, &model.garments, cfg)?
         };
-        results.push(TestResult { group: name, trials: test_trials(&clf, test, &model.garments)? });
+        results.push(TestResult {
+            group: name,
+            trials: test_trials(&clf, test, &model.garments)?,
+        });
         pb.finish_and_clear();
     }
-    Ok(Evaluation { table1: t1, test: results, unseen_test_set: unseen, train_views: train.len(), test_views: test.len(), seconds: t0.elapsed().as_secs_f64() })
+    Ok(Evaluation {
+        table1: t1,
+        test: results,
+        unseen_test_set: unseen,
+        train_views: train.len(),
+        test_views: test.len(),
+        seconds: t0.elapsed().as_secs_f64(),
+    })
 }
 
 #[cfg(test)]
@@ -277,7 +355,9 @@ mod tests {
             category: "towel".into(),
             labels: n,
             flat: x.iter().map(|&v| [v / 100.0, 0.0, 0.0]).collect(),
-            euclidean_cm: (0..n * n).map(|i| (x[i / n] - x[i % n] as f64).abs()).collect(),
+            euclidean_cm: (0..n * n)
+                .map(|i| (x[i / n] - x[i % n] as f64).abs())
+                .collect(),
         }
     }
 
@@ -288,10 +368,19 @@ mod tests {
         let all = [1, 2, 3, 4, 5];
         assert_eq!(rank_among_remaining(&g, &all, 3, 2), 1);
         assert_eq!(rank_among_remaining(&g, &all, 3, 1), 2);
-        assert_eq!(rank_among_remaining(&g, &all, 3, 4), 2, "equal distances share the best rank");
+        assert_eq!(
+            rank_among_remaining(&g, &all, 3, 4),
+            2,
+            "equal distances share the best rank"
+        );
         assert_eq!(rank_among_remaining(&g, &all, 3, 5), 4);
         // Held out label 1: 2, 3, 4, 5 in order.
-        assert_eq!((2..=5).map(|p| rank_among_remaining(&g, &all, 1, p)).collect::<Vec<_>>(), vec![1, 2, 3, 4]);
+        assert_eq!(
+            (2..=5)
+                .map(|p| rank_among_remaining(&g, &all, 1, p))
+                .collect::<Vec<_>>(),
+            vec![1, 2, 3, 4]
+        );
         // Only the labels of the dataset count: without label 2, label 1 is the nearest to 3.
         assert_eq!(rank_among_remaining(&g, &[1, 3, 4, 5], 3, 1), 1);
     }
@@ -299,18 +388,30 @@ mod tests {
     #[test]
     fn cumulative_counts_unrecognised_as_failures() {
         let d = [Some(0.0), Some(3.0), None, Some(10.0)];
-        assert_eq!(cumulative_within(&d, &[0.0, 2.9, 3.0, 10.0, 100.0]), vec![0.25, 0.25, 0.5, 0.75, 0.75]);
+        assert_eq!(
+            cumulative_within(&d, &[0.0, 2.9, 3.0, 10.0, 100.0]),
+            vec![0.25, 0.25, 0.5, 0.75, 0.75]
+        );
     }
 
     #[test]
     fn accuracy_and_discard_rate() {
-        let pairs = [(0, Some(0)), (0, None), (1, Some(1)), (1, Some(0)), (2, None)];
+        let pairs = [
+            (0, Some(0)),
+            (0, None),
+            (1, Some(1)),
+            (1, Some(0)),
+            (2, None),
+        ];
         let (acc, discard, decided, total) = category_accuracy(&pairs);
         assert!((acc - 2.0 / 3.0).abs() < 1e-12);
         assert!((discard - 0.4).abs() < 1e-12);
         assert_eq!((decided, total), (3, 5));
         let m = confusion(&pairs, 3);
-        assert_eq!(m, vec![vec![1, 0, 0, 1], vec![1, 1, 0, 0], vec![0, 0, 0, 1]]);
+        assert_eq!(
+            m,
+            vec![vec![1, 0, 0, 1], vec![1, 1, 0, 0], vec![0, 0, 0, 1]]
+        );
     }
 
     #[test]
@@ -320,15 +421,32 @@ mod tests {
         // held-out label is closest in feature space to its geometric neighbours.
         let g = line();
         let xs = [0.0f32, 1.0, 2.0, 4.0, 5.0];
-        let mut fs = FeatureSet { d: 8, ..Default::default() };
+        let mut fs = FeatureSet {
+            d: 8,
+            ..Default::default()
+        };
         for (i, &x) in xs.iter().enumerate() {
             for v in 0..6 {
                 let x = x + (v as f32 - 2.5) * 0.05;
                 fs.x.extend((0..8).map(|c| (-(x - c as f32).powi(2) / 4.0).exp()));
-                fs.meta.push(ViewMeta { shard: i, category: 0, label: i as u32 + 1, height_group: 3 });
+                fs.meta.push(ViewMeta {
+                    shard: i,
+                    category: 0,
+                    label: i as u32 + 1,
+                    height_group: 3,
+                });
             }
         }
-        let cfg = PipelineConfig { classifier: classifier::TwoLayerConfig { layer2: classifier::LinearSvmConfig { c: 100.0, ..Default::default() }, ..Default::default() }, ..PipelineConfig::default() };
+        let cfg = PipelineConfig {
+            classifier: classifier::TwoLayerConfig {
+                layer2: classifier::LinearSvmConfig {
+                    c: 100.0,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            ..PipelineConfig::default()
+        };
         let trials = leave_one_label_out(&fs, &g, &cfg).unwrap();
         assert_eq!(trials.len(), 5);
         for t in &trials {

@@ -43,14 +43,28 @@ impl DepthImage {
         if self.width < MIN_SIDE || self.height < MIN_SIDE {
             return Err(input_err(
                 &self.source,
-                format!("image is {} × {} pixels; at least {MIN_SIDE} × {MIN_SIDE} are needed", self.width, self.height),
+                format!(
+                    "image is {} × {} pixels; at least {MIN_SIDE} × {MIN_SIDE} are needed",
+                    self.width, self.height
+                ),
             ));
         }
         if self.depth.len() != self.width * self.height {
-            return Err(input_err(&self.source, format!("{} depth values for a {} × {} image", self.depth.len(), self.width, self.height)));
+            return Err(input_err(
+                &self.source,
+                format!(
+                    "{} depth values for a {} × {} image",
+                    self.depth.len(),
+                    self.width,
+                    self.height
+                ),
+            ));
         }
         if !self.depth.iter().any(|d| d.is_finite() && *d > 0.0) {
-            return Err(input_err(&self.source, "no pixel has a valid depth (all NaN, zero or negative)"));
+            return Err(input_err(
+                &self.source,
+                "no pixel has a valid depth (all NaN, zero or negative)",
+            ));
         }
         Ok(())
     }
@@ -67,14 +81,21 @@ pub struct SegmentConfig {
 
 impl Default for SegmentConfig {
     fn default() -> Self {
-        Self { min_depth_m: 0.3, max_depth_m: 4.5, jump_m: 0.05, min_fraction: 0.002 }
+        Self {
+            min_depth_m: 0.3,
+            max_depth_m: 4.5,
+            jump_m: 0.05,
+            min_fraction: 0.002,
+        }
     }
 }
 
 /// The mask (255) of the nearest connected object; `None` when no component is large enough.
 pub fn segment(width: usize, height: usize, depth: &[f32], cfg: &SegmentConfig) -> Option<Vec<u8>> {
     let n = width * height;
-    let ok = |i: usize| depth[i].is_finite() && depth[i] >= cfg.min_depth_m && depth[i] <= cfg.max_depth_m;
+    let ok = |i: usize| {
+        depth[i].is_finite() && depth[i] >= cfg.min_depth_m && depth[i] <= cfg.max_depth_m
+    };
     let mut comp = vec![u32::MAX; n];
     let min_px = ((cfg.min_fraction * n as f64).ceil() as usize).max(20);
     let mut best: Option<(f32, u32)> = None;
@@ -90,7 +111,12 @@ pub fn segment(width: usize, height: usize, depth: &[f32], cfg: &SegmentConfig) 
         while let Some(i) = stack.pop() {
             members.push(depth[i]);
             let (x, y) = (i % width, i / width);
-            let nb = [(x > 0).then(|| i - 1), (x + 1 < width).then(|| i + 1), (y > 0).then(|| i - width), (y + 1 < height).then(|| i + width)];
+            let nb = [
+                (x > 0).then(|| i - 1),
+                (x + 1 < width).then(|| i + 1),
+                (y > 0).then(|| i - width),
+                (y + 1 < height).then(|| i + width),
+            ];
             for j in nb.into_iter().flatten() {
                 if comp[j] == u32::MAX && ok(j) && (depth[j] - depth[i]).abs() < cfg.jump_m {
                     comp[j] = id;
@@ -108,7 +134,11 @@ pub fn segment(width: usize, height: usize, depth: &[f32], cfg: &SegmentConfig) 
         id += 1;
     }
     let (_, win) = best?;
-    Some(comp.iter().map(|&c| if c == win { 255 } else { 0 }).collect())
+    Some(
+        comp.iter()
+            .map(|&c| if c == win { 255 } else { 0 })
+            .collect(),
+    )
 }
 
 /// Reads a `.npy` depth array (2-D, C order; `<f4`/`<f8` metres, `<u2` millimetres).
@@ -120,39 +150,96 @@ pub fn read_npy(path: &Path) -> Result<DepthImage> {
     }
     let (hlen, start) = match bytes[6] {
         1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize, 12),
+        2 | 3 if bytes.len() >= 12 => (
+            u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize,
+            12,
+        ),
         v => return Err(bad(format!(".npy format version {v} is not 1, 2 or 3"))),
     };
-    let header = std::str::from_utf8(bytes.get(start..start + hlen).ok_or_else(|| bad("truncated .npy header".into()))?)
-        .map_err(|_| bad("the .npy header is not text".into()))?;
+    let header = std::str::from_utf8(
+        bytes
+            .get(start..start + hlen)
+            .ok_or_else(|| bad("truncated .npy header".into()))?,
+    )
+    .map_err(|_| bad("the .npy header is not text".into()))?;
     let field = |key: &str| -> Option<&str> {
         let at = header.find(&format!("'{key}'"))? + key.len() + 2;
         Some(header[at..].trim_start().strip_prefix(':')?.trim_start())
     };
-    let descr = field("descr").and_then(|s| s.strip_prefix('\'')).and_then(|s| s.split('\'').next()).ok_or_else(|| bad("no 'descr' in the .npy header".into()))?;
+    let descr = field("descr")
+        .and_then(|s| s.strip_prefix('\''))
+        .and_then(|s| s.split('\'').next())
+        .ok_or_else(|| bad("no 'descr' in the .npy header".into()))?;
     if field("fortran_order").is_some_and(|s| s.starts_with("True")) {
-        return Err(bad("Fortran-ordered arrays are not supported; save with np.ascontiguousarray".into()));
+        return Err(bad(
+            "Fortran-ordered arrays are not supported; save with np.ascontiguousarray".into(),
+        ));
     }
-    let shape_s = field("shape").and_then(|s| s.strip_prefix('(')).and_then(|s| s.split(')').next()).ok_or_else(|| bad("no 'shape' in the .npy header".into()))?;
-    let shape: Vec<usize> = shape_s.split(',').map(str::trim).filter(|s| !s.is_empty()).map(|s| s.parse::<usize>()).collect::<std::result::Result<_, _>>().map_err(|_| bad(format!("shape ({shape_s}) is not a tuple of integers")))?;
+    let shape_s = field("shape")
+        .and_then(|s| s.strip_prefix('('))
+        .and_then(|s| s.split(')').next())
+        .ok_or_else(|| bad("no 'shape' in the .npy header".into()))?;
+    let shape: Vec<usize> = shape_s
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse::<usize>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| bad(format!("shape ({shape_s}) is not a tuple of integers")))?;
     let [height, width] = shape[..] else {
-        return Err(bad(format!("array has shape ({shape_s}); a depth image is 2-D (height, width)")));
+        return Err(bad(format!(
+            "array has shape ({shape_s}); a depth image is 2-D (height, width)"
+        )));
     };
     let data = &bytes[start + hlen..];
     let n = width * height;
     let depth: Vec<f32> = match descr {
-        "<f4" | "=f4" => check_len(data, n * 4, path)?.chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect(),
-        "<f8" | "=f8" => check_len(data, n * 8, path)?.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().unwrap()) as f32).collect(),
-        "<u2" | "=u2" => check_len(data, n * 2, path)?.chunks_exact(2).map(|b| mm(u16::from_le_bytes([b[0], b[1]]))).collect(),
-        d => return Err(bad(format!("dtype {d:?} is not float32/float64 (metres) or uint16 (millimetres), little-endian"))),
+        "<f4" | "=f4" => check_len(data, n * 4, path)?
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+            .collect(),
+        "<f8" | "=f8" => check_len(data, n * 8, path)?
+            .chunks_exact(8)
+            .map(|b| f64::from_le_bytes(b.try_into().unwrap()) as f32)
+            .collect(),
+        "<u2" | "=u2" => check_len(data, n * 2, path)?
+            .chunks_exact(2)
+            .map(|b| mm(u16::from_le_bytes([b[0], b[1]])))
+            .collect(),
+        d => {
+            return Err(bad(format!(
+                "dtype {d:?} is not float32/float64 (metres) or uint16 (millimetres), little-endian"
+            )));
+        }
     };
-    let depth = depth.into_iter().map(|d| if d.is_finite() && d > 0.0 { d } else { f32::NAN }).collect();
-    Ok(DepthImage { width, height, depth, mask: None, source: path.display().to_string() })
+    let depth = depth
+        .into_iter()
+        .map(|d| {
+            if d.is_finite() && d > 0.0 {
+                d
+            } else {
+                f32::NAN
+            }
+        })
+        .collect();
+    Ok(DepthImage {
+        width,
+        height,
+        depth,
+        mask: None,
+        source: path.display().to_string(),
+    })
 }
 
 fn check_len<'a>(data: &'a [u8], need: usize, path: &Path) -> Result<&'a [u8]> {
     if data.len() < need {
-        return Err(input_err(path, format!("{} data bytes for an array needing {need} (truncated?)", data.len())));
+        return Err(input_err(
+            path,
+            format!(
+                "{} data bytes for an array needing {need} (truncated?)",
+                data.len()
+            ),
+        ));
     }
     Ok(&data[..need])
 }
@@ -167,9 +254,21 @@ pub fn read_png16(path: &Path) -> Result<DepthImage> {
     match img {
         image::DynamicImage::ImageLuma16(g) => {
             let (w, h) = g.dimensions();
-            Ok(DepthImage { width: w as usize, height: h as usize, depth: g.into_raw().into_iter().map(mm).collect(), mask: None, source: path.display().to_string() })
+            Ok(DepthImage {
+                width: w as usize,
+                height: h as usize,
+                depth: g.into_raw().into_iter().map(mm).collect(),
+                mask: None,
+                source: path.display().to_string(),
+            })
         }
-        other => Err(input_err(path, format!("PNG colour type {:?}; a depth PNG is 16-bit grayscale in millimetres", other.color()))),
+        other => Err(input_err(
+            path,
+            format!(
+                "PNG colour type {:?}; a depth PNG is 16-bit grayscale in millimetres",
+                other.color()
+            ),
+        )),
     }
 }
 
@@ -179,10 +278,24 @@ pub fn decode_depth_message(img: &Image, source: &str) -> Result<DepthImage> {
     let bpp = match img.encoding.as_str() {
         "16UC1" | "mono16" => 2,
         "32FC1" => 4,
-        e => return Err(input_err(source, format!("image encoding {e:?} is not a depth encoding (16UC1 millimetres or 32FC1 metres)"))),
+        e => {
+            return Err(input_err(
+                source,
+                format!(
+                    "image encoding {e:?} is not a depth encoding (16UC1 millimetres or 32FC1 metres)"
+                ),
+            ));
+        }
     };
     if step < w * bpp || img.data.len() < step * h.saturating_sub(1) + w * bpp {
-        return Err(input_err(source, format!("{} data bytes with step {step} for a {w} × {h} {} image", img.data.len(), img.encoding)));
+        return Err(input_err(
+            source,
+            format!(
+                "{} data bytes with step {step} for a {w} × {h} {} image",
+                img.data.len(),
+                img.encoding
+            ),
+        ));
     }
     let be = img.is_bigendian != 0;
     let mut depth = Vec::with_capacity(w * h);
@@ -190,39 +303,79 @@ pub fn decode_depth_message(img: &Image, source: &str) -> Result<DepthImage> {
         let row = &img.data[y * step..y * step + w * bpp];
         for b in row.chunks_exact(bpp) {
             depth.push(if bpp == 2 {
-                mm(if be { u16::from_be_bytes([b[0], b[1]]) } else { u16::from_le_bytes([b[0], b[1]]) })
+                mm(if be {
+                    u16::from_be_bytes([b[0], b[1]])
+                } else {
+                    u16::from_le_bytes([b[0], b[1]])
+                })
             } else {
                 let a: [u8; 4] = b.try_into().unwrap();
-                let d = if be { f32::from_be_bytes(a) } else { f32::from_le_bytes(a) };
-                if d.is_finite() && d > 0.0 { d } else { f32::NAN }
+                let d = if be {
+                    f32::from_be_bytes(a)
+                } else {
+                    f32::from_le_bytes(a)
+                };
+                if d.is_finite() && d > 0.0 {
+                    d
+                } else {
+                    f32::NAN
+                }
             });
         }
     }
-    Ok(DepthImage { width: w, height: h, depth, mask: None, source: source.into() })
+    Ok(DepthImage {
+        width: w,
+        height: h,
+        depth,
+        mask: None,
+        source: source.into(),
+    })
 }
 
 /// Reads every depth image on `topic` of an MCAP file (ROS 2 CDR), in log-time order.
 pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
     let buf = std::fs::read(path).at(path)?;
-    let stream = mcap::MessageStream::new(&buf).map_err(|e| input_err(path, format!("not a readable MCAP file: {e}")))?;
+    let stream = mcap::MessageStream::new(&buf)
+        .map_err(|e| input_err(path, format!("not a readable MCAP file: {e}")))?;
     let mut topics = std::collections::BTreeSet::new();
     let mut out: Vec<(u64, DepthImage)> = Vec::new();
     for (i, m) in stream.enumerate() {
         let m = m.map_err(|e| input_err(path, format!("MCAP message {i}: {e}")))?;
         if m.channel.topic != topic {
-            topics.insert(format!("{} ({})", m.channel.topic, m.channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("no schema")));
+            topics.insert(format!(
+                "{} ({})",
+                m.channel.topic,
+                m.channel
+                    .schema
+                    .as_ref()
+                    .map(|s| s.name.as_str())
+                    .unwrap_or("no schema")
+            ));
             continue;
         }
         if let Some(s) = &m.channel.schema {
             if s.name != "sensor_msgs/msg/Image" {
-                return Err(input_err(path, format!("topic {topic} carries {}, not sensor_msgs/msg/Image", s.name)));
+                return Err(input_err(
+                    path,
+                    format!(
+                        "topic {topic} carries {}, not sensor_msgs/msg/Image",
+                        s.name
+                    ),
+                ));
             }
         }
         if m.channel.message_encoding != "cdr" {
-            return Err(input_err(path, format!("topic {topic} is encoded as {:?}, not ROS 2 CDR", m.channel.message_encoding)));
+            return Err(input_err(
+                path,
+                format!(
+                    "topic {topic} is encoded as {:?}, not ROS 2 CDR",
+                    m.channel.message_encoding
+                ),
+            ));
         }
         let source = format!("{}#{topic}[{}]", path.display(), out.len());
-        let img = Image::decode(&m.data).map_err(|e| input_err(&source, format!("bad sensor_msgs/msg/Image: {e}")))?;
+        let img = Image::decode(&m.data)
+            .map_err(|e| input_err(&source, format!("bad sensor_msgs/msg/Image: {e}")))?;
         out.push((m.log_time, decode_depth_message(&img, &source)?));
     }
     if out.is_empty() {
@@ -230,7 +383,11 @@ pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
             path,
             format!(
                 "no message on topic {topic}; topics in the file: {}",
-                if topics.is_empty() { "none".into() } else { topics.into_iter().collect::<Vec<_>>().join(", ") }
+                if topics.is_empty() {
+                    "none".into()
+                } else {
+                    topics.into_iter().collect::<Vec<_>>().join(", ")
+                }
             ),
         ));
     }
@@ -239,19 +396,38 @@ pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
 }
 
 fn is_image(p: &Path) -> bool {
-    matches!(p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(), Some("npy" | "png"))
+    matches!(
+        p.extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref(),
+        Some("npy" | "png")
+    )
 }
 
 /// Reads INPUT: one `.npy` / `.png`, an `.mcap` (with `topic`), or a directory of `.npy`/`.png`
 /// files (sorted by name). The frames of one INPUT are one grasp.
 pub fn read_input(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
     let frames = if path.is_dir() {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(path).at(path)?.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_file() && is_image(p)).collect();
+        let mut files: Vec<PathBuf> = std::fs::read_dir(path)
+            .at(path)?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file() && is_image(p))
+            .collect();
         files.sort();
         if files.is_empty() {
-            return Err(input_err(path, "the directory holds no .npy or .png depth image"));
+            return Err(input_err(
+                path,
+                "the directory holds no .npy or .png depth image",
+            ));
         }
-        files.iter().map(|f| read_file(f, topic)).collect::<Result<Vec<_>>>()?.into_iter().flatten().collect()
+        files
+            .iter()
+            .map(|f| read_file(f, topic))
+            .collect::<Result<Vec<_>>>()?
+            .into_iter()
+            .flatten()
+            .collect()
     } else {
         read_file(path, topic)?
     };
@@ -262,18 +438,30 @@ pub fn read_input(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
 }
 
 fn read_file(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
         Some("npy") => Ok(vec![read_npy(path)?]),
         Some("png") => Ok(vec![read_png16(path)?]),
         Some("mcap") => read_mcap(path, topic),
-        _ if !path.exists() => Err(PipelineError::Io { path: path.into(), source: std::io::Error::from(std::io::ErrorKind::NotFound) }),
-        _ => Err(input_err(path, "unknown input type: expected .npy, .png, .mcap or a directory")),
+        _ if !path.exists() => Err(PipelineError::Io {
+            path: path.into(),
+            source: std::io::Error::from(std::io::ErrorKind::NotFound),
+        }),
+        _ => Err(input_err(
+            path,
+            "unknown input type: expected .npy, .png, .mcap or a directory",
+        )),
     }
 }
 
 /// Writes a depth image (metres) as a `.npy` float32 array — for tests and for exporting views.
 pub fn write_npy_f32(path: &Path, width: usize, height: usize, depth: &[f32]) -> Result<()> {
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({height}, {width}), }}");
+    let mut header =
+        format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({height}, {width}), }}");
     while (10 + header.len() + 1) % 64 != 0 {
         header.push(' ');
     }
@@ -289,9 +477,20 @@ pub fn write_npy_f32(path: &Path, width: usize, height: usize, depth: &[f32]) ->
 
 /// Writes a depth image (metres) as a 16-bit PNG in millimetres (0 = no return).
 pub fn write_png16(path: &Path, width: usize, height: usize, depth: &[f32]) -> Result<()> {
-    let px: Vec<u16> = depth.iter().map(|&d| if d.is_finite() && d > 0.0 { (d * 1000.0).round().min(65535.0) as u16 } else { 0 }).collect();
-    let img = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(width as u32, height as u32, px).ok_or_else(|| input_err(path, "size mismatch"))?;
-    img.save(path).map_err(|e| input_err(path, format!("cannot write PNG: {e}")))
+    let px: Vec<u16> = depth
+        .iter()
+        .map(|&d| {
+            if d.is_finite() && d > 0.0 {
+                (d * 1000.0).round().min(65535.0) as u16
+            } else {
+                0
+            }
+        })
+        .collect();
+    let img = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(width as u32, height as u32, px)
+        .ok_or_else(|| input_err(path, "size mismatch"))?;
+    img.save(path)
+        .map_err(|e| input_err(path, format!("cannot write PNG: {e}")))
 }
 
 #[cfg(test)]
@@ -313,7 +512,10 @@ mod tests {
         let m = segment(w, h, &depth, &SegmentConfig::default()).unwrap();
         let on: Vec<usize> = (0..w * h).filter(|&i| m[i] != 0).collect();
         assert_eq!(on.len(), 200);
-        assert!(on.iter().all(|&i| (10..20).contains(&(i % w)) && (5..25).contains(&(i / w))));
+        assert!(
+            on.iter()
+                .all(|&i| (10..20).contains(&(i % w)) && (5..25).contains(&(i / w)))
+        );
         assert!(segment(w, h, &vec![f32::NAN; w * h], &SegmentConfig::default()).is_none());
     }
 
@@ -322,12 +524,25 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("drape-input-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let (w, h) = (33, 34);
-        let depth: Vec<f32> = (0..w * h).map(|i| if i % 5 == 0 { f32::NAN } else { 0.8 + 0.001 * i as f32 }).collect();
+        let depth: Vec<f32> = (0..w * h)
+            .map(|i| {
+                if i % 5 == 0 {
+                    f32::NAN
+                } else {
+                    0.8 + 0.001 * i as f32
+                }
+            })
+            .collect();
         let p = dir.join("a.npy");
         write_npy_f32(&p, w, h, &depth).unwrap();
         let r = read_npy(&p).unwrap();
         assert_eq!((r.width, r.height), (w, h));
-        assert!(r.depth.iter().zip(&depth).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(
+            r.depth
+                .iter()
+                .zip(&depth)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
         let q = dir.join("a.png");
         write_png16(&q, w, h, &depth).unwrap();
         let r = read_png16(&q).unwrap();

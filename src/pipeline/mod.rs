@@ -15,6 +15,8 @@
 //!   writes a Markdown report ([`report`], [`plot`]).
 //! * [`recognize`]: depth images (`.npy`, PNG16, a directory, an MCAP topic — [`input`]) → the
 //!   category, grasp label, its flat-garment coordinates and the vote share.
+//! * [`synthetic`]: small stand-in datasets in the real format for tests, benches and
+//!   `drape demo --synthetic` (not draped garments).
 
 pub mod error;
 pub mod eval;
@@ -30,8 +32,8 @@ pub mod view;
 pub use error::{PipelineError, Result};
 pub use model::{GarmentInfo, Model};
 
-use classifier::{Layer1Features, LinearSvmConfig, PyramidConfig, RbfSvmConfig, TwoLayerConfig};
 use ::features::{DepthMapping, DsiftConfig};
+use classifier::{Layer1Features, LinearSvmConfig, PyramidConfig, RbfSvmConfig, TwoLayerConfig};
 use serde::{Deserialize, Serialize};
 use sparse_code::DictConfig;
 
@@ -74,13 +76,26 @@ impl Default for PipelineConfig {
                 min_coverage: 0.5,
                 ..DsiftConfig::default()
             },
-            dict: DictConfig { n_atoms: k, lambda: 0.15, batch_size: 256, n_passes: 2, ..DictConfig::default() },
+            dict: DictConfig {
+                n_atoms: k,
+                lambda: 0.15,
+                batch_size: 256,
+                n_passes: 2,
+                ..DictConfig::default()
+            },
             descriptors_per_view: 24,
             max_codebook_samples: 40_000,
             pyramid: PyramidConfig::default(),
             classifier: TwoLayerConfig {
-                layer1: RbfSvmConfig { c: 10.0, gamma: 2.0, ..RbfSvmConfig::default() },
-                layer2: LinearSvmConfig { c: 1.0, ..LinearSvmConfig::default() },
+                layer1: RbfSvmConfig {
+                    c: 10.0,
+                    gamma: 2.0,
+                    ..RbfSvmConfig::default()
+                },
+                layer2: LinearSvmConfig {
+                    c: 1.0,
+                    ..LinearSvmConfig::default()
+                },
                 vote_threshold: 0.6,
                 xi: 0.01,
                 // The 1×1 pyramid level: the paper uses the pyramid in layer 2 only (§IV-B-2).
@@ -108,20 +123,38 @@ impl PipelineConfig {
 
     /// Checks the fields this module owns (the stages check theirs).
     pub fn validate(&self) -> Result<()> {
-        let bad = |field, value: String, message: &str| Err(PipelineError::Invalid { field, value, message: message.into() });
+        let bad = |field, value: String, message: &str| {
+            Err(PipelineError::Invalid {
+                field,
+                value,
+                message: message.into(),
+            })
+        };
         if self.crop_size_px < 3 * self.sift.bin_size + 1 {
-            return bad("crop_size_px", self.crop_size_px.to_string(), "must hold one SIFT descriptor (≥ 3·bin_size + 1)");
+            return bad(
+                "crop_size_px",
+                self.crop_size_px.to_string(),
+                "must hold one SIFT descriptor (≥ 3·bin_size + 1)",
+            );
         }
         if self.descriptors_per_view == 0 {
             return bad("descriptors_per_view", "0".into(), "must be ≥ 1");
         }
         if self.max_codebook_samples < self.dict.n_atoms {
-            return bad("max_codebook_samples", self.max_codebook_samples.to_string(), "must be ≥ the codebook size");
+            return bad(
+                "max_codebook_samples",
+                self.max_codebook_samples.to_string(),
+                "must be ≥ the codebook size",
+            );
         }
         if let Layer1Features::Columns { start, len } = self.classifier.layer1_features {
             let d = self.pyramid.output_dim(self.dict.n_atoms);
             if len == 0 || start + len > d {
-                return bad("classifier.layer1_features", format!("{start}..{}", start + len), "must lie inside the pooled vector");
+                return bad(
+                    "classifier.layer1_features",
+                    format!("{start}..{}", start + len),
+                    "must lie inside the pooled vector",
+                );
             }
         }
         self.sift.validate()?;

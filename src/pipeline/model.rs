@@ -86,8 +86,10 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
 
 impl Model {
     pub fn save(&self, path: &Path) -> Result<()> {
-        let payload = serde_json::to_vec(self)
-            .map_err(|e| PipelineError::ModelFile { path: path.into(), reason: format!("serialisation failed: {e}") })?;
+        let payload = serde_json::to_vec(self).map_err(|e| PipelineError::ModelFile {
+            path: path.into(),
+            reason: format!("serialisation failed: {e}"),
+        })?;
         let mut bytes = Vec::with_capacity(HEADER + payload.len());
         bytes.extend_from_slice(MODEL_MAGIC);
         bytes.extend_from_slice(&self.format.to_le_bytes());
@@ -103,21 +105,30 @@ impl Model {
 
     pub fn load(path: &Path) -> Result<Self> {
         let bytes = std::fs::read(path).at(path)?;
-        let bad = |reason: String| PipelineError::ModelFile { path: path.into(), reason };
+        let bad = |reason: String| PipelineError::ModelFile {
+            path: path.into(),
+            reason,
+        };
         if bytes.len() < HEADER || &bytes[..8] != MODEL_MAGIC {
-            return Err(bad("no DRAPEMDL header: not a model written by `drape train`".into()));
+            return Err(bad(
+                "no DRAPEMDL header: not a model written by `drape train`".into(),
+            ));
         }
         let format = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
         let len = u64::from_le_bytes(bytes[12..20].try_into().unwrap()) as usize;
         let sum = u64::from_le_bytes(bytes[20..28].try_into().unwrap());
         let payload = &bytes[HEADER..];
         if payload.len() != len {
-            return Err(bad(format!("payload is {} bytes, the header says {len} (truncated?)", payload.len())));
+            return Err(bad(format!(
+                "payload is {} bytes, the header says {len} (truncated?)",
+                payload.len()
+            )));
         }
         if fnv1a64(payload) != sum {
             return Err(bad("checksum mismatch (the file is damaged)".into()));
         }
-        let v: Versions = serde_json::from_slice(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
+        let v: Versions =
+            serde_json::from_slice(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
         if format != MODEL_FORMAT || v.format != MODEL_FORMAT || v.code_version != CODE_VERSION {
             return Err(PipelineError::ModelVersion {
                 path: path.into(),

@@ -39,10 +39,23 @@ pub struct Panel {
     pub curves: Vec<(String, Vec<f64>)>,
 }
 
-const COLOURS: [RGBColor; 6] = [RGBColor(220, 50, 47), RGBColor(38, 139, 210), RGBColor(0, 153, 0), RGBColor(181, 137, 0), RGBColor(108, 113, 196), RGBColor(0, 0, 0)];
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(220, 50, 47),
+    RGBColor(38, 139, 210),
+    RGBColor(0, 153, 0),
+    RGBColor(181, 137, 0),
+    RGBColor(108, 113, 196),
+    RGBColor(0, 0, 0),
+];
 
 /// Writes the panels side by side as a PNG, and `csv` with columns `panel,curve,x,y`.
-pub fn cumulative_plot(panels: &[Panel], x_label: &str, y_label: &str, png: &Path, csv: &Path) -> Result<()> {
+pub fn cumulative_plot(
+    panels: &[Panel],
+    x_label: &str,
+    y_label: &str,
+    png: &Path,
+    csv: &Path,
+) -> Result<()> {
     let mut text = String::from("panel,curve,x,y\n");
     for p in panels {
         for (name, ys) in &p.curves {
@@ -53,7 +66,10 @@ pub fn cumulative_plot(panels: &[Panel], x_label: &str, y_label: &str, png: &Pat
     }
     std::fs::write(csv, text).at(csv)?;
     let fonts = font_available();
-    let err = |e: String| PipelineError::Plot { path: png.into(), reason: e };
+    let err = |e: String| PipelineError::Plot {
+        path: png.into(),
+        reason: e,
+    };
     let w = 420 * panels.len().max(1) as u32;
     let root = BitMapBackend::new(png, (w, 380)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
@@ -63,11 +79,15 @@ pub fn cumulative_plot(panels: &[Panel], x_label: &str, y_label: &str, png: &Pat
         let mut b = ChartBuilder::on(&area);
         b.margin(12);
         if fonts {
-            b.caption(&p.title, ("sans-serif", 18)).x_label_area_size(36).y_label_area_size(44);
+            b.caption(&p.title, ("sans-serif", 18))
+                .x_label_area_size(36)
+                .y_label_area_size(44);
         } else {
             b.x_label_area_size(4).y_label_area_size(4);
         }
-        let mut chart = b.build_cartesian_2d(0.0..xmax, 0.0..1.0).map_err(|e| err(e.to_string()))?;
+        let mut chart = b
+            .build_cartesian_2d(0.0..xmax, 0.0..1.0)
+            .map_err(|e| err(e.to_string()))?;
         if fonts {
             chart
                 .configure_mesh()
@@ -76,15 +96,27 @@ pub fn cumulative_plot(panels: &[Panel], x_label: &str, y_label: &str, png: &Pat
                 .draw()
                 .map_err(|e| err(e.to_string()))?;
         } else {
-            chart.configure_mesh().disable_x_mesh().disable_y_mesh().x_labels(0).y_labels(0).draw().map_err(|e| err(e.to_string()))?;
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .disable_y_mesh()
+                .x_labels(0)
+                .y_labels(0)
+                .draw()
+                .map_err(|e| err(e.to_string()))?;
         }
         for (i, (name, ys)) in p.curves.iter().enumerate() {
             let c = COLOURS[i % COLOURS.len()];
             let s = chart
-                .draw_series(LineSeries::new(p.x.iter().copied().zip(ys.iter().copied()), c.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    p.x.iter().copied().zip(ys.iter().copied()),
+                    c.stroke_width(2),
+                ))
                 .map_err(|e| err(e.to_string()))?;
             if fonts {
-                s.label(name.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+                s.label(name.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
             }
         }
         if fonts && !p.curves.is_empty() {

@@ -7,11 +7,11 @@
 //! Algorithm 1).
 
 use super::error::{PipelineError, Result, input_err};
-use super::view::{self, ViewCrop};
 use super::input::{DepthImage, SegmentConfig, segment};
 use super::model::Model;
-use classifier::Decision;
+use super::view::{self, ViewCrop};
 use ::features::DenseSift;
+use classifier::Decision;
 use serde::Serialize;
 use sparse_code::Encoder;
 use std::time::{Duration, Instant};
@@ -74,18 +74,31 @@ impl<'m> Recognizer<'m> {
         };
         t.segment += s.elapsed();
         let s = Instant::now();
-        let c = view::crop_and_resize(f.width, f.height, &f.depth, mask, self.model.config.crop_margin_px, self.model.config.crop_size_px);
+        let c = view::crop_and_resize(
+            f.width,
+            f.height,
+            &f.depth,
+            mask,
+            self.model.config.crop_margin_px,
+            self.model.config.crop_size_px,
+        );
         t.crop += s.elapsed();
         c
     }
 
     /// The pooled feature vector of one frame; `None` when no garment or no descriptor is found.
     pub fn frame_feature(&self, f: &DepthImage, t: &mut StageTimes) -> Result<Option<Vec<f32>>> {
-        let Some(crop) = self.crop(f, t) else { return Ok(None) };
+        let Some(crop) = self.crop(f, t) else {
+            return Ok(None);
+        };
         let s = Instant::now();
         let d = match view::sift(&self.dsift, &crop) {
             Ok(d) if !d.is_empty() => d,
-            Ok(_) | Err(PipelineError::Features(::features::FeaturesError::TooSmall { .. } | ::features::FeaturesError::EmptyObject { .. })) => return Ok(None),
+            Ok(_)
+            | Err(PipelineError::Features(
+                ::features::FeaturesError::TooSmall { .. }
+                | ::features::FeaturesError::EmptyObject { .. },
+            )) => return Ok(None),
             Err(e) => return Err(e),
         };
         t.sift += s.elapsed();
@@ -93,14 +106,21 @@ impl<'m> Recognizer<'m> {
         let codes = self.encoder.encode(&d.descriptors)?;
         t.encode += s.elapsed();
         let s = Instant::now();
-        let v = view::pool(&codes, &view::positions(&d, &crop), &self.model.config.pyramid)?;
+        let v = view::pool(
+            &codes,
+            &view::positions(&d, &crop),
+            &self.model.config.pyramid,
+        )?;
         t.pool += s.elapsed();
         Ok(Some(v))
     }
 
     /// Classifies the pooled features of one grasp (`m × d`).
     pub fn classify(&self, x: &[f32]) -> Result<Decision> {
-        Ok(self.model.classifier.predict_group(x, self.model.classifier_dim())?)
+        Ok(self
+            .model
+            .classifier
+            .predict_group(x, self.model.classifier_dim())?)
     }
 
     /// Recognises one grasp from its frames.
@@ -117,10 +137,21 @@ impl<'m> Recognizer<'m> {
         }
         if used == 0 {
             let src = frames.first().map(|f| f.source.clone()).unwrap_or_default();
-            return Err(input_err(src, format!("no garment found in {} frame(s): no connected object with dense SIFT descriptors", frames.len())));
+            return Err(input_err(
+                src,
+                format!(
+                    "no garment found in {} frame(s): no connected object with dense SIFT descriptors",
+                    frames.len()
+                ),
+            ));
         }
         let d = self.classify(&x)?;
-        let name = |c: u32| self.model.garment(c).map(|g| g.category.clone()).unwrap_or_else(|| format!("category {c}"));
+        let name = |c: u32| {
+            self.model
+                .garment(c)
+                .map(|g| g.category.clone())
+                .unwrap_or_else(|| format!("category {c}"))
+        };
         let g = d.category.and_then(|c| self.model.garment(c));
         Ok((
             Recognition {
@@ -128,7 +159,9 @@ impl<'m> Recognizer<'m> {
                 garment: g.map(|g| g.name.clone()),
                 vote_share: d.vote_share,
                 label: d.label,
-                flat_xyz: g.zip(d.label).and_then(|(g, l)| g.flat.get(l as usize - 1).copied()),
+                flat_xyz: g
+                    .zip(d.label)
+                    .and_then(|(g, l)| g.flat.get(l as usize - 1).copied()),
                 frames: frames.len(),
                 frames_used: used,
                 frame_categories: d.image_categories.iter().map(|&c| name(c)).collect(),
@@ -151,7 +184,15 @@ impl Recognition {
     pub fn text(&self) -> String {
         match (&self.category, self.label) {
             (Some(c), Some(l)) => {
-                let xyz = self.flat_xyz.map(|p| format!(" at ({:.3}, {:.3}, {:.3}) m on the flat garment", p[0], p[1], p[2])).unwrap_or_default();
+                let xyz = self
+                    .flat_xyz
+                    .map(|p| {
+                        format!(
+                            " at ({:.3}, {:.3}, {:.3}) m on the flat garment",
+                            p[0], p[1], p[2]
+                        )
+                    })
+                    .unwrap_or_default();
                 format!(
                     "category {c} ({}, vote share {:.0} %), grasp point label {l}{xyz}; {} of {} frames used",
                     self.garment.as_deref().unwrap_or("?"),

@@ -12,37 +12,97 @@ use std::path::{Path, PathBuf};
 /// Fraction of a garment's test grasps within 15 cm, per training set.
 pub fn within_15cm(ev: &Evaluation, garment: &str, group: &str) -> Option<f64> {
     let r = ev.test.iter().find(|r| r.group == group)?;
-    let d: Vec<Option<f64>> = r.trials.iter().filter(|t| t.garment == garment).map(|t| t.distance_cm).collect();
-    if d.is_empty() { None } else { Some(cumulative_within(&d, &[15.0])[0]) }
+    let d: Vec<Option<f64>> = r
+        .trials
+        .iter()
+        .filter(|t| t.garment == garment)
+        .map(|t| t.distance_cm)
+        .collect();
+    if d.is_empty() {
+        None
+    } else {
+        Some(cumulative_within(&d, &[15.0])[0])
+    }
 }
 
 fn pct(x: f64) -> String {
-    if x.is_nan() { "–".into() } else { format!("{:.1} %", 100.0 * x) }
+    if x.is_nan() {
+        "–".into()
+    } else {
+        format!("{:.1} %", 100.0 * x)
+    }
 }
 
 /// Writes `report.md`, `fig7.png`, `fig7.csv`, `table1.csv`, `table3.csv` and `evaluation.json`
 /// into `dir`; returns the report's path.
-pub fn write_report(dir: &Path, model: &Model, ev: &Evaluation, model_path: &Path, train_dir: &Path, test_dir: &Path) -> Result<PathBuf> {
+pub fn write_report(
+    dir: &Path,
+    model: &Model,
+    ev: &Evaluation,
+    model_path: &Path,
+    train_dir: &Path,
+    test_dir: &Path,
+) -> Result<PathBuf> {
     std::fs::create_dir_all(dir).at(dir)?;
     let mut md = String::new();
     let g = &model.garments;
     let _ = writeln!(md, "# drape evaluation report\n");
-    let _ = writeln!(md, "- model: `{}` (drape {}, model format {})", model_path.display(), model.code_version, model.format);
-    let _ = writeln!(md, "- training / Table I data: `{}` ({} views)", train_dir.display(), ev.train_views);
+    let _ = writeln!(
+        md,
+        "- model: `{}` (drape {}, model format {})",
+        model_path.display(),
+        model.code_version,
+        model.format
+    );
+    let _ = writeln!(
+        md,
+        "- training / Table I data: `{}` ({} views)",
+        train_dir.display(),
+        ev.train_views
+    );
     let _ = writeln!(
         md,
         "- test data (Tables II, III, Fig. 7): `{}` ({} views){}",
         test_dir.display(),
         ev.test_views,
-        if ev.unseen_test_set { "" } else { " — **the training data itself, not an unseen set**" }
+        if ev.unseen_test_set {
+            ""
+        } else {
+            " — **the training data itself, not an unseen set**"
+        }
     );
-    let _ = writeln!(md, "- garments: {}", g.iter().map(|g| format!("{} ({} labels, max distance {:.1} cm)", g.name, g.labels, g.max_distance_cm())).collect::<Vec<_>>().join(", "));
-    let _ = writeln!(md, "- training time {:.1} s; evaluation {:.1} s\n", model.training.seconds_total, ev.seconds);
+    let _ = writeln!(
+        md,
+        "- garments: {}",
+        g.iter()
+            .map(|g| format!(
+                "{} ({} labels, max distance {:.1} cm)",
+                g.name,
+                g.labels,
+                g.max_distance_cm()
+            ))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(
+        md,
+        "- training time {:.1} s; evaluation {:.1} s\n",
+        model.training.seconds_total, ev.seconds
+    );
 
     // Table I.
-    let _ = writeln!(md, "## Table I — leave-one-grasp-point-out rank (simulation)\n");
-    let _ = writeln!(md, "Layer 2 trained on every label of the dataset but one; the held-out label's views are predicted and reduced to one label by Algorithm 1; rank = position of that label among the remaining labels of the dataset ordered by flat-garment distance to the held-out one (1 = the nearest remaining label; equal distances share the best rank). In parentheses: the mean rank of the per-view predictions. Paper (best group): sweater 4.52, jeans 4.44, shorts 5.48.\n");
-    let groups: Vec<String> = super::eval::table1_groups().into_iter().map(|g| g.0).collect();
+    let _ = writeln!(
+        md,
+        "## Table I — leave-one-grasp-point-out rank (simulation)\n"
+    );
+    let _ = writeln!(
+        md,
+        "Layer 2 trained on every label of the dataset but one; the held-out label's views are predicted and reduced to one label by Algorithm 1; rank = position of that label among the remaining labels of the dataset ordered by flat-garment distance to the held-out one (1 = the nearest remaining label; equal distances share the best rank). In parentheses: the mean rank of the per-view predictions. Paper (best group): sweater 4.52, jeans 4.44, shorts 5.48.\n"
+    );
+    let groups: Vec<String> = super::eval::table1_groups()
+        .into_iter()
+        .map(|g| g.0)
+        .collect();
     let _ = write!(md, "| Height group | views / label |");
     for x in g {
         let _ = write!(md, " {} |", x.name);
@@ -51,29 +111,68 @@ pub fn write_report(dir: &Path, model: &Model, ev: &Evaluation, model_path: &Pat
     let _ = writeln!(md, "|---|---|{}", "---|".repeat(g.len()));
     let mut t1csv = String::from("garment,group,held_out,predicted,rank,mean_view_rank,views\n");
     for grp in &groups {
-        let cells: Vec<_> = g.iter().map(|x| ev.table1.iter().find(|c| &c.group == grp && c.garment == x.name)).collect();
+        let cells: Vec<_> = g
+            .iter()
+            .map(|x| {
+                ev.table1
+                    .iter()
+                    .find(|c| &c.group == grp && c.garment == x.name)
+            })
+            .collect();
         if cells.iter().all(|c| c.is_none()) {
             continue;
         }
-        let views = cells.iter().flatten().map(|c| c.cameras_per_label).next().unwrap_or(0.0);
+        let views = cells
+            .iter()
+            .flatten()
+            .map(|c| c.cameras_per_label)
+            .next()
+            .unwrap_or(0.0);
         let best: Vec<bool> = g
             .iter()
             .map(|x| {
-                let mine = ev.table1.iter().find(|c| &c.group == grp && c.garment == x.name).map(|c| c.mean_rank);
-                let min = ev.table1.iter().filter(|c| c.garment == x.name).map(|c| c.mean_rank).fold(f64::INFINITY, f64::min);
+                let mine = ev
+                    .table1
+                    .iter()
+                    .find(|c| &c.group == grp && c.garment == x.name)
+                    .map(|c| c.mean_rank);
+                let min = ev
+                    .table1
+                    .iter()
+                    .filter(|c| c.garment == x.name)
+                    .map(|c| c.mean_rank)
+                    .fold(f64::INFINITY, f64::min);
                 mine == Some(min)
             })
             .collect();
         let _ = write!(md, "| {grp} | {views:.0} |");
         for (c, b) in cells.iter().zip(best) {
             match c {
-                Some(c) if b => drop(write!(md, " **{:.2}** ({:.2}) |", c.mean_rank, c.mean_view_rank)),
-                Some(c) => drop(write!(md, " {:.2} ({:.2}) |", c.mean_rank, c.mean_view_rank)),
+                Some(c) if b => drop(write!(
+                    md,
+                    " **{:.2}** ({:.2}) |",
+                    c.mean_rank, c.mean_view_rank
+                )),
+                Some(c) => drop(write!(
+                    md,
+                    " {:.2} ({:.2}) |",
+                    c.mean_rank, c.mean_view_rank
+                )),
                 None => drop(write!(md, " – |")),
             }
             if let Some(c) = c {
                 for t in &c.trials {
-                    let _ = writeln!(t1csv, "{},\"{}\",{},{},{},{:.4},{}", c.garment, c.group, t.held_out, t.predicted, t.rank, t.mean_view_rank, t.views);
+                    let _ = writeln!(
+                        t1csv,
+                        "{},\"{}\",{},{},{},{:.4},{}",
+                        c.garment,
+                        c.group,
+                        t.held_out,
+                        t.predicted,
+                        t.rank,
+                        t.mean_view_rank,
+                        t.views
+                    );
                 }
             }
         }
@@ -82,8 +181,15 @@ pub fn write_report(dir: &Path, model: &Model, ev: &Evaluation, model_path: &Pat
     std::fs::write(dir.join("table1.csv"), t1csv).at(dir.join("table1.csv"))?;
 
     // Table II.
-    let _ = writeln!(md, "\n## Table II — category accuracy on the test set (vote threshold {:.0} %)\n", 100.0 * model.config.classifier.vote_threshold);
-    let _ = writeln!(md, "Each test grasp's views vote with layer 1; below the threshold the grasp is discarded (regrasp). Accuracy over the decided grasps; discard rate over all. Paper (Kinect): 63–91 %, about 20 % discarded.\n");
+    let _ = writeln!(
+        md,
+        "\n## Table II — category accuracy on the test set (vote threshold {:.0} %)\n",
+        100.0 * model.config.classifier.vote_threshold
+    );
+    let _ = writeln!(
+        md,
+        "Each test grasp's views vote with layer 1; below the threshold the grasp is discarded (regrasp). Accuracy over the decided grasps; discard rate over all. Paper (Kinect): 63–91 %, about 20 % discarded.\n"
+    );
     let _ = write!(md, "| Training set |");
     for x in g {
         let _ = write!(md, " {} acc. | discarded |", x.name);
@@ -93,7 +199,12 @@ pub fn write_report(dir: &Path, model: &Model, ev: &Evaluation, model_path: &Pat
     for r in &ev.test {
         let _ = write!(md, "| {} |", r.group);
         for (c, _) in g.iter().enumerate() {
-            let pairs: Vec<_> = r.trials.iter().filter(|t| t.true_category == c as u32).map(|t| (t.true_category, t.category)).collect();
+            let pairs: Vec<_> = r
+                .trials
+                .iter()
+                .filter(|t| t.true_category == c as u32)
+                .map(|t| (t.true_category, t.category))
+                .collect();
             let (a, d, _, n) = category_accuracy(&pairs);
             if n == 0 {
                 let _ = write!(md, " – | – |");
@@ -101,14 +212,24 @@ pub fn write_report(dir: &Path, model: &Model, ev: &Evaluation, model_path: &Pat
                 let _ = write!(md, " {} | {} |", pct(a), pct(d));
             }
         }
-        let pairs: Vec<_> = r.trials.iter().map(|t| (t.true_category, t.category)).collect();
+        let pairs: Vec<_> = r
+            .trials
+            .iter()
+            .map(|t| (t.true_category, t.category))
+            .collect();
         let (a, d, dec, n) = category_accuracy(&pairs);
         let _ = writeln!(md, " {} ({dec}/{n} decided) | {} |", pct(a), pct(d));
     }
 
     // Within 15 cm and Fig. 7.
-    let _ = writeln!(md, "\n## Fig. 7 — grasp labels recognised within a tolerance\n");
-    let _ = writeln!(md, "Fraction of a garment's test grasps whose predicted label lies within the tolerance (flat-garment distance) of the true one; discarded or mis-categorised grasps count as failures. Paper: about 70 % within 15 cm.\n");
+    let _ = writeln!(
+        md,
+        "\n## Fig. 7 — grasp labels recognised within a tolerance\n"
+    );
+    let _ = writeln!(
+        md,
+        "Fraction of a garment's test grasps whose predicted label lies within the tolerance (flat-garment distance) of the true one; discarded or mis-categorised grasps count as failures. Paper: about 70 % within 15 cm.\n"
+    );
     let _ = writeln!(md, "![Fig. 7](fig7.png)\n\nNumbers: `fig7.csv`.\n");
     let _ = write!(md, "| Within 15 cm |");
     for x in g {
@@ -134,19 +255,38 @@ pub fn write_report(dir: &Path, model: &Model, ev: &Evaluation, model_path: &Pat
             .test
             .iter()
             .filter_map(|r| {
-                let d: Vec<Option<f64>> = r.trials.iter().filter(|t| t.garment == x.name).map(|t| t.distance_cm).collect();
+                let d: Vec<Option<f64>> = r
+                    .trials
+                    .iter()
+                    .filter(|t| t.garment == x.name)
+                    .map(|t| t.distance_cm)
+                    .collect();
                 (!d.is_empty()).then(|| (r.group.clone(), cumulative_within(&d, &xs)))
             })
             .collect();
         if !curves.is_empty() {
-            panels.push(Panel { title: x.name.clone(), x: xs, curves });
+            panels.push(Panel {
+                title: x.name.clone(),
+                x: xs,
+                curves,
+            });
         }
     }
-    cumulative_plot(&panels, "tolerance (cm)", "fraction of grasp labels", &dir.join("fig7.png"), &dir.join("fig7.csv"))?;
+    cumulative_plot(
+        &panels,
+        "tolerance (cm)",
+        "fraction of grasp labels",
+        &dir.join("fig7.png"),
+        &dir.join("fig7.csv"),
+    )?;
 
     // Table III and confusion, with the "All" training set (or the last one).
     if let Some(r) = ev.test.last() {
-        let _ = writeln!(md, "\n## Table III — per-trial results (training set: {})\n", r.group);
+        let _ = writeln!(
+            md,
+            "\n## Table III — per-trial results (training set: {})\n",
+            r.group
+        );
         let d: Vec<f64> = r.trials.iter().filter_map(|t| t.distance_cm).collect();
         if !d.is_empty() {
             let mut s = d.clone();
@@ -160,28 +300,90 @@ pub fn write_report(dir: &Path, model: &Model, ev: &Evaluation, model_path: &Pat
                 s[s.len() - 1]
             );
         }
-        let _ = writeln!(md, "| # | garment | true label | category | predicted label | vote share | dist (cm) |\n|---|---|---|---|---|---|---|");
-        let mut t3 = String::from("trial,garment,true_label,category,predicted_label,vote_share,views,distance_cm\n");
+        let _ = writeln!(
+            md,
+            "| # | garment | true label | category | predicted label | vote share | dist (cm) |\n|---|---|---|---|---|---|---|"
+        );
+        let mut t3 = String::from(
+            "trial,garment,true_label,category,predicted_label,vote_share,views,distance_cm\n",
+        );
         for (i, t) in r.trials.iter().enumerate() {
-            let cat = t.category.map(|c| g[c as usize].name.clone()).unwrap_or_else(|| "discarded".into());
+            let cat = t
+                .category
+                .map(|c| g[c as usize].name.clone())
+                .unwrap_or_else(|| "discarded".into());
             let lab = t.label.map(|l| l.to_string()).unwrap_or_else(|| "–".into());
-            let dist = t.distance_cm.map(|d| format!("{d:.1}")).unwrap_or_else(|| "–".into());
-            let _ = writeln!(md, "| {} | {} | {} | {} | {} | {:.2} | {} |", i + 1, t.garment, t.true_label, cat, lab, t.vote_share, dist);
-            let _ = writeln!(t3, "{},{},{},{},{},{:.4},{},{}", i + 1, t.garment, t.true_label, cat, lab, t.vote_share, t.views, dist);
+            let dist = t
+                .distance_cm
+                .map(|d| format!("{d:.1}"))
+                .unwrap_or_else(|| "–".into());
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {:.2} | {} |",
+                i + 1,
+                t.garment,
+                t.true_label,
+                cat,
+                lab,
+                t.vote_share,
+                dist
+            );
+            let _ = writeln!(
+                t3,
+                "{},{},{},{},{},{:.4},{},{}",
+                i + 1,
+                t.garment,
+                t.true_label,
+                cat,
+                lab,
+                t.vote_share,
+                t.views,
+                dist
+            );
         }
         std::fs::write(dir.join("table3.csv"), t3).at(dir.join("table3.csv"))?;
 
         let _ = writeln!(md, "\n## Confusion matrices (training set: {})\n", r.group);
         let _ = writeln!(md, "Per grasp (after voting; rows = true category):\n");
-        let pairs: Vec<_> = r.trials.iter().map(|t| (t.true_category, t.category)).collect();
-        write_confusion(&mut md, &confusion(&pairs, g.len()), g.iter().map(|x| x.name.as_str()).collect(), true);
+        let pairs: Vec<_> = r
+            .trials
+            .iter()
+            .map(|t| (t.true_category, t.category))
+            .collect();
+        write_confusion(
+            &mut md,
+            &confusion(&pairs, g.len()),
+            g.iter().map(|x| x.name.as_str()).collect(),
+            true,
+        );
         let _ = writeln!(md, "\nPer view (layer 1 alone):\n");
-        let views: Vec<_> = r.trials.iter().flat_map(|t| t.view_categories.iter().map(move |&c| (t.true_category, Some(c)))).collect();
-        write_confusion(&mut md, &confusion(&views, g.len()), g.iter().map(|x| x.name.as_str()).collect(), false);
+        let views: Vec<_> = r
+            .trials
+            .iter()
+            .flat_map(|t| {
+                t.view_categories
+                    .iter()
+                    .map(move |&c| (t.true_category, Some(c)))
+            })
+            .collect();
+        write_confusion(
+            &mut md,
+            &confusion(&views, g.len()),
+            g.iter().map(|x| x.name.as_str()).collect(),
+            false,
+        );
     }
 
-    let _ = writeln!(md, "\n## Configuration\n\n```json\n{}\n```", serde_json::to_string_pretty(&model.config).unwrap_or_default());
-    let _ = writeln!(md, "\nTraining summary:\n\n```json\n{}\n```", serde_json::to_string_pretty(&model.training).unwrap_or_default());
+    let _ = writeln!(
+        md,
+        "\n## Configuration\n\n```json\n{}\n```",
+        serde_json::to_string_pretty(&model.config).unwrap_or_default()
+    );
+    let _ = writeln!(
+        md,
+        "\nTraining summary:\n\n```json\n{}\n```",
+        serde_json::to_string_pretty(&model.training).unwrap_or_default()
+    );
     let path = dir.join("report.md");
     std::fs::write(&path, md).at(&path)?;
     let json = dir.join("evaluation.json");

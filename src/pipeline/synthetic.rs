@@ -12,7 +12,9 @@
 use super::error::Result;
 use crate::dataset::{self, Manifest, ManifestShard, Pinhole, ShardMeta, ViewRecord};
 use crate::generate::{GenerateConfig, ViewSpec};
-use depth_render::{Backend, DomeConfig, Intrinsics, RenderConfig, Renderer, RotationConfig, SensorModel};
+use depth_render::{
+    Backend, DomeConfig, Intrinsics, RenderConfig, Renderer, RotationConfig, SensorModel,
+};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 use rand::{Rng, SeedableRng};
 use std::path::Path;
@@ -56,7 +58,10 @@ fn quaternion(r: &[[f64; 3]; 3]) -> [f64; 4] {
 
 /// Writes a synthetic dataset (manifest + one MCAP shard per garment and label) into `out`.
 pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
-    std::fs::create_dir_all(out).map_err(|source| super::PipelineError::Io { path: out.into(), source })?;
+    std::fs::create_dir_all(out).map_err(|source| super::PipelineError::Io {
+        path: out.into(),
+        source,
+    })?;
     let scale = cfg.width as f64 / 640.0;
     let intr = Intrinsics {
         width: cfg.width,
@@ -66,7 +71,10 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
         cx: (cfg.width as f64 - 1.0) / 2.0,
         cy: (cfg.width as f64 * 0.75 - 1.0) / 2.0,
     };
-    let renderer = Renderer::new(&RenderConfig { backend: Backend::Reference, ..Default::default() })?;
+    let renderer = Renderer::new(&RenderConfig {
+        backend: Backend::Reference,
+        ..Default::default()
+    })?;
     let mut shards = Vec::new();
     for name in &cfg.garments {
         let g = cloth_sim::garment::template(name, cloth_sim::Size::M, 0.015)?;
@@ -86,9 +94,20 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
         for &label in &cfg.labels {
             g.label(label)?;
             let p = g.geometry.flat[label as usize - 1];
-            let u = [(p[0] - lo[0]) / (hi[0] - lo[0]).max(1e-9) - 0.5, (p[1] - lo[1]) / (hi[1] - lo[1]).max(1e-9) - 0.5];
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed ^ (label as u64) << 8 ^ name.len() as u64);
-            let mut jitter = || if cfg.perturb > 0.0 { 1.0 + rng.random_range(-cfg.perturb..=cfg.perturb) } else { 1.0 };
+            let u = [
+                (p[0] - lo[0]) / (hi[0] - lo[0]).max(1e-9) - 0.5,
+                (p[1] - lo[1]) / (hi[1] - lo[1]).max(1e-9) - 0.5,
+            ];
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(
+                cfg.seed ^ (label as u64) << 8 ^ name.len() as u64,
+            );
+            let mut jitter = || {
+                if cfg.perturb > 0.0 {
+                    1.0 + rng.random_range(-cfg.perturb..=cfg.perturb)
+                } else {
+                    1.0
+                }
+            };
             let (w, l) = (width * jitter(), length * (1.0 + 0.4 * u[1]) * jitter());
             let mut mesh = depth_render::synthetic::folded_cloth(41, w, l);
             for v in &mut mesh.vertices {
@@ -98,21 +117,46 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
             }
             let target = [0.0, 0.0, -l / 2.0];
             let views = match cfg.views {
-                ViewSpec::Dome => depth_render::dome(&DomeConfig { ring_cameras: cfg.dome_cameras.clone(), ..Default::default() }, target)?,
-                ViewSpec::Rotate(n) => depth_render::rotation_capture(&RotationConfig { views_per_turn: n as u32, ..Default::default() }, target)?,
+                ViewSpec::Dome => depth_render::dome(
+                    &DomeConfig {
+                        ring_cameras: cfg.dome_cameras.clone(),
+                        ..Default::default()
+                    },
+                    target,
+                )?,
+                ViewSpec::Rotate(n) => depth_render::rotation_capture(
+                    &RotationConfig {
+                        views_per_turn: n as u32,
+                        ..Default::default()
+                    },
+                    target,
+                )?,
             };
             let mut frames = renderer.render(&[mesh.as_mesh(true)], &views, &intr)?;
             if cfg.kinect {
                 let s = SensorModel::Kinect(Default::default());
                 for (i, f) in frames.iter_mut().enumerate() {
-                    s.apply(f, &intr, cfg.seed.wrapping_mul(1000).wrapping_add(i as u64 + 7 * label as u64))?;
+                    s.apply(
+                        f,
+                        &intr,
+                        cfg.seed
+                            .wrapping_mul(1000)
+                            .wrapping_add(i as u64 + 7 * label as u64),
+                    )?;
                 }
             }
             let records: Vec<ViewRecord> = frames
                 .into_iter()
                 .zip(&views)
                 .map(|(f, v)| ViewRecord {
-                    intrinsics: Pinhole { width: intr.width, height: intr.height, fx: intr.fx, fy: intr.fy, cx: intr.cx, cy: intr.cy },
+                    intrinsics: Pinhole {
+                        width: intr.width,
+                        height: intr.height,
+                        fx: intr.fx,
+                        fy: intr.fy,
+                        cx: intr.cx,
+                        cy: intr.cy,
+                    },
                     depth: f.depth,
                     mask: f.mask,
                     position: v.world_from_camera.1,
@@ -134,7 +178,13 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
             };
             let file = crate::generate::shard_file(name, label);
             dataset::write_shard(&out.join(&file), &meta, &records, None)?;
-            shards.push(ManifestShard { file, garment: name.clone(), category: g.category.name().into(), label, views: records.len() });
+            shards.push(ManifestShard {
+                file,
+                garment: name.clone(),
+                category: g.category.name().into(),
+                label,
+                views: records.len(),
+            });
         }
     }
     let gen_cfg = GenerateConfig {
@@ -153,6 +203,9 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
         shards,
         complete: true,
     };
-    dataset::write_atomic(&out.join(dataset::MANIFEST), serde_json::to_string_pretty(&manifest).unwrap().as_bytes())?;
+    dataset::write_atomic(
+        &out.join(dataset::MANIFEST),
+        serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
+    )?;
     Ok(())
 }

@@ -12,14 +12,14 @@
 //!
 //! Deterministic for a given seed and thread count.
 
-use super::error::{PipelineError, Result};
-use super::view::{self, ViewCrop};
-use super::model::{CODE_VERSION, GarmentInfo, MODEL_FORMAT, Model, TrainingSummary};
 use super::PipelineConfig;
+use super::error::{PipelineError, Result};
+use super::model::{CODE_VERSION, GarmentInfo, MODEL_FORMAT, Model, TrainingSummary};
+use super::view::{self, ViewCrop};
 use crate::dataset::Dataset;
 use crate::generate::GenerateConfig;
-use classifier::TwoLayerClassifier;
 use ::features::DenseSift;
+use classifier::TwoLayerClassifier;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::SeedableRng;
 use rand::seq::index::sample;
@@ -76,7 +76,10 @@ impl FeatureSet {
     pub fn filter(&self, keep: impl Fn(&ViewMeta) -> bool) -> FeatureSet {
         let idx: Vec<usize> = (0..self.len()).filter(|&i| keep(&self.meta[i])).collect();
         FeatureSet {
-            x: idx.iter().flat_map(|&i| self.row(i).iter().copied()).collect(),
+            x: idx
+                .iter()
+                .flat_map(|&i| self.row(i).iter().copied())
+                .collect(),
             d: self.d,
             meta: idx.iter().map(|&i| self.meta[i].clone()).collect(),
             ..Default::default()
@@ -85,11 +88,20 @@ impl FeatureSet {
 }
 
 pub(crate) fn bar(len: u64, prefix: &str, show: bool) -> ProgressBar {
-    let pb = ProgressBar::with_draw_target(Some(len), if show { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() });
+    let pb = ProgressBar::with_draw_target(
+        Some(len),
+        if show {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
+    );
     pb.set_style(
-        ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})")
-            .unwrap()
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{prefix:>10} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
+        )
+        .unwrap()
+        .progress_chars("=> "),
     );
     pb.set_prefix(prefix.to_string());
     pb
@@ -99,14 +111,24 @@ pub(crate) fn bar(len: u64, prefix: &str, show: bool) -> ProgressBar {
 /// tables rebuilt from the templates the dataset was generated with.
 pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
     let gen_cfg: Option<GenerateConfig> = serde_json::from_value(ds.manifest.config.clone()).ok();
-    let (size, edge) = gen_cfg.map(|c| (c.size, c.edge_length)).unwrap_or((cloth_sim::Size::M, 0.015));
-    let mut names: Vec<&str> = ds.manifest.shards.iter().map(|s| s.garment.as_str()).collect();
+    let (size, edge) = gen_cfg
+        .map(|c| (c.size, c.edge_length))
+        .unwrap_or((cloth_sim::Size::M, 0.015));
+    let mut names: Vec<&str> = ds
+        .manifest
+        .shards
+        .iter()
+        .map(|s| s.garment.as_str())
+        .collect();
     names.sort_unstable();
     names.dedup();
     let mut out: Vec<GarmentInfo> = Vec::new();
     for name in names {
         let g = cloth_sim::garment::template(name, size, edge)?;
-        let category = serde_json::to_value(g.category).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default();
+        let category = serde_json::to_value(g.category)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_owned))
+            .unwrap_or_default();
         if let Some(other) = out.iter().find(|o| o.category == category) {
             return Err(PipelineError::Dataset {
                 path: ds.dir.clone(),
@@ -129,23 +151,45 @@ pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
 
 /// Reads every shard and crops every view (pass 1). `garments` maps garment names to category
 /// ids; a shard of an unknown garment is an error.
-pub fn load_views(ds: &Dataset, garments: &[GarmentInfo], cfg: &PipelineConfig, show: bool) -> Result<ViewSet> {
-    let ids: BTreeMap<&str, u32> = garments.iter().enumerate().map(|(i, g)| (g.name.as_str(), i as u32)).collect();
+pub fn load_views(
+    ds: &Dataset,
+    garments: &[GarmentInfo],
+    cfg: &PipelineConfig,
+    show: bool,
+) -> Result<ViewSet> {
+    let ids: BTreeMap<&str, u32> = garments
+        .iter()
+        .enumerate()
+        .map(|(i, g)| (g.name.as_str(), i as u32))
+        .collect();
     let pb = bar(ds.manifest.shards.len() as u64, "read+crop", show);
     let mut set = ViewSet::default();
     for (si, (entry, shard)) in ds.manifest.shards.iter().zip(ds.shards()).enumerate() {
         pb.set_message(entry.file.clone());
         let shard = shard?;
-        let category = *ids.get(shard.meta.garment.as_str()).ok_or_else(|| PipelineError::Dataset {
-            path: ds.dir.join(&entry.file),
-            reason: format!("garment {:?} is not one the model knows ({:?})", shard.meta.garment, ids.keys().collect::<Vec<_>>()),
-        })?;
+        let category =
+            *ids.get(shard.meta.garment.as_str())
+                .ok_or_else(|| PipelineError::Dataset {
+                    path: ds.dir.join(&entry.file),
+                    reason: format!(
+                        "garment {:?} is not one the model knows ({:?})",
+                        shard.meta.garment,
+                        ids.keys().collect::<Vec<_>>()
+                    ),
+                })?;
         let crops: Vec<(Option<ViewCrop>, u8)> = shard
             .views
             .par_iter()
             .map(|v| {
                 let (w, h) = (v.intrinsics.width as usize, v.intrinsics.height as usize);
-                let c = view::crop_and_resize(w, h, &v.depth, &v.mask, cfg.crop_margin_px, cfg.crop_size_px);
+                let c = view::crop_and_resize(
+                    w,
+                    h,
+                    &v.depth,
+                    &v.mask,
+                    cfg.crop_margin_px,
+                    cfg.crop_size_px,
+                );
                 (c, v.height_group)
             })
             .collect();
@@ -158,7 +202,12 @@ pub fn load_views(ds: &Dataset, garments: &[GarmentInfo], cfg: &PipelineConfig, 
             match c {
                 Some(c) => {
                     set.crops.push(c);
-                    set.meta.push(ViewMeta { shard: si, category, label: shard.meta.label, height_group: group });
+                    set.meta.push(ViewMeta {
+                        shard: si,
+                        category,
+                        label: shard.meta.label,
+                        height_group: group,
+                    });
                 }
                 None => set.skipped += 1,
             }
@@ -171,7 +220,14 @@ pub fn load_views(ds: &Dataset, garments: &[GarmentInfo], cfg: &PipelineConfig, 
 
 /// Draws the codebook sample: `per_view` descriptors from every crop (seeded per view), then a
 /// seeded uniform subsample down to `max`.
-pub fn sample_descriptors(views: &ViewSet, dsift: &DenseSift, per_view: usize, max: usize, seed: u64, show: bool) -> Result<Vec<f32>> {
+pub fn sample_descriptors(
+    views: &ViewSet,
+    dsift: &DenseSift,
+    per_view: usize,
+    max: usize,
+    seed: u64,
+    show: bool,
+) -> Result<Vec<f32>> {
     let pb = bar(views.crops.len() as u64, "sample", show);
     let parts: Vec<Result<Vec<f32>>> = views
         .crops
@@ -180,19 +236,26 @@ pub fn sample_descriptors(views: &ViewSet, dsift: &DenseSift, per_view: usize, m
         .map(|(i, c)| {
             let d = match view::sift(dsift, c) {
                 Ok(d) => d,
-                Err(PipelineError::Features(::features::FeaturesError::TooSmall { .. } | ::features::FeaturesError::EmptyObject { .. })) => {
+                Err(PipelineError::Features(
+                    ::features::FeaturesError::TooSmall { .. }
+                    | ::features::FeaturesError::EmptyObject { .. },
+                )) => {
                     pb.inc(1);
                     return Ok(Vec::new());
                 }
                 Err(e) => return Err(e),
             };
-            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+            let mut rng =
+                ChaCha8Rng::seed_from_u64(seed ^ (i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
             let n = d.len();
             let picks = sample(&mut rng, n, per_view.min(n));
             let mut idx = picks.into_vec();
             idx.sort_unstable();
             pb.inc(1);
-            Ok(idx.iter().flat_map(|&j| d.descriptor(j).iter().copied()).collect())
+            Ok(idx
+                .iter()
+                .flat_map(|&j| d.descriptor(j).iter().copied())
+                .collect())
         })
         .collect();
     pb.finish_and_clear();
@@ -205,13 +268,23 @@ pub fn sample_descriptors(views: &ViewSet, dsift: &DenseSift, per_view: usize, m
         let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(1));
         let mut idx = sample(&mut rng, n, max).into_vec();
         idx.sort_unstable();
-        all = idx.iter().flat_map(|&j| all[j * 128..(j + 1) * 128].to_vec()).collect();
+        all = idx
+            .iter()
+            .flat_map(|&j| all[j * 128..(j + 1) * 128].to_vec())
+            .collect();
     }
     Ok(all)
 }
 
 /// Codes and pools every crop (pass 2).
-pub fn pooled_features(views: &ViewSet, dsift: &DenseSift, encoder: &Encoder<'_>, cfg: &PipelineConfig, k: usize, show: bool) -> Result<FeatureSet> {
+pub fn pooled_features(
+    views: &ViewSet,
+    dsift: &DenseSift,
+    encoder: &Encoder<'_>,
+    cfg: &PipelineConfig,
+    k: usize,
+    show: bool,
+) -> Result<FeatureSet> {
     let d = cfg.pyramid.output_dim(k);
     let pb = bar(views.crops.len() as u64, "features", show);
     let rows: Vec<Result<Option<(Vec<f32>, usize, usize)>>> = views
@@ -221,7 +294,10 @@ pub fn pooled_features(views: &ViewSet, dsift: &DenseSift, encoder: &Encoder<'_>
             let r = (|| {
                 let desc = match view::sift(dsift, c) {
                     Ok(d) => d,
-                    Err(PipelineError::Features(::features::FeaturesError::TooSmall { .. } | ::features::FeaturesError::EmptyObject { .. })) => {
+                    Err(PipelineError::Features(
+                        ::features::FeaturesError::TooSmall { .. }
+                        | ::features::FeaturesError::EmptyObject { .. },
+                    )) => {
                         return Ok(None);
                     }
                     Err(e) => return Err(e),
@@ -238,7 +314,11 @@ pub fn pooled_features(views: &ViewSet, dsift: &DenseSift, encoder: &Encoder<'_>
         })
         .collect();
     pb.finish_and_clear();
-    let mut out = FeatureSet { d, skipped: views.skipped, ..Default::default() };
+    let mut out = FeatureSet {
+        d,
+        skipped: views.skipped,
+        ..Default::default()
+    };
     let (mut nd, mut nnz) = (0usize, 0usize);
     for (r, m) in rows.into_iter().zip(&views.meta) {
         match r? {
@@ -259,7 +339,11 @@ pub fn pooled_features(views: &ViewSet, dsift: &DenseSift, encoder: &Encoder<'_>
 }
 
 /// Fits the two-layer classifier on a feature set.
-pub fn fit_classifier(fs: &FeatureSet, garments: &[GarmentInfo], cfg: &PipelineConfig) -> Result<TwoLayerClassifier> {
+pub fn fit_classifier(
+    fs: &FeatureSet,
+    garments: &[GarmentInfo],
+    cfg: &PipelineConfig,
+) -> Result<TwoLayerClassifier> {
     let category: Vec<u32> = fs.meta.iter().map(|m| m.category).collect();
     let label: Vec<u32> = fs.meta.iter().map(|m| m.label).collect();
     let geometry = garments.iter().map(|g| g.flat.clone()).collect();
@@ -274,12 +358,20 @@ pub fn fit_classifier(fs: &FeatureSet, garments: &[GarmentInfo], cfg: &PipelineC
 /// Checks that a dataset can train the two layers: at least two categories for layer 1 and at
 /// least two grasp point labels of every garment for layer 2.
 fn check_trainable(ds: &Dataset) -> Result<()> {
-    let bad = |reason: String| Err(PipelineError::Dataset { path: ds.dir.clone(), reason });
+    let bad = |reason: String| {
+        Err(PipelineError::Dataset {
+            path: ds.dir.clone(),
+            reason,
+        })
+    };
     if ds.manifest.shards.is_empty() {
         return bad("the manifest lists no shards".into());
     }
     if !ds.manifest.complete {
-        return bad("the dataset is incomplete (its generation was interrupted); rerun `drape generate`".into());
+        return bad(
+            "the dataset is incomplete (its generation was interrupted); rerun `drape generate`"
+                .into(),
+        );
     }
     let mut labels: BTreeMap<&str, Vec<u32>> = BTreeMap::new();
     for s in &ds.manifest.shards {
@@ -315,14 +407,27 @@ pub fn train(data: &Path, cfg: &PipelineConfig, show: bool) -> Result<Model> {
 
     let views = load_views(&ds, &garments, cfg, show)?;
     if views.crops.is_empty() {
-        return Err(PipelineError::Dataset { path: data.into(), reason: "no view shows any garment pixel".into() });
+        return Err(PipelineError::Dataset {
+            path: data.into(),
+            reason: "no view shows any garment pixel".into(),
+        });
     }
-    let sample = sample_descriptors(&views, &dsift, cfg.descriptors_per_view, cfg.max_codebook_samples, cfg.seed, show)?;
+    let sample = sample_descriptors(
+        &views,
+        &dsift,
+        cfg.descriptors_per_view,
+        cfg.max_codebook_samples,
+        cfg.seed,
+        show,
+    )?;
     let n_sample = sample.len() / 128;
     if n_sample < cfg.dict.n_atoms {
         return Err(PipelineError::Dataset {
             path: data.into(),
-            reason: format!("only {n_sample} descriptors for a codebook of {} atoms; lower dict.n_atoms", cfg.dict.n_atoms),
+            reason: format!(
+                "only {n_sample} descriptors for a codebook of {} atoms; lower dict.n_atoms",
+                cfg.dict.n_atoms
+            ),
         });
     }
     let t_sample = t0.elapsed().as_secs_f64();
@@ -331,7 +436,10 @@ pub fn train(data: &Path, cfg: &PipelineConfig, show: bool) -> Result<Model> {
     let pb = bar(0, "codebook", show);
     pb.set_message(format!("{n_sample} descriptors, k = {}", cfg.dict.n_atoms));
     pb.enable_steady_tick(std::time::Duration::from_millis(200));
-    let mut learner = DictionaryLearner::new(sparse_code::DictConfig { seed: cfg.seed, ..cfg.dict.clone() })?;
+    let mut learner = DictionaryLearner::new(sparse_code::DictConfig {
+        seed: cfg.seed,
+        ..cfg.dict.clone()
+    })?;
     let codebook = learner.fit(&sample, n_sample, 128)?.clone();
     pb.finish_and_clear();
     let t_codebook = t1.elapsed().as_secs_f64();
@@ -378,9 +486,15 @@ pub fn train(data: &Path, cfg: &PipelineConfig, show: bool) -> Result<Model> {
 pub fn dataset_features(data: &Path, model: &Model, show: bool) -> Result<(Dataset, FeatureSet)> {
     let ds = Dataset::open(data)?;
     if ds.manifest.shards.is_empty() {
-        return Err(PipelineError::Dataset { path: data.into(), reason: "the manifest lists no shards".into() });
+        return Err(PipelineError::Dataset {
+            path: data.into(),
+            reason: "the manifest lists no shards".into(),
+        });
     }
-    let cfg = PipelineConfig { train_groups: None, ..model.config.clone() };
+    let cfg = PipelineConfig {
+        train_groups: None,
+        ..model.config.clone()
+    };
     let dsift = DenseSift::new(cfg.sift.clone())?;
     let views = load_views(&ds, &model.garments, &cfg, show)?;
     let encoder = Encoder::new(&model.codebook, &cfg.dict.lasso_config())?;

@@ -27,11 +27,23 @@ pub struct ViewCrop {
 
 /// Crops a frame to its mask and resizes the crop (longer side = `size`); `None` when the mask
 /// is empty.
-pub fn crop_and_resize(width: usize, height: usize, depth: &[f32], mask: &[u8], margin: usize, size: usize) -> Option<ViewCrop> {
+pub fn crop_and_resize(
+    width: usize,
+    height: usize,
+    depth: &[f32],
+    mask: &[u8],
+    margin: usize,
+    size: usize,
+) -> Option<ViewCrop> {
     if depth.len() != width * height || mask.len() != width * height || size == 0 {
         return None;
     }
-    let frame = DepthFrame { width, height, depth: depth.to_vec(), mask: mask.to_vec() };
+    let frame = DepthFrame {
+        width,
+        height,
+        depth: depth.to_vec(),
+        mask: mask.to_vec(),
+    };
     let c = crop_to_mask(&frame, margin)?;
     Some(resize(c.width, c.height, &c.depth, &c.mask, size))
 }
@@ -73,7 +85,12 @@ pub fn resize(w: usize, h: usize, depth: &[f32], mask: &[u8], size: usize) -> Vi
             }
         }
     }
-    ViewCrop { width: ow, height: oh, depth: od, mask: om }
+    ViewCrop {
+        width: ow,
+        height: oh,
+        depth: od,
+        mask: om,
+    }
 }
 
 /// Dense SIFT on a resized crop (depth mapped to intensity, off-object frames dropped).
@@ -83,13 +100,24 @@ pub fn sift(dsift: &DenseSift, crop: &ViewCrop) -> Result<Descriptors> {
 
 /// Frame centres normalised to the crop, in [0, 1]², for pyramid pooling.
 pub fn positions(d: &Descriptors, crop: &ViewCrop) -> Vec<[f32; 2]> {
-    let (w, h) = ((crop.width.max(2) - 1) as f32, (crop.height.max(2) - 1) as f32);
-    d.frames.iter().map(|f| [(f[0] / w).clamp(0.0, 1.0), (f[1] / h).clamp(0.0, 1.0)]).collect()
+    let (w, h) = (
+        (crop.width.max(2) - 1) as f32,
+        (crop.height.max(2) - 1) as f32,
+    );
+    d.frames
+        .iter()
+        .map(|f| [(f[0] / w).clamp(0.0, 1.0), (f[1] / h).clamp(0.0, 1.0)])
+        .collect()
 }
 
 /// Max-pools codes over the pyramid.
 pub fn pool(codes: &Codes, positions: &[[f32; 2]], pyramid: &PyramidConfig) -> Result<Vec<f32>> {
-    let view = CodesView::Csr { indptr: &codes.indptr, indices: &codes.indices, values: &codes.values, k: codes.k };
+    let view = CodesView::Csr {
+        indptr: &codes.indptr,
+        indices: &codes.indices,
+        values: &codes.values,
+        k: codes.k,
+    };
     Ok(spatial_pyramid_pool(view, positions, pyramid)?)
 }
 
@@ -113,7 +141,8 @@ pub fn view_feature(
         Ok(d) => d,
         // A sliver of garment too small for one descriptor, or a mask without valid depth.
         Err(super::PipelineError::Features(
-            ::features::FeaturesError::TooSmall { .. } | ::features::FeaturesError::EmptyObject { .. },
+            ::features::FeaturesError::TooSmall { .. }
+            | ::features::FeaturesError::EmptyObject { .. },
         )) => return Ok(None),
         Err(e) => return Err(e),
     };
