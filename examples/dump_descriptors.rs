@@ -14,7 +14,9 @@ use std::io::Write;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (out, shards) = args.split_first().ok_or("usage: dump_descriptors OUT.f32 SHARD.mcap…")?;
+    let (out, shards) = args
+        .split_first()
+        .ok_or("usage: dump_descriptors OUT.f32 SHARD.mcap…")?;
     let sift = DenseSift::new(DsiftConfig::default())?;
     let mut file = std::io::BufWriter::new(std::fs::File::create(out)?);
     let mut total = 0usize;
@@ -27,7 +29,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 depth: v.depth.clone(),
                 mask: v.mask.clone(),
             };
-            let Some(crop) = crop_to_mask(&frame, 8) else { continue };
+            let Some(crop) = crop_to_mask(&frame, 8) else {
+                continue;
+            };
             let d = sift.extract_depth(&crop.depth, &crop.mask, crop.width, crop.height)?;
             for x in &d.descriptors {
                 file.write_all(&x.to_le_bytes())?;

@@ -75,7 +75,14 @@ impl ShardMeta {
         v.as_object()
             .unwrap()
             .iter()
-            .map(|(k, v)| (k.clone(), v.as_str().map(str::to_owned).unwrap_or_else(|| v.to_string())))
+            .map(|(k, v)| {
+                (
+                    k.clone(),
+                    v.as_str()
+                        .map(str::to_owned)
+                        .unwrap_or_else(|| v.to_string()),
+                )
+            })
             .collect()
     }
     fn from_map(path: &Path, m: &BTreeMap<String, String>) -> Result<Self> {
@@ -116,7 +123,10 @@ pub struct Shard {
 }
 
 fn tmp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.partial"))
 }
 
@@ -128,9 +138,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Writes one shard atomically.
-pub fn write_shard(path: &Path, meta: &ShardMeta, views: &[ViewRecord], mesh_ply: Option<&[u8]>) -> Result<()> {
+pub fn write_shard(
+    path: &Path,
+    meta: &ShardMeta,
+    views: &[ViewRecord],
+    mesh_ply: Option<&[u8]>,
+) -> Result<()> {
     let tmp = tmp_path(path);
-    let mcap_err = |source| Error::Mcap { path: path.into(), source };
+    let mcap_err = |source| Error::Mcap {
+        path: path.into(),
+        source,
+    };
     {
         let file = fs::File::create(&tmp).at(&tmp)?;
         let opts = mcap::WriteOptions::new()
@@ -142,8 +160,11 @@ pub fn write_shard(path: &Path, meta: &ShardMeta, views: &[ViewRecord], mesh_ply
         let mut w = opts.create(BufWriter::new(file)).map_err(mcap_err)?;
         let channel = |w: &mut mcap::Writer<_>, topic: &str, ty: &str| -> Result<u16> {
             let def = schema(ty).expect("known message type");
-            let sid = w.add_schema(ty, "ros2msg", def.as_bytes()).map_err(mcap_err)?;
-            w.add_channel(sid, topic, "cdr", &BTreeMap::new()).map_err(mcap_err)
+            let sid = w
+                .add_schema(ty, "ros2msg", def.as_bytes())
+                .map_err(mcap_err)?;
+            w.add_channel(sid, topic, "cdr", &BTreeMap::new())
+                .map_err(mcap_err)
         };
         let c_depth = channel(&mut w, TOPIC_DEPTH, "sensor_msgs/msg/Image")?;
         let c_mask = channel(&mut w, TOPIC_MASK, "sensor_msgs/msg/Image")?;
@@ -182,23 +203,41 @@ pub fn write_shard(path: &Path, meta: &ShardMeta, views: &[ViewRecord], mesh_ply
             };
             let p = v.intrinsics;
             let info = CameraInfo::pinhole(header, wd, ht, p.fx, p.fy, p.cx, p.cy);
-            let pose =
-                PoseStamped { header: Header::at(t, "world"), position: v.position, orientation: v.orientation };
-            for (ch, data) in
-                [(c_depth, depth.encode()), (c_mask, mask.encode()), (c_info, info.encode()), (c_pose, pose.encode())]
-            {
-                let h = mcap::records::MessageHeader { channel_id: ch, sequence: i as u32, log_time: t, publish_time: t };
+            let pose = PoseStamped {
+                header: Header::at(t, "world"),
+                position: v.position,
+                orientation: v.orientation,
+            };
+            for (ch, data) in [
+                (c_depth, depth.encode()),
+                (c_mask, mask.encode()),
+                (c_info, info.encode()),
+                (c_pose, pose.encode()),
+            ] {
+                let h = mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: i as u32,
+                    log_time: t,
+                    publish_time: t,
+                };
                 w.write_to_known_channel(&h, &data).map_err(mcap_err)?;
             }
             view_meta.insert(
                 format!("{i:03}"),
-                serde_json::json!({"height_group": v.height_group, "azimuth_deg": v.azimuth_deg}).to_string(),
+                serde_json::json!({"height_group": v.height_group, "azimuth_deg": v.azimuth_deg})
+                    .to_string(),
             );
         }
-        w.write_metadata(&mcap::records::Metadata { name: "drape.shard".into(), metadata: meta.to_map() })
-            .map_err(mcap_err)?;
-        w.write_metadata(&mcap::records::Metadata { name: "drape.views".into(), metadata: view_meta })
-            .map_err(mcap_err)?;
+        w.write_metadata(&mcap::records::Metadata {
+            name: "drape.shard".into(),
+            metadata: meta.to_map(),
+        })
+        .map_err(mcap_err)?;
+        w.write_metadata(&mcap::records::Metadata {
+            name: "drape.views".into(),
+            metadata: view_meta,
+        })
+        .map_err(mcap_err)?;
         if let Some(ply) = mesh_ply {
             w.attach(&mcap::Attachment {
                 log_time: 0,
@@ -217,22 +256,37 @@ pub fn write_shard(path: &Path, meta: &ShardMeta, views: &[ViewRecord], mesh_ply
 /// Reads a whole shard back.
 pub fn read_shard(path: &Path) -> Result<Shard> {
     let buf = fs::read(path).at(path)?;
-    let mcap_err = |source| Error::Mcap { path: path.into(), source };
-    let corrupt = |message: String| Error::Dataset { path: path.into(), message };
-    let summary = mcap::Summary::read(&buf).map_err(mcap_err)?.ok_or_else(|| corrupt("no summary section".into()))?;
+    let mcap_err = |source| Error::Mcap {
+        path: path.into(),
+        source,
+    };
+    let corrupt = |message: String| Error::Dataset {
+        path: path.into(),
+        message,
+    };
+    let summary = mcap::Summary::read(&buf)
+        .map_err(mcap_err)?
+        .ok_or_else(|| corrupt("no summary section".into()))?;
     let mut metas = BTreeMap::new();
     for idx in &summary.metadata_indexes {
         let m = mcap::read::metadata(&buf, idx).map_err(mcap_err)?;
         metas.insert(m.name.clone(), m.metadata);
     }
-    let shard_meta = metas.get("drape.shard").ok_or_else(|| corrupt("no drape.shard metadata record".into()))?;
+    let shard_meta = metas
+        .get("drape.shard")
+        .ok_or_else(|| corrupt("no drape.shard metadata record".into()))?;
     let meta = ShardMeta::from_map(path, shard_meta)?;
     let empty = BTreeMap::new();
     let view_meta = metas.get("drape.views").unwrap_or(&empty);
     let mut mesh_ply = None;
     for idx in &summary.attachment_indexes {
         if idx.name == "drape.ply" {
-            mesh_ply = Some(mcap::read::attachment(&buf, idx).map_err(mcap_err)?.data.into_owned());
+            mesh_ply = Some(
+                mcap::read::attachment(&buf, idx)
+                    .map_err(mcap_err)?
+                    .data
+                    .into_owned(),
+            );
         }
     }
 
@@ -240,15 +294,27 @@ pub fn read_shard(path: &Path) -> Result<Shard> {
     let mut mask: BTreeMap<u32, Image> = BTreeMap::new();
     let mut info: BTreeMap<u32, CameraInfo> = BTreeMap::new();
     let mut pose: BTreeMap<u32, PoseStamped> = BTreeMap::new();
-    for (n, msg) in mcap::MessageStream::new(&buf).map_err(mcap_err)?.enumerate() {
+    for (n, msg) in mcap::MessageStream::new(&buf)
+        .map_err(mcap_err)?
+        .enumerate()
+    {
         let msg = msg.map_err(mcap_err)?;
         let topic = msg.channel.topic.as_str();
-        let cdr = |source| Error::Cdr { path: path.into(), topic: topic.into(), index: n, source };
+        let cdr = |source| Error::Cdr {
+            path: path.into(),
+            topic: topic.into(),
+            index: n,
+            source,
+        };
         match topic {
             TOPIC_DEPTH => drop(depth.insert(msg.sequence, Image::decode(&msg.data).map_err(cdr)?)),
             TOPIC_MASK => drop(mask.insert(msg.sequence, Image::decode(&msg.data).map_err(cdr)?)),
-            TOPIC_INFO => drop(info.insert(msg.sequence, CameraInfo::decode(&msg.data).map_err(cdr)?)),
-            TOPIC_POSE => drop(pose.insert(msg.sequence, PoseStamped::decode(&msg.data).map_err(cdr)?)),
+            TOPIC_INFO => {
+                drop(info.insert(msg.sequence, CameraInfo::decode(&msg.data).map_err(cdr)?))
+            }
+            TOPIC_POSE => {
+                drop(pose.insert(msg.sequence, PoseStamped::decode(&msg.data).map_err(cdr)?))
+            }
             _ => {}
         }
     }
@@ -259,13 +325,32 @@ pub fn read_shard(path: &Path) -> Result<Shard> {
         let ci = info.remove(&seq).ok_or_else(|| missing(TOPIC_INFO))?;
         let p = pose.remove(&seq).ok_or_else(|| missing(TOPIC_POSE))?;
         if d.encoding != "32FC1" || d.data.len() != (d.width * d.height * 4) as usize {
-            return Err(corrupt(format!("view {seq}: depth encoding {:?} with {} bytes for {}×{}", d.encoding, d.data.len(), d.width, d.height)));
+            return Err(corrupt(format!(
+                "view {seq}: depth encoding {:?} with {} bytes for {}×{}",
+                d.encoding,
+                d.data.len(),
+                d.width,
+                d.height
+            )));
         }
-        let vm: serde_json::Value =
-            view_meta.get(&format!("{seq:03}")).and_then(|s| serde_json::from_str(s).ok()).unwrap_or_default();
+        let vm: serde_json::Value = view_meta
+            .get(&format!("{seq:03}"))
+            .and_then(|s| serde_json::from_str(s).ok())
+            .unwrap_or_default();
         views.push(ViewRecord {
-            intrinsics: Pinhole { width: d.width, height: d.height, fx: ci.k[0], fy: ci.k[4], cx: ci.k[2], cy: ci.k[5] },
-            depth: d.data.chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect(),
+            intrinsics: Pinhole {
+                width: d.width,
+                height: d.height,
+                fx: ci.k[0],
+                fy: ci.k[4],
+                cx: ci.k[2],
+                cy: ci.k[5],
+            },
+            depth: d
+                .data
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+                .collect(),
             mask: m.data,
             position: p.position,
             orientation: p.orientation,
@@ -273,7 +358,11 @@ pub fn read_shard(path: &Path) -> Result<Shard> {
             azimuth_deg: vm["azimuth_deg"].as_f64().unwrap_or(0.0),
         });
     }
-    Ok(Shard { meta, views, mesh_ply })
+    Ok(Shard {
+        meta,
+        views,
+        mesh_ply,
+    })
 }
 
 /// The manifest of a dataset directory (`manifest.json`).
@@ -311,12 +400,17 @@ pub struct Dataset {
 /// Reads and checks a manifest file.
 pub fn read_manifest(path: &Path) -> Result<Manifest> {
     let text = fs::read_to_string(path).at(path)?;
-    let manifest: Manifest = serde_json::from_str(&text)
-        .map_err(|e| Error::Dataset { path: path.into(), message: format!("manifest is not valid: {e}") })?;
+    let manifest: Manifest = serde_json::from_str(&text).map_err(|e| Error::Dataset {
+        path: path.into(),
+        message: format!("manifest is not valid: {e}"),
+    })?;
     if manifest.format != MANIFEST_FORMAT {
         return Err(Error::Dataset {
             path: path.into(),
-            message: format!("manifest format {} (this drape reads format {MANIFEST_FORMAT})", manifest.format),
+            message: format!(
+                "manifest format {} (this drape reads format {MANIFEST_FORMAT})",
+                manifest.format
+            ),
         });
     }
     Ok(manifest)
@@ -324,11 +418,17 @@ pub fn read_manifest(path: &Path) -> Result<Manifest> {
 
 impl Dataset {
     pub fn open(dir: &Path) -> Result<Self> {
-        Ok(Self { dir: dir.into(), manifest: read_manifest(&dir.join(MANIFEST))? })
+        Ok(Self {
+            dir: dir.into(),
+            manifest: read_manifest(&dir.join(MANIFEST))?,
+        })
     }
 
     /// Streams the shards in manifest order; only one is in memory at a time.
     pub fn shards(&self) -> impl Iterator<Item = Result<Shard>> + '_ {
-        self.manifest.shards.iter().map(|s| read_shard(&self.dir.join(&s.file)))
+        self.manifest
+            .shards
+            .iter()
+            .map(|s| read_shard(&self.dir.join(&s.file)))
     }
 }

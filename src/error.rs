@@ -5,17 +5,42 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error("{path}: {source}")]
-    Io { path: PathBuf, #[source] source: std::io::Error },
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{path}: not a readable MCAP file: {source}")]
-    Mcap { path: PathBuf, #[source] source: mcap::McapError },
+    Mcap {
+        path: PathBuf,
+        #[source]
+        source: mcap::McapError,
+    },
     #[error("{path}: topic {topic}: message {index}: {source}")]
-    Cdr { path: PathBuf, topic: String, index: usize, #[source] source: crate::ros2::CdrError },
+    Cdr {
+        path: PathBuf,
+        topic: String,
+        index: usize,
+        #[source]
+        source: crate::ros2::CdrError,
+    },
     #[error("{path}: {message}")]
     Dataset { path: PathBuf, message: String },
-    #[error("{path}: the dataset was generated with another configuration ({field}: {old} ≠ {new}); rerun with --force to regenerate it")]
-    ConfigChanged { path: PathBuf, field: String, old: String, new: String },
+    #[error(
+        "{path}: the dataset was generated with another configuration ({field}: {old} ≠ {new}); rerun with --force to regenerate it"
+    )]
+    ConfigChanged {
+        path: PathBuf,
+        field: String,
+        old: String,
+        new: String,
+    },
     #[error("invalid {field} = {value:?}: {message}")]
-    Invalid { field: &'static str, value: String, message: String },
+    Invalid {
+        field: &'static str,
+        value: String,
+        message: String,
+    },
     #[error(transparent)]
     Cloth(#[from] cloth_sim::Error),
     #[error(transparent)]
@@ -31,6 +56,9 @@ pub(crate) trait IoContext<T> {
 
 impl<T> IoContext<T> for std::io::Result<T> {
     fn at(self, path: impl Into<PathBuf>) -> Result<T> {
-        self.map_err(|source| Error::Io { path: path.into(), source })
+        self.map_err(|source| Error::Io {
+            path: path.into(),
+            source,
+        })
     }
 }

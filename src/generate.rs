@@ -34,7 +34,11 @@ pub enum ViewSpec {
 impl std::str::FromStr for ViewSpec {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        let bad = |m: &str| Error::Invalid { field: "views", value: s.into(), message: m.into() };
+        let bad = |m: &str| Error::Invalid {
+            field: "views",
+            value: s.into(),
+            message: m.into(),
+        };
         match s {
             "dome" => Ok(ViewSpec::Dome),
             _ => match s.strip_prefix("rotate:") {
@@ -93,7 +97,11 @@ impl GenerateConfig {
         match self.sensor.as_str() {
             "ideal" => Ok(SensorModel::Ideal),
             "kinect" => Ok(SensorModel::Kinect(Default::default())),
-            s => Err(Error::Invalid { field: "sensor", value: s.into(), message: "expected `ideal` or `kinect`".into() }),
+            s => Err(Error::Invalid {
+                field: "sensor",
+                value: s.into(),
+                message: "expected `ideal` or `kinect`".into(),
+            }),
         }
     }
 }
@@ -133,7 +141,12 @@ pub fn shard_file(garment: &str, label: u32) -> String {
 pub fn perturbed(garment: &Garment, cfg: &GenerateConfig, label: u32) -> Garment {
     let mut g = garment.clone();
     if cfg.perturb_material > 0.0 {
-        let seed = fnv(&[b"material", &cfg.seed.to_le_bytes(), g.name.as_bytes(), &label.to_le_bytes()]);
+        let seed = fnv(&[
+            b"material",
+            &cfg.seed.to_le_bytes(),
+            g.name.as_bytes(),
+            &label.to_le_bytes(),
+        ]);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let p = cfg.perturb_material;
         let mut f = || 1.0 + rng.random_range(-p..=p);
@@ -173,29 +186,56 @@ pub fn make_shard(
             hi[k] = hi[k].max(v[k] as f64);
         }
     }
-    let target = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0];
+    let target = [
+        (lo[0] + hi[0]) / 2.0,
+        (lo[1] + hi[1]) / 2.0,
+        (lo[2] + hi[2]) / 2.0,
+    ];
     let views: Vec<View> = match cfg.views {
         ViewSpec::Dome => depth_render::dome(&cfg.dome, target)?,
         ViewSpec::Rotate(n) => {
             // The garment turns about the vertical axis through the grasp point (the origin).
-            let rc = depth_render::RotationConfig { views_per_turn: n as u32, ..cfg.rotation.clone() };
+            let rc = depth_render::RotationConfig {
+                views_per_turn: n as u32,
+                ..cfg.rotation.clone()
+            };
             depth_render::rotation_capture(&rc, [0.0, 0.0, target[2]])?
         }
     };
     let grip_meshes = gripper.visual_meshes_at(drape.yaw);
-    let mut meshes = vec![Mesh { vertices: &drape.vertices, faces: &drape.faces, is_object: true }];
+    let mut meshes = vec![Mesh {
+        vertices: &drape.vertices,
+        faces: &drape.faces,
+        is_object: true,
+    }];
     for (v, f) in &grip_meshes {
-        meshes.push(Mesh { vertices: v, faces: f, is_object: false });
+        meshes.push(Mesh {
+            vertices: v,
+            faces: f,
+            is_object: false,
+        });
     }
     let mut frames: Vec<DepthFrame> = renderer.render(&meshes, &views, &cfg.intrinsics)?;
     stage("sensor");
     let sensor = cfg.sensor_model()?;
-    let base = fnv(&[b"sensor", &cfg.seed.to_le_bytes(), g.name.as_bytes(), &label.to_le_bytes()]);
+    let base = fnv(&[
+        b"sensor",
+        &cfg.seed.to_le_bytes(),
+        g.name.as_bytes(),
+        &label.to_le_bytes(),
+    ]);
     for (i, f) in frames.iter_mut().enumerate() {
         sensor.apply(f, &cfg.intrinsics, base.wrapping_add(i as u64))?;
     }
     let intr = &cfg.intrinsics;
-    let pin = Pinhole { width: intr.width, height: intr.height, fx: intr.fx, fy: intr.fy, cx: intr.cx, cy: intr.cy };
+    let pin = Pinhole {
+        width: intr.width,
+        height: intr.height,
+        fx: intr.fx,
+        fy: intr.fy,
+        cx: intr.cx,
+        cy: intr.cy,
+    };
     let records = frames
         .into_iter()
         .zip(&views)
@@ -211,14 +251,22 @@ pub fn make_shard(
         .collect();
     let meta = ShardMeta {
         garment: g.name.clone(),
-        category: serde_json::to_value(g.category).unwrap().as_str().unwrap_or_default().to_string(),
+        category: serde_json::to_value(g.category)
+            .unwrap()
+            .as_str()
+            .unwrap_or_default()
+            .to_string(),
         label,
         size: format!("{:?}", g.size),
         material: serde_json::to_string(&g.material).unwrap(),
         sensor: cfg.sensor.clone(),
         seed: cfg.seed,
         // Wall time is left out: the same seed must give identical files.
-        drape_stats: serde_json::to_string(&sim::DrapeStats { wall_seconds: 0.0, ..drape.stats.clone() }).unwrap(),
+        drape_stats: serde_json::to_string(&sim::DrapeStats {
+            wall_seconds: 0.0,
+            ..drape.stats.clone()
+        })
+        .unwrap(),
         code_version: env!("CARGO_PKG_VERSION").into(),
     };
     Ok((meta, records, ply_bytes(&drape)?, drape.stats.rest_reached))
@@ -239,15 +287,26 @@ fn ply_bytes(drape: &sim::Drape) -> Result<Vec<u8>> {
 }
 
 /// First field where two configs differ, for a readable refusal.
-fn first_difference(old: &serde_json::Value, new: &serde_json::Value, prefix: &str) -> Option<(String, String, String)> {
+fn first_difference(
+    old: &serde_json::Value,
+    new: &serde_json::Value,
+    prefix: &str,
+) -> Option<(String, String, String)> {
     match (old, new) {
         (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
             let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
             keys.sort();
             keys.dedup();
             keys.into_iter().find_map(|k| {
-                let (x, y) = (a.get(k).unwrap_or(&serde_json::Value::Null), b.get(k).unwrap_or(&serde_json::Value::Null));
-                let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                let (x, y) = (
+                    a.get(k).unwrap_or(&serde_json::Value::Null),
+                    b.get(k).unwrap_or(&serde_json::Value::Null),
+                );
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
                 first_difference(x, y, &p)
             })
         }
@@ -273,7 +332,12 @@ pub fn generate(
         let old = dataset::read_manifest(&manifest_path)?;
         if let Some((field, o, n)) = first_difference(&old.config, &config_json, "") {
             if !force {
-                return Err(Error::ConfigChanged { path: manifest_path, field, old: o, new: n });
+                return Err(Error::ConfigChanged {
+                    path: manifest_path,
+                    field,
+                    old: o,
+                    new: n,
+                });
             }
         }
     }
@@ -329,20 +393,36 @@ pub fn generate(
         shards: Vec::new(),
         complete: false,
     };
-    dataset::write_atomic(&manifest_path, serde_json::to_string_pretty(&manifest).unwrap().as_bytes())?;
-    progress(Progress::Planned { shards: plan.len(), skipped });
+    dataset::write_atomic(
+        &manifest_path,
+        serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
+    )?;
+    progress(Progress::Planned {
+        shards: plan.len(),
+        skipped,
+    });
 
     let gripper = Gripper::default_two_finger();
     let renderer = Renderer::new(render)?;
     let not_at_rest = Mutex::new(Vec::new());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().expect("thread pool");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .expect("thread pool");
     let results: Vec<Result<()>> = pool.install(|| {
         todo.par_iter()
             .map(|&(g, l)| {
                 let name = shard_file(&g.name, l);
-                let (meta, views, ply, rest) =
-                    make_shard(g, l, cfg, &gripper, &renderer, |s| progress(Progress::Stage { shard: &name, stage: s }))?;
-                progress(Progress::Stage { shard: &name, stage: "write" });
+                let (meta, views, ply, rest) = make_shard(g, l, cfg, &gripper, &renderer, |s| {
+                    progress(Progress::Stage {
+                        shard: &name,
+                        stage: s,
+                    })
+                })?;
+                progress(Progress::Stage {
+                    shard: &name,
+                    stage: "write",
+                });
                 dataset::write_shard(&out.join(&name), &meta, &views, Some(&ply))?;
                 if !rest {
                     not_at_rest.lock().unwrap().push(name.clone());
@@ -365,15 +445,25 @@ pub fn generate(
         .map(|&(g, l)| ManifestShard {
             file: shard_file(&g.name, l),
             garment: g.name.clone(),
-            category: serde_json::to_value(g.category).unwrap().as_str().unwrap_or_default().to_string(),
+            category: serde_json::to_value(g.category)
+                .unwrap()
+                .as_str()
+                .unwrap_or_default()
+                .to_string(),
             label: l,
             views: n_views,
         })
         .collect();
     manifest.complete = true;
-    dataset::write_atomic(&manifest_path, serde_json::to_string_pretty(&manifest).unwrap().as_bytes())?;
+    dataset::write_atomic(
+        &manifest_path,
+        serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
+    )?;
     let mut not_at_rest = not_at_rest.into_inner().unwrap();
     not_at_rest.sort();
-    Ok(GenerateReport { written, skipped, not_at_rest })
+    Ok(GenerateReport {
+        written,
+        skipped,
+        not_at_rest,
+    })
 }
-

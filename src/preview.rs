@@ -53,9 +53,15 @@ fn draw_text(img: &mut RgbImage, x0: u32, y0: u32, text: &str, scale: u32, colou
 /// Turbo-like colour map on t ∈ [0, 1] (a polynomial fit, Mikhailov 2019).
 fn turbo(t: f32) -> Rgb<u8> {
     let t = t.clamp(0.0, 1.0) as f64;
-    let r = 0.13572138 + t * (4.61539260 + t * (-42.66032258 + t * (132.13108234 + t * (-152.94239396 + t * 59.28637943))));
-    let g = 0.09140261 + t * (2.19418839 + t * (4.84296658 + t * (-14.18503333 + t * (4.27729857 + t * 2.82956604))));
-    let b = 0.10667330 + t * (12.64194608 + t * (-60.58204836 + t * (110.36276771 + t * (-89.90310912 + t * 27.34824973))));
+    let r = 0.13572138
+        + t * (4.61539260
+            + t * (-42.66032258 + t * (132.13108234 + t * (-152.94239396 + t * 59.28637943))));
+    let g = 0.09140261
+        + t * (2.19418839
+            + t * (4.84296658 + t * (-14.18503333 + t * (4.27729857 + t * 2.82956604))));
+    let b = 0.10667330
+        + t * (12.64194608
+            + t * (-60.58204836 + t * (110.36276771 + t * (-89.90310912 + t * 27.34824973))));
     let c = |v: f64| (v.clamp(0.0, 1.0) * 255.0) as u8;
     Rgb([c(r), c(g), c(b)])
 }
@@ -84,10 +90,17 @@ pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
     let cols = (shard.views.len() as f64).sqrt().ceil().max(1.0) as u32;
     let rows = (shard.views.len() as u32).div_ceil(cols);
     let pad = 2;
-    let mut img = RgbImage::from_pixel(cols * (tw + pad) + pad, rows * (th + pad) + pad, Rgb([40, 40, 40]));
+    let mut img = RgbImage::from_pixel(
+        cols * (tw + pad) + pad,
+        rows * (th + pad) + pad,
+        Rgb([40, 40, 40]),
+    );
     for (i, v) in shard.views.iter().enumerate() {
         let (vw, vh) = (v.intrinsics.width, v.intrinsics.height);
-        let (ox, oy) = (pad + (i as u32 % cols) * (tw + pad), pad + (i as u32 / cols) * (th + pad));
+        let (ox, oy) = (
+            pad + (i as u32 % cols) * (tw + pad),
+            pad + (i as u32 / cols) * (th + pad),
+        );
         // Each tile spans its own depth range: the garment's relief matters, not its distance.
         let (lo, hi) = object_range(v);
         for ty in 0..th {
@@ -104,8 +117,19 @@ pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
                 img.put_pixel(ox + tx, oy + ty, c);
             }
         }
-        let tag = if v.height_group == 0 { "R".to_string() } else { format!("G{}", v.height_group) };
-        draw_text(&mut img, ox + 2, oy + 2, &tag, (tw / 60).max(1), Rgb([255, 255, 255]));
+        let tag = if v.height_group == 0 {
+            "R".to_string()
+        } else {
+            format!("G{}", v.height_group)
+        };
+        draw_text(
+            &mut img,
+            ox + 2,
+            oy + 2,
+            &tag,
+            (tw / 60).max(1),
+            Rgb([255, 255, 255]),
+        );
     }
     Ok(img)
 }
@@ -114,7 +138,11 @@ pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
 pub fn write_preview(shard: &Shard, out: &Path, tile_width: u32) -> Result<()> {
     let img = contact_sheet(shard, tile_width)?;
     let mut bytes = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png).map_err(|e| Error::Invalid {
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| Error::Invalid {
         field: "preview",
         value: out.display().to_string(),
         message: e.to_string(),

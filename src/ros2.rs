@@ -35,7 +35,9 @@ impl Default for CdrWriter {
 
 impl CdrWriter {
     pub fn new() -> Self {
-        Self { buf: vec![0x00, 0x01, 0x00, 0x00] }
+        Self {
+            buf: vec![0x00, 0x01, 0x00, 0x00],
+        }
     }
     fn align(&mut self, n: usize) {
         // Alignment is relative to the first byte after the encapsulation header.
@@ -92,7 +94,10 @@ pub struct CdrReader<'a> {
 impl<'a> CdrReader<'a> {
     pub fn new(buf: &'a [u8]) -> Result<Self, CdrError> {
         if buf.len() < 4 {
-            return Err(CdrError::Truncated { offset: 0, what: "encapsulation header" });
+            return Err(CdrError::Truncated {
+                offset: 0,
+                what: "encapsulation header",
+            });
         }
         if buf[0] != 0x00 || buf[1] != 0x01 {
             return Err(CdrError::Encapsulation([buf[0], buf[1]]));
@@ -106,7 +111,10 @@ impl<'a> CdrReader<'a> {
     }
     fn take(&mut self, n: usize, what: &'static str) -> Result<&'a [u8], CdrError> {
         let end = self.pos.checked_add(n).filter(|&e| e <= self.buf.len());
-        let end = end.ok_or(CdrError::Truncated { offset: self.pos, what })?;
+        let end = end.ok_or(CdrError::Truncated {
+            offset: self.pos,
+            what,
+        })?;
         let s = &self.buf[self.pos..end];
         self.pos = end;
         Ok(s)
@@ -131,7 +139,9 @@ impl<'a> CdrReader<'a> {
         let at = self.pos;
         let raw = self.take(n, "string")?;
         match raw.split_last() {
-            Some((0, s)) => std::str::from_utf8(s).map(str::to_owned).map_err(|_| CdrError::BadString { offset: at }),
+            Some((0, s)) => std::str::from_utf8(s)
+                .map(str::to_owned)
+                .map_err(|_| CdrError::BadString { offset: at }),
             None => Ok(String::new()),
             _ => Err(CdrError::BadString { offset: at }),
         }
@@ -164,7 +174,11 @@ pub struct Header {
 impl Header {
     /// A header stamped `t_ns` nanoseconds after the epoch.
     pub fn at(t_ns: u64, frame_id: &str) -> Self {
-        Self { sec: (t_ns / 1_000_000_000) as i32, nanosec: (t_ns % 1_000_000_000) as u32, frame_id: frame_id.into() }
+        Self {
+            sec: (t_ns / 1_000_000_000) as i32,
+            nanosec: (t_ns % 1_000_000_000) as u32,
+            frame_id: frame_id.into(),
+        }
     }
     fn write(&self, w: &mut CdrWriter) {
         w.i32(self.sec);
@@ -172,7 +186,11 @@ impl Header {
         w.string(&self.frame_id);
     }
     fn read(r: &mut CdrReader) -> Result<Self, CdrError> {
-        Ok(Self { sec: r.i32()?, nanosec: r.u32()?, frame_id: r.string()? })
+        Ok(Self {
+            sec: r.i32()?,
+            nanosec: r.u32()?,
+            frame_id: r.string()?,
+        })
     }
 }
 
@@ -234,7 +252,15 @@ pub struct CameraInfo {
 
 impl CameraInfo {
     /// A pinhole camera with focal lengths and principal point, no distortion.
-    pub fn pinhole(header: Header, width: u32, height: u32, fx: f64, fy: f64, cx: f64, cy: f64) -> Self {
+    pub fn pinhole(
+        header: Header,
+        width: u32,
+        height: u32,
+        fx: f64,
+        fy: f64,
+        cx: f64,
+        cy: f64,
+    ) -> Self {
         Self {
             header,
             height,
@@ -303,11 +329,16 @@ impl PoseStamped {
     }
     pub fn decode(buf: &[u8]) -> Result<Self, CdrError> {
         let mut r = CdrReader::new(buf)?;
-        Ok(Self { header: Header::read(&mut r)?, position: r.f64_array()?, orientation: r.f64_array()? })
+        Ok(Self {
+            header: Header::read(&mut r)?,
+            position: r.f64_array()?,
+            orientation: r.f64_array()?,
+        })
     }
 }
 
-const SEP: &str = "================================================================================\n";
+const SEP: &str =
+    "================================================================================\n";
 
 const HEADER_DEF: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
 const TIME_DEF: &str = "int32 sec\nuint32 nanosec\n";
@@ -323,7 +354,10 @@ pub fn schema(name: &str) -> Option<String> {
         }
         s
     };
-    let header = [("std_msgs/Header", HEADER_DEF), ("builtin_interfaces/Time", TIME_DEF)];
+    let header = [
+        ("std_msgs/Header", HEADER_DEF),
+        ("builtin_interfaces/Time", TIME_DEF),
+    ];
     Some(match name {
         "sensor_msgs/msg/Image" => deps(
             "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\nuint32 step\nuint8[] data\n",
@@ -334,7 +368,10 @@ pub fn schema(name: &str) -> Option<String> {
             &[
                 header[0],
                 header[1],
-                ("sensor_msgs/RegionOfInterest", "uint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\nbool do_rectify\n"),
+                (
+                    "sensor_msgs/RegionOfInterest",
+                    "uint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\nbool do_rectify\n",
+                ),
             ],
         ),
         "geometry_msgs/msg/PoseStamped" => deps(
@@ -342,9 +379,15 @@ pub fn schema(name: &str) -> Option<String> {
             &[
                 header[0],
                 header[1],
-                ("geometry_msgs/Pose", "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n"),
+                (
+                    "geometry_msgs/Pose",
+                    "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n",
+                ),
                 ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n"),
-                ("geometry_msgs/Quaternion", "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n"),
+                (
+                    "geometry_msgs/Quaternion",
+                    "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n",
+                ),
             ],
         ),
         _ => return None,
@@ -377,14 +420,24 @@ mod tests {
     fn camera_info_and_pose_round_trip() {
         let ci = CameraInfo::pinhole(Header::at(7, "cam"), 640, 480, 525.0, 525.0, 319.5, 239.5);
         assert_eq!(CameraInfo::decode(&ci.encode()).unwrap(), ci);
-        let p = PoseStamped { header: Header::at(9, "world"), position: [1.0, 2.0, 3.0], orientation: [0.0, 0.0, 0.0, 1.0] };
+        let p = PoseStamped {
+            header: Header::at(9, "world"),
+            position: [1.0, 2.0, 3.0],
+            orientation: [0.0, 0.0, 0.0, 1.0],
+        };
         assert_eq!(PoseStamped::decode(&p.encode()).unwrap(), p);
     }
 
     #[test]
     fn truncated_payload_is_an_error() {
         let b = PoseStamped::default().encode();
-        assert!(matches!(PoseStamped::decode(&b[..b.len() - 3]), Err(CdrError::Truncated { .. })));
-        assert!(matches!(Image::decode(&[1, 0, 0, 0]), Err(CdrError::Encapsulation(_))));
+        assert!(matches!(
+            PoseStamped::decode(&b[..b.len() - 3]),
+            Err(CdrError::Truncated { .. })
+        ));
+        assert!(matches!(
+            Image::decode(&[1, 0, 0, 0]),
+            Err(CdrError::Encapsulation(_))
+        ));
     }
 }

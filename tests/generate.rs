@@ -17,7 +17,14 @@ fn tiny() -> GenerateConfig {
         sensor: "kinect".into(),
         seed: 5,
         perturb_material: 0.3,
-        intrinsics: Intrinsics { width: 80, height: 60, fx: 66.0, fy: 66.0, cx: 39.5, cy: 29.5 },
+        intrinsics: Intrinsics {
+            width: 80,
+            height: 60,
+            fx: 66.0,
+            fy: 66.0,
+            cx: 39.5,
+            cy: 29.5,
+        },
         ..Default::default()
     };
     cfg.drape.max_steps = 60;
@@ -25,7 +32,10 @@ fn tiny() -> GenerateConfig {
 }
 
 fn render() -> RenderConfig {
-    RenderConfig { backend: Backend::Reference, ..Default::default() }
+    RenderConfig {
+        backend: Backend::Reference,
+        ..Default::default()
+    }
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -49,7 +59,11 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
     generate(&b, &cfg, false, 1, &render(), &quiet).unwrap();
     let files = [shard_file("shorts", 1), shard_file("shorts", 7)];
     for f in &files {
-        assert_eq!(bytes(&a, f), bytes(&b, f), "{f} differs between two runs with the same seed");
+        assert_eq!(
+            bytes(&a, f),
+            bytes(&b, f),
+            "{f} differs between two runs with the same seed"
+        );
     }
 
     // The dataset reads back with its manifest and views.
@@ -60,8 +74,16 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
     assert_eq!(shard.views.len(), 3);
     assert_eq!(shard.meta.sensor, "kinect");
     assert!(shard.views.iter().all(|v| v.height_group == 0));
-    assert!(shard.views[0].mask.iter().any(|&m| m == 255), "the garment is in view");
-    assert!(shard.mesh_ply.as_ref().is_some_and(|p| p.starts_with(b"ply")));
+    assert!(
+        shard.views[0].mask.iter().any(|&m| m == 255),
+        "the garment is in view"
+    );
+    assert!(
+        shard
+            .mesh_ply
+            .as_ref()
+            .is_some_and(|p| p.starts_with(b"ply"))
+    );
 
     // A killed run: one shard missing, a partial file left behind. The rerun redoes exactly that.
     fs::remove_file(a.join(&files[1])).unwrap();
@@ -69,23 +91,36 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
     let before = fs::metadata(a.join(&files[0])).unwrap().modified().unwrap();
     let r = generate(&a, &cfg, false, 1, &render(), &quiet).unwrap();
     assert_eq!((r.written, r.skipped), (1, 1));
-    assert_eq!(fs::metadata(a.join(&files[0])).unwrap().modified().unwrap(), before, "a finished shard was rewritten");
+    assert_eq!(
+        fs::metadata(a.join(&files[0])).unwrap().modified().unwrap(),
+        before,
+        "a finished shard was rewritten"
+    );
     assert_eq!(bytes(&a, &files[1]), bytes(&b, &files[1]));
     assert!(!a.join(format!(".{}.partial", files[1])).exists());
 
     // Another config is refused, naming the field; --force regenerates.
-    let other = GenerateConfig { seed: 6, ..cfg.clone() };
+    let other = GenerateConfig {
+        seed: 6,
+        ..cfg.clone()
+    };
     match generate(&a, &other, false, 1, &render(), &quiet) {
         Err(Error::ConfigChanged { field, .. }) => assert_eq!(field, "seed"),
         r => panic!("expected a refusal, got {r:?}"),
     }
     let r = generate(&a, &other, true, 1, &render(), &quiet).unwrap();
     assert_eq!(r.written, 2);
-    assert_ne!(bytes(&a, &files[0]), bytes(&b, &files[0]), "another seed gives another shard");
+    assert_ne!(
+        bytes(&a, &files[0]),
+        bytes(&b, &files[0]),
+        "another seed gives another shard"
+    );
 
     // A damaged finished shard is reported, never silently overwritten.
     fs::write(a.join(&files[0]), b"not an mcap file").unwrap();
-    let err = generate(&a, &other, false, 1, &render(), &quiet).unwrap_err().to_string();
+    let err = generate(&a, &other, false, 1, &render(), &quiet)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains(&files[0]) && err.contains("corrupt"), "{err}");
     assert_eq!(bytes(&a, &files[0]), b"not an mcap file");
     fs::remove_dir_all(&a).ok();
@@ -95,20 +130,37 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
 #[test]
 fn bad_requests_are_clear_errors() {
     let out = scratch("bad");
-    let unknown = GenerateConfig { garments: vec!["kilt".into()], ..tiny() };
-    let e = generate(&out, &unknown, false, 1, &render(), &quiet).unwrap_err().to_string();
+    let unknown = GenerateConfig {
+        garments: vec!["kilt".into()],
+        ..tiny()
+    };
+    let e = generate(&out, &unknown, false, 1, &render(), &quiet)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("kilt") && e.contains("sweater"), "{e}");
-    let label = GenerateConfig { labels: Some(vec![26]), ..tiny() };
-    let e = generate(&out, &label, true, 1, &render(), &quiet).unwrap_err().to_string();
+    let label = GenerateConfig {
+        labels: Some(vec![26]),
+        ..tiny()
+    };
+    let e = generate(&out, &label, true, 1, &render(), &quiet)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("26") && e.contains("shorts"), "{e}");
-    let sensor = GenerateConfig { sensor: "lidar".into(), ..tiny() };
-    let e = generate(&out, &sensor, true, 1, &render(), &quiet).unwrap_err().to_string();
+    let sensor = GenerateConfig {
+        sensor: "lidar".into(),
+        ..tiny()
+    };
+    let e = generate(&out, &sensor, true, 1, &render(), &quiet)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("lidar"), "{e}");
     assert!("rotate:0".parse::<ViewSpec>().is_err() && "sphere".parse::<ViewSpec>().is_err());
     // An output path below a regular file cannot be created.
     let file = scratch("file");
     fs::write(&file, b"x").unwrap();
-    let e = generate(&file.join("sub"), &tiny(), false, 1, &render(), &quiet).unwrap_err().to_string();
+    let e = generate(&file.join("sub"), &tiny(), false, 1, &render(), &quiet)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("sub"), "{e}");
     fs::remove_file(&file).ok();
     fs::remove_dir_all(&out).ok();

@@ -8,23 +8,47 @@ pub enum Error {
     #[error("unknown garment {name:?} (known: {known})")]
     UnknownGarment { name: String, known: String },
     #[error("grasp point label {label} out of range for {garment} (labels 1..={count})")]
-    LabelOutOfRange { garment: String, label: u32, count: usize },
+    LabelOutOfRange {
+        garment: String,
+        label: u32,
+        count: usize,
+    },
     #[error("{path}: line {line}: {message}")]
-    Obj { path: PathBuf, line: usize, message: String },
+    Obj {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
     #[error("{path}: field {field}: {message}")]
-    Labels { path: PathBuf, field: String, message: String },
+    Labels {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
     #[error("mesh is not a valid garment: {0}")]
     Mesh(String),
     #[error("{path}: {message}")]
     Urdf { path: PathBuf, message: String },
     #[error("material {field} = {value} is invalid: {message}")]
-    Material { field: &'static str, value: f64, message: String },
+    Material {
+        field: &'static str,
+        value: f64,
+        message: String,
+    },
     #[error("simulation diverged at step {step} (non-finite or exploding positions): {hint}")]
     Diverged { step: usize, hint: String },
     #[error("invalid config {field} = {value}: {message}")]
-    Config { field: &'static str, value: String, message: String },
+    Config {
+        field: &'static str,
+        value: String,
+        message: String,
+    },
     #[error("{path}: {source}")]
-    Io { path: PathBuf, #[source] source: std::io::Error },
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -28,6 +28,6 @@ pub mod sim;
 
 pub use error::{Error, Result};
 pub use garment::{Category, Garment, GeometryTable, GraspLabel, Size};
-pub use material::Material;
 pub use gripper::Gripper;
+pub use material::Material;
 pub use sim::{Drape, DrapeConfig, DrapeStats, drape};
