@@ -269,21 +269,18 @@ pub fn make_shard(
         .unwrap(),
         code_version: env!("CARGO_PKG_VERSION").into(),
     };
-    Ok((meta, records, ply_bytes(&drape)?, drape.stats.rest_reached))
-}
-
-/// The draped mesh as PLY bytes, through cloth_sim's writer.
-fn ply_bytes(drape: &sim::Drape) -> Result<Vec<u8>> {
-    let tmp = std::env::temp_dir().join(format!(
-        "drape-{}-{:?}-{}.ply",
-        std::process::id(),
-        std::thread::current().id(),
-        drape.label_id
-    ));
-    drape.write_ply(&tmp)?;
-    let bytes = fs::read(&tmp).at(&tmp)?;
-    fs::remove_file(&tmp).ok();
-    Ok(bytes)
+    Ok((
+        meta,
+        records,
+        {
+            let mut ply = Vec::new();
+            drape
+                .write_ply_to(&mut ply)
+                .expect("writing to memory cannot fail");
+            ply
+        },
+        drape.stats.rest_reached,
+    ))
 }
 
 /// First field where two configs differ, for a readable refusal.
