@@ -56,12 +56,24 @@ fn main() {
     if let Some(v) = env("DAMP") {
         g.material.damping = v;
     }
+    if let Some(v) = env("SL") {
+        g.material.strain_limit = v;
+    }
+    if let Some(v) = env("FRIC") {
+        g.material.friction = v;
+    }
     if let Some(v) = env("BEND") {
         g.material.bend_compliance = v;
     }
     let grip = Gripper::default_two_finger();
     let d = sim::drape_with_progress(&g, label, &grip, &cfg, |s| {
-        if s.step % 60 == 0 {
+        if s.step
+            % std::env::var("EVERY")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(60)
+            == 0
+        {
             eprintln!("step {} v {:.4}", s.step, s.max_speed)
         }
     })

@@ -47,6 +47,19 @@ pub struct Material {
     pub damping: f64,
     /// Coulomb friction coefficient against itself and the gripper.
     pub friction: f64,
+    /// Strain at which the fabric locks, l/L − 1: beyond it an edge is inextensible (a hard
+    /// constraint). Woven and knitted fabrics are strongly non-linear in tension — a soft
+    /// initial region (the compliance above, yarns straightening) then a steep rise once the
+    /// yarns jam (Kawabata KES-FB1 tensile curves; the strain-limiting models of Provot 1995
+    /// and Thomaszewski et al. 2009) — so where the weight of the whole garment concentrates
+    /// (a seam corner, the pinch) the stretch stops at this limit instead of growing with
+    /// the load. Presets: knits 8 %, wovens 4–5 %.
+    #[serde(default = "default_strain_limit")]
+    pub strain_limit: f64,
+}
+
+fn default_strain_limit() -> f64 {
+    0.08
 }
 
 /// Bending rigidity in N·m from a KES-FB2 value in gf·cm²/cm.
@@ -64,6 +77,7 @@ impl Material {
             bend_compliance: 1.0 / kes_bending(0.05),
             damping: 4.0,
             friction: 0.5,
+            strain_limit: 0.08,
         }
     }
 
@@ -76,6 +90,7 @@ impl Material {
             bend_compliance: 1.0 / kes_bending(0.40),
             damping: 4.0,
             friction: 0.6,
+            strain_limit: 0.04,
         }
     }
 
@@ -88,6 +103,7 @@ impl Material {
             bend_compliance: 1.0 / kes_bending(0.15),
             damping: 4.0,
             friction: 0.5,
+            strain_limit: 0.05,
         }
     }
 
@@ -100,6 +116,7 @@ impl Material {
             bend_compliance: 1.0 / kes_bending(0.03),
             damping: 4.0,
             friction: 0.5,
+            strain_limit: 0.08,
         }
     }
 
@@ -112,6 +129,7 @@ impl Material {
             bend_compliance: 1.0 / kes_bending(0.20),
             damping: 4.0,
             friction: 0.7,
+            strain_limit: 0.06,
         }
     }
 
@@ -167,6 +185,10 @@ impl Material {
         let f = self.friction;
         if !f.is_finite() || !(0.0..=2.0).contains(&f) {
             return bad("friction", f, "must lie in [0, 2]");
+        }
+        let l = self.strain_limit;
+        if !l.is_finite() || !(0.0..=10.0).contains(&l) {
+            return bad("strain_limit", l, "must lie in [0, 10] (l/L − 1)");
         }
         Ok(())
     }

@@ -46,17 +46,16 @@ fn check(name: &str, labels: &[u32]) {
 }
 
 #[test]
-#[ignore = "known failure (see BENCHMARKS.md): hung by label 1 the 3 cm sweater's armpit edges stretch 18 % and a few sleeve/body triangles cross"]
 fn sim_sweater_hangs_physically() {
     check("sweater", &[1]);
 }
 
 #[test]
 fn sim_jeans_hang_physically() {
-    check("jeans", &[1]);
+    check("jeans", &[1, 20]);
 }
 
 #[test]
 fn sim_shorts_hang_physically() {
-    check("shorts", &[10]);
+    check("shorts", &[1, 10]);
 }

@@ -93,6 +93,60 @@ fn sim_hanging_strip_matches_the_analytic_straight_hang() {
 }
 
 #[test]
+fn sim_soft_strip_locks_at_the_strain_limit() {
+    // A strip soft enough that its own weight would stretch the top 10 % (ε(s) = ρg(L − s)/E₂ᴅ)
+    // hangs with ε(s) = min(ρg(L − s)/E₂ᴅ, 0.05) once the fabric locks at 5 %.
+    // Tethers off: they would hold every vertex at its rest path length from the hold.
+    let (ny, dy) = (35usize, 0.015);
+    let len = dy * (ny - 1) as f64;
+    let (v, f) = fixtures::grid(0.02, len, 3, ny);
+    let m = Material {
+        stretch_compliance: 1.0 / 15.0,
+        strain_limit: 0.05,
+        ..Material::knit()
+    };
+    let cfg = DrapeConfig {
+        initial: InitialState::Flat,
+        tethers: false,
+        ..DrapeConfig::default()
+    };
+    let hold = Hold {
+        vertex: 1,
+        radius: 0.0105,
+        gripper: None,
+    };
+    let d = sim::drape_mesh(&v, &f, &m, hold, &cfg, |_| {}).unwrap();
+    assert!(d.stats.rest_reached, "{:?}", d.stats);
+    // Gauss–Seidel leaves a fraction of a percent where locked edges share vertices.
+    assert!(
+        d.stats.max_strain < 0.05 + 5e-3,
+        "max strain {} past the 5 % limit",
+        d.stats.max_strain
+    );
+    // Where the load exceeds what 5 % can carry elastically (the top half: ρg(L − s)/E₂ᴅ > 0.05
+    // for s < L/2), every edge along the strip is locked at the limit.
+    let along = |d: &sim::Drape, j: usize| {
+        let (a, b) = (d.vertices[j * 3 + 1], d.vertices[(j + 1) * 3 + 1]);
+        let l = (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f32>().sqrt() as f64;
+        l / dy - 1.0
+    };
+    for j in 0..(ny - 1) * 2 / 5 {
+        let e = along(&d, j);
+        assert!(
+            (0.045..0.055).contains(&e),
+            "edge {j}: strain {e}, want the 5 % lock"
+        );
+    }
+    // Without the limit the top stretches past it.
+    let loose = Material {
+        strain_limit: 10.0,
+        ..m.clone()
+    };
+    let d = sim::drape_mesh(&v, &f, &loose, hold, &cfg, |_| {}).unwrap();
+    assert!(along(&d, 0) > 0.08, "{:?}", d.stats);
+}
+
+#[test]
 fn sim_square_energy_decreases_monotonically_after_release() {
     // Laid flat, pinned at one corner vertex, released: kinetic + gravitational + elastic
     // energy may only fall (damping and the projections dissipate; nothing injects energy).

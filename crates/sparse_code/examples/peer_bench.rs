@@ -6,6 +6,7 @@
 //! peer_bench gen    n=N seed=S out=X.f32
 //! peer_bench encode dict=D.f32 k=K x=X.f32 lambda=L threads=T out=PREFIX [solver=active_set|fista|ista]
 //! peer_bench learn  x=X.f32 init=D0.f32 k=K lambda=L batch=B passes=P threads=T out=D.f32
+//!                  [shuffle=1|0] [sweeps=S] [seed=S] [warmup=N] [rule=random|worst]
 //! ```
 //! Descriptor and dictionary files are raw little-endian f32, row-major, d = 128.
 //! `encode` writes PREFIX.indptr (u64), PREFIX.indices (u32), PREFIX.values (f32).
@@ -14,7 +15,9 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use sparse_code::synth::{SIFT_DIM, SiftLikeConfig, read_f32_descriptors, sift_like, write_f32};
-use sparse_code::{Codebook, DictConfig, DictionaryLearner, LassoConfig, Solver, encode};
+use sparse_code::{
+    Codebook, DictConfig, DictionaryLearner, LassoConfig, ResampleRule, Solver, encode,
+};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -96,8 +99,15 @@ fn main() {
                 lambda: get("lambda").parse().unwrap(),
                 batch_size: num("batch", "256").parse().unwrap(),
                 n_passes: num("passes", "1").parse().unwrap(),
-                shuffle: false,
+                shuffle: num("shuffle", "1") != "0",
                 sweeps: num("sweeps", "2").parse().unwrap(),
+                seed: num("seed", "0").parse().unwrap(),
+                resample_warmup: num("warmup", "10000").parse().unwrap(),
+                resample_rule: if num("rule", "random") == "worst" {
+                    ResampleRule::WorstCoded
+                } else {
+                    ResampleRule::Random
+                },
                 ..Default::default()
             };
             let mut learner = DictionaryLearner::with_init(cfg, init).unwrap();

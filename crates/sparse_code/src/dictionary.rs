@@ -6,14 +6,20 @@
 //! [`crate::Solver::ActiveSet`]), then the sufficient statistics are updated with forgetting
 //! factor β_t,
 //! `A ← β_t A + (1/b) Σ w wᵀ` (k × k) and `B ← β_t B + (1/b) Σ x wᵀ` (d × k, stored as rows b_j),
-//! and one block-coordinate sweep minimises the surrogate `½ tr(DᵀDA) − tr(DᵀB)` atom by atom:
+//! and [`DictConfig::sweeps`] block-coordinate sweeps (Mairal: one; default two) minimise the
+//! surrogate `½ tr(DᵀDA) − tr(DᵀB)` atom by atom:
 //! `u_j = d_j + (b_j − D a_j)/A_jj`, `d_j = u_j/‖u_j‖` (the exact minimiser of the surrogate
 //! in d_j on the unit sphere). An atom with `A_jj` below [`DictConfig::resample_threshold`]
-//! has not been used recently and is replaced by one of the batch's worst-coded descriptors
-//! (largest Lasso objective; distinct descriptors for distinct atoms) plus 1 % noise — the
-//! K-SVD replacement rule, which we measured to beat scikit-learn's random draw. The default β_t is the schedule of scikit-learn's `MiniBatchDictionaryLearning`
-//! (Mairal 2010 §3.4.3's down-weighting of the first, poorly coded batches); a fixed β can
-//! be chosen instead.
+//! has not been used recently and is replaced by a descriptor of the current batch (drawn at
+//! random as SPAMS does, or the worst-coded first, see [`ResampleRule`]; distinct descriptors
+//! for distinct atoms, plus 1 % noise), but only once
+//! [`DictConfig::resample_warmup`] descriptors have been seen: early on an atom is unused
+//! merely because few descriptors were coded, and replacing it would discard the initial
+//! atom for a single batch's sample. The default β_t is SPAMS `trainDL`'s schedule
+//! ([`spams_forgetting_factor`], Mairal 2010 §3.4.3's down-weighting of the first, poorly
+//! coded batches); a fixed β can be chosen instead. [`DictionaryLearner::fit`] shuffles the
+//! descriptors (as SPAMS does): descriptors of one depth image are strongly correlated, and
+//! batches taken in file order bias the statistics towards the last images seen.
 //!
 //! Memory is `O(k² + kd)` whatever the number of descriptors, so [`DictionaryLearner::partial_fit`]
 //! can stream a training set larger than memory.
@@ -45,13 +51,15 @@ pub struct DictConfig {
     pub lambda: f32,
     /// Descriptors per mini-batch b.
     pub batch_size: usize,
-    /// Fixed forgetting factor β in (0, 1]; `None` uses the scikit-learn/Mairal schedule.
+    /// Fixed forgetting factor β in (0, 1]; `None` uses SPAMS' schedule
+    /// ([`spams_forgetting_factor`]).
     pub forgetting_factor: Option<f64>,
     /// Passes over the data in [`DictionaryLearner::fit`].
     pub n_passes: usize,
     /// Seed of initialisation, shuffling and atom resampling.
     pub seed: u64,
-    /// Shuffle the descriptors before each pass of `fit`.
+    /// Shuffle the descriptors before each pass of `fit` (keep it on for descriptors stored
+    /// image by image; `partial_fit` callers should feed shuffled batches).
     pub shuffle: bool,
     /// Non-negative codes (`w ≥ 0`).
     pub non_negative: bool,
@@ -65,6 +73,20 @@ pub struct DictConfig {
     pub sweeps: usize,
     /// Atoms with `A_jj` below this are resampled from the data (scikit-learn and SPAMS use 1e-6).
     pub resample_threshold: f64,
+    /// Descriptors that must have been seen before an unused atom is resampled; until then it
+    /// is left as it is (SPAMS `trainDL`: 10 000).
+    pub resample_warmup: usize,
+    /// Which descriptors of the mini-batch replace unused atoms.
+    pub resample_rule: ResampleRule,
+}
+
+/// Replacement rule for unused atoms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ResampleRule {
+    /// Distinct descriptors of the batch drawn uniformly (SPAMS `trainDL`'s rule).
+    Random,
+    /// The batch's worst-coded descriptors first (largest Lasso objective; the K-SVD rule).
+    WorstCoded,
 }
 
 impl Default for DictConfig {
@@ -81,6 +103,8 @@ impl Default for DictConfig {
             tol: 1e-6,
             max_iter: 1000,
             resample_threshold: 1e-6,
+            resample_warmup: 10_000,
+            resample_rule: ResampleRule::Random,
             sweeps: 2,
         }
     }
@@ -142,6 +166,8 @@ pub struct DictionaryLearner {
     rng: ChaCha8Rng,
     batch_costs: Vec<f64>,
     n_resampled: usize,
+    /// Descriptors seen since initialisation.
+    n_seen: usize,
 }
 
 impl DictionaryLearner {
@@ -159,6 +185,7 @@ impl DictionaryLearner {
             rng,
             batch_costs: Vec::new(),
             n_resampled: 0,
+            n_seen: 0,
         })
     }
 
@@ -182,6 +209,7 @@ impl DictionaryLearner {
         self.b = vec![0.0; k * d];
         self.s = 1.0;
         self.step = 0;
+        self.n_seen = 0;
         self.codebook = Some(cb);
     }
 
@@ -318,27 +346,23 @@ impl DictionaryLearner {
     fn step_batch(&mut self, batch: &[f32], d: usize) -> Result<f64> {
         let nb = batch.len() / d;
         let cb = self.codebook.as_ref().ok_or(SparseCodeError::NotFitted)?;
-        let k = cb.k;
         let codes = Encoder::new(cb, &self.cfg.lasso_config())?.encode(batch)?;
         let objectives = codes.objectives(cb, batch, self.cfg.lambda);
         let cost = objectives.iter().sum::<f64>() / nb as f64;
-        // Worst-coded descriptors first: the candidates for replacing unused atoms.
-        let mut worst: Vec<usize> = (0..nb).collect();
-        worst.sort_by(|&a, &b| objectives[b].total_cmp(&objectives[a]).then(a.cmp(&b)));
+        // Candidates for replacing unused atoms, in order of use.
+        let mut candidates: Vec<usize> = (0..nb).collect();
+        match self.cfg.resample_rule {
+            ResampleRule::Random => candidates.shuffle(&mut self.rng),
+            ResampleRule::WorstCoded => {
+                candidates.sort_by(|&a, &b| objectives[b].total_cmp(&objectives[a]).then(a.cmp(&b)))
+            }
+        }
         self.batch_costs.push(cost);
 
         // Forgetting factor β_t.
         let beta = match self.cfg.forgetting_factor {
             Some(b) => b,
-            None => {
-                let (t, bs) = (self.step as f64, self.cfg.batch_size as f64);
-                let theta = if self.step + 1 < self.cfg.batch_size {
-                    (t + 1.0) * bs
-                } else {
-                    bs * bs + t + 1.0 - bs
-                };
-                (theta + 1.0 - bs) / (theta + 1.0)
-            }
+            None => spams_forgetting_factor(self.step, self.cfg.batch_size),
         };
         self.s *= beta;
         if self.s < 1e-20 {
@@ -348,7 +372,24 @@ impl DictionaryLearner {
             self.s = 1.0;
         }
         let inc = (1.0 / (nb as f64 * self.s)) as f32;
-        for i in 0..nb {
+        self.accumulate(&codes, batch, d, inc);
+        self.step += 1;
+        // Early on most atoms are unused only because few descriptors were seen: resampling
+        // them then would replace the data-drawn initial atoms by copies of a few early
+        // descriptors.
+        let resample_ok = self.n_seen >= self.cfg.resample_warmup;
+        self.n_seen += nb;
+        for sweep in 0..self.cfg.sweeps {
+            // Later sweeps leave resampled atoms alone: a second draw would discard the first.
+            self.update_atoms(batch, d, &candidates, resample_ok && sweep == 0);
+        }
+        Ok(cost)
+    }
+
+    /// Adds `inc · Σ w wᵀ` to `A / s` and `inc · Σ x wᵀ` to `B / s` over the batch's codes.
+    fn accumulate(&mut self, codes: &Codes, batch: &[f32], d: usize, inc: f32) {
+        let k = self.cfg.n_atoms;
+        for i in 0..codes.n {
             let (idx, val) = codes.row(i);
             let x = &batch[i * d..(i + 1) * d];
             for (&p, &vp) in idx.iter().zip(val) {
@@ -363,12 +404,6 @@ impl DictionaryLearner {
                 }
             }
         }
-        self.step += 1;
-        for sweep in 0..self.cfg.sweeps {
-            // Later sweeps leave resampled atoms alone: a second draw would discard the first.
-            self.update_atoms(batch, d, &worst, sweep == 0);
-        }
-        Ok(cost)
     }
 
     /// One block-coordinate sweep over the atoms (Mairal 2010, Algorithm 2).
@@ -377,14 +412,14 @@ impl DictionaryLearner {
     /// `D a_j` of all of them is one GEMM `A_block · D` against the current atoms; within the
     /// block each product is corrected by `Σ A_ji (d_i − d_i^old)` for the block's atoms
     /// already updated, which gives exactly the Gauss–Seidel order of the unblocked sweep.
-    fn update_atoms(&mut self, batch: &[f32], d: usize, worst: &[usize], resample: bool) {
+    fn update_atoms(&mut self, batch: &[f32], d: usize, candidates: &[usize], resample: bool) {
         let cb = self.codebook.as_mut().expect("initialised");
         let k = cb.k;
         let nb = batch.len() / d;
         let mut e = vec![0.0f32; SWEEP_BLOCK * d];
         let mut delta = vec![0.0f32; SWEEP_BLOCK * d];
         let mut u = vec![0.0f64; d];
-        let mut next_worst = 0;
+        let mut next_candidate = 0;
         for s0 in (0..k).step_by(SWEEP_BLOCK) {
             let bs = SWEEP_BLOCK.min(k - s0);
             matmul(
@@ -428,8 +463,8 @@ impl DictionaryLearner {
                     }
                 }
                 if replace {
-                    let i = worst[next_worst % nb];
-                    next_worst += 1;
+                    let i = candidates[next_candidate % nb];
+                    next_candidate += 1;
                     let row = noisy_copy(&batch[i * d..(i + 1) * d], &mut self.rng);
                     set_unit(
                         &mut cb.atoms[j * d..(j + 1) * d],
@@ -443,6 +478,28 @@ impl DictionaryLearner {
             }
         }
     }
+}
+
+/// The default forgetting factor β_t applied to `A`, `B` before mini-batch `step` (0-based) of
+/// `batch_size` descriptors is added: SPAMS `trainDL`'s schedule (Mairal et al. 2010 §3.4.3
+/// with ρ = 1), `β_t = (θ + 1 − b)/(θ + 1)` with `θ = t·b` while `t < b` and `b² + t − b` after.
+/// For `t < b` this is ≈ `(t − 1)/t`, so batch s keeps a weight ∝ s: the first batch, coded
+/// against the raw initial codebook, is all but dropped at step 1 (β = 1/(b + 1)), and the
+/// window then grows to ≈ b batches. (scikit-learn evaluates the same formula at t + 1, which
+/// keeps the first batch at half weight; on our real dense SIFT that was slightly worse, by
+/// about the spread between shuffling seeds; see BENCHMARKS.md.)
+/// Step 0 has no statistics to forget, so β_0 = 1.
+pub fn spams_forgetting_factor(step: usize, batch_size: usize) -> f64 {
+    if step == 0 {
+        return 1.0;
+    }
+    let (t, b) = (step as f64, batch_size as f64);
+    let theta = if step < batch_size {
+        t * b
+    } else {
+        b * b + t - b
+    };
+    (theta + 1.0 - b) / (theta + 1.0)
 }
 
 /// Atoms per GEMM block of the dictionary sweep.

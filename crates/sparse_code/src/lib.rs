@@ -25,7 +25,8 @@
 //!   [`Solver::ActiveSet`] (exact, default), [`Solver::Fista`] (adaptive restart) and
 //!   [`Solver::Ista`]; every code comes with its certified duality gap.
 //! * [`dictionary`] — [`DictionaryLearner`] (`fit`, `partial_fit`, `transform`) with
-//!   [`DictConfig`].
+//!   [`DictConfig`]: SPAMS `trainDL`'s forgetting schedule, shuffled mini-batches, unused atoms
+//!   resampled ([`ResampleRule`]) after a warm-up of 10 000 descriptors.
 //! * [`codebook`] — [`Codebook`] (k × d row-major unit-norm atoms) and its versioned file format.
 //! * [`codes`] — [`Codes`], the CSR result.
 //! * [`synth`] — SIFT-like synthetic descriptors and raw f32 descriptor files.
@@ -53,6 +54,6 @@ pub mod synth;
 
 pub use codebook::Codebook;
 pub use codes::Codes;
-pub use dictionary::{DictConfig, DictionaryLearner};
+pub use dictionary::{DictConfig, DictionaryLearner, ResampleRule};
 pub use error::{Result, SparseCodeError};
 pub use lasso::{Encoder, LassoConfig, Solver, duality_gap, encode, encode_warm};

@@ -108,29 +108,99 @@ fn fit_from_init_matches_manual_partial_fit_stream() {
     assert_eq!(a.batch_costs(), b.batch_costs());
 }
 
-#[test]
-fn unused_atoms_are_resampled() {
-    // Duplicated atoms: only one of each pair can be used, the other is resampled.
-    let x = sift_like(
+/// Descriptors living on the first 64 dimensions, and a codebook of 8 of them plus 8 unit
+/// atoms on the other 64 dimensions, which no descriptor can use (zero correlation).
+fn unusable_atoms_learner(warmup: usize) -> (DictionaryLearner, Vec<f32>) {
+    let mut x = sift_like(
         600,
         &SiftLikeConfig {
             seed: 9,
             ..Default::default()
         },
     );
+    for row in x.chunks_mut(D) {
+        row[64..].fill(0.0);
+    }
     let mut atoms = x[..8 * D].to_vec();
-    atoms.extend_from_slice(&x[..8 * D]);
+    for j in 0..8 {
+        let mut e = vec![0.0f32; D];
+        e[64 + j] = 1.0;
+        atoms.extend_from_slice(&e);
+    }
     let init = Codebook::from_unnormalized(16, D, atoms).unwrap();
-    let mut l = DictionaryLearner::with_init(
+    let l = DictionaryLearner::with_init(
         DictConfig {
             shuffle: false,
+            resample_warmup: warmup,
             ..cfg(16)
         },
         init,
     )
     .unwrap();
+    (l, x)
+}
+
+fn off_support_mass(cb: &Codebook, j: usize) -> f32 {
+    cb.atom(j)[64..].iter().map(|v| v * v).sum()
+}
+
+#[test]
+fn unused_atoms_are_resampled() {
+    let (mut l, x) = unusable_atoms_learner(0);
+    l.partial_fit(&x[..128 * D], D).unwrap();
+    assert_eq!(l.n_resampled(), 8);
+    // Replaced by descriptors: the atoms now lie (up to the 1 % noise) where the data is.
+    let cb = l.codebook().unwrap();
+    for j in 8..16 {
+        assert!(off_support_mass(cb, j) < 0.01, "atom {j} not resampled");
+    }
+}
+
+/// Regression: resampling from the first batch on replaced most of a large codebook (atoms
+/// unused only because one batch of 256 descriptors cannot use 1024 atoms) by copies of that
+/// batch's descriptors, which cost ≈ 0.5 % of held-out objective on real dense SIFT
+/// (BENCHMARKS.md). Before `resample_warmup` descriptors, unused atoms are kept.
+#[test]
+fn no_resampling_before_warmup() {
+    let (mut l, x) = unusable_atoms_learner(10_000);
     l.fit(&x, 600, D).unwrap();
-    assert!(l.n_resampled() > 0);
+    assert_eq!(l.n_resampled(), 0);
+    let cb = l.codebook().unwrap();
+    for j in 8..16 {
+        assert_eq!(off_support_mass(cb, j), 1.0, "atom {j} changed");
+    }
+    // Resampling starts with the first batch after `warmup` descriptors (batch 128: the 4th).
+    let (mut l, x) = unusable_atoms_learner(3 * 128);
+    for (t, batch) in x.chunks(128 * D).enumerate() {
+        l.partial_fit(batch, D).unwrap();
+        if t < 3 {
+            assert_eq!(l.n_resampled(), 0, "resampled during warm-up at step {t}");
+        } else if t == 3 {
+            assert_eq!(l.n_resampled(), 8);
+        }
+    }
+}
+
+#[test]
+fn forgetting_schedule_matches_spams_train_dl() {
+    use sparse_code::dictionary::spams_forgetting_factor as beta;
+    // SPAMS trainDL (modeParam AUTO): scal = (num_elem + 1 − b)/(num_elem + 1),
+    // num_elem = t·b for t < b, b² + t − b after.
+    let b = 256usize;
+    assert_eq!(beta(0, b), 1.0);
+    assert!((beta(1, b) - 1.0 / 257.0).abs() < 1e-15);
+    assert!((beta(2, b) - 257.0 / 513.0).abs() < 1e-15);
+    let nb = (b * b + 300 - b) as f64;
+    assert!((beta(300, b) - (nb + 1.0 - 256.0) / (nb + 1.0)).abs() < 1e-15);
+    // Weight of batch s after step t is Π_{u=s+1..t} β_u ≈ s/t for t < b (ρ = 1).
+    let w = |s: usize, t: usize| ((s + 1)..=t).map(|u| beta(u, b)).product::<f64>();
+    assert!((w(10, 100) - 0.1).abs() < 1e-3, "{}", w(10, 100));
+    assert!(w(0, 100) < 1e-4);
+    for t in 1..2 * b {
+        let v = beta(t, b);
+        assert!(v > 0.0 && v < 1.0, "β_{t} = {v}");
+    }
+    assert_eq!(beta(5, 1), 5.0 / 6.0);
 }
 
 #[test]

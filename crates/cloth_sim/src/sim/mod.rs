@@ -17,8 +17,11 @@
 //! between the jaws) of the grasp vertex is attached to the tool frame (infinite mass).
 //! Optionally (`Gripper::with_jaw_depth`, default 0 = off) the pads also clamp, in the hanging
 //! start, the cloth connected to the pinch that lies between them above it.
-//! Self-collision: vertex–triangle and boundary-edge–edge proximities with remembered sides
-//! (see [`collision`]); gripper collision: vertices against the URDF's parry3d shapes.
+//! Self-collision: vertex–triangle and boundary-edge–edge proximities with remembered sides,
+//! searched with a spatial hash into Verlet lists (a skin beyond the thickness, searched again
+//! only once some vertex has travelled far enough to close it) and linearised every step;
+//! friction between layers and against the gripper (the material's Coulomb coefficient).
+//! See [`collision`]; gripper collision: vertices against the URDF's parry3d shapes.
 //!
 //! # At rest
 //! The run stops when the largest vertex speed (displacement over a step / Δt) stays below
@@ -45,7 +48,7 @@ use collision::{
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
-use solver::{State, StepParams, Tether};
+use solver::{Constraints, Contact, State, StepParams, Tether};
 use topology::{Topology, v3};
 
 /// How the cloth starts (see the module docs).
@@ -471,7 +474,19 @@ pub fn drape_mesh(
     let mut grid = HashGrid::new((2.0 * (cfg.thickness + cfg.max_step_travel)).max(0.005));
     let mut stamp = Vec::new();
     let mut pairs: Vec<Pair> = Vec::new();
+    let mut contacts: Vec<Contact> = Vec::new();
+    let mut x_search: Vec<DVec3> = Vec::new();
+    let mut skin = 0.0;
+    let mut travel: Vec<f64> = Vec::with_capacity(n);
+    let cons = Constraints::new(
+        &topo,
+        &rest,
+        &state.w,
+        cfg.dt / cfg.substeps as f64,
+        material.strain_limit,
+    );
     let mut near = Vec::new();
+    let mut gripper_contacts = Vec::new();
     let boundary = boundary_edges(faces);
     let mut edge_pairs: Vec<EdgePair> = Vec::new();
 
@@ -527,16 +542,48 @@ pub fn drape_mesh(
         let margin = (1.25 * last_speed * cfg.dt + cfg.gravity.abs() * cfg.dt * cfg.dt + 1e-4)
             .min(cfg.max_step_travel);
         if cfg.self_collision {
-            let radius = thick_max + 2.0 * margin;
-            find_pairs(&state.x, faces, radius, &mut grid, &mut stamp, &mut pairs);
-            find_edge_pairs(
+            // Verlet-list skin: the pair lists stay valid while no pair can have closed the
+            // gap between the skin and the thickness, i.e. while twice the largest travel
+            // since the search plus this step's reach fits in the skin.
+            let moved = state
+                .x
+                .iter()
+                .zip(&x_search)
+                .map(|(a, b)| (*a - *b).length_squared())
+                .fold(0.0, f64::max)
+                .sqrt();
+            if x_search.is_empty() || 2.0 * (moved + margin) > skin {
+                skin = (2.0 * margin + cfg.thickness.max(1e-3)).min(2.0 * cfg.max_step_travel);
+                let radius = thick_max + skin;
+                find_pairs(&state.x, faces, radius, &mut grid, &mut stamp, &mut pairs);
+                find_edge_pairs(
+                    &state.x,
+                    &boundary,
+                    &topo,
+                    radius,
+                    &grid,
+                    &mut stamp,
+                    &mut edge_pairs,
+                );
+                x_search.clear();
+                x_search.extend_from_slice(&state.x);
+            }
+            // Each vertex's travel over the step, bounded as the global margin is, from its
+            // own speed.
+            travel.clear();
+            travel.extend(state.v.iter().map(|v| {
+                (1.25 * v.length() * cfg.dt + cfg.gravity.abs() * cfg.dt * cfg.dt + 1e-4)
+                    .min(margin)
+            }));
+            solver::linearise_contacts(
                 &state.x,
-                &boundary,
-                &topo,
-                radius,
-                &grid,
-                &mut stamp,
-                &mut edge_pairs,
+                &state.w,
+                faces,
+                &thickness,
+                &mut pairs,
+                thick_max + 2.0 * margin,
+                &travel,
+                &mut contacts,
             );
         }
         near.clear();
@@ -547,6 +594,13 @@ pub fn drape_mesh(
                     .filter(|&i| state.w[i as usize] > 0.0 && state.x[i as usize].length() <= r),
             );
         }
+        solver::linearise_gripper(
+            &state.x,
+            &near,
+            &colliders,
+            2.0 * margin + gripper_gap,
+            &mut gripper_contacts,
+        );
         x_start_buf.clear();
         x_start_buf.extend_from_slice(&state.x);
         let params = StepParams {
@@ -555,14 +609,13 @@ pub fn drape_mesh(
             gravity,
             damping: material.damping,
             max_speed: margin / cfg.dt,
-            faces,
+            friction: material.friction,
             thickness: &thickness,
-            colliders: &colliders,
-            near_gripper: &near,
+            gripper: &gripper_contacts,
             gripper_gap,
             tethers: &tethers,
         };
-        let blown = solver::step(&topo, &mut state, &params, &mut pairs, &mut edge_pairs);
+        let blown = solver::step(&cons, &mut state, &params, &contacts, &mut edge_pairs);
         step_no += 1;
         if let Some(i) = blown {
             return Err(Error::Diverged {

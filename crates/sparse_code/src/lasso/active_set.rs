@@ -186,12 +186,7 @@ fn refine_and_certify(
 ) -> f64 {
     let s = ws.active.len();
     let d = p.d;
-    let dot = |a: &[f32], b: &[f32]| {
-        a.iter()
-            .zip(b)
-            .map(|(&u, &v)| u as f64 * v as f64)
-            .sum::<f64>()
-    };
+    let dot = kernels::dot;
     let row = |j: usize| &p.atoms[j * d..(j + 1) * d];
     ws.gaa.clear();
     ws.gaa.resize(s * s, 0.0);
@@ -208,24 +203,16 @@ fn refine_and_certify(
     ws.support.extend(0..s);
     ws.theta.clear();
     ws.theta.extend(ws.w.iter().map(|&w| w.signum()));
-    if s > 0 && solve_support(p, ws) {
-        let consistent =
-            ws.z.iter()
-                .zip(&ws.w)
-                .all(|(&z, &w)| z != 0.0 && z.signum() == w.signum());
-        if consistent {
-            for t in 0..s {
-                let delta = ws.z[t] - ws.w[t];
-                if delta != 0.0 {
-                    pend_j.push(ws.active[t]);
-                    pend_d.push(delta);
-                }
-                ws.w[t] = ws.z[t];
-            }
-        }
-    }
+    let refined = s > 0
+        && solve_support(p, ws)
+        && ws
+            .z
+            .iter()
+            .zip(&ws.w)
+            .all(|(&z, &w)| z != 0.0 && z.signum() == w.signum());
+    // One correlation update per atom for the refinement and the rounding to f32 together.
     for t in 0..s {
-        let r = ws.w[t] as f32 as f64;
+        let r = if refined { ws.z[t] } else { ws.w[t] } as f32 as f64;
         let delta = r - ws.w[t];
         if delta != 0.0 {
             pend_j.push(ws.active[t]);
