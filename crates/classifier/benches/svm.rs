@@ -87,6 +87,27 @@ fn bench(c: &mut Criterion) {
             s
         })
     });
+    // One-vs-rest over 50 classes (the class count): the joint solver (default)
+    // against the one-class-at-a-time loop, side by side.
+    let (x50, y50, _) = images(1000, 50, 1024, 150);
+    for (name, solver) in [
+        ("linear_fit_1000x21504_50cls_joint", LinearSolver::DualCd),
+        (
+            "linear_fit_1000x21504_50cls_per_class",
+            LinearSolver::DualCdPerClass,
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut s = LinearSvm::new(LinearSvmConfig {
+                    solver,
+                    ..Default::default()
+                });
+                s.fit(&x50, d, &y50).unwrap();
+                s
+            })
+        });
+    }
     let mut lin = LinearSvm::new(LinearSvmConfig::default());
     lin.fit(xtr, d, ytr).unwrap();
     g.bench_function("linear_predict_100x21504_10cls", |b| {

@@ -3,13 +3,14 @@
 //! `svm_peer gen-scspm DIR N_TRAIN_PER_CLASS N_TEST_PER_CLASS N_CLASSES K SIGNAL`
 //!     writes an ScSPM-shaped data set (pooled with this crate, 21·K dims).
 //! `svm_peer train DIR linear C TOL REPEATS` / `svm_peer train DIR rbf C GAMMA TOL REPEATS`
+//!     (`linear-per-class` instead of `linear`: the one-class-at-a-time dual CD)
 //!     trains on DIR's train split (best of REPEATS), predicts the test split, prints JSON.
 
 use std::path::Path;
 use std::time::Instant;
 
 use classifier::{
-    CodesView, LinearSvm, LinearSvmConfig, PyramidConfig, RbfSvm, RbfSvmConfig,
+    CodesView, LinearSolver, LinearSvm, LinearSvmConfig, PyramidConfig, RbfSvm, RbfSvmConfig,
     spatial_pyramid_pool,
 };
 use rand::{Rng, SeedableRng};
@@ -128,10 +129,15 @@ fn main() {
                 (f64::INFINITY, 0.0, vec![], String::new());
             let repeats: usize = a.last().unwrap().parse().unwrap();
             for _ in 0..repeats {
-                if a[3] == "linear" {
+                if a[3].starts_with("linear") {
                     let mut m = LinearSvm::new(LinearSvmConfig {
                         c,
                         tol: a[5].parse().unwrap(),
+                        solver: if a[3] == "linear-per-class" {
+                            LinearSolver::DualCdPerClass
+                        } else {
+                            LinearSolver::DualCd
+                        },
                         ..Default::default()
                     });
                     let t = Instant::now();

@@ -2,6 +2,7 @@
 
 use crate::error::{ClassifierError, Result};
 use crate::linalg;
+use rayon::prelude::*;
 
 /// A borrowed n × d sample matrix.
 #[derive(Clone, Copy, Debug)]
@@ -111,6 +112,20 @@ impl<'a> FeatureMatrix<'a> {
     pub fn n_features(&self) -> usize {
         match self {
             FeatureMatrix::Dense { d, .. } | FeatureMatrix::Csr { d, .. } => *d,
+        }
+    }
+
+    /// Fraction of entries that are non-zero (stored CSR entries count as non-zeros).
+    pub(crate) fn density(&self) -> f64 {
+        let nnz = match self {
+            FeatureMatrix::Dense { values, .. } => values.iter().filter(|v| **v != 0.0).count(),
+            FeatureMatrix::Csr { values, .. } => values.len(),
+        };
+        let total = self.n_samples() * self.n_features();
+        if total == 0 {
+            0.0
+        } else {
+            nnz as f64 / total as f64
         }
     }
 
@@ -307,6 +322,34 @@ pub(crate) fn encode_labels(y: &[u32], n: usize) -> Result<(Vec<u32>, Vec<usize>
 /// ratio dense inputs are converted to CSR so that the solvers touch only non-zeros.
 pub(crate) const SPARSE_BELOW_DENSITY: f64 = 0.3;
 
+/// Appends the column ids and values of `row`'s non-zeros. Sixteen entries are
+/// compared at once into a bit mask, so the mostly-zero stretches of pooled codes cost
+/// no per-entry branch.
+pub(crate) fn push_nonzeros(row: &[f32], idx: &mut Vec<u32>, val: &mut Vec<f32>) {
+    const W: usize = 16;
+    let chunks = row.chunks_exact(W);
+    let tail = chunks.remainder();
+    for (b, ch) in chunks.enumerate() {
+        let mut mask = 0u32;
+        for (k, v) in ch.iter().enumerate() {
+            mask |= u32::from(*v != 0.0) << k;
+        }
+        while mask != 0 {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            idx.push((b * W + k) as u32);
+            val.push(ch[k]);
+        }
+    }
+    let base = row.len() - tail.len();
+    for (k, &v) in tail.iter().enumerate() {
+        if v != 0.0 {
+            idx.push((base + k) as u32);
+            val.push(v);
+        }
+    }
+}
+
 /// Owned CSR matrix.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Csr {
@@ -332,24 +375,50 @@ impl Csr {
             return None;
         }
         let limit = (SPARSE_BELOW_DENSITY * values.len() as f64) as usize;
+        // Blocks of rows scanned in parallel and joined in order (the result does not
+        // depend on the thread count); each block gives up once the whole matrix
+        // cannot fit under the limit.
+        const ROWS_PER_BLOCK: usize = 64;
+        let n = values.len() / d;
+        // Per block: row ends (relative), column ids, values.
+        type Block = (Vec<usize>, Vec<u32>, Vec<f32>);
+        let blocks: Option<Vec<Block>> = values
+            .par_chunks(ROWS_PER_BLOCK * d)
+            .map(|block| {
+                let rows = block.len() / d;
+                let cap = (SPARSE_BELOW_DENSITY * block.len() as f64) as usize;
+                let (mut ends, mut idx, mut val) = (
+                    Vec::with_capacity(rows),
+                    Vec::with_capacity(cap),
+                    Vec::with_capacity(cap),
+                );
+                for row in block.chunks_exact(d) {
+                    push_nonzeros(row, &mut idx, &mut val);
+                    if idx.len() > limit {
+                        return None;
+                    }
+                    ends.push(idx.len());
+                }
+                Some((ends, idx, val))
+            })
+            .collect();
+        let blocks = blocks?;
+        let nnz: usize = blocks.iter().map(|b| b.1.len()).sum();
+        if nnz > limit {
+            return None;
+        }
         let mut c = Csr {
-            indptr: Vec::with_capacity(values.len() / d + 1),
-            indices: Vec::with_capacity(limit.min(1 << 24)),
-            values: Vec::with_capacity(limit.min(1 << 24)),
+            indptr: Vec::with_capacity(n + 1),
+            indices: Vec::with_capacity(nnz),
+            values: Vec::with_capacity(nnz),
             d,
         };
         c.indptr.push(0);
-        for row in values.chunks_exact(d) {
-            for (j, &v) in row.iter().enumerate() {
-                if v != 0.0 {
-                    c.indices.push(j as u32);
-                    c.values.push(v);
-                }
-            }
-            if c.indices.len() > limit {
-                return None;
-            }
-            c.indptr.push(c.indices.len());
+        for (ends, idx, val) in blocks {
+            let base = c.indices.len();
+            c.indptr.extend(ends.iter().map(|e| base + e));
+            c.indices.extend_from_slice(&idx);
+            c.values.extend_from_slice(&val);
         }
         Some(c)
     }

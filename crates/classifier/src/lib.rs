@@ -11,6 +11,9 @@
 //! squared hinge (L2) loss, solved in the dual `min ½αᵀQ̄α − eᵀα, 0 ≤ α ≤ U` by
 //! coordinate descent with random permutations and shrinking (Hsieh et al. 2008,
 //! LIBLINEAR `-s 3` / `-s 1`), one-vs-rest or Crammer–Singer (`-s 4`), dense or CSR input.
+//! On sparse rows the one-vs-rest problems are solved jointly: groups of classes share
+//! each pass over a sample's non-zeros (class-minor weights), each class keeping its
+//! own dual variables, shrinking and stopping rule.
 //!
 //! **RBF SVM** ([`RbfSvm`]): `K(x,z) = exp(−γ‖x−z‖²)`, dual
 //! `min ½αᵀQα − eᵀα, yᵀα = 0, 0 ≤ α ≤ C` by SMO with second-order working-set
@@ -37,6 +40,7 @@ mod cache;
 mod crammer_singer;
 mod data;
 mod error;
+mod joint_cd;
 mod linalg;
 mod linear;
 mod persist;

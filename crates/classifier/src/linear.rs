@@ -9,8 +9,11 @@
 //! bounded coordinates whose projected gradient points outside the box are shrunk
 //! away, and the active set is restored once the shrunk problem converges (the final
 //! check is on the full problem). Multi-class is one-vs-rest, one machine per class
-//! (a binary problem trains one machine whose positive class is `classes[1]`); the
-//! machines are independent, so they train in parallel and stay deterministic.
+//! (a binary problem trains one machine whose positive class is `classes[1]`). The
+//! machines are independent: on sparse rows they train jointly by default, in groups
+//! of classes that share each pass over a sample's non-zeros (`joint_cd.rs`), the
+//! groups in parallel; on dense rows (or with [`LinearSolver::DualCdPerClass`]) one at
+//! a time, in parallel. Both are deterministic for a seed, whatever the thread count.
 //! [`Multiclass::CrammerSinger`] instead solves one joint multi-class problem
 //! (see `crammer_singer.rs`).
 
@@ -34,8 +37,20 @@ pub enum Loss {
 /// Dual solver of each binary problem.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum LinearSolver {
-    /// Dual coordinate descent (fast, the default).
+    /// Dual coordinate descent (fast, the default): [`LinearSolver::DualCdJoint`] for
+    /// one-vs-rest over more than two classes on sparse rows (under 30 % non-zero, as
+    /// pooled codes), where each visited non-zero's cost is shared by many classes;
+    /// [`LinearSolver::DualCdPerClass`] otherwise (dense rows: contiguous SIMD dots
+    /// leave little to share, and the joint pass visits the union of the classes'
+    /// shrunk active sets).
     DualCd,
+    /// One-vs-rest dual CD for all classes jointly, classes in groups that share each
+    /// row visit (`joint_cd.rs`); each class still runs its own dual CD with its own
+    /// shrinking and stopping rule.
+    DualCdJoint,
+    /// Dual coordinate descent one class at a time (LIBLINEAR's loop, f64 weights);
+    /// the reference the joint solver is tested against.
+    DualCdPerClass,
     /// clarabel interior point on the dense dual QP; exact, for small problems only
     /// (it forms the n × n Gram matrix).
     Clarabel,
@@ -183,7 +198,7 @@ impl BinaryProblem<'_> {
 }
 
 /// `(diag, upper)` of the dual box for a loss.
-fn loss_terms(loss: Loss, c: f64) -> (f64, f64) {
+pub(crate) fn loss_terms(loss: Loss, c: f64) -> (f64, f64) {
     match loss {
         Loss::L1 => (0.0, c),
         Loss::L2 => (0.5 / c, f64::INFINITY),
@@ -284,7 +299,7 @@ pub(crate) fn dual_cd(
 }
 
 /// `½ αᵀQ̄α − eᵀα = ½ (‖w‖² + Σ α_i (α_i D_ii − 2))` with `w = Σ α_i y_i x_i`.
-fn dual_objective_from_w(w: &[f64], alpha: &[f64], diag: f64) -> f64 {
+pub(crate) fn dual_objective_from_w(w: &[f64], alpha: &[f64], diag: f64) -> f64 {
     let ww: f64 = w.iter().map(|v| v * v).sum();
     let s: f64 = alpha.iter().map(|a| a * (a * diag - 2.0)).sum();
     0.5 * (ww + s)
@@ -393,6 +408,33 @@ impl LinearSvm {
         let n_machines = if classes.len() == 2 { 1 } else { classes.len() };
         let positive = |m: usize| if n_machines == 1 { 1 } else { m };
         let sq_norms: Vec<f64> = (0..x.n_samples()).map(|i| x.sq_norm(i)).collect();
+        let joint = match self.config.solver {
+            LinearSolver::DualCdJoint => n_machines > 1,
+            // By fill ratio, not layout, so a matrix and its CSR form get the same solver.
+            LinearSolver::DualCd => {
+                n_machines > 1 && x.density() < crate::data::SPARSE_BELOW_DENSITY
+            }
+            _ => false,
+        };
+        if joint {
+            let seed = self.config.seed;
+            let machines = crate::joint_cd::one_vs_rest(
+                x,
+                &yi,
+                n_machines,
+                self.config.bias,
+                &sq_norms,
+                &self.config,
+                |g| machine_seed(seed, g),
+            );
+            self.model = Some(LinearModel {
+                classes,
+                n_features: x.n_features(),
+                bias: self.config.bias,
+                machines,
+            });
+            return Ok(());
+        }
         let machines: Vec<Result<BinaryMachine>> = (0..n_machines)
             .into_par_iter()
             .map(|m| {
@@ -407,7 +449,9 @@ impl LinearSvm {
                     sq_norms: &sq_norms,
                 };
                 match self.config.solver {
-                    LinearSolver::DualCd => {
+                    LinearSolver::DualCd
+                    | LinearSolver::DualCdJoint
+                    | LinearSolver::DualCdPerClass => {
                         Ok(dual_cd(&prob, &self.config, machine_seed(self.config.seed, m)).0)
                     }
                     LinearSolver::Clarabel => dual_clarabel(&prob, &self.config).map(|r| r.0),

@@ -3,11 +3,22 @@
 
 mod common;
 
-use classifier::{FeatureMatrix, LinearSvm, LinearSvmConfig, Loss, Multiclass};
+use classifier::{FeatureMatrix, LinearSolver, LinearSvm, LinearSvmConfig, Loss, Multiclass};
 use common::*;
 use serde_json::json;
 
 fn compare(dir: &std::path::Path, ds: &Dataset, loss: Loss, c: f64, tol: f64) {
+    compare_solver(dir, ds, loss, c, tol, LinearSolver::DualCd)
+}
+
+fn compare_solver(
+    dir: &std::path::Path,
+    ds: &Dataset,
+    loss: Loss,
+    c: f64,
+    tol: f64,
+    solver: LinearSolver,
+) {
     let s = match loss {
         Loss::L2 => 1,
         Loss::L1 => 3,
@@ -18,13 +29,14 @@ fn compare(dir: &std::path::Path, ds: &Dataset, loss: Loss, c: f64, tol: f64) {
         loss,
         bias: Some(1.0),
         tol,
+        solver,
         ..Default::default()
     });
     svm.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
     let pred = svm.predict(&ds.xte, ds.d).unwrap();
     let acc = accuracy(&pred, &ds.yte);
     let lib_acc = lib["accuracy"].as_f64().unwrap();
-    println!("{loss:?} C={c}: ours {acc:.3} %, LIBLINEAR {lib_acc:.3} %");
+    println!("{solver:?} {loss:?} C={c}: ours {acc:.3} %, LIBLINEAR {lib_acc:.3} %");
     assert!(
         (acc - lib_acc).abs() <= 0.5,
         "{loss:?} C={c}: accuracy {acc} vs LIBLINEAR {lib_acc}"
@@ -70,6 +82,8 @@ fn digits_l2_and_l1_loss_match_liblinear() {
     compare(&dir, &ds, Loss::L2, 1.0, 1e-3);
     compare(&dir, &ds, Loss::L1, 1.0, 1e-3);
     compare(&dir, &ds, Loss::L2, 0.1, 1e-3);
+    compare_solver(&dir, &ds, Loss::L2, 1.0, 1e-3, LinearSolver::DualCdJoint);
+    compare_solver(&dir, &ds, Loss::L1, 1.0, 1e-3, LinearSolver::DualCdJoint);
 }
 
 #[test]
@@ -79,6 +93,9 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
     write_dataset(&dir, &ds);
     compare(&dir, &ds, Loss::L2, 1.0, 1e-3);
     compare(&dir, &ds, Loss::L1, 10.0, 1e-3);
+    // The joint one-vs-rest solver (the default on sparser rows) against LIBLINEAR too.
+    compare_solver(&dir, &ds, Loss::L2, 1.0, 1e-3, LinearSolver::DualCdJoint);
+    compare_solver(&dir, &ds, Loss::L1, 10.0, 1e-3, LinearSolver::DualCdJoint);
 
     // The CSR path computes the same model as the dense one.
     let n = ds.ytr.len();
