@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the drape wheel (maturin, release profile, abi3), installs it into the current Python,
-# builds the Rust reference tool the bit-for-bit dense SIFT test compares against, and runs the
-# Python test suite (crates/py_bindings/tests). Idempotent; exits non-zero on any failure.
+# builds the Rust reference tool the bit-for-bit dense SIFT test compares against and the drape
+# CLI the recognition tests compare against (DRAPE_CLI), and runs the Python test suite
+# (crates/py_bindings/tests). Idempotent; exits non-zero on any failure.
 # Uses CARGO_TARGET_DIR when set (the same directory as scripts/test.sh, so the stages are not
 # rebuilt). PYTHON selects the interpreter (default python3).
 set -euo pipefail
@@ -25,6 +26,8 @@ rm -rf "$wheels"
 
 cargo build --release -p py_bindings --example dsift_reference
 export DRAPE_DSIFT_REFERENCE="$CARGO_TARGET_DIR/release/examples/dsift_reference"
+cargo build --release --bin drape
+export DRAPE_CLI="$CARGO_TARGET_DIR/release/drape"
 
 # Run from the repository root so that `import drape` finds the installed wheel, not the
 # source folder.

@@ -3,7 +3,8 @@
 Python interface to the Rust pipeline of Li, Chen & Allen, *Recognition of Deformable Object
 Category and Pose* (Fig. 2): garment templates → XPBD drape → depth rendering on the 90-camera
 dome (+ Kinect sensor model) → MCAP datasets → dense SIFT → sparse codes over a learned codebook
-→ spatial pyramid max pooling → two-layer SVM classifier. The computation runs in Rust
+→ spatial pyramid max pooling → two-layer SVM classifier; ``train``/``load_model``/``recognize``
+use the model file of ``drape train`` and give ``drape recognize``'s answers. The computation runs in Rust
 (``drape._drape``) with the GIL released; this package adds numpy conversions, configuration by
 keyword, a lazy ``Dataset`` and scikit-learn-compatible estimators (``drape.estimators``).
 
@@ -35,7 +36,7 @@ __all__ = [
     "generate_shard", "generate_dataset", "read_shard", "write_shard", "Dataset",
     "DenseSift", "dense_sift", "depth_to_intensity",
     "encode", "load_codebook", "save_codebook", "spatial_pyramid_pool", "label_pruning",
-    "Recognizer", "recognize",
+    "Recognizer", "load_model", "recognize", "train", "synthetic_dataset",
     "SparseCoder", "DictionaryLearner", "SpatialPyramidPooling", "LinearSVC", "SVC",
     "TwoLayerClassifier",
 ]
@@ -347,27 +348,74 @@ def label_pruning(predicted: Any, coords: Any, xi: float = 0.01) -> int:
     return _drape.label_pruning(_as(predicted, np.uint32, "predicted", 1), _as(coords, np.float64, "coords", 2, finite=True), float(xi))
 
 
-# --- recognition ----------------------------------------------------------------------------
+# --- recognition: the model file of `drape train` -----------------------------------------
+
+
+def load_model(path: str | os.PathLike[str]) -> Recognizer:
+    """The model file written by ``drape train`` (or :func:`train`, ``Recognizer.save``),
+    ready for recognition. A missing file raises ``FileNotFoundError``; a damaged file, or one
+    written by another drape version, ``DrapeError``."""
+    return Recognizer.load(os.fspath(path))
+
+
+def _depth_frames(depth: Any) -> np.ndarray:
+    """``depth`` in metres as float32, with the units of ``drape recognize``'s readers: float
+    arrays are metres, ``uint16`` arrays millimetres (0 = no return)."""
+    a = depth if isinstance(depth, np.ndarray) else np.asarray(depth)
+    if a.dtype == np.uint16:
+        a = a.astype(np.float32) / np.float32(1000.0)
+    return _as(a, np.float32, "depth", (2, 3))
 
 
 def recognize(model: Recognizer | str | os.PathLike[str], depth: Any, mask: Any = None) -> dict[str, Any]:
-    """Category, grasp point label and vote share of one grasp from a single depth frame
-    ``[h, w]`` or the frames of one grasp ``[n, h, w]`` (metres, NaN = no return).
+    """Garment category, grasp point label and vote share of one grasp, exactly as
+    ``drape recognize --model MODEL INPUT --json`` computes them.
 
-    ``model`` is a :class:`Recognizer` or the path of one saved with ``Recognizer.save``.
-    ``mask`` (uint8, 255 on the garment) defaults to the pixels with a finite positive depth.
-    Returns ``category`` (class id, None = undecided — regrasp), ``label``, ``vote_share``,
-    ``image_categories``, ``image_labels``.
+    ``model`` is a :class:`Recognizer` (see :func:`load_model`) or the path of a model file
+    written by ``drape train``. ``depth`` is one frame ``[h, w]`` or the frames of one grasp
+    ``[n, h, w]``, voted together as the CLI votes the frames of one INPUT: float metres or
+    ``uint16`` millimetres; zero, negative and NaN values are "no return". ``mask`` (uint8,
+    255 on the garment, same shape) is optional: without it each frame is segmented as the
+    nearest connected object, as the CLI does.
+
+    Returns the CLI's JSON object as a dict: ``category`` (name; None = the vote is below the
+    model's threshold — regrasp), ``garment``, ``vote_share``, ``label`` (1-based grasp point
+    label), ``flat_xyz`` (its flat-garment coordinates, metres), ``frames``, ``frames_used``,
+    ``frame_categories``, ``frame_labels``. Frames without a garment are skipped; a grasp with
+    none raises ``ValueError``.
     """
     if not isinstance(model, Recognizer):
-        model = Recognizer.load(os.fspath(model))
-    d = _as(depth, np.float32, "depth", (2, 3))
-    if mask is None:
-        with np.errstate(invalid="ignore"):
-            m = np.where(np.isfinite(d) & (d > 0), 255, 0).astype(np.uint8)
-    else:
-        m = _as(mask, np.uint8, "mask", (2, 3))
+        model = load_model(model)
+    d = _depth_frames(depth)
+    m = None if mask is None else _as(mask, np.uint8, "mask", (2, 3))
     return model.recognize(d, m)
+
+
+def train(data: str | os.PathLike[str], out: str | os.PathLike[str] | None = None,
+          config: Mapping[str, Any] | None = None, small: bool = False, **kwargs: Any) -> Recognizer:
+    """Trains the two-layer model on a dataset directory exactly as ``drape train`` does (the
+    same code, the same model for the same dataset, configuration and seed; ``small`` is
+    ``--small``, ``config``/``kwargs`` override ``PipelineConfig`` fields as ``--config`` does,
+    e.g. ``seed=3`` or ``dict={"n_atoms": 32}``). Writes the model file to ``out`` when given.
+    The dataset needs two garment categories and two grasp point labels per garment."""
+    cfg = config_json("pipeline_small" if small else "pipeline", config, **kwargs)
+    return _drape.train(os.fspath(data), cfg, None if out is None else os.fspath(out))
+
+
+def synthetic_dataset(out: str | os.PathLike[str], garments: Sequence[str] = ("sweater", "jeans", "shorts"),
+                      labels: Sequence[int] = (1, 2, 3), views: str = "dome",
+                      dome_cameras: Sequence[int] = (2, 2, 4, 2, 2), kinect: bool = False, perturb: float = 0.0,
+                      seed: int = 0, width: int = 160) -> str:
+    """Writes a small synthetic dataset in the real on-disk format (manifest + one MCAP shard per
+    garment and label), as ``drape demo --synthetic`` does: stand-in folded-cloth shapes sized
+    by the garment's category and deformed by the label's flat-garment position — not draped
+    garments, but seconds instead of minutes, for tests and smoke runs. ``views`` is ``"dome"``
+    (``dome_cameras`` per height-group ring) or ``"rotate:N"``; ``kinect`` applies the sensor
+    model; ``perturb`` changes each shard's width and length by up to ± that fraction; images
+    are ``width × 3/4 width``. Returns the directory."""
+    return _drape.synthetic_dataset(os.fspath(out), [str(g) for g in garments], [int(v) for v in labels],
+                                    str(views), [int(c) for c in dome_cameras], bool(kinect), float(perturb),
+                                    int(seed), int(width))
 
 
 from .estimators import (  # noqa: E402  (the estimators use the helpers above)

@@ -3,7 +3,8 @@
 //! Bad input (a value out of its domain, a wrong shape, NaN, an unknown garment) raises
 //! `ValueError`; a missing or unreadable file raises `OSError` (`FileNotFoundError` when it does
 //! not exist); a damaged file, a diverged simulation or a GPU failure raises `drape.DrapeError`.
-//! Every message is the stage's own, which names the field and value at fault.
+//! Every message is the stage's own, which names the field and value at fault; the pipeline's
+//! errors (`drape::pipeline::PipelineError`, of `Recognizer` and `train`) keep their file path.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -105,6 +106,27 @@ impl From<drape::Error> for Failure {
             E::Io { ref source, .. } => Failure::Io(source.kind(), e.to_string()),
             E::Invalid { .. } => Failure::Value(e.to_string()),
             other => Failure::Drape(other.to_string()),
+        }
+    }
+}
+
+impl From<drape::pipeline::PipelineError> for Failure {
+    fn from(e: drape::pipeline::PipelineError) -> Self {
+        use drape::pipeline::PipelineError as E;
+        let m = e.to_string();
+        match e {
+            E::Drape(e) => e.into(),
+            E::Features(e) => e.into(),
+            E::SparseCode(e) => e.into(),
+            E::Classifier(e) => e.into(),
+            E::Cloth(e) => e.into(),
+            E::Render(e) => e.into(),
+            E::Io { source, .. } => Failure::Io(source.kind(), m),
+            // A model file that is not one, is damaged, or comes from another drape version.
+            E::ModelFile { .. } | E::ModelVersion { .. } | E::Plot { .. } => Failure::Drape(m),
+            // Frames without a garment, too small, all no-return; a dataset that cannot train
+            // the two layers; a configuration field out of its domain.
+            E::Input { .. } | E::Dataset { .. } | E::Invalid { .. } => Failure::Value(m),
         }
     }
 }

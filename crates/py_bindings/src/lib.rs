@@ -14,7 +14,7 @@
 //! | `DenseSift`, `depth_to_intensity` | `features` (dense SIFT, §IV-A) |
 //! | `encode`, `DictionaryLearner`, `load_codebook`, `save_codebook` | `sparse_code` (eq. 3, §IV-B-1) |
 //! | `spatial_pyramid_pool[_csr]`, `LinearSvm`, `RbfSvm`, `TwoLayer`, `label_pruning` | `classifier` (eq. 4, §IV-B-2, §IV-D, Alg. 1) |
-//! | `Recognizer` | the whole recognition path of a grasp |
+//! | `Recognizer`, `train`, `synthetic_dataset` | `drape::pipeline` (the model file of `drape train`, `drape recognize`'s path, §IV) |
 //!
 //! ## Conventions
 //! * Inputs are borrowed without a copy when they are C-contiguous numpy arrays of the dtype
@@ -76,5 +76,7 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<classify::PyTwoLayer>()?;
     m.add_function(wrap_pyfunction!(classify::label_pruning, m)?)?;
     m.add_class::<recognize::PyRecognizer>()?;
+    m.add_function(wrap_pyfunction!(recognize::train, m)?)?;
+    m.add_function(wrap_pyfunction!(recognize::synthetic_dataset, m)?)?;
     Ok(())
 }

@@ -1,240 +1,345 @@
-//! The whole recognition path of one grasp in one call (paper Fig. 2, right half): for each
-//! depth frame, crop to the object mask (§IV-A), dense SIFT on the crop, Lasso codes over the
-//! codebook (§IV-B-1), spatial pyramid max pooling (eq. 4), then the two-layer classifier
-//! (§IV-D) over the frames of the grasp → category, grasp point label, vote share.
+//! The trained model of `drape train` from Python: [`drape::pipeline::Model`] (the versioned,
+//! checksummed model file) and [`drape::pipeline::recognize::Recognizer`] (the recognition
+//! path of `drape recognize`), wrapped without re-implementing any of it.
 //!
-//! Descriptor positions for pooling are the frame centres normalised by the crop size,
-//! `(x / w, y / h)` ∈ [0, 1)². A `Recognizer` is saved as one JSON file (format
-//! `drape-recognizer`, version 1) holding every stage's configuration, the codebook and the
-//! trained classifier; issue 7's trained-model file will supersede it.
+//! Recognition of one grasp (paper Fig. 2, right half; §IV-A–D): each frame is segmented (the
+//! nearest connected object) unless a mask is given, cropped to the garment and resized, dense
+//! SIFT runs on the crop, the descriptors are Lasso-coded over the model's codebook (eq. 3) and
+//! max-pooled over the spatial pyramid (eq. 4); the frames' feature vectors go to the
+//! two-layer classifier as one group (layer-1 vote with the model's threshold, layer 2,
+//! Algorithm 1). The answer is the CLI's [`Recognition`], field for field (`drape recognize
+//! --json` prints the same object).
+//!
+//! Depth conventions are the CLI readers': metres, and zero, negative or non-finite values are
+//! "no return" (they become NaN before recognition, as `drape recognize` does on `.npy` input).
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
-use classifier::{CodesView, PyramidConfig, TwoLayerClassifier};
-use features::{DenseSift, DsiftConfig};
+use drape::pipeline::input::DepthImage;
+use drape::pipeline::recognize::{Recognition, Recognizer, StageTimes};
+use drape::pipeline::{Model, PipelineConfig};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
-use sparse_code::{Codebook, Encoder, LassoConfig};
 
 use crate::arrays::{In, out};
-use crate::classify::{PyTwoLayer, decision_to_py};
-use crate::errors::{Failure, Res, config, guarded, heavy};
+use crate::convert::{dict, to_py};
+use crate::errors::{Res, heavy};
 
-const FORMAT: &str = "drape-recognizer";
-const VERSION: u32 = 1;
-
-#[derive(Clone, Serialize, Deserialize)]
-struct Model {
-    format: String,
-    version: u32,
-    dsift: DsiftConfig,
-    lasso: LassoConfig,
-    pyramid: PyramidConfig,
-    crop_margin: usize,
-    codebook: Codebook,
-    classifier: Option<TwoLayerClassifier>,
-}
-
-/// Feature extractor + classifier of the recognition path (see the module documentation).
+/// A model file written by `drape train`, prepared for recognition (dense SIFT extractor and the
+/// codebook's Gram matrix built once).
 #[pyclass(name = "Recognizer", module = "drape._drape", frozen)]
 pub struct PyRecognizer {
-    model: Model,
-    sift: DenseSift,
+    // Declared before `model` so that it is dropped first: it borrows `*model`.
+    rec: Recognizer<'static>,
+    model: Arc<Model>,
 }
 
 impl PyRecognizer {
-    fn build(model: Model) -> Res<Self> {
-        let sift = DenseSift::new(model.dsift.clone())?;
-        model.lasso.validate()?;
-        if model.codebook.d != features::DESCRIPTOR_SIZE {
-            return Err(Failure::Value(format!(
-                "codebook atoms have d = {} but dense SIFT descriptors have {}",
-                model.codebook.d,
-                features::DESCRIPTOR_SIZE
-            )));
-        }
-        Ok(PyRecognizer { model, sift })
-    }
-
-    /// The pooled feature vector of one frame.
-    fn frame_features(
-        &self,
-        enc: &Encoder<'_>,
-        depth: &[f32],
-        mask: &[u8],
-        w: usize,
-        h: usize,
-    ) -> Res<Vec<f32>> {
-        let frame = depth_render::DepthFrame {
-            width: w,
-            height: h,
-            depth: depth.to_vec(),
-            mask: mask.to_vec(),
-        };
-        let crop = depth_render::crop_to_mask(&frame, self.model.crop_margin).ok_or_else(|| {
-            Failure::Value("the frame's object mask is empty: nothing to recognise".into())
-        })?;
-        let d = self
-            .sift
-            .extract_depth(&crop.depth, &crop.mask, crop.width, crop.height)?;
-        let codes = enc.encode(&d.descriptors)?;
-        let pos: Vec<[f32; 2]> = d
-            .frames
-            .iter()
-            .map(|f| [f[0] / crop.width as f32, f[1] / crop.height as f32])
-            .collect();
-        Ok(classifier::spatial_pyramid_pool(
-            CodesView::Csr {
-                indptr: &codes.indptr,
-                indices: &codes.indices,
-                values: &codes.values,
-                k: codes.k,
-            },
-            &pos,
-            &self.model.pyramid,
-        )?)
-    }
-
-    /// Pooled features of `n` frames (rayon over frames, results in input order).
-    fn batch_features(
-        &self,
-        depth: &[f32],
-        mask: &[u8],
-        n: usize,
-        w: usize,
-        h: usize,
-    ) -> Res<Vec<f32>> {
-        let enc = Encoder::new(&self.model.codebook, &self.model.lasso)?;
-        let per = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let r = i * w * h..(i + 1) * w * h;
-                self.frame_features(&enc, &depth[r.clone()], &mask[r], w, h)
-            })
-            .collect::<Res<Vec<_>>>()?;
-        Ok(per.concat())
+    fn new(model: Model) -> Res<Self> {
+        let model = Arc::new(model);
+        // SAFETY: the `Model` lives in the `Arc`'s heap allocation, which never moves and is
+        // never mutated (no `Arc::get_mut`, no interior mutability), and stays alive as long as
+        // `self.model` does. `rec` is dropped before `model` (field order) and the `'static`
+        // borrow never leaves this struct: every method hands out data, not the borrow.
+        let borrowed: &'static Model = unsafe { &*Arc::as_ptr(&model) };
+        let rec = Recognizer::new(borrowed)?;
+        Ok(PyRecognizer { rec, model })
     }
 }
 
+/// The frames of one grasp (`[h, w]` or `[n, h, w]`, with an optional mask of the same shape)
+/// as the CLI's [`DepthImage`]s; no-return values become NaN as the CLI's readers make them.
+fn depth_images(
+    depth: &[f32],
+    mask: Option<&[u8]>,
+    n: usize,
+    h: usize,
+    w: usize,
+) -> Vec<DepthImage> {
+    (0..n)
+        .map(|i| {
+            let r = i * w * h..(i + 1) * w * h;
+            DepthImage {
+                width: w,
+                height: h,
+                depth: depth[r.clone()]
+                    .iter()
+                    // `0 < d < ∞` is "finite and positive" (NaN fails both) in a form
+                    // that compiles to a vector compare-and-select.
+                    .map(|&d| {
+                        if d > 0.0 && d < f32::INFINITY {
+                            d
+                        } else {
+                            f32::NAN
+                        }
+                    })
+                    .collect(),
+                mask: mask.map(|m| m[r].to_vec()),
+                source: if n == 1 {
+                    "depth".into()
+                } else {
+                    format!("depth[{i}]")
+                },
+            }
+        })
+        .collect()
+}
+
+/// The CLI's [`Recognition`] as the dict `json.loads(drape recognize --json)` gives, key for
+/// key (built directly: a serde → JSON → `json.loads` trip would cost more than the rest of
+/// the Python layer; tests/test_recognize_cli.py checks the equality).
+fn recognition_to_py(py: Python<'_>, r: Recognition) -> PyResult<Bound<'_, PyDict>> {
+    let xyz = r.flat_xyz.map(|p| p.to_vec());
+    dict(
+        py,
+        vec![
+            ("category", r.category.into_pyobject(py)?.into_any()),
+            ("garment", r.garment.into_pyobject(py)?.into_any()),
+            ("vote_share", r.vote_share.into_pyobject(py)?.into_any()),
+            ("label", r.label.into_pyobject(py)?.into_any()),
+            ("flat_xyz", xyz.into_pyobject(py)?.into_any()),
+            ("frames", r.frames.into_pyobject(py)?.into_any()),
+            ("frames_used", r.frames_used.into_pyobject(py)?.into_any()),
+            (
+                "frame_categories",
+                r.frame_categories.into_pyobject(py)?.into_any(),
+            ),
+            ("frame_labels", r.frame_labels.into_pyobject(py)?.into_any()),
+        ],
+    )
+}
+
+type Frames<'py> = (In<'py, f32>, Option<In<'py, u8>>, usize, usize, usize);
+
+/// Borrows `depth` (float32 `[h, w]` / `[n, h, w]`) and `mask` (uint8, same shape, or None).
 fn frames<'py>(
     depth: &Bound<'py, PyAny>,
-    mask: &Bound<'py, PyAny>,
-) -> PyResult<(In<'py, f32>, In<'py, u8>, usize, usize, usize)> {
+    mask: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Frames<'py>> {
     let d = In::<f32>::new(depth, "depth", None)?;
-    let m = In::<u8>::new(mask, "mask", None)?;
     let s = d.shape().to_vec();
-    if !(s.len() == 2 || s.len() == 3) || m.shape() != s.as_slice() {
+    if !(s.len() == 2 || s.len() == 3) {
         return Err(PyValueError::new_err(format!(
-            "depth must be [h, w] or [n, h, w] and mask the same shape; got {:?} and {:?}",
-            s,
-            m.shape()
+            "depth must be one frame [h, w] or the frames of one grasp [n, h, w], got shape {s:?}"
         )));
     }
+    let m = match mask {
+        Some(m) if !m.is_none() => {
+            let m = In::<u8>::new(m, "mask", None)?;
+            if m.shape() != s.as_slice() {
+                return Err(PyValueError::new_err(format!(
+                    "mask must have the shape of depth {s:?}, got {:?}",
+                    m.shape()
+                )));
+            }
+            Some(m)
+        }
+        _ => None,
+    };
     let n = if s.len() == 3 { s[0] } else { 1 };
-    let (h, w) = (s[s.len() - 2], s[s.len() - 1]);
-    Ok((d, m, n, h, w))
+    if n == 0 {
+        return Err(PyValueError::new_err(
+            "depth holds no frame (shape [0, h, w])",
+        ));
+    }
+    Ok((d, m, n, s[s.len() - 2], s[s.len() - 1]))
+}
+
+fn path_str(p: &std::path::Path) -> String {
+    p.display().to_string()
 }
 
 #[pymethods]
 impl PyRecognizer {
-    /// `codebook` float32 `[k, 128]` (unit-norm rows); configurations as JSON (`""` =
-    /// defaults); `classifier` a trained `TwoLayer` (or None to use `features` only).
-    #[new]
-    #[pyo3(signature = (codebook, dsift = "", lasso = "", pyramid = "", crop_margin = 8, classifier = None))]
-    fn new(
-        codebook: &Bound<'_, PyAny>,
-        dsift: &str,
-        lasso: &str,
-        pyramid: &str,
-        crop_margin: usize,
-        classifier: Option<&PyTwoLayer>,
-    ) -> PyResult<Self> {
-        let a = In::<f32>::new(codebook, "codebook", Some(2))?;
-        let (k, d) = (a.shape()[0], a.shape()[1]);
-        let atoms = a.slice().to_vec();
-        let codebook = guarded(|| Ok(Codebook::new(k, d, atoms)?))?;
-        let model = Model {
-            format: FORMAT.into(),
-            version: VERSION,
-            dsift: config(dsift)?,
-            lasso: config(lasso)?,
-            pyramid: config(pyramid)?,
-            crop_margin,
-            codebook,
-            classifier: classifier.map(|c| c.inner.clone()),
-        };
-        Ok(guarded(|| Self::build(model))?)
+    /// Reads a model file written by `drape train` (or `Recognizer.save`). A missing file
+    /// raises FileNotFoundError; a damaged one, or one of another drape version, DrapeError.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        heavy(py, move || Self::new(Model::load(&path)?))
     }
 
-    /// Pooled feature vectors float32 `[n, Σ L² · k]` of depth frames (`[h, w]` or
-    /// `[n, h, w]`, metres, NaN = no return) with their masks (uint8, 255 on the garment).
-    fn features<'py>(
-        &self,
-        py: Python<'py>,
-        depth: &Bound<'py, PyAny>,
-        mask: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (d, m, n, h, w) = frames(depth, mask)?;
-        let (ds, ms) = (d.slice(), m.slice());
-        let v = heavy(py, move || self.batch_features(ds, ms, n, w, h))?;
-        let dim = if n == 0 { 0 } else { v.len() / n };
-        Ok(out(py, v, &[n, dim])?.into_any())
+    /// Writes the model file (the format `drape train` writes and `drape recognize` reads).
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        heavy(py, move || Ok(self.model.save(&path)?))
     }
 
-    /// Recognises one grasp from its frames (`[h, w]` for a single frame or `[n, h, w]`):
-    /// dict of `category` (id, None = undecided), `label`, `vote_share`, `image_categories`,
-    /// `image_labels`.
+    /// Recognises one grasp from its frames, exactly as `drape recognize` does: `depth` float32
+    /// metres `[h, w]` (one frame) or `[n, h, w]` (the frames of one grasp, voted together);
+    /// `mask` uint8 of the same shape (255 on the garment) or None to segment each frame as the
+    /// nearest connected object. Returns the dict `drape recognize --json` prints.
+    #[pyo3(signature = (depth, mask = None))]
     fn recognize<'py>(
         &self,
         py: Python<'py>,
         depth: &Bound<'py, PyAny>,
-        mask: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+        mask: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (d, m, n, h, w) = frames(depth, mask)?;
-        let (ds, ms) = (d.slice(), m.slice());
-        let dec = heavy(py, move || {
-            let clf = self.model.classifier.as_ref().ok_or_else(|| {
-                Failure::Value("this Recognizer has no trained classifier".into())
-            })?;
-            let x = self.batch_features(ds, ms, n, w, h)?;
-            let dim = x.len() / n.max(1);
-            Ok(clf.predict_group(&x, dim)?)
+        let (ds, ms) = (d.slice(), m.as_ref().map(|m| m.slice()));
+        let rec: Recognition = heavy(py, move || {
+            let imgs = depth_images(ds, ms, n, h, w);
+            Ok(self.rec.recognize(&imgs)?.0)
         })?;
-        decision_to_py(py, &dec)
+        Ok(recognition_to_py(py, rec)?.into_any())
     }
 
-    /// Seconds per `recognize` of these frames measured inside Rust over `reps` calls (the
-    /// baseline of the Python-overhead benchmark: no argument conversion, no result objects).
+    /// Pooled feature vectors of frames on the recognition (and training) path: `(x float32
+    /// [m, n_features], used int64 [m])`, `used` the indices of the frames in which a garment
+    /// with dense SIFT descriptors was found (the others are skipped, as in recognition).
+    #[pyo3(signature = (depth, mask = None))]
+    fn features<'py>(
+        &self,
+        py: Python<'py>,
+        depth: &Bound<'py, PyAny>,
+        mask: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let (d, m, n, h, w) = frames(depth, mask)?;
+        let (ds, ms) = (d.slice(), m.as_ref().map(|m| m.slice()));
+        let dim = self.model.classifier_dim();
+        let (x, used) = heavy(py, move || {
+            let imgs = depth_images(ds, ms, n, h, w);
+            let per = imgs
+                .par_iter()
+                .map(|f| {
+                    f.validate()?;
+                    Ok(self.rec.frame_feature(f, &mut StageTimes::default())?)
+                })
+                .collect::<Res<Vec<_>>>()?;
+            let mut x = Vec::new();
+            let mut used = Vec::new();
+            for (i, v) in per.into_iter().enumerate() {
+                if let Some(v) = v {
+                    x.extend(v);
+                    used.push(i as i64);
+                }
+            }
+            Ok((x, used))
+        })?;
+        let m = used.len();
+        Ok((
+            out(py, x, &[m, dim])?.into_any(),
+            out(py, used, &[m])?.into_any(),
+        ))
+    }
+
+    /// Pooled features of every view of a dataset directory with this model's codebook (what
+    /// `drape eval` computes): dict of `x` float32 `[n, n_features]`, `category` (uint32, index
+    /// into `garments`), `label` (uint32, 1-based), `height_group` (uint8), `shard` (int64,
+    /// index in the manifest) and `skipped` (views without a garment or descriptors).
+    fn dataset_features<'py>(
+        &self,
+        py: Python<'py>,
+        data: PathBuf,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let model = &*self.model;
+        let fs = heavy(py, move || {
+            Ok(drape::pipeline::train::dataset_features(&data, model, false)?.1)
+        })?;
+        let n = fs.len();
+        let col = |f: &dyn Fn(&drape::pipeline::train::ViewMeta) -> u32| -> Vec<u32> {
+            fs.meta.iter().map(f).collect()
+        };
+        dict(
+            py,
+            vec![
+                ("category", out(py, col(&|m| m.category), &[n])?.into_any()),
+                ("label", out(py, col(&|m| m.label), &[n])?.into_any()),
+                (
+                    "height_group",
+                    out(py, fs.meta.iter().map(|m| m.height_group).collect(), &[n])?.into_any(),
+                ),
+                (
+                    "shard",
+                    out(py, fs.meta.iter().map(|m| m.shard as i64).collect(), &[n])?.into_any(),
+                ),
+                ("skipped", fs.skipped.into_pyobject(py)?.into_any()),
+                ("x", out(py, fs.x, &[n, fs.d])?.into_any()),
+            ],
+        )
+    }
+
+    /// Seconds per `recognize` of these frames measured inside Rust over `reps` calls of
+    /// `drape::pipeline::Recognizer::recognize` on ready `DepthImage`s (the baseline of the
+    /// Python-overhead benchmark: no argument conversion, no result objects), and seconds per
+    /// conversion of the borrowed array into those `DepthImage`s (the copy `recognize` makes).
+    #[pyo3(signature = (depth, mask = None, reps = 10))]
     fn time_rust_recognize(
         &self,
         py: Python<'_>,
         depth: &Bound<'_, PyAny>,
-        mask: &Bound<'_, PyAny>,
+        mask: Option<&Bound<'_, PyAny>>,
         reps: usize,
-    ) -> PyResult<f64> {
+    ) -> PyResult<(f64, f64)> {
         let (d, m, n, h, w) = frames(depth, mask)?;
-        let (ds, ms) = (d.slice(), m.slice());
+        let (ds, ms) = (d.slice(), m.as_ref().map(|m| m.slice()));
         heavy(py, move || {
-            let clf = self.model.classifier.as_ref().ok_or_else(|| {
-                Failure::Value("this Recognizer has no trained classifier".into())
-            })?;
+            let reps = reps.max(1);
             let t = std::time::Instant::now();
-            for _ in 0..reps.max(1) {
-                let x = self.batch_features(ds, ms, n, w, h)?;
-                std::hint::black_box(clf.predict_group(&x, x.len() / n.max(1))?);
+            for _ in 0..reps {
+                std::hint::black_box(depth_images(ds, ms, n, h, w));
             }
-            Ok(t.elapsed().as_secs_f64() / reps.max(1) as f64)
+            let convert = t.elapsed().as_secs_f64() / reps as f64;
+            let imgs = depth_images(ds, ms, n, h, w);
+            let t = std::time::Instant::now();
+            for _ in 0..reps {
+                std::hint::black_box(self.rec.recognize(std::hint::black_box(&imgs))?);
+            }
+            Ok((t.elapsed().as_secs_f64() / reps as f64, convert))
         })
     }
 
-    /// A copy with `classifier` (a trained `TwoLayer`) attached.
-    fn with_classifier(&self, classifier: &PyTwoLayer) -> PyResult<Self> {
-        let mut model = self.model.clone();
-        model.classifier = Some(classifier.inner.clone());
-        Ok(guarded(|| Self::build(model))?)
+    /// The garments the model knows, in layer-1 category-id order: dicts of `name`,
+    /// `category`, `labels` (count), `flat` float64 `[labels, 3]` (flat-garment coordinates of
+    /// each label, metres) and `euclidean_cm` float64 `[labels, labels]`.
+    #[getter]
+    fn garments<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.model
+            .garments
+            .iter()
+            .map(|g| {
+                dict(
+                    py,
+                    vec![
+                        ("name", g.name.clone().into_pyobject(py)?.into_any()),
+                        ("category", g.category.clone().into_pyobject(py)?.into_any()),
+                        ("labels", g.labels.into_pyobject(py)?.into_any()),
+                        (
+                            "flat",
+                            out(
+                                py,
+                                g.flat.iter().flatten().copied().collect(),
+                                &[g.flat.len(), 3],
+                            )?
+                            .into_any(),
+                        ),
+                        (
+                            "euclidean_cm",
+                            out(py, g.euclidean_cm.clone(), &[g.labels, g.labels])?.into_any(),
+                        ),
+                    ],
+                )
+            })
+            .collect()
+    }
+
+    /// Category names in layer-1 category-id order.
+    #[getter]
+    fn categories(&self) -> Vec<String> {
+        self.model
+            .garments
+            .iter()
+            .map(|g| g.category.clone())
+            .collect()
+    }
+
+    /// The codebook, float32 `[k, 128]` (unit-norm atoms).
+    #[getter]
+    fn codebook<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let c = &self.model.codebook;
+        Ok(out(py, c.atoms.clone(), &[c.k, c.d])?.into_any())
     }
 
     /// Codebook size k.
@@ -243,45 +348,130 @@ impl PyRecognizer {
         self.model.codebook.k
     }
 
-    /// The model as JSON (what `save` writes).
-    fn to_json(&self) -> PyResult<String> {
-        Ok(guarded(|| Ok(serde_json::to_string(&self.model)?))?)
+    /// Length of the pooled feature vector of one frame (Σ L² · k).
+    #[getter]
+    fn n_features(&self) -> usize {
+        self.model.classifier_dim()
     }
 
-    /// A recognizer from `to_json()`'s text.
-    #[staticmethod]
-    fn from_json(text: &str) -> PyResult<Self> {
-        Ok(guarded(|| parse(text, "text"))?)
+    /// The pipeline configuration the model was trained with (`PipelineConfig` as a dict).
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.model.config)
     }
 
-    /// Writes the model file.
-    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let text = self.to_json()?;
-        heavy(py, move || {
-            std::fs::write(&path, text)
-                .map_err(|e| Failure::Io(e.kind(), format!("{}: {e}", path.display())))
-        })
+    /// What training saw and how long it took (`TrainingSummary` as a dict).
+    #[getter]
+    fn training<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.model.training)
     }
 
-    /// Reads a model file written by `save`; a damaged file raises DrapeError.
-    #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        Ok(heavy(py, move || {
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| Failure::Io(e.kind(), format!("{}: {e}", path.display())))?;
-            parse(&text, &path.display().to_string())
-        })?)
+    /// The drape version that wrote the model (a model loads only into the same version).
+    #[getter]
+    fn code_version(&self) -> String {
+        self.model.code_version.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Recognizer(garments={:?}, k={}, trained on {} views of {})",
+            self.model
+                .garments
+                .iter()
+                .map(|g| g.name.as_str())
+                .collect::<Vec<_>>(),
+            self.model.codebook.k,
+            self.model.training.views,
+            self.model.training.dataset
+        )
     }
 }
 
-fn parse(text: &str, origin: &str) -> Res<PyRecognizer> {
-    let model: Model = serde_json::from_str(text)
-        .map_err(|e| Failure::Drape(format!("{origin}: corrupt recognizer model: {e}")))?;
-    if model.format != FORMAT || model.version != VERSION {
-        return Err(Failure::Drape(format!(
-            "{origin}: model format {:?} version {} (this build reads {FORMAT:?} version {VERSION})",
-            model.format, model.version
+/// Trains the two-layer model on a dataset directory exactly as `drape train` does
+/// (`drape::pipeline::train::train`; `config` = the full `PipelineConfig` as JSON, `""` = the
+/// defaults) and returns it as a `Recognizer`; with `out`, also writes the model file.
+#[pyfunction]
+#[pyo3(signature = (data, config = "", out = None))]
+pub fn train(
+    py: Python<'_>,
+    data: PathBuf,
+    config: &str,
+    out: Option<PathBuf>,
+) -> PyResult<PyRecognizer> {
+    let cfg: PipelineConfig = crate::errors::config(config)?;
+    heavy(py, move || {
+        let model = drape::pipeline::train::train(&data, &cfg, false)?;
+        if let Some(p) = &out {
+            model.save(p)?;
+        }
+        PyRecognizer::new(model)
+    })
+}
+
+/// Writes a small synthetic dataset (stand-in shapes, not draped garments) in the real on-disk
+/// format, as `drape demo --synthetic` does (`drape::pipeline::synthetic::write_dataset`).
+/// `views` = `"dome"` (`dome_cameras` per height-group ring) or `"rotate:N"`.
+#[pyfunction]
+#[pyo3(signature = (out, garments, labels, views = "dome", dome_cameras = vec![2, 2, 4, 2, 2], kinect = false, perturb = 0.0, seed = 0, width = 160))]
+#[allow(clippy::too_many_arguments)]
+pub fn synthetic_dataset(
+    py: Python<'_>,
+    out: PathBuf,
+    garments: Vec<String>,
+    labels: Vec<u32>,
+    views: &str,
+    dome_cameras: Vec<u32>,
+    kinect: bool,
+    perturb: f64,
+    seed: u64,
+    width: u32,
+) -> PyResult<String> {
+    use drape::generate::ViewSpec;
+    let views = match views.split_once(':') {
+        None if views == "dome" => ViewSpec::Dome,
+        Some(("rotate", n)) => match n.parse::<usize>() {
+            Ok(n) if n >= 1 => ViewSpec::Rotate(n),
+            _ => {
+                return Err(PyValueError::new_err(format!(
+                    "views = {views:?}: the view count of rotate:N must be an integer ≥ 1"
+                )));
+            }
+        },
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "views = {views:?} is not \"dome\" or \"rotate:N\""
+            )));
+        }
+    };
+    if width < 32 {
+        return Err(PyValueError::new_err(format!(
+            "width = {width} must be ≥ 32 (recognition needs 32 × 32 pixels)"
         )));
     }
-    PyRecognizer::build(model)
+    if !(0.0..1.0).contains(&perturb) {
+        return Err(PyValueError::new_err(format!(
+            "perturb = {perturb} must lie in [0, 1)"
+        )));
+    }
+    if garments.is_empty() || labels.is_empty() {
+        return Err(PyValueError::new_err(
+            "garments and labels must each name at least one",
+        ));
+    }
+    let cfg = drape::pipeline::synthetic::SyntheticConfig {
+        garments,
+        labels,
+        views,
+        dome_cameras,
+        kinect,
+        perturb,
+        seed,
+        width,
+    };
+    let shown = path_str(&out);
+    heavy(py, move || {
+        drape::pipeline::synthetic::write_dataset(&out, &cfg)?;
+        Ok(())
+    })?;
+    Ok(shown)
 }

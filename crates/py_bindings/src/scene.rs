@@ -428,7 +428,8 @@ pub fn generate_dataset<'py>(
 
 /// The default configuration of a stage as JSON: `"drape"`, `"render"`, `"generate"`,
 /// `"dome"`, `"rotation"`, `"intrinsics"`, `"kinect"`, `"dsift"`, `"lasso"`, `"dictionary"`,
-/// `"pyramid"`, `"linear_svm"`, `"rbf_svm"`, `"two_layer"`.
+/// `"pyramid"`, `"linear_svm"`, `"rbf_svm"`, `"two_layer"`, `"pipeline"` (what `drape train`
+/// uses), `"pipeline_small"` (`drape train --small`), `"segment"`.
 #[pyfunction]
 pub fn default_config(stage: &str) -> PyResult<String> {
     fn j<T: serde::Serialize + Default>() -> Result<String, Failure> {
@@ -449,9 +450,15 @@ pub fn default_config(stage: &str) -> PyResult<String> {
         "linear_svm" => j::<classifier::LinearSvmConfig>(),
         "rbf_svm" => j::<classifier::RbfSvmConfig>(),
         "two_layer" => j::<classifier::TwoLayerConfig>(),
+        "pipeline" => j::<drape::pipeline::PipelineConfig>(),
+        "pipeline_small" => {
+            serde_json::to_string(&drape::pipeline::PipelineConfig::small()).map_err(Failure::from)
+        }
+        "segment" => j::<drape::pipeline::input::SegmentConfig>(),
         other => Err(Failure::Value(format!(
             "stage = {other:?} is not one of drape, render, generate, dome, rotation, \
-             intrinsics, kinect, dsift, lasso, dictionary, pyramid, linear_svm, rbf_svm, two_layer"
+             intrinsics, kinect, dsift, lasso, dictionary, pyramid, linear_svm, rbf_svm, two_layer, \
+             pipeline, pipeline_small, segment"
         ))),
     }?)
 }

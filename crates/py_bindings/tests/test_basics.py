@@ -88,7 +88,7 @@ def test_missing_and_corrupt_files(tmp_path):
     bad.write_bytes(b"\x00garbage that is not a drape model file" * 10)
     with pytest.raises(drape.DrapeError, match="corrupt"):
         drape._drape.TwoLayer.load(str(bad))
-    with pytest.raises(drape.DrapeError, match="corrupt recognizer"):
+    with pytest.raises(drape.DrapeError, match="not a usable drape model"):
         drape.Recognizer.load(str(bad))
     with pytest.raises(drape.DrapeError):
         drape.recognize(str(bad), np.ones((8, 8), np.float32))

@@ -11,11 +11,15 @@ itself, which the paper's leave-one-out cannot score otherwise). Fig. 7 plots, p
 held-out labels whose estimate lies within each error distance (cm).
 
 The pipeline is drape's, from Python: templates → XPBD drape at every label → dome rendering
-(+ Kinect noise) → crop → dense SIFT → codebook (online dictionary learning) → Lasso codes →
-spatial pyramid max pooling → linear SVM → Algorithm 1.
+(+ Kinect noise), as `drape generate` writes it; then `drape.train`, the code of `drape train`
+(crop and resize → dense SIFT → codebook by online dictionary learning → Lasso codes → spatial
+pyramid max pooling → both SVM layers), whose model gives every view's feature vector
+(`Recognizer.dataset_features`, what `drape eval` computes); the leave-one-label-out linear
+SVMs (`drape.LinearSVC`) and Algorithm 1 (`drape.label_pruning`) run here. `drape eval` computes
+the same protocol in Rust; this script shows it with the Python estimators.
 
-    python examples/table1.py --out table1            # a small dataset (minutes)
-    python examples/table1.py --tiny --out /tmp/t1    # the test suite's configuration
+    python crates/py_bindings/examples/table1.py --out table1            # a small dataset (minutes)
+    python crates/py_bindings/examples/table1.py --tiny --out /tmp/t1    # the test suite's configuration
 """
 
 from __future__ import annotations
@@ -49,7 +53,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args(argv)
     if a.tiny:
-        a.garments, a.labels, a.edge_length, a.width, a.max_steps, a.atoms = "shorts", 4, 0.05, 96, 30, 16
+        # Two garments: layer 1 of the trained model needs two categories.
+        a.garments, a.labels, a.edge_length, a.width, a.max_steps, a.atoms = "shorts,towel", 4, 0.05, 96, 30, 16
         a.backend = "Reference"
     return a
 
@@ -74,34 +79,20 @@ def generate(a: argparse.Namespace) -> str:
     return out
 
 
-def features(ds: drape.Dataset, a: argparse.Namespace):
-    """Per-image pooled features, with the garment, label and height group of each image."""
-    sift = drape.DenseSift()
-    rng = np.random.default_rng(a.seed)
-    # Codebook from a sample of descriptors of every shard.
-    sample = []
-    for shard in ds:
-        for i in rng.choice(len(shard["depth"]), size=min(6, len(shard["depth"])), replace=False):
-            c = drape.crop_to_mask(shard["depth"][i], shard["mask"][i], margin=8)
-            if c is not None and min(c[0].shape) >= 16:
-                sample.append(sift.extract_depth(c[0], c[1])[1])
-    desc = np.concatenate(sample)
-    k = min(a.atoms, len(desc))
-    learner = drape.DictionaryLearner(n_components=k, alpha=0.15, batch_size=128, n_passes=2, random_state=a.seed).fit(desc)
-    rec = drape.Recognizer(learner.components_, crop_margin=8)
-    rows, meta = [], []
-    skipped = 0
-    for shard in ds:
-        for depth, mask, g in zip(shard["depth"], shard["mask"], shard["height_group"]):
-            try:
-                rows.append(rec.features(depth, mask)[0])
-            except ValueError:  # empty mask, or a crop too small for one descriptor
-                skipped += 1
-                continue
-            meta.append((shard["meta"]["garment"], int(shard["meta"]["label"]), int(g)))
-    if skipped:
-        print(f"features: skipped {skipped} views without a usable object crop", file=sys.stderr)
-    return np.stack(rows), meta
+def features(data: str, a: argparse.Namespace):
+    """Per-view pooled features of the model `drape train` would train on the dataset, with the
+    garment, label and height group of each view."""
+    k = a.atoms
+    t = time.time()
+    model = drape.train(data, out=os.path.join(a.out, "model.drape"), small=True, seed=a.seed,
+                        dict={"n_atoms": k},
+                        classifier={"layer1_features": {"Columns": {"start": 0, "len": k}}})
+    fs = model.dataset_features(data)
+    print(f"model: k = {model.n_atoms}, trained in {time.time() - t:.1f} s; {len(fs['label'])} views "
+          f"({fs['skipped']} without a usable garment crop)", file=sys.stderr)
+    names = [g["name"] for g in model.garments]
+    meta = [(names[c], int(l), int(g)) for c, l, g in zip(fs["category"], fs["label"], fs["height_group"])]
+    return fs["x"], meta
 
 
 def table1(X: np.ndarray, meta: list, garments: dict[str, drape.Garment]):
@@ -162,8 +153,7 @@ def plot_fig7(errors: dict, garments: dict, path: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     a = parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
-    ds = drape.Dataset(generate(a))
-    X, meta = features(ds, a)
+    X, meta = features(generate(a), a)
     garments = {n: drape.template(n, edge_length=a.edge_length) for n in a.garments.split(",")}
     ranks, errors = table1(X, meta, garments)
     names = list(garments)
