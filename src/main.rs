@@ -76,6 +76,9 @@ enum Cmd {
         perturb_material: f64,
         #[arg(long, default_value = "M", value_parser = parse_size)]
         size: Size,
+        /// Mesh edge length of the drapes, metres (0.03 drapes about 4× faster than the default).
+        #[arg(long, default_value_t = 0.015)]
+        edge_length: f32,
         /// Parallel shards (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
@@ -166,9 +169,14 @@ enum Cmd {
     Demo {
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
-        /// Grasp point labels per garment (the first N).
+        /// Grasp point labels per garment, spread evenly over labels 1–25 (every paper garment
+        /// has at least 25).
         #[arg(long, default_value_t = 6)]
         labels: u32,
+        /// Mesh edge length of the drapes, metres (the garments' default is 0.015; 0.03 drapes
+        /// 4× fewer vertices and keeps the demo within minutes on two cores).
+        #[arg(long, default_value_t = 0.03)]
+        edge_length: f32,
         /// Views per turn of the rotating test capture (Kinect model, perturbed material, another seed).
         #[arg(long, default_value_t = 30)]
         test_views: usize,
@@ -540,6 +548,7 @@ fn run(cli: Cli) -> CliResult<()> {
             seed,
             perturb_material,
             size,
+            edge_length,
             jobs,
             force,
             backend: b,
@@ -556,6 +565,7 @@ fn run(cli: Cli) -> CliResult<()> {
                 garments,
                 labels,
                 size,
+                edge_length,
                 views: views.parse::<ViewSpec>()?,
                 sensor,
                 seed,
@@ -634,6 +644,7 @@ fn run(cli: Cli) -> CliResult<()> {
         Cmd::Demo {
             out,
             labels,
+            edge_length,
             test_views,
             previews,
             synthetic,
@@ -690,18 +701,22 @@ fn run(cli: Cli) -> CliResult<()> {
                 );
                 return Ok(());
             }
+            let picked = spread_labels(labels, 25);
             let cfg = GenerateConfig {
-                labels: Some((1..=labels).collect()),
+                labels: Some(picked.clone()),
+                edge_length,
                 seed: 1,
                 ..Default::default()
             };
             println!(
-                "1/4 training set: {} garments × {labels} labels × 90 dome views (ideal sensor)",
-                cfg.garments.len()
+                "1/4 training set: {} garments × labels {picked:?} × 90 dome views (ideal sensor, {:.1} cm mesh)",
+                cfg.garments.len(),
+                edge_length * 100.0
             );
             run_generate(&data, &cfg, false, jobs, &backend("auto")?)?;
             let tcfg = GenerateConfig {
-                labels: Some((1..=labels).collect()),
+                labels: Some(picked),
+                edge_length,
                 seed: 2,
                 perturb_material: 0.3,
                 sensor: "kinect".into(),
@@ -733,6 +748,17 @@ fn run(cli: Cli) -> CliResult<()> {
         }
     }
     Ok(())
+}
+
+/// `n` labels spread evenly over 1..=max (all of them when n ≥ max).
+fn spread_labels(n: u32, max: u32) -> Vec<u32> {
+    let n = n.clamp(1, max);
+    if n == 1 {
+        return vec![1];
+    }
+    (0..n)
+        .map(|i| 1 + (i * (max - 1) + (n - 1) / 2) / (n - 1))
+        .collect()
 }
 
 fn main() {

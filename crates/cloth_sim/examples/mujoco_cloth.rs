@@ -17,8 +17,14 @@ fn main() {
         density: 0.200,
         ..Material::jersey()
     };
+    // Optional second argument: the step budget (default 1200 = 20 simulated seconds).
+    let max_steps: usize = std::env::args()
+        .nth(2)
+        .map(|s| s.parse().expect("step budget"))
+        .unwrap_or(1200);
     let cfg = DrapeConfig {
         initial: InitialState::Flat,
+        max_steps,
         ..DrapeConfig::default()
     };
     let hold = Hold {
