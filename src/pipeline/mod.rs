@@ -78,7 +78,11 @@ impl Default for PipelineConfig {
             },
             dict: DictConfig {
                 n_atoms: k,
-                lambda: 0.15,
+                // Chosen on the paper-scale draped set (docs/pipeline-results.md): λ = 0.3
+                // against 0.15 held every Table II accuracy at 100 % with fewer discards
+                // (0–0.9 % vs 2.6–3.5 %), put 97–99 % of test grasps within 15 cm (vs 94–97 %)
+                // and left the Table I ranks level (sum 9.02 vs 9.25), with sparser codes.
+                lambda: 0.3,
                 batch_size: 256,
                 n_passes: 2,
                 ..DictConfig::default()
