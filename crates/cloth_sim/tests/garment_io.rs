@@ -4,28 +4,8 @@
 use cloth_sim::garment::{self, Category, Garment, Size, io};
 use cloth_sim::{Error, Material};
 use std::path::{Path, PathBuf};
-
-/// A scratch directory, removed with everything in it when dropped (also when the test fails).
-struct Scratch(std::path::PathBuf);
-
-impl std::ops::Deref for Scratch {
-    type Target = std::path::Path;
-    fn deref(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl AsRef<std::path::Path> for Scratch {
-    fn as_ref(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::Scratch;
 
 fn tmp(tag: &str) -> Scratch {
     let d = std::env::temp_dir().join(format!("drape-garment-io-{}-{tag}", std::process::id()));

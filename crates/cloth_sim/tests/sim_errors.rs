@@ -5,32 +5,12 @@ use cloth_sim::material::Material;
 use cloth_sim::sim::{self, DrapeConfig, fixtures};
 use cloth_sim::{Category, Error};
 use std::path::Path;
+mod common;
+use common::Scratch;
 
 fn small() -> cloth_sim::Garment {
     let (v, f) = fixtures::grid(0.1, 0.1, 6, 6);
     fixtures::garment("small", Category::Towel, v, f, &[35, 0], Material::knit())
-}
-
-/// A scratch directory, removed with everything in it when dropped (also when the test fails).
-struct Scratch(std::path::PathBuf);
-
-impl std::ops::Deref for Scratch {
-    type Target = std::path::Path;
-    fn deref(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl AsRef<std::path::Path> for Scratch {
-    fn as_ref(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
 }
 
 fn tmpdir(name: &str) -> Scratch {
