@@ -9,7 +9,7 @@
 //! perturbation, sensor noise) is seeded from the dataset seed and the shard's identity, so the
 //! same seed gives identical files whatever the number of jobs.
 
-use crate::dataset::{self, Manifest, ManifestShard, Pinhole, ShardMeta, ViewRecord};
+use crate::dataset::{self, Manifest, ManifestShard, ShardMeta, ViewRecord};
 use crate::error::{Error, IoContext, Result};
 use cloth_sim::{Garment, Size, gripper::Gripper, sim};
 use depth_render::{DepthFrame, Intrinsics, Mesh, RenderConfig, Renderer, SensorModel, View};
@@ -165,6 +165,28 @@ fn quaternion(r: &[[f64; 3]; 3]) -> [f64; 4] {
     [q.i, q.j, q.k, q.w]
 }
 
+/// The shard records of rendered frames: each with its intrinsics and its view's camera pose
+/// and height group.
+pub(crate) fn view_records(
+    frames: Vec<DepthFrame>,
+    views: &[View],
+    intr: &Intrinsics,
+) -> Vec<ViewRecord> {
+    frames
+        .into_iter()
+        .zip(views)
+        .map(|(f, v)| ViewRecord {
+            intrinsics: *intr,
+            depth: f.depth,
+            mask: f.mask,
+            position: v.world_from_camera.1,
+            orientation: quaternion(&v.world_from_camera.0),
+            height_group: v.height_group,
+            azimuth_deg: v.azimuth_deg,
+        })
+        .collect()
+}
+
 /// One shard: drape, render, sense. Returns the views, metadata and PLY bytes.
 pub fn make_shard(
     garment: &Garment,
@@ -227,28 +249,7 @@ pub fn make_shard(
     for (i, f) in frames.iter_mut().enumerate() {
         sensor.apply(f, &cfg.intrinsics, base.wrapping_add(i as u64))?;
     }
-    let intr = &cfg.intrinsics;
-    let pin = Pinhole {
-        width: intr.width,
-        height: intr.height,
-        fx: intr.fx,
-        fy: intr.fy,
-        cx: intr.cx,
-        cy: intr.cy,
-    };
-    let records = frames
-        .into_iter()
-        .zip(&views)
-        .map(|(f, v)| ViewRecord {
-            intrinsics: pin,
-            depth: f.depth,
-            mask: f.mask,
-            position: v.world_from_camera.1,
-            orientation: quaternion(&v.world_from_camera.0),
-            height_group: v.height_group,
-            azimuth_deg: v.azimuth_deg,
-        })
-        .collect();
+    let records = view_records(frames, &views, &cfg.intrinsics);
     let meta = ShardMeta {
         garment: g.name.clone(),
         category: serde_json::to_value(g.category)

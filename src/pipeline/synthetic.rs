@@ -10,12 +10,11 @@
 //! tables are the built-in templates', so every protocol (ranks, distances) runs unchanged.
 
 use super::error::Result;
-use crate::dataset::{self, Manifest, ManifestShard, Pinhole, ShardMeta, ViewRecord};
+use crate::dataset::{self, Manifest, ManifestShard, ShardMeta};
 use crate::generate::{GenerateConfig, ViewSpec};
 use depth_render::{
     Backend, DomeConfig, Intrinsics, RenderConfig, Renderer, RotationConfig, SensorModel,
 };
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 use rand::{Rng, SeedableRng};
 use std::path::Path;
 
@@ -48,12 +47,6 @@ impl Default for SyntheticConfig {
             width: 160,
         }
     }
-}
-
-fn quaternion(r: &[[f64; 3]; 3]) -> [f64; 4] {
-    let m = Matrix3::from_fn(|i, j| r[i][j]);
-    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
-    [q.i, q.j, q.k, q.w]
 }
 
 /// Writes a synthetic dataset (manifest + one MCAP shard per garment and label) into `out`.
@@ -145,26 +138,7 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
                     )?;
                 }
             }
-            let records: Vec<ViewRecord> = frames
-                .into_iter()
-                .zip(&views)
-                .map(|(f, v)| ViewRecord {
-                    intrinsics: Pinhole {
-                        width: intr.width,
-                        height: intr.height,
-                        fx: intr.fx,
-                        fy: intr.fy,
-                        cx: intr.cx,
-                        cy: intr.cy,
-                    },
-                    depth: f.depth,
-                    mask: f.mask,
-                    position: v.world_from_camera.1,
-                    orientation: quaternion(&v.world_from_camera.0),
-                    height_group: v.height_group,
-                    azimuth_deg: v.azimuth_deg,
-                })
-                .collect();
+            let records = crate::generate::view_records(frames, &views, &intr);
             let meta = ShardMeta {
                 garment: name.clone(),
                 category: g.category.name().into(),

@@ -420,7 +420,6 @@ const LIMIT_SWEEPS: usize = 4;
 
 #[inline(never)]
 fn project_bending(cons: &Constraints, w: &[f64], x: &mut [DVec3]) {
-    // 2. bending: isometric on flat hinges, dihedral on folded ones
     for c in &cons.flat {
         let [a, b, cc, d] = c.v.map(|v| v as usize);
         let cv = x[a] * c.k[0] + x[b] * c.k[1] + x[cc] * c.k[2] + x[d] * c.k[3];
@@ -452,7 +451,6 @@ fn project_bending(cons: &Constraints, w: &[f64], x: &mut [DVec3]) {
 
 #[inline(never)]
 fn project_tethers(tethers: &[Tether], x: &mut [DVec3]) {
-    // 3. long-range attachments
     for t in tethers {
         let (i, a) = (t.vertex as usize, t.anchor as usize);
         let d = x[i] - x[a];
@@ -466,7 +464,7 @@ fn project_tethers(tethers: &[Tether], x: &mut [DVec3]) {
 
 #[inline(never)]
 fn project_contacts(contacts: &[Contact], friction: f64, prev: &[DVec3], x: &mut [DVec3]) {
-    // 4a. self-collision, with friction on the slip of this substep
+    // Friction acts on the slip of this substep.
     for c in contacts {
         let pi = c.p as usize;
         let [a, b, cc] = c.t.map(|v| v as usize);
@@ -494,7 +492,6 @@ fn project_contacts(contacts: &[Contact], friction: f64, prev: &[DVec3], x: &mut
 
 #[inline(never)]
 fn project_edge_pairs(edge_pairs: &mut [EdgePair], thickness: &[f64], w: &[f64], x: &mut [DVec3]) {
-    // 4b. edge–edge (boundary edges)
     for ep in edge_pairs.iter_mut() {
         let idx = [ep.a[0], ep.a[1], ep.b[0], ep.b[1]].map(|v| v as usize);
         let [p0, p1, q0, q1] = idx.map(|v| x[v]);
@@ -543,7 +540,7 @@ fn project_gripper(
     prev: &[DVec3],
     x: &mut [DVec3],
 ) {
-    // 4c. gripper: keep the gap off the tangent plane, with friction on the slip
+    // Keep the gap off the tangent plane; friction acts on the slip of this substep.
     for c in gripper {
         let vi = c.vertex as usize;
         let dist = c.n.dot(x[vi] - c.q);
