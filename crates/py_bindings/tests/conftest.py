@@ -1,5 +1,8 @@
 """Shared fixtures: small garments and synthetic images, built once per session."""
 
+import threading
+import time
+
 import numpy as np
 import pytest
 
@@ -34,3 +37,37 @@ def plane_scene():
         "elevation_deg": np.zeros(1),
     }
     return v, f, views
+
+
+def _assert_gil_released(call):
+    """Runs `call` in another thread and counts how often this thread gets round a busy loop
+    meanwhile; with the GIL held it could only run within one switch interval (5 ms) of a call
+    of several hundred ms, so it must reach a good fraction of the loop's rate alone."""
+    started, done = threading.Event(), threading.Event()
+
+    def work():
+        started.set()
+        call()
+        done.set()
+
+    th = threading.Thread(target=work)
+    th.start()
+    started.wait()
+    t0 = time.perf_counter()
+    during = 0
+    while not done.is_set():
+        during += 1
+    elapsed = time.perf_counter() - t0
+    th.join()
+    # The same loop alone for the same time (the reference rate of this machine right now).
+    alone, t1 = 0, time.perf_counter()
+    while time.perf_counter() - t1 < elapsed:
+        alone += 1
+    assert elapsed > 0.05, "the call was too short to tell"
+    assert during > 0.3 * alone, (during, alone, elapsed)
+
+
+@pytest.fixture(scope="session")
+def assert_gil_released():
+    """`assert_gil_released(call)`: fails unless another Python thread keeps running during `call`."""
+    return _assert_gil_released

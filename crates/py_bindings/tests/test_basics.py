@@ -117,33 +117,8 @@ def test_garment_survives_json_round_trip(towel):
     assert g.name == towel.name
 
 
-def test_gil_is_released_during_heavy_work():
-    """Another Python thread keeps running while dense SIFT runs in Rust. With the GIL held it
-    could only run within one switch interval (5 ms) of a call of several hundred ms."""
-    import threading
-    import time
-
+def test_gil_is_released_during_heavy_work(assert_gil_released):
+    """Another Python thread keeps running while dense SIFT runs in Rust."""
     img = np.random.default_rng(0).random((1024, 1024)).astype(np.float32)
     s = drape.DenseSift(fast=False)
-    started, done = threading.Event(), threading.Event()
-
-    def work():
-        started.set()
-        s.extract(img)
-        done.set()
-
-    th = threading.Thread(target=work)
-    th.start()
-    started.wait()
-    t0 = time.perf_counter()
-    during = 0
-    while not done.is_set():
-        during += 1
-    elapsed = time.perf_counter() - t0
-    th.join()
-    # The same loop alone for the same time (the reference rate of this machine right now).
-    alone, t1 = 0, time.perf_counter()
-    while time.perf_counter() - t1 < elapsed:
-        alone += 1
-    assert elapsed > 0.05, "the call was too short to tell"
-    assert during > 0.3 * alone, (during, alone, elapsed)
+    assert_gil_released(lambda: s.extract(img))

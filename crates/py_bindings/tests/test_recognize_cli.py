@@ -189,32 +189,8 @@ def test_bad_input_and_corrupt_model_files(fx, tmp_path):
         drape.synthetic_dataset(tmp_path / "x", views="spiral")
 
 
-def test_gil_is_released_during_recognition(fx):
-    """Another Python thread keeps running while a grasp is recognised in Rust (the pattern of
-    test_basics.test_gil_is_released_during_heavy_work)."""
-    import threading
-    import time
-
+def test_gil_is_released_during_recognition(fx, assert_gil_released):
+    """Another Python thread keeps running while a grasp is recognised in Rust."""
     rec = drape.load_model(fx["model"])
-    frames = np.concatenate([grasp_frames(fx, i) for i in range(9)] * 2)
-    started, done = threading.Event(), threading.Event()
-
-    def work():
-        started.set()
-        rec.recognize(frames)
-        done.set()
-
-    th = threading.Thread(target=work)
-    th.start()
-    started.wait()
-    t0 = time.perf_counter()
-    during = 0
-    while not done.is_set():
-        during += 1
-    elapsed = time.perf_counter() - t0
-    th.join()
-    alone, t1 = 0, time.perf_counter()
-    while time.perf_counter() - t1 < elapsed:
-        alone += 1
-    assert elapsed > 0.05, "the call was too short to tell"
-    assert during > 0.3 * alone, (during, alone, elapsed)
+    frames = np.concatenate([grasp_frames(fx, i) for i in range(9)] * 8)
+    assert_gil_released(lambda: rec.recognize(frames))
