@@ -4,7 +4,9 @@
 A 0.6 m x 0.6 m, 40 x 40-vertex cloth at 200 g/m^2, laid flat, pinned at one vertex near a
 corner (grid vertex (1, 1)), released under gravity until the largest vertex speed stays below
 1 mm/s (MUJOCO_REST_STEPS consecutive steps). MuJoCo: flexcomp grid, Euler, dt 2 ms, edge
-equality constraints, per-dof damping 4/s x vertex mass (the same drag as drape's presets).
+equality constraints made stiff (solref "0.004 1" = the shortest time constant Euler at 2 ms
+allows, solimp "0.99 0.999 0.001"; with MuJoCo's default softness the pinned sheet keeps
+stretching past 100 %), per-dof damping 4/s x vertex mass (the same drag as drape's presets).
 drape: examples/mujoco_cloth.rs (built in release mode, run as a subprocess; its wall time is
 the solver's own `wall_seconds`). Prints the wall-time ratio, both max edge strains (stretch)
 and the mean vertex distance between the two rest shapes with the pins aligned.
@@ -26,10 +28,11 @@ DAMP = 4.0
 REST_SPEED = 1e-3
 
 
-def run_mujoco(max_wall, rest_steps):
+def run_mujoco(max_wall, rest_steps, solref, solimp):
     xml = f"""<mujoco><option timestep="0.002" integrator="Euler" gravity="0 0 -9.81"/>
 <worldbody><flexcomp name="cloth" type="grid" count="{N} {N} 1" spacing="{S} {S} {S}"
- mass="{MASS}" radius="0.001" dim="2"><edge equality="true"/><pin gridrange="1 1 1 1"/></flexcomp>
+ mass="{MASS}" radius="0.001" dim="2"><edge equality="true" solref="{solref}" solimp="{solimp}"/>
+ <pin gridrange="1 1 1 1"/></flexcomp>
 </worldbody></mujoco>"""
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
@@ -63,9 +66,12 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--max-wall", type=float, default=400.0)
     ap.add_argument("--mujoco-rest-steps", type=int, default=50, help="consecutive 2 ms steps")
+    ap.add_argument("--solref", default="0.004 1", help="MuJoCo edge equality solref")
+    ap.add_argument("--solimp", default="0.99 0.999 0.001", help="MuJoCo edge equality solimp")
+    ap.add_argument("--drape-env", default="", help="extra environment for drape's side, e.g. TE=0")
     a = ap.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
-    mj = run_mujoco(a.max_wall, a.mujoco_rest_steps)
+    mj = run_mujoco(a.max_wall, a.mujoco_rest_steps, a.solref, a.solimp)
     # Match MuJoCo's vertices to drape's grid by rest position (drape's grid has its corner at
     # the origin, vertex (i, j) = j*N + i).
     lo = mj["rest"].min(0)
@@ -76,8 +82,9 @@ def main():
     target = os.environ.get("CARGO_TARGET_DIR", os.path.join(root, "target"))
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "cloth_sim", "--example", "mujoco_cloth"],
                    cwd=root, check=True)
+    env = dict(os.environ, **dict(kv.split("=", 1) for kv in a.drape_env.split()))
     out = subprocess.run([os.path.join(target, "release", "examples", "mujoco_cloth"), str(pin)],
-                         check=True, capture_output=True, text=True).stdout
+                         check=True, capture_output=True, text=True, env=env).stdout
     ours = json.loads(out)
     x_ours = np.array(ours["vertices"], dtype=float)
     st = ours["stats"]
@@ -88,7 +95,7 @@ def main():
     res = {
         "mujoco": {"version": mujoco.__version__, "wall_s": mj["wall"], "simulated_s": mj["sim_s"],
                    "rest_reached": mj["reached"], "max_edge_stretch": max_stretch(mj["rest"], mj["x"], mj["edges"])},
-        "drape": {"wall_s": st["wall_seconds"], "simulated_s": st["simulated_seconds"],
+        "drape": {"env": a.drape_env, "wall_s": st["wall_seconds"], "simulated_s": st["simulated_seconds"],
                   "rest_reached": st["rest_reached"], "max_edge_stretch": st["max_strain"]},
         "wall_ratio_mujoco_over_drape": mj["wall"] / st["wall_seconds"],
         "mean_rest_shape_distance_m": dist,

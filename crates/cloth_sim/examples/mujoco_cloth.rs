@@ -22,17 +22,39 @@ fn main() {
         .nth(2)
         .map(|s| s.parse().expect("step budget"))
         .unwrap_or(1200);
-    let cfg = DrapeConfig {
+    let mut cfg = DrapeConfig {
         initial: InitialState::Flat,
         max_steps,
         ..DrapeConfig::default()
     };
+    if std::env::var("SC").is_ok_and(|v| v == "0") {
+        cfg.self_collision = false;
+    }
+    if std::env::var("TE").is_ok_and(|v| v == "0") {
+        cfg.tethers = false;
+    }
+    let mut material = material;
+    if let Some(f) = std::env::var("SL").ok().and_then(|v| v.parse().ok()) {
+        material.strain_limit = f;
+    }
+    if let Some(f) = std::env::var("FRIC").ok().and_then(|v| v.parse().ok()) {
+        material.friction = f;
+    }
     let hold = Hold {
         vertex: pin,
         radius: 0.0,
         gripper: None,
     };
-    let d = sim::drape_mesh(&v, &f, &material, hold, &cfg, |_| {}).expect("drape");
+    let every: usize = std::env::var("EVERY")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let d = sim::drape_mesh(&v, &f, &material, hold, &cfg, |s| {
+        if every > 0 && s.step % every == 0 {
+            eprint!("{}:{:.4} ", s.step, s.max_speed);
+        }
+    })
+    .expect("drape");
     let out = serde_json::json!({
         "rest": v,
         "vertices": d.vertices,

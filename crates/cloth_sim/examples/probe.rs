@@ -65,7 +65,10 @@ fn main() {
     if let Some(v) = env("BEND") {
         g.material.bend_compliance = v;
     }
-    let grip = Gripper::default_two_finger();
+    let mut grip = Gripper::default_two_finger();
+    if let Some(v) = env("JAW") {
+        grip = grip.with_jaw_depth(v).unwrap();
+    }
     let d = sim::drape_with_progress(&g, label, &grip, &cfg, |s| {
         if s.step
             % std::env::var("EVERY")
@@ -134,7 +137,7 @@ fn main() {
         "nonlocal {}",
         metrics::nonlocal_self_intersections(&d.vertices, &d.faces).len()
     );
-    let pairs = metrics::self_intersecting_pairs(&d.vertices, &d.faces);
+    let pairs = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
     for &(a, b) in pairs.iter().take(8) {
         let fa = d.faces[a as usize];
         let fb = d.faces[b as usize];

@@ -280,3 +280,40 @@ fn sim_rotating_the_gripper_turns_the_held_cloth() {
     let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
     assert!(horizontal_offset(com) < 0.01, "{com:?}");
 }
+
+#[test]
+fn sim_rest_verdict_holds_when_the_drape_goes_on() {
+    // The rest window judges net motion, so a drape it calls at rest must not be creeping:
+    // simulated one more second (rest made unreachable), no vertex may drift more than
+    // rest_speed × 1 s. Shorts (3 cm), hung by a leg opening.
+    let g = cloth_sim::garment::template("shorts", cloth_sim::Size::M, 0.03).unwrap();
+    let grip = Gripper::default_two_finger();
+    let cfg = DrapeConfig::default();
+    let d = sim::drape(&g, 10, &grip, &cfg).unwrap();
+    assert!(d.stats.rest_reached, "{:?}", d.stats);
+    let window = d.stats.final_window_speed.expect("a completed window");
+    assert!(window < cfg.rest_speed, "{:?}", d.stats);
+    let more = DrapeConfig {
+        rest_speed: 1e-12,
+        max_steps: d.stats.steps + (1.0 / cfg.dt).round() as usize,
+        ..cfg.clone()
+    };
+    let d2 = sim::drape(&g, 10, &grip, &more).unwrap();
+    assert!(!d2.stats.rest_reached);
+    let drift = d
+        .vertices
+        .iter()
+        .zip(&d2.vertices)
+        .map(|(a, b)| {
+            ((0..3)
+                .map(|k| (a[k] - b[k]) as f64)
+                .map(|x| x * x)
+                .sum::<f64>())
+            .sqrt()
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        drift < cfg.rest_speed * 1.0,
+        "drifted {drift:.2e} m in the second after rest"
+    );
+}

@@ -24,9 +24,14 @@
 //! See [`collision`]; gripper collision: vertices against the URDF's parry3d shapes.
 //!
 //! # At rest
-//! The run stops when the largest vertex speed (displacement over a step / Δt) stays below
-//! `rest_speed` for `rest_steps` consecutive steps, or after `max_steps`; [`DrapeStats`] says
-//! which. Non-finite or exploding positions end the run with [`Error::Diverged`].
+//! The run stops when, over a window of `rest_steps` consecutive steps, no free vertex has
+//! moved faster than `rest_speed` on average (net displacement over the window / its duration)
+//! and no step of the window had a vertex faster than ten times that; or after `max_steps`;
+//! [`DrapeStats`] says which. Averaging over the window rather than judging every step alone
+//! lets a drape end whose contacts keep a few vertices trembling by tens of micrometres per
+//! step (the solver's positional friction and hard strain limit alternate there), while a
+//! garment that still creeps or swings does not pass. Non-finite or exploding positions end
+//! the run with [`Error::Diverged`].
 //!
 //! Everything runs single-threaded in a fixed order, so a run is bit-identical for the same
 //! inputs and seed; [`drape_labels`] parallelises over grasp point labels with rayon.
@@ -80,9 +85,9 @@ pub struct DrapeConfig {
     pub substeps: usize,
     /// Step budget.
     pub max_steps: usize,
-    /// At rest when the largest vertex speed is below this, m/s …
+    /// At rest when the largest net vertex speed over a window of steps is below this, m/s …
     pub rest_speed: f64,
-    /// … for this many consecutive steps.
+    /// … for a window of this many consecutive steps (see the module docs).
     pub rest_steps: usize,
     /// Cloth thickness kept between layers (self-collision) and to the gripper, m.
     pub thickness: f64,
@@ -186,6 +191,10 @@ impl DrapeConfig {
     }
 }
 
+/// Per-step speeds up to this multiple of `rest_speed` count as jitter inside a rest window;
+/// above it the garment is visibly moving and the window starts again.
+const REST_JITTER: f64 = 10.0;
+
 /// Statistics of one drape.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DrapeStats {
@@ -195,6 +204,10 @@ pub struct DrapeStats {
     pub rest_reached: bool,
     /// Largest vertex speed over the last step, m/s.
     pub final_max_speed: f64,
+    /// Largest net vertex speed over the last complete rest window (displacement over the
+    /// window / its duration), m/s; `None` when no window was completed.
+    #[serde(default)]
+    pub final_window_speed: Option<f64>,
     /// Largest edge stretch l/L − 1 at the end (see [`metrics::edge_strain`]).
     pub max_strain: f64,
     /// Mean |l/L − 1| over all edges at the end.
@@ -510,6 +523,8 @@ pub fn drape_mesh(
     let gripper_gap = 0.5 * cfg.thickness;
     let mut step_no = 0;
     let mut calm = 0;
+    let mut window_start: Vec<DVec3> = Vec::with_capacity(n);
+    let mut window_speed = None;
     let mut rest_reached = false;
     let mut last_speed = 0.0f64;
     let mut max_speed = f64::INFINITY;
@@ -673,12 +688,31 @@ pub fn drape_mesh(
         if rotating.is_some() {
             continue;
         }
-        if max_speed < cfg.rest_speed {
-            calm += 1;
-        } else {
+        if max_speed >= REST_JITTER * cfg.rest_speed {
             calm = 0;
+            continue;
         }
-        if calm >= cfg.rest_steps {
+        if calm == 0 {
+            window_start.clear();
+            window_start.extend_from_slice(x_start_buf);
+        }
+        calm += 1;
+        if calm < cfg.rest_steps {
+            continue;
+        }
+        let drift = state
+            .x
+            .iter()
+            .zip(&window_start)
+            .zip(&state.w)
+            .filter(|(_, w)| **w > 0.0)
+            .map(|((a, b), _)| (*a - *b).length_squared())
+            .fold(0.0, f64::max)
+            .sqrt();
+        let speed = drift / (calm as f64 * cfg.dt);
+        window_speed = Some(speed);
+        calm = 0;
+        if speed < cfg.rest_speed {
             if rotated {
                 rest_reached = true;
                 break;
@@ -705,6 +739,7 @@ pub fn drape_mesh(
             simulated_seconds: step_no as f64 * cfg.dt,
             rest_reached,
             final_max_speed: max_speed,
+            final_window_speed: window_speed,
             max_strain,
             mean_strain,
             max_compression,

@@ -1,0 +1,85 @@
+//! Drapes every grasp point label (or a given list) of a template and prints one line of
+//! statistics per drape plus a summary — how the solver's defaults are checked across holds.
+//!
+//! `cargo run --release -p cloth_sim --example sweep -- GARMENT EDGE_M [LABEL,LABEL,…]`
+use cloth_sim::gripper::Gripper;
+use cloth_sim::sim::{self, DrapeConfig, metrics};
+
+fn main() {
+    let a: Vec<String> = std::env::args().skip(1).collect();
+    if a.len() < 2 {
+        eprintln!("usage: sweep GARMENT EDGE_M [LABEL,LABEL,…]");
+        std::process::exit(2);
+    }
+    let edge: f32 = a[1].parse().expect("edge length in metres");
+    let g = cloth_sim::garment::template(&a[0], cloth_sim::Size::M, edge).expect("template");
+    let labels: Vec<u32> = match a.get(2) {
+        Some(l) => l.split(',').map(|s| s.parse().expect("label id")).collect(),
+        None => g.labels.iter().map(|l| l.id).collect(),
+    };
+    let mut grip = Gripper::default_two_finger();
+    // JAW=depth (m): the pads also clamp the cloth between them up to this height.
+    if let Some(j) = std::env::var("JAW")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+    {
+        grip = grip.with_jaw_depth(j).expect("jaw depth");
+    }
+    let cfg = DrapeConfig::default();
+    let t = std::time::Instant::now();
+    let drapes = sim::drape_labels(&g, &labels, &grip, &cfg);
+    let wall = t.elapsed().as_secs_f64();
+    let (mut at_rest, mut cpu, mut worst_strain, mut with_isect) = (0, 0.0, 0.0f64, 0);
+    for (l, d) in labels.iter().zip(drapes) {
+        let d = d.expect("drape");
+        let si = metrics::count_self_intersections(&d.vertices, &d.faces);
+        // Layers through layers (metrics::nonlocal_self_intersections: crease grazing at the
+        // seams left out); those within 6 cm of the hold are in the jaws.
+        let pairs = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
+        // Intersections within 6 cm of the hold (the jaws) are told apart from the rest.
+        let nonlocal = pairs.len();
+        // …and those above the hold (cloth that stood above the grasp point and fell over the
+        // gripper).
+        let above = pairs
+            .iter()
+            .filter(|&&(a, b)| {
+                [a, b].iter().all(|&t| {
+                    d.faces[t as usize]
+                        .iter()
+                        .all(|&v| d.vertices[v as usize][2] > 0.0)
+                })
+            })
+            .count();
+        let near = pairs
+            .iter()
+            .filter(|&&(a, b)| {
+                [a, b].iter().any(|&t| {
+                    d.faces[t as usize].iter().any(|&v| {
+                        let p = d.vertices[v as usize];
+                        (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() < 0.06
+                    })
+                })
+            })
+            .count();
+        let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
+        println!(
+            "label {l:3} steps {:4} rest {:5} wall {:6.2}s strain max {:.3} mean {:.4} com_xy {:.1} mm selfint {si}, non-local {nonlocal} ({near} at the jaws, {above} above the hold)",
+            d.stats.steps,
+            d.stats.rest_reached,
+            d.stats.wall_seconds,
+            d.stats.max_strain,
+            d.stats.mean_strain,
+            1e3 * com[0].hypot(com[1]),
+        );
+        at_rest += d.stats.rest_reached as usize;
+        cpu += d.stats.wall_seconds;
+        worst_strain = worst_strain.max(d.stats.max_strain);
+        with_isect += (!pairs.is_empty()) as usize;
+    }
+    println!(
+        "{} {} labels: {at_rest} at rest, {with_isect} with non-local self-intersections, worst strain {worst_strain:.3}, \
+         {cpu:.1} s of drape time, {wall:.1} s wall",
+        a[0],
+        labels.len()
+    );
+}
