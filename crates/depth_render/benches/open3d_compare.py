@@ -4,8 +4,9 @@
 
     python3 crates/depth_render/benches/open3d_compare.py [--repeats N] [--dir DIR]
 
-Runs the `bench_scene` example (which writes the scene and times the Rust backends), then casts
-the same rays with Open3D and prints times, ratios and depth agreement. Needs `pip install
+Runs the `bench_scene` example (which writes the scene and times the Rust backends, each both
+with `render`, fresh frames per call, and with `render_into`, the same frames reused), then
+casts the same rays with Open3D and prints times, ratios and depth agreement. Needs `pip install
 open3d` (0.20; Debian `libusb-1.0-0`).
 """
 import argparse
@@ -75,19 +76,28 @@ def main():
 
     timings = json.load(open(os.path.join(out, "timings.json")))
     print(f"scene: {len(verts)} vertices, {len(faces)} triangles, {len(views)} views {w}x{h}")
-    print(f"{'backend':<14}{'90 views (s)':>14}{'ms/view':>10}{'vs Open3D':>12}   agreement with Open3D (first 6 views)")
-    print(f"{'open3d':<14}{best:>14.3f}{1000 * best / len(views):>10.2f}{1.0:>11.1f}x")
+    print(f"{'backend':<26}{'90 views (s)':>14}{'ms/view':>10}{'vs Open3D':>12}   agreement with Open3D (first 6 views)")
+    print(f"{'open3d':<26}{best:>14.3f}{1000 * best / len(views):>10.2f}{1.0:>11.1f}x")
     for name, t in timings.items():
         if "seconds_90_views" not in t:
             print(f"({name}: {t})")
             continue
-        s = t["seconds_90_views"]
         ours = np.fromfile(os.path.join(out, f"depth_{name}.f32"), dtype="<f4").reshape(6, h, w)
         either = ~np.isnan(ours) | ~np.isnan(o3d_depth)
         both = ~np.isnan(ours) & ~np.isnan(o3d_depth)
         close = both & (np.abs(np.nan_to_num(ours) - np.nan_to_num(o3d_depth)) <= 1e-3)
-        print(f"{name:<14}{s:>14.3f}{1000 * s / len(views):>10.2f}{best / s:>11.1f}x   "
-              f"{100 * close.sum() / either.sum():.3f} % of {either.sum()} px within 1 mm  [{t['device']}]")
+        agreement = (f"{100 * close.sum() / either.sum():.3f} % of {either.sum()} px within 1 mm"
+                     f"  [{t['device']}]")
+        # `render` allocates fresh frames per call (as Open3D allocates its outputs);
+        # `render_into` reuses the caller's frames (no page faults), as dataset generation does.
+        for call, key in [("render", "seconds_90_views"),
+                          ("render_into", "seconds_90_views_render_into")]:
+            if key not in t:
+                continue
+            s = t[key]
+            label = f"{name} {call}"
+            print(f"{label:<26}{s:>14.3f}{1000 * s / len(views):>10.2f}{best / s:>11.1f}x   "
+                  f"{agreement if call == 'render' else '(same frames)'}")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,7 @@
 //! Criterion bench: 90 dome views at 640 × 480 of a 5,041-vertex folded cloth, on the
 //! reference rasterizer and on each wgpu adapter (software ones on a CPU-only machine).
+//! `render` allocates fresh frames per call; `*_render_into` renders into the same 90 frames
+//! every call (no page faults), as dataset generation does.
 //!
 //! `cargo bench -p depth_render --bench render`
 
@@ -34,6 +36,12 @@ fn bench(c: &mut Criterion) {
                 g.bench_function(name, |b| {
                     b.iter(|| r.render(&meshes, &views, &intr).unwrap())
                 });
+                if per == 16 {
+                    let mut frames = r.render(&meshes, &views, &intr).unwrap();
+                    g.bench_function(format!("{name}_render_into"), |b| {
+                        b.iter(|| r.render_into(&meshes, &views, &intr, &mut frames).unwrap())
+                    });
+                }
             }
             Err(e) => eprintln!("{name}: unavailable ({e})"),
         }

@@ -6,7 +6,8 @@
 //! Files: `mesh.json` (counts), `vertices.f32` (n × 3 little-endian f32), `faces.u32`
 //! (m × 3 little-endian u32), `cameras.json` (intrinsics and world_from_camera per view),
 //! `depth_<backend>.f32` (the first 6 views, 6 × 480 × 640 f32, NaN = no return),
-//! `timings.json` (seconds for 90 views, best of REPEATS, per backend).
+//! `timings.json` (seconds for 90 views, best of REPEATS, per backend: `render` with fresh
+//! frames, and `render_into` reusing the same 90 frames).
 
 use std::io::Write;
 use std::time::Instant;
@@ -77,17 +78,42 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
             }
         };
         let first = r.render(&meshes, &views, &intr)?; // warm-up: buffers, pipeline, caches
+        // `render`: fresh frames every call (as a one-off caller, or Open3D, gets them).
         let mut best = f64::INFINITY;
         for _ in 0..repeats {
             let t = Instant::now();
             let frames = r.render(&meshes, &views, &intr)?;
             best = best.min(t.elapsed().as_secs_f64());
-            std::hint::black_box(frames);
+            std::hint::black_box(frames); // freed outside the timing, as on the Open3D side
         }
-        eprintln!("{name} [{}]: 90 views in {best:.4} s", r.description());
+        // `render_into`: the same 90 frames reused call after call (dataset generation).
+        let mut frames = first.clone();
+        let mut best_into = f64::INFINITY;
+        for _ in 0..repeats {
+            let t = Instant::now();
+            r.render_into(&meshes, &views, &intr, &mut frames)?;
+            best_into = best_into.min(t.elapsed().as_secs_f64());
+            std::hint::black_box(&mut frames);
+        }
+        let same = frames.iter().zip(&first).all(|(a, b)| {
+            a.mask == b.mask
+                && a.depth
+                    .iter()
+                    .zip(&b.depth)
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+        });
+        assert!(same, "{name}: render_into differs from render");
+        eprintln!(
+            "{name} [{}]: 90 views in {best:.4} s (render), {best_into:.4} s (render_into)",
+            r.description()
+        );
         timings.insert(
             name.clone(),
-            serde_json::json!({ "seconds_90_views": best, "device": r.description() }),
+            serde_json::json!({
+                "seconds_90_views": best,
+                "seconds_90_views_render_into": best_into,
+                "device": r.description(),
+            }),
         );
         if name == "reference" {
             // The Kinect model on the same 90 frames (its cost adds to every dataset view).

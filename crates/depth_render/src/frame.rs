@@ -28,6 +28,30 @@ impl DepthFrame {
         }
     }
 
+    /// A `width × height` frame of zeros, for a renderer to overwrite (`calloc`-backed: the
+    /// pages are first touched by the renderer's own writes).
+    pub(crate) fn zeroed(width: usize, height: usize) -> Self {
+        DepthFrame {
+            width,
+            height,
+            depth: vec![0.0; width * height],
+            mask: vec![0; width * height],
+        }
+    }
+
+    /// Makes this a `width × height` frame for a renderer to overwrite: kept as it is when it
+    /// already is one (its buffers are reused), reallocated otherwise.
+    pub(crate) fn reshape(&mut self, width: usize, height: usize) {
+        let n = width * height;
+        if self.width != width
+            || self.height != height
+            || self.depth.len() != n
+            || self.mask.len() != n
+        {
+            *self = DepthFrame::zeroed(width, height);
+        }
+    }
+
     /// Checks that the buffers have `width × height` entries.
     pub fn validate(&self) -> Result<()> {
         let expected = self.width.checked_mul(self.height);

@@ -239,13 +239,16 @@ impl GpuRenderer {
         &self.info
     }
 
-    pub(crate) fn render(
+    /// Renders `views[i]` into `frames[i]` (already `width × height`): the read-back is
+    /// decoded straight into the caller's buffers.
+    pub(crate) fn render_into(
         &self,
         meshes: &[Mesh],
         views: &[View],
         intr: &Intrinsics,
         near: f64,
-    ) -> Result<Vec<DepthFrame>> {
+        frames: &mut [DepthFrame],
+    ) -> Result<()> {
         let (w, h) = (intr.width, intr.height);
         let max_dim = self.limits.max_texture_dimension_2d;
         if w > max_dim || h > max_dim {
@@ -264,10 +267,11 @@ impl GpuRenderer {
             indices.extend(m.faces.iter().flatten().map(|&i| base + i));
         }
         if views.is_empty() || indices.is_empty() {
-            return Ok(views
-                .iter()
-                .map(|_| DepthFrame::empty(w as usize, h as usize))
-                .collect());
+            for f in frames.iter_mut() {
+                f.depth.fill(f32::NAN);
+                f.mask.fill(0);
+            }
+            return Ok(());
         }
         let n_indices = u32::try_from(indices.len())
             .map_err(|_| Error::param("total face count", indices.len() / 3, "must be < 2³²/3"))?;
@@ -343,7 +347,6 @@ impl GpuRenderer {
         let vbuf = &vbuf;
         let ibuf = &ibuf;
 
-        let mut frames: Vec<DepthFrame> = Vec::with_capacity(views.len());
         // (slot, first view, view count, submission, map-complete receiver)
         let mut pending: Option<(usize, usize, u32, wgpu::SubmissionIndex, mpsc::Receiver<_>)> =
             None;
@@ -422,7 +425,7 @@ impl GpuRenderer {
                 first += count as usize;
                 k += 1;
             }
-            if let Some((slot_i, _first, count, submission, rx)) = pending.take() {
+            if let Some((slot_i, done, count, submission, rx)) = pending.take() {
                 let slot = &state.slots[slot_i];
                 self.wait_map(submission, &rx)?;
                 let bytes = slot.padded_row as u64 * h as u64 * count as u64;
@@ -432,7 +435,8 @@ impl GpuRenderer {
                         .slice(..bytes)
                         .get_mapped_range()
                         .map_err(|e| Error::Gpu(format!("read-back mapping: {e}")))?;
-                    frames.extend(decode(&data, w, h, slot.padded_row, count));
+                    let out = &mut frames[done..done + count as usize];
+                    decode(&data, w, h, slot.padded_row, out);
                 }
                 slot.readback.unmap();
             }
@@ -441,7 +445,7 @@ impl GpuRenderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("rendering on {}: {e}", self.info.name)));
         }
-        Ok(frames)
+        Ok(())
     }
 
     fn wait_map(
@@ -591,34 +595,28 @@ fn camera_uniform(v: &View, intr: &Intrinsics, near: f64) -> [f32; 20] {
     u
 }
 
-/// Unpacks `count` padded layers of depth bits into frames.
-fn decode(data: &[u8], w: u32, h: u32, padded_row: u32, count: u32) -> Vec<DepthFrame> {
-    let layer_bytes = padded_row as usize * h as usize;
-    (0..count as usize)
-        .into_par_iter()
-        .map(|l| {
-            let layer = &data[l * layer_bytes..(l + 1) * layer_bytes];
-            let n = w as usize * h as usize;
-            let mut depth = Vec::with_capacity(n);
-            let mut mask = Vec::with_capacity(n);
-            for row in layer.chunks_exact(padded_row as usize) {
-                for px in row[..w as usize * 4].chunks_exact(4) {
-                    let bits = u32::from_le_bytes([px[0], px[1], px[2], px[3]]);
-                    if bits == 0 {
-                        depth.push(f32::NAN);
-                        mask.push(0);
-                    } else {
-                        depth.push(f32::from_bits(bits & !1));
-                        mask.push(if bits & 1 == 1 { 255 } else { 0 });
-                    }
+/// Unpacks padded layers of depth bits into `frames` (one layer each, `w × h`).
+fn decode(data: &[u8], w: u32, h: u32, padded_row: u32, frames: &mut [DepthFrame]) {
+    let (w, padded_row) = (w as usize, padded_row as usize);
+    let layer_bytes = padded_row * h as usize;
+    frames.par_iter_mut().enumerate().for_each(|(l, frame)| {
+        let layer = &data[l * layer_bytes..(l + 1) * layer_bytes];
+        let rows = layer.chunks_exact(padded_row);
+        let out = frame
+            .depth
+            .chunks_exact_mut(w)
+            .zip(frame.mask.chunks_exact_mut(w));
+        for (row, (depth, mask)) in rows.zip(out) {
+            for (px, (d, m)) in row[..w * 4].chunks_exact(4).zip(depth.iter_mut().zip(mask)) {
+                let bits = u32::from_le_bytes([px[0], px[1], px[2], px[3]]);
+                if bits == 0 {
+                    *d = f32::NAN;
+                    *m = 0;
+                } else {
+                    *d = f32::from_bits(bits & !1);
+                    *m = if bits & 1 == 1 { 255 } else { 0 };
                 }
             }
-            DepthFrame {
-                width: w as usize,
-                height: h as usize,
-                depth,
-                mask,
-            }
-        })
-        .collect()
+        }
+    });
 }

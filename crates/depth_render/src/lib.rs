@@ -26,9 +26,9 @@
 //!   the depth test; many views are rendered into the layers of one array texture per submission
 //!   and read back in one copy (rows padded to 256 bytes). It runs on Vulkan (lavapipe on CPUs),
 //!   GL/EGL (llvmpipe) or any hardware GPU.
-//! * [`Backend::Reference`]: a pure-Rust z-buffer rasterizer (rayon over views) with the same
-//!   sampling and depth conventions; the test oracle for the wgpu path and the fallback when no
-//!   adapter exists.
+//! * [`Backend::Reference`]: a pure-Rust z-buffer rasterizer (rayon over views, 4-pixel SIMD
+//!   rows) with the same sampling and depth conventions; the test oracle for the wgpu path and
+//!   the fallback when no adapter exists.
 //! * [`Backend::Auto`]: wgpu on a hardware GPU, otherwise the reference rasterizer, which was
 //!   measured faster than wgpu's software adapters on CPUs (see `BENCHMARKS.md`).
 //!
@@ -59,6 +59,8 @@
 //! let mut frames = renderer.render(&[garment], &views, &config.intrinsics)?;
 //! config.sensor.apply(&mut frames[0], &config.intrinsics, 7)?;
 //! let crop = crop_to_mask(&frames[0], 8);
+//! // Batch after batch: reuse the frames' buffers (fresh 1.5 MB frames cost page faults).
+//! renderer.render_into(&[garment], &views, &config.intrinsics, &mut frames)?;
 //! # Ok::<(), depth_render::Error>(())
 //! ```
 

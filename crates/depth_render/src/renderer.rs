@@ -191,22 +191,57 @@ impl Renderer {
     }
 
     /// Renders one depth frame per view of the scene made of `meshes` (garment with
-    /// `is_object = true`, occluders such as the gripper with `false`).
+    /// `is_object = true`, occluders such as the gripper with `false`). Allocates fresh frames;
+    /// [`Renderer::render_into`] reuses them.
     pub fn render(
         &self,
         meshes: &[Mesh],
         views: &[View],
         intr: &Intrinsics,
     ) -> Result<Vec<DepthFrame>> {
+        let mut frames = Vec::new();
+        self.render_into(meshes, views, intr, &mut frames)?;
+        Ok(frames)
+    }
+
+    /// [`Renderer::render`] into the buffers of `frames`: the Vec is resized to `views.len()`
+    /// and a frame is reallocated only when its size differs from `intr`'s; every pixel is then
+    /// overwritten, so what the frames held before (say, the previous shard with the sensor
+    /// model applied) does not matter. The frames equal those [`Renderer::render`] returns, bit
+    /// for bit.
+    ///
+    /// Why: a 640 × 480 frame is 1.5 MB, and freshly allocated memory is handed out by the
+    /// kernel a page at a time, zeroed on first touch and unmapped again on free. On the CPU
+    /// rasterizer that page-fault work cost about as much as the rasterizing itself
+    /// (`BENCHMARKS.md`), so a caller rendering batch after batch (dataset generation) should
+    /// keep one `Vec<DepthFrame>` and render into it.
+    ///
+    /// When the input is rejected (the errors [`Renderer::render`] gives), `frames` is
+    /// untouched; after an error of the wgpu engine (adapter limits, GPU failures) it may be
+    /// resized and hold a mix of new and old content.
+    pub fn render_into(
+        &self,
+        meshes: &[Mesh],
+        views: &[View],
+        intr: &Intrinsics,
+        frames: &mut Vec<DepthFrame>,
+    ) -> Result<()> {
         intr.validate()?;
         validate_all(meshes)?;
         for (i, v) in views.iter().enumerate() {
             v.validate(i)?;
         }
-        match &self.engine {
-            Engine::Reference => Ok(reference::render(meshes, views, intr, self.near)),
-            Engine::Gpu(g) => g.render(meshes, views, intr, self.near),
+        let (w, h) = (intr.width as usize, intr.height as usize);
+        frames.truncate(views.len());
+        for f in frames.iter_mut() {
+            f.reshape(w, h);
         }
+        frames.resize_with(views.len(), || DepthFrame::zeroed(w, h));
+        match &self.engine {
+            Engine::Reference => reference::render_into(meshes, views, intr, self.near, frames),
+            Engine::Gpu(g) => g.render_into(meshes, views, intr, self.near, frames)?,
+        }
+        Ok(())
     }
 }
 
