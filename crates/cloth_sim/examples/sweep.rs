@@ -12,7 +12,14 @@ fn main() {
         std::process::exit(2);
     }
     let edge: f32 = a[1].parse().expect("edge length in metres");
-    let g = cloth_sim::garment::template(&a[0], cloth_sim::Size::M, edge).expect("template");
+    let mut g = cloth_sim::garment::template(&a[0], cloth_sim::Size::M, edge).expect("template");
+    // BEND=compliance (1/(N·m)): the material's bending compliance, for experiments.
+    if let Some(b) = std::env::var("BEND")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+    {
+        g.material.bend_compliance = b;
+    }
     let labels: Vec<u32> = match a.get(2) {
         Some(l) => l.split(',').map(|s| s.parse().expect("label id")).collect(),
         None => g.labels.iter().map(|l| l.id).collect(),
