@@ -202,9 +202,8 @@ fn render_view_generic(
         PixelBox::clamped(lo, hi, w, h)
     };
     if let Some(r) = &region {
-        let rows = || (r.y_lo..r.y_hi + 1).map(|y| y * w + r.x_lo..y * w + r.x_hi + 1);
-        for row in rows() {
-            s.depth[row].fill(0.0); // an empty z-buffer
+        for y in r.y_lo..r.y_hi + 1 {
+            s.depth[y * w + r.x_lo..y * w + r.x_hi + 1].fill(0.0); // an empty z-buffer
         }
         let mut target = Target {
             w,
@@ -230,31 +229,35 @@ fn render_view_generic(
     // The frame is written once, front to back: no return outside the region, the z-buffer
     // converted inside it. (Plain stores of the whole 1.5 MB, no read of the scratch outside
     // the region: writing the frame is what remains of the time outside the rasterizer.)
-    let (y_lo, y_hi, x_lo, x_hi) = match &region {
-        Some(r) => (r.y_lo, r.y_hi + 1, r.x_lo, r.x_hi + 1),
-        None => (h, h, 0, 0),
+    let (rows, cols) = match &region {
+        Some(r) => (r.y_lo..r.y_hi + 1, r.x_lo..r.x_hi + 1),
+        None => (0..0, 0..0),
     };
-    let (depth, mask) = (&mut frame.depth, &mut frame.mask);
-    depth[..y_lo * w].fill(f32::NAN);
-    mask[..y_lo * w].fill(0);
-    for y in y_lo..y_hi {
-        let row = y * w;
-        depth[row..row + x_lo].fill(f32::NAN);
-        mask[row..row + x_lo].fill(0);
+    for (y, (depth, mask)) in frame
+        .depth
+        .chunks_exact_mut(w)
+        .zip(frame.mask.chunks_exact_mut(w))
+        .enumerate()
+    {
+        let (a, b) = if rows.contains(&y) {
+            (cols.start, cols.end)
+        } else {
+            (w, w)
+        };
+        depth[..a].fill(f32::NAN);
+        mask[..a].fill(0);
         // In f32 (the division is correctly rounded, so this equals converting through f64)
         // and branch-free, so it vectorises.
-        let zs = &s.depth[row + x_lo..row + x_hi];
-        for (d, &v) in depth[row + x_lo..row + x_hi].iter_mut().zip(zs) {
+        let zs = &s.depth[y * w + a..y * w + b];
+        for (d, &v) in depth[a..b].iter_mut().zip(zs) {
             *d = if v != 0.0 { 1.0 / v.abs() } else { f32::NAN };
         }
-        for (m, &v) in mask[row + x_lo..row + x_hi].iter_mut().zip(zs) {
+        for (m, &v) in mask[a..b].iter_mut().zip(zs) {
             *m = if v > 0.0 { 255 } else { 0 };
         }
-        depth[row + x_hi..row + w].fill(f32::NAN);
-        mask[row + x_hi..row + w].fill(0);
+        depth[b..].fill(f32::NAN);
+        mask[b..].fill(0);
     }
-    depth[y_hi * w..].fill(f32::NAN);
-    mask[y_hi * w..].fill(0);
 }
 
 #[inline(always)]

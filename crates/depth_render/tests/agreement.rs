@@ -81,14 +81,7 @@ fn wgpu_matches_reference_on_a_folded_cloth() {
 #[test]
 fn batching_does_not_change_frames() {
     let cloth = folded_cloth(31, 0.6, 0.9);
-    let intr = Intrinsics {
-        width: 160,
-        height: 120,
-        fx: 131.25,
-        fy: 131.25,
-        cx: 79.5,
-        cy: 59.5,
-    };
+    let intr = quarter_vga();
     let views = dome(&DomeConfig::default(), [0.0, 0.0, -0.45]).unwrap();
     let mut outs = Vec::new();
     for per in [1, 7, 90] {

@@ -21,14 +21,7 @@ fn same_bits(a: &DepthFrame, b: &DepthFrame) -> bool {
 #[test]
 fn render_into_reused_frames_equals_render() {
     let intr = Intrinsics::default();
-    let small = Intrinsics {
-        width: 160,
-        height: 120,
-        fx: 131.25,
-        fy: 131.25,
-        cx: 79.5,
-        cy: 59.5,
-    };
+    let small = quarter_vga();
     let views = dome(&DomeConfig::default(), [0.0, 0.0, -0.45]).unwrap();
     // Scene A: a sphere seen from 11 views; scene B: the cloth and a gripper from 7 others.
     let ball = sphere([0.05, 0.0, -0.5], 0.25, 40, 80);

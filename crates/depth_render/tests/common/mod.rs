@@ -151,3 +151,16 @@ pub fn agreement(a: &DepthFrame, b: &DepthFrame, tol_m: f32) -> (usize, usize) {
     }
     (agree, union)
 }
+
+/// Kinect v1 intrinsics at a quarter of the resolution (160 × 120): small frames for tests that
+/// render many views.
+pub fn quarter_vga() -> Intrinsics {
+    Intrinsics {
+        width: 160,
+        height: 120,
+        fx: 131.25,
+        fy: 131.25,
+        cx: 79.5,
+        cy: 59.5,
+    }
+}
