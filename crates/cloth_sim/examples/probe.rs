@@ -1,4 +1,11 @@
 //! Quick look at a drape of a generated cloth: `cargo run --release --example probe -- KIND W H EDGE LABEL SUBSTEPS SELFCOLL`.
+//!
+//! Environment knobs, for experiments: GC, TE (gripper collision, tethers: 0 = off), DT,
+//! MAXSTEPS, TRAVEL (max step travel), FLAT, JAW; material DAMP, SL (strain limit), FRIC, STR
+//! (stretch compliance), RHO (density), BEND (bend compliance); EVERY (progress period, steps),
+//! ENERGY (record energies), ONCE (skip the second run that finds the fastest vertices).
+//! Prints the drape statistics, the stretch / flat-bend / fold-bend energy split at the end,
+//! the vertices that moved most over the last step and the most strained edges.
 use cloth_sim::gripper::Gripper;
 use cloth_sim::material::Material;
 use cloth_sim::sim::{self, DrapeConfig, fixtures, metrics};
@@ -44,6 +51,13 @@ fn main() {
     if let Some(v) = env("TE") {
         cfg.tethers = v > 0.0;
     }
+    cfg.record_energy = std::env::var("ENERGY").is_ok();
+    if let Some(v) = env("MAXSTEPS") {
+        cfg.max_steps = v as usize;
+    }
+    if let Some(v) = env("TRAVEL") {
+        cfg.max_step_travel = v;
+    }
     if let Some(v) = env("DT") {
         cfg.dt = v;
     }
@@ -62,6 +76,12 @@ fn main() {
     if let Some(v) = env("FRIC") {
         g.material.friction = v;
     }
+    if let Some(v) = env("STR") {
+        g.material.stretch_compliance = v;
+    }
+    if let Some(v) = env("RHO") {
+        g.material.density = v;
+    }
     if let Some(v) = env("BEND") {
         g.material.bend_compliance = v;
     }
@@ -77,7 +97,13 @@ fn main() {
                 .unwrap_or(60)
             == 0
         {
-            eprintln!("step {} v {:.4}", s.step, s.max_speed)
+            eprintln!(
+                "step {} v {:.4} E {:?}",
+                s.step,
+                s.max_speed,
+                s.energy
+                    .map(|e| (e.kinetic, e.gravitational, e.elastic, e.total()))
+            )
         }
     })
     .unwrap();
@@ -95,6 +121,42 @@ fn main() {
         si,
         d.held.len()
     );
+    {
+        use cloth_sim::sim::topology::{Topology, dihedral, v3, wrap_angle};
+        let topo = Topology::new(&g.vertices, &g.faces, &g.material).unwrap();
+        let x: Vec<glam::DVec3> = d.vertices.iter().map(|&p| v3(p)).collect();
+        let mut es = 0.0;
+        for (k, e) in topo.edges.iter().enumerate() {
+            let c = (x[e[1] as usize] - x[e[0] as usize]).length() - topo.edge_rest[k];
+            es += 0.5 * c * c / topo.edge_compliance[k];
+        }
+        let mut hb: Vec<(f64, usize, f64, f64)> = Vec::new();
+        let (mut ef, mut efold) = (0.0, 0.0);
+        for (k, h) in topo.hinges.iter().enumerate() {
+            if let Some((t, _)) = dihedral(h.map(|i| x[i as usize])) {
+                let c = wrap_angle(t - topo.hinge_rest[k]);
+                let e = 0.5 * c * c / topo.hinge_compliance[k];
+                if topo.hinge_rest[k].abs() < 0.05 {
+                    ef += e
+                } else {
+                    efold += e
+                }
+                hb.push((e, k, topo.hinge_rest[k], t));
+            }
+        }
+        hb.sort_by(|a, b| b.0.total_cmp(&a.0));
+        println!("E stretch {es:.4} flat-bend {ef:.4} fold-bend {efold:.4}");
+        for (e, k, r, t) in hb.iter().take(12) {
+            let h = topo.hinges[*k];
+            println!(
+                "  hinge {k} {:?} E {e:.4} rest {r:.3} now {t:.3} at {:?} restpos {:?}",
+                h, d.vertices[h[0] as usize], g.vertices[h[0] as usize]
+            );
+        }
+    }
+    if std::env::var("ONCE").is_ok() {
+        return;
+    }
     let mut c2 = cfg.clone();
     c2.max_steps = d.stats.steps - 1;
     let d2 = sim::drape(&g, label, &grip, &c2).unwrap();
@@ -106,6 +168,28 @@ fn main() {
             .sqrt();
         if dd > best.0 {
             best = (dd, i);
+        }
+    }
+    {
+        let mut fast: Vec<(f32, usize)> = (0..d.vertices.len())
+            .map(|i| {
+                (
+                    (0..3)
+                        .map(|k| (d.vertices[i][k] - d2.vertices[i][k]).powi(2))
+                        .sum::<f32>()
+                        .sqrt(),
+                    i,
+                )
+            })
+            .filter(|p| p.0 > 0.002)
+            .collect();
+        fast.sort_by(|a, b| b.0.total_cmp(&a.0));
+        println!("{} vertices moved > 2 mm in the last step", fast.len());
+        for (dd, i) in fast.iter().take(40) {
+            println!(
+                "  v {i} {dd:.4} rest {:?} now {:?}",
+                g.vertices[*i], d.vertices[*i]
+            );
         }
     }
     println!(
