@@ -32,7 +32,14 @@ fn main() {
     {
         grip = grip.with_jaw_depth(j).expect("jaw depth");
     }
-    let cfg = DrapeConfig::default();
+    let mut cfg = DrapeConfig::default();
+    // REST_STEPS=n: the rest window, for experiments.
+    if let Some(r) = std::env::var("REST_STEPS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        cfg.rest_steps = r;
+    }
     let t = std::time::Instant::now();
     let drapes = sim::drape_labels(&g, &labels, &grip, &cfg);
     let wall = t.elapsed().as_secs_f64();

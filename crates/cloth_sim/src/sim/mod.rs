@@ -24,13 +24,18 @@
 //! See [`collision`]; gripper collision: vertices against the URDF's parry3d shapes.
 //!
 //! # At rest
-//! The run stops when, over a window of `rest_steps` consecutive steps, no free vertex has
-//! moved faster than `rest_speed` on average (net displacement over the window / its duration)
-//! and no step of the window had a vertex faster than ten times that; or after `max_steps`;
-//! [`DrapeStats`] says which. Averaging over the window rather than judging every step alone
-//! lets a drape end whose contacts keep a few vertices trembling by tens of micrometres per
-//! step (the solver's positional friction and hard strain limit alternate there), while a
-//! garment that still creeps or swings does not pass. Non-finite or exploding positions end
+//! Motion is judged on the average of two consecutive step states, `m_k = (x_k + x_{k−1})/2`.
+//! The run stops when, over a window of `rest_steps` consecutive steps, no free vertex's `m`
+//! has moved faster than `rest_speed` (net displacement over the window / its duration) and
+//! no step of the window had a vertex faster than ten times that over two steps
+//! (`|x_k − x_{k−2}| / 2Δt`); or after `max_steps`; [`DrapeStats`] says which. Why averages:
+//! the contacts are linearised once per step, and where two layers are squeezed together (under
+//! the pinch, against a fingertip) a vertex can settle into a period-2 cycle, alternating every
+//! step between two positions a fraction of a millimetre apart with its contact normals
+//! switching between two linearisations; the garment's shape is static, and the two-step
+//! average removes exactly that cycle while a garment that creeps or swings does not pass.
+//! Averaging over the window likewise lets a drape end whose contacts keep a few vertices
+//! trembling by tens of micrometres per step. Non-finite or exploding positions end
 //! the run with [`Error::Diverged`].
 //!
 //! Everything runs single-threaded in a fixed order, so a run is bit-identical for the same
@@ -87,7 +92,9 @@ pub struct DrapeConfig {
     pub max_steps: usize,
     /// At rest when the largest net vertex speed over a window of steps is below this, m/s …
     pub rest_speed: f64,
-    /// … for a window of this many consecutive steps (see the module docs).
+    /// … for a window of this many consecutive steps (see the module docs). The default,
+    /// 30 steps (0.5 s), is long enough that a garment still creeping by about a millimetre
+    /// per second is not let through (10 steps passed a slide that went on at 1.2 mm/s).
     pub rest_steps: usize,
     /// Cloth thickness kept between layers (self-collision) and to the gripper, m.
     pub thickness: f64,
@@ -116,7 +123,7 @@ impl Default for DrapeConfig {
             substeps: 20,
             max_steps: 1200,
             rest_speed: 1e-3,
-            rest_steps: 10,
+            rest_steps: 30,
             thickness: 0.003,
             self_collision: true,
             gripper_collision: true,
@@ -191,7 +198,7 @@ impl DrapeConfig {
     }
 }
 
-/// Per-step speeds up to this multiple of `rest_speed` count as jitter inside a rest window;
+/// Two-step speeds up to this multiple of `rest_speed` count as jitter inside a rest window;
 /// above it the garment is visibly moving and the window starts again.
 const REST_JITTER: f64 = 10.0;
 
@@ -204,8 +211,9 @@ pub struct DrapeStats {
     pub rest_reached: bool,
     /// Largest vertex speed over the last step, m/s.
     pub final_max_speed: f64,
-    /// Largest net vertex speed over the last complete rest window (displacement over the
-    /// window / its duration), m/s; `None` when no window was completed.
+    /// Largest net vertex speed over the last complete rest window (displacement of the
+    /// two-step average position over the window / its duration, see the module docs), m/s;
+    /// `None` when no window was completed.
     #[serde(default)]
     pub final_window_speed: Option<f64>,
     /// Largest edge stretch l/L − 1 at the end (see [`metrics::edge_strain`]).
@@ -533,6 +541,8 @@ pub fn drape_mesh(
     let mut rotating: Option<usize> = None;
     let mut rotated = rotation.is_none();
     let x_start_buf = &mut Vec::with_capacity(n);
+    // Positions at the start of the previous step (two steps before the current end).
+    let before = &mut Vec::with_capacity(n);
     while step_no < cfg.max_steps {
         // Gripper motion (kinematic) during the rotation phase.
         if let (Some(r), Some(k)) = (rotation, rotating) {
@@ -616,6 +626,7 @@ pub fn drape_mesh(
             2.0 * margin + gripper_gap,
             &mut gripper_contacts,
         );
+        std::mem::swap(before, x_start_buf);
         x_start_buf.clear();
         x_start_buf.extend_from_slice(&state.x);
         let params = StepParams {
@@ -688,13 +699,34 @@ pub fn drape_mesh(
         if rotating.is_some() {
             continue;
         }
-        if max_speed >= REST_JITTER * cfg.rest_speed {
+        // Motion is judged on two-step averages (module docs, "At rest").
+        let two_step = if before.len() == n {
+            state
+                .x
+                .iter()
+                .zip(before.iter())
+                .zip(&state.w)
+                .filter(|(_, w)| **w > 0.0)
+                .map(|((a, b), _)| (*a - *b).length_squared())
+                .fold(0.0, f64::max)
+                .sqrt()
+                / (2.0 * cfg.dt)
+        } else {
+            f64::INFINITY
+        };
+        if two_step >= REST_JITTER * cfg.rest_speed {
             calm = 0;
             continue;
         }
         if calm == 0 {
             window_start.clear();
-            window_start.extend_from_slice(x_start_buf);
+            window_start.extend(
+                state
+                    .x
+                    .iter()
+                    .zip(x_start_buf.iter())
+                    .map(|(a, b)| (*a + *b) * 0.5),
+            );
         }
         calm += 1;
         if calm < cfg.rest_steps {
@@ -703,13 +735,14 @@ pub fn drape_mesh(
         let drift = state
             .x
             .iter()
+            .zip(x_start_buf.iter())
             .zip(&window_start)
             .zip(&state.w)
             .filter(|(_, w)| **w > 0.0)
-            .map(|((a, b), _)| (*a - *b).length_squared())
+            .map(|(((a, b), c), _)| ((*a + *b) * 0.5 - *c).length_squared())
             .fold(0.0, f64::max)
             .sqrt();
-        let speed = drift / (calm as f64 * cfg.dt);
+        let speed = drift / ((calm - 1).max(1) as f64 * cfg.dt);
         window_speed = Some(speed);
         calm = 0;
         if speed < cfg.rest_speed {

@@ -8,7 +8,8 @@
 //! 1. long-range attachments (Kim et al. 2012): `|xᵢ − a| ≤ d` where `a` is the nearest held
 //!    vertex and `d` the rest geodesic (edge-path) distance — they carry the weight of the
 //!    whole garment to the hold in one projection instead of one edge per substep;
-//! 2. stretch: `C = |xᵢ − xⱼ| − L` on every edge, compliance α_e, swept from the hold outwards;
+//! 2. stretch: `C = |xᵢ − xⱼ| − L` on every edge, compliance α_e, swept from the hold outwards
+//!    and back (a symmetric Gauss–Seidel sweep: see `project_stretch` for why);
 //! 3. bending. Hinges that are flat at rest (every hinge inside a panel) use the isometric
 //!    bending model (Bergou et al. 2006): `C = Σₖ Kₖ xₖ`, a vector that is linear in the four
 //!    positions, with constant weights `K` spanning the affine dependency of the flat rest
@@ -367,19 +368,36 @@ pub fn step(
     None
 }
 
+/// One symmetric Gauss–Seidel sweep over the edges: from the hold outwards, then back.
+///
+/// Why both directions: a forward-only sweep is a non-symmetric iteration whose error modes
+/// can rotate (complex eigenvalues τ of the sweep's iteration matrix). Through the substep's
+/// velocity update `v = (x − x_prev)/h` an error e evolves as `e' = T(2e − e_prev)`, whose
+/// modes grow when τ is complex with a large enough phase: at 1.5 cm the denim legs of the
+/// jeans kept flapping at the speed cap (0.5 m/s) for the whole step budget, fed by nothing
+/// but the sweep. The symmetric sweep's iteration matrix has real τ in [0, 1), for which
+/// `μ² − 2τμ + τ = 0` has |μ|² = τ < 1: those modes decay. Alternating the direction from
+/// one substep to the next instead leaves a slow creep that never reaches rest.
 #[inline(never)]
 fn project_stretch(cons: &[Stretch], x: &mut [DVec3]) {
-    for c in cons {
+    #[inline(always)]
+    fn project(c: &Stretch, x: &mut [DVec3]) {
         let (i, j) = (c.i as usize, c.j as usize);
         let d = x[j] - x[i];
         let l2 = d.length_squared();
         if l2 < 1e-24 {
-            continue;
+            return;
         }
         let l = l2.sqrt();
         let g = d * (c.k * (l - c.rest) / l);
         x[i] += g * c.ri;
         x[j] -= g * (1.0 - c.ri);
+    }
+    for c in cons {
+        project(c, x);
+    }
+    for c in cons.iter().rev() {
+        project(c, x);
     }
 }
 
