@@ -660,7 +660,14 @@ pub fn drape_mesh(
         }
 
         // Divergence check and rest measure.
+        // Largest squared travel of a free vertex over this step and over the last two (the
+        // latter judges rest: module docs, "At rest"; infinite until two steps exist).
         let mut ms = 0.0f64;
+        let mut ms2 = if before.len() == n {
+            0.0f64
+        } else {
+            f64::INFINITY
+        };
         for i in 0..n {
             let p = state.x[i];
             if !p.is_finite() || p.length() > 1e3 {
@@ -683,6 +690,9 @@ pub fn drape_mesh(
             }
             if state.w[i] > 0.0 {
                 ms = ms.max((p - x_start_buf[i]).length_squared());
+                if let Some(b) = before.get(i) {
+                    ms2 = ms2.max((p - *b).length_squared());
+                }
             }
         }
         max_speed = ms.sqrt() / cfg.dt;
@@ -699,47 +709,23 @@ pub fn drape_mesh(
         if rotating.is_some() {
             continue;
         }
-        // Motion is judged on two-step averages (module docs, "At rest").
-        let two_step = if before.len() == n {
-            state
-                .x
-                .iter()
-                .zip(before.iter())
-                .zip(&state.w)
-                .filter(|(_, w)| **w > 0.0)
-                .map(|((a, b), _)| (*a - *b).length_squared())
-                .fold(0.0, f64::max)
-                .sqrt()
-                / (2.0 * cfg.dt)
-        } else {
-            f64::INFINITY
-        };
-        if two_step >= REST_JITTER * cfg.rest_speed {
+        if ms2.sqrt() / (2.0 * cfg.dt) >= REST_JITTER * cfg.rest_speed {
             calm = 0;
             continue;
         }
+        // The two-step average position of vertex i.
+        let mid = |i: usize| (state.x[i] + x_start_buf[i]) * 0.5;
         if calm == 0 {
             window_start.clear();
-            window_start.extend(
-                state
-                    .x
-                    .iter()
-                    .zip(x_start_buf.iter())
-                    .map(|(a, b)| (*a + *b) * 0.5),
-            );
+            window_start.extend((0..n).map(mid));
         }
         calm += 1;
         if calm < cfg.rest_steps {
             continue;
         }
-        let drift = state
-            .x
-            .iter()
-            .zip(x_start_buf.iter())
-            .zip(&window_start)
-            .zip(&state.w)
-            .filter(|(_, w)| **w > 0.0)
-            .map(|(((a, b), c), _)| ((*a + *b) * 0.5 - *c).length_squared())
+        let drift = (0..n)
+            .filter(|&i| state.w[i] > 0.0)
+            .map(|i| (mid(i) - window_start[i]).length_squared())
             .fold(0.0, f64::max)
             .sqrt();
         let speed = drift / ((calm - 1).max(1) as f64 * cfg.dt);
