@@ -761,7 +761,33 @@ fn spread_labels(n: u32, max: u32) -> Vec<u32> {
         .collect()
 }
 
+/// Mesa's software renderers (llvmpipe, lavapipe) print "XDG_RUNTIME_DIR is invalid or not set"
+/// once per adapter probe when the variable is unset, as on a headless batch machine; with one
+/// probe per worker thread that noise buried the progress output of `drape generate`. An unset
+/// variable is pointed at a private (0700) directory under the temporary directory, the way a
+/// login session would provide one; a set variable is left alone.
+fn provide_runtime_dir() {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    let Ok(uid) = std::fs::metadata("/proc/self").map(|m| m.uid()) else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("drape-runtime-{uid}"));
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    // Only a directory this user owns and nobody else can enter qualifies (what Mesa checks).
+    let ok = std::fs::symlink_metadata(&dir)
+        .map(|m| m.is_dir() && m.uid() == uid && m.mode() & 0o077 == 0)
+        .unwrap_or(false);
+    if ok {
+        // SAFETY: called first thing in `main`, before any thread exists.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+    }
+}
+
 fn main() {
+    provide_runtime_dir();
     let cli = Cli::parse();
     if let Err(e) = run(cli) {
         eprintln!("error: {e}");

@@ -24,7 +24,11 @@ fn main() {
         Some(l) => l.split(',').map(|s| s.parse().expect("label id")).collect(),
         None => g.labels.iter().map(|l| l.id).collect(),
     };
-    let mut grip = Gripper::default_two_finger();
+    // URDF=path: another gripper (tool link `tool0`), for experiments.
+    let mut grip = match std::env::var("URDF") {
+        Ok(p) => Gripper::from_urdf(std::path::Path::new(&p), "tool0", None).expect("gripper"),
+        Err(_) => Gripper::default_two_finger(),
+    };
     // JAW=depth (m): the pads also clamp the cloth between them up to this height.
     if let Some(j) = std::env::var("JAW")
         .ok()
@@ -40,12 +44,34 @@ fn main() {
     {
         cfg.rest_steps = r;
     }
+    // SUBSTEPS=n, MAXSTEPS=n: the solver's substeps and step budget, for experiments.
+    if let Some(n) = std::env::var("SUBSTEPS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        cfg.substeps = n;
+    }
+    if let Some(n) = std::env::var("MAXSTEPS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        cfg.max_steps = n;
+    }
+    // GC=0: no gripper collision, for experiments.
+    if std::env::var("GC").is_ok_and(|v| v == "0") {
+        cfg.gripper_collision = false;
+    }
     let t = std::time::Instant::now();
     let drapes = sim::drape_labels(&g, &labels, &grip, &cfg);
     let wall = t.elapsed().as_secs_f64();
     let (mut at_rest, mut cpu, mut worst_strain, mut with_isect) = (0, 0.0, 0.0f64, 0);
     for (l, d) in labels.iter().zip(drapes) {
         let d = d.expect("drape");
+        // OUT=dir: also write each draped mesh as OBJ.
+        if let Ok(dir) = std::env::var("OUT") {
+            let path = std::path::Path::new(&dir).join(format!("{}_{l:03}.obj", a[0]));
+            d.write_obj(&path).expect("write OBJ");
+        }
         let si = metrics::count_self_intersections(&d.vertices, &d.faces);
         // Layers through layers (metrics::nonlocal_self_intersections: crease grazing at the
         // seams left out); those within 6 cm of the hold are in the jaws.
@@ -77,8 +103,11 @@ fn main() {
             .count();
         let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
         println!(
-            "label {l:3} steps {:4} rest {:5} wall {:6.2}s strain max {:.3} mean {:.4} com_xy {:.1} mm selfint {si}, non-local {nonlocal} ({near} at the jaws, {above} above the hold)",
+            "label {l:3} steps {:4} joined {:>4} rest {:5} wall {:6.2}s strain max {:.3} mean {:.4} com_xy {:.1} mm selfint {si}, non-local {nonlocal} ({near} at the jaws, {above} above the hold)",
             d.stats.steps,
+            d.stats
+                .gripper_joined_step
+                .map_or("-".to_string(), |k| k.to_string()),
             d.stats.rest_reached,
             d.stats.wall_seconds,
             d.stats.max_strain,

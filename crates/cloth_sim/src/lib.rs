@@ -10,8 +10,9 @@
 //! [`DrapeConfig`](sim::DrapeConfig). Output: the draped mesh (vertices, faces) as plain
 //! arrays plus [`DrapeStats`](sim::DrapeStats).
 //!
-//! World frame: metres, z up, gravity along −z. The held label's vertex hangs at the origin,
-//! the garment below it.
+//! World frame: metres, z up, gravity along −z. The gripper's pinch point is the origin: the
+//! held label's vertex hangs there (within half a layer gap, along the jaw axis x), the
+//! garment below it.
 //!
 //! Module layout (one idea each):
 //! - [`garment`]: panels, templates, meshing, stitching, grasp point labels, geometry tables,

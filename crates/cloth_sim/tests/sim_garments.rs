@@ -1,6 +1,10 @@
 //! The drape on the paper's garments (garment templates from the garment helper): at rest the
 //! centre of mass is below the hold, strain is bounded and no layer passes through another.
 //! Coarse meshes (3 cm edges) keep the suite fast; the bench drapes the default 1.5 cm sweater.
+//! The last label of each garment is held in the middle of a panel, so that much of the
+//! garment starts above the hold, up through the gripper (the pick-up phase, `sim` module
+//! docs): before the pick-up, sweater 12 ended with its centre of mass 35 mm off the hold and
+//! 14 % strain, jeans 21 with 28 % strain, shorts 13 with its centre of mass 26 mm off.
 
 use cloth_sim::Size;
 use cloth_sim::garment;
@@ -38,24 +42,35 @@ fn check(name: &str, labels: &[u32]) {
             bad.len(),
             &bad[..bad.len().min(4)]
         );
-        assert_eq!(
-            d.vertices[g.labels[*label as usize - 1].vertex as usize],
-            [0.0, 0.0, 0.0]
+        // The held layers are centred between the jaws: the grasp vertex is on the jaw axis,
+        // within half a layer gap (2.5 mm) of the pinch point.
+        let v = d.vertices[g.labels[*label as usize - 1].vertex as usize];
+        assert!(
+            v[0].abs() <= 0.0026 && v[1] == 0.0 && v[2] == 0.0,
+            "{name} label {label}: grasp vertex at {v:?}"
+        );
+        // Nothing hangs on the gripper: no cloth above the fingers' tops (80 mm), where the
+        // base and the wrist are.
+        let top = d.vertices.iter().map(|v| v[2]).fold(f32::MIN, f32::max);
+        assert!(top < 0.08, "{name} label {label}: cloth up to z = {top} m");
+        assert!(
+            s.gripper_joined_step.is_some(),
+            "{name} label {label}: {s:?}"
         );
     }
 }
 
 #[test]
 fn sim_sweater_hangs_physically() {
-    check("sweater", &[1]);
+    check("sweater", &[1, 12]);
 }
 
 #[test]
 fn sim_jeans_hang_physically() {
-    check("jeans", &[1, 20]);
+    check("jeans", &[1, 20, 21]);
 }
 
 #[test]
 fn sim_shorts_hang_physically() {
-    check("shorts", &[1, 10]);
+    check("shorts", &[1, 10, 13]);
 }

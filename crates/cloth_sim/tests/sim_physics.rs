@@ -213,7 +213,11 @@ fn sim_two_layer_pillowcase_strain_and_no_self_intersections() {
             (mx - d.stats.max_strain).abs() < 1e-9 && (mean - d.stats.mean_strain).abs() < 1e-9
         );
         let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
-        assert!(horizontal_offset(com) < 0.01, "label {label}: COM {com:?}");
+        assert!(
+            horizontal_offset(com) < 0.01,
+            "label {label}: COM {com:?} {:?}",
+            d.stats
+        );
         // Zero layers through layers; at most a few grazing pairs one ring apart at a seam
         // crease (the documented tolerance of metrics::nonlocal_self_intersections).
         let bad = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);

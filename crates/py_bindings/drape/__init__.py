@@ -8,7 +8,7 @@ use the model file of ``drape train`` and give ``drape recognize``'s answers. Th
 (``drape._drape``) with the GIL released; this package adds numpy conversions, configuration by
 keyword, a lazy ``Dataset`` and scikit-learn-compatible estimators (``drape.estimators``).
 
-Conventions: metres, world z up, the grasp point at the origin; depth images are float32
+Conventions: metres, world z up, the gripper's pinch point (the grasp point) at the origin; depth images are float32
 ``[h, w]`` (or stacks ``[n, h, w]``), NaN = no return; masks uint8, 255 on the garment;
 grasp point labels are 1-based. Bad input raises ``ValueError``/``TypeError``, file problems
 ``OSError``, damaged files / divergence / GPU failures ``drape.DrapeError``.
@@ -22,6 +22,8 @@ from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
+# First: the runtime directory must be in place before Mesa is loaded (see _runtime).
+from . import _runtime  # noqa: F401
 from . import _drape
 from ._arrays import as_array as _as
 from ._config import config_json, defaults
@@ -73,7 +75,7 @@ def drape(garment: Garment, label: int, config: Mapping[str, Any] | None = None,
 
     Keyword arguments override ``DrapeConfig`` fields (``dt``, ``substeps``, ``max_steps``,
     ``seed``, ...; see ``defaults("drape")``). Returns ``vertices`` float32 ``[n, 3]`` (world
-    metres, grasp point at the origin), ``faces``, ``vertex_labels``, ``held``, ``yaw``,
+    metres, pinch point at the origin), ``faces``, ``vertex_labels``, ``held``, ``yaw``,
     ``stats``.
     """
     if not isinstance(garment, Garment):

@@ -27,7 +27,7 @@ use crate::garments::PyGarment;
 
 /// Drapes `garment` held at grasp point label `label` (1-based) by the default two-finger
 /// gripper until it comes to rest. `config` is a `DrapeConfig` as JSON (`""` = defaults).
-/// Returns a dict: `vertices` float32 `[n, 3]` (world metres, z up, grasp point at the origin),
+/// Returns a dict: `vertices` float32 `[n, 3]` (world metres, z up, the gripper's pinch point at the origin),
 /// `faces` uint32 `[m, 3]`, `vertex_labels` uint32 `[n]`, `held` uint32, `label`, `yaw` (rad),
 /// `stats` (dict).
 #[pyfunction]

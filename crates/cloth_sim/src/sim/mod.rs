@@ -5,8 +5,18 @@
 //! # Initial state
 //! [`InitialState::Hanging`] (default): the flat garment is turned rigidly so that its plane
 //! is vertical (world y–z, the layers stacked along x — the direction the jaws close) and the
-//! direction from the grasp point to the garment's centroid points straight down; the grasp
-//! vertex sits at the world origin. Cloth that starts above the hold falls when released.
+//! direction from the grasp point to the garment's centroid points straight down; the held
+//! layers are centred between the jaws at the world origin (the tool frame's pinch point), so
+//! the grasp vertex lies on the jaw axis within half a layer gap of the origin. Cloth that
+//! starts above the hold falls when released.
+//! *The pick-up phase*: a real garment is lifted from a table with all of its cloth below the
+//! fingertips, while this start lays the cloth beyond the grasp point up through the fingers,
+//! the gripper's base and its wrist. So the hold is there from the first step but the
+//! gripper's shapes join only once that cloth has fallen clear of them — no free vertex
+//! inside a shape and no edge through one — or after `pickup_seconds` at the latest; the
+//! rest test starts with them. (Shapes present from the start caught that cloth inside the
+//! base and on the finger tops: edge strains up to 30 % and garments hanging on the gripper,
+//! their centre of mass 2–3 cm off the hold; see BENCHMARKS.md.)
 //! [`InitialState::Flat`]: the mesh as given, translated so the held vertex is at the origin
 //! (a cloth laid flat and released; used for the MuJoCo comparison). The gripper's collision
 //! shapes take part only in the hanging start (laid flat the cloth would lie in the jaws).
@@ -111,6 +121,15 @@ pub struct DrapeConfig {
     /// Gravitational acceleration along −z, m/s².
     pub gravity: f64,
     pub initial: InitialState,
+    /// Longest pick-up phase of the hanging start, s: the gripper's shapes join once the cloth
+    /// that started above the grasp point has fallen clear of them, or after this long
+    /// (module docs, "Initial state").
+    pub pickup_seconds: f64,
+    /// Air drag during the pick-up phase, 1/s (at least the material's damping): the pick-up
+    /// prepares the start and its dynamics are not part of the drape, so the cloth falling past
+    /// the gripper is slowed (terminal speed g/c ≈ 1 m/s) rather than whipping through the
+    /// layers gathered at the pinch.
+    pub pickup_damping: f64,
     pub rotate_after: Option<Rotation>,
     /// Compute kinetic, gravitational and elastic energy every step (for [`StepInfo`]).
     pub record_energy: bool,
@@ -133,6 +152,8 @@ impl Default for DrapeConfig {
             jitter: 1e-4,
             gravity: 9.81,
             initial: InitialState::Hanging,
+            pickup_seconds: 2.0,
+            pickup_damping: 10.0,
             rotate_after: None,
             record_energy: false,
         }
@@ -183,6 +204,20 @@ impl DrapeConfig {
         if !(self.jitter.is_finite() && (0.0..=0.01).contains(&self.jitter)) {
             return bad("jitter", self.jitter, "must lie in [0, 0.01] m");
         }
+        if !(self.pickup_seconds.is_finite() && self.pickup_seconds >= 0.0) {
+            return bad(
+                "pickup_seconds",
+                self.pickup_seconds,
+                "must be a duration ≥ 0 s",
+            );
+        }
+        if !(self.pickup_damping.is_finite() && self.pickup_damping >= 0.0) {
+            return bad(
+                "pickup_damping",
+                self.pickup_damping,
+                "must be a rate ≥ 0 in 1/s",
+            );
+        }
         if !self.gravity.is_finite() {
             return bad("gravity", self.gravity, "must be finite");
         }
@@ -216,6 +251,10 @@ pub struct DrapeStats {
     /// `None` when no window was completed.
     #[serde(default)]
     pub final_window_speed: Option<f64>,
+    /// The step after which the gripper's shapes joined the pick-up (module docs, "Initial
+    /// state"); `None` without gripper collision.
+    #[serde(default)]
+    pub gripper_joined_step: Option<usize>,
     /// Largest edge stretch l/L − 1 at the end (see [`metrics::edge_strain`]).
     pub max_strain: f64,
     /// Mean |l/L − 1| over all edges at the end.
@@ -228,7 +267,7 @@ pub struct DrapeStats {
 /// The draped garment.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Drape {
-    /// World positions, m (z up, held grasp point vertex at the origin).
+    /// World positions, m (z up; the held cloth centred at the origin, see the module docs).
     pub vertices: Vec<[f32; 3]>,
     pub faces: Vec<[u32; 3]>,
     /// Grasp point label id at each vertex, 0 = none.
@@ -383,6 +422,33 @@ fn hanging_frame(rest: &[DVec3], grasp: usize) -> [DVec3; 3] {
     [bx, by, bz]
 }
 
+/// True when no free vertex lies inside the gripper shape and no edge passes through it: the
+/// cloth that started in or above it has fallen clear and the shape can join. Only the
+/// vertices and edges within the gripper's reach are tested.
+fn cloth_clear_of(
+    x: &[DVec3],
+    w: &[f64],
+    edges: &[[u32; 2]],
+    (pose, shape): &(parry3d::math::Pose, parry3d::shape::SharedShape),
+    reach: f64,
+) -> bool {
+    use parry3d::math::Vector;
+    use parry3d::query::Ray;
+    let pt = |p: DVec3| Vector::new(p.x as f32, p.y as f32, p.z as f32);
+    let within = |i: u32| x[i as usize].length() <= reach;
+    let vertex_inside = (0..x.len() as u32)
+        .filter(|&i| w[i as usize] > 0.0 && within(i))
+        .any(|i| shape.contains_point(pose, pt(x[i as usize])));
+    !vertex_inside
+        && !edges
+            .iter()
+            .filter(|e| within(e[0]) || within(e[1]))
+            .any(|e| {
+                let (a, b) = (x[e[0] as usize], x[e[1] as usize]);
+                shape.intersects_ray(pose, &Ray::new(pt(a), pt(b - a)), 1.0)
+            })
+}
+
 /// Drapes a bare mesh (no labels) held at one vertex: the core of [`drape`].
 pub fn drape_mesh(
     vertices: &[[f32; 3]],
@@ -425,6 +491,20 @@ pub fn drape_mesh(
         }
         InitialState::Flat => rest.iter().map(|p| *p - rest[grasp]).collect(),
     };
+    if cfg.initial == InitialState::Hanging {
+        // The jaws close on what they hold from both sides: centre the held layers between
+        // them (the grasp vertex lies on one layer, so it ends up half a layer gap off the
+        // tool origin; left on the origin, the other layer started pressed into a pad).
+        let (lo, hi) = held
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| {
+                (lo.min(x[h as usize].x), hi.max(x[h as usize].x))
+            });
+        let centre = 0.5 * (lo + hi);
+        for p in &mut x {
+            p.x -= centre;
+        }
+    }
     // Between the pads: in the hanging start the jaws (closing along x) clamp every vertex
     // within the jaw radius of their mid-plane, from the pinch point up to the jaw depth.
     // Only cloth connected to the pinch within the pad size counts: another part of the
@@ -526,6 +606,10 @@ pub fn drape_mesh(
             .fold(0.0, f64::max)
     };
     let mut gripper_reach = reach(&colliders);
+    // The pick-up phase (module docs): the shapes join once the cloth is clear of them.
+    let pickup_steps = (cfg.pickup_seconds / cfg.dt).round() as usize;
+    let mut joined = !use_gripper;
+    let mut joined_step = None;
 
     // Cloth vertices keep half the cloth thickness off the gripper's surfaces.
     let gripper_gap = 0.5 * cfg.thickness;
@@ -611,8 +695,17 @@ pub fn drape_mesh(
                 &mut contacts,
             );
         }
+        if !joined
+            && (step_no >= pickup_steps
+                || colliders
+                    .iter()
+                    .all(|c| cloth_clear_of(&state.x, &state.w, &topo.edges, c, gripper_reach)))
+        {
+            joined = true;
+            joined_step = Some(step_no);
+        }
         near.clear();
-        if use_gripper {
+        if joined && use_gripper {
             let r = gripper_reach + margin + gripper_gap;
             near.extend(
                 (0..n as u32)
@@ -633,7 +726,11 @@ pub fn drape_mesh(
             h: cfg.dt / cfg.substeps as f64,
             substeps: cfg.substeps,
             gravity,
-            damping: material.damping,
+            damping: if joined {
+                material.damping
+            } else {
+                material.damping.max(cfg.pickup_damping)
+            },
             max_speed: margin / cfg.dt,
             friction: material.friction,
             thickness: &thickness,
@@ -706,7 +803,7 @@ pub fn drape_mesh(
             yaw,
             energy,
         });
-        if rotating.is_some() {
+        if rotating.is_some() || !joined {
             continue;
         }
         if ms2.sqrt() / (2.0 * cfg.dt) >= REST_JITTER * cfg.rest_speed {
@@ -759,6 +856,7 @@ pub fn drape_mesh(
             rest_reached,
             final_max_speed: max_speed,
             final_window_speed: window_speed,
+            gripper_joined_step: joined_step,
             max_strain,
             mean_strain,
             max_compression,
