@@ -32,6 +32,13 @@ fn check(name: &str, labels: &[u32]) {
             s.mean_strain < 0.03 && s.max_strain < 0.10,
             "{name} label {label}: {s:?}"
         );
+        // The strain limit holds: no edge ends past the material's locking strain.
+        assert!(
+            s.max_strain <= g.material.strain_limit + 0.002,
+            "{name} label {label}: max strain {} over the locking strain {}",
+            s.max_strain,
+            g.material.strain_limit
+        );
         let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
         let off = (com[0] * com[0] + com[1] * com[1]).sqrt();
         assert!(off < 0.01, "{name} label {label}: centre of mass {com:?}");

@@ -13,10 +13,14 @@
 //! fingertips, while this start lays the cloth beyond the grasp point up through the fingers,
 //! the gripper's base and its wrist. So the hold is there from the first step but the
 //! gripper's shapes join only once that cloth has fallen clear of them — no free vertex
-//! inside a shape and no edge through one — or after `pickup_seconds` at the latest; the
-//! rest test starts with them. (Shapes present from the start caught that cloth inside the
-//! base and on the finger tops: edge strains up to 30 % and garments hanging on the gripper,
-//! their centre of mass 2–3 cm off the hold; see BENCHMARKS.md.)
+//! inside a shape and no edge through one — or after `pickup_seconds` at the latest; until
+//! then the air drag is `pickup_damping`, and the rest test starts with them. A hold with no
+//! cloth in the gripper's way is unaffected (its shapes join before the first step); with
+//! cloth above the hold the join usually comes at the time limit, cloth that wandered into a
+//! finger next to the pinch being pushed back into the slot then. (Shapes present from the
+//! start caught that cloth inside the base and on the finger tops: edge strains up to 30 %
+//! and garments hanging on the gripper, their centre of mass 2–3 cm off the hold; see
+//! BENCHMARKS.md.)
 //! [`InitialState::Flat`]: the mesh as given, translated so the held vertex is at the origin
 //! (a cloth laid flat and released; used for the MuJoCo comparison). The gripper's collision
 //! shapes take part only in the hanging start (laid flat the cloth would lie in the jaws).

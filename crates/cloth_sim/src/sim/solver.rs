@@ -401,11 +401,19 @@ fn project_stretch(cons: &[Stretch], x: &mut [DVec3]) {
     }
 }
 
-/// The locking length. Where the weight of the garment concentrates (a seam corner) many
-/// locked edges share a vertex and one Gauss–Seidel sweep leaves them over the limit, so the
-/// edges found locked are swept again a few times (cheap: they are few).
+/// The locking length. Where the weight of the garment concentrates (the armpit seam that
+/// carries the sweater's body when it hangs from a cuff) a chain of edges is locked at once,
+/// and sweeping only the edges found locked pushes their neighbours past the limit in turn:
+/// the default 1.5 cm sweater ended its drape with edges at 18 % against the knit's 8 %. So
+/// the full pass is repeated, each followed by sweeps over the edges it found locked, until a
+/// pass finds none past the limit by more than [`LIMIT_TOL`] or [`LIMIT_PASSES`] are done.
+/// (Checking again only the edges around the locked ones instead of every edge cost less per
+/// step but took the default sweater 979 steps to rest instead of 527, and left four layer
+/// crossings on the 3 cm sweater of the tests; BENCHMARKS.md.)
 #[inline(never)]
 fn limit_stretch(cons: &[Stretch], locked: &mut Vec<u32>, x: &mut [DVec3]) {
+    /// Projects the edge onto its locking length if it is past it; true when it was past it
+    /// by more than the tolerance.
     #[inline]
     fn project(c: &Stretch, x: &mut [DVec3]) -> bool {
         let (i, j) = (c.i as usize, c.j as usize);
@@ -418,23 +426,32 @@ fn limit_stretch(cons: &[Stretch], locked: &mut Vec<u32>, x: &mut [DVec3]) {
         let g = d * ((l - c.limit) / l);
         x[i] += g * c.ri;
         x[j] -= g * (1.0 - c.ri);
-        true
+        l > c.limit * (1.0 + LIMIT_TOL)
     }
-    locked.clear();
-    for (k, c) in cons.iter().enumerate() {
-        if project(c, x) {
-            locked.push(k as u32);
+    for _ in 0..LIMIT_PASSES {
+        locked.clear();
+        for (k, c) in cons.iter().enumerate() {
+            if project(c, x) {
+                locked.push(k as u32);
+            }
         }
-    }
-    for _ in 0..LIMIT_SWEEPS {
-        for &k in locked.iter() {
-            project(&cons[k as usize], x);
+        if locked.is_empty() {
+            break;
+        }
+        for _ in 0..LIMIT_SWEEPS {
+            for &k in locked.iter() {
+                project(&cons[k as usize], x);
+            }
         }
     }
 }
 
-/// Extra sweeps over the locked edges per substep.
+/// Largest number of full passes of [`limit_stretch`] per substep.
+const LIMIT_PASSES: usize = 10;
+/// Sweeps over the edges a pass found locked.
 const LIMIT_SWEEPS: usize = 4;
+/// Relative excess over the locking length that still counts as at the limit.
+const LIMIT_TOL: f64 = 1e-4;
 
 #[inline(never)]
 fn project_bending(cons: &Constraints, w: &[f64], x: &mut [DVec3]) {
