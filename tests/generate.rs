@@ -165,3 +165,38 @@ fn bad_requests_are_clear_errors() {
     fs::remove_file(&file).ok();
     fs::remove_dir_all(&out).ok();
 }
+
+/// On a headless machine with XDG_RUNTIME_DIR unset, Mesa's software adapters printed
+/// "XDG_RUNTIME_DIR is invalid or not set" on every adapter probe, burying the generator's
+/// progress; the command line now gives them a private directory. (Where the probe finds a
+/// hardware adapter and never loads Mesa, this cannot fail.)
+#[test]
+fn the_cli_keeps_mesa_quiet_without_a_runtime_dir() {
+    let dir = scratch("cli_runtime_dir");
+    let tmp = dir.join("tmp");
+    fs::create_dir_all(&tmp).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["generate", "--garments", "shorts", "--labels", "1"])
+        .args(["--edge-length", "0.04", "--views", "rotate:2", "--out"])
+        .arg(dir.join("ds"))
+        .env_remove("XDG_RUNTIME_DIR")
+        .env("TMPDIR", &tmp)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("XDG_RUNTIME_DIR"), "{stderr}");
+    let made = fs::read_dir(&tmp).unwrap().flatten().map(|e| e.path());
+    let runtime: Vec<PathBuf> = made
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("drape-runtime-")
+        })
+        .collect();
+    assert_eq!(runtime.len(), 1, "{runtime:?}");
+    use std::os::unix::fs::PermissionsExt;
+    let mode = fs::metadata(&runtime[0]).unwrap().permissions().mode();
+    assert_eq!(mode & 0o777, 0o700);
+}

@@ -122,3 +122,28 @@ def test_gil_is_released_during_heavy_work(assert_gil_released):
     img = np.random.default_rng(0).random((1024, 1024)).astype(np.float32)
     s = drape.DenseSift(fast=False)
     assert_gil_released(lambda: s.extract(img))
+
+
+def test_import_gives_mesa_a_private_runtime_dir(tmp_path):
+    # Headless machines leave XDG_RUNTIME_DIR unset, and Mesa's software renderers then print a
+    # warning on every adapter probe; importing drape points it at a private (0700) directory,
+    # and leaves a variable that is already set alone.
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "XDG_RUNTIME_DIR"}
+    env["TMPDIR"] = str(tmp_path)
+    code = (
+        "import os, stat, drape; p = os.environ['XDG_RUNTIME_DIR']; st = os.stat(p); "
+        "print(p, oct(stat.S_IMODE(st.st_mode)), st.st_uid == os.getuid())"
+    )
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    path, mode, mine = run.stdout.split()
+    assert path.startswith(str(tmp_path)) and mode == "0o700" and mine == "True"
+    env["XDG_RUNTIME_DIR"] = str(tmp_path / "mine")
+    code = "import os, drape; print(os.environ['XDG_RUNTIME_DIR'])"
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == str(tmp_path / "mine")
