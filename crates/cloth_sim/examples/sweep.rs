@@ -5,6 +5,11 @@
 use cloth_sim::gripper::Gripper;
 use cloth_sim::sim::{self, DrapeConfig, metrics};
 
+/// An experiment knob from the environment (unset or unparsable: `None`).
+fn env<T: std::str::FromStr>(name: &str) -> Option<T> {
+    std::env::var(name).ok().and_then(|v| v.parse().ok())
+}
+
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
     if a.len() < 2 {
@@ -14,10 +19,7 @@ fn main() {
     let edge: f32 = a[1].parse().expect("edge length in metres");
     let mut g = cloth_sim::garment::template(&a[0], cloth_sim::Size::M, edge).expect("template");
     // BEND=compliance (1/(N·m)): the material's bending compliance, for experiments.
-    if let Some(b) = std::env::var("BEND")
-        .ok()
-        .and_then(|v| v.parse::<f64>().ok())
-    {
+    if let Some(b) = env::<f64>("BEND") {
         g.material.bend_compliance = b;
     }
     let labels: Vec<u32> = match a.get(2) {
@@ -30,31 +32,19 @@ fn main() {
         Err(_) => Gripper::default_two_finger(),
     };
     // JAW=depth (m): the pads also clamp the cloth between them up to this height.
-    if let Some(j) = std::env::var("JAW")
-        .ok()
-        .and_then(|v| v.parse::<f64>().ok())
-    {
+    if let Some(j) = env::<f64>("JAW") {
         grip = grip.with_jaw_depth(j).expect("jaw depth");
     }
     let mut cfg = DrapeConfig::default();
     // REST_STEPS=n: the rest window, for experiments.
-    if let Some(r) = std::env::var("REST_STEPS")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-    {
+    if let Some(r) = env("REST_STEPS") {
         cfg.rest_steps = r;
     }
     // SUBSTEPS=n, MAXSTEPS=n: the solver's substeps and step budget, for experiments.
-    if let Some(n) = std::env::var("SUBSTEPS")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-    {
+    if let Some(n) = env("SUBSTEPS") {
         cfg.substeps = n;
     }
-    if let Some(n) = std::env::var("MAXSTEPS")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-    {
+    if let Some(n) = env("MAXSTEPS") {
         cfg.max_steps = n;
     }
     // GC=0: no gripper collision, for experiments.

@@ -426,14 +426,14 @@ fn hanging_frame(rest: &[DVec3], grasp: usize) -> [DVec3; 3] {
     [bx, by, bz]
 }
 
-/// True when no free vertex lies inside the gripper shape and no edge passes through it: the
-/// cloth that started in or above it has fallen clear and the shape can join. Only the
-/// vertices and edges within the gripper's reach are tested.
+/// True when no free vertex lies inside a gripper shape and no edge passes through one: the
+/// cloth that started in or above the gripper has fallen clear and its shapes can join. Only
+/// the vertices and edges within the gripper's reach are tested.
 fn cloth_clear_of(
     x: &[DVec3],
     w: &[f64],
     edges: &[[u32; 2]],
-    (pose, shape): &(parry3d::math::Pose, parry3d::shape::SharedShape),
+    colliders: &[(parry3d::math::Pose, parry3d::shape::SharedShape)],
     reach: f64,
 ) -> bool {
     use parry3d::math::Vector;
@@ -442,14 +442,20 @@ fn cloth_clear_of(
     let within = |i: u32| x[i as usize].length() <= reach;
     let vertex_inside = (0..x.len() as u32)
         .filter(|&i| w[i as usize] > 0.0 && within(i))
-        .any(|i| shape.contains_point(pose, pt(x[i as usize])));
+        .any(|i| {
+            let p = pt(x[i as usize]);
+            colliders.iter().any(|(pose, s)| s.contains_point(pose, p))
+        });
     !vertex_inside
         && !edges
             .iter()
             .filter(|e| within(e[0]) || within(e[1]))
             .any(|e| {
                 let (a, b) = (x[e[0] as usize], x[e[1] as usize]);
-                shape.intersects_ray(pose, &Ray::new(pt(a), pt(b - a)), 1.0)
+                let ray = Ray::new(pt(a), pt(b - a));
+                colliders
+                    .iter()
+                    .any(|(pose, s)| s.intersects_ray(pose, &ray, 1.0))
             })
 }
 
@@ -701,9 +707,7 @@ pub fn drape_mesh(
         }
         if !joined
             && (step_no >= pickup_steps
-                || colliders
-                    .iter()
-                    .all(|c| cloth_clear_of(&state.x, &state.w, &topo.edges, c, gripper_reach)))
+                || cloth_clear_of(&state.x, &state.w, &topo.edges, &colliders, gripper_reach))
         {
             joined = true;
             joined_step = Some(step_no);
