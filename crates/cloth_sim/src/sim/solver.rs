@@ -83,6 +83,10 @@ const FLAT_HINGE: f64 = 0.05;
 /// The per-drape constraint set, with every denominator precomputed for the substep h.
 pub struct Constraints {
     stretch: Vec<Stretch>,
+    /// The stretch constraints at each vertex (CSR: `edges_at[at[v]..at[v + 1]]`), for the
+    /// strain limit's bookkeeping of which edges a projection disturbed.
+    at: Vec<u32>,
+    edges_at: Vec<u32>,
     flat: Vec<FlatHinge>,
     fold: Vec<FoldHinge>,
     inv_h2: f64,
@@ -171,8 +175,27 @@ impl Constraints {
                 }),
             }
         }
+        let n = rest.len();
+        let mut at = vec![0u32; n + 1];
+        for c in &stretch {
+            at[c.i as usize + 1] += 1;
+            at[c.j as usize + 1] += 1;
+        }
+        for v in 0..n {
+            at[v + 1] += at[v];
+        }
+        let mut fill = at.clone();
+        let mut edges_at = vec![0u32; at[n] as usize];
+        for (k, c) in stretch.iter().enumerate() {
+            for v in [c.i, c.j] {
+                edges_at[fill[v as usize] as usize] = k as u32;
+                fill[v as usize] += 1;
+            }
+        }
         Self {
             stretch,
+            at,
+            edges_at,
             flat,
             fold,
             inv_h2,
@@ -333,7 +356,7 @@ pub fn step(
     let decay = (-p.damping * h).exp();
     let n = s.x.len();
     let x = &mut s.x;
-    let mut locked = Vec::new();
+    let mut limit = LimitScratch::default();
     for _ in 0..p.substeps {
         for i in 0..n {
             s.prev[i] = x[i];
@@ -357,7 +380,7 @@ pub fn step(
         project_contacts(contacts, p.friction, &s.prev, x);
         project_edge_pairs(edge_pairs, p.thickness, &s.w, x);
         project_gripper(p.gripper, p.gripper_gap, p.friction, &s.prev, x);
-        limit_stretch(&cons.stretch, &mut locked, x);
+        limit_stretch(cons, &mut limit, x);
         let inv_h = 1.0 / h;
         for i in 0..n {
             if s.w[i] != 0.0 {
@@ -410,40 +433,104 @@ fn project_stretch(cons: &[Stretch], x: &mut [DVec3]) {
 /// (Checking again only the edges around the locked ones instead of every edge cost less per
 /// step but took the default sweater 979 steps to rest instead of 527, and left four layer
 /// crossings on the 3 cm sweater of the tests; BENCHMARKS.md.)
+///
+/// Every pass after the first visits only the edges a projection has disturbed since they were
+/// last checked within the limit, in the same order: an edge within its limit whose endpoints
+/// have not moved since is within it still, so skipping it changes no bit of the result, and a
+/// repeated pass costs the few hundred edges around the locked chain instead of all of them.
 #[inline(never)]
-fn limit_stretch(cons: &[Stretch], locked: &mut Vec<u32>, x: &mut [DVec3]) {
-    /// Projects the edge onto its locking length if it is past it; true when it was past it
-    /// by more than the tolerance.
+fn limit_stretch(cons: &Constraints, sc: &mut LimitScratch, x: &mut [DVec3]) {
+    /// Projects the edge onto its locking length if it is past it: (moved, past the limit by
+    /// more than the tolerance).
     #[inline]
-    fn project(c: &Stretch, x: &mut [DVec3]) -> bool {
+    fn project(c: &Stretch, x: &mut [DVec3]) -> (bool, bool) {
         let (i, j) = (c.i as usize, c.j as usize);
         let d = x[j] - x[i];
         let l2 = d.length_squared();
         if l2 <= c.limit * c.limit {
-            return false;
+            return (false, false);
         }
         let l = l2.sqrt();
         let g = d * ((l - c.limit) / l);
         x[i] += g * c.ri;
         x[j] -= g * (1.0 - c.ri);
-        l > c.limit * (1.0 + LIMIT_TOL)
+        (true, l > c.limit * (1.0 + LIMIT_TOL))
     }
-    for _ in 0..LIMIT_PASSES {
-        locked.clear();
-        for (k, c) in cons.iter().enumerate() {
-            if project(c, x) {
-                locked.push(k as u32);
+    /// Marks the edges at the endpoints of edge `k`, which just moved: those after `split` for
+    /// the rest of this pass (`cur`), the others (`k` itself included) for the next one.
+    #[inline]
+    fn disturb(cons: &Constraints, k: usize, split: usize, cur: &mut [u64], next: &mut [u64]) {
+        let c = &cons.stretch[k];
+        for v in [c.i as usize, c.j as usize] {
+            for &f in &cons.edges_at[cons.at[v] as usize..cons.at[v + 1] as usize] {
+                let f = f as usize;
+                let set = if f > split { &mut *cur } else { &mut *next };
+                set[f / 64] |= 1 << (f % 64);
             }
         }
+    }
+    let words = cons.stretch.len().div_ceil(64);
+    let LimitScratch { locked, cur, next } = sc;
+    cur.clear();
+    cur.resize(words, 0);
+    next.clear();
+    next.resize(words, 0);
+    for pass in 0..LIMIT_PASSES {
+        locked.clear();
+        if pass == 0 {
+            // Every edge: the substep's other constraints have moved everything.
+            for k in 0..cons.stretch.len() {
+                let (moved, past) = project(&cons.stretch[k], x);
+                if moved {
+                    disturb(cons, k, k, cur, next);
+                }
+                if past {
+                    locked.push(k as u32);
+                }
+            }
+        } else {
+            for wi in 0..words {
+                loop {
+                    let word = cur[wi];
+                    if word == 0 {
+                        break;
+                    }
+                    cur[wi] = word & (word - 1);
+                    let k = wi * 64 + word.trailing_zeros() as usize;
+                    let (moved, past) = project(&cons.stretch[k], x);
+                    if moved {
+                        disturb(cons, k, k, cur, next);
+                    }
+                    if past {
+                        locked.push(k as u32);
+                    }
+                }
+            }
+        }
+        // In the first pass the marks for later edges were redundant (it visits them all).
+        cur.fill(0);
         if locked.is_empty() {
             break;
         }
         for _ in 0..LIMIT_SWEEPS {
             for &k in locked.iter() {
-                project(&cons[k as usize], x);
+                if project(&cons.stretch[k as usize], x).0 {
+                    // Outside a pass: every disturbed edge waits for the next one.
+                    disturb(cons, k as usize, usize::MAX, cur, next);
+                }
             }
         }
+        std::mem::swap(cur, next);
     }
+}
+
+/// Scratch of [`limit_stretch`]: the edges a pass found locked, and the disturbed edges still
+/// to visit in this pass and in the next, as bit sets over the stretch constraints.
+#[derive(Default)]
+struct LimitScratch {
+    locked: Vec<u32>,
+    cur: Vec<u64>,
+    next: Vec<u64>,
 }
 
 /// Largest number of full passes of [`limit_stretch`] per substep.
