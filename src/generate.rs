@@ -15,7 +15,6 @@ use cloth_sim::{Garment, Size, gripper::Gripper, sim};
 use depth_render::{DepthFrame, Intrinsics, Mesh, RenderConfig, Renderer, SensorModel, View};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 use rand::{Rng, SeedableRng};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fs;
 use std::path::Path;
@@ -403,33 +402,52 @@ pub fn generate(
     let gripper = Gripper::default_two_finger();
     let renderer = Renderer::new(render)?;
     let not_at_rest = Mutex::new(Vec::new());
+    // Longest first, then each worker takes the next shard as it frees up (greedy LPT): a
+    // sweater drapes several times longer than a pair of shorts, and rayon's halving of the
+    // list left one worker finishing sweaters alone at the end. The drape's cost grows with
+    // the garment's vertex count.
+    todo.sort_by_key(|&(g, _)| std::cmp::Reverse(g.vertices.len()));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<Mutex<Option<Result<()>>>> = todo.iter().map(|_| Mutex::new(None)).collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
         .expect("thread pool");
-    let results: Vec<Result<()>> = pool.install(|| {
-        todo.par_iter()
-            .map(|&(g, l)| {
-                let name = shard_file(&g.name, l);
-                let (meta, views, ply, rest) = make_shard(g, l, cfg, &gripper, &renderer, |s| {
-                    progress(Progress::Stage {
-                        shard: &name,
-                        stage: s,
-                    })
-                })?;
-                progress(Progress::Stage {
-                    shard: &name,
-                    stage: "write",
-                });
-                dataset::write_shard(&out.join(&name), &meta, &views, Some(&ply))?;
-                if !rest {
-                    not_at_rest.lock().unwrap().push(name.clone());
+    pool.scope(|s| {
+        for _ in 0..jobs.max(1) {
+            s.spawn(|_| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(&(g, l)) = todo.get(k) else { break };
+                    let run = || -> Result<()> {
+                        let name = shard_file(&g.name, l);
+                        let (meta, views, ply, rest) =
+                            make_shard(g, l, cfg, &gripper, &renderer, |s| {
+                                progress(Progress::Stage {
+                                    shard: &name,
+                                    stage: s,
+                                })
+                            })?;
+                        progress(Progress::Stage {
+                            shard: &name,
+                            stage: "write",
+                        });
+                        dataset::write_shard(&out.join(&name), &meta, &views, Some(&ply))?;
+                        if !rest {
+                            not_at_rest.lock().unwrap().push(name.clone());
+                        }
+                        progress(Progress::Done { shard: &name });
+                        Ok(())
+                    };
+                    *results[k].lock().unwrap() = Some(run());
                 }
-                progress(Progress::Done { shard: &name });
-                Ok(())
-            })
-            .collect()
+            });
+        }
     });
+    let results: Vec<Result<()>> = results
+        .into_iter()
+        .map(|r| r.into_inner().unwrap().expect("every shard was run"))
+        .collect();
     let written = results.iter().filter(|r| r.is_ok()).count();
     if let Some(e) = results.into_iter().find_map(|r| r.err()) {
         return Err(e);

@@ -22,6 +22,10 @@ fn main() {
     if let Some(b) = env::<f64>("BEND") {
         g.material.bend_compliance = b;
     }
+    // DAMP=rate (1/s): the material's damping, for experiments.
+    if let Some(c) = env::<f64>("DAMP") {
+        g.material.damping = c;
+    }
     let labels: Vec<u32> = match a.get(2) {
         Some(l) => l.split(',').map(|s| s.parse().expect("label id")).collect(),
         None => g.labels.iter().map(|l| l.id).collect(),
@@ -46,6 +50,10 @@ fn main() {
     }
     if let Some(n) = env("MAXSTEPS") {
         cfg.max_steps = n;
+    }
+    // SEED=n: the initial jitter's seed (another sample of the drapes' chaotic paths to rest).
+    if let Some(n) = env("SEED") {
+        cfg.seed = n;
     }
     // GC=0: no gripper collision, for experiments.
     if std::env::var("GC").is_ok_and(|v| v == "0") {
