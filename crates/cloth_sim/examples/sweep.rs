@@ -55,6 +55,10 @@ fn main() {
     if let Some(n) = env("SEED") {
         cfg.seed = n;
     }
+    // PICKUP=seconds: the longest pick-up phase, for experiments.
+    if let Some(t) = env("PICKUP") {
+        cfg.pickup_seconds = t;
+    }
     // GC=0: no gripper collision, for experiments.
     if std::env::var("GC").is_ok_and(|v| v == "0") {
         cfg.gripper_collision = false;
