@@ -469,17 +469,27 @@ fn limit_stretch(cons: &Constraints, sc: &mut LimitScratch, x: &mut [DVec3]) {
             }
         }
     }
-    let words = cons.stretch.len().div_ceil(64);
+    let m = cons.stretch.len();
+    let words = m.div_ceil(64);
     let LimitScratch { locked, cur, next } = sc;
+    // The first pass visits every edge: the substep's other constraints have moved everything.
     cur.clear();
-    cur.resize(words, 0);
+    cur.resize(words, !0);
+    if m % 64 != 0 {
+        cur[words - 1] = (1 << (m % 64)) - 1;
+    }
     next.clear();
     next.resize(words, 0);
-    for pass in 0..LIMIT_PASSES {
+    for _ in 0..LIMIT_PASSES {
         locked.clear();
-        if pass == 0 {
-            // Every edge: the substep's other constraints have moved everything.
-            for k in 0..cons.stretch.len() {
+        for wi in 0..words {
+            loop {
+                let word = cur[wi];
+                if word == 0 {
+                    break;
+                }
+                cur[wi] = word & (word - 1);
+                let k = wi * 64 + word.trailing_zeros() as usize;
                 let (moved, past) = project(&cons.stretch[k], x);
                 if moved {
                     disturb(cons, k, k, cur, next);
@@ -488,27 +498,7 @@ fn limit_stretch(cons: &Constraints, sc: &mut LimitScratch, x: &mut [DVec3]) {
                     locked.push(k as u32);
                 }
             }
-        } else {
-            for wi in 0..words {
-                loop {
-                    let word = cur[wi];
-                    if word == 0 {
-                        break;
-                    }
-                    cur[wi] = word & (word - 1);
-                    let k = wi * 64 + word.trailing_zeros() as usize;
-                    let (moved, past) = project(&cons.stretch[k], x);
-                    if moved {
-                        disturb(cons, k, k, cur, next);
-                    }
-                    if past {
-                        locked.push(k as u32);
-                    }
-                }
-            }
         }
-        // In the first pass the marks for later edges were redundant (it visits them all).
-        cur.fill(0);
         if locked.is_empty() {
             break;
         }
