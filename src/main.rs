@@ -48,6 +48,10 @@ enum Cmd {
         /// Largest number of simulation steps before giving up on rest.
         #[arg(long)]
         max_steps: Option<usize>,
+        /// Edge–edge contacts between every two edges: no layer crossings, at about three times
+        /// the drape's cost per step (default: only the garment's boundary edges).
+        #[arg(long)]
+        all_edge_pairs: bool,
     },
     /// Generate a dataset: every (garment, grasp point label) draped and photographed, one MCAP shard each.
     ///
@@ -88,6 +92,10 @@ enum Cmd {
         /// Renderer: auto, wgpu or reference.
         #[arg(long, default_value = "auto")]
         backend: String,
+        /// Edge–edge contacts between every two edges: no layer crossings, at about three times
+        /// the drape's cost per step (default: only the garment's boundary edges).
+        #[arg(long)]
+        all_edge_pairs: bool,
     },
     /// Write a PNG contact sheet of a shard's views (depth colour-mapped, height groups labelled).
     Preview {
@@ -495,10 +503,14 @@ fn run(cli: Cli) -> CliResult<()> {
             size,
             edge_length,
             max_steps,
+            all_edge_pairs,
         } => {
             let g = garment::template(&name, size, edge_length)?;
             g.label(label)?;
-            let mut cfg = sim::DrapeConfig::default();
+            let mut cfg = sim::DrapeConfig {
+                all_edge_pairs,
+                ..sim::DrapeConfig::default()
+            };
             if let Some(m) = max_steps {
                 cfg.max_steps = m;
             }
@@ -552,6 +564,7 @@ fn run(cli: Cli) -> CliResult<()> {
             jobs,
             force,
             backend: b,
+            all_edge_pairs,
         } => {
             let labels = match labels {
                 Some(l) => Some(parse_labels(&l).map_err(|m| Error::Invalid {
@@ -570,6 +583,10 @@ fn run(cli: Cli) -> CliResult<()> {
                 sensor,
                 seed,
                 perturb_material,
+                drape: sim::DrapeConfig {
+                    all_edge_pairs,
+                    ..sim::DrapeConfig::default()
+                },
                 ..Default::default()
             };
             let jobs = jobs.unwrap_or_else(|| {

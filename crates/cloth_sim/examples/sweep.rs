@@ -59,6 +59,10 @@ fn main() {
     if let Some(t) = env("PICKUP") {
         cfg.pickup_seconds = t;
     }
+    // EE=1: edge–edge proximities between every two edges (`DrapeConfig::all_edge_pairs`).
+    if std::env::var("EE").is_ok_and(|v| v == "1") {
+        cfg.all_edge_pairs = true;
+    }
     // GC=0: no gripper collision, for experiments.
     if std::env::var("GC").is_ok_and(|v| v == "0") {
         cfg.gripper_collision = false;

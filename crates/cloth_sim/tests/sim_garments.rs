@@ -81,3 +81,28 @@ fn sim_jeans_hang_physically() {
 fn sim_shorts_hang_physically() {
     check("shorts", &[1, 10, 13]);
 }
+
+/// Vertex–triangle contacts cannot stop two layers passing through each other edge across
+/// edge inside a fold: the 3 cm sweater held at label 27 ends with 56 crossing triangle pairs
+/// by default. With edge–edge proximities between every two edges it ends with none.
+#[test]
+fn sim_all_edge_pairs_keep_the_layers_apart() {
+    let g = garment::template("sweater", Size::M, 0.03).unwrap();
+    let cfg = DrapeConfig {
+        all_edge_pairs: true,
+        ..DrapeConfig::default()
+    };
+    let d = sim::drape(&g, 27, &Gripper::default_two_finger(), &cfg).unwrap();
+    let s = &d.stats;
+    assert!(s.rest_reached, "{s:?}");
+    assert!(s.max_strain <= g.material.strain_limit + 0.002, "{s:?}");
+    let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
+    assert!(com[0].hypot(com[1]) < 0.01, "centre of mass {com:?}");
+    let bad = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
+    assert!(
+        bad.is_empty(),
+        "{} layers through layers, e.g. {:?}",
+        bad.len(),
+        &bad[..bad.len().min(4)]
+    );
+}

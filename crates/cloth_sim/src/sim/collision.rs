@@ -352,14 +352,19 @@ pub struct EdgePair {
     pub side: f64,
 }
 
-/// Edge–edge pairs between boundary edges and any edge within `radius` (sharing no vertex).
-/// Vertex–triangle proximity cannot see a layer sliding around the free border of another
-/// (an edge crossing a boundary edge with no vertex passing through a face); these pairs do.
-/// Uses the grid as built by the last [`find_pairs`] call.
+/// Edge–edge pairs between the edges `from` (the boundary edges by default, or every edge)
+/// and any edge within `radius` (sharing no vertex). Vertex–triangle proximity cannot see a
+/// layer sliding around the free border of another (an edge crossing a boundary edge with no
+/// vertex passing through a face); the boundary pairs do. Nor can it see two layers pass
+/// through each other edge across edge inside a fold, which only pairs of every edge see
+/// (`DrapeConfig::all_edge_pairs`). With `from` every edge, a pair found from both of its
+/// edges is kept once (the pairs sorted by their edges). Uses the grid as built by the last
+/// [`find_pairs`] call.
 #[allow(clippy::too_many_arguments)]
 pub fn find_edge_pairs(
     x: &[DVec3],
-    boundary: &[[u32; 2]],
+    from: &[[u32; 2]],
+    once: bool,
     topo: &super::topology::Topology,
     radius: f64,
     grid: &HashGrid,
@@ -369,7 +374,7 @@ pub fn find_edge_pairs(
     out.clear();
     stamp.clear();
     stamp.resize(x.len(), u32::MAX);
-    for (k, e) in boundary.iter().enumerate() {
+    for (k, e) in from.iter().enumerate() {
         let (p0, p1) = (x[e[0] as usize], x[e[1] as usize]);
         let lo = p0.min(p1) - DVec3::splat(radius);
         let hi = p0.max(p1) + DVec3::splat(radius);
@@ -420,6 +425,22 @@ pub fn find_edge_pairs(
                 }
             }
         }
+    }
+    if once {
+        // The same pair from its other edge: the same two edges, swapped (and the side with
+        // them, since a × b flips). Keep the one found from the lower edge.
+        let key = |p: &EdgePair| {
+            let (a, b) = (
+                [p.a[0].min(p.a[1]), p.a[0].max(p.a[1])],
+                [p.b[0].min(p.b[1]), p.b[0].max(p.b[1])],
+            );
+            if a <= b { (a, b, 0u8) } else { (b, a, 1u8) }
+        };
+        out.sort_unstable_by_key(key);
+        out.dedup_by_key(|p| {
+            let (a, b, _) = key(p);
+            (a, b)
+        });
     }
 }
 

@@ -35,6 +35,9 @@
 //! searched with a spatial hash into Verlet lists (a skin beyond the thickness, searched again
 //! only once some vertex has travelled far enough to close it) and linearised every step;
 //! friction between layers and against the gripper (the material's Coulomb coefficient).
+//! Those leave layers passing through each other edge across edge inside folds (on about a
+//! third of the holds); [`DrapeConfig::all_edge_pairs`] pairs every two edges and leaves none,
+//! at about three times the cost per step.
 //! See [`collision`]; gripper collision: vertices against the URDF's parry3d shapes.
 //!
 //! # At rest
@@ -116,6 +119,12 @@ pub struct DrapeConfig {
     pub gripper_collision: bool,
     /// Long-range attachment tethers (strain limiting from the hold).
     pub tethers: bool,
+    /// Edge–edge proximities between every two edges instead of between the boundary edges
+    /// and the rest: no layer then passes through another edge across edge inside a fold
+    /// (the layer crossings the vertex–triangle contacts leave), at about three times the
+    /// cost per step, and fewer holds come to rest within the budget (`BENCHMARKS.md`).
+    /// Off by default.
+    pub all_edge_pairs: bool,
     /// Largest distance a vertex may travel in one step, m (bounds the collision margin).
     pub max_step_travel: f64,
     /// Seed of the initial jitter.
@@ -151,6 +160,7 @@ impl Default for DrapeConfig {
             self_collision: true,
             gripper_collision: true,
             tethers: true,
+            all_edge_pairs: false,
             max_step_travel: 0.01,
             seed: 0,
             jitter: 1e-4,
@@ -598,7 +608,15 @@ pub fn drape_mesh(
     );
     let mut near = Vec::new();
     let mut gripper_contacts = Vec::new();
-    let boundary = boundary_edges(faces);
+    let edge_set = if cfg.all_edge_pairs {
+        topo.edges.clone()
+    } else {
+        boundary_edges(faces)
+    };
+    // With every edge in pairs, only those the step can close are projected (the rest are
+    // tracked once per step).
+    let mut active = Vec::new();
+    let mut stepped_pairs: Vec<EdgePair> = Vec::new();
     let mut edge_pairs: Vec<EdgePair> = Vec::new();
 
     let mut yaw = 0.0;
@@ -677,7 +695,8 @@ pub fn drape_mesh(
                 find_pairs(&state.x, faces, radius, &mut grid, &mut stamp, &mut pairs);
                 find_edge_pairs(
                     &state.x,
-                    &boundary,
+                    &edge_set,
+                    cfg.all_edge_pairs,
                     &topo,
                     radius,
                     &grid,
@@ -746,7 +765,18 @@ pub fn drape_mesh(
             gripper_gap,
             tethers: &tethers,
         };
-        let blown = solver::step(&cons, &mut state, &params, &contacts, &mut edge_pairs);
+        let blown = if cfg.all_edge_pairs && cfg.self_collision {
+            solver::active_edge_pairs(&mut edge_pairs, &state.x, &thickness, &travel, &mut active);
+            stepped_pairs.clear();
+            stepped_pairs.extend(active.iter().map(|&k| edge_pairs[k as usize]));
+            let blown = solver::step(&cons, &mut state, &params, &contacts, &mut stepped_pairs);
+            for (ep, &k) in stepped_pairs.iter().zip(&active) {
+                edge_pairs[k as usize].side = ep.side;
+            }
+            blown
+        } else {
+            solver::step(&cons, &mut state, &params, &contacts, &mut edge_pairs)
+        };
         step_no += 1;
         if let Some(i) = blown {
             return Err(Error::Diverged {

@@ -602,6 +602,46 @@ fn project_contacts(contacts: &[Contact], friction: f64, prev: &[DVec3], x: &mut
     }
 }
 
+/// The edge–edge pairs that this step can bring within the thickness (`travel`: each vertex's
+/// bound on its travel over the step, as for [`linearise_contacts`]): their indices into
+/// `edge_pairs`, in order. The others' sides are tracked here once for the step, as
+/// [`project_edge_pairs`] does every substep for the pairs it projects. (With every edge in
+/// pairs, most lie a few millimetres apart wherever two layers do, beyond what one step can
+/// close: projecting them all every substep cost 5× the vertex–triangle contacts;
+/// `BENCHMARKS.md`.)
+pub fn active_edge_pairs(
+    edge_pairs: &mut [EdgePair],
+    x: &[DVec3],
+    thickness: &[f64],
+    travel: &[f64],
+    active: &mut Vec<u32>,
+) {
+    active.clear();
+    for (k, ep) in edge_pairs.iter_mut().enumerate() {
+        let idx = [ep.a[0], ep.a[1], ep.b[0], ep.b[1]].map(|v| v as usize);
+        let [p0, p1, q0, q1] = idx.map(|v| x[v]);
+        let (sa, tb) = closest_segments(p0, p1, q0, q1);
+        let sep = p0 + (p1 - p0) * sa - q0 - (q1 - q0) * tb;
+        let reach = thickness[idx[0]].min(thickness[idx[2]])
+            + travel[idx[0]].max(travel[idx[1]])
+            + travel[idx[2]].max(travel[idx[3]]);
+        if sep.length() < reach {
+            active.push(k as u32);
+            continue;
+        }
+        let nv = (p1 - p0).cross(q1 - q0);
+        if nv.length() < 0.1 * (p1 - p0).length() * (q1 - q0).length() {
+            continue;
+        }
+        if sa <= 0.0 || sa >= 1.0 || tb <= 0.0 || tb >= 1.0 {
+            let sd = sep.dot(nv);
+            if sd != 0.0 {
+                ep.side = sd.signum();
+            }
+        }
+    }
+}
+
 #[inline(never)]
 fn project_edge_pairs(edge_pairs: &mut [EdgePair], thickness: &[f64], w: &[f64], x: &mut [DVec3]) {
     for ep in edge_pairs.iter_mut() {
