@@ -608,10 +608,12 @@ pub fn drape_mesh(
     );
     let mut near = Vec::new();
     let mut gripper_contacts = Vec::new();
-    let edge_set = if cfg.all_edge_pairs {
-        topo.edges.clone()
+    let boundary;
+    let edge_set: &[[u32; 2]] = if cfg.all_edge_pairs {
+        &topo.edges
     } else {
-        boundary_edges(faces)
+        boundary = boundary_edges(faces);
+        &boundary
     };
     // With every edge in pairs, only those the step can close are projected (the rest are
     // tracked once per step).
@@ -695,7 +697,7 @@ pub fn drape_mesh(
                 find_pairs(&state.x, faces, radius, &mut grid, &mut stamp, &mut pairs);
                 find_edge_pairs(
                     &state.x,
-                    &edge_set,
+                    edge_set,
                     cfg.all_edge_pairs,
                     &topo,
                     radius,

@@ -604,8 +604,8 @@ fn project_contacts(contacts: &[Contact], friction: f64, prev: &[DVec3], x: &mut
 
 /// The edge–edge pairs that this step can bring within the thickness (`travel`: each vertex's
 /// bound on its travel over the step, as for [`linearise_contacts`]): their indices into
-/// `edge_pairs`, in order. The others' sides are tracked here once for the step, as
-/// [`project_edge_pairs`] does every substep for the pairs it projects. (With every edge in
+/// `edge_pairs`, in order. The others' sides are tracked here once for the step
+/// ([`track_side`]), as [`project_edge_pairs`] does every substep for the pairs it projects. (With every edge in
 /// pairs, most lie a few millimetres apart wherever two layers do, beyond what one step can
 /// close: projecting them all every substep cost 5× the vertex–triangle contacts;
 /// `BENCHMARKS.md`.)
@@ -633,13 +633,23 @@ pub fn active_edge_pairs(
         if nv.length() < 0.1 * (p1 - p0).length() * (q1 - q0).length() {
             continue;
         }
-        if sa <= 0.0 || sa >= 1.0 || tb <= 0.0 || tb >= 1.0 {
-            let sd = sep.dot(nv);
-            if sd != 0.0 {
-                ep.side = sd.signum();
-            }
-        }
+        track_side(ep, sa, tb, sep, nv);
     }
+}
+
+/// As for vertex–triangle pairs: the side is tracked while the edges pass beside each other
+/// (closest points at an end of either) and frozen while they overlap. Returns whether they
+/// pass beside each other (then there is nothing to project).
+#[inline(always)]
+fn track_side(ep: &mut EdgePair, sa: f64, tb: f64, sep: DVec3, nv: DVec3) -> bool {
+    if sa <= 0.0 || sa >= 1.0 || tb <= 0.0 || tb >= 1.0 {
+        let sd = sep.dot(nv);
+        if sd != 0.0 {
+            ep.side = sd.signum();
+        }
+        return true;
+    }
+    false
 }
 
 #[inline(never)]
@@ -654,13 +664,7 @@ fn project_edge_pairs(edge_pairs: &mut [EdgePair], thickness: &[f64], w: &[f64],
             continue;
         }
         let sep = p0 + (p1 - p0) * sa - q0 - (q1 - q0) * tb;
-        // As for vertex–triangle pairs: the side is tracked while the edges pass beside
-        // each other and frozen while they overlap.
-        if sa <= 0.0 || sa >= 1.0 || tb <= 0.0 || tb >= 1.0 {
-            let sd = sep.dot(nv);
-            if sd != 0.0 {
-                ep.side = sd.signum();
-            }
+        if track_side(ep, sa, tb, sep, nv) {
             continue;
         }
         let nv = nv * (ep.side / nl);
