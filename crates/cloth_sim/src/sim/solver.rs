@@ -475,7 +475,7 @@ fn limit_stretch(cons: &Constraints, sc: &mut LimitScratch, x: &mut [DVec3]) {
     // The first pass visits every edge: the substep's other constraints have moved everything.
     cur.clear();
     cur.resize(words, !0);
-    if m % 64 != 0 {
+    if !m.is_multiple_of(64) {
         cur[words - 1] = (1 << (m % 64)) - 1;
     }
     next.clear();
