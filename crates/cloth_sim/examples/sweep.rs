@@ -26,6 +26,10 @@ fn main() {
     if let Some(c) = env::<f64>("DAMP") {
         g.material.damping = c;
     }
+    // FRIC=μ: the material's friction coefficient, for experiments.
+    if let Some(f) = env::<f64>("FRIC") {
+        g.material.friction = f;
+    }
     let labels: Vec<u32> = match a.get(2) {
         Some(l) => l.split(',').map(|s| s.parse().expect("label id")).collect(),
         None => g.labels.iter().map(|l| l.id).collect(),
@@ -62,6 +66,10 @@ fn main() {
     // EE=1: edge–edge proximities between every two edges (`DrapeConfig::all_edge_pairs`).
     if std::env::var("EE").is_ok_and(|v| v == "1") {
         cfg.all_edge_pairs = true;
+    }
+    // TE=0: no long-range attachments (tethers), for experiments.
+    if std::env::var("TE").is_ok_and(|v| v == "0") {
+        cfg.tethers = false;
     }
     // GC=0: no gripper collision, for experiments.
     if std::env::var("GC").is_ok_and(|v| v == "0") {

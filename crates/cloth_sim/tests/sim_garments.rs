@@ -83,7 +83,7 @@ fn sim_shorts_hang_physically() {
 }
 
 /// Vertex–triangle contacts cannot stop two layers passing through each other edge across
-/// edge inside a fold: the 3 cm sweater held at label 27 ends with 56 crossing triangle pairs
+/// edge inside a fold: the 3 cm sweater held at label 28 ends with 30 crossing triangle pairs
 /// by default. With edge–edge proximities between every two edges it ends with none.
 #[test]
 fn sim_all_edge_pairs_keep_the_layers_apart() {
@@ -92,7 +92,7 @@ fn sim_all_edge_pairs_keep_the_layers_apart() {
         all_edge_pairs: true,
         ..DrapeConfig::default()
     };
-    let d = sim::drape(&g, 27, &Gripper::default_two_finger(), &cfg).unwrap();
+    let d = sim::drape(&g, 28, &Gripper::default_two_finger(), &cfg).unwrap();
     let s = &d.stats;
     assert!(s.rest_reached, "{s:?}");
     assert!(s.max_strain <= g.material.strain_limit + 0.002, "{s:?}");

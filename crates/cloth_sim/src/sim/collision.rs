@@ -357,9 +357,9 @@ pub struct EdgePair {
 /// layer sliding around the free border of another (an edge crossing a boundary edge with no
 /// vertex passing through a face); the boundary pairs do. Nor can it see two layers pass
 /// through each other edge across edge inside a fold, which only pairs of every edge see
-/// (`DrapeConfig::all_edge_pairs`). With `from` every edge, a pair found from both of its
-/// edges is kept once (the pairs sorted by their edges). Uses the grid as built by the last
-/// [`find_pairs`] call.
+/// (`DrapeConfig::all_edge_pairs`). With `from` every edge (`once`), a pair that the search
+/// finds from both of its edges is kept once, from the edge with the lower vertex pair. Uses
+/// the grid as built by the last [`find_pairs`] call.
 #[allow(clippy::too_many_arguments)]
 pub fn find_edge_pairs(
     x: &[DVec3],
@@ -374,10 +374,13 @@ pub fn find_edge_pairs(
     out.clear();
     stamp.clear();
     stamp.resize(x.len(), u32::MAX);
+    let r = DVec3::splat(radius);
+    let canonical = |e: [u32; 2]| [e[0].min(e[1]), e[0].max(e[1])];
     for (k, e) in from.iter().enumerate() {
+        let e_key = canonical(*e);
         let (p0, p1) = (x[e[0] as usize], x[e[1] as usize]);
-        let lo = p0.min(p1) - DVec3::splat(radius);
-        let hi = p0.max(p1) + DVec3::splat(radius);
+        let lo = p0.min(p1) - r;
+        let hi = p0.max(p1) + r;
         for i in grid.coord(lo.x)..=grid.coord(hi.x) {
             for j in grid.coord(lo.y)..=grid.coord(hi.y) {
                 for kk in grid.coord(lo.z)..=grid.coord(hi.z) {
@@ -400,6 +403,18 @@ pub fn find_edge_pairs(
                             let v_in = !(pv.cmplt(lo).any() || pv.cmpgt(hi).any());
                             if v_in && v < u {
                                 continue;
+                            }
+                            // Searched from the other edge, this pair is found when an end of
+                            // `e` lies in that edge's box (the rest of the test is symmetric):
+                            // then it is kept from the edge with the lower vertex pair. (Cheaper
+                            // than sorting the pairs to drop the duplicates: the sort was 40 %
+                            // of the drape's time.)
+                            if once && canonical([u, v]) < e_key {
+                                let (lo_b, hi_b) = (pu.min(pv) - r, pu.max(pv) + r);
+                                let in_b = |p: DVec3| !(p.cmplt(lo_b).any() || p.cmpgt(hi_b).any());
+                                if in_b(p0) || in_b(p1) {
+                                    continue;
+                                }
                             }
                             let (s, t) = closest_segments(p0, p1, pu, pv);
                             let ca = p0 + (p1 - p0) * s;
@@ -426,22 +441,6 @@ pub fn find_edge_pairs(
             }
         }
     }
-    if once {
-        // The same pair from its other edge: the same two edges, swapped (and the side with
-        // them, since a × b flips). Keep the one found from the lower edge.
-        let key = |p: &EdgePair| {
-            let (a, b) = (
-                [p.a[0].min(p.a[1]), p.a[0].max(p.a[1])],
-                [p.b[0].min(p.b[1]), p.b[0].max(p.b[1])],
-            );
-            if a <= b { (a, b, 0u8) } else { (b, a, 1u8) }
-        };
-        out.sort_unstable_by_key(key);
-        out.dedup_by_key(|p| {
-            let (a, b, _) = key(p);
-            (a, b)
-        });
-    }
 }
 
 /// Boundary edges (one adjacent face) of a mesh.
@@ -464,4 +463,87 @@ pub fn boundary_edges(faces: &[[u32; 3]]) -> Vec<[u32; 2]> {
         i = j;
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::Material;
+    use crate::sim::fixtures::pillowcase;
+    use crate::sim::topology::Topology;
+
+    /// With every edge in the search, `once` keeps exactly one copy of each pair the plain
+    /// search finds (from either edge or both), with the same side.
+    #[test]
+    fn every_edge_pair_is_kept_once() {
+        let (v, f) = pillowcase(0.3, 0.3, 0.015, 0.004);
+        let topo = Topology::new(&v, &f, &Material::knit()).unwrap();
+        // Crumple the two layers into each other (deterministic), so that edges meet at every
+        // angle and distance.
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let x: Vec<DVec3> = v
+            .iter()
+            .map(|p| {
+                let p = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+                let wave = 0.01 * (20.0 * p.x).sin() * (15.0 * p.y).cos();
+                p + DVec3::new(0.004 * rnd(), 0.004 * rnd(), wave + 0.006 * rnd())
+            })
+            .collect();
+        let radius = 0.008;
+        let mut grid = HashGrid::new(2.0 * radius);
+        let (mut stamp, mut vt) = (Vec::new(), Vec::new());
+        find_pairs(&x, &f, radius, &mut grid, &mut stamp, &mut vt);
+        // (the pair, whether it was found from its higher edge)
+        let key = |p: &EdgePair| {
+            let c = |e: [u32; 2]| [e[0].min(e[1]), e[0].max(e[1])];
+            let (a, b) = (c(p.a), c(p.b));
+            ((a.min(b), a.max(b)), a > b)
+        };
+        let (mut all, mut once) = (Vec::new(), Vec::new());
+        find_edge_pairs(
+            &x,
+            &topo.edges,
+            false,
+            &topo,
+            radius,
+            &grid,
+            &mut stamp,
+            &mut all,
+        );
+        find_edge_pairs(
+            &x,
+            &topo.edges,
+            true,
+            &topo,
+            radius,
+            &grid,
+            &mut stamp,
+            &mut once,
+        );
+        // Found from both edges, a pair is kept from the lower one (whose closest points
+        // give its side: two near-coplanar edges may give opposite signs from either end).
+        let mut expected: Vec<_> = all.iter().map(|p| (key(p), p.side)).collect();
+        expected.sort_by(|a, b| a.0.cmp(&b.0));
+        expected.dedup_by(|a, b| a.0.0 == b.0.0);
+        let expected: Vec<_> = expected.into_iter().map(|(k, side)| (k.0, side)).collect();
+        let mut got: Vec<_> = once.iter().map(|p| (key(p).0, p.side)).collect();
+        got.sort_by(|a, b| a.0.cmp(&b.0));
+        let twice = all.len() - expected.len();
+        assert!(
+            expected.len() > 5_000 && twice > 5_000,
+            "{} pairs, {twice} found twice",
+            expected.len()
+        );
+        assert!(
+            twice < expected.len(),
+            "some pairs are found from one edge only"
+        );
+        assert_eq!(got, expected);
+    }
 }
