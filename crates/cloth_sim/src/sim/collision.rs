@@ -529,11 +529,11 @@ mod tests {
         // Found from both edges, a pair is kept from the lower one (whose closest points
         // give its side: two near-coplanar edges may give opposite signs from either end).
         let mut expected: Vec<_> = all.iter().map(|p| (key(p), p.side)).collect();
-        expected.sort_by(|a, b| a.0.cmp(&b.0));
+        expected.sort_by_key(|a| a.0);
         expected.dedup_by(|a, b| a.0.0 == b.0.0);
         let expected: Vec<_> = expected.into_iter().map(|(k, side)| (k.0, side)).collect();
         let mut got: Vec<_> = once.iter().map(|p| (key(p).0, p.side)).collect();
-        got.sort_by(|a, b| a.0.cmp(&b.0));
+        got.sort_by_key(|a| a.0);
         let twice = all.len() - expected.len();
         assert!(
             expected.len() > 5_000 && twice > 5_000,
