@@ -48,7 +48,7 @@ enum Cmd {
         /// Largest number of simulation steps before giving up on rest.
         #[arg(long)]
         max_steps: Option<usize>,
-        /// Edge–edge contacts between every two edges: no layer crossings, at 2.5–3.3 times
+        /// Edge–edge contacts between every two edges: no layer crossings, at 2.3–3.3 times
         /// the drape's cost per step (default: only the garment's boundary edges).
         #[arg(long)]
         all_edge_pairs: bool,
@@ -92,7 +92,7 @@ enum Cmd {
         /// Renderer: auto, wgpu or reference.
         #[arg(long, default_value = "auto")]
         backend: String,
-        /// Edge–edge contacts between every two edges: no layer crossings, at 2.5–3.3 times
+        /// Edge–edge contacts between every two edges: no layer crossings, at 2.3–3.3 times
         /// the drape's cost per step (default: only the garment's boundary edges).
         #[arg(long)]
         all_edge_pairs: bool,

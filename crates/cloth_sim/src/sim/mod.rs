@@ -37,7 +37,7 @@
 //! friction between layers and against the gripper (the material's Coulomb coefficient).
 //! Those leave layers passing through each other edge across edge inside folds (on about a
 //! third of the holds); [`DrapeConfig::all_edge_pairs`] pairs every two edges and leaves none,
-//! at 2.5–3.3 times the cost per step (BENCHMARKS.md).
+//! at 2.3–3.3 times the cost per step (BENCHMARKS.md).
 //! See [`collision`]; gripper collision: vertices against the URDF's parry3d shapes.
 //!
 //! # At rest
@@ -121,7 +121,7 @@ pub struct DrapeConfig {
     pub tethers: bool,
     /// Edge–edge proximities between every two edges instead of between the boundary edges
     /// and the rest: no layer then passes through another edge across edge inside a fold
-    /// (the layer crossings the vertex–triangle contacts leave), at 2.5–3.3 times the cost
+    /// (the layer crossings the vertex–triangle contacts leave), at 2.3–3.3 times the cost
     /// per step, and fewer holds come to rest within the budget (`BENCHMARKS.md`).
     /// Off by default.
     pub all_edge_pairs: bool,
