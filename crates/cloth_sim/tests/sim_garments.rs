@@ -11,6 +11,30 @@ use cloth_sim::garment;
 use cloth_sim::gripper::Gripper;
 use cloth_sim::sim::{self, DrapeConfig, metrics};
 
+/// At rest within the material's locking strain, the centre of mass within 1 cm of straight
+/// below the hold, and no layer through another.
+fn assert_at_rest_apart(name: &str, label: u32, g: &garment::Garment, d: &sim::Drape) {
+    let s = &d.stats;
+    assert!(s.rest_reached, "{name} label {label}: {s:?}");
+    // The strain limit holds: no edge ends past the material's locking strain.
+    assert!(
+        s.max_strain <= g.material.strain_limit + 0.002,
+        "{name} label {label}: max strain {} over the locking strain {}",
+        s.max_strain,
+        g.material.strain_limit
+    );
+    let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
+    let off = (com[0] * com[0] + com[1] * com[1]).sqrt();
+    assert!(off < 0.01, "{name} label {label}: centre of mass {com:?}");
+    let bad = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
+    assert!(
+        bad.is_empty(),
+        "{name} label {label}: {} layers through layers, e.g. {:?}",
+        bad.len(),
+        &bad[..bad.len().min(4)]
+    );
+}
+
 fn check(name: &str, labels: &[u32]) {
     let g = garment::template(name, Size::M, 0.03).unwrap();
     assert_eq!(
@@ -27,28 +51,11 @@ fn check(name: &str, labels: &[u32]) {
     )) {
         let d = d.unwrap();
         let s = &d.stats;
-        assert!(s.rest_reached, "{name} label {label}: {s:?}");
         assert!(
             s.mean_strain < 0.03 && s.max_strain < 0.10,
             "{name} label {label}: {s:?}"
         );
-        // The strain limit holds: no edge ends past the material's locking strain.
-        assert!(
-            s.max_strain <= g.material.strain_limit + 0.002,
-            "{name} label {label}: max strain {} over the locking strain {}",
-            s.max_strain,
-            g.material.strain_limit
-        );
-        let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
-        let off = (com[0] * com[0] + com[1] * com[1]).sqrt();
-        assert!(off < 0.01, "{name} label {label}: centre of mass {com:?}");
-        let bad = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
-        assert!(
-            bad.is_empty(),
-            "{name} label {label}: {} layers through layers, e.g. {:?}",
-            bad.len(),
-            &bad[..bad.len().min(4)]
-        );
+        assert_at_rest_apart(name, *label, &g, &d);
         // The held layers are centred between the jaws: the grasp vertex is on the jaw axis,
         // within half a layer gap (2.5 mm) of the pinch point.
         let v = d.vertices[g.labels[*label as usize - 1].vertex as usize];
@@ -93,16 +100,5 @@ fn sim_all_edge_pairs_keep_the_layers_apart() {
         ..DrapeConfig::default()
     };
     let d = sim::drape(&g, 28, &Gripper::default_two_finger(), &cfg).unwrap();
-    let s = &d.stats;
-    assert!(s.rest_reached, "{s:?}");
-    assert!(s.max_strain <= g.material.strain_limit + 0.002, "{s:?}");
-    let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
-    assert!(com[0].hypot(com[1]) < 0.01, "centre of mass {com:?}");
-    let bad = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
-    assert!(
-        bad.is_empty(),
-        "{} layers through layers, e.g. {:?}",
-        bad.len(),
-        &bad[..bad.len().min(4)]
-    );
+    assert_at_rest_apart("sweater", 28, &g, &d);
 }

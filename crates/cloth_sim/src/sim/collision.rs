@@ -352,6 +352,14 @@ pub struct EdgePair {
     pub side: f64,
 }
 
+/// Whether two edges along `a` and `b`, with `|a × b| = cross_len`, are too near parallel for
+/// an edge–edge pair: their closest points are ill-conditioned, and the vertex–triangle pairs
+/// cover them.
+#[inline(always)]
+pub fn near_parallel(cross_len: f64, a: DVec3, b: DVec3) -> bool {
+    cross_len < 0.1 * a.length() * b.length()
+}
+
 /// Edge–edge pairs between the edges `from` (the boundary edges by default, or every edge)
 /// and any edge within `radius` (sharing no vertex). Vertex–triangle proximity cannot see a
 /// layer sliding around the free border of another (an edge crossing a boundary edge with no
@@ -424,9 +432,7 @@ pub fn find_edge_pairs(
                                 continue;
                             }
                             let n = (p1 - p0).cross(pv - pu);
-                            // Near-parallel edges have ill-conditioned closest points; the
-                            // vertex–triangle pairs cover them.
-                            if n.length() < 0.1 * (p1 - p0).length() * (pv - pu).length() {
+                            if near_parallel(n.length(), p1 - p0, pv - pu) {
                                 continue;
                             }
                             let side = if d.dot(n) >= 0.0 { 1.0 } else { -1.0 };

@@ -32,7 +32,7 @@
 //! Velocities decay as `e^{−c·h}` per substep (air drag / material damping `c`, 1/s) and are
 //! capped so that no vertex moves more than the collision margin in one step.
 
-use super::collision::{EdgePair, Pair, closest_on_triangle, closest_segments};
+use super::collision::{EdgePair, Pair, closest_on_triangle, closest_segments, near_parallel};
 use super::topology::{Topology, dihedral, wrap_angle};
 use glam::DVec3;
 use parry3d::math::{Pose, Vector};
@@ -618,10 +618,7 @@ pub fn active_edge_pairs(
 ) {
     active.clear();
     for (k, ep) in edge_pairs.iter_mut().enumerate() {
-        let idx = [ep.a[0], ep.a[1], ep.b[0], ep.b[1]].map(|v| v as usize);
-        let [p0, p1, q0, q1] = idx.map(|v| x[v]);
-        let (sa, tb) = closest_segments(p0, p1, q0, q1);
-        let sep = p0 + (p1 - p0) * sa - q0 - (q1 - q0) * tb;
+        let (idx, [p0, p1, q0, q1], sa, tb, sep) = closest_approach(ep, x);
         let reach = thickness[idx[0]].min(thickness[idx[2]])
             + travel[idx[0]].max(travel[idx[1]])
             + travel[idx[2]].max(travel[idx[3]]);
@@ -630,11 +627,22 @@ pub fn active_edge_pairs(
             continue;
         }
         let nv = (p1 - p0).cross(q1 - q0);
-        if nv.length() < 0.1 * (p1 - p0).length() * (q1 - q0).length() {
+        if near_parallel(nv.length(), p1 - p0, q1 - q0) {
             continue;
         }
         track_side(ep, sa, tb, sep, nv);
     }
+}
+
+/// An edge pair's vertex indices and positions at `x`, the parameters of its closest points
+/// on edge a and edge b, and their separation (on a minus on b).
+#[inline(always)]
+fn closest_approach(ep: &EdgePair, x: &[DVec3]) -> ([usize; 4], [DVec3; 4], f64, f64, DVec3) {
+    let idx = [ep.a[0], ep.a[1], ep.b[0], ep.b[1]].map(|v| v as usize);
+    let [p0, p1, q0, q1] = idx.map(|v| x[v]);
+    let (sa, tb) = closest_segments(p0, p1, q0, q1);
+    let sep = p0 + (p1 - p0) * sa - q0 - (q1 - q0) * tb;
+    (idx, [p0, p1, q0, q1], sa, tb, sep)
 }
 
 /// As for vertex–triangle pairs: the side is tracked while the edges pass beside each other
@@ -655,15 +663,12 @@ fn track_side(ep: &mut EdgePair, sa: f64, tb: f64, sep: DVec3, nv: DVec3) -> boo
 #[inline(never)]
 fn project_edge_pairs(edge_pairs: &mut [EdgePair], thickness: &[f64], w: &[f64], x: &mut [DVec3]) {
     for ep in edge_pairs.iter_mut() {
-        let idx = [ep.a[0], ep.a[1], ep.b[0], ep.b[1]].map(|v| v as usize);
-        let [p0, p1, q0, q1] = idx.map(|v| x[v]);
-        let (sa, tb) = closest_segments(p0, p1, q0, q1);
+        let (idx, [p0, p1, q0, q1], sa, tb, sep) = closest_approach(ep, x);
         let nv = (p1 - p0).cross(q1 - q0);
         let nl = nv.length();
-        if nl < 0.1 * (p1 - p0).length() * (q1 - q0).length() {
+        if near_parallel(nl, p1 - p0, q1 - q0) {
             continue;
         }
-        let sep = p0 + (p1 - p0) * sa - q0 - (q1 - q0) * tb;
         if track_side(ep, sa, tb, sep, nv) {
             continue;
         }
