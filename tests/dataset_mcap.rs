@@ -105,7 +105,11 @@ fn official_python_reader_sees_what_drape_wrote() {
         Some(b"ply\nformat ascii 1.0\nend_header\n"),
     )
     .unwrap();
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/oracle/read_shard.py");
+    // The manifest directory of this run: cargo sets it for the test process too. (The
+    // compile-time `env!` would name wherever the binary was first built: cargo reuses a
+    // build for a checkout at another path that shares the target directory.)
+    let root = std::env::var_os("CARGO_MANIFEST_DIR").expect("run by cargo");
+    let script = std::path::Path::new(&root).join("tests/oracle/read_shard.py");
     let out = Command::new("python3")
         .arg(script)
         .arg(&path)

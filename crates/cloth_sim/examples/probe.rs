@@ -1,6 +1,7 @@
 //! Quick look at a drape of a generated cloth: `cargo run --release --example probe -- KIND W H EDGE LABEL SUBSTEPS SELFCOLL`.
 //!
-//! Environment knobs, for experiments: GC, TE (gripper collision, tethers: 0 = off), DT,
+//! Environment knobs, for experiments: GC, TE (gripper collision, tethers: 0 = off), EE (1:
+//! every edge in edge–edge pairs), DT,
 //! MAXSTEPS, TRAVEL (max step travel), FLAT, JAW; material DAMP, SL (strain limit), FRIC, STR
 //! (stretch compliance), RHO (density), BEND (bend compliance); EVERY (progress period, steps),
 //! ENERGY (record energies), ONCE (skip the second run that finds the fastest vertices).
@@ -50,6 +51,9 @@ fn main() {
     }
     if let Some(v) = env("TE") {
         cfg.tethers = v > 0.0;
+    }
+    if let Some(v) = env("EE") {
+        cfg.all_edge_pairs = v > 0.0;
     }
     cfg.record_energy = std::env::var("ENERGY").is_ok();
     if let Some(v) = env("MAXSTEPS") {

@@ -307,6 +307,25 @@ impl Gripper {
             .collect()
     }
 
+    /// How deep the deepest of `vertices` (world frame, m) lies inside the gripper's collision
+    /// shapes with the gripper turned by `yaw` (rad): 0 when none is inside. Cloth pressed
+    /// into the jaws may sink in by up to about the cloth's gap to the surfaces; deeper means
+    /// it passed into a finger.
+    pub fn penetration(&self, vertices: &[[f32; 3]], yaw: f64) -> f64 {
+        let colliders = self.world_colliders(yaw);
+        let mut deepest = 0.0f64;
+        for v in vertices {
+            let pt = Vector::new(v[0], v[1], v[2]);
+            for (pose, shape) in &colliders {
+                let proj = shape.project_point(pose, pt, false);
+                if proj.is_inside {
+                    deepest = deepest.max((proj.point - pt).length() as f64);
+                }
+            }
+        }
+        deepest
+    }
+
     /// Collision shapes posed in the world (parry poses), with the gripper turned by `yaw`.
     pub(crate) fn world_colliders(&self, yaw: f64) -> Vec<(Pose, SharedShape)> {
         let w = world_from_tool(yaw);
@@ -691,5 +710,23 @@ mod tests {
         assert!(inside(Vector::new(0.01, 0.0, 0.0)));
         assert!(inside(Vector::new(-0.01, 0.0, 0.05)));
         assert!(inside(Vector::new(0.0, 0.0, 0.12))); // wrist cylinder
+    }
+
+    /// The depth of the deepest point inside the shapes: the fingers span x = 5…15 mm (10 mm
+    /// thick), so a point at x = 6 mm is 1 mm deep, one at x = 9 mm 4 mm deep (nearer the
+    /// inner face than the outer); turned a quarter turn about z, the fingers take the third
+    /// point alone.
+    #[test]
+    fn penetration_is_the_depth_of_the_deepest_point() {
+        let g = Gripper::default_two_finger();
+        let free = [[0.0, 0.0, 0.0], [0.0, 0.0, -0.3], [0.0, 0.03, 0.0]];
+        assert_eq!(g.penetration(&free, 0.0), 0.0);
+        let sunk = [[0.0, 0.0, 0.0], [0.006, 0.0, 0.0], [-0.009, 0.01, 0.04]];
+        assert!((g.penetration(&sunk[..2], 0.0) - 0.001).abs() < 1e-6);
+        assert!((g.penetration(&sunk, 0.0) - 0.004).abs() < 1e-6);
+        let turned = sunk.map(|p| [-p[1], p[0], p[2]]);
+        let quarter = std::f64::consts::FRAC_PI_2;
+        assert!((g.penetration(&turned, quarter) - 0.004).abs() < 1e-6);
+        assert_eq!(g.penetration(&sunk[..2], quarter), 0.0);
     }
 }

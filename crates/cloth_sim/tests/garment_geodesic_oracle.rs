@@ -10,10 +10,11 @@ use std::process::Command;
 fn geometry_tables_match_scipy_dijkstra_and_numpy() {
     let dir = std::env::temp_dir().join(format!("drape-garment-oracle-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/oracle/garment_geodesic.py"
-    );
+    // The manifest directory of this run: cargo sets it for the test process too. (The
+    // compile-time `env!` would name wherever the binary was first built: cargo reuses a
+    // build for a checkout at another path that shares the target directory.)
+    let root = std::env::var_os("CARGO_MANIFEST_DIR").expect("run by cargo");
+    let script = std::path::Path::new(&root).join("tests/oracle/garment_geodesic.py");
     for t in garment::catalogue() {
         let name = t.name;
         let g = garment::template(name, Size::M, 0.015).unwrap();
@@ -27,7 +28,7 @@ fn geometry_tables_match_scipy_dijkstra_and_numpy() {
             "geodesic_cm": g.geometry.geodesic_cm,
         });
         std::fs::write(&input, serde_json::to_vec(&doc).unwrap()).unwrap();
-        let run = Command::new("python3").arg(script).arg(&input).arg(&output).output().unwrap_or_else(|e| {
+        let run = Command::new("python3").arg(&script).arg(&input).arg(&output).output().unwrap_or_else(|e| {
             panic!("cannot run python3 ({e}); install the test dependencies with scripts/install-test-deps.sh")
         });
         assert!(

@@ -14,9 +14,11 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn run_python(script: &str, dir: &Path) -> serde_json::Value {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/oracle")
-        .join(script);
+    // The manifest directory of this run: cargo sets it for the test process too. (The
+    // compile-time `env!` would name wherever the binary was first built: cargo reuses a
+    // build for a checkout at another path that shares the target directory.)
+    let root = std::env::var_os("CARGO_MANIFEST_DIR").expect("run by cargo");
+    let path = Path::new(&root).join("tests/oracle").join(script);
     let out = Command::new("python3").arg(&path).arg(dir).output().unwrap_or_else(|e| {
         panic!("cannot run python3 ({e}); install Python 3 with numpy, scikit-learn and spams (scripts/install-test-deps.sh)")
     });

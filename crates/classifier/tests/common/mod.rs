@@ -43,7 +43,11 @@ pub fn tmpdir(name: &str) -> TempDir {
 }
 
 pub fn oracle_script() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracle/svm_oracle.py")
+    // The manifest directory of this run: cargo sets it for the test process too. (The
+    // compile-time `env!` would name wherever the binary was first built: cargo reuses a
+    // build for a checkout at another path that shares the target directory.)
+    let root = std::env::var_os("CARGO_MANIFEST_DIR").expect("run by cargo");
+    Path::new(&root).join("tests/oracle/svm_oracle.py")
 }
 
 /// Runs the oracle script; panics with a clear message when python or a package is missing.

@@ -35,9 +35,12 @@
 //! searched with a spatial hash into Verlet lists (a skin beyond the thickness, searched again
 //! only once some vertex has travelled far enough to close it) and linearised every step;
 //! friction between layers and against the gripper (the material's Coulomb coefficient).
-//! Those leave layers passing through each other edge across edge inside folds (on about a
-//! third of the holds); [`DrapeConfig::all_edge_pairs`] pairs every two edges and leaves none,
-//! at 2.3–3.3 times the cost per step (BENCHMARKS.md).
+//! Each substep projects the gripper's contacts before the layers', so that where both cannot
+//! be met (cloth bunched against a finger) a finger presses cloth into itself rather than
+//! through the next layer. Those leave layers passing through each other edge across edge
+//! inside folds (at the default 1.5 cm on 24 of the 115 paper holds, at 3 cm on 62);
+//! [`DrapeConfig::all_edge_pairs`] pairs every two edges and leaves almost none, at 2.3–3.3
+//! times the cost per step (BENCHMARKS.md).
 //! See [`collision`]; gripper collision: vertices against the URDF's parry3d shapes.
 //!
 //! # At rest

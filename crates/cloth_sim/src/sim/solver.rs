@@ -377,9 +377,14 @@ pub fn step(
         project_tethers(p.tethers, x);
         project_stretch(&cons.stretch, x);
         project_bending(cons, &s.w, x);
+        // The gripper before the layers: where both cannot be met (cloth bunched against a
+        // finger), the layers have the last word, so cloth may be pressed a little into a
+        // finger but is not pushed through the next layer. Projected last, the gripper left
+        // 554 crossing pairs within 6 cm of the hold over the 115 holds at 1.5 cm; now 227
+        // (BENCHMARKS.md, session 9).
+        project_gripper(p.gripper, p.gripper_gap, p.friction, &s.prev, x);
         project_contacts(contacts, p.friction, &s.prev, x);
         project_edge_pairs(edge_pairs, p.thickness, &s.w, x);
-        project_gripper(p.gripper, p.gripper_gap, p.friction, &s.prev, x);
         limit_stretch(cons, &mut limit, x);
         let inv_h = 1.0 / h;
         for i in 0..n {
