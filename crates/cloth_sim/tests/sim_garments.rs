@@ -108,8 +108,8 @@ fn sim_shorts_hang_physically() {
 /// Where cloth bunches against a finger, the gripper and the layers' thickness cannot both be
 /// met. Projected after the layers, the gripper pushed cloth through the next layer: at the
 /// default 1.5 cm, shorts 12 ended with 10 crossing pairs and jeans 12 with 12, all within
-/// 6 cm of the hold. Projected before them, both end with none, and the cloth that the layers
-/// press into a finger stays within 5 mm of its surface (a finger is 10 mm thick).
+/// 6 cm of the hold. Projected before them, both end with none, and no cloth lies more than
+/// 5 mm inside a finger (10 mm thick; both sink 0.6–0.7 mm, as before the change).
 #[test]
 fn sim_the_gripper_pushes_no_layer_through_another() {
     let grip = Gripper::default_two_finger();
