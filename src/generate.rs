@@ -4,8 +4,9 @@
 //!
 //! Shards run in parallel; each is written under a temporary name and renamed when complete,
 //! so a killed run leaves only finished shards, and a rerun skips them and redoes the rest. The
-//! manifest records the generation config: a rerun with another config is refused unless
-//! forced, so a dataset never mixes two configurations. Every random choice (material
+//! manifest records the generation config and the drape's solver revision: a rerun with
+//! another config, or by a build that drapes differently, is refused unless forced, so a
+//! dataset never mixes two configurations or two solvers' drapes. Every random choice (material
 //! perturbation, sensor noise) is seeded from the dataset seed and the shard's identity, so the
 //! same seed gives identical files whatever the number of jobs.
 
@@ -267,7 +268,7 @@ pub fn make_shard(
             ..drape.stats.clone()
         })
         .unwrap(),
-        code_version: env!("CARGO_PKG_VERSION").into(),
+        code_version: code_version(),
     };
     Ok((
         meta,
@@ -281,6 +282,16 @@ pub fn make_shard(
         },
         drape.stats.rest_reached,
     ))
+}
+
+/// What a dataset records as the code that made it: the crate version and the drape's
+/// [`sim::SOLVER_REVISION`], which changes with the drapes (the crate version need not).
+pub fn code_version() -> String {
+    format!(
+        "{} (drape solver revision {})",
+        env!("CARGO_PKG_VERSION"),
+        sim::SOLVER_REVISION
+    )
 }
 
 /// First field where two configs differ, for a readable refusal.
@@ -327,7 +338,17 @@ pub fn generate(
     let config_json = serde_json::to_value(cfg).expect("config serialises");
     if manifest_path.exists() {
         let old = dataset::read_manifest(&manifest_path)?;
-        if let Some((field, o, n)) = first_difference(&old.config, &config_json, "") {
+        // Another solver revision drapes differently: resuming would mix the two.
+        let code = (old.code_version != code_version()).then(|| {
+            (
+                "code_version".to_string(),
+                old.code_version.clone(),
+                code_version(),
+            )
+        });
+        if let Some((field, o, n)) =
+            code.or_else(|| first_difference(&old.config, &config_json, ""))
+        {
             if !force {
                 return Err(Error::ConfigChanged {
                     path: manifest_path,
@@ -385,7 +406,7 @@ pub fn generate(
     }
     let mut manifest = Manifest {
         format: dataset::MANIFEST_FORMAT,
-        code_version: env!("CARGO_PKG_VERSION").into(),
+        code_version: code_version(),
         config: config_json,
         shards: Vec::new(),
         complete: false,

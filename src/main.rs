@@ -55,8 +55,9 @@ enum Cmd {
     },
     /// Generate a dataset: every (garment, grasp point label) draped and photographed, one MCAP shard each.
     ///
-    /// Resumable: finished shards are kept and skipped on a rerun; a changed configuration is
-    /// refused unless --force. The same --seed gives identical files.
+    /// Resumable: finished shards are kept and skipped on a rerun; a changed configuration, or a
+    /// dataset begun by a build whose drapes differ (another solver revision), is refused
+    /// unless --force. The same --seed gives identical files.
     Generate {
         /// Comma-separated garments.
         #[arg(long, default_value = "sweater,jeans,shorts", value_delimiter = ',')]
@@ -86,7 +87,8 @@ enum Cmd {
         /// Parallel shards (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
-        /// Regenerate even if the directory holds a dataset of another configuration.
+        /// Regenerate even if the directory holds a dataset of another configuration or solver
+        /// revision.
         #[arg(long)]
         force: bool,
         /// Renderer: auto, wgpu or reference.

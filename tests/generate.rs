@@ -99,6 +99,24 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
     assert_eq!(bytes(&a, &files[1]), bytes(&b, &files[1]));
     assert!(!a.join(format!(".{}.partial", files[1])).exists());
 
+    // A dataset begun by a build with another solver revision is refused: its drapes differ.
+    let manifest = a.join("manifest.json");
+    let original = fs::read(&manifest).unwrap();
+    let mut v: serde_json::Value = serde_json::from_slice(&original).unwrap();
+    assert_eq!(v["code_version"], drape::generate::code_version().as_str());
+    v["code_version"] = "0.1.0 (drape solver revision 8)".into();
+    fs::write(&manifest, serde_json::to_vec(&v).unwrap()).unwrap();
+    match generate(&a, &cfg, false, 1, &render(), &quiet) {
+        Err(Error::ConfigChanged { field, old, .. }) => {
+            assert_eq!(
+                (field.as_str(), old.as_str()),
+                ("code_version", "0.1.0 (drape solver revision 8)")
+            )
+        }
+        r => panic!("expected a refusal, got {r:?}"),
+    }
+    fs::write(&manifest, &original).unwrap();
+
     // Another config is refused, naming the field; --force regenerates.
     let other = GenerateConfig {
         seed: 6,
