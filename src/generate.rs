@@ -294,6 +294,13 @@ pub fn code_version() -> String {
     )
 }
 
+/// Whether `out` holds a dataset begun by a build whose drapes differ (another
+/// [`code_version`]), which [`generate`] refuses to resume unless forced.
+pub fn made_by_another_build(out: &Path) -> bool {
+    dataset::read_manifest(&out.join(dataset::MANIFEST))
+        .is_ok_and(|m| m.code_version != code_version())
+}
+
 /// First field where two configs differ, for a readable refusal.
 fn first_difference(
     old: &serde_json::Value,

@@ -732,7 +732,19 @@ fn run(cli: Cli) -> CliResult<()> {
                 cfg.garments.len(),
                 edge_length * 100.0
             );
-            run_generate(&data, &cfg, false, jobs, &backend("auto")?)?;
+            // The demo's own datasets are regenerated when an older build made them (resuming
+            // would be refused: their drapes differ).
+            let stale = |dir: &Path| {
+                let stale = drape::generate::made_by_another_build(dir);
+                if stale {
+                    println!(
+                        "   ({} was made by another build: regenerating it)",
+                        dir.display()
+                    );
+                }
+                stale
+            };
+            run_generate(&data, &cfg, stale(&data), jobs, &backend("auto")?)?;
             let tcfg = GenerateConfig {
                 labels: Some(picked),
                 edge_length,
@@ -745,7 +757,7 @@ fn run(cli: Cli) -> CliResult<()> {
             println!(
                 "2/4 unseen test set: seed 2, material ± 30 %, Kinect noise, rotating capture of {test_views} views"
             );
-            run_generate(&test, &tcfg, false, jobs, &backend("auto")?)?;
+            run_generate(&test, &tcfg, stale(&test), jobs, &backend("auto")?)?;
             if previews {
                 let ds = dataset::Dataset::open(&data)?;
                 for (entry, shard) in ds.manifest.shards.iter().zip(ds.shards()) {
