@@ -343,27 +343,24 @@ pub fn generate(
     fs::create_dir_all(out).at(out)?;
     let manifest_path = out.join(dataset::MANIFEST);
     let config_json = serde_json::to_value(cfg).expect("config serialises");
+    let code = code_version();
     if manifest_path.exists() {
         let old = dataset::read_manifest(&manifest_path)?;
         // Another solver revision drapes differently: resuming would mix the two.
-        let code = (old.code_version != code_version()).then(|| {
-            (
-                "code_version".to_string(),
-                old.code_version.clone(),
-                code_version(),
-            )
-        });
-        if let Some((field, o, n)) =
-            code.or_else(|| first_difference(&old.config, &config_json, ""))
+        let changed = if old.code_version != code {
+            Some(("code_version".into(), old.code_version, code.clone()))
+        } else {
+            first_difference(&old.config, &config_json, "")
+        };
+        if let Some((field, old, new)) = changed
+            && !force
         {
-            if !force {
-                return Err(Error::ConfigChanged {
-                    path: manifest_path,
-                    field,
-                    old: o,
-                    new: n,
-                });
-            }
+            return Err(Error::ConfigChanged {
+                path: manifest_path,
+                field,
+                old,
+                new,
+            });
         }
     }
     let garments: Vec<Garment> = cfg
@@ -413,7 +410,7 @@ pub fn generate(
     }
     let mut manifest = Manifest {
         format: dataset::MANIFEST_FORMAT,
-        code_version: code_version(),
+        code_version: code,
         config: config_json,
         shards: Vec::new(),
         complete: false,
