@@ -17,7 +17,10 @@
 //! mesh travels as the attachment `drape.ply`.
 //!
 //! Files are written to a temporary name and renamed when complete, so a killed run never leaves
-//! a half-written shard under a final name.
+//! a half-written shard under a final name; a failed write (a full disk) removes its temporary
+//! file. Every read checks all of a shard's CRCs first ([`crate::integrity`]), and
+//! [`Dataset::shards`] also the SHA-256 its manifest recorded, so a damaged shard is refused,
+//! named, before any of it is used.
 
 use crate::error::{Error, IoContext, Result};
 use crate::ros2::{CameraInfo, Header, Image, PoseStamped, schema};
@@ -131,10 +134,22 @@ fn tmp_path(path: &Path) -> PathBuf {
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, then a rename.
+/// On any error the temporary file is removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = tmp_path(path);
-    fs::write(&tmp, bytes).at(&tmp)?;
-    fs::rename(&tmp, path).at(path)
+    removing_on_error(&tmp, || {
+        fs::write(&tmp, bytes).at(&tmp)?;
+        fs::rename(&tmp, path).at(path)
+    })
+}
+
+/// Runs `write`, removing `tmp` if it fails (a full disk left `.NAME.partial` files behind).
+pub fn removing_on_error<T>(tmp: &Path, write: impl FnOnce() -> Result<T>) -> Result<T> {
+    let r = write();
+    if r.is_err() {
+        let _ = fs::remove_file(tmp);
+    }
+    r
 }
 
 /// Writes one shard atomically.
@@ -145,12 +160,22 @@ pub fn write_shard(
     mesh_ply: Option<&[u8]>,
 ) -> Result<()> {
     let tmp = tmp_path(path);
+    removing_on_error(&tmp, || write_shard_to(path, &tmp, meta, views, mesh_ply))
+}
+
+fn write_shard_to(
+    path: &Path,
+    tmp: &Path,
+    meta: &ShardMeta,
+    views: &[ViewRecord],
+    mesh_ply: Option<&[u8]>,
+) -> Result<()> {
     let mcap_err = |source| Error::Mcap {
         path: path.into(),
         source,
     };
     {
-        let file = fs::File::create(&tmp).at(&tmp)?;
+        let file = fs::File::create(tmp).at(tmp)?;
         let opts = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .profile("ros2")
@@ -249,13 +274,26 @@ pub fn write_shard(
             .map_err(mcap_err)?;
         }
         w.finish().map_err(mcap_err)?;
+        // BufWriter's drop swallows a failed final flush (a full disk): flush it here.
+        w.into_inner()
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .at(tmp)?
+            .sync_all()
+            .at(tmp)?;
     }
-    fs::rename(&tmp, path).at(path)
+    fs::rename(tmp, path).at(path)
 }
 
-/// Reads a whole shard back.
+/// Reads a whole shard back, after checking every CRC in it.
 pub fn read_shard(path: &Path) -> Result<Shard> {
-    let buf = fs::read(path).at(path)?;
+    read_shard_checked(path, None)
+}
+
+/// Reads a whole shard back after checking every CRC in it and, when given, its SHA-256.
+pub fn read_shard_checked(path: &Path, sha256: Option<&str>) -> Result<Shard> {
+    let buf = crate::integrity::read_regular(path, crate::limits::MAX_SHARD_BYTES)?;
+    crate::integrity::check_shard_bytes(path, &buf, sha256)?;
     let mcap_err = |source| Error::Mcap {
         path: path.into(),
         source,
@@ -386,6 +424,9 @@ pub struct ManifestShard {
     pub category: String,
     pub label: u32,
     pub views: usize,
+    /// SHA-256 of the finished file (lower-case hex), checked whenever the shard is read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sha256: Option<String>,
 }
 
 pub const MANIFEST_FORMAT: u32 = 1;
@@ -399,7 +440,8 @@ pub struct Dataset {
 
 /// Reads and checks a manifest file.
 pub fn read_manifest(path: &Path) -> Result<Manifest> {
-    let text = fs::read_to_string(path).at(path)?;
+    let bytes = crate::integrity::read_regular(path, crate::limits::MAX_CONFIG_BYTES * 64)?;
+    let text = String::from_utf8_lossy(&bytes);
     let manifest: Manifest = serde_json::from_str(&text).map_err(|e| Error::Dataset {
         path: path.into(),
         message: format!("manifest is not valid: {e}"),
@@ -429,6 +471,6 @@ impl Dataset {
         self.manifest
             .shards
             .iter()
-            .map(|s| read_shard(&self.dir.join(&s.file)))
+            .map(|s| read_shard_checked(&self.dir.join(&s.file), s.sha256.as_deref()))
     }
 }

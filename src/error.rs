@@ -35,6 +35,10 @@ pub enum Error {
         old: String,
         new: String,
     },
+    #[error(
+        "{path}: another `drape generate` ({holder}) is writing this dataset; wait for it to finish (two writers would corrupt its shards)"
+    )]
+    Locked { path: PathBuf, holder: String },
     #[error("invalid {field} = {value:?}: {message}")]
     Invalid {
         field: &'static str,

@@ -112,6 +112,8 @@ pub struct GenerateReport {
     pub written: usize,
     pub skipped: usize,
     pub not_at_rest: Vec<String>,
+    /// Finished shards found damaged on resuming, and rewritten: file and what was wrong.
+    pub rewritten: Vec<(String, String)>,
 }
 
 /// Progress events, for a progress bar.
@@ -340,8 +342,14 @@ pub fn generate(
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<GenerateReport> {
     cfg.sensor_model()?;
+    crate::limits::check_generate(cfg)?;
     fs::create_dir_all(out).at(out)?;
+    // Held until this function returns: one writer per dataset.
+    let _lock = crate::lock::DatasetLock::acquire(out)?;
     let manifest_path = out.join(dataset::MANIFEST);
+    let recorded = dataset::read_manifest(&manifest_path)
+        .map(|m| crate::integrity::recorded_hashes(&m))
+        .unwrap_or_default();
     let config_json = serde_json::to_value(cfg).expect("config serialises");
     let code = code_version();
     if manifest_path.exists() {
@@ -389,21 +397,19 @@ pub fn generate(
     }
     let mut todo = Vec::new();
     let mut skipped = 0;
+    let mut rewritten = Vec::new();
     for &(g, l) in &plan {
-        let path = out.join(shard_file(&g.name, l));
+        let file = shard_file(&g.name, l);
+        let path = out.join(&file);
         if path.exists() && !force {
-            let bytes = fs::read(&path).at(&path)?;
-            match mcap::Summary::read(&bytes) {
-                Ok(Some(_)) => {
+            // Every CRC, and the hash a complete manifest recorded: a damaged shard is redone.
+            match crate::integrity::existing_shard(&path, recorded.get(&file).map(|s| s.as_str()))?
+            {
+                crate::integrity::ShardState::Intact => {
                     skipped += 1;
                     continue;
                 }
-                _ => {
-                    return Err(Error::Dataset {
-                        path,
-                        message: "this finished shard is corrupt (it was damaged after it was written); delete it or rerun with --force".into(),
-                    });
-                }
+                crate::integrity::ShardState::Damaged(why) => rewritten.push((file, why)),
             }
         }
         todo.push((g, l));
@@ -493,8 +499,10 @@ pub fn generate(
                 .to_string(),
             label: l,
             views: n_views,
+            sha256: None,
         })
         .collect();
+    crate::integrity::record_hashes(out, &mut manifest)?;
     manifest.complete = true;
     dataset::write_atomic(
         &manifest_path,
@@ -506,5 +514,6 @@ pub fn generate(
         written,
         skipped,
         not_at_rest,
+        rewritten,
     })
 }

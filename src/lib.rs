@@ -11,10 +11,17 @@
 //! - [`ros2`]: CDR encoding of the ROS 2 messages in a shard.
 //! - [`dataset`]: shards (one MCAP file per garment and grasp point label) and the manifest.
 //! - [`generate`]: the batch job behind `drape generate`: drape, render, add sensor noise, write.
+//! - [`integrity`]: every shard's CRCs checked when read; SHA-256s in the manifest.
+//! - [`limits`]: bounds on every size that reaches an allocation.
+//! - [`lock`]: one writer per dataset directory.
 
+pub mod config_check;
 pub mod dataset;
 pub mod error;
 pub mod generate;
+pub mod integrity;
+pub mod limits;
+pub mod lock;
 pub mod pipeline;
 pub mod preview;
 pub mod ros2;

@@ -228,22 +228,27 @@ fn train_config(
         PipelineConfig::default()
     };
     if let Some(p) = config {
-        let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
-            path: p.into(),
-            source,
-        })?;
+        let bytes = drape::integrity::read_regular(p, drape::limits::MAX_CONFIG_BYTES)?;
+        let text = String::from_utf8_lossy(&bytes);
         let mut base = serde_json::to_value(&cfg).unwrap();
         let over: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Invalid {
             field: "config",
             value: p.display().to_string(),
             message: e.to_string(),
         })?;
-        merge(&mut base, over);
+        merge(&mut base, over.clone());
         cfg = serde_json::from_value(base).map_err(|e| Error::Invalid {
             field: "config",
             value: p.display().to_string(),
             message: e.to_string(),
         })?;
+        drape::config_check::no_unknown_keys(&over, &serde_json::to_value(&cfg).unwrap()).map_err(
+            |key| Error::Invalid {
+                field: "config",
+                value: p.display().to_string(),
+                message: format!("unknown key {key} (a misspelt field would be ignored)"),
+            },
+        )?;
     }
     if let Some(s) = seed {
         cfg.seed = s;
@@ -287,6 +292,8 @@ fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
 }
 
 fn run_train(data: &Path, out: &Path, cfg: &PipelineConfig) -> CliResult<Model> {
+    // Before training, not after it: an unwritable --out wasted the whole run.
+    drape::config_check::output_file(out)?;
     let model = pipeline::train::train(data, cfg, true).map_err(pipeline_err)?;
     model.save(out).map_err(pipeline_err)?;
     let t = &model.training;
@@ -386,6 +393,13 @@ fn parse_labels(s: &str) -> std::result::Result<Vec<u32>, String> {
                 if a > b {
                     return Err(format!("label range {part:?} is empty"));
                 }
+                // Checked before the range is expanded: `1-4294967295` asked for 17 GB.
+                if b > drape::limits::MAX_LABEL {
+                    return Err(format!(
+                        "label range {part:?} goes past the largest label, {}",
+                        drape::limits::MAX_LABEL
+                    ));
+                }
                 out.extend(a..=b);
             }
             None => out.push(num(part)?),
@@ -456,6 +470,9 @@ fn run_generate(
         report.skipped,
         t.elapsed().as_secs_f64()
     );
+    for (file, why) in &report.rewritten {
+        println!("warning: rewrote {file}, which was damaged: {why}");
+    }
     if !report.not_at_rest.is_empty() {
         println!(
             "warning: {} drapes hit the step budget before rest: {}",
@@ -654,6 +671,9 @@ fn run(cli: Cli) -> CliResult<()> {
             let frames = pipeline::input::read_input(&input, &topic).map_err(pipeline_err)?;
             let r = pipeline::recognize::Recognizer::new(&m).map_err(pipeline_err)?;
             let (rec, _) = r.recognize(&frames).map_err(pipeline_err)?;
+            for s in &rec.skipped {
+                eprintln!("warning: skipped {s}");
+            }
             if json {
                 println!("{}", serde_json::to_string_pretty(&rec).unwrap());
             } else {

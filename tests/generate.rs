@@ -134,13 +134,15 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
         "another seed gives another shard"
     );
 
-    // A damaged finished shard is reported, never silently overwritten.
+    // A damaged finished shard is re-verified on resume, rewritten and reported.
+    let kept = bytes(&a, &files[0]);
     fs::write(a.join(&files[0]), b"not an mcap file").unwrap();
-    let err = generate(&a, &other, false, 1, &render(), &quiet)
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains(&files[0]) && err.contains("corrupt"), "{err}");
-    assert_eq!(bytes(&a, &files[0]), b"not an mcap file");
+    let r = generate(&a, &other, false, 1, &render(), &quiet).unwrap();
+    assert_eq!((r.written, r.skipped), (1, 1));
+    assert_eq!(r.rewritten.len(), 1);
+    assert_eq!(r.rewritten[0].0, files[0]);
+    assert!(r.rewritten[0].1.contains("damaged"), "{:?}", r.rewritten);
+    assert_eq!(bytes(&a, &files[0]), kept);
     fs::remove_dir_all(&a).ok();
     fs::remove_dir_all(&b).ok();
 }

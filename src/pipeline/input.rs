@@ -40,6 +40,24 @@ pub const MIN_SIDE: usize = 32;
 impl DepthImage {
     /// Checks the size and that some depth is valid.
     pub fn validate(&self) -> Result<()> {
+        self.validate_shape()?;
+        if !self.has_valid_depth() {
+            return Err(input_err(
+                &self.source,
+                "no pixel has a valid depth (all NaN, zero or negative)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether any pixel has a depth (finite and positive).
+    pub fn has_valid_depth(&self) -> bool {
+        self.depth.iter().any(|d| d.is_finite() && *d > 0.0)
+    }
+
+    /// Checks the size only: a frame of the right size without any valid depth is one a
+    /// recording may contain (the sensor saw nothing), skipped like a frame without a garment.
+    pub fn validate_shape(&self) -> Result<()> {
         if self.width < MIN_SIDE || self.height < MIN_SIDE {
             return Err(input_err(
                 &self.source,
@@ -58,12 +76,6 @@ impl DepthImage {
                     self.width,
                     self.height
                 ),
-            ));
-        }
-        if !self.depth.iter().any(|d| d.is_finite() && *d > 0.0) {
-            return Err(input_err(
-                &self.source,
-                "no pixel has a valid depth (all NaN, zero or negative)",
             ));
         }
         Ok(())
@@ -143,7 +155,7 @@ pub fn segment(width: usize, height: usize, depth: &[f32], cfg: &SegmentConfig) 
 
 /// Reads a `.npy` depth array (2-D, C order; `<f4`/`<f8` metres, `<u2` millimetres).
 pub fn read_npy(path: &Path) -> Result<DepthImage> {
-    let bytes = std::fs::read(path).at(path)?;
+    let bytes = crate::integrity::read_regular(path, crate::limits::MAX_IMAGE_FILE_BYTES)?;
     let bad = |r: String| input_err(path, r);
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err(bad("not a .npy file (no \\x93NUMPY magic)".into()));
@@ -192,7 +204,8 @@ pub fn read_npy(path: &Path) -> Result<DepthImage> {
         )));
     };
     let data = &bytes[start + hlen..];
-    let n = width * height;
+    // Checked: a product that wrapped around read as a tiny image.
+    let n = crate::limits::pixels(width, height).map_err(bad)?;
     let depth: Vec<f32> = match descr {
         "<f4" | "=f4" => check_len(data, n * 4, path)?
             .chunks_exact(4)
@@ -250,6 +263,25 @@ fn mm(v: u16) -> f32 {
 
 /// Reads a 16-bit grayscale PNG in millimetres.
 pub fn read_png16(path: &Path) -> Result<DepthImage> {
+    let md = crate::integrity::regular_file(path)?;
+    if md.len() > crate::limits::MAX_IMAGE_FILE_BYTES {
+        return Err(input_err(
+            path,
+            format!(
+                "{} bytes; the limit for a depth image file is {}",
+                md.len(),
+                crate::limits::MAX_IMAGE_FILE_BYTES
+            ),
+        ));
+    }
+    // The header's size is checked before any pixel is decoded.
+    let (w, h) = image::ImageReader::open(path)
+        .at(path)?
+        .with_guessed_format()
+        .at(path)?
+        .into_dimensions()
+        .map_err(|e| input_err(path, format!("not a readable PNG: {e}")))?;
+    crate::limits::pixels(w as usize, h as usize).map_err(|m| input_err(path, m))?;
     let img = image::open(path).map_err(|e| input_err(path, format!("not a readable PNG: {e}")))?;
     match img {
         image::DynamicImage::ImageLuma16(g) => {
@@ -275,6 +307,7 @@ pub fn read_png16(path: &Path) -> Result<DepthImage> {
 /// Decodes one `sensor_msgs/msg/Image` depth message.
 pub fn decode_depth_message(img: &Image, source: &str) -> Result<DepthImage> {
     let (w, h, step) = (img.width as usize, img.height as usize, img.step as usize);
+    crate::limits::pixels(w, h).map_err(|m| input_err(source, m))?;
     let bpp = match img.encoding.as_str() {
         "16UC1" | "mono16" => 2,
         "32FC1" => 4,
@@ -334,7 +367,11 @@ pub fn decode_depth_message(img: &Image, source: &str) -> Result<DepthImage> {
 
 /// Reads every depth image on `topic` of an MCAP file (ROS 2 CDR), in log-time order.
 pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
-    let buf = std::fs::read(path).at(path)?;
+    let buf = crate::integrity::read_regular(path, crate::limits::MAX_SHARD_BYTES)?;
+    // Every CRC and declared size first: the message stream would allocate whatever size a
+    // damaged chunk header declares.
+    crate::integrity::verify_mcap(&buf)
+        .map_err(|e| input_err(path, format!("not a readable MCAP file: {e}")))?;
     let stream = mcap::MessageStream::new(&buf)
         .map_err(|e| input_err(path, format!("not a readable MCAP file: {e}")))?;
     let mut topics = std::collections::BTreeSet::new();
@@ -431,8 +468,15 @@ pub fn read_input(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
     } else {
         read_file(path, topic)?
     };
-    for f in &frames {
-        f.validate()?;
+    // One frame must be usable; of several, those without any valid depth are skipped (with a
+    // warning) by recognition, like those without a garment in range.
+    match &frames[..] {
+        [f] => f.validate()?,
+        _ => {
+            for f in &frames {
+                f.validate_shape()?;
+            }
+        }
     }
     Ok(frames)
 }

@@ -134,6 +134,7 @@ impl PipelineConfig {
                 message: message.into(),
             })
         };
+        crate::limits::check_pipeline(self)?;
         if self.crop_size_px < 3 * self.sift.bin_size + 1 {
             return bad(
                 "crop_size_px",

@@ -49,6 +49,9 @@ pub struct Recognition {
     pub frames_used: usize,
     pub frame_categories: Vec<String>,
     pub frame_labels: Vec<u32>,
+    /// Frames skipped, each with its source and why (no valid depth, no garment in range).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub skipped: Vec<String>,
 }
 
 impl<'m> Recognizer<'m> {
@@ -128,12 +131,30 @@ impl<'m> Recognizer<'m> {
         let mut t = StageTimes::default();
         let mut x = Vec::new();
         let mut used = 0;
+        let mut skipped = Vec::new();
         for f in frames {
-            f.validate()?;
-            if let Some(v) = self.frame_feature(f, &mut t)? {
-                x.extend(v);
-                used += 1;
+            f.validate_shape()?;
+            if !f.has_valid_depth() {
+                skipped.push(format!("{}: no pixel has a valid depth", f.source));
+                continue;
             }
+            match self.frame_feature(f, &mut t)? {
+                Some(v) => {
+                    x.extend(v);
+                    used += 1;
+                }
+                None => skipped.push(format!("{}: no garment in range", f.source)),
+            }
+        }
+        if used == 0 && frames.iter().all(|f| !f.has_valid_depth()) {
+            let src = frames.first().map(|f| f.source.clone()).unwrap_or_default();
+            return Err(input_err(
+                src,
+                format!(
+                    "no pixel has a valid depth (all NaN, zero or negative) in any of {} frame(s)",
+                    frames.len()
+                ),
+            ));
         }
         if used == 0 {
             let src = frames.first().map(|f| f.source.clone()).unwrap_or_default();
@@ -166,6 +187,7 @@ impl<'m> Recognizer<'m> {
                 frames_used: used,
                 frame_categories: d.image_categories.iter().map(|&c| name(c)).collect(),
                 frame_labels: d.image_labels.clone(),
+                skipped,
             },
             t,
         ))

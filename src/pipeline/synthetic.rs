@@ -158,6 +158,7 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
                 category: g.category.name().into(),
                 label,
                 views: records.len(),
+                sha256: None,
             });
         }
     }
@@ -170,13 +171,14 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
         intrinsics: intr,
         ..Default::default()
     };
-    let manifest = Manifest {
+    let mut manifest = Manifest {
         format: dataset::MANIFEST_FORMAT,
         code_version: env!("CARGO_PKG_VERSION").into(),
         config: serde_json::to_value(&gen_cfg).unwrap(),
         shards,
         complete: true,
     };
+    crate::integrity::record_hashes(out, &mut manifest)?;
     dataset::write_atomic(
         &out.join(dataset::MANIFEST),
         serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),

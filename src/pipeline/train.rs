@@ -364,14 +364,15 @@ fn check_trainable(ds: &Dataset) -> Result<()> {
             reason,
         })
     };
-    if ds.manifest.shards.is_empty() {
-        return bad("the manifest lists no shards".into());
-    }
+    // Incomplete first: an interrupted generation's manifest lists no shards yet.
     if !ds.manifest.complete {
         return bad(
             "the dataset is incomplete (its generation was interrupted); rerun `drape generate`"
                 .into(),
         );
+    }
+    if ds.manifest.shards.is_empty() {
+        return bad("the manifest lists no shards".into());
     }
     let mut labels: BTreeMap<&str, Vec<u32>> = BTreeMap::new();
     for s in &ds.manifest.shards {
@@ -485,6 +486,14 @@ pub fn train(data: &Path, cfg: &PipelineConfig, show: bool) -> Result<Model> {
 /// Features of a dataset with a trained model's codebook (for evaluation).
 pub fn dataset_features(data: &Path, model: &Model, show: bool) -> Result<(Dataset, FeatureSet)> {
     let ds = Dataset::open(data)?;
+    if !ds.manifest.complete {
+        return Err(PipelineError::Dataset {
+            path: data.into(),
+            reason:
+                "the dataset is incomplete (its generation was interrupted); rerun `drape generate`"
+                    .into(),
+        });
+    }
     if ds.manifest.shards.is_empty() {
         return Err(PipelineError::Dataset {
             path: data.into(),

@@ -1,0 +1,254 @@
+//! Bounds on every size a request or a file can make drape allocate, checked before the
+//! allocation, with the limit in the message.
+//!
+//! Without them an absurd request ran until the kernel stopped it: `--crop-size 100000` grew to
+//! 24 GB, `--labels 1-4294967295` asked for 17 GB, `--views rotate:100000000` for 4 GB. Each
+//! limit is far above any real use (the paper's dome has 90 views, its garments at most 40
+//! labels, its crops are 96 pixels) and low enough that a request at the limit fits a 4 GB
+//! address space where the stage's own data allows it. Where a size is a product (pixels,
+//! pooled dimension) it is computed with checked arithmetic: `.npy` shapes whose product wrapped
+//! around were reported as "no pixel has a valid depth".
+
+use crate::error::{Error, Result};
+use crate::generate::{GenerateConfig, ViewSpec};
+use crate::pipeline::{PipelineConfig, PipelineError};
+
+/// Largest grasp point label (shard files are named with three digits).
+pub const MAX_LABEL: u32 = 999;
+/// Most views of one shard (the dome has 90).
+pub const MAX_VIEWS: usize = 3600;
+/// Longest image side, pixels.
+pub const MAX_SIDE: usize = 16_384;
+/// Most pixels of one image (64 Mpx: 256 MB of f32 depth).
+pub const MAX_PIXELS: usize = 1 << 26;
+/// Most depth + mask bytes one shard may hold in memory while it is rendered (5 bytes a pixel).
+pub const MAX_SHARD_PIXEL_BYTES: usize = 1 << 31;
+/// Largest shard file read whole.
+pub const MAX_SHARD_BYTES: u64 = 1 << 32;
+/// Largest model file read whole.
+pub const MAX_MODEL_BYTES: u64 = 1 << 31;
+/// Largest `--config` JSON file.
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+/// Largest `.npy` or PNG file read whole (the largest image as float64, plus a header).
+pub const MAX_IMAGE_FILE_BYTES: u64 = (MAX_PIXELS as u64) * 8 + (1 << 20);
+/// Longest side of the resized crop dense SIFT runs on.
+pub const MAX_CROP_PX: usize = 1024;
+/// Largest codebook.
+pub const MAX_CODEBOOK: usize = 8192;
+/// Largest codebook sample (128 floats each: 512 MB).
+pub const MAX_CODEBOOK_SAMPLES: usize = 1_000_000;
+/// Longest pooled feature vector (pyramid cells × codebook size).
+pub const MAX_POOLED_DIM: usize = 1 << 20;
+/// Largest iteration cap of the coding and learning steps.
+pub const MAX_ITERATIONS: usize = 100_000;
+/// Smallest mesh edge length, metres (the vertex count grows as its inverse square).
+pub const MIN_EDGE_LENGTH: f32 = 0.004;
+
+fn invalid(field: &'static str, value: impl ToString, message: String) -> Error {
+    Error::Invalid {
+        field,
+        value: value.to_string(),
+        message,
+    }
+}
+
+/// The pixel count of a `width × height` image, refused past [`MAX_SIDE`] / [`MAX_PIXELS`].
+pub fn pixels(width: usize, height: usize) -> std::result::Result<usize, String> {
+    if width > MAX_SIDE || height > MAX_SIDE {
+        return Err(format!(
+            "image is {width} × {height} pixels; the limit is {MAX_SIDE} a side"
+        ));
+    }
+    match width.checked_mul(height) {
+        Some(n) if n <= MAX_PIXELS => Ok(n),
+        _ => Err(format!(
+            "image is {width} × {height} pixels; the limit is {MAX_PIXELS} pixels"
+        )),
+    }
+}
+
+/// Checks a generation request before any work: sizes, duplicates, numeric ranges.
+pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
+    if cfg.garments.is_empty() {
+        return Err(invalid("garments", "", "no garment given".into()));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for g in &cfg.garments {
+        if !seen.insert(g) {
+            // Two entries would make two workers write the same shard files at once.
+            return Err(invalid(
+                "garments",
+                cfg.garments.join(","),
+                format!("garment {g} is listed twice"),
+            ));
+        }
+    }
+    if let Some(labels) = &cfg.labels {
+        if labels.is_empty() {
+            return Err(invalid(
+                "labels",
+                "",
+                "no label given (omit --labels for every label of each garment)".into(),
+            ));
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for &l in labels {
+            if l == 0 || l > MAX_LABEL {
+                return Err(invalid(
+                    "labels",
+                    l,
+                    format!("grasp point labels are 1..={MAX_LABEL}"),
+                ));
+            }
+            if !seen.insert(l) {
+                return Err(invalid(
+                    "labels",
+                    l,
+                    "label listed twice (two workers would write the same shard)".into(),
+                ));
+            }
+        }
+    }
+    let p = cfg.perturb_material;
+    if !(p.is_finite() && (0.0..1.0).contains(&p)) {
+        return Err(invalid(
+            "perturb_material",
+            p,
+            "must be a fraction in [0, 1): stiffness and density are scaled by 1 ± it".into(),
+        ));
+    }
+    let e = cfg.edge_length;
+    if !(e.is_finite() && (MIN_EDGE_LENGTH..=0.5).contains(&e)) {
+        return Err(invalid(
+            "edge_length",
+            e,
+            format!("must lie in [{MIN_EDGE_LENGTH}, 0.5] metres"),
+        ));
+    }
+    let views = match cfg.views {
+        ViewSpec::Dome => cfg.dome.ring_cameras.iter().map(|&n| n as usize).sum(),
+        ViewSpec::Rotate(n) => n.saturating_mul(cfg.rotation.turns as usize),
+    };
+    if views == 0 || views > MAX_VIEWS {
+        return Err(invalid(
+            "views",
+            views,
+            format!("views per shard must be 1..={MAX_VIEWS}"),
+        ));
+    }
+    let (w, h) = (
+        cfg.intrinsics.width as usize,
+        cfg.intrinsics.height as usize,
+    );
+    let n = pixels(w, h).map_err(|m| invalid("intrinsics", format!("{w}×{h}"), m))?;
+    if n == 0 {
+        return Err(invalid(
+            "intrinsics",
+            format!("{w}×{h}"),
+            "empty image".into(),
+        ));
+    }
+    if n.saturating_mul(views).saturating_mul(5) > MAX_SHARD_PIXEL_BYTES {
+        return Err(invalid(
+            "views",
+            views,
+            format!(
+                "{views} views of {w} × {h} pixels exceed the {MAX_SHARD_PIXEL_BYTES}-byte limit of one shard"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks the sizes of a training configuration before any data is read.
+pub fn check_pipeline(cfg: &PipelineConfig) -> std::result::Result<(), PipelineError> {
+    let bad = |field: &'static str, value: String, message: String| {
+        Err(PipelineError::Invalid {
+            field,
+            value,
+            message,
+        })
+    };
+    let within = |field: &'static str, v: usize, lo: usize, hi: usize| {
+        if (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            bad(field, v.to_string(), format!("must lie in {lo}..={hi}"))
+        }
+    };
+    within("crop_size_px", cfg.crop_size_px, 1, MAX_CROP_PX)?;
+    within("crop_margin_px", cfg.crop_margin_px, 0, MAX_CROP_PX)?;
+    within("sift.step", cfg.sift.step, 1, MAX_CROP_PX)?;
+    within("sift.bin_size", cfg.sift.bin_size, 1, MAX_CROP_PX)?;
+    within("dict.n_atoms", cfg.dict.n_atoms, 1, MAX_CODEBOOK)?;
+    within(
+        "dict.batch_size",
+        cfg.dict.batch_size,
+        1,
+        MAX_CODEBOOK_SAMPLES,
+    )?;
+    // Iteration counts bound time, not memory, but a loaded model's coding step runs on every
+    // recognition: an absurd cap must not turn one frame into hours.
+    within("dict.max_iter", cfg.dict.max_iter, 1, MAX_ITERATIONS)?;
+    within("dict.n_passes", cfg.dict.n_passes, 1, MAX_ITERATIONS)?;
+    within("dict.sweeps", cfg.dict.sweeps, 1, MAX_ITERATIONS)?;
+    within(
+        "max_codebook_samples",
+        cfg.max_codebook_samples,
+        1,
+        MAX_CODEBOOK_SAMPLES,
+    )?;
+    within(
+        "descriptors_per_view",
+        cfg.descriptors_per_view,
+        1,
+        MAX_CODEBOOK_SAMPLES,
+    )?;
+    let levels = &cfg.pyramid.levels;
+    if levels.is_empty() || levels.iter().any(|&l| l == 0 || l as usize > MAX_CROP_PX) {
+        return bad(
+            "pyramid.levels",
+            format!("{levels:?}"),
+            format!("each level has 1..={MAX_CROP_PX} cells a side"),
+        );
+    }
+    let cells = levels
+        .iter()
+        .try_fold(0usize, |a, &l| a.checked_add((l as usize).pow(2)));
+    let dim = cells.and_then(|c| c.checked_mul(cfg.dict.n_atoms));
+    if dim.is_none_or(|d| d > MAX_POOLED_DIM) {
+        return bad(
+            "pyramid.levels",
+            format!("{levels:?}"),
+            format!(
+                "pooled vector of {} × {} values exceeds the limit of {MAX_POOLED_DIM}",
+                cells.map_or("too many".into(), |c| c.to_string()),
+                cfg.dict.n_atoms
+            ),
+        );
+    }
+    if let Some(g) = &cfg.train_groups {
+        // Height groups: 1–5 on the dome, 0 the rotating capture.
+        if g.is_empty() || g.iter().any(|&x| x > 5) {
+            return bad(
+                "train_groups",
+                format!("{g:?}"),
+                "height groups are 1–5 (dome) and 0 (rotating capture)".into(),
+            );
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pixel_products_that_overflow_are_refused() {
+        assert_eq!(pixels(640, 480), Ok(307_200));
+        assert!(pixels(1 << 33, 1 << 33).is_err());
+        assert!(pixels(usize::MAX, 2).is_err());
+        assert!(pixels(MAX_SIDE, MAX_SIDE).is_err(), "2^28 > MAX_PIXELS");
+    }
+}
