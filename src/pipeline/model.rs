@@ -6,6 +6,12 @@
 //! training summary). JSON keeps every float exact and the file inspectable. A model written by
 //! another format or another drape version is refused with a message saying so (the feature
 //! path must be the one the SVMs were trained on).
+//!
+//! The checksum proves the payload is the one written, not that it is coherent: a loaded model
+//! is also checked against itself ([`Model::check`]) — codebook shape and norms, the
+//! classifier's tables, the garments' geometry tables and how they index each other — so an
+//! edited or miswritten model is refused with the inconsistency named instead of panicking or
+//! answering with a category no garment names.
 
 use super::PipelineConfig;
 use super::error::{IoAt, PipelineError, Result};
@@ -104,7 +110,7 @@ impl Model {
     }
 
     pub fn load(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).at(path)?;
+        let bytes = crate::integrity::read_regular(path, crate::limits::MAX_MODEL_BYTES)?;
         let bad = |reason: String| PipelineError::ModelFile {
             path: path.into(),
             reason,
@@ -129,6 +135,14 @@ impl Model {
         }
         let v: Versions =
             serde_json::from_slice(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
+        // The checksum covers the payload only: a header that disagrees with it is damaged,
+        // not a model of another format.
+        if format != v.format {
+            return Err(bad(format!(
+                "the header says model format {format}, the checksummed payload {} (the header is damaged)",
+                v.format
+            )));
+        }
         if format != MODEL_FORMAT || v.format != MODEL_FORMAT || v.code_version != CODE_VERSION {
             return Err(PipelineError::ModelVersion {
                 path: path.into(),
@@ -138,7 +152,69 @@ impl Model {
                 expected_code: CODE_VERSION.into(),
             });
         }
-        serde_json::from_slice(payload).map_err(|e| bad(format!("unreadable payload: {e}")))
+        let model: Self =
+            serde_json::from_slice(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
+        model.check().map_err(|e| bad(e.to_string()))?;
+        Ok(model)
+    }
+
+    /// Checks that the parts of a model agree (see the module documentation).
+    pub fn check(&self) -> Result<()> {
+        let bad = |reason: String| PipelineError::Invalid {
+            field: "model",
+            value: "(loaded)".into(),
+            message: reason,
+        };
+        self.config.validate()?;
+        self.codebook.check()?;
+        if self.codebook.d != 128 {
+            return Err(bad(format!(
+                "codebook atoms have {} dimensions; dense SIFT descriptors have 128",
+                self.codebook.d
+            )));
+        }
+        if self.codebook.k != self.config.dict.n_atoms {
+            return Err(bad(format!(
+                "codebook of {} atoms, configuration says {}",
+                self.codebook.k, self.config.dict.n_atoms
+            )));
+        }
+        self.classifier.check_fitted()?;
+        if self.classifier.n_features() != self.classifier_dim() {
+            return Err(bad(format!(
+                "the classifier takes {} features; the codebook and pyramid give {}",
+                self.classifier.n_features(),
+                self.classifier_dim()
+            )));
+        }
+        let tables = self.classifier.geometry();
+        if tables.len() != self.garments.len() {
+            return Err(bad(format!(
+                "{} garments but {} classifier geometry tables",
+                self.garments.len(),
+                tables.len()
+            )));
+        }
+        for (g, table) in self.garments.iter().zip(tables) {
+            let n = g.labels;
+            if n == 0 || n > crate::limits::MAX_LABEL as usize {
+                return Err(bad(format!("garment {} has {n} labels", g.name)));
+            }
+            if g.flat.len() != n || table.len() != n || g.euclidean_cm.len() != n * n {
+                return Err(bad(format!(
+                    "garment {}: {n} labels but {} flat coordinates, {} geometry entries, {} distances",
+                    g.name,
+                    g.flat.len(),
+                    table.len(),
+                    g.euclidean_cm.len()
+                )));
+            }
+            let finite = g.flat.iter().flatten().chain(&g.euclidean_cm);
+            if let Some(v) = finite.copied().find(|v| !v.is_finite()) {
+                return Err(bad(format!("garment {}: geometry value {v}", g.name)));
+            }
+        }
+        Ok(())
     }
 
     /// The garment of a layer-1 category id.

@@ -67,6 +67,9 @@ pub enum ClassifierError {
         found: u32,
         expected: u32,
     },
+    /// A model read back contradicts itself (an index past its table, mismatched sizes).
+    #[error("inconsistent model: {0}")]
+    Inconsistent(String),
     /// The file is not a classifier file, truncated or damaged.
     #[error("{path}: corrupt classifier file: {reason}")]
     Corrupt { path: String, reason: String },

@@ -37,6 +37,7 @@
 //! independent of the rayon thread count.
 
 mod cache;
+mod consistency;
 mod crammer_singer;
 mod data;
 mod error;

@@ -56,7 +56,7 @@ impl Default for TwoLayerConfig {
 }
 
 impl TwoLayerConfig {
-    fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         if !(self.vote_threshold > 0.0 && self.vote_threshold <= 1.0) {
             return Err(invalid("vote_threshold", self.vote_threshold, "in (0, 1]"));
         }
@@ -303,6 +303,30 @@ impl TwoLayerClassifier {
         })
     }
 
+    /// Feature count of the images it was trained on.
+    pub fn n_features(&self) -> usize {
+        self.n_features
+    }
+
+    /// Geometry table of each category (`geometry()[c][l − 1]` for label `l`).
+    pub fn geometry(&self) -> &[Vec<[f64; 3]>] {
+        &self.geometry
+    }
+
+    /// Categories with a layer-2 model, in stored order.
+    pub(crate) fn layer2_ids(&self) -> Vec<u32> {
+        self.layer2.iter().map(|e| e.0).collect()
+    }
+
+    /// Layer 2 of a category: its SVM, or `Err(label)` when every training image had one label.
+    pub(crate) fn layer2_of(&self, category: u32) -> Option<std::result::Result<&LinearSvm, u32>> {
+        let i = self.layer2.binary_search_by_key(&category, |e| e.0).ok()?;
+        Some(match &self.layer2[i].1 {
+            Layer2::Svm(s) => Ok(s),
+            Layer2::Constant(l) => Err(*l),
+        })
+    }
+
     /// Layer-1 model (for inspection).
     pub fn layer1(&self) -> Option<&RbfSvm> {
         self.layer1.as_ref()
@@ -327,9 +351,12 @@ impl TwoLayerClassifier {
         crate::persist::save(path.as_ref(), "two_layer_classifier", self)
     }
 
-    /// Reads a classifier written by [`TwoLayerClassifier::save`].
+    /// Reads a classifier written by [`TwoLayerClassifier::save`], refusing one whose
+    /// tables contradict each other ([`TwoLayerClassifier::check_fitted`]).
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
-        crate::persist::load(path.as_ref(), "two_layer_classifier")
+        let c: Self = crate::persist::load(path.as_ref(), "two_layer_classifier")?;
+        c.check_fitted()?;
+        Ok(c)
     }
 }
 
@@ -340,7 +367,12 @@ impl LinearSvm {
     }
     /// Reads a model written by [`LinearSvm::save`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
-        crate::persist::load(path.as_ref(), "linear_svm")
+        let s: Self = crate::persist::load(path.as_ref(), "linear_svm")?;
+        // A fitted model must be coherent; an unfitted one has nothing to check.
+        if s.model().is_some() {
+            s.check_fitted()?;
+        }
+        Ok(s)
     }
 }
 
@@ -351,6 +383,11 @@ impl RbfSvm {
     }
     /// Reads a model written by [`RbfSvm::save`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
-        crate::persist::load(path.as_ref(), "rbf_svm")
+        let s: Self = crate::persist::load(path.as_ref(), "rbf_svm")?;
+        // A fitted model must be coherent; an unfitted one has nothing to check.
+        if s.model().is_some() {
+            s.check_fitted()?;
+        }
+        Ok(s)
     }
 }

@@ -91,15 +91,22 @@ impl Codebook {
                 what: "codebook dimension (d = 0)",
             });
         }
-        if atoms.len() != k * d {
+        // Checked: a product that wrapped around matched a short atom list.
+        if k.checked_mul(d) != Some(atoms.len()) {
             return Err(SparseCodeError::DimensionMismatch {
                 what: "codebook atoms length (k·d)",
                 got: atoms.len(),
-                expected: k * d,
+                expected: k.saturating_mul(d),
             });
         }
         check_finite("codebook atoms", &atoms)?;
         Ok(Self { k, d, atoms })
+    }
+
+    /// Checks a codebook that did not come through [`Codebook::new`] (one deserialised from a
+    /// model file): its shape, finiteness and unit-norm rows.
+    pub fn check(&self) -> Result<()> {
+        Self::new(self.k, self.d, self.atoms.clone()).map(|_| ())
     }
 
     /// Atom `j` (row `j` of D).
