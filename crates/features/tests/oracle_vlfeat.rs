@@ -1,7 +1,7 @@
 //! Oracle tests against VLFeat 0.9.21 itself (`libvl` via a test-only FFI shim).
 //!
-//! Tolerances from the spec: identical frame count and positions; uint8 descriptors equal on
-//! ≥ 99.9 % of entries and never off by more than 1; float descriptors within 2e-3.
+//! Frames and descriptors must be identical to VLFeat's, bit for bit (float descriptors and
+//! frame norms included), in every configuration tested.
 
 mod common;
 
@@ -12,7 +12,10 @@ use features::{
     smooth,
 };
 
-/// Compares our output with VLFeat's, asserting the spec's tolerances.
+/// Compares our output with VLFeat's: identical frames (positions and norms) and descriptors
+/// identical bit for bit, the README's claim. (The spec allowed 0.1 % of uint8 entries off by
+/// one; the implementation follows VLFeat's operation order exactly, and every case here is
+/// bit-identical, so anything less is a regression.)
 fn assert_matches_vlfeat(
     label: &str,
     ours: &Descriptors,
@@ -25,50 +28,35 @@ fn assert_matches_vlfeat(
         vl_descr.len(),
         "{label}: descriptor length"
     );
-    let mut max_norm_rel_diff = 0.0f64;
     for (i, (a, b)) in ours.frames.iter().zip(vl_frames).enumerate() {
         assert_eq!(
-            (a[0] as f64, a[1] as f64),
-            (b[0], b[1]),
-            "{label}: frame {i} position"
+            [a[0] as f64, a[1] as f64, a[2] as f64],
+            *b,
+            "{label}: frame {i} (x, y, norm)"
         );
-        let rel = (a[2] as f64 - b[2]).abs() / b[2].abs().max(1e-12);
-        max_norm_rel_diff = max_norm_rel_diff.max(if b[2].abs() < 1e-9 {
-            (a[2] as f64 - b[2]).abs()
-        } else {
-            rel
-        });
     }
-    let mut max_float_diff = 0.0f32;
-    let mut equal = 0usize;
-    let mut u8_max_diff = 0i32;
-    for (&a, &b) in ours.descriptors.iter().zip(vl_descr) {
-        max_float_diff = max_float_diff.max((a - b).abs());
-        let d = (quantize(a) as i32 - quantize(b) as i32).abs();
-        equal += (d == 0) as usize;
-        u8_max_diff = u8_max_diff.max(d);
+    let differ: Vec<usize> = (0..vl_descr.len())
+        .filter(|&i| ours.descriptors[i].to_bits() != vl_descr[i].to_bits())
+        .collect();
+    if let Some(&i) = differ.first() {
+        let max_uint8 = differ
+            .iter()
+            .map(|&j| (quantize(ours.descriptors[j]) as i32 - quantize(vl_descr[j]) as i32).abs())
+            .max()
+            .unwrap_or(0);
+        panic!(
+            "{label}: {} of {} descriptor values differ from VLFeat's bitwise (first: value {i} of frame {}, {:e} vs {:e}; max uint8 difference {max_uint8})",
+            differ.len(),
+            vl_descr.len(),
+            i / 128,
+            ours.descriptors[i],
+            vl_descr[i]
+        );
     }
-    let u8_equal_fraction = equal as f64 / vl_descr.len().max(1) as f64;
     eprintln!(
-        "{label}: {} frames, max |Δfloat| = {max_float_diff:e}, uint8 equal = {:.6} %, max |Δuint8| = {u8_max_diff}, max rel Δnorm = {max_norm_rel_diff:e}",
+        "{label}: {} frames, {} descriptor values, bit-identical to VLFeat",
         ours.len(),
-        100.0 * u8_equal_fraction
-    );
-    assert!(
-        max_float_diff <= 2e-3,
-        "{label}: float descriptors differ by {max_float_diff}"
-    );
-    assert!(
-        u8_equal_fraction >= 0.999,
-        "{label}: only {u8_equal_fraction} of uint8 entries equal"
-    );
-    assert!(
-        u8_max_diff <= 1,
-        "{label}: uint8 entries differ by {u8_max_diff}"
-    );
-    assert!(
-        max_norm_rel_diff <= 1e-5,
-        "{label}: norms differ by {max_norm_rel_diff} (relative)"
+        vl_descr.len()
     );
 }
 
@@ -198,13 +186,17 @@ fn smoothing_matches_vl_imsmooth() {
     for &sigma in &[0.5f32, 4.0 / 6.0, 1.0, 10.0 / 6.0, 3.0] {
         let ours = smooth(&image, w, h, sigma).unwrap();
         let vl = vl_imsmooth(&image, w, h, sigma as f64);
-        let max = ours
+        let differ = ours
             .iter()
             .zip(&vl)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0f32, f32::max);
-        eprintln!("smooth sigma {sigma}: max |Δ| = {max:e}");
-        assert!(max <= 1e-6, "sigma {sigma}: smoothing differs by {max}");
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert_eq!(
+            differ,
+            0,
+            "sigma {sigma}: {differ} of {} smoothed pixels differ from vl_imsmooth's bitwise",
+            vl.len()
+        );
     }
 }
 
