@@ -128,11 +128,13 @@ fn non_negative_lasso_matches_sklearn_and_spams() {
 }
 
 /// One pass over 10,000 descriptors (k = 256, batch 256) from the same initial dictionary:
-/// our held-out objective must not exceed scikit-learn MiniBatchDictionaryLearning's.
+/// our held-out objective must not exceed scikit-learn MiniBatchDictionaryLearning's (both in
+/// file order), nor, learning with shuffled mini-batches as SPAMS always does, SPAMS
+/// `trainDL`'s.
 /// (The setting is 100k descriptors and k = 1024; scaled down so scikit-learn's LARS
 /// finishes in well under a minute.)
 #[test]
-fn dictionary_learning_beats_sklearn_minibatch() {
+fn dictionary_learning_beats_sklearn_minibatch_and_spams_traindl() {
     let (k, n_train, n_held, lambda) = (256, 10_000, 2_000, 0.15f32);
     let all = sift_like(
         k + n_train + n_held,
@@ -152,6 +154,15 @@ fn dictionary_learning_beats_sklearn_minibatch() {
         shuffle: false,
         ..Default::default()
     };
+    let mut shuffled = DictionaryLearner::with_init(
+        DictConfig {
+            shuffle: true,
+            ..cfg.clone()
+        },
+        init.clone(),
+    )
+    .unwrap();
+    shuffled.fit(train, n_train, d).unwrap();
     let mut learner = DictionaryLearner::with_init(cfg, init.clone()).unwrap();
     learner.fit(train, n_train, d).unwrap();
     let ours = learner.codebook().unwrap();
@@ -164,6 +175,11 @@ fn dictionary_learning_beats_sklearn_minibatch() {
     write_f32(dir.join("train.f32"), train).unwrap();
     write_f32(dir.join("held.f32"), held).unwrap();
     write_f32(dir.join("ours.f32"), &ours.atoms).unwrap();
+    write_f32(
+        dir.join("ours_shuffled.f32"),
+        &shuffled.codebook().unwrap().atoms,
+    )
+    .unwrap();
     let header = serde_json::json!({"k": k, "d": d, "n_train": n_train, "n_held": n_held,
         "lambda": lambda, "batch_size": 256});
     std::fs::write(dir.join("header.json"), header.to_string()).unwrap();
@@ -177,6 +193,12 @@ fn dictionary_learning_beats_sklearn_minibatch() {
     assert!(
         ours_obj <= sk,
         "held-out objective {ours_obj} > scikit-learn's {sk}"
+    );
+    let (ours_sh, spams) = (f(&r, "heldout_ours_shuffled"), f(&r, "heldout_spams"));
+    assert!(spams < init_obj, "{r}");
+    assert!(
+        ours_sh <= spams,
+        "held-out objective {ours_sh} (shuffled) > SPAMS trainDL's {spams}"
     );
     // Our own coder agrees with SPAMS on the held-out objective.
     let mine = encode(

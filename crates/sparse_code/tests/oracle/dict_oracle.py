@@ -1,10 +1,14 @@
-"""Oracle for sparse_code's online dictionary learning: scikit-learn MiniBatchDictionaryLearning.
+"""Oracle for sparse_code's online dictionary learning: scikit-learn MiniBatchDictionaryLearning
+and SPAMS trainDL.
 
 Usage: dict_oracle.py DIR. DIR holds header.json {k, d, n_train, n_held, lambda, batch_size},
 D0.f32 (initial k×d dictionary), train.f32, held.f32 and ours.f32 (our learned dictionary).
 Runs sklearn for one pass over train.f32 from D0 (no shuffling, no early stopping, LARS coding),
-then codes held.f32 with the exact SPAMS lasso against D0, ours and sklearn's dictionary (the
-same neutral solver for all) and writes DIR/result.json with the mean held-out objectives.
+and SPAMS trainDL for one pass (ceil(n_train / batch_size) mini-batches, which it draws in its
+own shuffled order) from D0; ours_shuffled.f32 is our dictionary learned with shuffling, the
+setting comparable with trainDL's. Then codes held.f32 with the exact SPAMS lasso against every
+dictionary (the same neutral solver for all) and writes DIR/result.json with the mean held-out
+objectives.
 """
 import json, os, sys, time
 import numpy as np
@@ -22,6 +26,11 @@ m = MiniBatchDictionaryLearning(n_components=k, alpha=lam, batch_size=b, max_ite
                                 random_state=0)
 m.fit(Xt)
 t_sk = time.time() - t
+t = time.time()
+Ds = spams.trainDL(np.asfortranarray(Xt.T), D=np.asfortranarray(D0.T), lambda1=lam, mode=2, batchsize=b,
+                   iter=int(np.ceil(len(Xt) / b)), numThreads=1, verbose=False)
+t_sp = time.time() - t
+Dos = rd("ours_shuffled.f32", k)
 
 
 def heldout(Dm):
@@ -32,6 +41,7 @@ def heldout(Dm):
 
 
 res = {"heldout_init": heldout(D0), "heldout_ours": heldout(Do), "heldout_sklearn": heldout(m.components_),
+       "heldout_ours_shuffled": heldout(Dos), "heldout_spams": heldout(Ds.T), "spams_seconds": t_sp,
        "sklearn_seconds": t_sk, "ours_norms_min": float(np.linalg.norm(Do, axis=1).min()),
        "ours_norms_max": float(np.linalg.norm(Do, axis=1).max())}
 json.dump(res, open(os.path.join(D_, "result.json"), "w"), indent=1)
