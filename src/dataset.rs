@@ -67,6 +67,10 @@ pub struct ShardMeta {
     /// Drape statistics as JSON.
     pub drape_stats: String,
     pub code_version: String,
+    /// Where the grasp really was and what was drawn for it
+    /// ([`GraspTruth`](crate::variation::GraspTruth) as JSON); absent in older shards.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<String>,
 }
 
 impl ShardMeta {
@@ -109,6 +113,7 @@ impl ShardMeta {
             seed: num("seed")?,
             drape_stats: get("drape_stats")?,
             code_version: get("code_version")?,
+            grasp: m.get("grasp").cloned(),
         })
     }
 }

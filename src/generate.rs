@@ -12,6 +12,7 @@
 
 use crate::dataset::{self, Manifest, ManifestShard, ShardMeta, ViewRecord};
 use crate::error::{Error, IoContext, Result};
+use crate::variation::{self, GraspSpec, GraspTruth, Variation};
 use cloth_sim::{Garment, Size, gripper::Gripper, sim};
 use depth_render::{DepthFrame, Intrinsics, Mesh, RenderConfig, Renderer, SensorModel, View};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
@@ -29,7 +30,13 @@ pub enum ViewSpec {
     Dome,
     /// A camera at fixed height while the garment turns about the vertical axis: N views a turn.
     Rotate(usize),
+    /// N cameras at random poses around the garment ([`variation::random_views`]).
+    Random(usize),
 }
+
+/// Most views per shard (every view is a rendered frame held in memory until the shard is
+/// written: 90 views of 640 × 480 are about 140 MB).
+pub const MAX_VIEWS: usize = 2_000;
 
 impl std::str::FromStr for ViewSpec {
     type Err = Error;
@@ -39,15 +46,21 @@ impl std::str::FromStr for ViewSpec {
             value: s.into(),
             message: m.into(),
         };
+        let count = |n: &str| match n.parse::<usize>() {
+            Ok(n) if (1..=MAX_VIEWS).contains(&n) => Ok(n),
+            _ => Err(bad(&format!("N must lie in 1..={MAX_VIEWS}"))),
+        };
         match s {
             "dome" => Ok(ViewSpec::Dome),
-            _ => match s.strip_prefix("rotate:") {
-                Some(n) => match n.parse::<usize>() {
-                    Ok(n) if n > 0 => Ok(ViewSpec::Rotate(n)),
-                    _ => Err(bad("rotate:N needs N ≥ 1 views per turn")),
-                },
-                None => Err(bad("expected `dome` or `rotate:N`")),
-            },
+            _ => {
+                if let Some(n) = s.strip_prefix("rotate:") {
+                    Ok(ViewSpec::Rotate(count(n)?))
+                } else if let Some(n) = s.strip_prefix("random:") {
+                    Ok(ViewSpec::Random(count(n)?))
+                } else {
+                    Err(bad("expected `dome`, `rotate:N` or `random:N`"))
+                }
+            }
         }
     }
 }
@@ -71,6 +84,12 @@ pub struct GenerateConfig {
     pub intrinsics: Intrinsics,
     pub dome: depth_render::DomeConfig,
     pub rotation: depth_render::RotationConfig,
+    /// Where the gripper closes: the labels, or random points of the garment.
+    #[serde(default)]
+    pub grasps: GraspSpec,
+    /// What varies from drape to drape ([`variation`]).
+    #[serde(default)]
+    pub variation: Variation,
 }
 
 impl Default for GenerateConfig {
@@ -88,11 +107,34 @@ impl Default for GenerateConfig {
             intrinsics: Intrinsics::default(),
             dome: depth_render::DomeConfig::default(),
             rotation: depth_render::RotationConfig::default(),
+            grasps: GraspSpec::Labels,
+            variation: Variation::none(),
         }
     }
 }
 
 impl GenerateConfig {
+    /// Checks the options that reach an allocation or a draw before any work.
+    pub fn validate(&self) -> Result<()> {
+        self.sensor_model()?;
+        self.variation.validate()?;
+        if !(self.perturb_material.is_finite() && (0.0..1.0).contains(&self.perturb_material)) {
+            return Err(Error::Invalid {
+                field: "perturb_material",
+                value: self.perturb_material.to_string(),
+                message: "must be a fraction in [0, 1)".into(),
+            });
+        }
+        if self.garments.is_empty() {
+            return Err(Error::Invalid {
+                field: "garments",
+                value: String::new(),
+                message: "name at least one garment".into(),
+            });
+        }
+        Ok(())
+    }
+
     pub fn sensor_model(&self) -> Result<SensorModel> {
         match self.sensor.as_str() {
             "ideal" => Ok(SensorModel::Ideal),
@@ -135,6 +177,90 @@ fn fnv(parts: &[&[u8]]) -> u64 {
 
 pub fn shard_file(garment: &str, label: u32) -> String {
     format!("{garment}_{label:03}.mcap")
+}
+
+/// One shard: a garment (index into the config's list), where it is held, and which drape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct ShardId {
+    pub garment: usize,
+    pub grasp: Grasp,
+    /// 0-based drape of this grasp (`Variation::drapes_per_label`).
+    pub drape: u32,
+}
+
+/// Where one shard's gripper closes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Grasp {
+    /// At (or near, by the variation's grasp radius) this grasp point label.
+    Label(u32),
+    /// The k-th random point of the garment (0-based).
+    Random(u32),
+}
+
+impl ShardId {
+    /// The shard's file name: `GARMENT_LLL.mcap` for one drape per label (the paper's layout),
+    /// `GARMENT_LLL-DD.mcap` for several, `GARMENT_rKKKK[-DD].mcap` for random grasps.
+    pub fn file(&self, garment: &str, drapes_per_label: u32) -> String {
+        let stem = match self.grasp {
+            Grasp::Label(l) => format!("{garment}_{l:03}"),
+            Grasp::Random(k) => format!("{garment}_r{k:04}"),
+        };
+        if drapes_per_label > 1 {
+            format!("{stem}-{:02}.mcap", self.drape)
+        } else {
+            format!("{stem}.mcap")
+        }
+    }
+
+    /// Bytes that name the shard in its seeds.
+    fn key(&self, garment: &str) -> Vec<u8> {
+        let mut k = garment.as_bytes().to_vec();
+        match self.grasp {
+            Grasp::Label(l) => k.extend_from_slice(&l.to_le_bytes()),
+            Grasp::Random(r) => {
+                k.push(b'r');
+                k.extend_from_slice(&r.to_le_bytes());
+            }
+        }
+        // Drape 0 keeps the seeds a one-drape dataset had.
+        if self.drape > 0 {
+            k.push(b'd');
+            k.extend_from_slice(&self.drape.to_le_bytes());
+        }
+        k
+    }
+}
+
+/// Whether a `--garments` entry names a garment file (`PATH.obj`, with its labels in
+/// `PATH.labels.json` beside it, as `drape garments --export` writes them) rather than a
+/// built-in template.
+pub fn is_garment_file(spec: &str) -> bool {
+    spec.ends_with(".obj") || spec.contains('/') || spec.contains(std::path::MAIN_SEPARATOR)
+}
+
+/// The garment a `--garments` entry names: a built-in template at the config's size, mesh
+/// resolution and `proportions`, or a user's OBJ + labels file (used as it is: its
+/// proportions cannot be varied).
+pub fn load_garment(
+    spec: &str,
+    cfg: &GenerateConfig,
+    proportions: &cloth_sim::garment::templates::Proportions,
+) -> Result<Garment> {
+    if is_garment_file(spec) {
+        let obj = Path::new(spec);
+        let stem = spec.strip_suffix(".obj").unwrap_or(spec);
+        let labels = std::path::PathBuf::from(format!("{stem}.labels.json"));
+        return Ok(cloth_sim::garment::io::load(obj, &labels)?);
+    }
+    Ok(cloth_sim::garment::build(
+        spec,
+        &cloth_sim::garment::TemplateConfig {
+            size: cfg.size,
+            edge_length: cfg.edge_length,
+            proportions: *proportions,
+            ..Default::default()
+        },
+    )?)
 }
 
 /// The garment of a shard with its material perturbed as the config says, seeded per shard.
@@ -187,19 +313,99 @@ pub(crate) fn view_records(
         .collect()
 }
 
-/// One shard: drape, render, sense. Returns the views, metadata and PLY bytes.
+/// One shard held at grasp point label `label` (the first drape): drape, render, sense.
+/// Returns the views, metadata and PLY bytes.
 pub fn make_shard(
     garment: &Garment,
     label: u32,
     cfg: &GenerateConfig,
     gripper: &Gripper,
     renderer: &Renderer,
+    stage: impl FnMut(&'static str),
+) -> Result<(ShardMeta, Vec<ViewRecord>, Vec<u8>, bool)> {
+    let id = ShardId {
+        garment: 0,
+        grasp: Grasp::Label(label),
+        drape: 0,
+    };
+    make_shard_at(garment, &garment.name, id, cfg, gripper, renderer, stage)
+}
+
+/// One shard: the garment instance and grasp drawn for it ([`variation`]), drape, render,
+/// sense. `spec` is the garment's `--garments` entry (a template is rebuilt at the drawn
+/// proportions); `garment` is that entry at the template's proportions.
+pub fn make_shard_at(
+    garment: &Garment,
+    spec: &str,
+    id: ShardId,
+    cfg: &GenerateConfig,
+    gripper: &Gripper,
+    renderer: &Renderer,
     mut stage: impl FnMut(&'static str),
 ) -> Result<(ShardMeta, Vec<ViewRecord>, Vec<u8>, bool)> {
-    let g = perturbed(garment, cfg, label);
+    let key = id.key(&garment.name);
+    let var = &cfg.variation;
+    let mut rng =
+        rand_chacha::ChaCha8Rng::seed_from_u64(fnv(&[b"variation", &cfg.seed.to_le_bytes(), &key]));
+    // Draws in a fixed order: garment, pose, grasp, capture, sensor.
+    let (proportions, bend_factor) = var.sample_garment(&mut rng);
+    let instance = if proportions != Default::default() && !is_garment_file(spec) {
+        load_garment(spec, cfg, &proportions)?
+    } else {
+        garment.clone()
+    };
+    // Material perturbation is seeded by the label (drape 0 of a one-drape dataset draws what
+    // it always drew); other drapes and random grasps by their own key.
+    let material_key = match id.grasp {
+        Grasp::Label(l) if id.drape == 0 => l,
+        _ => fnv(&[&key]) as u32,
+    };
+    let mut g = perturbed(&instance, cfg, material_key);
+    g.material.bend_compliance /= bend_factor;
+    let (start_roll_deg, yaw_deg) = var.sample_pose(&mut rng);
+    let (vertex, other_layer, label) = match id.grasp {
+        Grasp::Label(l) => {
+            let (v, o) = var.sample_grasp_vertex(&g, g.label(l)?.vertex, &mut rng);
+            (v, o, l)
+        }
+        Grasp::Random(_) => {
+            let v = variation::random_surface_vertex(&g, &mut rng);
+            let p = g.vertices[v as usize].map(|c| c as f64);
+            (v, false, variation::nearest_label(&g.geometry.flat, p))
+        }
+    };
+    let truth = GraspTruth {
+        random: matches!(id.grasp, Grasp::Random(_)),
+        drape: id.drape,
+        vertex,
+        point: g.vertices[vertex as usize].map(|c| c as f64),
+        label_points: g.geometry.flat.clone(),
+        other_layer,
+        proportions,
+        bend_factor,
+        start_roll_deg,
+        yaw_deg,
+    };
+    let drape_cfg = sim::DrapeConfig {
+        seed: fnv(&[b"drape", &cfg.seed.to_le_bytes(), &key]),
+        start_roll_deg,
+        ..cfg.drape.clone()
+    };
     stage("drape");
-    let drape = sim::drape(&g, label, gripper, &cfg.drape)?;
+    let mut drape = sim::drape_at(&g, vertex, gripper, &drape_cfg, |_| {})?;
+    drape.label_id = label;
     stage("render");
+    // The scene turned about the vertical through the hold: the same drape, seen from
+    // elsewhere (gravity is symmetric about the vertical).
+    let turn = yaw_deg.to_radians();
+    if turn != 0.0 {
+        let (sn, cs) = turn.sin_cos();
+        for v in &mut drape.vertices {
+            let (x, y) = (v[0] as f64, v[1] as f64);
+            v[0] = (cs * x - sn * y) as f32;
+            v[1] = (sn * x + cs * y) as f32;
+        }
+    }
     // Aim the cameras at the middle of the hanging garment.
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for v in &drape.vertices {
@@ -217,14 +423,18 @@ pub fn make_shard(
         ViewSpec::Dome => depth_render::dome(&cfg.dome, target)?,
         ViewSpec::Rotate(n) => {
             // The garment turns about the vertical axis through the grasp point (the origin).
-            let rc = depth_render::RotationConfig {
+            let mut rc = depth_render::RotationConfig {
                 views_per_turn: n as u32,
                 ..cfg.rotation.clone()
             };
+            if var.capture {
+                rc.start_azimuth_deg = rng.random_range(0.0..360.0);
+            }
             depth_render::rotation_capture(&rc, [0.0, 0.0, target[2]])?
         }
+        ViewSpec::Random(n) => variation::random_views(n, cfg.dome.radius_m, target, &mut rng)?,
     };
-    let grip_meshes = gripper.visual_meshes_at(drape.yaw);
+    let grip_meshes = gripper.visual_meshes_at(drape.yaw + turn);
     let mut meshes = vec![Mesh {
         vertices: &drape.vertices,
         faces: &drape.faces,
@@ -239,24 +449,28 @@ pub fn make_shard(
     }
     let mut frames: Vec<DepthFrame> = renderer.render(&meshes, &views, &cfg.intrinsics)?;
     stage("sensor");
-    let sensor = cfg.sensor_model()?;
-    let base = fnv(&[
-        b"sensor",
-        &cfg.seed.to_le_bytes(),
-        g.name.as_bytes(),
-        &label.to_le_bytes(),
-    ]);
+    let sensor = match cfg.sensor_model()? {
+        SensorModel::Kinect(k) if var.sensor > 0.0 => {
+            SensorModel::Kinect(var.sample_kinect(&k, &mut rng))
+        }
+        s => s,
+    };
+    let base = match id.grasp {
+        Grasp::Label(l) if id.drape == 0 => fnv(&[
+            b"sensor",
+            &cfg.seed.to_le_bytes(),
+            g.name.as_bytes(),
+            &l.to_le_bytes(),
+        ]),
+        _ => fnv(&[b"sensor", &cfg.seed.to_le_bytes(), &key]),
+    };
     for (i, f) in frames.iter_mut().enumerate() {
         sensor.apply(f, &cfg.intrinsics, base.wrapping_add(i as u64))?;
     }
     let records = view_records(frames, &views, &cfg.intrinsics);
     let meta = ShardMeta {
         garment: g.name.clone(),
-        category: serde_json::to_value(g.category)
-            .unwrap()
-            .as_str()
-            .unwrap_or_default()
-            .to_string(),
+        category: g.category.name().to_string(),
         label,
         size: format!("{:?}", g.size),
         material: serde_json::to_string(&g.material).unwrap(),
@@ -269,6 +483,7 @@ pub fn make_shard(
         })
         .unwrap(),
         code_version: code_version(),
+        grasp: Some(serde_json::to_string(&truth).expect("grasp truth serialises")),
     };
     Ok((
         meta,
@@ -288,11 +503,16 @@ pub fn make_shard(
 /// [`sim::SOLVER_REVISION`], which changes with the drapes (the crate version need not).
 pub fn code_version() -> String {
     format!(
-        "{} (drape solver revision {})",
+        "{} (drape solver revision {}, generator revision {GENERATOR_REVISION})",
         env!("CARGO_PKG_VERSION"),
         sim::SOLVER_REVISION
     )
 }
+
+/// The revision of what the generator draws and records around the drape (grasp, seeds,
+/// capture, metadata): bumped with every change that alters a shard's bytes for the same
+/// configuration. 2: the dataset seed reaches the drape, the variation, the grasp truth.
+pub const GENERATOR_REVISION: u32 = 2;
 
 /// Whether `out` holds a dataset begun by a build whose drapes differ (another
 /// [`code_version`]), which [`generate`] refuses to resume unless forced.
@@ -339,7 +559,7 @@ pub fn generate(
     render: &RenderConfig,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<GenerateReport> {
-    cfg.sensor_model()?;
+    cfg.validate()?;
     fs::create_dir_all(out).at(out)?;
     let manifest_path = out.join(dataset::MANIFEST);
     let config_json = serde_json::to_value(cfg).expect("config serialises");
@@ -366,19 +586,37 @@ pub fn generate(
     let garments: Vec<Garment> = cfg
         .garments
         .iter()
-        .map(|name| cloth_sim::garment::template(name, cfg.size, cfg.edge_length))
+        .map(|spec| load_garment(spec, cfg, &Default::default()))
         .collect::<Result<_, _>>()?;
-    let mut plan: Vec<(&Garment, u32)> = Vec::new();
-    for g in &garments {
-        let labels: Vec<u32> = match &cfg.labels {
-            Some(l) => l.clone(),
-            None => g.labels.iter().map(|l| l.id).collect(),
+    let per_label = cfg.variation.drapes_per_label;
+    let mut plan: Vec<(usize, ShardId)> = Vec::new();
+    for (gi, g) in garments.iter().enumerate() {
+        let grasps: Vec<Grasp> = match cfg.grasps {
+            GraspSpec::Labels => match &cfg.labels {
+                Some(l) => {
+                    for &id in l {
+                        g.label(id)?;
+                    }
+                    l.iter().map(|&l| Grasp::Label(l)).collect()
+                }
+                None => g.labels.iter().map(|l| Grasp::Label(l.id)).collect(),
+            },
+            GraspSpec::Random(n) => (0..n).map(Grasp::Random).collect(),
         };
-        for l in labels {
-            g.label(l)?;
-            plan.push((g, l));
+        for grasp in grasps {
+            for drape in 0..per_label {
+                plan.push((
+                    gi,
+                    ShardId {
+                        garment: gi,
+                        grasp,
+                        drape,
+                    },
+                ));
+            }
         }
     }
+    let file_of = |id: &ShardId| id.file(&garments[id.garment].name, per_label);
     // Remove partial files a killed run left; they are redone.
     for e in fs::read_dir(out).at(out)? {
         let e = e.at(out)?;
@@ -389,8 +627,8 @@ pub fn generate(
     }
     let mut todo = Vec::new();
     let mut skipped = 0;
-    for &(g, l) in &plan {
-        let path = out.join(shard_file(&g.name, l));
+    for &(gi, id) in &plan {
+        let path = out.join(file_of(&id));
         if path.exists() && !force {
             let bytes = fs::read(&path).at(&path)?;
             match mcap::Summary::read(&bytes) {
@@ -406,7 +644,7 @@ pub fn generate(
                 }
             }
         }
-        todo.push((g, l));
+        todo.push((gi, id));
     }
     let mut manifest = Manifest {
         format: dataset::MANIFEST_FORMAT,
@@ -431,7 +669,7 @@ pub fn generate(
     // sweater drapes several times longer than a pair of shorts, and rayon's halving of the
     // list left one worker finishing sweaters alone at the end. The drape's cost grows with
     // the garment's vertex count.
-    todo.sort_by_key(|&(g, _)| std::cmp::Reverse(g.vertices.len()));
+    todo.sort_by_key(|&(gi, _)| std::cmp::Reverse(garments[gi].vertices.len()));
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<Mutex<Option<Result<()>>>> = todo.iter().map(|_| Mutex::new(None)).collect();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -443,16 +681,23 @@ pub fn generate(
             s.spawn(|_| {
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(&(g, l)) = todo.get(k) else { break };
+                    let Some(&(gi, id)) = todo.get(k) else { break };
                     let run = || -> Result<()> {
-                        let name = shard_file(&g.name, l);
-                        let (meta, views, ply, rest) =
-                            make_shard(g, l, cfg, &gripper, &renderer, |s| {
+                        let name = file_of(&id);
+                        let (meta, views, ply, rest) = make_shard_at(
+                            &garments[gi],
+                            &cfg.garments[gi],
+                            id,
+                            cfg,
+                            &gripper,
+                            &renderer,
+                            |s| {
                                 progress(Progress::Stage {
                                     shard: &name,
                                     stage: s,
                                 })
-                            })?;
+                            },
+                        )?;
                         progress(Progress::Stage {
                             shard: &name,
                             stage: "write",
@@ -480,19 +725,26 @@ pub fn generate(
     let n_views = match cfg.views {
         ViewSpec::Dome => cfg.dome.ring_cameras.iter().map(|&n| n as usize).sum(),
         ViewSpec::Rotate(n) => n * cfg.rotation.turns as usize,
+        ViewSpec::Random(n) => n,
     };
     manifest.shards = plan
         .iter()
-        .map(|&(g, l)| ManifestShard {
-            file: shard_file(&g.name, l),
-            garment: g.name.clone(),
-            category: serde_json::to_value(g.category)
-                .unwrap()
-                .as_str()
-                .unwrap_or_default()
-                .to_string(),
-            label: l,
-            views: n_views,
+        .map(|&(gi, id)| {
+            let g = &garments[gi];
+            // A random grasp's label is the one nearest its point, which only its shard knows.
+            let label = match id.grasp {
+                Grasp::Label(l) => l,
+                Grasp::Random(_) => dataset::read_shard(&out.join(file_of(&id)))
+                    .map(|s| s.meta.label)
+                    .unwrap_or(0),
+            };
+            ManifestShard {
+                file: file_of(&id),
+                garment: g.name.clone(),
+                category: g.category.name().to_string(),
+                label,
+                views: n_views,
+            }
         })
         .collect();
     manifest.complete = true;

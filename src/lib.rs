@@ -11,6 +11,7 @@
 //! - [`ros2`]: CDR encoding of the ROS 2 messages in a shard.
 //! - [`dataset`]: shards (one MCAP file per garment and grasp point label) and the manifest.
 //! - [`generate`]: the batch job behind `drape generate`: drape, render, add sensor noise, write.
+//! - [`variation`]: what varies from drape to drape (grasp point, start, garment, capture).
 
 pub mod dataset;
 pub mod error;
@@ -18,5 +19,6 @@ pub mod generate;
 pub mod pipeline;
 pub mod preview;
 pub mod ros2;
+pub mod variation;
 
 pub use error::{Error, Result};

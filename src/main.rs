@@ -32,7 +32,8 @@ enum Cmd {
     },
     /// Drape one garment from one grasp point label until it is at rest; write PLY, OBJ and statistics.
     Drape {
-        /// A built-in garment (see `drape garments`).
+        /// A built-in garment (see `drape garments`), or a garment file `PATH.obj` with its
+        /// labels in `PATH.labels.json` beside it.
         #[arg(long)]
         garment: String,
         /// The grasp point label to hold it by (1-based, as on the paper's label pads).
@@ -59,7 +60,8 @@ enum Cmd {
     /// dataset begun by a build whose drapes differ (another solver revision), is refused
     /// unless --force. The same --seed gives identical files.
     Generate {
-        /// Comma-separated garments.
+        /// Comma-separated garments: built-in names, or garment files `PATH.obj` (labels in
+        /// `PATH.labels.json` beside it, as `drape garments --export` writes them).
         #[arg(long, default_value = "sweater,jeans,shorts", value_delimiter = ',')]
         garments: Vec<String>,
         /// Output dataset directory.
@@ -68,9 +70,23 @@ enum Cmd {
         /// Grasp point labels, e.g. `1,5,10-20` (default: all labels of each garment).
         #[arg(long)]
         labels: Option<String>,
-        /// `dome` (90 cameras, height groups 1–5) or `rotate:N` (fixed camera, N views per turn).
+        /// `dome` (90 cameras, height groups 1–5), `rotate:N` (fixed camera, N views per turn)
+        /// or `random:N` (N cameras at random distances, elevations, azimuths and rolls).
         #[arg(long, default_value = "dome")]
         views: String,
+        /// `labels` (one grasp per grasp point label) or `random:N` (N grasps at random points
+        /// anywhere on each garment, scored by the distance to the true grasp point).
+        #[arg(long, default_value = "labels")]
+        grasps: String,
+        /// What varies from drape to drape: `none` (the paper: only the drape's seed), `train`
+        /// (grasps within 3 cm of the label and on either layer, turned starts, any yaw,
+        /// proportions ±8 %, bending ×1/3–3) or `test` (wider: 5 cm, ±12 %, ×1/4–4, random
+        /// capture start, Kinect noise ±30 %). Recorded in every shard's metadata.
+        #[arg(long, default_value = "none")]
+        vary: String,
+        /// Drapes per grasp, each a different sample of the variation.
+        #[arg(long)]
+        drapes_per_label: Option<u32>,
         /// Sensor model: `ideal` or `kinect`.
         #[arg(long, default_value = "ideal")]
         sensor: String,
@@ -311,6 +327,9 @@ fn run_eval(model_path: &Path, data: &Path, test: Option<&Path>, out: &Path) -> 
     let (_, train) = pipeline::train::dataset_features(data, &model, true).map_err(pipeline_err)?;
     let test_dir = test.unwrap_or(data);
     let testf = match test {
+        Some(p) if pipeline::external::is_external(p) => {
+            pipeline::external::external_features(p, &model).map_err(pipeline_err)?
+        }
         Some(p) => {
             pipeline::train::dataset_features(p, &model, true)
                 .map_err(pipeline_err)?
@@ -350,7 +369,7 @@ fn summary(model: &Model, ev: &pipeline::eval::Evaluation) -> String {
             .map(|t| (t.true_category, t.category))
             .collect();
         let (a, d, _, _) = pipeline::eval::category_accuracy(&pairs);
-        let dist: Vec<Option<f64>> = r.trials.iter().map(|t| t.distance_cm).collect();
+        let dist: Vec<Option<f64>> = r.trials.iter().map(|t| t.score_cm()).collect();
         let w = pipeline::eval::cumulative_within(&dist, &[15.0])[0];
         s += &format!(
             "Table II {:<14} category accuracy {:.1} %, discarded {:.1} %, within 15 cm {:.1} %\n",
@@ -507,7 +526,16 @@ fn run(cli: Cli) -> CliResult<()> {
             max_steps,
             all_edge_pairs,
         } => {
-            let g = garment::template(&name, size, edge_length)?;
+            let g = drape::generate::load_garment(
+                &name,
+                &GenerateConfig {
+                    size,
+                    edge_length,
+                    ..Default::default()
+                },
+                &Default::default(),
+            )?;
+            let name = g.name.clone();
             g.label(label)?;
             let mut cfg = sim::DrapeConfig {
                 all_edge_pairs,
@@ -558,6 +586,9 @@ fn run(cli: Cli) -> CliResult<()> {
             out,
             labels,
             views,
+            grasps,
+            vary,
+            drapes_per_label,
             sensor,
             seed,
             perturb_material,
@@ -568,6 +599,10 @@ fn run(cli: Cli) -> CliResult<()> {
             backend: b,
             all_edge_pairs,
         } => {
+            let mut variation = drape::variation::Variation::preset(&vary)?;
+            if let Some(n) = drapes_per_label {
+                variation.drapes_per_label = n;
+            }
             let labels = match labels {
                 Some(l) => Some(parse_labels(&l).map_err(|m| Error::Invalid {
                     field: "labels",
@@ -582,6 +617,8 @@ fn run(cli: Cli) -> CliResult<()> {
                 size,
                 edge_length,
                 views: views.parse::<ViewSpec>()?,
+                grasps: grasps.parse()?,
+                variation,
                 sensor,
                 seed,
                 perturb_material,

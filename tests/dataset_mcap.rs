@@ -53,6 +53,7 @@ fn meta() -> ShardMeta {
         seed: 42,
         drape_stats: r#"{"steps":10}"#.into(),
         code_version: env!("CARGO_PKG_VERSION").into(),
+        grasp: None,
     }
 }
 

@@ -234,8 +234,23 @@ pub struct Trial {
     pub views: usize,
     /// Flat-garment distance between predicted and true label (cm), when the category is right.
     pub distance_cm: Option<f64>,
+    /// Flat-garment distance (cm, to the nearest symmetric image) from the true grasp point to
+    /// the predicted label's point on the test garment, when the category is right and the
+    /// test set records where the grasp was.
+    pub point_distance_cm: Option<f64>,
+    /// The grasp was at a random point of the garment, not at (or near) a label.
+    pub random_grasp: bool,
     /// Per-view layer-1 predictions.
     pub view_categories: Vec<u32>,
+}
+
+impl Trial {
+    /// The distance the report scores: from the true grasp point when the test set records
+    /// it, else between the labels (the paper's measure); `None` when discarded or
+    /// mis-categorised.
+    pub fn score_cm(&self) -> Option<f64> {
+        self.point_distance_cm.or(self.distance_cm)
+    }
 }
 
 /// Runs the two-layer classifier on every test grasp.
@@ -255,9 +270,13 @@ pub fn test_trials(
             let m = &sub.meta[0];
             let d = clf.predict_group(&sub.x, sub.d)?;
             let g = &garments[m.category as usize];
-            let distance_cm = match (d.category, d.label) {
-                (Some(c), Some(l)) if c == m.category => Some(g.distance_cm(l, m.label)),
-                _ => None,
+            let truth = test.truth.get(s).and_then(Option::as_ref);
+            let (distance_cm, point_distance_cm) = match (d.category, d.label) {
+                (Some(c), Some(l)) if c == m.category => (
+                    Some(g.distance_cm(l, m.label)),
+                    truth.and_then(|t| t.distance_to_label_cm(l)),
+                ),
+                _ => (None, None),
             };
             Ok(Trial {
                 shard: s,
@@ -269,6 +288,8 @@ pub fn test_trials(
                 vote_share: d.vote_share,
                 views: sub.len(),
                 distance_cm,
+                point_distance_cm,
+                random_grasp: truth.is_some_and(|t| t.random),
                 view_categories: d.image_categories,
             })
         })

@@ -15,11 +15,14 @@
 //!   writes a Markdown report ([`report`], [`plot`]).
 //! * [`recognize`]: depth images (`.npy`, PNG16, a directory, an MCAP topic — [`input`]) → the
 //!   category, grasp label, its flat-garment coordinates and the vote share.
+//! * [`external`]: test sets from outside drape (`truth.json` + depth frames), scored like a
+//!   drape test set.
 //! * [`synthetic`]: small stand-in datasets in the real format for tests, benches and
 //!   `drape demo --synthetic` (not draped garments).
 
 pub mod error;
 pub mod eval;
+pub mod external;
 pub mod input;
 pub mod model;
 pub mod plot;

@@ -3,20 +3,21 @@
 //! holds every trial.
 
 use super::error::{IoAt, Result};
-use super::eval::{Evaluation, category_accuracy, confusion, cumulative_within};
+use super::eval::{Evaluation, Trial, category_accuracy, confusion, cumulative_within};
 use super::model::Model;
 use super::plot::{Panel, cumulative_plot};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-/// Fraction of a garment's test grasps within 15 cm, per training set.
-pub fn within_15cm(ev: &Evaluation, garment: &str, group: &str) -> Option<f64> {
+/// Fraction of a garment's test grasps within 15 cm, per training set: the label grasps
+/// (`random` false) or the random-point grasps.
+pub fn within_15cm(ev: &Evaluation, garment: &str, group: &str, random: bool) -> Option<f64> {
     let r = ev.test.iter().find(|r| r.group == group)?;
     let d: Vec<Option<f64>> = r
         .trials
         .iter()
-        .filter(|t| t.garment == garment)
-        .map(|t| t.distance_cm)
+        .filter(|t| t.garment == garment && t.random_grasp == random)
+        .map(Trial::score_cm)
         .collect();
     if d.is_empty() {
         None
@@ -231,39 +232,77 @@ pub fn write_report(
         "Fraction of a garment's test grasps whose predicted label lies within the tolerance (flat-garment distance) of the true one; discarded or mis-categorised grasps count as failures. Paper: about 70 % within 15 cm.\n"
     );
     let _ = writeln!(md, "![Fig. 7](fig7.png)\n\nNumbers: `fig7.csv`.\n");
-    let _ = write!(md, "| Within 15 cm |");
+    let scored_by_point = ev
+        .test
+        .iter()
+        .flat_map(|r| &r.trials)
+        .any(|t| t.point_distance_cm.is_some());
+    if scored_by_point {
+        let _ = writeln!(
+            md,
+            "The test set records where each grasp really was: distances run from the true grasp point to the predicted label's point on the test garment laid flat (Euclidean in the flat garment's plane, to the nearest left/right or front/back symmetric image of the grasp point, since the labels cover one quarter of the garment), not between labels.\n"
+        );
+    }
+    let any_random = ev
+        .test
+        .iter()
+        .flat_map(|r| &r.trials)
+        .any(|t| t.random_grasp);
+    let _ = write!(md, "| Within 15 cm | grasps |");
     for x in g {
         let _ = write!(md, " {} |", x.name);
     }
-    let _ = writeln!(md, " all |\n|---|{}---|", "---|".repeat(g.len()));
+    let _ = writeln!(md, " all |\n|---|---|{}---|", "---|".repeat(g.len()));
     for r in &ev.test {
-        let _ = write!(md, "| {} |", r.group);
-        for x in g {
-            match within_15cm(ev, &x.name, &r.group) {
-                Some(v) => drop(write!(md, " {} |", pct(v))),
-                None => drop(write!(md, " – |")),
+        for random in [false, true] {
+            let trials: Vec<&Trial> = r
+                .trials
+                .iter()
+                .filter(|t| t.random_grasp == random)
+                .collect();
+            if trials.is_empty() {
+                continue;
             }
+            let kind = if random { "random points" } else { "labels" };
+            let _ = write!(md, "| {} | {kind} |", r.group);
+            for x in g {
+                match within_15cm(ev, &x.name, &r.group, random) {
+                    Some(v) => drop(write!(md, " {} |", pct(v))),
+                    None => drop(write!(md, " – |")),
+                }
+            }
+            let d: Vec<Option<f64>> = trials.iter().map(|t| t.score_cm()).collect();
+            let _ = writeln!(md, " {} |", pct(cumulative_within(&d, &[15.0])[0]));
         }
-        let d: Vec<Option<f64>> = r.trials.iter().map(|t| t.distance_cm).collect();
-        let _ = writeln!(md, " {} |", pct(cumulative_within(&d, &[15.0])[0]));
     }
     let mut panels = Vec::new();
     for x in g {
         let max = x.max_distance_cm().ceil();
         let xs: Vec<f64> = (0..=(max * 2.0) as usize).map(|i| i as f64 * 0.5).collect();
-        let curves: Vec<(String, Vec<f64>)> = ev
-            .test
-            .iter()
-            .filter_map(|r| {
+        let mut curves: Vec<(String, Vec<f64>)> = Vec::new();
+        for r in &ev.test {
+            for random in [false, true] {
                 let d: Vec<Option<f64>> = r
                     .trials
                     .iter()
-                    .filter(|t| t.garment == x.name)
-                    .map(|t| t.distance_cm)
+                    .filter(|t| t.garment == x.name && t.random_grasp == random)
+                    .map(Trial::score_cm)
                     .collect();
-                (!d.is_empty()).then(|| (r.group.clone(), cumulative_within(&d, &xs)))
-            })
-            .collect();
+                if d.is_empty() {
+                    continue;
+                }
+                let name = if any_random {
+                    format!(
+                        "{} ({})",
+                        r.group,
+                        if random { "random points" } else { "labels" }
+                    )
+                } else {
+                    r.group.clone()
+                };
+                curves.push((name, cumulative_within(&d, &xs)));
+            }
+        }
         if !curves.is_empty() {
             panels.push(Panel {
                 title: x.name.clone(),
@@ -287,7 +326,7 @@ pub fn write_report(
             "\n## Table III — per-trial results (training set: {})\n",
             r.group
         );
-        let d: Vec<f64> = r.trials.iter().filter_map(|t| t.distance_cm).collect();
+        let d: Vec<f64> = r.trials.iter().filter_map(Trial::score_cm).collect();
         if !d.is_empty() {
             let mut s = d.clone();
             s.sort_by(f64::total_cmp);
@@ -302,10 +341,10 @@ pub fn write_report(
         }
         let _ = writeln!(
             md,
-            "| # | garment | true label | category | predicted label | vote share | dist (cm) |\n|---|---|---|---|---|---|---|"
+            "| # | garment | grasp | true label | category | predicted label | vote share | label dist (cm) | point dist (cm) |\n|---|---|---|---|---|---|---|---|---|"
         );
         let mut t3 = String::from(
-            "trial,garment,true_label,category,predicted_label,vote_share,views,distance_cm\n",
+            "trial,garment,grasp,true_label,category,predicted_label,vote_share,views,distance_cm,point_distance_cm\n",
         );
         for (i, t) in r.trials.iter().enumerate() {
             let cat = t
@@ -313,24 +352,24 @@ pub fn write_report(
                 .map(|c| g[c as usize].name.clone())
                 .unwrap_or_else(|| "discarded".into());
             let lab = t.label.map(|l| l.to_string()).unwrap_or_else(|| "–".into());
-            let dist = t
-                .distance_cm
-                .map(|d| format!("{d:.1}"))
-                .unwrap_or_else(|| "–".into());
+            let fmt = |d: Option<f64>| d.map(|d| format!("{d:.1}")).unwrap_or_else(|| "–".into());
+            let (dist, pdist) = (fmt(t.distance_cm), fmt(t.point_distance_cm));
+            let kind = if t.random_grasp { "random" } else { "label" };
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {:.2} | {} |",
+                "| {} | {} | {kind} | {} | {} | {} | {:.2} | {} | {} |",
                 i + 1,
                 t.garment,
                 t.true_label,
                 cat,
                 lab,
                 t.vote_share,
-                dist
+                dist,
+                pdist
             );
             let _ = writeln!(
                 t3,
-                "{},{},{},{},{},{:.4},{},{}",
+                "{},{},{kind},{},{},{},{:.4},{},{},{}",
                 i + 1,
                 t.garment,
                 t.true_label,
@@ -338,7 +377,8 @@ pub fn write_report(
                 lab,
                 t.vote_share,
                 t.views,
-                dist
+                dist,
+                pdist
             );
         }
         std::fs::write(dir.join("table3.csv"), t3).at(dir.join("table3.csv"))?;

@@ -124,6 +124,7 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
                     },
                     target,
                 )?,
+                ViewSpec::Random(n) => crate::variation::random_views(n, 1.5, target, &mut rng)?,
             };
             let mut frames = renderer.render(&[mesh.as_mesh(true)], &views, &intr)?;
             if cfg.kinect {
@@ -149,6 +150,7 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
                 seed: cfg.seed,
                 drape_stats: "{\"synthetic\":true}".into(),
                 code_version: env!("CARGO_PKG_VERSION").into(),
+                grasp: None,
             };
             let file = crate::generate::shard_file(name, label);
             dataset::write_shard(&out.join(&file), &meta, &records, None)?;

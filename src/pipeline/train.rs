@@ -17,7 +17,8 @@ use super::error::{PipelineError, Result};
 use super::model::{CODE_VERSION, GarmentInfo, MODEL_FORMAT, Model, TrainingSummary};
 use super::view::{self, ViewCrop};
 use crate::dataset::Dataset;
-use crate::generate::GenerateConfig;
+use crate::generate::{GenerateConfig, is_garment_file, load_garment};
+use crate::variation::GraspTruth;
 use ::features::DenseSift;
 use classifier::TwoLayerClassifier;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -46,6 +47,8 @@ pub struct ViewMeta {
 pub struct ViewSet {
     pub crops: Vec<ViewCrop>,
     pub meta: Vec<ViewMeta>,
+    /// Per shard (manifest order): where its grasp really was, when the shard records it.
+    pub truth: Vec<Option<GraspTruth>>,
     /// Views without any garment pixel.
     pub skipped: usize,
 }
@@ -57,6 +60,8 @@ pub struct FeatureSet {
     pub x: Vec<f32>,
     pub d: usize,
     pub meta: Vec<ViewMeta>,
+    /// Per shard, as [`ViewSet::truth`].
+    pub truth: Vec<Option<GraspTruth>>,
     pub skipped: usize,
     pub mean_descriptors: f64,
     pub mean_nonzeros: f64,
@@ -82,6 +87,7 @@ impl FeatureSet {
                 .collect(),
             d: self.d,
             meta: idx.iter().map(|&i| self.meta[i].clone()).collect(),
+            truth: self.truth.clone(),
             ..Default::default()
         }
     }
@@ -110,10 +116,26 @@ pub(crate) fn bar(len: u64, prefix: &str, show: bool) -> ProgressBar {
 /// The garments of a dataset, in category-id order (sorted by name), with their geometry
 /// tables rebuilt from the templates the dataset was generated with.
 pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
-    let gen_cfg: Option<GenerateConfig> = serde_json::from_value(ds.manifest.config.clone()).ok();
-    let (size, edge) = gen_cfg
-        .map(|c| (c.size, c.edge_length))
-        .unwrap_or((cloth_sim::Size::M, 0.015));
+    let gen_cfg: GenerateConfig = serde_json::from_value(ds.manifest.config.clone())
+        .unwrap_or_else(|_| GenerateConfig {
+            size: cloth_sim::Size::M,
+            edge_length: 0.015,
+            ..Default::default()
+        });
+    // A user's garment file is found through the dataset's `garments` entries.
+    let garment = |name: &str| -> Result<cloth_sim::Garment> {
+        for spec in gen_cfg.garments.iter().filter(|s| is_garment_file(s)) {
+            let g = load_garment(spec, &gen_cfg, &Default::default())?;
+            if g.name == name {
+                return Ok(g);
+            }
+        }
+        Ok(cloth_sim::garment::template(
+            name,
+            gen_cfg.size,
+            gen_cfg.edge_length,
+        )?)
+    };
     let mut names: Vec<&str> = ds
         .manifest
         .shards
@@ -124,7 +146,7 @@ pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
     names.dedup();
     let mut out: Vec<GarmentInfo> = Vec::new();
     for name in names {
-        let g = cloth_sim::garment::template(name, size, edge)?;
+        let g = garment(name)?;
         let category = serde_json::to_value(g.category)
             .ok()
             .and_then(|v| v.as_str().map(str::to_owned))
@@ -167,6 +189,13 @@ pub fn load_views(
     for (si, (entry, shard)) in ds.manifest.shards.iter().zip(ds.shards()).enumerate() {
         pb.set_message(entry.file.clone());
         let shard = shard?;
+        set.truth.push(
+            shard
+                .meta
+                .grasp
+                .as_deref()
+                .and_then(|j| serde_json::from_str(j).ok()),
+        );
         let category =
             *ids.get(shard.meta.garment.as_str())
                 .ok_or_else(|| PipelineError::Dataset {
@@ -316,6 +345,7 @@ pub fn pooled_features(
     pb.finish_and_clear();
     let mut out = FeatureSet {
         d,
+        truth: views.truth.clone(),
         skipped: views.skipped,
         ..Default::default()
     };

@@ -54,6 +54,7 @@ impl PyGarment {
             size,
             edge_length,
             layer_gap,
+            ..TemplateConfig::default()
         };
         let name = name.to_string();
         let inner = heavy(py, move || Ok(garment::build(&name, &cfg)?))?;

@@ -190,6 +190,9 @@ pub struct TemplateConfig {
     /// (default 0.005; allowed 0.0005 ..= 0.02 and at most twice the edge length, so that
     /// the triangle rows along the seams between the layers tilt by at most 45°).
     pub layer_gap: f32,
+    /// The garment's proportions relative to the template, before the size grading
+    /// ([`templates::Proportions`]; default: the template's).
+    pub proportions: templates::Proportions,
 }
 
 impl Default for TemplateConfig {
@@ -198,6 +201,7 @@ impl Default for TemplateConfig {
             size: Size::M,
             edge_length: 0.015,
             layer_gap: 0.005,
+            proportions: templates::Proportions::default(),
         }
     }
 }
@@ -212,6 +216,7 @@ impl TemplateConfig {
                 message: "must lie in [0.004, 0.05] m (the default is 0.015 m = 1.5 cm)".into(),
             });
         }
+        self.proportions.validate()?;
         let g = self.layer_gap;
         if !(g.is_finite() && (0.0005..=0.02).contains(&g) && g <= 2.0 * h) {
             return Err(Error::Config {
@@ -255,7 +260,7 @@ pub fn build(name: &str, config: &TemplateConfig) -> Result<Garment> {
     })?;
     config.validate()?;
     let h = config.edge_length as f64;
-    let (pattern, roi) = templates::pattern(category, config.size);
+    let (pattern, roi) = templates::pattern_with(category, config.size, &config.proportions);
     let st = stitch::stitch(&pattern, h, config.layer_gap as f64)?;
     let label_vertices = stitch::map_labels(&pattern, &st, &roi, h)?;
     let labels = label_vertices

@@ -20,6 +20,7 @@ use super::panel::{
     Edge, LabelSite, Layer, Panel, Pattern, Seam, bezier, chain, lerp, line, point_along, polyline,
 };
 use super::{Category, Size};
+use serde::{Deserialize, Serialize};
 
 /// Grading factors (width, length) of a size relative to M.
 pub fn grading(size: Size) -> (f64, f64) {
@@ -33,14 +34,24 @@ pub fn grading(size: Size) -> (f64, f64) {
 /// The built-in pattern of a category at a size, with its region of interest (half-planes
 /// n·p ≥ c in panel coordinates).
 pub fn pattern(category: Category, size: Size) -> (Pattern, Vec<([f64; 2], f64)>) {
+    pattern_with(category, size, &Proportions::default())
+}
+
+/// [`pattern`] with the garment's proportions changed continuously before the size grading:
+/// another garment of the same category, not the template in another size.
+pub fn pattern_with(
+    category: Category,
+    size: Size,
+    prop: &Proportions,
+) -> (Pattern, Vec<([f64; 2], f64)>) {
     let (sx, sy) = grading(size);
     let (p, roi) = match category {
-        Category::Sweater => (top(&SWEATER), vec![([1.0, 0.0], 0.0)]),
-        Category::Tshirt => (top(&TSHIRT), vec![([1.0, 0.0], 0.0)]),
-        Category::Jeans => (bottom(&JEANS), vec![([1.0, 0.0], 0.0)]),
-        Category::Shorts => (bottom(&SHORTS), vec![([1.0, 0.0], 0.0)]),
+        Category::Sweater => (top(&SWEATER, prop), vec![([1.0, 0.0], 0.0)]),
+        Category::Tshirt => (top(&TSHIRT, prop), vec![([1.0, 0.0], 0.0)]),
+        Category::Jeans => (bottom(&JEANS, prop), vec![([1.0, 0.0], 0.0)]),
+        Category::Shorts => (bottom(&SHORTS, prop), vec![([1.0, 0.0], 0.0)]),
         Category::Towel => (
-            towel(0.50, 0.90),
+            towel(0.50 * prop.width, 0.90 * prop.length),
             vec![([1.0, 0.0], 0.0), ([0.0, 1.0], 0.0)],
         ),
     };
@@ -58,6 +69,55 @@ pub fn pattern(category: Category, size: Size) -> (Pattern, Vec<([f64; 2], f64)>
             .collect(),
     };
     (graded, roi)
+}
+
+/// Continuous proportions of a garment relative to its template, as factors (1 = the
+/// template): the body's width and length, and the sleeves' or legs' length and width. Real
+/// garments of one category differ in each of these independently (a slim-fit sweater, long
+/// sleeves, cropped trousers); labels keep their place relative to the panels they sit on.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Proportions {
+    /// Body width (chest, waist and hips).
+    pub width: f64,
+    /// Body length (hem to shoulder; waist to crotch).
+    pub length: f64,
+    /// Sleeve or leg length (shoulder to cuff; crotch to hem).
+    pub limb_length: f64,
+    /// Sleeve or leg width (cuff, leg openings).
+    pub limb_width: f64,
+}
+
+impl Default for Proportions {
+    fn default() -> Self {
+        Proportions {
+            width: 1.0,
+            length: 1.0,
+            limb_length: 1.0,
+            limb_width: 1.0,
+        }
+    }
+}
+
+impl Proportions {
+    /// Each factor must lie in [0.5, 2] (outside that the panels are no longer the garment).
+    pub fn validate(&self) -> crate::error::Result<()> {
+        for (field, v) in [
+            ("proportions.width", self.width),
+            ("proportions.length", self.length),
+            ("proportions.limb_length", self.limb_length),
+            ("proportions.limb_width", self.limb_width),
+        ] {
+            if !(v.is_finite() && (0.5..=2.0).contains(&v)) {
+                return Err(crate::error::Error::Config {
+                    field,
+                    value: v.to_string(),
+                    message: "must be a factor in [0.5, 2] (1 = the template)".into(),
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A top (sweater, t-shirt) laid flat, size M, metres; x across (0 = centre), y up from the hem.
@@ -134,20 +194,22 @@ fn mirror_x(p: [f64; 2]) -> [f64; 2] {
     [-p[0], p[1]]
 }
 
-fn top(s: &TopSpec) -> Pattern {
-    let w = s.half_width;
-    let a = [w, s.armpit_y];
-    let sh = s.shoulder;
-    let n = s.neck_side;
+fn top(s: &TopSpec, p: &Proportions) -> Pattern {
+    let (pw, pl) = (p.width, p.length);
+    let w = s.half_width * pw;
+    let a = [w, s.armpit_y * pl];
+    let sh = [s.shoulder[0] * pw, s.shoulder[1] * pl];
+    let n = [s.neck_side[0] * pw, s.neck_side[1] * pl];
+    let (front_neck_y, back_neck_y) = (s.front_neck_y * pl, s.back_neck_y * pl);
+    let (sleeve_length, cuff_width) =
+        (s.sleeve_length * p.limb_length, s.cuff_width * p.limb_width);
+    let cap = s.cap * p.limb_width;
     let th = s.sleeve_angle.to_radians();
     let ct = [
-        sh[0] + s.sleeve_length * th.cos(),
-        sh[1] - s.sleeve_length * th.sin(),
+        sh[0] + sleeve_length * th.cos(),
+        sh[1] - sleeve_length * th.sin(),
     ];
-    let cb = [
-        ct[0] - s.cuff_width * th.sin(),
-        ct[1] - s.cuff_width * th.cos(),
-    ];
+    let cb = [ct[0] - cuff_width * th.sin(), ct[1] - cuff_width * th.cos()];
     let neck = |y: f64| {
         chain(&[
             bezier(n, [n[0], y], [0.0, y]),
@@ -166,9 +228,9 @@ fn top(s: &TopSpec) -> Pattern {
             line("side_left", mirror_x(a), [-w, 0.0]),
         ]
     };
-    let front = Panel::new("front", Layer::Front, body_edges(s.front_neck_y));
-    let back = Panel::new("back", Layer::Back, body_edges(s.back_neck_y));
-    let top_fold = bezier(sh, [sh[0] + s.cap, sh[1]], ct);
+    let front = Panel::new("front", Layer::Front, body_edges(front_neck_y));
+    let back = Panel::new("back", Layer::Back, body_edges(back_neck_y));
+    let top_fold = bezier(sh, [sh[0] + cap, sh[1]], ct);
     let sleeve_rf = Panel::new(
         "sleeve_right_front",
         Layer::Front,
@@ -229,6 +291,7 @@ fn top(s: &TopSpec) -> Pattern {
     let armhole_x = |y: f64| a[0] + (sh[0] - a[0]) * (y - a[1]) / (sh[1] - a[1]);
     let cols = s.body_cols;
     for &y in s.upper_rows {
+        let y = y * pl;
         let xo = armhole_x(y);
         for c in 0..cols {
             site("front", [xo * c as f64 / (cols - 1) as f64, y]);
@@ -236,7 +299,7 @@ fn top(s: &TopSpec) -> Pattern {
     }
     if s.upper_rows.is_empty() {
         // The centre of the neckline.
-        site("front", [0.0, s.front_neck_y]);
+        site("front", [0.0, front_neck_y]);
     }
     for r in (0..s.body_rows).rev() {
         let y = a[1] * r as f64 / (s.body_rows - 1) as f64;
@@ -305,12 +368,24 @@ pub const SHORTS: BottomSpec = BottomSpec {
     label_bottom: 0.015,
 };
 
-fn bottom(s: &BottomSpec) -> Pattern {
-    let k = [0.0, s.crotch_y];
-    let hi = [s.hem_inner, 0.0];
-    let ho = [s.hem_outer, 0.0];
-    let hip = [s.hip[1], s.hip[0]];
-    let ws = [s.waist_half, s.waist_y];
+fn bottom(s: &BottomSpec, p: &Proportions) -> Pattern {
+    // Heights below the crotch scale with the legs' length, those above it with the body's.
+    let crotch_y = s.crotch_y * p.limb_length;
+    let up = |y: f64| {
+        if y <= s.crotch_y {
+            y * p.limb_length
+        } else {
+            // = crotch_y + (y − s.crotch_y)·length, in the form that is exact at factors 1.
+            y * p.length + s.crotch_y * (p.limb_length - p.length)
+        }
+    };
+    let waist_y = up(s.waist_y);
+    let back_rise = s.back_rise * p.length;
+    let k = [0.0, crotch_y];
+    let hi = [s.hem_inner * p.limb_width, 0.0];
+    let ho = [s.hem_outer * p.limb_width, 0.0];
+    let hip = [s.hip[1] * p.width, up(s.hip[0])];
+    let ws = [s.waist_half * p.width, waist_y];
     let leg = |name: &str, layer: Layer, centre_y: f64| {
         let wc = [0.0, centre_y];
         Panel::new(
@@ -325,8 +400,8 @@ fn bottom(s: &BottomSpec) -> Pattern {
             ],
         )
     };
-    let fr = leg("front_right", Layer::Front, s.waist_y);
-    let br = leg("back_right", Layer::Back, s.waist_y + s.back_rise);
+    let fr = leg("front_right", Layer::Front, waist_y);
+    let br = leg("back_right", Layer::Back, waist_y + back_rise);
     let fl = fr.mirrored("front_left");
     let bl = br.mirrored("back_left");
     let seam = |pa: &str, e: &'static str, pb: &str| Seam {
@@ -357,7 +432,8 @@ fn bottom(s: &BottomSpec) -> Pattern {
     };
     let mut labels = Vec::new();
     for r in 0..s.label_rows {
-        let y = s.waist_y + (s.label_bottom - s.waist_y) * r as f64 / (s.label_rows - 1) as f64;
+        let bottom = up(s.label_bottom);
+        let y = waist_y + (bottom - waist_y) * r as f64 / (s.label_rows - 1) as f64;
         let (x0, x1) = (inner_x(y), outer_x(y));
         for c in 0..s.label_cols {
             let x = x0 + (x1 - x0) * c as f64 / (s.label_cols - 1) as f64;

@@ -143,6 +143,11 @@ pub struct DrapeConfig {
     /// Gravitational acceleration along −z, m/s².
     pub gravity: f64,
     pub initial: InitialState,
+    /// Turn of the hanging start about the jaws' closing axis (the layers' normal), degrees:
+    /// the garment is picked up with the line from the grasp point to its centroid this far
+    /// off the vertical, so it swings into another rest, as a garment lifted from a crumpled
+    /// pile does (0 = straight down, the paper's start).
+    pub start_roll_deg: f64,
     /// Longest pick-up phase of the hanging start, s: the gripper's shapes join once the cloth
     /// that started above the grasp point has fallen clear of them, or after this long
     /// (module docs, "Initial state").
@@ -175,6 +180,7 @@ impl Default for DrapeConfig {
             jitter: 1e-4,
             gravity: 9.81,
             initial: InitialState::Hanging,
+            start_roll_deg: 0.0,
             pickup_seconds: 2.0,
             pickup_damping: 10.0,
             rotate_after: None,
@@ -239,6 +245,13 @@ impl DrapeConfig {
                 "pickup_damping",
                 self.pickup_damping,
                 "must be a rate ≥ 0 in 1/s",
+            );
+        }
+        if !(self.start_roll_deg.is_finite() && self.start_roll_deg.abs() <= 180.0) {
+            return bad(
+                "start_roll_deg",
+                self.start_roll_deg,
+                "must be an angle in [-180, 180] degrees",
             );
         }
         if !self.gravity.is_finite() {
@@ -372,15 +385,28 @@ pub fn drape_with_progress(
             label: label_id,
             count,
         })?;
-    if label.vertex as usize >= garment.vertices.len() {
+    let mut d = drape_at(garment, label.vertex, gripper, cfg, observer)?;
+    d.label_id = label_id;
+    Ok(d)
+}
+
+/// Drapes `garment` held at any mesh vertex (a grasp between the labels, as a robot's is);
+/// the result's `label_id` is 0 and `vertex_labels` marks the labels as in [`drape`].
+pub fn drape_at(
+    garment: &Garment,
+    vertex: u32,
+    gripper: &Gripper,
+    cfg: &DrapeConfig,
+    observer: impl FnMut(&StepInfo),
+) -> Result<Drape> {
+    if vertex as usize >= garment.vertices.len() {
         return Err(Error::Mesh(format!(
-            "label {label_id} maps to vertex {} but the mesh has {} vertices",
-            label.vertex,
+            "grasp vertex {vertex} is out of range: the mesh has {} vertices",
             garment.vertices.len()
         )));
     }
     let hold = Hold {
-        vertex: label.vertex,
+        vertex,
         radius: gripper.jaw_radius(),
         gripper: Some(gripper),
     };
@@ -397,7 +423,6 @@ pub fn drape_with_progress(
             *slot = l.id;
         }
     }
-    d.label_id = label_id;
     Ok(d)
 }
 
@@ -511,10 +536,16 @@ pub fn drape_mesh(
     let mut x: Vec<DVec3> = match cfg.initial {
         InitialState::Hanging => {
             let [bx, by, bz] = hanging_frame(&rest, grasp);
+            let (sn, cs) = cfg.start_roll_deg.to_radians().sin_cos();
             rest.iter()
                 .map(|p| {
                     let d = *p - rest[grasp];
-                    DVec3::new(bx.dot(d), by.dot(d), bz.dot(d))
+                    let q = DVec3::new(bx.dot(d), by.dot(d), bz.dot(d));
+                    if cfg.start_roll_deg == 0.0 {
+                        q
+                    } else {
+                        DVec3::new(q.x, cs * q.y - sn * q.z, sn * q.y + cs * q.z)
+                    }
                 })
                 .collect()
         }

@@ -1,0 +1,513 @@
+//! What varies from one drape of a dataset to the next, where a real grasp varies.
+//!
+//! The paper drapes one template per category, held exactly at each grasp point label, and
+//! photographs it from a fixed dome. A robot's grasp is none of that: the gripper closes a few
+//! centimetres off any label, sometimes on the other layer, the garment was lifted from a
+//! crumpled pile, it is another garment of the category (other proportions, other cloth), and
+//! the camera stands wherever the robot put it. [`Variation`] samples each of these per shard,
+//! seeded by the dataset seed and the shard's identity, so a dataset is still the same bytes
+//! for the same seed:
+//!
+//! * **grasp point** — a vertex drawn uniformly among those within `grasp_radius_m` (geodesic,
+//!   along the surface) of the label's vertex; with probability `other_layer` the vertex under
+//!   it on the other layer (nearest in the flat garment's plane). [`GraspSpec::Random`] grasps
+//!   at area-uniform random points of the whole garment instead of at labels.
+//! * **start state** — the hanging start turned by up to ±`start_roll_deg` about the jaws'
+//!   axis ([`cloth_sim::sim::DrapeConfig::start_roll_deg`]), and the drape's jitter seeded.
+//! * **garment** — each of the four [`Proportions`] factors uniform in 1 ± `proportions`;
+//!   bending stiffness scaled by a log-uniform factor in [1/`bend_range`, `bend_range`].
+//! * **scene** — the gripper (and the garment on it) turned about the vertical by up to
+//!   ±`yaw_deg` (physically the same drape, seen from elsewhere).
+//! * **capture** — with `capture`, the rotating capture starts at a random angle; with
+//!   [`ViewSpec::Random`](crate::generate::ViewSpec) every camera pose is random; Kinect
+//!   noise parameters scaled by 1 ± `sensor` per shard.
+//!
+//! The truth of each shard ([`GraspTruth`]) records what was drawn, including the grasp point
+//! in flat-garment coordinates, so that a grasp is scored by where it really was.
+
+use crate::error::{Error, Result};
+use cloth_sim::Garment;
+use cloth_sim::garment::geometry::SurfaceGraph;
+use cloth_sim::garment::templates::Proportions;
+use depth_render::{KinectConfig, View};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Where the gripper closes: at the grasp point labels, or at random points of the garment.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GraspSpec {
+    /// One shard per grasp point label (and drape).
+    #[default]
+    Labels,
+    /// N area-uniform random points of each garment, anywhere on it (a test of grasps
+    /// between and beyond the labels).
+    Random(u32),
+}
+
+impl std::str::FromStr for GraspSpec {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "labels" => Ok(GraspSpec::Labels),
+            _ => match s.strip_prefix("random:").map(str::parse::<u32>) {
+                Some(Ok(n)) if (1..=MAX_RANDOM_GRASPS).contains(&n) => Ok(GraspSpec::Random(n)),
+                Some(_) => Err(Error::Invalid {
+                    field: "grasps",
+                    value: s.into(),
+                    message: format!("random:N needs N in 1..={MAX_RANDOM_GRASPS}"),
+                }),
+                None => Err(Error::Invalid {
+                    field: "grasps",
+                    value: s.into(),
+                    message: "expected `labels` or `random:N`".into(),
+                }),
+            },
+        }
+    }
+}
+
+/// Most random grasps per garment (each is a drape).
+pub const MAX_RANDOM_GRASPS: u32 = 10_000;
+/// Most drapes per label.
+pub const MAX_DRAPES_PER_LABEL: u32 = 1_000;
+
+/// The ranges each shard's drape and capture are drawn from (module docs). `Default` (=
+/// [`Variation::none`]) varies nothing but the drape's seed: the paper's protocol.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Variation {
+    /// Drapes per grasp, each a different sample of everything below.
+    pub drapes_per_label: u32,
+    /// Largest geodesic distance of the grasp vertex from the label's, metres.
+    pub grasp_radius_m: f64,
+    /// Probability that the gripper closes on the other layer.
+    pub other_layer: f64,
+    /// Largest turn of the hanging start about the jaws' axis, degrees.
+    pub start_roll_deg: f64,
+    /// Largest turn of the scene about the vertical, degrees (180 = any).
+    pub yaw_deg: f64,
+    /// Relative half-range of each proportion factor (0.1 = ±10 %).
+    pub proportions: f64,
+    /// Bending stiffness factor range [1/b, b], log-uniform (1 = the preset).
+    pub bend_range: f64,
+    /// The rotating capture starts at a random angle.
+    pub capture: bool,
+    /// Relative half-range of the Kinect model's noise parameters.
+    pub sensor: f64,
+}
+
+impl Default for Variation {
+    fn default() -> Self {
+        Self::none()
+    }
+}
+
+impl Variation {
+    /// Nothing varies but the drape's seed (the paper's protocol).
+    pub fn none() -> Self {
+        Variation {
+            drapes_per_label: 1,
+            grasp_radius_m: 0.0,
+            other_layer: 0.0,
+            start_roll_deg: 0.0,
+            yaw_deg: 0.0,
+            proportions: 0.0,
+            bend_range: 1.0,
+            capture: false,
+            sensor: 0.0,
+        }
+    }
+
+    /// For training sets: grasps within 3 cm of the labels and on either layer, starts turned
+    /// up to 20°, any yaw, proportions ±8 %, bending ×1/3–3.
+    pub fn train() -> Self {
+        Variation {
+            grasp_radius_m: 0.03,
+            other_layer: 0.3,
+            start_roll_deg: 20.0,
+            yaw_deg: 180.0,
+            proportions: 0.08,
+            bend_range: 3.0,
+            ..Self::none()
+        }
+    }
+
+    /// For validation and test sets: wider than training everywhere (reality differs from
+    /// the training set): grasps within 5 cm, half of them on the other layer, starts up to
+    /// 35°, proportions ±12 %, bending ×1/4–4, random capture start, Kinect noise ±30 %.
+    pub fn test() -> Self {
+        Variation {
+            grasp_radius_m: 0.05,
+            other_layer: 0.5,
+            start_roll_deg: 35.0,
+            yaw_deg: 180.0,
+            proportions: 0.12,
+            bend_range: 4.0,
+            capture: true,
+            sensor: 0.3,
+            ..Self::none()
+        }
+    }
+
+    /// The preset called `name` (`none`, `train`, `test`).
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "none" | "paper" => Ok(Self::none()),
+            "train" => Ok(Self::train()),
+            "test" => Ok(Self::test()),
+            _ => Err(Error::Invalid {
+                field: "vary",
+                value: name.into(),
+                message: "expected `none`, `train` or `test`".into(),
+            }),
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field: &'static str, value: String, message: &str| {
+            Err(Error::Invalid {
+                field,
+                value,
+                message: message.into(),
+            })
+        };
+        if !(1..=MAX_DRAPES_PER_LABEL).contains(&self.drapes_per_label) {
+            return bad(
+                "drapes_per_label",
+                self.drapes_per_label.to_string(),
+                &format!("must lie in 1..={MAX_DRAPES_PER_LABEL}"),
+            );
+        }
+        let checks: [(&'static str, f64, f64, f64); 6] = [
+            ("grasp_radius_m", self.grasp_radius_m, 0.0, 0.5),
+            ("other_layer", self.other_layer, 0.0, 1.0),
+            ("start_roll_deg", self.start_roll_deg, 0.0, 90.0),
+            ("yaw_deg", self.yaw_deg, 0.0, 180.0),
+            ("proportions", self.proportions, 0.0, 0.4),
+            ("sensor", self.sensor, 0.0, 0.9),
+        ];
+        for (field, v, lo, hi) in checks {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return bad(field, v.to_string(), &format!("must lie in [{lo}, {hi}]"));
+            }
+        }
+        if !(self.bend_range.is_finite() && (1.0..=100.0).contains(&self.bend_range)) {
+            return bad(
+                "bend_range",
+                self.bend_range.to_string(),
+                "must lie in [1, 100] (1 = the material preset)",
+            );
+        }
+        Ok(())
+    }
+
+    /// Draws the garment's proportions and bending factor (in this order, from `rng`).
+    pub fn sample_garment(&self, rng: &mut ChaCha8Rng) -> (Proportions, f64) {
+        let p = self.proportions;
+        let mut f = || {
+            if p > 0.0 {
+                1.0 + rng.random_range(-p..=p)
+            } else {
+                1.0
+            }
+        };
+        let prop = Proportions {
+            width: f(),
+            length: f(),
+            limb_length: f(),
+            limb_width: f(),
+        };
+        let b = self.bend_range.ln();
+        let bend = if b > 0.0 {
+            rng.random_range(-b..=b).exp()
+        } else {
+            1.0
+        };
+        (prop, bend)
+    }
+
+    /// Draws the start roll and scene yaw, degrees.
+    pub fn sample_pose(&self, rng: &mut ChaCha8Rng) -> (f64, f64) {
+        let mut u = |r: f64| {
+            if r > 0.0 {
+                rng.random_range(-r..=r)
+            } else {
+                0.0
+            }
+        };
+        let roll = u(self.start_roll_deg);
+        let yaw = u(self.yaw_deg);
+        (roll, yaw)
+    }
+
+    /// The grasp vertex near `vertex` (within the grasp radius, maybe on the other layer), and
+    /// whether it is on the other layer.
+    pub fn sample_grasp_vertex(
+        &self,
+        g: &Garment,
+        vertex: u32,
+        rng: &mut ChaCha8Rng,
+    ) -> (u32, bool) {
+        let mut v = vertex;
+        if self.grasp_radius_m > 0.0 {
+            let dist = SurfaceGraph::new(&g.vertices, &g.faces).dijkstra(vertex);
+            let near: Vec<u32> = (0..g.vertices.len() as u32)
+                .filter(|&i| dist[i as usize] <= self.grasp_radius_m)
+                .collect();
+            v = near[rng.random_range(0..near.len())];
+        }
+        let flip = self.other_layer > 0.0 && rng.random_bool(self.other_layer);
+        if flip && let Some(o) = other_layer_vertex(g, v) {
+            return (o, true);
+        }
+        (v, false)
+    }
+
+    /// Kinect parameters of one shard: the noise terms scaled by 1 ± `sensor`.
+    pub fn sample_kinect(&self, base: &KinectConfig, rng: &mut ChaCha8Rng) -> KinectConfig {
+        let s = self.sensor;
+        let mut f = || {
+            if s > 0.0 {
+                1.0 + rng.random_range(-s..=s)
+            } else {
+                1.0
+            }
+        };
+        let mut k = base.clone();
+        k.axial_sigma_a_m *= f();
+        k.axial_sigma_b_per_m *= f();
+        k.lateral_sigma_px *= f();
+        k.discontinuity_dropout = (k.discontinuity_dropout * f()).clamp(0.0, 1.0);
+        k.grazing_start_deg = (k.grazing_start_deg * f()).min(k.grazing_full_deg - 1.0);
+        k
+    }
+}
+
+/// The vertex under `v` on the other layer: the nearest in the flat garment's plane among the
+/// vertices on the other side of the layers' mid-plane (`None` for a single-layer garment).
+pub fn other_layer_vertex(g: &Garment, v: u32) -> Option<u32> {
+    let p = g.vertices[v as usize];
+    let mid = {
+        let (lo, hi) = g
+            .vertices
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), q| {
+                (lo.min(q[2]), hi.max(q[2]))
+            });
+        if hi - lo < 1e-4 {
+            return None;
+        }
+        0.5 * (lo + hi)
+    };
+    let side = p[2] > mid;
+    g.vertices
+        .iter()
+        .enumerate()
+        .filter(|(_, q)| (q[2] > mid) != side)
+        .map(|(i, q)| {
+            let d = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
+            (d, i as u32)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+        .map(|(_, i)| i)
+}
+
+/// An area-uniform random point of the garment, as the nearest vertex of the triangle it
+/// falls in.
+pub fn random_surface_vertex(g: &Garment, rng: &mut ChaCha8Rng) -> u32 {
+    let area = |t: &[u32; 3]| {
+        let p = |i: u32| g.vertices[i as usize].map(|c| c as f64);
+        let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let x = [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ];
+        0.5 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+    };
+    let total: f64 = g.faces.iter().map(area).sum();
+    let mut r = rng.random_range(0.0..total);
+    let mut tri = g.faces[g.faces.len() - 1];
+    for t in &g.faces {
+        let a = area(t);
+        if r < a {
+            tri = *t;
+            break;
+        }
+        r -= a;
+    }
+    // Barycentric sample; the largest coordinate names the nearest corner's region.
+    let (s, t): (f64, f64) = (rng.random(), rng.random());
+    let (s, t) = if s + t > 1.0 {
+        (1.0 - s, 1.0 - t)
+    } else {
+        (s, t)
+    };
+    let b = [1.0 - s - t, s, t];
+    let k = (0..3).max_by(|&i, &j| b[i].total_cmp(&b[j])).unwrap();
+    tri[k]
+}
+
+/// Distance between two points of the flat garment, metres, taken to the nearest symmetric
+/// image of `a`: the templates lie with their centre line on x = 0 and the two layers stacked
+/// along z, so the left/right image is (−x, y) and the front/back image is the same (x, y);
+/// the labels cover one quarter of the garment (paper §III-C). Measured in the flat plane.
+pub fn symmetric_distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let dy = a[1] - b[1];
+    let dx = (a[0] - b[0]).abs().min((a[0] + b[0]).abs());
+    (dx * dx + dy * dy).sqrt()
+}
+
+/// The grasp point label nearest a flat-garment point (under the symmetry).
+pub fn nearest_label(label_points: &[[f64; 3]], p: [f64; 3]) -> u32 {
+    label_points
+        .iter()
+        .enumerate()
+        .map(|(i, q)| (symmetric_distance(p, *q), i as u32 + 1))
+        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+        .map(|(_, l)| l)
+        .unwrap_or(1)
+}
+
+/// Where a shard's grasp really was, and what was drawn for it (the shard's `grasp` metadata).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GraspTruth {
+    /// A random point of the garment, not a label (its `label` is then the nearest label).
+    pub random: bool,
+    /// Which drape of this grasp (0-based).
+    pub drape: u32,
+    /// The held vertex of this garment instance's mesh.
+    pub vertex: u32,
+    /// The grasp point on the flat garment, metres (the held vertex's rest position).
+    pub point: [f64; 3],
+    /// This garment instance's grasp point labels on the flat garment, metres (id − 1 order).
+    pub label_points: Vec<[f64; 3]>,
+    /// Whether the grasp landed on the other layer.
+    pub other_layer: bool,
+    pub proportions: Proportions,
+    /// Bending stiffness relative to the material preset.
+    pub bend_factor: f64,
+    pub start_roll_deg: f64,
+    pub yaw_deg: f64,
+}
+
+impl GraspTruth {
+    /// Flat-garment distance (cm, nearest symmetric image) from the true grasp point to
+    /// label `label`'s point on this garment; `None` for an unknown label.
+    pub fn distance_to_label_cm(&self, label: u32) -> Option<f64> {
+        let q = self.label_points.get((label as usize).checked_sub(1)?)?;
+        Some(100.0 * symmetric_distance(self.point, *q))
+    }
+}
+
+/// Random camera poses around `target`: distance `radius` × U[0.85, 1.25], elevation
+/// U[−15°, 45°], any azimuth, the aim off the target by up to 3 cm per axis, and the camera
+/// rolled by up to ±5° about its optical axis (a hand-placed or robot-mounted sensor).
+pub fn random_views(
+    n: usize,
+    radius: f64,
+    target: [f64; 3],
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<View>> {
+    (0..n)
+        .map(|_| {
+            let dist = radius * rng.random_range(0.85..=1.25);
+            let el = rng.random_range(-15.0f64..=45.0).to_radians();
+            let az_deg = rng.random_range(0.0f64..360.0);
+            let az = az_deg.to_radians();
+            let aim = [
+                target[0] + rng.random_range(-0.03..=0.03),
+                target[1] + rng.random_range(-0.03..=0.03),
+                target[2] + rng.random_range(-0.03..=0.03),
+            ];
+            let roll = rng.random_range(-5.0f64..=5.0).to_radians();
+            let eye = [
+                aim[0] + dist * el.cos() * az.cos(),
+                aim[1] + dist * el.cos() * az.sin(),
+                aim[2] + dist * el.sin(),
+            ];
+            let (r, t) = depth_render::look_at(eye, aim)?;
+            // Roll about the optical axis: the camera's x and y axes (R's first two columns)
+            // turn about its z axis.
+            let (sn, cs) = roll.sin_cos();
+            let mut rr = r;
+            for row in &mut rr {
+                let (x, y) = (row[0], row[1]);
+                row[0] = cs * x + sn * y;
+                row[1] = -sn * x + cs * y;
+            }
+            Ok(View {
+                world_from_camera: (rr, t),
+                height_group: 0,
+                azimuth_deg: az_deg,
+                elevation_deg: el.to_degrees(),
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn symmetric_distance_takes_the_mirror_image() {
+        // A point on the left sleeve is as far from a right-sleeve label as its mirror image.
+        let a = [-0.30, 0.40, 0.0025];
+        let b = [0.30, 0.40, -0.0025];
+        assert!(symmetric_distance(a, b) < 1e-12);
+        assert!((symmetric_distance([0.1, 0.0, 0.0], [0.4, 0.4, 0.0]) - 0.5).abs() < 1e-12);
+        assert_eq!(
+            nearest_label(&[[0.0, 0.0, 0.0], [0.2, 0.0, 0.0]], [-0.19, 0.0, 0.0]),
+            2
+        );
+    }
+
+    #[test]
+    fn grasps_stay_within_the_radius_and_the_other_layer_is_across() {
+        let g = cloth_sim::garment::template("shorts", cloth_sim::Size::M, 0.03).unwrap();
+        let l = g.label(13).unwrap().vertex;
+        let v = Variation {
+            grasp_radius_m: 0.06,
+            ..Variation::none()
+        };
+        let dist = SurfaceGraph::new(&g.vertices, &g.faces).dijkstra(l);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut seen = std::collections::BTreeSet::new();
+        for _ in 0..200 {
+            let (s, other) = v.sample_grasp_vertex(&g, l, &mut rng);
+            assert!(!other);
+            assert!(dist[s as usize] <= 0.06 + 1e-12);
+            seen.insert(s);
+        }
+        assert!(seen.len() > 5, "the radius should offer several vertices");
+        let o = other_layer_vertex(&g, l).unwrap();
+        let (p, q) = (g.vertices[l as usize], g.vertices[o as usize]);
+        assert!(p[2] * q[2] < 0.0, "{p:?} {q:?}: not across the layers");
+        assert!(((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() < 0.03);
+    }
+
+    #[test]
+    fn random_views_keep_their_ranges_and_are_proper_rotations() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let target = [0.0, 0.0, -0.4];
+        for v in random_views(50, 1.5, target, &mut rng).unwrap() {
+            let p = v.position();
+            let d = ((p[0] - target[0]).powi(2)
+                + (p[1] - target[1]).powi(2)
+                + (p[2] - target[2]).powi(2))
+            .sqrt();
+            assert!((1.5 * 0.85 - 0.06..=1.5 * 1.25 + 0.06).contains(&d), "{d}");
+            let r = v.world_from_camera.0;
+            let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
+                - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+                + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+            assert!((det - 1.0).abs() < 1e-9);
+        }
+    }
+}
