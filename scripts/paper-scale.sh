@@ -1,9 +1,15 @@
 #!/usr/bin/env bash
-# The paper-scale experiment: all 115 grasp point labels of the sweater, jeans and shorts (3 cm
-# meshes) × the 90-camera dome as the training set; the same labels draped again with another seed
-# and ±30 % material, captured rotating (30 views) with the Kinect sensor model as the unseen test
-# set; then `drape train` and `drape eval` (Tables I–III, Fig. 7). About 13 minutes on 2 cores
-# after the build; ≈ 660 MB on disk. Results of one run: docs/paper-scale/report.md.
+# The paper-scale experiment with an honest protocol: three disjoint sets made by drape's own
+# generator (3 cm meshes, all 115 grasp point labels of the sweater, jeans and shorts):
+#   training    seeds 101: 2 drapes per label varied as `--vary train`, 90-camera dome, Kinect noise
+#   validation  seeds 102/103: `--vary test` (wider than training), rotating capture of 30 views,
+#               label grasps and 8 random-point grasps per garment
+#   test        seeds 104/105: `--vary test`, 30 random camera poses, label grasps and 8
+#               random-point grasps per garment — used for nothing but the report
+# then `drape select` chooses λ, the metric-extent weight and the vote threshold on the
+# validation set alone, `drape train` trains with the choice, and `drape eval` writes the
+# report on the test set (Tables I–III, Fig. 7). About 45 minutes on 2 cores after the build;
+# ≈ 2 GB on disk. Results of one run: docs/paper-scale/.
 # Usage: scripts/paper-scale.sh [OUT_DIR]   (default out/paper; a killed run resumes)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,9 +17,24 @@ export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
 cargo build --release --bin drape
 bin="$CARGO_TARGET_DIR/release/drape"
 out=${1:-out/paper}
-"$bin" generate --garments sweater,jeans,shorts --edge-length 0.03 --seed 1 --out "$out/dataset"
-"$bin" generate --garments sweater,jeans,shorts --edge-length 0.03 --seed 2 --perturb-material 0.3 \
-  --sensor kinect --views rotate:30 --out "$out/test"
-"$bin" train --data "$out/dataset" --out "$out/model.drape"
-"$bin" eval --model "$out/model.drape" --data "$out/dataset" --test "$out/test" --out "$out/report"
-echo "paper-scale: report in $out/report/report.md"
+gen=("$bin" generate --garments sweater,jeans,shorts --edge-length 0.03 --sensor kinect)
+"${gen[@]}" --vary train --drapes-per-label 2 --seed 101 --out "$out/train"
+"${gen[@]}" --vary test --views rotate:30 --seed 102 --out "$out/val"
+"${gen[@]}" --vary test --views rotate:30 --grasps random:8 --seed 103 --out "$out/val-random"
+"${gen[@]}" --vary test --views random:30 --seed 104 --out "$out/test"
+"${gen[@]}" --vary test --views random:30 --grasps random:8 --seed 105 --out "$out/test-random"
+"$bin" select --data "$out/train" --validation "$out/val" --validation "$out/val-random" \
+  --out "$out/chosen.json"
+"$bin" train --data "$out/train" --config "$out/chosen.json" --out "$out/model.drape"
+"$bin" eval --model "$out/model.drape" --data "$out/train" --test "$out/test" \
+  --test "$out/test-random" --out "$out/report"
+{
+  echo
+  echo "## Provenance"
+  echo
+  echo "- commit: $(git rev-parse HEAD 2>/dev/null || echo unknown)"
+  echo "- $("$bin" --version); datasets: $(grep -m1 '"code_version"' "$out/train/manifest.json" | sed 's/^ *//')"
+  echo "- Table I: training set \`train\`; Tables II, III, Fig. 7: test sets \`test\`, \`test-random\` (used for no choice)"
+  echo "- hyperparameters chosen on \`val\`, \`val-random\` (\`chosen.md\`)"
+} >> "$out/report/report.md"
+echo "paper-scale: report in $out/report/report.md (choice in $out/chosen.md)"

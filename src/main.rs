@@ -161,6 +161,37 @@ enum Cmd {
         #[arg(long)]
         small: bool,
     },
+    /// Choose the hyperparameters on a validation set: for each Lasso λ the codebook and
+    /// features are computed once, then each metric-extent weight and vote threshold is
+    /// scored by the fraction of validation grasps within 15 cm (mean over garments). Writes
+    /// the winner as a `--config` file for `drape train` and a Markdown table of every
+    /// candidate beside it. The test set takes no part.
+    Select {
+        /// Training dataset.
+        #[arg(long)]
+        data: PathBuf,
+        /// Validation set(s), disjoint from the training and test sets (repeatable).
+        #[arg(long, required = true)]
+        validation: Vec<PathBuf>,
+        /// Configuration file to write (the Markdown table goes beside it, `.md`).
+        #[arg(long, default_value = "chosen.json")]
+        out: PathBuf,
+        /// Base configuration (JSON, as for `drape train --config`).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Start from the small test configuration.
+        #[arg(long)]
+        small: bool,
+        /// Lasso λ values to try.
+        #[arg(long, value_delimiter = ',', default_value = "0.15,0.3")]
+        lambda: Vec<f32>,
+        /// Metric-extent weights to try (0 = without the garment's metric size).
+        #[arg(long, value_delimiter = ',', default_value = "0,1,3")]
+        metric_weight: Vec<f32>,
+        /// Vote thresholds to try.
+        #[arg(long, value_delimiter = ',', default_value = "0.5,0.6,0.7")]
+        vote_threshold: Vec<f64>,
+    },
     /// Evaluate a model: Table I (leave-one-grasp-point-out rank), Table II (category accuracy, discard rate), Table III, Fig. 7, confusion matrices; one Markdown report.
     Eval {
         #[arg(long)]
@@ -168,9 +199,17 @@ enum Cmd {
         /// Simulated dataset for Table I (normally the training set).
         #[arg(long)]
         data: PathBuf,
-        /// Separate test set for Tables II, III and Fig. 7 (default: --data, flagged in the report).
+        /// Separate test set for Tables II, III and Fig. 7 (default: --data, flagged in the
+        /// report): a dataset from `drape generate`, or a directory with a `truth.json` and
+        /// depth frames (see the README). Repeat to score several as one test set (e.g. the
+        /// label grasps and the random-point grasps).
         #[arg(long)]
-        test: Option<PathBuf>,
+        test: Vec<PathBuf>,
+        /// Score the model as trained only (Tables II, III, Fig. 7): no Table I and no
+        /// classifiers retrained on subsets of the training views — the quick scoring of a
+        /// validation set. --data is then not read.
+        #[arg(long)]
+        model_only: bool,
         /// Report directory.
         #[arg(long, default_value = "out/report")]
         out: PathBuf,
@@ -321,26 +360,58 @@ fn run_train(data: &Path, out: &Path, cfg: &PipelineConfig) -> CliResult<Model> 
     Ok(model)
 }
 
-fn run_eval(model_path: &Path, data: &Path, test: Option<&Path>, out: &Path) -> CliResult<PathBuf> {
+fn run_eval(
+    model_path: &Path,
+    data: &Path,
+    test: &[PathBuf],
+    model_only: bool,
+    out: &Path,
+) -> CliResult<PathBuf> {
     let model = Model::load(model_path).map_err(pipeline_err)?;
     let t = Instant::now();
-    let (_, train) = pipeline::train::dataset_features(data, &model, true).map_err(pipeline_err)?;
-    let test_dir = test.unwrap_or(data);
-    let testf = match test {
-        Some(p) if pipeline::external::is_external(p) => {
+    let mut sets = Vec::new();
+    for p in test {
+        sets.push(if pipeline::external::is_external(p) {
             pipeline::external::external_features(p, &model).map_err(pipeline_err)?
-        }
-        Some(p) => {
+        } else {
             pipeline::train::dataset_features(p, &model, true)
                 .map_err(pipeline_err)?
                 .1
-        }
-        None => train.clone(),
+        });
+    }
+    let test_names = if test.is_empty() {
+        data.display().to_string()
+    } else {
+        test.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join("`, `")
     };
-    let ev = pipeline::eval::evaluate(&model, &train, &testf, test.is_some(), true)
-        .map_err(pipeline_err)?;
-    let report = pipeline::report::write_report(out, &model, &ev, model_path, data, test_dir)
-        .map_err(pipeline_err)?;
+    let ev = if model_only {
+        if sets.is_empty() {
+            return Err(Error::Invalid {
+                field: "model-only",
+                value: "set".into(),
+                message: "needs at least one --test set".into(),
+            }
+            .into());
+        }
+        pipeline::eval::evaluate_model(&model, &pipeline::eval::concat(sets))
+            .map_err(pipeline_err)?
+    } else {
+        let (_, train) =
+            pipeline::train::dataset_features(data, &model, true).map_err(pipeline_err)?;
+        let unseen = !sets.is_empty();
+        let testf = if unseen {
+            pipeline::eval::concat(sets)
+        } else {
+            train.clone()
+        };
+        pipeline::eval::evaluate(&model, &train, &testf, unseen, true).map_err(pipeline_err)?
+    };
+    let report =
+        pipeline::report::write_report(out, &model, &ev, model_path, data, Path::new(&test_names))
+            .map_err(pipeline_err)?;
     println!("evaluation in {:.1} s", t.elapsed().as_secs_f64());
     print!("{}", summary(&model, &ev));
     println!("report: {}", report.display());
@@ -673,13 +744,67 @@ fn run(cli: Cli) -> CliResult<()> {
             )?;
             run_train(&data, &out, &cfg)?;
         }
+        Cmd::Select {
+            data,
+            validation,
+            out,
+            config,
+            small,
+            lambda,
+            metric_weight,
+            vote_threshold,
+        } => {
+            let base = train_config(
+                config.as_deref(),
+                small,
+                None,
+                None,
+                None,
+                None,
+                None,
+                None,
+                None,
+            )?;
+            let grid = pipeline::select::Grid {
+                lambda,
+                metric_weight,
+                vote_threshold,
+            };
+            let t = Instant::now();
+            let sel = pipeline::select::select(&data, &validation, &base, &grid, true)
+                .map_err(pipeline_err)?;
+            dataset::write_atomic(
+                &out,
+                serde_json::to_string_pretty(&sel.config)
+                    .unwrap()
+                    .as_bytes(),
+            )?;
+            let md = out.with_extension("md");
+            dataset::write_atomic(
+                &md,
+                pipeline::select::markdown(&sel, &data, &validation).as_bytes(),
+            )?;
+            let b = &sel.candidates[sel.best];
+            println!(
+                "chosen in {:.1} s: λ = {}, metric weight {}, vote threshold {} (within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} % on validation)",
+                t.elapsed().as_secs_f64(),
+                b.lambda,
+                b.metric_weight,
+                b.vote_threshold,
+                100.0 * b.score,
+                100.0 * b.accuracy,
+                100.0 * b.discarded
+            );
+            println!("config: {} (table: {})", out.display(), md.display());
+        }
         Cmd::Eval {
             model,
             data,
             test,
+            model_only,
             out,
         } => {
-            run_eval(&model, &data, test.as_deref(), &out)?;
+            run_eval(&model, &data, &test, model_only, &out)?;
         }
         Cmd::Recognize {
             model,
@@ -749,7 +874,13 @@ fn run(cli: Cli) -> CliResult<()> {
                 let model_path = out.join("model.drape");
                 run_train(&data, &model_path, &PipelineConfig::default())?;
                 println!("4/4 evaluation");
-                let report = run_eval(&model_path, &data, Some(&test), &out.join("report"))?;
+                let report = run_eval(
+                    &model_path,
+                    &data,
+                    std::slice::from_ref(&test),
+                    false,
+                    &out.join("report"),
+                )?;
                 println!(
                     "demo complete in {:.1} s: report {}",
                     t0.elapsed().as_secs_f64(),
@@ -758,14 +889,20 @@ fn run(cli: Cli) -> CliResult<()> {
                 return Ok(());
             }
             let picked = spread_labels(labels, 25);
+            // Three disjoint sets, as the paper-scale experiment makes them: training drapes
+            // varied as `--vary train` (seed 1), a validation set and a test set varied wider
+            // (`--vary test`, seeds 2 and 3, Kinect noise, rotating and random-pose captures),
+            // the test set with grasps at random points besides the labels.
             let cfg = GenerateConfig {
                 labels: Some(picked.clone()),
                 edge_length,
                 seed: 1,
+                sensor: "kinect".into(),
+                variation: drape::variation::Variation::train(),
                 ..Default::default()
             };
             println!(
-                "1/4 training set: {} garments × labels {picked:?} × 90 dome views (ideal sensor, {:.1} cm mesh)",
+                "1/5 training set: {} garments × labels {picked:?} × 90 dome views (Kinect sensor, {:.1} cm mesh, varied drapes)",
                 cfg.garments.len(),
                 edge_length * 100.0
             );
@@ -782,19 +919,49 @@ fn run(cli: Cli) -> CliResult<()> {
                 stale
             };
             run_generate(&data, &cfg, stale(&data), jobs, &backend("auto")?)?;
-            let tcfg = GenerateConfig {
-                labels: Some(picked),
+            let held_out = |seed: u64, views: ViewSpec, grasps| GenerateConfig {
+                labels: Some(picked.clone()),
                 edge_length,
-                seed: 2,
-                perturb_material: 0.3,
+                seed,
                 sensor: "kinect".into(),
-                views: ViewSpec::Rotate(test_views),
+                views,
+                grasps,
+                variation: drape::variation::Variation::test(),
                 ..Default::default()
             };
+            let val = out.join("validation");
             println!(
-                "2/4 unseen test set: seed 2, material ± 30 %, Kinect noise, rotating capture of {test_views} views"
+                "2/5 validation set: seed 2, wider variation, Kinect noise (varied), rotating capture of {test_views} views"
             );
-            run_generate(&test, &tcfg, stale(&test), jobs, &backend("auto")?)?;
+            run_generate(
+                &val,
+                &held_out(2, ViewSpec::Rotate(test_views), Default::default()),
+                stale(&val),
+                jobs,
+                &backend("auto")?,
+            )?;
+            let test_random = out.join("test-random");
+            println!(
+                "3/5 test set: seed 3, {test_views} random camera poses; label grasps and 2 random-point grasps per garment"
+            );
+            run_generate(
+                &test,
+                &held_out(3, ViewSpec::Random(test_views), Default::default()),
+                stale(&test),
+                jobs,
+                &backend("auto")?,
+            )?;
+            run_generate(
+                &test_random,
+                &held_out(
+                    4,
+                    ViewSpec::Random(test_views),
+                    drape::variation::GraspSpec::Random(2),
+                ),
+                stale(&test_random),
+                jobs,
+                &backend("auto")?,
+            )?;
             if previews {
                 let ds = dataset::Dataset::open(&data)?;
                 for (entry, shard) in ds.manifest.shards.iter().zip(ds.shards()) {
@@ -802,12 +969,25 @@ fn run(cli: Cli) -> CliResult<()> {
                     preview::write_preview(&shard?, &png, 128)?;
                 }
             }
-            println!("3/4 training");
+            println!("4/5 training, and scoring on the validation set");
             let model_path = out.join("model.drape");
             let pcfg = PipelineConfig::default();
             run_train(&data, &model_path, &pcfg)?;
-            println!("4/4 evaluation");
-            let report = run_eval(&model_path, &data, Some(&test), &out.join("report"))?;
+            run_eval(
+                &model_path,
+                &data,
+                std::slice::from_ref(&val),
+                true,
+                &out.join("validation-report"),
+            )?;
+            println!("5/5 evaluation on the test set");
+            let report = run_eval(
+                &model_path,
+                &data,
+                &[test.clone(), test_random.clone()],
+                false,
+                &out.join("report"),
+            )?;
             println!(
                 "demo complete in {:.1} s: report {}",
                 t0.elapsed().as_secs_f64(),

@@ -218,3 +218,153 @@ fn the_cli_keeps_mesa_quiet_without_a_runtime_dir() {
     let mode = fs::metadata(&runtime[0]).unwrap().permissions().mode();
     assert_eq!(mode & 0o777, 0o700);
 }
+
+fn truth(dir: &Path, file: &str) -> drape::variation::GraspTruth {
+    let s = dataset::read_shard(&dir.join(file)).unwrap();
+    serde_json::from_str(
+        s.meta
+            .grasp
+            .as_deref()
+            .expect("the shard records its grasp"),
+    )
+    .unwrap()
+}
+
+/// The variation reaches every shard, seeded by the dataset seed and the shard: several drapes
+/// per label differ from each other, each grasp lies within the grasp radius of its label (plus
+/// one mesh edge for a grasp moved to the other layer), random grasps record their point and
+/// nearest label, and the files are the same bytes whatever the number of jobs.
+#[test]
+fn varied_drapes_are_recorded_seeded_and_deterministic() {
+    let variation = drape::variation::Variation {
+        drapes_per_label: 2,
+        ..drape::variation::Variation::train()
+    };
+    let cfg = GenerateConfig {
+        labels: Some(vec![7]),
+        variation: variation.clone(),
+        ..tiny()
+    };
+    let (a, b) = (scratch("vary-a"), scratch("vary-b"));
+    generate(&a, &cfg, false, 2, &render(), &quiet).unwrap();
+    generate(&b, &cfg, false, 1, &render(), &quiet).unwrap();
+    let files = ["shorts_007-00.mcap", "shorts_007-01.mcap"];
+    for f in files {
+        assert_eq!(bytes(&a, f), bytes(&b, f), "{f} depends on the job count");
+    }
+    assert_ne!(bytes(&a, files[0]), bytes(&a, files[1]));
+    let (t0, t1) = (truth(&a, files[0]), truth(&a, files[1]));
+    assert_ne!(t0.proportions, t1.proportions);
+    for t in [&t0, &t1] {
+        assert!(!t.random && t.label_points.len() == 25);
+        let d = t.distance_to_label_cm(7).unwrap();
+        assert!(
+            d <= 100.0 * (variation.grasp_radius_m + 0.04) + 1e-9,
+            "grasp {d:.1} cm from label 7: {t:?}"
+        );
+        let p = t.proportions;
+        for f in [p.width, p.length, p.limb_length, p.limb_width] {
+            assert!((f - 1.0).abs() <= variation.proportions + 1e-12);
+        }
+        assert!(t.bend_factor >= 1.0 / variation.bend_range - 1e-12);
+        assert!(t.bend_factor <= variation.bend_range + 1e-12);
+        assert!(t.start_roll_deg.abs() <= variation.start_roll_deg);
+    }
+
+    // Random grasps: their label is the one nearest their point, in the manifest too.
+    let r = scratch("vary-random");
+    let rc = GenerateConfig {
+        grasps: "random:2".parse().unwrap(),
+        ..tiny()
+    };
+    generate(&r, &rc, false, 2, &render(), &quiet).unwrap();
+    let ds = dataset::Dataset::open(&r).unwrap();
+    assert_eq!(ds.manifest.shards.len(), 2);
+    for s in &ds.manifest.shards {
+        let t = truth(&r, &s.file);
+        assert!(t.random && s.file.starts_with("shorts_r000"));
+        assert_eq!(
+            s.label,
+            drape::variation::nearest_label(&t.label_points, t.point)
+        );
+        let nearest = t.distance_to_label_cm(s.label).unwrap();
+        assert!((1..=25).all(|l| t.distance_to_label_cm(l).unwrap() >= nearest));
+    }
+
+    // The dataset seed reaches the drape itself, not only the material and the noise.
+    let (s5, s6) = (scratch("seed5"), scratch("seed6"));
+    let plain = GenerateConfig {
+        labels: Some(vec![1]),
+        perturb_material: 0.0,
+        sensor: "ideal".into(),
+        ..tiny()
+    };
+    generate(&s5, &plain, false, 1, &render(), &quiet).unwrap();
+    generate(
+        &s6,
+        &GenerateConfig { seed: 6, ..plain },
+        false,
+        1,
+        &render(),
+        &quiet,
+    )
+    .unwrap();
+    let mesh = |d: &Path| {
+        dataset::read_shard(&d.join(shard_file("shorts", 1)))
+            .unwrap()
+            .mesh_ply
+    };
+    assert_ne!(mesh(&s5), mesh(&s6), "the seed did not change the drape");
+    for d in [a, b, r, s5, s6] {
+        fs::remove_dir_all(d).ok();
+    }
+}
+
+#[test]
+fn bad_variations_are_refused_before_any_work() {
+    let out = scratch("bad-vary");
+    for (v, field) in [
+        (
+            drape::variation::Variation {
+                drapes_per_label: 0,
+                ..Default::default()
+            },
+            "drapes_per_label",
+        ),
+        (
+            drape::variation::Variation {
+                other_layer: 1.5,
+                ..Default::default()
+            },
+            "other_layer",
+        ),
+        (
+            drape::variation::Variation {
+                bend_range: f64::NAN,
+                ..Default::default()
+            },
+            "bend_range",
+        ),
+    ] {
+        let cfg = GenerateConfig {
+            variation: v,
+            ..tiny()
+        };
+        match generate(&out, &cfg, false, 1, &render(), &quiet) {
+            Err(Error::Invalid { field: f, .. }) => assert_eq!(f, field),
+            r => panic!("{field}: expected a refusal, got {r:?}"),
+        }
+        assert!(!out.join("manifest.json").exists());
+    }
+    for bad in ["random:0", "random:x", "labels:3", "random:4294967295"] {
+        assert!(bad.parse::<drape::variation::GraspSpec>().is_err(), "{bad}");
+    }
+    assert!("random:0".parse::<ViewSpec>().is_err());
+    assert!("random:100000000".parse::<ViewSpec>().is_err());
+    let neg = GenerateConfig {
+        perturb_material: -1.0,
+        ..tiny()
+    };
+    assert!(generate(&out, &neg, false, 1, &render(), &quiet).is_err());
+    fs::remove_dir_all(&out).ok();
+}

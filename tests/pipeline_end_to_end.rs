@@ -390,3 +390,129 @@ fn cli_recognize_prints_json_and_reports_errors() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/m.drape"));
 }
+
+/// An external test set (`truth.json` + `.npy` frames, as another simulator or a real
+/// recording would provide) is scored like the drape dataset it was exported from: the same
+/// grasps, the same truth and (up to segmentation) the same categories; a grasp given by its
+/// vertex or point is scored from that point.
+#[test]
+fn external_test_sets_score_like_drape_test_sets() {
+    use drape::pipeline::eval::evaluate_model;
+    use drape::pipeline::external::{TRUTH_FILE, external_features, is_external};
+    let f = fixture();
+    let dir = f.dir.join("external");
+    let _ = std::fs::remove_dir_all(&dir);
+    // The ideal-sensor training shards: their depth is valid on the whole mask, so segmenting
+    // the exported frames recovers the masks and the features are the shards' own.
+    let ds = drape::dataset::Dataset::open(&f.train_dir).unwrap();
+    let mut grasps = Vec::new();
+    for (i, shard) in ds.shards().enumerate() {
+        let shard = shard.unwrap();
+        let sub = dir.join(format!("grasp_{i:02}"));
+        std::fs::create_dir_all(&sub).unwrap();
+        for (k, v) in shard.views.iter().enumerate() {
+            // Only the garment's depth: what a segmentation of a real frame would keep.
+            let depth: Vec<f32> = v
+                .depth
+                .iter()
+                .zip(&v.mask)
+                .map(|(&d, &m)| if m != 0 { d } else { f32::NAN })
+                .collect();
+            input::write_npy_f32(
+                &sub.join(format!("{k:03}.npy")),
+                v.intrinsics.width as usize,
+                v.intrinsics.height as usize,
+                &depth,
+            )
+            .unwrap();
+        }
+        let g =
+            cloth_sim::garment::template(&shard.meta.garment, cloth_sim::Size::M, 0.015).unwrap();
+        // Half the grasps by label, a quarter by vertex, a quarter by flat-garment point.
+        let mut e = serde_json::json!({
+            "frames": format!("grasp_{i:02}/"),
+            "category": shard.meta.category,
+            "garment": shard.meta.garment,
+        });
+        let l = shard.meta.label;
+        match i % 4 {
+            0 | 1 => e["label"] = l.into(),
+            2 => e["grasp_vertex"] = g.label(l).unwrap().vertex.into(),
+            _ => {
+                let p = g.geometry.flat[l as usize - 1];
+                e["grasp_point"] = serde_json::json!([p[0], p[1]]);
+            }
+        }
+        grasps.push(e);
+    }
+    std::fs::write(
+        dir.join(TRUTH_FILE),
+        serde_json::to_vec(&serde_json::json!({ "grasps": grasps })).unwrap(),
+    )
+    .unwrap();
+    assert!(is_external(&dir) && !is_external(&f.test_dir));
+    let ext = evaluate_model(&f.model, &external_features(&dir, &f.model).unwrap()).unwrap();
+    let (_, testf) = dataset_features(&f.train_dir, &f.model, false).unwrap();
+    let own = evaluate_model(&f.model, &testf).unwrap();
+    let (a, b) = (&ext.test[0].trials, &own.test[0].trials);
+    assert_eq!(a.len(), 12);
+    assert_eq!(a.len(), b.len());
+    let mut same = 0;
+    for (x, y) in a.iter().zip(b) {
+        assert_eq!(
+            (x.true_category, x.true_label),
+            (y.true_category, y.true_label)
+        );
+        assert_eq!(x.random_grasp, x.shard % 4 >= 2, "{x:?}");
+        same += usize::from((x.category, x.label) == (y.category, y.label));
+        // Scored from the grasp point: 0 cm when the predicted label is the true one.
+        if x.category == Some(x.true_category) {
+            let d = x
+                .point_distance_cm
+                .expect("an external grasp is scored from its point");
+            if x.label == Some(x.true_label) {
+                assert!(d < 1e-6, "{x:?}");
+            }
+        }
+    }
+    // Segmentation (nearest connected object, no mask) cuts some folded views differently from
+    // the renderer's masks, which moves grasp labels more than categories.
+    let cats = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| x.category == y.category)
+        .count();
+    assert!(
+        cats >= 10,
+        "{cats} of 12 categories agree with the shards' ({same} decisions)"
+    );
+
+    // Bad truth files name the field.
+    for (body, needle) in [
+        (r#"{"grasps": []}"#, "grasps"),
+        (
+            r#"{"grasps": [{"frames": "grasp_00/", "category": "kilt", "label": 1}]}"#,
+            "kilt",
+        ),
+        (
+            r#"{"grasps": [{"frames": "grasp_00/", "category": "jeans"}]}"#,
+            "exactly one",
+        ),
+        (
+            r#"{"grasps": [{"frames": "grasp_00/", "category": "jeans", "label": 1, "colour": 3}]}"#,
+            "colour",
+        ),
+        (
+            r#"{"grasps": [{"frames": "grasp_00/", "category": "jeans", "grasp_vertex": 99999999}]}"#,
+            "99999999",
+        ),
+    ] {
+        std::fs::write(dir.join(TRUTH_FILE), body).unwrap();
+        let e = external_features(&dir, &f.model).unwrap_err().to_string();
+        assert!(
+            e.contains(needle) && e.contains(TRUTH_FILE),
+            "{needle}: {e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -315,6 +315,47 @@ pub struct Evaluation {
     pub seconds: f64,
 }
 
+/// Tables II, III and Fig. 7 of the trained model alone on `test`: no Table I, no classifier
+/// retrained on subsets of the training views (the scoring of a validation set, where only
+/// the model as trained is being chosen).
+pub fn evaluate_model(model: &Model, test: &FeatureSet) -> Result<Evaluation> {
+    let t0 = std::time::Instant::now();
+    Ok(Evaluation {
+        table1: Vec::new(),
+        test: vec![TestResult {
+            group: "All (as trained)".into(),
+            trials: test_trials(&model.classifier, test, &model.garments)?,
+        }],
+        unseen_test_set: true,
+        train_views: model.training.views,
+        test_views: test.len(),
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Concatenates the feature sets of several test sets into one (their shards renumbered).
+pub fn concat(sets: Vec<FeatureSet>) -> FeatureSet {
+    let mut out = FeatureSet::default();
+    for s in sets {
+        let offset = out
+            .truth
+            .len()
+            .max(out.meta.iter().map(|m| m.shard + 1).max().unwrap_or(0));
+        let shards = s.meta_shards().max(s.truth.len());
+        out.d = s.d;
+        out.x.extend_from_slice(&s.x);
+        out.meta.extend(s.meta.into_iter().map(|mut m| {
+            m.shard += offset;
+            m
+        }));
+        let mut truth = s.truth;
+        truth.resize(shards, None);
+        out.truth.extend(truth);
+        out.skipped += s.skipped;
+    }
+    out
+}
+
 /// Runs every protocol: Table I on `train` (simulated, the model's training data or another
 /// simulated set), Table II / III / Fig. 7 on `test`, for the training sets of Table II.
 pub fn evaluate(

@@ -24,6 +24,8 @@
 //!   `[x, y, z]`, the frame `drape garments --export` writes). A grasp given by vertex or point
 //!   is scored from that point, to the nearest symmetric image (as random grasps are), and its
 //!   true label is the label nearest it.
+//! * `fx` (optional): the depth camera's focal length in pixels, for the garment's metric size
+//!   (default: a Kinect's 525 px at 640 px wide, scaled to the frame width).
 
 use super::error::{IoAt, PipelineError, Result};
 use super::input::read_input;
@@ -68,6 +70,10 @@ pub struct TruthGrasp {
     pub grasp_vertex: Option<u32>,
     #[serde(default)]
     pub grasp_point: Option<Vec<f64>>,
+    /// Focal length of the depth camera, pixels (default: a Kinect's, scaled to the frame
+    /// width).
+    #[serde(default)]
+    pub fx: Option<f64>,
 }
 
 /// Whether `dir` is an external test set (holds a `truth.json`).
@@ -114,6 +120,15 @@ pub fn read_truth(dir: &Path) -> Result<TruthFile> {
                 &path,
                 format!("grasps[{i}]"),
                 "give exactly one of `label`, `grasp_vertex` or `grasp_point`",
+            ));
+        }
+        if let Some(fx) = g.fx
+            && !(fx.is_finite() && fx > 0.0)
+        {
+            return Err(bad(
+                &path,
+                format!("grasps[{i}].fx"),
+                format!("{fx} must be a positive focal length in pixels"),
             ));
         }
         if let Some(p) = &g.grasp_point
@@ -241,7 +256,11 @@ pub fn external_features(dir: &Path, model: &Model) -> Result<FeatureSet> {
         )?;
         let rows: Vec<Option<Vec<f32>>> = frames
             .par_iter()
-            .map(|f| rec.frame_feature(f, &mut StageTimes::default()))
+            .map(|f| {
+                let focal =
+                    g.fx.unwrap_or_else(|| super::view::default_focal_px(f.width));
+                rec.frame_feature_at(f, focal, &mut StageTimes::default())
+            })
             .collect::<Result<_>>()?;
         for r in rows {
             match r {

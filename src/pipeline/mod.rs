@@ -28,6 +28,7 @@ pub mod model;
 pub mod plot;
 pub mod recognize;
 pub mod report;
+pub mod select;
 pub mod synthetic;
 pub mod train;
 pub mod view;
@@ -60,6 +61,10 @@ pub struct PipelineConfig {
     /// Both SVM layers, the voting threshold and Algorithm 1's ξ (metres: the geometry tables
     /// hold flat-garment coordinates in metres).
     pub classifier: TwoLayerConfig,
+    /// Weight of the garment's metric extent (height, width, √area in metres; module
+    /// [`view`]) placed before the pooled codes, in both layers; 0 leaves it out.
+    #[serde(default)]
+    pub metric_weight: f32,
     /// Height groups of the training views used (`None` = all).
     pub train_groups: Option<Vec<u8>>,
     /// Seed of descriptor sampling, dictionary learning and the SVMs.
@@ -108,13 +113,46 @@ impl Default for PipelineConfig {
                 // The 1×1 pyramid level: the paper uses the pyramid in layer 2 only (§IV-B-2).
                 layer1_features: Layer1Features::Columns { start: 0, len: k },
             },
+            metric_weight: 0.0,
             train_groups: None,
             seed: 0,
         }
     }
 }
 
+/// Columns the metric extent takes before the pooled codes when `metric_weight` > 0.
+pub const METRIC_DIMS: usize = 3;
+
 impl PipelineConfig {
+    /// Length of the feature vector of a view: the metric extent (if weighted) and the
+    /// pooled codes of a codebook of `k` atoms.
+    pub fn feature_dim(&self, k: usize) -> usize {
+        self.pyramid.output_dim(k) + self.metric_dims()
+    }
+
+    /// 3 with the metric extent, else 0.
+    pub fn metric_dims(&self) -> usize {
+        if self.metric_weight > 0.0 {
+            METRIC_DIMS
+        } else {
+            0
+        }
+    }
+
+    /// The view's feature: the weighted metric extent, then the pooled codes.
+    pub fn feature(&self, crop: &view::ViewCrop, focal_px: f64, pooled: Vec<f32>) -> Vec<f32> {
+        if self.metric_dims() == 0 {
+            return pooled;
+        }
+        let mut v: Vec<f32> = crop
+            .metric_extent(focal_px)
+            .iter()
+            .map(|e| e * self.metric_weight)
+            .collect();
+        v.extend(pooled);
+        v
+    }
+
     /// A small, fast configuration for tests and the demo's smoke runs.
     pub fn small() -> Self {
         let k = 64;
@@ -142,6 +180,13 @@ impl PipelineConfig {
                 "crop_size_px",
                 self.crop_size_px.to_string(),
                 "must hold one SIFT descriptor (≥ 3·bin_size + 1)",
+            );
+        }
+        if !(self.metric_weight.is_finite() && (0.0..=1000.0).contains(&self.metric_weight)) {
+            return bad(
+                "metric_weight",
+                self.metric_weight.to_string(),
+                "must lie in [0, 1000] (0 = no metric extent)",
             );
         }
         if self.descriptors_per_view == 0 {

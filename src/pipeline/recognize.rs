@@ -86,8 +86,20 @@ impl<'m> Recognizer<'m> {
         c
     }
 
-    /// The pooled feature vector of one frame; `None` when no garment or no descriptor is found.
+    /// The feature vector of one frame; `None` when no garment or no descriptor is found. The
+    /// focal length, needed for the metric extent, is a Kinect's scaled to the frame's width
+    /// ([`view::default_focal_px`]).
     pub fn frame_feature(&self, f: &DepthImage, t: &mut StageTimes) -> Result<Option<Vec<f32>>> {
+        self.frame_feature_at(f, view::default_focal_px(f.width), t)
+    }
+
+    /// [`Self::frame_feature`] for a sensor of focal length `focal_px` (pixels).
+    pub fn frame_feature_at(
+        &self,
+        f: &DepthImage,
+        focal_px: f64,
+        t: &mut StageTimes,
+    ) -> Result<Option<Vec<f32>>> {
         let Some(crop) = self.crop(f, t) else {
             return Ok(None);
         };
@@ -112,7 +124,7 @@ impl<'m> Recognizer<'m> {
             &self.model.config.pyramid,
         )?;
         t.pool += s.elapsed();
-        Ok(Some(v))
+        Ok(Some(self.model.config.feature(&crop, focal_px, v)))
     }
 
     /// Classifies the pooled features of one grasp (`m × d`).
@@ -175,7 +187,7 @@ impl<'m> Recognizer<'m> {
 impl Model {
     /// Length of the pooled feature vector the classifier expects.
     pub fn classifier_dim(&self) -> usize {
-        self.config.pyramid.output_dim(self.codebook.k)
+        self.config.feature_dim(self.codebook.k)
     }
 }
 

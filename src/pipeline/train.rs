@@ -46,6 +46,8 @@ pub struct ViewMeta {
 #[derive(Clone, Debug, Default)]
 pub struct ViewSet {
     pub crops: Vec<ViewCrop>,
+    /// Focal length of each crop's camera, pixels (for the metric extent).
+    pub focal_px: Vec<f64>,
     pub meta: Vec<ViewMeta>,
     /// Per shard (manifest order): where its grasp really was, when the shard records it.
     pub truth: Vec<Option<GraspTruth>>,
@@ -76,6 +78,10 @@ impl FeatureSet {
     }
     pub fn row(&self, i: usize) -> &[f32] {
         &self.x[i * self.d..(i + 1) * self.d]
+    }
+    /// Number of shards the rows index (one past the largest shard index).
+    pub fn meta_shards(&self) -> usize {
+        self.meta.iter().map(|m| m.shard + 1).max().unwrap_or(0)
     }
     /// Rows where `keep` holds, as a new set.
     pub fn filter(&self, keep: impl Fn(&ViewMeta) -> bool) -> FeatureSet {
@@ -206,7 +212,7 @@ pub fn load_views(
                         ids.keys().collect::<Vec<_>>()
                     ),
                 })?;
-        let crops: Vec<(Option<ViewCrop>, u8)> = shard
+        let crops: Vec<(Option<ViewCrop>, u8, f64)> = shard
             .views
             .par_iter()
             .map(|v| {
@@ -219,10 +225,10 @@ pub fn load_views(
                     cfg.crop_margin_px,
                     cfg.crop_size_px,
                 );
-                (c, v.height_group)
+                (c, v.height_group, v.intrinsics.fx)
             })
             .collect();
-        for (c, group) in crops {
+        for (c, group, fx) in crops {
             if let Some(g) = &cfg.train_groups {
                 if !g.contains(&group) && group != 0 {
                     continue;
@@ -231,6 +237,7 @@ pub fn load_views(
             match c {
                 Some(c) => {
                     set.crops.push(c);
+                    set.focal_px.push(fx);
                     set.meta.push(ViewMeta {
                         shard: si,
                         category,
@@ -314,12 +321,13 @@ pub fn pooled_features(
     k: usize,
     show: bool,
 ) -> Result<FeatureSet> {
-    let d = cfg.pyramid.output_dim(k);
+    let d = cfg.feature_dim(k);
     let pb = bar(views.crops.len() as u64, "features", show);
     let rows: Vec<Result<Option<(Vec<f32>, usize, usize)>>> = views
         .crops
         .par_iter()
-        .map(|c| {
+        .zip(&views.focal_px)
+        .map(|(c, &focal)| {
             let r = (|| {
                 let desc = match view::sift(dsift, c) {
                     Ok(d) => d,
@@ -336,7 +344,11 @@ pub fn pooled_features(
                 }
                 let codes = encoder.encode(&desc.descriptors)?;
                 let pooled = view::pool(&codes, &view::positions(&desc, c), &cfg.pyramid)?;
-                Ok(Some((pooled, desc.len(), codes.nnz())))
+                Ok(Some((
+                    cfg.feature(c, focal, pooled),
+                    desc.len(),
+                    codes.nnz(),
+                )))
             })();
             pb.inc(1);
             r
@@ -378,6 +390,24 @@ pub fn fit_classifier(
     let label: Vec<u32> = fs.meta.iter().map(|m| m.label).collect();
     let geometry = garments.iter().map(|g| g.flat.clone()).collect();
     let mut c = cfg.classifier.clone();
+    // The metric extent sits before the pooled codes: layer 1 sees it together with its
+    // configured pooled columns when those start at the first (the 1×1 level).
+    let m = cfg.metric_dims();
+    if let classifier::Layer1Features::Columns { start, len } = c.layer1_features
+        && m > 0
+    {
+        c.layer1_features = if start == 0 {
+            classifier::Layer1Features::Columns {
+                start: 0,
+                len: len + m,
+            }
+        } else {
+            classifier::Layer1Features::Columns {
+                start: start + m,
+                len,
+            }
+        };
+    }
     c.layer1.seed = cfg.seed;
     c.layer2.seed = cfg.seed;
     let mut clf = TwoLayerClassifier::new(c);
@@ -387,7 +417,7 @@ pub fn fit_classifier(
 
 /// Checks that a dataset can train the two layers: at least two categories for layer 1 and at
 /// least two grasp point labels of every garment for layer 2.
-fn check_trainable(ds: &Dataset) -> Result<()> {
+pub fn check_trainable(ds: &Dataset) -> Result<()> {
     let bad = |reason: String| {
         Err(PipelineError::Dataset {
             path: ds.dir.clone(),

@@ -23,6 +23,23 @@ pub struct ViewCrop {
     pub height: usize,
     pub depth: Vec<f32>,
     pub mask: Vec<u8>,
+    /// The garment's mask height, width and √area in the full frame, pixels, times its median
+    /// valid depth, metres (so metres × focal length); zeros where no depth is valid.
+    pub extent: [f32; 3],
+}
+
+impl ViewCrop {
+    /// The garment's height, width and √area in metres, for a focal length in pixels.
+    pub fn metric_extent(&self, focal_px: f64) -> [f32; 3] {
+        let f = focal_px as f32;
+        self.extent.map(|e| e / f)
+    }
+}
+
+/// The focal length assumed for a frame of `width` pixels whose intrinsics are unknown: a
+/// Kinect's (525 px at 640 px wide), scaled to the width.
+pub fn default_focal_px(width: usize) -> f64 {
+    525.0 * width as f64 / 640.0
 }
 
 /// Crops a frame to its mask and resizes the crop (longer side = `size`); `None` when the mask
@@ -45,7 +62,37 @@ pub fn crop_and_resize(
         mask: mask.to_vec(),
     };
     let c = crop_to_mask(&frame, margin)?;
-    Some(resize(c.width, c.height, &c.depth, &c.mask, size))
+    let mut r = resize(c.width, c.height, &c.depth, &c.mask, size);
+    r.extent = extent(c.width, c.height, &c.depth, &c.mask);
+    Some(r)
+}
+
+/// [`ViewCrop::extent`] of a crop.
+fn extent(w: usize, h: usize, depth: &[f32], mask: &[u8]) -> [f32; 3] {
+    let (mut x0, mut x1, mut y0, mut y1, mut n) = (usize::MAX, 0, usize::MAX, 0, 0usize);
+    let mut z = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            if mask[i] != 0 {
+                (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+                n += 1;
+                if depth[i].is_finite() && depth[i] > 0.0 {
+                    z.push(depth[i]);
+                }
+            }
+        }
+    }
+    if z.is_empty() {
+        return [0.0; 3];
+    }
+    let mid = z.len() / 2;
+    let (_, &mut med, _) = z.select_nth_unstable_by(mid, f32::total_cmp);
+    [
+        (y1 + 1 - y0) as f32 * med,
+        (x1 + 1 - x0) as f32 * med,
+        (n as f32).sqrt() * med,
+    ]
 }
 
 /// Box-filter resize to longer side `size` (averaging only valid on-object depths).
@@ -90,6 +137,7 @@ pub fn resize(w: usize, h: usize, depth: &[f32], mask: &[u8], size: usize) -> Vi
         height: oh,
         depth: od,
         mask: om,
+        extent: [0.0; 3],
     }
 }
 

@@ -577,3 +577,57 @@ fn pattern_corners_are_not_sharp_so_the_boundary_is_delaunay() {
         }
     }
 }
+
+/// Garments of other proportions (`Proportions`, ±12 % per factor, every corner of the box)
+/// mesh into valid garments with every label, and a wider body moves the labels outwards by
+/// the factor (to within a mesh edge: labels sit on the nearest vertex).
+#[test]
+fn every_proportion_within_twelve_percent_meshes_with_its_labels() {
+    use cloth_sim::garment::templates::Proportions;
+    for name in ["sweater", "jeans", "shorts"] {
+        let m = garment::build(
+            name,
+            &TemplateConfig {
+                edge_length: 0.03,
+                ..TemplateConfig::default()
+            },
+        )
+        .unwrap();
+        for i in 0..81usize {
+            let f = |k: usize| 1.0 + 0.12 * (((i / 3usize.pow(k as u32)) % 3) as f64 - 1.0);
+            let proportions = Proportions {
+                width: f(0),
+                length: f(1),
+                limb_length: f(2),
+                limb_width: f(3),
+            };
+            let cfg = TemplateConfig {
+                edge_length: 0.03,
+                proportions,
+                ..TemplateConfig::default()
+            };
+            let g = garment::build(name, &cfg)
+                .unwrap_or_else(|e| panic!("{name} {proportions:?}: {e}"));
+            assert_eq!(g.labels.len(), m.labels.len());
+        }
+        let wide = garment::build(
+            name,
+            &TemplateConfig {
+                edge_length: 0.03,
+                proportions: Proportions {
+                    width: 1.12,
+                    ..Proportions::default()
+                },
+                ..TemplateConfig::default()
+            },
+        )
+        .unwrap();
+        if name != "sweater" {
+            // Trouser labels span the body's width: each moves out by the width factor.
+            for (a, b) in m.geometry.flat.iter().zip(&wide.geometry.flat) {
+                assert!((b[0] - 1.12 * a[0]).abs() <= 0.03, "{name}: {a:?} → {b:?}");
+                assert!((b[1] - a[1]).abs() <= 0.03, "{name}: {a:?} → {b:?}");
+            }
+        }
+    }
+}

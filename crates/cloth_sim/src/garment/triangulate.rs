@@ -170,16 +170,23 @@ pub fn delaunay(input: &[[f64; 2]]) -> Vec<[usize; 3]> {
         'walk: loop {
             steps += 1;
             if steps > 4 * verts.len() + 16 {
-                // Fallback (never expected on Delaunay meshes): linear search.
+                // Fallback: the walk cycled, which rounding in the orientation tests can make it
+                // do for a point on (or within rounding of) an edge. Take the triangle the
+                // point is least outside of: it contains the point up to rounding (every point
+                // lies inside the super triangle, so some triangle contains it exactly).
                 t = (0..verts.len())
-                    .find(|&t| {
-                        alive[t]
-                            && (0..3).all(|k| {
+                    .filter(|&t| alive[t])
+                    .map(|t| {
+                        let inside = (0..3)
+                            .map(|k| {
                                 orient(pts[verts[t][(k + 1) % 3]], pts[verts[t][(k + 2) % 3]], p)
-                                    >= 0.0
                             })
+                            .fold(f64::INFINITY, f64::min);
+                        (inside, t)
                     })
-                    .expect("point inside the super triangle");
+                    .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)))
+                    .map(|(_, t)| t)
+                    .unwrap_or(last);
                 break;
             }
             for k in 0..3 {

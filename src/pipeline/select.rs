@@ -1,0 +1,249 @@
+//! `drape select`: hyperparameters chosen on a validation set, never on the test set.
+//!
+//! For each Lasso λ of the grid the codebook is learned and every training and validation view
+//! is coded and pooled once (as [`train`](super::train::train) does); for each metric-extent
+//! weight the two layers are fitted on the training features, and each vote threshold is
+//! applied to the validation grasps. A candidate scores
+//!
+//!   s = mean over garments of the fraction of validation grasps within 15 cm
+//!
+//! (distances from the true grasp point where the set records it; a discarded or
+//! mis-categorised grasp counts as a failure, so s rewards accuracy and penalises discards at
+//! once), ties broken by the category accuracy of the decided grasps, then by fewer discards,
+//! then by the grid's order. The winner's configuration is written as JSON for
+//! `drape train --config`, with a Markdown table of every candidate.
+
+use super::PipelineConfig;
+use super::error::{PipelineError, Result};
+use super::eval::{Trial, category_accuracy, concat, cumulative_within, test_trials};
+use super::train::{
+    FeatureSet, check_trainable, dataset_garments, fit_classifier, load_views, pooled_features,
+    sample_descriptors,
+};
+use crate::dataset::Dataset;
+use ::features::DenseSift;
+use serde::Serialize;
+use sparse_code::{DictionaryLearner, Encoder};
+use std::path::{Path, PathBuf};
+
+/// The values tried for each hyperparameter.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Grid {
+    pub lambda: Vec<f32>,
+    pub metric_weight: Vec<f32>,
+    pub vote_threshold: Vec<f64>,
+}
+
+impl Default for Grid {
+    fn default() -> Self {
+        Grid {
+            lambda: vec![0.15, 0.3],
+            metric_weight: vec![0.0, 1.0, 3.0],
+            vote_threshold: vec![0.5, 0.6, 0.7],
+        }
+    }
+}
+
+/// One candidate's validation figures.
+#[derive(Clone, Debug, Serialize)]
+pub struct Candidate {
+    pub lambda: f32,
+    pub metric_weight: f32,
+    pub vote_threshold: f64,
+    /// Mean over garments of the fraction of grasps within 15 cm.
+    pub score: f64,
+    /// Category accuracy of the decided grasps, and the fraction discarded.
+    pub accuracy: f64,
+    pub discarded: f64,
+}
+
+/// The outcome: every candidate, and the winner's configuration.
+#[derive(Clone, Debug, Serialize)]
+pub struct Selection {
+    pub candidates: Vec<Candidate>,
+    pub best: usize,
+    pub config: PipelineConfig,
+}
+
+fn score(trials: &[Trial], garments: usize) -> (f64, f64, f64) {
+    let per: Vec<f64> = (0..garments as u32)
+        .filter_map(|c| {
+            let d: Vec<Option<f64>> = trials
+                .iter()
+                .filter(|t| t.true_category == c)
+                .map(Trial::score_cm)
+                .collect();
+            (!d.is_empty()).then(|| cumulative_within(&d, &[15.0])[0])
+        })
+        .collect();
+    let s = per.iter().sum::<f64>() / per.len().max(1) as f64;
+    let pairs: Vec<_> = trials
+        .iter()
+        .map(|t| (t.true_category, t.category))
+        .collect();
+    let (acc, disc, _, _) = category_accuracy(&pairs);
+    (s, if acc.is_nan() { 0.0 } else { acc }, disc)
+}
+
+/// The metric extent's columns scaled from weight 1 (how the features are computed here) to
+/// `w`, or dropped for `w` = 0.
+fn reweighted(fs: &FeatureSet, w: f32, m: usize) -> FeatureSet {
+    let d = if w > 0.0 { fs.d } else { fs.d - m };
+    let mut x = Vec::with_capacity(fs.len() * d);
+    for i in 0..fs.len() {
+        let row = fs.row(i);
+        if w > 0.0 {
+            x.extend(row[..m].iter().map(|v| v * w));
+        }
+        x.extend_from_slice(&row[m..]);
+    }
+    FeatureSet {
+        x,
+        d,
+        meta: fs.meta.clone(),
+        truth: fs.truth.clone(),
+        ..Default::default()
+    }
+}
+
+/// Runs the selection (module docs) from `base` over `grid`.
+pub fn select(
+    train_dir: &Path,
+    validation: &[PathBuf],
+    base: &PipelineConfig,
+    grid: &Grid,
+    show: bool,
+) -> Result<Selection> {
+    if validation.is_empty()
+        || grid.lambda.is_empty()
+        || grid.metric_weight.is_empty()
+        || grid.vote_threshold.is_empty()
+    {
+        return Err(PipelineError::Invalid {
+            field: "grid",
+            value: format!("{grid:?} with {} validation sets", validation.len()),
+            message: "needs a validation set and at least one value per hyperparameter".into(),
+        });
+    }
+    let ds = Dataset::open(train_dir)?;
+    check_trainable(&ds)?;
+    let garments = dataset_garments(&ds)?;
+    let m = super::METRIC_DIMS;
+    let mut candidates = Vec::new();
+    let mut configs = Vec::new();
+    for &lambda in &grid.lambda {
+        // Features with the metric extent at weight 1: each weight rescales those columns.
+        let mut cfg = base.clone();
+        cfg.dict.lambda = lambda;
+        cfg.metric_weight = 1.0;
+        cfg.validate()?;
+        let dsift = DenseSift::new(cfg.sift.clone())?;
+        let views = load_views(&ds, &garments, &cfg, show)?;
+        let sample = sample_descriptors(
+            &views,
+            &dsift,
+            cfg.descriptors_per_view,
+            cfg.max_codebook_samples,
+            cfg.seed,
+            show,
+        )?;
+        let mut learner = DictionaryLearner::new(sparse_code::DictConfig {
+            seed: cfg.seed,
+            ..cfg.dict.clone()
+        })?;
+        let codebook = learner.fit(&sample, sample.len() / 128, 128)?.clone();
+        let encoder = Encoder::new(&codebook, &cfg.dict.lasso_config())?;
+        let train = pooled_features(&views, &dsift, &encoder, &cfg, codebook.k, show)?;
+        drop(views);
+        let mut vals = Vec::new();
+        for v in validation {
+            let vds = Dataset::open(v)?;
+            let vv = load_views(
+                &vds,
+                &garments,
+                &PipelineConfig {
+                    train_groups: None,
+                    ..cfg.clone()
+                },
+                show,
+            )?;
+            vals.push(pooled_features(
+                &vv, &dsift, &encoder, &cfg, codebook.k, show,
+            )?);
+        }
+        let val = concat(vals);
+        for &w in &grid.metric_weight {
+            let mut cw = cfg.clone();
+            cw.metric_weight = w;
+            let tr = reweighted(&train, w, m);
+            let va = reweighted(&val, w, m);
+            let mut clf = fit_classifier(&tr, &garments, &cw)?;
+            for &t in &grid.vote_threshold {
+                clf.config.vote_threshold = t;
+                let trials = test_trials(&clf, &va, &garments)?;
+                let (score, accuracy, discarded) = score(&trials, garments.len());
+                if show {
+                    eprintln!(
+                        "λ = {lambda}, metric weight {w}, vote threshold {t}: within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} %",
+                        100.0 * score,
+                        100.0 * accuracy,
+                        100.0 * discarded
+                    );
+                }
+                candidates.push(Candidate {
+                    lambda,
+                    metric_weight: w,
+                    vote_threshold: t,
+                    score,
+                    accuracy,
+                    discarded,
+                });
+                let mut c = cw.clone();
+                c.classifier.vote_threshold = t;
+                configs.push(c);
+            }
+        }
+    }
+    let best = (0..candidates.len())
+        .max_by(|&a, &b| {
+            let (x, y) = (&candidates[a], &candidates[b]);
+            x.score
+                .total_cmp(&y.score)
+                .then(x.accuracy.total_cmp(&y.accuracy))
+                .then(y.discarded.total_cmp(&x.discarded))
+                // The earlier candidate wins a full tie.
+                .then(b.cmp(&a))
+        })
+        .expect("the grid is not empty");
+    Ok(Selection {
+        config: configs[best].clone(),
+        candidates,
+        best,
+    })
+}
+
+/// The selection as a Markdown table.
+pub fn markdown(sel: &Selection, train: &Path, validation: &[PathBuf]) -> String {
+    let mut s = format!(
+        "# Hyperparameters chosen on the validation set\n\n- training set: `{}`\n- validation: `{}`\n- score: mean over garments of the fraction of validation grasps within 15 cm (discarded and mis-categorised grasps fail); ties: accuracy, then fewer discards\n\n| λ | metric weight | vote threshold | within 15 cm | accuracy (decided) | discarded |\n|---|---|---|---|---|---|\n",
+        train.display(),
+        validation
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join("`, `")
+    );
+    for (i, c) in sel.candidates.iter().enumerate() {
+        let mark = if i == sel.best { "**" } else { "" };
+        s += &format!(
+            "| {mark}{}{mark} | {mark}{}{mark} | {mark}{}{mark} | {mark}{:.1} %{mark} | {:.1} % | {:.1} % |\n",
+            c.lambda,
+            c.metric_weight,
+            c.vote_threshold,
+            100.0 * c.score,
+            100.0 * c.accuracy,
+            100.0 * c.discarded
+        );
+    }
+    s
+}
