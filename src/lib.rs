@@ -11,6 +11,7 @@
 //! - [`ros2`]: CDR encoding of the ROS 2 messages in a shard.
 //! - [`dataset`]: shards (one MCAP file per garment and grasp point label) and the manifest.
 //! - [`generate`]: the batch job behind `drape generate`: drape, render, add sensor noise, write.
+//! - [`variation`]: what varies from drape to drape (grasp point, start, garment, capture).
 //! - [`integrity`]: every shard's CRCs checked when read; SHA-256s in the manifest.
 //! - [`limits`]: bounds on every size that reaches an allocation.
 //! - [`lock`]: one writer per dataset directory.
@@ -25,5 +26,6 @@ pub mod lock;
 pub mod pipeline;
 pub mod preview;
 pub mod ros2;
+pub mod variation;
 
 pub use error::{Error, Result};

@@ -128,6 +128,7 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
     let views = match cfg.views {
         ViewSpec::Dome => cfg.dome.ring_cameras.iter().map(|&n| n as usize).sum(),
         ViewSpec::Rotate(n) => n.saturating_mul(cfg.rotation.turns as usize),
+        ViewSpec::Random(n) => n,
     };
     if views == 0 || views > MAX_VIEWS {
         return Err(invalid(

@@ -88,6 +88,7 @@ fn real_mcap() -> &'static Vec<u8> {
             seed: 0,
             drape_stats: "{}".into(),
             code_version: "test".into(),
+            grasp: None,
         };
         let p = dir().join("real.mcap");
         write_shard(&p, &meta, &[v.clone(), v], Some(b"ply")).unwrap();

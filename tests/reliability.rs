@@ -56,6 +56,7 @@ fn small_shard(path: &Path) {
         seed: 1,
         drape_stats: "{}".into(),
         code_version: "test".into(),
+        grasp: None,
     };
     write_shard(
         path,
@@ -415,6 +416,7 @@ fn failed_writes_remove_their_partial_files() {
         seed: 0,
         drape_stats: "{}".into(),
         code_version: "test".into(),
+        grasp: None,
     };
     assert!(write_shard(&dir.join("a.mcap"), &meta, &[bad], None).is_err());
     // /dev/full: every write fails as on a full disk (the rename is never reached).

@@ -17,7 +17,8 @@ use super::error::{PipelineError, Result};
 use super::model::{CODE_VERSION, GarmentInfo, MODEL_FORMAT, Model, TrainingSummary};
 use super::view::{self, ViewCrop};
 use crate::dataset::Dataset;
-use crate::generate::GenerateConfig;
+use crate::generate::{GenerateConfig, is_garment_file, load_garment};
+use crate::variation::GraspTruth;
 use ::features::DenseSift;
 use classifier::TwoLayerClassifier;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -45,7 +46,11 @@ pub struct ViewMeta {
 #[derive(Clone, Debug, Default)]
 pub struct ViewSet {
     pub crops: Vec<ViewCrop>,
+    /// Focal length of each crop's camera, pixels (for the metric extent).
+    pub focal_px: Vec<f64>,
     pub meta: Vec<ViewMeta>,
+    /// Per shard (manifest order): where its grasp really was, when the shard records it.
+    pub truth: Vec<Option<GraspTruth>>,
     /// Views without any garment pixel.
     pub skipped: usize,
 }
@@ -57,6 +62,8 @@ pub struct FeatureSet {
     pub x: Vec<f32>,
     pub d: usize,
     pub meta: Vec<ViewMeta>,
+    /// Per shard, as [`ViewSet::truth`].
+    pub truth: Vec<Option<GraspTruth>>,
     pub skipped: usize,
     pub mean_descriptors: f64,
     pub mean_nonzeros: f64,
@@ -72,6 +79,10 @@ impl FeatureSet {
     pub fn row(&self, i: usize) -> &[f32] {
         &self.x[i * self.d..(i + 1) * self.d]
     }
+    /// Number of shards the rows index (one past the largest shard index).
+    pub fn meta_shards(&self) -> usize {
+        self.meta.iter().map(|m| m.shard + 1).max().unwrap_or(0)
+    }
     /// Rows where `keep` holds, as a new set.
     pub fn filter(&self, keep: impl Fn(&ViewMeta) -> bool) -> FeatureSet {
         let idx: Vec<usize> = (0..self.len()).filter(|&i| keep(&self.meta[i])).collect();
@@ -82,6 +93,7 @@ impl FeatureSet {
                 .collect(),
             d: self.d,
             meta: idx.iter().map(|&i| self.meta[i].clone()).collect(),
+            truth: self.truth.clone(),
             ..Default::default()
         }
     }
@@ -110,10 +122,26 @@ pub(crate) fn bar(len: u64, prefix: &str, show: bool) -> ProgressBar {
 /// The garments of a dataset, in category-id order (sorted by name), with their geometry
 /// tables rebuilt from the templates the dataset was generated with.
 pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
-    let gen_cfg: Option<GenerateConfig> = serde_json::from_value(ds.manifest.config.clone()).ok();
-    let (size, edge) = gen_cfg
-        .map(|c| (c.size, c.edge_length))
-        .unwrap_or((cloth_sim::Size::M, 0.015));
+    let gen_cfg: GenerateConfig = serde_json::from_value(ds.manifest.config.clone())
+        .unwrap_or_else(|_| GenerateConfig {
+            size: cloth_sim::Size::M,
+            edge_length: 0.015,
+            ..Default::default()
+        });
+    // A user's garment file is found through the dataset's `garments` entries.
+    let garment = |name: &str| -> Result<cloth_sim::Garment> {
+        for spec in gen_cfg.garments.iter().filter(|s| is_garment_file(s)) {
+            let g = load_garment(spec, &gen_cfg, &Default::default())?;
+            if g.name == name {
+                return Ok(g);
+            }
+        }
+        Ok(cloth_sim::garment::template(
+            name,
+            gen_cfg.size,
+            gen_cfg.edge_length,
+        )?)
+    };
     let mut names: Vec<&str> = ds
         .manifest
         .shards
@@ -124,7 +152,7 @@ pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
     names.dedup();
     let mut out: Vec<GarmentInfo> = Vec::new();
     for name in names {
-        let g = cloth_sim::garment::template(name, size, edge)?;
+        let g = garment(name)?;
         let category = serde_json::to_value(g.category)
             .ok()
             .and_then(|v| v.as_str().map(str::to_owned))
@@ -167,6 +195,13 @@ pub fn load_views(
     for (si, (entry, shard)) in ds.manifest.shards.iter().zip(ds.shards()).enumerate() {
         pb.set_message(entry.file.clone());
         let shard = shard?;
+        set.truth.push(
+            shard
+                .meta
+                .grasp
+                .as_deref()
+                .and_then(|j| serde_json::from_str(j).ok()),
+        );
         let category =
             *ids.get(shard.meta.garment.as_str())
                 .ok_or_else(|| PipelineError::Dataset {
@@ -177,7 +212,7 @@ pub fn load_views(
                         ids.keys().collect::<Vec<_>>()
                     ),
                 })?;
-        let crops: Vec<(Option<ViewCrop>, u8)> = shard
+        let crops: Vec<(Option<ViewCrop>, u8, f64)> = shard
             .views
             .par_iter()
             .map(|v| {
@@ -190,10 +225,10 @@ pub fn load_views(
                     cfg.crop_margin_px,
                     cfg.crop_size_px,
                 );
-                (c, v.height_group)
+                (c, v.height_group, v.intrinsics.fx)
             })
             .collect();
-        for (c, group) in crops {
+        for (c, group, fx) in crops {
             if let Some(g) = &cfg.train_groups {
                 if !g.contains(&group) && group != 0 {
                     continue;
@@ -202,6 +237,7 @@ pub fn load_views(
             match c {
                 Some(c) => {
                     set.crops.push(c);
+                    set.focal_px.push(fx);
                     set.meta.push(ViewMeta {
                         shard: si,
                         category,
@@ -285,12 +321,13 @@ pub fn pooled_features(
     k: usize,
     show: bool,
 ) -> Result<FeatureSet> {
-    let d = cfg.pyramid.output_dim(k);
+    let d = cfg.feature_dim(k);
     let pb = bar(views.crops.len() as u64, "features", show);
     let rows: Vec<Result<Option<(Vec<f32>, usize, usize)>>> = views
         .crops
         .par_iter()
-        .map(|c| {
+        .zip(&views.focal_px)
+        .map(|(c, &focal)| {
             let r = (|| {
                 let desc = match view::sift(dsift, c) {
                     Ok(d) => d,
@@ -307,7 +344,11 @@ pub fn pooled_features(
                 }
                 let codes = encoder.encode(&desc.descriptors)?;
                 let pooled = view::pool(&codes, &view::positions(&desc, c), &cfg.pyramid)?;
-                Ok(Some((pooled, desc.len(), codes.nnz())))
+                Ok(Some((
+                    cfg.feature(c, focal, pooled),
+                    desc.len(),
+                    codes.nnz(),
+                )))
             })();
             pb.inc(1);
             r
@@ -316,6 +357,7 @@ pub fn pooled_features(
     pb.finish_and_clear();
     let mut out = FeatureSet {
         d,
+        truth: views.truth.clone(),
         skipped: views.skipped,
         ..Default::default()
     };
@@ -348,6 +390,24 @@ pub fn fit_classifier(
     let label: Vec<u32> = fs.meta.iter().map(|m| m.label).collect();
     let geometry = garments.iter().map(|g| g.flat.clone()).collect();
     let mut c = cfg.classifier.clone();
+    // The metric extent sits before the pooled codes: layer 1 sees it together with its
+    // configured pooled columns when those start at the first (the 1×1 level).
+    let m = cfg.metric_dims();
+    if let classifier::Layer1Features::Columns { start, len } = c.layer1_features
+        && m > 0
+    {
+        c.layer1_features = if start == 0 {
+            classifier::Layer1Features::Columns {
+                start: 0,
+                len: len + m,
+            }
+        } else {
+            classifier::Layer1Features::Columns {
+                start: start + m,
+                len,
+            }
+        };
+    }
     c.layer1.seed = cfg.seed;
     c.layer2.seed = cfg.seed;
     let mut clf = TwoLayerClassifier::new(c);
@@ -357,7 +417,7 @@ pub fn fit_classifier(
 
 /// Checks that a dataset can train the two layers: at least two categories for layer 1 and at
 /// least two grasp point labels of every garment for layer 2.
-fn check_trainable(ds: &Dataset) -> Result<()> {
+pub fn check_trainable(ds: &Dataset) -> Result<()> {
     let bad = |reason: String| {
         Err(PipelineError::Dataset {
             path: ds.dir.clone(),
