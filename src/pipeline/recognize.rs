@@ -14,13 +14,16 @@ use ::features::DenseSift;
 use classifier::Decision;
 use serde::Serialize;
 use sparse_code::Encoder;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// A model prepared for recognition (SIFT extractor and the codebook's Gram matrix).
-pub struct Recognizer<'m> {
-    pub model: &'m Model,
+/// A model prepared for recognition (SIFT extractor and the codebook's Gram matrix). It owns
+/// its model (shared through an [`Arc`]), so it can be kept, moved and sent between threads
+/// on its own.
+pub struct Recognizer {
+    pub model: Arc<Model>,
     pub dsift: DenseSift,
-    pub encoder: Encoder<'m>,
+    pub encoder: Encoder<'static>,
     pub segment: SegmentConfig,
 }
 
@@ -51,13 +54,19 @@ pub struct Recognition {
     pub frame_labels: Vec<u32>,
 }
 
-impl<'m> Recognizer<'m> {
-    pub fn new(model: &'m Model) -> Result<Self> {
+impl Recognizer {
+    /// Prepares a copy of `model` (see [`Recognizer::shared`] to share one without a copy).
+    pub fn new(model: &Model) -> Result<Self> {
+        Self::shared(Arc::new(model.clone()))
+    }
+
+    /// Prepares `model` for recognition, sharing it.
+    pub fn shared(model: Arc<Model>) -> Result<Self> {
         Ok(Self {
-            model,
             dsift: DenseSift::new(model.config.sift.clone())?,
-            encoder: Encoder::new(&model.codebook, &model.config.dict.lasso_config())?,
+            encoder: Encoder::owned(model.codebook.clone(), &model.config.dict.lasso_config())?,
             segment: SegmentConfig::default(),
+            model,
         })
     }
 

@@ -374,6 +374,74 @@ impl PyTwoLayer {
         decision_to_py(py, &dec)
     }
 
+    /// Classifies many grasps: `x` float32 `[n, d]` holds the images of grasp `j` in rows
+    /// `offsets[j]..offsets[j + 1]` (`offsets` int64 `[g + 1]`, from 0 to n). Returns
+    /// `(category int64 [g] (−1 = undecided), label int64 [g] (0 = undecided), vote_share
+    /// float64 [g], image_categories uint32 [n], image_labels uint32 [n])`, the per-image layer-2
+    /// labels being those of the decided category (0 for undecided grasps).
+    #[allow(clippy::type_complexity)]
+    fn predict_groups<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        offsets: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+        Bound<'py, PyAny>,
+    )> {
+        let (a, n, d) = matrix(x, "x")?;
+        let o = In::<i64>::new(offsets, "offsets", Some(1))?;
+        let os = o.slice();
+        let ok = os.first() == Some(&0)
+            && os.last() == Some(&(n as i64))
+            && os.windows(2).all(|w| w[0] < w[1]);
+        if !ok {
+            return Err(PyValueError::new_err(format!(
+                "offsets must rise strictly from 0 to the {n} rows of x"
+            )));
+        }
+        let bounds: Vec<(usize, usize)> = os
+            .windows(2)
+            .map(|w| (w[0] as usize, w[1] as usize))
+            .collect();
+        let (m, xs, bs) = (&self.inner, a.slice(), &bounds);
+        let decisions = heavy(py, move || {
+            use rayon::prelude::*;
+            bs.par_iter()
+                .map(|&(s, e)| Ok(m.predict_group(&xs[s * d..e * d], d)?))
+                .collect::<crate::errors::Res<Vec<classifier::Decision>>>()
+        })?;
+        let g = decisions.len();
+        let mut img_cat = Vec::with_capacity(n);
+        let mut img_lab = Vec::with_capacity(n);
+        for (dec, &(_, e)) in decisions.iter().zip(&bounds) {
+            img_cat.extend_from_slice(&dec.image_categories);
+            img_cat.resize(e, 0);
+            // An undecided grasp has no layer-2 labels.
+            img_lab.extend_from_slice(&dec.image_labels);
+            img_lab.resize(e, 0);
+        }
+        let cat: Vec<i64> = decisions
+            .iter()
+            .map(|d| d.category.map_or(-1, i64::from))
+            .collect();
+        let lab: Vec<i64> = decisions
+            .iter()
+            .map(|d| d.label.map_or(0, i64::from))
+            .collect();
+        let share: Vec<f64> = decisions.iter().map(|d| d.vote_share).collect();
+        Ok((
+            out(py, cat, &[g])?.into_any(),
+            out(py, lab, &[g])?.into_any(),
+            out(py, share, &[g])?.into_any(),
+            out(py, img_cat, &[n])?.into_any(),
+            out(py, img_lab, &[n])?.into_any(),
+        ))
+    }
+
     /// The estimator as JSON.
     fn to_json(&self) -> PyResult<String> {
         Ok(guarded(|| Ok(serde_json::to_string(&self.inner)?))?)

@@ -163,3 +163,18 @@ pub fn write_shard(
         Ok(dataset::write_shard(&path, &meta, &views, ply.as_deref())?)
     })
 }
+
+/// The contact sheet `drape preview` writes for the shard file at `path`, as uint8 RGB
+/// `[h, w, 3]`: one tile `tile_width` pixels wide per view, depth colour-mapped over the
+/// garment's range in that view (near = warm), no return black, the gripper grey, each tile
+/// stamped with its height group.
+#[pyfunction]
+#[pyo3(signature = (path, tile_width = 160))]
+pub fn preview(py: Python<'_>, path: PathBuf, tile_width: u32) -> PyResult<Bound<'_, PyAny>> {
+    let img = heavy(py, move || {
+        let s = dataset::read_shard(&path)?;
+        Ok(drape::preview::contact_sheet(&s, tile_width)?)
+    })?;
+    let (w, h) = img.dimensions();
+    Ok(out(py, img.into_raw(), &[h as usize, w as usize, 3])?.into_any())
+}

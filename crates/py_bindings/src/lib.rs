@@ -10,11 +10,11 @@
 //! | `catalogue`, `Garment` | `cloth_sim::garment` (§III-C, Fig. 3–4) |
 //! | `drape_garment` | `cloth_sim::sim::drape` (XPBD drape to rest, §III-A) |
 //! | `dome`, `rotation_capture`, `Renderer`, `apply_sensor`, `crop_to_mask` | `depth_render` (§III-B, §IV-A) |
-//! | `generate_shard`, `generate_dataset`, `read_shard`, `write_shard`, `read_manifest` | `drape::generate`, `drape::dataset` |
+//! | `generate_shard`, `generate_dataset`, `read_shard`, `write_shard`, `read_manifest`, `preview` | `drape::generate`, `drape::dataset`, `drape::preview` |
 //! | `DenseSift`, `depth_to_intensity` | `features` (dense SIFT, §IV-A) |
 //! | `encode`, `DictionaryLearner`, `load_codebook`, `save_codebook` | `sparse_code` (eq. 3, §IV-B-1) |
 //! | `spatial_pyramid_pool[_csr]`, `LinearSvm`, `RbfSvm`, `TwoLayer`, `label_pruning` | `classifier` (eq. 4, §IV-B-2, §IV-D, Alg. 1) |
-//! | `Recognizer`, `train`, `synthetic_dataset` | `drape::pipeline` (the model file of `drape train`, `drape recognize`'s path, §IV) |
+//! | `Recognizer`, `train`, `synthetic_dataset`, `within_tolerance` | `drape::pipeline` (the model file of `drape train`, `drape recognize`'s path, §IV; Fig. 7's curve) |
 //!
 //! ## Conventions
 //! * Inputs are borrowed without a copy when they are C-contiguous numpy arrays of the dtype
@@ -63,6 +63,7 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dataset::read_shard, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::read_manifest, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::write_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset::preview, m)?)?;
     m.add_class::<features::PyDenseSift>()?;
     m.add_function(wrap_pyfunction!(features::depth_to_intensity, m)?)?;
     m.add_function(wrap_pyfunction!(sparse::encode, m)?)?;
@@ -78,5 +79,6 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<recognize::PyRecognizer>()?;
     m.add_function(wrap_pyfunction!(recognize::train, m)?)?;
     m.add_function(wrap_pyfunction!(recognize::synthetic_dataset, m)?)?;
+    m.add_function(wrap_pyfunction!(recognize::within_tolerance, m)?)?;
     Ok(())
 }

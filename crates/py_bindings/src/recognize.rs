@@ -29,24 +29,21 @@ use crate::convert::{dict, to_py};
 use crate::errors::{Res, heavy};
 
 /// A model file written by `drape train`, prepared for recognition (dense SIFT extractor and the
-/// codebook's Gram matrix built once).
+/// codebook's Gram matrix built once). The Rust [`Recognizer`] owns its model.
 #[pyclass(name = "Recognizer", module = "drape._drape", frozen)]
 pub struct PyRecognizer {
-    // Declared before `model` so that it is dropped first: it borrows `*model`.
-    rec: Recognizer<'static>,
-    model: Arc<Model>,
+    rec: Recognizer,
 }
 
 impl PyRecognizer {
     fn new(model: Model) -> Res<Self> {
-        let model = Arc::new(model);
-        // SAFETY: the `Model` lives in the `Arc`'s heap allocation, which never moves and is
-        // never mutated (no `Arc::get_mut`, no interior mutability), and stays alive as long as
-        // `self.model` does. `rec` is dropped before `model` (field order) and the `'static`
-        // borrow never leaves this struct: every method hands out data, not the borrow.
-        let borrowed: &'static Model = unsafe { &*Arc::as_ptr(&model) };
-        let rec = Recognizer::new(borrowed)?;
-        Ok(PyRecognizer { rec, model })
+        Ok(PyRecognizer {
+            rec: Recognizer::shared(Arc::new(model))?,
+        })
+    }
+
+    fn model(&self) -> &Model {
+        &self.rec.model
     }
 }
 
@@ -163,7 +160,7 @@ impl PyRecognizer {
 
     /// Writes the model file (the format `drape train` writes and `drape recognize` reads).
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        heavy(py, move || Ok(self.model.save(&path)?))
+        heavy(py, move || Ok(self.model().save(&path)?))
     }
 
     /// Recognises one grasp from its frames, exactly as `drape recognize` does: `depth` float32
@@ -198,7 +195,7 @@ impl PyRecognizer {
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let (d, m, n, h, w) = frames(depth, mask)?;
         let (ds, ms) = (d.slice(), m.as_ref().map(|m| m.slice()));
-        let dim = self.model.classifier_dim();
+        let dim = self.model().classifier_dim();
         let (x, used) = heavy(py, move || {
             let imgs = depth_images(ds, ms, n, h, w);
             let per = imgs
@@ -234,7 +231,7 @@ impl PyRecognizer {
         py: Python<'py>,
         data: PathBuf,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let model = &*self.model;
+        let model = self.model();
         let fs = heavy(py, move || {
             Ok(drape::pipeline::train::dataset_features(&data, model, false)?.1)
         })?;
@@ -261,11 +258,11 @@ impl PyRecognizer {
         )
     }
 
-    /// Seconds per `recognize` of these frames measured inside Rust over `reps` calls of
-    /// `drape::pipeline::Recognizer::recognize` on ready `DepthImage`s (the baseline of the
-    /// Python-overhead benchmark: no argument conversion, no result objects), and seconds per
+    /// Benchmark hook (private; benches/overhead.py): seconds per `recognize` of these frames
+    /// measured inside Rust over `reps` calls of `drape::pipeline::Recognizer::recognize` on
+    /// ready `DepthImage`s (no argument conversion, no result objects), and seconds per
     /// conversion of the borrowed array into those `DepthImage`s (the copy `recognize` makes).
-    #[pyo3(signature = (depth, mask = None, reps = 10))]
+    #[pyo3(name = "_time_rust_recognize", signature = (depth, mask = None, reps = 10))]
     fn time_rust_recognize(
         &self,
         py: Python<'_>,
@@ -296,7 +293,7 @@ impl PyRecognizer {
     /// each label, metres) and `euclidean_cm` float64 `[labels, labels]`.
     #[getter]
     fn garments<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        self.model
+        self.model()
             .garments
             .iter()
             .map(|g| {
@@ -328,7 +325,7 @@ impl PyRecognizer {
     /// Category names in layer-1 category-id order.
     #[getter]
     fn categories(&self) -> Vec<String> {
-        self.model
+        self.model()
             .garments
             .iter()
             .map(|g| g.category.clone())
@@ -338,51 +335,51 @@ impl PyRecognizer {
     /// The codebook, float32 `[k, 128]` (unit-norm atoms).
     #[getter]
     fn codebook<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let c = &self.model.codebook;
+        let c = &self.model().codebook;
         Ok(out(py, c.atoms.clone(), &[c.k, c.d])?.into_any())
     }
 
     /// Codebook size k.
     #[getter]
     fn n_atoms(&self) -> usize {
-        self.model.codebook.k
+        self.model().codebook.k
     }
 
     /// Length of the pooled feature vector of one frame (Σ L² · k).
     #[getter]
     fn n_features(&self) -> usize {
-        self.model.classifier_dim()
+        self.model().classifier_dim()
     }
 
     /// The pipeline configuration the model was trained with (`PipelineConfig` as a dict).
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.model.config)
+        to_py(py, &self.model().config)
     }
 
     /// What training saw and how long it took (`TrainingSummary` as a dict).
     #[getter]
     fn training<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.model.training)
+        to_py(py, &self.model().training)
     }
 
     /// The drape version that wrote the model (a model loads only into the same version).
     #[getter]
     fn code_version(&self) -> String {
-        self.model.code_version.clone()
+        self.model().code_version.clone()
     }
 
     fn __repr__(&self) -> String {
         format!(
             "Recognizer(garments={:?}, k={}, trained on {} views of {})",
-            self.model
+            self.model()
                 .garments
                 .iter()
                 .map(|g| g.name.as_str())
                 .collect::<Vec<_>>(),
-            self.model.codebook.k,
-            self.model.training.views,
-            self.model.training.dataset
+            self.model().codebook.k,
+            self.model().training.views,
+            self.model().training.dataset
         )
     }
 }
@@ -474,4 +471,26 @@ pub fn synthetic_dataset(
         Ok(())
     })?;
     Ok(shown)
+}
+
+/// Fig. 7's curve (`drape eval`'s): for each tolerance (cm, float64 `[t]`), the fraction of the
+/// grasps whose predicted grasp point lies within it of the true one on the flat garment;
+/// `distances` float64 `[n]` in cm, NaN = not recognised (a wrong or no category), which counts
+/// as a miss at every tolerance.
+#[pyfunction]
+pub fn within_tolerance<'py>(
+    py: Python<'py>,
+    distances: &Bound<'py, PyAny>,
+    tolerances: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let d = In::<f64>::new(distances, "distances", Some(1))?;
+    let t = In::<f64>::new(tolerances, "tolerances", Some(1))?;
+    let ds: Vec<Option<f64>> = d
+        .slice()
+        .iter()
+        .map(|&v| if v.is_nan() { None } else { Some(v) })
+        .collect();
+    let v = drape::pipeline::eval::cumulative_within(&ds, t.slice());
+    let n = v.len();
+    Ok(out(py, v, &[n])?.into_any())
 }

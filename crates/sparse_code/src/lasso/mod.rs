@@ -19,6 +19,8 @@ pub(crate) mod kernels;
 
 pub use gap::duality_gap;
 
+use std::borrow::Cow;
+
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
@@ -96,7 +98,7 @@ impl LassoConfig {
 /// A codebook prepared for coding: holds the Gram matrix (and, for ISTA/FISTA, its f64 copy and
 /// Lipschitz constant) so that many batches reuse it.
 pub struct Encoder<'a> {
-    codebook: &'a Codebook,
+    codebook: Cow<'a, Codebook>,
     cfg: LassoConfig,
     gram: Vec<f32>,
     gram64: Vec<f64>,
@@ -106,6 +108,16 @@ pub struct Encoder<'a> {
 impl<'a> Encoder<'a> {
     /// Validates `cfg` and computes `G = DDᵀ` (one k×d×k GEMM).
     pub fn new(codebook: &'a Codebook, cfg: &LassoConfig) -> Result<Self> {
+        Self::build(Cow::Borrowed(codebook), cfg)
+    }
+
+    /// As [`Encoder::new`], owning `codebook`: an encoder that borrows nothing, for a holder
+    /// that keeps it beside shared data (e.g. a recognizer owning its model).
+    pub fn owned(codebook: Codebook, cfg: &LassoConfig) -> Result<Encoder<'static>> {
+        Encoder::build(Cow::Owned(codebook), cfg)
+    }
+
+    fn build(codebook: Cow<'a, Codebook>, cfg: &LassoConfig) -> Result<Self> {
         cfg.validate()?;
         let (k, d) = (codebook.k, codebook.d);
         if k == 0 {
