@@ -6,7 +6,13 @@ dome (+ Kinect sensor model) → MCAP datasets → dense SIFT → sparse codes o
 → spatial pyramid max pooling → two-layer SVM classifier; ``train``/``load_model``/``recognize``
 use the model file of ``drape train`` and give ``drape recognize``'s answers. The computation runs in Rust
 (``drape._drape``) with the GIL released; this package adds numpy conversions, configuration by
-keyword, a lazy ``Dataset`` and scikit-learn-compatible estimators (``drape.estimators``).
+keyword, a lazy ``Dataset`` and scikit-learn-compatible estimators (``drape.estimators``, which
+need scikit-learn: ``pip install drape[sklearn]``).
+
+Configuration is by keyword argument in snake_case, enum values as lower-case strings
+(``backend="reference"``, ``depth_mapping="minmax"``) or one-key mappings
+(``{"median_centred": {"range_m": 0.3}}``); a ``config`` mapping of the same spelling sets the
+rarer fields (``defaults(stage)`` lists them all). Results are ``TypedDict``s (``drape.types``).
 
 Conventions: metres, world z up, the gripper's pinch point (the grasp point) at the origin; depth images are float32
 ``[h, w]`` (or stacks ``[n, h, w]``), NaN = no return; masks uint8, 255 on the garment;
@@ -18,7 +24,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
@@ -26,8 +32,21 @@ import numpy as np
 from . import _runtime  # noqa: F401
 from . import _drape
 from ._arrays import as_array as _as
-from ._config import config_json, defaults
+from . import _types as types
+from ._config import config_json as _config_json
+from ._config import defaults, to_python
 from ._drape import DrapeError, Garment, Recognizer
+from ._types import DrapeResult, Fig7Curve, GenerateReport, Recognition, Shard, Views
+
+if TYPE_CHECKING:
+    from .estimators import (
+        SVC,
+        DictionaryLearner,
+        LinearSVC,
+        SparseCoder,
+        SpatialPyramidPooling,
+        TwoLayerClassifier,
+    )
 
 __version__: str = _drape.__version__
 
@@ -38,20 +57,38 @@ __all__ = [
     "generate_shard", "generate_dataset", "read_shard", "write_shard", "Dataset",
     "DenseSift", "dense_sift", "depth_to_intensity",
     "encode", "load_codebook", "save_codebook", "spatial_pyramid_pool", "label_pruning",
-    "Recognizer", "load_model", "recognize", "train", "synthetic_dataset",
-    "SparseCoder", "DictionaryLearner", "SpatialPyramidPooling", "LinearSVC", "SVC",
+    "Recognizer", "load_model", "recognize", "train", "synthetic_dataset", "preview", "fig7_curve",
+    "types", "SparseCoder", "DictionaryLearner", "SpatialPyramidPooling", "LinearSVC", "SVC",
     "TwoLayerClassifier",
 ]
 
 
-def _cfg(stage: str, config: Mapping[str, Any] | None, kwargs: Mapping[str, Any]) -> str:
-    return config_json(stage, config, **kwargs)
+_ESTIMATORS = ("SparseCoder", "DictionaryLearner", "SpatialPyramidPooling", "LinearSVC", "SVC", "TwoLayerClassifier")
+
+
+def __getattr__(name: str) -> Any:
+    # The estimators import scikit-learn; load them on first use so `import drape` needs only numpy.
+    if name in _ESTIMATORS:
+        from . import estimators
+
+        return getattr(estimators, name)
+    raise AttributeError(f"module 'drape' has no attribute {name!r}")
+
+
+def _cfg(stage: str, config: Optional[Mapping[str, Any]], **fields: Any) -> str:
+    return _config_json(stage, config, **fields)
+
+
+def config_json(stage: str, config: Optional[Mapping[str, Any]] = None) -> str:
+    """The JSON text of ``stage``'s configuration (see :func:`defaults`) with ``config`` (Python
+    spelling) applied, as the Rust stage reads it (e.g. ``drape train --config``)."""
+    return _config_json(stage, config)
 
 
 # --- garments -------------------------------------------------------------------------------
 
 
-def catalogue() -> list[dict[str, Any]]:
+def catalogue() -> list[types.CatalogueEntry]:
     """The built-in garment templates (name, category, label count, openings, sizes, the
     paper's largest label distance in cm)."""
     return _drape.catalogue()
@@ -70,36 +107,63 @@ def load_garment(obj: str | os.PathLike[str], labels: str | os.PathLike[str]) ->
 # --- simulation and rendering ---------------------------------------------------------------
 
 
-def drape(garment: Garment, label: int, config: Mapping[str, Any] | None = None, **kwargs: Any) -> dict[str, Any]:
+def drape(garment: Garment, label: int, config: Optional[Mapping[str, Any]] = None, *,
+          dt: Optional[float] = None, substeps: Optional[int] = None, max_steps: Optional[int] = None,
+          seed: Optional[int] = None, self_collision: Optional[bool] = None, gripper_collision: Optional[bool] = None,
+          tethers: Optional[bool] = None, thickness: Optional[float] = None, gravity: Optional[float] = None,
+          jitter: Optional[float] = None) -> DrapeResult:
     """Drapes ``garment`` held at grasp point ``label`` (1-based) until it is at rest.
 
-    Keyword arguments override ``DrapeConfig`` fields (``dt``, ``substeps``, ``max_steps``,
-    ``seed``, ...; see ``defaults("drape")``). Returns ``vertices`` float32 ``[n, 3]`` (world
-    metres, pinch point at the origin), ``faces``, ``vertex_labels``, ``held``, ``yaw``,
-    ``stats``.
+    The keywords set the XPBD drape's time step (s), substeps per step, step budget, seed,
+    collisions, tethers, cloth thickness (m), gravity (m/s²) and initial jitter; None keeps the
+    default (``defaults("drape")``, which also lists the rarer fields ``config`` can set).
+    Returns ``vertices`` float32 ``[n, 3]`` (world metres, pinch point at the origin),
+    ``faces``, ``vertex_labels``, ``held``, ``label``, ``yaw``, ``stats``.
     """
     if not isinstance(garment, Garment):
         raise TypeError(f"garment must be a drape.Garment, got {type(garment).__name__}")
-    return _drape.drape_garment(garment, int(label), _cfg("drape", config, kwargs))
+    cfg = _cfg("drape", config, dt=dt, substeps=substeps, max_steps=max_steps, seed=seed,
+               self_collision=self_collision, gripper_collision=gripper_collision, tethers=tethers,
+               thickness=thickness, gravity=gravity, jitter=jitter)
+    return _drape.drape_garment(garment, int(label), cfg)
 
 
-def dome(target: Sequence[float] = (0.0, 0.0, -0.45), config: Mapping[str, Any] | None = None, **kwargs: Any) -> dict[str, np.ndarray]:
-    """Views of the 90-camera dome around ``target`` (dict of ``rotation`` ``[n, 3, 3]``,
-    ``translation`` ``[n, 3]``, ``height_group``, ``azimuth_deg``, ``elevation_deg``)."""
-    return _drape.dome(_cfg("dome", config, kwargs), [float(t) for t in target])
+def dome(target: Sequence[float] = (0.0, 0.0, -0.45), config: Optional[Mapping[str, Any]] = None, *,
+         radius_m: Optional[float] = None, ring_elevations_deg: Optional[Sequence[float]] = None,
+         ring_cameras: Optional[Sequence[int]] = None, azimuth_offset_deg: Optional[float] = None) -> Views:
+    """Views of the camera dome around ``target`` (the paper's 90 cameras on five rings at
+    1.5 m by default; None keeps a default)."""
+    cfg = _cfg("dome", config, radius_m=radius_m, ring_elevations_deg=_list(ring_elevations_deg, float),
+               ring_cameras=_list(ring_cameras, int), azimuth_offset_deg=azimuth_offset_deg)
+    return _drape.dome(cfg, [float(t) for t in target])
 
 
-def rotation_capture(target: Sequence[float] = (0.0, 0.0, -0.45), config: Mapping[str, Any] | None = None, **kwargs: Any) -> dict[str, np.ndarray]:
-    """Views of the rotating-garment capture about the vertical axis through ``target``."""
-    return _drape.rotation_capture(_cfg("rotation", config, kwargs), [float(t) for t in target])
+def _list(v: Optional[Sequence[Any]], kind: Any) -> Optional[list[Any]]:
+    return None if v is None else [kind(x) for x in v]
+
+
+def rotation_capture(target: Sequence[float] = (0.0, 0.0, -0.45), config: Optional[Mapping[str, Any]] = None, *,
+                     radius_m: Optional[float] = None, height_m: Optional[float] = None,
+                     views_per_turn: Optional[int] = None, turns: Optional[int] = None,
+                     start_azimuth_deg: Optional[float] = None) -> Views:
+    """Views of the rotating-garment capture about the vertical axis through ``target``
+    (None keeps a default)."""
+    cfg = _cfg("rotation", config, radius_m=radius_m, height_m=height_m, views_per_turn=views_per_turn,
+               turns=turns, start_azimuth_deg=start_azimuth_deg)
+    return _drape.rotation_capture(cfg, [float(t) for t in target])
 
 
 class Renderer:
-    """Depth renderer; keyword arguments override ``RenderConfig`` (``backend`` = ``"Auto"``,
-    ``"Wgpu"`` or ``"Reference"``, ``intrinsics``, ``near_m``, ...)."""
+    """Depth renderer: ``backend`` ``"auto"`` (the GPU when there is one, else the reference
+    rasterizer), ``"wgpu"`` or ``"reference"``; ``intrinsics`` (``width``, ``height``, ``fx``,
+    ``fy``, ``cx``, ``cy``; any subset), ``near_m``, ``views_per_submission``; None keeps a
+    default (``defaults("render")``)."""
 
-    def __init__(self, config: Mapping[str, Any] | None = None, **kwargs: Any) -> None:
-        self._r = _drape.Renderer(_cfg("render", config, kwargs))
+    def __init__(self, config: Optional[Mapping[str, Any]] = None, *, backend: Optional[str] = None,
+                 intrinsics: Optional[Mapping[str, Any]] = None, near_m: Optional[float] = None,
+                 views_per_submission: Optional[int] = None) -> None:
+        self._r = _drape.Renderer(_cfg("render", config, backend=backend, intrinsics=intrinsics, near_m=near_m,
+                                       views_per_submission=views_per_submission))
 
     @property
     def description(self) -> str:
@@ -109,7 +173,8 @@ class Renderer:
     @property
     def config(self) -> dict[str, Any]:
         """The renderer's configuration."""
-        return self._r.config
+        out: dict[str, Any] = to_python(self._r.config)
+        return out
 
     def render(self, meshes: Sequence[tuple[Any, Any, bool]], views: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """Renders ``(depth float32 [n, h, w], mask uint8 [n, h, w])`` of the scene ``meshes``
@@ -125,8 +190,9 @@ class Renderer:
         return self._r.render(ms, vs)
 
 
-def render(vertices: Any, faces: Any, views: Mapping[str, Any] | None = None, sensor: str | Mapping[str, Any] = "ideal",
-           seed: int = 0, config: Mapping[str, Any] | None = None, **kwargs: Any) -> dict[str, np.ndarray]:
+def render(vertices: Any, faces: Any, views: Optional[Mapping[str, Any]] = None,
+           sensor: Union[str, Mapping[str, Any]] = "ideal", seed: int = 0, config: Optional[Mapping[str, Any]] = None, *,
+           backend: Optional[str] = None, intrinsics: Optional[Mapping[str, Any]] = None) -> dict[str, np.ndarray]:
     """Renders a garment mesh (object) from ``views`` (default: the dome aimed at the mesh's
     bounding-box centre) and applies the sensor model (``"ideal"``, ``"kinect"`` or a
     ``SensorModel`` dict), frame ``i`` with seed ``seed + i``. Returns ``depth`` float32
@@ -134,7 +200,7 @@ def render(vertices: Any, faces: Any, views: Mapping[str, Any] | None = None, se
     ``height_group``, ``azimuth_deg``, ``elevation_deg``."""
     v = _as(vertices, np.float32, "vertices", 2)
     f = _as(faces, np.uint32, "faces", 2)
-    r = Renderer(config, **kwargs)
+    r = Renderer(config, backend=backend, intrinsics=intrinsics)
     if views is None:
         if len(v) == 0:
             raise ValueError("vertices is empty")
@@ -156,7 +222,7 @@ def apply_sensor(depth: Any, mask: Any, sensor: str | Mapping[str, Any] = "kinec
     d = _as(depth, np.float32, "depth", (2, 3))
     m = _as(mask, np.uint8, "mask", (2, 3))
     s = sensor if isinstance(sensor, str) else json.dumps(sensor)
-    intr = dict(defaults("intrinsics"))
+    intr: dict[str, Any] = dict(defaults("intrinsics"))
     if intrinsics:
         intr.update(intrinsics)
     else:
@@ -170,25 +236,45 @@ def crop_to_mask(depth: Any, mask: Any, margin: int = 8) -> tuple[np.ndarray, np
     return _drape.crop_to_mask(_as(depth, np.float32, "depth", 2), _as(mask, np.uint8, "mask", 2), int(margin))
 
 
-def generate_shard(garment: Garment, label: int, config: Mapping[str, Any] | None = None,
-                   render: Mapping[str, Any] | None = None, **kwargs: Any) -> dict[str, Any]:
+def _generate_cfg(config: Optional[Mapping[str, Any]], **fields: Any) -> str:
+    return _cfg("generate", config, **fields)
+
+
+def generate_shard(garment: Garment, label: int, config: Optional[Mapping[str, Any]] = None,
+                   render: Optional[Mapping[str, Any]] = None, *, views: Union[str, Mapping[str, int], None] = None,
+                   sensor: Optional[str] = None, seed: Optional[int] = None,
+                   intrinsics: Optional[Mapping[str, Any]] = None, drape: Optional[Mapping[str, Any]] = None,
+                   perturb_material: Optional[float] = None) -> Shard:
     """One shard exactly as ``drape generate`` makes it (drape, render with the gripper,
-    sensor noise with the per-view seeds). ``kwargs`` override ``GenerateConfig`` fields."""
-    return _drape.generate_shard(garment, int(label), _cfg("generate", config, kwargs), config_json("render", render))
+    sensor noise with the per-view seeds): ``views`` ``"dome"``, ``{"rotate": n}`` or
+    ``{"random": n}``; ``sensor`` ``"ideal"`` or ``"kinect"``; ``drape`` the drape's settings
+    (as :func:`drape`'s keywords); ``render`` the renderer's (as :class:`Renderer`'s). None keeps
+    a default (``defaults("generate")``)."""
+    cfg = _generate_cfg(config, views=views, sensor=sensor, seed=seed, intrinsics=intrinsics, drape=drape,
+                        perturb_material=perturb_material)
+    return _drape.generate_shard(garment, int(label), cfg, _config_json("render", render))
 
 
-def generate_dataset(out_dir: str | os.PathLike[str], config: Mapping[str, Any] | None = None,
-                     render: Mapping[str, Any] | None = None, force: bool = False, jobs: int = 0,
-                     **kwargs: Any) -> dict[str, Any]:
-    """Generates (or resumes) a dataset directory as ``drape generate`` does."""
-    return _drape.generate_dataset(os.fspath(out_dir), _cfg("generate", config, kwargs),
-                                   config_json("render", render), bool(force), int(jobs))
+def generate_dataset(out_dir: Union[str, os.PathLike[str]], config: Optional[Mapping[str, Any]] = None,
+                     render: Optional[Mapping[str, Any]] = None, force: bool = False, jobs: int = 0, *,
+                     garments: Optional[Sequence[str]] = None, labels: Optional[Sequence[int]] = None,
+                     size: Optional[str] = None, edge_length: Optional[float] = None,
+                     views: Union[str, Mapping[str, int], None] = None, sensor: Optional[str] = None,
+                     seed: Optional[int] = None, intrinsics: Optional[Mapping[str, Any]] = None,
+                     drape: Optional[Mapping[str, Any]] = None) -> GenerateReport:
+    """Generates (or resumes) a dataset directory as ``drape generate`` does: one shard per
+    garment and label (``labels`` None = all of each garment's); the other keywords as
+    :func:`generate_shard`'s. ``jobs`` = shards in parallel (0 = all cores)."""
+    cfg = _generate_cfg(config, garments=_list(garments, str), labels=_list(labels, int), size=size,
+                        edge_length=edge_length, views=views, sensor=sensor, seed=seed, intrinsics=intrinsics,
+                        drape=drape)
+    return _drape.generate_dataset(os.fspath(out_dir), cfg, _config_json("render", render), bool(force), int(jobs))
 
 
 # --- datasets -------------------------------------------------------------------------------
 
 
-def read_shard(path: str | os.PathLike[str]) -> dict[str, Any]:
+def read_shard(path: Union[str, os.PathLike[str]]) -> Shard:
     """Reads one MCAP shard: ``meta``, ``depth`` ``[n, h, w]``, ``mask``, ``position``,
     ``orientation`` (x, y, z, w), ``height_group``, ``azimuth_deg``, ``intrinsics``,
     ``mesh_ply``."""
@@ -221,23 +307,26 @@ class Dataset:
         self.path = os.fspath(path)
         if os.path.isfile(self.path):
             self._files = [self.path]
-            self.manifest: dict[str, Any] | None = None
+            self.manifest: Optional[types.Manifest] = None
         else:
             self.manifest = _drape.read_manifest(self.path)
             self._files = [os.path.join(self.path, s["file"]) for s in self.manifest["shards"]]
 
     @property
-    def shards(self) -> list[dict[str, Any]]:
-        """The manifest's shard entries (file, garment, category, label, views)."""
-        return list(self.manifest["shards"]) if self.manifest else [{"file": os.path.basename(self.path)}]
+    def shards(self) -> list[types.ManifestShard]:
+        """The manifest's shard entries (file, garment, category, label, views); a lone shard
+        file has no manifest, so its entry has only ``file``."""
+        if self.manifest:
+            return list(self.manifest["shards"])
+        return [{"file": os.path.basename(self.path)}]  # type: ignore[typeddict-item]
 
     def __len__(self) -> int:
         return len(self._files)
 
-    def __getitem__(self, i: int) -> dict[str, Any]:
+    def __getitem__(self, i: int) -> Shard:
         return read_shard(self._files[i])
 
-    def __iter__(self) -> Iterator[dict[str, Any]]:
+    def __iter__(self) -> Iterator[Shard]:
         for f in self._files:
             yield read_shard(f)
 
@@ -251,19 +340,32 @@ class Dataset:
 class DenseSift:
     """Dense SIFT (VLFeat ``vl_dsift`` semantics, bit-for-bit the Rust ``features`` crate).
 
-    Keyword arguments override ``DsiftConfig`` (``bin_size``, ``step``, ``fast``,
-    ``window_size``, ``bounds``, ``smoothing_sigma``, ``multiscale``, ``depth_mapping``,
-    ``min_coverage``). Images are float32 ``[h, w]`` (other dtypes are converted). Methods
-    return ``(frames [n, 3] = (x, y, norm), descriptors [n, 128], sizes [n])``.
+    ``bin_size`` (pixels), ``step`` (pixels between frames), ``fast`` (flat window, the paper's;
+    else Gaussian), ``window_size``, ``bounds`` (``(x0, y0, x1, y1)``), ``smoothing_sigma``,
+    ``multiscale`` (``{"sizes": [...], "magnif": m, "contrast_threshold": t}``, ``vl_phow``),
+    ``depth_mapping`` (``"minmax"``, ``{"median_centred": {"range_m": r}}`` or
+    ``{"fixed_range": {"near_m": a, "far_m": b}}``), ``min_coverage``; None keeps the default
+    (``defaults("dsift")``: the paper's bin 4, step 4, fast). Images are float32 ``[h, w]``
+    (other dtypes are converted). Methods return ``(frames [n, 3] = (x, y, norm), descriptors
+    [n, 128], sizes [n])``.
     """
 
-    def __init__(self, config: Mapping[str, Any] | None = None, **kwargs: Any) -> None:
-        self._s = _drape.DenseSift(_cfg("dsift", config, kwargs))
+    def __init__(self, config: Optional[Mapping[str, Any]] = None, *, bin_size: Optional[int] = None,
+                 step: Optional[int] = None, fast: Optional[bool] = None, window_size: Optional[float] = None,
+                 bounds: Optional[Sequence[int]] = None, smoothing_sigma: Optional[float] = None,
+                 multiscale: Optional[Mapping[str, Any]] = None,
+                 depth_mapping: Union[str, Mapping[str, Any], None] = None,
+                 min_coverage: Optional[float] = None) -> None:
+        self._s = _drape.DenseSift(_cfg("dsift", config, bin_size=bin_size, step=step, fast=fast,
+                                        window_size=window_size, bounds=_list(bounds, int),
+                                        smoothing_sigma=smoothing_sigma, multiscale=multiscale,
+                                        depth_mapping=depth_mapping, min_coverage=min_coverage))
 
     @property
     def config(self) -> dict[str, Any]:
         """The validated configuration."""
-        return self._s.config
+        out: dict[str, Any] = to_python(self._s.config)
+        return out
 
     def extract(self, image: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Dense SIFT of an intensity image."""
@@ -286,27 +388,37 @@ class DenseSift:
         return self._s.extract_batch([_as(im, np.float32, f"images[{i}]", 2) for i, im in enumerate(images)])
 
 
-def dense_sift(image: Any, **kwargs: Any) -> tuple[np.ndarray, np.ndarray]:
+def dense_sift(image: Any, *, bin_size: Optional[int] = None, step: Optional[int] = None,
+               fast: Optional[bool] = None) -> tuple[np.ndarray, np.ndarray]:
     """``(frames, descriptors)`` of dense SIFT on ``image`` (see :class:`DenseSift`)."""
-    frames, desc, _ = DenseSift(**kwargs).extract(image)
+    frames, desc, _ = DenseSift(bin_size=bin_size, step=step, fast=fast).extract(image)
     return frames, desc
 
 
-def depth_to_intensity(depth: Any, mask: Any, mapping: str | Mapping[str, Any] = "MinMax") -> np.ndarray:
-    """Depth crop → intensity in [0, 1] (near = bright) with a ``DepthMapping``."""
-    return _drape.depth_to_intensity(_as(depth, np.float32, "depth", 2), _as(mask, np.uint8, "mask", 2), json.dumps(mapping))
+def depth_to_intensity(depth: Any, mask: Any, mapping: Union[str, Mapping[str, Any]] = "minmax") -> np.ndarray:
+    """Depth crop → intensity in [0, 1] (near = bright): ``mapping`` ``"minmax"`` (the crop's
+    own range), ``{"median_centred": {"range_m": r}}`` or ``{"fixed_range": {"near_m": a,
+    "far_m": b}}``."""
+    m = json.loads(_config_json("dsift", depth_mapping=mapping))["depth_mapping"]
+    return _drape.depth_to_intensity(_as(depth, np.float32, "depth", 2), _as(mask, np.uint8, "mask", 2), json.dumps(m))
 
 
 # --- sparse codes and pooling ----------------------------------------------------------------
 
 
-def encode(dictionary: Any, x: Any, config: Mapping[str, Any] | None = None, dense: bool = True, **kwargs: Any) -> Any:
+def encode(dictionary: Any, x: Any, *, alpha: Optional[float] = None, solver: Optional[str] = None,
+           tol: Optional[float] = None, max_iter: Optional[int] = None, positive: Optional[bool] = None,
+           batch_size: Optional[int] = None, dense: bool = True) -> Any:
     """Lasso codes of the rows of ``x`` over ``dictionary`` (``[k, d]``, unit-norm rows):
-    ``argmin_w ½‖x − Dᵀw‖² + λ‖w‖₁`` (``lambda`` = scikit-learn's ``alpha``). Returns a dense
-    float32 ``[n, k]`` array, or with ``dense=False`` a ``scipy.sparse.csr_matrix``."""
+    ``argmin_w ½‖x − Dᵀw‖² + alpha‖w‖₁`` (scikit-learn's ``alpha``; default 0.15), ``solver``
+    ``"active_set"`` (exact, default), ``"fista"`` or ``"ista"``, ``positive`` for codes ≥ 0.
+    Returns a dense float32 ``[n, k]`` array, or with ``dense=False`` a
+    ``scipy.sparse.csr_matrix``."""
     D = _as(dictionary, np.float32, "dictionary", 2, finite=True)
     X = _as(x, np.float32, "x", 2, finite=True)
-    indptr, indices, values, _gap = _drape.encode(D, X, _cfg("lasso", config, kwargs))
+    cfg = _cfg("lasso", None, alpha=alpha, solver=solver, tol=tol, max_iter=max_iter, non_negative=positive,
+               batch_size=batch_size)
+    indptr, indices, values, _gap = _drape.encode(D, X, cfg)
     return _csr_out(indptr, indices, values, (X.shape[0], D.shape[0]), dense)
 
 
@@ -353,7 +465,7 @@ def label_pruning(predicted: Any, coords: Any, xi: float = 0.01) -> int:
 # --- recognition: the model file of `drape train` -----------------------------------------
 
 
-def load_model(path: str | os.PathLike[str]) -> Recognizer:
+def load_model(path: Union[str, os.PathLike[str]]) -> Recognizer:
     """The model file written by ``drape train`` (or :func:`train`, ``Recognizer.save``),
     ready for recognition. A missing file raises ``FileNotFoundError``; a damaged file, or one
     written by another drape version, ``DrapeError``."""
@@ -369,7 +481,7 @@ def _depth_frames(depth: Any) -> np.ndarray:
     return _as(a, np.float32, "depth", (2, 3))
 
 
-def recognize(model: Recognizer | str | os.PathLike[str], depth: Any, mask: Any = None) -> dict[str, Any]:
+def recognize(model: Union[Recognizer, str, os.PathLike[str]], depth: Any, mask: Any = None) -> Recognition:
     """Garment category, grasp point label and vote share of one grasp, exactly as
     ``drape recognize --model MODEL INPUT --json`` computes them.
 
@@ -393,15 +505,23 @@ def recognize(model: Recognizer | str | os.PathLike[str], depth: Any, mask: Any 
     return model.recognize(d, m)
 
 
-def train(data: str | os.PathLike[str], out: str | os.PathLike[str] | None = None,
-          config: Mapping[str, Any] | None = None, small: bool = False, **kwargs: Any) -> Recognizer:
+def train(data: Union[str, os.PathLike[str]], out: Union[str, os.PathLike[str], None] = None,
+          config: Optional[Mapping[str, Any]] = None, small: bool = False, *, seed: Optional[int] = None,
+          n_atoms: Optional[int] = None, crop_size_px: Optional[int] = None,
+          train_groups: Optional[Sequence[int]] = None) -> Recognizer:
     """Trains the two-layer model on a dataset directory exactly as ``drape train`` does (the
-    same code, the same model for the same dataset, configuration and seed; ``small`` is
-    ``--small``, ``config``/``kwargs`` override ``PipelineConfig`` fields as ``--config`` does,
-    e.g. ``seed=3`` or ``dict={"n_atoms": 32}``). Writes the model file to ``out`` when given.
-    The dataset needs two garment categories and two grasp point labels per garment."""
-    cfg = config_json("pipeline_small" if small else "pipeline", config, **kwargs)
-    return _drape.train(os.fspath(data), cfg, None if out is None else os.fspath(out))
+    same code, the same model for the same dataset, configuration and seed). ``small`` is
+    ``--small``; ``seed``, ``n_atoms`` (the codebook size), ``crop_size_px`` and ``train_groups``
+    (height groups to train on) are the common settings, and ``config`` — the pipeline
+    configuration in Python spelling, as ``--config`` reads it (``defaults("pipeline")``) — sets
+    any other, e.g. ``{"classifier": {"vote_threshold": 0.5}}``. Writes the model file to ``out``
+    when given. The dataset needs two garment categories and two grasp point labels per garment."""
+    stage = "pipeline_small" if small else "pipeline"
+    cfg = json.loads(_config_json(stage, config, seed=seed, crop_size_px=crop_size_px,
+                                 train_groups=_list(train_groups, int)))
+    if n_atoms is not None:
+        cfg["dict"]["n_atoms"] = int(n_atoms)
+    return _drape.train(os.fspath(data), json.dumps(cfg), None if out is None else os.fspath(out))
 
 
 def synthetic_dataset(out: str | os.PathLike[str], garments: Sequence[str] = ("sweater", "jeans", "shorts"),
@@ -420,11 +540,28 @@ def synthetic_dataset(out: str | os.PathLike[str], garments: Sequence[str] = ("s
                                     int(seed), int(width))
 
 
-from .estimators import (  # noqa: E402  (the estimators use the helpers above)
-    DictionaryLearner,
-    LinearSVC,
-    SparseCoder,
-    SpatialPyramidPooling,
-    SVC,
-    TwoLayerClassifier,
-)
+
+# --- looking at data and results ------------------------------------------------------------
+
+
+def preview(shard: Union[str, os.PathLike[str]], tile_width: int = 160) -> np.ndarray:
+    """The contact sheet ``drape preview`` writes for a shard file, as a uint8 RGB image
+    ``[h, w, 3]``: one tile ``tile_width`` pixels wide per view, depth colour-mapped over the
+    garment's range in that view (near = warm), no return black, the gripper grey, each tile
+    stamped with its height group (``G1``–``G5``, ``R`` for the rotating capture)."""
+    return _drape.preview(os.fspath(shard), int(tile_width))
+
+
+def fig7_curve(distances_cm: Any, tolerances_cm: Any = None) -> Fig7Curve:
+    """Fig. 7's curve as data (``drape eval``'s): for each tolerance (cm), the fraction of the
+    grasps whose predicted grasp point lies within it of the true one on the flat garment.
+    ``distances_cm`` has one entry per grasp, NaN (or None) for a grasp not recognised (wrong or
+    no category), which misses at every tolerance. ``tolerances_cm`` defaults to 101 points from
+    0 to the largest distance."""
+    d = np.array([np.nan if v is None else v for v in np.asarray(distances_cm, dtype=object).ravel()],
+                 dtype=np.float64)
+    if tolerances_cm is None:
+        top = float(np.nanmax(d)) if np.isfinite(d).any() else 1.0
+        tolerances_cm = np.linspace(0.0, top, 101)
+    t = _as(tolerances_cm, np.float64, "tolerances_cm", 1, finite=True)
+    return Fig7Curve(tolerance_cm=t, fraction=_drape.within_tolerance(d, t))

@@ -30,7 +30,9 @@ def test_defaults_are_the_paper_settings():
 
 def test_unknown_config_key_is_refused():
     with pytest.raises(ValueError, match="unknown configuration key 'bin_sz'"):
-        drape.DenseSift(bin_sz=3)
+        drape.DenseSift({"bin_sz": 3})
+    with pytest.raises(TypeError, match="bin_sz"):
+        drape.DenseSift(bin_sz=3)  # type: ignore[call-arg]
     with pytest.raises(ValueError, match='stage = "nope" is not one of'):
         drape.defaults("nope")
 
@@ -109,6 +111,25 @@ def test_unfitted_estimator_raises_not_fitted():
         drape.LinearSVC().predict(np.zeros((2, 2)))
     with pytest.raises(NotFittedError):
         drape.SVC().decision_function(np.zeros((2, 2)))
+    with pytest.raises(NotFittedError):
+        drape.SVC(probability=True).predict_proba(np.zeros((2, 2)))
+    with pytest.raises(NotFittedError):
+        drape.DictionaryLearner().transform(np.zeros((2, 2)))
+
+
+def test_python_spelling_of_configurations():
+    d = drape.defaults("dsift")
+    assert d["depth_mapping"] == "minmax"
+    assert drape.defaults("render")["backend"] == "auto"
+    assert "alpha" in drape.defaults("lasso") and "lambda" not in drape.defaults("lasso")
+    assert drape.defaults("lasso")["solver"] == "active_set"
+    s = drape.DenseSift(depth_mapping={"median_centred": {"range_m": 0.3}}, step=3)
+    assert s.config["depth_mapping"] == {"median_centred": {"range_m": 0.3}} and s.config["step"] == 3
+    assert drape.Renderer(backend="reference").config["backend"] == "reference"
+    # The Rust spellings are not the API, but a dict from `defaults` round-trips.
+    assert drape.DenseSift(drape.defaults("dsift")).config == drape.defaults("dsift")
+    with pytest.raises(ValueError, match="unknown configuration key 'dict.lambda'"):
+        drape.train("nowhere", config={"dict": {"lambda": 0.1}})
 
 
 def test_garment_survives_json_round_trip(towel):
@@ -117,11 +138,28 @@ def test_garment_survives_json_round_trip(towel):
     assert g.name == towel.name
 
 
-def test_gil_is_released_during_heavy_work(assert_gil_released):
-    """Another Python thread keeps running while dense SIFT runs in Rust."""
-    img = np.random.default_rng(0).random((1024, 1024)).astype(np.float32)
-    s = drape.DenseSift(fast=False)
-    assert_gil_released(lambda: s.extract(img))
+def test_gil_is_released_while_rust_reads_a_file(tmp_path, gil_handshake):
+    """Deterministic handshake: the Rust call blocks on its input (a FIFO) until another Python
+    thread writes it, which that thread can do only while the GIL is released."""
+    cb = tmp_path / "src.codebook"
+    D = np.eye(4, 6, dtype=np.float32)
+    drape.save_codebook(cb, D)
+    assert gil_handshake(tmp_path, "drape.load_codebook(fifo)", cb.read_bytes()) == "ndarray"
+
+
+def test_extension_does_not_link_libpython():
+    """Built with pyo3's `extension-module`: the interpreter provides the C API when it loads the
+    extension, so interpreters without a shared libpython (static builds) import it too."""
+    import shutil
+    import subprocess
+
+    import drape._drape as ext
+
+    if not ext.__file__.endswith(".so") or shutil.which("readelf") is None:
+        pytest.skip("ELF platforms with readelf only")
+    dynamic = subprocess.run(["readelf", "-d", ext.__file__], capture_output=True, text=True, check=True).stdout
+    needed = [line for line in dynamic.splitlines() if "(NEEDED)" in line]
+    assert needed and not [n for n in needed if "libpython" in n], needed
 
 
 def test_import_gives_mesa_a_private_runtime_dir(tmp_path):

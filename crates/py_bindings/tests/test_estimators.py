@@ -76,8 +76,10 @@ def test_svc_probabilities(data):
     assert p.shape == (len(X), 3)
     np.testing.assert_allclose(p.sum(1), 1.0, atol=1e-6)
     assert (np.array(["jeans", "shorts", "sweater"])[p.argmax(1)] == y).mean() > 0.9
-    with pytest.raises(AttributeError):
-        drape.SVC().fit(X, y).predict_proba(X)
+    plain = drape.SVC().fit(X, y)
+    assert not hasattr(plain, "predict_proba")
+    with pytest.raises(AttributeError, match="predict_proba"):
+        plain.predict_proba(X)
 
 
 def _lasso_objective(D, X, W, alpha):
@@ -108,7 +110,7 @@ def test_dictionary_learner_reaches_sklearn_objective():
     W = rng.standard_normal((1500, 12)) * (rng.random((1500, 12)) < 0.2)
     X = (W @ atoms + 0.01 * rng.standard_normal((1500, 20))).astype(np.float32)
     train, test = X[:1200], X[1200:]
-    ours = drape.DictionaryLearner(n_components=12, alpha=0.1, batch_size=64, n_passes=5).fit(train)
+    ours = drape.DictionaryLearner(n_components=12, alpha=0.1, batch_size=64, n_passes=5, random_state=0).fit(train)
     sk = MiniBatchDictionaryLearning(n_components=12, alpha=0.1, batch_size=64, max_iter=5, random_state=0).fit(train)
     assert ours.components_.shape == (12, 20)
     np.testing.assert_allclose(np.linalg.norm(ours.components_, axis=1), 1.0, rtol=1e-4)
@@ -173,7 +175,7 @@ def test_classifier_contract(data, make):
 def test_transformer_contract():
     rng = np.random.default_rng(4)
     X = rng.standard_normal((300, 10)).astype(np.float32)
-    dl = drape.DictionaryLearner(n_components=8, alpha=0.2, batch_size=32)
+    dl = drape.DictionaryLearner(n_components=8, alpha=0.2, batch_size=32, random_state=0)
     Xt = dl.fit(X).transform(X)
     r = pickle.loads(pickle.dumps(dl))
     np.testing.assert_array_equal(r.transform(X), Xt)
@@ -185,26 +187,120 @@ def test_transformer_contract():
     assert cross_val_score(pipe, X, y, cv=3).mean() > 0.7
 
 
-def test_two_layer_classifier(data):
+def _grasps(Y, size=6, seed=5):
+    """Groups of `size` images of one (category, label): the grasps the two-layer classifier
+    votes over (a grasp holds the garment at one grasp point)."""
+    rng = np.random.default_rng(seed)
+    groups = np.empty(len(Y), dtype=np.int64)
+    g = 0
+    keys = np.array([f"{c}/{l}" for c, l in Y])
+    for c in np.unique(keys):
+        idx = rng.permutation(np.flatnonzero(keys == c))
+        for k in range(0, len(idx), size):
+            groups[idx[k:k + size]] = g
+            g += 1
+    return groups
+
+
+@pytest.fixture(scope="module")
+def two_layer_data(data):
     X, y = data
-    rng = np.random.default_rng(5)
     # Grasp point labels: within each category, the label is the sign pattern of feature 0.
     labels = np.where(X[:, 0] > np.median(X[:, 0]), 2, 1)
     Y = np.stack([y, labels], axis=1)
     geometry = {c: np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0]]) for c in np.unique(y)}
-    est = drape.TwoLayerClassifier(C1=2.0, gamma=0.1, C2=1.0).fit(X, Y, geometry)
-    assert list(est.classes_) == ["jeans", "shorts", "sweater"]
+    return X, y, Y, geometry, _grasps(Y)
+
+
+def test_two_layer_classifier(two_layer_data):
+    X, y, Y, geometry, groups = two_layer_data
+    est = drape.TwoLayerClassifier(geometry=geometry, C1=2.0, gamma=0.1, C2=1.0, random_state=0)
+    assert est.fit(X, Y) is est
+    assert list(est.classes_) == ["jeans", "shorts", "sweater"] and est.n_outputs_ == 2
     group = X[y == "shorts"][:9]
     d = est.predict_group(group)
-    assert d["category"] == "shorts" and d["vote_share"] >= 0.6 and d["label"] in (1, 2)
+    assert isinstance(d, drape.estimators.GroupDecision)
+    assert d.category == "shorts" and d.vote_share >= 0.6 and d.label in (1, 2)
+    assert list(d.image_categories).count("shorts") >= 6 and len(d.image_labels) == 9
     r = pickle.loads(pickle.dumps(est))
     rd = r.predict_group(group)
-    assert (rd["category"], rd["label"], rd["vote_share"]) == (d["category"], d["label"], d["vote_share"])
-    assert clone(est).get_params() == est.get_params()
-    pred = est.predict([X[y == c][:7] for c in est.classes_])
-    assert list(pred[:, 0]) == ["jeans", "shorts", "sweater"]
-    # A group whose images split between categories is undecided (regrasp).
+    assert (rd.category, rd.label, rd.vote_share) == (d.category, d.label, d.vote_share)
+    cp = clone(est).get_params()
+    assert cp.pop("geometry").keys() == geometry.keys()
+    assert cp == {k: v for k, v in est.get_params().items() if k != "geometry"}
+    # Per image, its grasp's answer: one row per image, every image of a grasp alike.
+    pred = est.predict(X, groups=groups)
+    assert pred.shape == (len(X), 2)
+    for g in np.unique(groups)[:10]:
+        rows = pred[groups == g]
+        assert all(tuple(r) == tuple(rows[0]) for r in rows)
+    # Voting over a grasp fixes some of the single images' mistakes.
+    assert est.score(X, Y, groups=groups) >= est.score(X, Y) - 0.02
+    ids, decisions = est.predict_groups(X, groups)
+    assert len(ids) == len(decisions) == len(np.unique(groups))
+    # A group whose images split between categories is undecided (regrasp): None.
     mixed = np.concatenate([X[y == "jeans"][:3], X[y == "shorts"][:3], X[y == "sweater"][:3]])
-    assert est.predict_group(mixed)["category"] is None
+    assert est.predict_group(mixed).category is None
+    undecided = est.predict(mixed, groups=np.zeros(9, int))
+    assert undecided.dtype == object and undecided[0, 0] is None and undecided[0, 1] is None
     with pytest.raises(ValueError, match="geometry lacks"):
-        est.fit(X, Y, {"jeans": geometry["jeans"]})
+        drape.TwoLayerClassifier(geometry={"jeans": geometry["jeans"]}).fit(X, Y)
+    with pytest.raises(ValueError, match="geometry must map"):
+        drape.TwoLayerClassifier().fit(X, Y)
+    with pytest.raises(ValueError, match="groups must be 1-D"):
+        est.predict(X, groups=groups[:5])
+    # Categories only: layer 1 and the vote.
+    cats = drape.TwoLayerClassifier(C1=2.0, gamma=0.1).fit(X, y)
+    assert cats.n_outputs_ == 1 and cats.predict(X).shape == (len(X),)
+    assert cats.score(X, y, groups=groups) > 0.9
+
+
+def test_two_layer_in_pipeline_grid_search_and_cross_validation(two_layer_data):
+    from sklearn.model_selection import GroupKFold
+
+    X, y, Y, geometry, groups = two_layer_data
+    pipe = Pipeline([("scale", StandardScaler()), ("clf", drape.TwoLayerClassifier(geometry=geometry, gamma=0.1))])
+    cv = GroupKFold(n_splits=3)
+    scores = cross_val_score(pipe, X, Y, groups=groups, cv=cv)
+    assert scores.shape == (3,) and scores.mean() > 0.6
+    grid = GridSearchCV(pipe, {"clf__C1": [0.5, 2.0], "clf__vote_threshold": [0.5, 0.8]}, cv=cv)
+    grid.fit(X, Y, groups=groups)
+    assert grid.best_params_["clf__C1"] in (0.5, 2.0) and grid.best_score_ > 0.6
+    # With metadata routing, the same groups reach fit and score: whole grasps are scored.
+    import sklearn
+
+    with sklearn.config_context(enable_metadata_routing=True):
+        clf = drape.TwoLayerClassifier(geometry=geometry, gamma=0.1).set_fit_request(groups=True)
+        clf = clf.set_score_request(groups=True)
+        routed = cross_val_score(clf, X, Y, cv=cv, params={"groups": groups})
+        assert routed.shape == (3,) and routed.mean() > 0.6
+
+
+def test_random_state_none_draws_a_seed_and_an_int_is_the_seed(data):
+    X, y = data
+    from drape.estimators import _seed
+
+    assert _seed(7) == 7
+    draws = {_seed(None) for _ in range(5)}
+    assert len(draws) > 1  # a fresh seed each time, not 0
+    rs = np.random.RandomState(3)
+    assert _seed(np.random.RandomState(3)) == _seed(rs)
+    with pytest.raises(ValueError, match="random_state"):
+        _seed(-1)
+    a = drape.LinearSVC(random_state=4).fit(X, y).coef_
+    b = drape.LinearSVC(random_state=4).fit(X, y).coef_
+    np.testing.assert_array_equal(a, b)
+
+
+def test_sparse_coder_is_stateless_and_transform_does_not_fit():
+    rng = np.random.default_rng(6)
+    D = rng.standard_normal((5, 4)).astype(np.float32)
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    coder = drape.SparseCoder(D)
+    X = rng.standard_normal((3, 4))
+    codes = coder.transform(X)
+    assert codes.shape == (3, 5) and codes.dtype == np.float32
+    assert not [k for k in vars(coder) if k.endswith("_")]  # no learned attribute appeared
+    assert coder.n_components_ == 5 and coder.n_features_in_ == 4
+    with pytest.raises(ValueError, match="features"):
+        coder.transform(rng.standard_normal((3, 6)))

@@ -1,0 +1,187 @@
+"""The shapes of drape's results: ``TypedDict``s (plain dicts at run time, described to type
+checkers) and small dataclasses. Arrays are numpy arrays of the dtype named in the comment."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from typing import Any, List, Optional
+
+import numpy as np
+import numpy.typing as npt
+
+if sys.version_info >= (3, 11):
+    from typing import NotRequired, TypedDict
+else:  # pragma: no cover
+    from typing_extensions import NotRequired, TypedDict
+
+__all__ = [
+    "CatalogueEntry", "GarmentLabel", "Geometry", "DrapeResult", "Views", "Intrinsics", "Shard", "ManifestShard",
+    "Manifest", "GenerateReport", "Recognition", "ModelGarment", "DatasetFeatures", "Fig7Curve",
+]
+
+F32 = npt.NDArray[np.float32]
+F64 = npt.NDArray[np.float64]
+U8 = npt.NDArray[np.uint8]
+U32 = npt.NDArray[np.uint32]
+I64 = npt.NDArray[np.int64]
+
+
+class CatalogueEntry(TypedDict):
+    """One built-in garment template (``drape.catalogue()``)."""
+
+    name: str
+    category: str
+    labels: int
+    openings: int
+    sizes: List[str]
+    paper_max_label_distance_cm: Optional[float]
+
+
+class GarmentLabel(TypedDict):
+    """One grasp point label of a garment (``Garment.labels``)."""
+
+    id: int
+    vertex: int
+    name: str
+
+
+class Geometry(TypedDict):
+    """A garment's geometry table (``Garment.geometry``): label positions on the flat garment
+    (float64 ``[L, 3]``, metres) and their pairwise distances (float64 ``[L, L]``, cm)."""
+
+    flat: F64
+    euclidean_cm: F64
+    geodesic_cm: F64
+
+
+class DrapeResult(TypedDict):
+    """``drape.drape``: the mesh at rest (float32 ``[n, 3]``, world metres, the pinch point at
+    the origin), its faces (uint32 ``[m, 3]``), per-vertex labels (uint32), the held vertices,
+    the held label, the gripper's yaw (rad) and the solver's statistics."""
+
+    vertices: F32
+    faces: U32
+    vertex_labels: U32
+    held: U32
+    label: int
+    yaw: float
+    stats: dict[str, Any]
+
+
+class Views(TypedDict):
+    """Camera views: ``rotation`` float64 ``[n, 3, 3]`` (world ← camera, columns = camera axes),
+    ``translation`` float64 ``[n, 3]``, ``height_group`` uint8 ``[n]`` (1–5 on the dome, 0 for
+    the rotation capture), ``azimuth_deg``, ``elevation_deg`` float64 ``[n]``."""
+
+    rotation: F64
+    translation: F64
+    height_group: U8
+    azimuth_deg: F64
+    elevation_deg: F64
+
+
+class Intrinsics(TypedDict):
+    """Pinhole intrinsics (pixels)."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+
+class Shard(TypedDict):
+    """One MCAP shard (``read_shard``; ``generate_shard`` adds ``rest_reached``): ``depth``
+    float32 ``[n, h, w]`` (metres, NaN = no return), ``mask`` uint8 ``[n, h, w]``, camera
+    ``position`` float64 ``[n, 3]`` and ``orientation`` ``[n, 4]`` (x, y, z, w), ``height_group``,
+    ``azimuth_deg``, the shared ``intrinsics``, the draped mesh as PLY bytes."""
+
+    meta: dict[str, Any]
+    depth: F32
+    mask: U8
+    position: F64
+    orientation: F64
+    height_group: U8
+    azimuth_deg: F64
+    intrinsics: Intrinsics
+    mesh_ply: Optional[bytes]
+    rest_reached: NotRequired[bool]
+
+
+class ManifestShard(TypedDict):
+    """A shard's entry in a dataset's manifest."""
+
+    file: str
+    garment: str
+    category: str
+    label: int
+    views: int
+
+
+class Manifest(TypedDict, total=False):
+    """A dataset directory's ``manifest.json``."""
+
+    format: int
+    code_version: str
+    config: dict[str, Any]
+    shards: List[ManifestShard]
+    complete: bool
+
+
+class GenerateReport(TypedDict):
+    """``generate_dataset``: shards written, kept from an earlier run, and not at rest."""
+
+    written: int
+    skipped: int
+    not_at_rest: int
+
+
+class Recognition(TypedDict):
+    """The answer of ``drape recognize --json`` for one grasp, key for key: ``category`` (None =
+    the vote is below the model's threshold — regrasp), ``garment``, ``vote_share``, ``label``
+    (1-based grasp point label), ``flat_xyz`` (its flat-garment coordinates, metres), ``frames``,
+    ``frames_used`` (frames with a garment), ``frame_categories``, ``frame_labels``."""
+
+    category: Optional[str]
+    garment: Optional[str]
+    vote_share: float
+    label: Optional[int]
+    flat_xyz: Optional[List[float]]
+    frames: int
+    frames_used: int
+    frame_categories: List[str]
+    frame_labels: List[int]
+
+
+class ModelGarment(TypedDict):
+    """A garment a model knows (``Recognizer.garments``): flat-garment label coordinates float64
+    ``[labels, 3]`` and their distances float64 ``[labels, labels]`` (cm)."""
+
+    name: str
+    category: str
+    labels: int
+    flat: F64
+    euclidean_cm: F64
+
+
+class DatasetFeatures(TypedDict):
+    """``Recognizer.dataset_features``: pooled features float32 ``[n, n_features]`` of every
+    usable view, its category id (uint32, index into ``garments``), label (uint32, 1-based),
+    height group (uint8), shard index (int64), and the number of views skipped."""
+
+    x: F32
+    category: U32
+    label: U32
+    height_group: U8
+    shard: I64
+    skipped: int
+
+
+@dataclass(frozen=True)
+class Fig7Curve:
+    """Fig. 7's curve: ``fraction[i]`` of the grasps recognised within ``tolerance_cm[i]``."""
+
+    tolerance_cm: F64
+    fraction: F64
