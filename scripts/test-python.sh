@@ -2,7 +2,9 @@
 # Builds the drape wheel (maturin, release profile, abi3), installs it into the current Python,
 # builds the Rust reference tool the bit-for-bit dense SIFT test compares against and the drape
 # CLI the recognition tests compare against (DRAPE_CLI), and runs the Python test suite
-# (crates/py_bindings/tests). Idempotent; exits non-zero on any failure.
+# (crates/py_bindings/tests: scikit-learn's estimator checks, the CLI comparisons, the install of
+# the built wheel into a fresh venv, ...) and mypy's stubtest of the extension against its stubs.
+# Idempotent; exits non-zero on any failure.
 # Uses CARGO_TARGET_DIR when set (the same directory as scripts/test.sh, so the stages are not
 # rebuilt). PYTHON selects the interpreter (default python3).
 set -euo pipefail
@@ -11,7 +13,7 @@ PY=${PYTHON:-python3}
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
 export CARGO_TERM_COLOR=never
 
-for mod in maturin pytest numpy; do
+for mod in maturin pytest numpy sklearn mypy; do
   if ! "$PY" -c "import $mod" >/dev/null 2>&1; then
     echo "test-python: $PY lacks the module '$mod' (run scripts/install-test-deps.sh)" >&2
     exit 1
@@ -23,6 +25,8 @@ rm -rf "$wheels"
 "$PY" -m maturin build --release --manifest-path crates/py_bindings/Cargo.toml \
   --interpreter "$PY" --out "$wheels"
 "$PY" -m pip install --quiet --force-reinstall --no-deps "$wheels"/drape-*.whl
+# tests/test_install.py installs this wheel into a fresh venv.
+export DRAPE_WHEEL_DIR="$wheels"
 
 cargo build --release -p py_bindings --example dsift_reference
 export DRAPE_DSIFT_REFERENCE="$CARGO_TARGET_DIR/release/examples/dsift_reference"
@@ -32,3 +36,9 @@ export DRAPE_CLI="$CARGO_TARGET_DIR/release/drape"
 # Run from the repository root so that `import drape` finds the installed wheel, not the
 # source folder.
 "$PY" -m pytest -q crates/py_bindings/tests "$@"
+
+# The stubs and annotations describe the package and its extension (names, signatures,
+# classes); run from a neutral directory so that the installed package is the one checked.
+root=$PWD
+(cd "$CARGO_TARGET_DIR" && "$PY" -m mypy.stubtest drape --mypy-config-file "$root/crates/py_bindings/pyproject.toml" \
+  --allowlist "$root/crates/py_bindings/stubtest-allowlist.txt")

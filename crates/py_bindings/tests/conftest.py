@@ -1,8 +1,5 @@
 """Shared fixtures: small garments and synthetic images, built once per session."""
 
-import threading
-import time
-
 import numpy as np
 import pytest
 
@@ -39,35 +36,64 @@ def plane_scene():
     return v, f, views
 
 
-def _assert_gil_released(call):
-    """Runs `call` in another thread and counts how often this thread gets round a busy loop
-    meanwhile; with the GIL held it could only run within one switch interval (5 ms) of a call
-    of several hundred ms, so it must reach a good fraction of the loop's rate alone."""
-    started, done = threading.Event(), threading.Event()
+_HANDSHAKE = r"""
+import os, sys, threading
+import drape
 
-    def work():
-        started.set()
-        call()
-        done.set()
+fifo, payload_file, call = sys.argv[1], sys.argv[2], sys.argv[3]
+payload = open(payload_file, "rb").read()
+inside = threading.Event()
+out = {}
 
-    th = threading.Thread(target=work)
-    th.start()
-    started.wait()
-    t0 = time.perf_counter()
-    during = 0
-    while not done.is_set():
-        during += 1
-    elapsed = time.perf_counter() - t0
-    th.join()
-    # The same loop alone for the same time (the reference rate of this machine right now).
-    alone, t1 = 0, time.perf_counter()
-    while time.perf_counter() - t1 < elapsed:
-        alone += 1
-    assert elapsed > 0.05, "the call was too short to tell"
-    assert during > 0.3 * alone, (during, alone, elapsed)
+
+def rust_call():
+    inside.set()
+    try:
+        out["value"] = eval(call, {"drape": drape, "fifo": fifo, "np": __import__("numpy")})
+    except BaseException as e:  # reported below
+        out["error"] = repr(e)
+
+
+t = threading.Thread(target=rust_call)
+t.start()
+inside.wait()
+# The Rust call blocks reading the FIFO until this thread has written it: the call can finish
+# only if this Python thread runs while the call is inside Rust, i.e. if it released the GIL.
+with open(fifo, "wb") as f:
+    f.write(payload)
+t.join()
+print("error" if "error" in out else "ok", out.get("error", type(out.get("value")).__name__))
+"""
+
+
+def _gil_handshake(tmp_path, call: str, payload: bytes, fifo_name: str = "input.fifo", timeout: float = 300):
+    """Runs `call` (an expression of `drape` and `fifo`, the path of a FIFO) in a worker thread
+    of a fresh interpreter while the main thread writes `payload` into the FIFO the call reads.
+    Deterministic: with the GIL released the two meet; with it held they deadlock, the
+    interpreter is killed after `timeout` (a deadlock guard, not a measurement) and the test
+    fails. Returns the call's result type name."""
+    import os
+    import subprocess
+    import sys
+
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    fifo = tmp_path / fifo_name
+    os.mkfifo(fifo)
+    pl = tmp_path / "payload.bin"
+    pl.write_bytes(payload)
+    try:
+        r = subprocess.run([sys.executable, "-c", _HANDSHAKE, str(fifo), str(pl), call], capture_output=True,
+                           text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{call}: deadlock — the Rust call held the GIL while blocked on its input")
+    assert r.returncode == 0, r.stderr[-3000:]
+    status, what = r.stdout.split(maxsplit=1)
+    assert status == "ok", what
+    return what.strip()
 
 
 @pytest.fixture(scope="session")
-def assert_gil_released():
-    """`assert_gil_released(call)`: fails unless another Python thread keeps running during `call`."""
-    return _assert_gil_released
+def gil_handshake():
+    """`gil_handshake(tmp_path, call, payload)`: fails unless another Python thread runs while
+    the Rust call `call` is inside Rust (see `_gil_handshake`)."""
+    return _gil_handshake

@@ -147,6 +147,18 @@ def test_gil_is_released_while_rust_reads_a_file(tmp_path, gil_handshake):
     assert gil_handshake(tmp_path, "drape.load_codebook(fifo)", cb.read_bytes()) == "ndarray"
 
 
+def test_the_gil_handshake_tells_a_held_gil_from_a_released_one(tmp_path):
+    """The handshake's controls: the same blocking read(2) of the FIFO through ctypes, once with
+    the GIL released (CDLL) and once held (PyDLL), which must deadlock (killed after 5 s)."""
+    from conftest import _gil_handshake
+
+    read = "__import__('ctypes').{}(None).read(__import__('os').open(fifo, 0), " \
+           "__import__('ctypes').create_string_buffer(4), 4)"
+    assert _gil_handshake(tmp_path / "released", read.format("CDLL"), b"data", timeout=60) == "int"
+    with pytest.raises(pytest.fail.Exception, match="deadlock"):
+        _gil_handshake(tmp_path / "held", read.format("PyDLL"), b"data", timeout=5)
+
+
 def test_extension_does_not_link_libpython():
     """Built with pyo3's `extension-module`: the interpreter provides the C API when it loads the
     extension, so interpreters without a shared libpython (static builds) import it too."""
