@@ -7,7 +7,7 @@ Trains a model the way `drape train` does (`--config default`: the default pipel
 (`drape.synthetic_dataset`, 3 garments × 3 labels × 12 dome views at 160 × 120), loads the
 model file, then times, interleaved in one process on one unseen 160 × 120 frame:
 
-* rust:   `Recognizer.time_rust_recognize` — `drape::pipeline::Recognizer::recognize` timed
+* rust:   `Recognizer._time_rust_recognize` (a private benchmark hook) — `drape::pipeline::Recognizer::recognize` timed
           inside Rust on a ready `DepthImage` (what `drape recognize` calls; it also times
           the conversion of the array into that `DepthImage`, reported separately);
 * pyo3:   `Recognizer.recognize(depth)` — the extension call (borrow the array, copy it into a
@@ -16,7 +16,7 @@ model file, then times, interleaved in one process on one unseen 160 × 120 fram
           then the extension call).
 
 Reports medians (and minima) of `--rounds` rounds of `--reps` calls each, and the overhead
-ratios (x / rust − 1). The figure is recorded in crates/py_bindings/BENCHMARKS.md.
+ratios (x / rust − 1). The figures are recorded in BENCHMARKS.md (section "Python").
 
     python crates/py_bindings/benches/overhead.py [--config default|small] [--rounds 150] [--reps 5] [--frames 1]
 """
@@ -64,7 +64,7 @@ def main() -> None:
 
     rust, pyo3, python, convert = [], [], [], []
     for _ in range(a.rounds):
-        r, c = model.time_rust_recognize(depth, None, a.reps)
+        r, c = model._time_rust_recognize(depth, None, a.reps)
         rust.append(r)
         convert.append(c)
         pyo3.append(per_call(lambda: model.recognize(depth)))

@@ -34,7 +34,7 @@ from . import _drape
 from ._arrays import as_array as _as
 from . import _types as types
 from ._config import config_json as _config_json
-from ._config import defaults, to_python
+from ._config import defaults
 from ._drape import DrapeError, Garment, Recognizer
 from ._types import DrapeResult, Fig7Curve, GenerateReport, Recognition, Shard, Views
 
@@ -173,8 +173,7 @@ class Renderer:
     @property
     def config(self) -> dict[str, Any]:
         """The renderer's configuration."""
-        out: dict[str, Any] = to_python(self._r.config)
-        return out
+        return self._r.config
 
     def render(self, meshes: Sequence[tuple[Any, Any, bool]], views: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """Renders ``(depth float32 [n, h, w], mask uint8 [n, h, w])`` of the scene ``meshes``
@@ -364,8 +363,7 @@ class DenseSift:
     @property
     def config(self) -> dict[str, Any]:
         """The validated configuration."""
-        out: dict[str, Any] = to_python(self._s.config)
-        return out
+        return self._s.config
 
     def extract(self, image: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Dense SIFT of an intensity image."""

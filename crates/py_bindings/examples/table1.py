@@ -48,14 +48,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--max-steps", type=int, default=300, help="drape step budget")
     p.add_argument("--atoms", type=int, default=64, help="codebook size k")
     p.add_argument("--sensor", default="kinect", choices=["ideal", "kinect"])
-    p.add_argument("--backend", default="Auto", choices=["Auto", "Wgpu", "Reference"], help="renderer")
+    p.add_argument("--backend", default="auto", choices=["auto", "wgpu", "reference"], help="renderer")
     p.add_argument("--tiny", action="store_true", help="the test suite's configuration (seconds)")
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args(argv)
     if a.tiny:
         # Two garments: layer 1 of the trained model needs two categories.
         a.garments, a.labels, a.edge_length, a.width, a.max_steps, a.atoms = "shorts,towel", 4, 0.05, 96, 30, 16
-        a.backend = "Reference"
+        a.backend = "reference"
     return a
 
 
@@ -84,9 +84,8 @@ def features(data: str, a: argparse.Namespace):
     garment, label and height group of each view."""
     k = a.atoms
     t = time.time()
-    model = drape.train(data, out=os.path.join(a.out, "model.drape"), small=True, seed=a.seed,
-                        dict={"n_atoms": k},
-                        classifier={"layer1_features": {"Columns": {"start": 0, "len": k}}})
+    model = drape.train(data, out=os.path.join(a.out, "model.drape"), small=True, seed=a.seed, n_atoms=k,
+                        config={"classifier": {"layer1_features": {"columns": {"start": 0, "len": k}}}})
     fs = model.dataset_features(data)
     print(f"model: k = {model.n_atoms}, trained in {time.time() - t:.1f} s; {len(fs['label'])} views "
           f"({fs['skipped']} without a usable garment crop)", file=sys.stderr)
@@ -139,8 +138,8 @@ def plot_fig7(errors: dict, garments: dict, path: str) -> None:
         dmax = garments[name].max_label_distance_cm
         xs = np.linspace(0, dmax, 200)
         for set_name, e in per_set.items():
-            e = np.asarray(e)
-            ax.plot(xs, [100 * (e <= x).mean() for x in xs], label=set_name)
+            curve = drape.fig7_curve(e, xs)  # drape eval's Fig. 7 curve, as data
+            ax.plot(curve.tolerance_cm, 100 * curve.fraction, label=set_name)
         ax.set_title(f"{name} (max label distance {dmax:.0f} cm)")
         ax.set_xlabel("error offset distance (cm)")
         ax.set_ylabel("grasp points within distance (%)")

@@ -16,6 +16,18 @@ pub fn to_py<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound
     json_to_py(py, &text)
 }
 
+/// A configuration (any `Serialize` stage config) as Python objects in the package's
+/// spelling: snake_case enum values and `alpha` for the Lasso weight, through
+/// `drape._config.to_python` (the one table of those names, shared with the keyword arguments).
+pub fn config_to_py<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    v: &T,
+) -> PyResult<Bound<'py, PyAny>> {
+    let raw = to_py(py, v)?;
+    py.import("drape._config")?
+        .call_method1("to_python", (raw,))
+}
+
 /// A new dict from `(key, value)` pairs of already-converted objects.
 pub fn dict<'py>(
     py: Python<'py>,

@@ -91,7 +91,7 @@ pub fn read_shard(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDict>> 
 #[pyfunction]
 pub fn read_manifest(py: Python<'_>, dir: PathBuf) -> PyResult<Bound<'_, PyAny>> {
     let d = heavy(py, move || Ok(dataset::Dataset::open(&dir)?))?;
-    to_py(py, &d.manifest)
+    crate::convert::config_to_py(py, &d.manifest)
 }
 
 /// Writes one shard atomically. `meta`: ShardMeta JSON (garment, category, label, size,

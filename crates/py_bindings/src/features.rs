@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyList;
 
 use crate::arrays::{In, out};
-use crate::convert::to_py;
+use crate::convert::config_to_py;
 use crate::errors::{config, heavy};
 
 type Triple<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
@@ -61,7 +61,7 @@ impl PyDenseSift {
     /// The validated configuration (dict).
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, self.inner.config())
+        config_to_py(py, self.inner.config())
     }
 
     /// Dense SIFT of a float32 image `[h, w]` (intensities, typically in [0, 1]).

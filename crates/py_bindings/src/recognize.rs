@@ -25,7 +25,7 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 
 use crate::arrays::{In, out};
-use crate::convert::{dict, to_py};
+use crate::convert::{config_to_py, dict};
 use crate::errors::{Res, heavy};
 
 /// A model file written by `drape train`, prepared for recognition (dense SIFT extractor and the
@@ -351,16 +351,17 @@ impl PyRecognizer {
         self.model().classifier_dim()
     }
 
-    /// The pipeline configuration the model was trained with (`PipelineConfig` as a dict).
+    /// The pipeline configuration the model was trained with (`PipelineConfig` as a dict, in
+    /// the package's spelling: `drape.train(config=...)` takes it back).
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.model().config)
+        config_to_py(py, &self.model().config)
     }
 
     /// What training saw and how long it took (`TrainingSummary` as a dict).
     #[getter]
     fn training<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.model().training)
+        config_to_py(py, &self.model().training)
     }
 
     /// The drape version that wrote the model (a model loads only into the same version).

@@ -209,7 +209,7 @@ impl PyRenderer {
     /// The configuration (dict).
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.config)
+        crate::convert::config_to_py(py, &self.config)
     }
 
     /// Renders every view of the scene `meshes` (a list of `(vertices float32 [n, 3], faces

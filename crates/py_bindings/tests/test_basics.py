@@ -148,15 +148,15 @@ def test_gil_is_released_while_rust_reads_a_file(tmp_path, gil_handshake):
 
 
 def test_the_gil_handshake_tells_a_held_gil_from_a_released_one(tmp_path):
-    """The handshake's controls: the same blocking read(2) of the FIFO through ctypes, once with
-    the GIL released (CDLL) and once held (PyDLL), which must deadlock (killed after 5 s)."""
+    """The handshake's controls: one C call that reads the FIFO to its end (system(3) running
+    `cat`), made through ctypes once with the GIL released (CDLL) and once with it held
+    (PyDLL), which must deadlock (the interpreter is killed after 10 s)."""
     from conftest import _gil_handshake
 
-    read = "__import__('ctypes').{}(None).read(__import__('os').open(fifo, 0), " \
-           "__import__('ctypes').create_string_buffer(4), 4)"
-    assert _gil_handshake(tmp_path / "released", read.format("CDLL"), b"data", timeout=60) == "int"
+    read = "__import__('ctypes').{}(None).system(('cat ' + __import__('shlex').quote(fifo) + ' >/dev/null').encode())"
+    assert _gil_handshake(tmp_path / "released", read.format("CDLL"), b"data", timeout=120) == "int"
     with pytest.raises(pytest.fail.Exception, match="deadlock"):
-        _gil_handshake(tmp_path / "held", read.format("PyDLL"), b"data", timeout=5)
+        _gil_handshake(tmp_path / "held", read.format("PyDLL"), b"data", timeout=10)
 
 
 def test_extension_does_not_link_libpython():

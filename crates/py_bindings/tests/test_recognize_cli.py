@@ -75,6 +75,7 @@ def test_batch_equals_drape_recognize(fx):
         want = cli_recognize(fx, d)
         got = drape.recognize(rec, frames)
         assert got == want, f"shard {i}"
+        assert set(got) == set(drape.types.Recognition.__annotations__)
         assert got["frames"] == len(frames) and got["frames_used"] >= 1
         decided += got["category"] is not None
         correct += got["garment"] == test.shards[i]["garment"]
@@ -129,6 +130,11 @@ def test_features_are_the_models_and_masks_are_used(fx):
     x, used = rec.features(frames)
     assert x.dtype == np.float32 and x.shape == (len(used), rec.n_features)
     assert rec.n_features == 21 * rec.n_atoms == 21 * 64
+    # The model's configuration in the package's spelling, which train() takes back.
+    import re
+
+    assert "alpha" in rec.config["dict"] and not re.findall(r'"[A-Z][a-z]+[A-Z]?[a-z]*"', json.dumps(rec.config))
+    assert drape.config_json("pipeline", rec.config) == drape.config_json("pipeline", drape.load_model(fx["model"]).config)
     assert np.all(x >= 0) and np.all(np.isfinite(x))
     # The frame-wise features are those of each frame on its own.
     x1, u1 = rec.features(frames[int(used[0])])
@@ -183,14 +189,35 @@ def test_bad_input_and_corrupt_model_files(fx, tmp_path):
         one = drape.synthetic_dataset(tmp_path / "one", garments=["shorts"], labels=[1, 2], width=64,
                                       dome_cameras=[1, 1, 1, 1, 1])
         drape.train(one, small=True)
-    with pytest.raises(ValueError, match="unknown configuration key"):
-        drape.train(fx["train"], small=True, no_such_field=1)
+    with pytest.raises(ValueError, match="unknown configuration key 'no_such_field'"):
+        drape.train(fx["train"], small=True, config={"no_such_field": 1})
     with pytest.raises(ValueError, match="rotate:N"):
         drape.synthetic_dataset(tmp_path / "x", views="spiral")
 
 
-def test_gil_is_released_during_recognition(fx, assert_gil_released):
-    """Another Python thread keeps running while a grasp is recognised in Rust."""
-    rec = drape.load_model(fx["model"])
-    frames = np.concatenate([grasp_frames(fx, i) for i in range(9)] * 8)
-    assert_gil_released(lambda: rec.recognize(frames))
+def test_gil_is_released_while_loading_and_computing(fx, tmp_path, gil_handshake):
+    """Deterministic handshakes (see conftest): the model file, then a dataset's manifest, are
+    FIFOs another Python thread must write while the Rust call waits on them — loading a model,
+    and computing a dataset's features (a heavy call that reads, then runs the pipeline)."""
+    assert gil_handshake(tmp_path / "a", "drape.load_model(fifo)", fx["model"].read_bytes()) == "Recognizer"
+    import shutil
+
+    data = tmp_path / "b" / "data"
+    shutil.copytree(fx["test"], data)
+    manifest = (data / "manifest.json").read_bytes()
+    (data / "manifest.json").unlink()
+    call = f"drape.load_model({str(fx['model'])!r}).dataset_features({str(data)!r})"
+    assert gil_handshake(tmp_path / "b", call, manifest, fifo_name="data/manifest.json") == "dict"
+
+
+def test_preview_and_fig7_curve(fx, tmp_path):
+    shard = drape.Dataset(fx["test"])._files[0]
+    img = drape.preview(shard, tile_width=64)
+    assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
+    # 4 views → a 2 × 2 sheet of 64-pixel tiles with 2-pixel gaps.
+    assert img.shape[1] == 2 * (64 + 2) + 2 and img.shape[0] == 2 * (48 + 2) + 2
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 10  # colour-mapped depth, not a blank
+    c = drape.fig7_curve([0.0, 3.0, None, 10.0], [0.0, 2.9, 3.0, 10.0, 100.0])
+    np.testing.assert_allclose(c.fraction, [0.25, 0.25, 0.5, 0.75, 0.75])
+    np.testing.assert_array_equal(c.tolerance_cm, [0.0, 2.9, 3.0, 10.0, 100.0])
+    assert drape.fig7_curve([1.0, 2.0]).tolerance_cm[-1] == 2.0
