@@ -32,7 +32,7 @@ import numpy as np
 from . import _runtime  # noqa: F401
 from . import _drape
 from ._arrays import as_array as _as
-from . import _types as types
+from . import _types, types
 from ._config import config_json as _config_json
 from ._config import defaults
 from ._drape import DrapeError, Garment, Recognizer
@@ -88,7 +88,7 @@ def config_json(stage: str, config: Optional[Mapping[str, Any]] = None) -> str:
 # --- garments -------------------------------------------------------------------------------
 
 
-def catalogue() -> list[types.CatalogueEntry]:
+def catalogue() -> list[_types.CatalogueEntry]:
     """The built-in garment templates (name, category, label count, openings, sizes, the
     paper's largest label distance in cm)."""
     return _drape.catalogue()
@@ -306,13 +306,13 @@ class Dataset:
         self.path = os.fspath(path)
         if os.path.isfile(self.path):
             self._files = [self.path]
-            self.manifest: Optional[types.Manifest] = None
+            self.manifest: Optional[_types.Manifest] = None
         else:
             self.manifest = _drape.read_manifest(self.path)
             self._files = [os.path.join(self.path, s["file"]) for s in self.manifest["shards"]]
 
     @property
-    def shards(self) -> list[types.ManifestShard]:
+    def shards(self) -> list[_types.ManifestShard]:
         """The manifest's shard entries (file, garment, category, label, views); a lone shard
         file has no manifest, so its entry has only ``file``."""
         if self.manifest:

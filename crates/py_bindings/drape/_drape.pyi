@@ -23,9 +23,11 @@ from drape._types import (
     GenerateReport,
     Geometry,
     Manifest,
+    Material,
     ModelGarment,
     Recognition,
     Shard,
+    TrainingSummary,
     Views,
 )
 
@@ -77,7 +79,7 @@ class Garment:
     @property
     def labels(self) -> list[GarmentLabel]: ...
     @property
-    def material(self) -> dict[str, Any]: ...
+    def material(self) -> Material: ...
     @property
     def geometry(self) -> Geometry: ...
     @property
@@ -207,7 +209,7 @@ class Recognizer:
     @property
     def config(self) -> dict[str, Any]: ...
     @property
-    def training(self) -> dict[str, Any]: ...
+    def training(self) -> TrainingSummary: ...
     @property
     def code_version(self) -> str: ...
 

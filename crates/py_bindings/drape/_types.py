@@ -16,7 +16,7 @@ else:  # pragma: no cover
     from typing_extensions import NotRequired, TypedDict
 
 __all__ = [
-    "CatalogueEntry", "GarmentLabel", "Geometry", "DrapeResult", "Views", "Intrinsics", "Shard", "ManifestShard",
+    "CatalogueEntry", "GarmentLabel", "Material", "ShardMeta", "TrainingSummary", "Geometry", "DrapeResult", "Views", "Intrinsics", "Shard", "ManifestShard",
     "Manifest", "GenerateReport", "Recognition", "ModelGarment", "DatasetFeatures", "Fig7Curve",
 ]
 
@@ -33,7 +33,7 @@ class CatalogueEntry(TypedDict):
     name: str
     category: str
     labels: int
-    openings: int
+    openings: List[str]
     sizes: List[str]
     paper_max_label_distance_cm: Optional[float]
 
@@ -43,7 +43,51 @@ class GarmentLabel(TypedDict):
 
     id: int
     vertex: int
+    panel: List[Any]  # [panel name, [u, v]]: where the label sits on the flat pattern
+
+
+class Material(TypedDict):
+    """A garment's cloth (``Garment.material``): density (kg/m²), XPBD compliances, damping,
+    friction and the strain limit."""
+
     name: str
+    density: float
+    stretch_compliance: float
+    bend_compliance: float
+    damping: float
+    friction: float
+    strain_limit: float
+
+
+class ShardMeta(TypedDict):
+    """A shard's metadata (``Shard["meta"]``); ``material`` and ``drape_stats`` parsed."""
+
+    garment: str
+    category: str
+    label: int
+    size: str
+    material: Any
+    sensor: str
+    seed: int
+    drape_stats: Any
+    code_version: str
+
+
+class TrainingSummary(TypedDict, total=False):
+    """What training saw and how long it took (``Recognizer.training``)."""
+
+    dataset: str
+    shards: int
+    views: int
+    views_skipped: int
+    codebook_samples: int
+    mean_descriptors_per_view: float
+    mean_nonzeros_per_code: float
+    seconds_sift_sample: float
+    seconds_codebook: float
+    seconds_features: float
+    seconds_svm: float
+    seconds_total: float
 
 
 class Geometry(TypedDict):
@@ -98,7 +142,7 @@ class Shard(TypedDict):
     ``position`` float64 ``[n, 3]`` and ``orientation`` ``[n, 4]`` (x, y, z, w), ``height_group``,
     ``azimuth_deg``, the shared ``intrinsics``, the draped mesh as PLY bytes."""
 
-    meta: dict[str, Any]
+    meta: ShardMeta
     depth: F32
     mask: U8
     position: F64

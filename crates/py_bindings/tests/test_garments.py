@@ -41,3 +41,18 @@ def test_export_and_load_round_trip(towel, tmp_path):
     np.testing.assert_allclose(g.vertices, towel.vertices, atol=1e-6)
     np.testing.assert_array_equal(g.faces, towel.faces)
     np.testing.assert_array_equal(g.label_vertices, towel.label_vertices)
+
+
+def test_results_have_the_keys_their_types_describe(towel):
+    from drape import types
+
+    def keys(t):
+        return set(t.__annotations__) - set(getattr(t, "__optional_keys__", ()))
+
+    assert all(keys(types.CatalogueEntry) == set(c) for c in drape.catalogue())
+    assert keys(types.Material) == set(towel.material)
+    assert keys(types.GarmentLabel) == set(towel.labels[0])
+    assert keys(types.Geometry) == set(towel.geometry)
+    assert keys(types.Views) == set(drape.dome())
+    out = drape.drape(towel, 1, max_steps=5, substeps=2, self_collision=False)
+    assert keys(types.DrapeResult) == set(out)

@@ -33,6 +33,8 @@ def test_generated_shard_is_deterministic(towel, shard):
     assert shard["depth"].shape == (4, 60, 80) and shard["mask"].shape == (4, 60, 80)
     assert (shard["mask"] > 0).sum() > 50
     assert shard["meta"]["label"] == 2 and shard["meta"]["garment"] == "towel"
+    assert set(shard) == set(drape.types.Shard.__annotations__)  # with generate_shard's rest_reached
+    assert set(shard["meta"]) == set(drape.types.ShardMeta.__annotations__)
     cfg = {"drape": FAST_DRAPE, "views": {"rotate": 4}, "intrinsics": {"width": 80, "height": 60, "fx": 65.0, "fy": 65.0, "cx": 39.5, "cy": 29.5},
            "sensor": "kinect", "seed": 5}
     again = drape.generate_shard(towel, 2, cfg, render={"backend": "Reference"})

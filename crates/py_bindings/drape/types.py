@@ -1,0 +1,28 @@
+"""The shapes of drape's results (``TypedDict``s and dataclasses), for annotations:
+``from drape.types import Recognition``."""
+
+from ._types import (
+    CatalogueEntry,
+    DatasetFeatures,
+    DrapeResult,
+    Fig7Curve,
+    GarmentLabel,
+    GenerateReport,
+    Geometry,
+    Intrinsics,
+    Manifest,
+    ManifestShard,
+    Material,
+    ModelGarment,
+    Recognition,
+    Shard,
+    ShardMeta,
+    TrainingSummary,
+    Views,
+)
+
+__all__ = [
+    "CatalogueEntry", "GarmentLabel", "Material", "ShardMeta", "TrainingSummary", "Geometry", "DrapeResult", "Views",
+    "Intrinsics", "Shard", "ManifestShard", "Manifest", "GenerateReport", "Recognition", "ModelGarment",
+    "DatasetFeatures", "Fig7Curve",
+]
