@@ -640,7 +640,9 @@ class TwoLayerClassifier(_RustModel, ClassifierMixin, BaseEstimator):
 
     def predict_group(self, X: Any) -> GroupDecision:
         """The answer for one grasp from its images' features [m, n_features]."""
-        return self.predict_groups(X, np.zeros(len(X), dtype=np.int64))[1][0]
+        check_is_fitted(self)
+        X = _X(self, X, reset=False)
+        return self.predict_groups(X, np.zeros(X.shape[0], dtype=np.int64))[1][0]
 
     def predict(self, X: Any, groups: Any = None) -> np.ndarray:
         """Per image, its grasp's answer: [n] categories, or [n, 2] (category, label) rows when

@@ -142,7 +142,7 @@ impl PyLinearSvm {
         let (a, n, d) = matrix(x, "x")?;
         let (m, xs) = (&self.inner, a.slice());
         let v = heavy(py, move || Ok(m.decision_function(xs, d)?))?;
-        let cols = if n == 0 { 0 } else { v.len() / n };
+        let cols = v.len().checked_div(n).unwrap_or(0);
         Ok(out(py, v, &[n, cols])?.into_any())
     }
 
@@ -224,7 +224,7 @@ impl PyRbfSvm {
         let (a, n, d) = matrix(x, "x")?;
         let (m, xs) = (&self.inner, a.slice());
         let v = heavy(py, move || Ok(m.decision_function(xs, d)?))?;
-        let cols = if n == 0 { 0 } else { v.len() / n };
+        let cols = v.len().checked_div(n).unwrap_or(0);
         Ok(out(py, v, &[n, cols])?.into_any())
     }
 
@@ -245,7 +245,7 @@ impl PyRbfSvm {
         let (a, n, d) = matrix(x, "x")?;
         let (m, xs) = (&self.inner, a.slice());
         let v = heavy(py, move || Ok(m.predict_proba(xs, d)?))?;
-        let cols = if n == 0 { 0 } else { v.len() / n };
+        let cols = v.len().checked_div(n).unwrap_or(0);
         Ok(out(py, v, &[n, cols])?.into_any())
     }
 

@@ -70,7 +70,7 @@ impl PyGarment {
     /// Writes `DIR/NAME.obj` and `DIR/NAME.labels.json`; returns both paths.
     fn export(&self, py: Python<'_>, dir: PathBuf) -> PyResult<(PathBuf, PathBuf)> {
         let g = &self.inner;
-        Ok(heavy(py, move || Ok(garment::io::export(g, &dir)?))?)
+        heavy(py, move || Ok(garment::io::export(g, &dir)?))
     }
 
     /// Template or user name.

@@ -23,7 +23,9 @@
 //!   converts other layouts before calling in. Outputs are new arrays that own the Rust
 //!   buffers (no copy).
 //! * Configurations cross as JSON text of the stage's serde `Config` (`""` = the stage's
-//!   defaults; `default_config(stage)` gives them).
+//!   defaults; `default_config(stage)` gives them). The package builds that text from keyword
+//!   arguments in Python spelling (`drape._config`: snake_case enum values, `alpha` for the
+//!   Lasso weight) and reads configurations back in that spelling (`convert::config_to_py`).
 //! * Errors: bad input → `ValueError`, files → `OSError`, damaged files / divergence / GPU →
 //!   `drape.DrapeError`. A Rust panic is caught at the boundary and raised as `DrapeError`
 //!   (`errors::guarded`); no unwind crosses into the interpreter.

@@ -25,6 +25,11 @@ use crate::convert::{dict, to_py};
 use crate::errors::{Failure, config, guarded, heavy};
 use crate::garments::PyGarment;
 
+/// A scene mesh copied out of Python: vertices, faces, and whether it is the garment.
+type OwnedMesh = (Vec<[f32; 3]>, Vec<[u32; 3]>, bool);
+/// `crop_to_mask`'s answer: the cropped depth and mask and the crop's origin `(x0, y0)`.
+type Crop<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, usize, usize);
+
 /// Drapes `garment` held at grasp point label `label` (1-based) by the default two-finger
 /// gripper until it comes to rest. `config` is a `DrapeConfig` as JSON (`""` = defaults).
 /// Returns a dict: `vertices` float32 `[n, 3]` (world metres, z up, the gripper's pinch point at the origin),
@@ -223,7 +228,7 @@ impl PyRenderer {
         views: &Bound<'py, PyDict>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let views = views_from_py(views)?;
-        let mut owned: Vec<(Vec<[f32; 3]>, Vec<[u32; 3]>, bool)> = Vec::new();
+        let mut owned: Vec<OwnedMesh> = Vec::new();
         for (i, m) in meshes.iter().enumerate() {
             let (v, f, obj): (Bound<PyAny>, Bound<PyAny>, bool) = m.extract().map_err(|_| {
                 PyValueError::new_err(format!(
@@ -284,7 +289,7 @@ pub fn apply_sensor<'py>(
     let (h, w) = (shape[shape.len() - 2], shape[shape.len() - 1]);
     let (ds, msk) = (d.slice(), m.slice());
     let frames = heavy(py, move || {
-        let n = if h * w == 0 { 0 } else { ds.len() / (h * w) };
+        let n = ds.len().checked_div(h * w).unwrap_or(0);
         let mut frames = Vec::with_capacity(n);
         for i in 0..n {
             let mut f = DepthFrame {
@@ -320,7 +325,7 @@ pub fn crop_to_mask<'py>(
     depth: &Bound<'py, PyAny>,
     mask: &Bound<'py, PyAny>,
     margin: usize,
-) -> PyResult<Option<(Bound<'py, PyAny>, Bound<'py, PyAny>, usize, usize)>> {
+) -> PyResult<Option<Crop<'py>>> {
     let d = In::<f32>::new(depth, "depth", Some(2))?;
     let m = In::<u8>::new(mask, "mask", Some(2))?;
     if d.shape() != m.shape() {
