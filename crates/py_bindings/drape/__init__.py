@@ -69,8 +69,10 @@ _ESTIMATORS = ("SparseCoder", "DictionaryLearner", "SpatialPyramidPooling", "Lin
 def __getattr__(name: str) -> Any:
     # The estimators import scikit-learn; load them on first use so `import drape` needs only numpy.
     if name in _ESTIMATORS:
-        from . import estimators
-
+        try:
+            from . import estimators
+        except ImportError as e:
+            raise ImportError(f"drape.{name} needs scikit-learn: pip install 'drape[sklearn]' ({e})") from e
         return getattr(estimators, name)
     raise AttributeError(f"module 'drape' has no attribute {name!r}")
 

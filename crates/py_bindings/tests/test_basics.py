@@ -174,6 +174,18 @@ def test_extension_does_not_link_libpython():
     assert needed and not [n for n in needed if "libpython" in n], needed
 
 
+def test_drape_imports_without_scikit_learn():
+    """Only the estimators need scikit-learn; they say so when it is missing."""
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['sklearn'] = None; import drape; drape.template('towel', 'S', edge_length=0.05)\n"
+            "try:\n    drape.LinearSVC\nexcept ImportError as e:\n    print(e)")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert "needs scikit-learn: pip install 'drape[sklearn]'" in run.stdout
+
+
 def test_import_gives_mesa_a_private_runtime_dir(tmp_path):
     # Headless machines leave XDG_RUNTIME_DIR unset, and Mesa's software renderers then print a
     # warning on every adapter probe; importing drape points it at a private (0700) directory,
