@@ -91,7 +91,7 @@ pub fn read_shard(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDict>> 
 #[pyfunction]
 pub fn read_manifest(py: Python<'_>, dir: PathBuf) -> PyResult<Bound<'_, PyAny>> {
     let d = heavy(py, move || Ok(dataset::Dataset::open(&dir)?))?;
-    to_py(py, &d.manifest)
+    crate::convert::config_to_py(py, &d.manifest)
 }
 
 /// Writes one shard atomically. `meta`: ShardMeta JSON (garment, category, label, size,
@@ -162,4 +162,19 @@ pub fn write_shard(
     heavy(py, move || {
         Ok(dataset::write_shard(&path, &meta, &views, ply.as_deref())?)
     })
+}
+
+/// The contact sheet `drape preview` writes for the shard file at `path`, as uint8 RGB
+/// `[h, w, 3]`: one tile `tile_width` pixels wide per view, depth colour-mapped over the
+/// garment's range in that view (near = warm), no return black, the gripper grey, each tile
+/// stamped with its height group.
+#[pyfunction]
+#[pyo3(signature = (path, tile_width = 160))]
+pub fn preview(py: Python<'_>, path: PathBuf, tile_width: u32) -> PyResult<Bound<'_, PyAny>> {
+    let img = heavy(py, move || {
+        let s = dataset::read_shard(&path)?;
+        Ok(drape::preview::contact_sheet(&s, tile_width)?)
+    })?;
+    let (w, h) = img.dimensions();
+    Ok(out(py, img.into_raw(), &[h as usize, w as usize, 3])?.into_any())
 }
