@@ -9,13 +9,18 @@
 # then `drape select` chooses λ, the metric-extent weight and the vote threshold on the
 # validation set alone, `drape train` trains with the choice, and `drape eval` writes the
 # report on the test set (Tables I–III, Fig. 7). About 45 minutes on 2 cores after the build;
-# ≈ 2 GB on disk. Results of one run: docs/paper-scale/.
-# Usage: scripts/paper-scale.sh [OUT_DIR]   (default out/paper; a killed run resumes)
+# ≈ 2 GB on disk. The report, its tables and the choice are copied to docs/paper-scale/ (the
+# committed report is this script's output on the commit it names).
+# Usage: [DRAPE_BIN=…] scripts/paper-scale.sh [OUT_DIR]   (default out/paper; a killed run resumes)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
-cargo build --release --bin drape
-bin="$CARGO_TARGET_DIR/release/drape"
+# DRAPE_BIN: an already built drape to run instead (e.g. a copy that a rebuild cannot replace
+# in the middle of the run).
+if [[ -z "${DRAPE_BIN:-}" ]]; then
+  cargo build --release --bin drape
+fi
+bin=${DRAPE_BIN:-$CARGO_TARGET_DIR/release/drape}
 out=${1:-out/paper}
 gen=("$bin" generate --garments sweater,jeans,shorts --edge-length 0.03 --sensor kinect)
 "${gen[@]}" --vary train --drapes-per-label 2 --seed 101 --out "$out/train"
@@ -37,4 +42,7 @@ gen=("$bin" generate --garments sweater,jeans,shorts --edge-length 0.03 --sensor
   echo "- Table I: training set \`train\`; Tables II, III, Fig. 7: test sets \`test\`, \`test-random\` (used for no choice)"
   echo "- hyperparameters chosen on \`val\`, \`val-random\` (\`chosen.md\`)"
 } >> "$out/report/report.md"
-echo "paper-scale: report in $out/report/report.md (choice in $out/chosen.md)"
+mkdir -p docs/paper-scale
+cp "$out"/report/* docs/paper-scale/
+cp "$out/chosen.md" "$out/chosen.json" docs/paper-scale/
+echo "paper-scale: report in $out/report/report.md (choice in $out/chosen.md), copied to docs/paper-scale/"

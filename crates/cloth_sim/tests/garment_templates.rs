@@ -623,9 +623,18 @@ fn every_proportion_within_twelve_percent_meshes_with_its_labels() {
         )
         .unwrap();
         if name != "sweater" {
-            // Trouser labels span the body's width: each moves out by the width factor.
+            // The body's width moves trouser labels outwards, at most by the factor (the leg
+            // openings keep their width: `limb_width`), and those at the waist by the factor.
+            let top = m.geometry.flat.iter().map(|a| a[1]).fold(f64::MIN, f64::max);
             for (a, b) in m.geometry.flat.iter().zip(&wide.geometry.flat) {
-                assert!((b[0] - 1.12 * a[0]).abs() <= 0.03, "{name}: {a:?} → {b:?}");
+                let (lo, hi) = (a[0].abs(), 1.12 * a[0].abs());
+                assert!(
+                    (lo - 0.03..=hi + 0.03).contains(&b[0].abs()),
+                    "{name}: {a:?} → {b:?}"
+                );
+                if a[1] > top - 0.03 {
+                    assert!((b[0] - 1.12 * a[0]).abs() <= 0.03, "{name}: {a:?} → {b:?}");
+                }
                 assert!((b[1] - a[1]).abs() <= 0.03, "{name}: {a:?} → {b:?}");
             }
         }
