@@ -43,6 +43,6 @@ gen=("$bin" generate --garments sweater,jeans,shorts --edge-length 0.03 --sensor
   echo "- hyperparameters chosen on \`val\`, \`val-random\` (\`chosen.md\`)"
 } >> "$out/report/report.md"
 mkdir -p docs/paper-scale
-cp "$out"/report/* docs/paper-scale/
+cp "$out"/report/{report.md,fig7.png,fig7.csv,table1.csv,table3.csv} docs/paper-scale/
 cp "$out/chosen.md" "$out/chosen.json" docs/paper-scale/
 echo "paper-scale: report in $out/report/report.md (choice in $out/chosen.md), copied to docs/paper-scale/"

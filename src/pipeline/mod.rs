@@ -41,8 +41,9 @@ use classifier::{Layer1Features, LinearSvmConfig, PyramidConfig, RbfSvmConfig, T
 use serde::{Deserialize, Serialize};
 use sparse_code::DictConfig;
 
-/// Everything that determines a model, besides the data. `Default` = the values chosen by the
-/// validation recorded in `docs/pipeline-results.md`.
+/// Everything that determines a model, besides the data. `Default`: λ, the metric-extent weight
+/// and the vote threshold are the values `drape select` chose on the validation sets of
+/// `scripts/paper-scale.sh` (`docs/paper-scale/chosen.md`); the others are the paper's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PipelineConfig {
     /// Pixels added around the garment's bounding box before resizing.
@@ -86,11 +87,8 @@ impl Default for PipelineConfig {
             },
             dict: DictConfig {
                 n_atoms: k,
-                // Chosen on the paper-scale draped set (docs/pipeline-results.md): λ = 0.3
-                // against 0.15 held every Table II accuracy at 100 % with fewer discards
-                // (0–0.9 % vs 2.6–3.5 %), put 97–99 % of test grasps within 15 cm (vs 94–97 %)
-                // and left the Table I ranks level (sum 9.02 vs 9.25), with sparser codes.
-                lambda: 0.3,
+                // Chosen on validation (docs/paper-scale/chosen.md), the paper's value.
+                lambda: 0.15,
                 batch_size: 256,
                 n_passes: 2,
                 ..DictConfig::default()
@@ -108,12 +106,15 @@ impl Default for PipelineConfig {
                     c: 1.0,
                     ..LinearSvmConfig::default()
                 },
-                vote_threshold: 0.6,
+                // Chosen on validation (docs/paper-scale/chosen.md); the paper's is 0.6.
+                vote_threshold: 0.5,
                 xi: 0.01,
                 // The 1×1 pyramid level: the paper uses the pyramid in layer 2 only (§IV-B-2).
                 layer1_features: Layer1Features::Columns { start: 0, len: k },
             },
-            metric_weight: 0.0,
+            // Chosen on validation (docs/paper-scale/chosen.md): the garment's size in metres
+            // beside the pooled codes; not in the paper.
+            metric_weight: 1.0,
             train_groups: None,
             seed: 0,
         }

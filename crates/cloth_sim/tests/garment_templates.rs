@@ -625,7 +625,12 @@ fn every_proportion_within_twelve_percent_meshes_with_its_labels() {
         if name != "sweater" {
             // The body's width moves trouser labels outwards, at most by the factor (the leg
             // openings keep their width: `limb_width`), and those at the waist by the factor.
-            let top = m.geometry.flat.iter().map(|a| a[1]).fold(f64::MIN, f64::max);
+            let top = m
+                .geometry
+                .flat
+                .iter()
+                .map(|a| a[1])
+                .fold(f64::MIN, f64::max);
             for (a, b) in m.geometry.flat.iter().zip(&wide.geometry.flat) {
                 let (lo, hi) = (a[0].abs(), 1.12 * a[0].abs());
                 assert!(
