@@ -35,7 +35,6 @@ pub enum ViewSpec {
     Random(usize),
 }
 
-
 impl std::str::FromStr for ViewSpec {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {

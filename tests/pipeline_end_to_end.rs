@@ -307,7 +307,7 @@ fn bad_inputs_are_clear_errors() {
     std::fs::create_dir_all(&empty).unwrap();
     let e = input::read_input(&empty, "").unwrap_err().to_string();
     assert!(e.contains("no .npy or .png"), "{e}");
-    // A frame without any garment (a far wall only) is not recognised silently.
+    // A frame without any object in range (a far wall only) is answered "no garment".
     let r = Recognizer::new(&f.model).unwrap();
     let wall = DepthImage {
         width: 64,
@@ -316,12 +316,12 @@ fn bad_inputs_are_clear_errors() {
         mask: None,
         source: "wall".into(),
     };
-    assert!(
-        r.recognize(&[wall])
-            .unwrap_err()
-            .to_string()
-            .contains("no garment found")
+    let (none, _) = r.recognize(&[wall]).unwrap();
+    assert_eq!(
+        (none.category, none.label, none.frames_used),
+        (None, None, 0)
     );
+    assert!(none.reason.unwrap().starts_with("no garment: no object"));
     // A dataset with one label per garment, and one with a single garment.
     let one = dir.join("one-label");
     write_dataset(

@@ -296,6 +296,37 @@ pub fn test_trials(
         .collect()
 }
 
+/// How many test grasps `drape recognize` would answer "no garment" for (its rule: more than
+/// half of a grasp's views unlike every garment training saw, [`super::range`]). On a test set
+/// of garments, every one is a false rejection.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Screening {
+    pub grasps: usize,
+    pub no_garment: usize,
+    pub views: usize,
+    pub views_unlike: usize,
+}
+
+/// [`Screening`] of `test` against `range`; `None` when `test` carries no statistics or the
+/// model no range.
+pub fn screen(range: &super::range::TrainingRange, test: &FeatureSet) -> Option<Screening> {
+    if test.stats.len() != test.len() || test.is_empty() || range.bounds.is_empty() {
+        return None;
+    }
+    let mut per: std::collections::BTreeMap<usize, (usize, usize)> = Default::default();
+    for (m, s) in test.meta.iter().zip(&test.stats) {
+        let e = per.entry(m.shard).or_default();
+        e.0 += 1;
+        e.1 += range.check(s).is_some() as usize;
+    }
+    Some(Screening {
+        grasps: per.len(),
+        no_garment: per.values().filter(|(n, u)| 2 * u > *n).count(),
+        views: test.len(),
+        views_unlike: per.values().map(|(_, u)| u).sum(),
+    })
+}
+
 /// Results of one training set on the test set.
 #[derive(Clone, Debug, Serialize)]
 pub struct TestResult {
@@ -312,6 +343,9 @@ pub struct Evaluation {
     pub unseen_test_set: bool,
     pub train_views: usize,
     pub test_views: usize,
+    /// The "no garment" check on the test grasps ([`super::range`]), where the test set's
+    /// object statistics are known.
+    pub screening: Option<Screening>,
     pub seconds: f64,
 }
 
@@ -329,6 +363,7 @@ pub fn evaluate_model(model: &Model, test: &FeatureSet) -> Result<Evaluation> {
         unseen_test_set: true,
         train_views: model.training.views,
         test_views: test.len(),
+        screening: screen(&model.range, test),
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
@@ -351,6 +386,7 @@ pub fn concat(sets: Vec<FeatureSet>) -> FeatureSet {
         let mut truth = s.truth;
         truth.resize(shards, None);
         out.truth.extend(truth);
+        out.stats.extend(s.stats);
         out.skipped += s.skipped;
     }
     out
@@ -400,6 +436,7 @@ pub fn evaluate(
         unseen_test_set: unseen,
         train_views: train.len(),
         test_views: test.len(),
+        screening: screen(&model.range, test),
         seconds: t0.elapsed().as_secs_f64(),
     })
 }

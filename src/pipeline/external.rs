@@ -30,6 +30,7 @@
 use super::error::{IoAt, PipelineError, Result};
 use super::input::read_input;
 use super::model::Model;
+use super::range::ObjectStats;
 use super::recognize::{Recognizer, StageTimes};
 use super::train::{FeatureSet, ViewMeta};
 use crate::variation::{GraspTruth, nearest_label};
@@ -254,18 +255,19 @@ pub fn external_features(dir: &Path, model: &Model) -> Result<FeatureSet> {
             &dir.join(&g.frames),
             g.topic.as_deref().unwrap_or("/camera/depth/image"),
         )?;
-        let rows: Vec<Option<Vec<f32>>> = frames
+        let rows: Vec<Option<(Vec<f32>, ObjectStats)>> = frames
             .par_iter()
             .map(|f| {
                 let focal =
                     g.fx.unwrap_or_else(|| super::view::default_focal_px(f.width));
-                rec.frame_feature_at(f, focal, &mut StageTimes::default())
+                rec.frame_feature_stats(f, focal, &mut StageTimes::default())
             })
             .collect::<Result<_>>()?;
         for r in rows {
             match r {
-                Some(x) => {
+                Some((x, stats)) => {
                     fs.x.extend(x);
+                    fs.stats.push(stats);
                     fs.meta.push(ViewMeta {
                         shard: i,
                         category,

@@ -15,6 +15,8 @@
 //!   writes a Markdown report ([`report`], [`plot`]).
 //! * [`recognize`]: depth images (`.npy`, PNG16, a directory, an MCAP topic — [`input`]) → the
 //!   category, grasp label, its flat-garment coordinates and the vote share.
+//! * [`range`]: what training saw of the garments' size and shape; outside it, recognition
+//!   answers "no garment" instead of a category.
 //! * [`external`]: test sets from outside drape (`truth.json` + depth frames), scored like a
 //!   drape test set.
 //! * [`synthetic`]: small stand-in datasets in the real format for tests, benches and
@@ -26,6 +28,7 @@ pub mod external;
 pub mod input;
 pub mod model;
 pub mod plot;
+pub mod range;
 pub mod recognize;
 pub mod report;
 pub mod select;

@@ -9,12 +9,14 @@
 //!
 //! The checksum proves the payload is the one written, not that it is coherent: a loaded model
 //! is also checked against itself ([`Model::check`]) — codebook shape and norms, the
-//! classifier's tables, the garments' geometry tables and how they index each other — so an
+//! classifier's tables, the garments' geometry tables and how they index each other, the
+//! training range of [`super::range`] — so an
 //! edited or miswritten model is refused with the inconsistency named instead of panicking or
 //! answering with a category no garment names.
 
 use super::PipelineConfig;
 use super::error::{IoAt, PipelineError, Result};
+use super::range::TrainingRange;
 use classifier::TwoLayerClassifier;
 use serde::{Deserialize, Serialize};
 use sparse_code::Codebook;
@@ -74,6 +76,9 @@ pub struct Model {
     pub classifier: TwoLayerClassifier,
     pub garments: Vec<GarmentInfo>,
     pub training: TrainingSummary,
+    /// The size and shape of the objects training saw, for the "no garment" answer.
+    #[serde(default)]
+    pub range: TrainingRange,
 }
 
 #[derive(Deserialize)]
@@ -179,6 +184,7 @@ impl Model {
                 self.codebook.k, self.config.dict.n_atoms
             )));
         }
+        self.range.validate().map_err(bad)?;
         self.classifier.check_fitted()?;
         if self.classifier.n_features() != self.classifier_dim() {
             return Err(bad(format!(

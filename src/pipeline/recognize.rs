@@ -4,11 +4,14 @@
 //! Each frame is segmented ([`super::input::segment`], unless it carries a mask), then follows
 //! the training path exactly ([`super::view`]); the frames' feature vectors go to the
 //! two-layer classifier as one group (layer-1 vote with the model's threshold, layer 2 and
-//! Algorithm 1).
+//! Algorithm 1). A grasp whose object is not garment-like for the model (a wall, a box, a
+//! garment merged with the wall behind it; [`super::range`]), or that shows no object at all,
+//! is answered with no category and the reason.
 
 use super::error::{PipelineError, Result, input_err};
 use super::input::{DepthImage, SegmentConfig, segment};
 use super::model::Model;
+use super::range::ObjectStats;
 use super::view::{self, ViewCrop};
 use ::features::DenseSift;
 use classifier::Decision;
@@ -40,7 +43,7 @@ pub struct StageTimes {
 /// The answer for one grasp.
 #[derive(Clone, Debug, Serialize)]
 pub struct Recognition {
-    /// Garment category (`None` = the vote is below the threshold: regrasp).
+    /// Garment category (`None`: see [`Self::reason`]).
     pub category: Option<String>,
     pub garment: Option<String>,
     pub vote_share: f64,
@@ -55,6 +58,10 @@ pub struct Recognition {
     /// Frames skipped, each with its source and why (no valid depth, no garment in range).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub skipped: Vec<String>,
+    /// Why no category is named: `"no garment: …"` (no object, or one unlike every garment
+    /// training saw) or `"undecided: …"` (the vote is below the threshold — regrasp); `None`
+    /// when a category is named.
+    pub reason: Option<String>,
 }
 
 impl Recognizer {
@@ -112,6 +119,16 @@ impl Recognizer {
         focal_px: f64,
         t: &mut StageTimes,
     ) -> Result<Option<Vec<f32>>> {
+        Ok(self.frame_feature_stats(f, focal_px, t)?.map(|(v, _)| v))
+    }
+
+    /// [`Self::frame_feature_at`] with the object's size and shape statistics.
+    pub fn frame_feature_stats(
+        &self,
+        f: &DepthImage,
+        focal_px: f64,
+        t: &mut StageTimes,
+    ) -> Result<Option<(Vec<f32>, ObjectStats)>> {
         let Some(crop) = self.crop(f, t) else {
             return Ok(None);
         };
@@ -136,7 +153,10 @@ impl Recognizer {
             &self.model.config.pyramid,
         )?;
         t.pool += s.elapsed();
-        Ok(Some(self.model.config.feature(&crop, focal_px, v)))
+        Ok(Some((
+            self.model.config.feature(&crop, focal_px, v),
+            ObjectStats::of(&crop, focal_px),
+        )))
     }
 
     /// Classifies the pooled features of one grasp (`m × d`).
@@ -153,39 +173,58 @@ impl Recognizer {
         let mut x = Vec::new();
         let mut used = 0;
         let mut skipped = Vec::new();
+        // Frames whose object is not garment-like, with the first reason.
+        let mut unlike = Vec::new();
         for f in frames {
             f.validate_shape()?;
             if !f.has_valid_depth() {
                 skipped.push(format!("{}: no pixel has a valid depth", f.source));
                 continue;
             }
-            match self.frame_feature(f, &mut t)? {
-                Some(v) => {
+            match self.frame_feature_stats(f, view::default_focal_px(f.width), &mut t)? {
+                Some((v, stats)) => {
                     x.extend(v);
                     used += 1;
+                    if let Some(o) = self.model.range.check(&stats) {
+                        let why: Vec<String> = o.iter().map(|o| o.to_string()).collect();
+                        unlike.push(format!("{}: {}", f.source, why.join(", ")));
+                    }
                 }
                 None => skipped.push(format!("{}: no garment in range", f.source)),
             }
         }
-        if used == 0 && frames.iter().all(|f| !f.has_valid_depth()) {
-            let src = frames.first().map(|f| f.source.clone()).unwrap_or_default();
-            return Err(input_err(
-                src,
-                format!(
-                    "no pixel has a valid depth (all NaN, zero or negative) in any of {} frame(s)",
-                    frames.len()
-                ),
+        let nothing = |reason: String| Recognition {
+            category: None,
+            garment: None,
+            vote_share: 0.0,
+            label: None,
+            flat_xyz: None,
+            frames: frames.len(),
+            frames_used: used,
+            frame_categories: Vec::new(),
+            frame_labels: Vec::new(),
+            skipped: skipped.clone(),
+            reason: Some(reason),
+        };
+        if frames.is_empty() {
+            return Err(input_err("", "no frame to recognise".to_string()));
+        }
+        if frames.iter().all(|f| !f.has_valid_depth()) {
+            // What a depth camera returns for an empty scene: nothing within its range.
+            let r = nothing(format!(
+                "no garment: no pixel has a valid depth (all NaN, zero or negative) in any of {} frame(s)",
+                frames.len()
             ));
+            return Ok((r, t));
         }
         if used == 0 {
-            let src = frames.first().map(|f| f.source.clone()).unwrap_or_default();
-            return Err(input_err(
-                src,
-                format!(
-                    "no garment found in {} frame(s): no connected object with dense SIFT descriptors",
-                    frames.len()
-                ),
+            let r = nothing(format!(
+                "no garment: no object with dense SIFT descriptors within {}–{} m in any of {} frame(s)",
+                self.segment.min_depth_m,
+                self.segment.max_depth_m,
+                frames.len()
             ));
+            return Ok((r, t));
         }
         let d = self.classify(&x)?;
         let name = |c: u32| {
@@ -194,7 +233,26 @@ impl Recognizer {
                 .map(|g| g.category.clone())
                 .unwrap_or_else(|| format!("category {c}"))
         };
+        let frame_categories: Vec<String> = d.image_categories.iter().map(|&c| name(c)).collect();
+        if 2 * unlike.len() > used {
+            let mut r = nothing(format!(
+                "no garment: in {} of {used} frame(s) the object is unlike every garment training saw \
+                 (first: {})",
+                unlike.len(),
+                unlike[0]
+            ));
+            r.frame_categories = frame_categories;
+            r.frame_labels = d.image_labels.clone();
+            return Ok((r, t));
+        }
         let g = d.category.and_then(|c| self.model.garment(c));
+        let reason = d.category.is_none().then(|| {
+            format!(
+                "undecided: the leading category has {:.0} % of the votes, below the threshold {:.0} % — regrasp",
+                100.0 * d.vote_share,
+                100.0 * self.model.classifier.config.vote_threshold
+            )
+        });
         Ok((
             Recognition {
                 category: d.category.map(name),
@@ -206,9 +264,10 @@ impl Recognizer {
                     .and_then(|(g, l)| g.flat.get(l as usize - 1).copied()),
                 frames: frames.len(),
                 frames_used: used,
-                frame_categories: d.image_categories.iter().map(|&c| name(c)).collect(),
+                frame_categories,
                 frame_labels: d.image_labels.clone(),
                 skipped,
+                reason,
             },
             t,
         ))
@@ -245,8 +304,8 @@ impl Recognition {
                 )
             }
             _ => format!(
-                "undecided: the leading category has {:.0} % of the votes, below the threshold — regrasp; {} of {} frames used",
-                100.0 * self.vote_share,
+                "{}; {} of {} frames used",
+                self.reason.as_deref().unwrap_or("undecided"),
                 self.frames_used,
                 self.frames
             ),

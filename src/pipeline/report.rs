@@ -85,6 +85,13 @@ pub fn write_report(
             .collect::<Vec<_>>()
             .join(", ")
     );
+    if let Some(sc) = &ev.screening {
+        let _ = writeln!(
+            md,
+            "- \"no garment\" check (`drape recognize`'s rule, not applied in the tables below): {} of {} test grasps would be answered \"no garment\" ({} of {} views unlike every garment training saw)",
+            sc.no_garment, sc.grasps, sc.views_unlike, sc.views
+        );
+    }
     let _ = writeln!(
         md,
         "- training time {:.1} s; evaluation {:.1} s\n",
@@ -424,6 +431,20 @@ pub fn write_report(
         "\nTraining summary:\n\n```json\n{}\n```",
         serde_json::to_string_pretty(&model.training).unwrap_or_default()
     );
+    if model.range.bounds.len() == super::range::STATS.len() {
+        let _ = writeln!(
+            md,
+            "\n## The \"no garment\" check\n\nRanges over the {} training views (quantiles {} and {}). `drape recognize` calls a view unlike every garment when its statistics' exceedances (how far outside their ranges, in log widths of the range) add up to more than {}, and a grasp \"no garment\" when more than half of its views are.\n\n| statistic | training range |\n|---|---|",
+            model.range.views,
+            super::range::QUANTILE,
+            1.0 - super::range::QUANTILE,
+            model.range.threshold
+        );
+        for (j, name) in super::range::STATS.iter().enumerate() {
+            let [lo, hi] = model.range.bounds[j];
+            let _ = writeln!(md, "| {name} | {lo:.3} – {hi:.3} |");
+        }
+    }
     let path = dir.join("report.md");
     std::fs::write(&path, md).at(&path)?;
     let json = dir.join("evaluation.json");

@@ -102,6 +102,7 @@ fn reweighted(fs: &FeatureSet, w: f32, m: usize) -> FeatureSet {
         d,
         meta: fs.meta.clone(),
         truth: fs.truth.clone(),
+        stats: fs.stats.clone(),
         ..Default::default()
     }
 }

@@ -15,6 +15,7 @@
 use super::PipelineConfig;
 use super::error::{PipelineError, Result};
 use super::model::{CODE_VERSION, GarmentInfo, MODEL_FORMAT, Model, TrainingSummary};
+use super::range::{ObjectStats, TrainingRange};
 use super::view::{self, ViewCrop};
 use crate::dataset::Dataset;
 use crate::generate::{GenerateConfig, is_garment_file, load_garment};
@@ -55,6 +56,17 @@ pub struct ViewSet {
     pub skipped: usize,
 }
 
+impl ViewSet {
+    /// The size and shape statistics of every crop ([`super::range`]).
+    pub fn stats(&self) -> Vec<ObjectStats> {
+        self.crops
+            .iter()
+            .zip(&self.focal_px)
+            .map(|(c, &f)| ObjectStats::of(c, f))
+            .collect()
+    }
+}
+
 /// Pooled feature vectors of a view set (views without descriptors are dropped).
 #[derive(Clone, Debug, Default)]
 pub struct FeatureSet {
@@ -64,6 +76,8 @@ pub struct FeatureSet {
     pub meta: Vec<ViewMeta>,
     /// Per shard, as [`ViewSet::truth`].
     pub truth: Vec<Option<GraspTruth>>,
+    /// Per row, the object's size and shape ([`super::range`]); empty where not computed.
+    pub stats: Vec<ObjectStats>,
     pub skipped: usize,
     pub mean_descriptors: f64,
     pub mean_nonzeros: f64,
@@ -94,6 +108,11 @@ impl FeatureSet {
             d: self.d,
             meta: idx.iter().map(|&i| self.meta[i].clone()).collect(),
             truth: self.truth.clone(),
+            stats: if self.stats.len() == self.len() {
+                idx.iter().map(|&i| self.stats[i]).collect()
+            } else {
+                Vec::new()
+            },
             ..Default::default()
         }
     }
@@ -362,11 +381,16 @@ pub fn pooled_features(
         ..Default::default()
     };
     let (mut nd, mut nnz) = (0usize, 0usize);
-    for (r, m) in rows.into_iter().zip(&views.meta) {
+    for ((r, m), (c, &f)) in rows
+        .into_iter()
+        .zip(&views.meta)
+        .zip(views.crops.iter().zip(&views.focal_px))
+    {
         match r? {
             Some((v, n, z)) => {
                 out.x.extend(v);
                 out.meta.push(m.clone());
+                out.stats.push(ObjectStats::of(c, f));
                 nd += n;
                 nnz += z;
             }
@@ -473,6 +497,7 @@ pub fn train(data: &Path, cfg: &PipelineConfig, show: bool) -> Result<Model> {
             reason: "no view shows any garment pixel".into(),
         });
     }
+    let range = TrainingRange::from_stats(&views.stats());
     let sample = sample_descriptors(
         &views,
         &dsift,
@@ -540,6 +565,7 @@ pub fn train(data: &Path, cfg: &PipelineConfig, show: bool) -> Result<Model> {
         classifier: clf,
         garments,
         training,
+        range,
     })
 }
 

@@ -26,6 +26,26 @@ pub struct ViewCrop {
     /// The garment's mask height, width and √area in the full frame, pixels, times its median
     /// valid depth, metres (so metres × focal length); zeros where no depth is valid.
     pub extent: [f32; 3],
+    /// The object's outline and surface in the full frame (for telling a garment from other
+    /// objects, [`super::range`]).
+    pub shape: Shape,
+}
+
+/// How the segmented object looks, beyond its size: a box or a wall has a full, compact outline
+/// and a planar surface; a hanging garment has a ragged outline and folds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Shape {
+    /// Mask pixels over bounding-box pixels, (0, 1].
+    pub fill: f32,
+    /// Perimeter² / (4π · area) of the mask, counting pixel edges (≥ 1; 4/π for a square).
+    pub compactness: f32,
+    /// Mask pixels over the area of the mask's convex hull (solidity), (0, 1]: 1 for a convex
+    /// object such as a box, less for sleeves, legs and folds.
+    pub solidity: f32,
+    /// RMS depth residual (metres) of the object's points about their least-squares plane in
+    /// camera space, over [`ViewCrop::extent`]`[2]` (pixels × metres): times the focal length
+    /// (pixels) it is the residual over the object's √area in metres, 0 for a flat face.
+    pub relief: f32,
 }
 
 impl ViewCrop {
@@ -64,6 +84,11 @@ pub fn crop_and_resize(
     let c = crop_to_mask(&frame, margin)?;
     let mut r = resize(c.width, c.height, &c.depth, &c.mask, size);
     r.extent = extent(c.width, c.height, &c.depth, &c.mask);
+    r.shape = shape(
+        &c,
+        (width as f64 / 2.0, height as f64 / 2.0),
+        r.extent[2] as f64,
+    );
     Some(r)
 }
 
@@ -93,6 +118,155 @@ fn extent(w: usize, h: usize, depth: &[f32], mask: &[u8]) -> [f32; 3] {
         (x1 + 1 - x0) as f32 * med,
         (n as f32).sqrt() * med,
     ]
+}
+
+/// [`Shape`] of a crop whose full frame has its principal point near `centre` (pixels);
+/// `sqrt_area` is [`ViewCrop::extent`]`[2]` (pixels × metres).
+///
+/// The plane is fitted as `z = a·u·z + b·v·z + c`, `(u, v)` the pixel offsets from the centre:
+/// that is `z·(1 − a·u − b·v) = c`, every plane of camera space not through the camera, and it is
+/// linear in `(a, b, c)` without the focal length.
+fn shape(c: &depth_render::Crop, centre: (f64, f64), sqrt_area: f64) -> Shape {
+    let (w, h) = (c.width, c.height);
+    // The outline is that of the mask with its holes filled: a sensor's dropouts inside an
+    // object (a box's face as much as a garment) are not part of its outline.
+    let filled = fill_holes(w, h, &c.mask);
+    let on = |x: isize, y: isize| {
+        x >= 0
+            && y >= 0
+            && (x as usize) < w
+            && (y as usize) < h
+            && filled[y as usize * w + x as usize] != 0
+    };
+    let (mut n, mut edges) = (0usize, 0usize);
+    let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
+    // Normal equations of the plane fit (Σ rᵢ rᵢᵀ, Σ rᵢ zᵢ with r = (u z, v z, 1)).
+    let mut ata = nalgebra::Matrix3::<f64>::zeros();
+    let mut atb = nalgebra::Vector3::<f64>::zeros();
+    let mut pts = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            if filled[y * w + x] == 0 {
+                continue;
+            }
+            n += 1;
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+            let (xi, yi) = (x as isize, y as isize);
+            edges += [(1, 0), (-1, 0), (0, 1), (0, -1)]
+                .iter()
+                .filter(|(dx, dy)| !on(xi + dx, yi + dy))
+                .count();
+            let z = c.depth[y * w + x] as f64;
+            if c.mask[y * w + x] != 0 && z.is_finite() && z > 0.0 {
+                let u = (c.x0 + x) as f64 + 0.5 - centre.0;
+                let v = (c.y0 + y) as f64 + 0.5 - centre.1;
+                let r = nalgebra::Vector3::new(u * z, v * z, 1.0);
+                ata += r * r.transpose();
+                atb += r * z;
+                pts.push((r, z));
+            }
+        }
+    }
+    if n == 0 {
+        return Shape::default();
+    }
+    let bbox = ((x1 + 1 - x0) * (y1 + 1 - y0)) as f64;
+    let solidity = (n as f64 / hull_area(w, h, &filled).max(n as f64)) as f32;
+    let relief = match ata.try_inverse() {
+        Some(inv) if pts.len() >= 3 && sqrt_area > 0.0 => {
+            let p = inv * atb;
+            let ss: f64 = pts.iter().map(|(r, z)| (z - p.dot(r)).powi(2)).sum();
+            // rms in metres over √area in pixel-metres: the caller multiplies by the focal
+            // length to make it dimensionless.
+            (ss / pts.len() as f64).sqrt() / sqrt_area
+        }
+        _ => 0.0,
+    };
+    Shape {
+        fill: (n as f64 / bbox) as f32,
+        compactness: ((edges * edges) as f64 / (4.0 * std::f64::consts::PI * n as f64)) as f32,
+        solidity,
+        relief: relief as f32,
+    }
+}
+
+/// `mask` with every background region that does not reach the border set (4-connected).
+fn fill_holes(w: usize, h: usize, mask: &[u8]) -> Vec<u8> {
+    let mut outside = vec![false; w * h];
+    let mut stack: Vec<usize> = (0..w * h)
+        .filter(|&i| {
+            let (x, y) = (i % w, i / w);
+            (x == 0 || y == 0 || x + 1 == w || y + 1 == h) && mask[i] == 0
+        })
+        .collect();
+    for &i in &stack {
+        outside[i] = true;
+    }
+    while let Some(i) = stack.pop() {
+        let (x, y) = (i % w, i / w);
+        let nb = [
+            (x > 0).then(|| i - 1),
+            (x + 1 < w).then(|| i + 1),
+            (y > 0).then(|| i - w),
+            (y + 1 < h).then(|| i + w),
+        ];
+        for j in nb.into_iter().flatten() {
+            if !outside[j] && mask[j] == 0 {
+                outside[j] = true;
+                stack.push(j);
+            }
+        }
+    }
+    outside.iter().map(|&o| if o { 0 } else { 255 }).collect()
+}
+
+/// Area (pixels) of the convex hull of a crop's mask pixels, taken as unit squares: the hull
+/// of each row's outermost pixel corners (Andrew's monotone chain), by the shoelace formula.
+fn hull_area(w: usize, h: usize, mask: &[u8]) -> f64 {
+    let mut pts: Vec<(i64, i64)> = Vec::new();
+    for y in 0..h {
+        let row = &mask[y * w..(y + 1) * w];
+        if let (Some(l), Some(r)) = (
+            row.iter().position(|&m| m != 0),
+            row.iter().rposition(|&m| m != 0),
+        ) {
+            let (y, l, r) = (y as i64, l as i64, r as i64 + 1);
+            pts.extend([(l, y), (l, y + 1), (r, y), (r, y + 1)]);
+        }
+    }
+    pts.sort_unstable();
+    pts.dedup();
+    if pts.len() < 3 {
+        return 0.0;
+    }
+    let cross = |o: (i64, i64), a: (i64, i64), b: (i64, i64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(i64, i64)> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let it: Box<dyn Iterator<Item = &(i64, i64)>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in it {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    let twice: i64 = (0..hull.len())
+        .map(|i| {
+            let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+            a.0 * b.1 - b.0 * a.1
+        })
+        .sum();
+    twice.abs() as f64 / 2.0
 }
 
 /// Box-filter resize to longer side `size` (averaging only valid on-object depths).
@@ -138,6 +312,7 @@ pub fn resize(w: usize, h: usize, depth: &[f32], mask: &[u8], size: usize) -> Vi
         depth: od,
         mask: om,
         extent: [0.0; 3],
+        shape: Shape::default(),
     }
 }
 

@@ -492,11 +492,13 @@ def recognize(model: Union[Recognizer, str, os.PathLike[str]], depth: Any, mask:
     255 on the garment, same shape) is optional: without it each frame is segmented as the
     nearest connected object, as the CLI does.
 
-    Returns the CLI's JSON object as a dict: ``category`` (name; None = the vote is below the
-    model's threshold — regrasp), ``garment``, ``vote_share``, ``label`` (1-based grasp point
-    label), ``flat_xyz`` (its flat-garment coordinates, metres), ``frames``, ``frames_used``,
-    ``frame_categories``, ``frame_labels``. Frames without a garment are skipped; a grasp with
-    none raises ``ValueError``.
+    Returns the CLI's JSON object as a dict: ``category`` (name; None: see ``reason``),
+    ``garment``, ``vote_share``, ``label`` (1-based grasp point label), ``flat_xyz`` (its
+    flat-garment coordinates, metres), ``frames``, ``frames_used``, ``frame_categories``,
+    ``frame_labels``, ``reason`` (``"no garment: …"`` when no frame holds an object or the object
+    is unlike every garment training saw — a wall, a box —, ``"undecided: …"`` when the vote is
+    below the threshold; None when a category is named). Frames without an object are skipped;
+    frames without any valid depth at all raise ``ValueError``.
     """
     if not isinstance(model, Recognizer):
         model = load_model(model)

@@ -183,10 +183,12 @@ class GenerateReport(TypedDict):
 
 
 class Recognition(TypedDict):
-    """The answer of ``drape recognize --json`` for one grasp, key for key: ``category`` (None =
-    the vote is below the model's threshold — regrasp), ``garment``, ``vote_share``, ``label``
-    (1-based grasp point label), ``flat_xyz`` (its flat-garment coordinates, metres), ``frames``,
-    ``frames_used`` (frames with a garment), ``frame_categories``, ``frame_labels``."""
+    """The answer of ``drape recognize --json`` for one grasp, key for key: ``category`` (None:
+    see ``reason``), ``garment``, ``vote_share``, ``label`` (1-based grasp point label),
+    ``flat_xyz`` (its flat-garment coordinates, metres), ``frames``, ``frames_used`` (frames with
+    an object), ``frame_categories``, ``frame_labels``, ``reason`` (why no category is named:
+    ``"no garment: …"`` — no object, or one unlike every garment training saw — or
+    ``"undecided: …"`` — the vote is below the model's threshold, regrasp; None otherwise)."""
 
     category: Optional[str]
     garment: Optional[str]
@@ -197,6 +199,7 @@ class Recognition(TypedDict):
     frames_used: int
     frame_categories: List[str]
     frame_labels: List[int]
+    reason: Optional[str]
 
 
 class ModelGarment(TypedDict):

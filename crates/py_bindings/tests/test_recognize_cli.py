@@ -146,8 +146,8 @@ def test_features_are_the_models_and_masks_are_used(fx):
     xs, _ = rec.features(shard["depth"][:2])
     xm, _ = rec.features(shard["depth"][:2], shard["mask"][:2])
     assert xs.shape == xm.shape
-    with pytest.raises(ValueError, match="no garment"):
-        rec.recognize(shard["depth"][:1], np.zeros_like(shard["mask"][:1]))
+    none = rec.recognize(shard["depth"][:1], np.zeros_like(shard["mask"][:1]))
+    assert none["category"] is None and none["reason"].startswith("no garment: no object"), none
     ds = rec.dataset_features(fx["test"])
     assert ds["x"].shape == (len(ds["label"]), rec.n_features) and set(ds["label"]) <= set(LABELS)
     assert len(ds["label"]) + ds["skipped"] == 9 * 4
@@ -181,8 +181,9 @@ def test_bad_input_and_corrupt_model_files(fx, tmp_path):
         drape.recognize(rec, f, np.zeros((3, 3), np.uint8))
     with pytest.raises(ValueError, match="at least 32"):
         drape.recognize(rec, np.ones((16, 16), np.float32))
-    with pytest.raises(ValueError, match="no pixel has a valid depth"):
-        drape.recognize(rec, np.full((48, 64), np.nan, np.float32))
+    # An empty scene (nothing within the sensor's range) is answered, not refused.
+    empty = drape.recognize(rec, np.full((48, 64), np.nan, np.float32))
+    assert empty["category"] is None and "no pixel has a valid depth" in empty["reason"], empty
     with pytest.raises(ValueError, match="no frame"):
         drape.recognize(rec, np.zeros((0, 48, 64), np.float32))
     with pytest.raises(ValueError, match="layer 1 needs at least two"):
