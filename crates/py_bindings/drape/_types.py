@@ -60,7 +60,10 @@ class Material(TypedDict):
 
 
 class ShardMeta(TypedDict):
-    """A shard's metadata (``Shard["meta"]``); ``material`` and ``drape_stats`` parsed."""
+    """A shard's metadata (``Shard["meta"]``); ``material``, ``drape_stats`` and ``grasp`` parsed.
+    ``grasp`` records where the gripper really closed and what was drawn for the drape (the
+    grasp vertex and point on the flat garment, the garment's proportions, ...); shards of older
+    generators lack it."""
 
     garment: str
     category: str
@@ -71,6 +74,7 @@ class ShardMeta(TypedDict):
     seed: int
     drape_stats: Any
     code_version: str
+    grasp: Any
 
 
 class TrainingSummary(TypedDict, total=False):

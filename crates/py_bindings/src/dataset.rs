@@ -14,7 +14,7 @@ use crate::convert::{dict, to_py};
 use crate::errors::{Failure, heavy};
 use crate::scene::bytes_or_none;
 
-/// Shard content as a dict: `meta` (dict; `material` and `drape_stats` parsed from JSON),
+/// Shard content as a dict: `meta` (dict; `material`, `drape_stats` and `grasp` parsed from JSON),
 /// `depth` float32 `[n, h, w]`, `mask` uint8 `[n, h, w]`, `position` float64 `[n, 3]`,
 /// `orientation` float64 `[n, 4]` (x, y, z, w), `height_group` uint8 `[n]`, `azimuth_deg`
 /// float64 `[n]`, `intrinsics` (dict: width, height, fx, fy, cx, cy; views share it) and
@@ -58,8 +58,10 @@ pub fn shard_to_py<'py>(
     }
     let m = to_py(py, meta)?;
     let json = py.import("json")?;
-    for key in ["material", "drape_stats"] {
-        if let Ok(parsed) = json.call_method1("loads", (m.get_item(key)?,)) {
+    // `grasp` (where the gripper really closed) is absent from shards of older generators.
+    for key in ["material", "drape_stats", "grasp"] {
+        let Ok(raw) = m.get_item(key) else { continue };
+        if let Ok(parsed) = json.call_method1("loads", (raw,)) {
             m.set_item(key, parsed)?;
         }
     }

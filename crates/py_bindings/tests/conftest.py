@@ -92,6 +92,72 @@ def _gil_handshake(tmp_path, call: str, payload: bytes, fifo_name: str = "input.
     return what.strip()
 
 
+_OBSERVE = r"""
+import functools, io, sys, threading
+import numpy as np
+import drape
+
+call, names = sys.argv[1], sys.argv[2].split(",")
+log = io.StringIO()
+out = {}
+
+
+def rust_call():
+    try:
+        out["value"] = eval(call, {"drape": drape, "np": np})
+    except BaseException as e:  # reported below
+        out["error"] = repr(e)
+
+
+def inside():
+    # The last event of the calling thread: a call of the extension function not yet returned.
+    last = log.getvalue().rsplit("\n", 2)[-2:][0].split("\t")
+    return len(last) == 3 and last[1] == "c_call" and any(
+        last[2] == f"<built-in function {n}>" or last[2].startswith(f"<built-in method {n} ")
+        for n in names)
+
+
+# The profile hook, called by the interpreter in the calling thread right before and after each
+# call of a built-in function, is C code only (print into a StringIO): no bytecode runs in it,
+# so no other thread can be scheduled between an event and its record.
+threading.setprofile(functools.partial(print, sep="\t", file=log))
+t = threading.Thread(target=rust_call)
+t.start()
+threading.setprofile(None)
+seen = 0
+# Counts the polls this thread makes while the calling thread is inside the extension function,
+# which it can make only if the call released the GIL.
+while t.is_alive():
+    if inside():
+        seen += 1
+t.join()
+print("error" if "error" in out else "ok", out.get("error", type(out.get("value")).__name__), seen)
+"""
+
+
+def _gil_observed(call: str, names: str, timeout: float = 600):
+    """Runs `call` (an expression of `drape` and `np`) in a worker thread of a fresh interpreter
+    while the main thread polls whether that thread is inside one of the built-in functions
+    `names` (comma-separated). Returns the call's result type name and how many polls saw it
+    inside: none when the call held the GIL throughout (no other thread can run then), one per
+    poll of the call's duration when it released it. A count, not a time."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", _OBSERVE, call, names], capture_output=True, text=True,
+                       timeout=timeout)
+    assert r.returncode == 0, r.stderr[-3000:]
+    status, what, seen = r.stdout.split()
+    assert status == "ok", what
+    return what, int(seen)
+
+
+@pytest.fixture(scope="session")
+def gil_observed():
+    """`gil_observed(call, names)`: see `_gil_observed`."""
+    return _gil_observed
+
+
 @pytest.fixture(scope="session")
 def gil_handshake():
     """`gil_handshake(tmp_path, call, payload)`: fails unless another Python thread runs while

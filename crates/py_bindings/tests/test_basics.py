@@ -209,3 +209,12 @@ def test_import_gives_mesa_a_private_runtime_dir(tmp_path):
     run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == str(tmp_path / "mine")
+
+
+def test_the_gil_observer_tells_a_held_gil_from_a_released_one():
+    """`time.sleep` releases the GIL, `sum` over a long range holds it: the observer sees the
+    first from another thread, never the second."""
+    from conftest import _gil_observed
+
+    assert _gil_observed("__import__('time').sleep(0.3)", "sleep")[1] > 0
+    assert _gil_observed("sum(range(30_000_000))", "sum") == ("int", 0)

@@ -196,19 +196,16 @@ def test_bad_input_and_corrupt_model_files(fx, tmp_path):
         drape.synthetic_dataset(tmp_path / "x", views="spiral")
 
 
-def test_gil_is_released_while_loading_and_computing(fx, tmp_path, gil_handshake):
-    """Deterministic handshakes (see conftest): the model file, then a dataset's manifest, are
-    FIFOs another Python thread must write while the Rust call waits on them — loading a model,
-    and computing a dataset's features (a heavy call that reads, then runs the pipeline)."""
-    assert gil_handshake(tmp_path / "a", "drape.load_model(fifo)", fx["model"].read_bytes()) == "Recognizer"
-    import shutil
-
-    data = tmp_path / "b" / "data"
-    shutil.copytree(fx["test"], data)
-    manifest = (data / "manifest.json").read_bytes()
-    (data / "manifest.json").unlink()
-    call = f"drape.load_model({str(fx['model'])!r}).dataset_features({str(data)!r})"
-    assert gil_handshake(tmp_path / "b", call, manifest, fifo_name="data/manifest.json") == "dict"
+def test_gil_is_released_while_loading_and_computing(fx, gil_observed):
+    """Another Python thread runs while the extension loads a model and computes a dataset's
+    features (model files and manifests are refused when they are FIFOs, so the FIFO handshake
+    of the smaller readers cannot be used here; see conftest's `_gil_observed`)."""
+    model = str(fx["model"])
+    what, seen = gil_observed(f"drape.load_model({model!r})", "load_model")
+    assert what == "Recognizer" and seen > 0, (what, seen)
+    call = f"drape.load_model({model!r}).dataset_features({str(fx['test'])!r})"
+    what, seen = gil_observed(call, "dataset_features")
+    assert what == "dict" and seen > 0, (what, seen)
 
 
 def test_preview_and_fig7_curve(fx, tmp_path):
