@@ -16,7 +16,9 @@
 //! Training records, over its views, the `q` and `1 − q` quantiles `[lo, hi]` of each statistic
 //! ([`TrainingRange::from_stats`], `q` = [`QUANTILE`]). A frame's *exceedance* of statistic `v`
 //! is how far it lies outside its range on a log scale, in units of the range's own log width:
-//! `max(0, ln lo − ln v, ln v − ln hi) / (ln hi − ln lo)`. The frame is unlike every garment
+//! `max(0, ln lo − ln v, ln v − ln hi) / (ln hi − ln lo)` for the sizes, the first term alone for
+//! the shape statistics (a wall and a box are fuller, straighter, more convex and flatter than a
+//! garment, never more ragged: a sensor's noisy edges are). The frame is unlike every garment
 //! when the exceedances add up to more than [`THRESHOLD`]: half a range beyond in one statistic,
 //! or less in several at once. Log scales because the statistics are ratios and sizes (a wall
 //! twice as wide as the widest garment is as far out as one half as wide as the narrowest);
@@ -39,6 +41,10 @@ pub const STATS: [&str; 7] = [
     "concavity",
     "relief",
 ];
+
+/// The first `SIZES` statistics are sizes (out of range on either side); the others, shape
+/// statistics, only below.
+pub const SIZES: usize = 3;
 
 /// Lower and upper quantile of the training views that bound each statistic.
 pub const QUANTILE: f64 = 0.005;
@@ -141,12 +147,15 @@ impl TrainingRange {
         }
     }
 
-    /// Exceedance of statistic `j` of `s` (0 inside the range).
+    /// Exceedance of statistic `j` of `s` (0 inside the range). The shape statistics count
+    /// below their range only: above it an outline is more ragged, fuller of gaps or folds than
+    /// training's — a sensor's noisy edges, not a box.
     pub fn exceedance(&self, s: &ObjectStats, j: usize) -> f64 {
         let [lo, hi] = self.bounds[j].map(f64::ln);
         let v = s.values[j];
         let v = if v.is_nan() { FLOOR } else { v.max(FLOOR) }.ln();
-        (lo - v).max(v - hi).max(0.0) / (hi - lo)
+        let above = if j < SIZES { v - hi } else { 0.0 };
+        (lo - v).max(above).max(0.0) / (hi - lo)
     }
 
     /// `None` when the object of `s` is garment-like (module documentation), else the
@@ -227,6 +236,9 @@ mod tests {
         assert_eq!(r.exceedance(&stats(50.0), 0), 0.0);
         assert!((r.exceedance(&stats(1992.0), 0) - 2f64.ln() / w).abs() < 1e-12);
         assert!((r.exceedance(&stats(3.0), 0) - 2f64.ln() / w).abs() < 1e-12);
+        // Shape statistics count below their range only.
+        assert_eq!(r.exceedance(&stats(1992.0), 4), 0.0);
+        assert!((r.exceedance(&stats(3.0), 4) - 2f64.ln() / w).abs() < 1e-12);
         // A flat face (relief 0, clamped to 1e-6) lies far below any garment's relief.
         assert!(r.exceedance(&with(6, 0.0), 6) > 3.0);
         assert!(r.validate().is_ok());
@@ -238,7 +250,9 @@ mod tests {
         let w = (996.0f64 / 6.0).ln();
         assert!(r.check(&stats(10.0)).is_none());
         // One statistic 0.4 log widths out: a garment of another make.
-        assert!(r.check(&with(3, 996.0 * (0.4 * w).exp())).is_none());
+        assert!(r.check(&with(3, 6.0 * (-0.4 * w).exp())).is_none());
+        // Far above in a shape statistic: a ragged outline, still a garment.
+        assert!(r.check(&with(4, 1e6)).is_none());
         // One 0.6 out: a wall.
         let far = r.check(&with(1, 996.0 * (0.6 * w).exp())).unwrap();
         assert_eq!(far[0].stat, "width_m");

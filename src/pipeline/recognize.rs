@@ -187,7 +187,7 @@ impl Recognizer {
                     used += 1;
                     if let Some(o) = self.model.range.check(&stats) {
                         let why: Vec<String> = o.iter().map(|o| o.to_string()).collect();
-                        unlike.push(format!("{}: {}", f.source, why.join(", ")));
+                        unlike.push(why.join(", "));
                     }
                 }
                 None => skipped.push(format!("{}: no garment in range", f.source)),

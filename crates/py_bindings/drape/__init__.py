@@ -287,8 +287,8 @@ def write_shard(path: str | os.PathLike[str], meta: Mapping[str, Any], depth: An
                 mesh_ply: bytes | None = None) -> None:
     """Writes one shard atomically (the layout ``read_shard`` returns)."""
     m = dict(meta)
-    for k in ("material", "drape_stats"):
-        if not isinstance(m.get(k, ""), str):
+    for k in ("material", "drape_stats", "grasp"):
+        if k in m and not isinstance(m[k], str):
             m[k] = json.dumps(m[k])
     m["seed"] = int(m.get("seed", 0))
     m["label"] = int(m["label"])

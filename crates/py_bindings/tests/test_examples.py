@@ -17,7 +17,7 @@ def test_table1_example_tiny(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     assert "Height Group" in r.stdout and "shorts" in r.stdout and "towel" in r.stdout
     res = json.loads((out / "table1.json").read_text())
-    assert res["features"] == 21 * 16, "the tiny model's k = 16 atoms over the 1 + 4 + 16 pyramid cells"
+    assert res["features"] == 21 * 16 + 3, "the tiny model's k = 16 atoms over the 1 + 4 + 16 pyramid cells, and the metric extent"
     ranks = res["rank1"]
     assert "All" in ranks and set(ranks["All"]) == {"shorts", "towel"}
     import drape

@@ -129,7 +129,8 @@ def test_features_are_the_models_and_masks_are_used(fx):
     frames = grasp_frames(fx, 2)
     x, used = rec.features(frames)
     assert x.dtype == np.float32 and x.shape == (len(used), rec.n_features)
-    assert rec.n_features == 21 * rec.n_atoms == 21 * 64
+    # The 1 + 4 + 16 pyramid cells of k atoms, after the garment's metric height, width and √area.
+    assert rec.n_features == 21 * rec.n_atoms + 3 == 21 * 64 + 3
     # The model's configuration in the package's spelling, which train() takes back.
     import re
 
@@ -201,7 +202,7 @@ def test_gil_is_released_while_loading_and_computing(fx, gil_observed):
     features (model files and manifests are refused when they are FIFOs, so the FIFO handshake
     of the smaller readers cannot be used here; see conftest's `_gil_observed`)."""
     model = str(fx["model"])
-    what, seen = gil_observed(f"drape.load_model({model!r})", "load_model")
+    what, seen = gil_observed(f"drape.load_model({model!r})", "load")
     assert what == "Recognizer" and seen > 0, (what, seen)
     call = f"drape.load_model({model!r}).dataset_features({str(fx['test'])!r})"
     what, seen = gil_observed(call, "dataset_features")
