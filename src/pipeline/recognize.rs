@@ -56,7 +56,6 @@ pub struct Recognition {
     pub frame_categories: Vec<String>,
     pub frame_labels: Vec<u32>,
     /// Frames skipped, each with its source and why (no valid depth, no garment in range).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub skipped: Vec<String>,
     /// Why no category is named: `"no garment: …"` (no object, or one unlike every garment
     /// training saw) or `"undecided: …"` (the vote is below the threshold — regrasp); `None`

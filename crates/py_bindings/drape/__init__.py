@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import TYPE_CHECKING, Any, Iterator, Mapping, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Optional, Sequence, Union, cast
 
 import numpy as np
 
@@ -210,7 +210,7 @@ def render(vertices: Any, faces: Any, views: Optional[Mapping[str, Any]] = None,
     sensor_json = sensor if isinstance(sensor, str) else json.dumps(sensor)
     if sensor_json != "ideal":
         depth, mask = apply_sensor(depth, mask, sensor_json, seed=seed, intrinsics=r.config["intrinsics"])
-    out = dict(views)
+    out = cast("dict[str, np.ndarray]", dict(views))
     out.update(depth=depth, mask=mask)
     return out
 
@@ -495,10 +495,10 @@ def recognize(model: Union[Recognizer, str, os.PathLike[str]], depth: Any, mask:
     Returns the CLI's JSON object as a dict: ``category`` (name; None: see ``reason``),
     ``garment``, ``vote_share``, ``label`` (1-based grasp point label), ``flat_xyz`` (its
     flat-garment coordinates, metres), ``frames``, ``frames_used``, ``frame_categories``,
-    ``frame_labels``, ``reason`` (``"no garment: …"`` when no frame holds an object or the object
-    is unlike every garment training saw — a wall, a box —, ``"undecided: …"`` when the vote is
-    below the threshold; None when a category is named). Frames without an object are skipped;
-    frames without any valid depth at all raise ``ValueError``.
+    ``frame_labels``, ``skipped`` (the skipped frames and why), ``reason`` (``"no garment: …"``
+    when no frame holds an object, none has a valid depth, or the object is unlike every
+    garment training saw — a wall, a box —; ``"undecided: …"`` when the vote is below the
+    threshold; None when a category is named). Frames without an object are skipped.
     """
     if not isinstance(model, Recognizer):
         model = load_model(model)

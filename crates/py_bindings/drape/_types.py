@@ -190,7 +190,8 @@ class Recognition(TypedDict):
     """The answer of ``drape recognize --json`` for one grasp, key for key: ``category`` (None:
     see ``reason``), ``garment``, ``vote_share``, ``label`` (1-based grasp point label),
     ``flat_xyz`` (its flat-garment coordinates, metres), ``frames``, ``frames_used`` (frames with
-    an object), ``frame_categories``, ``frame_labels``, ``reason`` (why no category is named:
+    an object), ``frame_categories``, ``frame_labels``, ``skipped`` (each skipped frame's source
+    and why), ``reason`` (why no category is named:
     ``"no garment: …"`` — no object, or one unlike every garment training saw — or
     ``"undecided: …"`` — the vote is below the model's threshold, regrasp; None otherwise)."""
 
@@ -203,6 +204,7 @@ class Recognition(TypedDict):
     frames_used: int
     frame_categories: List[str]
     frame_labels: List[int]
+    skipped: List[str]
     reason: Optional[str]
 
 

@@ -105,6 +105,7 @@ fn recognition_to_py(py: Python<'_>, r: Recognition) -> PyResult<Bound<'_, PyDic
                 r.frame_categories.into_pyobject(py)?.into_any(),
             ),
             ("frame_labels", r.frame_labels.into_pyobject(py)?.into_any()),
+            ("skipped", r.skipped.into_pyobject(py)?.into_any()),
             ("reason", r.reason.into_pyobject(py)?.into_any()),
         ],
     )

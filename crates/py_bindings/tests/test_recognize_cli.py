@@ -60,6 +60,12 @@ def cli_recognize(fx, path: pathlib.Path) -> dict:
     return json.loads(run_cli("recognize", "--model", str(fx["model"]), str(path), "--json"))
 
 
+def same(r: dict) -> dict:
+    """An answer with its skipped frames' sources left out: the CLI names files, Python
+    `depth[i]`; the reasons must agree."""
+    return {**r, "skipped": [s.rsplit(": ", 1)[-1] for s in r["skipped"]]}
+
+
 def test_batch_equals_drape_recognize(fx):
     rec = drape.load_model(fx["model"])
     assert rec.categories == [g["category"] for g in rec.garments]
@@ -74,7 +80,7 @@ def test_batch_equals_drape_recognize(fx):
             np.save(d / f"frame{j}.npy", f)
         want = cli_recognize(fx, d)
         got = drape.recognize(rec, frames)
-        assert got == want, f"shard {i}"
+        assert same(got) == same(want), f"shard {i}"
         assert set(got) == set(drape.types.Recognition.__annotations__)
         assert got["frames"] == len(frames) and got["frames_used"] >= 1
         decided += got["category"] is not None
@@ -90,7 +96,7 @@ def test_single_frame_and_units_equal_the_cli(fx):
     p = fx["root"] / "one.npy"
     np.save(p, f)
     want = cli_recognize(fx, p)
-    assert drape.recognize(str(fx["model"]), f) == want
+    assert same(drape.recognize(str(fx["model"]), f)) == same(want)
     # uint16 millimetres (the TUM / Kinect convention), 0 = no return, as the CLI reads them.
     mm = np.where(np.isfinite(f), np.round(f * 1000), 0).astype(np.uint16)
     p16 = fx["root"] / "one_mm.npy"
@@ -118,7 +124,7 @@ def test_python_training_equals_drape_train(fx, tmp_path):
     for j, f in enumerate(frames):
         np.save(d / f"{j}.npy", f)
     want = json.loads(run_cli("recognize", "--model", str(out), str(d), "--json"))
-    assert drape.recognize(py_model, frames) == want
+    assert same(drape.recognize(py_model, frames)) == same(want)
     # Another seed gives another codebook (the seed reaches training).
     other = drape.train(fx["train"], small=True, seed=5)
     assert not np.array_equal(other.codebook, cli_model.codebook)
