@@ -27,6 +27,10 @@
 //! little. A grasp is "no garment" when more than half of its frames with an object are unlike
 //! every garment, or when no frame holds an object at all; its answer then names no category
 //! and gives the reason ([`super::recognize::Recognition::reason`]).
+//!
+//! What it cannot tell: an object of a garment's size whose outline and surface look like a
+//! garment's to these statistics — a box turned to show three faces, seen by a Kinect, is as
+//! full, convex and compact as the most compact views of hanging shorts.
 
 use super::view::ViewCrop;
 use serde::{Deserialize, Serialize};
