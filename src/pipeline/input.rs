@@ -102,6 +102,19 @@ impl Default for SegmentConfig {
     }
 }
 
+/// The 4-connected neighbours of pixel `i` in a `width × height` image (row-major).
+pub(crate) fn neighbours4(i: usize, width: usize, height: usize) -> impl Iterator<Item = usize> {
+    let (x, y) = (i % width, i / width);
+    [
+        (x > 0).then(|| i - 1),
+        (x + 1 < width).then(|| i + 1),
+        (y > 0).then(|| i - width),
+        (y + 1 < height).then(|| i + width),
+    ]
+    .into_iter()
+    .flatten()
+}
+
 /// The mask (255) of the nearest connected object; `None` when no component is large enough.
 pub fn segment(width: usize, height: usize, depth: &[f32], cfg: &SegmentConfig) -> Option<Vec<u8>> {
     let n = width * height;
@@ -122,14 +135,7 @@ pub fn segment(width: usize, height: usize, depth: &[f32], cfg: &SegmentConfig) 
         stack.push(s);
         while let Some(i) = stack.pop() {
             members.push(depth[i]);
-            let (x, y) = (i % width, i / width);
-            let nb = [
-                (x > 0).then(|| i - 1),
-                (x + 1 < width).then(|| i + 1),
-                (y > 0).then(|| i - width),
-                (y + 1 < height).then(|| i + width),
-            ];
-            for j in nb.into_iter().flatten() {
+            for j in neighbours4(i, width, height) {
                 if comp[j] == u32::MAX && ok(j) && (depth[j] - depth[i]).abs() < cfg.jump_m {
                     comp[j] = id;
                     stack.push(j);

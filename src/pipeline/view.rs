@@ -203,14 +203,7 @@ fn fill_holes(w: usize, h: usize, mask: &[u8]) -> Vec<u8> {
         outside[i] = true;
     }
     while let Some(i) = stack.pop() {
-        let (x, y) = (i % w, i / w);
-        let nb = [
-            (x > 0).then(|| i - 1),
-            (x + 1 < w).then(|| i + 1),
-            (y > 0).then(|| i - w),
-            (y + 1 < h).then(|| i + w),
-        ];
-        for j in nb.into_iter().flatten() {
+        for j in super::input::neighbours4(i, w, h) {
             if !outside[j] && mask[j] == 0 {
                 outside[j] = true;
                 stack.push(j);
