@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""MuJoCo flex cloth vs drape's XPBD on the same scenario (issue 2, "Performance").
+"""MuJoCo flex cloth vs drape's XPBD on the same scenario.
 
 A 0.6 m x 0.6 m, 40 x 40-vertex cloth at 200 g/m^2, laid flat, pinned at one vertex near a
 corner (grid vertex (1, 1)), released under gravity until the largest vertex speed stays below

@@ -103,7 +103,7 @@ pub struct Rotation {
 /// The revision of the drape's results: bumped by every change that alters any drape (its bits
 /// for the same garment, hold, configuration and seed). Datasets record it, so that resuming
 /// one refuses to mix drapes of two revisions. 9: the gripper's contacts are projected before
-/// the layers' (session 9).
+/// the layers'.
 pub const SOLVER_REVISION: u32 = 9;
 
 /// Configuration of the drape. `Default` gives the settings the tests and benches use.

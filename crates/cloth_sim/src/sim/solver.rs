@@ -379,9 +379,8 @@ pub fn step(
         project_bending(cons, &s.w, x);
         // The gripper before the layers: where both cannot be met (cloth bunched against a
         // finger), the layers have the last word, so cloth may be pressed a little into a
-        // finger but is not pushed through the next layer. Projected last, the gripper left
-        // 554 crossing pairs within 6 cm of the hold over the 115 holds at 1.5 cm; now 227
-        // (BENCHMARKS.md, session 9).
+        // finger but is not pushed through the next layer (projected last, the gripper left
+        // more than twice as many crossing pairs near the hold).
         project_gripper(p.gripper, p.gripper_gap, p.friction, &s.prev, x);
         project_contacts(contacts, p.friction, &s.prev, x);
         project_edge_pairs(edge_pairs, p.thickness, &s.w, x);
