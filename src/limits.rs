@@ -33,6 +33,8 @@ pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 pub const MAX_IMAGE_FILE_BYTES: u64 = (MAX_PIXELS as u64) * 8 + (1 << 20);
 /// Longest side of the resized crop dense SIFT runs on.
 pub const MAX_CROP_PX: usize = 1024;
+/// Most dense SIFT scales (`sift.multiscale.sizes`).
+pub const MAX_SCALES: usize = 16;
 /// Largest codebook.
 pub const MAX_CODEBOOK: usize = 8192;
 /// Largest codebook sample (128 floats each: 512 MB).
@@ -205,6 +207,36 @@ pub fn check_pipeline(cfg: &PipelineConfig) -> std::result::Result<(), PipelineE
         1,
         MAX_CODEBOOK_SAMPLES,
     )?;
+    // The Gaussian pre-smoothing allocates 6σ + 1 taps: a σ wider than any crop is absurd.
+    let sigma_ok = |s: f32| s.is_finite() && (0.0..=MAX_CROP_PX as f32).contains(&s);
+    if !sigma_ok(cfg.sift.smoothing_sigma) {
+        return bad(
+            "sift.smoothing_sigma",
+            cfg.sift.smoothing_sigma.to_string(),
+            format!("must lie in [0, {MAX_CROP_PX}] pixels"),
+        );
+    }
+    if let Some(ms) = &cfg.sift.multiscale {
+        if ms.sizes.is_empty() || ms.sizes.len() > MAX_SCALES {
+            return bad(
+                "sift.multiscale.sizes",
+                format!("{:?}", ms.sizes),
+                format!("1..={MAX_SCALES} bin sizes"),
+            );
+        }
+        for &b in &ms.sizes {
+            within("sift.multiscale.sizes[i]", b, 1, MAX_CROP_PX)?;
+            if !sigma_ok(b as f32 / ms.magnif) {
+                return bad(
+                    "sift.multiscale.magnif",
+                    ms.magnif.to_string(),
+                    format!(
+                        "bin size {b} / magnif must lie in [0, {MAX_CROP_PX}] pixels (the smoothing σ)"
+                    ),
+                );
+            }
+        }
+    }
     let levels = &cfg.pyramid.levels;
     if levels.is_empty() || levels.iter().any(|&l| l == 0 || l as usize > MAX_CROP_PX) {
         return bad(

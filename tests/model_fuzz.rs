@@ -13,7 +13,7 @@ use drape::pipeline::recognize::Recognizer;
 use drape::pipeline::synthetic::{SyntheticConfig, write_dataset};
 use drape::pipeline::{PipelineConfig, train::train};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use serde_json::Value;
 use std::path::PathBuf;
 
@@ -154,11 +154,26 @@ fn edited_models_are_refused_or_recognise_coherently() {
     let b = base();
     let path = b.dir.join("edited.drape");
     let (refused, loaded) = (std::cell::Cell::new(0usize), std::cell::Cell::new(0usize));
-    let mut runner = TestRunner::new(Config {
-        cases: 300,
-        failure_persistence: None,
-        ..Config::default()
-    });
+    // The same 300 edits every run (CI must not turn red by chance); `DRAPE_FUZZ_CASES=N`
+    // and `DRAPE_FUZZ_SEED=S` explore others, e.g. thousands in a longer run.
+    let cases = std::env::var("DRAPE_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
+    let seed: u64 = std::env::var("DRAPE_FUZZ_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let mut key = [0u8; 32];
+    key[..8].copy_from_slice(&seed.to_le_bytes());
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases,
+            failure_persistence: None,
+            ..Config::default()
+        },
+        TestRng::from_seed(RngAlgorithm::ChaCha, &key),
+    );
     let strategy = (any::<prop::sample::Index>(), 0u8..8, 0u8..16);
     let result = runner.run(&strategy, |(node, kind, raw)| {
         let mut v = b.payload.clone();
@@ -210,6 +225,35 @@ fn edited_models_are_refused_or_recognise_coherently() {
         refused + loaded
     );
     result.unwrap();
+    // Every number of the configuration and the training range at each extreme (0, −1, +1,
+    // 2³²−1): refused, or recognising within bounded memory (a smoothing σ of 2³²−1 once
+    // asked for 100 GB of filter taps).
+    let mut swept = 0;
+    for at in b
+        .nodes
+        .iter()
+        .filter(|a| a.starts_with("/config") || a.starts_with("/range"))
+    {
+        if !b.payload.pointer(at).is_some_and(Value::is_number) {
+            continue;
+        }
+        for kind in 0..4 {
+            let mut v = b.payload.clone();
+            mutate(v.pointer_mut(at).unwrap(), kind);
+            std::fs::write(
+                &path,
+                file_bytes(MODEL_FORMAT, &serde_json::to_vec(&v).unwrap()),
+            )
+            .unwrap();
+            swept += 1;
+            if let Ok(m) = Model::load(&path)
+                && let Ok(r) = Recognizer::new(&m)
+            {
+                let _ = r.recognize(&b.frames);
+            }
+        }
+    }
+    assert!(swept > 100, "{swept} configuration edits");
     // A flipped header byte (the format field, outside the checksum) is called damage, not
     // another format.
     let payload = serde_json::to_vec(&b.payload).unwrap();
