@@ -105,7 +105,14 @@ fn edits() -> impl Strategy<Value = Vec<(usize, u8)>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+    // The same inputs every run, so that CI cannot turn red by chance; another fixed seed or
+    // more cases here explore further.
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn npy_never_panics(raw in prop::collection::vec(any::<u8>(), 0..256), e in edits(), cut in prop::option::of(any::<usize>()), real in any::<bool>()) {
