@@ -18,9 +18,11 @@ if [ ${#missing_apt[@]} -gt 0 ]; then
 fi
 
 PY=${PYTHON:-python3}
+# The Python linter the test command runs (pinned: its rule set changes between releases).
+PIP_PKGS+=(ruff==0.17.8)
 missing_pip=()
 for p in "${PIP_PKGS[@]}"; do
-  $PY -m pip show -q "$p" >/dev/null 2>&1 || missing_pip+=("$p")
+  $PY -m pip show -q "${p%%==*}" >/dev/null 2>&1 || missing_pip+=("$p")
 done
 if [ ${#missing_pip[@]} -gt 0 ]; then
   echo "install-test-deps: pip install ${missing_pip[*]}"

@@ -13,7 +13,7 @@ PY=${PYTHON:-python3}
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
 export CARGO_TERM_COLOR=never
 
-for mod in maturin pytest numpy sklearn mypy; do
+for mod in maturin pytest numpy sklearn mypy ruff; do
   if ! "$PY" -c "import $mod" >/dev/null 2>&1; then
     echo "test-python: $PY lacks the module '$mod' (run scripts/install-test-deps.sh)" >&2
     exit 1
@@ -33,6 +33,7 @@ export DRAPE_DSIFT_REFERENCE="$CARGO_TARGET_DIR/release/examples/dsift_reference
 cargo build --release --bin drape
 export DRAPE_CLI="$CARGO_TARGET_DIR/release/drape"
 
+"$PY" -m ruff check crates/py_bindings
 # Run from the repository root so that `import drape` finds the installed wheel, not the
 # source folder.
 "$PY" -m pytest -q crates/py_bindings/tests "$@"

@@ -8,6 +8,8 @@ bash scripts/install-test-deps.sh
 # (an empty directory) passes as well, in about 15 minutes on 2 cores.
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
 export CARGO_TERM_COLOR=never
+# Formatting first: it takes a second and says nothing about behaviour.
+cargo fmt --all -- --check
 cargo test --release --workspace --no-fail-fast
 # The Python package: builds the wheel into the same target directory, installs it, runs pytest.
 bash scripts/test-python.sh

@@ -90,7 +90,7 @@ def features(data: str, a: argparse.Namespace):
     print(f"model: k = {model.n_atoms}, trained in {time.time() - t:.1f} s; {len(fs['label'])} views "
           f"({fs['skipped']} without a usable garment crop)", file=sys.stderr)
     names = [g["name"] for g in model.garments]
-    meta = [(names[c], int(l), int(g)) for c, l, g in zip(fs["category"], fs["label"], fs["height_group"])]
+    meta = [(names[c], int(lab), int(g)) for c, lab, g in zip(fs["category"], fs["label"], fs["height_group"])]
     return fs["x"], meta
 
 
@@ -119,7 +119,7 @@ def table1(X: np.ndarray, meta: list, garments: dict[str, drape.Garment]):
                 # Rank of the estimate among the garment's labels sorted by distance to the
                 # held-out one (rank 1 = its nearest neighbour; Algorithm 1 ends on the
                 # table's label nearest its mean, which may be the held-out label: rank 0).
-                order = sorted(range(1, L + 1), key=lambda l: (dist[held - 1, l - 1], l != held, l))
+                order = sorted(range(1, L + 1), key=lambda lab: (dist[held - 1, lab - 1], lab != held, lab))
                 r.append(order.index(est))
                 e.append(float(dist[held - 1, est - 1]))
             ranks.setdefault(set_name, {})[name] = float(np.mean(r))

@@ -4,7 +4,6 @@ The reference is `examples/dsift_reference.rs` (built by scripts/test-python.sh,
 DRAPE_DSIFT_REFERENCE), which calls `features::DenseSift::extract` directly on the same bytes.
 """
 
-import json
 import os
 import pathlib
 import subprocess

@@ -193,7 +193,7 @@ def _grasps(Y, size=6, seed=5):
     rng = np.random.default_rng(seed)
     groups = np.empty(len(Y), dtype=np.int64)
     g = 0
-    keys = np.array([f"{c}/{l}" for c, l in Y])
+    keys = np.array([f"{c}/{lab}" for c, lab in Y])
     for c in np.unique(keys):
         idx = rng.permutation(np.flatnonzero(keys == c))
         for k in range(0, len(idx), size):
