@@ -41,7 +41,7 @@ impl CdrWriter {
     }
     fn align(&mut self, n: usize) {
         // Alignment is relative to the first byte after the encapsulation header.
-        while (self.buf.len() - 4) % n != 0 {
+        while !(self.buf.len() - 4).is_multiple_of(n) {
             self.buf.push(0);
         }
     }
@@ -105,7 +105,7 @@ impl<'a> CdrReader<'a> {
         Ok(Self { buf, pos: 4 })
     }
     fn align(&mut self, n: usize) {
-        while (self.pos - 4) % n != 0 {
+        while !(self.pos - 4).is_multiple_of(n) {
             self.pos += 1;
         }
     }

@@ -74,10 +74,7 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
     assert_eq!(shard.views.len(), 3);
     assert_eq!(shard.meta.sensor, "kinect");
     assert!(shard.views.iter().all(|v| v.height_group == 0));
-    assert!(
-        shard.views[0].mask.iter().any(|&m| m == 255),
-        "the garment is in view"
-    );
+    assert!(shard.views[0].mask.contains(&255), "the garment is in view");
     assert!(
         shard
             .mesh_ply

@@ -454,9 +454,7 @@ mod tests {
             category: "towel".into(),
             labels: n,
             flat: x.iter().map(|&v| [v / 100.0, 0.0, 0.0]).collect(),
-            euclidean_cm: (0..n * n)
-                .map(|i| (x[i / n] - x[i % n] as f64).abs())
-                .collect(),
+            euclidean_cm: (0..n * n).map(|i| (x[i / n] - x[i % n]).abs()).collect(),
         }
     }
 

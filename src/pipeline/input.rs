@@ -396,16 +396,16 @@ pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
             ));
             continue;
         }
-        if let Some(s) = &m.channel.schema {
-            if s.name != "sensor_msgs/msg/Image" {
-                return Err(input_err(
-                    path,
-                    format!(
-                        "topic {topic} carries {}, not sensor_msgs/msg/Image",
-                        s.name
-                    ),
-                ));
-            }
+        if let Some(s) = &m.channel.schema
+            && s.name != "sensor_msgs/msg/Image"
+        {
+            return Err(input_err(
+                path,
+                format!(
+                    "topic {topic} carries {}, not sensor_msgs/msg/Image",
+                    s.name
+                ),
+            ));
         }
         if m.channel.message_encoding != "cdr" {
             return Err(input_err(

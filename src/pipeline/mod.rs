@@ -160,14 +160,22 @@ impl PipelineConfig {
     /// A small, fast configuration for tests and the demo's smoke runs.
     pub fn small() -> Self {
         let k = 64;
-        let mut c = Self::default();
-        c.crop_size_px = 64;
-        c.sift.step = 4;
-        c.dict.n_atoms = k;
-        c.dict.n_passes = 1;
-        c.max_codebook_samples = 6_000;
-        c.classifier.layer1_features = Layer1Features::Columns { start: 0, len: k };
-        c
+        let d = Self::default();
+        Self {
+            crop_size_px: 64,
+            sift: DsiftConfig { step: 4, ..d.sift },
+            dict: DictConfig {
+                n_atoms: k,
+                n_passes: 1,
+                ..d.dict
+            },
+            max_codebook_samples: 6_000,
+            classifier: TwoLayerConfig {
+                layer1_features: Layer1Features::Columns { start: 0, len: k },
+                ..d.classifier
+            },
+            ..d
+        }
     }
 
     /// Checks the fields this module owns (the stages check theirs).

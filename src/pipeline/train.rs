@@ -248,10 +248,11 @@ pub fn load_views(
             })
             .collect();
         for (c, group, fx) in crops {
-            if let Some(g) = &cfg.train_groups {
-                if !g.contains(&group) && group != 0 {
-                    continue;
-                }
+            if let Some(g) = &cfg.train_groups
+                && !g.contains(&group)
+                && group != 0
+            {
+                continue;
             }
             match c {
                 Some(c) => {

@@ -42,9 +42,11 @@ fn main() {
         "rest selfint {}",
         metrics::count_self_intersections(&g.vertices, &g.faces)
     );
-    let mut cfg = DrapeConfig::default();
-    cfg.substeps = a[4] as usize;
-    cfg.self_collision = a[5] > 0.0;
+    let mut cfg = DrapeConfig {
+        substeps: a[4] as usize,
+        self_collision: a[5] > 0.0,
+        ..DrapeConfig::default()
+    };
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
     if let Some(v) = env("GC") {
         cfg.gripper_collision = v > 0.0;
@@ -65,10 +67,10 @@ fn main() {
     if let Some(v) = env("DT") {
         cfg.dt = v;
     }
-    if let Some(v) = env("FLAT") {
-        if v > 0.0 {
-            cfg.initial = sim::InitialState::Flat;
-        }
+    if let Some(v) = env("FLAT")
+        && v > 0.0
+    {
+        cfg.initial = sim::InitialState::Flat;
     }
     let mut g = g;
     if let Some(v) = env("DAMP") {

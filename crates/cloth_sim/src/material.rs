@@ -163,7 +163,7 @@ impl Material {
             return bad("density", d, "areal density must lie in (0, 20] kg/m²");
         }
         let s = self.stretch_compliance;
-        if !s.is_finite() || s < 0.0 || s > 1.0 {
+        if !s.is_finite() || !(0.0..=1.0).contains(&s) {
             return bad(
                 "stretch_compliance",
                 s,
@@ -171,7 +171,7 @@ impl Material {
             );
         }
         let b = self.bend_compliance;
-        if !b.is_finite() || b < 0.0 || b > 1e12 {
+        if !b.is_finite() || !(0.0..=1e12).contains(&b) {
             return bad("bend_compliance", b, "must lie in [0, 1e12] 1/(N·m)");
         }
         let c = self.damping;

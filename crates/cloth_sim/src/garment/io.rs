@@ -413,18 +413,18 @@ fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
             ));
         }
     }
-    if let Some(f) = obj.get("format") {
-        if f.as_str() != Some(FORMAT) {
-            return Err(err("format", format!("{f} is not {FORMAT:?}")));
-        }
+    if let Some(f) = obj.get("format")
+        && f.as_str() != Some(FORMAT)
+    {
+        return Err(err("format", format!("{f} is not {FORMAT:?}")));
     }
-    if let Some(v) = obj.get("version") {
-        if v.as_u64() != Some(VERSION) {
-            return Err(err(
-                "version",
-                format!("{v} is not supported (this is version {VERSION})"),
-            ));
-        }
+    if let Some(v) = obj.get("version")
+        && v.as_u64() != Some(VERSION)
+    {
+        return Err(err(
+            "version",
+            format!("{v} is not supported (this is version {VERSION})"),
+        ));
     }
     let name = match obj.get("name") {
         None => None,

@@ -165,11 +165,11 @@ fn count_fans(
             let t = faces[fs[i] as usize];
             for &w in t.iter().filter(|&&w| w != v) {
                 for &(g, _) in &edges[&(v.min(w), v.max(w))] {
-                    if let Some(j) = idx(g) {
-                        if !seen[j] {
-                            seen[j] = true;
-                            stack.push(j);
-                        }
+                    if let Some(j) = idx(g)
+                        && !seen[j]
+                    {
+                        seen[j] = true;
+                        stack.push(j);
                     }
                 }
             }

@@ -93,11 +93,11 @@ pub fn energy(topo: &Topology, x: &[DVec3], v: &[DVec3], w: &[f64], gravity: f64
     }
     for (k, h) in topo.hinges.iter().enumerate() {
         let a = topo.hinge_compliance[k];
-        if a > 0.0 {
-            if let Some((t, _)) = dihedral(h.map(|i| x[i as usize])) {
-                let c = wrap_angle(t - topo.hinge_rest[k]);
-                elastic += 0.5 * c * c / a;
-            }
+        if a > 0.0
+            && let Some((t, _)) = dihedral(h.map(|i| x[i as usize]))
+        {
+            let c = wrap_angle(t - topo.hinge_rest[k]);
+            elastic += 0.5 * c * c / a;
         }
     }
     super::Energy {
