@@ -4,7 +4,7 @@
 set -euo pipefail
 
 APT_PKGS=(libvlfeat-dev mesa-vulkan-drivers libvulkan1 libusb-1.0-0)
-PIP_PKGS=(numpy scipy scikit-learn spams-bin liblinear-official libsvm-official mcap mcap-ros2-support matplotlib pytest maturin mypy)
+PIP_PKGS=(numpy scipy scikit-learn spams-bin liblinear-official libsvm-official mcap mcap-ros2-support matplotlib pytest maturin mypy ray==2.60.0)
 
 missing_apt=()
 for p in "${APT_PKGS[@]}"; do
@@ -20,7 +20,8 @@ fi
 PY=${PYTHON:-python3}
 missing_pip=()
 for p in "${PIP_PKGS[@]}"; do
-  $PY -m pip show -q "$p" >/dev/null 2>&1 || missing_pip+=("$p")
+  # A pinned entry (NAME==VERSION) is looked up by its name.
+  $PY -m pip show -q "${p%%[=<>]*}" >/dev/null 2>&1 || missing_pip+=("$p")
 done
 if [ ${#missing_pip[@]} -gt 0 ]; then
   echo "install-test-deps: pip install ${missing_pip[*]}"

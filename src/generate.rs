@@ -165,7 +165,7 @@ pub fn shard_file(garment: &str, label: u32) -> String {
 }
 
 /// One shard: a garment (index into the config's list), where it is held, and which drape.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct ShardId {
     pub garment: usize,
     pub grasp: Grasp,
@@ -174,7 +174,8 @@ pub struct ShardId {
 }
 
 /// Where one shard's gripper closes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Grasp {
     /// At (or near, by the variation's grasp radius) this grasp point label.
     Label(u32),
@@ -535,7 +536,9 @@ fn first_difference(
     }
 }
 
-/// Generates (or resumes) the dataset in `out`.
+/// Generates (or resumes) the dataset in `out`: [`prepare`], [`make_planned_shard`] for every
+/// shard of the plan's `todo` on `jobs` threads, [`finish`]. A distributed run calls the same
+/// three phases (the shards in other processes), so it writes the same bytes.
 pub fn generate(
     out: &Path,
     cfg: &GenerateConfig,
@@ -547,7 +550,101 @@ pub fn generate(
     cfg.validate()?;
     fs::create_dir_all(out).at(out)?;
     // Held until this function returns: one writer per dataset.
-    let _lock = crate::lock::DatasetLock::acquire(out)?;
+    let lock = crate::lock::DatasetLock::acquire(out)?;
+    let plan = prepare(&lock, cfg, force)?;
+    progress(Progress::Planned {
+        shards: plan.shards.len(),
+        skipped: plan.skipped,
+    });
+    let garments: Vec<Garment> = cfg
+        .garments
+        .iter()
+        .map(|spec| load_garment(spec, cfg, &Default::default()))
+        .collect::<Result<_, _>>()?;
+    let gripper = Gripper::default_two_finger();
+    let renderer = Renderer::new(render)?;
+    let todo = &plan.todo;
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<Mutex<Option<Result<ShardOutcome>>>> =
+        todo.iter().map(|_| Mutex::new(None)).collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .expect("thread pool");
+    pool.scope(|s| {
+        for _ in 0..jobs.max(1) {
+            s.spawn(|_| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(shard) = todo.get(k) else { break };
+                    let r = write_planned(
+                        out,
+                        cfg,
+                        shard,
+                        &garments[shard.id.garment],
+                        &gripper,
+                        &renderer,
+                        progress,
+                    );
+                    *results[k].lock().unwrap() = Some(r);
+                }
+            });
+        }
+    });
+    let mut outcomes = Vec::with_capacity(todo.len());
+    let mut first_error = None;
+    for r in results {
+        match r.into_inner().unwrap().expect("every shard was run") {
+            Ok(o) => outcomes.push(o),
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    if let Some(e) = first_error {
+        return Err(e);
+    }
+    finish(&lock, cfg, &plan, &outcomes)
+}
+
+/// One shard of a [`Plan`]: which, the file it is written to, and its garment's name and
+/// category (what the manifest lists).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannedShard {
+    pub id: ShardId,
+    pub file: String,
+    pub garment: String,
+    pub category: String,
+}
+
+/// What [`prepare`] found and left to do; serialisable, so that a coordinator can hand the
+/// shards to other processes ([`make_planned_shard`]) and [`finish`] after them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Every shard of the dataset, in the manifest's order.
+    pub shards: Vec<PlannedShard>,
+    /// The shards to make, longest first.
+    pub todo: Vec<PlannedShard>,
+    /// Finished shards kept from an earlier run.
+    pub skipped: usize,
+    /// Finished shards found damaged, to be rewritten: file and what was wrong.
+    pub rewritten: Vec<(String, String)>,
+}
+
+/// What making one shard gave: its file, and whether its drape came to rest.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardOutcome {
+    pub file: String,
+    pub rest_reached: bool,
+}
+
+/// The first phase of [`generate`], run by the holder of the dataset's lock: validates the
+/// config, refuses a changed one unless `force`, plans the shards, removes partial files a
+/// killed run left, re-verifies finished shards (kept, or redone if damaged) and writes the
+/// incomplete manifest.
+pub fn prepare(lock: &crate::lock::DatasetLock, cfg: &GenerateConfig, force: bool) -> Result<Plan> {
+    cfg.validate()?;
+    let out = lock.dir();
     let manifest_path = out.join(dataset::MANIFEST);
     let recorded = dataset::read_manifest(&manifest_path)
         .map(|m| crate::integrity::recorded_hashes(&m))
@@ -579,7 +676,7 @@ pub fn generate(
         .map(|spec| load_garment(spec, cfg, &Default::default()))
         .collect::<Result<_, _>>()?;
     let per_label = cfg.variation.drapes_per_label;
-    let mut plan: Vec<(usize, ShardId)> = Vec::new();
+    let mut plan: Vec<PlannedShard> = Vec::new();
     for (gi, g) in garments.iter().enumerate() {
         let grasps: Vec<Grasp> = match cfg.grasps {
             GraspSpec::Labels => match &cfg.labels {
@@ -595,18 +692,20 @@ pub fn generate(
         };
         for grasp in grasps {
             for drape in 0..per_label {
-                plan.push((
-                    gi,
-                    ShardId {
-                        garment: gi,
-                        grasp,
-                        drape,
-                    },
-                ));
+                let id = ShardId {
+                    garment: gi,
+                    grasp,
+                    drape,
+                };
+                plan.push(PlannedShard {
+                    id,
+                    file: id.file(&g.name, per_label),
+                    garment: g.name.clone(),
+                    category: g.category.name().to_string(),
+                });
             }
         }
     }
-    let file_of = |id: &ShardId| id.file(&garments[id.garment].name, per_label);
     // Remove partial files a killed run left; they are redone.
     for e in fs::read_dir(out).at(out)? {
         let e = e.at(out)?;
@@ -618,23 +717,26 @@ pub fn generate(
     let mut todo = Vec::new();
     let mut skipped = 0;
     let mut rewritten = Vec::new();
-    for &(gi, id) in &plan {
-        let file = file_of(&id);
-        let path = out.join(&file);
+    for shard in &plan {
+        let path = out.join(&shard.file);
         if path.exists() && !force {
             // Every CRC, and the hash a complete manifest recorded: a damaged shard is redone.
-            match crate::integrity::existing_shard(&path, recorded.get(&file).map(|s| s.as_str()))?
-            {
+            match crate::integrity::existing_shard(
+                &path,
+                recorded.get(&shard.file).map(|s| s.as_str()),
+            )? {
                 crate::integrity::ShardState::Intact => {
                     skipped += 1;
                     continue;
                 }
-                crate::integrity::ShardState::Damaged(why) => rewritten.push((file, why)),
+                crate::integrity::ShardState::Damaged(why) => {
+                    rewritten.push((shard.file.clone(), why))
+                }
             }
         }
-        todo.push((gi, id));
+        todo.push(shard.clone());
     }
-    let mut manifest = Manifest {
+    let manifest = Manifest {
         format: dataset::MANIFEST_FORMAT,
         code_version: code,
         config: config_json,
@@ -645,109 +747,177 @@ pub fn generate(
         &manifest_path,
         serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
     )?;
-    progress(Progress::Planned {
-        shards: plan.len(),
-        skipped,
-    });
-
-    let gripper = Gripper::default_two_finger();
-    let renderer = Renderer::new(render)?;
-    let not_at_rest = Mutex::new(Vec::new());
     // Longest first, then each worker takes the next shard as it frees up (greedy LPT): a
     // sweater drapes several times longer than a pair of shorts, and rayon's halving of the
     // list left one worker finishing sweaters alone at the end. The drape's cost grows with
     // the garment's vertex count.
-    todo.sort_by_key(|&(gi, _)| std::cmp::Reverse(garments[gi].vertices.len()));
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<Mutex<Option<Result<()>>>> = todo.iter().map(|_| Mutex::new(None)).collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .expect("thread pool");
-    pool.scope(|s| {
-        for _ in 0..jobs.max(1) {
-            s.spawn(|_| {
-                loop {
-                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(&(gi, id)) = todo.get(k) else { break };
-                    let run = || -> Result<()> {
-                        let name = file_of(&id);
-                        let (meta, views, ply, rest) = make_shard_at(
-                            &garments[gi],
-                            &cfg.garments[gi],
-                            id,
-                            cfg,
-                            &gripper,
-                            &renderer,
-                            |s| {
-                                progress(Progress::Stage {
-                                    shard: &name,
-                                    stage: s,
-                                })
-                            },
-                        )?;
-                        progress(Progress::Stage {
-                            shard: &name,
-                            stage: "write",
-                        });
-                        dataset::write_shard(&out.join(&name), &meta, &views, Some(&ply))?;
-                        if !rest {
-                            not_at_rest.lock().unwrap().push(name.clone());
-                        }
-                        progress(Progress::Done { shard: &name });
-                        Ok(())
-                    };
-                    *results[k].lock().unwrap() = Some(run());
-                }
-            });
-        }
+    todo.sort_by_key(|s| std::cmp::Reverse(garments[s.id.garment].vertices.len()));
+    Ok(Plan {
+        shards: plan,
+        todo,
+        skipped,
+        rewritten,
+    })
+}
+
+/// The second phase of [`generate`] for one shard of a [`Plan`], in any process that sees the
+/// dataset directory (it takes no lock: the coordinator holds it): loads the shard's garment,
+/// drapes, renders, senses and writes the shard (atomically: a temporary file, then a rename).
+/// `renderer` may be kept from shard to shard.
+pub fn make_planned_shard(
+    out: &Path,
+    cfg: &GenerateConfig,
+    shard: &PlannedShard,
+    renderer: &Renderer,
+) -> Result<ShardOutcome> {
+    cfg.validate()?;
+    let spec = cfg
+        .garments
+        .get(shard.id.garment)
+        .ok_or_else(|| Error::Invalid {
+            field: "shard",
+            value: format!("{shard:?}"),
+            message: format!(
+                "garment index out of range: the config has {} garments",
+                cfg.garments.len()
+            ),
+        })?;
+    let garment = load_garment(spec, cfg, &Default::default())?;
+    write_planned(
+        out,
+        cfg,
+        shard,
+        &garment,
+        &Gripper::default_two_finger(),
+        renderer,
+        &|_| {},
+    )
+}
+
+/// Makes and writes one planned shard; `garment` is its config entry at the template's
+/// proportions.
+fn write_planned(
+    out: &Path,
+    cfg: &GenerateConfig,
+    shard: &PlannedShard,
+    garment: &Garment,
+    gripper: &Gripper,
+    renderer: &Renderer,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<ShardOutcome> {
+    let id = shard.id;
+    // The file is named by the shard, never taken from the plan as it is: a plan that crossed
+    // a process boundary must not write anywhere else.
+    let name = id.file(&garment.name, cfg.variation.drapes_per_label);
+    if name != shard.file {
+        return Err(Error::Invalid {
+            field: "shard",
+            value: shard.file.clone(),
+            message: format!("this config names that shard {name}"),
+        });
+    }
+    let (meta, views, ply, rest) = make_shard_at(
+        garment,
+        &cfg.garments[id.garment],
+        id,
+        cfg,
+        gripper,
+        renderer,
+        |s| {
+            progress(Progress::Stage {
+                shard: &name,
+                stage: s,
+            })
+        },
+    )?;
+    progress(Progress::Stage {
+        shard: &name,
+        stage: "write",
     });
-    let results: Vec<Result<()>> = results
-        .into_iter()
-        .map(|r| r.into_inner().unwrap().expect("every shard was run"))
+    dataset::write_shard(&out.join(&name), &meta, &views, Some(&ply))?;
+    progress(Progress::Done { shard: &name });
+    Ok(ShardOutcome {
+        file: name,
+        rest_reached: rest,
+    })
+}
+
+/// The last phase of [`generate`], run by the holder of the lock once every shard of the plan's
+/// `todo` is written (`outcomes`, one per shard, in any order): verifies and hashes every shard
+/// and writes the manifest, marked complete.
+pub fn finish(
+    lock: &crate::lock::DatasetLock,
+    cfg: &GenerateConfig,
+    plan: &Plan,
+    outcomes: &[ShardOutcome],
+) -> Result<GenerateReport> {
+    let out = lock.dir();
+    let done: std::collections::BTreeSet<&str> = outcomes.iter().map(|o| o.file.as_str()).collect();
+    let missing: Vec<&str> = plan
+        .todo
+        .iter()
+        .map(|s| s.file.as_str())
+        .filter(|f| !done.contains(f))
         .collect();
-    let written = results.iter().filter(|r| r.is_ok()).count();
-    if let Some(e) = results.into_iter().find_map(|r| r.err()) {
-        return Err(e);
+    if !missing.is_empty() {
+        return Err(Error::Dataset {
+            path: out.into(),
+            message: format!(
+                "{} shards not written ({}); the manifest is left incomplete",
+                missing.len(),
+                missing.join(", ")
+            ),
+        });
     }
     let n_views = match cfg.views {
         ViewSpec::Dome => cfg.dome.ring_cameras.iter().map(|&n| n as usize).sum(),
         ViewSpec::Rotate(n) => n * cfg.rotation.turns as usize,
         ViewSpec::Random(n) => n,
     };
-    manifest.shards = plan
-        .iter()
-        .map(|&(gi, id)| {
-            let g = &garments[gi];
-            // A random grasp's label is the one nearest its point, which only its shard knows.
-            let label = match id.grasp {
-                Grasp::Label(l) => l,
-                Grasp::Random(_) => dataset::read_shard(&out.join(file_of(&id)))
-                    .map(|s| s.meta.label)
-                    .unwrap_or(0),
-            };
-            ManifestShard {
-                file: file_of(&id),
-                garment: g.name.clone(),
-                category: g.category.name().to_string(),
-                label,
-                views: n_views,
-                sha256: None,
-            }
-        })
-        .collect();
+    let mut manifest = Manifest {
+        format: dataset::MANIFEST_FORMAT,
+        code_version: code_version(),
+        config: serde_json::to_value(cfg).expect("config serialises"),
+        shards: plan
+            .shards
+            .iter()
+            .map(|s| {
+                // A random grasp's label is the one nearest its point, which only its shard
+                // knows.
+                let label = match s.id.grasp {
+                    Grasp::Label(l) => l,
+                    Grasp::Random(_) => dataset::read_shard(&out.join(&s.file))
+                        .map(|s| s.meta.label)
+                        .unwrap_or(0),
+                };
+                ManifestShard {
+                    file: s.file.clone(),
+                    garment: s.garment.clone(),
+                    category: s.category.clone(),
+                    label,
+                    views: n_views,
+                    sha256: None,
+                }
+            })
+            .collect(),
+        complete: false,
+    };
     crate::integrity::record_hashes(out, &mut manifest)?;
     manifest.complete = true;
     dataset::write_atomic(
-        &manifest_path,
+        &out.join(dataset::MANIFEST),
         serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
     )?;
-    let mut not_at_rest = not_at_rest.into_inner().unwrap();
+    let mut not_at_rest: Vec<String> = outcomes
+        .iter()
+        .filter(|o| !o.rest_reached)
+        .map(|o| o.file.clone())
+        .collect();
     not_at_rest.sort();
     Ok(GenerateReport {
-        written,
-        skipped,
+        written: outcomes.len(),
+        skipped: plan.skipped,
         not_at_rest,
-        rewritten,
+        rewritten: plan.rewritten.clone(),
     })
 }

@@ -20,6 +20,7 @@ pub const LOCK_FILE: &str = ".drape.lock";
 pub struct DatasetLock {
     file: File,
     path: PathBuf,
+    dir: PathBuf,
 }
 
 impl DatasetLock {
@@ -56,12 +57,21 @@ impl DatasetLock {
         file.rewind().at(&path)?;
         writeln!(file, "{}", std::process::id()).at(&path)?;
         file.flush().at(&path)?;
-        Ok(Self { file, path })
+        Ok(Self {
+            file,
+            path,
+            dir: dir.into(),
+        })
     }
 
     /// The lock file.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// The dataset directory it locks.
+    pub fn dir(&self) -> &Path {
+        &self.dir
     }
 }
 

@@ -370,3 +370,51 @@ fn bad_variations_are_refused_before_any_work() {
     assert!(generate(&out, &neg, false, 1, &render(), &quiet).is_err());
     fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn the_three_phases_by_hand_write_what_generate_writes() {
+    use drape::generate::{Plan, ShardOutcome, finish, make_planned_shard, prepare};
+    let cfg = tiny();
+    let (a, b) = (scratch("phases-a"), scratch("phases-b"));
+    generate(&a, &cfg, false, 1, &render(), &quiet).unwrap();
+    fs::create_dir_all(&b).unwrap();
+    let lock = drape::lock::DatasetLock::acquire(&b).unwrap();
+    // The plan crosses a process boundary as JSON; the shards run in reverse order.
+    let plan: Plan = serde_json::from_str(
+        &serde_json::to_string(&prepare(&lock, &cfg, false).unwrap()).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        (plan.shards.len(), plan.todo.len(), plan.skipped),
+        (2, 2, 0)
+    );
+    let renderer = depth_render::Renderer::new(&render()).unwrap();
+    let mut outcomes: Vec<ShardOutcome> = Vec::new();
+    let first = make_planned_shard(&b, &cfg, &plan.todo[1], &renderer).unwrap();
+    // Without every shard, the manifest stays incomplete.
+    let e = finish(&lock, &cfg, &plan, std::slice::from_ref(&first)).unwrap_err();
+    assert!(e.to_string().contains(&plan.todo[0].file), "{e}");
+    assert!(
+        !dataset::read_manifest(&b.join(dataset::MANIFEST))
+            .unwrap()
+            .complete
+    );
+    outcomes.push(first);
+    outcomes.push(make_planned_shard(&b, &cfg, &plan.todo[0], &renderer).unwrap());
+    let r = finish(&lock, &cfg, &plan, &outcomes).unwrap();
+    assert_eq!((r.written, r.skipped), (2, 0));
+    for f in [
+        dataset::MANIFEST,
+        &shard_file("shorts", 1),
+        &shard_file("shorts", 7),
+    ] {
+        assert_eq!(bytes(&a, f), bytes(&b, f), "{f} differs");
+    }
+    // A shard whose file is not the one its id names is refused, not written.
+    let mut wrong = plan.todo[0].clone();
+    wrong.file = "../elsewhere.mcap".into();
+    assert!(make_planned_shard(&b, &cfg, &wrong, &renderer).is_err());
+    drop(lock);
+    fs::remove_dir_all(&a).ok();
+    fs::remove_dir_all(&b).ok();
+}

@@ -11,6 +11,7 @@
 //! | `drape_garment` | `cloth_sim::sim::drape` (XPBD drape to rest, §III-A) |
 //! | `dome`, `rotation_capture`, `Renderer`, `apply_sensor`, `crop_to_mask` | `depth_render` (§III-B, §IV-A) |
 //! | `generate_shard`, `generate_dataset`, `read_shard`, `write_shard`, `read_manifest`, `preview` | `drape::generate`, `drape::dataset`, `drape::preview` |
+//! | `DatasetLock`, `generate_plan`, `generate_one`, `generate_finish` (`drape.distributed`) | `drape::lock`, `drape::generate::{prepare, make_planned_shard, finish}` |
 //! | `DenseSift`, `depth_to_intensity` | `features` (dense SIFT, §IV-A) |
 //! | `encode`, `DictionaryLearner`, `load_codebook`, `save_codebook` | `sparse_code` (eq. 3, §IV-B-1) |
 //! | `spatial_pyramid_pool[_csr]`, `LinearSvm`, `RbfSvm`, `TwoLayer`, `label_pruning` | `classifier` (eq. 4, §IV-B-2, §IV-D, Alg. 1) |
@@ -36,6 +37,7 @@ mod arrays;
 mod classify;
 mod convert;
 mod dataset;
+mod distributed;
 mod errors;
 mod features;
 mod garments;
@@ -62,6 +64,10 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scene::generate_shard, m)?)?;
     m.add_function(wrap_pyfunction!(scene::generate_dataset, m)?)?;
     m.add_function(wrap_pyfunction!(scene::default_config, m)?)?;
+    m.add_class::<distributed::PyDatasetLock>()?;
+    m.add_function(wrap_pyfunction!(distributed::generate_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::generate_one, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::generate_finish, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::read_shard, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::read_manifest, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::write_shard, m)?)?;

@@ -418,6 +418,14 @@ pub fn generate_dataset<'py>(
             &|_| {},
         )?)
     })?;
+    report_to_py(py, report)
+}
+
+/// A generation report as the dict `generate_dataset` returns.
+pub fn report_to_py(
+    py: Python<'_>,
+    report: generate::GenerateReport,
+) -> PyResult<Bound<'_, PyDict>> {
     dict(
         py,
         vec![

@@ -1,0 +1,114 @@
+"""`drape.distributed.generate` on a local Ray cluster writes the files `generate_dataset` (the
+code path of `drape generate`) writes, byte for byte; a worker killed mid-shard is retried; a
+shard that keeps failing is named while the others are written and the manifest stays
+incomplete."""
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+import drape
+from drape import distributed
+
+if os.environ.get("CI"):
+    import ray  # installed in CI (scripts/install-test-deps.sh): a missing Ray is a failure there
+else:
+    ray = pytest.importorskip("ray")
+
+# A seconds-cheap dataset: coarse shorts, two labels, three small views each.
+CFG = {
+    "garments": ["shorts"], "labels": [1, 7], "edge_length": 0.04, "views": {"rotate": 3}, "sensor": "kinect",
+    "seed": 5, "perturb_material": 0.3, "drape": {"max_steps": 60},
+    "intrinsics": {"width": 80, "height": 60, "fx": 66.0, "fy": 66.0, "cx": 39.5, "cy": 29.5},
+}
+RENDER = {"backend": "reference"}
+FILES = ["manifest.json", "shorts_001.mcap", "shorts_007.mcap"]
+
+
+def digests(d):
+    """SHA-256 of every file but the lock (which holds its last holder's PID)."""
+    return {f: hashlib.sha256((d / f).read_bytes()).hexdigest() for f in sorted(os.listdir(d))
+            if f != ".drape.lock" and (d / f).is_file()}
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    kill_dir = tmp_path_factory.mktemp("kill") / "armed"
+    # Workers inherit the driver's environment; the hook does nothing until the directory exists.
+    os.environ[distributed._KILL_ONCE] = str(kill_dir)
+    if ray.is_initialized():
+        ray.shutdown()
+    ray.init(num_cpus=2, include_dashboard=False, logging_level="warning", log_to_driver=False)
+    yield kill_dir
+    ray.shutdown()
+    os.environ.pop(distributed._KILL_ONCE, None)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reference")
+    rep = drape.generate_dataset(out, CFG, render=RENDER, jobs=2)
+    assert rep["written"] == 2
+    return digests(out)
+
+
+def test_same_bytes_as_generate_dataset(cluster, reference, tmp_path, capsys):
+    assert sorted(reference) == FILES
+    rep = distributed.generate(CFG, tmp_path, render=RENDER)
+    assert rep["written"] == 2 and rep["skipped"] == 0
+    assert digests(tmp_path) == reference
+    assert json.loads((tmp_path / "manifest.json").read_text())["complete"] is True
+    assert "2/2 shards done, 0 failed" in capsys.readouterr().err
+    # A rerun keeps the finished shards and rewrites the same manifest.
+    again = distributed.generate(CFG, tmp_path, render=RENDER, progress=False)
+    assert again["written"] == 0 and again["skipped"] == 2
+    assert digests(tmp_path) == reference
+
+
+def test_a_killed_worker_is_retried_and_the_bytes_are_the_same(cluster, reference, tmp_path):
+    cluster.mkdir()
+    rep = distributed.generate(CFG, tmp_path, render=RENDER, max_retries=2, progress=False)
+    killed = (cluster / "killed").read_text()
+    assert killed in FILES
+    assert rep["written"] == 2
+    # The partial file the dead worker left was overwritten by the retry, and renamed.
+    assert digests(tmp_path) == reference
+
+
+def test_a_failing_shard_is_named_and_the_manifest_stays_incomplete(cluster, reference, tmp_path):
+    (tmp_path / "shorts_007.mcap").mkdir()  # the shard's rename can never land
+    with pytest.raises(distributed.GenerationFailed) as e:
+        distributed.generate(CFG, tmp_path, render=RENDER, force=True, progress=False)
+    assert list(e.value.failures) == ["shorts_007.mcap"]
+    assert "directory" in e.value.failures["shorts_007.mcap"].lower()
+    assert "shorts_007.mcap" in str(e.value) and isinstance(e.value, drape.DrapeError)
+    got = digests(tmp_path)
+    assert got["shorts_001.mcap"] == reference["shorts_001.mcap"]
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".partial")]
+    assert json.loads((tmp_path / "manifest.json").read_text())["complete"] is False
+    # The lock was released: another writer may take the directory now.
+    with drape._drape.DatasetLock(tmp_path) as lock:
+        assert lock.held
+    assert not lock.held
+
+
+def test_import_without_ray_and_the_cli_help():
+    code = (
+        "import sys; sys.modules['ray'] = None\n"
+        "import drape, drape.distributed\n"
+        "try:\n"
+        "    drape.distributed.generate({}, 'unused')\n"
+        "except ImportError as e:\n"
+        "    assert 'pip install' in str(e), e\n"
+        "    print('ok')\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
+    h = subprocess.run([sys.executable, "-m", "drape.distributed", "generate", "--help"], capture_output=True, text=True)
+    assert h.returncode == 0, h.stderr
+    for opt in ("--out", "--garments", "--labels", "--edge-length", "--seed", "--sensor", "--views", "--address", "--force"):
+        assert opt in h.stdout
