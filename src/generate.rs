@@ -551,16 +551,11 @@ pub fn generate(
     fs::create_dir_all(out).at(out)?;
     // Held until this function returns: one writer per dataset.
     let lock = crate::lock::DatasetLock::acquire(out)?;
-    let plan = prepare(&lock, cfg, force)?;
+    let (plan, garments) = prepare_loaded(&lock, cfg, force)?;
     progress(Progress::Planned {
         shards: plan.shards.len(),
         skipped: plan.skipped,
     });
-    let garments: Vec<Garment> = cfg
-        .garments
-        .iter()
-        .map(|spec| load_garment(spec, cfg, &Default::default()))
-        .collect::<Result<_, _>>()?;
     let gripper = Gripper::default_two_finger();
     let renderer = Renderer::new(render)?;
     let todo = &plan.todo;
@@ -643,6 +638,15 @@ pub struct ShardOutcome {
 /// killed run left, re-verifies finished shards (kept, or redone if damaged) and writes the
 /// incomplete manifest.
 pub fn prepare(lock: &crate::lock::DatasetLock, cfg: &GenerateConfig, force: bool) -> Result<Plan> {
+    Ok(prepare_loaded(lock, cfg, force)?.0)
+}
+
+/// [`prepare`], with the config's garments it loaded (at the templates' proportions).
+fn prepare_loaded(
+    lock: &crate::lock::DatasetLock,
+    cfg: &GenerateConfig,
+    force: bool,
+) -> Result<(Plan, Vec<Garment>)> {
     cfg.validate()?;
     let out = lock.dir();
     let manifest_path = out.join(dataset::MANIFEST);
@@ -752,12 +756,15 @@ pub fn prepare(lock: &crate::lock::DatasetLock, cfg: &GenerateConfig, force: boo
     // list left one worker finishing sweaters alone at the end. The drape's cost grows with
     // the garment's vertex count.
     todo.sort_by_key(|s| std::cmp::Reverse(garments[s.id.garment].vertices.len()));
-    Ok(Plan {
-        shards: plan,
-        todo,
-        skipped,
-        rewritten,
-    })
+    Ok((
+        Plan {
+            shards: plan,
+            todo,
+            skipped,
+            rewritten,
+        },
+        garments,
+    ))
 }
 
 /// The second phase of [`generate`] for one shard of a [`Plan`], in any process that sees the

@@ -137,16 +137,24 @@ def generate(config: Optional[Mapping[str, Any]], out: Union[str, os.PathLike[st
         results: list[dict[str, Any]] = []
         failures: dict[str, str] = {}
         pending = list(refs)
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            for r in ready:
-                try:
-                    results.append(ray.get(r))
-                except Exception as e:  # the shard's error, or its worker lost for good
-                    failures[refs[r]] = _why(e)
-                    if progress:
-                        print(f"drape.distributed: {refs[r]} failed: {failures[refs[r]]}", file=sys.stderr, flush=True)
-            say(len(results), len(failures))
+        try:
+            while pending:
+                ready, pending = ray.wait(pending, num_returns=1)
+                for r in ready:
+                    try:
+                        results.append(ray.get(r))
+                    except Exception as e:  # the shard's error, or its worker lost for good
+                        failures[refs[r]] = _why(e)
+                        if progress:
+                            print(f"drape.distributed: {refs[r]} failed: {failures[refs[r]]}", file=sys.stderr,
+                                  flush=True)
+                say(len(results), len(failures))
+        except BaseException:
+            # Interrupted: stop the tasks rather than leave them writing into a directory whose lock
+            # is released (a partial file a killed task leaves is removed by the next run).
+            for r in pending:
+                ray.cancel(r, force=True)
+            raise
         if failures:
             raise GenerationFailed(out_dir, failures)
         return _drape.generate_finish(lock, cfg, plan_json, json.dumps(results))
