@@ -112,3 +112,20 @@ def test_import_without_ray_and_the_cli_help():
     assert h.returncode == 0, h.stderr
     for opt in ("--out", "--garments", "--labels", "--edge-length", "--seed", "--sensor", "--views", "--address", "--force"):
         assert opt in h.stdout
+
+
+def test_the_cli_writes_what_drape_generate_writes(tmp_path):
+    """`python -m drape.distributed generate` takes `drape generate`'s options by the same names
+    and writes its files (a Ray cluster of its own, in a fresh process)."""
+    from test_recognize_cli import cli
+
+    args = ["--garments", "shorts", "--labels", "1,7", "--edge-length", "0.04", "--views", "rotate:2",
+            "--sensor", "kinect", "--seed", "3", "--backend", "reference"]
+    a, b = tmp_path / "cli", tmp_path / "ray"
+    subprocess.run([cli(), "generate", "--out", str(a), *args], check=True, capture_output=True)
+    env = {k: v for k, v in os.environ.items() if k != distributed._KILL_ONCE}
+    r = subprocess.run([sys.executable, "-m", "drape.distributed", "generate", "--out", str(b), *args], env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout.strip().splitlines()[-1])["written"] == 2
+    assert sorted(digests(b)) == FILES and digests(b) == digests(a)
