@@ -9,6 +9,10 @@
 //! dataset never mixes two configurations or two solvers' drapes. Every random choice (material
 //! perturbation, sensor noise) is seeded from the dataset seed and the shard's identity, so the
 //! same seed gives identical files whatever the number of jobs.
+//!
+//! A run is three phases, [`prepare`] (under the dataset's lock), [`make_planned_shard`] for each
+//! shard (in any process) and [`finish`], so that a coordinator that runs the shards elsewhere
+//! (the Python `drape.distributed`, on Ray) writes what [`generate`] writes.
 
 use crate::dataset::{self, Manifest, ManifestShard, ShardMeta, ViewRecord};
 use crate::error::{Error, IoContext, Result};
