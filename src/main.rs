@@ -1033,7 +1033,7 @@ fn spread_labels(n: u32, max: u32) -> Vec<u32> {
 /// once per adapter probe when the variable is unset, as on a headless batch machine; with one
 /// probe per worker thread that noise buried the progress output of `drape generate`. An unset
 /// variable is pointed at a private (0700) directory under the temporary directory, the way a
-/// login session would provide one; a set variable is left alone.
+/// desktop login would provide one; a set variable is left alone.
 fn provide_runtime_dir() {
     use std::os::unix::fs::{DirBuilderExt, MetadataExt};
     if std::env::var_os("XDG_RUNTIME_DIR").is_some() {

@@ -1,4 +1,4 @@
-"""Shared fixtures: small garments and synthetic images, built once per session."""
+"""Shared fixtures: small garments and synthetic images, built once per test run."""
 
 import numpy as np
 import pytest
