@@ -103,7 +103,7 @@ pub struct Rotation {
 /// The revision of the drape's results: bumped by every change that alters any drape (its bits
 /// for the same garment, hold, configuration and seed). Datasets record it, so that resuming
 /// one refuses to mix drapes of two revisions. 9: the gripper's contacts are projected before
-/// the layers' (session 9).
+/// the layers'.
 pub const SOLVER_REVISION: u32 = 9;
 
 /// Configuration of the drape. `Default` gives the settings the tests and benches use.
@@ -515,7 +515,7 @@ pub fn drape_mesh(
     let start = std::time::Instant::now();
     cfg.validate()?;
     material.validate()?;
-    let mut topo = Topology::new(vertices, faces, material)?;
+    let topo = Topology::new(vertices, faces, material)?;
     let n = vertices.len();
     let grasp = hold.vertex as usize;
     if grasp >= n {
@@ -603,6 +603,133 @@ pub fn drape_mesh(
             }
         }
     }
+    let v = vec![DVec3::ZERO; n];
+    let gripper = if use_gripper { hold.gripper } else { None };
+    run(
+        topo,
+        &rest,
+        faces,
+        material,
+        cfg,
+        Start { x, v, w, held },
+        gripper,
+        start,
+        |info, _| observer(info),
+    )
+}
+
+/// The state a run starts from: positions, velocities, inverse masses (0 = held) and the held
+/// vertices.
+struct Start {
+    x: Vec<DVec3>,
+    v: Vec<DVec3>,
+    w: Vec<f64>,
+    held: Vec<u32>,
+}
+
+/// What [`simulate`]'s observer sees after every step.
+#[derive(Clone, Copy, Debug)]
+pub struct FreeStep<'a> {
+    /// 1-based step count.
+    pub step: usize,
+    /// Positions, m.
+    pub x: &'a [DVec3],
+    /// Velocities, m/s.
+    pub v: &'a [DVec3],
+    /// Vertex masses, kg (lumped: a third of each adjacent triangle's mass); the held
+    /// vertices' masses are listed too, though they do not move.
+    pub mass: &'a [f64],
+}
+
+/// The cloth started from the positions `x0` with the velocities `v0` (its rest shape is
+/// `vertices`), the vertices in `held` pinned where they start (none: a free cloth) and no
+/// gripper, stepped with the drape's solver and self-collision for `cfg.max_steps` steps or
+/// until at rest (as [`drape_mesh`] judges it). Tethers to the held vertices as in the drape;
+/// gravity is `cfg.gravity` (0 leaves a free cloth without external forces, so that whatever
+/// its linear and angular momentum do is the solver's doing); `cfg.initial` and `cfg.jitter`
+/// are not used.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate(
+    vertices: &[[f32; 3]],
+    faces: &[[u32; 3]],
+    material: &Material,
+    cfg: &DrapeConfig,
+    x0: &[DVec3],
+    v0: &[DVec3],
+    held: &[u32],
+    mut observer: impl FnMut(&FreeStep),
+) -> Result<Drape> {
+    let start = std::time::Instant::now();
+    cfg.validate()?;
+    material.validate()?;
+    let topo = Topology::new(vertices, faces, material)?;
+    let n = vertices.len();
+    if x0.len() != n || v0.len() != n {
+        return Err(Error::Mesh(format!(
+            "{} start positions and {} velocities for {n} vertices",
+            x0.len(),
+            v0.len()
+        )));
+    }
+    if let Some(&h) = held.iter().find(|&&h| h as usize >= n) {
+        return Err(Error::Mesh(format!(
+            "held vertex {h} out of range ({n} vertices)"
+        )));
+    }
+    let rest: Vec<DVec3> = vertices.iter().map(|&p| v3(p)).collect();
+    let mut w: Vec<f64> = topo.mass.iter().map(|m| 1.0 / m).collect();
+    let mut v = v0.to_vec();
+    let mut held = held.to_vec();
+    held.sort_unstable();
+    held.dedup();
+    for &h in &held {
+        w[h as usize] = 0.0;
+        v[h as usize] = DVec3::ZERO;
+    }
+    let mass = topo.mass.clone();
+    let init = Start {
+        x: x0.to_vec(),
+        v,
+        w,
+        held,
+    };
+    run(
+        topo,
+        &rest,
+        faces,
+        material,
+        cfg,
+        init,
+        None,
+        start,
+        |info, s| {
+            observer(&FreeStep {
+                step: info.step,
+                x: &s.x,
+                v: &s.v,
+                mass: &mass,
+            })
+        },
+    )
+}
+
+/// The drape loop from `init`: `gripper` is the gripper whose shapes take part (the hanging
+/// start), if any.
+#[allow(clippy::too_many_arguments)]
+fn run(
+    mut topo: Topology,
+    rest: &[DVec3],
+    faces: &[[u32; 3]],
+    material: &Material,
+    cfg: &DrapeConfig,
+    init: Start,
+    gripper: Option<&Gripper>,
+    start: std::time::Instant,
+    mut observer: impl FnMut(&StepInfo, &State),
+) -> Result<Drape> {
+    let Start { x, v, w, held } = init;
+    let n = x.len();
+    let use_gripper = gripper.is_some();
     let held_start: Vec<DVec3> = held.iter().map(|&h| x[h as usize]).collect();
     let (dist, src) = topo.dijkstra(&held);
     topo.order_edges_by(&dist);
@@ -619,14 +746,14 @@ pub fn drape_mesh(
         Vec::new()
     };
     let thickness: Vec<f64> = if cfg.self_collision {
-        rest_thickness(&rest, faces, cfg.thickness)
+        rest_thickness(rest, faces, cfg.thickness)
     } else {
         vec![0.0; n]
     };
     let thick_max = thickness.iter().copied().fold(0.0, f64::max);
 
     let mut state = State {
-        v: vec![DVec3::ZERO; n],
+        v,
         prev: x.clone(),
         x,
         w,
@@ -641,7 +768,7 @@ pub fn drape_mesh(
     let mut travel: Vec<f64> = Vec::with_capacity(n);
     let cons = Constraints::new(
         &topo,
-        &rest,
+        rest,
         &state.w,
         cfg.dt / cfg.substeps as f64,
         material.strain_limit,
@@ -663,7 +790,7 @@ pub fn drape_mesh(
 
     let mut yaw = 0.0;
     let mut colliders = if use_gripper {
-        hold.gripper.unwrap().world_colliders(yaw)
+        gripper.unwrap().world_colliders(yaw)
     } else {
         Vec::new()
     };
@@ -688,7 +815,15 @@ pub fn drape_mesh(
     let mut window_start: Vec<DVec3> = Vec::with_capacity(n);
     let mut window_speed = None;
     let mut rest_reached = false;
-    let mut last_speed = 0.0f64;
+    // The step's speed cap follows the last step's largest speed: start it from the initial
+    // velocities (zero for the drape) so that a cloth started moving is not braked.
+    let mut last_speed = state
+        .v
+        .iter()
+        .zip(&state.w)
+        .filter(|(_, w)| **w > 0.0)
+        .map(|(v, _)| v.length())
+        .fold(0.0f64, f64::max);
     let mut max_speed = f64::INFINITY;
     // Rotation phase bookkeeping: None = not started/none, Some(k) = steps done.
     let rotation = cfg.rotate_after;
@@ -709,7 +844,7 @@ pub fn drape_mesh(
                     DVec3::new(cs * p0.x - sn * p0.y, sn * p0.x + cs * p0.y, p0.z);
             }
             if use_gripper {
-                colliders = hold.gripper.unwrap().world_colliders(yaw);
+                colliders = gripper.unwrap().world_colliders(yaw);
                 gripper_reach = reach(&colliders);
             }
             rotating = if k >= total_steps { None } else { Some(k) };
@@ -877,12 +1012,15 @@ pub fn drape_mesh(
         let energy = cfg
             .record_energy
             .then(|| metrics::energy(&topo, &state.x, &state.v, &state.w, cfg.gravity));
-        observer(&StepInfo {
-            step: step_no,
-            max_speed,
-            yaw,
-            energy,
-        });
+        observer(
+            &StepInfo {
+                step: step_no,
+                max_speed,
+                yaw,
+                energy,
+            },
+            &state,
+        );
         if rotating.is_some() || !joined {
             continue;
         }
