@@ -248,8 +248,8 @@ enum Cmd {
         /// Also write PNG contact sheets of the training shards.
         #[arg(long)]
         previews: bool,
-        /// Use synthetic stand-in shapes instead of draped garments (seconds instead of hours on
-        /// a slow CPU; see `drape::pipeline::synthetic`): a 12-camera dome at 320 × 240.
+        /// Use synthetic stand-in shapes instead of draped garments (seconds instead of about a
+        /// minute on 2 cores; see `drape::pipeline::synthetic`): a 12-camera dome at 320 × 240.
         #[arg(long)]
         synthetic: bool,
     },
