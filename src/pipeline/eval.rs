@@ -321,7 +321,10 @@ pub fn screen(range: &super::range::TrainingRange, test: &FeatureSet) -> Option<
     }
     Some(Screening {
         grasps: per.len(),
-        no_garment: per.values().filter(|(n, u)| 2 * u > *n).count(),
+        no_garment: per
+            .values()
+            .filter(|&&(n, u)| super::range::grasp_is_unlike(u, n))
+            .count(),
         views: test.len(),
         views_unlike: per.values().map(|(_, u)| u).sum(),
     })

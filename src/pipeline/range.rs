@@ -84,6 +84,12 @@ impl ObjectStats {
     }
 }
 
+/// The grasp-level rule: a grasp is "no garment" when more than half of its `frames` with an
+/// object are unlike every garment (`unlike` of them).
+pub fn grasp_is_unlike(unlike: usize, frames: usize) -> bool {
+    2 * unlike > frames
+}
+
 /// Per statistic, the range training saw (`[lo, hi]`, [`STATS`] order) and the threshold.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -233,7 +233,7 @@ impl Recognizer {
                 .unwrap_or_else(|| format!("category {c}"))
         };
         let frame_categories: Vec<String> = d.image_categories.iter().map(|&c| name(c)).collect();
-        if 2 * unlike.len() > used {
+        if super::range::grasp_is_unlike(unlike.len(), used) {
             let mut r = nothing(format!(
                 "no garment: in {} of {used} frame(s) the object is unlike every garment training saw \
                  (first: {})",
