@@ -473,9 +473,11 @@ impl Dataset {
 
     /// Streams the shards in manifest order; only one is in memory at a time.
     pub fn shards(&self) -> impl Iterator<Item = Result<Shard>> + '_ {
-        self.manifest
-            .shards
-            .iter()
-            .map(|s| read_shard_checked(&self.dir.join(&s.file), s.sha256.as_deref()))
+        self.manifest.shards.iter().map(|s| self.read_shard(s))
+    }
+
+    /// Reads one shard of the manifest, checked against its recorded hash.
+    pub fn read_shard(&self, entry: &ManifestShard) -> Result<Shard> {
+        read_shard_checked(&self.dir.join(&entry.file), entry.sha256.as_deref())
     }
 }

@@ -352,7 +352,8 @@ pub fn make_shard_at(
     };
     let mut g = perturbed(&instance, cfg, material_key);
     g.material.bend_compliance /= bend_factor;
-    let (start_roll_deg, yaw_deg) = var.sample_pose(&mut rng);
+    let pose = var.sample_pose(&mut rng);
+    let (start_roll_deg, yaw_deg) = (pose.start_roll_deg, pose.yaw_deg);
     let (vertex, other_layer, label) = match id.grasp {
         Grasp::Label(l) => {
             let (v, o) = var.sample_grasp_vertex(&g, g.label(l)?.vertex, &mut rng);
@@ -375,10 +376,14 @@ pub fn make_shard_at(
         bend_factor,
         start_roll_deg,
         yaw_deg,
+        start_curl: pose.start_curl,
+        start_curl_axis_deg: pose.start_curl_axis_deg,
     };
     let drape_cfg = sim::DrapeConfig {
         seed: fnv(&[b"drape", &cfg.seed.to_le_bytes(), &key]),
         start_roll_deg,
+        start_curl: pose.start_curl,
+        start_curl_axis_deg: pose.start_curl_axis_deg,
         ..cfg.drape.clone()
     };
     stage("drape");
@@ -502,7 +507,8 @@ pub fn code_version() -> String {
 /// The revision of what the generator draws and records around the drape (grasp, seeds,
 /// capture, metadata): bumped with every change that alters a shard's bytes for the same
 /// configuration. 2: the dataset seed reaches the drape, the variation, the grasp truth.
-pub const GENERATOR_REVISION: u32 = 2;
+/// 3: the start's curl.
+pub const GENERATOR_REVISION: u32 = 3;
 
 /// Whether `out` holds a dataset begun by a build whose drapes differ (another
 /// [`code_version`]), which [`generate`] refuses to resume unless forced.

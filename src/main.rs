@@ -30,8 +30,10 @@ enum Cmd {
         #[arg(long, default_value_t = 0.015)]
         edge_length: f32,
     },
-    /// Drape one garment from one grasp point label until it is at rest; write PLY, OBJ and statistics.
-    Drape {
+    /// Hang one garment from one grasp point label until it is at rest (one drape); write PLY,
+    /// OBJ and statistics. `drape drape` is the old name.
+    #[command(alias = "drape")]
+    Hang {
         /// A built-in garment (see `drape garments`), or a garment file `PATH.obj` with its
         /// labels in `PATH.labels.json` beside it.
         #[arg(long)]
@@ -79,8 +81,8 @@ enum Cmd {
         #[arg(long, default_value = "labels")]
         grasps: String,
         /// What varies from drape to drape: `none` (the paper: only the drape's seed), `train`
-        /// (grasps within 3 cm of the label and on either layer, turned starts, any yaw,
-        /// proportions ±8 %, bending ×1/3–3) or `test` (wider: 5 cm, ±12 %, ×1/4–4, random
+        /// (grasps within 3 cm of the label and on either layer, turned and curled starts, any
+        /// yaw, proportions ±8 %, bending ×1/3–3) or `test` (wider: 5 cm, ±12 %, ×1/4–4, random
         /// capture start, Kinect noise ±30 %). Recorded in every shard's metadata.
         #[arg(long, default_value = "none")]
         vary: String,
@@ -263,86 +265,6 @@ fn pipeline_err(e: pipeline::PipelineError) -> Box<dyn std::error::Error + Send 
         // The root package's own errors keep their type (and their causes).
         pipeline::PipelineError::Drape(e) => Box::new(e),
         e => Box::new(e),
-    }
-}
-
-fn train_config(
-    config: Option<&Path>,
-    small: bool,
-    seed: Option<u64>,
-    k: Option<usize>,
-    lambda: Option<f32>,
-    step: Option<usize>,
-    bin: Option<usize>,
-    crop: Option<usize>,
-    groups: Option<Vec<u8>>,
-) -> CliResult<PipelineConfig> {
-    let mut cfg = if small {
-        PipelineConfig::small()
-    } else {
-        PipelineConfig::default()
-    };
-    if let Some(p) = config {
-        let bytes = drape::integrity::read_regular(p, drape::limits::MAX_CONFIG_BYTES)?;
-        let text = String::from_utf8_lossy(&bytes);
-        let mut base = serde_json::to_value(&cfg).unwrap();
-        let over: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Invalid {
-            field: "config",
-            value: p.display().to_string(),
-            message: e.to_string(),
-        })?;
-        merge(&mut base, over.clone());
-        cfg = serde_json::from_value(base).map_err(|e| Error::Invalid {
-            field: "config",
-            value: p.display().to_string(),
-            message: e.to_string(),
-        })?;
-        drape::config_check::no_unknown_keys(&over, &serde_json::to_value(&cfg).unwrap()).map_err(
-            |key| Error::Invalid {
-                field: "config",
-                value: p.display().to_string(),
-                message: format!("unknown key {key} (a misspelt field would be ignored)"),
-            },
-        )?;
-    }
-    if let Some(s) = seed {
-        cfg.seed = s;
-    }
-    if let Some(k) = k {
-        cfg.dict.n_atoms = k;
-        if let classifier::Layer1Features::Columns { start: 0, .. } = cfg.classifier.layer1_features
-        {
-            cfg.classifier.layer1_features =
-                classifier::Layer1Features::Columns { start: 0, len: k };
-        }
-    }
-    if let Some(l) = lambda {
-        cfg.dict.lambda = l;
-    }
-    if let Some(s) = step {
-        cfg.sift.step = s;
-    }
-    if let Some(b) = bin {
-        cfg.sift.bin_size = b;
-    }
-    if let Some(c) = crop {
-        cfg.crop_size_px = c;
-    }
-    if groups.is_some() {
-        cfg.train_groups = groups;
-    }
-    cfg.validate().map_err(pipeline_err)?;
-    Ok(cfg)
-}
-
-fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
-    match (base, over) {
-        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
-            for (k, v) in o {
-                merge(b.entry(k).or_insert(serde_json::Value::Null), v);
-            }
-        }
-        (b, o) => *b = o,
     }
 }
 
@@ -605,7 +527,7 @@ fn run(cli: Cli) -> CliResult<()> {
                 }
             }
         }
-        Cmd::Drape {
+        Cmd::Hang {
             garment: name,
             label,
             out,
@@ -748,8 +670,8 @@ fn run(cli: Cli) -> CliResult<()> {
             groups,
             small,
         } => {
-            let cfg = train_config(
-                config.as_deref(),
+            let cfg = pipeline::train::TrainOptions {
+                config,
                 small,
                 seed,
                 codebook_size,
@@ -758,7 +680,9 @@ fn run(cli: Cli) -> CliResult<()> {
                 bin,
                 crop_size,
                 groups,
-            )?;
+            }
+            .config()
+            .map_err(pipeline_err)?;
             run_train(&data, &out, &cfg)?;
         }
         Cmd::Select {
@@ -771,17 +695,13 @@ fn run(cli: Cli) -> CliResult<()> {
             metric_weight,
             vote_threshold,
         } => {
-            let base = train_config(
-                config.as_deref(),
+            let base = pipeline::train::TrainOptions {
+                config,
                 small,
-                None,
-                None,
-                None,
-                None,
-                None,
-                None,
-                None,
-            )?;
+                ..Default::default()
+            }
+            .config()
+            .map_err(pipeline_err)?;
             let grid = pipeline::select::Grid {
                 lambda,
                 metric_weight,

@@ -13,7 +13,10 @@
 //!   it on the other layer (nearest in the flat garment's plane). [`GraspSpec::Random`] grasps
 //!   at area-uniform random points of the whole garment instead of at labels.
 //! * **start state** — the hanging start turned by up to ±`start_roll_deg` about the jaws'
-//!   axis ([`cloth_sim::sim::DrapeConfig::start_roll_deg`]), and the drape's jitter seeded.
+//!   axis ([`cloth_sim::sim::DrapeConfig::start_roll_deg`]) and curled (a garment lifted from
+//!   a pile does not lie flat) with a curvature uniform in ±`start_curl` along a direction
+//!   uniform in the garment's plane ([`cloth_sim::sim::DrapeConfig::start_curl`]), and the
+//!   drape's jitter seeded.
 //! * **garment** — each of the four [`Proportions`] factors uniform in 1 ± `proportions`;
 //!   bending stiffness scaled by a log-uniform factor in [1/`bend_range`, `bend_range`].
 //! * **scene** — the gripper (and the garment on it) turned about the vertical by up to
@@ -86,6 +89,8 @@ pub struct Variation {
     pub other_layer: f64,
     /// Largest turn of the hanging start about the jaws' axis, degrees.
     pub start_roll_deg: f64,
+    /// Largest curvature of the hanging start's curl, 1/m (2 = a radius of 0.5 m or more).
+    pub start_curl: f64,
     /// Largest turn of the scene about the vertical, degrees (180 = any).
     pub yaw_deg: f64,
     /// Relative half-range of each proportion factor (0.1 = ±10 %).
@@ -112,6 +117,7 @@ impl Variation {
             grasp_radius_m: 0.0,
             other_layer: 0.0,
             start_roll_deg: 0.0,
+            start_curl: 0.0,
             yaw_deg: 0.0,
             proportions: 0.0,
             bend_range: 1.0,
@@ -121,12 +127,14 @@ impl Variation {
     }
 
     /// For training sets: grasps within 3 cm of the labels and on either layer, starts turned
-    /// up to 20°, any yaw, proportions ±8 %, bending ×1/3–3.
+    /// up to 20° and curled to radii of 0.5 m or more, any yaw, proportions ±8 %, bending
+    /// ×1/3–3.
     pub fn train() -> Self {
         Variation {
             grasp_radius_m: 0.03,
             other_layer: 0.3,
             start_roll_deg: 20.0,
+            start_curl: 2.0,
             yaw_deg: 180.0,
             proportions: 0.08,
             bend_range: 3.0,
@@ -136,12 +144,14 @@ impl Variation {
 
     /// For validation and test sets: wider than training everywhere (reality differs from
     /// the training set): grasps within 5 cm, half of them on the other layer, starts up to
-    /// 35°, proportions ±12 %, bending ×1/4–4, random capture start, Kinect noise ±30 %.
+    /// 35° and curled to radii of 0.33 m or more, proportions ±12 %, bending ×1/4–4, random
+    /// capture start, Kinect noise ±30 %.
     pub fn test() -> Self {
         Variation {
             grasp_radius_m: 0.05,
             other_layer: 0.5,
             start_roll_deg: 35.0,
+            start_curl: 3.0,
             yaw_deg: 180.0,
             proportions: 0.12,
             bend_range: 4.0,
@@ -180,10 +190,11 @@ impl Variation {
                 &format!("must lie in 1..={MAX_DRAPES_PER_LABEL}"),
             );
         }
-        let checks: [(&'static str, f64, f64, f64); 6] = [
+        let checks: [(&'static str, f64, f64, f64); 7] = [
             ("grasp_radius_m", self.grasp_radius_m, 0.0, 0.5),
             ("other_layer", self.other_layer, 0.0, 1.0),
             ("start_roll_deg", self.start_roll_deg, 0.0, 90.0),
+            ("start_curl", self.start_curl, 0.0, 20.0),
             ("yaw_deg", self.yaw_deg, 0.0, 180.0),
             ("proportions", self.proportions, 0.0, 0.4),
             ("sensor", self.sensor, 0.0, 0.9),
@@ -228,8 +239,8 @@ impl Variation {
         (prop, bend)
     }
 
-    /// Draws the start roll and scene yaw, degrees.
-    pub fn sample_pose(&self, rng: &mut ChaCha8Rng) -> (f64, f64) {
+    /// Draws the start roll, the scene yaw, and the start's curl (in this order, from `rng`).
+    pub fn sample_pose(&self, rng: &mut ChaCha8Rng) -> Pose {
         let mut u = |r: f64| {
             if r > 0.0 {
                 rng.random_range(-r..=r)
@@ -237,9 +248,20 @@ impl Variation {
                 0.0
             }
         };
-        let roll = u(self.start_roll_deg);
-        let yaw = u(self.yaw_deg);
-        (roll, yaw)
+        let start_roll_deg = u(self.start_roll_deg);
+        let yaw_deg = u(self.yaw_deg);
+        // Nothing more is drawn without a curl: datasets without one keep their bytes.
+        let (start_curl, start_curl_axis_deg) = if self.start_curl > 0.0 {
+            (u(self.start_curl), u(90.0))
+        } else {
+            (0.0, 0.0)
+        };
+        Pose {
+            start_roll_deg,
+            yaw_deg,
+            start_curl,
+            start_curl_axis_deg,
+        }
     }
 
     /// The grasp vertex near `vertex` (within the grasp radius, maybe on the other layer), and
@@ -373,6 +395,19 @@ pub fn nearest_label(label_points: &[[f64; 3]], p: [f64; 3]) -> u32 {
         .unwrap_or(1)
 }
 
+/// A drape's start and scene ([`Variation::sample_pose`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pose {
+    /// Turn of the hanging start about the jaws' axis, degrees.
+    pub start_roll_deg: f64,
+    /// Turn of the scene about the vertical, degrees.
+    pub yaw_deg: f64,
+    /// Curvature of the start's curl, 1/m, and the direction of its arc, degrees from the
+    /// vertical.
+    pub start_curl: f64,
+    pub start_curl_axis_deg: f64,
+}
+
 /// Where a shard's grasp really was, and what was drawn for it (the shard's `grasp` metadata).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GraspTruth {
@@ -393,6 +428,11 @@ pub struct GraspTruth {
     pub bend_factor: f64,
     pub start_roll_deg: f64,
     pub yaw_deg: f64,
+    /// The start's curl, 1/m, and its direction, degrees (0 in datasets without one).
+    #[serde(default)]
+    pub start_curl: f64,
+    #[serde(default)]
+    pub start_curl_axis_deg: f64,
 }
 
 impl GraspTruth {

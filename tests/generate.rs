@@ -268,7 +268,10 @@ fn varied_drapes_are_recorded_seeded_and_deterministic() {
         assert!(t.bend_factor >= 1.0 / variation.bend_range - 1e-12);
         assert!(t.bend_factor <= variation.bend_range + 1e-12);
         assert!(t.start_roll_deg.abs() <= variation.start_roll_deg);
+        assert!(t.start_curl != 0.0 && t.start_curl.abs() <= variation.start_curl);
+        assert!(t.start_curl_axis_deg.abs() <= 90.0);
     }
+    assert_ne!(t0.start_curl, t1.start_curl);
 
     // Random grasps: their label is the one nearest their point, in the manifest too.
     let r = scratch("vary-random");

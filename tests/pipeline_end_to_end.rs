@@ -8,7 +8,7 @@ use drape::pipeline::input::{self, DepthImage, SegmentConfig, segment};
 use drape::pipeline::model::Model;
 use drape::pipeline::recognize::Recognizer;
 use drape::pipeline::synthetic::{SyntheticConfig, write_dataset};
-use drape::pipeline::train::{dataset_features, train};
+use drape::pipeline::train::{Training, dataset_features, shard_features, shard_sample, train};
 use drape::pipeline::{PipelineConfig, PipelineError};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -59,6 +59,66 @@ fn fixture() -> &'static Fixture {
             model,
         }
     })
+}
+
+/// The shard tasks of a cluster, run one by one in reverse (as a cluster may finish them), then
+/// handed to the training in manifest order: the model of `train`, to the fingerprint.
+#[test]
+fn training_shard_by_shard_gives_the_model_of_train() {
+    let f = fixture();
+    let cfg = PipelineConfig::small();
+    let mut run = Training::new(&f.train_dir, &cfg).unwrap();
+    let ds = drape::dataset::Dataset::open(&f.train_dir).unwrap();
+    let n = run.shards();
+    assert_eq!(n, 12);
+    let garments = run.garments().to_vec();
+    let samples: Vec<_> = (0..n)
+        .rev()
+        .map(|s| shard_sample(&ds, s, &garments, &cfg).unwrap())
+        .collect();
+    // Out of order is refused, naming the shard expected.
+    let err = run
+        .add_sample(1, samples[0].clone())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("next is 0 of 12"), "{err}");
+    assert!(
+        run.learn_codebook(false).is_err(),
+        "no codebook before every sample"
+    );
+    for (s, part) in samples.into_iter().rev().enumerate() {
+        run.add_sample(s, part).unwrap();
+    }
+    let codebook = run.learn_codebook(false).unwrap().clone();
+    assert_eq!(codebook, f.model.codebook);
+    for s in 0..n {
+        let part = shard_features(&ds, s, &garments, &cfg, &codebook).unwrap();
+        run.add_features(s, part).unwrap();
+    }
+    let model = run.finish(false).unwrap();
+    assert_eq!(model.fingerprint(), f.model.fingerprint());
+    assert_eq!(model.classifier, f.model.classifier);
+    assert_eq!(model.range, f.model.range);
+    assert_eq!(model.training.views, f.model.training.views);
+    assert_eq!(
+        model.training.mean_nonzeros_per_code,
+        f.model.training.mean_nonzeros_per_code
+    );
+    // The fingerprint sees what the model computes: another seed, another fingerprint.
+    let other = train(
+        &f.train_dir,
+        &PipelineConfig {
+            seed: 1,
+            ..PipelineConfig::small()
+        },
+        false,
+    )
+    .unwrap();
+    assert_ne!(other.fingerprint(), f.model.fingerprint());
+    // And not the timings.
+    let mut retimed = f.model.clone();
+    retimed.training.seconds_total += 1.0;
+    assert_eq!(retimed.fingerprint(), f.model.fingerprint());
 }
 
 #[test]

@@ -235,6 +235,8 @@ fn grasp_truth(
         bend_factor: 1.0,
         start_roll_deg: 0.0,
         yaw_deg: 0.0,
+        start_curl: 0.0,
+        start_curl_axis_deg: 0.0,
     };
     Ok((category, label, truth))
 }

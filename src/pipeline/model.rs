@@ -96,6 +96,25 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
 }
 
 impl Model {
+    /// SHA-256 (hex) of what the model computes — configuration, codebook, classifier,
+    /// garments and training range — leaving out the training summary (its timings and the
+    /// dataset's path). Two trainings of the same data with the same configuration give the
+    /// same fingerprint, on one machine or on a cluster.
+    pub fn fingerprint(&self) -> String {
+        let content = (
+            self.format,
+            &self.code_version,
+            &self.config,
+            &self.codebook,
+            &self.classifier,
+            &self.garments,
+            &self.range,
+        );
+        // Serialising plain data to memory does not fail.
+        let bytes = serde_json::to_vec(&content).unwrap_or_default();
+        crate::integrity::sha256_hex(&bytes)
+    }
+
     pub fn save(&self, path: &Path) -> Result<()> {
         let payload = serde_json::to_vec(self).map_err(|e| PipelineError::ModelFile {
             path: path.into(),

@@ -79,11 +79,43 @@ pub struct FeatureSet {
     /// Per row, the object's size and shape ([`super::range`]); empty where not computed.
     pub stats: Vec<ObjectStats>,
     pub skipped: usize,
-    pub mean_descriptors: f64,
-    pub mean_nonzeros: f64,
+    /// Descriptors coded over all rows (for the mean per view).
+    pub descriptors: usize,
+    /// Nonzero code entries over all rows (for the mean per descriptor).
+    pub nonzeros: usize,
 }
 
 impl FeatureSet {
+    /// Mean descriptors per row.
+    pub fn mean_descriptors(&self) -> f64 {
+        if self.meta.is_empty() {
+            0.0
+        } else {
+            self.descriptors as f64 / self.meta.len() as f64
+        }
+    }
+    /// Mean nonzero code entries per descriptor.
+    pub fn mean_nonzeros(&self) -> f64 {
+        if self.meta.is_empty() {
+            0.0
+        } else {
+            self.nonzeros as f64 / self.descriptors.max(1) as f64
+        }
+    }
+    /// Appends the rows of the next shard's part (parts are appended in manifest order, each
+    /// holding one shard's truth).
+    pub fn append(&mut self, part: FeatureSet) {
+        if self.meta.is_empty() {
+            self.d = part.d;
+        }
+        self.x.extend(part.x);
+        self.meta.extend(part.meta);
+        self.truth.extend(part.truth);
+        self.stats.extend(part.stats);
+        self.skipped += part.skipped;
+        self.descriptors += part.descriptors;
+        self.nonzeros += part.nonzeros;
+    }
     pub fn len(&self) -> usize {
         self.meta.len()
     }
@@ -196,95 +228,153 @@ pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
     Ok(out)
 }
 
-/// Reads every shard and crops every view (pass 1). `garments` maps garment names to category
-/// ids; a shard of an unknown garment is an error.
+impl ViewSet {
+    /// Appends the views of the next shard (parts are appended in manifest order, each holding
+    /// one shard's truth).
+    pub fn append(&mut self, part: ViewSet) {
+        self.crops.extend(part.crops);
+        self.focal_px.extend(part.focal_px);
+        self.meta.extend(part.meta);
+        self.truth.extend(part.truth);
+        self.skipped += part.skipped;
+    }
+}
+
+/// Category ids by garment name, as the model numbers them.
+fn category_ids(garments: &[GarmentInfo]) -> BTreeMap<&str, u32> {
+    garments
+        .iter()
+        .enumerate()
+        .map(|(i, g)| (g.name.as_str(), i as u32))
+        .collect()
+}
+
+/// Reads shard `si` of the manifest and crops its views: a part of [`load_views`] (its `truth`
+/// holds this shard's alone).
+pub fn load_shard_views(
+    ds: &Dataset,
+    si: usize,
+    garments: &[GarmentInfo],
+    cfg: &PipelineConfig,
+) -> Result<ViewSet> {
+    let entry = ds
+        .manifest
+        .shards
+        .get(si)
+        .ok_or_else(|| PipelineError::Dataset {
+            path: ds.dir.clone(),
+            reason: format!(
+                "shard {si} asked for; the manifest lists {}",
+                ds.manifest.shards.len()
+            ),
+        })?;
+    let shard = ds.read_shard(entry)?;
+    let mut set = ViewSet::default();
+    set.truth.push(
+        shard
+            .meta
+            .grasp
+            .as_deref()
+            .and_then(|j| serde_json::from_str(j).ok()),
+    );
+    let ids = category_ids(garments);
+    let category = *ids
+        .get(shard.meta.garment.as_str())
+        .ok_or_else(|| PipelineError::Dataset {
+            path: ds.dir.join(&entry.file),
+            reason: format!(
+                "garment {:?} is not one the model knows ({:?})",
+                shard.meta.garment,
+                ids.keys().collect::<Vec<_>>()
+            ),
+        })?;
+    let crops: Vec<(Option<ViewCrop>, u8, f64)> = shard
+        .views
+        .par_iter()
+        .map(|v| {
+            let (w, h) = (v.intrinsics.width as usize, v.intrinsics.height as usize);
+            let c = view::crop_and_resize(
+                w,
+                h,
+                &v.depth,
+                &v.mask,
+                cfg.crop_margin_px,
+                cfg.crop_size_px,
+            );
+            (c, v.height_group, v.intrinsics.fx)
+        })
+        .collect();
+    for (c, group, fx) in crops {
+        if let Some(g) = &cfg.train_groups
+            && !g.contains(&group)
+            && group != 0
+        {
+            continue;
+        }
+        match c {
+            Some(c) => {
+                set.crops.push(c);
+                set.focal_px.push(fx);
+                set.meta.push(ViewMeta {
+                    shard: si,
+                    category,
+                    label: shard.meta.label,
+                    height_group: group,
+                });
+            }
+            None => set.skipped += 1,
+        }
+    }
+    Ok(set)
+}
+
+/// Reads every shard and crops every view (pass 1). A shard of a garment not in `garments` is
+/// an error.
 pub fn load_views(
     ds: &Dataset,
     garments: &[GarmentInfo],
     cfg: &PipelineConfig,
     show: bool,
 ) -> Result<ViewSet> {
-    let ids: BTreeMap<&str, u32> = garments
-        .iter()
-        .enumerate()
-        .map(|(i, g)| (g.name.as_str(), i as u32))
-        .collect();
     let pb = bar(ds.manifest.shards.len() as u64, "read+crop", show);
     let mut set = ViewSet::default();
-    for (si, (entry, shard)) in ds.manifest.shards.iter().zip(ds.shards()).enumerate() {
+    for (si, entry) in ds.manifest.shards.iter().enumerate() {
         pb.set_message(entry.file.clone());
-        let shard = shard?;
-        set.truth.push(
-            shard
-                .meta
-                .grasp
-                .as_deref()
-                .and_then(|j| serde_json::from_str(j).ok()),
-        );
-        let category =
-            *ids.get(shard.meta.garment.as_str())
-                .ok_or_else(|| PipelineError::Dataset {
-                    path: ds.dir.join(&entry.file),
-                    reason: format!(
-                        "garment {:?} is not one the model knows ({:?})",
-                        shard.meta.garment,
-                        ids.keys().collect::<Vec<_>>()
-                    ),
-                })?;
-        let crops: Vec<(Option<ViewCrop>, u8, f64)> = shard
-            .views
-            .par_iter()
-            .map(|v| {
-                let (w, h) = (v.intrinsics.width as usize, v.intrinsics.height as usize);
-                let c = view::crop_and_resize(
-                    w,
-                    h,
-                    &v.depth,
-                    &v.mask,
-                    cfg.crop_margin_px,
-                    cfg.crop_size_px,
-                );
-                (c, v.height_group, v.intrinsics.fx)
-            })
-            .collect();
-        for (c, group, fx) in crops {
-            if let Some(g) = &cfg.train_groups
-                && !g.contains(&group)
-                && group != 0
-            {
-                continue;
-            }
-            match c {
-                Some(c) => {
-                    set.crops.push(c);
-                    set.focal_px.push(fx);
-                    set.meta.push(ViewMeta {
-                        shard: si,
-                        category,
-                        label: shard.meta.label,
-                        height_group: group,
-                    });
-                }
-                None => set.skipped += 1,
-            }
-        }
+        set.append(load_shard_views(ds, si, garments, cfg)?);
         pb.inc(1);
     }
     pb.finish_and_clear();
     Ok(set)
 }
 
-/// Draws the codebook sample: `per_view` descriptors from every crop (seeded per view), then a
-/// seeded uniform subsample down to `max`.
-pub fn sample_descriptors(
+/// The seed of one view's codebook draw: the run's seed, the view's shard and its rank among
+/// the shard's views, so that a shard's draw does not depend on the shards before it (a
+/// cluster draws them apart, [`Training`]).
+fn view_seed(seed: u64, shard: usize, rank: usize) -> u64 {
+    let key = ((shard as u64) << 32) ^ rank as u64;
+    seed ^ key.wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+}
+
+/// Draws `per_view` descriptors from every crop, each view seeded by [`view_seed`] (the whole
+/// draw, before the cap of [`cap_sample`]).
+pub fn sample_views(
     views: &ViewSet,
     dsift: &DenseSift,
     per_view: usize,
-    max: usize,
     seed: u64,
     show: bool,
 ) -> Result<Vec<f32>> {
     let pb = bar(views.crops.len() as u64, "sample", show);
+    // Views come grouped by shard: a view's rank is its distance from its shard's first.
+    let mut rank = Vec::with_capacity(views.meta.len());
+    for (i, m) in views.meta.iter().enumerate() {
+        let r = if i > 0 && views.meta[i - 1].shard == m.shard {
+            rank[i - 1] + 1
+        } else {
+            0
+        };
+        rank.push(r);
+    }
     let parts: Vec<Result<Vec<f32>>> = views
         .crops
         .par_iter()
@@ -301,8 +391,7 @@ pub fn sample_descriptors(
                 }
                 Err(e) => return Err(e),
             };
-            let mut rng =
-                ChaCha8Rng::seed_from_u64(seed ^ (i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+            let mut rng = ChaCha8Rng::seed_from_u64(view_seed(seed, views.meta[i].shard, rank[i]));
             let n = d.len();
             let picks = sample(&mut rng, n, per_view.min(n));
             let mut idx = picks.into_vec();
@@ -319,17 +408,38 @@ pub fn sample_descriptors(
     for p in parts {
         all.extend(p?);
     }
-    let n = all.len() / 128;
-    if n > max {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(1));
-        let mut idx = sample(&mut rng, n, max).into_vec();
-        idx.sort_unstable();
-        all = idx
-            .iter()
-            .flat_map(|&j| all[j * 128..(j + 1) * 128].to_vec())
-            .collect();
-    }
     Ok(all)
+}
+
+/// A seeded uniform subsample of the codebook draw down to `max` descriptors (in draw order).
+pub fn cap_sample(all: Vec<f32>, max: usize, seed: u64) -> Vec<f32> {
+    let n = all.len() / 128;
+    if n <= max {
+        return all;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(1));
+    let mut idx = sample(&mut rng, n, max).into_vec();
+    idx.sort_unstable();
+    idx.iter()
+        .flat_map(|&j| all[j * 128..(j + 1) * 128].iter().copied())
+        .collect()
+}
+
+/// Draws the codebook sample: `per_view` descriptors from every crop ([`sample_views`]), then
+/// a seeded uniform subsample down to `max` ([`cap_sample`]).
+pub fn sample_descriptors(
+    views: &ViewSet,
+    dsift: &DenseSift,
+    per_view: usize,
+    max: usize,
+    seed: u64,
+    show: bool,
+) -> Result<Vec<f32>> {
+    Ok(cap_sample(
+        sample_views(views, dsift, per_view, seed, show)?,
+        max,
+        seed,
+    ))
 }
 
 /// Codes and pools every crop (pass 2).
@@ -398,10 +508,8 @@ pub fn pooled_features(
             None => out.skipped += 1,
         }
     }
-    if !out.meta.is_empty() {
-        out.mean_descriptors = nd as f64 / out.meta.len() as f64;
-        out.mean_nonzeros = nnz as f64 / nd.max(1) as f64;
-    }
+    out.descriptors = nd;
+    out.nonzeros = nnz;
     Ok(out)
 }
 
@@ -482,92 +590,362 @@ pub fn check_trainable(ds: &Dataset) -> Result<()> {
     Ok(())
 }
 
+/// `drape train`'s options over the paper defaults: the one place where the CLI, `drape select`
+/// and `python -m drape.distributed train` turn them into a [`PipelineConfig`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrainOptions {
+    /// A JSON file of configuration fields (the rest keep their defaults).
+    pub config: Option<std::path::PathBuf>,
+    /// Start from [`PipelineConfig::small`] rather than the paper's configuration.
+    pub small: bool,
+    pub seed: Option<u64>,
+    /// Codebook size k (layer 1's columns, when they are the 1×1 level, follow it).
+    pub codebook_size: Option<usize>,
+    pub lambda: Option<f32>,
+    /// Dense SIFT step and bin size, pixels.
+    pub step: Option<usize>,
+    pub bin: Option<usize>,
+    /// Longer side of the resized crop, pixels.
+    pub crop_size: Option<usize>,
+    /// Height groups to train on.
+    pub groups: Option<Vec<u8>>,
+}
+
+impl TrainOptions {
+    /// The configuration, validated; a key of the file that no field takes is refused.
+    pub fn config(&self) -> Result<PipelineConfig> {
+        let mut cfg = if self.small {
+            PipelineConfig::small()
+        } else {
+            PipelineConfig::default()
+        };
+        if let Some(p) = &self.config {
+            let bad = |message: String| PipelineError::Invalid {
+                field: "config",
+                value: p.display().to_string(),
+                message,
+            };
+            let bytes = crate::integrity::read_regular(p, crate::limits::MAX_CONFIG_BYTES)?;
+            let text = String::from_utf8_lossy(&bytes);
+            let over: serde_json::Value =
+                serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+            let mut base = serde_json::to_value(&cfg).map_err(|e| bad(e.to_string()))?;
+            merge_json(&mut base, over.clone());
+            cfg = serde_json::from_value(base).map_err(|e| bad(e.to_string()))?;
+            let parsed = serde_json::to_value(&cfg).map_err(|e| bad(e.to_string()))?;
+            crate::config_check::no_unknown_keys(&over, &parsed).map_err(|key| {
+                bad(format!(
+                    "unknown key {key} (a misspelt field would be ignored)"
+                ))
+            })?;
+        }
+        if let Some(s) = self.seed {
+            cfg.seed = s;
+        }
+        if let Some(k) = self.codebook_size {
+            cfg.dict.n_atoms = k;
+            if let classifier::Layer1Features::Columns { start: 0, .. } =
+                cfg.classifier.layer1_features
+            {
+                cfg.classifier.layer1_features =
+                    classifier::Layer1Features::Columns { start: 0, len: k };
+            }
+        }
+        if let Some(l) = self.lambda {
+            cfg.dict.lambda = l;
+        }
+        if let Some(s) = self.step {
+            cfg.sift.step = s;
+        }
+        if let Some(b) = self.bin {
+            cfg.sift.bin_size = b;
+        }
+        if let Some(c) = self.crop_size {
+            cfg.crop_size_px = c;
+        }
+        if self.groups.is_some() {
+            cfg.train_groups = self.groups.clone();
+        }
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+/// `over` merged into `base`, object by object.
+pub fn merge_json(base: &mut serde_json::Value, over: serde_json::Value) {
+    match (base, over) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
+            for (k, v) in o {
+                merge_json(b.entry(k).or_insert(serde_json::Value::Null), v);
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
 /// Trains a model on the dataset in `data`.
 pub fn train(data: &Path, cfg: &PipelineConfig, show: bool) -> Result<Model> {
-    let t0 = Instant::now();
-    cfg.validate()?;
-    let ds = Dataset::open(data)?;
-    check_trainable(&ds)?;
-    let garments = dataset_garments(&ds)?;
-    let dsift = DenseSift::new(cfg.sift.clone())?;
-
-    let views = load_views(&ds, &garments, cfg, show)?;
+    let mut run = Training::new(data, cfg)?;
+    let views = load_views(&run.ds, &run.garments, cfg, show)?;
     if views.crops.is_empty() {
-        return Err(PipelineError::Dataset {
-            path: data.into(),
-            reason: "no view shows any garment pixel".into(),
-        });
+        return Err(no_garment_pixel(data));
     }
-    let range = TrainingRange::from_stats(&views.stats());
-    let sample = sample_descriptors(
-        &views,
-        &dsift,
-        cfg.descriptors_per_view,
-        cfg.max_codebook_samples,
-        cfg.seed,
-        show,
-    )?;
-    let n_sample = sample.len() / 128;
-    if n_sample < cfg.dict.n_atoms {
-        return Err(PipelineError::Dataset {
-            path: data.into(),
+    run.stats = views.stats();
+    run.sample = sample_views(&views, &run.dsift, cfg.descriptors_per_view, cfg.seed, show)?;
+    run.sampled = run.shards();
+    run.learn_codebook(show)?;
+    let encoder = Encoder::new(run.codebook()?, &cfg.dict.lasso_config())?;
+    run.features = pooled_features(&views, &run.dsift, &encoder, cfg, run.codebook()?.k, show)?;
+    run.featured = run.shards();
+    run.finish(show)
+}
+
+fn no_garment_pixel(data: &Path) -> PipelineError {
+    PipelineError::Dataset {
+        path: data.into(),
+        reason: "no view shows any garment pixel".into(),
+    }
+}
+
+/// What one shard gives training's first pass: its part of the codebook draw and the size and
+/// shape statistics of its views ([`Training::add_sample`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShardSample {
+    /// n × 128 row-major descriptors, `descriptors_per_view` of each view (fewer where a view
+    /// has fewer).
+    pub descriptors: Vec<f32>,
+    /// One per view with a garment pixel.
+    pub stats: Vec<ObjectStats>,
+}
+
+/// Training shard by shard: the two passes of [`train`] split into one task per shard, for a
+/// coordinator that runs them in other processes or on other machines (`drape.distributed`).
+///
+/// ```text
+/// new ─► add_sample(s) for every shard, in order ─► learn_codebook ─►
+///        add_features(s) for every shard, in order ─► finish
+/// ```
+///
+/// The shard tasks are [`shard_sample`] and [`shard_features`]; they take the dataset, the
+/// shard and (the second) the codebook, and nothing of the others, so they can run anywhere
+/// that sees the dataset. Each view's draw is seeded by its shard and rank ([`view_seed`]) and
+/// every view is coded alone, so the model equals [`train`]'s (compare
+/// [`Model::fingerprint`]; only the timings differ).
+pub struct Training {
+    data: std::path::PathBuf,
+    ds: Dataset,
+    garments: Vec<GarmentInfo>,
+    cfg: PipelineConfig,
+    dsift: DenseSift,
+    sample: Vec<f32>,
+    stats: Vec<ObjectStats>,
+    sampled: usize,
+    codebook: Option<sparse_code::Codebook>,
+    n_sample: usize,
+    features: FeatureSet,
+    featured: usize,
+    t0: Instant,
+    seconds_sift_sample: f64,
+    seconds_codebook: f64,
+    t_features: Option<Instant>,
+}
+
+impl Training {
+    /// Checks the configuration and the dataset (complete, trainable) and reads its garments.
+    pub fn new(data: &Path, cfg: &PipelineConfig) -> Result<Self> {
+        let t0 = Instant::now();
+        cfg.validate()?;
+        let ds = Dataset::open(data)?;
+        check_trainable(&ds)?;
+        let garments = dataset_garments(&ds)?;
+        Ok(Self {
+            data: data.into(),
+            dsift: DenseSift::new(cfg.sift.clone())?,
+            ds,
+            garments,
+            cfg: cfg.clone(),
+            sample: Vec::new(),
+            stats: Vec::new(),
+            sampled: 0,
+            codebook: None,
+            n_sample: 0,
+            features: FeatureSet::default(),
+            featured: 0,
+            t0,
+            seconds_sift_sample: 0.0,
+            seconds_codebook: 0.0,
+            t_features: None,
+        })
+    }
+
+    /// Shards in the manifest.
+    pub fn shards(&self) -> usize {
+        self.ds.manifest.shards.len()
+    }
+
+    /// The garments, in category-id order.
+    pub fn garments(&self) -> &[GarmentInfo] {
+        &self.garments
+    }
+
+    fn out_of_order(&self, what: &str, si: usize, next: usize) -> PipelineError {
+        PipelineError::Dataset {
+            path: self.data.clone(),
             reason: format!(
-                "only {n_sample} descriptors for a codebook of {} atoms; lower dict.n_atoms",
-                cfg.dict.n_atoms
+                "{what} of shard {si} given; training takes the shards in manifest order, and \
+                 the next is {next} of {}",
+                self.shards()
             ),
-        });
+        }
     }
-    let t_sample = t0.elapsed().as_secs_f64();
 
-    let t1 = Instant::now();
-    let pb = bar(0, "codebook", show);
-    pb.set_message(format!("{n_sample} descriptors, k = {}", cfg.dict.n_atoms));
-    pb.enable_steady_tick(std::time::Duration::from_millis(200));
-    let mut learner = DictionaryLearner::new(sparse_code::DictConfig {
-        seed: cfg.seed,
-        ..cfg.dict.clone()
-    })?;
-    let codebook = learner.fit(&sample, n_sample, 128)?.clone();
-    pb.finish_and_clear();
-    let t_codebook = t1.elapsed().as_secs_f64();
+    /// Adds shard `si`'s part of the first pass; shards come in manifest order.
+    pub fn add_sample(&mut self, si: usize, part: ShardSample) -> Result<()> {
+        if si != self.sampled || self.codebook.is_some() {
+            return Err(self.out_of_order("the sample", si, self.sampled));
+        }
+        self.sample.extend(part.descriptors);
+        self.stats.extend(part.stats);
+        self.sampled += 1;
+        Ok(())
+    }
 
-    let t2 = Instant::now();
-    let encoder = Encoder::new(&codebook, &cfg.dict.lasso_config())?;
-    let fs = pooled_features(&views, &dsift, &encoder, cfg, codebook.k, show)?;
-    let t_features = t2.elapsed().as_secs_f64();
+    /// Caps the draw and learns the codebook, once every shard's sample is in.
+    pub fn learn_codebook(&mut self, show: bool) -> Result<&sparse_code::Codebook> {
+        if self.sampled != self.shards() {
+            return Err(self.out_of_order("the codebook", self.sampled, self.sampled));
+        }
+        if self.codebook.is_none() {
+            if self.stats.is_empty() {
+                return Err(no_garment_pixel(&self.data));
+            }
+            let cfg = &self.cfg;
+            let sample = cap_sample(
+                std::mem::take(&mut self.sample),
+                cfg.max_codebook_samples,
+                cfg.seed,
+            );
+            let n_sample = sample.len() / 128;
+            if n_sample < cfg.dict.n_atoms {
+                return Err(PipelineError::Dataset {
+                    path: self.data.clone(),
+                    reason: format!(
+                        "only {n_sample} descriptors for a codebook of {} atoms; lower dict.n_atoms",
+                        cfg.dict.n_atoms
+                    ),
+                });
+            }
+            self.seconds_sift_sample = self.t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            let pb = bar(0, "codebook", show);
+            pb.set_message(format!("{n_sample} descriptors, k = {}", cfg.dict.n_atoms));
+            pb.enable_steady_tick(std::time::Duration::from_millis(200));
+            let mut learner = DictionaryLearner::new(sparse_code::DictConfig {
+                seed: cfg.seed,
+                ..cfg.dict.clone()
+            })?;
+            let codebook = learner.fit(&sample, n_sample, 128)?.clone();
+            pb.finish_and_clear();
+            self.seconds_codebook = t1.elapsed().as_secs_f64();
+            self.n_sample = n_sample;
+            self.codebook = Some(codebook);
+            self.t_features = Some(Instant::now());
+        }
+        self.codebook()
+    }
 
-    let t3 = Instant::now();
-    let pb = bar(0, "svm", show);
-    pb.set_message(format!("{} views × {} features", fs.len(), fs.d));
-    pb.enable_steady_tick(std::time::Duration::from_millis(200));
-    let clf = fit_classifier(&fs, &garments, cfg)?;
-    pb.finish_and_clear();
-    let t_svm = t3.elapsed().as_secs_f64();
+    /// The codebook, once learned.
+    pub fn codebook(&self) -> Result<&sparse_code::Codebook> {
+        self.codebook
+            .as_ref()
+            .ok_or_else(|| PipelineError::Dataset {
+                path: self.data.clone(),
+                reason: "the codebook is not learned yet (every shard's sample first)".into(),
+            })
+    }
 
-    let training = TrainingSummary {
-        dataset: data.display().to_string(),
-        shards: ds.manifest.shards.len(),
-        views: fs.len(),
-        views_skipped: fs.skipped,
-        codebook_samples: n_sample,
-        mean_descriptors_per_view: fs.mean_descriptors,
-        mean_nonzeros_per_code: fs.mean_nonzeros,
-        seconds_sift_sample: t_sample,
-        seconds_codebook: t_codebook,
-        seconds_features: t_features,
-        seconds_svm: t_svm,
-        seconds_total: t0.elapsed().as_secs_f64(),
-    };
-    Ok(Model {
-        format: MODEL_FORMAT,
-        code_version: CODE_VERSION.into(),
-        config: cfg.clone(),
-        codebook,
-        classifier: clf,
-        garments,
-        training,
-        range,
+    /// Adds shard `si`'s pooled features; shards come in manifest order, after the codebook.
+    pub fn add_features(&mut self, si: usize, part: FeatureSet) -> Result<()> {
+        if si != self.featured || self.codebook.is_none() {
+            return Err(self.out_of_order("the features", si, self.featured));
+        }
+        self.features.append(part);
+        self.featured += 1;
+        Ok(())
+    }
+
+    /// Fits the two layers on the features of every shard and returns the model.
+    pub fn finish(self, show: bool) -> Result<Model> {
+        if self.featured != self.shards() {
+            return Err(self.out_of_order("the model", self.featured, self.featured));
+        }
+        let codebook = self.codebook()?.clone();
+        let seconds_features = self
+            .t_features
+            .map(|t| t.elapsed().as_secs_f64())
+            .unwrap_or(0.0);
+        let fs = self.features;
+        let t3 = Instant::now();
+        let pb = bar(0, "svm", show);
+        pb.set_message(format!("{} views × {} features", fs.len(), fs.d));
+        pb.enable_steady_tick(std::time::Duration::from_millis(200));
+        let clf = fit_classifier(&fs, &self.garments, &self.cfg)?;
+        pb.finish_and_clear();
+        let training = TrainingSummary {
+            dataset: self.data.display().to_string(),
+            shards: self.ds.manifest.shards.len(),
+            views: fs.len(),
+            views_skipped: fs.skipped,
+            codebook_samples: self.n_sample,
+            mean_descriptors_per_view: fs.mean_descriptors(),
+            mean_nonzeros_per_code: fs.mean_nonzeros(),
+            seconds_sift_sample: self.seconds_sift_sample,
+            seconds_codebook: self.seconds_codebook,
+            seconds_features,
+            seconds_svm: t3.elapsed().as_secs_f64(),
+            seconds_total: self.t0.elapsed().as_secs_f64(),
+        };
+        Ok(Model {
+            format: MODEL_FORMAT,
+            code_version: CODE_VERSION.into(),
+            config: self.cfg,
+            codebook,
+            classifier: clf,
+            garments: self.garments,
+            training,
+            range: TrainingRange::from_stats(&self.stats),
+        })
+    }
+}
+
+/// Training's first pass over shard `si` alone ([`Training::add_sample`]).
+pub fn shard_sample(
+    ds: &Dataset,
+    si: usize,
+    garments: &[GarmentInfo],
+    cfg: &PipelineConfig,
+) -> Result<ShardSample> {
+    let views = load_shard_views(ds, si, garments, cfg)?;
+    let dsift = DenseSift::new(cfg.sift.clone())?;
+    Ok(ShardSample {
+        descriptors: sample_views(&views, &dsift, cfg.descriptors_per_view, cfg.seed, false)?,
+        stats: views.stats(),
     })
+}
+
+/// The pooled features of shard `si` alone with `codebook` ([`Training::add_features`]; for a
+/// trained model's codebook, what [`dataset_features`] gives of this shard).
+pub fn shard_features(
+    ds: &Dataset,
+    si: usize,
+    garments: &[GarmentInfo],
+    cfg: &PipelineConfig,
+    codebook: &sparse_code::Codebook,
+) -> Result<FeatureSet> {
+    let views = load_shard_views(ds, si, garments, cfg)?;
+    let dsift = DenseSift::new(cfg.sift.clone())?;
+    let encoder = Encoder::new(codebook, &cfg.dict.lasso_config())?;
+    pooled_features(&views, &dsift, &encoder, cfg, codebook.k, false)
 }
 
 /// Features of a dataset with a trained model's codebook (for evaluation).

@@ -518,12 +518,25 @@ def train(data: Union[str, os.PathLike[str]], out: Union[str, os.PathLike[str], 
     configuration in Python spelling, as ``--config`` reads it (``defaults("pipeline")``) — sets
     any other, e.g. ``{"classifier": {"vote_threshold": 0.5}}``. Writes the model file to ``out``
     when given. The dataset needs two garment categories and two grasp point labels per garment."""
+    cfg = _train_cfg(config, small, seed=seed, n_atoms=n_atoms, crop_size_px=crop_size_px,
+                     train_groups=train_groups)
+    return _drape.train(os.fspath(data), cfg, None if out is None else os.fspath(out))
+
+
+def _train_cfg(config: Optional[Mapping[str, Any]], small: bool, *, seed: Optional[int],
+               n_atoms: Optional[int], crop_size_px: Optional[int],
+               train_groups: Optional[Sequence[int]]) -> str:
+    """The full pipeline configuration (JSON) that :func:`train`'s arguments give."""
     stage = "pipeline_small" if small else "pipeline"
     cfg = json.loads(_config_json(stage, config, seed=seed, crop_size_px=crop_size_px,
                                  train_groups=_list(train_groups, int)))
     if n_atoms is not None:
         cfg["dict"]["n_atoms"] = int(n_atoms)
-    return _drape.train(os.fspath(data), json.dumps(cfg), None if out is None else os.fspath(out))
+        # As `drape train --codebook-size`: layer 1's columns that are the 1×1 level follow k.
+        cols = cfg["classifier"].get("layer1_features")
+        if isinstance(cols, dict) and "columns" in cols and cols["columns"].get("start") == 0:
+            cols["columns"]["len"] = int(n_atoms)
+    return json.dumps(cfg)
 
 
 def synthetic_dataset(out: str | os.PathLike[str], garments: Sequence[str] = ("sweater", "jeans", "shorts"),

@@ -188,3 +188,380 @@ pub fn generate_finish<'py>(
     })?;
     crate::scene::report_to_py(py, report)
 }
+
+// --- training shard by shard (`drape::pipeline::train::Training`) --------------------------
+//
+// The shard tasks hand their parts back as opaque bytes: a JSON header (counts, view metadata,
+// truth) followed by the arrays' raw little-endian values, so floats cross process boundaries
+// exactly and Ray moves one buffer.
+
+use drape::dataset::Dataset;
+use drape::pipeline::PipelineConfig;
+use drape::pipeline::model::GarmentInfo;
+use drape::pipeline::range::ObjectStats;
+use drape::pipeline::train::{self, FeatureSet, ShardSample, Training, ViewMeta};
+use pyo3::types::PyBytes;
+
+fn garment_names(names: &[String]) -> Vec<GarmentInfo> {
+    names
+        .iter()
+        .map(|n| GarmentInfo {
+            name: n.clone(),
+            category: String::new(),
+            labels: 0,
+            flat: Vec::new(),
+            euclidean_cm: Vec::new(),
+        })
+        .collect()
+}
+
+fn part(header: serde_json::Value, f32s: &[f32], f64s: &[f64]) -> Vec<u8> {
+    let h = header.to_string().into_bytes();
+    let mut b = Vec::with_capacity(8 + h.len() + 4 * f32s.len() + 8 * f64s.len());
+    b.extend_from_slice(&(h.len() as u64).to_le_bytes());
+    b.extend_from_slice(&h);
+    b.extend(f32s.iter().flat_map(|v| v.to_le_bytes()));
+    b.extend(f64s.iter().flat_map(|v| v.to_le_bytes()));
+    b
+}
+
+/// Splits a part into its header and the raw values that follow: `n32` f32s, then f64s to the
+/// end.
+fn unpart(b: &[u8], n32: impl FnOnce(&serde_json::Value) -> Res<usize>) -> Res<Unparted> {
+    let bad = |m: &str| Failure::Value(format!("not a part of a drape training task: {m}"));
+    let len = b
+        .get(..8)
+        .map(|h| u64::from_le_bytes(h.try_into().unwrap()) as usize)
+        .ok_or_else(|| bad("shorter than its header"))?;
+    let header: serde_json::Value = b
+        .get(8..8 + len)
+        .and_then(|h| serde_json::from_slice(h).ok())
+        .ok_or_else(|| bad("unreadable header"))?;
+    let rest = &b[8 + len..];
+    let n = n32(&header)?;
+    if rest.len() < 4 * n || !(rest.len() - 4 * n).is_multiple_of(8) {
+        return Err(bad("array lengths disagree with the header"));
+    }
+    let (a, c) = rest.split_at(4 * n);
+    Ok(Unparted {
+        header,
+        f32s: a
+            .chunks_exact(4)
+            .map(|v| f32::from_le_bytes(v.try_into().unwrap()))
+            .collect(),
+        f64s: c
+            .chunks_exact(8)
+            .map(|v| f64::from_le_bytes(v.try_into().unwrap()))
+            .collect(),
+    })
+}
+
+struct Unparted {
+    header: serde_json::Value,
+    f32s: Vec<f32>,
+    f64s: Vec<f64>,
+}
+
+fn field<T: serde::de::DeserializeOwned>(h: &serde_json::Value, k: &str) -> Res<T> {
+    serde_json::from_value(h.get(k).cloned().unwrap_or_default()).map_err(|e| {
+        Failure::Value(format!(
+            "not a part of a drape training task: field {k}: {e}"
+        ))
+    })
+}
+
+fn stats_of(v: &[f64]) -> Vec<ObjectStats> {
+    v.chunks_exact(7)
+        .map(|c| ObjectStats {
+            values: c.try_into().unwrap(),
+        })
+        .collect()
+}
+
+fn flat_stats(s: &[ObjectStats]) -> Vec<f64> {
+    s.iter().flat_map(|s| s.values).collect()
+}
+
+fn encode_sample(s: &ShardSample) -> Vec<u8> {
+    part(
+        serde_json::json!({"descriptors": s.descriptors.len()}),
+        &s.descriptors,
+        &flat_stats(&s.stats),
+    )
+}
+
+fn decode_sample(b: &[u8]) -> Res<ShardSample> {
+    let u = unpart(b, |h| field(h, "descriptors"))?;
+    Ok(ShardSample {
+        descriptors: u.f32s,
+        stats: stats_of(&u.f64s),
+    })
+}
+
+fn encode_features(f: &FeatureSet) -> Vec<u8> {
+    let meta: Vec<(usize, u32, u32, u8)> = f
+        .meta
+        .iter()
+        .map(|m| (m.shard, m.category, m.label, m.height_group))
+        .collect();
+    part(
+        serde_json::json!({
+            "d": f.d, "x": f.x.len(), "meta": meta, "truth": f.truth, "skipped": f.skipped,
+            "descriptors": f.descriptors, "nonzeros": f.nonzeros,
+        }),
+        &f.x,
+        &flat_stats(&f.stats),
+    )
+}
+
+fn decode_features(b: &[u8]) -> Res<FeatureSet> {
+    let u = unpart(b, |h| field(h, "x"))?;
+    let h = &u.header;
+    let meta: Vec<(usize, u32, u32, u8)> = field(h, "meta")?;
+    let d: usize = field(h, "d")?;
+    if u.f32s.len() != meta.len() * d {
+        return Err(Failure::Value(
+            "not a part of a drape training task: rows disagree with the header".into(),
+        ));
+    }
+    Ok(FeatureSet {
+        x: u.f32s,
+        d,
+        meta: meta
+            .into_iter()
+            .map(|(shard, category, label, height_group)| ViewMeta {
+                shard,
+                category,
+                label,
+                height_group,
+            })
+            .collect(),
+        truth: field(h, "truth")?,
+        stats: stats_of(&u.f64s),
+        skipped: field(h, "skipped")?,
+        descriptors: field(h, "descriptors")?,
+        nonzeros: field(h, "nonzeros")?,
+    })
+}
+
+fn encode_codebook(c: &sparse_code::Codebook) -> Vec<u8> {
+    part(serde_json::json!({"k": c.k, "d": c.d}), &c.atoms, &[])
+}
+
+fn decode_codebook(b: &[u8]) -> Res<sparse_code::Codebook> {
+    let u = unpart(b, |h| Ok(field::<usize>(h, "k")? * field::<usize>(h, "d")?))?;
+    Ok(sparse_code::Codebook::new(
+        field(&u.header, "k")?,
+        field(&u.header, "d")?,
+        u.f32s,
+    )?)
+}
+
+/// Training's first pass over shard `shard` of the dataset in `data` alone, as a task for any
+/// process that sees the dataset: its codebook draw and view statistics, as bytes for
+/// `_Training.add_sample`. `garments`: the category order (`_Training.garments`).
+#[pyfunction]
+pub fn train_sample_shard<'py>(
+    py: Python<'py>,
+    data: PathBuf,
+    config: &str,
+    shard: usize,
+    garments: Vec<String>,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let cfg: PipelineConfig = self::config(config)?;
+    let b = heavy(py, move || {
+        let ds = Dataset::open(&data)?;
+        let s = train::shard_sample(&ds, shard, &garment_names(&garments), &cfg)?;
+        Ok(encode_sample(&s))
+    })?;
+    Ok(PyBytes::new(py, &b))
+}
+
+/// The pooled features of shard `shard` alone with a codebook (`_Training.learn_codebook`'s
+/// bytes), as bytes for `_Training.add_features` or `merge_features`.
+#[pyfunction]
+pub fn train_features_shard<'py>(
+    py: Python<'py>,
+    data: PathBuf,
+    config: &str,
+    shard: usize,
+    garments: Vec<String>,
+    codebook: &[u8],
+) -> PyResult<Bound<'py, PyBytes>> {
+    let cfg: PipelineConfig = self::config(config)?;
+    let codebook = codebook.to_vec();
+    let b = heavy(py, move || {
+        let cb = decode_codebook(&codebook)?;
+        let ds = Dataset::open(&data)?;
+        let f = train::shard_features(&ds, shard, &garment_names(&garments), &cfg, &cb)?;
+        Ok(encode_features(&f))
+    })?;
+    Ok(PyBytes::new(py, &b))
+}
+
+/// `drape::pipeline::train::Training` for a coordinator: add every shard's sample in manifest
+/// order, learn the codebook, add every shard's features in order, finish.
+#[pyclass(name = "_Training", module = "drape._drape", frozen)]
+pub struct PyTraining {
+    inner: Mutex<Option<Training>>,
+}
+
+impl PyTraining {
+    fn with<T>(&self, f: impl FnOnce(&mut Training) -> Res<T>) -> Res<T> {
+        let mut held = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+        match held.as_mut() {
+            Some(t) => f(t),
+            None => Err(Failure::Value("this training has finished".into())),
+        }
+    }
+}
+
+#[pymethods]
+impl PyTraining {
+    /// Checks `config` (the full `PipelineConfig` as JSON, `""` = the defaults) and the dataset.
+    #[new]
+    #[pyo3(signature = (data, config = ""))]
+    fn new(py: Python<'_>, data: PathBuf, config: &str) -> PyResult<Self> {
+        let cfg: PipelineConfig = self::config(config)?;
+        let t = heavy(py, move || Ok(Training::new(&data, &cfg)?))?;
+        Ok(Self {
+            inner: Mutex::new(Some(t)),
+        })
+    }
+
+    /// Shards in the dataset's manifest.
+    #[getter]
+    fn shards(&self) -> PyResult<usize> {
+        Ok(self.with(|t| Ok(t.shards()))?)
+    }
+
+    /// Garment names in category-id order (what the shard tasks take).
+    #[getter]
+    fn garments(&self) -> PyResult<Vec<String>> {
+        Ok(self.with(|t| Ok(t.garments().iter().map(|g| g.name.clone()).collect()))?)
+    }
+
+    /// Adds shard `shard`'s `train_sample_shard` bytes (shards in manifest order).
+    fn add_sample(&self, py: Python<'_>, shard: usize, part: &[u8]) -> PyResult<()> {
+        let part = part.to_vec();
+        heavy(py, || {
+            self.with(|t| Ok(t.add_sample(shard, decode_sample(&part)?)?))
+        })
+    }
+
+    /// Learns the codebook once every sample is in; returns it as bytes for the feature tasks.
+    fn learn_codebook<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let b = heavy(py, || {
+            self.with(|t| Ok(encode_codebook(t.learn_codebook(false)?)))
+        })?;
+        Ok(PyBytes::new(py, &b))
+    }
+
+    /// Adds shard `shard`'s `train_features_shard` bytes (shards in manifest order).
+    fn add_features(&self, py: Python<'_>, shard: usize, part: &[u8]) -> PyResult<()> {
+        let part = part.to_vec();
+        heavy(py, || {
+            self.with(|t| Ok(t.add_features(shard, decode_features(&part)?)?))
+        })
+    }
+
+    /// Fits the two layers and returns the model as a `Recognizer`; with `out`, also writes the
+    /// model file (atomically). The training cannot be used afterwards.
+    #[pyo3(signature = (out = None))]
+    fn finish(
+        &self,
+        py: Python<'_>,
+        out: Option<PathBuf>,
+    ) -> PyResult<crate::recognize::PyRecognizer> {
+        heavy(py, || {
+            let t = self
+                .inner
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .take()
+                .ok_or_else(|| Failure::Value("this training has finished".into()))?;
+            let model = t.finish(false)?;
+            if let Some(p) = &out {
+                model.save(p)?;
+            }
+            crate::recognize::PyRecognizer::from_model(model)
+        })
+    }
+}
+
+/// The parts of `train_features_shard` for every shard of a dataset, in manifest order, as the
+/// dict `Recognizer.dataset_features` returns.
+#[pyfunction]
+pub fn merge_features<'py>(py: Python<'py>, parts: Vec<Vec<u8>>) -> PyResult<Bound<'py, PyDict>> {
+    let fs = heavy(py, move || {
+        let mut fs = FeatureSet::default();
+        for p in &parts {
+            fs.append(decode_features(p)?);
+        }
+        Ok(fs)
+    })?;
+    crate::recognize::features_to_py(py, fs)
+}
+
+/// What the feature tasks of a trained model take, for `drape.distributed.dataset_features`:
+/// its configuration (JSON, every height group), garment names in category order, and its
+/// codebook as bytes.
+#[pyfunction]
+pub fn features_task_args<'py>(
+    py: Python<'py>,
+    model: PyRef<'py, crate::recognize::PyRecognizer>,
+) -> PyResult<(String, Vec<String>, Bound<'py, PyBytes>)> {
+    let m = model.model();
+    let cfg = PipelineConfig {
+        train_groups: None,
+        ..m.config.clone()
+    };
+    Ok((
+        serde_json::to_string(&cfg).map_err(Failure::from)?,
+        m.garments.iter().map(|g| g.name.clone()).collect(),
+        PyBytes::new(py, &encode_codebook(&m.codebook)),
+    ))
+}
+
+/// The variation preset `name` of `drape generate --vary` (`none`, `train`, `test`) as JSON, for
+/// the `variation` field of a generate configuration.
+#[pyfunction]
+pub fn variation_preset(name: &str) -> PyResult<String> {
+    Ok(guarded(|| {
+        let v = drape::variation::Variation::preset(name)?;
+        Ok(serde_json::to_string(&v)?)
+    })?)
+}
+
+/// `drape train`'s options as the full `PipelineConfig` JSON it trains with
+/// (`drape::pipeline::train::TrainOptions`): `config` = a JSON file in the CLI's spelling.
+#[pyfunction]
+#[pyo3(signature = (config = None, small = false, seed = None, codebook_size = None, lambda_ = None, step = None, bin = None, crop_size = None, groups = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn train_options_config(
+    config: Option<PathBuf>,
+    small: bool,
+    seed: Option<u64>,
+    codebook_size: Option<usize>,
+    lambda_: Option<f32>,
+    step: Option<usize>,
+    bin: Option<usize>,
+    crop_size: Option<usize>,
+    groups: Option<Vec<u8>>,
+) -> PyResult<String> {
+    Ok(guarded(|| {
+        let cfg = train::TrainOptions {
+            config,
+            small,
+            seed,
+            codebook_size,
+            lambda: lambda_,
+            step,
+            bin,
+            crop_size,
+            groups,
+        }
+        .config()?;
+        Ok(serde_json::to_string(&cfg)?)
+    })?)
+}

@@ -68,6 +68,13 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(distributed::generate_plan, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::generate_one, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::generate_finish, m)?)?;
+    m.add_class::<distributed::PyTraining>()?;
+    m.add_function(wrap_pyfunction!(distributed::train_sample_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::train_features_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::merge_features, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::features_task_args, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::variation_preset, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::train_options_config, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::read_shard, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::read_manifest, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::write_shard, m)?)?;

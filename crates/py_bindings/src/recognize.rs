@@ -36,13 +36,17 @@ pub struct PyRecognizer {
 }
 
 impl PyRecognizer {
+    pub(crate) fn from_model(model: Model) -> Res<Self> {
+        Self::new(model)
+    }
+
     fn new(model: Model) -> Res<Self> {
         Ok(PyRecognizer {
             rec: Recognizer::shared(Arc::new(model))?,
         })
     }
 
-    fn model(&self) -> &Model {
+    pub(crate) fn model(&self) -> &Model {
         &self.rec.model
     }
 }
@@ -237,27 +241,7 @@ impl PyRecognizer {
         let fs = heavy(py, move || {
             Ok(drape::pipeline::train::dataset_features(&data, model, false)?.1)
         })?;
-        let n = fs.len();
-        let col = |f: &dyn Fn(&drape::pipeline::train::ViewMeta) -> u32| -> Vec<u32> {
-            fs.meta.iter().map(f).collect()
-        };
-        dict(
-            py,
-            vec![
-                ("category", out(py, col(&|m| m.category), &[n])?.into_any()),
-                ("label", out(py, col(&|m| m.label), &[n])?.into_any()),
-                (
-                    "height_group",
-                    out(py, fs.meta.iter().map(|m| m.height_group).collect(), &[n])?.into_any(),
-                ),
-                (
-                    "shard",
-                    out(py, fs.meta.iter().map(|m| m.shard as i64).collect(), &[n])?.into_any(),
-                ),
-                ("skipped", fs.skipped.into_pyobject(py)?.into_any()),
-                ("x", out(py, fs.x, &[n, fs.d])?.into_any()),
-            ],
-        )
+        features_to_py(py, fs)
     }
 
     /// Benchmark hook (private; benches/overhead.py): seconds per `recognize` of these frames
@@ -364,6 +348,14 @@ impl PyRecognizer {
     #[getter]
     fn training<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         config_to_py(py, &self.model().training)
+    }
+
+    /// SHA-256 (hex) of what the model computes (configuration, codebook, classifier, garments,
+    /// training range), not of its timings: equal for the same training on one machine or on a
+    /// cluster (`drape::pipeline::Model::fingerprint`).
+    #[getter]
+    fn fingerprint(&self) -> String {
+        self.model().fingerprint()
     }
 
     /// The drape version that wrote the model (a model loads only into the same version).
@@ -496,4 +488,32 @@ pub fn within_tolerance<'py>(
     let v = drape::pipeline::eval::cumulative_within(&ds, t.slice());
     let n = v.len();
     Ok(out(py, v, &[n])?.into_any())
+}
+
+/// A feature set as the dict `Recognizer.dataset_features` returns.
+pub(crate) fn features_to_py(
+    py: Python<'_>,
+    fs: drape::pipeline::train::FeatureSet,
+) -> PyResult<Bound<'_, PyDict>> {
+    let n = fs.len();
+    let col = |f: &dyn Fn(&drape::pipeline::train::ViewMeta) -> u32| -> Vec<u32> {
+        fs.meta.iter().map(f).collect()
+    };
+    dict(
+        py,
+        vec![
+            ("category", out(py, col(&|m| m.category), &[n])?.into_any()),
+            ("label", out(py, col(&|m| m.label), &[n])?.into_any()),
+            (
+                "height_group",
+                out(py, fs.meta.iter().map(|m| m.height_group).collect(), &[n])?.into_any(),
+            ),
+            (
+                "shard",
+                out(py, fs.meta.iter().map(|m| m.shard as i64).collect(), &[n])?.into_any(),
+            ),
+            ("skipped", fs.skipped.into_pyobject(py)?.into_any()),
+            ("x", out(py, fs.x, &[n, fs.d])?.into_any()),
+        ],
+    )
 }

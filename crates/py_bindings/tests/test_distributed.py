@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import drape
@@ -110,7 +111,13 @@ def test_import_without_ray_and_the_cli_help():
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
     h = subprocess.run([sys.executable, "-m", "drape.distributed", "generate", "--help"], capture_output=True, text=True)
     assert h.returncode == 0, h.stderr
-    for opt in ("--out", "--garments", "--labels", "--edge-length", "--seed", "--sensor", "--views", "--address", "--force"):
+    for opt in ("--out", "--garments", "--labels", "--edge-length", "--seed", "--sensor", "--views", "--address", "--force",
+                "--vary", "--drapes-per-label", "--grasps", "--perturb-material", "--all-edge-pairs"):
+        assert opt in h.stdout
+    h = subprocess.run([sys.executable, "-m", "drape.distributed", "train", "--help"], capture_output=True, text=True)
+    assert h.returncode == 0, h.stderr
+    for opt in ("--data", "--out", "--config", "--seed", "--codebook-size", "--lambda", "--step", "--bin",
+                "--crop-size", "--groups", "--small", "--address", "--max-retries"):
         assert opt in h.stdout
 
 
@@ -120,7 +127,8 @@ def test_the_cli_writes_what_drape_generate_writes(tmp_path):
     from test_recognize_cli import cli
 
     args = ["--garments", "shorts", "--labels", "1,7", "--edge-length", "0.04", "--views", "rotate:2",
-            "--sensor", "kinect", "--seed", "3", "--backend", "reference"]
+            "--sensor", "kinect", "--seed", "3", "--backend", "reference", "--vary", "train",
+            "--drapes-per-label", "1", "--perturb-material", "0.2", "--grasps", "labels"]
     a, b = tmp_path / "cli", tmp_path / "ray"
     subprocess.run([cli(), "generate", "--out", str(a), *args], check=True, capture_output=True)
     env = {k: v for k, v in os.environ.items() if k != distributed._KILL_ONCE}
@@ -129,3 +137,68 @@ def test_the_cli_writes_what_drape_generate_writes(tmp_path):
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout.strip().splitlines()[-1])["written"] == 2
     assert sorted(digests(b)) == FILES and digests(b) == digests(a)
+
+
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory):
+    """A seconds-cheap trainable dataset: three categories, three labels each."""
+    return drape.synthetic_dataset(tmp_path_factory.mktemp("synthetic"), labels=(1, 2, 3))
+
+
+def test_train_gives_the_model_of_drape_train(cluster, synthetic, tmp_path, capsys):
+    ref = drape.train(synthetic, small=True, seed=4)
+    m = distributed.train(synthetic, tmp_path / "model.drape", small=True, seed=4)
+    assert m.fingerprint == ref.fingerprint
+    assert np.array_equal(m.codebook, ref.codebook)
+    assert m.training["views"] == ref.training["views"] and m.training["shards"] == 9
+    assert drape.load_model(tmp_path / "model.drape").fingerprint == ref.fingerprint
+    err = capsys.readouterr().err
+    assert "9/9 codebook draws done, 0 failed" in err and "9/9 shard features done, 0 failed" in err
+    # Another seed is another model (the fingerprint is not blind).
+    assert distributed.train(synthetic, small=True, seed=5, progress=False).fingerprint != ref.fingerprint
+
+
+def test_dataset_features_are_the_recognizers(cluster, synthetic):
+    rec = drape.train(synthetic, small=True)
+    want = rec.dataset_features(synthetic)
+    got = distributed.dataset_features(rec, synthetic, progress=False)
+    assert sorted(got) == sorted(want)
+    for k in ("x", "category", "label", "height_group", "shard"):
+        assert got[k].dtype == want[k].dtype and np.array_equal(got[k], want[k]), k
+    assert got["skipped"] == want["skipped"]
+
+
+def test_a_failing_training_shard_is_named_and_no_model_is_written(cluster, synthetic, tmp_path):
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(synthetic, data)
+    manifest = json.loads((data / "manifest.json").read_text())
+    bad = manifest["shards"][4]["file"]
+    raw = bytearray((data / bad).read_bytes())
+    raw[len(raw) // 2] ^= 0xFF  # the shard no longer matches its recorded hash
+    (data / bad).write_bytes(bytes(raw))
+    with pytest.raises(distributed.TrainingFailed) as e:
+        distributed.train(data, tmp_path / "model.drape", small=True, progress=False, max_retries=0)
+    assert list(e.value.failures) == [bad] and bad in str(e.value)
+    assert isinstance(e.value, drape.DrapeError)
+    assert not (tmp_path / "model.drape").exists()
+
+
+def test_the_train_cli_writes_what_drape_train_writes(synthetic, tmp_path):
+    """`python -m drape.distributed train` takes `drape train`'s options by the same names and
+    writes its model (equal fingerprints; a Ray cluster of its own, in a fresh process)."""
+    from test_recognize_cli import cli
+
+    args = ["--small", "--seed", "2", "--codebook-size", "48", "--lambda", "0.2", "--groups", "2,3,4"]
+    a, b = tmp_path / "cli.drape", tmp_path / "ray.drape"
+    subprocess.run([cli(), "train", "--data", str(synthetic), "--out", str(a), *args], check=True,
+                   capture_output=True)
+    env = {k: v for k, v in os.environ.items() if k != distributed._KILL_ONCE}
+    r = subprocess.run([sys.executable, "-m", "drape.distributed", "train", "--data", str(synthetic), "--out", str(b),
+                        *args], env=env, capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stderr
+    want = drape.load_model(a)
+    assert want.n_atoms == 48
+    assert json.loads(r.stdout.strip().splitlines()[-1])["fingerprint"] == want.fingerprint
+    assert drape.load_model(b).fingerprint == want.fingerprint

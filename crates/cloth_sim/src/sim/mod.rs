@@ -25,6 +25,13 @@
 //! (a cloth laid flat and released; used for the MuJoCo comparison). The gripper's collision
 //! shapes take part only in the hanging start (laid flat the cloth would lie in the jaws).
 //! A seeded jitter (default 0.1 mm) breaks exact symmetries of the flat start.
+//! *Curl*: a garment lifted from a pile was not lying flat. With `start_curl` = κ ≠ 0 the
+//! hanging start is bent, before the jaws close, about an axis in the garment's plane (at
+//! `start_curl_axis_deg` from the vertical) through the grasp point: a point at distance `s`
+//! from that axis, `h` off the layers' mid-plane along their normal, goes to angle `θ = κ s` on
+//! a cylinder of radius `1/κ − h`: the mid-plane keeps its lengths and the layers their gap
+//! (a layer's lengths change by κh, under 1 % for a curl radius above 0.3 m), so the bend
+//! creates no crossing and almost no strain, and the drape falls from another shape.
 //!
 //! # The hold
 //! Every vertex within the gripper's jaw radius (Euclidean rest distance, so both layers
@@ -148,6 +155,11 @@ pub struct DrapeConfig {
     /// off the vertical, so it swings into another rest, as a garment lifted from a crumpled
     /// pile does (0 = straight down, the paper's start).
     pub start_roll_deg: f64,
+    /// Curvature of the hanging start's curl, 1/m (module docs, "Initial state"; 0 = flat,
+    /// the paper's start; the sign picks the side the garment curls to).
+    pub start_curl: f64,
+    /// Direction of the curl's arc in the garment's plane, degrees from the vertical.
+    pub start_curl_axis_deg: f64,
     /// Longest pick-up phase of the hanging start, s: the gripper's shapes join once the cloth
     /// that started above the grasp point has fallen clear of them, or after this long
     /// (module docs, "Initial state").
@@ -181,6 +193,8 @@ impl Default for DrapeConfig {
             gravity: 9.81,
             initial: InitialState::Hanging,
             start_roll_deg: 0.0,
+            start_curl: 0.0,
+            start_curl_axis_deg: 0.0,
             pickup_seconds: 2.0,
             pickup_damping: 10.0,
             rotate_after: None,
@@ -252,6 +266,20 @@ impl DrapeConfig {
                 "start_roll_deg",
                 self.start_roll_deg,
                 "must be an angle in [-180, 180] degrees",
+            );
+        }
+        if !(self.start_curl.is_finite() && self.start_curl.abs() <= 20.0) {
+            return bad(
+                "start_curl",
+                self.start_curl,
+                "must be a curvature in [-20, 20] 1/m",
+            );
+        }
+        if !self.start_curl_axis_deg.is_finite() {
+            return bad(
+                "start_curl_axis_deg",
+                self.start_curl_axis_deg,
+                "must be finite",
             );
         }
         if !self.gravity.is_finite() {
@@ -442,6 +470,28 @@ pub fn drape_labels(
 }
 
 /// Rigid transform of the flat garment into the hanging start (module docs).
+/// The hanging start's curl (module docs, "Initial state"): `q` in the hanging frame (x the
+/// layers' normal, y–z their plane) bent with curvature `kappa` along the in-plane direction
+/// `axis_deg` from the vertical.
+fn curl(q: DVec3, kappa: f64, axis_deg: f64) -> DVec3 {
+    if kappa == 0.0 {
+        return q;
+    }
+    let (sa, ca) = axis_deg.to_radians().sin_cos();
+    // Along the arc (u) and across it (the bend's axis direction).
+    let u = DVec3::new(0.0, sa, ca);
+    let s = q.dot(u);
+    let theta = kappa * s;
+    let (st, ct) = theta.sin_cos();
+    let across = DVec3::new(0.0, q.y, q.z) - u * s;
+    // (1/κ − h)·sin θ along the arc, 1/κ − (1/κ − h)·cos θ off the plane, written without
+    // the difference of two large numbers for a slight curl.
+    let half = (0.5 * theta).sin();
+    across
+        + u * (st / kappa - q.x * st)
+        + DVec3::new(2.0 * half * half / kappa + q.x * ct, 0.0, 0.0)
+}
+
 fn hanging_frame(rest: &[DVec3], grasp: usize) -> [DVec3; 3] {
     let n = rest.len() as f64;
     let c = rest.iter().copied().sum::<DVec3>() / n;
@@ -541,11 +591,12 @@ pub fn drape_mesh(
                 .map(|p| {
                     let d = *p - rest[grasp];
                     let q = DVec3::new(bx.dot(d), by.dot(d), bz.dot(d));
-                    if cfg.start_roll_deg == 0.0 {
+                    let q = if cfg.start_roll_deg == 0.0 {
                         q
                     } else {
                         DVec3::new(q.x, cs * q.y - sn * q.z, sn * q.y + cs * q.z)
-                    }
+                    };
+                    curl(q, cfg.start_curl, cfg.start_curl_axis_deg)
                 })
                 .collect()
         }
@@ -1081,4 +1132,35 @@ fn run(
             wall_seconds: start.elapsed().as_secs_f64(),
         },
     })
+}
+
+#[cfg(test)]
+mod curl_tests {
+    use super::curl;
+    use glam::DVec3;
+
+    #[test]
+    fn the_curl_bends_the_mid_plane_isometrically_and_keeps_the_layer_gap() {
+        let (kappa, axis) = (2.5, 30.0_f64);
+        let (sa, ca) = axis.to_radians().sin_cos();
+        let u = DVec3::new(0.0, sa, ca);
+        let across = DVec3::new(0.0, ca, -sa);
+        for &(s1, s2) in &[(0.0, 0.4), (-0.3, 0.5), (0.1, 0.12)] {
+            let (a, b) = (curl(u * s1, kappa, axis), curl(u * s2, kappa, axis));
+            // The chord of an arc of length |s1 − s2| on a circle of radius 1/κ.
+            let chord = 2.0 / kappa * (kappa * (s2 - s1) / 2.0).abs().sin();
+            assert!(((a - b).length() - chord).abs() < 1e-12);
+            // Along the axis, nothing bends.
+            let c = curl(u * s1 + across * 0.2, kappa, axis);
+            assert!(((c - a) - across * 0.2).length() < 1e-12);
+            // Two layers 3 mm apart stay 3 mm apart, along the cylinder's radius.
+            let h = curl(u * s1 + DVec3::X * 0.003, kappa, axis);
+            assert!(((h - a).length() - 0.003).abs() < 1e-12);
+        }
+        // The grasp point stays; κ = 0 and κ → 0 are the flat start.
+        assert_eq!(curl(DVec3::ZERO, kappa, axis), DVec3::ZERO);
+        let q = DVec3::new(0.001, 0.2, -0.3);
+        assert_eq!(curl(q, 0.0, axis), q);
+        assert!((curl(q, 1e-9, axis) - q).length() < 1e-9);
+    }
 }
