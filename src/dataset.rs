@@ -432,6 +432,40 @@ pub struct ManifestShard {
     /// SHA-256 of the finished file (lower-case hex), checked whenever the shard is read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sha256: Option<String>,
+    /// How its drape ended (shards of a drape; not synthetic ones).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drape: Option<DrapeRecord>,
+}
+
+/// How a shard's drape ended, as the manifest lists it (from its [`ShardMeta::drape_stats`]),
+/// so that a dataset's drapes can be judged without opening its shards.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DrapeRecord {
+    /// The rest criterion was met (not the step budget).
+    pub at_rest: bool,
+    pub steps: usize,
+    /// Largest edge stretch l/L − 1 at the end.
+    pub max_strain: f64,
+    /// Layer crossings at the end ([`cloth_sim::sim::metrics::nonlocal_self_intersections`]).
+    pub crossings: usize,
+}
+
+impl DrapeRecord {
+    pub fn of(s: &cloth_sim::DrapeStats) -> Self {
+        Self {
+            at_rest: s.rest_reached,
+            steps: s.steps,
+            max_strain: s.max_strain,
+            crossings: s.crossings,
+        }
+    }
+
+    /// The record of a shard's metadata (`None` where it holds no drape statistics).
+    pub fn of_meta(meta: &ShardMeta) -> Option<Self> {
+        serde_json::from_str::<cloth_sim::DrapeStats>(&meta.drape_stats)
+            .ok()
+            .map(|s| Self::of(&s))
+    }
 }
 
 pub const MANIFEST_FORMAT: u32 = 1;

@@ -507,8 +507,8 @@ pub fn code_version() -> String {
 /// The revision of what the generator draws and records around the drape (grasp, seeds,
 /// capture, metadata): bumped with every change that alters a shard's bytes for the same
 /// configuration. 2: the dataset seed reaches the drape, the variation, the grasp truth.
-/// 3: the start's curl.
-pub const GENERATOR_REVISION: u32 = 3;
+/// 3: the start's curl. 4: the drape's layer crossings in its statistics and the manifest.
+pub const GENERATOR_REVISION: u32 = 4;
 
 /// Whether `out` holds a dataset begun by a build whose drapes differ (another
 /// [`code_version`]), which [`generate`] refuses to resume unless forced.
@@ -636,11 +636,14 @@ pub struct Plan {
     pub rewritten: Vec<(String, String)>,
 }
 
-/// What making one shard gave: its file, and whether its drape came to rest.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// What making one shard gave: its file, whether its drape came to rest, and how it ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ShardOutcome {
     pub file: String,
     pub rest_reached: bool,
+    /// `None` from a coordinator that did not pass it on: [`finish`] reads it from the shard.
+    #[serde(default)]
+    pub drape: Option<dataset::DrapeRecord>,
 }
 
 /// The first phase of [`generate`], run by the holder of the dataset's lock: validates the
@@ -856,6 +859,7 @@ fn write_planned(
     Ok(ShardOutcome {
         file: name,
         rest_reached: rest,
+        drape: dataset::DrapeRecord::of_meta(&meta),
     })
 }
 
@@ -899,13 +903,19 @@ pub fn finish(
             .shards
             .iter()
             .map(|s| {
+                let made = outcomes
+                    .iter()
+                    .find(|o| o.file == s.file)
+                    .and_then(|o| o.drape);
                 // A random grasp's label is the one nearest its point, which only its shard
-                // knows.
+                // knows; a shard kept from an earlier run says how its drape ended.
+                let meta = match (s.id.grasp, made) {
+                    (Grasp::Label(_), Some(_)) => None,
+                    _ => dataset::read_shard(&out.join(&s.file)).ok().map(|s| s.meta),
+                };
                 let label = match s.id.grasp {
                     Grasp::Label(l) => l,
-                    Grasp::Random(_) => dataset::read_shard(&out.join(&s.file))
-                        .map(|s| s.meta.label)
-                        .unwrap_or(0),
+                    Grasp::Random(_) => meta.as_ref().map(|m| m.label).unwrap_or(0),
                 };
                 ManifestShard {
                     file: s.file.clone(),
@@ -914,6 +924,7 @@ pub fn finish(
                     label,
                     views: n_views,
                     sha256: None,
+                    drape: made.or_else(|| meta.as_ref().and_then(dataset::DrapeRecord::of_meta)),
                 }
             })
             .collect(),

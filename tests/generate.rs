@@ -272,6 +272,14 @@ fn varied_drapes_are_recorded_seeded_and_deterministic() {
         assert!(t.start_curl_axis_deg.abs() <= 90.0);
     }
     assert_ne!(t0.start_curl, t1.start_curl);
+    // The manifest says how each drape ended, as its shard's statistics do.
+    let ds = drape::dataset::Dataset::open(&a).unwrap();
+    for e in &ds.manifest.shards {
+        let rec = e.drape.expect("a drape's shard has its record");
+        let meta = drape::dataset::read_shard(&a.join(&e.file)).unwrap().meta;
+        assert_eq!(Some(rec), drape::dataset::DrapeRecord::of_meta(&meta));
+        assert!(rec.steps > 0 && rec.max_strain.is_finite() && rec.max_strain < 0.2);
+    }
 
     // Random grasps: their label is the one nearest their point, in the manifest too.
     let r = scratch("vary-random");

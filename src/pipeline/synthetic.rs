@@ -161,6 +161,7 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
                 label,
                 views: records.len(),
                 sha256: None,
+                drape: None,
             });
         }
     }

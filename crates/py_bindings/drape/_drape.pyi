@@ -40,7 +40,7 @@ __all__ = [
     "__version__", "DrapeError", "catalogue", "Garment", "drape_garment", "dome", "rotation_capture", "Renderer",
     "apply_sensor", "crop_to_mask", "generate_shard", "generate_dataset", "default_config", "DatasetLock",
     "generate_plan", "generate_one", "generate_finish", "train_sample_shard", "train_features_shard",
-    "merge_features", "features_task_args", "variation_preset", "train_options_config", "_Training", "read_shard",
+    "merge_features", "features_task_args", "variation_preset", "train_options_config", "check_generate_config", "_Training", "read_shard",
     "read_manifest", "write_shard", "preview", "DenseSift", "depth_to_intensity", "encode", "load_codebook",
     "save_codebook", "DictionaryLearner", "spatial_pyramid_pool", "spatial_pyramid_pool_csr", "LinearSvm", "RbfSvm",
     "TwoLayer", "label_pruning", "Recognizer", "train", "synthetic_dataset", "within_tolerance",
@@ -125,6 +125,7 @@ def train_features_shard(data: _Path, config: str, shard: int, garments: list[st
 def merge_features(parts: list[bytes]) -> DatasetFeatures: ...
 def features_task_args(model: Recognizer) -> tuple[str, list[str], bytes]: ...
 def variation_preset(name: str) -> str: ...
+def check_generate_config(config: str) -> None: ...
 def train_options_config(config: Optional[_Path] = None, small: bool = False, seed: Optional[int] = None,
                          codebook_size: Optional[int] = None, lambda_: Optional[float] = None,
                          step: Optional[int] = None, bin: Optional[int] = None, crop_size: Optional[int] = None,

@@ -179,11 +179,12 @@ class Manifest(TypedDict, total=False):
 
 
 class GenerateReport(TypedDict):
-    """``generate_dataset``: shards written, kept from an earlier run, and not at rest."""
+    """``generate_dataset``: the number of shards written and of those kept from an earlier run,
+    and the files of the shards whose drape ended on the step budget rather than at rest."""
 
     written: int
     skipped: int
-    not_at_rest: int
+    not_at_rest: List[str]
 
 
 class Recognition(TypedDict):

@@ -187,6 +187,7 @@ def generate(config: Optional[Mapping[str, Any]], out: Union[str, os.PathLike[st
     cfg = _generate_cfg(config)
     rcfg = _config_json("render", render)
     out_dir = os.path.abspath(os.fspath(out))
+    _drape.check_generate_config(cfg)  # before the directory is made and locked
     _connect(ray, address)
     task = _task(ray, int(max_retries))
     started = time.monotonic()

@@ -13,7 +13,6 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::dict;
 use crate::errors::{Failure, Res, config, guarded, heavy};
 
 /// The lock of a dataset directory (created if missing): one writer at a time, as `drape
@@ -134,8 +133,8 @@ fn renderer(json: &str) -> Res<Arc<Renderer>> {
 
 /// Makes and writes one shard of a plan (`shard`: one element of its `todo`, as JSON) into
 /// `out_dir`, as `generate_dataset` does; takes no lock (the coordinator holds it), so it runs in
-/// any process that sees the directory. The file is written atomically. Returns `file` and
-/// `rest_reached`.
+/// any process that sees the directory. The file is written atomically. Returns `file`,
+/// `rest_reached` and `drape` (how the drape ended, for the manifest).
 #[pyfunction]
 #[pyo3(signature = (out_dir, config, shard, render = ""))]
 pub fn generate_one<'py>(
@@ -144,7 +143,7 @@ pub fn generate_one<'py>(
     config: &str,
     shard: &str,
     render: &str,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     let cfg: GenerateConfig = self::config(config)?;
     let shard: PlannedShard = serde_json::from_str(shard).map_err(Failure::from)?;
     let render = render.to_string();
@@ -152,18 +151,7 @@ pub fn generate_one<'py>(
         let r = renderer(&render)?;
         Ok(generate::make_planned_shard(&out_dir, &cfg, &shard, &r)?)
     })?;
-    dict(
-        py,
-        vec![
-            ("file", o.file.into_pyobject(py)?.into_any()),
-            (
-                "rest_reached",
-                pyo3::types::PyBool::new(py, o.rest_reached)
-                    .to_owned()
-                    .into_any(),
-            ),
-        ],
-    )
+    crate::convert::to_py(py, &o)
 }
 
 /// The last phase of `generate_dataset`, under `lock`, once every shard of the plan's `todo` is
@@ -564,4 +552,12 @@ pub fn train_options_config(
         .config()?;
         Ok(serde_json::to_string(&cfg)?)
     })?)
+}
+
+/// Checks a generate configuration (`GenerateConfig` JSON) as `generate_plan` would, without a
+/// directory: a coordinator calls it before it creates and locks one.
+#[pyfunction]
+pub fn check_generate_config(config: &str) -> PyResult<()> {
+    let cfg: GenerateConfig = self::config(config)?;
+    Ok(guarded(|| Ok(cfg.validate()?))?)
 }

@@ -75,6 +75,7 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(distributed::features_task_args, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::variation_preset, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::train_options_config, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::check_generate_config, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::read_shard, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::read_manifest, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::write_shard, m)?)?;

@@ -60,7 +60,7 @@ def reference(tmp_path_factory):
 def test_same_bytes_as_generate_dataset(cluster, reference, tmp_path, capsys):
     assert sorted(reference) == FILES
     rep = distributed.generate(CFG, tmp_path, render=RENDER)
-    assert rep["written"] == 2 and rep["skipped"] == 0
+    assert rep["written"] == 2 and rep["skipped"] == 0 and isinstance(rep["not_at_rest"], list)
     assert digests(tmp_path) == reference
     assert json.loads((tmp_path / "manifest.json").read_text())["complete"] is True
     assert "2/2 shards done, 0 failed" in capsys.readouterr().err
@@ -95,6 +95,13 @@ def test_a_failing_shard_is_named_and_the_manifest_stays_incomplete(cluster, ref
     with drape._drape.DatasetLock(tmp_path) as lock:
         assert lock.held
     assert not lock.held
+
+
+def test_a_bad_config_is_refused_before_the_directory_is_made(cluster, tmp_path):
+    out = tmp_path / "never"
+    with pytest.raises(ValueError, match="edge_length"):
+        distributed.generate({**CFG, "edge_length": -1.0}, out)
+    assert not out.exists()
 
 
 def test_import_without_ray_and_the_cli_help():

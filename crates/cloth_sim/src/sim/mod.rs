@@ -325,6 +325,10 @@ pub struct DrapeStats {
     pub mean_strain: f64,
     /// Largest edge compression 1 − l/L at the end.
     pub max_compression: f64,
+    /// Layer crossings at the end: triangle pairs far apart on the mesh that intersect
+    /// ([`metrics::nonlocal_self_intersections`]).
+    #[serde(default)]
+    pub crossings: usize,
     pub wall_seconds: f64,
 }
 
@@ -1112,6 +1116,9 @@ fn run(
         .collect();
     let (max_strain, mean_strain, max_compression) =
         metrics::edge_strain(&out, &topo.edges, &topo.edge_rest);
+    // The solver's time, without the crossing count after it.
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let crossings = metrics::nonlocal_self_intersections(&out, faces).len();
     Ok(Drape {
         vertices: out,
         faces: faces.to_vec(),
@@ -1129,7 +1136,8 @@ fn run(
             max_strain,
             mean_strain,
             max_compression,
-            wall_seconds: start.elapsed().as_secs_f64(),
+            crossings,
+            wall_seconds,
         },
     })
 }

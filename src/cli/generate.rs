@@ -1,0 +1,204 @@
+//! `drape generate`: a dataset, resumable, with progress.
+
+use super::{CliResult, Labels, bar, parse_labels, parse_size};
+use clap::ValueEnum;
+use cloth_sim::{Size, sim};
+use drape::Result;
+use drape::generate::{GenerateConfig, Progress, ViewSpec, generate};
+use drape::variation::{GraspSpec, Variation};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Comma-separated garments: built-in names, or garment files `PATH.obj` (labels in
+    /// `PATH.labels.json` beside it, as `drape garments --export` writes them).
+    #[arg(long, default_value = "sweater,jeans,shorts", value_delimiter = ',')]
+    garments: Vec<String>,
+    /// Output dataset directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Grasp point labels, e.g. `1,5,10-20` (default: all labels of each garment).
+    #[arg(long, value_parser = parse_labels)]
+    labels: Option<Labels>,
+    /// `dome` (90 cameras, height groups 1–5), `rotate:N` (fixed camera, N views per turn)
+    /// or `random:N` (N cameras at random distances, elevations, azimuths and rolls).
+    #[arg(long, default_value = "dome", value_parser = |s: &str| s.parse::<ViewSpec>())]
+    views: ViewSpec,
+    /// `labels` (one grasp per grasp point label) or `random:N` (N grasps at random points
+    /// anywhere on each garment, scored by the distance to the true grasp point).
+    #[arg(long, default_value = "labels", value_parser = |s: &str| s.parse::<GraspSpec>())]
+    grasps: GraspSpec,
+    /// What varies from drape to drape. Recorded in every shard's metadata.
+    #[arg(long, value_enum, default_value_t = Vary::None)]
+    vary: Vary,
+    /// Drapes per grasp, each a different sample of the variation.
+    #[arg(long)]
+    drapes_per_label: Option<u32>,
+    /// Sensor model.
+    #[arg(long, value_enum, default_value_t = Sensor::Ideal)]
+    sensor: Sensor,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Perturb stiffness and density by up to ± this fraction per shard (e.g. 0.3).
+    #[arg(long, default_value_t = 0.0)]
+    perturb_material: f64,
+    #[arg(long, default_value = "M", value_parser = parse_size)]
+    size: Size,
+    /// Mesh edge length of the drapes, metres (0.03 drapes about 4× faster than the default).
+    #[arg(long, default_value_t = 0.015)]
+    edge_length: f32,
+    /// Parallel shards (default: all cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Regenerate even if the directory holds a dataset of another configuration or solver
+    /// revision.
+    #[arg(long)]
+    force: bool,
+    /// Renderer.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    backend: Backend,
+    /// Edge–edge contacts between every two edges: no layer crossings, at 2.3–3.3 times
+    /// the drape's cost per step (default: only the garment's boundary edges).
+    #[arg(long)]
+    all_edge_pairs: bool,
+}
+
+/// The variation presets ([`Variation::preset`]).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Vary {
+    /// The paper: only the drape's seed.
+    None,
+    /// The same as `none`.
+    Paper,
+    /// Grasps within 3 cm of the label and on either layer, turned and curled starts, any yaw,
+    /// proportions ±8 %, bending ×1/3–3.
+    Train,
+    /// Wider: 5 cm, ±12 %, ×1/4–4, random capture start, Kinect noise ±30 %.
+    Test,
+}
+
+/// The sensor models.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub(super) enum Sensor {
+    /// Exact depth.
+    Ideal,
+    /// The Kinect v1 noise model (axial and lateral noise, dropouts at edges and grazing angles).
+    Kinect,
+}
+
+impl Sensor {
+    pub(super) fn name(self) -> &'static str {
+        match self {
+            Sensor::Ideal => "ideal",
+            Sensor::Kinect => "kinect",
+        }
+    }
+}
+
+/// The renderers ([`depth_render::Backend`]).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub(super) enum Backend {
+    /// wgpu on a hardware GPU, else the reference rasterizer.
+    Auto,
+    /// wgpu on any adapter it finds (GPU or software); an error when there is none.
+    Wgpu,
+    /// The CPU reference rasterizer.
+    Reference,
+}
+
+impl Backend {
+    pub(super) fn config(self) -> depth_render::RenderConfig {
+        depth_render::RenderConfig {
+            backend: match self {
+                Backend::Auto => depth_render::Backend::Auto,
+                Backend::Wgpu => depth_render::Backend::Wgpu,
+                Backend::Reference => depth_render::Backend::Reference,
+            },
+            ..Default::default()
+        }
+    }
+}
+
+pub fn run(a: Args) -> CliResult<()> {
+    let vary = match a.vary {
+        Vary::None => "none",
+        Vary::Paper => "paper",
+        Vary::Train => "train",
+        Vary::Test => "test",
+    };
+    let mut variation = Variation::preset(vary)?;
+    if let Some(n) = a.drapes_per_label {
+        variation.drapes_per_label = n;
+    }
+    let cfg = GenerateConfig {
+        garments: a.garments,
+        labels: a.labels.map(|l| l.0),
+        size: a.size,
+        edge_length: a.edge_length,
+        views: a.views,
+        grasps: a.grasps,
+        variation,
+        sensor: a.sensor.name().into(),
+        seed: a.seed,
+        perturb_material: a.perturb_material,
+        drape: sim::DrapeConfig {
+            all_edge_pairs: a.all_edge_pairs,
+            ..sim::DrapeConfig::default()
+        },
+        ..Default::default()
+    };
+    let jobs = a.jobs.unwrap_or_else(all_cores);
+    run_generate(&a.out, &cfg, a.force, jobs, &a.backend.config())?;
+    Ok(())
+}
+
+pub(super) fn all_cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// Generates (or resumes) a dataset with a progress bar, then says what was written.
+pub(super) fn run_generate(
+    out: &Path,
+    cfg: &GenerateConfig,
+    force: bool,
+    jobs: usize,
+    render: &depth_render::RenderConfig,
+) -> Result<()> {
+    let pb = bar(0, "shards");
+    let t = Instant::now();
+    let report = generate(out, cfg, force, jobs, render, &|p| match p {
+        Progress::Planned { shards, skipped } => {
+            pb.set_length(shards as u64);
+            pb.set_position(skipped as u64);
+            if skipped > 0 {
+                pb.println(format!(
+                    "resuming: {skipped} of {shards} shards already complete"
+                ));
+            }
+        }
+        Progress::Stage { shard, stage } => pb.set_message(format!("{shard}: {stage}")),
+        Progress::Done { .. } => pb.inc(1),
+    })?;
+    pb.finish_with_message("done");
+    println!(
+        "{}: {} shards written, {} already complete, in {:.1} s",
+        out.display(),
+        report.written,
+        report.skipped,
+        t.elapsed().as_secs_f64()
+    );
+    for (file, why) in &report.rewritten {
+        println!("warning: rewrote {file}, which was damaged: {why}");
+    }
+    if !report.not_at_rest.is_empty() {
+        println!(
+            "warning: {} drapes hit the step budget before rest: {}",
+            report.not_at_rest.len(),
+            report.not_at_rest.join(", ")
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,141 @@
+//! The `drape` command line, one file per command: each holds its clap `Args` and its `run`.
+//! Commands print progress and results; the work is the library's.
+
+mod demo;
+mod eval;
+mod garments;
+mod generate;
+mod hang;
+mod preview;
+mod recognize;
+mod select;
+mod train;
+
+use clap::{Parser, Subcommand};
+use cloth_sim::Size;
+use drape::pipeline;
+use indicatif::{ProgressBar, ProgressStyle};
+
+#[derive(Parser)]
+#[command(name = "drape", version, about = "Recognise a hanging garment's category and grasp point from depth images, learned from simulation", long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// List the built-in garment templates (labels, sizes, mesh), or export them as OBJ + labels JSON.
+    Garments(garments::Args),
+    /// Hang one garment from one grasp point label until it is at rest (one drape); write PLY,
+    /// OBJ and statistics. `drape drape` is the old name.
+    #[command(alias = "drape")]
+    Hang(hang::Args),
+    /// Generate a dataset: every (garment, grasp point label) draped and photographed, one MCAP shard each.
+    ///
+    /// Resumable: finished shards are kept and skipped on a rerun; a changed configuration, or a
+    /// dataset begun by a build whose drapes differ (another solver revision), is refused
+    /// unless --force. The same --seed gives identical files.
+    Generate(generate::Args),
+    /// Write a PNG contact sheet of a shard's views (depth colour-mapped, height groups labelled).
+    Preview(preview::Args),
+    /// Train the two-layer model on a dataset: dense SIFT, online codebook, sparse codes, pyramid pooling, SVMs.
+    Train(train::Args),
+    /// Choose the hyperparameters on a validation set: for each Lasso λ the codebook and
+    /// features are computed once, then each metric-extent weight and vote threshold is
+    /// scored by the fraction of validation grasps within 15 cm (mean over garments). Writes
+    /// the winner as a `--config` file for `drape train` and a Markdown table of every
+    /// candidate beside it. The test set takes no part.
+    Select(select::Args),
+    /// Evaluate a model: Table I (leave-one-grasp-point-out rank), Table II (category accuracy, discard rate), Table III, Fig. 7, confusion matrices; one Markdown report.
+    Eval(eval::Args),
+    /// Recognise a hanging garment's category and grasp point from depth images.
+    ///
+    /// INPUT: a depth .npy (float32 metres or uint16 millimetres), a 16-bit PNG (millimetres),
+    /// a directory of them (one grasp), or an MCAP file with a sensor_msgs/msg/Image depth topic
+    /// (16UC1 or 32FC1). The garment is segmented as the nearest connected object.
+    Recognize(recognize::Args),
+    /// The README's main job: generate a small real dataset and an unseen noisy test set, train, evaluate, write the report.
+    Demo(demo::Args),
+}
+
+/// Errors of any stage, printed with their causes by `main`.
+pub type CliResult<T> = std::result::Result<T, Box<dyn std::error::Error + Send + Sync>>;
+
+/// Runs the command.
+pub fn run(cli: Cli) -> CliResult<()> {
+    match cli.cmd {
+        Cmd::Garments(a) => garments::run(a),
+        Cmd::Hang(a) => hang::run(a),
+        Cmd::Generate(a) => generate::run(a),
+        Cmd::Preview(a) => preview::run(a),
+        Cmd::Train(a) => train::run(a),
+        Cmd::Select(a) => select::run(a),
+        Cmd::Eval(a) => eval::run(a),
+        Cmd::Recognize(a) => recognize::run(a),
+        Cmd::Demo(a) => demo::run(a),
+    }
+}
+
+fn pipeline_err(e: pipeline::PipelineError) -> Box<dyn std::error::Error + Send + Sync> {
+    match e {
+        // The root package's own errors keep their type (and their causes).
+        pipeline::PipelineError::Drape(e) => Box::new(e),
+        e => Box::new(e),
+    }
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{prefix:>10} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
+        )
+        .unwrap()
+        .progress_chars("=> "),
+    );
+    pb.set_prefix(what.to_string());
+    pb
+}
+
+fn parse_size(s: &str) -> std::result::Result<Size, String> {
+    match s.to_ascii_uppercase().as_str() {
+        "S" => Ok(Size::S),
+        "M" => Ok(Size::M),
+        "L" => Ok(Size::L),
+        _ => Err(format!("size {s:?} is not S, M or L")),
+    }
+}
+
+/// Grasp point labels, e.g. `1,5,10-20`.
+#[derive(Clone, Debug)]
+struct Labels(Vec<u32>);
+
+fn parse_labels(s: &str) -> std::result::Result<Labels, String> {
+    let mut out = Vec::new();
+    for part in s.split(',').filter(|p| !p.is_empty()) {
+        let num = |t: &str| {
+            t.trim()
+                .parse::<u32>()
+                .map_err(|_| format!("label {t:?} in {s:?} is not a number"))
+        };
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (num(a)?, num(b)?);
+                if a > b {
+                    return Err(format!("label range {part:?} is empty"));
+                }
+                // Checked before the range is expanded: `1-4294967295` asked for 17 GB.
+                if b > drape::limits::MAX_LABEL {
+                    return Err(format!(
+                        "label range {part:?} goes past the largest label, {}",
+                        drape::limits::MAX_LABEL
+                    ));
+                }
+                out.extend(a..=b);
+            }
+            None => out.push(num(part)?),
+        }
+    }
+    Ok(Labels(out))
+}

@@ -1,0 +1,78 @@
+//! `drape select`: hyperparameters chosen on validation sets ([`drape::pipeline::select`]).
+
+use super::{CliResult, pipeline_err};
+use drape::dataset;
+use drape::pipeline::{self, train::TrainOptions};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Training dataset.
+    #[arg(long)]
+    data: PathBuf,
+    /// Validation set(s), disjoint from the training and test sets (repeatable).
+    #[arg(long, required = true)]
+    validation: Vec<PathBuf>,
+    /// Configuration file to write (the Markdown table goes beside it, `.md`).
+    #[arg(long, default_value = "chosen.json")]
+    out: PathBuf,
+    /// Base configuration (JSON, as for `drape train --config`).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Start from the small test configuration.
+    #[arg(long)]
+    small: bool,
+    /// Lasso λ values to try.
+    #[arg(long, value_delimiter = ',', default_value = "0.15,0.3")]
+    lambda: Vec<f32>,
+    /// Metric-extent weights to try (0 = without the garment's metric size).
+    #[arg(long, value_delimiter = ',', default_value = "0,1,3")]
+    metric_weight: Vec<f32>,
+    /// Vote thresholds to try.
+    #[arg(long, value_delimiter = ',', default_value = "0.5,0.6,0.7")]
+    vote_threshold: Vec<f64>,
+}
+
+pub fn run(a: Args) -> CliResult<()> {
+    let base = TrainOptions {
+        config: a.config,
+        small: a.small,
+        ..Default::default()
+    }
+    .config()
+    .map_err(pipeline_err)?;
+    let grid = pipeline::select::Grid {
+        lambda: a.lambda,
+        metric_weight: a.metric_weight,
+        vote_threshold: a.vote_threshold,
+    };
+    let t = Instant::now();
+    let sel = pipeline::select::select(&a.data, &a.validation, &base, &grid, true)
+        .map_err(pipeline_err)?;
+    let out = a.out;
+    dataset::write_atomic(
+        &out,
+        serde_json::to_string_pretty(&sel.config)
+            .unwrap()
+            .as_bytes(),
+    )?;
+    let md = out.with_extension("md");
+    dataset::write_atomic(
+        &md,
+        pipeline::select::markdown(&sel, &a.data, &a.validation).as_bytes(),
+    )?;
+    let b = &sel.candidates[sel.best];
+    println!(
+        "chosen in {:.1} s: λ = {}, metric weight {}, vote threshold {} (within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} % on validation)",
+        t.elapsed().as_secs_f64(),
+        b.lambda,
+        b.metric_weight,
+        b.vote_threshold,
+        100.0 * b.score,
+        100.0 * b.accuracy,
+        100.0 * b.discarded
+    );
+    println!("config: {} (table: {})", out.display(), md.display());
+    Ok(())
+}

@@ -1,0 +1,82 @@
+//! `drape train`: dataset → model file.
+
+use super::{CliResult, pipeline_err};
+use drape::pipeline::{self, Model, PipelineConfig, train::TrainOptions};
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Dataset directory (from `drape generate`).
+    #[arg(long)]
+    data: PathBuf,
+    /// Model file to write.
+    #[arg(long, default_value = "model.drape")]
+    out: PathBuf,
+    /// A JSON file with the pipeline configuration (fields not given keep their defaults).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Seed of descriptor sampling, dictionary learning and the SVMs.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Codebook size k.
+    #[arg(long)]
+    codebook_size: Option<usize>,
+    /// Lasso λ (½‖x − Dᵀw‖² + λ‖w‖₁).
+    #[arg(long)]
+    lambda: Option<f32>,
+    /// Dense SIFT step, pixels of the resized crop.
+    #[arg(long)]
+    step: Option<usize>,
+    /// Dense SIFT bin size, pixels.
+    #[arg(long)]
+    bin: Option<usize>,
+    /// Longer side of the resized crop, pixels.
+    #[arg(long)]
+    crop_size: Option<usize>,
+    /// Train on these height groups only, e.g. `2,3,4` (default: all).
+    #[arg(long, value_delimiter = ',')]
+    groups: Option<Vec<u8>>,
+    /// Use the small, fast configuration (k = 64, 64-pixel crops).
+    #[arg(long)]
+    small: bool,
+}
+
+pub fn run(a: Args) -> CliResult<()> {
+    let cfg = TrainOptions {
+        config: a.config,
+        small: a.small,
+        seed: a.seed,
+        codebook_size: a.codebook_size,
+        lambda: a.lambda,
+        step: a.step,
+        bin: a.bin,
+        crop_size: a.crop_size,
+        groups: a.groups,
+    }
+    .config()
+    .map_err(pipeline_err)?;
+    run_train(&a.data, &a.out, &cfg)?;
+    Ok(())
+}
+
+/// Trains, writes the model and says what training saw and how long each pass took.
+pub(super) fn run_train(data: &Path, out: &Path, cfg: &PipelineConfig) -> CliResult<Model> {
+    // Before training, not after it: an unwritable --out wasted the whole run.
+    drape::config_check::output_file(out)?;
+    let model = pipeline::train::train(data, cfg, true).map_err(pipeline_err)?;
+    model.save(out).map_err(pipeline_err)?;
+    let t = &model.training;
+    println!(
+        "{}: trained on {} views of {} shards ({} skipped) in {:.1} s (sample {:.1} s, codebook {:.1} s, features {:.1} s, SVMs {:.1} s)",
+        out.display(),
+        t.views,
+        t.shards,
+        t.views_skipped,
+        t.seconds_total,
+        t.seconds_sift_sample,
+        t.seconds_codebook,
+        t.seconds_features,
+        t.seconds_svm
+    );
+    Ok(model)
+}
