@@ -30,7 +30,12 @@ fn model() -> Model {
         },
     )
     .unwrap();
-    let m = drape::pipeline::train::train(&dir, &PipelineConfig::default(), false).unwrap();
+    let m = drape::pipeline::train::train(
+        &dir,
+        &PipelineConfig::default(),
+        drape::progress::Progress::NONE,
+    )
+    .unwrap();
     std::fs::remove_dir_all(&dir).ok();
     m
 }

@@ -17,6 +17,8 @@
 use crate::dataset::{self, Manifest, ManifestShard, ShardMeta, ViewRecord};
 use crate::error::{Error, IoContext, Result};
 use crate::limits::MAX_VIEWS;
+use crate::progress::Phase;
+pub use crate::progress::Progress;
 use crate::variation::{self, GraspSpec, GraspTruth, Variation};
 use cloth_sim::{Garment, Size, gripper::Gripper, sim};
 use depth_render::{DepthFrame, Intrinsics, Mesh, RenderConfig, Renderer, SensorModel, View};
@@ -145,11 +147,28 @@ pub struct GenerateReport {
     pub rewritten: Vec<(String, String)>,
 }
 
-/// Progress events, for a progress bar.
-pub enum Progress<'a> {
-    Planned { shards: usize, skipped: usize },
-    Stage { shard: &'a str, stage: &'static str },
-    Done { shard: &'a str },
+impl GenerateReport {
+    /// What a run did, for a person: the shards written and kept, then a warning line for each
+    /// shard rewritten because it was damaged and one for the drapes not at rest.
+    pub fn describe(&self, out: &Path, seconds: f64) -> String {
+        let mut s = format!(
+            "{}: {} shards written, {} already complete, in {seconds:.1} s",
+            out.display(),
+            self.written,
+            self.skipped
+        );
+        for (file, why) in &self.rewritten {
+            s += &format!("\nwarning: rewrote {file}, which was damaged: {why}");
+        }
+        if !self.not_at_rest.is_empty() {
+            s += &format!(
+                "\nwarning: {} drapes hit the step budget before rest: {}",
+                self.not_at_rest.len(),
+                self.not_at_rest.join(", ")
+            );
+        }
+        s
+    }
 }
 
 /// A stable 64-bit hash (FNV-1a) for per-shard seeds; std's hasher is not stable across releases.
@@ -555,17 +574,24 @@ pub fn generate(
     force: bool,
     jobs: usize,
     render: &RenderConfig,
-    progress: &(dyn Fn(Progress) + Sync),
+    progress: Progress<'_>,
 ) -> Result<GenerateReport> {
     cfg.validate()?;
     fs::create_dir_all(out).at(out)?;
     // Held until this function returns: one writer per dataset.
     let lock = crate::lock::DatasetLock::acquire(out)?;
     let (plan, garments) = prepare_loaded(&lock, cfg, force)?;
-    progress(Progress::Planned {
-        shards: plan.shards.len(),
-        skipped: plan.skipped,
-    });
+    // Phase "shards": one unit a shard, those kept from an earlier run done at once; the
+    // message names the shard and its stage (drape, render, write).
+    let phase = progress.phase("shards", plan.shards.len() as u64);
+    phase.set_done(plan.skipped as u64);
+    if plan.skipped > 0 {
+        phase.note(&format!(
+            "resuming: {} of {} shards already complete",
+            plan.skipped,
+            plan.shards.len()
+        ));
+    }
     let gripper = Gripper::default_two_finger();
     let renderer = Renderer::new(render)?;
     let todo = &plan.todo;
@@ -589,7 +615,7 @@ pub fn generate(
                         &garments[shard.id.garment],
                         &gripper,
                         &renderer,
-                        progress,
+                        Some(&phase),
                     );
                     *results[k].lock().unwrap() = Some(r);
                 }
@@ -810,7 +836,7 @@ pub fn make_planned_shard(
         &garment,
         &Gripper::default_two_finger(),
         renderer,
-        &|_| {},
+        None,
     )
 }
 
@@ -823,7 +849,7 @@ fn write_planned(
     garment: &Garment,
     gripper: &Gripper,
     renderer: &Renderer,
-    progress: &(dyn Fn(Progress) + Sync),
+    phase: Option<&Phase<'_>>,
 ) -> Result<ShardOutcome> {
     let id = shard.id;
     // The file is named by the shard, never taken from the plan as it is: a plan that crossed
@@ -844,18 +870,18 @@ fn write_planned(
         gripper,
         renderer,
         |s| {
-            progress(Progress::Stage {
-                shard: &name,
-                stage: s,
-            })
+            if let Some(p) = phase {
+                p.message(&format!("{name}: {s}"))
+            }
         },
     )?;
-    progress(Progress::Stage {
-        shard: &name,
-        stage: "write",
-    });
+    if let Some(p) = phase {
+        p.message(&format!("{name}: write"));
+    }
     dataset::write_shard(&out.join(&name), &meta, &views, Some(&ply))?;
-    progress(Progress::Done { shard: &name });
+    if let Some(p) = phase {
+        p.inc();
+    }
     Ok(ShardOutcome {
         file: name,
         rest_reached: rest,

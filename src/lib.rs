@@ -15,6 +15,7 @@
 //! - [`integrity`]: every shard's CRCs checked when read; SHA-256s in the manifest.
 //! - [`limits`]: bounds on every size that reaches an allocation.
 //! - [`lock`]: one writer per dataset directory.
+//! - [`progress`]: long work reports its progress to a callback (the CLI draws the bars).
 
 pub mod config_check;
 pub mod dataset;
@@ -25,6 +26,7 @@ pub mod limits;
 pub mod lock;
 pub mod pipeline;
 pub mod preview;
+pub mod progress;
 pub mod ros2;
 pub mod variation;
 

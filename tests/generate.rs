@@ -4,6 +4,7 @@
 
 use depth_render::{Backend, Intrinsics, RenderConfig};
 use drape::generate::{GenerateConfig, ViewSpec, generate, shard_file};
+use drape::progress::Progress;
 use drape::{Error, dataset};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -44,8 +45,6 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-fn quiet(_: drape::generate::Progress) {}
-
 fn bytes(dir: &Path, f: &str) -> Vec<u8> {
     fs::read(dir.join(f)).unwrap()
 }
@@ -54,9 +53,9 @@ fn bytes(dir: &Path, f: &str) -> Vec<u8> {
 fn deterministic_resumable_and_refuses_a_changed_config() {
     let cfg = tiny();
     let (a, b) = (scratch("a"), scratch("b"));
-    let r = generate(&a, &cfg, false, 2, &render(), &quiet).unwrap();
+    let r = generate(&a, &cfg, false, 2, &render(), Progress::NONE).unwrap();
     assert_eq!((r.written, r.skipped), (2, 0));
-    generate(&b, &cfg, false, 1, &render(), &quiet).unwrap();
+    generate(&b, &cfg, false, 1, &render(), Progress::NONE).unwrap();
     let files = [shard_file("shorts", 1), shard_file("shorts", 7)];
     for f in &files {
         assert_eq!(
@@ -86,7 +85,7 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
     fs::remove_file(a.join(&files[1])).unwrap();
     fs::write(a.join(format!(".{}.partial", files[1])), b"half a shard").unwrap();
     let before = fs::metadata(a.join(&files[0])).unwrap().modified().unwrap();
-    let r = generate(&a, &cfg, false, 1, &render(), &quiet).unwrap();
+    let r = generate(&a, &cfg, false, 1, &render(), Progress::NONE).unwrap();
     assert_eq!((r.written, r.skipped), (1, 1));
     assert_eq!(
         fs::metadata(a.join(&files[0])).unwrap().modified().unwrap(),
@@ -103,7 +102,7 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
     assert_eq!(v["code_version"], drape::generate::code_version().as_str());
     v["code_version"] = "0.1.0 (drape solver revision 8)".into();
     fs::write(&manifest, serde_json::to_vec(&v).unwrap()).unwrap();
-    match generate(&a, &cfg, false, 1, &render(), &quiet) {
+    match generate(&a, &cfg, false, 1, &render(), Progress::NONE) {
         Err(Error::ConfigChanged { field, old, .. }) => {
             assert_eq!(
                 (field.as_str(), old.as_str()),
@@ -119,11 +118,11 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
         seed: 6,
         ..cfg.clone()
     };
-    match generate(&a, &other, false, 1, &render(), &quiet) {
+    match generate(&a, &other, false, 1, &render(), Progress::NONE) {
         Err(Error::ConfigChanged { field, .. }) => assert_eq!(field, "seed"),
         r => panic!("expected a refusal, got {r:?}"),
     }
-    let r = generate(&a, &other, true, 1, &render(), &quiet).unwrap();
+    let r = generate(&a, &other, true, 1, &render(), Progress::NONE).unwrap();
     assert_eq!(r.written, 2);
     assert_ne!(
         bytes(&a, &files[0]),
@@ -134,7 +133,7 @@ fn deterministic_resumable_and_refuses_a_changed_config() {
     // A damaged finished shard is re-verified on resume, rewritten and reported.
     let kept = bytes(&a, &files[0]);
     fs::write(a.join(&files[0]), b"not an mcap file").unwrap();
-    let r = generate(&a, &other, false, 1, &render(), &quiet).unwrap();
+    let r = generate(&a, &other, false, 1, &render(), Progress::NONE).unwrap();
     assert_eq!((r.written, r.skipped), (1, 1));
     assert_eq!(r.rewritten.len(), 1);
     assert_eq!(r.rewritten[0].0, files[0]);
@@ -151,7 +150,7 @@ fn bad_requests_are_clear_errors() {
         garments: vec!["kilt".into()],
         ..tiny()
     };
-    let e = generate(&out, &unknown, false, 1, &render(), &quiet)
+    let e = generate(&out, &unknown, false, 1, &render(), Progress::NONE)
         .unwrap_err()
         .to_string();
     assert!(e.contains("kilt") && e.contains("sweater"), "{e}");
@@ -159,7 +158,7 @@ fn bad_requests_are_clear_errors() {
         labels: Some(vec![26]),
         ..tiny()
     };
-    let e = generate(&out, &label, true, 1, &render(), &quiet)
+    let e = generate(&out, &label, true, 1, &render(), Progress::NONE)
         .unwrap_err()
         .to_string();
     assert!(e.contains("26") && e.contains("shorts"), "{e}");
@@ -167,7 +166,7 @@ fn bad_requests_are_clear_errors() {
         sensor: "lidar".into(),
         ..tiny()
     };
-    let e = generate(&out, &sensor, true, 1, &render(), &quiet)
+    let e = generate(&out, &sensor, true, 1, &render(), Progress::NONE)
         .unwrap_err()
         .to_string();
     assert!(e.contains("lidar"), "{e}");
@@ -175,9 +174,16 @@ fn bad_requests_are_clear_errors() {
     // An output path below a regular file cannot be created.
     let file = scratch("file");
     fs::write(&file, b"x").unwrap();
-    let e = generate(&file.join("sub"), &tiny(), false, 1, &render(), &quiet)
-        .unwrap_err()
-        .to_string();
+    let e = generate(
+        &file.join("sub"),
+        &tiny(),
+        false,
+        1,
+        &render(),
+        Progress::NONE,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("sub"), "{e}");
     fs::remove_file(&file).ok();
     fs::remove_dir_all(&out).ok();
@@ -245,8 +251,8 @@ fn varied_drapes_are_recorded_seeded_and_deterministic() {
         ..tiny()
     };
     let (a, b) = (scratch("vary-a"), scratch("vary-b"));
-    generate(&a, &cfg, false, 2, &render(), &quiet).unwrap();
-    generate(&b, &cfg, false, 1, &render(), &quiet).unwrap();
+    generate(&a, &cfg, false, 2, &render(), Progress::NONE).unwrap();
+    generate(&b, &cfg, false, 1, &render(), Progress::NONE).unwrap();
     let files = ["shorts_007-00.mcap", "shorts_007-01.mcap"];
     for f in files {
         assert_eq!(bytes(&a, f), bytes(&b, f), "{f} depends on the job count");
@@ -287,7 +293,7 @@ fn varied_drapes_are_recorded_seeded_and_deterministic() {
         grasps: "random:2".parse().unwrap(),
         ..tiny()
     };
-    generate(&r, &rc, false, 2, &render(), &quiet).unwrap();
+    generate(&r, &rc, false, 2, &render(), Progress::NONE).unwrap();
     let ds = dataset::Dataset::open(&r).unwrap();
     assert_eq!(ds.manifest.shards.len(), 2);
     for s in &ds.manifest.shards {
@@ -309,14 +315,14 @@ fn varied_drapes_are_recorded_seeded_and_deterministic() {
         sensor: "ideal".into(),
         ..tiny()
     };
-    generate(&s5, &plain, false, 1, &render(), &quiet).unwrap();
+    generate(&s5, &plain, false, 1, &render(), Progress::NONE).unwrap();
     generate(
         &s6,
         &GenerateConfig { seed: 6, ..plain },
         false,
         1,
         &render(),
-        &quiet,
+        Progress::NONE,
     )
     .unwrap();
     let mesh = |d: &Path| {
@@ -360,7 +366,7 @@ fn bad_variations_are_refused_before_any_work() {
             variation: v,
             ..tiny()
         };
-        match generate(&out, &cfg, false, 1, &render(), &quiet) {
+        match generate(&out, &cfg, false, 1, &render(), Progress::NONE) {
             Err(Error::Invalid { field: f, .. }) => assert_eq!(f, field),
             r => panic!("{field}: expected a refusal, got {r:?}"),
         }
@@ -375,7 +381,7 @@ fn bad_variations_are_refused_before_any_work() {
         perturb_material: -1.0,
         ..tiny()
     };
-    assert!(generate(&out, &neg, false, 1, &render(), &quiet).is_err());
+    assert!(generate(&out, &neg, false, 1, &render(), Progress::NONE).is_err());
     fs::remove_dir_all(&out).ok();
 }
 
@@ -384,7 +390,7 @@ fn the_three_phases_by_hand_write_what_generate_writes() {
     use drape::generate::{Plan, ShardOutcome, finish, make_planned_shard, prepare};
     let cfg = tiny();
     let (a, b) = (scratch("phases-a"), scratch("phases-b"));
-    generate(&a, &cfg, false, 1, &render(), &quiet).unwrap();
+    generate(&a, &cfg, false, 1, &render(), Progress::NONE).unwrap();
     fs::create_dir_all(&b).unwrap();
     let lock = drape::lock::DatasetLock::acquire(&b).unwrap();
     // The plan crosses a process boundary as JSON; the shards run in reverse order.

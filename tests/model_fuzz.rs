@@ -12,6 +12,7 @@ use drape::pipeline::model::{MODEL_FORMAT, MODEL_MAGIC, Model};
 use drape::pipeline::recognize::Recognizer;
 use drape::pipeline::synthetic::{SyntheticConfig, write_dataset};
 use drape::pipeline::{PipelineConfig, train::train};
+use drape::progress::Progress;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use serde_json::Value;
@@ -112,7 +113,7 @@ fn base() -> Base {
     let mut cfg = PipelineConfig::small();
     cfg.dict.n_atoms = 8;
     cfg.classifier.layer1_features = classifier::Layer1Features::Columns { start: 0, len: 8 };
-    let model = train(&data, &cfg, false).unwrap();
+    let model = train(&data, &cfg, Progress::NONE).unwrap();
     let path = dir.join("model.drape");
     model.save(&path).unwrap();
     let bytes = std::fs::read(&path).unwrap();

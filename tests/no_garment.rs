@@ -14,6 +14,7 @@ use drape::pipeline::range::STATS;
 use drape::pipeline::recognize::{Recognition, Recognizer};
 use drape::pipeline::train::{dataset_features, train};
 use drape::pipeline::{Model, PipelineConfig};
+use drape::progress::Progress;
 use drape::variation::Variation;
 use std::path::PathBuf;
 
@@ -46,8 +47,6 @@ fn config(seed: u64, views: ViewSpec, variation: Variation) -> GenerateConfig {
         ..Default::default()
     }
 }
-
-fn quiet(_: drape::generate::Progress) {}
 
 fn render() -> RenderConfig {
     RenderConfig {
@@ -147,8 +146,8 @@ fn trained() -> (Model, PathBuf) {
             ..Variation::train()
         },
     );
-    generate(&train_dir, &cfg, false, 2, &render(), &quiet).unwrap();
-    let model = train(&train_dir, &PipelineConfig::small(), false).unwrap();
+    generate(&train_dir, &cfg, false, 2, &render(), Progress::NONE).unwrap();
+    let model = train(&train_dir, &PipelineConfig::small(), Progress::NONE).unwrap();
     (model, train_dir)
 }
 
@@ -167,7 +166,7 @@ fn walls_boxes_and_empty_scenes_are_no_garment_and_held_out_drapes_are_garments(
         false,
         2,
         &render(),
-        &quiet,
+        Progress::NONE,
     )
     .unwrap();
     let ds = Dataset::open(&test_dir).unwrap();
@@ -199,7 +198,7 @@ fn walls_boxes_and_empty_scenes_are_no_garment_and_held_out_drapes_are_garments(
         "held-out garments called no garment: {rejected:#?}"
     );
     // The evaluation's count of the same (from the renderer's masks, not segmentation).
-    let (_, fs) = dataset_features(&test_dir, &model, false).unwrap();
+    let (_, fs) = dataset_features(&test_dir, &model, Progress::NONE).unwrap();
     let sc = drape::pipeline::eval::screen(&model.range, &fs).unwrap();
     assert_eq!((sc.grasps, sc.no_garment, sc.views), (9, 0, fs.len()));
 

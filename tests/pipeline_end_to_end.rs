@@ -10,6 +10,7 @@ use drape::pipeline::recognize::Recognizer;
 use drape::pipeline::synthetic::{SyntheticConfig, write_dataset};
 use drape::pipeline::train::{Training, dataset_features, shard_features, shard_sample, train};
 use drape::pipeline::{PipelineConfig, PipelineError};
+use drape::progress::{Event, Progress};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -48,7 +49,7 @@ fn fixture() -> &'static Fixture {
             },
         )
         .unwrap();
-        let model = train(&train_dir, &PipelineConfig::small(), false).unwrap();
+        let model = train(&train_dir, &PipelineConfig::small(), Progress::NONE).unwrap();
         let model_path = dir.join("model.drape");
         model.save(&model_path).unwrap();
         Fixture {
@@ -59,6 +60,36 @@ fn fixture() -> &'static Fixture {
             model,
         }
     })
+}
+
+/// Training reports its phases to the progress callback, in order, each with its size, and
+/// draws nothing itself; the model is the same with or without a callback.
+#[test]
+fn training_reports_its_phases_to_the_callback() {
+    let f = fixture();
+    let seen = std::sync::Mutex::new(Vec::new());
+    let record = |e: Event<'_>| {
+        if let Event::Begin { phase, total } = e {
+            seen.lock().unwrap().push((phase, total));
+        }
+    };
+    let model = train(
+        &f.train_dir,
+        &PipelineConfig::small(),
+        Progress::new(&record),
+    )
+    .unwrap();
+    assert_eq!(model.fingerprint(), f.model.fingerprint());
+    let seen = seen.into_inner().unwrap();
+    let phases: Vec<&str> = seen.iter().map(|p| p.0).collect();
+    assert_eq!(
+        phases,
+        ["read+crop", "sample", "codebook", "features", "svm"]
+    );
+    assert_eq!(seen[0].1, 12, "one unit a shard");
+    // One unit a view with a garment pixel.
+    assert!(seen[1].1 > 0 && seen[1].1 as usize <= 3 * 4 * 12);
+    assert_eq!(seen[3].1, seen[1].1);
 }
 
 /// The shard tasks of a cluster, run one by one in reverse (as a cluster may finish them), then
@@ -83,19 +114,19 @@ fn training_shard_by_shard_gives_the_model_of_train() {
         .to_string();
     assert!(err.contains("next is 0 of 12"), "{err}");
     assert!(
-        run.learn_codebook(false).is_err(),
+        run.learn_codebook(Progress::NONE).is_err(),
         "no codebook before every sample"
     );
     for (s, part) in samples.into_iter().rev().enumerate() {
         run.add_sample(s, part).unwrap();
     }
-    let codebook = run.learn_codebook(false).unwrap().clone();
+    let codebook = run.learn_codebook(Progress::NONE).unwrap().clone();
     assert_eq!(codebook, f.model.codebook);
     for s in 0..n {
         let part = shard_features(&ds, s, &garments, &cfg, &codebook).unwrap();
         run.add_features(s, part).unwrap();
     }
-    let model = run.finish(false).unwrap();
+    let model = run.finish(Progress::NONE).unwrap();
     assert_eq!(model.fingerprint(), f.model.fingerprint());
     assert_eq!(model.classifier, f.model.classifier);
     assert_eq!(model.range, f.model.range);
@@ -111,7 +142,7 @@ fn training_shard_by_shard_gives_the_model_of_train() {
             seed: 1,
             ..PipelineConfig::small()
         },
-        false,
+        Progress::NONE,
     )
     .unwrap();
     assert_ne!(other.fingerprint(), f.model.fingerprint());
@@ -132,7 +163,7 @@ fn training_is_deterministic_and_the_model_round_trips() {
         f.model.training.views + f.model.training.views_skipped,
         3 * 4 * 12
     );
-    let again = train(&f.train_dir, &PipelineConfig::small(), false).unwrap();
+    let again = train(&f.train_dir, &PipelineConfig::small(), Progress::NONE).unwrap();
     assert_eq!(again.codebook, f.model.codebook, "same seed, same codebook");
     assert_eq!(again.classifier, f.model.classifier, "same seed, same SVMs");
 }
@@ -140,11 +171,11 @@ fn training_is_deterministic_and_the_model_round_trips() {
 #[test]
 fn evaluation_protocols_and_report() {
     let f = fixture();
-    let (_, trainf) = dataset_features(&f.train_dir, &f.model, false).unwrap();
-    let (_, testf) = dataset_features(&f.test_dir, &f.model, false).unwrap();
+    let (_, trainf) = dataset_features(&f.train_dir, &f.model, Progress::NONE).unwrap();
+    let (_, testf) = dataset_features(&f.test_dir, &f.model, Progress::NONE).unwrap();
     assert_eq!(testf.len(), 3 * 4 * 6);
     // On its own training data layer 1 must be (nearly) always right.
-    let self_ev = evaluate(&f.model, &trainf, &trainf, false, false).unwrap();
+    let self_ev = evaluate(&f.model, &trainf, &trainf, false, Progress::NONE).unwrap();
     let all = self_ev.test.iter().find(|r| r.group == "All").unwrap();
     let pairs: Vec<_> = all
         .trials
@@ -168,7 +199,7 @@ fn evaluation_protocols_and_report() {
             );
         }
     }
-    let ev = evaluate(&f.model, &trainf, &testf, true, false).unwrap();
+    let ev = evaluate(&f.model, &trainf, &testf, true, Progress::NONE).unwrap();
     assert_eq!(ev.test.len(), 3);
     for r in &ev.test {
         assert_eq!(r.trials.len(), 12);
@@ -393,7 +424,7 @@ fn bad_inputs_are_clear_errors() {
         },
     )
     .unwrap();
-    let e = train(&one, &PipelineConfig::small(), false)
+    let e = train(&one, &PipelineConfig::small(), Progress::NONE)
         .unwrap_err()
         .to_string();
     assert!(
@@ -411,7 +442,7 @@ fn bad_inputs_are_clear_errors() {
         },
     )
     .unwrap();
-    let e = train(&single, &PipelineConfig::small(), false)
+    let e = train(&single, &PipelineConfig::small(), Progress::NONE)
         .unwrap_err()
         .to_string();
     assert!(e.contains("only one garment category"), "{e}");
@@ -512,7 +543,7 @@ fn external_test_sets_score_like_drape_test_sets() {
     .unwrap();
     assert!(is_external(&dir) && !is_external(&f.test_dir));
     let ext = evaluate_model(&f.model, &external_features(&dir, &f.model).unwrap()).unwrap();
-    let (_, testf) = dataset_features(&f.train_dir, &f.model, false).unwrap();
+    let (_, testf) = dataset_features(&f.train_dir, &f.model, Progress::NONE).unwrap();
     let own = evaluate_model(&f.model, &testf).unwrap();
     let (a, b) = (&ext.test[0].trials, &own.test[0].trials);
     assert_eq!(a.len(), 12);

@@ -4,6 +4,7 @@
 use depth_render::{Backend, Intrinsics, RenderConfig};
 use drape::dataset::{self, Pinhole, ShardMeta, ViewRecord, read_shard, write_shard};
 use drape::generate::{GenerateConfig, ViewSpec, generate, shard_file};
+use drape::progress::{Event, Progress};
 use drape::{Error, pipeline::input};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -138,13 +139,17 @@ fn render() -> RenderConfig {
 fn one_writer_per_dataset_and_damaged_shards_are_rewritten() {
     let out = scratch("lock");
     let second = std::sync::Mutex::new(None);
-    let r = generate(&out, &tiny(), false, 1, &render(), &|p| {
-        if let drape::generate::Progress::Planned { .. } = p {
+    let hook = |e: Event<'_>| {
+        if let Event::Begin {
+            phase: "shards", ..
+        } = e
+        {
             // The first run holds the lock from here on.
-            *second.lock().unwrap() = Some(generate(&out, &tiny(), false, 1, &render(), &|_| {}));
+            *second.lock().unwrap() =
+                Some(generate(&out, &tiny(), false, 1, &render(), Progress::NONE));
         }
-    })
-    .unwrap();
+    };
+    let r = generate(&out, &tiny(), false, 1, &render(), Progress::new(&hook)).unwrap();
     assert_eq!(r.written, 1);
     match second.into_inner().unwrap() {
         Some(Err(Error::Locked { holder, .. })) => {
@@ -171,7 +176,7 @@ fn one_writer_per_dataset_and_damaged_shards_are_rewritten() {
     let e = ds.shards().next().unwrap().unwrap_err().to_string();
     assert!(e.contains(&file) && e.contains("damaged"), "{e}");
 
-    let r = generate(&out, &tiny(), false, 1, &render(), &|_| {}).unwrap();
+    let r = generate(&out, &tiny(), false, 1, &render(), Progress::NONE).unwrap();
     assert_eq!((r.written, r.skipped, r.rewritten.len()), (1, 0, 1));
     assert_eq!(r.rewritten[0].0, file);
     assert_eq!(
@@ -179,7 +184,7 @@ fn one_writer_per_dataset_and_damaged_shards_are_rewritten() {
         good,
         "the rewrite is the same shard"
     );
-    let r = generate(&out, &tiny(), false, 1, &render(), &|_| {}).unwrap();
+    let r = generate(&out, &tiny(), false, 1, &render(), Progress::NONE).unwrap();
     assert_eq!((r.written, r.skipped), (0, 1));
     fs::remove_dir_all(&out).ok();
 }
@@ -188,7 +193,7 @@ fn one_writer_per_dataset_and_damaged_shards_are_rewritten() {
 fn bad_generation_requests_are_refused_before_any_work() {
     let out = std::env::temp_dir().join(format!("drape-rel-never-{}", std::process::id()));
     let refused = |cfg: GenerateConfig, words: &[&str]| {
-        let e = generate(&out, &cfg, false, 1, &render(), &|_| {})
+        let e = generate(&out, &cfg, false, 1, &render(), Progress::NONE)
             .unwrap_err()
             .to_string();
         for w in words {

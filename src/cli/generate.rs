@@ -1,10 +1,10 @@
 //! `drape generate`: a dataset, resumable, with progress.
 
-use super::{CliResult, Labels, bar, parse_labels, parse_size};
+use super::{CliResult, Labels, parse_labels, parse_size, with_bars};
 use clap::ValueEnum;
 use cloth_sim::{Size, sim};
 use drape::Result;
-use drape::generate::{GenerateConfig, Progress, ViewSpec, generate};
+use drape::generate::{GenerateConfig, ViewSpec, generate};
 use drape::variation::{GraspSpec, Variation};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -167,38 +167,8 @@ pub(super) fn run_generate(
     jobs: usize,
     render: &depth_render::RenderConfig,
 ) -> Result<()> {
-    let pb = bar(0, "shards");
     let t = Instant::now();
-    let report = generate(out, cfg, force, jobs, render, &|p| match p {
-        Progress::Planned { shards, skipped } => {
-            pb.set_length(shards as u64);
-            pb.set_position(skipped as u64);
-            if skipped > 0 {
-                pb.println(format!(
-                    "resuming: {skipped} of {shards} shards already complete"
-                ));
-            }
-        }
-        Progress::Stage { shard, stage } => pb.set_message(format!("{shard}: {stage}")),
-        Progress::Done { .. } => pb.inc(1),
-    })?;
-    pb.finish_with_message("done");
-    println!(
-        "{}: {} shards written, {} already complete, in {:.1} s",
-        out.display(),
-        report.written,
-        report.skipped,
-        t.elapsed().as_secs_f64()
-    );
-    for (file, why) in &report.rewritten {
-        println!("warning: rewrote {file}, which was damaged: {why}");
-    }
-    if !report.not_at_rest.is_empty() {
-        println!(
-            "warning: {} drapes hit the step budget before rest: {}",
-            report.not_at_rest.len(),
-            report.not_at_rest.join(", ")
-        );
-    }
+    let report = with_bars(|p| generate(out, cfg, force, jobs, render, p))?;
+    println!("{}", report.describe(out, t.elapsed().as_secs_f64()));
     Ok(())
 }

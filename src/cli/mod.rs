@@ -14,7 +14,9 @@ mod train;
 use clap::{Parser, Subcommand};
 use cloth_sim::Size;
 use drape::pipeline;
+use drape::progress::{Event, Progress};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::sync::Mutex;
 
 #[derive(Parser)]
 #[command(name = "drape", version, about = "Recognise a hanging garment's category and grasp point from depth images, learned from simulation", long_about = None)]
@@ -96,6 +98,47 @@ fn bar(len: u64, what: &str) -> ProgressBar {
     );
     pb.set_prefix(what.to_string());
     pb
+}
+
+/// Runs `f` with its progress drawn as bars on stderr, one per phase (a spinner for a phase
+/// that is not counted); notes are printed on stdout.
+fn with_bars<T>(f: impl FnOnce(Progress<'_>) -> T) -> T {
+    let bars: Mutex<Vec<(&'static str, ProgressBar)>> = Mutex::new(Vec::new());
+    let draw = |e: Event<'_>| {
+        let mut bars = bars.lock().unwrap_or_else(|e| e.into_inner());
+        match e {
+            Event::Begin { phase, total } => {
+                let pb = bar(total, phase);
+                if total == 0 {
+                    pb.enable_steady_tick(std::time::Duration::from_millis(200));
+                }
+                bars.push((phase, pb));
+            }
+            Event::Advance {
+                phase,
+                done,
+                message,
+            } => {
+                if let Some((_, pb)) = bars.iter().rev().find(|(p, _)| *p == phase) {
+                    pb.set_position(done);
+                    if let Some(m) = message {
+                        pb.set_message(m.to_string());
+                    }
+                }
+            }
+            // On stdout, with the bars (on stderr, when it is a terminal) out of the way.
+            Event::Note(line) => match bars.last() {
+                Some((_, pb)) => pb.suspend(|| println!("{line}")),
+                None => println!("{line}"),
+            },
+            Event::End { phase } => {
+                if let Some(i) = bars.iter().rposition(|(p, _)| *p == phase) {
+                    bars.remove(i).1.finish_and_clear();
+                }
+            }
+        }
+    };
+    f(Progress::new(&draw))
 }
 
 fn parse_size(s: &str) -> std::result::Result<Size, String> {

@@ -1,6 +1,6 @@
 //! `drape select`: hyperparameters chosen on validation sets ([`drape::pipeline::select`]).
 
-use super::{CliResult, pipeline_err};
+use super::{CliResult, pipeline_err, with_bars};
 use drape::dataset;
 use drape::pipeline::{self, train::TrainOptions};
 use std::path::PathBuf;
@@ -48,7 +48,7 @@ pub fn run(a: Args) -> CliResult<()> {
         vote_threshold: a.vote_threshold,
     };
     let t = Instant::now();
-    let sel = pipeline::select::select(&a.data, &a.validation, &base, &grid, true)
+    let sel = with_bars(|p| pipeline::select::select(&a.data, &a.validation, &base, &grid, p))
         .map_err(pipeline_err)?;
     let out = a.out;
     dataset::write_atomic(

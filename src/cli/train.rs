@@ -1,6 +1,6 @@
 //! `drape train`: dataset → model file.
 
-use super::{CliResult, pipeline_err};
+use super::{CliResult, pipeline_err, with_bars};
 use drape::pipeline::{self, Model, PipelineConfig, train::TrainOptions};
 use std::path::{Path, PathBuf};
 
@@ -61,22 +61,8 @@ pub fn run(a: Args) -> CliResult<()> {
 
 /// Trains, writes the model and says what training saw and how long each pass took.
 pub(super) fn run_train(data: &Path, out: &Path, cfg: &PipelineConfig) -> CliResult<Model> {
-    // Before training, not after it: an unwritable --out wasted the whole run.
-    drape::config_check::output_file(out)?;
-    let model = pipeline::train::train(data, cfg, true).map_err(pipeline_err)?;
-    model.save(out).map_err(pipeline_err)?;
-    let t = &model.training;
-    println!(
-        "{}: trained on {} views of {} shards ({} skipped) in {:.1} s (sample {:.1} s, codebook {:.1} s, features {:.1} s, SVMs {:.1} s)",
-        out.display(),
-        t.views,
-        t.shards,
-        t.views_skipped,
-        t.seconds_total,
-        t.seconds_sift_sample,
-        t.seconds_codebook,
-        t.seconds_features,
-        t.seconds_svm
-    );
+    let model =
+        with_bars(|p| pipeline::train::train_to_file(data, out, cfg, p)).map_err(pipeline_err)?;
+    println!("{}", model.training.describe(out));
     Ok(model)
 }

@@ -22,6 +22,7 @@ use super::PipelineConfig;
 use super::error::Result;
 use super::model::{GarmentInfo, Model};
 use super::train::{FeatureSet, fit_classifier};
+use crate::progress::Progress;
 use classifier::{LinearSvm, TwoLayerClassifier, label_pruning};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -402,19 +403,17 @@ pub fn evaluate(
     train: &FeatureSet,
     test: &FeatureSet,
     unseen: bool,
-    show: bool,
+    progress: Progress<'_>,
 ) -> Result<Evaluation> {
     let t0 = std::time::Instant::now();
     let cfg = &model.config;
-    let pb = super::train::bar(0, "table I", show);
-    pb.enable_steady_tick(std::time::Duration::from_millis(200));
+    let pb = progress.phase("table I", 0);
     let t1 = table1(train, &model.garments, cfg)?;
-    pb.finish_and_clear();
+    drop(pb);
     let mut results = Vec::new();
     for (name, groups) in table2_groups() {
-        let pb = super::train::bar(0, "table II", show);
-        pb.set_message(name.clone());
-        pb.enable_steady_tick(std::time::Duration::from_millis(200));
+        let pb = progress.phase("table II", 0);
+        pb.message(&name);
         let all = groups.len() == 5 && cfg.train_groups.is_none();
         let clf = if all {
             model.classifier.clone()
@@ -431,7 +430,7 @@ pub fn evaluate(
             group: name,
             trials: test_trials(&clf, test, &model.garments)?,
         });
-        pb.finish_and_clear();
+        drop(pb);
     }
     Ok(Evaluation {
         table1: t1,
@@ -442,6 +441,98 @@ pub fn evaluate(
         screening: screen(&model.range, test),
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// `drape eval` as a library call: scores the model file `model_path` on its test sets (drape
+/// datasets or external directories, [`super::external`]; none = `data` itself, flagged in the
+/// report), Table I on `data` unless `model_only`, and writes the report into `out`. Returns
+/// the model, the evaluation and the report's path.
+pub fn evaluate_dirs(
+    model_path: &std::path::Path,
+    data: &std::path::Path,
+    test: &[std::path::PathBuf],
+    model_only: bool,
+    out: &std::path::Path,
+    progress: Progress<'_>,
+) -> Result<(Model, Evaluation, std::path::PathBuf)> {
+    let model = Model::load(model_path)?;
+    let mut sets = Vec::new();
+    for p in test {
+        sets.push(if super::external::is_external(p) {
+            super::external::external_features(p, &model)?
+        } else {
+            super::train::dataset_features(p, &model, progress)?.1
+        });
+    }
+    let test_names = if test.is_empty() {
+        data.display().to_string()
+    } else {
+        test.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join("`, `")
+    };
+    let ev = if model_only {
+        if sets.is_empty() {
+            return Err(super::PipelineError::Invalid {
+                field: "model-only",
+                value: "set".into(),
+                message: "needs at least one --test set".into(),
+            });
+        }
+        evaluate_model(&model, &concat(sets))?
+    } else {
+        let (_, train) = super::train::dataset_features(data, &model, progress)?;
+        let unseen = !sets.is_empty();
+        let testf = if unseen { concat(sets) } else { train.clone() };
+        evaluate(&model, &train, &testf, unseen, progress)?
+    };
+    let report = super::report::write_report(
+        out,
+        &model,
+        &ev,
+        model_path,
+        data,
+        std::path::Path::new(&test_names),
+    )?;
+    Ok((model, ev, report))
+}
+
+/// The headline figures of an evaluation, a line each: Table I's best rank per garment, then
+/// each Table II group's category accuracy, discard rate and grasps within 15 cm.
+pub fn summary(model: &Model, ev: &Evaluation) -> String {
+    let mut s = String::new();
+    for g in &model.garments {
+        let best = ev
+            .table1
+            .iter()
+            .filter(|c| c.garment == g.name)
+            .min_by(|a, b| a.mean_rank.total_cmp(&b.mean_rank));
+        if let Some(b) = best {
+            s += &format!(
+                "Table I  {:<8} best rank {:.2} ({})\n",
+                g.name, b.mean_rank, b.group
+            );
+        }
+    }
+    for r in &ev.test {
+        let pairs: Vec<_> = r
+            .trials
+            .iter()
+            .map(|t| (t.true_category, t.category))
+            .collect();
+        let (a, d, _, _) = category_accuracy(&pairs);
+        let dist: Vec<Option<f64>> = r.trials.iter().map(|t| t.score_cm()).collect();
+        let w = cumulative_within(&dist, &[15.0])[0];
+        s += &format!(
+            "Table II {:<14} category accuracy {:.1} %, discarded {:.1} %, within 15 cm {:.1} %\n",
+            r.group,
+            100.0 * a,
+            100.0 * d,
+            100.0 * w
+        );
+    }
+    s
 }
 
 #[cfg(test)]

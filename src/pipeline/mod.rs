@@ -22,6 +22,7 @@
 //! * [`synthetic`]: small stand-in datasets in the real format for tests, benches and
 //!   `drape demo --synthetic` (not draped garments).
 
+pub mod demo;
 pub mod error;
 pub mod eval;
 pub mod external;
@@ -117,7 +118,7 @@ impl Default for PipelineConfig {
             },
             // Chosen on validation (docs/paper-scale/chosen.md): the garment's size in metres
             // beside the pooled codes; not in the paper.
-            metric_weight: 1.0,
+            metric_weight: 3.0,
             train_groups: None,
             seed: 0,
         }
@@ -174,6 +175,9 @@ impl PipelineConfig {
                 layer1_features: Layer1Features::Columns { start: 0, len: k },
                 ..d.classifier
             },
+            // Not chosen on validation: the weight the small configuration's tests were
+            // written for.
+            metric_weight: 1.0,
             ..d
         }
     }

@@ -67,6 +67,24 @@ pub struct TrainingSummary {
     pub seconds_total: f64,
 }
 
+impl TrainingSummary {
+    /// What training saw and how long each pass took, for a person (`out`: the model file).
+    pub fn describe(&self, out: &Path) -> String {
+        format!(
+            "{}: trained on {} views of {} shards ({} skipped) in {:.1} s (sample {:.1} s, codebook {:.1} s, features {:.1} s, SVMs {:.1} s)",
+            out.display(),
+            self.views,
+            self.shards,
+            self.views_skipped,
+            self.seconds_total,
+            self.seconds_sift_sample,
+            self.seconds_codebook,
+            self.seconds_features,
+            self.seconds_svm
+        )
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Model {
     pub format: u32,

@@ -21,6 +21,7 @@ use super::train::{
     sample_descriptors,
 };
 use crate::dataset::Dataset;
+use crate::progress::Progress;
 use ::features::DenseSift;
 use serde::Serialize;
 use sparse_code::{DictionaryLearner, Encoder};
@@ -113,7 +114,7 @@ pub fn select(
     validation: &[PathBuf],
     base: &PipelineConfig,
     grid: &Grid,
-    show: bool,
+    progress: Progress<'_>,
 ) -> Result<Selection> {
     if validation.is_empty()
         || grid.lambda.is_empty()
@@ -139,14 +140,14 @@ pub fn select(
         cfg.metric_weight = 1.0;
         cfg.validate()?;
         let dsift = DenseSift::new(cfg.sift.clone())?;
-        let views = load_views(&ds, &garments, &cfg, show)?;
+        let views = load_views(&ds, &garments, &cfg, progress)?;
         let sample = sample_descriptors(
             &views,
             &dsift,
             cfg.descriptors_per_view,
             cfg.max_codebook_samples,
             cfg.seed,
-            show,
+            progress,
         )?;
         let mut learner = DictionaryLearner::new(sparse_code::DictConfig {
             seed: cfg.seed,
@@ -154,7 +155,7 @@ pub fn select(
         })?;
         let codebook = learner.fit(&sample, sample.len() / 128, 128)?.clone();
         let encoder = Encoder::new(&codebook, &cfg.dict.lasso_config())?;
-        let train = pooled_features(&views, &dsift, &encoder, &cfg, codebook.k, show)?;
+        let train = pooled_features(&views, &dsift, &encoder, &cfg, codebook.k, progress)?;
         drop(views);
         let mut vals = Vec::new();
         for v in validation {
@@ -166,10 +167,10 @@ pub fn select(
                     train_groups: None,
                     ..cfg.clone()
                 },
-                show,
+                progress,
             )?;
             vals.push(pooled_features(
-                &vv, &dsift, &encoder, &cfg, codebook.k, show,
+                &vv, &dsift, &encoder, &cfg, codebook.k, progress,
             )?);
         }
         let val = concat(vals);
@@ -183,14 +184,12 @@ pub fn select(
                 clf.config.vote_threshold = t;
                 let trials = test_trials(&clf, &va, &garments)?;
                 let (score, accuracy, discarded) = score(&trials, garments.len());
-                if show {
-                    eprintln!(
-                        "λ = {lambda}, metric weight {w}, vote threshold {t}: within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} %",
-                        100.0 * score,
-                        100.0 * accuracy,
-                        100.0 * discarded
-                    );
-                }
+                progress.note(&format!(
+                    "λ = {lambda}, metric weight {w}, vote threshold {t}: within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} %",
+                    100.0 * score,
+                    100.0 * accuracy,
+                    100.0 * discarded
+                ));
                 candidates.push(Candidate {
                     lambda,
                     metric_weight: w,

@@ -19,10 +19,10 @@ use super::range::{ObjectStats, TrainingRange};
 use super::view::{self, ViewCrop};
 use crate::dataset::Dataset;
 use crate::generate::{GenerateConfig, is_garment_file, load_garment};
+use crate::progress::Progress;
 use crate::variation::GraspTruth;
 use ::features::DenseSift;
 use classifier::TwoLayerClassifier;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::SeedableRng;
 use rand::seq::index::sample;
 use rand_chacha::ChaCha8Rng;
@@ -148,26 +148,6 @@ impl FeatureSet {
             ..Default::default()
         }
     }
-}
-
-pub(crate) fn bar(len: u64, prefix: &str, show: bool) -> ProgressBar {
-    let pb = ProgressBar::with_draw_target(
-        Some(len),
-        if show {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{prefix:>10} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
-        )
-        .unwrap()
-        .progress_chars("=> "),
-    );
-    pb.set_prefix(prefix.to_string());
-    pb
 }
 
 /// The garments of a dataset, in category-id order (sorted by name), with their geometry
@@ -334,16 +314,15 @@ pub fn load_views(
     ds: &Dataset,
     garments: &[GarmentInfo],
     cfg: &PipelineConfig,
-    show: bool,
+    progress: Progress<'_>,
 ) -> Result<ViewSet> {
-    let pb = bar(ds.manifest.shards.len() as u64, "read+crop", show);
+    let pb = progress.phase("read+crop", ds.manifest.shards.len() as u64);
     let mut set = ViewSet::default();
     for (si, entry) in ds.manifest.shards.iter().enumerate() {
-        pb.set_message(entry.file.clone());
+        pb.message(&entry.file);
         set.append(load_shard_views(ds, si, garments, cfg)?);
-        pb.inc(1);
+        pb.inc();
     }
-    pb.finish_and_clear();
     Ok(set)
 }
 
@@ -362,9 +341,9 @@ pub fn sample_views(
     dsift: &DenseSift,
     per_view: usize,
     seed: u64,
-    show: bool,
+    progress: Progress<'_>,
 ) -> Result<Vec<f32>> {
-    let pb = bar(views.crops.len() as u64, "sample", show);
+    let pb = progress.phase("sample", views.crops.len() as u64);
     // Views come grouped by shard: a view's rank is its distance from its shard's first.
     let mut rank = Vec::with_capacity(views.meta.len());
     for (i, m) in views.meta.iter().enumerate() {
@@ -386,7 +365,7 @@ pub fn sample_views(
                     ::features::FeaturesError::TooSmall { .. }
                     | ::features::FeaturesError::EmptyObject { .. },
                 )) => {
-                    pb.inc(1);
+                    pb.inc();
                     return Ok(Vec::new());
                 }
                 Err(e) => return Err(e),
@@ -396,14 +375,14 @@ pub fn sample_views(
             let picks = sample(&mut rng, n, per_view.min(n));
             let mut idx = picks.into_vec();
             idx.sort_unstable();
-            pb.inc(1);
+            pb.inc();
             Ok(idx
                 .iter()
                 .flat_map(|&j| d.descriptor(j).iter().copied())
                 .collect())
         })
         .collect();
-    pb.finish_and_clear();
+    drop(pb);
     let mut all = Vec::new();
     for p in parts {
         all.extend(p?);
@@ -433,10 +412,10 @@ pub fn sample_descriptors(
     per_view: usize,
     max: usize,
     seed: u64,
-    show: bool,
+    progress: Progress<'_>,
 ) -> Result<Vec<f32>> {
     Ok(cap_sample(
-        sample_views(views, dsift, per_view, seed, show)?,
+        sample_views(views, dsift, per_view, seed, progress)?,
         max,
         seed,
     ))
@@ -449,10 +428,10 @@ pub fn pooled_features(
     encoder: &Encoder<'_>,
     cfg: &PipelineConfig,
     k: usize,
-    show: bool,
+    progress: Progress<'_>,
 ) -> Result<FeatureSet> {
     let d = cfg.feature_dim(k);
-    let pb = bar(views.crops.len() as u64, "features", show);
+    let pb = progress.phase("features", views.crops.len() as u64);
     let rows: Vec<Result<Option<(Vec<f32>, usize, usize)>>> = views
         .crops
         .par_iter()
@@ -480,11 +459,11 @@ pub fn pooled_features(
                     codes.nnz(),
                 )))
             })();
-            pb.inc(1);
+            pb.inc();
             r
         })
         .collect();
-    pb.finish_and_clear();
+    drop(pb);
     let mut out = FeatureSet {
         d,
         truth: views.truth.clone(),
@@ -684,20 +663,47 @@ pub fn merge_json(base: &mut serde_json::Value, over: serde_json::Value) {
 }
 
 /// Trains a model on the dataset in `data`.
-pub fn train(data: &Path, cfg: &PipelineConfig, show: bool) -> Result<Model> {
+pub fn train(data: &Path, cfg: &PipelineConfig, progress: Progress<'_>) -> Result<Model> {
     let mut run = Training::new(data, cfg)?;
-    let views = load_views(&run.ds, &run.garments, cfg, show)?;
+    let views = load_views(&run.ds, &run.garments, cfg, progress)?;
     if views.crops.is_empty() {
         return Err(no_garment_pixel(data));
     }
     run.stats = views.stats();
-    run.sample = sample_views(&views, &run.dsift, cfg.descriptors_per_view, cfg.seed, show)?;
+    run.sample = sample_views(
+        &views,
+        &run.dsift,
+        cfg.descriptors_per_view,
+        cfg.seed,
+        progress,
+    )?;
     run.sampled = run.shards();
-    run.learn_codebook(show)?;
+    run.learn_codebook(progress)?;
     let encoder = Encoder::new(run.codebook()?, &cfg.dict.lasso_config())?;
-    run.features = pooled_features(&views, &run.dsift, &encoder, cfg, run.codebook()?.k, show)?;
+    run.features = pooled_features(
+        &views,
+        &run.dsift,
+        &encoder,
+        cfg,
+        run.codebook()?.k,
+        progress,
+    )?;
     run.featured = run.shards();
-    run.finish(show)
+    run.finish(progress)
+}
+
+/// [`train`], then the model written to `out` (atomically); `out` is checked first, so that an
+/// unwritable path is refused before the work, not after it.
+pub fn train_to_file(
+    data: &Path,
+    out: &Path,
+    cfg: &PipelineConfig,
+    progress: Progress<'_>,
+) -> Result<Model> {
+    crate::config_check::output_file(out)?;
+    let model = train(data, cfg, progress)?;
+    model.save(out)?;
+    Ok(model)
 }
 
 fn no_garment_pixel(data: &Path) -> PipelineError {
@@ -811,7 +817,7 @@ impl Training {
     }
 
     /// Caps the draw and learns the codebook, once every shard's sample is in.
-    pub fn learn_codebook(&mut self, show: bool) -> Result<&sparse_code::Codebook> {
+    pub fn learn_codebook(&mut self, progress: Progress<'_>) -> Result<&sparse_code::Codebook> {
         if self.sampled != self.shards() {
             return Err(self.out_of_order("the codebook", self.sampled, self.sampled));
         }
@@ -837,15 +843,14 @@ impl Training {
             }
             self.seconds_sift_sample = self.t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
-            let pb = bar(0, "codebook", show);
-            pb.set_message(format!("{n_sample} descriptors, k = {}", cfg.dict.n_atoms));
-            pb.enable_steady_tick(std::time::Duration::from_millis(200));
+            let pb = progress.phase("codebook", 0);
+            pb.message(&format!("{n_sample} descriptors, k = {}", cfg.dict.n_atoms));
             let mut learner = DictionaryLearner::new(sparse_code::DictConfig {
                 seed: cfg.seed,
                 ..cfg.dict.clone()
             })?;
             let codebook = learner.fit(&sample, n_sample, 128)?.clone();
-            pb.finish_and_clear();
+            drop(pb);
             self.seconds_codebook = t1.elapsed().as_secs_f64();
             self.n_sample = n_sample;
             self.codebook = Some(codebook);
@@ -875,7 +880,7 @@ impl Training {
     }
 
     /// Fits the two layers on the features of every shard and returns the model.
-    pub fn finish(self, show: bool) -> Result<Model> {
+    pub fn finish(self, progress: Progress<'_>) -> Result<Model> {
         if self.featured != self.shards() {
             return Err(self.out_of_order("the model", self.featured, self.featured));
         }
@@ -886,11 +891,10 @@ impl Training {
             .unwrap_or(0.0);
         let fs = self.features;
         let t3 = Instant::now();
-        let pb = bar(0, "svm", show);
-        pb.set_message(format!("{} views × {} features", fs.len(), fs.d));
-        pb.enable_steady_tick(std::time::Duration::from_millis(200));
+        let pb = progress.phase("svm", 0);
+        pb.message(&format!("{} views × {} features", fs.len(), fs.d));
         let clf = fit_classifier(&fs, &self.garments, &self.cfg)?;
-        pb.finish_and_clear();
+        drop(pb);
         let training = TrainingSummary {
             dataset: self.data.display().to_string(),
             shards: self.ds.manifest.shards.len(),
@@ -928,7 +932,13 @@ pub fn shard_sample(
     let views = load_shard_views(ds, si, garments, cfg)?;
     let dsift = DenseSift::new(cfg.sift.clone())?;
     Ok(ShardSample {
-        descriptors: sample_views(&views, &dsift, cfg.descriptors_per_view, cfg.seed, false)?,
+        descriptors: sample_views(
+            &views,
+            &dsift,
+            cfg.descriptors_per_view,
+            cfg.seed,
+            Progress::NONE,
+        )?,
         stats: views.stats(),
     })
 }
@@ -945,11 +955,15 @@ pub fn shard_features(
     let views = load_shard_views(ds, si, garments, cfg)?;
     let dsift = DenseSift::new(cfg.sift.clone())?;
     let encoder = Encoder::new(codebook, &cfg.dict.lasso_config())?;
-    pooled_features(&views, &dsift, &encoder, cfg, codebook.k, false)
+    pooled_features(&views, &dsift, &encoder, cfg, codebook.k, Progress::NONE)
 }
 
 /// Features of a dataset with a trained model's codebook (for evaluation).
-pub fn dataset_features(data: &Path, model: &Model, show: bool) -> Result<(Dataset, FeatureSet)> {
+pub fn dataset_features(
+    data: &Path,
+    model: &Model,
+    progress: Progress<'_>,
+) -> Result<(Dataset, FeatureSet)> {
     let ds = Dataset::open(data)?;
     if !ds.manifest.complete {
         return Err(PipelineError::Dataset {
@@ -970,8 +984,8 @@ pub fn dataset_features(data: &Path, model: &Model, show: bool) -> Result<(Datas
         ..model.config.clone()
     };
     let dsift = DenseSift::new(cfg.sift.clone())?;
-    let views = load_views(&ds, &model.garments, &cfg, show)?;
+    let views = load_views(&ds, &model.garments, &cfg, progress)?;
     let encoder = Encoder::new(&model.codebook, &cfg.dict.lasso_config())?;
-    let fs = pooled_features(&views, &dsift, &encoder, &cfg, model.codebook.k, show)?;
+    let fs = pooled_features(&views, &dsift, &encoder, &cfg, model.codebook.k, progress)?;
     Ok((ds, fs))
 }

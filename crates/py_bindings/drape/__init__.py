@@ -57,7 +57,7 @@ __all__ = [
     "generate_shard", "generate_dataset", "read_shard", "write_shard", "Dataset",
     "DenseSift", "dense_sift", "depth_to_intensity",
     "encode", "load_codebook", "save_codebook", "spatial_pyramid_pool", "label_pruning",
-    "Recognizer", "load_model", "recognize", "train", "synthetic_dataset", "preview", "fig7_curve",
+    "Recognizer", "load_model", "recognize", "train", "synthetic_dataset", "demo", "preview", "fig7_curve",
     "types", "SparseCoder", "DictionaryLearner", "SpatialPyramidPooling", "LinearSVC", "SVC",
     "TwoLayerClassifier",
 ]
@@ -537,6 +537,19 @@ def _train_cfg(config: Optional[Mapping[str, Any]], small: bool, *, seed: Option
         if isinstance(cols, dict) and "columns" in cols and cols["columns"].get("start") == 0:
             cols["columns"]["len"] = int(n_atoms)
     return json.dumps(cfg)
+
+
+def demo(out: Union[str, os.PathLike[str]] = "out/demo", labels: int = 6, edge_length: float = 0.03,
+         test_views: int = 30, previews: bool = False, synthetic: bool = False, verbose: bool = True) -> dict[str, Any]:
+    """``drape demo``: the README's main job at a small scale — training, validation and test
+    sets made by drape's generator with the paper-scale protocol (``labels`` grasp point labels
+    per garment, ``edge_length`` metre meshes, ``test_views`` views per test capture), a model,
+    its score on the validation set and the test report, all in ``out``. ``synthetic`` uses
+    stand-in shapes instead of drapes (seconds instead of a minute); ``previews`` writes the
+    training shards' contact sheets; ``verbose`` prints what each step did. Returns ``report``
+    (the test report's path) and ``seconds``."""
+    return _drape.demo(os.fspath(out), int(labels), float(edge_length), int(test_views), bool(previews),
+                       bool(synthetic), bool(verbose))
 
 
 def synthetic_dataset(out: str | os.PathLike[str], garments: Sequence[str] = ("sweater", "jeans", "shorts"),

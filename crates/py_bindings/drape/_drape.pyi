@@ -43,7 +43,7 @@ __all__ = [
     "merge_features", "features_task_args", "variation_preset", "train_options_config", "check_generate_config", "_Training", "read_shard",
     "read_manifest", "write_shard", "preview", "DenseSift", "depth_to_intensity", "encode", "load_codebook",
     "save_codebook", "DictionaryLearner", "spatial_pyramid_pool", "spatial_pyramid_pool_csr", "LinearSvm", "RbfSvm",
-    "TwoLayer", "label_pruning", "Recognizer", "train", "synthetic_dataset", "within_tolerance",
+    "TwoLayer", "label_pruning", "Recognizer", "train", "demo", "synthetic_dataset", "within_tolerance",
 ]
 
 class DrapeError(Exception):
@@ -253,6 +253,8 @@ class Recognizer:
     def code_version(self) -> str: ...
 
 def train(data: _Path, config: str = "", out: Optional[_Path] = None) -> Recognizer: ...
+def demo(out: _Path = ..., labels: int = 6, edge_length: float = 0.03, test_views: int = 30, previews: bool = False,
+         synthetic: bool = False, verbose: bool = True) -> dict[str, Any]: ...
 def within_tolerance(distances: F64, tolerances: F64) -> F64: ...
 def synthetic_dataset(out: _Path, garments: list[str], labels: list[int], views: str = "dome",
                       dome_cameras: list[int] = ..., kinect: bool = False, perturb: float = 0.0, seed: int = 0,

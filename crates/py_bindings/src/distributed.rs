@@ -3,6 +3,7 @@
 //! manifest. `generate_dataset` runs the same phases in one process, so both write the same
 //! bytes.
 
+use drape::progress::Progress;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
@@ -440,7 +441,7 @@ impl PyTraining {
     /// Learns the codebook once every sample is in; returns it as bytes for the feature tasks.
     fn learn_codebook<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
         let b = heavy(py, || {
-            self.with(|t| Ok(encode_codebook(t.learn_codebook(false)?)))
+            self.with(|t| Ok(encode_codebook(t.learn_codebook(Progress::NONE)?)))
         })?;
         Ok(PyBytes::new(py, &b))
     }
@@ -468,7 +469,7 @@ impl PyTraining {
                 .unwrap_or_else(|e| e.into_inner())
                 .take()
                 .ok_or_else(|| Failure::Value("this training has finished".into()))?;
-            let model = t.finish(false)?;
+            let model = t.finish(Progress::NONE)?;
             if let Some(p) = &out {
                 model.save(p)?;
             }

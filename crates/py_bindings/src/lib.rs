@@ -94,6 +94,7 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(classify::label_pruning, m)?)?;
     m.add_class::<recognize::PyRecognizer>()?;
     m.add_function(wrap_pyfunction!(recognize::train, m)?)?;
+    m.add_function(wrap_pyfunction!(recognize::demo, m)?)?;
     m.add_function(wrap_pyfunction!(recognize::synthetic_dataset, m)?)?;
     m.add_function(wrap_pyfunction!(recognize::within_tolerance, m)?)?;
     Ok(())

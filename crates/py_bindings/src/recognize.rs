@@ -13,6 +13,7 @@
 //! Depth conventions are the CLI readers': metres, and zero, negative or non-finite values are
 //! "no return" (they become NaN before recognition, as `drape recognize` does on `.npy` input).
 
+use drape::progress::Progress;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -239,7 +240,7 @@ impl PyRecognizer {
     ) -> PyResult<Bound<'py, PyDict>> {
         let model = self.model();
         let fs = heavy(py, move || {
-            Ok(drape::pipeline::train::dataset_features(&data, model, false)?.1)
+            Ok(drape::pipeline::train::dataset_features(&data, model, Progress::NONE)?.1)
         })?;
         features_to_py(py, fs)
     }
@@ -392,7 +393,7 @@ pub fn train(
 ) -> PyResult<PyRecognizer> {
     let cfg: PipelineConfig = crate::errors::config(config)?;
     heavy(py, move || {
-        let model = drape::pipeline::train::train(&data, &cfg, false)?;
+        let model = drape::pipeline::train::train(&data, &cfg, Progress::NONE)?;
         if let Some(p) = &out {
             model.save(p)?;
         }
@@ -514,6 +515,57 @@ pub(crate) fn features_to_py(
             ),
             ("skipped", fs.skipped.into_pyobject(py)?.into_any()),
             ("x", out(py, fs.x, &[n, fs.d])?.into_any()),
+        ],
+    )
+}
+
+/// `drape demo` (`drape::pipeline::demo::run`): the README's main job at a small scale in
+/// `out`; with `verbose`, what each step did is printed as it goes. Returns `report` (the test
+/// report's path) and `seconds`.
+#[pyfunction]
+#[pyo3(signature = (out = PathBuf::from("out/demo"), labels = 6, edge_length = 0.03, test_views = 30, previews = false, synthetic = false, verbose = true))]
+#[allow(clippy::too_many_arguments)]
+pub fn demo<'py>(
+    py: Python<'py>,
+    out: PathBuf,
+    labels: u32,
+    edge_length: f32,
+    test_views: usize,
+    previews: bool,
+    synthetic: bool,
+    verbose: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    use drape::pipeline::demo::{DemoConfig, run};
+    use drape::progress::Event;
+    let cfg = DemoConfig {
+        out,
+        labels,
+        edge_length,
+        test_views,
+        previews,
+        synthetic,
+    };
+    let r = heavy(py, move || {
+        let say = |e: Event<'_>| {
+            if let Event::Note(line) = e {
+                println!("{line}");
+            }
+        };
+        let progress = if verbose {
+            Progress::new(&say)
+        } else {
+            Progress::NONE
+        };
+        Ok(run(&cfg, progress)?)
+    })?;
+    dict(
+        py,
+        vec![
+            (
+                "report",
+                r.report.display().to_string().into_pyobject(py)?.into_any(),
+            ),
+            ("seconds", r.seconds.into_pyobject(py)?.into_any()),
         ],
     )
 }

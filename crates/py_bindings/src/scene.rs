@@ -415,7 +415,7 @@ pub fn generate_dataset<'py>(
             force,
             jobs,
             &rcfg,
-            &|_| {},
+            drape::progress::Progress::NONE,
         )?)
     })?;
     report_to_py(py, report)

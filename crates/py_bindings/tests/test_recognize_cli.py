@@ -226,3 +226,22 @@ def test_preview_and_fig7_curve(fx, tmp_path):
     np.testing.assert_allclose(c.fraction, [0.25, 0.25, 0.5, 0.75, 0.75])
     np.testing.assert_array_equal(c.tolerance_cm, [0.0, 2.9, 3.0, 10.0, 100.0])
     assert drape.fig7_curve([1.0, 2.0]).tolerance_cm[-1] == 2.0
+
+
+def test_demo_is_the_cli_demo(tmp_path, capfd):
+    """`drape.demo` runs the library function `drape demo` runs: the synthetic demo from Python
+    and from the CLI write the same datasets and reports of the same figures."""
+    r = drape.demo(tmp_path / "py", labels=3, test_views=6, synthetic=True)
+    assert os.path.isfile(r["report"]) and r["seconds"] > 0
+    out = capfd.readouterr().out
+    assert "1/4 synthetic training set" in out and "report:" in out
+    subprocess.run([cli(), "demo", "--synthetic", "--labels", "3", "--test-views", "6", "--out",
+                    str(tmp_path / "cli")], check=True, capture_output=True)
+    for d in ("dataset", "test"):
+        a = json.loads((tmp_path / "py" / d / "manifest.json").read_text())["shards"]
+        b = json.loads((tmp_path / "cli" / d / "manifest.json").read_text())["shards"]
+        assert a == b
+    assert drape.load_model(tmp_path / "py" / "model.drape").fingerprint == \
+        drape.load_model(tmp_path / "cli" / "model.drape").fingerprint
+    assert drape.demo(tmp_path / "quiet", labels=2, test_views=4, synthetic=True, verbose=False)["report"]
+    assert capfd.readouterr().out == ""

@@ -1,0 +1,292 @@
+//! `drape demo` as a library call: the README's main job at a small scale. Three disjoint
+//! sets made by drape's own generator with the paper-scale protocol (`scripts/paper-scale.sh`)
+//! — training drapes varied as `--vary train`, a validation set and a test set varied wider
+//! (`--vary test`, Kinect noise, rotating and random-pose captures, label and random-point
+//! grasps) — a model trained on the first, scored on the second, and the test report (Tables
+//! I–III, Fig. 7). With `synthetic`, stand-in shapes replace the drapes (seconds, not a minute).
+//! What each step did is reported as [`Progress`] notes.
+
+use super::error::Result;
+use super::{PipelineConfig, eval, train};
+use crate::generate::{GenerateConfig, ViewSpec, generate};
+use crate::progress::Progress;
+use crate::{dataset, preview};
+use depth_render::RenderConfig;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What the demo makes, and where.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemoConfig {
+    /// Output directory (datasets, model, reports).
+    pub out: PathBuf,
+    /// Grasp point labels per garment, spread evenly over labels 1–25.
+    pub labels: u32,
+    /// Mesh edge length of the drapes, metres.
+    pub edge_length: f32,
+    /// Views of the rotating validation capture and of the random-pose test capture.
+    pub test_views: usize,
+    /// Also write PNG contact sheets of the training shards.
+    pub previews: bool,
+    /// Synthetic stand-in shapes instead of drapes.
+    pub synthetic: bool,
+}
+
+impl Default for DemoConfig {
+    fn default() -> Self {
+        Self {
+            out: PathBuf::from("out/demo"),
+            labels: 6,
+            edge_length: 0.03,
+            test_views: 30,
+            previews: false,
+            synthetic: false,
+        }
+    }
+}
+
+/// Where the demo's test report is, and how long the whole took.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemoReport {
+    pub report: PathBuf,
+    pub seconds: f64,
+}
+
+/// Runs the demo (module docs).
+pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
+    let DemoConfig {
+        out,
+        labels,
+        edge_length,
+        test_views,
+        previews,
+        synthetic,
+    } = cfg.clone();
+    let t0 = Instant::now();
+    let jobs = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let data = out.join("dataset");
+    let test = out.join("test");
+    if synthetic {
+        use super::synthetic::{SyntheticConfig, write_dataset};
+        let labels: Vec<u32> = (1..=labels).collect();
+        progress.note(&format!(
+            "1/4 synthetic training set: 3 garments × {} labels × 12 dome views",
+            labels.len()
+        ));
+        let base = SyntheticConfig {
+            labels,
+            width: 320,
+            ..Default::default()
+        };
+        write_dataset(
+            &data,
+            &SyntheticConfig {
+                seed: 1,
+                ..base.clone()
+            },
+        )?;
+        progress.note(&format!(
+            "2/4 synthetic unseen test set: seed 2, shape ± 10 %, Kinect noise, rotating capture of {test_views} views"
+        ));
+        write_dataset(
+            &test,
+            &SyntheticConfig {
+                seed: 2,
+                perturb: 0.1,
+                kinect: true,
+                views: ViewSpec::Rotate(test_views),
+                ..base
+            },
+        )?;
+        progress.note("3/4 training");
+        let model_path = out.join("model.drape");
+        train_noted(progress, &data, &model_path, &PipelineConfig::default())?;
+        progress.note("4/4 evaluation");
+        let report = eval_noted(
+            progress,
+            &model_path,
+            &data,
+            std::slice::from_ref(&test),
+            false,
+            &out.join("report"),
+        )?;
+        return Ok(DemoReport {
+            report,
+            seconds: t0.elapsed().as_secs_f64(),
+        });
+    }
+    let picked = spread_labels(labels, 25);
+    // Three disjoint sets, as the paper-scale experiment makes them: training drapes
+    // varied as `--vary train` (seed 1), a validation set and a test set varied wider
+    // (`--vary test`, seeds 2 and 3, Kinect noise, rotating and random-pose captures),
+    // the test set with grasps at random points besides the labels.
+    let cfg = GenerateConfig {
+        labels: Some(picked.clone()),
+        edge_length,
+        seed: 1,
+        sensor: "kinect".into(),
+        variation: crate::variation::Variation::train(),
+        ..Default::default()
+    };
+    progress.note(&format!(
+        "1/5 training set: {} garments × labels {picked:?} × 90 dome views (Kinect sensor, {:.1} cm mesh, varied drapes)",
+        cfg.garments.len(),
+        edge_length * 100.0
+    ));
+    // The demo's own datasets are regenerated when an older build made them (resuming
+    // would be refused: their drapes differ).
+    let stale = |dir: &Path| {
+        let stale = crate::generate::made_by_another_build(dir);
+        if stale {
+            progress.note(&format!(
+                "   ({} was made by another build: regenerating it)",
+                dir.display()
+            ));
+        }
+        stale
+    };
+    generate_noted(
+        progress,
+        &data,
+        &cfg,
+        stale(&data),
+        jobs,
+        &RenderConfig::default(),
+    )?;
+    let held_out = |seed: u64, views: ViewSpec, grasps| GenerateConfig {
+        labels: Some(picked.clone()),
+        edge_length,
+        seed,
+        sensor: "kinect".into(),
+        views,
+        grasps,
+        variation: crate::variation::Variation::test(),
+        ..Default::default()
+    };
+    let val = out.join("validation");
+    progress.note(&format!(
+        "2/5 validation set: seed 2, wider variation, Kinect noise (varied), rotating capture of {test_views} views"
+    ));
+    generate_noted(
+        progress,
+        &val,
+        &held_out(2, ViewSpec::Rotate(test_views), Default::default()),
+        stale(&val),
+        jobs,
+        &RenderConfig::default(),
+    )?;
+    let test_random = out.join("test-random");
+    progress.note(&format!(
+        "3/5 test set: seed 3, {test_views} random camera poses; label grasps and 2 random-point grasps per garment"
+    ));
+    generate_noted(
+        progress,
+        &test,
+        &held_out(3, ViewSpec::Random(test_views), Default::default()),
+        stale(&test),
+        jobs,
+        &RenderConfig::default(),
+    )?;
+    generate_noted(
+        progress,
+        &test_random,
+        &held_out(
+            4,
+            ViewSpec::Random(test_views),
+            crate::variation::GraspSpec::Random(2),
+        ),
+        stale(&test_random),
+        jobs,
+        &RenderConfig::default(),
+    )?;
+    if previews {
+        let ds = dataset::Dataset::open(&data)?;
+        for (entry, shard) in ds.manifest.shards.iter().zip(ds.shards()) {
+            let png = out.join(entry.file.replace(".mcap", ".png"));
+            preview::write_preview(&shard?, &png, 128)?;
+        }
+    }
+    progress.note("4/5 training, and scoring on the validation set");
+    let model_path = out.join("model.drape");
+    let pcfg = PipelineConfig::default();
+    train_noted(progress, &data, &model_path, &pcfg)?;
+    eval_noted(
+        progress,
+        &model_path,
+        &data,
+        std::slice::from_ref(&val),
+        true,
+        &out.join("validation-report"),
+    )?;
+    progress.note("5/5 evaluation on the test set");
+    let report = eval_noted(
+        progress,
+        &model_path,
+        &data,
+        &[test.clone(), test_random.clone()],
+        false,
+        &out.join("report"),
+    )?;
+    Ok(DemoReport {
+        report,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+fn generate_noted(
+    progress: Progress<'_>,
+    out: &Path,
+    cfg: &GenerateConfig,
+    force: bool,
+    jobs: usize,
+    render: &RenderConfig,
+) -> Result<()> {
+    let t = Instant::now();
+    let report = generate(out, cfg, force, jobs, render, progress)?;
+    progress.note(&report.describe(out, t.elapsed().as_secs_f64()));
+    Ok(())
+}
+
+fn train_noted(
+    progress: Progress<'_>,
+    data: &Path,
+    out: &Path,
+    cfg: &PipelineConfig,
+) -> Result<super::Model> {
+    let model = train::train_to_file(data, out, cfg, progress)?;
+    progress.note(&model.training.describe(out));
+    Ok(model)
+}
+
+fn eval_noted(
+    progress: Progress<'_>,
+    model_path: &Path,
+    data: &Path,
+    test: &[PathBuf],
+    model_only: bool,
+    out: &Path,
+) -> Result<PathBuf> {
+    let t = Instant::now();
+    let (model, ev, report) =
+        eval::evaluate_dirs(model_path, data, test, model_only, out, progress)?;
+    progress.note(&format!(
+        "evaluation in {:.1} s\n{}report: {}",
+        t.elapsed().as_secs_f64(),
+        eval::summary(&model, &ev),
+        report.display()
+    ));
+    Ok(report)
+}
+
+/// `n` labels spread evenly over 1..=max (all of them when n ≥ max).
+fn spread_labels(n: u32, max: u32) -> Vec<u32> {
+    let n = n.clamp(1, max);
+    if n == 1 {
+        return vec![1];
+    }
+    (0..n)
+        .map(|i| 1 + (i * (max - 1) + (n - 1) / 2) / (n - 1))
+        .collect()
+}
