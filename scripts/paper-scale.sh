@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The paper-scale experiment with an honest protocol: three disjoint sets made by drape's own
-# generator (3 cm meshes, all 115 grasp point labels of the sweater, jeans and shorts):
+# generator (2 cm meshes, the resolution chosen on validation by scripts/mesh-resolution.sh;
+# all 115 grasp point labels of the sweater, jeans and shorts):
 #   training    seeds 101: 2 drapes per label varied as `--vary train`, 90-camera dome, Kinect noise
 #   validation  seeds 102/103: `--vary test` (wider than training), rotating capture of 30 views,
 #               label grasps and 8 random-point grasps per garment
@@ -22,7 +23,7 @@ if [[ -z "${DRAPE_BIN:-}" ]]; then
 fi
 bin=${DRAPE_BIN:-$CARGO_TARGET_DIR/release/drape}
 out=${1:-out/paper}
-gen=("$bin" generate --garments sweater,jeans,shorts --edge-length 0.03 --sensor kinect)
+gen=("$bin" generate --garments sweater,jeans,shorts --edge-length 0.02 --sensor kinect)
 "${gen[@]}" --vary train --drapes-per-label 2 --seed 101 --out "$out/train"
 "${gen[@]}" --vary test --views rotate:30 --seed 102 --out "$out/val"
 "${gen[@]}" --vary test --views rotate:30 --grasps random:8 --seed 103 --out "$out/val-random"

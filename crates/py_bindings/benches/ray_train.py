@@ -33,23 +33,27 @@ def main() -> None:
     ap.add_argument("--data", required=True, help="a dataset directory (e.g. scripts/paper-scale.sh's out/paper/train)")
     ap.add_argument("--config", default=None, help="a pipeline configuration JSON file, as `drape train --config`")
     ap.add_argument("--cpus", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=2, help="interleaved pairs of runs (the fastest of each kept)")
     a = ap.parse_args()
     cfg = _drape.train_options_config(a.config)
-
-    t = time.monotonic()
-    ref = _drape.train(a.data, cfg)
-    t_train = time.monotonic() - t
-    tr: dict[str, Any] = dict(ref.training)
 
     import ray
 
     t = time.monotonic()
     ray.init(num_cpus=a.cpus, include_dashboard=False, logging_level="warning")
     t_init = time.monotonic() - t
-    t = time.monotonic()
-    m = drape.distributed._train(cfg, a.data, None, address=None, max_retries=3, progress=False)
-    t_ray = time.monotonic() - t
+    # Interleaved pairs, the fastest of each kind kept: this machine is shared and noisy.
+    t_train, t_ray = float("inf"), float("inf")
+    for _ in range(a.repeat):
+        t = time.monotonic()
+        ref = _drape.train(a.data, cfg)
+        t_train = min(t_train, time.monotonic() - t)
+        t = time.monotonic()
+        m = drape.distributed._train(cfg, a.data, None, address=None, max_retries=3, progress=False)
+        t_ray = min(t_ray, time.monotonic() - t)
+        assert m.fingerprint == ref.fingerprint
     ray.shutdown()
+    tr: dict[str, Any] = dict(ref.training)
 
     # Each shard's tasks alone, through the functions of the Ray tasks.
     run = _drape._Training(a.data, cfg)
@@ -68,6 +72,7 @@ def main() -> None:
         feats.append(time.monotonic() - t)
 
     print(f"shards: {run.shards}; views: {tr['views']}; same model (fingerprint): {m.fingerprint == ref.fingerprint}")
+    print(f"fastest of {a.repeat} interleaved pairs")
     print(f"drape.train: {t_train:.1f} s (sift+draw {tr['seconds_sift_sample']:.1f}, codebook "
           f"{tr['seconds_codebook']:.1f}, features {tr['seconds_features']:.1f}, svm {tr['seconds_svm']:.1f})")
     print(f"drape.distributed.train on Ray, {a.cpus} CPUs: {t_ray:.1f} s (ray.init {t_init:.1f} s apart); "
