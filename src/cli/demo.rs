@@ -13,9 +13,9 @@ pub struct Args {
     /// has at least 25).
     #[arg(long, default_value_t = 6)]
     labels: u32,
-    /// Mesh edge length of the drapes, metres (the garments' default is 0.015; 0.03 drapes
-    /// 4× fewer vertices and keeps the demo within minutes on two cores).
-    #[arg(long, default_value_t = 0.03)]
+    /// Mesh edge length of the drapes, metres: 0.02, the training resolution chosen on
+    /// validation (`scripts/mesh-resolution.sh`); the garments' default is 0.015.
+    #[arg(long, default_value_t = 0.02)]
     edge_length: f32,
     /// Views per turn of the rotating test capture (Kinect model, perturbed material, another seed).
     #[arg(long, default_value_t = 30)]

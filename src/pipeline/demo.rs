@@ -37,7 +37,7 @@ impl Default for DemoConfig {
         Self {
             out: PathBuf::from("out/demo"),
             labels: 6,
-            edge_length: 0.03,
+            edge_length: 0.02,
             test_views: 30,
             previews: false,
             synthetic: false,

@@ -116,9 +116,10 @@ impl Default for PipelineConfig {
                 // The 1×1 pyramid level: the paper uses the pyramid in layer 2 only (§IV-B-2).
                 layer1_features: Layer1Features::Columns { start: 0, len: k },
             },
-            // Chosen on validation (docs/paper-scale/chosen.md): the garment's size in metres
-            // beside the pooled codes; not in the paper.
-            metric_weight: 3.0,
+            // Chosen on validation (docs/paper-scale/chosen.md): no weight on the garment's
+            // size in metres beside the pooled codes at the 2 cm training mesh (it helped models
+            // trained at 3 cm); not in the paper.
+            metric_weight: 0.0,
             train_groups: None,
             seed: 0,
         }

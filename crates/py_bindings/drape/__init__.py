@@ -539,7 +539,7 @@ def _train_cfg(config: Optional[Mapping[str, Any]], small: bool, *, seed: Option
     return json.dumps(cfg)
 
 
-def demo(out: Union[str, os.PathLike[str]] = "out/demo", labels: int = 6, edge_length: float = 0.03,
+def demo(out: Union[str, os.PathLike[str]] = "out/demo", labels: int = 6, edge_length: float = 0.02,
          test_views: int = 30, previews: bool = False, synthetic: bool = False, verbose: bool = True) -> dict[str, Any]:
     """``drape demo``: the README's main job at a small scale — training, validation and test
     sets made by drape's generator with the paper-scale protocol (``labels`` grasp point labels
