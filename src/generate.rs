@@ -899,12 +899,16 @@ pub fn finish(
     outcomes: &[ShardOutcome],
 ) -> Result<GenerateReport> {
     let out = lock.dir();
-    let done: std::collections::BTreeSet<&str> = outcomes.iter().map(|o| o.file.as_str()).collect();
+    // What each shard made here says of its drape (`None`: a coordinator passed nothing on).
+    let made: std::collections::BTreeMap<&str, Option<dataset::DrapeRecord>> = outcomes
+        .iter()
+        .map(|o| (o.file.as_str(), o.drape))
+        .collect();
     let missing: Vec<&str> = plan
         .todo
         .iter()
         .map(|s| s.file.as_str())
-        .filter(|f| !done.contains(f))
+        .filter(|f| !made.contains_key(f))
         .collect();
     if !missing.is_empty() {
         return Err(Error::Dataset {
@@ -929,10 +933,7 @@ pub fn finish(
             .shards
             .iter()
             .map(|s| {
-                let made = outcomes
-                    .iter()
-                    .find(|o| o.file == s.file)
-                    .and_then(|o| o.drape);
+                let made = made.get(s.file.as_str()).copied().flatten();
                 // A random grasp's label is the one nearest its point, which only its shard
                 // knows; a shard kept from an earlier run says how its drape ended.
                 let meta = match (s.id.grasp, made) {

@@ -1,9 +1,8 @@
 //! `drape eval`: Tables I–III, Fig. 7 and the confusion matrices of a model, one Markdown report.
 
 use super::{CliResult, pipeline_err, with_bars};
-use drape::pipeline;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use drape::pipeline::demo::eval_noted;
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -29,24 +28,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> CliResult<()> {
-    run_eval(&a.model, &a.data, &a.test, a.model_only, &a.out)?;
+    with_bars(|p| eval_noted(p, &a.model, &a.data, &a.test, a.model_only, &a.out))
+        .map_err(pipeline_err)?;
     Ok(())
-}
-
-/// Evaluates, writes the report and prints the headline figures; returns the report's path.
-pub(super) fn run_eval(
-    model_path: &Path,
-    data: &Path,
-    test: &[PathBuf],
-    model_only: bool,
-    out: &Path,
-) -> CliResult<PathBuf> {
-    let t = Instant::now();
-    let (model, ev, report) =
-        with_bars(|p| pipeline::eval::evaluate_dirs(model_path, data, test, model_only, out, p))
-            .map_err(pipeline_err)?;
-    println!("evaluation in {:.1} s", t.elapsed().as_secs_f64());
-    print!("{}", pipeline::eval::summary(&model, &ev));
-    println!("report: {}", report.display());
-    Ok(report)
 }

@@ -1,13 +1,12 @@
 //! `drape generate`: a dataset, resumable, with progress.
 
-use super::{CliResult, Labels, parse_labels, parse_size, with_bars};
+use super::{CliResult, Labels, parse_labels, parse_size, pipeline_err, with_bars};
 use clap::ValueEnum;
 use cloth_sim::{Size, sim};
-use drape::Result;
-use drape::generate::{GenerateConfig, ViewSpec, generate};
+use drape::generate::{GenerateConfig, ViewSpec};
+use drape::pipeline::demo::generate_noted;
 use drape::variation::{GraspSpec, Variation};
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -80,7 +79,7 @@ enum Vary {
 
 /// The sensor models.
 #[derive(Clone, Copy, Debug, ValueEnum)]
-pub(super) enum Sensor {
+enum Sensor {
     /// Exact depth.
     Ideal,
     /// The Kinect v1 noise model (axial and lateral noise, dropouts at edges and grazing angles).
@@ -88,7 +87,7 @@ pub(super) enum Sensor {
 }
 
 impl Sensor {
-    pub(super) fn name(self) -> &'static str {
+    fn name(self) -> &'static str {
         match self {
             Sensor::Ideal => "ideal",
             Sensor::Kinect => "kinect",
@@ -98,7 +97,7 @@ impl Sensor {
 
 /// The renderers ([`depth_render::Backend`]).
 #[derive(Clone, Copy, Debug, ValueEnum)]
-pub(super) enum Backend {
+enum Backend {
     /// wgpu on a hardware GPU, else the reference rasterizer.
     Auto,
     /// wgpu on any adapter it finds (GPU or software); an error when there is none.
@@ -108,7 +107,7 @@ pub(super) enum Backend {
 }
 
 impl Backend {
-    pub(super) fn config(self) -> depth_render::RenderConfig {
+    fn config(self) -> depth_render::RenderConfig {
         depth_render::RenderConfig {
             backend: match self {
                 Backend::Auto => depth_render::Backend::Auto,
@@ -149,26 +148,13 @@ pub fn run(a: Args) -> CliResult<()> {
         ..Default::default()
     };
     let jobs = a.jobs.unwrap_or_else(all_cores);
-    run_generate(&a.out, &cfg, a.force, jobs, &a.backend.config())?;
+    with_bars(|p| generate_noted(p, &a.out, &cfg, a.force, jobs, &a.backend.config()))
+        .map_err(pipeline_err)?;
     Ok(())
 }
 
-pub(super) fn all_cores() -> usize {
+fn all_cores() -> usize {
     std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1)
-}
-
-/// Generates (or resumes) a dataset with a progress bar, then says what was written.
-pub(super) fn run_generate(
-    out: &Path,
-    cfg: &GenerateConfig,
-    force: bool,
-    jobs: usize,
-    render: &depth_render::RenderConfig,
-) -> Result<()> {
-    let t = Instant::now();
-    let report = with_bars(|p| generate(out, cfg, force, jobs, render, p))?;
-    println!("{}", report.describe(out, t.elapsed().as_secs_f64()));
-    Ok(())
 }

@@ -1,8 +1,9 @@
 //! `drape train`: dataset → model file.
 
 use super::{CliResult, pipeline_err, with_bars};
-use drape::pipeline::{self, Model, PipelineConfig, train::TrainOptions};
-use std::path::{Path, PathBuf};
+use drape::pipeline::demo::train_noted;
+use drape::pipeline::train::TrainOptions;
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -55,14 +56,6 @@ pub fn run(a: Args) -> CliResult<()> {
     }
     .config()
     .map_err(pipeline_err)?;
-    run_train(&a.data, &a.out, &cfg)?;
+    with_bars(|p| train_noted(p, &a.data, &a.out, &cfg)).map_err(pipeline_err)?;
     Ok(())
-}
-
-/// Trains, writes the model and says what training saw and how long each pass took.
-pub(super) fn run_train(data: &Path, out: &Path, cfg: &PipelineConfig) -> CliResult<Model> {
-    let model =
-        with_bars(|p| pipeline::train::train_to_file(data, out, cfg, p)).map_err(pipeline_err)?;
-    println!("{}", model.training.describe(out));
-    Ok(model)
 }

@@ -235,7 +235,8 @@ pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
     })
 }
 
-fn generate_noted(
+/// [`generate`], then what it did as a note (the lines `drape generate` prints).
+pub fn generate_noted(
     progress: Progress<'_>,
     out: &Path,
     cfg: &GenerateConfig,
@@ -249,7 +250,8 @@ fn generate_noted(
     Ok(())
 }
 
-fn train_noted(
+/// [`train::train_to_file`], then what training saw as a note (the line `drape train` prints).
+pub fn train_noted(
     progress: Progress<'_>,
     data: &Path,
     out: &Path,
@@ -260,7 +262,9 @@ fn train_noted(
     Ok(model)
 }
 
-fn eval_noted(
+/// [`eval::evaluate_dirs`], then its headline figures and the report's path as a note (what
+/// `drape eval` prints).
+pub fn eval_noted(
     progress: Progress<'_>,
     model_path: &Path,
     data: &Path,

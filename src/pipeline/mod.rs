@@ -159,6 +159,15 @@ impl PipelineConfig {
         v
     }
 
+    /// This configuration reading views of every height group: how views are featurised for
+    /// scoring, whichever groups the model was trained on.
+    pub fn every_group(&self) -> Self {
+        Self {
+            train_groups: None,
+            ..self.clone()
+        }
+    }
+
     /// A small, fast configuration for tests and the demo's smoke runs.
     pub fn small() -> Self {
         let k = 64;

@@ -160,15 +160,7 @@ pub fn select(
         let mut vals = Vec::new();
         for v in validation {
             let vds = Dataset::open(v)?;
-            let vv = load_views(
-                &vds,
-                &garments,
-                &PipelineConfig {
-                    train_groups: None,
-                    ..cfg.clone()
-                },
-                progress,
-            )?;
+            let vv = load_views(&vds, &garments, &cfg.every_group(), progress)?;
             vals.push(pooled_features(
                 &vv, &dsift, &encoder, &cfg, codebook.k, progress,
             )?);

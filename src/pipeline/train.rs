@@ -979,10 +979,7 @@ pub fn dataset_features(
             reason: "the manifest lists no shards".into(),
         });
     }
-    let cfg = PipelineConfig {
-        train_groups: None,
-        ..model.config.clone()
-    };
+    let cfg = model.config.every_group();
     let dsift = DenseSift::new(cfg.sift.clone())?;
     let views = load_views(&ds, &model.garments, &cfg, progress)?;
     let encoder = Encoder::new(&model.codebook, &cfg.dict.lasso_config())?;

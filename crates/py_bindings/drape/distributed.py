@@ -217,7 +217,7 @@ def _shard_files(data: str) -> list[str]:
         return [str(s["file"]) for s in json.load(f)["shards"]]
 
 
-def _in_order(n: int, add: Any) -> Any:
+def _in_order(add: Any) -> Any:
     """``done(shard, value)`` for :func:`_gather` that hands the values to ``add`` in shard
     order as soon as they are contiguous, so that only the out-of-order ones wait in memory."""
     waiting: dict[int, Any] = {}
@@ -264,7 +264,7 @@ def _train(cfg: str, data: Union[str, os.PathLike[str]], out: Union[str, os.Path
         # One task per shard; the parts reach the training in shard order.
         task = _task(ray, int(max_retries), fn)
         refs = {task.remote(shared, cfg, i, garments, *extra): i for i in range(run.shards)}
-        failures = _gather(ray, refs, _in_order(run.shards, add), _sayer(progress, what, run.shards, started))
+        failures = _gather(ray, refs, _in_order(add), _sayer(progress, what, run.shards, started))
         if failures:
             raise TrainingFailed(path, {files[i]: e for i, e in failures.items()})
 

@@ -378,9 +378,9 @@ pub fn train_features_shard<'py>(
     codebook: &[u8],
 ) -> PyResult<Bound<'py, PyBytes>> {
     let cfg: PipelineConfig = self::config(config)?;
-    let codebook = codebook.to_vec();
+    // The parts are decoded from Python's buffers as they are (no copy first).
     let b = heavy(py, move || {
-        let cb = decode_codebook(&codebook)?;
+        let cb = decode_codebook(codebook)?;
         let ds = Dataset::open(&data)?;
         let f = train::shard_features(&ds, shard, &garment_names(&garments), &cfg, &cb)?;
         Ok(encode_features(&f))
@@ -432,9 +432,8 @@ impl PyTraining {
 
     /// Adds shard `shard`'s `train_sample_shard` bytes (shards in manifest order).
     fn add_sample(&self, py: Python<'_>, shard: usize, part: &[u8]) -> PyResult<()> {
-        let part = part.to_vec();
         heavy(py, || {
-            self.with(|t| Ok(t.add_sample(shard, decode_sample(&part)?)?))
+            self.with(|t| Ok(t.add_sample(shard, decode_sample(part)?)?))
         })
     }
 
@@ -448,9 +447,8 @@ impl PyTraining {
 
     /// Adds shard `shard`'s `train_features_shard` bytes (shards in manifest order).
     fn add_features(&self, py: Python<'_>, shard: usize, part: &[u8]) -> PyResult<()> {
-        let part = part.to_vec();
         heavy(py, || {
-            self.with(|t| Ok(t.add_features(shard, decode_features(&part)?)?))
+            self.with(|t| Ok(t.add_features(shard, decode_features(part)?)?))
         })
     }
 
@@ -501,10 +499,7 @@ pub fn features_task_args<'py>(
     model: PyRef<'py, crate::recognize::PyRecognizer>,
 ) -> PyResult<(String, Vec<String>, Bound<'py, PyBytes>)> {
     let m = model.model();
-    let cfg = PipelineConfig {
-        train_groups: None,
-        ..m.config.clone()
-    };
+    let cfg = m.config.every_group();
     Ok((
         serde_json::to_string(&cfg).map_err(Failure::from)?,
         m.garments.iter().map(|g| g.name.clone()).collect(),
