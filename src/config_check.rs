@@ -47,10 +47,10 @@ pub fn output_file(out: &Path) -> Result<()> {
     if let Ok(md) = std::fs::metadata(out)
         && !md.is_file()
     {
-        return Err(Error::Invalid {
-            field: "out",
+        return Err(Error::InvalidParameter {
+            field: "out".into(),
             value: out.display().to_string(),
-            message: "exists and is not a regular file; name a file to write".into(),
+            requirement: "exists and is not a regular file; name a file to write".into(),
         });
     }
     let dir = out
@@ -62,10 +62,10 @@ pub fn output_file(out: &Path) -> Result<()> {
         return Ok(());
     }
     if !dir.is_dir() {
-        return Err(Error::Invalid {
-            field: "out",
+        return Err(Error::InvalidParameter {
+            field: "out".into(),
             value: out.display().to_string(),
-            message: format!("{} is not a directory", dir.display()),
+            requirement: format!("{} is not a directory", dir.display()),
         });
     }
     let name = out

@@ -130,22 +130,10 @@ pub struct Shard {
     pub mesh_ply: Option<Vec<u8>>,
 }
 
-fn tmp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial"))
-}
-
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, then a rename.
 /// On any error the temporary file is removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = tmp_path(path);
-    removing_on_error(&tmp, || {
-        fs::write(&tmp, bytes).at(&tmp)?;
-        fs::rename(&tmp, path).at(path)
-    })
+    envelope::write_atomic(path, bytes).at(path)
 }
 
 /// Runs `write`, removing `tmp` if it fails (a full disk left `.NAME.partial` files behind).
@@ -164,7 +152,7 @@ pub fn write_shard(
     views: &[ViewRecord],
     mesh_ply: Option<&[u8]>,
 ) -> Result<()> {
-    let tmp = tmp_path(path);
+    let tmp = envelope::partial_path(path);
     removing_on_error(&tmp, || write_shard_to(path, &tmp, meta, views, mesh_ply))
 }
 
@@ -206,10 +194,10 @@ fn write_shard_to(
             let (wd, ht) = (v.intrinsics.width, v.intrinsics.height);
             let n = (wd * ht) as usize;
             if v.depth.len() != n || v.mask.len() != n {
-                return Err(Error::Invalid {
-                    field: "view.depth",
+                return Err(Error::InvalidParameter {
+                    field: "view.depth".into(),
                     value: format!("{} depth / {} mask values", v.depth.len(), v.mask.len()),
-                    message: format!("view {i} must hold {wd}×{ht} = {n} pixels"),
+                    requirement: format!("view {i} must hold {wd}×{ht} = {n} pixels"),
                 });
             }
             let header = Header::at(t, "camera_depth_optical_frame");

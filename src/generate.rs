@@ -44,10 +44,10 @@ pub enum ViewSpec {
 impl std::str::FromStr for ViewSpec {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        let bad = |m: &str| Error::Invalid {
-            field: "views",
+        let bad = |m: &str| Error::InvalidParameter {
+            field: "views".into(),
             value: s.into(),
-            message: m.into(),
+            requirement: m.into(),
         };
         let count = |n: &str| match n.parse::<usize>() {
             Ok(n) if (1..=MAX_VIEWS).contains(&n) => Ok(n),
@@ -128,10 +128,10 @@ impl GenerateConfig {
         match self.sensor.as_str() {
             "ideal" => Ok(SensorModel::Ideal),
             "kinect" => Ok(SensorModel::Kinect(Default::default())),
-            s => Err(Error::Invalid {
-                field: "sensor",
+            s => Err(Error::InvalidParameter {
+                field: "sensor".into(),
                 value: s.into(),
-                message: "expected `ideal` or `kinect`".into(),
+                requirement: "expected `ideal` or `kinect`".into(),
             }),
         }
     }
@@ -173,14 +173,12 @@ impl GenerateReport {
 
 /// A stable 64-bit hash (FNV-1a) for per-shard seeds; std's hasher is not stable across releases.
 fn fnv(parts: &[&[u8]]) -> u64 {
-    let mut h = 0xcbf29ce484222325u64;
+    let mut h = envelope::Fnv1a64::default();
     for p in parts {
-        for &b in *p {
-            h = (h ^ b as u64).wrapping_mul(0x100000001b3);
-        }
-        h = (h ^ 0xff).wrapping_mul(0x100000001b3);
+        // A separator byte after each part, so ("ab", "c") and ("a", "bc") differ.
+        h.update(p).update(&[0xff]);
     }
-    h
+    h.finish()
 }
 
 pub fn shard_file(garment: &str, label: u32) -> String {
@@ -820,10 +818,10 @@ pub fn make_planned_shard(
     let spec = cfg
         .garments
         .get(shard.id.garment)
-        .ok_or_else(|| Error::Invalid {
-            field: "shard",
+        .ok_or_else(|| Error::InvalidParameter {
+            field: "shard".into(),
             value: format!("{shard:?}"),
-            message: format!(
+            requirement: format!(
                 "garment index out of range: the config has {} garments",
                 cfg.garments.len()
             ),
@@ -856,10 +854,10 @@ fn write_planned(
     // a process boundary must not write anywhere else.
     let name = id.file(&garment.name, cfg.variation.drapes_per_label);
     if name != shard.file {
-        return Err(Error::Invalid {
-            field: "shard",
+        return Err(Error::InvalidParameter {
+            field: "shard".into(),
             value: shard.file.clone(),
-            message: format!("this config names that shard {name}"),
+            requirement: format!("this config names that shard {name}"),
         });
     }
     let (meta, views, ply, rest) = make_shard_at(

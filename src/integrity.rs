@@ -114,10 +114,10 @@ pub fn regular_file(path: &Path) -> Result<std::fs::Metadata> {
         } else {
             "not a regular file"
         };
-        return Err(Error::Invalid {
-            field: "path",
+        return Err(Error::InvalidParameter {
+            field: "path".into(),
             value: path.display().to_string(),
-            message: format!("is {kind}; a regular file is needed"),
+            requirement: format!("is {kind}; a regular file is needed"),
         });
     }
     Ok(md)
@@ -127,10 +127,10 @@ pub fn regular_file(path: &Path) -> Result<std::fs::Metadata> {
 pub fn read_regular(path: &Path, limit: u64) -> Result<Vec<u8>> {
     let md = regular_file(path)?;
     if md.len() > limit {
-        return Err(Error::Invalid {
-            field: "file size",
+        return Err(Error::InvalidParameter {
+            field: "file size".into(),
             value: format!("{} ({} bytes)", path.display(), md.len()),
-            message: format!("larger than the {limit}-byte limit for this kind of file"),
+            requirement: format!("larger than the {limit}-byte limit for this kind of file"),
         });
     }
     std::fs::read(path).at(path)

@@ -11,7 +11,7 @@
 
 use crate::error::{Error, Result};
 use crate::generate::{GenerateConfig, ViewSpec};
-use crate::pipeline::{PipelineConfig, PipelineError};
+use crate::pipeline::PipelineConfig;
 
 /// Largest grasp point label (shard files are named with three digits).
 pub const MAX_LABEL: u32 = 999;
@@ -47,10 +47,10 @@ pub const MAX_ITERATIONS: usize = 100_000;
 pub const MIN_EDGE_LENGTH: f32 = 0.004;
 
 fn invalid(field: &'static str, value: impl ToString, message: String) -> Error {
-    Error::Invalid {
-        field,
+    Error::InvalidParameter {
+        field: field.into(),
         value: value.to_string(),
-        message,
+        requirement: message,
     }
 }
 
@@ -164,12 +164,12 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
 }
 
 /// Checks the sizes of a training configuration before any data is read.
-pub fn check_pipeline(cfg: &PipelineConfig) -> std::result::Result<(), PipelineError> {
+pub fn check_pipeline(cfg: &PipelineConfig) -> std::result::Result<(), Error> {
     let bad = |field: &'static str, value: String, message: String| {
-        Err(PipelineError::Invalid {
-            field,
+        Err(Error::InvalidParameter {
+            field: field.into(),
             value,
-            message,
+            requirement: message,
         })
     };
     let within = |field: &'static str, v: usize, lo: usize, hi: usize| {

@@ -79,10 +79,10 @@ fn object_range(v: &crate::dataset::ViewRecord) -> (f32, f32) {
 
 /// Renders the contact sheet of `shard` with tiles `tile_width` pixels wide.
 pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
-    let first = shard.views.first().ok_or_else(|| Error::Invalid {
-        field: "shard",
+    let first = shard.views.first().ok_or_else(|| Error::InvalidParameter {
+        field: "shard".into(),
         value: shard.meta.garment.clone(),
-        message: "the shard has no views".into(),
+        requirement: "the shard has no views".into(),
     })?;
     let (w, h) = (first.intrinsics.width, first.intrinsics.height);
     let tw = tile_width.clamp(16, w);
@@ -142,10 +142,10 @@ pub fn write_preview(shard: &Shard, out: &Path, tile_width: u32) -> Result<()> {
         &mut std::io::Cursor::new(&mut bytes),
         image::ImageFormat::Png,
     )
-    .map_err(|e| Error::Invalid {
-        field: "preview",
+    .map_err(|e| Error::InvalidParameter {
+        field: "preview".into(),
         value: out.display().to_string(),
-        message: e.to_string(),
+        requirement: e.to_string(),
     })?;
     crate::dataset::write_atomic(out, &bytes)
 }

@@ -56,15 +56,15 @@ impl std::str::FromStr for GraspSpec {
             "labels" => Ok(GraspSpec::Labels),
             _ => match s.strip_prefix("random:").map(str::parse::<u32>) {
                 Some(Ok(n)) if (1..=MAX_RANDOM_GRASPS).contains(&n) => Ok(GraspSpec::Random(n)),
-                Some(_) => Err(Error::Invalid {
-                    field: "grasps",
+                Some(_) => Err(Error::InvalidParameter {
+                    field: "grasps".into(),
                     value: s.into(),
-                    message: format!("random:N needs N in 1..={MAX_RANDOM_GRASPS}"),
+                    requirement: format!("random:N needs N in 1..={MAX_RANDOM_GRASPS}"),
                 }),
-                None => Err(Error::Invalid {
-                    field: "grasps",
+                None => Err(Error::InvalidParameter {
+                    field: "grasps".into(),
                     value: s.into(),
-                    message: "expected `labels` or `random:N`".into(),
+                    requirement: "expected `labels` or `random:N`".into(),
                 }),
             },
         }
@@ -167,20 +167,20 @@ impl Variation {
             "none" | "paper" => Ok(Self::none()),
             "train" => Ok(Self::train()),
             "test" => Ok(Self::test()),
-            _ => Err(Error::Invalid {
-                field: "vary",
+            _ => Err(Error::InvalidParameter {
+                field: "vary".into(),
                 value: name.into(),
-                message: "expected `none`, `train` or `test`".into(),
+                requirement: "expected `none`, `train` or `test`".into(),
             }),
         }
     }
 
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &'static str, value: String, message: &str| {
-            Err(Error::Invalid {
-                field,
+            Err(Error::InvalidParameter {
+                field: field.into(),
                 value,
-                message: message.into(),
+                requirement: message.into(),
             })
         };
         if !(1..=MAX_DRAPES_PER_LABEL).contains(&self.drapes_per_label) {

@@ -367,7 +367,7 @@ fn bad_variations_are_refused_before_any_work() {
             ..tiny()
         };
         match generate(&out, &cfg, false, 1, &render(), Progress::NONE) {
-            Err(Error::Invalid { field: f, .. }) => assert_eq!(f, field),
+            Err(Error::InvalidParameter { field: f, .. }) => assert_eq!(f, field),
             r => panic!("{field}: expected a refusal, got {r:?}"),
         }
         assert!(!out.join("manifest.json").exists());

@@ -27,6 +27,13 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
+/// The model's payload encoding (CBOR) of an edited payload tree.
+fn cbor(v: &Value) -> Vec<u8> {
+    let mut out = Vec::new();
+    ciborium::into_writer(v, &mut out).unwrap();
+    out
+}
+
 fn file_bytes(format: u32, payload: &[u8]) -> Vec<u8> {
     let mut b = MODEL_MAGIC.to_vec();
     b.extend_from_slice(&format.to_le_bytes());
@@ -117,7 +124,7 @@ fn base() -> Base {
     let path = dir.join("model.drape");
     model.save(&path).unwrap();
     let bytes = std::fs::read(&path).unwrap();
-    let payload: Value = serde_json::from_slice(&bytes[28..]).unwrap();
+    let payload: Value = ciborium::from_reader(&bytes[28..]).unwrap();
     let mut n = Vec::new();
     nodes(&payload, String::new(), &mut n);
     // A frame with a garment-like object in front of a wall, as recognition sees one.
@@ -180,7 +187,7 @@ fn edited_models_are_refused_or_recognise_coherently() {
         let mut v = b.payload.clone();
         let at = &b.nodes[node.index(b.nodes.len())];
         mutate(v.pointer_mut(at).unwrap(), kind);
-        let mut payload = serde_json::to_vec(&v).unwrap();
+        let mut payload = cbor(&v);
         // One case in sixteen also flips a raw payload byte (still re-checksummed).
         if raw == 0 {
             let i = node.index(payload.len());
@@ -241,11 +248,7 @@ fn edited_models_are_refused_or_recognise_coherently() {
         for kind in 0..4 {
             let mut v = b.payload.clone();
             mutate(v.pointer_mut(at).unwrap(), kind);
-            std::fs::write(
-                &path,
-                file_bytes(MODEL_FORMAT, &serde_json::to_vec(&v).unwrap()),
-            )
-            .unwrap();
+            std::fs::write(&path, file_bytes(MODEL_FORMAT, &cbor(&v))).unwrap();
             swept += 1;
             if let Ok(m) = Model::load(&path)
                 && let Ok(r) = Recognizer::new(&m)
@@ -257,7 +260,7 @@ fn edited_models_are_refused_or_recognise_coherently() {
     assert!(swept > 100, "{swept} configuration edits");
     // A flipped header byte (the format field, outside the checksum) is called damage, not
     // another format.
-    let payload = serde_json::to_vec(&b.payload).unwrap();
+    let payload = cbor(&b.payload);
     std::fs::write(&path, file_bytes(MODEL_FORMAT | 0x1_0000, &payload)).unwrap();
     let e = Model::load(&path).unwrap_err().to_string();
     assert!(e.contains("header is damaged"), "{e}");

@@ -3,13 +3,13 @@
 //! MCAP inputs, and the bad inputs the issue lists.
 
 use drape::generate::ViewSpec;
+use drape::pipeline::PipelineConfig;
 use drape::pipeline::eval::{category_accuracy, evaluate};
 use drape::pipeline::input::{self, DepthImage, SegmentConfig, segment};
 use drape::pipeline::model::Model;
 use drape::pipeline::recognize::Recognizer;
 use drape::pipeline::synthetic::{SyntheticConfig, write_dataset};
 use drape::pipeline::train::{Training, dataset_features, shard_features, shard_sample, train};
-use drape::pipeline::{PipelineConfig, PipelineError};
 use drape::progress::{Event, Progress};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -335,9 +335,10 @@ fn bad_inputs_are_clear_errors() {
     std::fs::create_dir_all(&dir).unwrap();
     // A model from another drape version.
     let bytes = std::fs::read(&f.model_path).unwrap();
-    let mut v: serde_json::Value = serde_json::from_slice(&bytes[28..]).unwrap();
+    let mut v: serde_json::Value = ciborium::from_reader(&bytes[28..]).unwrap();
     v["code_version"] = "0.0.1-old".into();
-    let payload = serde_json::to_vec(&v).unwrap();
+    let mut payload = Vec::new();
+    ciborium::into_writer(&v, &mut payload).unwrap();
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in &payload {
         h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
@@ -349,7 +350,7 @@ fn bad_inputs_are_clear_errors() {
     let old = dir.join("old.drape");
     std::fs::write(&old, &out).unwrap();
     let e = Model::load(&old).unwrap_err();
-    assert!(matches!(e, PipelineError::ModelVersion { .. }), "{e}");
+    assert!(matches!(e, drape::Error::ModelVersion { .. }), "{e}");
     assert!(
         e.to_string().contains("0.0.1-old") && e.to_string().contains("retrain"),
         "{e}"

@@ -1,7 +1,7 @@
 //! `drape demo`: the README's main job at a small scale — training, validation and test sets
 //! made by drape's own generator with the paper-scale protocol, a model, its report.
 
-use super::{CliResult, pipeline_err, with_bars};
+use super::{CliResult, with_bars};
 use drape::pipeline::demo::{self, DemoConfig};
 use std::path::PathBuf;
 
@@ -38,7 +38,7 @@ pub fn run(a: Args) -> CliResult<()> {
         previews: a.previews,
         synthetic: a.synthetic,
     };
-    let r = with_bars(|p| demo::run(&cfg, p)).map_err(pipeline_err)?;
+    let r = with_bars(|p| demo::run(&cfg, p))?;
     println!(
         "demo complete in {:.1} s: report {}",
         r.seconds,

@@ -1,6 +1,6 @@
 //! `drape eval`: Tables I–III, Fig. 7 and the confusion matrices of a model, one Markdown report.
 
-use super::{CliResult, pipeline_err, with_bars};
+use super::{CliResult, with_bars};
 use drape::pipeline::demo::eval_noted;
 use std::path::PathBuf;
 
@@ -28,7 +28,6 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> CliResult<()> {
-    with_bars(|p| eval_noted(p, &a.model, &a.data, &a.test, a.model_only, &a.out))
-        .map_err(pipeline_err)?;
+    with_bars(|p| eval_noted(p, &a.model, &a.data, &a.test, a.model_only, &a.out))?;
     Ok(())
 }

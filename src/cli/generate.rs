@@ -1,6 +1,6 @@
 //! `drape generate`: a dataset, resumable, with progress.
 
-use super::{CliResult, Labels, parse_labels, parse_size, pipeline_err, with_bars};
+use super::{CliResult, Labels, parse_labels, parse_size, with_bars};
 use clap::ValueEnum;
 use cloth_sim::{Size, sim};
 use drape::generate::{GenerateConfig, ViewSpec};
@@ -148,8 +148,7 @@ pub fn run(a: Args) -> CliResult<()> {
         ..Default::default()
     };
     let jobs = a.jobs.unwrap_or_else(all_cores);
-    with_bars(|p| generate_noted(p, &a.out, &cfg, a.force, jobs, &a.backend.config()))
-        .map_err(pipeline_err)?;
+    with_bars(|p| generate_noted(p, &a.out, &cfg, a.force, jobs, &a.backend.config()))?;
     Ok(())
 }
 

@@ -13,7 +13,6 @@ mod train;
 
 use clap::{Parser, Subcommand};
 use cloth_sim::Size;
-use drape::pipeline;
 use drape::progress::{Event, Progress};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::sync::Mutex;
@@ -76,14 +75,6 @@ pub fn run(cli: Cli) -> CliResult<()> {
         Cmd::Eval(a) => eval::run(a),
         Cmd::Recognize(a) => recognize::run(a),
         Cmd::Demo(a) => demo::run(a),
-    }
-}
-
-fn pipeline_err(e: pipeline::PipelineError) -> Box<dyn std::error::Error + Send + Sync> {
-    match e {
-        // The root package's own errors keep their type (and their causes).
-        pipeline::PipelineError::Drape(e) => Box::new(e),
-        e => Box::new(e),
     }
 }
 

@@ -1,6 +1,6 @@
 //! `drape recognize`: one grasp's frames → category and grasp point.
 
-use super::{CliResult, pipeline_err};
+use super::CliResult;
 use drape::dataset;
 use drape::pipeline::{self, Model};
 use std::path::PathBuf;
@@ -19,10 +19,10 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> CliResult<()> {
-    let m = Model::load(&a.model).map_err(pipeline_err)?;
-    let frames = pipeline::input::read_input(&a.input, &a.topic).map_err(pipeline_err)?;
-    let r = pipeline::recognize::Recognizer::new(&m).map_err(pipeline_err)?;
-    let (rec, _) = r.recognize(&frames).map_err(pipeline_err)?;
+    let m = Model::load(&a.model)?;
+    let frames = pipeline::input::read_input(&a.input, &a.topic)?;
+    let r = pipeline::recognize::Recognizer::new(&m)?;
+    let (rec, _) = r.recognize(&frames)?;
     for s in &rec.skipped {
         eprintln!("warning: skipped {s}");
     }

@@ -1,6 +1,6 @@
 //! `drape select`: hyperparameters chosen on validation sets ([`drape::pipeline::select`]).
 
-use super::{CliResult, pipeline_err, with_bars};
+use super::{CliResult, with_bars};
 use drape::dataset;
 use drape::pipeline::{self, train::TrainOptions};
 use std::path::PathBuf;
@@ -40,16 +40,14 @@ pub fn run(a: Args) -> CliResult<()> {
         small: a.small,
         ..Default::default()
     }
-    .config()
-    .map_err(pipeline_err)?;
+    .config()?;
     let grid = pipeline::select::Grid {
         lambda: a.lambda,
         metric_weight: a.metric_weight,
         vote_threshold: a.vote_threshold,
     };
     let t = Instant::now();
-    let sel = with_bars(|p| pipeline::select::select(&a.data, &a.validation, &base, &grid, p))
-        .map_err(pipeline_err)?;
+    let sel = with_bars(|p| pipeline::select::select(&a.data, &a.validation, &base, &grid, p))?;
     let out = a.out;
     dataset::write_atomic(
         &out,

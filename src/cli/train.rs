@@ -1,6 +1,6 @@
 //! `drape train`: dataset → model file.
 
-use super::{CliResult, pipeline_err, with_bars};
+use super::{CliResult, with_bars};
 use drape::pipeline::demo::train_noted;
 use drape::pipeline::train::TrainOptions;
 use std::path::PathBuf;
@@ -54,8 +54,7 @@ pub fn run(a: Args) -> CliResult<()> {
         crop_size: a.crop_size,
         groups: a.groups,
     }
-    .config()
-    .map_err(pipeline_err)?;
-    with_bars(|p| train_noted(p, &a.data, &a.out, &cfg)).map_err(pipeline_err)?;
+    .config()?;
+    with_bars(|p| train_noted(p, &a.data, &a.out, &cfg))?;
     Ok(())
 }

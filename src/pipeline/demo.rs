@@ -6,8 +6,8 @@
 //! I–III, Fig. 7). With `synthetic`, stand-in shapes replace the drapes (seconds, not a minute).
 //! What each step did is reported as [`Progress`] notes.
 
-use super::error::Result;
 use super::{PipelineConfig, eval, train};
+use crate::error::Result;
 use crate::generate::{GenerateConfig, ViewSpec, generate};
 use crate::progress::Progress;
 use crate::{dataset, preview};

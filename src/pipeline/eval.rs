@@ -19,9 +19,9 @@
 //! mis-categorised grasps count as not recognised at any tolerance.
 
 use super::PipelineConfig;
-use super::error::Result;
 use super::model::{GarmentInfo, Model};
 use super::train::{FeatureSet, fit_classifier};
+use crate::error::Result;
 use crate::progress::Progress;
 use classifier::{LinearSvm, TwoLayerClassifier, label_pruning};
 use rayon::prelude::*;
@@ -474,10 +474,10 @@ pub fn evaluate_dirs(
     };
     let ev = if model_only {
         if sets.is_empty() {
-            return Err(super::PipelineError::Invalid {
-                field: "model-only",
+            return Err(crate::Error::InvalidParameter {
+                field: "model-only".into(),
                 value: "set".into(),
-                message: "needs at least one --test set".into(),
+                requirement: "needs at least one --test set".into(),
             });
         }
         evaluate_model(&model, &concat(sets))?

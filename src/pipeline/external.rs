@@ -27,12 +27,12 @@
 //! * `fx` (optional): the depth camera's focal length in pixels, for the garment's metric size
 //!   (default: a Kinect's 525 px at 640 px wide, scaled to the frame width).
 
-use super::error::{IoAt, PipelineError, Result};
 use super::input::read_input;
 use super::model::Model;
 use super::range::ObjectStats;
 use super::recognize::{Recognizer, StageTimes};
 use super::train::{FeatureSet, ViewMeta};
+use crate::error::{Error, IoContext, Result};
 use crate::variation::{GraspTruth, nearest_label};
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -82,8 +82,8 @@ pub fn is_external(dir: &Path) -> bool {
     dir.join(TRUTH_FILE).is_file()
 }
 
-fn bad(path: &Path, field: String, message: impl Into<String>) -> PipelineError {
-    PipelineError::Input {
+fn bad(path: &Path, field: String, message: impl Into<String>) -> Error {
+    Error::Input {
         path: path.into(),
         reason: format!("{field}: {}", message.into()),
     }
@@ -93,7 +93,7 @@ fn bad(path: &Path, field: String, message: impl Into<String>) -> PipelineError 
 pub fn read_truth(dir: &Path) -> Result<TruthFile> {
     let path = dir.join(TRUTH_FILE);
     let text = std::fs::read_to_string(&path).at(&path)?;
-    let t: TruthFile = serde_json::from_str(&text).map_err(|e| PipelineError::Input {
+    let t: TruthFile = serde_json::from_str(&text).map_err(|e| Error::Input {
         path: path.clone(),
         reason: format!("not a valid truth file: {e}"),
     })?;
@@ -283,7 +283,7 @@ pub fn external_features(dir: &Path, model: &Model) -> Result<FeatureSet> {
         fs.truth.push(Some(t));
     }
     if fs.is_empty() {
-        return Err(PipelineError::Input {
+        return Err(Error::Input {
             path: dir.into(),
             reason: "no frame of the truth file's grasps shows a garment".into(),
         });

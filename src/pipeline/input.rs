@@ -19,7 +19,7 @@
 //! size before dense SIFT ([`super::view`]), so only the garment's shape in the image
 //! matters, and depth intensities use a metric mapping centred on the garment's median depth.
 
-use super::error::{IoAt, PipelineError, Result, input_err};
+use crate::error::{Error, IoContext, Result, input_err};
 use crate::ros2::Image;
 use std::path::{Path, PathBuf};
 
@@ -497,7 +497,7 @@ fn read_file(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
         Some("npy") => Ok(vec![read_npy(path)?]),
         Some("png") => Ok(vec![read_png16(path)?]),
         Some("mcap") => read_mcap(path, topic),
-        _ if !path.exists() => Err(PipelineError::Io {
+        _ if !path.exists() => Err(Error::Io {
             path: path.into(),
             source: std::io::Error::from(std::io::ErrorKind::NotFound),
         }),

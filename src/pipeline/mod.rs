@@ -23,7 +23,6 @@
 //!   `drape demo --synthetic` (not draped garments).
 
 pub mod demo;
-pub mod error;
 pub mod eval;
 pub mod external;
 pub mod input;
@@ -37,7 +36,7 @@ pub mod synthetic;
 pub mod train;
 pub mod view;
 
-pub use error::{PipelineError, Result};
+pub use crate::error::{Error, Result};
 pub use model::{GarmentInfo, Model};
 
 use ::features::{DepthMapping, DsiftConfig};
@@ -194,11 +193,11 @@ impl PipelineConfig {
 
     /// Checks the fields this module owns (the stages check theirs).
     pub fn validate(&self) -> Result<()> {
-        let bad = |field, value: String, message: &str| {
-            Err(PipelineError::Invalid {
-                field,
+        let bad = |field: &str, value: String, message: &str| {
+            Err(Error::InvalidParameter {
+                field: field.into(),
                 value,
-                message: message.into(),
+                requirement: message.into(),
             })
         };
         crate::limits::check_pipeline(self)?;

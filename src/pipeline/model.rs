@@ -1,11 +1,14 @@
 //! The trained model: one versioned, checksummed file holding everything recognition needs.
 //!
-//! Layout (little-endian): magic `DRAPEMDL`, model format `u32`, payload length `u64`, FNV-1a
-//! 64 checksum of the payload `u64`, then the payload: JSON of [`Model`] (codebook, both SVM
-//! layers, the pipeline configuration, the garments' geometry tables, the code version and a
-//! training summary). JSON keeps every float exact and the file inspectable. A model written by
-//! another format or another drape version is refused with a message saying so (the feature
-//! path must be the one the SVMs were trained on).
+//! The file is an [`envelope`] with magic `DRAPEMDL` and the model format (length, FNV-1a
+//! checksum, atomic write) around a CBOR payload of [`Model`]: codebook, both SVM layers, the
+//! pipeline configuration, the garments' geometry tables, the code version and a training
+//! summary. CBOR keeps JSON's field names (a reader of another version can still read the
+//! versions and say why it refuses) but stores floats as bits: every value exact, the file
+//! about half the size of JSON and read several times faster, which is the wait before a
+//! robot's first frame. `python3 -c "import cbor2; …"` or any CBOR reader inspects it. A model
+//! written by another format or another drape version is refused with a message saying so
+//! (the feature path must be the one the SVMs were trained on).
 //!
 //! The checksum proves the payload is the one written, not that it is coherent: a loaded model
 //! is also checked against itself ([`Model::check`]) — codebook shape and norms, the
@@ -15,17 +18,17 @@
 //! answering with a category no garment names.
 
 use super::PipelineConfig;
-use super::error::{IoAt, PipelineError, Result};
 use super::range::TrainingRange;
+use crate::error::{Error, IoContext, Result};
 use classifier::TwoLayerClassifier;
 use serde::{Deserialize, Serialize};
 use sparse_code::Codebook;
 use std::path::Path;
 
 pub const MODEL_MAGIC: &[u8; 8] = b"DRAPEMDL";
-pub const MODEL_FORMAT: u32 = 1;
+/// 2: CBOR payload (1 was JSON).
+pub const MODEL_FORMAT: u32 = 2;
 pub const CODE_VERSION: &str = env!("CARGO_PKG_VERSION");
-const HEADER: usize = 8 + 4 + 8 + 8;
 
 /// One garment the model knows: its layer-1 category id is its index in [`Model::garments`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -105,14 +108,6 @@ struct Versions {
     code_version: String,
 }
 
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
 impl Model {
     /// SHA-256 (hex) of what the model computes — configuration, codebook, classifier,
     /// garments and training range — leaving out the training summary (its timings and the
@@ -134,49 +129,28 @@ impl Model {
     }
 
     pub fn save(&self, path: &Path) -> Result<()> {
-        let payload = serde_json::to_vec(self).map_err(|e| PipelineError::ModelFile {
+        let mut payload = Vec::new();
+        ciborium::into_writer(self, &mut payload).map_err(|e| Error::ModelFile {
             path: path.into(),
             reason: format!("serialisation failed: {e}"),
         })?;
-        let mut bytes = Vec::with_capacity(HEADER + payload.len());
-        bytes.extend_from_slice(MODEL_MAGIC);
-        bytes.extend_from_slice(&self.format.to_le_bytes());
-        bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        bytes.extend_from_slice(&fnv1a64(&payload).to_le_bytes());
-        bytes.extend_from_slice(&payload);
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).at(dir)?;
         }
-        crate::dataset::write_atomic(path, &bytes)?;
-        Ok(())
+        envelope::save(path, MODEL_MAGIC, self.format, &payload).at(path)
     }
 
     pub fn load(path: &Path) -> Result<Self> {
         let bytes = crate::integrity::read_regular(path, crate::limits::MAX_MODEL_BYTES)?;
-        let bad = |reason: String| PipelineError::ModelFile {
+        let bad = |reason: String| Error::ModelFile {
             path: path.into(),
             reason,
         };
-        if bytes.len() < HEADER || &bytes[..8] != MODEL_MAGIC {
-            return Err(bad(
-                "no DRAPEMDL header: not a model written by `drape train`".into(),
-            ));
-        }
-        let format = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
-        let len = u64::from_le_bytes(bytes[12..20].try_into().unwrap()) as usize;
-        let sum = u64::from_le_bytes(bytes[20..28].try_into().unwrap());
-        let payload = &bytes[HEADER..];
-        if payload.len() != len {
-            return Err(bad(format!(
-                "payload is {} bytes, the header says {len} (truncated?)",
-                payload.len()
-            )));
-        }
-        if fnv1a64(payload) != sum {
-            return Err(bad("checksum mismatch (the file is damaged)".into()));
-        }
+        let opened = envelope::open(&bytes, MODEL_MAGIC, "model written by `drape train`")
+            .map_err(|e| bad(e.to_string()))?;
+        let (format, payload) = (opened.format, opened.payload);
         let v: Versions =
-            serde_json::from_slice(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
+            ciborium::from_reader(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
         // The checksum covers the payload only: a header that disagrees with it is damaged,
         // not a model of another format.
         if format != v.format {
@@ -185,8 +159,8 @@ impl Model {
                 v.format
             )));
         }
-        if format != MODEL_FORMAT || v.format != MODEL_FORMAT || v.code_version != CODE_VERSION {
-            return Err(PipelineError::ModelVersion {
+        if format != MODEL_FORMAT || v.code_version != CODE_VERSION {
+            return Err(Error::ModelVersion {
                 path: path.into(),
                 found_format: format,
                 expected_format: MODEL_FORMAT,
@@ -195,17 +169,17 @@ impl Model {
             });
         }
         let model: Self =
-            serde_json::from_slice(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
+            ciborium::from_reader(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
         model.check().map_err(|e| bad(e.to_string()))?;
         Ok(model)
     }
 
     /// Checks that the parts of a model agree (see the module documentation).
     pub fn check(&self) -> Result<()> {
-        let bad = |reason: String| PipelineError::Invalid {
-            field: "model",
+        let bad = |reason: String| Error::InvalidParameter {
+            field: "model".into(),
             value: "(loaded)".into(),
-            message: reason,
+            requirement: reason,
         };
         self.config.validate()?;
         self.codebook.check()?;

@@ -4,7 +4,7 @@
 //! without it the plot is drawn without captions, tick labels or legend (the CSV carries the
 //! numbers), never an error.
 
-use super::error::{IoAt, PipelineError, Result};
+use crate::error::{Error, IoContext, Result};
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -66,7 +66,7 @@ pub fn cumulative_plot(
     }
     std::fs::write(csv, text).at(csv)?;
     let fonts = font_available();
-    let err = |e: String| PipelineError::Plot {
+    let err = |e: String| Error::Plot {
         path: png.into(),
         reason: e,
     };

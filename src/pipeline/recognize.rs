@@ -8,11 +8,11 @@
 //! garment merged with the wall behind it; [`super::range`]), or that shows no object at all,
 //! is answered with no category and the reason.
 
-use super::error::{PipelineError, Result, input_err};
 use super::input::{DepthImage, SegmentConfig, segment};
 use super::model::Model;
 use super::range::ObjectStats;
 use super::view::{self, ViewCrop};
+use crate::error::{Error, Result, input_err};
 use ::features::DenseSift;
 use classifier::Decision;
 use serde::Serialize;
@@ -135,9 +135,8 @@ impl Recognizer {
         let d = match view::sift(&self.dsift, &crop) {
             Ok(d) if !d.is_empty() => d,
             Ok(_)
-            | Err(PipelineError::Features(
-                ::features::FeaturesError::TooSmall { .. }
-                | ::features::FeaturesError::EmptyObject { .. },
+            | Err(Error::Features(
+                ::features::Error::TooSmall { .. } | ::features::Error::EmptyObject { .. },
             )) => return Ok(None),
             Err(e) => return Err(e),
         };

@@ -2,10 +2,10 @@
 //! confusion matrices, the configuration and the code version; `evaluation.json` beside it
 //! holds every trial.
 
-use super::error::{IoAt, Result};
 use super::eval::{Evaluation, Trial, category_accuracy, confusion, cumulative_within};
 use super::model::Model;
 use super::plot::{Panel, cumulative_plot};
+use crate::error::{IoContext, Result};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 

@@ -14,13 +14,13 @@
 //! `drape train --config`, with a Markdown table of every candidate.
 
 use super::PipelineConfig;
-use super::error::{PipelineError, Result};
 use super::eval::{Trial, category_accuracy, concat, cumulative_within, test_trials};
 use super::train::{
     FeatureSet, check_trainable, dataset_garments, fit_classifier, load_views, pooled_features,
     sample_descriptors,
 };
 use crate::dataset::Dataset;
+use crate::error::{Error, Result};
 use crate::progress::Progress;
 use ::features::DenseSift;
 use serde::Serialize;
@@ -121,10 +121,10 @@ pub fn select(
         || grid.metric_weight.is_empty()
         || grid.vote_threshold.is_empty()
     {
-        return Err(PipelineError::Invalid {
-            field: "grid",
+        return Err(Error::InvalidParameter {
+            field: "grid".into(),
             value: format!("{grid:?} with {} validation sets", validation.len()),
-            message: "needs a validation set and at least one value per hyperparameter".into(),
+            requirement: "needs a validation set and at least one value per hyperparameter".into(),
         });
     }
     let ds = Dataset::open(train_dir)?;

@@ -9,8 +9,8 @@
 //! rasterizer at a reduced resolution, with the Kinect model when asked. The garments' geometry
 //! tables are the built-in templates', so every protocol (ranks, distances) runs unchanged.
 
-use super::error::Result;
 use crate::dataset::{self, Manifest, ManifestShard, ShardMeta};
+use crate::error::Result;
 use crate::generate::{GenerateConfig, ViewSpec};
 use depth_render::{
     Backend, DomeConfig, Intrinsics, RenderConfig, Renderer, RotationConfig, SensorModel,
@@ -51,7 +51,7 @@ impl Default for SyntheticConfig {
 
 /// Writes a synthetic dataset (manifest + one MCAP shard per garment and label) into `out`.
 pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
-    std::fs::create_dir_all(out).map_err(|source| super::PipelineError::Io {
+    std::fs::create_dir_all(out).map_err(|source| crate::Error::Io {
         path: out.into(),
         source,
     })?;

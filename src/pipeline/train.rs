@@ -13,11 +13,11 @@
 //! Deterministic for a given seed and thread count.
 
 use super::PipelineConfig;
-use super::error::{PipelineError, Result};
 use super::model::{CODE_VERSION, GarmentInfo, MODEL_FORMAT, Model, TrainingSummary};
 use super::range::{ObjectStats, TrainingRange};
 use super::view::{self, ViewCrop};
 use crate::dataset::Dataset;
+use crate::error::{Error, Result};
 use crate::generate::{GenerateConfig, is_garment_file, load_garment};
 use crate::progress::Progress;
 use crate::variation::GraspTruth;
@@ -189,7 +189,7 @@ pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
             .and_then(|v| v.as_str().map(str::to_owned))
             .unwrap_or_default();
         if let Some(other) = out.iter().find(|o| o.category == category) {
-            return Err(PipelineError::Dataset {
+            return Err(Error::Training {
                 path: ds.dir.clone(),
                 reason: format!(
                     "garments {} and {name} are both of category {category}; layer 2 needs one garment per category",
@@ -237,17 +237,13 @@ pub fn load_shard_views(
     garments: &[GarmentInfo],
     cfg: &PipelineConfig,
 ) -> Result<ViewSet> {
-    let entry = ds
-        .manifest
-        .shards
-        .get(si)
-        .ok_or_else(|| PipelineError::Dataset {
-            path: ds.dir.clone(),
-            reason: format!(
-                "shard {si} asked for; the manifest lists {}",
-                ds.manifest.shards.len()
-            ),
-        })?;
+    let entry = ds.manifest.shards.get(si).ok_or_else(|| Error::Training {
+        path: ds.dir.clone(),
+        reason: format!(
+            "shard {si} asked for; the manifest lists {}",
+            ds.manifest.shards.len()
+        ),
+    })?;
     let shard = ds.read_shard(entry)?;
     let mut set = ViewSet::default();
     set.truth.push(
@@ -260,7 +256,7 @@ pub fn load_shard_views(
     let ids = category_ids(garments);
     let category = *ids
         .get(shard.meta.garment.as_str())
-        .ok_or_else(|| PipelineError::Dataset {
+        .ok_or_else(|| Error::Training {
             path: ds.dir.join(&entry.file),
             reason: format!(
                 "garment {:?} is not one the model knows ({:?})",
@@ -361,9 +357,8 @@ pub fn sample_views(
         .map(|(i, c)| {
             let d = match view::sift(dsift, c) {
                 Ok(d) => d,
-                Err(PipelineError::Features(
-                    ::features::FeaturesError::TooSmall { .. }
-                    | ::features::FeaturesError::EmptyObject { .. },
+                Err(Error::Features(
+                    ::features::Error::TooSmall { .. } | ::features::Error::EmptyObject { .. },
                 )) => {
                     pb.inc();
                     return Ok(Vec::new());
@@ -440,9 +435,8 @@ pub fn pooled_features(
             let r = (|| {
                 let desc = match view::sift(dsift, c) {
                     Ok(d) => d,
-                    Err(PipelineError::Features(
-                        ::features::FeaturesError::TooSmall { .. }
-                        | ::features::FeaturesError::EmptyObject { .. },
+                    Err(Error::Features(
+                        ::features::Error::TooSmall { .. } | ::features::Error::EmptyObject { .. },
                     )) => {
                         return Ok(None);
                     }
@@ -531,7 +525,7 @@ pub fn fit_classifier(
 /// least two grasp point labels of every garment for layer 2.
 pub fn check_trainable(ds: &Dataset) -> Result<()> {
     let bad = |reason: String| {
-        Err(PipelineError::Dataset {
+        Err(Error::Training {
             path: ds.dir.clone(),
             reason,
         })
@@ -599,10 +593,10 @@ impl TrainOptions {
             PipelineConfig::default()
         };
         if let Some(p) = &self.config {
-            let bad = |message: String| PipelineError::Invalid {
-                field: "config",
+            let bad = |message: String| Error::InvalidParameter {
+                field: "config".into(),
                 value: p.display().to_string(),
-                message,
+                requirement: message,
             };
             let bytes = crate::integrity::read_regular(p, crate::limits::MAX_CONFIG_BYTES)?;
             let text = String::from_utf8_lossy(&bytes);
@@ -706,8 +700,8 @@ pub fn train_to_file(
     Ok(model)
 }
 
-fn no_garment_pixel(data: &Path) -> PipelineError {
-    PipelineError::Dataset {
+fn no_garment_pixel(data: &Path) -> Error {
+    Error::Training {
         path: data.into(),
         reason: "no view shows any garment pixel".into(),
     }
@@ -794,8 +788,8 @@ impl Training {
         &self.garments
     }
 
-    fn out_of_order(&self, what: &str, si: usize, next: usize) -> PipelineError {
-        PipelineError::Dataset {
+    fn out_of_order(&self, what: &str, si: usize, next: usize) -> Error {
+        Error::Training {
             path: self.data.clone(),
             reason: format!(
                 "{what} of shard {si} given; training takes the shards in manifest order, and \
@@ -833,7 +827,7 @@ impl Training {
             );
             let n_sample = sample.len() / 128;
             if n_sample < cfg.dict.n_atoms {
-                return Err(PipelineError::Dataset {
+                return Err(Error::Training {
                     path: self.data.clone(),
                     reason: format!(
                         "only {n_sample} descriptors for a codebook of {} atoms; lower dict.n_atoms",
@@ -861,12 +855,10 @@ impl Training {
 
     /// The codebook, once learned.
     pub fn codebook(&self) -> Result<&sparse_code::Codebook> {
-        self.codebook
-            .as_ref()
-            .ok_or_else(|| PipelineError::Dataset {
-                path: self.data.clone(),
-                reason: "the codebook is not learned yet (every shard's sample first)".into(),
-            })
+        self.codebook.as_ref().ok_or_else(|| Error::Training {
+            path: self.data.clone(),
+            reason: "the codebook is not learned yet (every shard's sample first)".into(),
+        })
     }
 
     /// Adds shard `si`'s pooled features; shards come in manifest order, after the codebook.
@@ -966,7 +958,7 @@ pub fn dataset_features(
 ) -> Result<(Dataset, FeatureSet)> {
     let ds = Dataset::open(data)?;
     if !ds.manifest.complete {
-        return Err(PipelineError::Dataset {
+        return Err(Error::Training {
             path: data.into(),
             reason:
                 "the dataset is incomplete (its generation was interrupted); rerun `drape generate`"
@@ -974,7 +966,7 @@ pub fn dataset_features(
         });
     }
     if ds.manifest.shards.is_empty() {
-        return Err(PipelineError::Dataset {
+        return Err(Error::Training {
             path: data.into(),
             reason: "the manifest lists no shards".into(),
         });

@@ -10,7 +10,7 @@
 //! from a sensor with other intrinsics is handled by this same resize, and the grid of SIFT
 //! frames (hence the cost of a view) is bounded whatever the input.
 
-use super::error::Result;
+use crate::error::Result;
 use classifier::{CodesView, PyramidConfig, spatial_pyramid_pool};
 use depth_render::{DepthFrame, crop_to_mask};
 use features::{DenseSift, Descriptors};
@@ -356,9 +356,8 @@ pub fn view_feature(
     let d = match sift(dsift, &crop) {
         Ok(d) => d,
         // A sliver of garment too small for one descriptor, or a mask without valid depth.
-        Err(super::PipelineError::Features(
-            ::features::FeaturesError::TooSmall { .. }
-            | ::features::FeaturesError::EmptyObject { .. },
+        Err(crate::Error::Features(
+            ::features::Error::TooSmall { .. } | ::features::Error::EmptyObject { .. },
         )) => return Ok(None),
         Err(e) => return Err(e),
     };

@@ -8,13 +8,13 @@
 //! finiteness that prediction relies on, so a loaded model either predicts or is refused.
 
 use crate::data::{Csr, FeatureMatrix};
-use crate::error::{ClassifierError, Result};
+use crate::error::{Error, Result};
 use crate::linear::{LinearModel, LinearSvm};
 use crate::rbf::{RbfModel, RbfSvm};
 use crate::two_layer::TwoLayerClassifier;
 
-pub(crate) fn bad(reason: impl Into<String>) -> ClassifierError {
-    ClassifierError::Inconsistent(reason.into())
+pub(crate) fn bad(reason: impl Into<String>) -> Error {
+    Error::Inconsistent(reason.into())
 }
 
 fn finite64(what: &str, v: &[f64]) -> Result<()> {
@@ -127,7 +127,7 @@ impl RbfSvm {
     /// A fitted model whose tables are consistent (see [`RbfModel::check`]).
     pub fn check_fitted(&self) -> Result<&RbfModel> {
         self.config.validate()?;
-        let m = self.model().ok_or(ClassifierError::NotFitted)?;
+        let m = self.model().ok_or(Error::NotFitted)?;
         m.check()?;
         Ok(m)
     }
@@ -175,7 +175,7 @@ impl LinearSvm {
     /// A fitted model whose tables are consistent (see [`LinearModel::check`]).
     pub fn check_fitted(&self) -> Result<&LinearModel> {
         self.config.validate()?;
-        let m = self.model().ok_or(ClassifierError::NotFitted)?;
+        let m = self.model().ok_or(Error::NotFitted)?;
         m.check()?;
         Ok(m)
     }
@@ -191,10 +191,7 @@ impl TwoLayerClassifier {
         if d == 0 {
             return Err(bad("classifier with 0 features"));
         }
-        let l1 = self
-            .layer1()
-            .ok_or(ClassifierError::NotFitted)?
-            .check_fitted()?;
+        let l1 = self.layer1().ok_or(Error::NotFitted)?.check_fitted()?;
         let d1 = match self.config.layer1_features {
             crate::Layer1Features::Same => d,
             crate::Layer1Features::Columns { start, len } => {

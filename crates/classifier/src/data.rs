@@ -1,6 +1,6 @@
 //! Borrowed views of a sample matrix (n samples × d features), dense row-major or CSR.
 
-use crate::error::{ClassifierError, Result};
+use crate::error::{Error, Result};
 use crate::linalg;
 use rayon::prelude::*;
 
@@ -26,7 +26,7 @@ impl<'a> FeatureMatrix<'a> {
             return Err(crate::error::invalid("d", d, "≥ 1"));
         }
         if !values.len().is_multiple_of(d) {
-            return Err(ClassifierError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "feature values (not a multiple of d)",
                 expected: (values.len() / d + 1) * d,
                 got: values.len(),
@@ -46,12 +46,10 @@ impl<'a> FeatureMatrix<'a> {
             return Err(crate::error::invalid("d", d, "≥ 1"));
         }
         if indptr.is_empty() || indptr[0] != 0 {
-            return Err(ClassifierError::MalformedCsr(
-                "indptr must start with 0".into(),
-            ));
+            return Err(Error::MalformedCsr("indptr must start with 0".into()));
         }
         if indices.len() != values.len() || *indptr.last().unwrap() != indices.len() {
-            return Err(ClassifierError::MalformedCsr(format!(
+            return Err(Error::MalformedCsr(format!(
                 "indptr ends at {}, indices has {}, values has {}",
                 indptr.last().unwrap(),
                 indices.len(),
@@ -60,19 +58,17 @@ impl<'a> FeatureMatrix<'a> {
         }
         for r in 0..indptr.len() - 1 {
             if indptr[r + 1] < indptr[r] {
-                return Err(ClassifierError::MalformedCsr(format!(
-                    "indptr decreases at row {r}"
-                )));
+                return Err(Error::MalformedCsr(format!("indptr decreases at row {r}")));
             }
             let idx = &indices[indptr[r]..indptr[r + 1]];
             for (t, &c) in idx.iter().enumerate() {
                 if c as usize >= d {
-                    return Err(ClassifierError::MalformedCsr(format!(
+                    return Err(Error::MalformedCsr(format!(
                         "row {r}: column {c} ≥ d = {d}"
                     )));
                 }
                 if t > 0 && idx[t - 1] >= c {
-                    return Err(ClassifierError::MalformedCsr(format!(
+                    return Err(Error::MalformedCsr(format!(
                         "row {r}: column ids not strictly increasing"
                     )));
                 }
@@ -134,7 +130,7 @@ impl<'a> FeatureMatrix<'a> {
         match self {
             FeatureMatrix::Dense { values, d } => {
                 if let Some(p) = values.iter().position(|v| !v.is_finite()) {
-                    return Err(ClassifierError::NonFinite {
+                    return Err(Error::NonFinite {
                         what,
                         row: p / d,
                         col: p % d,
@@ -150,7 +146,7 @@ impl<'a> FeatureMatrix<'a> {
             } => {
                 if let Some(p) = values.iter().position(|v| !v.is_finite()) {
                     let row = indptr.partition_point(|&s| s <= p) - 1;
-                    return Err(ClassifierError::NonFinite {
+                    return Err(Error::NonFinite {
                         what,
                         row,
                         col: indices[p] as usize,
@@ -294,12 +290,12 @@ impl<'a> FeatureMatrix<'a> {
 /// Sorted distinct class ids and each sample's class index into them.
 pub(crate) fn encode_labels(y: &[u32], n: usize) -> Result<(Vec<u32>, Vec<usize>)> {
     if n == 0 {
-        return Err(ClassifierError::Empty {
+        return Err(Error::Empty {
             what: "training set",
         });
     }
     if y.len() != n {
-        return Err(ClassifierError::DimensionMismatch {
+        return Err(Error::DimensionMismatch {
             what: "labels vs. samples",
             expected: n,
             got: y.len(),
@@ -309,7 +305,7 @@ pub(crate) fn encode_labels(y: &[u32], n: usize) -> Result<(Vec<u32>, Vec<usize>
     classes.sort_unstable();
     classes.dedup();
     if classes.len() < 2 {
-        return Err(ClassifierError::OneClass { class: classes[0] });
+        return Err(Error::OneClass { class: classes[0] });
     }
     let idx = y
         .iter()

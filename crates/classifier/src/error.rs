@@ -1,16 +1,16 @@
 //! Typed errors: every variant names the offending field and value.
 
-use thiserror::Error;
+use std::path::PathBuf;
 
 /// Errors of the classifier stage.
-#[derive(Debug, Error)]
-pub enum ClassifierError {
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
     /// A configuration value is outside its domain.
     #[error("{field} = {value} must be {requirement}")]
     InvalidParameter {
-        field: &'static str,
+        field: String,
         value: String,
-        requirement: &'static str,
+        requirement: String,
     },
     /// Two inputs disagree in size.
     #[error("{what}: expected {expected}, got {got}")]
@@ -52,18 +52,19 @@ pub enum ClassifierError {
     #[error("clarabel QP solver: {0}")]
     Solver(String),
     /// File I/O.
-    #[error("I/O error on {path}: {source}")]
+    #[error("I/O error on {}: {source}", path.display())]
     Io {
-        path: String,
+        path: PathBuf,
         #[source]
         source: std::io::Error,
     },
     /// The file is a classifier file of another format version.
     #[error(
-        "{path}: classifier file version {found} is not supported (this build reads version {expected})"
+        "{}: classifier file version {found} is not supported (this build reads version {expected})",
+        path.display()
     )]
     VersionMismatch {
-        path: String,
+        path: PathBuf,
         found: u32,
         expected: u32,
     },
@@ -71,21 +72,21 @@ pub enum ClassifierError {
     #[error("inconsistent model: {0}")]
     Inconsistent(String),
     /// The file is not a classifier file, truncated or damaged.
-    #[error("{path}: corrupt classifier file: {reason}")]
-    Corrupt { path: String, reason: String },
+    #[error("{}: corrupt classifier file: {reason}", path.display())]
+    Corrupt { path: PathBuf, reason: String },
 }
 
 /// Result alias of this crate.
-pub type Result<T> = std::result::Result<T, ClassifierError>;
+pub type Result<T> = std::result::Result<T, Error>;
 
 pub(crate) fn invalid(
-    field: &'static str,
+    field: impl Into<String>,
     value: impl ToString,
-    requirement: &'static str,
-) -> ClassifierError {
-    ClassifierError::InvalidParameter {
-        field,
+    requirement: impl Into<String>,
+) -> Error {
+    Error::InvalidParameter {
+        field: field.into(),
         value: value.to_string(),
-        requirement,
+        requirement: requirement.into(),
     }
 }

@@ -54,7 +54,7 @@ mod smo;
 mod two_layer;
 
 pub use data::{Csr, FeatureMatrix};
-pub use error::{ClassifierError, Result};
+pub use error::{Error, Result};
 pub use linear::{
     BinaryMachine, LinearModel, LinearSolver, LinearSvm, LinearSvmConfig, Loss, Multiclass,
 };

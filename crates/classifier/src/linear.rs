@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::data::{FeatureMatrix, encode_labels};
-use crate::error::{ClassifierError, Result, invalid};
+use crate::error::{Error, Result, invalid};
 
 /// Which loss the slack pays.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -492,20 +492,20 @@ impl LinearSvm {
 
     /// Decision values of a dense or CSR matrix.
     pub fn decision_function_matrix(&self, x: FeatureMatrix<'_>) -> Result<Vec<f64>> {
-        let m = self.model.as_ref().ok_or(ClassifierError::NotFitted)?;
+        let m = self.model.as_ref().ok_or(Error::NotFitted)?;
         m.decision_function(x)
     }
 
     /// Predicted class ids.
     pub fn predict(&self, x: &[f32], d: usize) -> Result<Vec<u32>> {
-        let m = self.model.as_ref().ok_or(ClassifierError::NotFitted)?;
+        let m = self.model.as_ref().ok_or(Error::NotFitted)?;
         let dv = self.decision_function(x, d)?;
         Ok(m.classes_from_decisions(&dv))
     }
 
     /// Predicted class ids of a dense or CSR matrix.
     pub fn predict_matrix(&self, x: FeatureMatrix<'_>) -> Result<Vec<u32>> {
-        let m = self.model.as_ref().ok_or(ClassifierError::NotFitted)?;
+        let m = self.model.as_ref().ok_or(Error::NotFitted)?;
         let dv = m.decision_function(x)?;
         Ok(m.classes_from_decisions(&dv))
     }
@@ -515,7 +515,7 @@ impl LinearModel {
     /// Decision values (see [`LinearSvm::decision_function`]).
     pub fn decision_function(&self, x: FeatureMatrix<'_>) -> Result<Vec<f64>> {
         if x.n_features() != self.n_features {
-            return Err(ClassifierError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "features per sample vs. trained model",
                 expected: self.n_features,
                 got: x.n_features(),

@@ -1,32 +1,21 @@
 //! Versioned single-file serialisation of trained models.
 //!
-//! Layout: `b"DRAPECLS"` magic, format version (u32 LE), payload length (u64 LE),
-//! FNV-1a 64 checksum of the payload (u64 LE), then the payload: JSON
-//! `{"kind": …, "model": …}`. JSON keeps f32/f64 values exact (shortest round-trip
-//! representation) and the file inspectable; the checksum catches truncation and
-//! bit rot before the parser sees the bytes.
+//! The file is an [`envelope`] with magic `DRAPECLS` (format version, length, FNV-1a checksum,
+//! atomic write) around a CBOR payload `{"kind": …, "model": …}`. CBOR is self-describing like
+//! JSON (fields by name, so a kind mismatch is named before the model is decoded) but stores
+//! every float as its bits: exact, compact and several times faster to read than decimal text.
 
 use std::path::Path;
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::error::{ClassifierError, Result};
+use crate::error::{Error, Result};
 
 /// Magic bytes opening every classifier file.
 pub const MAGIC: &[u8; 8] = b"DRAPECLS";
-/// Format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
-const HEADER_LEN: usize = 8 + 4 + 8 + 8;
-
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+/// Format version this build writes and reads (2: CBOR payload).
+pub const FORMAT_VERSION: u32 = 2;
 
 #[derive(Serialize)]
 struct EnvelopeRef<'a, T> {
@@ -35,7 +24,7 @@ struct EnvelopeRef<'a, T> {
 }
 
 #[derive(serde::Deserialize)]
-struct Envelope<T> {
+struct Payload<T> {
     model: T,
 }
 
@@ -45,62 +34,43 @@ struct KindOnly {
 }
 
 pub(crate) fn save<T: Serialize>(path: &Path, kind: &str, model: &T) -> Result<()> {
-    let ps = path.display().to_string();
-    let payload =
-        serde_json::to_vec(&EnvelopeRef { kind, model }).map_err(|e| ClassifierError::Corrupt {
-            path: ps.clone(),
+    let mut payload = Vec::new();
+    ciborium::into_writer(&EnvelopeRef { kind, model }, &mut payload).map_err(|e| {
+        Error::Corrupt {
+            path: path.into(),
             reason: format!("serialisation failed: {e}"),
-        })?;
-    let mut bytes = Vec::with_capacity(HEADER_LEN + payload.len());
-    bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-    bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(&fnv1a64(&payload).to_le_bytes());
-    bytes.extend_from_slice(&payload);
-    std::fs::write(path, bytes).map_err(|source| ClassifierError::Io { path: ps, source })
+        }
+    })?;
+    envelope::save(path, MAGIC, FORMAT_VERSION, &payload).map_err(|source| Error::Io {
+        path: path.into(),
+        source,
+    })
 }
 
 pub(crate) fn load<T: DeserializeOwned>(path: &Path, kind: &str) -> Result<T> {
-    let ps = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| ClassifierError::Io {
-        path: ps.clone(),
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.into(),
         source,
     })?;
-    let corrupt = |reason: String| ClassifierError::Corrupt {
-        path: ps.clone(),
+    let corrupt = |reason: String| Error::Corrupt {
+        path: path.into(),
         reason,
     };
-    if bytes.len() < HEADER_LEN || &bytes[..8] != MAGIC {
-        return Err(corrupt(
-            "not a drape classifier file (bad magic or header)".into(),
-        ));
-    }
-    let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
-    if version != FORMAT_VERSION {
-        return Err(ClassifierError::VersionMismatch {
-            path: ps,
-            found: version,
+    let opened = envelope::open(&bytes, MAGIC, "drape classifier file")
+        .map_err(|e| corrupt(e.to_string()))?;
+    if opened.format != FORMAT_VERSION {
+        return Err(Error::VersionMismatch {
+            path: path.into(),
+            found: opened.format,
             expected: FORMAT_VERSION,
         });
     }
-    let len = u64::from_le_bytes(bytes[12..20].try_into().unwrap()) as usize;
-    let sum = u64::from_le_bytes(bytes[20..28].try_into().unwrap());
-    let payload = &bytes[HEADER_LEN..];
-    if payload.len() != len {
-        return Err(corrupt(format!(
-            "payload is {} bytes, header says {len} (truncated or padded)",
-            payload.len()
-        )));
-    }
-    if fnv1a64(payload) != sum {
-        return Err(corrupt("checksum mismatch".into()));
-    }
-    let head: KindOnly = serde_json::from_slice(payload)
+    let head: KindOnly = ciborium::from_reader(opened.payload)
         .map_err(|e| corrupt(format!("payload does not parse: {e}")))?;
     if head.kind != kind {
         return Err(corrupt(format!("file holds a {}, not a {kind}", head.kind)));
     }
-    let env: Envelope<T> = serde_json::from_slice(payload)
+    let p: Payload<T> = ciborium::from_reader(opened.payload)
         .map_err(|e| corrupt(format!("payload does not parse: {e}")))?;
-    Ok(env.model)
+    Ok(p.model)
 }

@@ -11,7 +11,7 @@
 //! ties in distance are broken by position in the input (the later prediction goes
 //! first; for the final lookup the lower label id wins).
 
-use crate::error::{ClassifierError, Result, invalid};
+use crate::error::{Error, Result, invalid};
 
 /// Labels removed per iteration (the paper's 5).
 pub const PRUNED_PER_ITERATION: usize = 5;
@@ -57,12 +57,12 @@ pub fn label_pruning_trace(
     xi: f64,
 ) -> Result<PruningTrace> {
     if predicted.is_empty() {
-        return Err(ClassifierError::Empty {
+        return Err(Error::Empty {
             what: "predicted label set Ω",
         });
     }
     if coords.is_empty() {
-        return Err(ClassifierError::Empty {
+        return Err(Error::Empty {
             what: "geometry table",
         });
     }
@@ -71,7 +71,7 @@ pub fn label_pruning_trace(
     }
     for (i, c) in coords.iter().enumerate() {
         if let Some(k) = (0..3).find(|&k| !c[k].is_finite()) {
-            return Err(ClassifierError::NonFinite {
+            return Err(Error::NonFinite {
                 what: "geometry table",
                 row: i,
                 col: k,
@@ -81,7 +81,7 @@ pub fn label_pruning_trace(
     }
     for &l in predicted {
         if l == 0 || l as usize > coords.len() {
-            return Err(ClassifierError::UnknownLabel {
+            return Err(Error::UnknownLabel {
                 label: l,
                 n_labels: coords.len(),
             });

@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ClassifierError, Result, invalid};
+use crate::error::{Error, Result, invalid};
 
 /// A borrowed n × k matrix of sparse codes (one row per descriptor).
 #[derive(Clone, Copy, Debug)]
@@ -77,7 +77,7 @@ pub fn spatial_pyramid_pool(
                 return Err(invalid("k", k, "≥ 1"));
             }
             if values.len() % k != 0 {
-                return Err(ClassifierError::DimensionMismatch {
+                return Err(Error::DimensionMismatch {
                     what: "dense codes (not a multiple of k)",
                     expected: (values.len() / k + 1) * k,
                     got: values.len(),
@@ -99,7 +99,7 @@ pub fn spatial_pyramid_pool(
         }
     };
     if positions.len() != n {
-        return Err(ClassifierError::DimensionMismatch {
+        return Err(Error::DimensionMismatch {
             what: "positions vs. code rows",
             expected: n,
             got: positions.len(),
@@ -107,7 +107,7 @@ pub fn spatial_pyramid_pool(
     }
     for (i, p) in positions.iter().enumerate() {
         if !(0.0..=1.0).contains(&p[0]) || !(0.0..=1.0).contains(&p[1]) {
-            return Err(ClassifierError::PositionOutOfCrop {
+            return Err(Error::PositionOutOfCrop {
                 index: i,
                 x: p[0],
                 y: p[1],
@@ -135,7 +135,7 @@ pub fn spatial_pyramid_pool(
                 CodesView::Dense { values, .. } => {
                     for (j, v) in values[i * k..(i + 1) * k].iter().enumerate() {
                         if !v.is_finite() {
-                            return Err(ClassifierError::NonFinite {
+                            return Err(Error::NonFinite {
                                 what: "codes",
                                 row: i,
                                 col: j,
@@ -157,7 +157,7 @@ pub fn spatial_pyramid_pool(
                     for t in indptr[i]..indptr[i + 1] {
                         let (j, v) = (indices[t] as usize, values[t]);
                         if !v.is_finite() {
-                            return Err(ClassifierError::NonFinite {
+                            return Err(Error::NonFinite {
                                 what: "codes",
                                 row: i,
                                 col: j,

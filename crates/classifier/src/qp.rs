@@ -9,7 +9,7 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
-use crate::error::{ClassifierError, Result};
+use crate::error::{Error, Result};
 
 /// Solves the dual; `q` is dense symmetric n × n (row-major). Returns α clipped to the box.
 pub(crate) fn solve_svm_dual(
@@ -19,7 +19,7 @@ pub(crate) fn solve_svm_dual(
     upper: f64,
 ) -> Result<Vec<f64>> {
     if n == 0 || q.len() != n * n {
-        return Err(ClassifierError::Solver(format!(
+        return Err(Error::Solver(format!(
             "Q has {} entries for n = {n}",
             q.len()
         )));
@@ -79,14 +79,12 @@ pub(crate) fn solve_svm_dual(
         ..DefaultSettings::default()
     };
     let mut solver = DefaultSolver::new(&p, &lin, &a, &b, &cones, settings)
-        .map_err(|e| ClassifierError::Solver(format!("setup failed: {e}")))?;
+        .map_err(|e| Error::Solver(format!("setup failed: {e}")))?;
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
         s => {
-            return Err(ClassifierError::Solver(format!(
-                "terminated with status {s:?}"
-            )));
+            return Err(Error::Solver(format!("terminated with status {s:?}")));
         }
     }
     // Interior-point iterates never touch the bounds; snap the ~1e-10 residue so that

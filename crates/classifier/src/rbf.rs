@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cache::RowCache;
 use crate::data::{Csr, encode_labels};
-use crate::error::{ClassifierError, Result, invalid};
+use crate::error::{Error, Result, invalid};
 use crate::linalg;
 use crate::smo::{self, QMatrix};
 
@@ -463,7 +463,7 @@ impl RbfSvm {
     }
 
     fn fitted(&self) -> Result<&RbfModel> {
-        self.model.as_ref().ok_or(ClassifierError::NotFitted)
+        self.model.as_ref().ok_or(Error::NotFitted)
     }
 
     /// Pairwise decision values, n × n_pairs row-major (pair order of [`RbfModel::pairs`]).
@@ -517,7 +517,7 @@ impl RbfModel {
     pub fn decision_function(&self, x: &[f32], d: usize) -> Result<Vec<f64>> {
         let xm = crate::data::FeatureMatrix::dense(x, d)?;
         if d != self.n_features {
-            return Err(ClassifierError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "features per sample vs. trained model",
                 expected: self.n_features,
                 got: d,

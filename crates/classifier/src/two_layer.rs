@@ -13,7 +13,7 @@ use std::path::Path;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ClassifierError, Result, invalid};
+use crate::error::{Error, Result, invalid};
 use crate::linear::{LinearSvm, LinearSvmConfig};
 use crate::pruning::label_pruning;
 use crate::rbf::{RbfSvm, RbfSvmConfig};
@@ -84,7 +84,7 @@ pub struct Vote {
 /// thresholds like 0.6 that binary floating point cannot represent).
 pub fn vote(predictions: &[u32], threshold: f64) -> Result<Vote> {
     if predictions.is_empty() {
-        return Err(ClassifierError::Empty {
+        return Err(Error::Empty {
             what: "grasp image group",
         });
     }
@@ -199,31 +199,29 @@ impl TwoLayerClassifier {
         let xm = crate::data::FeatureMatrix::dense(x, d)?;
         let n = xm.n_samples();
         if label.len() != n {
-            return Err(ClassifierError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "grasp point labels vs. images",
                 expected: n,
                 got: label.len(),
             });
         }
         if category.len() != n {
-            return Err(ClassifierError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "categories vs. images",
                 expected: n,
                 got: category.len(),
             });
         }
         for (i, (&c, &l)) in category.iter().zip(label).enumerate() {
-            let g = geometry
-                .get(c as usize)
-                .ok_or_else(|| ClassifierError::Category {
-                    category: c,
-                    reason: format!(
-                        "image {i}: no geometry table (geometry has {} categories)",
-                        geometry.len()
-                    ),
-                })?;
+            let g = geometry.get(c as usize).ok_or_else(|| Error::Category {
+                category: c,
+                reason: format!(
+                    "image {i}: no geometry table (geometry has {} categories)",
+                    geometry.len()
+                ),
+            })?;
             if l == 0 || l as usize > g.len() {
-                return Err(ClassifierError::UnknownLabel {
+                return Err(Error::UnknownLabel {
                     label: l,
                     n_labels: g.len(),
                 });
@@ -262,9 +260,9 @@ impl TwoLayerClassifier {
 
     /// Classifies one grasp from its `m` depth images' features (m × d).
     pub fn predict_group(&self, x: &[f32], d: usize) -> Result<Decision> {
-        let layer1 = self.layer1.as_ref().ok_or(ClassifierError::NotFitted)?;
+        let layer1 = self.layer1.as_ref().ok_or(Error::NotFitted)?;
         if d != self.n_features {
-            return Err(ClassifierError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "features per image vs. trained classifier",
                 expected: self.n_features,
                 got: d,
@@ -285,7 +283,7 @@ impl TwoLayerClassifier {
         let idx = self
             .layer2
             .binary_search_by_key(&cat, |e| e.0)
-            .map_err(|_| ClassifierError::Category {
+            .map_err(|_| Error::Category {
                 category: cat,
                 reason: "no layer-2 model".into(),
             })?;
@@ -346,7 +344,7 @@ impl TwoLayerClassifier {
     /// Writes the trained classifier to one versioned file.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         if self.layer1.is_none() {
-            return Err(ClassifierError::NotFitted);
+            return Err(Error::NotFitted);
         }
         crate::persist::save(path.as_ref(), "two_layer_classifier", self)
     }

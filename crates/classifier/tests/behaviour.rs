@@ -18,43 +18,34 @@ fn bad_input_errors_name_field_and_value() {
     let e = LinearSvm::new(LinearSvmConfig::default())
         .fit(&x, 2, &one)
         .unwrap_err();
-    assert!(matches!(e, ClassifierError::OneClass { class: 3 }), "{e}");
+    assert!(matches!(e, Error::OneClass { class: 3 }), "{e}");
     let e = RbfSvm::new(RbfSvmConfig::default())
         .fit(&x, 2, &one)
         .unwrap_err();
-    assert!(matches!(e, ClassifierError::OneClass { class: 3 }), "{e}");
+    assert!(matches!(e, Error::OneClass { class: 3 }), "{e}");
 
     let mut xn = x.clone();
     xn[5] = f32::NAN;
     let e = LinearSvm::new(LinearSvmConfig::default())
         .fit(&xn, 2, &y)
         .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::NonFinite { row: 2, col: 1, .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::NonFinite { row: 2, col: 1, .. }), "{e}");
     let e = RbfSvm::new(RbfSvmConfig::default())
         .fit(&xn, 2, &y)
         .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::NonFinite { row: 2, col: 1, .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::NonFinite { row: 2, col: 1, .. }), "{e}");
 
     let e = LinearSvm::new(LinearSvmConfig::default())
         .fit(&x[..11], 2, &y)
         .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::DimensionMismatch { .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let e = LinearSvm::new(LinearSvmConfig::default())
         .fit(&x, 2, &y[..5])
         .unwrap_err();
     assert!(
         matches!(
             e,
-            ClassifierError::DimensionMismatch {
+            Error::DimensionMismatch {
                 expected: 6,
                 got: 5,
                 ..
@@ -65,14 +56,11 @@ fn bad_input_errors_name_field_and_value() {
     let e = RbfSvm::new(RbfSvmConfig::default())
         .fit(&x, 3, &y)
         .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::DimensionMismatch { .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let e = LinearSvm::new(LinearSvmConfig::default())
         .fit(&[], 2, &[])
         .unwrap_err();
-    assert!(matches!(e, ClassifierError::Empty { .. }), "{e}");
+    assert!(matches!(e, Error::Empty { .. }), "{e}");
 
     for c in [0.0, -1.0, f64::NAN] {
         let e = LinearSvm::new(LinearSvmConfig {
@@ -120,27 +108,27 @@ fn bad_input_errors_name_field_and_value() {
     // Predicting before fitting, and with the wrong width.
     assert!(matches!(
         LinearSvm::new(LinearSvmConfig::default()).predict(&x, 2),
-        Err(ClassifierError::NotFitted)
+        Err(Error::NotFitted)
     ));
     assert!(matches!(
         RbfSvm::new(RbfSvmConfig::default()).predict(&x, 2),
-        Err(ClassifierError::NotFitted)
+        Err(Error::NotFitted)
     ));
     let mut lin = LinearSvm::new(LinearSvmConfig::default());
     lin.fit(&x, 2, &y).unwrap();
     assert!(matches!(
         lin.predict(&x, 3),
-        Err(ClassifierError::DimensionMismatch { .. })
+        Err(Error::DimensionMismatch { .. })
     ));
     assert!(matches!(
         lin.predict(&[0.0, f32::INFINITY], 2),
-        Err(ClassifierError::NonFinite { .. })
+        Err(Error::NonFinite { .. })
     ));
     let mut rbf = RbfSvm::new(RbfSvmConfig::default());
     rbf.fit(&x, 2, &y).unwrap();
     assert!(matches!(
         rbf.predict(&x[..6], 3),
-        Err(ClassifierError::DimensionMismatch { .. })
+        Err(Error::DimensionMismatch { .. })
     ));
     assert!(
         rbf.predict_proba(&x, 2).is_err(),
@@ -309,17 +297,17 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
     // Version mismatch, corruption, truncation, foreign files, wrong kind.
     let bytes = std::fs::read(&path).unwrap();
     let mut v2 = bytes.clone();
-    v2[8..12].copy_from_slice(&2u32.to_le_bytes());
+    v2[8..12].copy_from_slice(&(FORMAT_VERSION + 1).to_le_bytes());
     std::fs::write(&path, &v2).unwrap();
     let e = TwoLayerClassifier::load(&path).unwrap_err();
     assert!(
         matches!(
             e,
-            ClassifierError::VersionMismatch {
-                found: 2,
-                expected: 1,
+            Error::VersionMismatch {
+                found,
+                expected: FORMAT_VERSION,
                 ..
-            }
+            } if found == FORMAT_VERSION + 1
         ),
         "{e}"
     );
@@ -334,9 +322,9 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
     assert!(e.to_string().contains("truncated"), "{e}");
     std::fs::write(&path, b"hello world, this is not a classifier").unwrap();
     let e = TwoLayerClassifier::load(&path).unwrap_err();
-    assert!(e.to_string().contains("bad magic"), "{e}");
+    assert!(e.to_string().contains("not a drape classifier file"), "{e}");
     let e = TwoLayerClassifier::load(dir.join("missing.bin")).unwrap_err();
-    assert!(matches!(e, ClassifierError::Io { .. }), "{e}");
+    assert!(matches!(e, Error::Io { .. }), "{e}");
     clf.layer2(0).unwrap().save(&path).unwrap();
     let e = TwoLayerClassifier::load(&path).unwrap_err();
     assert!(e.to_string().contains("holds a linear_svm"), "{e}");
@@ -349,7 +337,7 @@ fn two_layer_input_errors_and_layer1_columns() {
     let mut clf = TwoLayerClassifier::new(TwoLayerConfig::default());
     assert!(matches!(
         clf.predict_group(&xte[..d], d),
-        Err(ClassifierError::NotFitted)
+        Err(Error::NotFitted)
     ));
     let mut bad = ltr.clone();
     bad[0] = 7;
@@ -357,7 +345,7 @@ fn two_layer_input_errors_and_layer1_columns() {
     assert!(
         matches!(
             e,
-            ClassifierError::UnknownLabel {
+            Error::UnknownLabel {
                 label: 7,
                 n_labels: 6
             }
@@ -367,17 +355,11 @@ fn two_layer_input_errors_and_layer1_columns() {
     let e = clf
         .fit(&xtr, d, &ctr, &ltr, geometry[..2].to_vec())
         .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::Category { category: 2, .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::Category { category: 2, .. }), "{e}");
     let e = clf
         .fit(&xtr, d, &ctr[1..], &ltr, geometry.clone())
         .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::DimensionMismatch { .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let e = TwoLayerClassifier::new(TwoLayerConfig {
         vote_threshold: 0.0,
         ..Default::default()
@@ -397,6 +379,6 @@ fn two_layer_input_errors_and_layer1_columns() {
     assert_eq!(dec.image_categories.len(), 3);
     assert!(matches!(
         clf.predict_group(&xte[..3 * d], d - 1),
-        Err(ClassifierError::DimensionMismatch { .. })
+        Err(Error::DimensionMismatch { .. })
     ));
 }

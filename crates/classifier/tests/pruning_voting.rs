@@ -1,7 +1,7 @@
 //! Algorithm 1 (label pruning) on hand-made label sets with known answers, and the
 //! layer-1 voting rule at its edges.
 
-use classifier::{ClassifierError, label_pruning, label_pruning_trace, vote};
+use classifier::{Error, label_pruning, label_pruning_trace, vote};
 
 /// Labels 1..=n on the x axis at x = l − 1.
 fn line(n: usize) -> Vec<[f64; 3]> {
@@ -74,23 +74,23 @@ fn pruning_errors() {
     let coords = line(4);
     assert!(matches!(
         label_pruning(&[], &coords, 1.0),
-        Err(ClassifierError::Empty { .. })
+        Err(Error::Empty { .. })
     ));
     assert!(matches!(
         label_pruning(&[0], &coords, 1.0),
-        Err(ClassifierError::UnknownLabel {
+        Err(Error::UnknownLabel {
             label: 0,
             n_labels: 4
         })
     ));
     assert!(matches!(
         label_pruning(&[5], &coords, 1.0),
-        Err(ClassifierError::UnknownLabel { label: 5, .. })
+        Err(Error::UnknownLabel { label: 5, .. })
     ));
     let e = label_pruning(&[1], &coords, -1.0).unwrap_err();
     assert!(e.to_string().contains("xi = -1"), "{e}");
     let e = label_pruning(&[1], &[[f64::NAN, 0.0, 0.0]], 1.0).unwrap_err();
-    assert!(matches!(e, ClassifierError::NonFinite { .. }));
+    assert!(matches!(e, Error::NonFinite { .. }));
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Spatial pyramid max pooling against hand-computed values.
 
-use classifier::{ClassifierError, CodesView, PyramidConfig, spatial_pyramid_pool};
+use classifier::{CodesView, Error, PyramidConfig, spatial_pyramid_pool};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -112,7 +112,7 @@ fn bad_inputs_are_errors() {
     )
     .unwrap_err();
     assert!(
-        matches!(e, ClassifierError::PositionOutOfCrop { index: 0, .. }),
+        matches!(e, Error::PositionOutOfCrop { index: 0, .. }),
         "{e}"
     );
     let e = spatial_pyramid_pool(
@@ -124,10 +124,7 @@ fn bad_inputs_are_errors() {
         &cfg,
     )
     .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::PositionOutOfCrop { .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::PositionOutOfCrop { .. }), "{e}");
     let e = spatial_pyramid_pool(
         CodesView::Dense {
             values: &[1.0, f32::NAN],
@@ -137,10 +134,7 @@ fn bad_inputs_are_errors() {
         &cfg,
     )
     .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::NonFinite { row: 0, col: 1, .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::NonFinite { row: 0, col: 1, .. }), "{e}");
     let e = spatial_pyramid_pool(
         CodesView::Dense {
             values: &[1.0, 2.0, 3.0],
@@ -150,10 +144,7 @@ fn bad_inputs_are_errors() {
         &cfg,
     )
     .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::DimensionMismatch { .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let e = spatial_pyramid_pool(
         CodesView::Dense {
             values: &[1.0, 2.0],
@@ -163,10 +154,7 @@ fn bad_inputs_are_errors() {
         &cfg,
     )
     .unwrap_err();
-    assert!(
-        matches!(e, ClassifierError::DimensionMismatch { .. }),
-        "{e}"
-    );
+    assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let bad = PyramidConfig {
         levels: vec![1, 0],
         normalize: true,
@@ -192,5 +180,5 @@ fn bad_inputs_are_errors() {
         &cfg,
     )
     .unwrap_err();
-    assert!(matches!(e, ClassifierError::MalformedCsr(_)), "{e}");
+    assert!(matches!(e, Error::MalformedCsr(_)), "{e}");
 }

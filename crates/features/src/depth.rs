@@ -22,7 +22,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{FeaturesError, Result, invalid};
+use crate::error::{Error, Result, invalid};
 
 /// How on-object metric depth becomes intensity (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -46,12 +46,12 @@ pub fn depth_to_intensity(
     mapping: DepthMapping,
 ) -> Result<Vec<f32>> {
     if width == 0 || height == 0 {
-        return Err(FeaturesError::EmptyImage { width, height });
+        return Err(Error::EmptyImage { width, height });
     }
     let n = width * height;
     for (what, len) in [("depth", depth.len()), ("mask", mask.len())] {
         if len != n {
-            return Err(FeaturesError::SizeMismatch {
+            return Err(Error::SizeMismatch {
                 what,
                 len,
                 width,
@@ -61,7 +61,7 @@ pub fn depth_to_intensity(
         }
     }
     if let Some(i) = depth.iter().position(|d| d.is_infinite()) {
-        return Err(FeaturesError::NonFinite {
+        return Err(Error::NonFinite {
             what: "depth",
             x: i % width,
             y: i / width,
@@ -88,7 +88,7 @@ pub fn depth_to_intensity(
     let valid = |i: usize| mask[i] != 0 && depth[i] > 0.0; // false for NaN
     let on_object: Vec<f32> = (0..n).filter(|&i| valid(i)).map(|i| depth[i]).collect();
     if on_object.is_empty() {
-        return Err(FeaturesError::EmptyObject {
+        return Err(Error::EmptyObject {
             masked: mask.iter().filter(|&&m| m != 0).count(),
         });
     }
@@ -212,15 +212,15 @@ mod tests {
         let m = DepthMapping::MinMax;
         assert!(matches!(
             depth_to_intensity(&[1.0; 4], &[1; 3], 2, 2, m),
-            Err(FeaturesError::SizeMismatch { what: "mask", .. })
+            Err(Error::SizeMismatch { what: "mask", .. })
         ));
         assert!(matches!(
             depth_to_intensity(&[1.0, f32::INFINITY, 1.0, 1.0], &[1; 4], 2, 2, m),
-            Err(FeaturesError::NonFinite { x: 1, y: 0, .. })
+            Err(Error::NonFinite { x: 1, y: 0, .. })
         ));
         assert!(matches!(
             depth_to_intensity(&[f32::NAN; 4], &[1; 4], 2, 2, m),
-            Err(FeaturesError::EmptyObject { masked: 4 })
+            Err(Error::EmptyObject { masked: 4 })
         ));
         let e = depth_to_intensity(
             &[1.0; 4],

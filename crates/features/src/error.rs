@@ -3,13 +3,13 @@
 /// Errors of the dense SIFT stage. No public function panics on bad input; it returns one of
 /// these instead.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum FeaturesError {
+pub enum Error {
     /// A configuration value is out of its domain, e.g. `step = 0 must be ≥ 1`.
     #[error("{field} = {value} must be {requirement}")]
     InvalidParameter {
-        field: &'static str,
+        field: String,
         value: String,
-        requirement: &'static str,
+        requirement: String,
     },
     /// The pixel buffer does not hold `width · height` values.
     #[error("{what} holds {len} values but the image is {width} × {height} = {expected}")]
@@ -59,16 +59,16 @@ pub enum FeaturesError {
 }
 
 /// Result alias of this crate.
-pub type Result<T> = std::result::Result<T, FeaturesError>;
+pub type Result<T> = std::result::Result<T, Error>;
 
 pub(crate) fn invalid(
-    field: &'static str,
+    field: impl Into<String>,
     value: impl ToString,
-    requirement: &'static str,
-) -> FeaturesError {
-    FeaturesError::InvalidParameter {
-        field,
+    requirement: impl Into<String>,
+) -> Error {
+    Error::InvalidParameter {
+        field: field.into(),
         value: value.to_string(),
-        requirement,
+        requirement: requirement.into(),
     }
 }

@@ -9,7 +9,7 @@ use crate::config::DsiftConfig;
 use crate::depth::depth_to_intensity;
 use crate::descriptors::{Descriptors, DescriptorsU8};
 use crate::dsift::{DESCRIPTOR_SIZE, Geometry, NUM_BIN_XY, dsift_into};
-use crate::error::{FeaturesError, Result, invalid};
+use crate::error::{Error, Result, invalid};
 use crate::smooth::smooth_unchecked;
 
 /// A borrowed row-major image (`pixels[y · width + x]`).
@@ -92,7 +92,7 @@ impl DenseSift {
                 (bounds[3] + 1).saturating_sub(bounds[1] + s.offset),
             );
             if rw < fs || rh < fs {
-                return Err(FeaturesError::TooSmall {
+                return Err(Error::TooSmall {
                     width: rw,
                     height: rh,
                     bin_size: s.bin_size,
@@ -226,7 +226,7 @@ impl DenseSift {
             None => Ok([0, 0, width - 1, height - 1]),
             Some(b) => {
                 if b[0] >= width || b[1] >= height || b[0] > b[2] || b[1] > b[3] {
-                    return Err(FeaturesError::InvalidBounds {
+                    return Err(Error::InvalidBounds {
                         bounds: b,
                         width,
                         height,
@@ -247,7 +247,7 @@ fn check_len(what: &'static str, len: usize, width: usize, height: usize) -> Res
         )
     })?;
     if len != expected {
-        return Err(FeaturesError::SizeMismatch {
+        return Err(Error::SizeMismatch {
             what,
             len,
             width,
@@ -260,11 +260,11 @@ fn check_len(what: &'static str, len: usize, width: usize, height: usize) -> Res
 
 fn check_image(image: &[f32], width: usize, height: usize) -> Result<()> {
     if width == 0 || height == 0 {
-        return Err(FeaturesError::EmptyImage { width, height });
+        return Err(Error::EmptyImage { width, height });
     }
     check_len("image", image.len(), width, height)?;
     if let Some(i) = image.iter().position(|v| !v.is_finite()) {
-        return Err(FeaturesError::NonFinite {
+        return Err(Error::NonFinite {
             what: "image",
             x: i % width,
             y: i / width,

@@ -50,7 +50,7 @@
 //! let d = sift.extract(&image, w, h)?;
 //! assert_eq!(d.descriptors.len(), d.len() * 128);
 //! assert_eq!(d.frames[0][..2], [6.0, 6.0]); // 0 + 1.5 · bin_size 4
-//! # Ok::<(), features::FeaturesError>(())
+//! # Ok::<(), features::Error>(())
 //! ```
 //! [`DenseSift::extract_batch`] runs many images in parallel with rayon (deterministic: each image
 //! is processed single-threaded, results in input order).
@@ -68,6 +68,6 @@ pub use config::{DsiftConfig, MultiScale};
 pub use depth::{DepthMapping, depth_to_intensity};
 pub use descriptors::{DescriptorSet, Descriptors, DescriptorsU8, quantize, transpose_descriptor};
 pub use dsift::{DESCRIPTOR_SIZE, NUM_BIN_T, NUM_BIN_XY};
-pub use error::{FeaturesError, Result};
+pub use error::{Error, Result};
 pub use extract::{DenseSift, ImageView, MaskedImageView};
 pub use smooth::smooth;

@@ -2,7 +2,7 @@
 //! Gaussian of half-width `ceil(3σ)`, normalised to unit sum in float32, applied separably
 //! (columns, then rows) with replicate ("continuity") padding.
 
-use crate::error::{FeaturesError, Result, invalid};
+use crate::error::{Error, Result, invalid};
 
 /// `_vl_new_gaussian_fitler_f`: taps `g_i = exp(−½ (i/σ)²)` (double, stored as float), divided
 /// by their float32 sum accumulated from the centre outwards.
@@ -28,10 +28,10 @@ fn gaussian_filter(sigma: f64) -> Vec<f32> {
 /// Smooths `image` (row-major `width × height`) by an isotropic Gaussian of `sigma` pixels.
 pub fn smooth(image: &[f32], width: usize, height: usize, sigma: f32) -> Result<Vec<f32>> {
     if width == 0 || height == 0 {
-        return Err(FeaturesError::EmptyImage { width, height });
+        return Err(Error::EmptyImage { width, height });
     }
     if image.len() != width * height {
-        return Err(FeaturesError::SizeMismatch {
+        return Err(Error::SizeMismatch {
             what: "image",
             len: image.len(),
             width,

@@ -4,7 +4,7 @@ mod common;
 
 use common::images::{garment_depth_crop, textured};
 use features::{
-    DenseSift, DepthMapping, DescriptorSet, DsiftConfig, FeaturesError, ImageView, MaskedImageView,
+    DenseSift, DepthMapping, DescriptorSet, DsiftConfig, Error, ImageView, MaskedImageView,
     MultiScale, depth_to_intensity, transpose_descriptor,
 };
 
@@ -67,7 +67,7 @@ fn bad_images_are_rejected() {
     let s = sift();
     assert_eq!(
         s.extract(&[], 0, 0).unwrap_err(),
-        FeaturesError::EmptyImage {
+        Error::EmptyImage {
             width: 0,
             height: 0
         }
@@ -81,7 +81,7 @@ fn bad_images_are_rejected() {
     let e = s.extract(&[0.0; 144], 12, 12).unwrap_err();
     assert_eq!(
         e,
-        FeaturesError::TooSmall {
+        Error::TooSmall {
             width: 12,
             height: 12,
             bin_size: 4,
@@ -97,7 +97,7 @@ fn bad_images_are_rejected() {
     im[3 * 20 + 7] = f32::INFINITY;
     assert!(matches!(
         s.extract(&im, 20, 20),
-        Err(FeaturesError::NonFinite { x: 7, y: 3, .. })
+        Err(Error::NonFinite { x: 7, y: 3, .. })
     ));
     // Bounds outside the image, and bounds too tight for one frame.
     let b = DenseSift::new(DsiftConfig {
@@ -107,7 +107,7 @@ fn bad_images_are_rejected() {
     .unwrap();
     assert!(matches!(
         b.extract(&vec![0.5; 400], 20, 20),
-        Err(FeaturesError::InvalidBounds { .. })
+        Err(Error::InvalidBounds { .. })
     ));
     let b = DenseSift::new(DsiftConfig {
         bounds: Some([0, 0, 10, 19]),
@@ -116,7 +116,7 @@ fn bad_images_are_rejected() {
     .unwrap();
     assert!(matches!(
         b.extract(&vec![0.5; 400], 20, 20),
-        Err(FeaturesError::TooSmall { width: 11, .. })
+        Err(Error::TooSmall { width: 11, .. })
     ));
 }
 
@@ -142,7 +142,7 @@ fn mismatched_mask_and_coverage_are_rejected() {
     let e = depth_to_intensity(&[1.0; 400], &[1u8; 100], 20, 20, DepthMapping::MinMax).unwrap_err();
     assert!(matches!(
         e,
-        FeaturesError::SizeMismatch {
+        Error::SizeMismatch {
             what: "mask",
             len: 100,
             ..
@@ -193,7 +193,7 @@ fn batch_equals_sequential_and_is_deterministic() {
     });
     assert!(matches!(
         s.extract_batch(&views),
-        Err(FeaturesError::SizeMismatch { len: 10, .. })
+        Err(Error::SizeMismatch { len: 10, .. })
     ));
 }
 

@@ -4,7 +4,7 @@
 //! `ValueError`; a missing or unreadable file raises `OSError` (`FileNotFoundError` when it does
 //! not exist); a damaged file, a diverged simulation or a GPU failure raises `drape.DrapeError`.
 //! Every message is the stage's own, which names the field and value at fault; the pipeline's
-//! errors (`drape::pipeline::PipelineError`, of `Recognizer` and `train`) keep their file path.
+//! errors (`drape::Error`, of `Recognizer` and `train`) keep their file path.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -39,8 +39,8 @@ impl From<Failure> for PyErr {
     }
 }
 
-impl From<features::FeaturesError> for Failure {
-    fn from(e: features::FeaturesError) -> Self {
+impl From<features::Error> for Failure {
+    fn from(e: features::Error) -> Self {
         // Every features error is about the input image or the configuration.
         Failure::Value(e.to_string())
     }
@@ -73,9 +73,9 @@ impl From<depth_render::Error> for Failure {
     }
 }
 
-impl From<sparse_code::SparseCodeError> for Failure {
-    fn from(e: sparse_code::SparseCodeError) -> Self {
-        use sparse_code::SparseCodeError as E;
+impl From<sparse_code::Error> for Failure {
+    fn from(e: sparse_code::Error) -> Self {
+        use sparse_code::Error as E;
         let m = e.to_string();
         match &e {
             E::Io { source, .. } => Failure::Io(source.kind(), m),
@@ -85,9 +85,9 @@ impl From<sparse_code::SparseCodeError> for Failure {
     }
 }
 
-impl From<classifier::ClassifierError> for Failure {
-    fn from(e: classifier::ClassifierError) -> Self {
-        use classifier::ClassifierError as E;
+impl From<classifier::Error> for Failure {
+    fn from(e: classifier::Error) -> Self {
+        use classifier::Error as E;
         let m = e.to_string();
         match &e {
             E::Io { source, .. } => Failure::Io(source.kind(), m),
@@ -100,33 +100,19 @@ impl From<classifier::ClassifierError> for Failure {
 impl From<drape::Error> for Failure {
     fn from(e: drape::Error) -> Self {
         use drape::Error as E;
-        match e {
-            E::Cloth(c) => c.into(),
-            E::Render(r) => r.into(),
-            E::Io { ref source, .. } => Failure::Io(source.kind(), e.to_string()),
-            E::Invalid { .. } => Failure::Value(e.to_string()),
-            other => Failure::Drape(other.to_string()),
-        }
-    }
-}
-
-impl From<drape::pipeline::PipelineError> for Failure {
-    fn from(e: drape::pipeline::PipelineError) -> Self {
-        use drape::pipeline::PipelineError as E;
         let m = e.to_string();
         match e {
-            E::Drape(e) => e.into(),
+            E::Cloth(e) => e.into(),
+            E::Render(e) => e.into(),
             E::Features(e) => e.into(),
             E::SparseCode(e) => e.into(),
             E::Classifier(e) => e.into(),
-            E::Cloth(e) => e.into(),
-            E::Render(e) => e.into(),
             E::Io { source, .. } => Failure::Io(source.kind(), m),
-            // A model file that is not one, is damaged, or comes from another drape version.
-            E::ModelFile { .. } | E::ModelVersion { .. } | E::Plot { .. } => Failure::Drape(m),
             // Frames without a garment, too small, all no-return; a dataset that cannot train
             // the two layers; a configuration field out of its domain.
-            E::Input { .. } | E::Dataset { .. } | E::Invalid { .. } => Failure::Value(m),
+            E::Input { .. } | E::Training { .. } | E::InvalidParameter { .. } => Failure::Value(m),
+            // A damaged dataset or model, another drape version's model, a held lock.
+            _ => Failure::Drape(m),
         }
     }
 }

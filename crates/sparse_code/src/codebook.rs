@@ -1,21 +1,21 @@
 //! The codebook D: k atoms of dimension d, stored row-major with unit-norm rows, and its
 //! versioned on-disk format.
 //!
-//! File layout (all little-endian): magic `DRPCBOOK` (8 bytes), format version `u32`,
-//! `k: u32`, `d: u32`, `k·d` atoms as `f32`, then a 64-bit FNV-1a checksum of every preceding
-//! byte. A file of another version, a truncated file or a flipped bit is reported as a
-//! [`SparseCodeError::CodebookFile`] naming the problem, never loaded silently.
+//! File layout: an [`envelope`] with magic `DRPCBOOK` (format version, length, FNV-1a
+//! checksum, atomic write) around the payload `k: u32`, `d: u32`, then the `k·d` atoms as
+//! `f32`, all little-endian. A file of another version, a truncated file or a flipped bit is
+//! reported as a [`Error::CodebookFile`] naming the problem, never loaded silently.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Result, SparseCodeError, check_finite};
+use crate::error::{Error, Result, check_finite};
 
 /// Magic bytes opening a codebook file.
 pub const CODEBOOK_MAGIC: &[u8; 8] = b"DRPCBOOK";
-/// The only codebook file version this build reads and writes.
-pub const CODEBOOK_VERSION: u32 = 1;
+/// The only codebook file version this build reads and writes (2: inside the envelope).
+pub const CODEBOOK_VERSION: u32 = 2;
 
 /// Rows are accepted as unit-norm when `|‖d_j‖ − 1|` is below this.
 const UNIT_NORM_TOL: f32 = 1e-4;
@@ -40,10 +40,11 @@ impl Codebook {
         for j in 0..k {
             let norm = row_norm(cb.atom(j));
             if (norm - 1.0).abs() > UNIT_NORM_TOL {
-                return Err(SparseCodeError::InvalidConfig {
-                    field: "atom norm",
+                return Err(Error::InvalidParameter {
+                    field: "atom norm".into(),
                     value: format!("{norm} (atom {j})"),
-                    requirement: "1 (atoms must be unit-norm; use Codebook::from_unnormalized)",
+                    requirement: "1 (atoms must be unit-norm; use Codebook::from_unnormalized)"
+                        .into(),
                 });
             }
         }
@@ -53,17 +54,17 @@ impl Codebook {
     /// Builds a codebook from arbitrary non-zero rows, scaling each to unit norm.
     pub fn from_unnormalized(k: usize, d: usize, mut atoms: Vec<f32>) -> Result<Self> {
         if k == 0 {
-            return Err(SparseCodeError::Empty {
+            return Err(Error::Empty {
                 what: "codebook atoms (k = 0)",
             });
         }
         if d == 0 {
-            return Err(SparseCodeError::Empty {
+            return Err(Error::Empty {
                 what: "codebook dimension (d = 0)",
             });
         }
         if atoms.len() != k * d {
-            return Err(SparseCodeError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "codebook atoms length (k·d)",
                 got: atoms.len(),
                 expected: k * d,
@@ -73,7 +74,7 @@ impl Codebook {
         for (j, row) in atoms.chunks_exact_mut(d).enumerate() {
             let norm = row_norm(row);
             if !(norm > 1e-12) {
-                return Err(SparseCodeError::ZeroAtom { index: j, norm });
+                return Err(Error::ZeroAtom { index: j, norm });
             }
             row.iter_mut().for_each(|v| *v /= norm);
         }
@@ -82,18 +83,18 @@ impl Codebook {
 
     fn unchecked_shape(k: usize, d: usize, atoms: Vec<f32>) -> Result<Self> {
         if k == 0 {
-            return Err(SparseCodeError::Empty {
+            return Err(Error::Empty {
                 what: "codebook atoms (k = 0)",
             });
         }
         if d == 0 {
-            return Err(SparseCodeError::Empty {
+            return Err(Error::Empty {
                 what: "codebook dimension (d = 0)",
             });
         }
         // Checked: a product that wrapped around matched a short atom list.
         if k.checked_mul(d) != Some(atoms.len()) {
-            return Err(SparseCodeError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "codebook atoms length (k·d)",
                 got: atoms.len(),
                 expected: k.saturating_mul(d),
@@ -117,69 +118,56 @@ impl Codebook {
     /// Writes the codebook in the versioned binary format described in the module docs.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        let mut buf = Vec::with_capacity(28 + 4 * self.atoms.len());
-        buf.extend_from_slice(CODEBOOK_MAGIC);
-        buf.extend_from_slice(&CODEBOOK_VERSION.to_le_bytes());
-        buf.extend_from_slice(&(self.k as u32).to_le_bytes());
-        buf.extend_from_slice(&(self.d as u32).to_le_bytes());
+        let mut payload = Vec::with_capacity(8 + 4 * self.atoms.len());
+        payload.extend_from_slice(&(self.k as u32).to_le_bytes());
+        payload.extend_from_slice(&(self.d as u32).to_le_bytes());
         for v in &self.atoms {
-            buf.extend_from_slice(&v.to_le_bytes());
+            payload.extend_from_slice(&v.to_le_bytes());
         }
-        let sum = fnv1a(&buf);
-        buf.extend_from_slice(&sum.to_le_bytes());
-        std::fs::write(path, &buf).map_err(|source| SparseCodeError::Io {
-            path: path.to_path_buf(),
-            source,
+        envelope::save(path, CODEBOOK_MAGIC, CODEBOOK_VERSION, &payload).map_err(|source| {
+            Error::Io {
+                path: path.to_path_buf(),
+                source,
+            }
         })
     }
 
     /// Reads a codebook written by [`Codebook::save`], rejecting other versions and damaged files.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|source| SparseCodeError::Io {
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        let bad = |reason: String| SparseCodeError::CodebookFile {
+        let bad = |reason: String| Error::CodebookFile {
             path: path.to_path_buf(),
             reason,
         };
-        if bytes.len() < 28 {
+        let opened = envelope::open(&bytes, CODEBOOK_MAGIC, "codebook file")
+            .map_err(|e| bad(e.to_string()))?;
+        if opened.format != CODEBOOK_VERSION {
             return Err(bad(format!(
-                "{} bytes is shorter than the 28-byte header and checksum",
-                bytes.len()
+                "format version {} is not supported (this build reads version {CODEBOOK_VERSION})",
+                opened.format
             )));
         }
-        if &bytes[..8] != CODEBOOK_MAGIC {
-            return Err(bad("missing DRPCBOOK magic: not a codebook file".into()));
+        let body = opened.payload;
+        if body.len() < 8 {
+            return Err(bad(format!("{} payload bytes hold no k and d", body.len())));
         }
-        let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
-        let version = u32_at(8);
-        if version != CODEBOOK_VERSION {
-            return Err(bad(format!(
-                "format version {version} is not supported (this build reads version {CODEBOOK_VERSION})"
-            )));
-        }
-        let (k, d) = (u32_at(12) as usize, u32_at(16) as usize);
-        let expected = 20usize
-            .checked_add(
-                k.checked_mul(d)
-                    .and_then(|n| n.checked_mul(4))
-                    .unwrap_or(usize::MAX),
-            )
+        let u32_at = |o: usize| u32::from_le_bytes(body[o..o + 4].try_into().unwrap());
+        let (k, d) = (u32_at(0) as usize, u32_at(4) as usize);
+        let expected = k
+            .checked_mul(d)
+            .and_then(|n| n.checked_mul(4))
             .and_then(|n| n.checked_add(8));
-        if expected != Some(bytes.len()) {
+        if expected != Some(body.len()) {
             return Err(bad(format!(
-                "length {} bytes does not match k = {k}, d = {d} (truncated or corrupt)",
-                bytes.len()
+                "payload of {} bytes does not match k = {k}, d = {d} (corrupt)",
+                body.len()
             )));
         }
-        let body = &bytes[..bytes.len() - 8];
-        let stored = u64::from_le_bytes(bytes[bytes.len() - 8..].try_into().unwrap());
-        if fnv1a(body) != stored {
-            return Err(bad("checksum mismatch (file is corrupt)".into()));
-        }
-        let atoms = body[20..]
+        let atoms = body[8..]
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
             .collect();
@@ -192,13 +180,4 @@ pub(crate) fn row_norm(row: &[f32]) -> f32 {
         .map(|&v| (v as f64) * (v as f64))
         .sum::<f64>()
         .sqrt() as f32
-}
-
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
 }

@@ -38,7 +38,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::codebook::Codebook;
 use crate::codes::Codes;
-use crate::error::{Result, SparseCodeError, check_rows, invalid};
+use crate::error::{Error, Result, check_rows, invalid};
 use crate::lasso::{Encoder, LassoConfig, Solver};
 
 /// Configuration of online dictionary learning.
@@ -192,7 +192,7 @@ impl DictionaryLearner {
     /// A learner starting from a given codebook (`n_atoms` must equal its k).
     pub fn with_init(cfg: DictConfig, init: Codebook) -> Result<Self> {
         if init.k != cfg.n_atoms {
-            return Err(SparseCodeError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "initial codebook atoms vs n_atoms",
                 got: init.k,
                 expected: cfg.n_atoms,
@@ -220,7 +220,7 @@ impl DictionaryLearner {
 
     /// The current codebook.
     pub fn codebook(&self) -> Result<&Codebook> {
-        self.codebook.as_ref().ok_or(SparseCodeError::NotFitted)
+        self.codebook.as_ref().ok_or(Error::NotFitted)
     }
 
     /// Mean Lasso objective of each mini-batch seen so far, measured when it was coded (before
@@ -246,7 +246,7 @@ impl DictionaryLearner {
     pub fn fit(&mut self, x: &[f32], n: usize, d: usize) -> Result<&Codebook> {
         let rows = check_rows("descriptors", x, d)?;
         if rows != n {
-            return Err(SparseCodeError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "descriptor rows (x.len() / d)",
                 got: rows,
                 expected: n,
@@ -255,7 +255,7 @@ impl DictionaryLearner {
         let init = match self.codebook.take() {
             Some(cb) if cb.d == d => cb,
             Some(cb) => {
-                return Err(SparseCodeError::DimensionMismatch {
+                return Err(Error::DimensionMismatch {
                     what: "descriptor dimension vs codebook d",
                     got: d,
                     expected: cb.d,
@@ -294,7 +294,7 @@ impl DictionaryLearner {
                 self.reset_statistics(init);
             }
             Some(cb) if cb.d != d => {
-                return Err(SparseCodeError::DimensionMismatch {
+                return Err(Error::DimensionMismatch {
                     what: "batch descriptor dimension vs codebook d",
                     got: d,
                     expected: cb.d,
@@ -319,7 +319,7 @@ impl DictionaryLearner {
             .filter(|&i| x[i * d..(i + 1) * d].iter().any(|&v| v != 0.0))
             .collect();
         if usable.is_empty() {
-            return Err(SparseCodeError::Empty {
+            return Err(Error::Empty {
                 what: "non-zero descriptors to initialise the codebook from",
             });
         }
@@ -345,7 +345,7 @@ impl DictionaryLearner {
 
     fn step_batch(&mut self, batch: &[f32], d: usize) -> Result<f64> {
         let nb = batch.len() / d;
-        let cb = self.codebook.as_ref().ok_or(SparseCodeError::NotFitted)?;
+        let cb = self.codebook.as_ref().ok_or(Error::NotFitted)?;
         let codes = Encoder::new(cb, &self.cfg.lasso_config())?.encode(batch)?;
         let objectives = codes.objectives(cb, batch, self.cfg.lambda);
         let cost = objectives.iter().sum::<f64>() / nb as f64;

@@ -4,13 +4,13 @@ use std::path::PathBuf;
 
 /// Errors returned by coding, dictionary learning and codebook I/O.
 #[derive(Debug, thiserror::Error)]
-pub enum SparseCodeError {
+pub enum Error {
     /// A configuration field is out of range, e.g. `lambda = 0 must be > 0`.
     #[error("{field} = {value} must be {requirement}")]
-    InvalidConfig {
-        field: &'static str,
+    InvalidParameter {
+        field: String,
         value: String,
-        requirement: &'static str,
+        requirement: String,
     },
     /// Slice lengths or dimensions disagree, e.g. descriptors of length 64 against a 128-d codebook.
     #[error("dimension mismatch: {what}: got {got}, expected {expected}")]
@@ -48,27 +48,27 @@ pub enum SparseCodeError {
 }
 
 /// Result alias of this crate.
-pub type Result<T> = std::result::Result<T, SparseCodeError>;
+pub type Result<T> = std::result::Result<T, Error>;
 
 pub(crate) fn invalid(
-    field: &'static str,
+    field: impl Into<String>,
     value: impl ToString,
-    requirement: &'static str,
-) -> SparseCodeError {
-    SparseCodeError::InvalidConfig {
-        field,
+    requirement: impl Into<String>,
+) -> Error {
+    Error::InvalidParameter {
+        field: field.into(),
         value: value.to_string(),
-        requirement,
+        requirement: requirement.into(),
     }
 }
 
 /// Checks that `x` holds whole rows of length `d` (and at least one) and only finite values.
 pub(crate) fn check_rows(what: &'static str, x: &[f32], d: usize) -> Result<usize> {
     if x.is_empty() {
-        return Err(SparseCodeError::Empty { what });
+        return Err(Error::Empty { what });
     }
     if d == 0 || !x.len().is_multiple_of(d) {
-        return Err(SparseCodeError::DimensionMismatch {
+        return Err(Error::DimensionMismatch {
             what,
             got: x.len(),
             expected: d * (x.len() / d.max(1)).max(1),
@@ -80,7 +80,7 @@ pub(crate) fn check_rows(what: &'static str, x: &[f32], d: usize) -> Result<usiz
 
 pub(crate) fn check_finite(what: &'static str, x: &[f32]) -> Result<()> {
     match x.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(SparseCodeError::NonFinite {
+        Some(index) => Err(Error::NonFinite {
             what,
             index,
             value: x[index],

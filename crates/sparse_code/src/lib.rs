@@ -55,5 +55,5 @@ pub mod synth;
 pub use codebook::Codebook;
 pub use codes::Codes;
 pub use dictionary::{DictConfig, DictionaryLearner, ResampleRule};
-pub use error::{Result, SparseCodeError};
+pub use error::{Error, Result};
 pub use lasso::{Encoder, LassoConfig, Solver, duality_gap, encode, encode_warm};

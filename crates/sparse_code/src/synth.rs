@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Gamma, Normal};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Result, SparseCodeError, check_rows};
+use crate::error::{Error, Result, check_rows};
 
 /// SIFT descriptor dimension.
 pub const SIFT_DIM: usize = 128;
@@ -111,12 +111,12 @@ fn normalize(v: &mut [f64]) {
 /// Reads descriptors stored as raw little-endian f32, `d` values per descriptor.
 pub fn read_f32_descriptors(path: impl AsRef<Path>, d: usize) -> Result<Vec<f32>> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| SparseCodeError::Io {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
     if bytes.len() % 4 != 0 {
-        return Err(SparseCodeError::DimensionMismatch {
+        return Err(Error::DimensionMismatch {
             what: "raw f32 file length in bytes (multiple of 4)",
             got: bytes.len(),
             expected: bytes.len() / 4 * 4,
@@ -134,7 +134,7 @@ pub fn read_f32_descriptors(path: impl AsRef<Path>, d: usize) -> Result<Vec<f32>
 pub fn write_f32(path: impl AsRef<Path>, x: &[f32]) -> Result<()> {
     let path = path.as_ref();
     let bytes: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
-    std::fs::write(path, bytes).map_err(|source| SparseCodeError::Io {
+    std::fs::write(path, bytes).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })

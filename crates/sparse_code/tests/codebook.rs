@@ -34,13 +34,13 @@ fn wrong_version_corruption_and_truncation_are_reported() {
         assert!(e.contains(needle), "expected '{needle}' in '{e}'");
     };
     let mut v = good.clone();
-    v[8..12].copy_from_slice(&2u32.to_le_bytes());
-    check(&v, "version 2 is not supported");
+    v[8..12].copy_from_slice(&3u32.to_le_bytes());
+    check(&v, "version 3 is not supported");
     let mut v = good.clone();
     v[40] ^= 0x10;
     check(&v, "checksum mismatch");
     check(&good[..good.len() - 3], "truncated");
-    check(&good[..10], "shorter than");
+    check(&good[..10], "not a codebook file");
     let mut v = good.clone();
     v[0] = b'X';
     check(&v, "not a codebook file");

@@ -1,7 +1,7 @@
 //! Online dictionary learning: monotone progress, constraints, determinism, streaming, errors.
 
 use sparse_code::synth::{SiftLikeConfig, sift_like};
-use sparse_code::{Codebook, DictConfig, DictionaryLearner, SparseCodeError};
+use sparse_code::{Codebook, DictConfig, DictionaryLearner, Error};
 
 const D: usize = 128;
 
@@ -242,7 +242,7 @@ fn bad_input_is_rejected() {
         .contains("n_passes")
     );
     let mut l = DictionaryLearner::new(cfg(8)).unwrap();
-    assert!(matches!(l.codebook(), Err(SparseCodeError::NotFitted)));
+    assert!(matches!(l.codebook(), Err(Error::NotFitted)));
     assert!(l.transform(&[0.0; D]).is_err());
     assert!(
         l.partial_fit(&[], D)

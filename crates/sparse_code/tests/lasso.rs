@@ -2,7 +2,7 @@
 
 use sparse_code::synth::{SiftLikeConfig, sift_like};
 use sparse_code::{
-    Codebook, Encoder, LassoConfig, Solver, SparseCodeError, duality_gap, encode, encode_warm,
+    Codebook, Encoder, Error, LassoConfig, Solver, duality_gap, encode, encode_warm,
 };
 
 fn data(k: usize, n: usize, seed: u64) -> (Codebook, Vec<f32>) {
@@ -200,7 +200,7 @@ fn codes_do_not_depend_on_thread_count_or_block_size() {
 fn bad_input_is_rejected_with_a_named_error() {
     let (cb, x) = data(32, 4, 9);
     let cfg = LassoConfig::default();
-    let err = |r: Result<sparse_code::Codes, SparseCodeError>| r.unwrap_err().to_string();
+    let err = |r: Result<sparse_code::Codes, Error>| r.unwrap_err().to_string();
     let e = err(encode(&cb, &x[..130], &cfg));
     assert!(e.contains("dimension mismatch") && e.contains("130"), "{e}");
     let mut bad = x.clone();

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::codebook::Codebook;
 use crate::codes::Codes;
-use crate::error::{Result, SparseCodeError, check_rows, invalid};
+use crate::error::{Error, Result, check_rows, invalid};
 
 /// Lasso solver.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -121,12 +121,12 @@ impl<'a> Encoder<'a> {
         cfg.validate()?;
         let (k, d) = (codebook.k, codebook.d);
         if k == 0 {
-            return Err(SparseCodeError::Empty {
+            return Err(Error::Empty {
                 what: "codebook atoms (k = 0)",
             });
         }
         if codebook.atoms.len() != k * d {
-            return Err(SparseCodeError::DimensionMismatch {
+            return Err(Error::DimensionMismatch {
                 what: "codebook atoms length (k·d)",
                 got: codebook.atoms.len(),
                 expected: k * d,
@@ -196,14 +196,14 @@ impl<'a> Encoder<'a> {
         let n = check_rows("descriptors", x, d)?;
         if let Some(w) = warm {
             if w.n != n {
-                return Err(SparseCodeError::DimensionMismatch {
+                return Err(Error::DimensionMismatch {
                     what: "warm-start codes rows",
                     got: w.n,
                     expected: n,
                 });
             }
             if w.k != k {
-                return Err(SparseCodeError::DimensionMismatch {
+                return Err(Error::DimensionMismatch {
                     what: "warm-start codes atoms",
                     got: w.k,
                     expected: k,
