@@ -149,8 +149,23 @@ impl Model {
         let opened = envelope::open(&bytes, MODEL_MAGIC, "model written by `drape train`")
             .map_err(|e| bad(e.to_string()))?;
         let (format, payload) = (opened.format, opened.payload);
-        let v: Versions =
-            ciborium::from_reader(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
+        // Decoded once, whole: the versions are checked on the result. Only a payload that
+        // does not decode as this version's model is read again for its versions alone (a
+        // partial decode still walks the whole payload: it would double every load).
+        let (v, model) = match ciborium::from_reader::<Self, _>(payload) {
+            Ok(m) => (
+                Versions {
+                    format: m.format,
+                    code_version: m.code_version.clone(),
+                },
+                Ok(m),
+            ),
+            Err(e) => (
+                ciborium::from_reader::<Versions, _>(payload)
+                    .map_err(|_| bad(format!("unreadable payload: {e}")))?,
+                Err(e),
+            ),
+        };
         // The checksum covers the payload only: a header that disagrees with it is damaged,
         // not a model of another format.
         if format != v.format {
@@ -168,8 +183,7 @@ impl Model {
                 expected_code: CODE_VERSION.into(),
             });
         }
-        let model: Self =
-            ciborium::from_reader(payload).map_err(|e| bad(format!("unreadable payload: {e}")))?;
+        let model = model.map_err(|e| bad(format!("unreadable payload: {e}")))?;
         model.check().map_err(|e| bad(e.to_string()))?;
         Ok(model)
     }
