@@ -20,11 +20,13 @@
 //! - [`material`]: per-material compliance and areal density presets.
 //! - [`sim`]: the XPBD solver, self-collision and the drape-to-rest loop.
 //! - [`gripper`]: the gripper from URDF (urdf-rs → parry3d shapes).
+//! - [`obj`]: the Wavefront OBJ reader shared by garments and the gripper's meshes.
 
 pub mod error;
 pub mod garment;
 pub mod gripper;
 pub mod material;
+pub mod obj;
 pub mod sim;
 
 pub use error::{Error, Result};
