@@ -128,8 +128,8 @@ fn main() {
         d.held.len()
     );
     {
-        use cloth_sim::sim::topology::{Topology, dihedral, v3, wrap_angle};
-        let topo = Topology::new(&g.vertices, &g.faces, &g.material).unwrap();
+        use cloth_sim::sim::rest_shape::{RestShape, dihedral, v3, wrap_angle};
+        let topo = RestShape::new(&g.vertices, &g.faces, &g.material).unwrap();
         let x: Vec<glam::DVec3> = d.vertices.iter().map(|&p| v3(p)).collect();
         let mut es = 0.0;
         for (k, e) in topo.edges.iter().enumerate() {

@@ -1,7 +1,8 @@
 //! Wavefront OBJ triangle meshes: the crate's one OBJ reader, for garment meshes
-//! ([`crate::garment::io`]) and the gripper's URDF meshes ([`crate::gripper`]). Strict: an
-//! unknown statement, a malformed number or index, or a file without faces is an
-//! [`Error::Obj`] naming the file and the line.
+//! ([`crate::garment::io`]) and the gripper's URDF meshes ([`crate::gripper`]), and the
+//! writer of the garments' and drapes' meshes. The reader is strict: an unknown statement, a
+//! malformed number or index, or a file without faces is an [`Error::Obj`] naming the file and
+//! the line.
 
 use crate::error::{Error, Result};
 use std::path::Path;
@@ -120,4 +121,20 @@ pub fn parse<T: Coordinate>(text: &str, path: &Path) -> Result<(Vec<[T; 3]>, Vec
         ));
     }
     Ok((vertices, faces.into_iter().map(|(_, f)| f).collect()))
+}
+
+/// The `v` and `f` statements of a mesh (f32 coordinates written to round-trip exactly; 1-based
+/// indices).
+pub fn write(
+    out: &mut dyn std::io::Write,
+    vertices: &[[f32; 3]],
+    faces: &[[u32; 3]],
+) -> std::io::Result<()> {
+    for v in vertices {
+        writeln!(out, "v {} {} {}", v[0], v[1], v[2])?;
+    }
+    for f in faces {
+        writeln!(out, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1)?;
+    }
+    Ok(())
 }

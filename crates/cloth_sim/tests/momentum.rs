@@ -81,7 +81,7 @@ fn a_free_cloth_in_frictional_self_contact_keeps_zero_momentum() {
         .collect();
     let mut material = Material::knit();
     material.damping = 0.0;
-    let topo = sim::topology::Topology::new(&v, &f, &material).unwrap();
+    let topo = sim::rest_shape::RestShape::new(&v, &f, &material).unwrap();
     let mass = topo.mass.clone();
     let centre = DVec3::new(0.15, 0.15, 0.0);
     let mut v0: Vec<DVec3> = x0

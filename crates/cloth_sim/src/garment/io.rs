@@ -51,8 +51,9 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]
 
 /// OBJ text of a garment's rest mesh (f32 coordinates written to round-trip exactly).
 pub fn write_obj(g: &Garment) -> String {
-    use std::fmt::Write;
-    let mut s = String::with_capacity(g.vertices.len() * 40 + g.faces.len() * 24);
+    use std::io::Write;
+    let mut s: Vec<u8> = Vec::with_capacity(g.vertices.len() * 40 + g.faces.len() * 24);
+    // Writing into memory cannot fail.
     let _ = writeln!(
         s,
         "# drape garment {:?}: {} size {}, rest state laid flat",
@@ -66,13 +67,8 @@ pub fn write_obj(g: &Garment) -> String {
         g.vertices.len(),
         g.faces.len()
     );
-    for v in &g.vertices {
-        let _ = writeln!(s, "v {} {} {}", v[0], v[1], v[2]);
-    }
-    for f in &g.faces {
-        let _ = writeln!(s, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1);
-    }
-    s
+    let _ = crate::obj::write(&mut s, &g.vertices, &g.faces);
+    String::from_utf8(s).expect("OBJ text is UTF-8")
 }
 
 struct Labels<'a>(&'a [GraspLabel]);

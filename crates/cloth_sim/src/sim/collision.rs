@@ -258,7 +258,7 @@ pub fn self_intersecting_pairs(vertices: &[[f32; 3]], faces: &[[u32; 3]]) -> Vec
     if faces.is_empty() {
         return found;
     }
-    let x: Vec<DVec3> = vertices.iter().map(|&p| super::topology::v3(p)).collect();
+    let x: Vec<DVec3> = vertices.iter().map(|&p| super::rest_shape::v3(p)).collect();
     let cent: Vec<DVec3> = faces
         .iter()
         .map(|f| (x[f[0] as usize] + x[f[1] as usize] + x[f[2] as usize]) / 3.0)
@@ -373,7 +373,7 @@ pub fn find_edge_pairs(
     x: &[DVec3],
     from: &[[u32; 2]],
     once: bool,
-    topo: &super::topology::Topology,
+    topo: &super::rest_shape::RestShape,
     radius: f64,
     grid: &HashGrid,
     stamp: &mut Vec<u32>,
@@ -476,14 +476,14 @@ mod tests {
     use super::*;
     use crate::material::Material;
     use crate::sim::fixtures::pillowcase;
-    use crate::sim::topology::Topology;
+    use crate::sim::rest_shape::RestShape;
 
     /// With every edge in the search, `once` keeps exactly one copy of each pair the plain
     /// search finds (from either edge or both), with the same side.
     #[test]
     fn every_edge_pair_is_kept_once() {
         let (v, f) = pillowcase(0.3, 0.3, 0.015, 0.004);
-        let topo = Topology::new(&v, &f, &Material::knit()).unwrap();
+        let topo = RestShape::new(&v, &f, &Material::knit()).unwrap();
         // Crumple the two layers into each other (deterministic), so that edges meet at every
         // angle and distance.
         let mut seed = 12345u64;

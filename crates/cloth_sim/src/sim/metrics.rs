@@ -1,6 +1,6 @@
 //! Measurements on a draped mesh: edge strain, centre of mass, energy, self-intersections.
 
-use super::topology::{Topology, dihedral, v3, wrap_angle};
+use super::rest_shape::{RestShape, dihedral, v3, wrap_angle};
 use glam::DVec3;
 
 pub use super::collision::{count_self_intersections, self_intersecting_pairs};
@@ -73,7 +73,13 @@ pub fn center_of_mass(vertices: &[[f32; 3]], faces: &[[u32; 3]], rest: &[[f32; 3
 }
 
 /// Mechanical energy of the free vertices (held vertices, w = 0, do no work).
-pub fn energy(topo: &Topology, x: &[DVec3], v: &[DVec3], w: &[f64], gravity: f64) -> super::Energy {
+pub fn energy(
+    topo: &RestShape,
+    x: &[DVec3],
+    v: &[DVec3],
+    w: &[f64],
+    gravity: f64,
+) -> super::Energy {
     let mut kinetic = 0.0;
     let mut grav = 0.0;
     for i in 0..x.len() {

@@ -77,16 +77,16 @@
 
 pub mod collision;
 mod config;
+mod export;
 pub mod fixtures;
-mod io;
 pub mod metrics;
 mod pickup;
 mod rest;
+pub mod rest_shape;
 mod results;
 mod simulation;
 mod solver;
 mod start;
-pub mod topology;
 
 pub use config::{DrapeConfig, InitialState, Rotation};
 pub use results::{Drape, DrapeStats, Energy, FreeStep, StepInfo};

@@ -11,10 +11,10 @@ use super::config::{DrapeConfig, InitialState, Rotation};
 use super::metrics;
 use super::pickup::Pickup;
 use super::rest::RestDetector;
+use super::rest_shape::{RestShape, v3};
 use super::results::{Drape, DrapeStats, StepInfo};
 use super::solver::{self, Constraints, Contact, GripperContact, State, StepParams, Tether};
 use super::start::{Hold, Start};
-use super::topology::{Topology, v3};
 use crate::error::{Error, Result};
 use crate::gripper::Gripper;
 use crate::material::Material;
@@ -37,7 +37,7 @@ pub struct Simulation<'a> {
     cfg: DrapeConfig,
     material: Material,
     faces: Vec<[u32; 3]>,
-    topo: Topology,
+    topo: RestShape,
     cons: Constraints,
     state: State,
     held: Vec<u32>,
@@ -135,7 +135,7 @@ impl<'a> Simulation<'a> {
         let started = Instant::now();
         cfg.validate()?;
         material.validate()?;
-        let topo = Topology::new(vertices, faces, material)?;
+        let topo = RestShape::new(vertices, faces, material)?;
         let n = vertices.len();
         let grasp = hold.vertex as usize;
         if grasp >= n {
@@ -169,7 +169,7 @@ impl<'a> Simulation<'a> {
         let started = Instant::now();
         cfg.validate()?;
         material.validate()?;
-        let topo = Topology::new(vertices, faces, material)?;
+        let topo = RestShape::new(vertices, faces, material)?;
         let n = vertices.len();
         if x0.len() != n || v0.len() != n {
             return Err(Error::Mesh(format!(
@@ -194,7 +194,7 @@ impl<'a> Simulation<'a> {
     /// (the hanging start), if any.
     #[allow(clippy::too_many_arguments)]
     fn start(
-        mut topo: Topology,
+        mut topo: RestShape,
         rest: &[DVec3],
         faces: &[[u32; 3]],
         material: &Material,

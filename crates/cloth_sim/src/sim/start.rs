@@ -2,7 +2,7 @@
 //! [`super`], "Initial state" and "The hold") or given positions and velocities.
 
 use super::config::{DrapeConfig, InitialState};
-use super::topology::Topology;
+use super::rest_shape::RestShape;
 use crate::gripper::Gripper;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
@@ -30,7 +30,7 @@ impl Start {
     /// The start of a mesh held at `hold.vertex` (in range), as `cfg.initial` says; with
     /// `use_gripper` the pads also clamp the cloth between them.
     pub fn held(
-        topo: &Topology,
+        topo: &RestShape,
         rest: &[DVec3],
         hold: &Hold,
         cfg: &DrapeConfig,
@@ -121,7 +121,7 @@ impl Start {
 
     /// The start at `x0` with velocities `v0` (both of the mesh's length), the vertices in
     /// `held` (in range) pinned where they start.
-    pub fn given(topo: &Topology, x0: &[DVec3], v0: &[DVec3], held: &[u32]) -> Start {
+    pub fn given(topo: &RestShape, x0: &[DVec3], v0: &[DVec3], held: &[u32]) -> Start {
         let mut w: Vec<f64> = topo.mass.iter().map(|m| 1.0 / m).collect();
         let mut v = v0.to_vec();
         let mut held = held.to_vec();

@@ -3,7 +3,7 @@
 //! angle.
 
 use super::Constraints;
-use crate::sim::topology::{Topology, dihedral, wrap_angle};
+use crate::sim::rest_shape::{RestShape, dihedral, wrap_angle};
 use glam::DVec3;
 
 /// An isometric bending constraint: `C = Σ K x`, `Δxₖ = −coefₖ C`.
@@ -58,7 +58,7 @@ pub fn isometric_weights(x: [DVec3; 4]) -> Option<[f64; 4]> {
 /// The bending constraints of every hinge with a free vertex: flat at rest (isometric) and
 /// folded at rest (dihedral).
 pub(super) fn build(
-    topo: &Topology,
+    topo: &RestShape,
     rest: &[DVec3],
     w: &[f64],
     inv_h2: f64,

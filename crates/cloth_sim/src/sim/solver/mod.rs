@@ -51,7 +51,7 @@ pub use gripper::{GripperContact, linearise_gripper};
 pub use tethers::Tether;
 
 use super::collision::EdgePair;
-use super::topology::Topology;
+use super::rest_shape::RestShape;
 use bending::{FlatHinge, FoldHinge, project_bending};
 use contacts::project_contacts;
 use edge_pairs::project_edge_pairs;
@@ -82,7 +82,7 @@ pub struct Constraints {
 }
 
 impl Constraints {
-    pub fn new(topo: &Topology, rest: &[DVec3], w: &[f64], h: f64, strain_limit: f64) -> Self {
+    pub fn new(topo: &RestShape, rest: &[DVec3], w: &[f64], h: f64, strain_limit: f64) -> Self {
         let inv_h2 = 1.0 / (h * h);
         let stretch = stretch::build(topo, w, inv_h2, strain_limit);
         let (flat, fold) = bending::build(topo, rest, w, inv_h2);

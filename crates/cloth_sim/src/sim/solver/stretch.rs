@@ -1,7 +1,7 @@
 //! Stretch: `C = |xᵢ − xⱼ| − L` on every edge, compliance α_e, swept from the hold outwards
 //! and back.
 
-use crate::sim::topology::Topology;
+use crate::sim::rest_shape::RestShape;
 use glam::DVec3;
 
 /// A stretch constraint: the XPBD factor `k = (wᵢ + wⱼ)/(wᵢ + wⱼ + α/h²)` of the length
@@ -15,8 +15,8 @@ pub(super) struct Stretch {
     pub(super) ri: f64,
 }
 
-/// The stretch constraints of every edge with a free endpoint, in the topology's edge order.
-pub(super) fn build(topo: &Topology, w: &[f64], inv_h2: f64, strain_limit: f64) -> Vec<Stretch> {
+/// The stretch constraints of every edge with a free endpoint, in the rest shape's edge order.
+pub(super) fn build(topo: &RestShape, w: &[f64], inv_h2: f64, strain_limit: f64) -> Vec<Stretch> {
     let mut stretch = Vec::with_capacity(topo.edges.len());
     for (k, e) in topo.edges.iter().enumerate() {
         let (wi, wj) = (w[e[0] as usize], w[e[1] as usize]);

@@ -1,5 +1,7 @@
-//! Rest-state quantities of the cloth mesh: edges, bending hinges, lumped masses and the
-//! per-constraint compliances derived from the material (see [`crate::material`]).
+//! The cloth's rest shape as the solver sees it: edges with their rest lengths, bending hinges
+//! with their rest angles, lumped masses and the per-constraint compliances derived from the
+//! material (see [`crate::material`]), plus the geodesic distances along the edges. (The
+//! combinatorial checks a garment mesh must pass are [`crate::garment::topology`].)
 
 use crate::error::{Error, Result};
 use crate::material::Material;
@@ -7,7 +9,7 @@ use glam::DVec3;
 
 /// Rest data of a triangle mesh, everything the solver needs besides positions.
 #[derive(Clone, Debug)]
-pub struct Topology {
+pub struct RestShape {
     /// Unique edges `[i, j]` with `i < j`, sorted.
     pub edges: Vec<[u32; 2]>,
     pub edge_rest: Vec<f64>,
@@ -75,8 +77,12 @@ pub fn wrap_angle(a: f64) -> f64 {
     a
 }
 
-impl Topology {
-    pub fn new(vertices: &[[f32; 3]], faces: &[[u32; 3]], material: &Material) -> Result<Topology> {
+impl RestShape {
+    pub fn new(
+        vertices: &[[f32; 3]],
+        faces: &[[u32; 3]],
+        material: &Material,
+    ) -> Result<RestShape> {
         let n = vertices.len();
         if n < 3 || faces.is_empty() {
             return Err(Error::Mesh(format!(
@@ -178,7 +184,7 @@ impl Topology {
                 fill[a as usize] += 1;
             }
         }
-        Ok(Topology {
+        Ok(RestShape {
             edges,
             edge_rest,
             edge_compliance,

@@ -1,4 +1,4 @@
-//! PLY and OBJ writers for the draped mesh, written atomically (temp file, then rename) so a
+//! The draped mesh written to files: PLY and OBJ, written atomically (temp file, then rename) so a
 //! reader never sees a half-written file.
 
 use super::Drape;
@@ -86,13 +86,7 @@ impl Drape {
                     writeln!(w, "# label {} {}", l, i + 1)?;
                 }
             }
-            for v in &self.vertices {
-                writeln!(w, "v {} {} {}", v[0], v[1], v[2])?;
-            }
-            for f in &self.faces {
-                writeln!(w, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1)?;
-            }
-            Ok(())
+            crate::obj::write(w, &self.vertices, &self.faces)
         })
     }
 }
