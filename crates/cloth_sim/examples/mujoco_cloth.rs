@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release -p cloth_sim --example mujoco_cloth -- PIN_VERTEX`
 use cloth_sim::material::Material;
-use cloth_sim::sim::{self, DrapeConfig, Hold, InitialState, fixtures};
+use cloth_sim::sim::{self, DrapeConfig, Hold, InitialState};
+use cloth_sim::testing as fixtures;
 
 fn main() {
     let pin: u32 = std::env::args()

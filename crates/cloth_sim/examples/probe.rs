@@ -9,7 +9,8 @@
 //! the vertices that moved most over the last step and the most strained edges.
 use cloth_sim::gripper::Gripper;
 use cloth_sim::material::Material;
-use cloth_sim::sim::{self, DrapeConfig, fixtures, metrics};
+use cloth_sim::sim::{self, DrapeConfig, metrics};
+use cloth_sim::testing as fixtures;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -19,6 +19,7 @@
 //!   OBJ + labels import/export.
 //! - [`material`]: per-material compliance and areal density presets.
 //! - [`sim`]: the XPBD solver, self-collision and the drape-to-rest loop.
+//! - `testing` (feature `testing`): generated cloths for tests and benches.
 //! - [`gripper`]: the gripper from URDF (urdf-rs → parry3d shapes).
 //! - [`obj`]: the Wavefront OBJ reader shared by garments and the gripper's meshes.
 
@@ -28,6 +29,8 @@ pub mod gripper;
 pub mod material;
 pub mod obj;
 pub mod sim;
+#[cfg(any(test, feature = "testing"))]
+pub mod testing;
 
 pub use error::{Error, Result};
 pub use garment::{Category, Garment, GeometryTable, GraspLabel, Size};

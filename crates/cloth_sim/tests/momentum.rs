@@ -4,7 +4,8 @@
 //! started with.
 
 use cloth_sim::material::Material;
-use cloth_sim::sim::{self, DrapeConfig, FreeStep, fixtures};
+use cloth_sim::sim::{self, DrapeConfig, FreeStep};
+use cloth_sim::testing as fixtures;
 use glam::DVec3;
 
 /// Linear momentum, angular momentum about the centre of mass, and the moment of inertia

@@ -2,7 +2,8 @@
 
 use cloth_sim::gripper::Gripper;
 use cloth_sim::material::Material;
-use cloth_sim::sim::{self, DrapeConfig, fixtures};
+use cloth_sim::sim::{self, DrapeConfig};
+use cloth_sim::testing as fixtures;
 use cloth_sim::{Category, Error};
 use std::path::Path;
 mod common;

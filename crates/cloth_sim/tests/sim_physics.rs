@@ -4,7 +4,8 @@
 use cloth_sim::Category;
 use cloth_sim::gripper::Gripper;
 use cloth_sim::material::Material;
-use cloth_sim::sim::{self, DrapeConfig, Hold, InitialState, fixtures, metrics};
+use cloth_sim::sim::{self, DrapeConfig, Hold, InitialState, metrics};
+use cloth_sim::testing as fixtures;
 
 fn square(side: f64, n: usize) -> cloth_sim::Garment {
     let (v, f) = fixtures::grid(side, side, n, n);

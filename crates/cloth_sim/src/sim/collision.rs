@@ -475,8 +475,8 @@ pub fn boundary_edges(faces: &[[u32; 3]]) -> Vec<[u32; 2]> {
 mod tests {
     use super::*;
     use crate::material::Material;
-    use crate::sim::fixtures::pillowcase;
     use crate::sim::rest_shape::RestShape;
+    use crate::testing::pillowcase;
 
     /// With every edge in the search, `once` keeps exactly one copy of each pair the plain
     /// search finds (from either edge or both), with the same side.

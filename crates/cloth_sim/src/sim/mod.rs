@@ -78,7 +78,6 @@
 pub mod collision;
 mod config;
 mod export;
-pub mod fixtures;
 pub mod metrics;
 mod pickup;
 mod rest;

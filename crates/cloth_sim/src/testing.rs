@@ -1,6 +1,7 @@
-//! Simple generated cloths for tests, benches and the MuJoCo comparison: a rectangular grid,
-//! a narrow strip, and a closed two-layer "pillowcase" (a tube sewn shut along the bottom,
-//! open at the top) that exercises self-collision between layers like a real garment.
+//! Test fixtures (feature `testing`, off by default): simple generated cloths for tests,
+//! benches and the MuJoCo comparison — a rectangular grid, a narrow strip, and a closed
+//! two-layer "pillowcase" (a tube sewn shut along the bottom, open at the top) that exercises
+//! self-collision between layers like a real garment.
 
 use crate::garment::{Category, Garment, GeometryTable, GraspLabel, Size};
 use crate::material::Material;
