@@ -14,14 +14,23 @@
 //! held label's vertex hangs there (within half a layer gap, along the jaw axis x), the
 //! garment below it.
 //!
+//! Use: [`drape`] (or [`sim::drape_labels`] for several labels in parallel) runs a drape to
+//! the end; [`Simulation`] is the same loop one [`step`](Simulation::step) at a time, with the
+//! positions, velocities and step count in between.
+//!
 //! Module layout (one idea each):
 //! - [`garment`]: panels, templates, meshing, stitching, grasp point labels, geometry tables,
-//!   OBJ + labels import/export.
+//!   mesh checks (`garment::topology`), OBJ + labels import/export (`garment::io`).
 //! - [`material`]: per-material compliance and areal density presets.
-//! - [`sim`]: the XPBD solver, self-collision and the drape-to-rest loop.
+//! - [`sim`]: the drape to rest — configuration, [`Simulation`] and its parts (start, pick-up,
+//!   rest test), the XPBD step (one file per constraint family), self-collision, the rest
+//!   shape the solver works from, metrics and the draped mesh's files.
+//! - [`gripper`]: the gripper from URDF (urdf-rs → parry3d shapes): type and pose, URDF,
+//!   meshes.
+//! - [`obj`]: the Wavefront OBJ reader and writer shared by garments, drapes and the
+//!   gripper's meshes.
+//! - [`error`]: the crate's one error type.
 //! - `testing` (feature `testing`): generated cloths for tests and benches.
-//! - [`gripper`]: the gripper from URDF (urdf-rs → parry3d shapes).
-//! - [`obj`]: the Wavefront OBJ reader shared by garments and the gripper's meshes.
 
 pub mod error;
 pub mod garment;
@@ -36,4 +45,4 @@ pub use error::{Error, Result};
 pub use garment::{Category, Garment, GeometryTable, GraspLabel, Size};
 pub use gripper::Gripper;
 pub use material::Material;
-pub use sim::{Drape, DrapeConfig, DrapeStats, drape};
+pub use sim::{Drape, DrapeConfig, DrapeStats, Hold, Simulation, StepInfo, StepOutcome, drape};

@@ -260,7 +260,7 @@ fn sim_user_urdf_with_package_mesh() {
 
 #[test]
 fn sim_triangle_intersection_oracle() {
-    use cloth_sim::sim::collision::triangles_intersect;
+    use cloth_sim::sim::metrics::triangles_intersect;
     use glam::DVec3;
     let t =
         |a: [f64; 3], b: [f64; 3], c: [f64; 3]| [DVec3::from(a), DVec3::from(b), DVec3::from(c)];

@@ -22,10 +22,10 @@
 pub mod geometry;
 pub mod io;
 pub mod panel;
-pub mod stitch;
+mod stitch;
 pub mod templates;
 pub mod topology;
-pub mod triangulate;
+mod triangulate;
 
 use crate::error::{Error, Result};
 use crate::material::{Material, preset_for};

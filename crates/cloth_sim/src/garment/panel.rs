@@ -79,7 +79,7 @@ pub struct Pattern {
 const CURVE_SAMPLES: usize = 64;
 
 /// A straight edge.
-pub fn line(name: &'static str, a: [f64; 2], b: [f64; 2]) -> Edge {
+pub(crate) fn line(name: &'static str, a: [f64; 2], b: [f64; 2]) -> Edge {
     Edge {
         name,
         path: vec![a, b],
@@ -87,7 +87,7 @@ pub fn line(name: &'static str, a: [f64; 2], b: [f64; 2]) -> Edge {
 }
 
 /// A straight polyline edge through the given corners.
-pub fn polyline(name: &'static str, pts: &[[f64; 2]]) -> Edge {
+pub(crate) fn polyline(name: &'static str, pts: &[[f64; 2]]) -> Edge {
     Edge {
         name,
         path: pts.to_vec(),
@@ -95,7 +95,7 @@ pub fn polyline(name: &'static str, pts: &[[f64; 2]]) -> Edge {
 }
 
 /// Points of the quadratic Bézier a → (control c) → b, including both ends.
-pub fn bezier(a: [f64; 2], c: [f64; 2], b: [f64; 2]) -> Vec<[f64; 2]> {
+pub(crate) fn bezier(a: [f64; 2], c: [f64; 2], b: [f64; 2]) -> Vec<[f64; 2]> {
     (0..=CURVE_SAMPLES)
         .map(|i| {
             let t = i as f64 / CURVE_SAMPLES as f64;
@@ -109,7 +109,7 @@ pub fn bezier(a: [f64; 2], c: [f64; 2], b: [f64; 2]) -> Vec<[f64; 2]> {
 }
 
 /// Joins polylines that share end points.
-pub fn chain(parts: &[Vec<[f64; 2]>]) -> Vec<[f64; 2]> {
+pub(crate) fn chain(parts: &[Vec<[f64; 2]>]) -> Vec<[f64; 2]> {
     let mut out: Vec<[f64; 2]> = Vec::new();
     for p in parts {
         let skip = usize::from(!out.is_empty());
@@ -118,16 +118,16 @@ pub fn chain(parts: &[Vec<[f64; 2]>]) -> Vec<[f64; 2]> {
     out
 }
 
-pub fn path_length(path: &[[f64; 2]]) -> f64 {
+pub(crate) fn path_length(path: &[[f64; 2]]) -> f64 {
     path.windows(2).map(|w| dist2(w[0], w[1])).sum()
 }
 
-pub fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
+pub(crate) fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 /// `n + 1` points at equal arc length along the polyline (both ends included).
-pub fn resample(path: &[[f64; 2]], n: usize) -> Vec<[f64; 2]> {
+pub(crate) fn resample(path: &[[f64; 2]], n: usize) -> Vec<[f64; 2]> {
     let total = path_length(path);
     let mut out = Vec::with_capacity(n + 1);
     out.push(path[0]);
@@ -156,7 +156,7 @@ pub fn resample(path: &[[f64; 2]], n: usize) -> Vec<[f64; 2]> {
 }
 
 /// Point at arc-length fraction `t ∈ [0, 1]` along a polyline.
-pub fn point_along(path: &[[f64; 2]], t: f64) -> [f64; 2] {
+pub(crate) fn point_along(path: &[[f64; 2]], t: f64) -> [f64; 2] {
     let total = path_length(path);
     let target = total * t.clamp(0.0, 1.0);
     let mut acc = 0.0;
@@ -171,12 +171,12 @@ pub fn point_along(path: &[[f64; 2]], t: f64) -> [f64; 2] {
     *path.last().expect("non-empty path")
 }
 
-pub fn lerp(a: [f64; 2], b: [f64; 2], t: f64) -> [f64; 2] {
+pub(crate) fn lerp(a: [f64; 2], b: [f64; 2], t: f64) -> [f64; 2] {
     [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
 }
 
 impl Panel {
-    pub fn new(name: impl Into<String>, layer: Layer, edges: Vec<Edge>) -> Self {
+    pub(crate) fn new(name: impl Into<String>, layer: Layer, edges: Vec<Edge>) -> Self {
         Panel {
             name: name.into(),
             layer,
@@ -185,7 +185,7 @@ impl Panel {
     }
 
     /// The mirror image in the centre line x = 0, still counter-clockwise.
-    pub fn mirrored(&self, name: impl Into<String>) -> Self {
+    pub(crate) fn mirrored(&self, name: impl Into<String>) -> Self {
         let edges = self
             .edges
             .iter()
@@ -203,7 +203,7 @@ impl Panel {
     }
 
     /// Same outline on another layer.
-    pub fn on_layer(&self, name: impl Into<String>, layer: Layer) -> Self {
+    pub(crate) fn on_layer(&self, name: impl Into<String>, layer: Layer) -> Self {
         Panel {
             name: name.into(),
             layer,
@@ -211,18 +211,7 @@ impl Panel {
         }
     }
 
-    /// Replaces an edge's path (e.g. the back's shallower neckline).
-    pub fn with_edge(mut self, name: &'static str, path: Vec<[f64; 2]>) -> Self {
-        let e = self
-            .edges
-            .iter_mut()
-            .find(|e| e.name == name)
-            .expect("edge exists");
-        e.path = path;
-        self
-    }
-
-    pub fn edge_index(&self, name: &str) -> Option<usize> {
+    pub(crate) fn edge_index(&self, name: &str) -> Option<usize> {
         self.edges.iter().position(|e| e.name == name)
     }
 
@@ -240,7 +229,7 @@ impl Panel {
     }
 
     /// Applies the size grading (x and y scale factors) to every point.
-    pub fn graded(&self, sx: f64, sy: f64) -> Self {
+    pub(crate) fn graded(&self, sx: f64, sy: f64) -> Self {
         let mut p = self.clone();
         for e in &mut p.edges {
             for q in &mut e.path {
@@ -252,7 +241,7 @@ impl Panel {
     }
 }
 
-pub fn polygon_area(poly: &[[f64; 2]]) -> f64 {
+pub(crate) fn polygon_area(poly: &[[f64; 2]]) -> f64 {
     let n = poly.len();
     0.5 * (0..n)
         .map(|i| {
@@ -280,7 +269,7 @@ pub fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
 }
 
 /// Distance from `p` to the segment ab.
-pub fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+pub(crate) fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l2 = dx * dx + dy * dy;
     let t = if l2 > 0.0 {
@@ -292,7 +281,7 @@ pub fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// Distance from `p` to a closed polygon's boundary.
-pub fn boundary_distance(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
+pub(crate) fn boundary_distance(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
     let n = poly.len();
     (0..n)
         .map(|i| segment_distance(p, poly[i], poly[(i + 1) % n]))

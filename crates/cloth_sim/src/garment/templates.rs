@@ -39,7 +39,7 @@ pub fn pattern(category: Category, size: Size) -> (Pattern, Vec<([f64; 2], f64)>
 
 /// [`pattern`] with the garment's proportions changed continuously before the size grading:
 /// another garment of the same category, not the template in another size.
-pub fn pattern_with(
+pub(crate) fn pattern_with(
     category: Category,
     size: Size,
     prop: &Proportions,
@@ -121,7 +121,7 @@ impl Proportions {
 }
 
 /// A top (sweater, t-shirt) laid flat, size M, metres; x across (0 = centre), y up from the hem.
-pub struct TopSpec {
+pub(crate) struct TopSpec {
     /// Half the flat body width (half the chest circumference / 2).
     half_width: f64,
     /// Height of the armpit above the hem.
@@ -153,7 +153,7 @@ pub struct TopSpec {
 /// Sweater, size M: 54 cm flat chest, 68 cm long, 60 cm sleeves with 10 cm ribbed cuffs.
 /// 50 labels: 5 sleeve stations × 3, 3 on the shoulder, 6 body rows × 4 below the armpit and
 /// 2 rows × 4 above it.
-pub const SWEATER: TopSpec = TopSpec {
+pub(crate) const SWEATER: TopSpec = TopSpec {
     half_width: 0.27,
     armpit_y: 0.44,
     shoulder: [0.215, 0.655],
@@ -173,7 +173,7 @@ pub const SWEATER: TopSpec = TopSpec {
 /// T-shirt, size M: 52 cm flat chest, 70 cm long, 20 cm short sleeves with 17 cm openings.
 /// 30 labels: 2 sleeve stations × 3, 3 on the shoulder, the neckline's centre and 5 body rows
 /// × 4 from the armpit to the hem.
-pub const TSHIRT: TopSpec = TopSpec {
+pub(crate) const TSHIRT: TopSpec = TopSpec {
     half_width: 0.26,
     armpit_y: 0.47,
     shoulder: [0.22, 0.68],
@@ -317,7 +317,7 @@ fn top(s: &TopSpec, p: &Proportions) -> Pattern {
 
 /// Trousers (jeans, shorts) laid flat, size M, metres; x across (0 = centre seams), y up from
 /// the leg openings.
-pub struct BottomSpec {
+pub(crate) struct BottomSpec {
     /// Height of the front waist's centre (the outseam length).
     waist_y: f64,
     /// Half the flat waist width.
@@ -340,7 +340,7 @@ pub struct BottomSpec {
 /// Jeans, size M: 80 cm waist, 100 cm hips, 27 cm front rise, 104 cm outseam, 77 cm inseam,
 /// 38 cm leg openings. 40 labels: 8 rows × 5 from the waistband down to just below the knee
 /// (44 cm above the hem) — the span that makes Fig. 7's ≈ 65 cm largest label distance.
-pub const JEANS: BottomSpec = BottomSpec {
+pub(crate) const JEANS: BottomSpec = BottomSpec {
     waist_y: 1.04,
     waist_half: 0.20,
     hip: [0.84, 0.25],
@@ -355,7 +355,7 @@ pub const JEANS: BottomSpec = BottomSpec {
 
 /// Shorts, size M: 82 cm waist, 106 cm hips, 26 cm front rise, 45 cm outseam, 19 cm inseam,
 /// 50 cm leg openings. 25 labels: 5 rows × 5 from the waistband to 1.5 cm above the hem.
-pub const SHORTS: BottomSpec = BottomSpec {
+pub(crate) const SHORTS: BottomSpec = BottomSpec {
     waist_y: 0.45,
     waist_half: 0.205,
     hip: [0.25, 0.265],

@@ -18,11 +18,11 @@ use super::panel::{boundary_distance, inside};
 
 const NONE: usize = usize::MAX;
 
-/// A meshed panel: points (boundary loop first, in order), counter-clockwise triangles.
+/// A meshed panel: points (the boundary loop first, in order: as many as the polygon given),
+/// counter-clockwise triangles.
 #[derive(Clone, Debug)]
 pub struct PanelMesh {
     pub points: Vec<[f64; 2]>,
-    pub n_boundary: usize,
     pub triangles: Vec<[usize; 3]>,
 }
 
@@ -63,11 +63,7 @@ pub fn mesh_polygon(boundary: &[[f64; 2]], h: f64) -> Result<PanelMesh, String> 
         }
     }
     check(&points, n_boundary, &triangles)?;
-    Ok(PanelMesh {
-        points,
-        n_boundary,
-        triangles,
-    })
+    Ok(PanelMesh { points, triangles })
 }
 
 fn centroid(p: &[[f64; 2]], t: [usize; 3]) -> [f64; 2] {

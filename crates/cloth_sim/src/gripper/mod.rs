@@ -27,8 +27,6 @@
 mod mesh;
 mod urdf;
 
-pub use urdf::resolve_mesh_path;
-
 use crate::error::{Error, Result};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d::math::{Pose, Vector};
@@ -36,9 +34,9 @@ use parry3d::shape::SharedShape;
 use std::path::Path;
 
 /// The default gripper's URDF (primitives only), shipped in `assets/`.
-pub const DEFAULT_URDF: &str = include_str!("../../assets/two_finger_gripper.urdf");
+pub(crate) const DEFAULT_URDF: &str = include_str!("../../assets/two_finger_gripper.urdf");
 /// The default gripper's tool link.
-pub const DEFAULT_TOOL_LINK: &str = "tool0";
+pub(crate) const DEFAULT_TOOL_LINK: &str = "tool0";
 /// Default jaw radius, m: cloth within this rest distance of the grasp point is held.
 pub const DEFAULT_JAW_RADIUS: f64 = 0.02;
 /// Default jaw depth, m: 0, only the jaw radius holds. (Clamping the cloth between the pads
@@ -79,7 +77,7 @@ impl std::fmt::Debug for Gripper {
 }
 
 /// The single conversion point between nalgebra (kinematics) and parry3d's glam types.
-pub fn to_parry_pose(iso: &Isometry3<f64>) -> Pose {
+pub(crate) fn to_parry_pose(iso: &Isometry3<f64>) -> Pose {
     let iso32: Isometry3<f32> = nalgebra::convert(*iso);
     let (t, q): (glam::Vec3, glam::Quat) = iso32.into();
     Pose::from_parts(t, q)
@@ -87,7 +85,7 @@ pub fn to_parry_pose(iso: &Isometry3<f64>) -> Pose {
 
 /// Where the tool frame sits in the world when holding: origin at the world origin, approach
 /// direction down, turned by `yaw` (rad) about world z.
-pub fn world_from_tool(yaw: f64) -> Isometry3<f64> {
+pub(crate) fn world_from_tool(yaw: f64) -> Isometry3<f64> {
     let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
     let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
     Isometry3::from_parts(Translation3::identity(), turn * flip)

@@ -146,7 +146,7 @@ enum Geometry {
 }
 
 /// Resolves a URDF mesh filename.
-pub fn resolve_mesh_path(
+fn resolve_mesh_path(
     uri: &str,
     urdf_path: &Path,
     urdf_dir: Option<&Path>,

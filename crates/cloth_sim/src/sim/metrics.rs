@@ -3,7 +3,9 @@
 use super::rest_shape::{RestShape, dihedral, v3, wrap_angle};
 use glam::DVec3;
 
-pub use super::collision::{count_self_intersections, self_intersecting_pairs};
+pub use super::collision::{
+    count_self_intersections, self_intersecting_pairs, triangles_intersect,
+};
 
 /// Edge strain ε = l/L − 1 over the edges (`rest` holds the rest lengths L):
 /// (largest stretch max ε, mean |ε|, largest compression max −ε).

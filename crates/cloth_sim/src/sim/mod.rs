@@ -48,7 +48,7 @@
 //! inside folds (at the default 1.5 cm on 24 of the 115 paper holds, at 3 cm on 62);
 //! [`DrapeConfig::all_edge_pairs`] pairs every two edges and leaves almost none, at 2.3–3.3
 //! times the cost per step (BENCHMARKS.md).
-//! See [`collision`]; gripper collision: vertices against the URDF's parry3d shapes.
+//! See `collision`; gripper collision: vertices against the URDF's parry3d shapes.
 //!
 //! # At rest
 //! Motion is judged on the average of two consecutive step states, `m_k = (x_k + x_{k−1})/2`.
@@ -72,10 +72,12 @@
 //! [`Simulation`] is the loop as a value (`simulation`): one [`Simulation::step`] per call,
 //! built from its parts — the start (`start`: the hanging frame, curl, the hold), the pick-up
 //! phase and the gripper's joining (`pickup`), the rest test (`rest`) and the XPBD step
-//! (`solver`, one file per constraint family). [`drape_mesh`] and [`simulate`] run it to the
-//! end; [`DrapeConfig`] and its validation are in `config`, the results in `results`.
+//! (`solver`, one file per constraint family) on the cloth's [`rest_shape`], with
+//! self-collision's pair search in `collision`. [`drape_mesh`] and [`simulate`] run it to the
+//! end; [`DrapeConfig`] and its validation are in `config`, the results in `results`, their
+//! PLY and OBJ files in `export`, and the measures of a drape in [`metrics`].
 
-pub mod collision;
+mod collision;
 mod config;
 mod export;
 pub mod metrics;
