@@ -37,11 +37,12 @@ pub enum Error {
     },
     #[error("simulation diverged at step {step} (non-finite or exploding positions): {hint}")]
     Diverged { step: usize, hint: String },
-    #[error("invalid config {field} = {value}: {message}")]
-    Config {
-        field: &'static str,
+    /// A parameter outside what it may be: `requirement` reads like "must be ≥ 1".
+    #[error("invalid {field} = {value}: {requirement}")]
+    InvalidParameter {
+        field: String,
         value: String,
-        message: String,
+        requirement: String,
     },
     #[error("{path}: {source}")]
     Io {
@@ -52,3 +53,18 @@ pub enum Error {
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// [`Error::InvalidParameter`] of `field` at `value`.
+    pub(crate) fn invalid(
+        field: impl Into<String>,
+        value: impl ToString,
+        requirement: impl Into<String>,
+    ) -> Self {
+        Error::InvalidParameter {
+            field: field.into(),
+            value: value.to_string(),
+            requirement: requirement.into(),
+        }
+    }
+}

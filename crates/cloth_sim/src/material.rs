@@ -141,11 +141,11 @@ impl Material {
             "twill" => Ok(Self::twill()),
             "jersey" => Ok(Self::jersey()),
             "terry" => Ok(Self::terry()),
-            _ => Err(Error::Config {
-                field: "material",
-                value: name.to_string(),
-                message: "unknown preset (known: knit, denim, twill, jersey, terry)".into(),
-            }),
+            _ => Err(Error::invalid(
+                "material",
+                name,
+                "unknown preset: must be one of knit, denim, twill, jersey, terry",
+            )),
         }
     }
 

@@ -454,12 +454,9 @@ fn bad_requests_give_typed_errors() {
     }
     for h in [0.0, -0.01, f32::NAN, 1.0] {
         match garment::template("sweater", Size::M, h) {
-            Err(
-                e @ Error::Config {
-                    field: "edge_length",
-                    ..
-                },
-            ) => assert!(e.to_string().contains("edge_length")),
+            Err(e @ Error::InvalidParameter { .. }) if invalid_field(&e) == "edge_length" => {
+                assert!(e.to_string().contains("edge_length"))
+            }
             other => panic!("h = {h}: {other:?}"),
         }
     }
@@ -469,10 +466,7 @@ fn bad_requests_give_typed_errors() {
     };
     assert!(matches!(
         garment::build("towel", &bad_gap),
-        Err(Error::Config {
-            field: "layer_gap",
-            ..
-        })
+        Err(Error::InvalidParameter { field, .. }) if field == "layer_gap"
     ));
     let g = build("shorts", Size::M, 0.015);
     for id in [0, 26, 1000] {
@@ -529,12 +523,7 @@ fn the_whole_allowed_resolution_range_gives_a_valid_garment_or_a_typed_error() {
                     assert_eq!(g.labels.len(), t.labels);
                 }
                 // Too coarse for the labels: two of them would share a vertex.
-                Err(
-                    e @ Error::Config {
-                        field: "edge_length",
-                        ..
-                    },
-                ) => {
+                Err(e @ Error::InvalidParameter { .. }) if invalid_field(&e) == "edge_length" => {
                     assert!(
                         h > 0.02 && e.to_string().contains("too coarse"),
                         "{} h={h}: {e}",
@@ -643,5 +632,13 @@ fn every_proportion_within_twelve_percent_meshes_with_its_labels() {
                 assert!((b[1] - a[1]).abs() <= 0.03, "{name}: {a:?} → {b:?}");
             }
         }
+    }
+}
+
+/// The field an [`Error::InvalidParameter`] names ("" for another error).
+fn invalid_field(e: &Error) -> &str {
+    match e {
+        Error::InvalidParameter { field, .. } => field,
+        _ => "",
     }
 }

@@ -64,7 +64,10 @@ fn sim_invalid_material_and_config_name_the_field() {
         ..DrapeConfig::default()
     };
     let e = sim::drape(&small(), 1, &grip, &cfg).unwrap_err();
-    assert!(matches!(e, Error::Config { field: "dt", .. }), "{e}");
+    assert!(
+        matches!(&e, Error::InvalidParameter { field, .. } if field == "dt"),
+        "{e}"
+    );
     assert!(e.to_string().contains("dt = 0"), "{e}");
     let cfg = DrapeConfig {
         substeps: 0,
@@ -72,10 +75,7 @@ fn sim_invalid_material_and_config_name_the_field() {
     };
     assert!(matches!(
         sim::drape(&small(), 1, &grip, &cfg),
-        Err(Error::Config {
-            field: "substeps",
-            ..
-        })
+        Err(Error::InvalidParameter { field, .. }) if field == "substeps"
     ));
 }
 

@@ -51,7 +51,7 @@ impl From<cloth_sim::Error> for Failure {
         use cloth_sim::Error as E;
         let m = e.to_string();
         match &e {
-            E::UnknownGarment { .. } | E::LabelOutOfRange { .. } | E::Config { .. } => {
+            E::UnknownGarment { .. } | E::LabelOutOfRange { .. } | E::InvalidParameter { .. } => {
                 Failure::Value(m)
             }
             E::Material { .. } => Failure::Value(m),

@@ -210,23 +210,23 @@ impl TemplateConfig {
     pub fn validate(&self) -> Result<()> {
         let h = self.edge_length;
         if !(h.is_finite() && (0.004..=0.05).contains(&h)) {
-            return Err(Error::Config {
-                field: "edge_length",
-                value: format!("{h}"),
-                message: "must lie in [0.004, 0.05] m (the default is 0.015 m = 1.5 cm)".into(),
-            });
+            return Err(Error::invalid(
+                "edge_length",
+                h,
+                "must lie in [0.004, 0.05] m (the default is 0.015 m = 1.5 cm)",
+            ));
         }
         self.proportions.validate()?;
         let g = self.layer_gap;
         if !(g.is_finite() && (0.0005..=0.02).contains(&g) && g <= 2.0 * h) {
-            return Err(Error::Config {
-                field: "layer_gap",
-                value: format!("{g}"),
-                message: format!(
+            return Err(Error::invalid(
+                "layer_gap",
+                g,
+                format!(
                     "must lie in [0.0005, 0.02] m and be at most 2 × edge_length = {} m",
                     2.0 * h
                 ),
-            });
+            ));
         }
         Ok(())
     }

@@ -289,15 +289,15 @@ pub fn map_labels(
                 ))
             })?;
         if let Some(prev) = out.iter().position(|&v| v == best as u32) {
-            return Err(Error::Config {
-                field: "edge_length",
-                value: format!("{h}"),
-                message: format!(
-                    "too coarse for the grasp point labels: labels {} and {} map to the same vertex {best}",
+            return Err(Error::invalid(
+                "edge_length",
+                h,
+                format!(
+                    "must be fine enough for the grasp point labels: too coarse, labels {} and {} map to the same vertex {best}",
                     prev + 1,
                     li + 1
                 ),
-            });
+            ));
         }
         out.push(best as u32);
     }

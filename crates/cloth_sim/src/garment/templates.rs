@@ -109,11 +109,11 @@ impl Proportions {
             ("proportions.limb_width", self.limb_width),
         ] {
             if !(v.is_finite() && (0.5..=2.0).contains(&v)) {
-                return Err(crate::error::Error::Config {
+                return Err(crate::error::Error::invalid(
                     field,
-                    value: v.to_string(),
-                    message: "must be a factor in [0.5, 2] (1 = the template)".into(),
-                });
+                    v,
+                    "must be a factor in [0.5, 2] (1 = the template)",
+                ));
             }
         }
         Ok(())

@@ -120,11 +120,11 @@ impl Gripper {
     /// Sets the jaw radius (m): cloth within this rest distance of the grasp point is held.
     pub fn with_jaw_radius(mut self, radius: f64) -> Result<Gripper> {
         if !radius.is_finite() || !(0.0..=0.5).contains(&radius) {
-            return Err(Error::Config {
-                field: "jaw_radius",
-                value: radius.to_string(),
-                message: "must lie in [0, 0.5] m".into(),
-            });
+            return Err(Error::invalid(
+                "jaw_radius",
+                radius,
+                "must lie in [0, 0.5] m",
+            ));
         }
         self.jaw_radius = radius;
         Ok(self)
@@ -135,11 +135,7 @@ impl Gripper {
     /// point — is clamped too, as a parallel gripper clamps everything between its pads.
     pub fn with_jaw_depth(mut self, depth: f64) -> Result<Gripper> {
         if !depth.is_finite() || !(0.0..=0.5).contains(&depth) {
-            return Err(Error::Config {
-                field: "jaw_depth",
-                value: depth.to_string(),
-                message: "must lie in [0, 0.5] m".into(),
-            });
+            return Err(Error::invalid("jaw_depth", depth, "must lie in [0, 0.5] m"));
         }
         self.jaw_depth = depth;
         Ok(self)

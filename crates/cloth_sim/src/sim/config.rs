@@ -114,12 +114,8 @@ impl Default for DrapeConfig {
 
 impl DrapeConfig {
     pub fn validate(&self) -> Result<()> {
-        fn bad(field: &'static str, value: impl ToString, message: &str) -> Result<()> {
-            Err(Error::Config {
-                field,
-                value: value.to_string(),
-                message: message.into(),
-            })
+        fn bad(field: &str, value: impl ToString, requirement: &str) -> Result<()> {
+            Err(Error::invalid(field, value, requirement))
         }
         if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.1) {
             return bad("dt", self.dt, "must lie in (0, 0.1] s");
