@@ -359,17 +359,18 @@ impl<'a> Simulation<'a> {
         Ok(self.finish())
     }
 
-    /// Advances by one step. Non-finite or exploding positions are [`Error::Diverged`].
+    /// Advances by one step: the gripper's turn, the step's collision margin, self-collision
+    /// and gripper contacts linearised, the pick-up's join, the solver's substeps, the
+    /// divergence check and the rest test. Non-finite or exploding positions are
+    /// [`Error::Diverged`].
     pub fn step(&mut self) -> Result<StepOutcome> {
         self.turn_gripper();
         let cfg = &self.cfg;
-        let n = self.state.x.len();
         let margin = (1.25 * self.last_speed * cfg.dt + cfg.gravity.abs() * cfg.dt * cfg.dt + 1e-4)
             .min(cfg.max_step_travel);
         if cfg.self_collision {
             self.linearise_self_collision(margin);
         }
-        let cfg = &self.cfg;
         self.pickup.update(
             self.step_no,
             &self.state.x,
@@ -378,70 +379,11 @@ impl<'a> Simulation<'a> {
             &self.grip.colliders,
             self.grip.reach,
         );
-        let grip = &mut self.grip;
-        grip.near.clear();
-        if self.pickup.joined() && grip.gripper.is_some() {
-            let r = grip.reach + margin + grip.gap;
-            let state = &self.state;
-            grip.near.extend(
-                (0..n as u32)
-                    .filter(|&i| state.w[i as usize] > 0.0 && state.x[i as usize].length() <= r),
-            );
-        }
-        solver::linearise_gripper(
-            &self.state.x,
-            &grip.near,
-            &grip.colliders,
-            2.0 * margin + grip.gap,
-            &mut grip.contacts,
-        );
+        self.linearise_gripper(margin);
         std::mem::swap(&mut self.x_before, &mut self.x_step_start);
         self.x_step_start.clear();
         self.x_step_start.extend_from_slice(&self.state.x);
-        let params = StepParams {
-            h: cfg.dt / cfg.substeps as f64,
-            substeps: cfg.substeps,
-            gravity: self.gravity,
-            damping: self.pickup.damping(&self.material),
-            max_speed: margin / cfg.dt,
-            friction: self.material.friction,
-            thickness: &self.thickness,
-            gripper: &grip.contacts,
-            gripper_gap: grip.gap,
-            tethers: &self.tethers,
-        };
-        let col = &mut self.collide;
-        let blown = if cfg.all_edge_pairs && cfg.self_collision {
-            solver::active_edge_pairs(
-                &mut col.edge_pairs,
-                &self.state.x,
-                &self.thickness,
-                &col.travel,
-                &mut col.active,
-            );
-            col.stepped_pairs.clear();
-            col.stepped_pairs
-                .extend(col.active.iter().map(|&k| col.edge_pairs[k as usize]));
-            let blown = solver::step(
-                &self.cons,
-                &mut self.state,
-                &params,
-                &col.contacts,
-                &mut col.stepped_pairs,
-            );
-            for (ep, &k) in col.stepped_pairs.iter().zip(&col.active) {
-                col.edge_pairs[k as usize].side = ep.side;
-            }
-            blown
-        } else {
-            solver::step(
-                &self.cons,
-                &mut self.state,
-                &params,
-                &col.contacts,
-                &mut col.edge_pairs,
-            )
-        };
+        let blown = self.solve(margin);
         self.step_no += 1;
         if let Some(i) = blown {
             return Err(Error::Diverged {
@@ -449,37 +391,7 @@ impl<'a> Simulation<'a> {
                 hint: format!("velocity of vertex {i} overflowed; {}", self.check_hint()),
             });
         }
-
-        // Divergence check and rest measure.
-        // Largest squared travel of a free vertex over this step and over the last two (the
-        // latter judges rest: module docs, "At rest"; infinite until two steps exist).
-        let mut ms = 0.0f64;
-        let mut ms2 = if self.x_before.len() == n {
-            0.0f64
-        } else {
-            f64::INFINITY
-        };
-        for i in 0..n {
-            let p = self.state.x[i];
-            if !p.is_finite() || p.length() > 1e3 {
-                return Err(Error::Diverged {
-                    step: self.step_no,
-                    hint: format!(
-                        "vertex {i} at ({:.3e}, {:.3e}, {:.3e}); {}",
-                        p.x,
-                        p.y,
-                        p.z,
-                        self.check_hint()
-                    ),
-                });
-            }
-            if self.state.w[i] > 0.0 {
-                ms = ms.max((p - self.x_step_start[i]).length_squared());
-                if let Some(b) = self.x_before.get(i) {
-                    ms2 = ms2.max((p - *b).length_squared());
-                }
-            }
-        }
+        let (ms, ms2) = self.travel()?;
         let cfg = &self.cfg;
         self.max_speed = ms.sqrt() / cfg.dt;
         self.last_speed = self.max_speed;
@@ -636,6 +548,113 @@ impl<'a> Simulation<'a> {
             &col.travel,
             &mut col.contacts,
         );
+    }
+
+    /// The step's gripper contacts: the free vertices within reach of the shapes, once they
+    /// have joined.
+    fn linearise_gripper(&mut self, margin: f64) {
+        let grip = &mut self.grip;
+        grip.near.clear();
+        if self.pickup.joined() && grip.gripper.is_some() {
+            let r = grip.reach + margin + grip.gap;
+            let state = &self.state;
+            grip.near.extend(
+                (0..state.x.len() as u32)
+                    .filter(|&i| state.w[i as usize] > 0.0 && state.x[i as usize].length() <= r),
+            );
+        }
+        solver::linearise_gripper(
+            &self.state.x,
+            &grip.near,
+            &grip.colliders,
+            2.0 * margin + grip.gap,
+            &mut grip.contacts,
+        );
+    }
+
+    /// The solver's substeps for this step; the first vertex whose velocity overflowed, if any.
+    fn solve(&mut self, margin: f64) -> Option<usize> {
+        let cfg = &self.cfg;
+        let grip = &self.grip;
+        let params = StepParams {
+            h: cfg.dt / cfg.substeps as f64,
+            substeps: cfg.substeps,
+            gravity: self.gravity,
+            damping: self.pickup.damping(&self.material),
+            max_speed: margin / cfg.dt,
+            friction: self.material.friction,
+            thickness: &self.thickness,
+            gripper: &grip.contacts,
+            gripper_gap: grip.gap,
+            tethers: &self.tethers,
+        };
+        let col = &mut self.collide;
+        if cfg.all_edge_pairs && cfg.self_collision {
+            solver::active_edge_pairs(
+                &mut col.edge_pairs,
+                &self.state.x,
+                &self.thickness,
+                &col.travel,
+                &mut col.active,
+            );
+            col.stepped_pairs.clear();
+            col.stepped_pairs
+                .extend(col.active.iter().map(|&k| col.edge_pairs[k as usize]));
+            let blown = solver::step(
+                &self.cons,
+                &mut self.state,
+                &params,
+                &col.contacts,
+                &mut col.stepped_pairs,
+            );
+            for (ep, &k) in col.stepped_pairs.iter().zip(&col.active) {
+                col.edge_pairs[k as usize].side = ep.side;
+            }
+            blown
+        } else {
+            solver::step(
+                &self.cons,
+                &mut self.state,
+                &params,
+                &col.contacts,
+                &mut col.edge_pairs,
+            )
+        }
+    }
+
+    /// The divergence check, and the largest squared travel of a free vertex over this step
+    /// and over the last two (the latter judges rest: module docs, "At rest"; infinite until
+    /// two steps exist).
+    fn travel(&self) -> Result<(f64, f64)> {
+        let n = self.state.x.len();
+        let mut ms = 0.0f64;
+        let mut ms2 = if self.x_before.len() == n {
+            0.0f64
+        } else {
+            f64::INFINITY
+        };
+        for i in 0..n {
+            let p = self.state.x[i];
+            if !p.is_finite() || p.length() > 1e3 {
+                return Err(Error::Diverged {
+                    step: self.step_no,
+                    hint: format!(
+                        "vertex {i} at ({:.3e}, {:.3e}, {:.3e}); {}",
+                        p.x,
+                        p.y,
+                        p.z,
+                        self.check_hint()
+                    ),
+                });
+            }
+            if self.state.w[i] > 0.0 {
+                ms = ms.max((p - self.x_step_start[i]).length_squared());
+                if let Some(b) = self.x_before.get(i) {
+                    ms2 = ms2.max((p - *b).length_squared());
+                }
+            }
+        }
+        Ok((ms, ms2))
     }
 
     /// What to check when the run diverges.
