@@ -72,3 +72,32 @@ impl RestDetector {
         speed < self.rest_speed
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A still cloth is at rest once a window of `rest_steps` calm steps has passed; a step
+    /// faster than the jitter bound starts the window again.
+    #[test]
+    fn a_window_of_calm_steps_is_rest() {
+        let cfg = DrapeConfig {
+            rest_steps: 5,
+            ..DrapeConfig::default()
+        };
+        let x = vec![DVec3::new(0.0, 0.0, -0.1), DVec3::ZERO];
+        let w = [1.0, 0.0];
+        let mut rest = RestDetector::new(&cfg, 2);
+        for _ in 0..4 {
+            assert!(!rest.observe(&x, &x, &w, 0.0));
+        }
+        // Two-step travel of 1 mm in 2Δt: 30 mm/s, beyond ten times the rest speed.
+        assert!(!rest.observe(&x, &x, &w, 1e-6));
+        for _ in 0..4 {
+            assert!(!rest.observe(&x, &x, &w, 0.0));
+        }
+        assert_eq!(rest.window_speed(), None);
+        assert!(rest.observe(&x, &x, &w, 0.0));
+        assert_eq!(rest.window_speed(), Some(0.0));
+    }
+}

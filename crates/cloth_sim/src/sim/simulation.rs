@@ -667,3 +667,43 @@ impl<'a> Simulation<'a> {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::grid;
+
+    /// Stepping by hand and [`Simulation::run`] are the same drape, bit for bit.
+    #[test]
+    fn stepping_by_hand_is_the_run() {
+        let (v, f) = grid(0.2, 0.2, 9, 9);
+        let cfg = DrapeConfig {
+            initial: InitialState::Flat,
+            max_steps: 40,
+            ..DrapeConfig::default()
+        };
+        let m = Material::knit();
+        let hold = || Hold {
+            vertex: 4,
+            radius: 0.0,
+            gripper: None,
+        };
+        let mut seen = Vec::new();
+        let run = Simulation::new(&v, &f, &m, hold(), &cfg)
+            .unwrap()
+            .run(|info, sim| seen.push((info.step, sim.step_count())))
+            .unwrap();
+        let mut sim = Simulation::new(&v, &f, &m, hold(), &cfg).unwrap();
+        assert_eq!(sim.held(), &[4]);
+        while !sim.done() {
+            let out = sim.step().unwrap();
+            assert_eq!(out.info.step, sim.step_count());
+            assert_eq!(out.at_rest, sim.at_rest());
+        }
+        assert_eq!(seen.len(), sim.step_count());
+        assert!(seen.iter().all(|&(a, b)| a == b));
+        let by_hand = sim.finish();
+        assert_eq!(run.vertices, by_hand.vertices);
+        assert_eq!(run.stats.steps, by_hand.stats.steps);
+    }
+}
