@@ -6,9 +6,9 @@
 //! dynamics (XPBD, "small steps": Macklin et al. 2019) until they come to rest.
 //!
 //! Inputs: a [`Garment`] (a built-in template or a user OBJ + labels file), the grasp point
-//! label to hold it by, a [`Gripper`](gripper::Gripper) (URDF collision geometry) and a
-//! [`DrapeConfig`](sim::DrapeConfig). Output: the draped mesh (vertices, faces) as plain
-//! arrays plus [`DrapeStats`](sim::DrapeStats).
+//! label to hold it by, a [`Gripper`] (URDF collision geometry) and a
+//! [`DrapeConfig`]. Output: the draped mesh (vertices, faces) as plain
+//! arrays plus [`DrapeStats`].
 //!
 //! World frame: metres, z up, gravity along −z. The gripper's pinch point is the origin: the
 //! held label's vertex hangs there (within half a layer gap, along the jaw axis x), the

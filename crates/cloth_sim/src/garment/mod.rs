@@ -9,8 +9,8 @@
 //! sleeve halves, legs) with named edges, the seams that join them, the openings left open,
 //! and the grasp point label sites in panel coordinates. [`template`] grades the pattern to
 //! the [`Size`], meshes every panel at the target edge length (equilateral lattice inside,
-//! Delaunay along the boundary: [`triangulate`]), welds the panels along their seams into one
-//! two-layer mesh laid flat ([`stitch`]), maps each label site to its nearest vertex in the
+//! Delaunay along the boundary: `triangulate`), welds the panels along their seams into one
+//! two-layer mesh laid flat (`stitch`), maps each label site to its nearest vertex in the
 //! region of interest, validates the result ([`topology`]) and computes the geometry table
 //! ([`geometry`]). A user's garment comes from an OBJ mesh plus a labels file ([`io`]).
 //!

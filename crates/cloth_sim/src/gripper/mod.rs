@@ -19,7 +19,7 @@
 //! [`Error::Urdf`] naming the URI and the path tried.
 //!
 //! nalgebra does the kinematics (f64); the one conversion to parry3d's glam types is
-//! [`to_parry_pose`].
+//! `to_parry_pose`.
 //!
 //! Layout: the type and its pose here, the URDF's links, joints and geometry in `urdf`, mesh
 //! files (OBJ through [`crate::obj`], STL) and the primitives' tessellation in `mesh`.
