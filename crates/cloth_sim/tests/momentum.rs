@@ -4,7 +4,8 @@
 //! started with.
 
 use cloth_sim::material::Material;
-use cloth_sim::sim::{self, DrapeConfig, FreeStep, fixtures};
+use cloth_sim::sim::{self, DrapeConfig, FreeStep};
+use cloth_sim::testing as fixtures;
 use glam::DVec3;
 
 /// Linear momentum, angular momentum about the centre of mass, and the moment of inertia
@@ -81,7 +82,7 @@ fn a_free_cloth_in_frictional_self_contact_keeps_zero_momentum() {
         .collect();
     let mut material = Material::knit();
     material.damping = 0.0;
-    let topo = sim::topology::Topology::new(&v, &f, &material).unwrap();
+    let topo = sim::rest_shape::RestShape::new(&v, &f, &material).unwrap();
     let mass = topo.mass.clone();
     let centre = DVec3::new(0.15, 0.15, 0.0);
     let mut v0: Vec<DVec3> = x0

@@ -2,7 +2,8 @@
 
 use cloth_sim::gripper::Gripper;
 use cloth_sim::material::Material;
-use cloth_sim::sim::{self, DrapeConfig, fixtures};
+use cloth_sim::sim::{self, DrapeConfig};
+use cloth_sim::testing as fixtures;
 use cloth_sim::{Category, Error};
 use std::path::Path;
 mod common;
@@ -63,7 +64,10 @@ fn sim_invalid_material_and_config_name_the_field() {
         ..DrapeConfig::default()
     };
     let e = sim::drape(&small(), 1, &grip, &cfg).unwrap_err();
-    assert!(matches!(e, Error::Config { field: "dt", .. }), "{e}");
+    assert!(
+        matches!(&e, Error::InvalidParameter { field, .. } if field == "dt"),
+        "{e}"
+    );
     assert!(e.to_string().contains("dt = 0"), "{e}");
     let cfg = DrapeConfig {
         substeps: 0,
@@ -71,10 +75,7 @@ fn sim_invalid_material_and_config_name_the_field() {
     };
     assert!(matches!(
         sim::drape(&small(), 1, &grip, &cfg),
-        Err(Error::Config {
-            field: "substeps",
-            ..
-        })
+        Err(Error::InvalidParameter { field, .. }) if field == "substeps"
     ));
 }
 
@@ -259,7 +260,7 @@ fn sim_user_urdf_with_package_mesh() {
 
 #[test]
 fn sim_triangle_intersection_oracle() {
-    use cloth_sim::sim::collision::triangles_intersect;
+    use cloth_sim::sim::metrics::triangles_intersect;
     use glam::DVec3;
     let t =
         |a: [f64; 3], b: [f64; 3], c: [f64; 3]| [DVec3::from(a), DVec3::from(b), DVec3::from(c)];

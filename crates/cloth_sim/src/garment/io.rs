@@ -44,106 +44,16 @@ fn io_err(path: &Path, source: std::io::Error) -> Error {
     }
 }
 
-/// Parses OBJ text (`path` only names the source in errors).
+/// Parses OBJ text (`path` only names the source in errors): [`crate::obj::parse`] in f32.
 pub fn parse_obj(text: &str, path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)> {
-    let err = |line: usize, message: String| Error::Obj {
-        path: path.to_path_buf(),
-        line,
-        message,
-    };
-    let mut vertices: Vec<[f32; 3]> = Vec::new();
-    let mut faces: Vec<(usize, [u32; 3])> = Vec::new();
-    for (ln, raw) in text.lines().enumerate() {
-        let line = ln + 1;
-        let content = raw.split('#').next().unwrap_or("").trim();
-        if content.is_empty() {
-            continue;
-        }
-        let mut parts = content.split_whitespace();
-        let key = parts.next().unwrap_or("");
-        let args: Vec<&str> = parts.collect();
-        match key {
-            "v" => {
-                if !(args.len() == 3 || args.len() == 4 || args.len() == 6) {
-                    return Err(err(
-                        line,
-                        format!("`v` needs 3 coordinates (got {}: {content:?})", args.len()),
-                    ));
-                }
-                let mut p = [0f32; 3];
-                for k in 0..3 {
-                    let x: f32 = args[k].parse().map_err(|_| {
-                        err(line, format!("coordinate {:?} is not a number", args[k]))
-                    })?;
-                    if !x.is_finite() {
-                        return Err(err(line, format!("coordinate {:?} is not finite", args[k])));
-                    }
-                    p[k] = x;
-                }
-                vertices.push(p);
-            }
-            "f" => {
-                if args.len() < 3 {
-                    return Err(err(
-                        line,
-                        format!("a face needs at least 3 vertices (got {})", args.len()),
-                    ));
-                }
-                let mut idx = Vec::with_capacity(args.len());
-                for a in &args {
-                    let first = a.split('/').next().unwrap_or("");
-                    let i: i64 = first
-                        .parse()
-                        .map_err(|_| err(line, format!("face vertex {a:?} is not an index")))?;
-                    let n = vertices.len() as i64;
-                    let v = if i > 0 {
-                        i - 1
-                    } else if i < 0 {
-                        n + i
-                    } else {
-                        return Err(err(line, "face index 0 (OBJ indices start at 1)".into()));
-                    };
-                    if v < 0 || v > u32::MAX as i64 {
-                        return Err(err(
-                            line,
-                            format!("face index {i} refers to no vertex ({n} defined so far)"),
-                        ));
-                    }
-                    idx.push(v as u32);
-                }
-                for k in 1..idx.len() - 1 {
-                    faces.push((line, [idx[0], idx[k], idx[k + 1]]));
-                }
-            }
-            "vt" | "vn" | "vp" | "g" | "o" | "s" | "usemtl" | "mtllib" | "l" | "p" => {}
-            other => return Err(err(line, format!("unknown OBJ statement {other:?}"))),
-        }
-    }
-    let n = vertices.len();
-    for &(line, f) in &faces {
-        if let Some(&v) = f.iter().find(|&&v| v as usize >= n) {
-            return Err(err(
-                line,
-                format!(
-                    "face index {} is out of range (the file has {n} vertices)",
-                    v + 1
-                ),
-            ));
-        }
-    }
-    if faces.is_empty() {
-        return Err(err(
-            text.lines().count(),
-            format!("no faces ({n} vertices): not a mesh"),
-        ));
-    }
-    Ok((vertices, faces.into_iter().map(|(_, f)| f).collect()))
+    crate::obj::parse(text, path)
 }
 
 /// OBJ text of a garment's rest mesh (f32 coordinates written to round-trip exactly).
 pub fn write_obj(g: &Garment) -> String {
-    use std::fmt::Write;
-    let mut s = String::with_capacity(g.vertices.len() * 40 + g.faces.len() * 24);
+    use std::io::Write;
+    let mut s: Vec<u8> = Vec::with_capacity(g.vertices.len() * 40 + g.faces.len() * 24);
+    // Writing into memory cannot fail.
     let _ = writeln!(
         s,
         "# drape garment {:?}: {} size {}, rest state laid flat",
@@ -157,13 +67,8 @@ pub fn write_obj(g: &Garment) -> String {
         g.vertices.len(),
         g.faces.len()
     );
-    for v in &g.vertices {
-        let _ = writeln!(s, "v {} {} {}", v[0], v[1], v[2]);
-    }
-    for f in &g.faces {
-        let _ = writeln!(s, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1);
-    }
-    s
+    let _ = crate::obj::write(&mut s, &g.vertices, &g.faces);
+    String::from_utf8(s).expect("OBJ text is UTF-8")
 }
 
 struct Labels<'a>(&'a [GraspLabel]);

@@ -9,8 +9,8 @@
 //! sleeve halves, legs) with named edges, the seams that join them, the openings left open,
 //! and the grasp point label sites in panel coordinates. [`template`] grades the pattern to
 //! the [`Size`], meshes every panel at the target edge length (equilateral lattice inside,
-//! Delaunay along the boundary: [`triangulate`]), welds the panels along their seams into one
-//! two-layer mesh laid flat ([`stitch`]), maps each label site to its nearest vertex in the
+//! Delaunay along the boundary: `triangulate`), welds the panels along their seams into one
+//! two-layer mesh laid flat (`stitch`), maps each label site to its nearest vertex in the
 //! region of interest, validates the result ([`topology`]) and computes the geometry table
 //! ([`geometry`]). A user's garment comes from an OBJ mesh plus a labels file ([`io`]).
 //!
@@ -22,10 +22,10 @@
 pub mod geometry;
 pub mod io;
 pub mod panel;
-pub mod stitch;
+mod stitch;
 pub mod templates;
 pub mod topology;
-pub mod triangulate;
+mod triangulate;
 
 use crate::error::{Error, Result};
 use crate::material::{Material, preset_for};
@@ -210,23 +210,23 @@ impl TemplateConfig {
     pub fn validate(&self) -> Result<()> {
         let h = self.edge_length;
         if !(h.is_finite() && (0.004..=0.05).contains(&h)) {
-            return Err(Error::Config {
-                field: "edge_length",
-                value: format!("{h}"),
-                message: "must lie in [0.004, 0.05] m (the default is 0.015 m = 1.5 cm)".into(),
-            });
+            return Err(Error::invalid(
+                "edge_length",
+                h,
+                "must lie in [0.004, 0.05] m (the default is 0.015 m = 1.5 cm)",
+            ));
         }
         self.proportions.validate()?;
         let g = self.layer_gap;
         if !(g.is_finite() && (0.0005..=0.02).contains(&g) && g <= 2.0 * h) {
-            return Err(Error::Config {
-                field: "layer_gap",
-                value: format!("{g}"),
-                message: format!(
+            return Err(Error::invalid(
+                "layer_gap",
+                g,
+                format!(
                     "must lie in [0.0005, 0.02] m and be at most 2 × edge_length = {} m",
                     2.0 * h
                 ),
-            });
+            ));
         }
         Ok(())
     }
