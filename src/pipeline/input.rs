@@ -522,7 +522,7 @@ pub fn write_npy_f32(path: &Path, width: usize, height: usize, depth: &[f32]) ->
     for d in depth {
         bytes.extend_from_slice(&d.to_le_bytes());
     }
-    std::fs::write(path, bytes).at(path)
+    crate::dataset::write_atomic(path, &bytes)
 }
 
 /// Writes a depth image (metres) as a 16-bit PNG in millimetres (0 = no return).

@@ -186,7 +186,7 @@ pub fn write_report(
         }
         let _ = writeln!(md);
     }
-    std::fs::write(dir.join("table1.csv"), t1csv).at(dir.join("table1.csv"))?;
+    crate::dataset::write_atomic(&dir.join("table1.csv"), t1csv.as_bytes())?;
 
     // Table II.
     let _ = writeln!(
@@ -388,7 +388,7 @@ pub fn write_report(
                 pdist
             );
         }
-        std::fs::write(dir.join("table3.csv"), t3).at(dir.join("table3.csv"))?;
+        crate::dataset::write_atomic(&dir.join("table3.csv"), t3.as_bytes())?;
 
         let _ = writeln!(md, "\n## Confusion matrices (training set: {})\n", r.group);
         let _ = writeln!(md, "Per grasp (after voting; rows = true category):\n");
@@ -446,9 +446,14 @@ pub fn write_report(
         }
     }
     let path = dir.join("report.md");
-    std::fs::write(&path, md).at(&path)?;
+    crate::dataset::write_atomic(&path, md.as_bytes())?;
     let json = dir.join("evaluation.json");
-    std::fs::write(&json, serde_json::to_string_pretty(ev).unwrap_or_default()).at(&json)?;
+    crate::dataset::write_atomic(
+        &json,
+        serde_json::to_string_pretty(ev)
+            .unwrap_or_default()
+            .as_bytes(),
+    )?;
     Ok(path)
 }
 

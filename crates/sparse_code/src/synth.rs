@@ -134,7 +134,7 @@ pub fn read_f32_descriptors(path: impl AsRef<Path>, d: usize) -> Result<Vec<f32>
 pub fn write_f32(path: impl AsRef<Path>, x: &[f32]) -> Result<()> {
     let path = path.as_ref();
     let bytes: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
-    std::fs::write(path, bytes).map_err(|source| Error::Io {
+    envelope::write_atomic(path, &bytes).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })

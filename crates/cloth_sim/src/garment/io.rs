@@ -146,8 +146,8 @@ pub fn export(g: &Garment, dir: &Path) -> Result<(PathBuf, PathBuf)> {
     };
     let obj = dir.join(format!("{stem}.obj"));
     let labels = dir.join(format!("{stem}.labels.json"));
-    std::fs::write(&obj, write_obj(g)).map_err(|e| io_err(&obj, e))?;
-    std::fs::write(&labels, labels_json(g)).map_err(|e| io_err(&labels, e))?;
+    envelope::write_atomic(&obj, write_obj(g).as_bytes()).map_err(|e| io_err(&obj, e))?;
+    envelope::write_atomic(&labels, labels_json(g).as_bytes()).map_err(|e| io_err(&labels, e))?;
     Ok((obj, labels))
 }
 
