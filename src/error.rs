@@ -87,6 +87,9 @@ pub enum Error {
     SparseCode(#[from] sparse_code::Error),
     #[error("classifier: {0}")]
     Classifier(#[from] classifier::Error),
+    /// Feature rows that are not a matrix of the model's width.
+    #[error(transparent)]
+    Shape(#[from] matrix::ShapeError),
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

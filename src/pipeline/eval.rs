@@ -141,8 +141,8 @@ pub fn leave_one_label_out(
                 seed: cfg.seed,
                 ..cfg.classifier.layer2.clone()
             });
-            svm.fit(&train.x, train.d, &y)?;
-            let pred = svm.predict(&test.x, test.d)?;
+            svm.fit(train.matrix()?, &y)?;
+            let pred = svm.predict(test.matrix()?)?;
             // Algorithm 1's final nearest-label lookup runs over the trained labels only (the
             // held-out label and labels absent from the dataset are moved out of reach), so
             // the output is a remaining label and has a rank.
@@ -269,7 +269,7 @@ pub fn test_trials(
         .map(|&s| {
             let sub = test.filter(|m| m.shard == s);
             let m = &sub.meta[0];
-            let d = clf.predict_group(&sub.x, sub.d)?;
+            let d = clf.predict_group(sub.matrix()?)?;
             let g = &garments[m.category as usize];
             let truth = test.truth.get(s).and_then(Option::as_ref);
             let (distance_cm, point_distance_cm) = match (d.category, d.label) {

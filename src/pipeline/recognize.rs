@@ -15,6 +15,7 @@ use super::view::{self, ViewCrop};
 use crate::error::{Error, Result, input_err};
 use ::features::DenseSift;
 use classifier::Decision;
+use matrix::MatrixView;
 use serde::Serialize;
 use sparse_code::Encoder;
 use std::sync::Arc;
@@ -159,10 +160,8 @@ impl Recognizer {
 
     /// Classifies the pooled features of one grasp (`m × d`).
     pub fn classify(&self, x: &[f32]) -> Result<Decision> {
-        Ok(self
-            .model
-            .classifier
-            .predict_group(x, self.model.classifier_dim())?)
+        let x = MatrixView::new(x, self.model.classifier_dim())?;
+        Ok(self.model.classifier.predict_group(x)?)
     }
 
     /// Recognises one grasp from its frames.

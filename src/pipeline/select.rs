@@ -23,6 +23,7 @@ use crate::dataset::Dataset;
 use crate::error::{Error, Result};
 use crate::progress::Progress;
 use ::features::DenseSift;
+use matrix::MatrixView;
 use serde::Serialize;
 use sparse_code::{DictionaryLearner, Encoder};
 use std::path::{Path, PathBuf};
@@ -153,7 +154,7 @@ pub fn select(
             seed: cfg.seed,
             ..cfg.dict.clone()
         })?;
-        let codebook = learner.fit(&sample, sample.len() / 128, 128)?.clone();
+        let codebook = learner.fit(MatrixView::new(&sample, 128)?)?.clone();
         let encoder = Encoder::new(&codebook, &cfg.dict.lasso_config())?;
         let train = pooled_features(&views, &dsift, &encoder, &cfg, codebook.k, progress)?;
         drop(views);

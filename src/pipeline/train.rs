@@ -23,6 +23,7 @@ use crate::progress::Progress;
 use crate::variation::GraspTruth;
 use ::features::DenseSift;
 use classifier::TwoLayerClassifier;
+use matrix::MatrixView;
 use rand::SeedableRng;
 use rand::seq::index::sample;
 use rand_chacha::ChaCha8Rng;
@@ -86,6 +87,10 @@ pub struct FeatureSet {
 }
 
 impl FeatureSet {
+    /// The rows, `len() × d`.
+    pub fn matrix(&self) -> Result<MatrixView<'_>> {
+        Ok(MatrixView::new(&self.x, self.d)?)
+    }
     /// Mean descriptors per row.
     pub fn mean_descriptors(&self) -> f64 {
         if self.meta.is_empty() {
@@ -517,7 +522,7 @@ pub fn fit_classifier(
     c.layer1.seed = cfg.seed;
     c.layer2.seed = cfg.seed;
     let mut clf = TwoLayerClassifier::new(c);
-    clf.fit(&fs.x, fs.d, &category, &label, geometry)?;
+    clf.fit(fs.matrix()?, &category, &label, geometry)?;
     Ok(clf)
 }
 
@@ -843,7 +848,9 @@ impl Training {
                 seed: cfg.seed,
                 ..cfg.dict.clone()
             })?;
-            let codebook = learner.fit(&sample, n_sample, 128)?.clone();
+            let codebook = learner
+                .fit(MatrixView::with_shape(&sample, n_sample, 128)?)?
+                .clone();
             drop(pb);
             self.seconds_codebook = t1.elapsed().as_secs_f64();
             self.n_sample = n_sample;

@@ -33,7 +33,14 @@ fn images(n: usize, n_classes: usize, k: usize, n_desc: usize) -> (Vec<f32>, Vec
             }
             pos.push(p);
         }
-        x.extend(spatial_pyramid_pool(CodesView::Dense { values: &dense, k }, &pos, &cfg).unwrap());
+        x.extend(
+            spatial_pyramid_pool(
+                CodesView::Dense(MatrixView::new(&dense, k).unwrap()),
+                &pos,
+                &cfg,
+            )
+            .unwrap(),
+        );
         y.push(c as u32);
     }
     (x, y, cfg.output_dim(k))
@@ -83,7 +90,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("linear_fit_500x21504_10cls", |b| {
         b.iter(|| {
             let mut s = LinearSvm::new(LinearSvmConfig::default());
-            s.fit(xtr, d, ytr).unwrap();
+            s.fit(MatrixView::new(xtr, d).unwrap(), ytr).unwrap();
             s
         })
     });
@@ -103,15 +110,15 @@ fn bench(c: &mut Criterion) {
                     solver,
                     ..Default::default()
                 });
-                s.fit(&x50, d, &y50).unwrap();
+                s.fit(MatrixView::new(&x50, d).unwrap(), &y50).unwrap();
                 s
             })
         });
     }
     let mut lin = LinearSvm::new(LinearSvmConfig::default());
-    lin.fit(xtr, d, ytr).unwrap();
+    lin.fit(MatrixView::new(xtr, d).unwrap(), ytr).unwrap();
     g.bench_function("linear_predict_100x21504_10cls", |b| {
-        b.iter(|| lin.predict(xte, d).unwrap())
+        b.iter(|| lin.predict(MatrixView::new(xte, d).unwrap()).unwrap())
     });
 
     // RBF: 300 images × 21,504 dims, 3 classes (the RBF shape, halved).
@@ -120,14 +127,14 @@ fn bench(c: &mut Criterion) {
     g.bench_function("rbf_fit_300x21504_3cls", |b| {
         b.iter(|| {
             let mut s = RbfSvm::new(RbfSvmConfig::default());
-            s.fit(xtr3, d, ytr3).unwrap();
+            s.fit(MatrixView::new(xtr3, d).unwrap(), ytr3).unwrap();
             s
         })
     });
     let mut rbf = RbfSvm::new(RbfSvmConfig::default());
-    rbf.fit(xtr3, d, ytr3).unwrap();
+    rbf.fit(MatrixView::new(xtr3, d).unwrap(), ytr3).unwrap();
     g.bench_function("rbf_predict_100x21504_3cls", |b| {
-        b.iter(|| rbf.predict(xte3, d).unwrap())
+        b.iter(|| rbf.predict(MatrixView::new(xte3, d).unwrap()).unwrap())
     });
     g.finish();
 }

@@ -10,8 +10,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use classifier::{
-    CodesView, LinearSolver, LinearSvm, LinearSvmConfig, PyramidConfig, RbfSvm, RbfSvmConfig,
-    spatial_pyramid_pool,
+    CodesView, LinearSolver, LinearSvm, LinearSvmConfig, MatrixView, PyramidConfig, RbfSvm,
+    RbfSvmConfig, spatial_pyramid_pool,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -141,10 +141,10 @@ fn main() {
                         ..Default::default()
                     });
                     let t = Instant::now();
-                    m.fit(&xtr, d, &ytr).unwrap();
+                    m.fit(MatrixView::new(&xtr, d).unwrap(), &ytr).unwrap();
                     best = best.min(t.elapsed().as_secs_f64());
                     let t = Instant::now();
-                    pred = m.predict(&xte, d).unwrap();
+                    pred = m.predict(MatrixView::new(&xte, d).unwrap()).unwrap();
                     pred_s = t.elapsed().as_secs_f64();
                 } else {
                     let mut m = RbfSvm::new(RbfSvmConfig {
@@ -154,10 +154,10 @@ fn main() {
                         ..Default::default()
                     });
                     let t = Instant::now();
-                    m.fit(&xtr, d, &ytr).unwrap();
+                    m.fit(MatrixView::new(&xtr, d).unwrap(), &ytr).unwrap();
                     best = best.min(t.elapsed().as_secs_f64());
                     let t = Instant::now();
-                    pred = m.predict(&xte, d).unwrap();
+                    pred = m.predict(MatrixView::new(&xte, d).unwrap()).unwrap();
                     pred_s = t.elapsed().as_secs_f64();
                     extra = format!(", \"total_sv\": {}", m.model().unwrap().n_support());
                 }

@@ -2,13 +2,14 @@
 
 use crate::error::{Error, Result};
 use crate::linalg;
+use matrix::MatrixView;
 use rayon::prelude::*;
 
 /// A borrowed n × d sample matrix.
 #[derive(Clone, Copy, Debug)]
 pub enum FeatureMatrix<'a> {
-    /// Row-major dense values, `values.len() == n * d`.
-    Dense { values: &'a [f32], d: usize },
+    /// Row-major dense values (the view's shape was checked when it was made).
+    Dense(MatrixView<'a>),
     /// Compressed sparse rows: row `i` holds `indices[indptr[i]..indptr[i+1]]`
     /// (column ids `< d`, strictly increasing) with `values` alongside.
     Csr {
@@ -19,22 +20,13 @@ pub enum FeatureMatrix<'a> {
     },
 }
 
-impl<'a> FeatureMatrix<'a> {
-    /// Dense view; checks that `values.len()` is a multiple of `d`.
-    pub fn dense(values: &'a [f32], d: usize) -> Result<Self> {
-        if d == 0 {
-            return Err(crate::error::invalid("d", d, "≥ 1"));
-        }
-        if !values.len().is_multiple_of(d) {
-            return Err(Error::DimensionMismatch {
-                what: "feature values (not a multiple of d)",
-                expected: (values.len() / d + 1) * d,
-                got: values.len(),
-            });
-        }
-        Ok(FeatureMatrix::Dense { values, d })
+impl<'a> From<MatrixView<'a>> for FeatureMatrix<'a> {
+    fn from(x: MatrixView<'a>) -> Self {
+        FeatureMatrix::Dense(x)
     }
+}
 
+impl<'a> FeatureMatrix<'a> {
     /// CSR view; checks the structure.
     pub fn csr(
         indptr: &'a [usize],
@@ -83,10 +75,11 @@ impl<'a> FeatureMatrix<'a> {
     }
 
     /// Re-checks a CSR view's structure (its variant fields are public, so a view may
-    /// not have come through [`FeatureMatrix::csr`]); the solvers rely on it.
+    /// not have come through [`FeatureMatrix::csr`]); the solvers rely on it. A dense
+    /// view's shape cannot be wrong: [`MatrixView`] checks it when it is made.
     pub fn validate(&self) -> Result<()> {
         match *self {
-            FeatureMatrix::Dense { values, d } => FeatureMatrix::dense(values, d).map(|_| ()),
+            FeatureMatrix::Dense(_) => Ok(()),
             FeatureMatrix::Csr {
                 indptr,
                 indices,
@@ -99,7 +92,7 @@ impl<'a> FeatureMatrix<'a> {
     /// Number of samples.
     pub fn n_samples(&self) -> usize {
         match self {
-            FeatureMatrix::Dense { values, d } => values.len() / d,
+            FeatureMatrix::Dense(m) => m.rows(),
             FeatureMatrix::Csr { indptr, .. } => indptr.len() - 1,
         }
     }
@@ -107,14 +100,15 @@ impl<'a> FeatureMatrix<'a> {
     /// Number of features.
     pub fn n_features(&self) -> usize {
         match self {
-            FeatureMatrix::Dense { d, .. } | FeatureMatrix::Csr { d, .. } => *d,
+            FeatureMatrix::Dense(m) => m.cols(),
+            FeatureMatrix::Csr { d, .. } => *d,
         }
     }
 
     /// Fraction of entries that are non-zero (stored CSR entries count as non-zeros).
     pub(crate) fn density(&self) -> f64 {
         let nnz = match self {
-            FeatureMatrix::Dense { values, .. } => values.iter().filter(|v| **v != 0.0).count(),
+            FeatureMatrix::Dense(m) => m.as_slice().iter().filter(|v| **v != 0.0).count(),
             FeatureMatrix::Csr { values, .. } => values.len(),
         };
         let total = self.n_samples() * self.n_features();
@@ -128,7 +122,8 @@ impl<'a> FeatureMatrix<'a> {
     /// Errors on the first NaN / infinite stored value.
     pub fn check_finite(&self, what: &'static str) -> Result<()> {
         match self {
-            FeatureMatrix::Dense { values, d } => {
+            FeatureMatrix::Dense(m) => {
+                let (values, d) = (m.as_slice(), m.cols());
                 if let Some(p) = values.iter().position(|v| !v.is_finite()) {
                     return Err(Error::NonFinite {
                         what,
@@ -162,9 +157,7 @@ impl<'a> FeatureMatrix<'a> {
     #[inline]
     pub(crate) fn dot(&self, i: usize, w: &[f64]) -> f64 {
         match self {
-            FeatureMatrix::Dense { values, d } => {
-                linalg::dot_f32_f64(&values[i * d..(i + 1) * d], &w[..*d])
-            }
+            FeatureMatrix::Dense(m) => linalg::dot_f32_f64(m.row(i), &w[..m.cols()]),
             FeatureMatrix::Csr {
                 indptr,
                 indices,
@@ -199,9 +192,7 @@ impl<'a> FeatureMatrix<'a> {
     #[inline]
     pub(crate) fn axpy(&self, i: usize, a: f64, w: &mut [f64]) {
         match self {
-            FeatureMatrix::Dense { values, d } => {
-                linalg::axpy_f32_f64(a, &values[i * d..(i + 1) * d], &mut w[..*d])
-            }
+            FeatureMatrix::Dense(m) => linalg::axpy_f32_f64(a, m.row(i), &mut w[..m.cols()]),
             FeatureMatrix::Csr {
                 indptr,
                 indices,
@@ -222,8 +213,8 @@ impl<'a> FeatureMatrix<'a> {
     #[inline]
     pub(crate) fn for_each_nz(&self, i: usize, mut f: impl FnMut(usize, f64)) {
         match self {
-            FeatureMatrix::Dense { values, d } => {
-                for (j, v) in values[i * d..(i + 1) * d].iter().enumerate() {
+            FeatureMatrix::Dense(m) => {
+                for (j, v) in m.row(i).iter().enumerate() {
                     if *v != 0.0 {
                         f(j, *v as f64);
                     }
@@ -245,7 +236,7 @@ impl<'a> FeatureMatrix<'a> {
     /// `‖x_i‖²`.
     pub(crate) fn sq_norm(&self, i: usize) -> f64 {
         match self {
-            FeatureMatrix::Dense { values, d } => linalg::sq_norm_f32(&values[i * d..(i + 1) * d]),
+            FeatureMatrix::Dense(m) => linalg::sq_norm_f32(m.row(i)),
             FeatureMatrix::Csr { indptr, values, .. } => values[indptr[i]..indptr[i + 1]]
                 .iter()
                 .map(|v| *v as f64 * *v as f64)
@@ -256,9 +247,10 @@ impl<'a> FeatureMatrix<'a> {
     /// `x_i · x_j` (used by the exact QP oracle).
     pub(crate) fn dot_rows(&self, i: usize, j: usize) -> f64 {
         match self {
-            FeatureMatrix::Dense { values, d } => values[i * d..(i + 1) * d]
+            FeatureMatrix::Dense(m) => m
+                .row(i)
                 .iter()
-                .zip(&values[j * d..(j + 1) * d])
+                .zip(m.row(j))
                 .map(|(a, b)| *a as f64 * *b as f64)
                 .sum(),
             FeatureMatrix::Csr {

@@ -19,6 +19,9 @@ pub enum Error {
         expected: usize,
         got: usize,
     },
+    /// A slice that is not whole rows of the stated length (raised where the view is made).
+    #[error(transparent)]
+    Shape(#[from] matrix::ShapeError),
     /// A feature, code or coordinate is NaN or infinite.
     #[error("{what}: value {value} at row {row}, column {col} is not finite")]
     NonFinite {

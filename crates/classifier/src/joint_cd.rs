@@ -113,10 +113,10 @@ impl<'a> GroupProblem<'a> {
         'a: 'b,
     {
         match self.x {
-            FeatureMatrix::Dense { values, d } => {
+            FeatureMatrix::Dense(m) => {
                 buf.idx.clear();
                 buf.val.clear();
-                crate::data::push_nonzeros(&values[i * d..(i + 1) * d], &mut buf.idx, &mut buf.val);
+                crate::data::push_nonzeros(m.row(i), &mut buf.idx, &mut buf.val);
                 (&buf.idx, &buf.val)
             }
             FeatureMatrix::Csr {

@@ -30,7 +30,9 @@
 //! image's grasp point label and Algorithm 1 ([`label_pruning`]) reduces them to one
 //! using the category's geometry table.
 //!
-//! Inputs are plain data: row-major `&[f32]` feature matrices (n × d) or CSR triples,
+//! Inputs are plain data: feature matrices (n × d) as a borrowed row-major
+//! [`MatrixView`] (shape checked where it is made) or, for the linear SVM, CSR triples
+//! ([`FeatureMatrix`]),
 //! `u32` class ids, 1-based grasp point label ids and `[f64; 3]` label coordinates.
 //! Outputs are `Vec`s and small structs. Trained models serialise to one versioned,
 //! checksummed file (`save` / `load`). All training is deterministic for a given seed,
@@ -58,6 +60,7 @@ pub use error::{Error, Result};
 pub use linear::{
     BinaryMachine, LinearModel, LinearSolver, LinearSvm, LinearSvmConfig, Loss, Multiclass,
 };
+pub use matrix::{MatrixView, ShapeError};
 pub use persist::{FORMAT_VERSION, MAGIC};
 pub use pruning::{PRUNED_PER_ITERATION, PruningTrace, label_pruning, label_pruning_trace};
 pub use pyramid::{CodesView, PyramidConfig, spatial_pyramid_pool};

@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::{FeatureMatrix, encode_labels};
 use crate::error::{Error, Result, invalid};
+use matrix::MatrixView;
 
 /// Which loss the slack pays.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -359,17 +360,17 @@ impl LinearSvm {
         }
     }
 
-    /// Trains on dense row-major `x` (n × d) with class ids `y`.
-    pub fn fit(&mut self, x: &[f32], d: usize, y: &[u32]) -> Result<()> {
+    /// Trains on the dense rows of `x` (n samples × d features) with class ids `y`.
+    pub fn fit(&mut self, x: MatrixView<'_>, y: &[u32]) -> Result<()> {
         // fit_matrix checks finiteness on whichever form is used (NaN / ∞ are non-zeros).
-        let view = FeatureMatrix::dense(x, d)?;
-        match crate::data::Csr::from_dense_if_sparse(x, d) {
+        match crate::data::Csr::from_dense_if_sparse(x.as_slice(), x.cols()) {
             Some(csr) => self.fit_matrix(csr.view(), y),
-            None => self.fit_matrix(view, y),
+            None => self.fit_matrix(x.into(), y),
         }
     }
 
-    /// Trains on a dense or CSR matrix.
+    /// Trains on a dense or CSR matrix (a [`MatrixView`] converts with `.into()`; unlike
+    /// [`Self::fit`] a dense one is used as given, not converted to CSR when mostly zeros).
     pub fn fit_matrix(&mut self, x: FeatureMatrix<'_>, y: &[u32]) -> Result<()> {
         self.config.validate()?;
         x.validate()?;
@@ -482,11 +483,10 @@ impl LinearSvm {
     }
 
     /// Decision values, n × (1 if binary else n_classes), row-major. Binary: `> 0` ⇒ `classes[1]`.
-    pub fn decision_function(&self, x: &[f32], d: usize) -> Result<Vec<f64>> {
-        let view = FeatureMatrix::dense(x, d)?;
-        match crate::data::Csr::from_dense_if_sparse(x, d) {
+    pub fn decision_function(&self, x: MatrixView<'_>) -> Result<Vec<f64>> {
+        match crate::data::Csr::from_dense_if_sparse(x.as_slice(), x.cols()) {
             Some(csr) => self.decision_function_matrix(csr.view()),
-            None => self.decision_function_matrix(view),
+            None => self.decision_function_matrix(x.into()),
         }
     }
 
@@ -497,9 +497,9 @@ impl LinearSvm {
     }
 
     /// Predicted class ids.
-    pub fn predict(&self, x: &[f32], d: usize) -> Result<Vec<u32>> {
+    pub fn predict(&self, x: MatrixView<'_>) -> Result<Vec<u32>> {
         let m = self.model.as_ref().ok_or(Error::NotFitted)?;
-        let dv = self.decision_function(x, d)?;
+        let dv = self.decision_function(x)?;
         Ok(m.classes_from_decisions(&dv))
     }
 

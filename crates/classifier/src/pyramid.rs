@@ -10,12 +10,13 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, invalid};
+use matrix::MatrixView;
 
 /// A borrowed n × k matrix of sparse codes (one row per descriptor).
 #[derive(Clone, Copy, Debug)]
 pub enum CodesView<'a> {
-    /// Row-major dense codes, `values.len() == n * k`.
-    Dense { values: &'a [f32], k: usize },
+    /// Row-major dense codes, n rows of k (the shape was checked when the view was made).
+    Dense(MatrixView<'a>),
     /// CSR codes: row `i` has atoms `indices[indptr[i]..indptr[i+1]]` (< k) with `values`.
     Csr {
         indptr: &'a [usize],
@@ -23,6 +24,12 @@ pub enum CodesView<'a> {
         values: &'a [f32],
         k: usize,
     },
+}
+
+impl<'a> From<MatrixView<'a>> for CodesView<'a> {
+    fn from(x: MatrixView<'a>) -> Self {
+        CodesView::Dense(x)
+    }
 }
 
 /// Pyramid levels and normalisation.
@@ -72,19 +79,7 @@ pub fn spatial_pyramid_pool(
         return Err(invalid("levels", l, "≥ 1 cells per side"));
     }
     let (n, k) = match codes {
-        CodesView::Dense { values, k } => {
-            if k == 0 {
-                return Err(invalid("k", k, "≥ 1"));
-            }
-            if values.len() % k != 0 {
-                return Err(Error::DimensionMismatch {
-                    what: "dense codes (not a multiple of k)",
-                    expected: (values.len() / k + 1) * k,
-                    got: values.len(),
-                });
-            }
-            (values.len() / k, k)
-        }
+        CodesView::Dense(m) => (m.rows(), m.cols()),
         CodesView::Csr {
             indptr,
             indices,
@@ -132,8 +127,8 @@ pub fn spatial_pyramid_pool(
             let off = (level_base[li] + cell_of(p, l)) * k;
             let cell = &mut out[off..off + k];
             match codes {
-                CodesView::Dense { values, .. } => {
-                    for (j, v) in values[i * k..(i + 1) * k].iter().enumerate() {
+                CodesView::Dense(m) => {
+                    for (j, v) in m.row(i).iter().enumerate() {
                         if !v.is_finite() {
                             return Err(Error::NonFinite {
                                 what: "codes",

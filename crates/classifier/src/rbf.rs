@@ -26,6 +26,7 @@ use crate::data::{Csr, encode_labels};
 use crate::error::{Error, Result, invalid};
 use crate::linalg;
 use crate::smo::{self, QMatrix};
+use matrix::MatrixView;
 
 /// Dual solver of each pair.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -356,11 +357,13 @@ impl RbfSvm {
         self.model.as_ref()
     }
 
-    /// Trains on dense row-major `x` (n × d) with class ids `y`.
-    pub fn fit(&mut self, x: &[f32], d: usize, y: &[u32]) -> Result<()> {
+    /// Trains on the rows of `x` (n samples × d features) with class ids `y`.
+    pub fn fit(&mut self, x: MatrixView<'_>, y: &[u32]) -> Result<()> {
         self.config.validate()?;
-        let xm = crate::data::FeatureMatrix::dense(x, d)?;
+        let xm = crate::data::FeatureMatrix::from(x);
         xm.check_finite("training features")?;
+        // The solvers index rows of the flat data themselves.
+        let (x, d) = (x.as_slice(), x.cols());
         let n = xm.n_samples();
         let (classes, yi) = encode_labels(y, n)?;
         let k = classes.len();
@@ -467,19 +470,19 @@ impl RbfSvm {
     }
 
     /// Pairwise decision values, n × n_pairs row-major (pair order of [`RbfModel::pairs`]).
-    pub fn decision_function(&self, x: &[f32], d: usize) -> Result<Vec<f64>> {
-        self.fitted()?.decision_function(x, d)
+    pub fn decision_function(&self, x: MatrixView<'_>) -> Result<Vec<f64>> {
+        self.fitted()?.decision_function(x)
     }
 
     /// Predicted class ids by one-vs-one voting.
-    pub fn predict(&self, x: &[f32], d: usize) -> Result<Vec<u32>> {
+    pub fn predict(&self, x: MatrixView<'_>) -> Result<Vec<u32>> {
         let m = self.fitted()?;
-        let dv = m.decision_function(x, d)?;
+        let dv = m.decision_function(x)?;
         Ok(m.vote(&dv))
     }
 
     /// Class probabilities, n × n_classes (requires `probability = true` at fit).
-    pub fn predict_proba(&self, x: &[f32], d: usize) -> Result<Vec<f64>> {
+    pub fn predict_proba(&self, x: MatrixView<'_>) -> Result<Vec<f64>> {
         let m = self.fitted()?;
         if m.pairs.iter().any(|p| p.platt.is_none()) {
             return Err(invalid(
@@ -488,7 +491,7 @@ impl RbfSvm {
                 "true at fit time to predict probabilities",
             ));
         }
-        let dv = m.decision_function(x, d)?;
+        let dv = m.decision_function(x)?;
         let k = m.classes.len();
         let np = m.pairs.len();
         Ok(dv
@@ -514,8 +517,9 @@ impl RbfModel {
     }
 
     /// See [`RbfSvm::decision_function`].
-    pub fn decision_function(&self, x: &[f32], d: usize) -> Result<Vec<f64>> {
-        let xm = crate::data::FeatureMatrix::dense(x, d)?;
+    pub fn decision_function(&self, x: MatrixView<'_>) -> Result<Vec<f64>> {
+        let xm = crate::data::FeatureMatrix::from(x);
+        let d = x.cols();
         if d != self.n_features {
             return Err(Error::DimensionMismatch {
                 what: "features per sample vs. trained model",
@@ -531,7 +535,7 @@ impl RbfModel {
         let np = self.pairs.len();
         let mut out = vec![0.0; n * np];
         out.par_chunks_mut(np).enumerate().for_each(|(i, row)| {
-            let xi = &x[i * d..(i + 1) * d];
+            let xi = x.row(i);
             let xsq = linalg::sq_norm_f32(xi);
             let kv: Vec<f64> = (0..nsv)
                 .map(|s| {

@@ -17,6 +17,7 @@ use crate::error::{Error, Result, invalid};
 use crate::linear::{LinearSvm, LinearSvmConfig};
 use crate::pruning::label_pruning;
 use crate::rbf::{RbfSvm, RbfSvmConfig};
+use matrix::MatrixView;
 
 /// Which part of each image's feature vector layer 1 sees.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -163,9 +164,11 @@ impl TwoLayerClassifier {
         }
     }
 
-    fn layer1_view<'x>(&self, x: &'x [f32], d: usize) -> Result<(Cow<'x, [f32]>, usize)> {
+    /// Layer 1's input: `x` itself, or the configured columns of each row copied out.
+    fn layer1_view<'x>(&self, x: MatrixView<'x>) -> Result<(Cow<'x, [f32]>, usize)> {
+        let d = x.cols();
         match self.config.layer1_features {
-            Layer1Features::Same => Ok((Cow::Borrowed(x), d)),
+            Layer1Features::Same => Ok((Cow::Borrowed(x.as_slice()), d)),
             Layer1Features::Columns { start, len } => {
                 if len == 0 || start + len > d {
                     return Err(invalid(
@@ -175,7 +178,7 @@ impl TwoLayerClassifier {
                     ));
                 }
                 Ok((
-                    x.chunks(d)
+                    x.iter_rows()
                         .flat_map(|r| r[start..start + len].iter().copied())
                         .collect(),
                     len,
@@ -184,20 +187,19 @@ impl TwoLayerClassifier {
         }
     }
 
-    /// Trains both layers. `x`: n × d image features; `category[i]`: garment category
-    /// id of image i; `label[i]`: its grasp point label (1-based); `geometry[c]`: the
-    /// 3-D coordinates of category `c`'s labels (`geometry[c][l − 1]` for label `l`).
+    /// Trains both layers. `x`: n × d image features (row i is image i); `category[i]`:
+    /// garment category id of image i; `label[i]`: its grasp point label (1-based);
+    /// `geometry[c]`: the 3-D coordinates of category `c`'s labels (`geometry[c][l − 1]` for
+    /// label `l`).
     pub fn fit(
         &mut self,
-        x: &[f32],
-        d: usize,
+        x: MatrixView<'_>,
         category: &[u32],
         label: &[u32],
         geometry: Vec<Vec<[f64; 3]>>,
     ) -> Result<()> {
         self.config.validate()?;
-        let xm = crate::data::FeatureMatrix::dense(x, d)?;
-        let n = xm.n_samples();
+        let (n, d) = (x.rows(), x.cols());
         if label.len() != n {
             return Err(Error::DimensionMismatch {
                 what: "grasp point labels vs. images",
@@ -227,9 +229,9 @@ impl TwoLayerClassifier {
                 });
             }
         }
-        let (x1, d1) = self.layer1_view(x, d)?;
+        let (x1, d1) = self.layer1_view(x)?;
         let mut layer1 = RbfSvm::new(self.config.layer1.clone());
-        layer1.fit(&x1, d1, category)?;
+        layer1.fit(MatrixView::with_shape(&x1, n, d1)?, category)?;
         let mut cats: Vec<u32> = category.to_vec();
         cats.sort_unstable();
         cats.dedup();
@@ -240,14 +242,14 @@ impl TwoLayerClassifier {
                 let rows: Vec<usize> = (0..n).filter(|&i| category[i] == c).collect();
                 let xc: Vec<f32> = rows
                     .iter()
-                    .flat_map(|&i| x[i * d..(i + 1) * d].iter().copied())
+                    .flat_map(|&i| x.row(i).iter().copied())
                     .collect();
                 let yc: Vec<u32> = rows.iter().map(|&i| label[i]).collect();
                 if yc.iter().all(|&l| l == yc[0]) {
                     return Ok((c, Layer2::Constant(yc[0])));
                 }
                 let mut svm = LinearSvm::new(cfg2.clone());
-                svm.fit(&xc, d, &yc)?;
+                svm.fit(MatrixView::with_shape(&xc, rows.len(), d)?, &yc)?;
                 Ok((c, Layer2::Svm(svm)))
             })
             .collect();
@@ -259,8 +261,9 @@ impl TwoLayerClassifier {
     }
 
     /// Classifies one grasp from its `m` depth images' features (m × d).
-    pub fn predict_group(&self, x: &[f32], d: usize) -> Result<Decision> {
+    pub fn predict_group(&self, x: MatrixView<'_>) -> Result<Decision> {
         let layer1 = self.layer1.as_ref().ok_or(Error::NotFitted)?;
+        let d = x.cols();
         if d != self.n_features {
             return Err(Error::DimensionMismatch {
                 what: "features per image vs. trained classifier",
@@ -268,8 +271,8 @@ impl TwoLayerClassifier {
                 got: d,
             });
         }
-        let (x1, d1) = self.layer1_view(x, d)?;
-        let image_categories = layer1.predict(&x1, d1)?;
+        let (x1, d1) = self.layer1_view(x)?;
+        let image_categories = layer1.predict(MatrixView::with_shape(&x1, x.rows(), d1)?)?;
         let v = vote(&image_categories, self.config.vote_threshold)?;
         let Some(cat) = v.winner else {
             return Ok(Decision {
@@ -289,7 +292,7 @@ impl TwoLayerClassifier {
             })?;
         let image_labels = match &self.layer2[idx].1 {
             Layer2::Constant(l) => vec![*l; image_categories.len()],
-            Layer2::Svm(svm) => svm.predict(x, d)?,
+            Layer2::Svm(svm) => svm.predict(x)?,
         };
         let label = label_pruning(&image_labels, &self.geometry[cat as usize], self.config.xi)?;
         Ok(Decision {

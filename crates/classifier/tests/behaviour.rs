@@ -16,31 +16,33 @@ fn bad_input_errors_name_field_and_value() {
     let (x, y) = toy();
     let one = vec![3u32; 6];
     let e = LinearSvm::new(LinearSvmConfig::default())
-        .fit(&x, 2, &one)
+        .fit(MatrixView::new(&x, 2).unwrap(), &one)
         .unwrap_err();
     assert!(matches!(e, Error::OneClass { class: 3 }), "{e}");
     let e = RbfSvm::new(RbfSvmConfig::default())
-        .fit(&x, 2, &one)
+        .fit(MatrixView::new(&x, 2).unwrap(), &one)
         .unwrap_err();
     assert!(matches!(e, Error::OneClass { class: 3 }), "{e}");
 
     let mut xn = x.clone();
     xn[5] = f32::NAN;
     let e = LinearSvm::new(LinearSvmConfig::default())
-        .fit(&xn, 2, &y)
+        .fit(MatrixView::new(&xn, 2).unwrap(), &y)
         .unwrap_err();
     assert!(matches!(e, Error::NonFinite { row: 2, col: 1, .. }), "{e}");
     let e = RbfSvm::new(RbfSvmConfig::default())
-        .fit(&xn, 2, &y)
+        .fit(MatrixView::new(&xn, 2).unwrap(), &y)
         .unwrap_err();
     assert!(matches!(e, Error::NonFinite { row: 2, col: 1, .. }), "{e}");
 
+    // 11 values are not whole rows of 2: the view refuses them before the estimator sees them.
+    let e = Error::from(MatrixView::new(&x[..11], 2).unwrap_err());
+    assert!(
+        matches!(e, Error::Shape(ShapeError::PartialRow { len: 11, cols: 2 })),
+        "{e}"
+    );
     let e = LinearSvm::new(LinearSvmConfig::default())
-        .fit(&x[..11], 2, &y)
-        .unwrap_err();
-    assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
-    let e = LinearSvm::new(LinearSvmConfig::default())
-        .fit(&x, 2, &y[..5])
+        .fit(MatrixView::new(&x, 2).unwrap(), &y[..5])
         .unwrap_err();
     assert!(
         matches!(
@@ -54,11 +56,11 @@ fn bad_input_errors_name_field_and_value() {
         "{e}"
     );
     let e = RbfSvm::new(RbfSvmConfig::default())
-        .fit(&x, 3, &y)
+        .fit(MatrixView::new(&x, 3).unwrap(), &y)
         .unwrap_err();
     assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let e = LinearSvm::new(LinearSvmConfig::default())
-        .fit(&[], 2, &[])
+        .fit(MatrixView::new(&[], 2).unwrap(), &[])
         .unwrap_err();
     assert!(matches!(e, Error::Empty { .. }), "{e}");
 
@@ -67,14 +69,14 @@ fn bad_input_errors_name_field_and_value() {
             c,
             ..Default::default()
         })
-        .fit(&x, 2, &y)
+        .fit(MatrixView::new(&x, 2).unwrap(), &y)
         .unwrap_err();
         assert!(e.to_string().starts_with(&format!("c = {c}")), "{e}");
         let e = RbfSvm::new(RbfSvmConfig {
             c,
             ..Default::default()
         })
-        .fit(&x, 2, &y)
+        .fit(MatrixView::new(&x, 2).unwrap(), &y)
         .unwrap_err();
         assert!(e.to_string().starts_with(&format!("c = {c}")), "{e}");
     }
@@ -83,7 +85,7 @@ fn bad_input_errors_name_field_and_value() {
             gamma,
             ..Default::default()
         })
-        .fit(&x, 2, &y)
+        .fit(MatrixView::new(&x, 2).unwrap(), &y)
         .unwrap_err();
         assert_eq!(
             e.to_string(),
@@ -94,44 +96,44 @@ fn bad_input_errors_name_field_and_value() {
         tol: 0.0,
         ..Default::default()
     })
-    .fit(&x, 2, &y)
+    .fit(MatrixView::new(&x, 2).unwrap(), &y)
     .unwrap_err();
     assert!(e.to_string().contains("tol = 0"), "{e}");
     let e = LinearSvm::new(LinearSvmConfig {
         bias: Some(-1.0),
         ..Default::default()
     })
-    .fit(&x, 2, &y)
+    .fit(MatrixView::new(&x, 2).unwrap(), &y)
     .unwrap_err();
     assert!(e.to_string().contains("bias = -1"), "{e}");
 
     // Predicting before fitting, and with the wrong width.
     assert!(matches!(
-        LinearSvm::new(LinearSvmConfig::default()).predict(&x, 2),
+        LinearSvm::new(LinearSvmConfig::default()).predict(MatrixView::new(&x, 2).unwrap()),
         Err(Error::NotFitted)
     ));
     assert!(matches!(
-        RbfSvm::new(RbfSvmConfig::default()).predict(&x, 2),
+        RbfSvm::new(RbfSvmConfig::default()).predict(MatrixView::new(&x, 2).unwrap()),
         Err(Error::NotFitted)
     ));
     let mut lin = LinearSvm::new(LinearSvmConfig::default());
-    lin.fit(&x, 2, &y).unwrap();
+    lin.fit(MatrixView::new(&x, 2).unwrap(), &y).unwrap();
     assert!(matches!(
-        lin.predict(&x, 3),
+        lin.predict(MatrixView::new(&x, 3).unwrap()),
         Err(Error::DimensionMismatch { .. })
     ));
     assert!(matches!(
-        lin.predict(&[0.0, f32::INFINITY], 2),
+        lin.predict(MatrixView::new(&[0.0, f32::INFINITY], 2).unwrap()),
         Err(Error::NonFinite { .. })
     ));
     let mut rbf = RbfSvm::new(RbfSvmConfig::default());
-    rbf.fit(&x, 2, &y).unwrap();
+    rbf.fit(MatrixView::new(&x, 2).unwrap(), &y).unwrap();
     assert!(matches!(
-        rbf.predict(&x[..6], 3),
+        rbf.predict(MatrixView::new(&x[..6], 3).unwrap()),
         Err(Error::DimensionMismatch { .. })
     ));
     assert!(
-        rbf.predict_proba(&x, 2).is_err(),
+        rbf.predict_proba(MatrixView::new(&x, 2).unwrap()).is_err(),
         "probabilities need probability = true"
     );
 
@@ -154,12 +156,14 @@ fn training_is_deterministic_across_thread_counts_and_cache_sizes() {
                 seed: 5,
                 ..Default::default()
             });
-            lin.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+            lin.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
+                .unwrap();
             let mut rbf = RbfSvm::new(RbfSvmConfig {
                 cache_mb,
                 ..Default::default()
             });
-            rbf.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+            rbf.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
+                .unwrap();
             (lin, rbf)
         })
     };
@@ -175,7 +179,8 @@ fn training_is_deterministic_across_thread_counts_and_cache_sizes() {
         seed: 6,
         ..Default::default()
     });
-    l4.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+    l4.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
+        .unwrap();
     assert_ne!(l1.model(), l4.model());
 }
 
@@ -184,20 +189,32 @@ fn binary_decision_sign_and_decision_shapes() {
     let (x, y) = toy();
     let y2: Vec<u32> = y.iter().map(|&c| u32::from(c == 2) + 5).collect(); // classes 5, 6
     let mut lin = LinearSvm::new(LinearSvmConfig::default());
-    lin.fit(&x, 2, &y2).unwrap();
-    let dv = lin.decision_function(&x, 2).unwrap();
+    lin.fit(MatrixView::new(&x, 2).unwrap(), &y2).unwrap();
+    let dv = lin
+        .decision_function(MatrixView::new(&x, 2).unwrap())
+        .unwrap();
     assert_eq!(dv.len(), 6);
-    let pred = lin.predict(&x, 2).unwrap();
+    let pred = lin.predict(MatrixView::new(&x, 2).unwrap()).unwrap();
     for (d, p) in dv.iter().zip(&pred) {
         assert_eq!(*p, if *d > 0.0 { 6 } else { 5 });
     }
     let mut rbf = RbfSvm::new(RbfSvmConfig::default());
-    rbf.fit(&x, 2, &y).unwrap();
-    assert_eq!(rbf.decision_function(&x, 2).unwrap().len(), 6 * 3);
-    assert_eq!(rbf.predict(&x, 2).unwrap(), y);
+    rbf.fit(MatrixView::new(&x, 2).unwrap(), &y).unwrap();
+    assert_eq!(
+        rbf.decision_function(MatrixView::new(&x, 2).unwrap())
+            .unwrap()
+            .len(),
+        6 * 3
+    );
+    assert_eq!(rbf.predict(MatrixView::new(&x, 2).unwrap()).unwrap(), y);
     let mut lin3 = LinearSvm::new(LinearSvmConfig::default());
-    lin3.fit(&x, 2, &y).unwrap();
-    assert_eq!(lin3.decision_function(&x, 2).unwrap().len(), 6 * 3);
+    lin3.fit(MatrixView::new(&x, 2).unwrap(), &y).unwrap();
+    assert_eq!(
+        lin3.decision_function(MatrixView::new(&x, 2).unwrap())
+            .unwrap()
+            .len(),
+        6 * 3
+    );
 }
 
 /// Three categories × 6 grasp point labels; each (category, label) pair is one
@@ -249,7 +266,13 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
         ..Default::default()
     };
     let mut clf = TwoLayerClassifier::new(cfg);
-    clf.fit(&xtr, d, &ctr, &ltr, geometry.clone()).unwrap();
+    clf.fit(
+        MatrixView::new(&xtr, d).unwrap(),
+        &ctr,
+        &ltr,
+        geometry.clone(),
+    )
+    .unwrap();
 
     // One grasp = the 10 test images of one (category, label).
     let n_classes = 18;
@@ -260,7 +283,9 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
             .iter()
             .flat_map(|&i| xte[i * d..(i + 1) * d].iter().copied())
             .collect();
-        let dec = clf.predict_group(&group, d).unwrap();
+        let dec = clf
+            .predict_group(MatrixView::new(&group, d).unwrap())
+            .unwrap();
         assert_eq!(dec.image_categories.len(), rows.len());
         if let Some(c) = dec.category {
             decided += 1;
@@ -290,8 +315,8 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
     assert_eq!(back, clf);
     let g: Vec<f32> = xte[..5 * d].to_vec();
     assert_eq!(
-        back.predict_group(&g, d).unwrap(),
-        clf.predict_group(&g, d).unwrap()
+        back.predict_group(MatrixView::new(&g, d).unwrap()).unwrap(),
+        clf.predict_group(MatrixView::new(&g, d).unwrap()).unwrap()
     );
 
     // Version mismatch, corruption, truncation, foreign files, wrong kind.
@@ -336,12 +361,19 @@ fn two_layer_input_errors_and_layer1_columns() {
     let (xtr, d, ctr, ltr, xte, _, _, geometry) = garments();
     let mut clf = TwoLayerClassifier::new(TwoLayerConfig::default());
     assert!(matches!(
-        clf.predict_group(&xte[..d], d),
+        clf.predict_group(MatrixView::new(&xte[..d], d).unwrap()),
         Err(Error::NotFitted)
     ));
     let mut bad = ltr.clone();
     bad[0] = 7;
-    let e = clf.fit(&xtr, d, &ctr, &bad, geometry.clone()).unwrap_err();
+    let e = clf
+        .fit(
+            MatrixView::new(&xtr, d).unwrap(),
+            &ctr,
+            &bad,
+            geometry.clone(),
+        )
+        .unwrap_err();
     assert!(
         matches!(
             e,
@@ -353,18 +385,33 @@ fn two_layer_input_errors_and_layer1_columns() {
         "{e}"
     );
     let e = clf
-        .fit(&xtr, d, &ctr, &ltr, geometry[..2].to_vec())
+        .fit(
+            MatrixView::new(&xtr, d).unwrap(),
+            &ctr,
+            &ltr,
+            geometry[..2].to_vec(),
+        )
         .unwrap_err();
     assert!(matches!(e, Error::Category { category: 2, .. }), "{e}");
     let e = clf
-        .fit(&xtr, d, &ctr[1..], &ltr, geometry.clone())
+        .fit(
+            MatrixView::new(&xtr, d).unwrap(),
+            &ctr[1..],
+            &ltr,
+            geometry.clone(),
+        )
         .unwrap_err();
     assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let e = TwoLayerClassifier::new(TwoLayerConfig {
         vote_threshold: 0.0,
         ..Default::default()
     })
-    .fit(&xtr, d, &ctr, &ltr, geometry.clone())
+    .fit(
+        MatrixView::new(&xtr, d).unwrap(),
+        &ctr,
+        &ltr,
+        geometry.clone(),
+    )
     .unwrap_err();
     assert!(e.to_string().contains("vote_threshold = 0"), "{e}");
 
@@ -373,12 +420,15 @@ fn two_layer_input_errors_and_layer1_columns() {
         layer1_features: Layer1Features::Columns { start: 0, len: 32 },
         ..Default::default()
     });
-    clf.fit(&xtr, d, &ctr, &ltr, geometry).unwrap();
+    clf.fit(MatrixView::new(&xtr, d).unwrap(), &ctr, &ltr, geometry)
+        .unwrap();
     assert_eq!(clf.layer1().unwrap().model().unwrap().n_features, 32);
-    let dec = clf.predict_group(&xte[..3 * d], d).unwrap();
+    let dec = clf
+        .predict_group(MatrixView::new(&xte[..3 * d], d).unwrap())
+        .unwrap();
     assert_eq!(dec.image_categories.len(), 3);
     assert!(matches!(
-        clf.predict_group(&xte[..3 * d], d - 1),
+        clf.predict_group(MatrixView::new(&xte[..3 * (d - 1)], d - 1).unwrap()),
         Err(Error::DimensionMismatch { .. })
     ));
 }

@@ -7,7 +7,7 @@
 
 mod common;
 
-use classifier::{FeatureMatrix, LinearSolver, LinearSvm, LinearSvmConfig, Loss};
+use classifier::{FeatureMatrix, LinearSolver, LinearSvm, LinearSvmConfig, Loss, MatrixView};
 use common::*;
 
 fn fit(ds: &Dataset, solver: LinearSolver, loss: Loss, c: f64, bias: Option<f64>) -> LinearSvm {
@@ -20,7 +20,8 @@ fn fit(ds: &Dataset, solver: LinearSolver, loss: Loss, c: f64, bias: Option<f64>
         solver,
         ..Default::default()
     });
-    s.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+    s.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
+        .unwrap();
     s
 }
 
@@ -41,8 +42,12 @@ fn agree(ds: &Dataset, loss: Loss, c: f64, bias: Option<f64>) {
         );
     }
     let (dj, dsg) = (
-        joint.decision_function(&ds.xte, ds.d).unwrap(),
-        single.decision_function(&ds.xte, ds.d).unwrap(),
+        joint
+            .decision_function(MatrixView::new(&ds.xte, ds.d).unwrap())
+            .unwrap(),
+        single
+            .decision_function(MatrixView::new(&ds.xte, ds.d).unwrap())
+            .unwrap(),
     );
     let max_diff = dj
         .iter()
@@ -55,7 +60,10 @@ fn agree(ds: &Dataset, loss: Loss, c: f64, bias: Option<f64>) {
     );
     assert!(max_diff < 5e-4, "decision values differ by {max_diff}");
     assert_eq!(
-        joint.predict(&ds.xte, ds.d).unwrap().len(),
+        joint
+            .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
+            .unwrap()
+            .len(),
         ds.yte.len(),
         "one prediction per test image"
     );
@@ -109,7 +117,7 @@ fn joint_dense_and_csr_rows_give_the_same_models() {
         s.fit_matrix(x, &ds.ytr).unwrap();
         s
     };
-    let dense = fit(FeatureMatrix::dense(&ds.xtr, ds.d).unwrap());
+    let dense = fit(MatrixView::new(&ds.xtr, ds.d).unwrap().into());
     let csr = fit(FeatureMatrix::csr(&indptr, &indices, &values, ds.d).unwrap());
     // Same margins bit for bit (dense rows are compacted to their non-zeros); only
     // `‖x_i‖²` is summed in another order, so the iterates differ in the last digits.
@@ -130,8 +138,11 @@ fn joint_dense_and_csr_rows_give_the_same_models() {
         assert_eq!(a.n_support, b.n_support);
     }
     assert_eq!(
-        dense.predict(&ds.xtr, ds.d).unwrap(),
-        csr.predict(&ds.xtr, ds.d).unwrap()
+        dense
+            .predict(MatrixView::new(&ds.xtr, ds.d).unwrap())
+            .unwrap(),
+        csr.predict(MatrixView::new(&ds.xtr, ds.d).unwrap())
+            .unwrap()
     );
 }
 
@@ -144,7 +155,8 @@ fn joint_respects_max_iter_per_class() {
         solver: LinearSolver::DualCdJoint,
         ..Default::default()
     });
-    s.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+    s.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
+        .unwrap();
     for m in &s.model().unwrap().machines {
         assert_eq!(m.iterations, 3);
     }
@@ -165,7 +177,8 @@ fn joint_groups_are_deterministic_across_thread_counts() {
                     solver: LinearSolver::DualCdJoint,
                     ..Default::default()
                 });
-                s.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+                s.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
+                    .unwrap();
                 s
             })
     };

@@ -3,7 +3,9 @@
 
 mod common;
 
-use classifier::{FeatureMatrix, LinearSolver, LinearSvm, LinearSvmConfig, Loss, Multiclass};
+use classifier::{
+    FeatureMatrix, LinearSolver, LinearSvm, LinearSvmConfig, Loss, MatrixView, Multiclass,
+};
 use common::*;
 use serde_json::json;
 
@@ -32,8 +34,11 @@ fn compare_solver(
         solver,
         ..Default::default()
     });
-    svm.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
-    let pred = svm.predict(&ds.xte, ds.d).unwrap();
+    svm.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
+        .unwrap();
+    let pred = svm
+        .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
+        .unwrap();
     let acc = accuracy(&pred, &ds.yte);
     let lib_acc = lib["accuracy"].as_f64().unwrap();
     println!("{solver:?} {loss:?} C={c}: ours {acc:.3} %, LIBLINEAR {lib_acc:.3} %");
@@ -114,7 +119,9 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
         ..Default::default()
     };
     let mut dense = LinearSvm::new(cfg.clone());
-    dense.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+    dense
+        .fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
+        .unwrap();
     let mut sparse = LinearSvm::new(cfg);
     sparse
         .fit_matrix(
@@ -132,8 +139,12 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
         assert!((a.dual_objective - b.dual_objective).abs() <= 1e-9 * a.dual_objective.abs());
     }
     assert_eq!(
-        dense.predict(&ds.xte, ds.d).unwrap(),
-        sparse.predict(&ds.xte, ds.d).unwrap()
+        dense
+            .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
+            .unwrap(),
+        sparse
+            .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
+            .unwrap()
     );
 }
 
@@ -141,7 +152,9 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
 fn cs_primal(svm: &LinearSvm, ds: &Dataset, c: f64) -> f64 {
     let m = svm.model().unwrap();
     let k = m.classes.len();
-    let dv = svm.decision_function(&ds.xtr, ds.d).unwrap();
+    let dv = svm
+        .decision_function(MatrixView::new(&ds.xtr, ds.d).unwrap())
+        .unwrap();
     let ww: f64 = m
         .machines
         .iter()
@@ -174,8 +187,13 @@ fn crammer_singer_matches_liblinear() {
             multiclass: Multiclass::CrammerSinger,
             ..Default::default()
         });
-        svm.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
-        let acc = accuracy(&svm.predict(&ds.xte, ds.d).unwrap(), &ds.yte);
+        svm.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
+            .unwrap();
+        let acc = accuracy(
+            &svm.predict(MatrixView::new(&ds.xte, ds.d).unwrap())
+                .unwrap(),
+            &ds.yte,
+        );
         let lib_acc = lib["accuracy"].as_f64().unwrap();
         let primal = cs_primal(&svm, &ds, c);
         let lib_primal = lib["primal_cs"].as_f64().unwrap();

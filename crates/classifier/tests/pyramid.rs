@@ -1,6 +1,6 @@
 //! Spatial pyramid max pooling against hand-computed values.
 
-use classifier::{CodesView, Error, PyramidConfig, spatial_pyramid_pool};
+use classifier::{CodesView, Error, MatrixView, PyramidConfig, ShapeError, spatial_pyramid_pool};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -13,10 +13,7 @@ fn hand_computed_two_levels() {
         normalize: false,
     };
     let r = spatial_pyramid_pool(
-        CodesView::Dense {
-            values: &codes,
-            k: 2,
-        },
+        CodesView::Dense(MatrixView::new(&codes, 2).unwrap()),
         &pos,
         &cfg,
     )
@@ -29,10 +26,7 @@ fn hand_computed_two_levels() {
         normalize: true,
     };
     let n = spatial_pyramid_pool(
-        CodesView::Dense {
-            values: &codes,
-            k: 2,
-        },
+        CodesView::Dense(MatrixView::new(&codes, 2).unwrap()),
         &pos,
         &cfg,
     )
@@ -49,7 +43,7 @@ fn default_pyramid_is_21k_with_unit_norm_and_fine_cells() {
     // One descriptor at (0.9, 0.2): 4×4 cell x = 3, y = 0 → cell 3 of level 4.
     let codes = [0.0, 2.0, 0.0];
     let r = spatial_pyramid_pool(
-        CodesView::Dense { values: &codes, k },
+        CodesView::Dense(MatrixView::new(&codes, k).unwrap()),
         &[[0.9, 0.2]],
         &PyramidConfig::default(),
     )
@@ -82,7 +76,12 @@ fn csr_equals_dense_and_no_descriptors_gives_zeros() {
         pos.push([rng.random::<f32>(), rng.random::<f32>()]);
     }
     let cfg = PyramidConfig::default();
-    let a = spatial_pyramid_pool(CodesView::Dense { values: &dense, k }, &pos, &cfg).unwrap();
+    let a = spatial_pyramid_pool(
+        CodesView::Dense(MatrixView::new(&dense, k).unwrap()),
+        &pos,
+        &cfg,
+    )
+    .unwrap();
     let b = spatial_pyramid_pool(
         CodesView::Csr {
             indptr: &indptr,
@@ -95,7 +94,12 @@ fn csr_equals_dense_and_no_descriptors_gives_zeros() {
     )
     .unwrap();
     assert_eq!(a, b);
-    let empty = spatial_pyramid_pool(CodesView::Dense { values: &[], k }, &[], &cfg).unwrap();
+    let empty = spatial_pyramid_pool(
+        CodesView::Dense(MatrixView::new(&[], k).unwrap()),
+        &[],
+        &cfg,
+    )
+    .unwrap();
     assert_eq!(empty, vec![0.0; 21 * k]);
 }
 
@@ -103,10 +107,7 @@ fn csr_equals_dense_and_no_descriptors_gives_zeros() {
 fn bad_inputs_are_errors() {
     let cfg = PyramidConfig::default();
     let e = spatial_pyramid_pool(
-        CodesView::Dense {
-            values: &[1.0, 2.0],
-            k: 2,
-        },
+        CodesView::Dense(MatrixView::new(&[1.0, 2.0], 2).unwrap()),
         &[[1.5, 0.0]],
         &cfg,
     )
@@ -116,40 +117,27 @@ fn bad_inputs_are_errors() {
         "{e}"
     );
     let e = spatial_pyramid_pool(
-        CodesView::Dense {
-            values: &[1.0, 2.0],
-            k: 2,
-        },
+        CodesView::Dense(MatrixView::new(&[1.0, 2.0], 2).unwrap()),
         &[[f32::NAN, 0.0]],
         &cfg,
     )
     .unwrap_err();
     assert!(matches!(e, Error::PositionOutOfCrop { .. }), "{e}");
     let e = spatial_pyramid_pool(
-        CodesView::Dense {
-            values: &[1.0, f32::NAN],
-            k: 2,
-        },
+        CodesView::Dense(MatrixView::new(&[1.0, f32::NAN], 2).unwrap()),
         &[[0.5, 0.5]],
         &cfg,
     )
     .unwrap_err();
     assert!(matches!(e, Error::NonFinite { row: 0, col: 1, .. }), "{e}");
+    // Three values are not whole rows of two codes: the view refuses them before pooling.
+    let e = Error::from(MatrixView::new(&[1.0f32, 2.0, 3.0], 2).unwrap_err());
+    assert!(
+        matches!(e, Error::Shape(ShapeError::PartialRow { len: 3, cols: 2 })),
+        "{e}"
+    );
     let e = spatial_pyramid_pool(
-        CodesView::Dense {
-            values: &[1.0, 2.0, 3.0],
-            k: 2,
-        },
-        &[[0.5, 0.5]],
-        &cfg,
-    )
-    .unwrap_err();
-    assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
-    let e = spatial_pyramid_pool(
-        CodesView::Dense {
-            values: &[1.0, 2.0],
-            k: 2,
-        },
+        CodesView::Dense(MatrixView::new(&[1.0, 2.0], 2).unwrap()),
         &[],
         &cfg,
     )
@@ -160,10 +148,7 @@ fn bad_inputs_are_errors() {
         normalize: true,
     };
     let e = spatial_pyramid_pool(
-        CodesView::Dense {
-            values: &[1.0],
-            k: 1,
-        },
+        CodesView::Dense(MatrixView::new(&[1.0], 1).unwrap()),
         &[[0.5, 0.5]],
         &bad,
     )

@@ -7,6 +7,9 @@ use numpy::{Element, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
+use crate::errors::Failure;
+use matrix::MatrixView;
+
 /// A borrowed, read-only, C-contiguous input array.
 pub struct In<'py, T: Element> {
     arr: PyReadonlyArrayDyn<'py, T>,
@@ -47,6 +50,20 @@ impl<'py, T: Element> In<'py, T> {
 
     pub fn slice(&self) -> &[T] {
         self.arr.as_slice().expect("checked C-contiguous")
+    }
+
+    /// A 2-D array's rows as a matrix view of its buffer (no copy). Fails only for zero
+    /// columns, which no stage accepts.
+    pub fn matrix(&self) -> PyResult<MatrixView<'_, T>> {
+        let (rows, cols) = match self.shape() {
+            [r, c] => (*r, *c),
+            s => {
+                return Err(PyValueError::new_err(format!(
+                    "expected a 2-D array, got shape {s:?}"
+                )));
+            }
+        };
+        Ok(MatrixView::with_shape(self.slice(), rows, cols).map_err(Failure::from)?)
     }
 
     /// Checks that dimension `axis` has `n` entries.

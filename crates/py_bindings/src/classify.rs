@@ -47,14 +47,14 @@ pub fn spatial_pyramid_pool<'py>(
     config: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let cfg: PyramidConfig = self::config(config)?;
-    let (c, n, k) = matrix(codes, "codes")?;
+    let (c, n, _) = matrix(codes, "codes")?;
     let p = In::<f32>::new(positions, "positions", Some(2))?;
     p.expect_dim("positions", 0, n)?;
     let pos: Vec<[f32; 2]> = rows(&p, "positions")?;
-    let vals = c.slice();
+    let vals = c.matrix()?;
     let v = heavy(py, move || {
         Ok(classifier::spatial_pyramid_pool(
-            CodesView::Dense { values: vals, k },
+            CodesView::Dense(vals),
             &pos,
             &cfg,
         )?)
@@ -126,10 +126,10 @@ impl PyLinearSvm {
 
     /// Trains on float32 `x [n, d]` with uint32 class ids `y [n]`.
     fn fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (a, n, d) = matrix(x, "x")?;
+        let (a, n, _) = matrix(x, "x")?;
         let y = labels(y, "y", n)?;
-        let (m, xs, ys) = (&mut self.inner, a.slice(), y.slice());
-        heavy(py, move || Ok(m.fit(xs, d, ys)?))
+        let (m, xs, ys) = (&mut self.inner, a.matrix()?, y.slice());
+        heavy(py, move || Ok(m.fit(xs, ys)?))
     }
 
     /// Decision values float64 `[n, machines]` (one machine for two classes: > 0 ⇒ the
@@ -139,18 +139,18 @@ impl PyLinearSvm {
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, d) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.slice());
-        let v = heavy(py, move || Ok(m.decision_function(xs, d)?))?;
+        let (a, n, _) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.matrix()?);
+        let v = heavy(py, move || Ok(m.decision_function(xs)?))?;
         let cols = v.len().checked_div(n).unwrap_or(0);
         Ok(out(py, v, &[n, cols])?.into_any())
     }
 
     /// Predicted class ids, uint32 `[n]`.
     fn predict<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, d) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.slice());
-        let v = heavy(py, move || Ok(m.predict(xs, d)?))?;
+        let (a, n, _) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.matrix()?);
+        let v = heavy(py, move || Ok(m.predict(xs)?))?;
         Ok(out(py, v, &[n])?.into_any())
     }
 
@@ -208,10 +208,10 @@ impl PyRbfSvm {
 
     /// Trains on float32 `x [n, d]` with uint32 class ids `y [n]`.
     fn fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (a, n, d) = matrix(x, "x")?;
+        let (a, n, _) = matrix(x, "x")?;
         let y = labels(y, "y", n)?;
-        let (m, xs, ys) = (&mut self.inner, a.slice(), y.slice());
-        heavy(py, move || Ok(m.fit(xs, d, ys)?))
+        let (m, xs, ys) = (&mut self.inner, a.matrix()?, y.slice());
+        heavy(py, move || Ok(m.fit(xs, ys)?))
     }
 
     /// Pairwise decision values float64 `[n, pairs]`, pairs (0,1), (0,2), …, (1,2), … over
@@ -221,18 +221,18 @@ impl PyRbfSvm {
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, d) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.slice());
-        let v = heavy(py, move || Ok(m.decision_function(xs, d)?))?;
+        let (a, n, _) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.matrix()?);
+        let v = heavy(py, move || Ok(m.decision_function(xs)?))?;
         let cols = v.len().checked_div(n).unwrap_or(0);
         Ok(out(py, v, &[n, cols])?.into_any())
     }
 
     /// Predicted class ids by one-vs-one voting, uint32 `[n]`.
     fn predict<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, d) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.slice());
-        let v = heavy(py, move || Ok(m.predict(xs, d)?))?;
+        let (a, n, _) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.matrix()?);
+        let v = heavy(py, move || Ok(m.predict(xs)?))?;
         Ok(out(py, v, &[n])?.into_any())
     }
 
@@ -242,9 +242,9 @@ impl PyRbfSvm {
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, d) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.slice());
-        let v = heavy(py, move || Ok(m.predict_proba(xs, d)?))?;
+        let (a, n, _) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.matrix()?);
+        let v = heavy(py, move || Ok(m.predict_proba(xs)?))?;
         let cols = v.len().checked_div(n).unwrap_or(0);
         Ok(out(py, v, &[n, cols])?.into_any())
     }
@@ -348,7 +348,7 @@ impl PyTwoLayer {
         label: &Bound<'_, PyAny>,
         geometry: &Bound<'_, PyList>,
     ) -> PyResult<()> {
-        let (a, n, d) = matrix(x, "x")?;
+        let (a, n, _) = matrix(x, "x")?;
         let c = labels(category, "category", n)?;
         let l = labels(label, "label", n)?;
         let mut geo = Vec::new();
@@ -356,8 +356,8 @@ impl PyTwoLayer {
             let g = In::<f64>::new(&g, &format!("geometry[{i}]"), Some(2))?;
             geo.push(rows::<f64, 3>(&g, "geometry")?);
         }
-        let (m, xs, cs, ls) = (&mut self.inner, a.slice(), c.slice(), l.slice());
-        heavy(py, move || Ok(m.fit(xs, d, cs, ls, geo)?))
+        let (m, xs, cs, ls) = (&mut self.inner, a.matrix()?, c.slice(), l.slice());
+        heavy(py, move || Ok(m.fit(xs, cs, ls, geo)?))
     }
 
     /// Classifies one grasp from its `m` images' features (float32 `[m, d]`): dict of
@@ -368,9 +368,9 @@ impl PyTwoLayer {
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let (a, _, d) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.slice());
-        let dec = heavy(py, move || Ok(m.predict_group(xs, d)?))?;
+        let (a, _, _) = matrix(x, "x")?;
+        let (m, xs) = (&self.inner, a.matrix()?);
+        let dec = heavy(py, move || Ok(m.predict_group(xs)?))?;
         decision_to_py(py, &dec)
     }
 
@@ -392,7 +392,7 @@ impl PyTwoLayer {
         Bound<'py, PyAny>,
         Bound<'py, PyAny>,
     )> {
-        let (a, n, d) = matrix(x, "x")?;
+        let (a, n, _) = matrix(x, "x")?;
         let o = In::<i64>::new(offsets, "offsets", Some(1))?;
         let os = o.slice();
         let ok = os.first() == Some(&0)
@@ -407,11 +407,11 @@ impl PyTwoLayer {
             .windows(2)
             .map(|w| (w[0] as usize, w[1] as usize))
             .collect();
-        let (m, xs, bs) = (&self.inner, a.slice(), &bounds);
+        let (m, xs, bs) = (&self.inner, a.matrix()?, &bounds);
         let decisions = heavy(py, move || {
             use rayon::prelude::*;
             bs.par_iter()
-                .map(|&(s, e)| Ok(m.predict_group(&xs[s * d..e * d], d)?))
+                .map(|&(s, e)| Ok(m.predict_group(xs.slice_rows(s, e))?))
                 .collect::<crate::errors::Res<Vec<classifier::Decision>>>()
         })?;
         let g = decisions.len();

@@ -97,6 +97,12 @@ impl From<classifier::Error> for Failure {
     }
 }
 
+impl From<matrix::ShapeError> for Failure {
+    fn from(e: matrix::ShapeError) -> Self {
+        Failure::Value(e.to_string())
+    }
+}
+
 impl From<drape::Error> for Failure {
     fn from(e: drape::Error) -> Self {
         use drape::Error as E;
@@ -107,6 +113,7 @@ impl From<drape::Error> for Failure {
             E::Features(e) => e.into(),
             E::SparseCode(e) => e.into(),
             E::Classifier(e) => e.into(),
+            E::Shape(e) => e.into(),
             E::Io { source, .. } => Failure::Io(source.kind(), m),
             // Frames without a garment, too small, all no-return; a dataset that cannot train
             // the two layers; a configuration field out of its domain.

@@ -106,19 +106,19 @@ impl PyDictionaryLearner {
 
     /// Learns the codebook from `x` (float32 `[n, d]`) with the configured passes.
     fn fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (a, n, d) = matrix(x, "x")?;
-        let (l, xs) = (&mut self.inner, a.slice());
+        let (a, _, _) = matrix(x, "x")?;
+        let (l, xs) = (&mut self.inner, a.matrix()?);
         heavy(py, move || {
-            l.fit(xs, n, d)?;
+            l.fit(xs)?;
             Ok(())
         })
     }
 
     /// One online step on a mini-batch (float32 `[b, d]`); returns its mean objective.
     fn partial_fit(&mut self, py: Python<'_>, batch: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let (a, _, d) = matrix(batch, "batch")?;
-        let (l, xs) = (&mut self.inner, a.slice());
-        heavy(py, move || Ok(l.partial_fit(xs, d)?))
+        let (a, _, _) = matrix(batch, "batch")?;
+        let (l, xs) = (&mut self.inner, a.matrix()?);
+        heavy(py, move || Ok(l.partial_fit(xs)?))
     }
 
     /// Codes `x` against the current codebook (CSR parts).

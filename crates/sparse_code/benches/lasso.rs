@@ -5,7 +5,9 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use sparse_code::synth::{SiftLikeConfig, sift_like};
-use sparse_code::{Codebook, DictConfig, DictionaryLearner, Encoder, LassoConfig, Solver};
+use sparse_code::{
+    Codebook, DictConfig, DictionaryLearner, Encoder, LassoConfig, MatrixView, Solver,
+};
 
 fn setup(k: usize, n: usize) -> (Codebook, Vec<f32>) {
     let all = sift_like(
@@ -71,7 +73,7 @@ fn benches(c: &mut Criterion) {
     g.bench_function("partial_fit_batch256", |b| {
         b.iter_batched(
             || DictionaryLearner::with_init(DictConfig::default(), cb.clone()).unwrap(),
-            |mut l| pool.install(|| l.partial_fit(batch, 128).unwrap()),
+            |mut l| pool.install(|| l.partial_fit(MatrixView::new(batch, 128).unwrap()).unwrap()),
             criterion::BatchSize::LargeInput,
         )
     });

@@ -16,7 +16,7 @@ use std::time::Instant;
 
 use sparse_code::synth::{SIFT_DIM, SiftLikeConfig, read_f32_descriptors, sift_like, write_f32};
 use sparse_code::{
-    Codebook, DictConfig, DictionaryLearner, LassoConfig, ResampleRule, Solver, encode,
+    Codebook, DictConfig, DictionaryLearner, LassoConfig, MatrixView, ResampleRule, Solver, encode,
 };
 
 fn main() {
@@ -112,7 +112,7 @@ fn main() {
             };
             let mut learner = DictionaryLearner::with_init(cfg, init).unwrap();
             let t = Instant::now();
-            pool.install(|| learner.fit(&x, x.len() / d, d).map(|_| ()))
+            pool.install(|| learner.fit(MatrixView::new(&x, d).unwrap()).map(|_| ()))
                 .unwrap();
             let secs = t.elapsed().as_secs_f64();
             write_f32(get("out"), &learner.codebook().unwrap().atoms).unwrap();

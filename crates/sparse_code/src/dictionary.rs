@@ -40,6 +40,7 @@ use crate::codebook::Codebook;
 use crate::codes::Codes;
 use crate::error::{Error, Result, check_rows, invalid};
 use crate::lasso::{Encoder, LassoConfig, Solver};
+use matrix::MatrixView;
 
 /// Configuration of online dictionary learning.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -239,19 +240,14 @@ impl DictionaryLearner {
         self.step
     }
 
-    /// Learns a codebook from `n` descriptors (`x`: `n × d` row-major) with `n_passes` passes.
-    /// Starts from the current codebook (the one given to [`Self::with_init`] or learned by an
-    /// earlier call), otherwise from `n_atoms` descriptors drawn without replacement (seeded);
-    /// the statistics A, B and the forgetting schedule restart either way.
-    pub fn fit(&mut self, x: &[f32], n: usize, d: usize) -> Result<&Codebook> {
-        let rows = check_rows("descriptors", x, d)?;
-        if rows != n {
-            return Err(Error::DimensionMismatch {
-                what: "descriptor rows (x.len() / d)",
-                got: rows,
-                expected: n,
-            });
-        }
+    /// Learns a codebook from the rows of `x` (n descriptors of length d) with `n_passes`
+    /// passes. Starts from the current codebook (the one given to [`Self::with_init`] or learned
+    /// by an earlier call), otherwise from `n_atoms` descriptors drawn without replacement
+    /// (seeded); the statistics A, B and the forgetting schedule restart either way.
+    pub fn fit(&mut self, x: MatrixView<'_>) -> Result<&Codebook> {
+        let d = x.cols();
+        let x = x.as_slice();
+        let n = check_rows("descriptors", x, d)?;
         let init = match self.codebook.take() {
             Some(cb) if cb.d == d => cb,
             Some(cb) => {
@@ -282,11 +278,13 @@ impl DictionaryLearner {
         self.codebook()
     }
 
-    /// One online step on a mini-batch (`batch`: rows of length `d`), for streaming training
+    /// One online step on a mini-batch (its rows are the descriptors), for streaming training
     /// sets. The first call without an initial codebook initialises it from the batch's rows
     /// (reused with 1 % noise if the batch has fewer than `n_atoms` rows). Returns the batch's
     /// mean objective before the update.
-    pub fn partial_fit(&mut self, batch: &[f32], d: usize) -> Result<f64> {
+    pub fn partial_fit(&mut self, batch: MatrixView<'_>) -> Result<f64> {
+        let d = batch.cols();
+        let batch = batch.as_slice();
         check_rows("batch", batch, d)?;
         match &self.codebook {
             None => {

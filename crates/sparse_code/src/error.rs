@@ -19,6 +19,9 @@ pub enum Error {
         got: usize,
         expected: usize,
     },
+    /// A slice that is not whole rows of the stated length (raised where the view is made).
+    #[error(transparent)]
+    Shape(#[from] matrix::ShapeError),
     /// A NaN or infinity in an input array.
     #[error("non-finite value {value} in {what} at flat index {index}")]
     NonFinite {

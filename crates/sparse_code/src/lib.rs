@@ -32,7 +32,11 @@
 //! * [`synth`] — SIFT-like synthetic descriptors and raw f32 descriptor files.
 //!
 //! ## Data layout
-//! Descriptors are `n × d` row-major `f32` slices; codes are CSR rows over the k atoms.
+//! Descriptors are `n × d` row-major `f32` data. Where the caller sets `d` (learning a codebook:
+//! [`DictionaryLearner::fit`], [`DictionaryLearner::partial_fit`]) they come as a
+//! [`MatrixView`], whose shape is checked where it is made; where `d` is the codebook's
+//! ([`Encoder::encode`], [`encode`], [`DictionaryLearner::transform`]) they are a plain slice of
+//! whole rows, checked against it. Codes are CSR rows over the k atoms.
 //! Coding parallelises over blocks of descriptors with rayon; results are bit-identical for any
 //! thread count. Dictionary learning is deterministic for a given seed and thread count.
 //!
@@ -57,3 +61,4 @@ pub use codes::Codes;
 pub use dictionary::{DictConfig, DictionaryLearner, ResampleRule};
 pub use error::{Error, Result};
 pub use lasso::{Encoder, LassoConfig, Solver, duality_gap, encode, encode_warm};
+pub use matrix::{MatrixView, ShapeError};

@@ -1,7 +1,7 @@
 //! Online dictionary learning: monotone progress, constraints, determinism, streaming, errors.
 
 use sparse_code::synth::{SiftLikeConfig, sift_like};
-use sparse_code::{Codebook, DictConfig, DictionaryLearner, Error};
+use sparse_code::{Codebook, DictConfig, DictionaryLearner, Error, MatrixView};
 
 const D: usize = 128;
 
@@ -30,10 +30,12 @@ fn objective_decreases_over_passes_and_atoms_stay_unit_norm() {
     // Pass 0 is the initial codebook (drawn from the data), then one pass per iteration.
     for pass in 0..4 {
         if pass == 0 {
-            learner.partial_fit(&x[..128 * D], D).unwrap();
+            learner
+                .partial_fit(MatrixView::new(&x[..128 * D], D).unwrap())
+                .unwrap();
         } else {
             for b in x.chunks(128 * D) {
-                learner.partial_fit(b, D).unwrap();
+                learner.partial_fit(MatrixView::new(b, D).unwrap()).unwrap();
             }
         }
         let codes = learner.transform(&x).unwrap();
@@ -74,7 +76,9 @@ fn fit_is_deterministic_for_seed_and_thread_count() {
                 ..cfg(48)
             })
             .unwrap();
-            l.fit(&x, 1500, D).unwrap().clone()
+            l.fit(MatrixView::with_shape(&x, 1500, D).unwrap())
+                .unwrap()
+                .clone()
         })
     };
     let a = run(1, 2);
@@ -99,10 +103,10 @@ fn fit_from_init_matches_manual_partial_fit_stream() {
         ..cfg(32)
     };
     let mut a = DictionaryLearner::with_init(c.clone(), init.clone()).unwrap();
-    a.fit(&x, 1000, D).unwrap();
+    a.fit(MatrixView::with_shape(&x, 1000, D).unwrap()).unwrap();
     let mut b = DictionaryLearner::with_init(c, init).unwrap();
     for batch in x.chunks(128 * D) {
-        b.partial_fit(batch, D).unwrap();
+        b.partial_fit(MatrixView::new(batch, D).unwrap()).unwrap();
     }
     assert_eq!(a.codebook().unwrap(), b.codebook().unwrap());
     assert_eq!(a.batch_costs(), b.batch_costs());
@@ -147,7 +151,8 @@ fn off_support_mass(cb: &Codebook, j: usize) -> f32 {
 #[test]
 fn unused_atoms_are_resampled() {
     let (mut l, x) = unusable_atoms_learner(0);
-    l.partial_fit(&x[..128 * D], D).unwrap();
+    l.partial_fit(MatrixView::new(&x[..128 * D], D).unwrap())
+        .unwrap();
     assert_eq!(l.n_resampled(), 8);
     // Replaced by descriptors: the atoms now lie (up to the 1 % noise) where the data is.
     let cb = l.codebook().unwrap();
@@ -163,7 +168,7 @@ fn unused_atoms_are_resampled() {
 #[test]
 fn no_resampling_before_warmup() {
     let (mut l, x) = unusable_atoms_learner(10_000);
-    l.fit(&x, 600, D).unwrap();
+    l.fit(MatrixView::with_shape(&x, 600, D).unwrap()).unwrap();
     assert_eq!(l.n_resampled(), 0);
     let cb = l.codebook().unwrap();
     for j in 8..16 {
@@ -172,7 +177,7 @@ fn no_resampling_before_warmup() {
     // Resampling starts with the first batch after `warmup` descriptors (batch 128: the 4th).
     let (mut l, x) = unusable_atoms_learner(3 * 128);
     for (t, batch) in x.chunks(128 * D).enumerate() {
-        l.partial_fit(batch, D).unwrap();
+        l.partial_fit(MatrixView::new(batch, D).unwrap()).unwrap();
         if t < 3 {
             assert_eq!(l.n_resampled(), 0, "resampled during warm-up at step {t}");
         } else if t == 3 {
@@ -245,35 +250,36 @@ fn bad_input_is_rejected() {
     assert!(matches!(l.codebook(), Err(Error::NotFitted)));
     assert!(l.transform(&[0.0; D]).is_err());
     assert!(
-        l.partial_fit(&[], D)
+        l.partial_fit(MatrixView::new(&[], D).unwrap())
             .unwrap_err()
             .to_string()
             .contains("empty")
     );
+    // 100 values are not one descriptor: the view refuses them before the learner sees them.
+    let e = Error::from(MatrixView::with_shape(&[0.5; 100], 1, D).unwrap_err());
+    assert!(matches!(e, Error::Shape(_)), "{e}");
     assert!(
-        l.fit(&[0.5; 100], 1, D)
-            .unwrap_err()
-            .to_string()
-            .contains("dimension mismatch")
+        e.to_string().contains("100 values are not 1 rows of 128"),
+        "{e}"
     );
     let mut nan = vec![0.1f32; 2 * D];
     nan[3] = f32::INFINITY;
     assert!(
-        l.partial_fit(&nan, D)
+        l.partial_fit(MatrixView::new(&nan, D).unwrap())
             .unwrap_err()
             .to_string()
             .contains("non-finite")
     );
     assert!(
-        l.fit(&[0.0; 4 * D], 4, D)
+        l.fit(MatrixView::with_shape(&[0.0; 4 * D], 4, D).unwrap())
             .unwrap_err()
             .to_string()
             .contains("non-zero descriptors")
     );
     let x = sift_like(20, &SiftLikeConfig::default());
-    l.partial_fit(&x, D).unwrap();
+    l.partial_fit(MatrixView::new(&x, D).unwrap()).unwrap();
     assert!(
-        l.partial_fit(&x[..64], 64)
+        l.partial_fit(MatrixView::new(&x[..64], 64).unwrap())
             .unwrap_err()
             .to_string()
             .contains("dimension")

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use sparse_code::synth::{SiftLikeConfig, sift_like, write_f32};
-use sparse_code::{Codebook, DictConfig, DictionaryLearner, LassoConfig, encode};
+use sparse_code::{Codebook, DictConfig, DictionaryLearner, LassoConfig, MatrixView, encode};
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("sparse_code_{name}_{}", std::process::id()));
@@ -162,9 +162,13 @@ fn dictionary_learning_beats_sklearn_minibatch_and_spams_traindl() {
         init.clone(),
     )
     .unwrap();
-    shuffled.fit(train, n_train, d).unwrap();
+    shuffled
+        .fit(MatrixView::with_shape(train, n_train, d).unwrap())
+        .unwrap();
     let mut learner = DictionaryLearner::with_init(cfg, init.clone()).unwrap();
-    learner.fit(train, n_train, d).unwrap();
+    learner
+        .fit(MatrixView::with_shape(train, n_train, d).unwrap())
+        .unwrap();
     let ours = learner.codebook().unwrap();
     for j in 0..k {
         let norm: f32 = ours.atom(j).iter().map(|v| v * v).sum::<f32>().sqrt();
