@@ -16,22 +16,22 @@ fn bad_input_errors_name_field_and_value() {
     let (x, y) = toy();
     let one = vec![3u32; 6];
     let e = LinearSvm::new(LinearSvmConfig::default())
-        .fit(MatrixView::new(&x, 2).unwrap(), &one)
+        .fit(view(&x, 2), &one)
         .unwrap_err();
     assert!(matches!(e, Error::OneClass { class: 3 }), "{e}");
     let e = RbfSvm::new(RbfSvmConfig::default())
-        .fit(MatrixView::new(&x, 2).unwrap(), &one)
+        .fit(view(&x, 2), &one)
         .unwrap_err();
     assert!(matches!(e, Error::OneClass { class: 3 }), "{e}");
 
     let mut xn = x.clone();
     xn[5] = f32::NAN;
     let e = LinearSvm::new(LinearSvmConfig::default())
-        .fit(MatrixView::new(&xn, 2).unwrap(), &y)
+        .fit(view(&xn, 2), &y)
         .unwrap_err();
     assert!(matches!(e, Error::NonFinite { row: 2, col: 1, .. }), "{e}");
     let e = RbfSvm::new(RbfSvmConfig::default())
-        .fit(MatrixView::new(&xn, 2).unwrap(), &y)
+        .fit(view(&xn, 2), &y)
         .unwrap_err();
     assert!(matches!(e, Error::NonFinite { row: 2, col: 1, .. }), "{e}");
 
@@ -42,7 +42,7 @@ fn bad_input_errors_name_field_and_value() {
         "{e}"
     );
     let e = LinearSvm::new(LinearSvmConfig::default())
-        .fit(MatrixView::new(&x, 2).unwrap(), &y[..5])
+        .fit(view(&x, 2), &y[..5])
         .unwrap_err();
     assert!(
         matches!(
@@ -56,11 +56,11 @@ fn bad_input_errors_name_field_and_value() {
         "{e}"
     );
     let e = RbfSvm::new(RbfSvmConfig::default())
-        .fit(MatrixView::new(&x, 3).unwrap(), &y)
+        .fit(view(&x, 3), &y)
         .unwrap_err();
     assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let e = LinearSvm::new(LinearSvmConfig::default())
-        .fit(MatrixView::new(&[], 2).unwrap(), &[])
+        .fit(view(&[], 2), &[])
         .unwrap_err();
     assert!(matches!(e, Error::Empty { .. }), "{e}");
 
@@ -69,14 +69,14 @@ fn bad_input_errors_name_field_and_value() {
             c,
             ..Default::default()
         })
-        .fit(MatrixView::new(&x, 2).unwrap(), &y)
+        .fit(view(&x, 2), &y)
         .unwrap_err();
         assert!(e.to_string().starts_with(&format!("c = {c}")), "{e}");
         let e = RbfSvm::new(RbfSvmConfig {
             c,
             ..Default::default()
         })
-        .fit(MatrixView::new(&x, 2).unwrap(), &y)
+        .fit(view(&x, 2), &y)
         .unwrap_err();
         assert!(e.to_string().starts_with(&format!("c = {c}")), "{e}");
     }
@@ -85,7 +85,7 @@ fn bad_input_errors_name_field_and_value() {
             gamma,
             ..Default::default()
         })
-        .fit(MatrixView::new(&x, 2).unwrap(), &y)
+        .fit(view(&x, 2), &y)
         .unwrap_err();
         assert_eq!(
             e.to_string(),
@@ -96,44 +96,44 @@ fn bad_input_errors_name_field_and_value() {
         tol: 0.0,
         ..Default::default()
     })
-    .fit(MatrixView::new(&x, 2).unwrap(), &y)
+    .fit(view(&x, 2), &y)
     .unwrap_err();
     assert!(e.to_string().contains("tol = 0"), "{e}");
     let e = LinearSvm::new(LinearSvmConfig {
         bias: Some(-1.0),
         ..Default::default()
     })
-    .fit(MatrixView::new(&x, 2).unwrap(), &y)
+    .fit(view(&x, 2), &y)
     .unwrap_err();
     assert!(e.to_string().contains("bias = -1"), "{e}");
 
     // Predicting before fitting, and with the wrong width.
     assert!(matches!(
-        LinearSvm::new(LinearSvmConfig::default()).predict(MatrixView::new(&x, 2).unwrap()),
+        LinearSvm::new(LinearSvmConfig::default()).predict(view(&x, 2)),
         Err(Error::NotFitted)
     ));
     assert!(matches!(
-        RbfSvm::new(RbfSvmConfig::default()).predict(MatrixView::new(&x, 2).unwrap()),
+        RbfSvm::new(RbfSvmConfig::default()).predict(view(&x, 2)),
         Err(Error::NotFitted)
     ));
     let mut lin = LinearSvm::new(LinearSvmConfig::default());
-    lin.fit(MatrixView::new(&x, 2).unwrap(), &y).unwrap();
+    lin.fit(view(&x, 2), &y).unwrap();
     assert!(matches!(
-        lin.predict(MatrixView::new(&x, 3).unwrap()),
+        lin.predict(view(&x, 3)),
         Err(Error::DimensionMismatch { .. })
     ));
     assert!(matches!(
-        lin.predict(MatrixView::new(&[0.0, f32::INFINITY], 2).unwrap()),
+        lin.predict(view(&[0.0, f32::INFINITY], 2)),
         Err(Error::NonFinite { .. })
     ));
     let mut rbf = RbfSvm::new(RbfSvmConfig::default());
-    rbf.fit(MatrixView::new(&x, 2).unwrap(), &y).unwrap();
+    rbf.fit(view(&x, 2), &y).unwrap();
     assert!(matches!(
-        rbf.predict(MatrixView::new(&x[..6], 3).unwrap()),
+        rbf.predict(view(&x[..6], 3)),
         Err(Error::DimensionMismatch { .. })
     ));
     assert!(
-        rbf.predict_proba(MatrixView::new(&x, 2).unwrap()).is_err(),
+        rbf.predict_proba(view(&x, 2)).is_err(),
         "probabilities need probability = true"
     );
 
@@ -156,14 +156,12 @@ fn training_is_deterministic_across_thread_counts_and_cache_sizes() {
                 seed: 5,
                 ..Default::default()
             });
-            lin.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-                .unwrap();
+            lin.fit(ds.train(), &ds.ytr).unwrap();
             let mut rbf = RbfSvm::new(RbfSvmConfig {
                 cache_mb,
                 ..Default::default()
             });
-            rbf.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-                .unwrap();
+            rbf.fit(ds.train(), &ds.ytr).unwrap();
             (lin, rbf)
         })
     };
@@ -179,8 +177,7 @@ fn training_is_deterministic_across_thread_counts_and_cache_sizes() {
         seed: 6,
         ..Default::default()
     });
-    l4.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-        .unwrap();
+    l4.fit(ds.train(), &ds.ytr).unwrap();
     assert_ne!(l1.model(), l4.model());
 }
 
@@ -189,32 +186,20 @@ fn binary_decision_sign_and_decision_shapes() {
     let (x, y) = toy();
     let y2: Vec<u32> = y.iter().map(|&c| u32::from(c == 2) + 5).collect(); // classes 5, 6
     let mut lin = LinearSvm::new(LinearSvmConfig::default());
-    lin.fit(MatrixView::new(&x, 2).unwrap(), &y2).unwrap();
-    let dv = lin
-        .decision_function(MatrixView::new(&x, 2).unwrap())
-        .unwrap();
+    lin.fit(view(&x, 2), &y2).unwrap();
+    let dv = lin.decision_function(view(&x, 2)).unwrap();
     assert_eq!(dv.len(), 6);
-    let pred = lin.predict(MatrixView::new(&x, 2).unwrap()).unwrap();
+    let pred = lin.predict(view(&x, 2)).unwrap();
     for (d, p) in dv.iter().zip(&pred) {
         assert_eq!(*p, if *d > 0.0 { 6 } else { 5 });
     }
     let mut rbf = RbfSvm::new(RbfSvmConfig::default());
-    rbf.fit(MatrixView::new(&x, 2).unwrap(), &y).unwrap();
-    assert_eq!(
-        rbf.decision_function(MatrixView::new(&x, 2).unwrap())
-            .unwrap()
-            .len(),
-        6 * 3
-    );
-    assert_eq!(rbf.predict(MatrixView::new(&x, 2).unwrap()).unwrap(), y);
+    rbf.fit(view(&x, 2), &y).unwrap();
+    assert_eq!(rbf.decision_function(view(&x, 2)).unwrap().len(), 6 * 3);
+    assert_eq!(rbf.predict(view(&x, 2)).unwrap(), y);
     let mut lin3 = LinearSvm::new(LinearSvmConfig::default());
-    lin3.fit(MatrixView::new(&x, 2).unwrap(), &y).unwrap();
-    assert_eq!(
-        lin3.decision_function(MatrixView::new(&x, 2).unwrap())
-            .unwrap()
-            .len(),
-        6 * 3
-    );
+    lin3.fit(view(&x, 2), &y).unwrap();
+    assert_eq!(lin3.decision_function(view(&x, 2)).unwrap().len(), 6 * 3);
 }
 
 /// Three categories × 6 grasp point labels; each (category, label) pair is one
@@ -266,13 +251,8 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
         ..Default::default()
     };
     let mut clf = TwoLayerClassifier::new(cfg);
-    clf.fit(
-        MatrixView::new(&xtr, d).unwrap(),
-        &ctr,
-        &ltr,
-        geometry.clone(),
-    )
-    .unwrap();
+    clf.fit(view(&xtr, d), &ctr, &ltr, geometry.clone())
+        .unwrap();
 
     // One grasp = the 10 test images of one (category, label).
     let n_classes = 18;
@@ -283,9 +263,7 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
             .iter()
             .flat_map(|&i| xte[i * d..(i + 1) * d].iter().copied())
             .collect();
-        let dec = clf
-            .predict_group(MatrixView::new(&group, d).unwrap())
-            .unwrap();
+        let dec = clf.predict_group(view(&group, d)).unwrap();
         assert_eq!(dec.image_categories.len(), rows.len());
         if let Some(c) = dec.category {
             decided += 1;
@@ -315,8 +293,8 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
     assert_eq!(back, clf);
     let g: Vec<f32> = xte[..5 * d].to_vec();
     assert_eq!(
-        back.predict_group(MatrixView::new(&g, d).unwrap()).unwrap(),
-        clf.predict_group(MatrixView::new(&g, d).unwrap()).unwrap()
+        back.predict_group(view(&g, d)).unwrap(),
+        clf.predict_group(view(&g, d)).unwrap()
     );
 
     // Version mismatch, corruption, truncation, foreign files, wrong kind.
@@ -361,18 +339,13 @@ fn two_layer_input_errors_and_layer1_columns() {
     let (xtr, d, ctr, ltr, xte, _, _, geometry) = garments();
     let mut clf = TwoLayerClassifier::new(TwoLayerConfig::default());
     assert!(matches!(
-        clf.predict_group(MatrixView::new(&xte[..d], d).unwrap()),
+        clf.predict_group(view(&xte[..d], d)),
         Err(Error::NotFitted)
     ));
     let mut bad = ltr.clone();
     bad[0] = 7;
     let e = clf
-        .fit(
-            MatrixView::new(&xtr, d).unwrap(),
-            &ctr,
-            &bad,
-            geometry.clone(),
-        )
+        .fit(view(&xtr, d), &ctr, &bad, geometry.clone())
         .unwrap_err();
     assert!(
         matches!(
@@ -385,33 +358,18 @@ fn two_layer_input_errors_and_layer1_columns() {
         "{e}"
     );
     let e = clf
-        .fit(
-            MatrixView::new(&xtr, d).unwrap(),
-            &ctr,
-            &ltr,
-            geometry[..2].to_vec(),
-        )
+        .fit(view(&xtr, d), &ctr, &ltr, geometry[..2].to_vec())
         .unwrap_err();
     assert!(matches!(e, Error::Category { category: 2, .. }), "{e}");
     let e = clf
-        .fit(
-            MatrixView::new(&xtr, d).unwrap(),
-            &ctr[1..],
-            &ltr,
-            geometry.clone(),
-        )
+        .fit(view(&xtr, d), &ctr[1..], &ltr, geometry.clone())
         .unwrap_err();
     assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let e = TwoLayerClassifier::new(TwoLayerConfig {
         vote_threshold: 0.0,
         ..Default::default()
     })
-    .fit(
-        MatrixView::new(&xtr, d).unwrap(),
-        &ctr,
-        &ltr,
-        geometry.clone(),
-    )
+    .fit(view(&xtr, d), &ctr, &ltr, geometry.clone())
     .unwrap_err();
     assert!(e.to_string().contains("vote_threshold = 0"), "{e}");
 
@@ -420,15 +378,12 @@ fn two_layer_input_errors_and_layer1_columns() {
         layer1_features: Layer1Features::Columns { start: 0, len: 32 },
         ..Default::default()
     });
-    clf.fit(MatrixView::new(&xtr, d).unwrap(), &ctr, &ltr, geometry)
-        .unwrap();
+    clf.fit(view(&xtr, d), &ctr, &ltr, geometry).unwrap();
     assert_eq!(clf.layer1().unwrap().model().unwrap().n_features, 32);
-    let dec = clf
-        .predict_group(MatrixView::new(&xte[..3 * d], d).unwrap())
-        .unwrap();
+    let dec = clf.predict_group(view(&xte[..3 * d], d)).unwrap();
     assert_eq!(dec.image_categories.len(), 3);
     assert!(matches!(
-        clf.predict_group(MatrixView::new(&xte[..3 * (d - 1)], d - 1).unwrap()),
+        clf.predict_group(view(&xte[..3 * (d - 1)], d - 1)),
         Err(Error::DimensionMismatch { .. })
     ));
 }

@@ -7,7 +7,7 @@
 
 mod common;
 
-use classifier::{FeatureMatrix, LinearSolver, LinearSvm, LinearSvmConfig, Loss, MatrixView};
+use classifier::{FeatureMatrix, LinearSolver, LinearSvm, LinearSvmConfig, Loss};
 use common::*;
 
 fn fit(ds: &Dataset, solver: LinearSolver, loss: Loss, c: f64, bias: Option<f64>) -> LinearSvm {
@@ -20,8 +20,7 @@ fn fit(ds: &Dataset, solver: LinearSolver, loss: Loss, c: f64, bias: Option<f64>
         solver,
         ..Default::default()
     });
-    s.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-        .unwrap();
+    s.fit(ds.train(), &ds.ytr).unwrap();
     s
 }
 
@@ -42,12 +41,8 @@ fn agree(ds: &Dataset, loss: Loss, c: f64, bias: Option<f64>) {
         );
     }
     let (dj, dsg) = (
-        joint
-            .decision_function(MatrixView::new(&ds.xte, ds.d).unwrap())
-            .unwrap(),
-        single
-            .decision_function(MatrixView::new(&ds.xte, ds.d).unwrap())
-            .unwrap(),
+        joint.decision_function(ds.test()).unwrap(),
+        single.decision_function(ds.test()).unwrap(),
     );
     let max_diff = dj
         .iter()
@@ -60,10 +55,7 @@ fn agree(ds: &Dataset, loss: Loss, c: f64, bias: Option<f64>) {
     );
     assert!(max_diff < 5e-4, "decision values differ by {max_diff}");
     assert_eq!(
-        joint
-            .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
-            .unwrap()
-            .len(),
+        joint.predict(ds.test()).unwrap().len(),
         ds.yte.len(),
         "one prediction per test image"
     );
@@ -117,7 +109,7 @@ fn joint_dense_and_csr_rows_give_the_same_models() {
         s.fit_matrix(x, &ds.ytr).unwrap();
         s
     };
-    let dense = fit(MatrixView::new(&ds.xtr, ds.d).unwrap().into());
+    let dense = fit(ds.train().into());
     let csr = fit(FeatureMatrix::csr(&indptr, &indices, &values, ds.d).unwrap());
     // Same margins bit for bit (dense rows are compacted to their non-zeros); only
     // `‖x_i‖²` is summed in another order, so the iterates differ in the last digits.
@@ -138,11 +130,8 @@ fn joint_dense_and_csr_rows_give_the_same_models() {
         assert_eq!(a.n_support, b.n_support);
     }
     assert_eq!(
-        dense
-            .predict(MatrixView::new(&ds.xtr, ds.d).unwrap())
-            .unwrap(),
-        csr.predict(MatrixView::new(&ds.xtr, ds.d).unwrap())
-            .unwrap()
+        dense.predict(ds.train()).unwrap(),
+        csr.predict(ds.train()).unwrap()
     );
 }
 
@@ -155,8 +144,7 @@ fn joint_respects_max_iter_per_class() {
         solver: LinearSolver::DualCdJoint,
         ..Default::default()
     });
-    s.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-        .unwrap();
+    s.fit(ds.train(), &ds.ytr).unwrap();
     for m in &s.model().unwrap().machines {
         assert_eq!(m.iterations, 3);
     }
@@ -177,8 +165,7 @@ fn joint_groups_are_deterministic_across_thread_counts() {
                     solver: LinearSolver::DualCdJoint,
                     ..Default::default()
                 });
-                s.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-                    .unwrap();
+                s.fit(ds.train(), &ds.ytr).unwrap();
                 s
             })
     };

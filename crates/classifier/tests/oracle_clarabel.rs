@@ -3,9 +3,7 @@
 
 mod common;
 
-use classifier::{
-    LinearSolver, LinearSvm, LinearSvmConfig, Loss, MatrixView, RbfSolver, RbfSvm, RbfSvmConfig,
-};
+use classifier::{LinearSolver, LinearSvm, LinearSvmConfig, Loss, RbfSolver, RbfSvm, RbfSvmConfig};
 use common::*;
 
 /// 300 digits of the two most confusable classes (3 vs 8) plus a third class.
@@ -47,7 +45,7 @@ fn smo_matches_clarabel_dual_objective() {
                     solver,
                     ..Default::default()
                 });
-                s.fit(MatrixView::new(xs, d).unwrap(), ys).unwrap();
+                s.fit(view(xs, d), ys).unwrap();
                 s
             };
             let smo = fit(RbfSolver::Smo);
@@ -74,8 +72,8 @@ fn smo_matches_clarabel_dual_objective() {
                 pe.rho
             );
             // Same classifier on the training set.
-            let a = smo.predict(MatrixView::new(xs, d).unwrap()).unwrap();
-            let b = exact.predict(MatrixView::new(xs, d).unwrap()).unwrap();
+            let a = smo.predict(view(xs, d)).unwrap();
+            let b = exact.predict(view(xs, d)).unwrap();
             let agree = a.iter().zip(&b).filter(|(p, q)| p == q).count();
             assert!(agree as f64 >= 0.99 * a.len() as f64);
         }
@@ -97,7 +95,7 @@ fn dual_cd_matches_clarabel_dual_objective() {
                     solver,
                     ..Default::default()
                 });
-                s.fit(MatrixView::new(&x, ds.d).unwrap(), &y).unwrap();
+                s.fit(view(&x, ds.d), &y).unwrap();
                 s
             };
             let cd = fit(LinearSolver::DualCd);

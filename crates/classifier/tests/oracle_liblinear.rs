@@ -3,9 +3,7 @@
 
 mod common;
 
-use classifier::{
-    FeatureMatrix, LinearSolver, LinearSvm, LinearSvmConfig, Loss, MatrixView, Multiclass,
-};
+use classifier::{FeatureMatrix, LinearSolver, LinearSvm, LinearSvmConfig, Loss, Multiclass};
 use common::*;
 use serde_json::json;
 
@@ -34,11 +32,8 @@ fn compare_solver(
         solver,
         ..Default::default()
     });
-    svm.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-        .unwrap();
-    let pred = svm
-        .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
-        .unwrap();
+    svm.fit(ds.train(), &ds.ytr).unwrap();
+    let pred = svm.predict(ds.test()).unwrap();
     let acc = accuracy(&pred, &ds.yte);
     let lib_acc = lib["accuracy"].as_f64().unwrap();
     println!("{solver:?} {loss:?} C={c}: ours {acc:.3} %, LIBLINEAR {lib_acc:.3} %");
@@ -119,9 +114,7 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
         ..Default::default()
     };
     let mut dense = LinearSvm::new(cfg.clone());
-    dense
-        .fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-        .unwrap();
+    dense.fit(ds.train(), &ds.ytr).unwrap();
     let mut sparse = LinearSvm::new(cfg);
     sparse
         .fit_matrix(
@@ -139,12 +132,8 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
         assert!((a.dual_objective - b.dual_objective).abs() <= 1e-9 * a.dual_objective.abs());
     }
     assert_eq!(
-        dense
-            .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
-            .unwrap(),
-        sparse
-            .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
-            .unwrap()
+        dense.predict(ds.test()).unwrap(),
+        sparse.predict(ds.test()).unwrap()
     );
 }
 
@@ -152,9 +141,7 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
 fn cs_primal(svm: &LinearSvm, ds: &Dataset, c: f64) -> f64 {
     let m = svm.model().unwrap();
     let k = m.classes.len();
-    let dv = svm
-        .decision_function(MatrixView::new(&ds.xtr, ds.d).unwrap())
-        .unwrap();
+    let dv = svm.decision_function(ds.train()).unwrap();
     let ww: f64 = m
         .machines
         .iter()
@@ -187,13 +174,8 @@ fn crammer_singer_matches_liblinear() {
             multiclass: Multiclass::CrammerSinger,
             ..Default::default()
         });
-        svm.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-            .unwrap();
-        let acc = accuracy(
-            &svm.predict(MatrixView::new(&ds.xte, ds.d).unwrap())
-                .unwrap(),
-            &ds.yte,
-        );
+        svm.fit(ds.train(), &ds.ytr).unwrap();
+        let acc = accuracy(&svm.predict(ds.test()).unwrap(), &ds.yte);
         let lib_acc = lib["accuracy"].as_f64().unwrap();
         let primal = cs_primal(&svm, &ds, c);
         let lib_primal = lib["primal_cs"].as_f64().unwrap();

@@ -4,7 +4,7 @@
 
 mod common;
 
-use classifier::{MatrixView, RbfSvm, RbfSvmConfig};
+use classifier::{RbfSvm, RbfSvmConfig};
 use common::*;
 use serde_json::json;
 
@@ -20,11 +20,8 @@ fn compare(dir: &std::path::Path, ds: &Dataset, c: f64, gamma: f64) -> RbfSvm {
         tol: 1e-3,
         ..Default::default()
     });
-    svm.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-        .unwrap();
-    let pred = svm
-        .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
-        .unwrap();
+    svm.fit(ds.train(), &ds.ytr).unwrap();
+    let pred = svm.predict(ds.test()).unwrap();
     let acc = accuracy(&pred, &ds.yte);
     let lib_acc = lib["accuracy"].as_f64().unwrap();
     let model = svm.model().unwrap();
@@ -104,11 +101,8 @@ fn platt_probabilities_agree_with_libsvm() {
         probability: true,
         ..Default::default()
     });
-    svm.fit(MatrixView::new(&ds.xtr, ds.d).unwrap(), &ds.ytr)
-        .unwrap();
-    let p = svm
-        .predict_proba(MatrixView::new(&ds.xte, ds.d).unwrap())
-        .unwrap();
+    svm.fit(ds.train(), &ds.ytr).unwrap();
+    let p = svm.predict_proba(ds.test()).unwrap();
     let k = 10;
     let labels: Vec<usize> = lib["labels"]
         .as_array()
@@ -130,9 +124,7 @@ fn platt_probabilities_agree_with_libsvm() {
     println!("mean |p − p_LIBSVM| = {mad:.4}");
     assert!(mad < 0.01, "mean absolute probability difference {mad}");
     // Most probable class agrees with the vote on nearly every test image.
-    let pred = svm
-        .predict(MatrixView::new(&ds.xte, ds.d).unwrap())
-        .unwrap();
+    let pred = svm.predict(ds.test()).unwrap();
     let agree = p
         .chunks(k)
         .zip(&pred)

@@ -4,6 +4,11 @@ use classifier::{CodesView, Error, MatrixView, PyramidConfig, ShapeError, spatia
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// `codes` as rows of `k` atoms (the tests' buffers hold whole rows).
+fn view(codes: &[f32], k: usize) -> MatrixView<'_> {
+    MatrixView::new(codes, k).unwrap()
+}
+
 #[test]
 fn hand_computed_two_levels() {
     let codes = [1.0, -2.0, -3.0, 0.5, 0.5, 0.25];
@@ -12,12 +17,7 @@ fn hand_computed_two_levels() {
         levels: vec![1, 2],
         normalize: false,
     };
-    let r = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&codes, 2).unwrap()),
-        &pos,
-        &cfg,
-    )
-    .unwrap();
+    let r = spatial_pyramid_pool(CodesView::Dense(view(&codes, 2)), &pos, &cfg).unwrap();
     // Level 1: max |w| overall; level 2 row-major cells (y outer): (0,0), (1,0), (0,1) empty, (1,1).
     assert_eq!(r, vec![3.0, 2.0, 1.0, 2.0, 3.0, 0.5, 0.0, 0.0, 0.5, 0.25]);
 
@@ -25,12 +25,7 @@ fn hand_computed_two_levels() {
         levels: vec![1, 2],
         normalize: true,
     };
-    let n = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&codes, 2).unwrap()),
-        &pos,
-        &cfg,
-    )
-    .unwrap();
+    let n = spatial_pyramid_pool(CodesView::Dense(view(&codes, 2)), &pos, &cfg).unwrap();
     let norm = (9.0f64 + 4.0 + 1.0 + 4.0 + 9.0 + 0.25 + 0.25 + 0.0625).sqrt();
     for (a, b) in n.iter().zip(&r) {
         assert!((*a as f64 - *b as f64 / norm).abs() < 1e-7);
@@ -43,7 +38,7 @@ fn default_pyramid_is_21k_with_unit_norm_and_fine_cells() {
     // One descriptor at (0.9, 0.2): 4×4 cell x = 3, y = 0 → cell 3 of level 4.
     let codes = [0.0, 2.0, 0.0];
     let r = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&codes, k).unwrap()),
+        CodesView::Dense(view(&codes, k)),
         &[[0.9, 0.2]],
         &PyramidConfig::default(),
     )
@@ -76,12 +71,7 @@ fn csr_equals_dense_and_no_descriptors_gives_zeros() {
         pos.push([rng.random::<f32>(), rng.random::<f32>()]);
     }
     let cfg = PyramidConfig::default();
-    let a = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&dense, k).unwrap()),
-        &pos,
-        &cfg,
-    )
-    .unwrap();
+    let a = spatial_pyramid_pool(CodesView::Dense(view(&dense, k)), &pos, &cfg).unwrap();
     let b = spatial_pyramid_pool(
         CodesView::Csr {
             indptr: &indptr,
@@ -94,37 +84,28 @@ fn csr_equals_dense_and_no_descriptors_gives_zeros() {
     )
     .unwrap();
     assert_eq!(a, b);
-    let empty = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&[], k).unwrap()),
-        &[],
-        &cfg,
-    )
-    .unwrap();
+    let empty = spatial_pyramid_pool(CodesView::Dense(view(&[], k)), &[], &cfg).unwrap();
     assert_eq!(empty, vec![0.0; 21 * k]);
 }
 
 #[test]
 fn bad_inputs_are_errors() {
     let cfg = PyramidConfig::default();
-    let e = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&[1.0, 2.0], 2).unwrap()),
-        &[[1.5, 0.0]],
-        &cfg,
-    )
-    .unwrap_err();
+    let e = spatial_pyramid_pool(CodesView::Dense(view(&[1.0, 2.0], 2)), &[[1.5, 0.0]], &cfg)
+        .unwrap_err();
     assert!(
         matches!(e, Error::PositionOutOfCrop { index: 0, .. }),
         "{e}"
     );
     let e = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&[1.0, 2.0], 2).unwrap()),
+        CodesView::Dense(view(&[1.0, 2.0], 2)),
         &[[f32::NAN, 0.0]],
         &cfg,
     )
     .unwrap_err();
     assert!(matches!(e, Error::PositionOutOfCrop { .. }), "{e}");
     let e = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&[1.0, f32::NAN], 2).unwrap()),
+        CodesView::Dense(view(&[1.0, f32::NAN], 2)),
         &[[0.5, 0.5]],
         &cfg,
     )
@@ -136,23 +117,14 @@ fn bad_inputs_are_errors() {
         matches!(e, Error::Shape(ShapeError::PartialRow { len: 3, cols: 2 })),
         "{e}"
     );
-    let e = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&[1.0, 2.0], 2).unwrap()),
-        &[],
-        &cfg,
-    )
-    .unwrap_err();
+    let e = spatial_pyramid_pool(CodesView::Dense(view(&[1.0, 2.0], 2)), &[], &cfg).unwrap_err();
     assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
     let bad = PyramidConfig {
         levels: vec![1, 0],
         normalize: true,
     };
-    let e = spatial_pyramid_pool(
-        CodesView::Dense(MatrixView::new(&[1.0], 1).unwrap()),
-        &[[0.5, 0.5]],
-        &bad,
-    )
-    .unwrap_err();
+    let e =
+        spatial_pyramid_pool(CodesView::Dense(view(&[1.0], 1)), &[[0.5, 0.5]], &bad).unwrap_err();
     assert!(e.to_string().contains("levels = 0"), "{e}");
     let e = spatial_pyramid_pool(
         CodesView::Csr {

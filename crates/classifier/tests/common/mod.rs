@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use classifier::{CodesView, PyramidConfig, spatial_pyramid_pool};
+use classifier::{CodesView, MatrixView, PyramidConfig, spatial_pyramid_pool};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -14,6 +14,23 @@ pub struct Dataset {
     pub xte: Vec<f32>,
     pub yte: Vec<u32>,
     pub d: usize,
+}
+
+impl Dataset {
+    /// The training rows.
+    pub fn train(&self) -> MatrixView<'_> {
+        view(&self.xtr, self.d)
+    }
+
+    /// The test rows.
+    pub fn test(&self) -> MatrixView<'_> {
+        view(&self.xte, self.d)
+    }
+}
+
+/// `x` as rows of `d` values (the tests' buffers hold whole rows).
+pub fn view(x: &[f32], d: usize) -> MatrixView<'_> {
+    MatrixView::new(x, d).unwrap()
 }
 
 /// A fresh directory under the system temp dir, removed when the value drops.
