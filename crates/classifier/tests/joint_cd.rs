@@ -20,7 +20,7 @@ fn fit(ds: &Dataset, solver: LinearSolver, loss: Loss, c: f64, bias: Option<f64>
         solver,
         ..Default::default()
     });
-    s.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+    s.fit(ds.train(), &ds.ytr).unwrap();
     s
 }
 
@@ -41,8 +41,8 @@ fn agree(ds: &Dataset, loss: Loss, c: f64, bias: Option<f64>) {
         );
     }
     let (dj, dsg) = (
-        joint.decision_function(&ds.xte, ds.d).unwrap(),
-        single.decision_function(&ds.xte, ds.d).unwrap(),
+        joint.decision_function(ds.test()).unwrap(),
+        single.decision_function(ds.test()).unwrap(),
     );
     let max_diff = dj
         .iter()
@@ -55,7 +55,7 @@ fn agree(ds: &Dataset, loss: Loss, c: f64, bias: Option<f64>) {
     );
     assert!(max_diff < 5e-4, "decision values differ by {max_diff}");
     assert_eq!(
-        joint.predict(&ds.xte, ds.d).unwrap().len(),
+        joint.predict(ds.test()).unwrap().len(),
         ds.yte.len(),
         "one prediction per test image"
     );
@@ -109,7 +109,7 @@ fn joint_dense_and_csr_rows_give_the_same_models() {
         s.fit_matrix(x, &ds.ytr).unwrap();
         s
     };
-    let dense = fit(FeatureMatrix::dense(&ds.xtr, ds.d).unwrap());
+    let dense = fit(ds.train().into());
     let csr = fit(FeatureMatrix::csr(&indptr, &indices, &values, ds.d).unwrap());
     // Same margins bit for bit (dense rows are compacted to their non-zeros); only
     // `‖x_i‖²` is summed in another order, so the iterates differ in the last digits.
@@ -130,8 +130,8 @@ fn joint_dense_and_csr_rows_give_the_same_models() {
         assert_eq!(a.n_support, b.n_support);
     }
     assert_eq!(
-        dense.predict(&ds.xtr, ds.d).unwrap(),
-        csr.predict(&ds.xtr, ds.d).unwrap()
+        dense.predict(ds.train()).unwrap(),
+        csr.predict(ds.train()).unwrap()
     );
 }
 
@@ -144,7 +144,7 @@ fn joint_respects_max_iter_per_class() {
         solver: LinearSolver::DualCdJoint,
         ..Default::default()
     });
-    s.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+    s.fit(ds.train(), &ds.ytr).unwrap();
     for m in &s.model().unwrap().machines {
         assert_eq!(m.iterations, 3);
     }
@@ -165,7 +165,7 @@ fn joint_groups_are_deterministic_across_thread_counts() {
                     solver: LinearSolver::DualCdJoint,
                     ..Default::default()
                 });
-                s.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+                s.fit(ds.train(), &ds.ytr).unwrap();
                 s
             })
     };

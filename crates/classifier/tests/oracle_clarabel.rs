@@ -45,7 +45,7 @@ fn smo_matches_clarabel_dual_objective() {
                     solver,
                     ..Default::default()
                 });
-                s.fit(xs, d, ys).unwrap();
+                s.fit(view(xs, d), ys).unwrap();
                 s
             };
             let smo = fit(RbfSolver::Smo);
@@ -72,8 +72,8 @@ fn smo_matches_clarabel_dual_objective() {
                 pe.rho
             );
             // Same classifier on the training set.
-            let a = smo.predict(xs, d).unwrap();
-            let b = exact.predict(xs, d).unwrap();
+            let a = smo.predict(view(xs, d)).unwrap();
+            let b = exact.predict(view(xs, d)).unwrap();
             let agree = a.iter().zip(&b).filter(|(p, q)| p == q).count();
             assert!(agree as f64 >= 0.99 * a.len() as f64);
         }
@@ -95,7 +95,7 @@ fn dual_cd_matches_clarabel_dual_objective() {
                     solver,
                     ..Default::default()
                 });
-                s.fit(&x, ds.d, &y).unwrap();
+                s.fit(view(&x, ds.d), &y).unwrap();
                 s
             };
             let cd = fit(LinearSolver::DualCd);

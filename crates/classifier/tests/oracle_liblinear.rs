@@ -32,8 +32,8 @@ fn compare_solver(
         solver,
         ..Default::default()
     });
-    svm.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
-    let pred = svm.predict(&ds.xte, ds.d).unwrap();
+    svm.fit(ds.train(), &ds.ytr).unwrap();
+    let pred = svm.predict(ds.test()).unwrap();
     let acc = accuracy(&pred, &ds.yte);
     let lib_acc = lib["accuracy"].as_f64().unwrap();
     println!("{solver:?} {loss:?} C={c}: ours {acc:.3} %, LIBLINEAR {lib_acc:.3} %");
@@ -114,7 +114,7 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
         ..Default::default()
     };
     let mut dense = LinearSvm::new(cfg.clone());
-    dense.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
+    dense.fit(ds.train(), &ds.ytr).unwrap();
     let mut sparse = LinearSvm::new(cfg);
     sparse
         .fit_matrix(
@@ -132,8 +132,8 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
         assert!((a.dual_objective - b.dual_objective).abs() <= 1e-9 * a.dual_objective.abs());
     }
     assert_eq!(
-        dense.predict(&ds.xte, ds.d).unwrap(),
-        sparse.predict(&ds.xte, ds.d).unwrap()
+        dense.predict(ds.test()).unwrap(),
+        sparse.predict(ds.test()).unwrap()
     );
 }
 
@@ -141,7 +141,7 @@ fn scspm_shaped_matches_liblinear_dense_and_sparse() {
 fn cs_primal(svm: &LinearSvm, ds: &Dataset, c: f64) -> f64 {
     let m = svm.model().unwrap();
     let k = m.classes.len();
-    let dv = svm.decision_function(&ds.xtr, ds.d).unwrap();
+    let dv = svm.decision_function(ds.train()).unwrap();
     let ww: f64 = m
         .machines
         .iter()
@@ -174,8 +174,8 @@ fn crammer_singer_matches_liblinear() {
             multiclass: Multiclass::CrammerSinger,
             ..Default::default()
         });
-        svm.fit(&ds.xtr, ds.d, &ds.ytr).unwrap();
-        let acc = accuracy(&svm.predict(&ds.xte, ds.d).unwrap(), &ds.yte);
+        svm.fit(ds.train(), &ds.ytr).unwrap();
+        let acc = accuracy(&svm.predict(ds.test()).unwrap(), &ds.yte);
         let lib_acc = lib["accuracy"].as_f64().unwrap();
         let primal = cs_primal(&svm, &ds, c);
         let lib_primal = lib["primal_cs"].as_f64().unwrap();
