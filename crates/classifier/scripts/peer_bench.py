@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Side-by-side training / prediction timings: this crate vs. LIBLINEAR, scikit-learn
-LinearSVC (linear) and LIBSVM with one thread (RBF), on the same data in one run.
+LinearSVC (linear), LIBSVM with one thread and scikit-learn's SVC (RBF), on the same data in
+one run.
 
     cargo build --release -p classifier --example svm_peer
-    python3 crates/classifier/scripts/peer_bench.py TARGET_DIR/release/examples/svm_peer [--big]
+    python3 crates/classifier/scripts/peer_bench.py TARGET_DIR/release/examples/svm_peer [--big] [--skip-digits] [--rbf-only]
 
 Each timing is the best of `REPEATS` runs (the machine is shared and noisy); ratios
 are peer time / our time (> 1 means we are faster). Ours is run with RAYON_NUM_THREADS
@@ -68,7 +69,23 @@ def rbf_peer(d, c, g, tol, repeats=REPEATS):
     t, m = best(lambda: svm_oracle.captured(lambda: svm_train(prob, svm_parameter(f"-s 0 -t 2 -c {c} -g {g} -e {tol} -m 200 -q")))[0], repeats)
     t0 = time.perf_counter()
     (p, acc, _), _, _ = svm_oracle.captured(lambda: svm_predict(yte.astype(np.float64), svm_oracle.to_csr(xte), m, "-q"))
-    return {"libsvm_1thread": {"train_seconds": t, "predict_seconds": time.perf_counter() - t0, "accuracy": acc[0], "total_sv": m.get_nr_sv()}}
+    res = {"libsvm_1thread": {"train_seconds": t, "predict_seconds": time.perf_counter() - t0, "accuracy": acc[0], "total_sv": m.get_nr_sv()}}
+    # scikit-learn's SVC bundles its own (single-threaded) build of LIBSVM, the one most users
+    # have; the OpenMP build of libsvm-official is far slower here even at one thread.
+    from sklearn.svm import SVC
+    import scipy.sparse
+    svc = SVC(C=c, kernel="rbf", gamma=g, tol=tol, cache_size=200, shrinking=True)
+    # Dense or CSR input, whichever trains faster (pooled codes are ~6 % non-zero).
+    t_dense, _ = best(lambda: svc.fit(xtr, ytr), repeats)
+    xs, xs_te = scipy.sparse.csr_matrix(xtr), scipy.sparse.csr_matrix(xte)
+    t_csr, _ = best(lambda: svc.fit(xs, ytr), repeats)
+    t, (x_fit, x_te) = min((t_dense, (xtr, xte)), (t_csr, (xs, xs_te)), key=lambda e: e[0])
+    svc.fit(x_fit, ytr)
+    t0 = time.perf_counter()
+    acc = 100.0 * float(np.mean(svc.predict(x_te) == yte))
+    res["sklearn_svc"] = {"train_seconds": t, "predict_seconds": time.perf_counter() - t0, "accuracy": acc,
+                          "total_sv": int(svc.n_support_.sum())}
+    return res
 
 
 def interleaved(peers_fn, ours_fn, reps):
@@ -110,30 +127,32 @@ def main():
     if "--skip-digits" in argv:
         n_test = 0
     else:
-        digits_reports(binary, dg, n_test)
-    scspm_reports(binary, tmp, big)
+        digits_reports(binary, dg, n_test, "--rbf-only" in argv)
+    scspm_reports(binary, tmp, big, "--rbf-only" in argv)
     shutil.rmtree(tmp, ignore_errors=True)
 
 
-def digits_reports(binary, dg, n_test):
-    report("digits, linear, C = 1, L2 loss, tol 0.1, bias 1", n_test, linear_peers(dg, 1, 0.1),
-           {f"ours_{t}thread": ours(binary, dg, ["linear", 1, 0.1], t) for t in (1, 2)})
+def digits_reports(binary, dg, n_test, rbf_only=False):
+    if not rbf_only:
+        report("digits, linear, C = 1, L2 loss, tol 0.1, bias 1", n_test, linear_peers(dg, 1, 0.1),
+               {f"ours_{t}thread": ours(binary, dg, ["linear", 1, 0.1], t) for t in (1, 2)})
     report("digits, RBF, C = 1, gamma = 0.1, tol 1e-3", n_test, rbf_peer(dg, 1, 0.1, 1e-3),
            {f"ours_{t}thread": ours(binary, dg, ["rbf", 1, 0.1, 1e-3], t) for t in (1, 2)})
 
 
 
-def scspm_reports(binary, tmp, big):
+def scspm_reports(binary, tmp, big, rbf_only=False):
     # ScSPM-shaped: k = 1024 atoms -> 21,504 dims. --big: the issue's 3,000 images x 50
     # classes (linear) and 600 x 3 classes (RBF); default: a third of the images.
     n_tr, n_cls = (60, 50) if big else (20, 50)
     reps = 3
-    ds = os.path.join(tmp, "scspm_linear")
-    subprocess.run([binary, "gen-scspm", ds, str(n_tr), "10", str(n_cls), "1024", "0.05"], check=True)
-    n_test = svm_oracle.load(ds)[3].shape[0]
-    peers, mine = interleaved(lambda: linear_peers(ds, 1, 0.1, 1),
-                              lambda: {f"ours_{t}thread": ours(binary, ds, ["linear", 1, 0.1], t, 1) for t in (1, 2)}, reps)
-    report(f"ScSPM-shaped {n_tr * n_cls} x 21504, {n_cls} classes, linear, C = 1, tol 0.1", n_test, peers, mine)
+    if not rbf_only:
+        ds = os.path.join(tmp, "scspm_linear")
+        subprocess.run([binary, "gen-scspm", ds, str(n_tr), "10", str(n_cls), "1024", "0.05"], check=True)
+        n_test = svm_oracle.load(ds)[3].shape[0]
+        peers, mine = interleaved(lambda: linear_peers(ds, 1, 0.1, 1),
+                                  lambda: {f"ours_{t}thread": ours(binary, ds, ["linear", 1, 0.1], t, 1) for t in (1, 2)}, reps)
+        report(f"ScSPM-shaped {n_tr * n_cls} x 21504, {n_cls} classes, linear, C = 1, tol 0.1", n_test, peers, mine)
     n_rbf = 200 if big else 100
     ds = os.path.join(tmp, "scspm_rbf")
     subprocess.run([binary, "gen-scspm", ds, str(n_rbf), "50", "3", "1024", "0.05"], check=True)
