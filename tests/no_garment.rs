@@ -16,6 +16,9 @@ use drape::pipeline::train::{dataset_features, train};
 use drape::pipeline::{Model, PipelineConfig};
 use drape::progress::Progress;
 use drape::variation::Variation;
+
+/// Vertices and triangles.
+type Arrays = cloth_sim::obj::Mesh;
 use std::path::PathBuf;
 
 const W: u32 = 320;
@@ -73,7 +76,7 @@ fn image(f: &DepthFrame, source: &str) -> DepthImage {
 
 /// Frames of a scene of meshes seen by `n` cameras 1.5 m away, around it at ± 30°, with the
 /// Kinect model.
-fn scene(meshes: &[(Vec<[f32; 3]>, Vec<[u32; 3]>)], n: usize, name: &str) -> Vec<DepthImage> {
+fn scene(meshes: &[Arrays], n: usize, name: &str) -> Vec<DepthImage> {
     let renderer = Renderer::new(&render()).unwrap();
     let m: Vec<Mesh> = meshes
         .iter()
@@ -212,7 +215,7 @@ fn walls_boxes_and_empty_scenes_are_no_garment_and_held_out_drapes_are_garments(
     // Boxes face-on, of a garment's size and smaller, turned a little. (A garment-sized box
     // turned to show three faces is not told apart: its outline is as convex and compact as
     // the most compact views of the shorts, at the Kinect's ragged edges.)
-    let cases: Vec<(&str, Vec<(Vec<[f32; 3]>, Vec<[u32; 3]>)>)> = vec![
+    let cases: Vec<(&str, Vec<Arrays>)> = vec![
         ("wall", vec![wall.clone()]),
         ("box face-on", vec![turned_box([0.25, 0.2, 0.3], 0.0, 0.0)]),
         ("small box", vec![turned_box([0.1, 0.1, 0.12], 0.3, 0.2)]),

@@ -432,7 +432,9 @@ pub fn pooled_features(
 ) -> Result<FeatureSet> {
     let d = cfg.feature_dim(k);
     let pb = progress.phase("features", views.crops.len() as u64);
-    let rows: Vec<Result<Option<(Vec<f32>, usize, usize)>>> = views
+    // Per view: its feature vector, descriptor count and non-zeros, or no garment.
+    type Row = Result<Option<(Vec<f32>, usize, usize)>>;
+    let rows: Vec<Row> = views
         .crops
         .par_iter()
         .zip(&views.focal_px)

@@ -339,6 +339,8 @@ pub fn pool(codes: &Codes, positions: &[[f32; 2]], pyramid: &PyramidConfig) -> R
 
 /// The whole path for one masked frame; `None` when the frame has no garment or no descriptor
 /// on it.
+// One argument per stage of the path, each the stage's own configuration or input.
+#[allow(clippy::too_many_arguments)]
 pub fn view_feature(
     width: usize,
     height: usize,

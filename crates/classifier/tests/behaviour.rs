@@ -204,7 +204,9 @@ fn binary_decision_sign_and_decision_shapes() {
 
 /// Three categories × 6 grasp point labels; each (category, label) pair is one
 /// ScSPM-shaped image class. Returns train/test images with both annotations.
-fn garments() -> (
+/// Training features, their width, categories and labels; the same for the test images; the
+/// geometry table of each category.
+type Garments = (
     Vec<f32>,
     usize,
     Vec<u32>,
@@ -213,7 +215,9 @@ fn garments() -> (
     Vec<u32>,
     Vec<u32>,
     Vec<Vec<[f64; 3]>>,
-) {
+);
+
+fn garments() -> Garments {
     let (n_cat, n_lab, n_train, n_test) = (3usize, 6usize, 16usize, 10usize);
     let (x, y, d) = scspm_images(11, n_train + n_test, n_cat * n_lab, 32, 150, 0.2);
     let split = n_train * n_cat * n_lab;

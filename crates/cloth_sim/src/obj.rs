@@ -26,9 +26,12 @@ impl Coordinate for f64 {
     }
 }
 
+/// A triangle mesh as plain arrays: vertex positions and triangles (indices into them).
+pub type Mesh<T = f32> = (Vec<[T; 3]>, Vec<[u32; 3]>);
+
 /// Parses OBJ text into vertices and triangles (polygons fanned from their first vertex);
 /// `path` only names the source in errors.
-pub fn parse<T: Coordinate>(text: &str, path: &Path) -> Result<(Vec<[T; 3]>, Vec<[u32; 3]>)> {
+pub fn parse<T: Coordinate>(text: &str, path: &Path) -> Result<Mesh<T>> {
     let err = |line: usize, message: String| Error::Obj {
         path: path.to_path_buf(),
         line,

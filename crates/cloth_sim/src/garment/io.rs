@@ -45,7 +45,7 @@ fn io_err(path: &Path, source: std::io::Error) -> Error {
 }
 
 /// Parses OBJ text (`path` only names the source in errors): [`crate::obj::parse`] in f32.
-pub fn parse_obj(text: &str, path: &Path) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)> {
+pub fn parse_obj(text: &str, path: &Path) -> Result<crate::obj::Mesh> {
     crate::obj::parse(text, path)
 }
 
@@ -291,8 +291,11 @@ struct LabelsSpec {
     size: Size,
     scale: f64,
     material: Option<Material>,
-    labels: Vec<(u32, Target, Option<(String, [f64; 2])>)>,
+    labels: Vec<LabelSpec>,
 }
+
+/// One label of a labels file: id, where it is, and the panel point it came from.
+type LabelSpec = (u32, Target, Option<(String, [f64; 2])>);
 
 const TOP_FIELDS: [&str; 8] = [
     "format", "version", "name", "category", "size", "units", "material", "labels",

@@ -22,6 +22,9 @@ pub struct Contact {
 /// through the face within the step: it went around the border unseen, and its side is taken
 /// from the geometry again. Pairs farther apart than the thickness plus what the step can close
 /// (`travel`: each vertex's bound on its travel over the step) are left out of this step.
+// The hot loop of contact handling takes the solver's arrays as they are (no bundling struct
+// to build every substep).
+#[allow(clippy::too_many_arguments)]
 pub fn linearise_contacts(
     x: &[DVec3],
     w: &[f64],
