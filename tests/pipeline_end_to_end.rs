@@ -579,6 +579,32 @@ fn external_test_sets_score_like_drape_test_sets() {
         "{cats} of 12 categories agree with the shards' ({same} decisions)"
     );
 
+    // `drape eval --model-only` scores it without a --data set; the report names the set the
+    // model was trained on.
+    let report = dir.join("report");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["eval", "--model-only", "--model"])
+        .arg(&f.model_path)
+        .arg("--test")
+        .arg(&dir)
+        .arg("--out")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(md.contains(&f.model.training.dataset), "{md}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["eval", "--model"])
+        .arg(&f.model_path)
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "--data is needed for Table I");
+
     // Bad truth files name the field.
     for (body, needle) in [
         (r#"{"grasps": []}"#, "grasps"),

@@ -445,7 +445,8 @@ pub fn evaluate(
 
 /// `drape eval` as a library call: scores the model file `model_path` on its test sets (drape
 /// datasets or external directories, [`super::external`]; none = `data` itself, flagged in the
-/// report), Table I on `data` unless `model_only`, and writes the report into `out`. Returns
+/// report), Table I on `data` unless `model_only` (then `data` may be empty), and writes the
+/// report into `out`. Returns
 /// the model, the evaluation and the report's path.
 pub fn evaluate_dirs(
     model_path: &std::path::Path,
@@ -487,12 +488,18 @@ pub fn evaluate_dirs(
         let testf = if unseen { concat(sets) } else { train.clone() };
         evaluate(&model, &train, &testf, unseen, progress)?
     };
+    // An empty `data` (only with `model_only`): the dataset the model was trained on.
+    let data = if data.as_os_str().is_empty() {
+        std::path::PathBuf::from(&model.training.dataset)
+    } else {
+        data.to_path_buf()
+    };
     let report = super::report::write_report(
         out,
         &model,
         &ev,
         model_path,
-        data,
+        &data,
         std::path::Path::new(&test_names),
     )?;
     Ok((model, ev, report))
