@@ -8,7 +8,7 @@ learn` options (e.g. `shuffle=0`, `warmup=0,rule=worst`, `sweeps=1,seed=2`; `our
 Held-out descriptors are coded by SPAMS lasso for every dictionary. One JSON line per variant.
 
     python3 crates/sparse_code/benches/dl_ablation.py --bin TARGET/release/examples/peer_bench \
-        --descriptors /work/targets/desc_real.f32 --n-train 100000 ours shuffle=0 seed=1
+        --descriptors out/desc/real.f32 --n-train 100000 ours shuffle=0 seed=1
 """
 import argparse, json, os, subprocess, tempfile, time
 
