@@ -137,7 +137,7 @@ pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
     ));
     // The demo's own datasets are regenerated when an older build made them (resuming
     // would be refused: their drapes differ).
-    let stale = |dir: &Path| {
+    let make = |dir: &Path, c: &GenerateConfig| {
         let stale = crate::generate::made_by_another_build(dir);
         if stale {
             progress.note(&format!(
@@ -145,16 +145,9 @@ pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
                 dir.display()
             ));
         }
-        stale
+        generate_noted(progress, dir, c, stale, jobs, &RenderConfig::default())
     };
-    generate_noted(
-        progress,
-        &data,
-        &cfg,
-        stale(&data),
-        jobs,
-        &RenderConfig::default(),
-    )?;
+    make(&data, &cfg)?;
     let held_out = |seed: u64, views: ViewSpec, grasps| GenerateConfig {
         labels: Some(picked.clone()),
         edge_length,
@@ -169,37 +162,25 @@ pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
     progress.note(&format!(
         "2/5 validation set: seed 2, wider variation, Kinect noise (varied), rotating capture of {test_views} views"
     ));
-    generate_noted(
-        progress,
+    make(
         &val,
         &held_out(2, ViewSpec::Rotate(test_views), Default::default()),
-        stale(&val),
-        jobs,
-        &RenderConfig::default(),
     )?;
     let test_random = out.join("test-random");
     progress.note(&format!(
         "3/5 test set: seed 3, {test_views} random camera poses; label grasps and 2 random-point grasps per garment"
     ));
-    generate_noted(
-        progress,
+    make(
         &test,
         &held_out(3, ViewSpec::Random(test_views), Default::default()),
-        stale(&test),
-        jobs,
-        &RenderConfig::default(),
     )?;
-    generate_noted(
-        progress,
+    make(
         &test_random,
         &held_out(
             4,
             ViewSpec::Random(test_views),
             crate::variation::GraspSpec::Random(2),
         ),
-        stale(&test_random),
-        jobs,
-        &RenderConfig::default(),
     )?;
     if previews {
         let ds = dataset::Dataset::open(&data)?;

@@ -74,13 +74,14 @@ def rbf_peer(d, c, g, tol, repeats=REPEATS):
     # have; the OpenMP build of libsvm-official is far slower here even at one thread.
     from sklearn.svm import SVC
     import scipy.sparse
-    svc = SVC(C=c, kernel="rbf", gamma=g, tol=tol, cache_size=200, shrinking=True)
-    # Dense or CSR input, whichever trains faster (pooled codes are ~6 % non-zero).
-    t_dense, _ = best(lambda: svc.fit(xtr, ytr), repeats)
-    xs, xs_te = scipy.sparse.csr_matrix(xtr), scipy.sparse.csr_matrix(xte)
-    t_csr, _ = best(lambda: svc.fit(xs, ytr), repeats)
-    t, (x_fit, x_te) = min((t_dense, (xtr, xte)), (t_csr, (xs, xs_te)), key=lambda e: e[0])
-    svc.fit(x_fit, ytr)
+    # Dense or CSR input, whichever trains faster (pooled codes are ~6 % non-zero); each
+    # estimator stays fitted on its own input for the prediction timing.
+    runs = []
+    for x_fit, x_te in ((xtr, xte), (scipy.sparse.csr_matrix(xtr), scipy.sparse.csr_matrix(xte))):
+        svc = SVC(C=c, kernel="rbf", gamma=g, tol=tol, cache_size=200, shrinking=True)
+        t, _ = best(lambda: svc.fit(x_fit, ytr), repeats)
+        runs.append((t, svc, x_te))
+    t, svc, x_te = min(runs, key=lambda r: r[0])
     t0 = time.perf_counter()
     acc = 100.0 * float(np.mean(svc.predict(x_te) == yte))
     res["sklearn_svc"] = {"train_seconds": t, "predict_seconds": time.perf_counter() - t0, "accuracy": acc,

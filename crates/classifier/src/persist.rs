@@ -25,6 +25,7 @@ struct EnvelopeRef<'a, T> {
 
 #[derive(serde::Deserialize)]
 struct Payload<T> {
+    kind: String,
     model: T,
 }
 
@@ -65,12 +66,18 @@ pub(crate) fn load<T: DeserializeOwned>(path: &Path, kind: &str) -> Result<T> {
             expected: FORMAT_VERSION,
         });
     }
-    let head: KindOnly = ciborium::from_reader(opened.payload)
-        .map_err(|e| corrupt(format!("payload does not parse: {e}")))?;
-    if head.kind != kind {
-        return Err(corrupt(format!("file holds a {}, not a {kind}", head.kind)));
+    // Decoded once, whole; only a payload that does not decode as this kind is read again
+    // for its kind alone, to name it (a partial decode still walks the whole payload).
+    let (found, model) = match ciborium::from_reader::<Payload<T>, _>(opened.payload) {
+        Ok(p) => (p.kind, Ok(p.model)),
+        Err(e) => {
+            let head: KindOnly = ciborium::from_reader(opened.payload)
+                .map_err(|_| corrupt(format!("payload does not parse: {e}")))?;
+            (head.kind, Err(e))
+        }
+    };
+    if found != kind {
+        return Err(corrupt(format!("file holds a {found}, not a {kind}")));
     }
-    let p: Payload<T> = ciborium::from_reader(opened.payload)
-        .map_err(|e| corrupt(format!("payload does not parse: {e}")))?;
-    Ok(p.model)
+    model.map_err(|e| corrupt(format!("payload does not parse: {e}")))
 }

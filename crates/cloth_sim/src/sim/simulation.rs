@@ -122,6 +122,19 @@ struct Turn {
     rotated: bool,
 }
 
+/// The checked inputs of either start: the configuration, the material and the rest shape
+/// built from them.
+fn rest_shape(
+    vertices: &[[f32; 3]],
+    faces: &[[u32; 3]],
+    material: &Material,
+    cfg: &DrapeConfig,
+) -> Result<RestShape> {
+    cfg.validate()?;
+    material.validate()?;
+    RestShape::new(vertices, faces, material)
+}
+
 impl<'a> Simulation<'a> {
     /// The drape of a bare mesh held at `hold.vertex` (the hanging or flat start of
     /// `cfg.initial`; the gripper's shapes take part in the hanging start only).
@@ -133,9 +146,7 @@ impl<'a> Simulation<'a> {
         cfg: &DrapeConfig,
     ) -> Result<Self> {
         let started = Instant::now();
-        cfg.validate()?;
-        material.validate()?;
-        let topo = RestShape::new(vertices, faces, material)?;
+        let topo = rest_shape(vertices, faces, material, cfg)?;
         let n = vertices.len();
         let grasp = hold.vertex as usize;
         if grasp >= n {
@@ -167,9 +178,7 @@ impl<'a> Simulation<'a> {
         held: &[u32],
     ) -> Result<Self> {
         let started = Instant::now();
-        cfg.validate()?;
-        material.validate()?;
-        let topo = RestShape::new(vertices, faces, material)?;
+        let topo = rest_shape(vertices, faces, material, cfg)?;
         let n = vertices.len();
         if x0.len() != n || v0.len() != n {
             return Err(Error::Mesh(format!(
