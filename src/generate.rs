@@ -395,12 +395,16 @@ pub fn make_shard_at(
         yaw_deg,
         start_curl: pose.start_curl,
         start_curl_axis_deg: pose.start_curl_axis_deg,
+        tilt_deg: pose.tilt_deg,
+        tilt_axis_deg: pose.tilt_axis_deg,
     };
     let drape_cfg = sim::DrapeConfig {
         seed: fnv(&[b"drape", &cfg.seed.to_le_bytes(), &key]),
         start_roll_deg,
         start_curl: pose.start_curl,
         start_curl_axis_deg: pose.start_curl_axis_deg,
+        gripper_tilt_deg: pose.tilt_deg,
+        gripper_tilt_axis_deg: pose.tilt_axis_deg,
         ..cfg.drape.clone()
     };
     stage("drape");
@@ -446,7 +450,10 @@ pub fn make_shard_at(
         }
         ViewSpec::Random(n) => variation::random_views(n, cfg.dome.radius_m, target, &mut rng)?,
     };
-    let grip_meshes = gripper.visual_meshes_at(drape.yaw + turn);
+    let grip_meshes = gripper.visual_meshes_at(cloth_sim::ToolPose {
+        yaw: drape.yaw + turn,
+        ..drape.tool_pose()
+    });
     let mut meshes = vec![Mesh {
         vertices: &drape.vertices,
         faces: &drape.faces,
@@ -525,7 +532,8 @@ pub fn code_version() -> String {
 /// capture, metadata): bumped with every change that alters a shard's bytes for the same
 /// configuration. 2: the dataset seed reaches the drape, the variation, the grasp truth.
 /// 3: the start's curl. 4: the drape's layer crossings in its statistics and the manifest.
-pub const GENERATOR_REVISION: u32 = 4;
+/// 5: the gripper's tilt (the presets tilt it).
+pub const GENERATOR_REVISION: u32 = 5;
 
 /// Whether `out` holds a dataset begun by a build whose drapes differ (another
 /// [`code_version`]), which [`generate`] refuses to resume unless forced.

@@ -19,6 +19,9 @@
 //!   drape's jitter seeded.
 //! * **garment** — each of the four [`Proportions`] factors uniform in 1 ± `proportions`;
 //!   bending stiffness scaled by a log-uniform factor in [1/`bend_range`, `bend_range`].
+//! * **gripper** — its approach direction tilted off the vertical by up to `tilt_deg`, about a
+//!   horizontal axis in any direction ([`cloth_sim::sim::DrapeConfig::gripper_tilt_deg`]): the
+//!   garment swings into another rest against leaning fingers, and the camera sees them lean.
 //! * **scene** — the gripper (and the garment on it) turned about the vertical by up to
 //!   ±`yaw_deg` (physically the same drape, seen from elsewhere).
 //! * **capture** — with `capture`, the rotating capture starts at a random angle; with
@@ -73,6 +76,10 @@ impl std::str::FromStr for GraspSpec {
 
 /// Most random grasps per garment (each is a drape).
 pub const MAX_RANDOM_GRASPS: u32 = 10_000;
+/// The fields `--vary-set` may set.
+const FIELDS: &str = "drapes_per_label, grasp_radius_m, other_layer, start_roll_deg, start_curl, \
+                      yaw_deg, tilt_deg, proportions, bend_range, capture, sensor";
+
 /// Most drapes per label.
 pub const MAX_DRAPES_PER_LABEL: u32 = 1_000;
 
@@ -93,6 +100,8 @@ pub struct Variation {
     pub start_curl: f64,
     /// Largest turn of the scene about the vertical, degrees (180 = any).
     pub yaw_deg: f64,
+    /// Largest tilt of the gripper's approach direction off the vertical, degrees.
+    pub tilt_deg: f64,
     /// Relative half-range of each proportion factor (0.1 = ±10 %).
     pub proportions: f64,
     /// Bending stiffness factor range [1/b, b], log-uniform (1 = the preset).
@@ -119,6 +128,7 @@ impl Variation {
             start_roll_deg: 0.0,
             start_curl: 0.0,
             yaw_deg: 0.0,
+            tilt_deg: 0.0,
             proportions: 0.0,
             bend_range: 1.0,
             capture: false,
@@ -127,8 +137,8 @@ impl Variation {
     }
 
     /// For training sets: grasps within 3 cm of the labels and on either layer, starts turned
-    /// up to 20° and curled to radii of 0.5 m or more, any yaw, proportions ±8 %, bending
-    /// ×1/3–3.
+    /// up to 20° and curled to radii of 0.5 m or more, the gripper tilted up to 15°, any yaw,
+    /// proportions ±8 %, bending ×1/3–3.
     pub fn train() -> Self {
         Variation {
             grasp_radius_m: 0.03,
@@ -136,6 +146,7 @@ impl Variation {
             start_roll_deg: 20.0,
             start_curl: 2.0,
             yaw_deg: 180.0,
+            tilt_deg: 15.0,
             proportions: 0.08,
             bend_range: 3.0,
             ..Self::none()
@@ -144,8 +155,8 @@ impl Variation {
 
     /// For validation and test sets: wider than training everywhere (reality differs from
     /// the training set): grasps within 5 cm, half of them on the other layer, starts up to
-    /// 35° and curled to radii of 0.33 m or more, proportions ±12 %, bending ×1/4–4, random
-    /// capture start, Kinect noise ±30 %.
+    /// 35° and curled to radii of 0.33 m or more, the gripper tilted up to 30°, proportions
+    /// ±12 %, bending ×1/4–4, random capture start, Kinect noise ±30 %.
     pub fn test() -> Self {
         Variation {
             grasp_radius_m: 0.05,
@@ -153,6 +164,7 @@ impl Variation {
             start_roll_deg: 35.0,
             start_curl: 3.0,
             yaw_deg: 180.0,
+            tilt_deg: 30.0,
             proportions: 0.12,
             bend_range: 4.0,
             capture: true,
@@ -190,12 +202,13 @@ impl Variation {
                 &format!("must lie in 1..={MAX_DRAPES_PER_LABEL}"),
             );
         }
-        let checks: [(&'static str, f64, f64, f64); 7] = [
+        let checks: [(&'static str, f64, f64, f64); 8] = [
             ("grasp_radius_m", self.grasp_radius_m, 0.0, 0.5),
             ("other_layer", self.other_layer, 0.0, 1.0),
             ("start_roll_deg", self.start_roll_deg, 0.0, 90.0),
             ("start_curl", self.start_curl, 0.0, 20.0),
             ("yaw_deg", self.yaw_deg, 0.0, 180.0),
+            ("tilt_deg", self.tilt_deg, 0.0, 60.0),
             ("proportions", self.proportions, 0.0, 0.4),
             ("sensor", self.sensor, 0.0, 0.9),
         ];
@@ -239,7 +252,8 @@ impl Variation {
         (prop, bend)
     }
 
-    /// Draws the start roll, the scene yaw, and the start's curl (in this order, from `rng`).
+    /// Draws the start roll, the scene yaw, the start's curl and the gripper's tilt (in this
+    /// order, from `rng`).
     pub fn sample_pose(&self, rng: &mut ChaCha8Rng) -> Pose {
         let mut u = |r: f64| {
             if r > 0.0 {
@@ -256,12 +270,61 @@ impl Variation {
         } else {
             (0.0, 0.0)
         };
+        // Likewise without a tilt. The tilt's direction is uniform; its angle is uniform in
+        // [0, tilt_deg].
+        let (tilt_deg, tilt_axis_deg) = if self.tilt_deg > 0.0 {
+            (
+                rng.random_range(0.0..=self.tilt_deg),
+                rng.random_range(0.0..360.0),
+            )
+        } else {
+            (0.0, 0.0)
+        };
         Pose {
             start_roll_deg,
             yaw_deg,
             start_curl,
             start_curl_axis_deg,
+            tilt_deg,
+            tilt_axis_deg,
         }
+    }
+
+    /// This variation with `settings` (`KEY=VALUE`, the fields' names as in the manifest)
+    /// applied: how `drape generate --vary-set` widens or narrows a preset.
+    pub fn with_settings(&self, settings: &[String]) -> Result<Self> {
+        let mut value = serde_json::to_value(self).expect("a variation serialises");
+        for s in settings {
+            let bad = |requirement: String| Error::InvalidParameter {
+                field: "vary-set".into(),
+                value: s.clone(),
+                requirement,
+            };
+            let (key, v) = s
+                .split_once('=')
+                .ok_or_else(|| bad("expected KEY=VALUE".into()))?;
+            let (key, v) = (key.trim(), v.trim());
+            let slot = value.get_mut(key).ok_or_else(|| {
+                bad(format!(
+                    "no variation field `{key}`; the fields: {}",
+                    FIELDS
+                ))
+            })?;
+            let parsed: serde_json::Value = serde_json::from_str(v)
+                .map_err(|_| bad(format!("`{v}` is not a number or true/false")))?;
+            if std::mem::discriminant(&parsed) != std::mem::discriminant(slot) {
+                return Err(bad(format!("`{key}` takes a value like {slot}")));
+            }
+            *slot = parsed;
+        }
+        let out: Variation =
+            serde_json::from_value(value).map_err(|e| Error::InvalidParameter {
+                field: "vary-set".into(),
+                value: settings.join(","),
+                requirement: e.to_string(),
+            })?;
+        out.validate()?;
+        Ok(out)
     }
 
     /// The grasp vertex near `vertex` (within the grasp radius, maybe on the other layer), and
@@ -406,6 +469,9 @@ pub struct Pose {
     /// vertical.
     pub start_curl: f64,
     pub start_curl_axis_deg: f64,
+    /// Tilt of the gripper off the vertical and the direction of its axis, degrees.
+    pub tilt_deg: f64,
+    pub tilt_axis_deg: f64,
 }
 
 /// Where a shard's grasp really was, and what was drawn for it (the shard's `grasp` metadata).
@@ -433,6 +499,11 @@ pub struct GraspTruth {
     pub start_curl: f64,
     #[serde(default)]
     pub start_curl_axis_deg: f64,
+    /// The gripper's tilt off the vertical and its axis, degrees (0 in datasets without one).
+    #[serde(default)]
+    pub tilt_deg: f64,
+    #[serde(default)]
+    pub tilt_axis_deg: f64,
 }
 
 impl GraspTruth {
@@ -530,6 +601,64 @@ mod tests {
         let (p, q) = (g.vertices[l as usize], g.vertices[o as usize]);
         assert!(p[2] * q[2] < 0.0, "{p:?} {q:?}: not across the layers");
         assert!(((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() < 0.03);
+    }
+
+    #[test]
+    fn settings_change_a_preset_and_bad_ones_are_named() {
+        let v = Variation::test()
+            .with_settings(&[
+                "bend_range=6".into(),
+                "tilt_deg = 0".into(),
+                "capture=false".into(),
+            ])
+            .unwrap();
+        assert_eq!(v.bend_range, 6.0);
+        assert_eq!(v.tilt_deg, 0.0);
+        assert!(!v.capture);
+        assert_eq!(v.grasp_radius_m, Variation::test().grasp_radius_m);
+        for (s, needle) in [
+            ("bend=6", "no variation field `bend`"),
+            ("bend_range", "KEY=VALUE"),
+            ("capture=1", "takes a value like"),
+            ("tilt_deg=x", "not a number"),
+            ("tilt_deg=75", "tilt_deg"),
+            ("drapes_per_label=0.5", "vary-set"),
+        ] {
+            let e = Variation::train().with_settings(&[s.into()]).unwrap_err();
+            assert!(e.to_string().contains(needle), "{s}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_tilt_is_drawn_last_and_within_its_range() {
+        let mut a = ChaCha8Rng::seed_from_u64(5);
+        let mut b = ChaCha8Rng::seed_from_u64(5);
+        let tilted = Variation::train();
+        let level = Variation {
+            tilt_deg: 0.0,
+            ..Variation::train()
+        };
+        let (p, q) = (tilted.sample_pose(&mut a), level.sample_pose(&mut b));
+        // Everything drawn before the tilt is what a variation without one draws.
+        assert_eq!(
+            (
+                p.start_roll_deg,
+                p.yaw_deg,
+                p.start_curl,
+                p.start_curl_axis_deg
+            ),
+            (
+                q.start_roll_deg,
+                q.yaw_deg,
+                q.start_curl,
+                q.start_curl_axis_deg
+            )
+        );
+        assert_eq!((q.tilt_deg, q.tilt_axis_deg), (0.0, 0.0));
+        for _ in 0..100 {
+            let p = tilted.sample_pose(&mut a);
+            assert!((0.0..=15.0).contains(&p.tilt_deg) && (0.0..360.0).contains(&p.tilt_axis_deg));
+        }
     }
 
     #[test]

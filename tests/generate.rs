@@ -224,6 +224,49 @@ fn the_cli_keeps_mesa_quiet_without_a_runtime_dir() {
     assert_eq!(mode & 0o777, 0o700);
 }
 
+/// `--vary-set` changes the preset's ranges and the manifest records them; a key that is no
+/// field is refused, naming the fields.
+#[test]
+fn the_cli_sets_variation_ranges_and_records_them() {
+    let dir = scratch("cli_vary_set");
+    let run = |set: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+            .args(["generate", "--garments", "shorts", "--labels", "1"])
+            .args([
+                "--edge-length",
+                "0.04",
+                "--views",
+                "rotate:2",
+                "--vary",
+                "train",
+            ])
+            .args(["--vary-set", set, "--out"])
+            .arg(dir.join("ds"))
+            .output()
+            .unwrap()
+    };
+    let out = run("tilt_deg=25,bend_range=6");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let m = dataset::Dataset::open(&dir.join("ds")).unwrap().manifest;
+    let v = &m.config["variation"];
+    assert_eq!(v["tilt_deg"], 25.0);
+    assert_eq!(v["bend_range"], 6.0);
+    assert_eq!(v["grasp_radius_m"], 0.03);
+    let t = truth(&dir.join("ds"), &m.shards[0].file);
+    assert!(t.tilt_deg <= 25.0 && t.bend_factor <= 6.0);
+    let out = run("tilt=25");
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("no variation field `tilt`") && stderr.contains("tilt_deg"),
+        "{stderr}"
+    );
+}
+
 fn truth(dir: &Path, file: &str) -> drape::variation::GraspTruth {
     let s = dataset::read_shard(&dir.join(file)).unwrap();
     serde_json::from_str(
@@ -276,8 +319,11 @@ fn varied_drapes_are_recorded_seeded_and_deterministic() {
         assert!(t.start_roll_deg.abs() <= variation.start_roll_deg);
         assert!(t.start_curl != 0.0 && t.start_curl.abs() <= variation.start_curl);
         assert!(t.start_curl_axis_deg.abs() <= 90.0);
+        assert!(t.tilt_deg > 0.0 && t.tilt_deg <= variation.tilt_deg);
+        assert!((0.0..360.0).contains(&t.tilt_axis_deg));
     }
     assert_ne!(t0.start_curl, t1.start_curl);
+    assert_ne!(t0.tilt_axis_deg, t1.tilt_axis_deg);
     // The manifest says how each drape ended, as its shard's statistics do.
     let ds = drape::dataset::Dataset::open(&a).unwrap();
     for e in &ds.manifest.shards {

@@ -31,6 +31,12 @@ pub struct Args {
     /// What varies from drape to drape. Recorded in every shard's metadata.
     #[arg(long, value_enum, default_value_t = Vary::None)]
     vary: Vary,
+    /// Change the preset's ranges: comma-separated `KEY=VALUE` (e.g.
+    /// `--vary-set bend_range=6,tilt_deg=0`). Keys: drapes_per_label, grasp_radius_m,
+    /// other_layer, start_roll_deg, start_curl (1/m), yaw_deg, tilt_deg, proportions,
+    /// bend_range, capture (true/false), sensor. Recorded in the manifest like the preset.
+    #[arg(long, value_delimiter = ',', value_name = "KEY=VALUE")]
+    vary_set: Vec<String>,
     /// Drapes per grasp, each a different sample of the variation.
     #[arg(long)]
     drapes_per_label: Option<u32>,
@@ -70,10 +76,10 @@ enum Vary {
     None,
     /// The same as `none`.
     Paper,
-    /// Grasps within 3 cm of the label and on either layer, turned and curled starts, any yaw,
-    /// proportions ±8 %, bending ×1/3–3.
+    /// Grasps within 3 cm of the label and on either layer, turned and curled starts, the
+    /// gripper tilted up to 15°, any yaw, proportions ±8 %, bending ×1/3–3.
     Train,
-    /// Wider: 5 cm, ±12 %, ×1/4–4, random capture start, Kinect noise ±30 %.
+    /// Wider: 5 cm, tilts up to 30°, ±12 %, ×1/4–4, random capture start, Kinect noise ±30 %.
     Test,
 }
 
@@ -126,7 +132,7 @@ pub fn run(a: Args) -> CliResult<()> {
         Vary::Train => "train",
         Vary::Test => "test",
     };
-    let mut variation = Variation::preset(vary)?;
+    let mut variation = Variation::preset(vary)?.with_settings(&a.vary_set)?;
     if let Some(n) = a.drapes_per_label {
         variation.drapes_per_label = n;
     }

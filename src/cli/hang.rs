@@ -31,6 +31,13 @@ pub struct Args {
     /// the drape's cost per step (default: only the garment's boundary edges).
     #[arg(long)]
     all_edge_pairs: bool,
+    /// Tilt of the gripper's approach direction off the vertical, degrees (0–60).
+    #[arg(long, default_value_t = 0.0)]
+    tilt: f64,
+    /// Direction of the tilt's horizontal axis, degrees from the jaws' closing axis (0 leans
+    /// the gripper in the garment's plane, 90 towards one of its layers).
+    #[arg(long, default_value_t = 0.0)]
+    tilt_axis: f64,
 }
 
 pub fn run(a: Args) -> CliResult<()> {
@@ -48,6 +55,8 @@ pub fn run(a: Args) -> CliResult<()> {
     g.label(label)?;
     let mut cfg = sim::DrapeConfig {
         all_edge_pairs: a.all_edge_pairs,
+        gripper_tilt_deg: a.tilt,
+        gripper_tilt_axis_deg: a.tilt_axis,
         ..sim::DrapeConfig::default()
     };
     if let Some(m) = a.max_steps {

@@ -237,6 +237,8 @@ fn grasp_truth(
         yaw_deg: 0.0,
         start_curl: 0.0,
         start_curl_axis_deg: 0.0,
+        tilt_deg: 0.0,
+        tilt_axis_deg: 0.0,
     };
     Ok((category, label, truth))
 }

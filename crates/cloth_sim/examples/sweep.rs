@@ -116,7 +116,7 @@ fn main() {
             })
             .count();
         // Cloth inside the gripper's fingers (mm).
-        let sunk = grip.penetration(&d.vertices, 0.0) * 1e3;
+        let sunk = grip.penetration(&d.vertices, d.tool_pose()) * 1e3;
         let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
         println!(
             "label {l:3} steps {:4} joined {:>4} rest {:5} wall {:6.2}s strain max {:.3} mean {:.4} com_xy {:.1} mm selfint {si}, non-local {nonlocal} ({near} at the jaws, {above} above the hold) in fingers {sunk:.2} mm",

@@ -43,6 +43,6 @@ pub mod testing;
 
 pub use error::{Error, Result};
 pub use garment::{Category, Garment, GeometryTable, GraspLabel, Size};
-pub use gripper::Gripper;
+pub use gripper::{Gripper, ToolPose};
 pub use material::Material;
 pub use sim::{Drape, DrapeConfig, DrapeStats, Hold, Simulation, StepInfo, StepOutcome, drape};

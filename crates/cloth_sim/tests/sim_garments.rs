@@ -117,7 +117,7 @@ fn sim_the_gripper_pushes_no_layer_through_another() {
         let g = garment::template(name, Size::M, 0.015).unwrap();
         let d = sim::drape(&g, label, &grip, &DrapeConfig::default()).unwrap();
         assert_at_rest_apart(name, label, &g, &d);
-        let sunk = grip.penetration(&d.vertices, 0.0);
+        let sunk = grip.penetration(&d.vertices, d.tool_pose());
         assert!(sunk < 0.005, "{name} label {label}: {sunk} m into a finger");
     }
 }

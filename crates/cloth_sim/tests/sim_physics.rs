@@ -322,3 +322,74 @@ fn sim_rest_verdict_holds_when_the_drape_goes_on() {
         "drifted {drift:.2e} m in the second after rest"
     );
 }
+
+/// A tilted gripper: the held cloth turns with the jaws (its held vertices are the untilted
+/// hold's turned by the tilt, to rounding), the garment still swings into the static
+/// equilibrium of a body hung from a point — its centre of mass below the hold, where the
+/// tilted start had put it 8 cm off — and no cloth sinks into the leaning fingers; the drape
+/// differs from the untilted one and records the pose it was held in.
+#[test]
+fn sim_a_tilted_gripper_holds_the_cloth_turned_and_it_hangs_below_the_hold() {
+    let g = fixtures::pillowcase_garment(0.3, 0.36, 0.02, 0.006, Material::knit());
+    let grip = Gripper::default_two_finger();
+    let straight = DrapeConfig::default();
+    let a = sim::drape(&g, 2, &grip, &straight).unwrap();
+    for axis in [0.0, 90.0] {
+        let cfg = DrapeConfig {
+            gripper_tilt_deg: 30.0,
+            gripper_tilt_axis_deg: axis,
+            ..DrapeConfig::default()
+        };
+        let d = sim::drape(&g, 2, &grip, &cfg).unwrap();
+        assert!(d.stats.rest_reached, "axis {axis}: {:?}", d.stats);
+        assert_eq!(d.held, a.held);
+        let r = cfg.tool_pose().tilt_rotation();
+        for &h in &d.held {
+            let p = a.vertices[h as usize];
+            let q = r * nalgebra::Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            let t = d.vertices[h as usize];
+            let err = ((t[0] as f64 - q.x).powi(2)
+                + (t[1] as f64 - q.y).powi(2)
+                + (t[2] as f64 - q.z).powi(2))
+            .sqrt();
+            assert!(err < 1e-6, "axis {axis}: held vertex {h} off by {err}");
+        }
+        let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
+        assert!(
+            horizontal_offset(com) < 0.015,
+            "axis {axis}: COM {com:?} {:?}",
+            d.stats
+        );
+        assert!(com[2] < -0.1, "axis {axis}: {com:?}");
+        let sunk = grip.penetration(&d.vertices, d.tool_pose());
+        assert!(
+            sunk < cfg.thickness,
+            "axis {axis}: {sunk} m into the gripper"
+        );
+        assert_eq!(d.tilt, 30f64.to_radians());
+        assert_eq!(d.tilt_axis, axis.to_radians());
+        assert!(d.vertices != a.vertices);
+    }
+    // The start the tilt turned: its centre of mass 8 cm or more off the vertical.
+    let start = DrapeConfig {
+        gripper_tilt_deg: 30.0,
+        max_steps: 1,
+        ..DrapeConfig::default()
+    };
+    let s = sim::drape(&g, 2, &grip, &start).unwrap();
+    let com = metrics::center_of_mass(&s.vertices, &s.faces, &g.vertices);
+    assert!(horizontal_offset(com) > 0.08, "{com:?}");
+}
+
+#[test]
+fn sim_a_tilt_out_of_range_is_refused() {
+    let g = square(0.2, 5);
+    for bad in [-1.0, 61.0, f64::NAN] {
+        let cfg = DrapeConfig {
+            gripper_tilt_deg: bad,
+            ..DrapeConfig::default()
+        };
+        let e = sim::drape(&g, 1, &Gripper::default_two_finger(), &cfg).unwrap_err();
+        assert!(e.to_string().contains("gripper_tilt_deg"), "{e}");
+    }
+}

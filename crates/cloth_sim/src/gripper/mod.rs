@@ -6,7 +6,11 @@
 //! In the drape the gripper holds the garment from above: the tool origin sits at the world
 //! origin (where the held grasp point label's vertex hangs) with the approach direction
 //! pointing down, i.e. `world_from_tool` is a half turn about x (tool z → world −z, the jaws
-//! still close along world x). An optional yaw turns the whole gripper about world z.
+//! still close along world x). A [`ToolPose`] may tilt the approach direction off the
+//! vertical (a robot rarely grasps straight from above) and turns the whole gripper about world
+//! z: `world_from_tool = Rz(yaw) · R(a, tilt) · Rx(π)`, with `a` the horizontal tilt axis at
+//! `tilt_axis` from world x (the jaws' closing axis before the yaw). The hold point stays at
+//! the origin.
 //!
 //! Collision shapes (URDF `<collision>`) become parry3d shapes: box → cuboid, cylinder →
 //! cylinder (URDF's axis is z, parry's is y, hence a quarter turn), sphere → ball, capsule →
@@ -83,12 +87,51 @@ pub(crate) fn to_parry_pose(iso: &Isometry3<f64>) -> Pose {
     Pose::from_parts(t, q)
 }
 
+/// How the holding gripper is turned (module docs): all angles in radians, `Default` = straight
+/// down with the jaws closing along world x.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ToolPose {
+    /// Turn about world z.
+    pub yaw: f64,
+    /// Angle of the approach direction from the vertical.
+    pub tilt: f64,
+    /// Direction of the horizontal axis the approach tilts about, from world x (before the
+    /// yaw): 0 leans the gripper in the garment's plane, π/2 towards one of its layers.
+    pub tilt_axis: f64,
+}
+
+impl ToolPose {
+    /// Straight down, turned by `yaw` about world z.
+    pub fn yawed(yaw: f64) -> ToolPose {
+        ToolPose {
+            yaw,
+            ..ToolPose::default()
+        }
+    }
+
+    /// The tilt alone, `R(a, tilt)`; the identity without a tilt.
+    pub fn tilt_rotation(&self) -> UnitQuaternion<f64> {
+        if self.tilt == 0.0 {
+            return UnitQuaternion::identity();
+        }
+        let (s, c) = self.tilt_axis.sin_cos();
+        let axis = nalgebra::Unit::new_normalize(Vector3::new(c, s, 0.0));
+        UnitQuaternion::from_axis_angle(&axis, self.tilt)
+    }
+}
+
 /// Where the tool frame sits in the world when holding: origin at the world origin, approach
-/// direction down, turned by `yaw` (rad) about world z.
-pub(crate) fn world_from_tool(yaw: f64) -> Isometry3<f64> {
-    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
+/// direction down, tilted and turned as `pose` says.
+pub(crate) fn world_from_tool(pose: &ToolPose) -> Isometry3<f64> {
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pose.yaw);
     let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-    Isometry3::from_parts(Translation3::identity(), turn * flip)
+    // Without a tilt the product is the one the drapes were made with before there was one.
+    let r = if pose.tilt == 0.0 {
+        turn * flip
+    } else {
+        turn * pose.tilt_rotation() * flip
+    };
+    Isometry3::from_parts(Translation3::identity(), r)
 }
 impl Gripper {
     /// drape's default two-finger gripper (assets/two_finger_gripper.urdf).
@@ -163,12 +206,12 @@ impl Gripper {
     /// Visual meshes in the world frame of the hold (tool origin at the world origin,
     /// approach down, yaw 0).
     pub fn visual_meshes(&self) -> Vec<TriangleMesh> {
-        self.visual_meshes_at(0.0)
+        self.visual_meshes_at(ToolPose::default())
     }
 
-    /// Visual meshes in the world frame with the gripper turned by `yaw` (rad) about z.
-    pub fn visual_meshes_at(&self, yaw: f64) -> Vec<TriangleMesh> {
-        let w = world_from_tool(yaw);
+    /// Visual meshes in the world frame with the gripper posed as `pose` says.
+    pub fn visual_meshes_at(&self, pose: ToolPose) -> Vec<TriangleMesh> {
+        let w = world_from_tool(&pose);
         self.visuals
             .iter()
             .map(|(vs, fs)| {
@@ -185,11 +228,11 @@ impl Gripper {
     }
 
     /// How deep the deepest of `vertices` (world frame, m) lies inside the gripper's collision
-    /// shapes with the gripper turned by `yaw` (rad): 0 when none is inside. Cloth pressed
+    /// shapes with the gripper posed as `pose` says: 0 when none is inside. Cloth pressed
     /// into the jaws may sink in by up to about the cloth's gap to the surfaces; deeper means
     /// it passed into a finger.
-    pub fn penetration(&self, vertices: &[[f32; 3]], yaw: f64) -> f64 {
-        let colliders = self.world_colliders(yaw);
+    pub fn penetration(&self, vertices: &[[f32; 3]], pose: ToolPose) -> f64 {
+        let colliders = self.world_colliders(&pose);
         let mut deepest = 0.0f64;
         for v in vertices {
             let pt = Vector::new(v[0], v[1], v[2]);
@@ -203,9 +246,9 @@ impl Gripper {
         deepest
     }
 
-    /// Collision shapes posed in the world (parry poses), with the gripper turned by `yaw`.
-    pub(crate) fn world_colliders(&self, yaw: f64) -> Vec<(Pose, SharedShape)> {
-        let w = world_from_tool(yaw);
+    /// Collision shapes posed in the world (parry poses), with the gripper posed as `pose`.
+    pub(crate) fn world_colliders(&self, pose: &ToolPose) -> Vec<(Pose, SharedShape)> {
+        let w = world_from_tool(pose);
         self.colliders
             .iter()
             .map(|c| (to_parry_pose(&(w * c.tool_from_shape)), c.shape.clone()))
@@ -233,7 +276,7 @@ mod tests {
         assert!((zmin + 0.02).abs() < 1e-6, "{zmin}");
         assert!((zmax - 0.15).abs() < 1e-6, "{zmax}");
         // A point between the jaws is free, one inside a finger is inside.
-        let cs = g.world_colliders(0.0);
+        let cs = g.world_colliders(&ToolPose::default());
         let inside = |p: Vector| cs.iter().any(|(pose, s)| s.contains_point(pose, p));
         assert!(!inside(Vector::new(0.0, 0.0, 0.0)));
         assert!(inside(Vector::new(0.01, 0.0, 0.0)));
@@ -249,13 +292,64 @@ mod tests {
     fn penetration_is_the_depth_of_the_deepest_point() {
         let g = Gripper::default_two_finger();
         let free = [[0.0, 0.0, 0.0], [0.0, 0.0, -0.3], [0.0, 0.03, 0.0]];
-        assert_eq!(g.penetration(&free, 0.0), 0.0);
+        let down = ToolPose::default();
+        assert_eq!(g.penetration(&free, down), 0.0);
         let sunk = [[0.0, 0.0, 0.0], [0.006, 0.0, 0.0], [-0.009, 0.01, 0.04]];
-        assert!((g.penetration(&sunk[..2], 0.0) - 0.001).abs() < 1e-6);
-        assert!((g.penetration(&sunk, 0.0) - 0.004).abs() < 1e-6);
+        assert!((g.penetration(&sunk[..2], down) - 0.001).abs() < 1e-6);
+        assert!((g.penetration(&sunk, down) - 0.004).abs() < 1e-6);
         let turned = sunk.map(|p| [-p[1], p[0], p[2]]);
-        let quarter = std::f64::consts::FRAC_PI_2;
+        let quarter = ToolPose::yawed(std::f64::consts::FRAC_PI_2);
         assert!((g.penetration(&turned, quarter) - 0.004).abs() < 1e-6);
         assert_eq!(g.penetration(&sunk[..2], quarter), 0.0);
+    }
+
+    /// A tilt turns the gripper about the hold point: the wrist, 12 cm up the approach axis,
+    /// moves to (0, −sin θ, cos θ)·12 cm for a tilt θ about x and to (sin θ, 0, cos θ)·12 cm
+    /// about y; the fingertips stay at the hold; the tilt comes before the yaw.
+    #[test]
+    fn a_tilt_leans_the_gripper_about_the_hold_point() {
+        let g = Gripper::default_two_finger();
+        let inside = |pose: ToolPose, p: [f64; 3]| {
+            let cs = g.world_colliders(&pose);
+            let p = Vector::new(p[0] as f32, p[1] as f32, p[2] as f32);
+            cs.iter().any(|(q, s)| s.contains_point(q, p))
+        };
+        let th = 30f64.to_radians();
+        let (s, c) = th.sin_cos();
+        let about_x = ToolPose {
+            tilt: th,
+            ..ToolPose::default()
+        };
+        let about_y = ToolPose {
+            tilt_axis: std::f64::consts::FRAC_PI_2,
+            ..about_x
+        };
+        assert!(inside(about_x, [0.0, -0.12 * s, 0.12 * c]));
+        assert!(!inside(about_x, [0.0, 0.0, 0.12]));
+        assert!(inside(about_y, [0.12 * s, 0.0, 0.12 * c]));
+        assert!(!inside(about_x, [0.0, 0.0, 0.0]));
+        // Yawed a quarter turn after the tilt about x, the wrist leans along +x.
+        let turned = ToolPose {
+            yaw: std::f64::consts::FRAC_PI_2,
+            ..about_x
+        };
+        assert!(inside(turned, [0.12 * s, 0.0, 0.12 * c]));
+        // The visual meshes follow: the top of the wrist (a 3 cm radius disc 15 cm up the
+        // axis) now peaks at its rim, 15 cos θ + 3 sin θ cm (less the tessellation's sagitta).
+        let zmax = g
+            .visual_meshes_at(about_y)
+            .iter()
+            .flat_map(|(vs, _)| vs.iter().map(|v| v[2] as f64))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!((zmax - (0.15 * c + 0.03 * s)).abs() < 2e-3, "{zmax}");
+        // No tilt is exactly the untilted pose.
+        assert_eq!(
+            world_from_tool(&ToolPose::yawed(0.7)),
+            world_from_tool(&ToolPose {
+                yaw: 0.7,
+                tilt: 0.0,
+                tilt_axis: 1.0
+            })
+        );
     }
 }

@@ -69,6 +69,13 @@ pub struct DrapeConfig {
     pub start_curl: f64,
     /// Direction of the curl's arc in the garment's plane, degrees from the vertical.
     pub start_curl_axis_deg: f64,
+    /// Tilt of the gripper's approach direction off the vertical, degrees (0 = straight down,
+    /// the paper's hold): the gripper and the hanging start with it are turned about the hold
+    /// point ([`crate::gripper::ToolPose`]) and the garment swings into its rest from there.
+    pub gripper_tilt_deg: f64,
+    /// Direction of the horizontal axis the tilt turns about, degrees from the jaws' closing
+    /// axis: 0 leans the gripper in the garment's plane, 90 towards one of its layers.
+    pub gripper_tilt_axis_deg: f64,
     /// Longest pick-up phase of the hanging start, s: the gripper's shapes join once the cloth
     /// that started above the grasp point has fallen clear of them, or after this long
     /// (module docs, "Initial state").
@@ -104,6 +111,8 @@ impl Default for DrapeConfig {
             start_roll_deg: 0.0,
             start_curl: 0.0,
             start_curl_axis_deg: 0.0,
+            gripper_tilt_deg: 0.0,
+            gripper_tilt_axis_deg: 0.0,
             pickup_seconds: 2.0,
             pickup_damping: 10.0,
             rotate_after: None,
@@ -113,6 +122,15 @@ impl Default for DrapeConfig {
 }
 
 impl DrapeConfig {
+    /// The gripper's pose at the start (no yaw; the tilt in radians).
+    pub fn tool_pose(&self) -> crate::gripper::ToolPose {
+        crate::gripper::ToolPose {
+            yaw: 0.0,
+            tilt: self.gripper_tilt_deg.to_radians(),
+            tilt_axis: self.gripper_tilt_axis_deg.to_radians(),
+        }
+    }
+
     pub fn validate(&self) -> Result<()> {
         fn bad(field: &str, value: impl ToString, requirement: &str) -> Result<()> {
             Err(Error::invalid(field, value, requirement))
@@ -184,6 +202,20 @@ impl DrapeConfig {
             return bad(
                 "start_curl_axis_deg",
                 self.start_curl_axis_deg,
+                "must be finite",
+            );
+        }
+        if !(self.gripper_tilt_deg.is_finite() && (0.0..=60.0).contains(&self.gripper_tilt_deg)) {
+            return bad(
+                "gripper_tilt_deg",
+                self.gripper_tilt_deg,
+                "must be an angle in [0, 60] degrees (flip the axis for the other side)",
+            );
+        }
+        if !self.gripper_tilt_axis_deg.is_finite() {
+            return bad(
+                "gripper_tilt_axis_deg",
+                self.gripper_tilt_axis_deg,
                 "must be finite",
             );
         }

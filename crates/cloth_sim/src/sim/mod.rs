@@ -32,6 +32,10 @@
 //! a cylinder of radius `1/κ − h`: the mid-plane keeps its lengths and the layers their gap
 //! (a layer's lengths change by κh, under 1 % for a curl radius above 0.3 m), so the bend
 //! creates no crossing and almost no strain, and the drape falls from another shape.
+//! *Tilt*: with `gripper_tilt_deg` ≠ 0 the gripper's approach direction leans off the vertical
+//! ([`crate::gripper::ToolPose`]) and the start laid out in its frame — the held cloth between
+//! the pads included — turns with it about the hold point; the garment then swings into its
+//! rest against the leaning fingers.
 //!
 //! # The hold
 //! Every vertex within the gripper's jaw radius (Euclidean rest distance, so both layers
@@ -103,7 +107,7 @@ use glam::DVec3;
 /// The revision of the drape's results: bumped by every change that alters any drape (its bits
 /// for the same garment, hold, configuration and seed). Datasets record it, so that resuming
 /// one refuses to mix drapes of two revisions. 9: the gripper's contacts are projected before
-/// the layers'.
+/// the layers'. (A tilted gripper is new, not a change: untilted drapes keep their bits.)
 pub const SOLVER_REVISION: u32 = 9;
 
 /// Drapes `garment` held at grasp point label `label_id` (1-based).

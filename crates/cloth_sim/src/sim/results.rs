@@ -1,5 +1,6 @@
 //! What a drape returns, and what an observer sees after every step.
 
+use crate::gripper::ToolPose;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -48,7 +49,23 @@ pub struct Drape {
     pub held: Vec<u32>,
     /// Final gripper yaw about z, rad.
     pub yaw: f64,
+    /// The gripper's tilt and its axis, rad ([`ToolPose`]; 0 = straight down).
+    #[serde(default)]
+    pub tilt: f64,
+    #[serde(default)]
+    pub tilt_axis: f64,
     pub stats: DrapeStats,
+}
+
+impl Drape {
+    /// Where the gripper stands at the end: for rendering it with the garment.
+    pub fn tool_pose(&self) -> ToolPose {
+        ToolPose {
+            yaw: self.yaw,
+            tilt: self.tilt,
+            tilt_axis: self.tilt_axis,
+        }
+    }
 }
 
 /// Energies of the free vertices, J.

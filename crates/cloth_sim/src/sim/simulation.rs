@@ -16,7 +16,7 @@ use super::results::{Drape, DrapeStats, StepInfo};
 use super::solver::{self, Constraints, Contact, GripperContact, State, StepParams, Tether};
 use super::start::{Hold, Start};
 use crate::error::{Error, Result};
-use crate::gripper::Gripper;
+use crate::gripper::{Gripper, ToolPose};
 use crate::material::Material;
 use glam::DVec3;
 use parry3d::math::Pose;
@@ -86,7 +86,8 @@ struct SelfCollision {
 /// The gripper's collision shapes, where the turn has put them.
 struct GripperSurfaces<'a> {
     gripper: Option<&'a Gripper>,
-    yaw: f64,
+    /// Tilted at the start, turned by the turn.
+    pose: ToolPose,
     colliders: Vec<(Pose, SharedShape)>,
     /// Distance from the origin within which the shapes lie.
     reach: f64,
@@ -98,9 +99,9 @@ struct GripperSurfaces<'a> {
 
 impl GripperSurfaces<'_> {
     fn place(&mut self, yaw: f64) {
-        self.yaw = yaw;
+        self.pose.yaw = yaw;
         if let Some(g) = self.gripper {
-            self.colliders = g.world_colliders(yaw);
+            self.colliders = g.world_colliders(&self.pose);
             self.reach = self
                 .colliders
                 .iter()
@@ -268,7 +269,7 @@ impl<'a> Simulation<'a> {
         };
         let mut grip = GripperSurfaces {
             gripper,
-            yaw: 0.0,
+            pose: cfg.tool_pose(),
             colliders: Vec::new(),
             reach: 0.0,
             gap: 0.5 * cfg.thickness,
@@ -345,7 +346,7 @@ impl<'a> Simulation<'a> {
 
     /// Gripper yaw about z, rad.
     pub fn yaw(&self) -> f64 {
-        self.grip.yaw
+        self.grip.pose.yaw
     }
 
     /// The rest test has been met (and any turn of the gripper done).
@@ -416,7 +417,7 @@ impl<'a> Simulation<'a> {
         let info = StepInfo {
             step: self.step_no,
             max_speed: self.max_speed,
-            yaw: self.grip.yaw,
+            yaw: self.grip.pose.yaw,
             energy,
         };
         if self.turn.rotating.is_none()
@@ -457,7 +458,9 @@ impl<'a> Simulation<'a> {
             vertex_labels: vec![0; n],
             label_id: 0,
             held: self.held,
-            yaw: self.grip.yaw,
+            yaw: self.grip.pose.yaw,
+            tilt: self.grip.pose.tilt,
+            tilt_axis: self.grip.pose.tilt_axis,
             stats: DrapeStats {
                 steps: self.step_no,
                 simulated_seconds: self.step_no as f64 * self.cfg.dt,

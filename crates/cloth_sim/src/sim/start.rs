@@ -98,6 +98,14 @@ impl Start {
             }
             held.sort_unstable();
         }
+        // A tilted gripper: the start laid out in the tool's frame turns with it about the hold.
+        if cfg.initial == InitialState::Hanging && cfg.gripper_tilt_deg != 0.0 {
+            let r = cfg.tool_pose().tilt_rotation();
+            for p in &mut x {
+                let q = r * nalgebra::Vector3::new(p.x, p.y, p.z);
+                *p = DVec3::new(q.x, q.y, q.z);
+            }
+        }
         let mut w: Vec<f64> = topo.mass.iter().map(|m| 1.0 / m).collect();
         for &h in &held {
             w[h as usize] = 0.0;
