@@ -239,6 +239,9 @@ pub struct Trial {
     /// the predicted label's point on the test garment, when the category is right and the
     /// test set records where the grasp was.
     pub point_distance_cm: Option<f64>,
+    /// The same from the continuous estimate instead of the predicted label: the mean of the
+    /// labels Algorithm 1 kept, their points taken on the test garment (beyond the paper).
+    pub estimate_distance_cm: Option<f64>,
     /// The grasp was at a random point of the garment, not at (or near) a label.
     pub random_grasp: bool,
     /// Per-view layer-1 predictions.
@@ -252,6 +255,39 @@ impl Trial {
     pub fn score_cm(&self) -> Option<f64> {
         self.point_distance_cm.or(self.distance_cm)
     }
+
+    /// [`Trial::score_cm`] of the estimate `e`.
+    pub fn score_of(&self, e: Estimate) -> Option<f64> {
+        match e {
+            Estimate::Label => self.score_cm(),
+            Estimate::Continuous => self.estimate_distance_cm,
+        }
+    }
+}
+
+/// Which grasp point a trial is scored by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Estimate {
+    /// The predicted label's point (the paper).
+    Label,
+    /// Algorithm 1's mean of the kept labels' points.
+    Continuous,
+}
+
+/// The mean of the points of `labels` (1-based) in `points` (`None` if any is unknown).
+fn mean_point(points: &[[f64; 3]], labels: &[u32]) -> Option<[f64; 3]> {
+    if labels.is_empty() {
+        return None;
+    }
+    let mut m = [0.0; 3];
+    for &l in labels {
+        let p = points.get((l as usize).checked_sub(1)?)?;
+        for k in 0..3 {
+            m[k] += p[k];
+        }
+    }
+    let n = labels.len() as f64;
+    Some(m.map(|c| c / n))
 }
 
 /// Runs the two-layer classifier on every test grasp.
@@ -272,12 +308,31 @@ pub fn test_trials(
             let d = clf.predict_group(sub.matrix()?)?;
             let g = &garments[m.category as usize];
             let truth = test.truth.get(s).and_then(Option::as_ref);
-            let (distance_cm, point_distance_cm) = match (d.category, d.label) {
-                (Some(c), Some(l)) if c == m.category => (
+            let right = d.category == Some(m.category);
+            let (distance_cm, point_distance_cm) = match d.label {
+                Some(l) if right => (
                     Some(g.distance_cm(l, m.label)),
                     truth.and_then(|t| t.distance_to_label_cm(l)),
                 ),
                 _ => (None, None),
+            };
+            // The estimate on the test garment where its truth says where the labels were,
+            // else on the training garment against the true label's point (Euclidean, as the
+            // labels' distances).
+            let estimate_distance_cm = if right {
+                match truth {
+                    Some(t) => mean_point(&t.label_points, &d.kept_labels)
+                        .map(|c| 100.0 * crate::variation::symmetric_distance(t.point, c)),
+                    None => {
+                        let c = mean_point(&g.flat, &d.kept_labels);
+                        let p = g.flat.get((m.label as usize).wrapping_sub(1));
+                        c.zip(p).map(|(c, p)| {
+                            100.0 * (0..3).map(|k| (c[k] - p[k]).powi(2)).sum::<f64>().sqrt()
+                        })
+                    }
+                }
+            } else {
+                None
             };
             Ok(Trial {
                 shard: s,
@@ -290,6 +345,7 @@ pub fn test_trials(
                 views: sub.len(),
                 distance_cm,
                 point_distance_cm,
+                estimate_distance_cm,
                 random_grasp: truth.is_some_and(|t| t.random),
                 view_categories: d.image_categories,
             })
@@ -529,14 +585,17 @@ pub fn summary(model: &Model, ev: &Evaluation) -> String {
             .map(|t| (t.true_category, t.category))
             .collect();
         let (a, d, _, _) = category_accuracy(&pairs);
-        let dist: Vec<Option<f64>> = r.trials.iter().map(|t| t.score_cm()).collect();
-        let w = cumulative_within(&dist, &[15.0])[0];
+        let within = |e: Estimate| {
+            let dist: Vec<Option<f64>> = r.trials.iter().map(|t| t.score_of(e)).collect();
+            cumulative_within(&dist, &[15.0])[0]
+        };
         s += &format!(
-            "Table II {:<14} category accuracy {:.1} %, discarded {:.1} %, within 15 cm {:.1} %\n",
+            "Table II {:<14} category accuracy {:.1} %, discarded {:.1} %, within 15 cm {:.1} % (continuous estimate {:.1} %)\n",
             r.group,
             100.0 * a,
             100.0 * d,
-            100.0 * w
+            100.0 * within(Estimate::Label),
+            100.0 * within(Estimate::Continuous)
         );
     }
     s
@@ -557,6 +616,16 @@ mod tests {
             flat: x.iter().map(|&v| [v / 100.0, 0.0, 0.0]).collect(),
             euclidean_cm: (0..n * n).map(|i| (x[i / n] - x[i % n]).abs()).collect(),
         }
+    }
+
+    #[test]
+    fn the_estimate_is_the_mean_of_the_kept_labels() {
+        let g = line();
+        let m = mean_point(&g.flat, &[1, 2, 2, 5]).unwrap();
+        assert!((m[0] - 0.025).abs() < 1e-15 && m[1] == 0.0);
+        assert!(mean_point(&g.flat, &[]).is_none());
+        assert!(mean_point(&g.flat, &[6]).is_none());
+        assert!(mean_point(&g.flat, &[0]).is_none());
     }
 
     #[test]

@@ -51,6 +51,9 @@ pub struct Recognition {
     pub label: Option<u32>,
     /// Flat-garment coordinates of the label, metres.
     pub flat_xyz: Option<[f64; 3]>,
+    /// A grasp point between the labels (beyond the paper): Algorithm 1's final mean of the
+    /// labels it kept, flat-garment metres; the label is the one nearest it.
+    pub estimate_xyz: Option<[f64; 3]>,
     pub frames: usize,
     /// Frames with a garment and descriptors (the others are skipped).
     pub frames_used: usize,
@@ -196,6 +199,7 @@ impl Recognizer {
             vote_share: 0.0,
             label: None,
             flat_xyz: None,
+            estimate_xyz: None,
             frames: frames.len(),
             frames_used: used,
             frame_categories: Vec::new(),
@@ -259,6 +263,7 @@ impl Recognizer {
                 flat_xyz: g
                     .zip(d.label)
                     .and_then(|(g, l)| g.flat.get(l as usize - 1).copied()),
+                estimate_xyz: d.center,
                 frames: frames.len(),
                 frames_used: used,
                 frame_categories,

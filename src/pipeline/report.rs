@@ -2,7 +2,7 @@
 //! confusion matrices, the configuration and the code version; `evaluation.json` beside it
 //! holds every trial.
 
-use super::eval::{Evaluation, Trial, category_accuracy, confusion, cumulative_within};
+use super::eval::{Estimate, Evaluation, Trial, category_accuracy, confusion, cumulative_within};
 use super::model::Model;
 use super::plot::{Panel, cumulative_plot};
 use crate::error::{IoContext, Result};
@@ -10,14 +10,25 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 /// Fraction of a garment's test grasps within 15 cm, per training set: the label grasps
-/// (`random` false) or the random-point grasps.
+/// (`random` false) or the random-point grasps, scored by the predicted label's point.
 pub fn within_15cm(ev: &Evaluation, garment: &str, group: &str, random: bool) -> Option<f64> {
+    within_15cm_of(ev, garment, group, random, Estimate::Label)
+}
+
+/// [`within_15cm`] scored by the estimate `e`.
+pub fn within_15cm_of(
+    ev: &Evaluation,
+    garment: &str,
+    group: &str,
+    random: bool,
+    e: Estimate,
+) -> Option<f64> {
     let r = ev.test.iter().find(|r| r.group == group)?;
     let d: Vec<Option<f64>> = r
         .trials
         .iter()
         .filter(|t| t.garment == garment && t.random_grasp == random)
-        .map(Trial::score_cm)
+        .map(|t| t.score_of(e))
         .collect();
     if d.is_empty() {
         None
@@ -255,31 +266,39 @@ pub fn write_report(
         .iter()
         .flat_map(|r| &r.trials)
         .any(|t| t.random_grasp);
-    let _ = write!(md, "| Within 15 cm | grasps |");
-    for x in g {
-        let _ = write!(md, " {} |", x.name);
-    }
-    let _ = writeln!(md, " all |\n|---|---|{}---|", "---|".repeat(g.len()));
-    for r in &ev.test {
-        for random in [false, true] {
-            let trials: Vec<&Trial> = r
-                .trials
-                .iter()
-                .filter(|t| t.random_grasp == random)
-                .collect();
-            if trials.is_empty() {
-                continue;
-            }
-            let kind = if random { "random points" } else { "labels" };
-            let _ = write!(md, "| {} | {kind} |", r.group);
-            for x in g {
-                match within_15cm(ev, &x.name, &r.group, random) {
-                    Some(v) => drop(write!(md, " {} |", pct(v))),
-                    None => drop(write!(md, " – |")),
+    for e in [Estimate::Label, Estimate::Continuous] {
+        if e == Estimate::Continuous {
+            let _ = writeln!(
+                md,
+                "\nThe same scored by a continuous estimate (beyond the paper): Algorithm 1's final mean of the labels it kept, their points taken on the test garment, instead of the label nearest that mean.\n"
+            );
+        }
+        let _ = write!(md, "| Within 15 cm | grasps |");
+        for x in g {
+            let _ = write!(md, " {} |", x.name);
+        }
+        let _ = writeln!(md, " all |\n|---|---|{}---|", "---|".repeat(g.len()));
+        for r in &ev.test {
+            for random in [false, true] {
+                let trials: Vec<&Trial> = r
+                    .trials
+                    .iter()
+                    .filter(|t| t.random_grasp == random)
+                    .collect();
+                if trials.is_empty() {
+                    continue;
                 }
+                let kind = if random { "random points" } else { "labels" };
+                let _ = write!(md, "| {} | {kind} |", r.group);
+                for x in g {
+                    match within_15cm_of(ev, &x.name, &r.group, random, e) {
+                        Some(v) => drop(write!(md, " {} |", pct(v))),
+                        None => drop(write!(md, " – |")),
+                    }
+                }
+                let d: Vec<Option<f64>> = trials.iter().map(|t| t.score_of(e)).collect();
+                let _ = writeln!(md, " {} |", pct(cumulative_within(&d, &[15.0])[0]));
             }
-            let d: Vec<Option<f64>> = trials.iter().map(|t| t.score_cm()).collect();
-            let _ = writeln!(md, " {} |", pct(cumulative_within(&d, &[15.0])[0]));
         }
     }
     let mut panels = Vec::new();

@@ -11,10 +11,12 @@
 //! mis-categorised grasp counts as a failure, so s rewards accuracy and penalises discards at
 //! once), ties broken by the category accuracy of the decided grasps, then by fewer discards,
 //! then by the grid's order. The winner's configuration is written as JSON for
-//! `drape train --config`, with a Markdown table of every candidate.
+//! `drape train --config`, with a Markdown table of every candidate. The table also gives each
+//! candidate's s scored by the continuous grasp estimate (Algorithm 1's mean of the labels it
+//! kept, [`super::eval::Estimate`]), for the choice between the two estimates on validation.
 
 use super::PipelineConfig;
-use super::eval::{Trial, category_accuracy, concat, cumulative_within, test_trials};
+use super::eval::{Estimate, Trial, category_accuracy, concat, cumulative_within, test_trials};
 use super::train::{
     FeatureSet, check_trainable, dataset_garments, fit_classifier, load_views, pooled_features,
     sample_descriptors,
@@ -54,6 +56,8 @@ pub struct Candidate {
     pub vote_threshold: f64,
     /// Mean over garments of the fraction of grasps within 15 cm.
     pub score: f64,
+    /// The same scored by the continuous estimate.
+    pub score_continuous: f64,
     /// Category accuracy of the decided grasps, and the fraction discarded.
     pub accuracy: f64,
     pub discarded: f64,
@@ -67,18 +71,23 @@ pub struct Selection {
     pub config: PipelineConfig,
 }
 
-fn score(trials: &[Trial], garments: usize) -> (f64, f64, f64) {
+/// Mean over garments of the fraction of `trials` within 15 cm by the estimate `e`.
+fn within(trials: &[Trial], garments: usize, e: Estimate) -> f64 {
     let per: Vec<f64> = (0..garments as u32)
         .filter_map(|c| {
             let d: Vec<Option<f64>> = trials
                 .iter()
                 .filter(|t| t.true_category == c)
-                .map(Trial::score_cm)
+                .map(|t| t.score_of(e))
                 .collect();
             (!d.is_empty()).then(|| cumulative_within(&d, &[15.0])[0])
         })
         .collect();
-    let s = per.iter().sum::<f64>() / per.len().max(1) as f64;
+    per.iter().sum::<f64>() / per.len().max(1) as f64
+}
+
+fn score(trials: &[Trial], garments: usize) -> (f64, f64, f64) {
+    let s = within(trials, garments, Estimate::Label);
     let pairs: Vec<_> = trials
         .iter()
         .map(|t| (t.true_category, t.category))
@@ -188,6 +197,7 @@ pub fn select(
                     metric_weight: w,
                     vote_threshold: t,
                     score,
+                    score_continuous: within(&trials, garments.len(), Estimate::Continuous),
                     accuracy,
                     discarded,
                 });
@@ -218,7 +228,7 @@ pub fn select(
 /// The selection as a Markdown table.
 pub fn markdown(sel: &Selection, train: &Path, validation: &[PathBuf]) -> String {
     let mut s = format!(
-        "# Hyperparameters chosen on the validation set\n\n- training set: `{}`\n- validation: `{}`\n- score: mean over garments of the fraction of validation grasps within 15 cm (discarded and mis-categorised grasps fail); ties: accuracy, then fewer discards\n\n| λ | metric weight | vote threshold | within 15 cm | accuracy (decided) | discarded |\n|---|---|---|---|---|---|\n",
+        "# Hyperparameters chosen on the validation set\n\n- training set: `{}`\n- validation: `{}`\n- score: mean over garments of the fraction of validation grasps within 15 cm (discarded and mis-categorised grasps fail); ties: accuracy, then fewer discards; the continuous estimate's column scores the same candidate by Algorithm 1's mean of the labels it kept instead of the label nearest it\n\n| λ | metric weight | vote threshold | within 15 cm | continuous estimate | accuracy (decided) | discarded |\n|---|---|---|---|---|---|---|\n",
         train.display(),
         validation
             .iter()
@@ -229,11 +239,12 @@ pub fn markdown(sel: &Selection, train: &Path, validation: &[PathBuf]) -> String
     for (i, c) in sel.candidates.iter().enumerate() {
         let mark = if i == sel.best { "**" } else { "" };
         s += &format!(
-            "| {mark}{}{mark} | {mark}{}{mark} | {mark}{}{mark} | {mark}{:.1} %{mark} | {:.1} % | {:.1} % |\n",
+            "| {mark}{}{mark} | {mark}{}{mark} | {mark}{}{mark} | {mark}{:.1} %{mark} | {:.1} % | {:.1} % | {:.1} % |\n",
             c.lambda,
             c.metric_weight,
             c.vote_threshold,
             100.0 * c.score,
+            100.0 * c.score_continuous,
             100.0 * c.accuracy,
             100.0 * c.discarded
         );

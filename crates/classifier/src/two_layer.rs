@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, invalid};
 use crate::linear::{LinearSvm, LinearSvmConfig};
-use crate::pruning::label_pruning;
+use crate::pruning::label_pruning_trace;
 use crate::rbf::{RbfSvm, RbfSvmConfig};
 use matrix::MatrixView;
 
@@ -131,6 +131,12 @@ pub struct Decision {
     pub image_categories: Vec<u32>,
     /// Layer-2 label predicted by each image (empty when undecided).
     pub image_labels: Vec<u32>,
+    /// Algorithm 1's final mean `c₂` of the kept labels' coordinates (the geometry table's
+    /// frame): a grasp point estimate between the labels, beyond the paper (which returns the
+    /// label nearest it). `None` when undecided.
+    pub center: Option<[f64; 3]>,
+    /// The predicted labels Algorithm 1 kept (their mean is `center`; empty when undecided).
+    pub kept_labels: Vec<u32>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -281,6 +287,8 @@ impl TwoLayerClassifier {
                 label: None,
                 image_categories,
                 image_labels: Vec::new(),
+                center: None,
+                kept_labels: Vec::new(),
             });
         };
         let idx = self
@@ -294,13 +302,16 @@ impl TwoLayerClassifier {
             Layer2::Constant(l) => vec![*l; image_categories.len()],
             Layer2::Svm(svm) => svm.predict(x)?,
         };
-        let label = label_pruning(&image_labels, &self.geometry[cat as usize], self.config.xi)?;
+        let trace =
+            label_pruning_trace(&image_labels, &self.geometry[cat as usize], self.config.xi)?;
         Ok(Decision {
             category: Some(cat),
             vote_share: v.share,
-            label: Some(label),
+            label: Some(trace.label),
             image_categories,
             image_labels,
+            center: Some(trace.center),
+            kept_labels: trace.kept,
         })
     }
 

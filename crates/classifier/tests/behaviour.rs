@@ -273,6 +273,19 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
             decided += 1;
             assert!(dec.vote_share >= 0.6);
             assert_eq!(dec.image_labels.len(), rows.len());
+            // The continuous estimate is Algorithm 1's final mean, recomputed from what it
+            // kept, and the label is the one nearest it.
+            let g = &geometry[c as usize];
+            let t = classifier::label_pruning_trace(&dec.image_labels, g, 0.01).unwrap();
+            assert_eq!(dec.center, Some(t.center));
+            assert_eq!(dec.kept_labels, t.kept);
+            let n = t.kept.len() as f64;
+            let mean: Vec<f64> = (0..3)
+                .map(|k| t.kept.iter().map(|&l| g[l as usize - 1][k]).sum::<f64>() / n)
+                .collect();
+            for k in 0..3 {
+                assert!((mean[k] - t.center[k]).abs() < 1e-12);
+            }
             if c == cte[rows[0]] {
                 right_cat += 1;
                 if dec.label == Some(lte[rows[0]]) {
@@ -281,6 +294,7 @@ fn two_layer_classifier_end_to_end_and_round_trip() {
             }
         } else {
             assert!(dec.label.is_none() && dec.vote_share < 0.6 + 1e-12);
+            assert!(dec.center.is_none() && dec.kept_labels.is_empty());
         }
     }
     println!("decided {decided}/18, category right {right_cat}, label right {right_label}");

@@ -494,7 +494,8 @@ def recognize(model: Union[Recognizer, str, os.PathLike[str]], depth: Any, mask:
 
     Returns the CLI's JSON object as a dict: ``category`` (name; None: see ``reason``),
     ``garment``, ``vote_share``, ``label`` (1-based grasp point label), ``flat_xyz`` (its
-    flat-garment coordinates, metres), ``frames``, ``frames_used``, ``frame_categories``,
+    flat-garment coordinates, metres), ``estimate_xyz`` (a point between the labels: Algorithm
+    1's mean of the labels it kept), ``frames``, ``frames_used``, ``frame_categories``,
     ``frame_labels``, ``skipped`` (the skipped frames and why), ``reason`` (``"no garment: …"``
     when no frame holds an object, none has a valid depth, or the object is unlike every
     garment training saw — a wall, a box —; ``"undecided: …"`` when the vote is below the

@@ -190,7 +190,8 @@ class GenerateReport(TypedDict):
 class Recognition(TypedDict):
     """The answer of ``drape recognize --json`` for one grasp, key for key: ``category`` (None:
     see ``reason``), ``garment``, ``vote_share``, ``label`` (1-based grasp point label),
-    ``flat_xyz`` (its flat-garment coordinates, metres), ``frames``, ``frames_used`` (frames with
+    ``flat_xyz`` (its flat-garment coordinates, metres), ``estimate_xyz`` (a grasp point between
+    the labels: Algorithm 1's mean of the labels it kept, metres), ``frames``, ``frames_used`` (frames with
     an object), ``frame_categories``, ``frame_labels``, ``skipped`` (each skipped frame's source
     and why), ``reason`` (why no category is named:
     ``"no garment: …"`` — no object, or one unlike every garment training saw — or
@@ -201,6 +202,7 @@ class Recognition(TypedDict):
     vote_share: float
     label: Optional[int]
     flat_xyz: Optional[List[float]]
+    estimate_xyz: Optional[List[float]]
     frames: int
     frames_used: int
     frame_categories: List[str]

@@ -95,6 +95,7 @@ fn depth_images(
 /// the Python layer; tests/test_recognize_cli.py checks the equality).
 fn recognition_to_py(py: Python<'_>, r: Recognition) -> PyResult<Bound<'_, PyDict>> {
     let xyz = r.flat_xyz.map(|p| p.to_vec());
+    let estimate = r.estimate_xyz.map(|p| p.to_vec());
     dict(
         py,
         vec![
@@ -103,6 +104,7 @@ fn recognition_to_py(py: Python<'_>, r: Recognition) -> PyResult<Bound<'_, PyDic
             ("vote_share", r.vote_share.into_pyobject(py)?.into_any()),
             ("label", r.label.into_pyobject(py)?.into_any()),
             ("flat_xyz", xyz.into_pyobject(py)?.into_any()),
+            ("estimate_xyz", estimate.into_pyobject(py)?.into_any()),
             ("frames", r.frames.into_pyobject(py)?.into_any()),
             ("frames_used", r.frames_used.into_pyobject(py)?.into_any()),
             (
