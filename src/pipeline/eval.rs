@@ -622,7 +622,8 @@ mod tests {
     fn the_estimate_is_the_mean_of_the_kept_labels() {
         let g = line();
         let m = mean_point(&g.flat, &[1, 2, 2, 5]).unwrap();
-        assert!((m[0] - 0.025).abs() < 1e-15 && m[1] == 0.0);
+        // Labels 1, 2, 2, 5 lie at 0, 1, 1, 5 cm.
+        assert!((m[0] - 0.0175).abs() < 1e-15 && m[1] == 0.0);
         assert!(mean_point(&g.flat, &[]).is_none());
         assert!(mean_point(&g.flat, &[6]).is_none());
         assert!(mean_point(&g.flat, &[0]).is_none());
