@@ -565,6 +565,13 @@ fn external_test_sets_score_like_drape_test_sets() {
             if x.label == Some(x.true_label) {
                 assert!(d < 1e-6, "{x:?}");
             }
+            // So is the continuous estimate.
+            let e = x
+                .estimate_distance_cm
+                .expect("a decided grasp has an estimate");
+            assert!(e.is_finite() && e >= 0.0, "{x:?}");
+        } else {
+            assert!(x.estimate_distance_cm.is_none(), "{x:?}");
         }
     }
     // Segmentation (nearest connected object, no mask) cuts some folded views differently from
@@ -598,6 +605,15 @@ fn external_test_sets_score_like_drape_test_sets() {
     );
     let md = std::fs::read_to_string(report.join("report.md")).unwrap();
     assert!(md.contains(&f.model.training.dataset), "{md}");
+    assert!(md.contains("scored by a continuous estimate"), "{md}");
+    let t3 = std::fs::read_to_string(report.join("table3.csv")).unwrap();
+    assert!(
+        t3.lines()
+            .next()
+            .unwrap()
+            .ends_with(",estimate_distance_cm"),
+        "{t3}"
+    );
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
         .args(["eval", "--model"])
         .arg(&f.model_path)

@@ -352,25 +352,30 @@ pub fn write_report(
             "\n## Table III — per-trial results (training set: {})\n",
             r.group
         );
-        let d: Vec<f64> = r.trials.iter().filter_map(Trial::score_cm).collect();
-        if !d.is_empty() {
-            let mut s = d.clone();
-            s.sort_by(f64::total_cmp);
-            let _ = writeln!(
-                md,
-                "Distance error over {} correctly categorised grasps: mean {:.1} cm, median {:.1} cm, max {:.1} cm.\n",
-                d.len(),
-                d.iter().sum::<f64>() / d.len() as f64,
-                s[s.len() / 2],
-                s[s.len() - 1]
-            );
+        for (e, what) in [
+            (Estimate::Label, "Distance error"),
+            (Estimate::Continuous, "By the continuous estimate"),
+        ] {
+            let d: Vec<f64> = r.trials.iter().filter_map(|t| t.score_of(e)).collect();
+            if !d.is_empty() {
+                let mut s = d.clone();
+                s.sort_by(f64::total_cmp);
+                let _ = writeln!(
+                    md,
+                    "{what} over {} correctly categorised grasps: mean {:.1} cm, median {:.1} cm, max {:.1} cm.\n",
+                    d.len(),
+                    d.iter().sum::<f64>() / d.len() as f64,
+                    s[s.len() / 2],
+                    s[s.len() - 1]
+                );
+            }
         }
         let _ = writeln!(
             md,
-            "| # | garment | grasp | true label | category | predicted label | vote share | label dist (cm) | point dist (cm) |\n|---|---|---|---|---|---|---|---|---|"
+            "| # | garment | grasp | true label | category | predicted label | vote share | label dist (cm) | point dist (cm) | estimate dist (cm) |\n|---|---|---|---|---|---|---|---|---|---|"
         );
         let mut t3 = String::from(
-            "trial,garment,grasp,true_label,category,predicted_label,vote_share,views,distance_cm,point_distance_cm\n",
+            "trial,garment,grasp,true_label,category,predicted_label,vote_share,views,distance_cm,point_distance_cm,estimate_distance_cm\n",
         );
         for (i, t) in r.trials.iter().enumerate() {
             let cat = t
@@ -380,10 +385,11 @@ pub fn write_report(
             let lab = t.label.map(|l| l.to_string()).unwrap_or_else(|| "–".into());
             let fmt = |d: Option<f64>| d.map(|d| format!("{d:.1}")).unwrap_or_else(|| "–".into());
             let (dist, pdist) = (fmt(t.distance_cm), fmt(t.point_distance_cm));
+            let edist = fmt(t.estimate_distance_cm);
             let kind = if t.random_grasp { "random" } else { "label" };
             let _ = writeln!(
                 md,
-                "| {} | {} | {kind} | {} | {} | {} | {:.2} | {} | {} |",
+                "| {} | {} | {kind} | {} | {} | {} | {:.2} | {} | {} | {edist} |",
                 i + 1,
                 t.garment,
                 t.true_label,
@@ -395,7 +401,7 @@ pub fn write_report(
             );
             let _ = writeln!(
                 t3,
-                "{},{},{kind},{},{},{},{:.4},{},{},{}",
+                "{},{},{kind},{},{},{},{:.4},{},{},{},{edist}",
                 i + 1,
                 t.garment,
                 t.true_label,
