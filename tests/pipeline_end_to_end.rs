@@ -650,3 +650,71 @@ fn external_test_sets_score_like_drape_test_sets() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `drape select` tries every grid point with both grasp estimates, and its scores are what
+/// training with the chosen configuration and scoring the validation set give: the mean over
+/// garments of the grasps within 15 cm by the chosen estimate.
+#[test]
+fn selection_scores_both_estimates_and_its_choice_reproduces() {
+    use drape::pipeline::Estimate;
+    use drape::pipeline::eval::{cumulative_within, evaluate_model};
+    use drape::pipeline::select::{Grid, markdown, select};
+    let f = fixture();
+    let grid = Grid {
+        lambda: vec![0.15],
+        metric_weight: vec![1.0],
+        vote_threshold: vec![0.5, 0.6],
+        estimate: vec![Estimate::Label, Estimate::Continuous],
+    };
+    let val = vec![f.test_dir.clone()];
+    let sel = select(
+        &f.train_dir,
+        &val,
+        &PipelineConfig::small(),
+        &grid,
+        Progress::NONE,
+    )
+    .unwrap();
+    assert_eq!(sel.candidates.len(), 4);
+    let kinds: Vec<Estimate> = sel.candidates.iter().map(|c| c.estimate).collect();
+    assert_eq!(
+        kinds,
+        [
+            Estimate::Label,
+            Estimate::Continuous,
+            Estimate::Label,
+            Estimate::Continuous
+        ]
+    );
+    let best = &sel.candidates[sel.best];
+    assert_eq!(sel.config.grasp_estimate, best.estimate);
+    assert_eq!(sel.config.classifier.vote_threshold, best.vote_threshold);
+    let model = train(&f.train_dir, &sel.config, Progress::NONE).unwrap();
+    let (_, vf) = dataset_features(&f.test_dir, &model, Progress::NONE).unwrap();
+    let ev = evaluate_model(&model, &vf).unwrap();
+    let trials = &ev.test[0].trials;
+    for e in [Estimate::Label, Estimate::Continuous] {
+        let per: Vec<f64> = (0..model.garments.len() as u32)
+            .map(|c| {
+                let d: Vec<Option<f64>> = trials
+                    .iter()
+                    .filter(|t| t.true_category == c)
+                    .map(|t| t.score_of(e))
+                    .collect();
+                cumulative_within(&d, &[15.0])[0]
+            })
+            .collect();
+        let s = per.iter().sum::<f64>() / per.len() as f64;
+        let c = sel
+            .candidates
+            .iter()
+            .find(|c| c.estimate == e && c.vote_threshold == best.vote_threshold)
+            .unwrap();
+        assert!((s - c.score).abs() < 1e-12, "{e:?}: {s} vs {}", c.score);
+    }
+    let md = markdown(&sel, &f.train_dir, &val);
+    assert!(
+        md.contains("| continuous |") && md.contains("| label |"),
+        "{md}"
+    );
+}

@@ -32,6 +32,18 @@ pub struct Args {
     /// Vote thresholds to try.
     #[arg(long, value_delimiter = ',', default_value = "0.5,0.6,0.7")]
     vote_threshold: Vec<f64>,
+    /// Grasp estimates to try: `label` (the paper: the label Algorithm 1 returns) and
+    /// `continuous` (its mean of the labels it kept).
+    #[arg(long, value_delimiter = ',', default_value = "label,continuous", value_parser = parse_estimate)]
+    estimate: Vec<pipeline::Estimate>,
+}
+
+fn parse_estimate(s: &str) -> Result<pipeline::Estimate, String> {
+    match s {
+        "label" => Ok(pipeline::Estimate::Label),
+        "continuous" => Ok(pipeline::Estimate::Continuous),
+        _ => Err(format!("`{s}`: expected `label` or `continuous`")),
+    }
 }
 
 pub fn run(a: Args) -> CliResult<()> {
@@ -45,6 +57,7 @@ pub fn run(a: Args) -> CliResult<()> {
         lambda: a.lambda,
         metric_weight: a.metric_weight,
         vote_threshold: a.vote_threshold,
+        estimate: a.estimate,
     };
     let t = Instant::now();
     let sel = with_bars(|p| pipeline::select::select(&a.data, &a.validation, &base, &grid, p))?;
@@ -62,11 +75,12 @@ pub fn run(a: Args) -> CliResult<()> {
     )?;
     let b = &sel.candidates[sel.best];
     println!(
-        "chosen in {:.1} s: λ = {}, metric weight {}, vote threshold {} (within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} % on validation)",
+        "chosen in {:.1} s: λ = {}, metric weight {}, vote threshold {}, {} estimate (within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} % on validation)",
         t.elapsed().as_secs_f64(),
         b.lambda,
         b.metric_weight,
         b.vote_threshold,
+        b.estimate.name(),
         100.0 * b.score,
         100.0 * b.accuracy,
         100.0 * b.discarded

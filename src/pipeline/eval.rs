@@ -265,13 +265,14 @@ impl Trial {
     }
 }
 
-/// Which grasp point a trial is scored by.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Estimate {
-    /// The predicted label's point (the paper).
-    Label,
-    /// Algorithm 1's mean of the kept labels' points.
-    Continuous,
+pub use super::Estimate;
+
+/// The model's grasp estimate, then the other one.
+pub fn estimates(model: &Model) -> (Estimate, Estimate) {
+    match model.config.grasp_estimate {
+        Estimate::Label => (Estimate::Label, Estimate::Continuous),
+        Estimate::Continuous => (Estimate::Continuous, Estimate::Label),
+    }
 }
 
 /// The mean of the points of `labels` (1-based) in `points` (`None` if any is unknown).
@@ -589,13 +590,16 @@ pub fn summary(model: &Model, ev: &Evaluation) -> String {
             let dist: Vec<Option<f64>> = r.trials.iter().map(|t| t.score_of(e)).collect();
             cumulative_within(&dist, &[15.0])[0]
         };
+        let (e, other) = estimates(model);
         s += &format!(
-            "Table II {:<14} category accuracy {:.1} %, discarded {:.1} %, within 15 cm {:.1} % (continuous estimate {:.1} %)\n",
+            "Table II {:<14} category accuracy {:.1} %, discarded {:.1} %, within 15 cm {:.1} % by the {} estimate ({} {:.1} %)\n",
             r.group,
             100.0 * a,
             100.0 * d,
-            100.0 * within(Estimate::Label),
-            100.0 * within(Estimate::Continuous)
+            100.0 * within(e),
+            e.name(),
+            other.name(),
+            100.0 * within(other)
         );
     }
     s

@@ -69,6 +69,11 @@ pub struct PipelineConfig {
     /// [`view`]) placed before the pooled codes, in both layers; 0 leaves it out.
     #[serde(default)]
     pub metric_weight: f32,
+    /// The grasp point a recognition leads with: the label Algorithm 1 returns (the paper) or
+    /// its continuous mean of the labels it kept. Chosen on validation like the rest; files
+    /// without the field are the paper's.
+    #[serde(default)]
+    pub grasp_estimate: Estimate,
     /// Height groups of the training views used (`None` = all).
     pub train_groups: Option<Vec<u8>>,
     /// Seed of descriptor sampling, dictionary learning and the SVMs.
@@ -119,8 +124,29 @@ impl Default for PipelineConfig {
             // size in metres beside the pooled codes at the 2 cm training mesh (it helped models
             // trained at 3 cm); not in the paper.
             metric_weight: 0.0,
+            grasp_estimate: Estimate::Label,
             train_groups: None,
             seed: 0,
+        }
+    }
+}
+
+/// Which grasp point a recognition leads with, and a trial is scored by.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Estimate {
+    /// The predicted label's point (the paper: the label nearest Algorithm 1's final mean).
+    #[default]
+    Label,
+    /// Algorithm 1's final mean of the labels it kept, between the labels (beyond the paper).
+    Continuous,
+}
+
+impl Estimate {
+    pub fn name(self) -> &'static str {
+        match self {
+            Estimate::Label => "label",
+            Estimate::Continuous => "continuous",
         }
     }
 }

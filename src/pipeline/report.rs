@@ -2,7 +2,9 @@
 //! confusion matrices, the configuration and the code version; `evaluation.json` beside it
 //! holds every trial.
 
-use super::eval::{Estimate, Evaluation, Trial, category_accuracy, confusion, cumulative_within};
+use super::eval::{
+    Estimate, Evaluation, Trial, category_accuracy, confusion, cumulative_within, estimates,
+};
 use super::model::Model;
 use super::plot::{Panel, cumulative_plot};
 use crate::error::{IoContext, Result};
@@ -247,7 +249,8 @@ pub fn write_report(
     );
     let _ = writeln!(
         md,
-        "Fraction of a garment's test grasps whose predicted label lies within the tolerance (flat-garment distance) of the true one; discarded or mis-categorised grasps count as failures. Paper: about 70 % within 15 cm.\n"
+        "Fraction of a garment's test grasps whose predicted grasp point (the model's `{}` estimate) lies within the tolerance (flat-garment distance) of the true one; discarded or mis-categorised grasps count as failures. Paper: about 70 % within 15 cm.\n",
+        model.config.grasp_estimate.name()
     );
     let _ = writeln!(md, "![Fig. 7](fig7.png)\n\nNumbers: `fig7.csv`.\n");
     let scored_by_point = ev
@@ -266,13 +269,25 @@ pub fn write_report(
         .iter()
         .flat_map(|r| &r.trials)
         .any(|t| t.random_grasp);
-    for e in [Estimate::Label, Estimate::Continuous] {
-        if e == Estimate::Continuous {
-            let _ = writeln!(
-                md,
-                "\nThe same scored by a continuous estimate (beyond the paper): Algorithm 1's final mean of the labels it kept, their points taken on the test garment, instead of the label nearest that mean.\n"
-            );
+    let (first, second) = estimates(model);
+    let estimate_text = |e: Estimate| match e {
+        Estimate::Label => "the predicted label's point (the paper)",
+        Estimate::Continuous => {
+            "the continuous estimate (beyond the paper): Algorithm 1's final mean of the labels it kept, their points taken on the test garment, instead of the label nearest that mean"
         }
+    };
+    for e in [first, second] {
+        let _ = writeln!(
+            md,
+            "{}Scored by {}{}:\n",
+            if e == first { "" } else { "\n" },
+            estimate_text(e),
+            if e == first {
+                " — the model's grasp estimate (chosen on validation)"
+            } else {
+                ""
+            }
+        );
         let _ = write!(md, "| Within 15 cm | grasps |");
         for x in g {
             let _ = write!(md, " {} |", x.name);
@@ -312,7 +327,7 @@ pub fn write_report(
                     .trials
                     .iter()
                     .filter(|t| t.garment == x.name && t.random_grasp == random)
-                    .map(Trial::score_cm)
+                    .map(|t| t.score_of(first))
                     .collect();
                 if d.is_empty() {
                     continue;
@@ -353,8 +368,11 @@ pub fn write_report(
             r.group
         );
         for (e, what) in [
-            (Estimate::Label, "Distance error"),
-            (Estimate::Continuous, "By the continuous estimate"),
+            (
+                first,
+                format!("Distance error ({} estimate, the model's)", first.name()),
+            ),
+            (second, format!("By the {} estimate", second.name())),
         ] {
             let d: Vec<f64> = r.trials.iter().filter_map(|t| t.score_of(e)).collect();
             if !d.is_empty() {

@@ -10,13 +10,14 @@
 //! (distances from the true grasp point where the set records it; a discarded or
 //! mis-categorised grasp counts as a failure, so s rewards accuracy and penalises discards at
 //! once), ties broken by the category accuracy of the decided grasps, then by fewer discards,
-//! then by the grid's order. The winner's configuration is written as JSON for
-//! `drape train --config`, with a Markdown table of every candidate. The table also gives each
-//! candidate's s scored by the continuous grasp estimate (Algorithm 1's mean of the labels it
-//! kept, [`super::eval::Estimate`]), for the choice between the two estimates on validation.
+//! then by the grid's order. The grasp estimate is part of the grid: s is scored by the
+//! predicted label's point and by Algorithm 1's continuous mean of the labels it kept
+//! ([`super::Estimate`]), the label first (it wins a tie). The winner's configuration is written
+//! as JSON for `drape train --config`, with a Markdown table of every candidate.
 
+use super::Estimate;
 use super::PipelineConfig;
-use super::eval::{Estimate, Trial, category_accuracy, concat, cumulative_within, test_trials};
+use super::eval::{Trial, category_accuracy, concat, cumulative_within, test_trials};
 use super::train::{
     FeatureSet, check_trainable, dataset_garments, fit_classifier, load_views, pooled_features,
     sample_descriptors,
@@ -36,6 +37,7 @@ pub struct Grid {
     pub lambda: Vec<f32>,
     pub metric_weight: Vec<f32>,
     pub vote_threshold: Vec<f64>,
+    pub estimate: Vec<Estimate>,
 }
 
 impl Default for Grid {
@@ -44,6 +46,7 @@ impl Default for Grid {
             lambda: vec![0.15, 0.3],
             metric_weight: vec![0.0, 1.0, 3.0],
             vote_threshold: vec![0.5, 0.6, 0.7],
+            estimate: vec![Estimate::Label, Estimate::Continuous],
         }
     }
 }
@@ -54,10 +57,9 @@ pub struct Candidate {
     pub lambda: f32,
     pub metric_weight: f32,
     pub vote_threshold: f64,
+    pub estimate: Estimate,
     /// Mean over garments of the fraction of grasps within 15 cm.
     pub score: f64,
-    /// The same scored by the continuous estimate.
-    pub score_continuous: f64,
     /// Category accuracy of the decided grasps, and the fraction discarded.
     pub accuracy: f64,
     pub discarded: f64,
@@ -86,8 +88,8 @@ fn within(trials: &[Trial], garments: usize, e: Estimate) -> f64 {
     per.iter().sum::<f64>() / per.len().max(1) as f64
 }
 
-fn score(trials: &[Trial], garments: usize) -> (f64, f64, f64) {
-    let s = within(trials, garments, Estimate::Label);
+fn score(trials: &[Trial], garments: usize, e: Estimate) -> (f64, f64, f64) {
+    let s = within(trials, garments, e);
     let pairs: Vec<_> = trials
         .iter()
         .map(|t| (t.true_category, t.category))
@@ -130,6 +132,7 @@ pub fn select(
         || grid.lambda.is_empty()
         || grid.metric_weight.is_empty()
         || grid.vote_threshold.is_empty()
+        || grid.estimate.is_empty()
     {
         return Err(Error::InvalidParameter {
             field: "grid".into(),
@@ -185,25 +188,29 @@ pub fn select(
             for &t in &grid.vote_threshold {
                 clf.config.vote_threshold = t;
                 let trials = test_trials(&clf, &va, &garments)?;
-                let (score, accuracy, discarded) = score(&trials, garments.len());
-                progress.note(&format!(
-                    "λ = {lambda}, metric weight {w}, vote threshold {t}: within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} %",
-                    100.0 * score,
-                    100.0 * accuracy,
-                    100.0 * discarded
-                ));
-                candidates.push(Candidate {
-                    lambda,
-                    metric_weight: w,
-                    vote_threshold: t,
-                    score,
-                    score_continuous: within(&trials, garments.len(), Estimate::Continuous),
-                    accuracy,
-                    discarded,
-                });
-                let mut c = cw.clone();
-                c.classifier.vote_threshold = t;
-                configs.push(c);
+                for &e in &grid.estimate {
+                    let (score, accuracy, discarded) = score(&trials, garments.len(), e);
+                    progress.note(&format!(
+                        "λ = {lambda}, metric weight {w}, vote threshold {t}, {} estimate: within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} %",
+                        e.name(),
+                        100.0 * score,
+                        100.0 * accuracy,
+                        100.0 * discarded
+                    ));
+                    candidates.push(Candidate {
+                        lambda,
+                        metric_weight: w,
+                        vote_threshold: t,
+                        estimate: e,
+                        score,
+                        accuracy,
+                        discarded,
+                    });
+                    let mut c = cw.clone();
+                    c.classifier.vote_threshold = t;
+                    c.grasp_estimate = e;
+                    configs.push(c);
+                }
             }
         }
     }
@@ -228,7 +235,7 @@ pub fn select(
 /// The selection as a Markdown table.
 pub fn markdown(sel: &Selection, train: &Path, validation: &[PathBuf]) -> String {
     let mut s = format!(
-        "# Hyperparameters chosen on the validation set\n\n- training set: `{}`\n- validation: `{}`\n- score: mean over garments of the fraction of validation grasps within 15 cm (discarded and mis-categorised grasps fail); ties: accuracy, then fewer discards; the continuous estimate's column scores the same candidate by Algorithm 1's mean of the labels it kept instead of the label nearest it\n\n| λ | metric weight | vote threshold | within 15 cm | continuous estimate | accuracy (decided) | discarded |\n|---|---|---|---|---|---|---|\n",
+        "# Hyperparameters chosen on the validation set\n\n- training set: `{}`\n- validation: `{}`\n- score: mean over garments of the fraction of validation grasps within 15 cm (discarded and mis-categorised grasps fail); ties: accuracy, then fewer discards, then the grid's order; the grasp estimate is the predicted label's point or (continuous) Algorithm 1's mean of the labels it kept\n\n| λ | metric weight | vote threshold | grasp estimate | within 15 cm | accuracy (decided) | discarded |\n|---|---|---|---|---|---|---|\n",
         train.display(),
         validation
             .iter()
@@ -239,12 +246,12 @@ pub fn markdown(sel: &Selection, train: &Path, validation: &[PathBuf]) -> String
     for (i, c) in sel.candidates.iter().enumerate() {
         let mark = if i == sel.best { "**" } else { "" };
         s += &format!(
-            "| {mark}{}{mark} | {mark}{}{mark} | {mark}{}{mark} | {mark}{:.1} %{mark} | {:.1} % | {:.1} % | {:.1} % |\n",
+            "| {mark}{}{mark} | {mark}{}{mark} | {mark}{}{mark} | {mark}{}{mark} | {mark}{:.1} %{mark} | {:.1} % | {:.1} % |\n",
             c.lambda,
             c.metric_weight,
             c.vote_threshold,
+            c.estimate.name(),
             100.0 * c.score,
-            100.0 * c.score_continuous,
             100.0 * c.accuracy,
             100.0 * c.discarded
         );
