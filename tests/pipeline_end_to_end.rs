@@ -605,7 +605,7 @@ fn external_test_sets_score_like_drape_test_sets() {
     );
     let md = std::fs::read_to_string(report.join("report.md")).unwrap();
     assert!(md.contains(&f.model.training.dataset), "{md}");
-    assert!(md.contains("scored by a continuous estimate"), "{md}");
+    assert!(md.contains("Scored by the continuous estimate"), "{md}");
     let t3 = std::fs::read_to_string(report.join("table3.csv")).unwrap();
     assert!(
         t3.lines()
