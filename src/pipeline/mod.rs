@@ -120,11 +120,12 @@ impl Default for PipelineConfig {
                 // The 1×1 pyramid level: the paper uses the pyramid in layer 2 only (§IV-B-2).
                 layer1_features: Layer1Features::Columns { start: 0, len: k },
             },
-            // Chosen on validation (docs/paper-scale/chosen.md): no weight on the garment's
-            // size in metres beside the pooled codes at the 2 cm training mesh (it helped models
-            // trained at 3 cm); not in the paper.
-            metric_weight: 0.0,
-            grasp_estimate: Estimate::Label,
+            // Chosen on validation (docs/paper-scale/chosen.md): the garment's size in metres
+            // beside the pooled codes, weight 1; not in the paper.
+            metric_weight: 1.0,
+            // Chosen on validation (docs/paper-scale/chosen.md): Algorithm 1's continuous mean;
+            // the paper's is the label nearest it.
+            grasp_estimate: Estimate::Continuous,
             train_groups: None,
             seed: 0,
         }
@@ -210,8 +211,8 @@ impl PipelineConfig {
                 layer1_features: Layer1Features::Columns { start: 0, len: k },
                 ..d.classifier
             },
-            // Not chosen on validation: the weight the small configuration's tests were
-            // written for.
+            // Pinned, whatever validation chooses for the default: the weight the small
+            // configuration's tests were written for.
             metric_weight: 1.0,
             ..d
         }

@@ -288,15 +288,15 @@ impl Recognition {
     pub fn text(&self) -> String {
         match (&self.category, self.label) {
             (Some(c), Some(l)) => {
+                let at = |p: [f64; 3]| format!("({:.3}, {:.3}, {:.3}) m", p[0], p[1], p[2]);
                 let xyz = self
                     .flat_xyz
-                    .map(|p| {
-                        format!(
-                            " at ({:.3}, {:.3}, {:.3}) m on the flat garment",
-                            p[0], p[1], p[2]
-                        )
-                    })
+                    .map(|p| format!(" at {} on the flat garment", at(p)))
                     .unwrap_or_default();
+                let xyz = match self.estimate_xyz {
+                    Some(e) => format!("{xyz} (estimate between the labels {})", at(e)),
+                    None => xyz,
+                };
                 format!(
                     "category {c} ({}, vote share {:.0} %), grasp point label {l}{xyz}; {} of {} frames used",
                     self.garment.as_deref().unwrap_or("?"),
