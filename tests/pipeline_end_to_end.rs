@@ -556,6 +556,8 @@ fn external_test_sets_score_like_drape_test_sets() {
             (y.true_category, y.true_label)
         );
         assert_eq!(x.random_grasp, x.shard % 4 >= 2, "{x:?}");
+        // Every grasp of this set is at a label: its nearest label is 0 cm away.
+        assert!(x.nearest_label_cm.unwrap() < 1e-6, "{x:?}");
         same += usize::from((x.category, x.label) == (y.category, y.label));
         // Scored from the grasp point: 0 cm when the predicted label is the true one.
         if x.category == Some(x.true_category) {
@@ -606,6 +608,10 @@ fn external_test_sets_score_like_drape_test_sets() {
     let md = std::fs::read_to_string(report.join("report.md")).unwrap();
     assert!(md.contains(&f.model.training.dataset), "{md}");
     assert!(md.contains("Scored by the continuous estimate"), "{md}");
+    assert!(
+        md.contains("Of the 6 random-point grasps, 6 lie within 15 cm of some grasp point label"),
+        "{md}"
+    );
     let t3 = std::fs::read_to_string(report.join("table3.csv")).unwrap();
     assert!(
         t3.lines()

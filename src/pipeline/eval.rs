@@ -242,6 +242,11 @@ pub struct Trial {
     /// The same from the continuous estimate instead of the predicted label: the mean of the
     /// labels Algorithm 1 kept, their points taken on the test garment (beyond the paper).
     pub estimate_distance_cm: Option<f64>,
+    /// Flat-garment distance (cm, nearest symmetric image) from the true grasp point to the
+    /// nearest label of the test garment, when the test set records where the grasp was: no
+    /// estimate among the labels (a label's point, or a mean of labels' points near it) comes
+    /// much nearer.
+    pub nearest_label_cm: Option<f64>,
     /// The grasp was at a random point of the garment, not at (or near) a label.
     pub random_grasp: bool,
     /// Per-view layer-1 predictions.
@@ -347,6 +352,11 @@ pub fn test_trials(
                 distance_cm,
                 point_distance_cm,
                 estimate_distance_cm,
+                nearest_label_cm: truth.and_then(|t| {
+                    (1..=t.label_points.len() as u32)
+                        .filter_map(|l| t.distance_to_label_cm(l))
+                        .min_by(f64::total_cmp)
+                }),
                 random_grasp: truth.is_some_and(|t| t.random),
                 view_categories: d.image_categories,
             })

@@ -316,6 +316,35 @@ pub fn write_report(
             }
         }
     }
+    // How many random grasps any estimate among the labels could place within 15 cm.
+    if let Some(r) = ev.test.first() {
+        let random: Vec<&Trial> = r.trials.iter().filter(|t| t.random_grasp).collect();
+        if random.iter().all(|t| t.nearest_label_cm.is_some()) && !random.is_empty() {
+            let near = |ts: &[&Trial]| {
+                ts.iter()
+                    .filter(|t| t.nearest_label_cm.is_some_and(|d| d <= 15.0))
+                    .count()
+            };
+            let per: Vec<String> = g
+                .iter()
+                .map(|x| {
+                    let ts: Vec<&Trial> = random
+                        .iter()
+                        .copied()
+                        .filter(|t| t.garment == x.name)
+                        .collect();
+                    format!("{} {} of {}", x.name, near(&ts), ts.len())
+                })
+                .collect();
+            let _ = writeln!(
+                md,
+                "\nOf the {} random-point grasps, {} lie within 15 cm of some grasp point label of their garment ({}): the labels cover part of one quarter of the garment, so no estimate among them — a label's point or a mean of labels' points — places the others within 15 cm.",
+                random.len(),
+                near(&random),
+                per.join(", ")
+            );
+        }
+    }
     let mut panels = Vec::new();
     for x in g {
         let max = x.max_distance_cm().ceil();
