@@ -31,7 +31,19 @@ fn provide_runtime_dir() {
     }
 }
 
+/// A reader that closes the pipe early (`drape garments | head -1`) ends the command quietly,
+/// as it ends `ls`: Rust starts programs with SIGPIPE ignored, so the failed write would make
+/// `println!` panic with a backtrace instead.
+fn restore_sigpipe() {
+    // SAFETY: called first thing in `main`, before any thread exists; SIG_DFL is a valid
+    // disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() {
+    restore_sigpipe();
     provide_runtime_dir();
     let cli = match cli::Cli::try_parse() {
         Ok(c) => c,

@@ -447,6 +447,36 @@ pub fn symmetric_distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     (dx * dx + dy * dy).sqrt()
 }
 
+/// The fraction of the garment's area (flat, both layers) farther than `radius_m` from every
+/// grasp point label under the symmetry — by each triangle's centroid: where a random grasp
+/// can land that no estimate among the labels places within `radius_m`.
+pub fn area_beyond_labels(g: &Garment, radius_m: f64) -> f64 {
+    let labels = &g.geometry.flat;
+    let (mut total, mut beyond) = (0.0, 0.0);
+    for t in &g.faces {
+        let p = |i: u32| g.vertices[i as usize].map(|c| c as f64);
+        let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let x = [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ];
+        let area = 0.5 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+        let centroid = [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0);
+        let near = labels
+            .iter()
+            .map(|q| symmetric_distance(centroid, *q))
+            .fold(f64::INFINITY, f64::min);
+        total += area;
+        if near > radius_m {
+            beyond += area;
+        }
+    }
+    if total > 0.0 { beyond / total } else { 0.0 }
+}
+
 /// The grasp point label nearest a flat-garment point (under the symmetry).
 pub fn nearest_label(label_points: &[[f64; 3]], p: [f64; 3]) -> u32 {
     label_points
@@ -577,6 +607,23 @@ mod tests {
             nearest_label(&[[0.0, 0.0, 0.0], [0.2, 0.0, 0.0]], [-0.19, 0.0, 0.0]),
             2
         );
+    }
+
+    /// The paper's labels reach every part of the sweater and the shorts within 15 cm, not the
+    /// jeans' lower legs (a quarter of their area); a radius beyond the garment leaves nothing.
+    #[test]
+    fn the_labels_reach_all_but_the_jeans_lower_legs() {
+        for (name, lo, hi) in [
+            ("sweater", 0.0, 0.0),
+            ("shorts", 0.0, 0.0),
+            ("jeans", 0.2, 0.3),
+        ] {
+            let g = cloth_sim::garment::template(name, cloth_sim::Size::M, 0.03).unwrap();
+            let f = area_beyond_labels(&g, 0.15);
+            assert!((lo..=hi).contains(&f), "{name}: {f}");
+            assert_eq!(area_beyond_labels(&g, 2.0), 0.0);
+            assert!(area_beyond_labels(&g, 0.0) > 0.9, "{name}");
+        }
     }
 
     #[test]

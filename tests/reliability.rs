@@ -441,3 +441,23 @@ fn failed_writes_remove_their_partial_files() {
     assert!(left.is_empty(), "left behind: {left:?}");
     fs::remove_dir_all(&dir).ok();
 }
+
+/// A reader that has closed the pipe (`drape garments | head -0`) ends the command by SIGPIPE,
+/// as it ends `ls`, not with a panic and a backtrace. (The pipe is closed before the first
+/// template is built, so the first line written meets it closed.)
+#[test]
+fn a_closed_pipe_ends_the_command_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["garments", "--edge-length", "0.05"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // SIGPIPE is 13 on Linux and the BSDs.
+    assert_eq!(out.status.signal(), Some(13), "{:?}: {stderr}", out.status);
+}

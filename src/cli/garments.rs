@@ -20,19 +20,22 @@ pub struct Args {
 
 pub fn run(a: Args) -> CliResult<()> {
     println!(
-        "{:<10} {:<9} {:>6} {:>9} {:>9} {:>10}",
-        "garment", "category", "labels", "vertices", "faces", "max dist"
+        "{:<10} {:<9} {:>6} {:>9} {:>9} {:>10} {:>16}",
+        "garment", "category", "labels", "vertices", "faces", "max dist", "area > 15 cm off"
     );
     for info in garment::catalogue() {
         let g = garment::template(info.name, a.size, a.edge_length)?;
+        // Where a grasp lies farther than 15 cm from every label (under the symmetry): no
+        // estimate among the labels places it within the paper's tolerance.
         println!(
-            "{:<10} {:<9} {:>6} {:>9} {:>9} {:>7.1} cm",
+            "{:<10} {:<9} {:>6} {:>9} {:>9} {:>7.1} cm {:>14.1} %",
             g.name,
             format!("{:?}", g.category).to_lowercase(),
             g.labels.len(),
             g.vertices.len(),
             g.faces.len(),
-            g.max_label_distance_cm()
+            g.max_label_distance_cm(),
+            100.0 * drape::variation::area_beyond_labels(&g, 0.15)
         );
         if let Some(dir) = &a.export {
             std::fs::create_dir_all(dir).map_err(|source| Error::Io {
