@@ -76,10 +76,6 @@ impl std::str::FromStr for GraspSpec {
 
 /// Most random grasps per garment (each is a drape).
 pub const MAX_RANDOM_GRASPS: u32 = 10_000;
-/// The fields `--vary-set` may set.
-const FIELDS: &str = "drapes_per_label, grasp_radius_m, other_layer, start_roll_deg, start_curl, \
-                      yaw_deg, tilt_deg, proportions, bend_range, capture, sensor";
-
 /// Most drapes per label.
 pub const MAX_DRAPES_PER_LABEL: u32 = 1_000;
 
@@ -304,12 +300,13 @@ impl Variation {
                 .split_once('=')
                 .ok_or_else(|| bad("expected KEY=VALUE".into()))?;
             let (key, v) = (key.trim(), v.trim());
-            let slot = value.get_mut(key).ok_or_else(|| {
-                bad(format!(
-                    "no variation field `{key}`; the fields: {}",
-                    FIELDS
-                ))
-            })?;
+            let fields = value
+                .as_object()
+                .map(|o| o.keys().cloned().collect::<Vec<_>>().join(", "))
+                .unwrap_or_default();
+            let slot = value
+                .get_mut(key)
+                .ok_or_else(|| bad(format!("no variation field `{key}`; the fields: {fields}")))?;
             let parsed: serde_json::Value = serde_json::from_str(v)
                 .map_err(|_| bad(format!("`{v}` is not a number or true/false")))?;
             if std::mem::discriminant(&parsed) != std::mem::discriminant(slot) {
