@@ -35,6 +35,7 @@ use crate::error::{Error, Result};
 use cloth_sim::Garment;
 use cloth_sim::garment::geometry::SurfaceGraph;
 use cloth_sim::garment::templates::Proportions;
+use cloth_sim::garment::topology::triangle_area;
 use depth_render::{KinectConfig, View};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -399,18 +400,7 @@ pub fn other_layer_vertex(g: &Garment, v: u32) -> Option<u32> {
 /// An area-uniform random point of the garment, as the nearest vertex of the triangle it
 /// falls in.
 pub fn random_surface_vertex(g: &Garment, rng: &mut ChaCha8Rng) -> u32 {
-    let area = |t: &[u32; 3]| {
-        let p = |i: u32| g.vertices[i as usize].map(|c| c as f64);
-        let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let x = [
-            u[1] * w[2] - u[2] * w[1],
-            u[2] * w[0] - u[0] * w[2],
-            u[0] * w[1] - u[1] * w[0],
-        ];
-        0.5 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
-    };
+    let area = |t: &[u32; 3]| triangle_area(&g.vertices, *t);
     let total: f64 = g.faces.iter().map(area).sum();
     let mut r = rng.random_range(0.0..total);
     let mut tri = g.faces[g.faces.len() - 1];
@@ -451,16 +441,9 @@ pub fn area_beyond_labels(g: &Garment, radius_m: f64) -> f64 {
     let labels = &g.geometry.flat;
     let (mut total, mut beyond) = (0.0, 0.0);
     for t in &g.faces {
+        let area = triangle_area(&g.vertices, *t);
         let p = |i: u32| g.vertices[i as usize].map(|c| c as f64);
         let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let x = [
-            u[1] * w[2] - u[2] * w[1],
-            u[2] * w[0] - u[0] * w[2],
-            u[0] * w[1] - u[1] * w[0],
-        ];
-        let area = 0.5 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
         let centroid = [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0);
         let near = labels
             .iter()

@@ -12,13 +12,8 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 /// Fraction of a garment's test grasps within 15 cm, per training set: the label grasps
-/// (`random` false) or the random-point grasps, scored by the predicted label's point.
-pub fn within_15cm(ev: &Evaluation, garment: &str, group: &str, random: bool) -> Option<f64> {
-    within_15cm_of(ev, garment, group, random, Estimate::Label)
-}
-
-/// [`within_15cm`] scored by the estimate `e`.
-pub fn within_15cm_of(
+/// (`random` false) or the random-point grasps, scored by the estimate `e`.
+pub fn within_15cm(
     ev: &Evaluation,
     garment: &str,
     group: &str,
@@ -306,7 +301,7 @@ pub fn write_report(
                 let kind = if random { "random points" } else { "labels" };
                 let _ = write!(md, "| {} | {kind} |", r.group);
                 for x in g {
-                    match within_15cm_of(ev, &x.name, &r.group, random, e) {
+                    match within_15cm(ev, &x.name, &r.group, random, e) {
                         Some(v) => drop(write!(md, " {} |", pct(v))),
                         None => drop(write!(md, " – |")),
                     }
