@@ -2,13 +2,17 @@
 # The paper-scale experiment with an honest protocol: three disjoint sets made by drape's own
 # generator (2 cm meshes, the resolution chosen on validation by scripts/mesh-resolution.sh;
 # all 115 grasp point labels of the sweater, jeans and shorts):
-#   training    seeds 101: 2 drapes per label varied as `--vary train`, 90-camera dome, Kinect noise
-#   validation  seeds 102/103: `--vary test` (wider than training), rotating capture of 30 views,
-#               label grasps and 8 random-point grasps per garment
-#   test        seeds 104/105: `--vary test`, 30 random camera poses, label grasps and 8
-#               random-point grasps per garment — used for nothing but the report
-# then `drape select` chooses λ, the metric-extent weight and the vote threshold on the
-# validation set alone, `drape train` trains with the choice, and `drape eval` writes the
+#   training    seed 101: 2 drapes per label and per grasp site (sites 8 cm apart along the
+#               cloth over the whole garment, `--grasps labels+dense:0.08`) varied as
+#               `--vary train`, 90-camera dome, Kinect noise
+#   validation  seeds 102/103: `--vary test` (wider than training), 30 random camera poses (drawn
+#               like the test set), label grasps and 8 random-point grasps per garment
+#   test        seeds 106/107: `--vary test`, 30 random camera poses, label grasps and 16
+#               random-point grasps per garment — used for nothing but the report (seeds
+#               104/105 were scored in earlier reports: spent)
+# then `drape select` chooses λ, the metric-extent weight, the vote threshold and the grasp
+# estimate (label, continuous, or the grasp point estimator's point) on the validation set alone
+# and calibrates the estimator's uncertainty radius there, `drape train` trains with the choice, and `drape eval` writes the
 # report on the test set (Tables I–III, Fig. 7). About 45 minutes on 2 cores after the build;
 # ≈ 2 GB on disk. The report, its tables and the choice are copied to docs/paper-scale/ (the
 # committed report is this script's output on the commit it names).
@@ -24,11 +28,11 @@ fi
 bin=${DRAPE_BIN:-$CARGO_TARGET_DIR/release/drape}
 out=${1:-out/paper}
 gen=("$bin" generate --garments sweater,jeans,shorts --edge-length 0.02 --sensor kinect)
-"${gen[@]}" --vary train --drapes-per-label 2 --seed 101 --out "$out/train"
-"${gen[@]}" --vary test --views rotate:30 --seed 102 --out "$out/val"
-"${gen[@]}" --vary test --views rotate:30 --grasps random:8 --seed 103 --out "$out/val-random"
-"${gen[@]}" --vary test --views random:30 --seed 104 --out "$out/test"
-"${gen[@]}" --vary test --views random:30 --grasps random:8 --seed 105 --out "$out/test-random"
+"${gen[@]}" --vary train --drapes-per-label 2 --grasps labels+dense:0.08 --seed 101 --out "$out/train"
+"${gen[@]}" --vary test --views random:30 --seed 102 --out "$out/val"
+"${gen[@]}" --vary test --views random:30 --grasps random:8 --seed 103 --out "$out/val-random"
+"${gen[@]}" --vary test --views random:30 --seed 106 --out "$out/test"
+"${gen[@]}" --vary test --views random:30 --grasps random:16 --seed 107 --out "$out/test-random"
 "$bin" select --data "$out/train" --validation "$out/val" --validation "$out/val-random" \
   --out "$out/chosen.json"
 "$bin" train --data "$out/train" --config "$out/chosen.json" --out "$out/model.drape"

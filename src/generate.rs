@@ -202,6 +202,8 @@ pub enum Grasp {
     Label(u32),
     /// The k-th random point of the garment (0-based).
     Random(u32),
+    /// The k-th grasp site of the garment (0-based, [`crate::surface::Surface::sites`]).
+    Site(u32),
 }
 
 impl ShardId {
@@ -211,6 +213,7 @@ impl ShardId {
         let stem = match self.grasp {
             Grasp::Label(l) => format!("{garment}_{l:03}"),
             Grasp::Random(k) => format!("{garment}_r{k:04}"),
+            Grasp::Site(k) => format!("{garment}_s{k:04}"),
         };
         if drapes_per_label > 1 {
             format!("{stem}-{:02}.mcap", self.drape)
@@ -226,6 +229,10 @@ impl ShardId {
             Grasp::Label(l) => k.extend_from_slice(&l.to_le_bytes()),
             Grasp::Random(r) => {
                 k.push(b'r');
+                k.extend_from_slice(&r.to_le_bytes());
+            }
+            Grasp::Site(r) => {
+                k.push(b's');
                 k.extend_from_slice(&r.to_le_bytes());
             }
         }
@@ -381,12 +388,20 @@ pub fn make_shard_at(
             let p = g.vertices[v as usize].map(|c| c as f64);
             (v, false, variation::nearest_label(&g.geometry.flat, p))
         }
+        Grasp::Site(k) => {
+            let site = site_vertex(garment, &g, k, cfg)?;
+            let (v, o) = var.sample_grasp_vertex(&g, site, &mut rng);
+            let p = g.vertices[v as usize].map(|c| c as f64);
+            (v, o, variation::nearest_label(&g.geometry.flat, p))
+        }
     };
+    let point = g.vertices[vertex as usize].map(|c| c as f64);
+    let extent = crate::surface::Extent::of(&g)?;
     let truth = GraspTruth {
         random: matches!(id.grasp, Grasp::Random(_)),
         drape: id.drape,
         vertex,
-        point: g.vertices[vertex as usize].map(|c| c as f64),
+        point,
         label_points: g.geometry.flat.clone(),
         other_layer,
         proportions,
@@ -397,6 +412,24 @@ pub fn make_shard_at(
         start_curl_axis_deg: pose.start_curl_axis_deg,
         tilt_deg: pose.tilt_deg,
         tilt_axis_deg: pose.tilt_axis_deg,
+        site: match id.grasp {
+            Grasp::Site(k) => Some(k),
+            _ => None,
+        },
+        layer: Some(extent.layer(point)),
+        unit: Some(extent.to_unit(point)),
+        panel: if is_garment_file(spec) {
+            None
+        } else {
+            let tc = cloth_sim::garment::TemplateConfig {
+                size: cfg.size,
+                edge_length: cfg.edge_length,
+                proportions,
+                ..Default::default()
+            };
+            cloth_sim::garment::panel_at(g.category, &tc, point, cfg.edge_length as f64)
+        },
+        instance: None,
     };
     let drape_cfg = sim::DrapeConfig {
         seed: fnv(&[b"drape", &cfg.seed.to_le_bytes(), &key]),
@@ -518,6 +551,25 @@ pub fn make_shard_at(
     ))
 }
 
+/// The vertex of garment instance `g` at grasp site `k` of its template `template`: the
+/// site's place on the template carried to the instance by the flat layouts' extents
+/// ([`crate::surface`]).
+fn site_vertex(template: &Garment, g: &Garment, k: u32, cfg: &GenerateConfig) -> Result<u32> {
+    let spacing = cfg
+        .grasps
+        .site_spacing_m()
+        .unwrap_or(variation::DEFAULT_SITE_SPACING_M);
+    let t = crate::surface::Surface::new(template)?;
+    let sites = t.sites(spacing)?;
+    let site = *sites.get(k as usize).ok_or_else(|| Error::InvalidParameter {
+        field: "grasp site".into(),
+        value: k.to_string(),
+        requirement: format!("below {} sites of {}", sites.len(), template.name),
+    })?;
+    let s = crate::surface::Surface::new(g)?;
+    Ok(s.nearest_vertex(t.extent.map_to(t.point(site), &s.extent)))
+}
+
 /// What a dataset records as the code that made it: the crate version and the drape's
 /// [`sim::SOLVER_REVISION`], which changes with the drapes (the crate version need not).
 pub fn code_version() -> String {
@@ -532,8 +584,9 @@ pub fn code_version() -> String {
 /// capture, metadata): bumped with every change that alters a shard's bytes for the same
 /// configuration. 2: the dataset seed reaches the drape, the variation, the grasp truth.
 /// 3: the start's curl. 4: the drape's layer crossings in its statistics and the manifest.
-/// 5: the gripper's tilt (the presets tilt it).
-pub const GENERATOR_REVISION: u32 = 5;
+/// 5: the gripper's tilt (the presets tilt it). 6: the grasp truth records the grasp point's
+/// layer and panel (and, for `--grasps dense`, its site).
+pub const GENERATOR_REVISION: u32 = 6;
 
 /// Whether `out` holds a dataset begun by a build whose drapes differ (another
 /// [`code_version`]), which [`generate`] refuses to resume unless forced.
@@ -727,8 +780,8 @@ fn prepare_loaded(
     let per_label = cfg.variation.drapes_per_label;
     let mut plan: Vec<PlannedShard> = Vec::new();
     for (gi, g) in garments.iter().enumerate() {
-        let grasps: Vec<Grasp> = match cfg.grasps {
-            GraspSpec::Labels => match &cfg.labels {
+        let labels = || -> Result<Vec<Grasp>> {
+            Ok(match &cfg.labels {
                 Some(l) => {
                     for &id in l {
                         g.label(id)?;
@@ -736,8 +789,23 @@ fn prepare_loaded(
                     l.iter().map(|&l| Grasp::Label(l)).collect()
                 }
                 None => g.labels.iter().map(|l| Grasp::Label(l.id)).collect(),
-            },
+            })
+        };
+        let sites = |mm: u32| -> Result<Vec<Grasp>> {
+            let n = crate::surface::Surface::new(g)?
+                .sites(mm as f64 / 1000.0)?
+                .len() as u32;
+            Ok((0..n).map(Grasp::Site).collect())
+        };
+        let grasps: Vec<Grasp> = match cfg.grasps {
+            GraspSpec::Labels => labels()?,
             GraspSpec::Random(n) => (0..n).map(Grasp::Random).collect(),
+            GraspSpec::Dense(mm) => sites(mm)?,
+            GraspSpec::LabelsAndDense(mm) => {
+                let mut all = labels()?;
+                all.extend(sites(mm)?);
+                all
+            }
         };
         for grasp in grasps {
             for drape in 0..per_label {
@@ -948,7 +1016,9 @@ pub fn finish(
                 };
                 let label = match s.id.grasp {
                     Grasp::Label(l) => l,
-                    Grasp::Random(_) => meta.as_ref().map(|m| m.label).unwrap_or(0),
+                    Grasp::Random(_) | Grasp::Site(_) => {
+                        meta.as_ref().map(|m| m.label).unwrap_or(0)
+                    }
                 };
                 ManifestShard {
                     file: s.file.clone(),

@@ -12,6 +12,7 @@
 //! - [`dataset`]: shards (one MCAP file per garment and grasp point label) and the manifest.
 //! - [`generate`]: the batch job behind `drape generate`: drape, render, add sensor noise, write.
 //! - [`variation`]: what varies from drape to drape (grasp point, start, garment, capture).
+//! - [`surface`]: a garment's flat surface: geodesic distances, symmetries, grasp sites.
 //! - [`integrity`]: every shard's CRCs checked when read; SHA-256s in the manifest.
 //! - [`limits`]: bounds on every size that reaches an allocation.
 //! - [`lock`]: one writer per dataset directory.
@@ -28,6 +29,7 @@ pub mod pipeline;
 pub mod preview;
 pub mod progress;
 pub mod ros2;
+pub mod surface;
 pub mod variation;
 
 pub use error::{Error, Result};

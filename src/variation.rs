@@ -51,13 +51,39 @@ pub enum GraspSpec {
     /// N area-uniform random points of each garment, anywhere on it (a test of grasps
     /// between and beyond the labels).
     Random(u32),
+    /// One shard per grasp site: a farthest-point sample of the whole (folded) garment at
+    /// this geodesic spacing, millimetres ([`crate::surface::Surface::sites`]) — training
+    /// grasps everywhere, for the grasp point estimator.
+    Dense(u32),
+    /// The labels' shards and the dense shards in one dataset (`labels+dense[:SPACING]`): the
+    /// paper's label classifier and the grasp point estimator trained together.
+    LabelsAndDense(u32),
 }
+
+/// The grasp-site spacing `--grasps dense` takes without one, metres.
+pub const DEFAULT_SITE_SPACING_M: f64 = 0.08;
 
 impl std::str::FromStr for GraspSpec {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
         match s {
             "labels" => Ok(GraspSpec::Labels),
+            "dense" => GraspSpec::dense(DEFAULT_SITE_SPACING_M, s),
+            _ if s.starts_with("labels+dense") => {
+                match s["labels+".len()..].parse::<GraspSpec>()? {
+                    GraspSpec::Dense(mm) => Ok(GraspSpec::LabelsAndDense(mm)),
+                    _ => unreachable!("`dense…` parses as dense"),
+                }
+            }
+            _ if s.starts_with("dense:") => match s["dense:".len()..].parse::<f64>() {
+                Ok(m) => GraspSpec::dense(m, s),
+                Err(_) => Err(Error::InvalidParameter {
+                    field: "grasps".into(),
+                    value: s.into(),
+                    requirement: "dense:SPACING needs the spacing in metres (e.g. dense:0.08)"
+                        .into(),
+                }),
+            },
             _ => match s.strip_prefix("random:").map(str::parse::<u32>) {
                 Some(Ok(n)) if (1..=MAX_RANDOM_GRASPS).contains(&n) => Ok(GraspSpec::Random(n)),
                 Some(_) => Err(Error::InvalidParameter {
@@ -68,9 +94,34 @@ impl std::str::FromStr for GraspSpec {
                 None => Err(Error::InvalidParameter {
                     field: "grasps".into(),
                     value: s.into(),
-                    requirement: "expected `labels` or `random:N`".into(),
+                    requirement:
+                        "expected `labels`, `random:N`, `dense[:SPACING]` or `labels+dense[:SPACING]`"
+                            .into(),
                 }),
             },
+        }
+    }
+}
+
+impl GraspSpec {
+    /// `dense` at `spacing_m` metres, within [`crate::surface::SITE_SPACING_M`].
+    fn dense(spacing_m: f64, given: &str) -> Result<Self> {
+        let (lo, hi) = crate::surface::SITE_SPACING_M;
+        if !(lo..=hi).contains(&spacing_m) {
+            return Err(Error::InvalidParameter {
+                field: "grasps".into(),
+                value: given.into(),
+                requirement: format!("the dense spacing must lie in [{lo}, {hi}] m"),
+            });
+        }
+        Ok(GraspSpec::Dense((spacing_m * 1000.0).round() as u32))
+    }
+
+    /// The dense spacing in metres (`None` for other specs).
+    pub fn site_spacing_m(self) -> Option<f64> {
+        match self {
+            GraspSpec::Dense(mm) | GraspSpec::LabelsAndDense(mm) => Some(mm as f64 / 1000.0),
+            _ => None,
         }
     }
 }
@@ -514,6 +565,22 @@ pub struct GraspTruth {
     pub tilt_deg: f64,
     #[serde(default)]
     pub tilt_axis_deg: f64,
+    /// The grasp site this shard was held at (0-based, `--grasps dense`), `None` otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub site: Option<u32>,
+    /// The layer and sewing-pattern panel the grasp point lies on (where known).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layer: Option<crate::surface::Layer>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub panel: Option<String>,
+    /// The grasp point relative to this garment instance's flat extent
+    /// ([`crate::surface::Extent::to_unit`]): where it lies on any garment of the category.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<[f64; 3]>,
+    /// The garment instance the grasp was on, for scoring on its surface: set where the
+    /// truth is read (from the dataset's configuration, or a `truth.json` entry), not stored.
+    #[serde(skip)]
+    pub instance: Option<crate::surface::Instance>,
 }
 
 impl GraspTruth {

@@ -24,8 +24,11 @@ pub struct Args {
     /// or `random:N` (N cameras at random distances, elevations, azimuths and rolls).
     #[arg(long, default_value = "dome", value_parser = |s: &str| s.parse::<ViewSpec>())]
     views: ViewSpec,
-    /// `labels` (one grasp per grasp point label) or `random:N` (N grasps at random points
-    /// anywhere on each garment, scored by the distance to the true grasp point).
+    /// `labels` (one grasp per grasp point label), `random:N` (N grasps at random points
+    /// anywhere on each garment, scored by the distance to the true grasp point) or
+    /// `dense[:SPACING]` (one grasp per grasp site: sites over the whole garment, folded by
+    /// its symmetries, SPACING metres apart along the cloth, default 0.08 — the training
+    /// grasps of the grasp point estimator); `labels+dense[:SPACING]` makes both.
     #[arg(long, default_value = "labels", value_parser = |s: &str| s.parse::<GraspSpec>())]
     grasps: GraspSpec,
     /// What varies from drape to drape. Recorded in every shard's metadata.

@@ -55,6 +55,15 @@ enum Cmd {
     /// INPUT: a depth .npy (float32 metres or uint16 millimetres), a 16-bit PNG (millimetres),
     /// a directory of them (one grasp), or an MCAP file with a sensor_msgs/msg/Image depth topic
     /// (16UC1 or 32FC1). The garment is segmented as the nearest connected object.
+    ///
+    /// The answer: the category, the paper's grasp point label (`flat_xyz`), Algorithm 1's
+    /// mean of the labels it kept (`estimate_xyz`), and — for models trained with a grasp
+    /// point estimator — `point`: a point of the whole garment with its vertex, layer, panel,
+    /// uncertainty radius and alternatives. Every coordinate is in the model garment's flat
+    /// frame: the mesh `drape garments --export DIR --size SIZE --edge-length EDGE` writes at
+    /// the model's size and edge length (metres; x across from the centre line, y up from the
+    /// hem, front layer at z > 0; `vertex` indexes that OBJ), folded into the quarter x ≥ 0 on
+    /// the front layer — a grasp there and one at its mirror image look alike.
     Recognize(recognize::Args),
     /// The README's main job: generate a small real dataset and an unseen noisy test set, train, evaluate, write the report.
     Demo(demo::Args),

@@ -32,9 +32,11 @@ pub struct Args {
     /// Vote thresholds to try.
     #[arg(long, value_delimiter = ',', default_value = "0.5,0.6,0.7")]
     vote_threshold: Vec<f64>,
-    /// Grasp estimates to try: `label` (the paper: the label Algorithm 1 returns) and
-    /// `continuous` (its mean of the labels it kept).
-    #[arg(long, value_delimiter = ',', default_value = "label,continuous", value_parser = parse_estimate)]
+    /// Grasp estimates to try: `label` (the paper: the label Algorithm 1 returns),
+    /// `continuous` (its mean of the labels it kept) and `point` (the grasp point estimator's
+    /// point of the whole garment, trained on every grasp of the training set — give it a
+    /// training set with `--grasps dense` shards).
+    #[arg(long, value_delimiter = ',', default_value = "label,continuous,point", value_parser = parse_estimate)]
     estimate: Vec<pipeline::Estimate>,
 }
 
@@ -42,7 +44,8 @@ fn parse_estimate(s: &str) -> Result<pipeline::Estimate, String> {
     match s {
         "label" => Ok(pipeline::Estimate::Label),
         "continuous" => Ok(pipeline::Estimate::Continuous),
-        _ => Err(format!("`{s}`: expected `label` or `continuous`")),
+        "point" => Ok(pipeline::Estimate::Point),
+        _ => Err(format!("`{s}`: expected `label`, `continuous` or `point`")),
     }
 }
 

@@ -15,6 +15,10 @@ use depth_render::RenderConfig;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The demo's grasp-site spacing, millimetres: coarser than the paper-scale experiment's 8 cm,
+/// so that the demo stays a few minutes long.
+pub const DEMO_SITE_SPACING_MM: u32 = 150;
+
 /// What the demo makes, and where.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DemoConfig {
@@ -124,6 +128,7 @@ pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
     // the test set with grasps at random points besides the labels.
     let cfg = GenerateConfig {
         labels: Some(picked.clone()),
+        grasps: crate::variation::GraspSpec::LabelsAndDense(DEMO_SITE_SPACING_MM),
         edge_length,
         seed: 1,
         sensor: "kinect".into(),
@@ -131,8 +136,9 @@ pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
         ..Default::default()
     };
     progress.note(&format!(
-        "1/5 training set: {} garments × labels {picked:?} × 90 dome views (Kinect sensor, {:.1} cm mesh, varied drapes)",
+        "1/5 training set: {} garments × (labels {picked:?} and grasp sites {} cm apart over the whole garment) × 90 dome views (Kinect sensor, {:.1} cm mesh, varied drapes)",
         cfg.garments.len(),
+        DEMO_SITE_SPACING_MM / 10,
         edge_length * 100.0
     ));
     // The demo's own datasets are regenerated when an older build made them (resuming

@@ -17,11 +17,22 @@
 //! the predicted and the true label on the flat garment (cm). Fig. 7's curve at tolerance `t` is
 //! the fraction of a garment's test grasps recognised within `t` cm; discarded and
 //! mis-categorised grasps count as not recognised at any tolerance.
+//!
+//! **Distance from the true grasp point.** Where the test set records where each grasp was
+//! (drape's grasp truth, a `truth.json`), a grasp is scored from that point on the test
+//! garment itself — its cut, size and proportions — to each estimate: the predicted label's
+//! point, Algorithm 1's continuous mean, the grasp point estimator's point. The headline
+//! distance is **geodesic** (along the cloth, both layers joined at the seams as sewn, to the
+//! estimate's nearest symmetric image; [`crate::surface`]), since a regrasp travels the cloth;
+//! the flat-plane distance of the paper is kept beside it.
 
 use super::PipelineConfig;
 use super::model::{GarmentInfo, Model};
+use super::point::{PointEstimate, PointEstimator};
 use super::train::{FeatureSet, fit_classifier};
 use crate::error::Result;
+use crate::surface::{Extent, Surface, SurfaceCache};
+use crate::variation::{GraspTruth, symmetric_distance};
 use crate::progress::Progress;
 use classifier::{LinearSvm, TwoLayerClassifier, label_pruning};
 use rayon::prelude::*;
@@ -247,6 +258,18 @@ pub struct Trial {
     /// estimate among the labels (a label's point, or a mean of labels' points near it) comes
     /// much nearer.
     pub nearest_label_cm: Option<f64>,
+    /// Geodesic distances (cm, along the test garment's cloth, to the nearest symmetric
+    /// image; [`crate::surface`]) from the true grasp point to the predicted label's point,
+    /// to Algorithm 1's continuous mean of the kept labels, and to the grasp point
+    /// estimator's point (carried to the test garment by the extents' correspondence), when
+    /// the category is right and the test set says on which garment the grasp was.
+    pub label_geodesic_cm: Option<f64>,
+    pub continuous_geodesic_cm: Option<f64>,
+    pub point_geodesic_cm: Option<f64>,
+    /// The estimator's point's flat-plane distance (cm, nearest symmetric image), beside.
+    pub point_euclidean_cm: Option<f64>,
+    /// The estimator's uncertainty radius (cm) for this answer.
+    pub point_radius_cm: Option<f64>,
     /// The grasp was at a random point of the garment, not at (or near) a label.
     pub random_grasp: bool,
     /// Per-view layer-1 predictions.
@@ -261,23 +284,39 @@ impl Trial {
         self.point_distance_cm.or(self.distance_cm)
     }
 
-    /// [`Trial::score_cm`] of the estimate `e`.
+    /// The distance the tables score the estimate `e` by: geodesic where the test set says on
+    /// which garment the grasp was, else the flat-plane distance ([`Trial::euclidean_of`]).
     pub fn score_of(&self, e: Estimate) -> Option<f64> {
+        match e {
+            Estimate::Label => self.label_geodesic_cm,
+            Estimate::Continuous => self.continuous_geodesic_cm,
+            Estimate::Point => self.point_geodesic_cm,
+        }
+        .or_else(|| self.euclidean_of(e))
+    }
+
+    /// The flat-plane distance (cm, nearest symmetric image) of the estimate `e`: the
+    /// paper's measure, beside the geodesic one.
+    pub fn euclidean_of(&self, e: Estimate) -> Option<f64> {
         match e {
             Estimate::Label => self.score_cm(),
             Estimate::Continuous => self.estimate_distance_cm,
+            Estimate::Point => self.point_euclidean_cm,
         }
     }
 }
 
 pub use super::Estimate;
 
-/// The model's grasp estimate, then the other one.
-pub fn estimates(model: &Model) -> (Estimate, Estimate) {
-    match model.config.grasp_estimate {
-        Estimate::Label => (Estimate::Label, Estimate::Continuous),
-        Estimate::Continuous => (Estimate::Continuous, Estimate::Label),
+/// The model's grasp estimate first, then the others it can make.
+pub fn estimates(model: &Model) -> Vec<Estimate> {
+    let mut all = vec![model.config.grasp_estimate];
+    for e in [Estimate::Point, Estimate::Continuous, Estimate::Label] {
+        if !all.contains(&e) && (e != Estimate::Point || model.point.is_some()) {
+            all.push(e);
+        }
     }
+    all
 }
 
 /// The mean of the points of `labels` (1-based) in `points` (`None` if any is unknown).
@@ -296,9 +335,76 @@ fn mean_point(points: &[[f64; 3]], labels: &[u32]) -> Option<[f64; 3]> {
     Some(m.map(|c| c / n))
 }
 
-/// Runs the two-layer classifier on every test grasp.
+/// The distances of one right-category trial from its true grasp point on the test garment
+/// ([`crate::surface`]): `(label, continuous, point)` geodesic, and the point's flat-plane
+/// distance.
+struct Scored {
+    label: Option<f64>,
+    continuous: Option<f64>,
+    point: Option<f64>,
+    point_euclidean: Option<f64>,
+}
+
+fn score_on_garment(
+    t: Option<&GraspTruth>,
+    d: &classifier::Decision,
+    point: Option<&(PointEstimate, Extent)>,
+    g: &GarmentInfo,
+    true_label: u32,
+    cache: &SurfaceCache,
+) -> Result<Scored> {
+    // The estimator's point on the test garment: carried over by the extents where the test
+    // garment is known, else taken on the model's garment.
+    let on_test = |s: Option<&Surface>| {
+        point.map(|(p, model)| match s {
+            Some(s) => model.map_to(p.flat_xyz, &s.extent),
+            None => p.flat_xyz,
+        })
+    };
+    let Some(t) = t else {
+        // No truth: the true label's point on the model's garment stands for the grasp.
+        let truth = g.flat.get((true_label as usize).wrapping_sub(1)).copied();
+        return Ok(Scored {
+            label: None,
+            continuous: None,
+            point: None,
+            point_euclidean: on_test(None)
+                .zip(truth)
+                .map(|(e, p)| 100.0 * symmetric_distance(p, e)),
+        });
+    };
+    let surface = t.instance.as_ref().map(|i| cache.get(i)).transpose()?;
+    let point_euclidean = on_test(surface.as_deref()).map(|e| 100.0 * symmetric_distance(t.point, e));
+    let Some(s) = surface else {
+        return Ok(Scored {
+            label: None,
+            continuous: None,
+            point: None,
+            point_euclidean,
+        });
+    };
+    let v = if (t.vertex as usize) < s.vertex_count() {
+        t.vertex
+    } else {
+        s.nearest_vertex(t.point)
+    };
+    let dist = s.geodesic_from(v);
+    let at = |p: Option<[f64; 3]>| p.map(|p| s.nearest_image_cm(&dist, p));
+    Ok(Scored {
+        label: at(d
+            .label
+            .and_then(|l| t.label_points.get((l as usize).wrapping_sub(1)).copied())),
+        continuous: at(mean_point(&t.label_points, &d.kept_labels)),
+        point: at(on_test(Some(&s))),
+        point_euclidean,
+    })
+}
+
+/// Runs the two-layer classifier (and the grasp point estimator, where given) on every test
+/// grasp.
 pub fn test_trials(
     clf: &TwoLayerClassifier,
+    point: Option<&PointEstimator>,
     test: &FeatureSet,
     garments: &[GarmentInfo],
 ) -> Result<Vec<Trial>> {
@@ -306,6 +412,7 @@ pub fn test_trials(
     shards.dedup();
     shards.sort_unstable();
     shards.dedup();
+    let cache = SurfaceCache::default();
     shards
         .par_iter()
         .map(|&s| {
@@ -315,6 +422,13 @@ pub fn test_trials(
             let g = &garments[m.category as usize];
             let truth = test.truth.get(s).and_then(Option::as_ref);
             let right = d.category == Some(m.category);
+            let estimate = match (point, d.category) {
+                (Some(p), Some(c)) if right => Some((
+                    p.estimate(c, sub.matrix()?)?,
+                    p.categories[c as usize].extent,
+                )),
+                _ => None,
+            };
             let (distance_cm, point_distance_cm) = match d.label {
                 Some(l) if right => (
                     Some(g.distance_cm(l, m.label)),
@@ -340,6 +454,16 @@ pub fn test_trials(
             } else {
                 None
             };
+            let sc = if right {
+                score_on_garment(truth, &d, estimate.as_ref(), g, m.label, &cache)?
+            } else {
+                Scored {
+                    label: None,
+                    continuous: None,
+                    point: None,
+                    point_euclidean: None,
+                }
+            };
             Ok(Trial {
                 shard: s,
                 garment: g.name.clone(),
@@ -357,6 +481,11 @@ pub fn test_trials(
                         .filter_map(|l| t.distance_to_label_cm(l))
                         .min_by(f64::total_cmp)
                 }),
+                label_geodesic_cm: sc.label,
+                continuous_geodesic_cm: sc.continuous,
+                point_geodesic_cm: sc.point,
+                point_euclidean_cm: sc.point_euclidean,
+                point_radius_cm: estimate.as_ref().and_then(|e| e.0.radius_cm),
                 random_grasp: truth.is_some_and(|t| t.random),
                 view_categories: d.image_categories,
             })
@@ -429,7 +558,7 @@ pub fn evaluate_model(model: &Model, test: &FeatureSet) -> Result<Evaluation> {
         table1: Vec::new(),
         test: vec![TestResult {
             group: "All (as trained)".into(),
-            trials: test_trials(&model.classifier, test, &model.garments)?,
+            trials: test_trials(&model.classifier, model.point.as_ref(), test, &model.garments)?,
         }],
         unseen_test_set: true,
         train_views: model.training.views,
@@ -493,9 +622,10 @@ pub fn evaluate(
             }
             fit_classifier(&sub, &model.garments, cfg)?
         };
+        // The grasp point estimator is the model's, trained on every group.
         results.push(TestResult {
             group: name,
-            trials: test_trials(&clf, test, &model.garments)?,
+            trials: test_trials(&clf, model.point.as_ref(), test, &model.garments)?,
         });
         drop(pb);
     }
@@ -600,16 +730,19 @@ pub fn summary(model: &Model, ev: &Evaluation) -> String {
             let dist: Vec<Option<f64>> = r.trials.iter().map(|t| t.score_of(e)).collect();
             cumulative_within(&dist, &[15.0])[0]
         };
-        let (e, other) = estimates(model);
+        let all = estimates(model);
+        let others: Vec<String> = all[1..]
+            .iter()
+            .map(|o| format!("{} {:.1} %", o.name(), 100.0 * within(*o)))
+            .collect();
         s += &format!(
-            "Table II {:<14} category accuracy {:.1} %, discarded {:.1} %, within 15 cm {:.1} % by the {} estimate ({} {:.1} %)\n",
+            "Table II {:<14} category accuracy {:.1} %, discarded {:.1} %, within 15 cm {:.1} % by the {} estimate ({})\n",
             r.group,
             100.0 * a,
             100.0 * d,
-            100.0 * within(e),
-            e.name(),
-            other.name(),
-            100.0 * within(other)
+            100.0 * within(all[0]),
+            all[0].name(),
+            others.join(", ")
         );
     }
     s

@@ -224,6 +224,7 @@ fn grasp_truth(
         _ => unreachable!("read_truth checks that one is given"),
     };
     let label = g.label.unwrap_or_else(|| nearest_label(&flat, point));
+    let extent = crate::surface::Extent::of(&garment)?;
     let truth = GraspTruth {
         random,
         drape: 0,
@@ -239,6 +240,16 @@ fn grasp_truth(
         start_curl_axis_deg: 0.0,
         tilt_deg: 0.0,
         tilt_axis_deg: 0.0,
+        site: None,
+        layer: Some(extent.layer(point)),
+        unit: Some(extent.to_unit(point)),
+        panel: None,
+        instance: Some(crate::surface::Instance {
+            spec: spec.clone(),
+            size,
+            edge_length: cfg.edge_length,
+            proportions: Default::default(),
+        }),
     };
     Ok((category, label, truth))
 }

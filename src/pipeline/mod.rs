@@ -28,6 +28,7 @@ pub mod external;
 pub mod input;
 pub mod model;
 pub mod plot;
+pub mod point;
 pub mod range;
 pub mod recognize;
 pub mod report;
@@ -74,6 +75,9 @@ pub struct PipelineConfig {
     /// without the field are the paper's.
     #[serde(default)]
     pub grasp_estimate: Estimate,
+    /// The grasp point estimator over the whole garment ([`point`]).
+    #[serde(default)]
+    pub point: point::PointConfig,
     /// Height groups of the training views used (`None` = all).
     pub train_groups: Option<Vec<u8>>,
     /// Seed of descriptor sampling, dictionary learning and the SVMs.
@@ -126,6 +130,7 @@ impl Default for PipelineConfig {
             // Chosen on validation (docs/paper-scale/chosen.md): Algorithm 1's continuous mean;
             // the paper's is the label nearest it.
             grasp_estimate: Estimate::Continuous,
+            point: point::PointConfig::default(),
             train_groups: None,
             seed: 0,
         }
@@ -141,6 +146,8 @@ pub enum Estimate {
     Label,
     /// Algorithm 1's final mean of the labels it kept, between the labels (beyond the paper).
     Continuous,
+    /// The grasp point estimator's point of the whole garment ([`point`]; beyond the paper).
+    Point,
 }
 
 impl Estimate {
@@ -148,6 +155,7 @@ impl Estimate {
         match self {
             Estimate::Label => "label",
             Estimate::Continuous => "continuous",
+            Estimate::Point => "point",
         }
     }
 }
@@ -264,6 +272,6 @@ impl PipelineConfig {
         }
         self.sift.validate()?;
         self.dict.validate()?;
-        Ok(())
+        self.point.validate()
     }
 }

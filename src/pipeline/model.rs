@@ -100,6 +100,9 @@ pub struct Model {
     /// The size and shape of the objects training saw, for the "no garment" answer.
     #[serde(default)]
     pub range: TrainingRange,
+    /// The grasp point estimator over the whole garment (`None`: trained without one).
+    #[serde(default)]
+    pub point: Option<super::point::PointEstimator>,
 }
 
 #[derive(Deserialize)]
@@ -122,6 +125,7 @@ impl Model {
             &self.classifier,
             &self.garments,
             &self.range,
+            &self.point,
         );
         // Serialising plain data to memory does not fail.
         let bytes = serde_json::to_vec(&content).unwrap_or_default();
@@ -244,6 +248,9 @@ impl Model {
             if let Some(v) = finite.copied().find(|v| !v.is_finite()) {
                 return Err(bad(format!("garment {}: geometry value {v}", g.name)));
             }
+        }
+        if let Some(p) = &self.point {
+            p.check(self.garments.len())?;
         }
         Ok(())
     }

@@ -10,6 +10,7 @@
 
 use super::input::{DepthImage, SegmentConfig, segment};
 use super::model::Model;
+use super::point::PointEstimate;
 use super::range::ObjectStats;
 use super::view::{self, ViewCrop};
 use crate::error::{Error, Result, input_err};
@@ -54,6 +55,16 @@ pub struct Recognition {
     /// A grasp point between the labels (beyond the paper): Algorithm 1's final mean of the
     /// labels it kept, flat-garment metres; the label is the one nearest it.
     pub estimate_xyz: Option<[f64; 3]>,
+    /// The labels Algorithm 1 kept (their mean is `estimate_xyz`).
+    pub kept_labels: Vec<u32>,
+    /// The grasp point estimator's answer: a point of the whole garment with its vertex,
+    /// layer, panel, uncertainty radius and alternatives ([`super::point`]), in `point_frame`.
+    pub point: Option<PointEstimate>,
+    /// The grasp point label nearest `point` (under the garment's symmetry) and its point.
+    pub point_nearest_label: Option<u32>,
+    pub point_nearest_label_xyz: Option<[f64; 3]>,
+    /// The frame of `point`, `flat_xyz` and `estimate_xyz`, in words.
+    pub point_frame: Option<String>,
     pub frames: usize,
     /// Frames with a garment and descriptors (the others are skipped).
     pub frames_used: usize,
@@ -200,6 +211,11 @@ impl Recognizer {
             label: None,
             flat_xyz: None,
             estimate_xyz: None,
+            kept_labels: Vec::new(),
+            point: None,
+            point_nearest_label: None,
+            point_nearest_label_xyz: None,
+            point_frame: None,
             frames: frames.len(),
             frames_used: used,
             frame_categories: Vec::new(),
@@ -254,6 +270,17 @@ impl Recognizer {
                 100.0 * self.model.classifier.config.vote_threshold
             )
         });
+        let point = match (&self.model.point, d.category) {
+            (Some(p), Some(c)) => {
+                let xm = MatrixView::new(&x, self.model.classifier_dim())?;
+                Some(p.estimate(c, xm)?)
+            }
+            _ => None,
+        };
+        let nearest = g.zip(point.as_ref()).map(|(g, p)| {
+            let l = crate::variation::nearest_label(&g.flat, p.flat_xyz);
+            (l, g.flat.get(l as usize - 1).copied())
+        });
         Ok((
             Recognition {
                 category: d.category.map(name),
@@ -264,6 +291,14 @@ impl Recognizer {
                     .zip(d.label)
                     .and_then(|(g, l)| g.flat.get(l as usize - 1).copied()),
                 estimate_xyz: d.center,
+                kept_labels: d.kept_labels.clone(),
+                point_frame: point
+                    .as_ref()
+                    .and(self.model.point.as_ref())
+                    .map(|p| p.frame()),
+                point,
+                point_nearest_label: nearest.map(|n| n.0),
+                point_nearest_label_xyz: nearest.and_then(|n| n.1),
                 frames: frames.len(),
                 frames_used: used,
                 frame_categories,
@@ -295,6 +330,22 @@ impl Recognition {
                     .unwrap_or_default();
                 let xyz = match self.estimate_xyz {
                     Some(e) => format!("{xyz} (estimate between the labels {})", at(e)),
+                    None => xyz,
+                };
+                let xyz = match &self.point {
+                    Some(p) => format!(
+                        "{xyz}; grasp point {} (vertex {}, {} layer{}{})",
+                        at(p.flat_xyz),
+                        p.vertex,
+                        p.layer.name(),
+                        p.panel
+                            .as_ref()
+                            .map(|n| format!(", panel {n}"))
+                            .unwrap_or_default(),
+                        p.radius_cm
+                            .map(|r| format!(", within {r:.1} cm for 90 % of validation grasps"))
+                            .unwrap_or_default()
+                    ),
                     None => xyz,
                 };
                 format!(

@@ -42,6 +42,168 @@ fn pct(x: f64) -> String {
     }
 }
 
+/// Table III: the distance summary of every estimate, then one row per trial (also written as
+/// `table3.csv`): the paper's label-to-label distance, the flat-plane distances from the true
+/// grasp point, and the geodesic ones.
+fn table3(md: &mut String, r: &super::eval::TestResult, model: &Model, dir: &Path) -> Result<()> {
+    let g = &model.garments;
+    for (i, e) in estimates(model).into_iter().enumerate() {
+        let d: Vec<f64> = r.trials.iter().filter_map(|t| t.score_of(e)).collect();
+        if d.is_empty() {
+            continue;
+        }
+        let what = if i == 0 {
+            format!("Distance error ({} estimate, the model's)", e.name())
+        } else {
+            format!("By the {} estimate", e.name())
+        };
+        let mut s = d.clone();
+        s.sort_by(f64::total_cmp);
+        let _ = writeln!(
+            md,
+            "{what} over {} correctly categorised grasps: mean {:.1} cm, median {:.1} cm, max {:.1} cm.\n",
+            d.len(),
+            d.iter().sum::<f64>() / d.len() as f64,
+            s[s.len() / 2],
+            s[s.len() - 1]
+        );
+    }
+    let _ = writeln!(
+        md,
+        "Distances in cm: `label dist` between the predicted and the true label (the paper's); then from the true grasp point, in the flat plane (`point`, `estimate`) and along the cloth (`geo`: the label's point, the continuous estimate, the grasp point estimator's point).\n\n| # | garment | grasp | true label | category | predicted label | vote share | label dist | point | estimate | geo label | geo continuous | geo point |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    let mut t3 = String::from(
+        "trial,garment,grasp,true_label,category,predicted_label,vote_share,views,distance_cm,point_distance_cm,estimate_distance_cm,label_geodesic_cm,continuous_geodesic_cm,point_geodesic_cm,point_euclidean_cm,point_radius_cm\n",
+    );
+    let fmt = |d: Option<f64>| d.map(|d| format!("{d:.1}")).unwrap_or_else(|| "–".into());
+    for (i, t) in r.trials.iter().enumerate() {
+        let cat = t
+            .category
+            .map(|c| g[c as usize].name.clone())
+            .unwrap_or_else(|| "discarded".into());
+        let lab = t.label.map(|l| l.to_string()).unwrap_or_else(|| "–".into());
+        let kind = if t.random_grasp { "random" } else { "label" };
+        let d = [
+            t.distance_cm,
+            t.point_distance_cm,
+            t.estimate_distance_cm,
+            t.label_geodesic_cm,
+            t.continuous_geodesic_cm,
+            t.point_geodesic_cm,
+        ]
+        .map(fmt);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {kind} | {} | {cat} | {lab} | {:.2} | {} |",
+            i + 1,
+            t.garment,
+            t.true_label,
+            t.vote_share,
+            d.join(" | ")
+        );
+        let _ = writeln!(
+            t3,
+            "{},{},{kind},{},{cat},{lab},{:.4},{},{},{},{}",
+            i + 1,
+            t.garment,
+            t.true_label,
+            t.vote_share,
+            t.views,
+            d.join(","),
+            fmt(t.point_euclidean_cm),
+            fmt(t.point_radius_cm)
+        );
+    }
+    crate::dataset::write_atomic(&dir.join("table3.csv"), t3.as_bytes())
+}
+
+/// Median, mean and the shares within 5, 10 and 15 cm of `d` (a failed grasp — discarded,
+/// mis-categorised — is farther than any tolerance; the median and mean are over the scored).
+fn error_row(d: &[Option<f64>]) -> String {
+    let mut ok: Vec<f64> = d.iter().flatten().copied().collect();
+    ok.sort_by(f64::total_cmp);
+    let median = if ok.is_empty() {
+        f64::NAN
+    } else if ok.len() % 2 == 1 {
+        ok[ok.len() / 2]
+    } else {
+        0.5 * (ok[ok.len() / 2 - 1] + ok[ok.len() / 2])
+    };
+    let mean = ok.iter().sum::<f64>() / ok.len() as f64;
+    let w = cumulative_within(d, &[5.0, 10.0, 15.0]);
+    let cm = |x: f64| {
+        if x.is_nan() {
+            "–".to_string()
+        } else {
+            format!("{x:.1}")
+        }
+    };
+    format!(
+        "{} | {} | {} | {} | {}",
+        cm(median),
+        cm(mean),
+        pct(w[0]),
+        pct(w[1]),
+        pct(w[2])
+    )
+}
+
+/// The grasp point's error along the cloth: for every estimate, per garment and kind of grasp,
+/// the geodesic error's median, mean and shares within 5, 10, 15 cm, the flat-plane share
+/// within 15 cm beside it, and the uncertainty radius's coverage.
+fn point_distance_section(md: &mut String, model: &Model, ev: &Evaluation) {
+    let Some(r) = ev.test.iter().find(|r| r.group.starts_with("All")).or(ev.test.last()) else {
+        return;
+    };
+    if !r.trials.iter().any(|t| t.label_geodesic_cm.is_some() || t.point_euclidean_cm.is_some()) {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## Grasp point error along the cloth (training set: {})\n\nGeodesic distance (cm) on the test garment, both layers joined at the seams, from the true grasp point to the estimate's nearest symmetric image; a discarded or mis-categorised grasp counts as beyond every tolerance (median and mean are over the grasps scored). Beside it, the share within 15 cm in the flat garment's plane (the paper's measure).\n\n| estimate | grasps | garment | n | median | mean | ≤ 5 cm | ≤ 10 cm | ≤ 15 cm | ≤ 15 cm flat |\n|---|---|---|---|---|---|---|---|---|---|",
+        r.group
+    );
+    for e in estimates(model) {
+        for random in [false, true] {
+            let kind = if random { "random points" } else { "labels" };
+            let names: Vec<&str> = model.garments.iter().map(|g| g.name.as_str()).collect();
+            for name in names.iter().copied().chain(["all"]) {
+                let ts: Vec<&Trial> = r
+                    .trials
+                    .iter()
+                    .filter(|t| t.random_grasp == random && (name == "all" || t.garment == name))
+                    .collect();
+                if ts.is_empty() {
+                    continue;
+                }
+                let d: Vec<Option<f64>> = ts.iter().map(|t| t.score_of(e)).collect();
+                let flat: Vec<Option<f64>> = ts.iter().map(|t| t.euclidean_of(e)).collect();
+                let _ = writeln!(
+                    md,
+                    "| {} | {kind} | {name} | {} | {} | {} |",
+                    e.name(),
+                    ts.len(),
+                    error_row(&d),
+                    pct(cumulative_within(&flat, &[15.0])[0])
+                );
+            }
+        }
+    }
+    let covered: Vec<bool> = r
+        .trials
+        .iter()
+        .filter_map(|t| t.point_radius_cm.zip(t.point_geodesic_cm).map(|(rad, d)| d <= rad))
+        .collect();
+    if let Some(radius) = r.trials.iter().find_map(|t| t.point_radius_cm) {
+        let _ = writeln!(
+            md,
+            "\nThe estimator's uncertainty radius, {radius:.1} cm (calibrated on validation: 90 % of its errors), holds {} of the {} right-category grasps' errors here.",
+            pct(covered.iter().filter(|&&c| c).count() as f64 / covered.len().max(1) as f64),
+            covered.len()
+        );
+    }
+}
+
 /// Writes `report.md`, `fig7.png`, `fig7.csv`, `table1.csv`, `table3.csv` and `evaluation.json`
 /// into `dir`; returns the report's path.
 pub fn write_report(
@@ -264,14 +426,18 @@ pub fn write_report(
         .iter()
         .flat_map(|r| &r.trials)
         .any(|t| t.random_grasp);
-    let (first, second) = estimates(model);
+    let all = estimates(model);
+    let first = all[0];
     let estimate_text = |e: Estimate| match e {
         Estimate::Label => "the predicted label's point (the paper)",
         Estimate::Continuous => {
             "the continuous estimate (beyond the paper): Algorithm 1's final mean of the labels it kept, their points taken on the test garment, instead of the label nearest that mean"
         }
+        Estimate::Point => {
+            "the grasp point estimator (beyond the paper): a point of the whole garment, from sites over every quarter"
+        }
     };
-    for e in [first, second] {
+    for &e in &all {
         let _ = writeln!(
             md,
             "{}Scored by {}{}:\n",
@@ -384,6 +550,7 @@ pub fn write_report(
         &dir.join("fig7.csv"),
     )?;
 
+    point_distance_section(&mut md, model, ev);
     // Table III and confusion, with the "All" training set (or the last one).
     if let Some(r) = ev.test.last() {
         let _ = writeln!(
@@ -391,71 +558,7 @@ pub fn write_report(
             "\n## Table III — per-trial results (training set: {})\n",
             r.group
         );
-        for (e, what) in [
-            (
-                first,
-                format!("Distance error ({} estimate, the model's)", first.name()),
-            ),
-            (second, format!("By the {} estimate", second.name())),
-        ] {
-            let d: Vec<f64> = r.trials.iter().filter_map(|t| t.score_of(e)).collect();
-            if !d.is_empty() {
-                let mut s = d.clone();
-                s.sort_by(f64::total_cmp);
-                let _ = writeln!(
-                    md,
-                    "{what} over {} correctly categorised grasps: mean {:.1} cm, median {:.1} cm, max {:.1} cm.\n",
-                    d.len(),
-                    d.iter().sum::<f64>() / d.len() as f64,
-                    s[s.len() / 2],
-                    s[s.len() - 1]
-                );
-            }
-        }
-        let _ = writeln!(
-            md,
-            "| # | garment | grasp | true label | category | predicted label | vote share | label dist (cm) | point dist (cm) | estimate dist (cm) |\n|---|---|---|---|---|---|---|---|---|---|"
-        );
-        let mut t3 = String::from(
-            "trial,garment,grasp,true_label,category,predicted_label,vote_share,views,distance_cm,point_distance_cm,estimate_distance_cm\n",
-        );
-        for (i, t) in r.trials.iter().enumerate() {
-            let cat = t
-                .category
-                .map(|c| g[c as usize].name.clone())
-                .unwrap_or_else(|| "discarded".into());
-            let lab = t.label.map(|l| l.to_string()).unwrap_or_else(|| "–".into());
-            let fmt = |d: Option<f64>| d.map(|d| format!("{d:.1}")).unwrap_or_else(|| "–".into());
-            let (dist, pdist) = (fmt(t.distance_cm), fmt(t.point_distance_cm));
-            let edist = fmt(t.estimate_distance_cm);
-            let kind = if t.random_grasp { "random" } else { "label" };
-            let _ = writeln!(
-                md,
-                "| {} | {} | {kind} | {} | {} | {} | {:.2} | {} | {} | {edist} |",
-                i + 1,
-                t.garment,
-                t.true_label,
-                cat,
-                lab,
-                t.vote_share,
-                dist,
-                pdist
-            );
-            let _ = writeln!(
-                t3,
-                "{},{},{kind},{},{},{},{:.4},{},{},{},{edist}",
-                i + 1,
-                t.garment,
-                t.true_label,
-                cat,
-                lab,
-                t.vote_share,
-                t.views,
-                dist,
-                pdist
-            );
-        }
-        crate::dataset::write_atomic(&dir.join("table3.csv"), t3.as_bytes())?;
+        table3(&mut md, r, model, dir)?;
 
         let _ = writeln!(md, "\n## Confusion matrices (training set: {})\n", r.group);
         let _ = writeln!(md, "Per grasp (after voting; rows = true category):\n");

@@ -11,15 +11,20 @@
 //! mis-categorised grasp counts as a failure, so s rewards accuracy and penalises discards at
 //! once), ties broken by the category accuracy of the decided grasps, then by fewer discards,
 //! then by the grid's order. The grasp estimate is part of the grid: s is scored by the
-//! predicted label's point and by Algorithm 1's continuous mean of the labels it kept
-//! ([`super::Estimate`]), the label first (it wins a tie). The winner's configuration is written
-//! as JSON for `drape train --config`, with a Markdown table of every candidate.
+//! predicted label's point, by Algorithm 1's continuous mean of the labels it kept and by the
+//! grasp point estimator's point of the whole garment ([`super::Estimate`]), the label first
+//! (it wins a tie); distances are geodesic on the validation garment where the set says which
+//! it was. Each candidate's configuration carries the estimator's uncertainty radius: the
+//! distance that held 90 % of its validation errors ([`coverage_radius`]). The winner's
+//! configuration is written as JSON for `drape train --config`, with a Markdown table of every
+//! candidate.
 
 use super::Estimate;
 use super::PipelineConfig;
 use super::eval::{Trial, category_accuracy, concat, cumulative_within, test_trials};
 use super::train::{
-    FeatureSet, check_trainable, dataset_garments, fit_classifier, load_views, pooled_features,
+    FeatureSet, check_trainable, dataset_config, dataset_garments, dataset_templates,
+    fit_classifier, fit_point_estimator, garment_sites, load_views, pooled_features,
     sample_descriptors,
 };
 use crate::dataset::Dataset;
@@ -46,7 +51,7 @@ impl Default for Grid {
             lambda: vec![0.15, 0.3],
             metric_weight: vec![0.0, 1.0, 3.0],
             vote_threshold: vec![0.5, 0.6, 0.7],
-            estimate: vec![Estimate::Label, Estimate::Continuous],
+            estimate: vec![Estimate::Label, Estimate::Continuous, Estimate::Point],
         }
     }
 }
@@ -86,6 +91,26 @@ fn within(trials: &[Trial], garments: usize, e: Estimate) -> f64 {
         })
         .collect();
     per.iter().sum::<f64>() / per.len().max(1) as f64
+}
+
+/// The share of validation errors the estimator's uncertainty radius is to hold.
+pub const RADIUS_COVERAGE: f64 = 0.9;
+
+/// The radius (cm) that holds [`RADIUS_COVERAGE`] of the grasp point estimator's errors on
+/// the right-category trials (the smallest error at or above that quantile); `None` without
+/// any.
+pub fn coverage_radius(trials: &[Trial]) -> Option<f64> {
+    let mut d: Vec<f64> = trials
+        .iter()
+        .filter_map(|t| t.score_of(Estimate::Point))
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    let k = ((RADIUS_COVERAGE * d.len() as f64).ceil() as usize).clamp(1, d.len());
+    // A radius of zero would claim an exact answer; one millimetre is the floor.
+    Some(d[k - 1].max(0.1))
 }
 
 fn score(trials: &[Trial], garments: usize, e: Estimate) -> (f64, f64, f64) {
@@ -143,6 +168,8 @@ pub fn select(
     let ds = Dataset::open(train_dir)?;
     check_trainable(&ds)?;
     let garments = dataset_garments(&ds)?;
+    let templates = dataset_templates(&ds)?;
+    let gen_cfg = dataset_config(&ds);
     let m = super::METRIC_DIMS;
     let mut candidates = Vec::new();
     let mut configs = Vec::new();
@@ -185,10 +212,19 @@ pub fn select(
             let tr = reweighted(&train, w, m);
             let va = reweighted(&val, w, m);
             let mut clf = fit_classifier(&tr, &garments, &cw)?;
+            let point = if grid.estimate.contains(&Estimate::Point) && cw.point.enabled {
+                let sites = garment_sites(&templates, &gen_cfg, &cw)?;
+                fit_point_estimator(&tr, &garments, sites, &gen_cfg, &cw)?
+            } else {
+                None
+            };
             for &t in &grid.vote_threshold {
                 clf.config.vote_threshold = t;
-                let trials = test_trials(&clf, &va, &garments)?;
+                let trials = test_trials(&clf, point.as_ref(), &va, &garments)?;
                 for &e in &grid.estimate {
+                    if e == Estimate::Point && point.is_none() {
+                        continue;
+                    }
                     let (score, accuracy, discarded) = score(&trials, garments.len(), e);
                     progress.note(&format!(
                         "λ = {lambda}, metric weight {w}, vote threshold {t}, {} estimate: within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} %",
@@ -209,6 +245,7 @@ pub fn select(
                     let mut c = cw.clone();
                     c.classifier.vote_threshold = t;
                     c.grasp_estimate = e;
+                    c.point.radius_cm = coverage_radius(&trials);
                     configs.push(c);
                 }
             }

@@ -155,15 +155,20 @@ impl FeatureSet {
     }
 }
 
-/// The garments of a dataset, in category-id order (sorted by name), with their geometry
-/// tables rebuilt from the templates the dataset was generated with.
-pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
-    let gen_cfg: GenerateConfig = serde_json::from_value(ds.manifest.config.clone())
-        .unwrap_or_else(|_| GenerateConfig {
-            size: cloth_sim::Size::M,
-            edge_length: 0.015,
-            ..Default::default()
-        });
+/// The configuration a dataset was generated with (the defaults of its time where the manifest
+/// predates one).
+pub fn dataset_config(ds: &Dataset) -> GenerateConfig {
+    serde_json::from_value(ds.manifest.config.clone()).unwrap_or_else(|_| GenerateConfig {
+        size: cloth_sim::Size::M,
+        edge_length: 0.015,
+        ..Default::default()
+    })
+}
+
+/// The garments of a dataset, in category-id order (sorted by name), rebuilt from the templates
+/// (or garment files) the dataset was generated with, at their own proportions.
+pub fn dataset_templates(ds: &Dataset) -> Result<Vec<cloth_sim::Garment>> {
+    let gen_cfg = dataset_config(ds);
     // A user's garment file is found through the dataset's `garments` entries.
     let garment = |name: &str| -> Result<cloth_sim::Garment> {
         for spec in gen_cfg.garments.iter().filter(|s| is_garment_file(s)) {
@@ -186,31 +191,37 @@ pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
         .collect();
     names.sort_unstable();
     names.dedup();
-    let mut out: Vec<GarmentInfo> = Vec::new();
+    let mut out: Vec<cloth_sim::Garment> = Vec::new();
     for name in names {
         let g = garment(name)?;
-        let category = serde_json::to_value(g.category)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_owned))
-            .unwrap_or_default();
-        if let Some(other) = out.iter().find(|o| o.category == category) {
+        if let Some(other) = out.iter().find(|o| o.category == g.category) {
             return Err(Error::Training {
                 path: ds.dir.clone(),
                 reason: format!(
-                    "garments {} and {name} are both of category {category}; layer 2 needs one garment per category",
-                    other.name
+                    "garments {} and {name} are both of category {}; layer 2 needs one garment per category",
+                    other.name,
+                    g.category.name()
                 ),
             });
         }
-        out.push(GarmentInfo {
+        out.push(g);
+    }
+    Ok(out)
+}
+
+/// The garments of a dataset, in category-id order (sorted by name), with their geometry
+/// tables rebuilt from the templates the dataset was generated with.
+pub fn dataset_garments(ds: &Dataset) -> Result<Vec<GarmentInfo>> {
+    Ok(dataset_templates(ds)?
+        .into_iter()
+        .map(|g| GarmentInfo {
             name: g.name.clone(),
-            category,
+            category: g.category.name().to_string(),
             labels: g.labels.len(),
             flat: g.geometry.flat.clone(),
             euclidean_cm: g.geometry.euclidean_cm.clone(),
-        });
-    }
-    Ok(out)
+        })
+        .collect())
 }
 
 impl ViewSet {
@@ -234,6 +245,34 @@ fn category_ids(garments: &[GarmentInfo]) -> BTreeMap<&str, u32> {
         .collect()
 }
 
+/// The garment instance a shard's grasp was on: its `--garments` entry at the dataset's size
+/// and mesh resolution and the shard's proportions (`None` where the entry is not found).
+fn shard_instance(
+    ds: &Dataset,
+    garment: &str,
+    t: &GraspTruth,
+) -> Option<crate::surface::Instance> {
+    let cfg = dataset_config(ds);
+    let spec = cfg.garments.iter().find(|s| {
+        if is_garment_file(s) {
+            Path::new(s.as_str()).file_stem().and_then(|f| f.to_str()) == Some(garment)
+        } else {
+            s.as_str() == garment
+        }
+    })?;
+    Some(crate::surface::Instance {
+        spec: spec.clone(),
+        size: cfg.size,
+        edge_length: cfg.edge_length,
+        // A garment file is used as it is: its proportions cannot be varied.
+        proportions: if is_garment_file(spec) {
+            Default::default()
+        } else {
+            t.proportions
+        },
+    })
+}
+
 /// Reads shard `si` of the manifest and crops its views: a part of [`load_views`] (its `truth`
 /// holds this shard's alone).
 pub fn load_shard_views(
@@ -251,13 +290,15 @@ pub fn load_shard_views(
     })?;
     let shard = ds.read_shard(entry)?;
     let mut set = ViewSet::default();
-    set.truth.push(
-        shard
-            .meta
-            .grasp
-            .as_deref()
-            .and_then(|j| serde_json::from_str(j).ok()),
-    );
+    let mut truth: Option<GraspTruth> = shard
+        .meta
+        .grasp
+        .as_deref()
+        .and_then(|j| serde_json::from_str(j).ok());
+    if let Some(t) = &mut truth {
+        t.instance = shard_instance(ds, &shard.meta.garment, t);
+    }
+    set.truth.push(truth);
     let ids = category_ids(garments);
     let category = *ids
         .get(shard.meta.garment.as_str())
@@ -493,14 +534,42 @@ pub fn pooled_features(
     Ok(out)
 }
 
-/// Fits the two-layer classifier on a feature set.
+/// Whether view `m`'s grasp was at (or near) a grasp point label — not at a random point or a
+/// grasp site, whose `label` is only the label nearest it.
+fn at_label(fs: &FeatureSet, m: &ViewMeta) -> bool {
+    fs.truth
+        .get(m.shard)
+        .and_then(Option::as_ref)
+        .is_none_or(|t| !t.random && t.site.is_none())
+}
+
+/// Fits the two-layer classifier on a feature set. Layer 2, the paper's label classifier,
+/// learns from the grasps at labels alone; layer 1 from every view.
 pub fn fit_classifier(
     fs: &FeatureSet,
     garments: &[GarmentInfo],
     cfg: &PipelineConfig,
 ) -> Result<TwoLayerClassifier> {
     let category: Vec<u32> = fs.meta.iter().map(|m| m.category).collect();
-    let label: Vec<u32> = fs.meta.iter().map(|m| m.label).collect();
+    // A category without a single grasp at a label (a dense-only dataset) trains layer 2 on
+    // its grasps' nearest labels instead.
+    let labelled: std::collections::BTreeSet<u32> = fs
+        .meta
+        .iter()
+        .filter(|m| at_label(fs, m))
+        .map(|m| m.category)
+        .collect();
+    let label: Vec<u32> = fs
+        .meta
+        .iter()
+        .map(|m| {
+            if at_label(fs, m) || !labelled.contains(&m.category) {
+                m.label
+            } else {
+                0
+            }
+        })
+        .collect();
     let geometry = garments.iter().map(|g| g.flat.clone()).collect();
     let mut c = cfg.classifier.clone();
     // The metric extent sits before the pooled codes: layer 1 sees it together with its
@@ -526,6 +595,88 @@ pub fn fit_classifier(
     let mut clf = TwoLayerClassifier::new(c);
     clf.fit(fs.matrix()?, &category, &label, geometry)?;
     Ok(clf)
+}
+
+/// The estimator's site class of every view of `fs` (1-based; [`super::point`]): the site of
+/// the model's garment nearest the view's true grasp point, carried over by the garments'
+/// extents — from the shard's recorded place on its own garment, else its point taken on the
+/// model's garment, else (no truth: a synthetic stand-in) its label's point.
+pub fn site_classes(
+    fs: &FeatureSet,
+    garments: &[GarmentInfo],
+    sites: &[super::point::CategorySites],
+) -> Vec<u32> {
+    fs.meta
+        .iter()
+        .map(|m| {
+            let Some(c) = sites.get(m.category as usize) else {
+                return 0;
+            };
+            let truth = fs.truth.get(m.shard).and_then(Option::as_ref);
+            let unit = match truth {
+                Some(t) => t.unit.unwrap_or_else(|| c.extent.to_unit(t.point)),
+                None => match garments
+                    .get(m.category as usize)
+                    .and_then(|g| g.flat.get((m.label as usize).wrapping_sub(1)))
+                {
+                    Some(p) => c.extent.to_unit(*p),
+                    None => return 0,
+                },
+            };
+            c.site_of_unit(unit)
+        })
+        .collect()
+}
+
+/// The sites of each garment at the configured spacing, their panels from the templates'
+/// patterns (none for garment files).
+pub fn garment_sites(
+    templates: &[cloth_sim::Garment],
+    gen_cfg: &GenerateConfig,
+    cfg: &PipelineConfig,
+) -> Result<Vec<super::point::CategorySites>> {
+    templates
+        .par_iter()
+        .map(|g| {
+            // A garment file's mesh need not follow any pattern.
+            let builtin = cloth_sim::Category::from_name(&g.name) == Some(g.category)
+                && !gen_cfg.garments.iter().any(|spec| is_garment_file(spec));
+            let tc = cloth_sim::garment::TemplateConfig {
+                size: gen_cfg.size,
+                edge_length: gen_cfg.edge_length,
+                ..Default::default()
+            };
+            let tol = gen_cfg.edge_length as f64;
+            super::point::CategorySites::of(g, cfg.point.site_spacing_m, |p| {
+                builtin
+                    .then(|| cloth_sim::garment::panel_at(g.category, &tc, p, tol))
+                    .flatten()
+            })
+        })
+        .collect()
+}
+
+/// Fits the grasp point estimator on a feature set (`None` when the configuration leaves it
+/// out).
+pub fn fit_point_estimator(
+    fs: &FeatureSet,
+    garments: &[GarmentInfo],
+    sites: Vec<super::point::CategorySites>,
+    gen_cfg: &GenerateConfig,
+    cfg: &PipelineConfig,
+) -> Result<Option<super::point::PointEstimator>> {
+    if !cfg.point.enabled {
+        return Ok(None);
+    }
+    let classes = site_classes(fs, garments, &sites);
+    let category: Vec<u32> = fs.meta.iter().map(|m| m.category).collect();
+    let mut pc = cfg.point.clone();
+    pc.svm.seed = cfg.seed;
+    let mut est =
+        super::point::PointEstimator::fit(pc, sites, fs.matrix()?, &category, &classes)?;
+    est.size = gen_cfg.size;
+    est.edge_length = gen_cfg.edge_length;
+    Ok(Some(est))
 }
 
 /// Checks that a dataset can train the two layers: at least two categories for layer 1 and at
@@ -895,6 +1046,14 @@ impl Training {
         let pb = progress.phase("svm", 0);
         pb.message(&format!("{} views × {} features", fs.len(), fs.d));
         let clf = fit_classifier(&fs, &self.garments, &self.cfg)?;
+        let point = if self.cfg.point.enabled {
+            pb.message("grasp point estimator");
+            let gen_cfg = dataset_config(&self.ds);
+            let sites = garment_sites(&dataset_templates(&self.ds)?, &gen_cfg, &self.cfg)?;
+            fit_point_estimator(&fs, &self.garments, sites, &gen_cfg, &self.cfg)?
+        } else {
+            None
+        };
         drop(pb);
         let training = TrainingSummary {
             dataset: self.data.display().to_string(),
@@ -919,6 +1078,7 @@ impl Training {
             garments: self.garments,
             training,
             range: TrainingRange::from_stats(&self.stats),
+            point,
         })
     }
 }

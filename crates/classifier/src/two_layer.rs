@@ -194,7 +194,8 @@ impl TwoLayerClassifier {
     }
 
     /// Trains both layers. `x`: n × d image features (row i is image i); `category[i]`:
-    /// garment category id of image i; `label[i]`: its grasp point label (1-based);
+    /// garment category id of image i; `label[i]`: its grasp point label (1-based; 0 = the
+    /// image trains layer 1 only — a grasp away from every label);
     /// `geometry[c]`: the 3-D coordinates of category `c`'s labels (`geometry[c][l − 1]` for
     /// label `l`).
     pub fn fit(
@@ -228,7 +229,7 @@ impl TwoLayerClassifier {
                     geometry.len()
                 ),
             })?;
-            if l == 0 || l as usize > g.len() {
+            if l as usize > g.len() {
                 return Err(Error::UnknownLabel {
                     label: l,
                     n_labels: g.len(),
@@ -245,7 +246,16 @@ impl TwoLayerClassifier {
         let layer2: Vec<Result<(u32, Layer2)>> = cats
             .par_iter()
             .map(|&c| {
-                let rows: Vec<usize> = (0..n).filter(|&i| category[i] == c).collect();
+                let rows: Vec<usize> = (0..n)
+                    .filter(|&i| category[i] == c && label[i] > 0)
+                    .collect();
+                if rows.is_empty() {
+                    return Err(Error::Category {
+                        category: c,
+                        reason: "no image with a grasp point label (label 0 = none) for layer 2"
+                            .into(),
+                    });
+                }
                 let xc: Vec<f32> = rows
                     .iter()
                     .flat_map(|&i| x.row(i).iter().copied())

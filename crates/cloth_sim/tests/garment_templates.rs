@@ -642,3 +642,24 @@ fn invalid_field(e: &Error) -> &str {
         _ => "",
     }
 }
+
+/// Every label's vertex lies on the panel its site was defined on (the flat layout is the
+/// panels' own coordinates, each layer at its own z).
+#[test]
+fn panel_at_finds_each_labels_own_panel() {
+    for name in ["sweater", "jeans", "shorts", "tshirt", "towel"] {
+        let g = cloth_sim::garment::template(name, cloth_sim::Size::M, 0.02).unwrap();
+        let cfg = cloth_sim::garment::TemplateConfig {
+            edge_length: 0.02,
+            ..Default::default()
+        };
+        for l in &g.labels {
+            let p = g.vertices[l.vertex as usize].map(|c| c as f64);
+            let found = cloth_sim::garment::panel_at(g.category, &cfg, p, 0.03);
+            let (want, _) = l.panel.clone().unwrap();
+            assert_eq!(found.as_deref(), Some(want.as_str()), "{name} label {}", l.id);
+        }
+        let far = cloth_sim::garment::panel_at(g.category, &cfg, [5.0, 5.0, 0.0], 0.03);
+        assert_eq!(far, None);
+    }
+}

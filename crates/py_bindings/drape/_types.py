@@ -187,11 +187,40 @@ class GenerateReport(TypedDict):
     not_at_rest: List[str]
 
 
+class PointHypothesis(TypedDict):
+    """One point of the garment a grasp point answer names: flat-garment coordinates (metres,
+    the model garment's frame), its vertex on that mesh, and the share of views naming it."""
+
+    flat_xyz: List[float]
+    vertex: int
+    share: float
+
+
+class PointEstimate(TypedDict):
+    """The grasp point estimator's answer: a point of the whole garment in the frame of
+    ``drape garments --export`` at the model's size and edge length (``Recognition.point_frame``),
+    folded into the quarter x ≥ 0 on the front layer; its ``vertex`` on that mesh, ``layer``
+    (front, back, seam, single), sewing-pattern ``panel``, ``radius_cm`` (held 90 % of the
+    validation errors; None until ``drape select`` calibrated it), ``hypotheses`` (the answer
+    first, then alternatives) and the sites Algorithm 1 kept."""
+
+    flat_xyz: List[float]
+    vertex: int
+    layer: str
+    panel: Optional[str]
+    radius_cm: Optional[float]
+    hypotheses: List[PointHypothesis]
+    kept_sites: List[int]
+
+
 class Recognition(TypedDict):
     """The answer of ``drape recognize --json`` for one grasp, key for key: ``category`` (None:
     see ``reason``), ``garment``, ``vote_share``, ``label`` (1-based grasp point label),
     ``flat_xyz`` (its flat-garment coordinates, metres), ``estimate_xyz`` (a grasp point between
-    the labels: Algorithm 1's mean of the labels it kept, metres), ``frames``, ``frames_used`` (frames with
+    the labels: Algorithm 1's mean of the labels it kept, metres), ``kept_labels`` (those labels),
+    ``point`` (the grasp point estimator's point of the whole garment, a ``PointEstimate``),
+    ``point_nearest_label`` and ``point_nearest_label_xyz`` (the label nearest it),
+    ``point_frame`` (the frame of every coordinate, in words), ``frames``, ``frames_used`` (frames with
     an object), ``frame_categories``, ``frame_labels``, ``skipped`` (each skipped frame's source
     and why), ``reason`` (why no category is named:
     ``"no garment: …"`` — no object, or one unlike every garment training saw — or
@@ -203,6 +232,11 @@ class Recognition(TypedDict):
     label: Optional[int]
     flat_xyz: Optional[List[float]]
     estimate_xyz: Optional[List[float]]
+    kept_labels: List[int]
+    point: Optional[PointEstimate]
+    point_nearest_label: Optional[int]
+    point_nearest_label_xyz: Optional[List[float]]
+    point_frame: Optional[str]
     frames: int
     frames_used: int
     frame_categories: List[str]

@@ -14,6 +14,8 @@ from ._types import (
     ManifestShard,
     Material,
     ModelGarment,
+    PointEstimate,
+    PointHypothesis,
     Recognition,
     Shard,
     ShardMeta,
@@ -24,5 +26,5 @@ from ._types import (
 __all__ = [
     "CatalogueEntry", "GarmentLabel", "Material", "ShardMeta", "TrainingSummary", "Geometry", "DrapeResult", "Views",
     "Intrinsics", "Shard", "ManifestShard", "Manifest", "GenerateReport", "Recognition", "ModelGarment",
-    "DatasetFeatures", "Fig7Curve",
+    "DatasetFeatures", "Fig7Curve", "PointEstimate", "PointHypothesis",
 ]

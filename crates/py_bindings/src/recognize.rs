@@ -96,6 +96,16 @@ fn depth_images(
 fn recognition_to_py(py: Python<'_>, r: Recognition) -> PyResult<Bound<'_, PyDict>> {
     let xyz = r.flat_xyz.map(|p| p.to_vec());
     let estimate = r.estimate_xyz.map(|p| p.to_vec());
+    // The point estimate is nested and small: one JSON trip keeps it key for key the CLI's.
+    let point = match &r.point {
+        Some(p) => {
+            let json = serde_json::to_string(p)
+                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+            py.import("json")?.call_method1("loads", (json,))?
+        }
+        None => py.None().into_bound(py),
+    };
+    let nearest_xyz = r.point_nearest_label_xyz.map(|p| p.to_vec());
     dict(
         py,
         vec![
@@ -105,6 +115,17 @@ fn recognition_to_py(py: Python<'_>, r: Recognition) -> PyResult<Bound<'_, PyDic
             ("label", r.label.into_pyobject(py)?.into_any()),
             ("flat_xyz", xyz.into_pyobject(py)?.into_any()),
             ("estimate_xyz", estimate.into_pyobject(py)?.into_any()),
+            ("kept_labels", r.kept_labels.into_pyobject(py)?.into_any()),
+            ("point", point),
+            (
+                "point_nearest_label",
+                r.point_nearest_label.into_pyobject(py)?.into_any(),
+            ),
+            (
+                "point_nearest_label_xyz",
+                nearest_xyz.into_pyobject(py)?.into_any(),
+            ),
+            ("point_frame", r.point_frame.into_pyobject(py)?.into_any()),
             ("frames", r.frames.into_pyobject(py)?.into_any()),
             ("frames_used", r.frames_used.into_pyobject(py)?.into_any()),
             (

@@ -293,6 +293,39 @@ pub fn build(name: &str, config: &TemplateConfig) -> Result<Garment> {
     Ok(g)
 }
 
+/// The sewing-pattern panel of the built-in garment of `category` (at `config`'s size and
+/// proportions) that the flat point `p` lies on: a panel of `p`'s layer (by the sign of z;
+/// a point between the layers, on a seam, may lie on either) whose outline holds (x, y),
+/// within `tolerance` metres of it. `None` when no panel holds it.
+pub fn panel_at(
+    category: Category,
+    config: &TemplateConfig,
+    p: [f64; 3],
+    tolerance: f64,
+) -> Option<String> {
+    let (pattern, _) = templates::pattern_with(category, config.size, &config.proportions);
+    let gap = config.layer_gap as f64;
+    let q = [p[0], p[1]];
+    let layer_ok = |l: panel::Layer| {
+        let z = l.z_sign() * gap / 2.0;
+        l == panel::Layer::Single || (p[2] - z).abs() <= gap / 4.0 || p[2].abs() <= gap / 4.0
+    };
+    let candidates = pattern.panels.iter().filter(|pn| layer_ok(pn.layer));
+    let mut best: Option<(f64, &str)> = None;
+    for pn in candidates {
+        let outline = pn.outline();
+        let d = if panel::inside(&outline, q) {
+            0.0
+        } else {
+            panel::boundary_distance(&outline, q)
+        };
+        if d <= tolerance && best.is_none_or(|(b, _)| d < b) {
+            best = Some((d, pn.name.as_str()));
+        }
+    }
+    best.map(|(_, n)| n.to_string())
+}
+
 impl Garment {
     /// Validates the mesh ([`topology::validate`]), the labels (ids 1..=n in order, distinct
     /// existing vertices) and the material, then computes the geometry table.
