@@ -17,6 +17,10 @@
 # ≈ 2 GB on disk. The report, its tables and the choice are copied to docs/paper-scale/ (the
 # committed report is this script's output on the commit it names).
 # Usage: [DRAPE_BIN=…] scripts/paper-scale.sh [OUT_DIR]   (default out/paper; a killed run resumes)
+# A smaller run of the same protocol (its figures are that run's, not the paper-scale ones):
+# EDGE (mesh edge length, default 0.02), DRAPES (drapes per label and site, default 2),
+# SPACING (grasp-site spacing, default 0.08), SEED (the sets' seeds are SEED+1 … SEED+7,
+# default 100), NO_COPY=1 (leave docs/paper-scale/ alone).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
@@ -27,12 +31,14 @@ if [[ -z "${DRAPE_BIN:-}" ]]; then
 fi
 bin=${DRAPE_BIN:-$CARGO_TARGET_DIR/release/drape}
 out=${1:-out/paper}
-gen=("$bin" generate --garments sweater,jeans,shorts --edge-length 0.02 --sensor kinect)
-"${gen[@]}" --vary train --drapes-per-label 2 --grasps labels+dense:0.08 --seed 101 --out "$out/train"
-"${gen[@]}" --vary test --views random:30 --seed 102 --out "$out/val"
-"${gen[@]}" --vary test --views random:30 --grasps random:8 --seed 103 --out "$out/val-random"
-"${gen[@]}" --vary test --views random:30 --seed 106 --out "$out/test"
-"${gen[@]}" --vary test --views random:30 --grasps random:16 --seed 107 --out "$out/test-random"
+edge=${EDGE:-0.02}; drapes=${DRAPES:-2}; spacing=${SPACING:-0.08}; seed=${SEED:-100}
+gen=("$bin" generate --garments sweater,jeans,shorts --edge-length "$edge" --sensor kinect)
+"${gen[@]}" --vary train --drapes-per-label "$drapes" --grasps "labels+dense:$spacing" \
+  --seed $((seed + 1)) --out "$out/train"
+"${gen[@]}" --vary test --views random:30 --seed $((seed + 2)) --out "$out/val"
+"${gen[@]}" --vary test --views random:30 --grasps random:8 --seed $((seed + 3)) --out "$out/val-random"
+"${gen[@]}" --vary test --views random:30 --seed $((seed + 6)) --out "$out/test"
+"${gen[@]}" --vary test --views random:30 --grasps random:16 --seed $((seed + 7)) --out "$out/test-random"
 "$bin" select --data "$out/train" --validation "$out/val" --validation "$out/val-random" \
   --out "$out/chosen.json"
 "$bin" train --data "$out/train" --config "$out/chosen.json" --out "$out/model.drape"
@@ -47,6 +53,7 @@ gen=("$bin" generate --garments sweater,jeans,shorts --edge-length 0.02 --sensor
   echo "- Table I: training set \`train\`; Tables II, III, Fig. 7: test sets \`test\`, \`test-random\` (used for no choice)"
   echo "- hyperparameters chosen on \`val\`, \`val-random\` (\`chosen.md\`)"
 } >> "$out/report/report.md"
+[[ -n "${NO_COPY:-}" ]] && { echo "paper-scale: report in $out/report/report.md"; exit 0; }
 mkdir -p docs/paper-scale
 cp "$out"/report/{report.md,fig7.png,fig7.csv,table1.csv,table3.csv} docs/paper-scale/
 cp "$out/chosen.md" "$out/chosen.json" docs/paper-scale/

@@ -230,6 +230,8 @@ fn evaluation_protocols_and_report() {
         "Fig. 7",
         "Confusion",
         "\"n_atoms\": 64",
+        "Grasp point error along the cloth",
+        "| point | labels | all |",
     ] {
         assert!(md.contains(needle), "report lacks {needle}");
     }
@@ -564,8 +566,14 @@ fn external_test_sets_score_like_drape_test_sets() {
             let d = x
                 .point_distance_cm
                 .expect("an external grasp is scored from its point");
+            // Along the cloth too, on the garment the truth names (its images included).
+            let geo = x
+                .label_geodesic_cm
+                .expect("an external grasp is scored on its garment");
+            assert!(geo + 0.6 >= d, "geodesic {geo} below the flat {d}: {x:?}");
+            assert!(x.point_geodesic_cm.is_some(), "{x:?}");
             if x.label == Some(x.true_label) {
-                assert!(d < 1e-6, "{x:?}");
+                assert!(d < 1e-6 && geo < 1e-6, "{x:?}");
             }
             // So is the continuous estimate.
             let e = x
@@ -613,13 +621,13 @@ fn external_test_sets_score_like_drape_test_sets() {
         "{md}"
     );
     let t3 = std::fs::read_to_string(report.join("table3.csv")).unwrap();
+    let header = t3.lines().next().unwrap();
     assert!(
-        t3.lines()
-            .next()
-            .unwrap()
-            .ends_with(",estimate_distance_cm"),
+        header.contains(",estimate_distance_cm,label_geodesic_cm,")
+            && header.ends_with(",point_radius_cm"),
         "{t3}"
     );
+    assert!(md.contains("test data content (SHA-256"), "{md}");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
         .args(["eval", "--model"])
         .arg(&f.model_path)
@@ -671,6 +679,7 @@ fn selection_scores_both_estimates_and_its_choice_reproduces() {
         metric_weight: vec![1.0],
         vote_threshold: vec![0.5, 0.6],
         estimate: vec![Estimate::Label, Estimate::Continuous],
+        site_spacing: vec![0.08],
     };
     let val = vec![f.test_dir.clone()];
     let sel = select(

@@ -43,10 +43,12 @@ enum Cmd {
     /// Train the two-layer model on a dataset: dense SIFT, online codebook, sparse codes, pyramid pooling, SVMs.
     Train(train::Args),
     /// Choose the hyperparameters on a validation set: for each Lasso λ the codebook and
-    /// features are computed once, then each metric-extent weight and vote threshold is
-    /// scored by the fraction of validation grasps within 15 cm (mean over garments). Writes
-    /// the winner as a `--config` file for `drape train` and a Markdown table of every
-    /// candidate beside it. The test set takes no part.
+    /// features are computed once, then each metric-extent weight, vote threshold, grasp
+    /// estimate (label, continuous, point) and grasp-site spacing is scored by the fraction of
+    /// validation grasps within 15 cm along the cloth (mean over garments). Writes the winner
+    /// as a `--config` file for `drape train`, with the grasp point estimator's uncertainty
+    /// radius calibrated on the same validation grasps (90 % of its errors), and a Markdown
+    /// table of every candidate beside it. The test set takes no part.
     Select(select::Args),
     /// Evaluate a model: Table I (leave-one-grasp-point-out rank), Table II (category accuracy, discard rate), Table III, Fig. 7, confusion matrices; one Markdown report.
     Eval(eval::Args),

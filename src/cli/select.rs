@@ -38,6 +38,10 @@ pub struct Args {
     /// training set with `--grasps dense` shards).
     #[arg(long, value_delimiter = ',', default_value = "label,continuous,point", value_parser = parse_estimate)]
     estimate: Vec<pipeline::Estimate>,
+    /// Site spacings (metres along the cloth) of the grasp point estimator's classes to try
+    /// with the `point` estimate.
+    #[arg(long, value_delimiter = ',', default_value = "0.08,0.12")]
+    site_spacing: Vec<f64>,
 }
 
 fn parse_estimate(s: &str) -> Result<pipeline::Estimate, String> {
@@ -61,6 +65,7 @@ pub fn run(a: Args) -> CliResult<()> {
         metric_weight: a.metric_weight,
         vote_threshold: a.vote_threshold,
         estimate: a.estimate,
+        site_spacing: a.site_spacing,
     };
     let t = Instant::now();
     let sel = with_bars(|p| pipeline::select::select(&a.data, &a.validation, &base, &grid, p))?;

@@ -547,6 +547,59 @@ pub struct Evaluation {
     /// object statistics are known.
     pub screening: Option<Screening>,
     pub seconds: f64,
+    /// SHA-256 of the test sets' content ([`content_fingerprint`]), where they were files.
+    pub test_fingerprint: Option<String>,
+}
+
+/// SHA-256 (hex) naming the content of test sets: each drape dataset by its shards' names and
+/// the SHA-256s its manifest records (checked whenever a shard is read), each external set by
+/// its `truth.json` and its frame files' names and sizes — so a report says which set it
+/// scored, and a set scored before is recognised.
+pub fn content_fingerprint(dirs: &[std::path::PathBuf]) -> Result<String> {
+    let mut text = String::new();
+    for d in dirs {
+        if super::external::is_external(d) {
+            let truth = d.join(super::external::TRUTH_FILE);
+            let bytes = std::fs::read(&truth).map_err(|source| crate::Error::Io {
+                path: truth.clone(),
+                source,
+            })?;
+            text += &format!("external {}\n", crate::integrity::sha256_hex(&bytes));
+            let mut files: Vec<(String, u64)> = walk_sizes(d);
+            files.sort();
+            for (f, n) in files {
+                text += &format!("{f} {n}\n");
+            }
+        } else {
+            let ds = crate::dataset::Dataset::open(d)?;
+            for s in &ds.manifest.shards {
+                text += &format!("{} {}\n", s.file, s.sha256.as_deref().unwrap_or("-"));
+            }
+        }
+    }
+    Ok(crate::integrity::sha256_hex(text.as_bytes()))
+}
+
+/// Relative paths and sizes of the files under `dir` (links not followed).
+fn walk_sizes(dir: &std::path::Path) -> Vec<(String, u64)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let Ok(m) = e.metadata() else { continue };
+            let p = e.path();
+            if m.is_dir() {
+                stack.push(p);
+            } else if m.is_file() {
+                let rel = p.strip_prefix(dir).unwrap_or(&p).display().to_string();
+                out.push((rel, m.len()));
+            }
+        }
+    }
+    out
 }
 
 /// Tables II, III and Fig. 7 of the trained model alone on `test`: no Table I, no classifier
@@ -565,6 +618,7 @@ pub fn evaluate_model(model: &Model, test: &FeatureSet) -> Result<Evaluation> {
         test_views: test.len(),
         screening: screen(&model.range, test),
         seconds: t0.elapsed().as_secs_f64(),
+        test_fingerprint: None,
     })
 }
 
@@ -637,6 +691,7 @@ pub fn evaluate(
         test_views: test.len(),
         screening: screen(&model.range, test),
         seconds: t0.elapsed().as_secs_f64(),
+        test_fingerprint: None,
     })
 }
 
@@ -670,7 +725,7 @@ pub fn evaluate_dirs(
             .collect::<Vec<_>>()
             .join("`, `")
     };
-    let ev = if model_only {
+    let mut ev = if model_only {
         if sets.is_empty() {
             return Err(crate::Error::InvalidParameter {
                 field: "model-only".into(),
@@ -685,6 +740,9 @@ pub fn evaluate_dirs(
         let testf = if unseen { concat(sets) } else { train.clone() };
         evaluate(&model, &train, &testf, unseen, progress)?
     };
+    if !test.is_empty() {
+        ev.test_fingerprint = Some(content_fingerprint(test)?);
+    }
     // An empty `data` (only with `model_only`): the dataset the model was trained on.
     let data = if data.as_os_str().is_empty() {
         std::path::PathBuf::from(&model.training.dataset)

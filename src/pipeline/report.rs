@@ -231,6 +231,9 @@ pub fn write_report(
         train_dir.display(),
         ev.train_views
     );
+    if let Some(f) = &ev.test_fingerprint {
+        let _ = writeln!(md, "- test data content (SHA-256 of its shards or truth file): `{f}`");
+    }
     let _ = writeln!(
         md,
         "- test data (Tables II, III, Fig. 7): `{}` ({} views){}",

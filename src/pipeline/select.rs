@@ -43,6 +43,8 @@ pub struct Grid {
     pub metric_weight: Vec<f32>,
     pub vote_threshold: Vec<f64>,
     pub estimate: Vec<Estimate>,
+    /// Grasp-site spacings (m) of the grasp point estimator's classes, for the point estimate.
+    pub site_spacing: Vec<f64>,
 }
 
 impl Default for Grid {
@@ -52,6 +54,7 @@ impl Default for Grid {
             metric_weight: vec![0.0, 1.0, 3.0],
             vote_threshold: vec![0.5, 0.6, 0.7],
             estimate: vec![Estimate::Label, Estimate::Continuous, Estimate::Point],
+            site_spacing: vec![0.08, 0.12],
         }
     }
 }
@@ -63,6 +66,8 @@ pub struct Candidate {
     pub metric_weight: f32,
     pub vote_threshold: f64,
     pub estimate: Estimate,
+    /// The grasp point estimator's site spacing (m), for the point estimate.
+    pub site_spacing_m: Option<f64>,
     /// Mean over garments of the fraction of grasps within 15 cm.
     pub score: f64,
     /// Category accuracy of the decided grasps, and the fraction discarded.
@@ -158,6 +163,7 @@ pub fn select(
         || grid.metric_weight.is_empty()
         || grid.vote_threshold.is_empty()
         || grid.estimate.is_empty()
+        || (grid.estimate.contains(&Estimate::Point) && grid.site_spacing.is_empty())
     {
         return Err(Error::InvalidParameter {
             field: "grid".into(),
@@ -212,41 +218,58 @@ pub fn select(
             let tr = reweighted(&train, w, m);
             let va = reweighted(&val, w, m);
             let mut clf = fit_classifier(&tr, &garments, &cw)?;
-            let point = if grid.estimate.contains(&Estimate::Point) && cw.point.enabled {
-                let sites = garment_sites(&templates, &gen_cfg, &cw)?;
-                fit_point_estimator(&tr, &garments, sites, &gen_cfg, &cw)?
-            } else {
-                None
-            };
+            // One estimator per site spacing (`None`: the labels' estimates alone).
+            let mut points = vec![(None, None)];
+            if grid.estimate.contains(&Estimate::Point) && cw.point.enabled {
+                points.clear();
+                for &h in &grid.site_spacing {
+                    let mut ch = cw.clone();
+                    ch.point.site_spacing_m = h;
+                    ch.validate()?;
+                    let sites = garment_sites(&templates, &gen_cfg, &ch)?;
+                    points.push((Some(h), fit_point_estimator(&tr, &garments, sites, &gen_cfg, &ch)?));
+                }
+            }
             for &t in &grid.vote_threshold {
                 clf.config.vote_threshold = t;
-                let trials = test_trials(&clf, point.as_ref(), &va, &garments)?;
-                for &e in &grid.estimate {
-                    if e == Estimate::Point && point.is_none() {
-                        continue;
+                for (j, (h, point)) in points.iter().enumerate() {
+                    let trials = test_trials(&clf, point.as_ref(), &va, &garments)?;
+                    for &e in &grid.estimate {
+                        // The labels' estimates once (the first estimator's run); the point
+                        // estimate once per spacing.
+                        let point_run = e == Estimate::Point;
+                        if (point_run && point.is_none()) || (!point_run && j > 0) {
+                            continue;
+                        }
+                        let (score, accuracy, discarded) = score(&trials, garments.len(), e);
+                        let spacing = if point_run { *h } else { None };
+                        progress.note(&format!(
+                            "λ = {lambda}, metric weight {w}, vote threshold {t}, {} estimate{}: within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} %",
+                            e.name(),
+                            spacing.map(|h| format!(" (sites {h} m apart)")).unwrap_or_default(),
+                            100.0 * score,
+                            100.0 * accuracy,
+                            100.0 * discarded
+                        ));
+                        candidates.push(Candidate {
+                            lambda,
+                            metric_weight: w,
+                            vote_threshold: t,
+                            estimate: e,
+                            site_spacing_m: spacing,
+                            score,
+                            accuracy,
+                            discarded,
+                        });
+                        let mut c = cw.clone();
+                        c.classifier.vote_threshold = t;
+                        c.grasp_estimate = e;
+                        if let Some(h) = h {
+                            c.point.site_spacing_m = *h;
+                        }
+                        c.point.radius_cm = coverage_radius(&trials);
+                        configs.push(c);
                     }
-                    let (score, accuracy, discarded) = score(&trials, garments.len(), e);
-                    progress.note(&format!(
-                        "λ = {lambda}, metric weight {w}, vote threshold {t}, {} estimate: within 15 cm {:.1} %, accuracy {:.1} %, discarded {:.1} %",
-                        e.name(),
-                        100.0 * score,
-                        100.0 * accuracy,
-                        100.0 * discarded
-                    ));
-                    candidates.push(Candidate {
-                        lambda,
-                        metric_weight: w,
-                        vote_threshold: t,
-                        estimate: e,
-                        score,
-                        accuracy,
-                        discarded,
-                    });
-                    let mut c = cw.clone();
-                    c.classifier.vote_threshold = t;
-                    c.grasp_estimate = e;
-                    c.point.radius_cm = coverage_radius(&trials);
-                    configs.push(c);
                 }
             }
         }
@@ -287,7 +310,10 @@ pub fn markdown(sel: &Selection, train: &Path, validation: &[PathBuf]) -> String
             c.lambda,
             c.metric_weight,
             c.vote_threshold,
-            c.estimate.name(),
+            match c.site_spacing_m {
+                Some(h) => format!("{} ({h} m sites)", c.estimate.name()),
+                None => c.estimate.name().to_string(),
+            },
             100.0 * c.score,
             100.0 * c.accuracy,
             100.0 * c.discarded

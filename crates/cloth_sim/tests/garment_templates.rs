@@ -644,7 +644,8 @@ fn invalid_field(e: &Error) -> &str {
 }
 
 /// Every label's vertex lies on the panel its site was defined on (the flat layout is the
-/// panels' own coordinates, each layer at its own z).
+/// panels' own coordinates, each layer at its own z) — the only one, or one of the two a seam
+/// joins.
 #[test]
 fn panel_at_finds_each_labels_own_panel() {
     for name in ["sweater", "jeans", "shorts", "tshirt", "towel"] {
@@ -655,9 +656,10 @@ fn panel_at_finds_each_labels_own_panel() {
         };
         for l in &g.labels {
             let p = g.vertices[l.vertex as usize].map(|c| c as f64);
-            let found = cloth_sim::garment::panel_at(g.category, &cfg, p, 0.03);
+            let found = cloth_sim::garment::panels_at(g.category, &cfg, p, 0.03);
             let (want, _) = l.panel.clone().unwrap();
-            assert_eq!(found.as_deref(), Some(want.as_str()), "{name} label {}", l.id);
+            assert!(found.contains(&want), "{name} label {}: {found:?}", l.id);
+            assert!(found.len() <= 2 || found[..2].contains(&want), "{name} {}: {found:?}", l.id);
         }
         let far = cloth_sim::garment::panel_at(g.category, &cfg, [5.0, 5.0, 0.0], 0.03);
         assert_eq!(far, None);

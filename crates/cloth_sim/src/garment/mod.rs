@@ -293,16 +293,17 @@ pub fn build(name: &str, config: &TemplateConfig) -> Result<Garment> {
     Ok(g)
 }
 
-/// The sewing-pattern panel of the built-in garment of `category` (at `config`'s size and
-/// proportions) that the flat point `p` lies on: a panel of `p`'s layer (by the sign of z;
-/// a point between the layers, on a seam, may lie on either) whose outline holds (x, y),
-/// within `tolerance` metres of it. `None` when no panel holds it.
-pub fn panel_at(
+/// The sewing-pattern panels of the built-in garment of `category` (at `config`'s size and
+/// proportions) that the flat point `p` lies on, deepest first: the panels of `p`'s layer (by
+/// the sign of z; a point between the layers, on a seam, may lie on either) whose outline holds
+/// (x, y) within `tolerance` metres, ordered by how far inside their outline it lies (a point on
+/// a seam lies on both panels it joins).
+pub fn panels_at(
     category: Category,
     config: &TemplateConfig,
     p: [f64; 3],
     tolerance: f64,
-) -> Option<String> {
+) -> Vec<String> {
     let (pattern, _) = templates::pattern_with(category, config.size, &config.proportions);
     let gap = config.layer_gap as f64;
     let q = [p[0], p[1]];
@@ -310,20 +311,30 @@ pub fn panel_at(
         let z = l.z_sign() * gap / 2.0;
         l == panel::Layer::Single || (p[2] - z).abs() <= gap / 4.0 || p[2].abs() <= gap / 4.0
     };
-    let candidates = pattern.panels.iter().filter(|pn| layer_ok(pn.layer));
-    let mut best: Option<(f64, &str)> = None;
-    for pn in candidates {
-        let outline = pn.outline();
-        let d = if panel::inside(&outline, q) {
-            0.0
-        } else {
-            panel::boundary_distance(&outline, q)
-        };
-        if d <= tolerance && best.is_none_or(|(b, _)| d < b) {
-            best = Some((d, pn.name.as_str()));
-        }
-    }
-    best.map(|(_, n)| n.to_string())
+    // Signed depth: the distance to the outline, positive inside.
+    let mut found: Vec<(f64, &str)> = pattern
+        .panels
+        .iter()
+        .filter(|pn| layer_ok(pn.layer))
+        .filter_map(|pn| {
+            let outline = pn.outline();
+            let d = panel::boundary_distance(&outline, q);
+            let depth = if panel::inside(&outline, q) { d } else { -d };
+            (depth >= -tolerance).then_some((depth, pn.name.as_str()))
+        })
+        .collect();
+    found.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(b.1)));
+    found.into_iter().map(|(_, n)| n.to_string()).collect()
+}
+
+/// The deepest of [`panels_at`] (`None` when no panel holds the point).
+pub fn panel_at(
+    category: Category,
+    config: &TemplateConfig,
+    p: [f64; 3],
+    tolerance: f64,
+) -> Option<String> {
+    panels_at(category, config, p, tolerance).into_iter().next()
 }
 
 impl Garment {
