@@ -75,6 +75,9 @@ pub enum Error {
     /// A depth frame, recording or test set's `truth.json` that cannot be read as one.
     #[error("{}: {reason}", path.display())]
     Input { path: PathBuf, reason: String },
+    /// Worker threads the system would not start (a typed error, never a panic).
+    #[error("could not start {threads} worker threads: {reason}")]
+    Threads { threads: usize, reason: String },
     #[error("{}: plot: {reason}", path.display())]
     Plot { path: PathBuf, reason: String },
     #[error(transparent)]

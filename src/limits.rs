@@ -29,6 +29,8 @@ pub const MAX_SHARD_BYTES: u64 = 1 << 32;
 pub const MAX_MODEL_BYTES: u64 = 1 << 31;
 /// Largest `--config` JSON file.
 pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+/// Largest manifest or test set `truth.json` (a manifest lists every shard).
+pub const MAX_LISTING_BYTES: u64 = 1 << 26;
 /// Largest `.npy` or PNG file read whole (the largest image as float64, plus a header).
 pub const MAX_IMAGE_FILE_BYTES: u64 = (MAX_PIXELS as u64) * 8 + (1 << 20);
 /// Longest side of the resized crop dense SIFT runs on.
@@ -43,8 +45,18 @@ pub const MAX_CODEBOOK_SAMPLES: usize = 1_000_000;
 pub const MAX_POOLED_DIM: usize = 1 << 20;
 /// Largest iteration cap of the coding and learning steps.
 pub const MAX_ITERATIONS: usize = 100_000;
-/// Smallest mesh edge length, metres (the vertex count grows as its inverse square).
-pub const MIN_EDGE_LENGTH: f32 = 0.004;
+/// Most worker threads of one run: far above the cores of any machine drape runs on, and low
+/// enough that starting them cannot exhaust a process's threads (`--jobs 100000` started
+/// 1,700 threads and hung).
+pub const MAX_JOBS: usize = 256;
+/// Most frames of one input to recognition (one grasp): the longest capture a dataset holds.
+pub const MAX_FRAMES: usize = MAX_VIEWS;
+/// Most pixels of all frames of one input together (1 GB of f32 depth), checked from the
+/// files' headers before any frame is decoded: 32 links to one 8192 × 8192 PNG (152 KB on
+/// disk) asked for 8 GB.
+pub const MAX_INPUT_PIXELS: usize = 1 << 28;
+/// Narrowest tile of a contact sheet (the height-group tag needs 12 pixels).
+pub const MIN_TILE_PX: u32 = 16;
 
 fn invalid(field: &'static str, value: impl ToString, message: String) -> Error {
     Error::InvalidParameter {
@@ -74,17 +86,15 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
     if cfg.garments.is_empty() {
         return Err(invalid("garments", "", "no garment given".into()));
     }
-    let mut seen = std::collections::BTreeSet::new();
-    for g in &cfg.garments {
-        if !seen.insert(g) {
-            // Two entries would make two workers write the same shard files at once.
-            return Err(invalid(
-                "garments",
-                cfg.garments.join(","),
-                format!("garment {g} is listed twice"),
-            ));
-        }
+    if cfg.garments.iter().any(|g| g.trim().is_empty()) {
+        return Err(invalid(
+            "garments",
+            format!("{:?}", cfg.garments.join(",")),
+            "an empty item in the list: name each garment once, separated by commas".into(),
+        ));
     }
+    // Two entries would make two workers write the same shard files at once.
+    distinct("garments", &cfg.garments)?;
     if let Some(labels) = &cfg.labels {
         if labels.is_empty() {
             return Err(invalid(
@@ -93,7 +103,6 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
                 "no label given (omit --labels for every label of each garment)".into(),
             ));
         }
-        let mut seen = std::collections::BTreeSet::new();
         for &l in labels {
             if l == 0 || l > MAX_LABEL {
                 return Err(invalid(
@@ -102,14 +111,8 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
                     format!("grasp point labels are 1..={MAX_LABEL}"),
                 ));
             }
-            if !seen.insert(l) {
-                return Err(invalid(
-                    "labels",
-                    l,
-                    "label listed twice (two workers would write the same shard)".into(),
-                ));
-            }
         }
+        distinct("labels", labels)?;
     }
     let p = cfg.perturb_material;
     if !(p.is_finite() && (0.0..1.0).contains(&p)) {
@@ -120,11 +123,16 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
         ));
     }
     let e = cfg.edge_length;
-    if !(e.is_finite() && (MIN_EDGE_LENGTH..=0.5).contains(&e)) {
+    // The templates' own range (cloth_sim meshes them), checked before any garment is built.
+    let (lo, hi) = (
+        cloth_sim::garment::MIN_EDGE_LENGTH,
+        cloth_sim::garment::MAX_EDGE_LENGTH,
+    );
+    if !(e.is_finite() && (lo..=hi).contains(&e)) {
         return Err(invalid(
             "edge_length",
             e,
-            format!("must lie in [{MIN_EDGE_LENGTH}, 0.5] metres"),
+            format!("must lie in [{lo}, {hi}] metres"),
         ));
     }
     let views = match cfg.views {
@@ -132,6 +140,15 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
         ViewSpec::Rotate(n) => n.saturating_mul(cfg.rotation.turns as usize),
         ViewSpec::Random(n) => n,
     };
+    check_views(
+        views,
+        cfg.intrinsics.width as usize,
+        cfg.intrinsics.height as usize,
+    )
+}
+
+/// Checks that a shard of `views` views of `w × h` pixels can be held while it is made.
+pub fn check_views(views: usize, w: usize, h: usize) -> Result<()> {
     if views == 0 || views > MAX_VIEWS {
         return Err(invalid(
             "views",
@@ -139,10 +156,6 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
             format!("views per shard must be 1..={MAX_VIEWS}"),
         ));
     }
-    let (w, h) = (
-        cfg.intrinsics.width as usize,
-        cfg.intrinsics.height as usize,
-    );
     let n = pixels(w, h).map_err(|m| invalid("intrinsics", format!("{w}×{h}"), m))?;
     if n == 0 {
         return Err(invalid(
@@ -161,6 +174,37 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// Checks a worker thread count: 1 ..= [`MAX_JOBS`].
+pub fn check_jobs(jobs: usize) -> Result<usize> {
+    if (1..=MAX_JOBS).contains(&jobs) {
+        Ok(jobs)
+    } else {
+        Err(invalid(
+            "jobs",
+            jobs,
+            format!("worker threads must be 1..={MAX_JOBS}"),
+        ))
+    }
+}
+
+/// The default worker count: every core, up to [`MAX_JOBS`].
+pub fn all_cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .min(MAX_JOBS)
+}
+
+/// Refuses a list that names an item twice (merging the two would hide a mistake in the
+/// request, and two workers given one shard would write the same file at once).
+pub fn distinct<T: Ord + std::fmt::Display>(field: &'static str, items: &[T]) -> Result<()> {
+    let mut seen = std::collections::BTreeSet::new();
+    match items.iter().find(|x| !seen.insert(*x)) {
+        Some(x) => Err(invalid(field, x, "listed twice".into())),
+        None => Ok(()),
+    }
 }
 
 /// Checks the sizes of a training configuration before any data is read.
@@ -269,6 +313,7 @@ pub fn check_pipeline(cfg: &PipelineConfig) -> std::result::Result<(), Error> {
                 "height groups are 1–5 (dome) and 0 (rotating capture)".into(),
             );
         }
+        distinct("train_groups", g)?;
     }
     Ok(())
 }

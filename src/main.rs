@@ -61,10 +61,17 @@ fn main() {
         Err(e) => e.exit(),
     };
     if let Err(e) = cli::run(cli) {
-        eprintln!("error: {e}");
+        let mut printed = e.to_string();
+        eprintln!("error: {printed}");
         let mut src = e.source();
         while let Some(s) = src {
-            eprintln!("  caused by: {s}");
+            // Most errors already end with their cause (`path: No such file or directory`):
+            // a cause the message holds is not printed a second time.
+            let cause = s.to_string();
+            if !printed.contains(&cause) {
+                eprintln!("  caused by: {cause}");
+                printed += &cause;
+            }
             src = s.source();
         }
         std::process::exit(1);

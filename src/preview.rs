@@ -85,16 +85,32 @@ pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
         requirement: "the shard has no views".into(),
     })?;
     let (w, h) = (first.intrinsics.width, first.intrinsics.height);
-    let tw = tile_width.clamp(16, w);
-    let th = (h as u64 * tw as u64 / w as u64).max(1) as u32;
+    let min = crate::limits::MIN_TILE_PX;
+    // A tile downsamples its view: wider than the view would only repeat pixels.
+    if !(min..=w.max(min)).contains(&tile_width) {
+        return Err(Error::InvalidParameter {
+            field: "tile".into(),
+            value: tile_width.to_string(),
+            requirement: format!(
+                "tile width must be {min}..={} pixels (the views are {w} pixels wide)",
+                w.max(min)
+            ),
+        });
+    }
+    let tw = tile_width;
+    let th = (h as u64 * tw as u64 / w.max(1) as u64).max(1) as u32;
     let cols = (shard.views.len() as f64).sqrt().ceil().max(1.0) as u32;
     let rows = (shard.views.len() as u32).div_ceil(cols);
     let pad = 2;
-    let mut img = RgbImage::from_pixel(
-        cols * (tw + pad) + pad,
-        rows * (th + pad) + pad,
-        Rgb([40, 40, 40]),
-    );
+    let (sheet_w, sheet_h) = (cols * (tw + pad) + pad, rows * (th + pad) + pad);
+    crate::limits::pixels(sheet_w as usize, sheet_h as usize).map_err(|m| {
+        Error::InvalidParameter {
+            field: "tile".into(),
+            value: tile_width.to_string(),
+            requirement: format!("the contact sheet would be too large: {m}"),
+        }
+    })?;
+    let mut img = RgbImage::from_pixel(sheet_w, sheet_h, Rgb([40, 40, 40]));
     for (i, v) in shard.views.iter().enumerate() {
         let (vw, vh) = (v.intrinsics.width, v.intrinsics.height);
         let (ox, oy) = (

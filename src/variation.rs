@@ -291,6 +291,12 @@ impl Variation {
     /// applied: how `drape generate --vary-set` widens or narrows a preset.
     pub fn with_settings(&self, settings: &[String]) -> Result<Self> {
         let mut value = serde_json::to_value(self).expect("a variation serialises");
+        let keys: Vec<&str> = settings
+            .iter()
+            .map(|s| s.split_once('=').map_or(s.as_str(), |(k, _)| k.trim()))
+            .collect();
+        // `tilt_deg=10,tilt_deg=20` is a mistake, not "the last one wins".
+        crate::limits::distinct("vary-set", &keys)?;
         for s in settings {
             let bad = |requirement: String| Error::InvalidParameter {
                 field: "vary-set".into(),

@@ -15,7 +15,7 @@ pub struct Args {
     labels: u32,
     /// Mesh edge length of the drapes, metres: 0.02, the training resolution chosen on
     /// validation (`scripts/mesh-resolution.sh`); the garments' default is 0.015.
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, value_parser = super::parse_f32, default_value_t = 0.02)]
     edge_length: f32,
     /// Views per turn of the rotating test capture (Kinect model, perturbed material, another seed).
     #[arg(long, default_value_t = 30)]

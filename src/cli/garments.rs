@@ -14,7 +14,7 @@ pub struct Args {
     #[arg(long, default_value = "M", value_parser = parse_size)]
     size: Size,
     /// Target mesh edge length in metres.
-    #[arg(long, default_value_t = 0.015)]
+    #[arg(long, value_parser = super::parse_f32, default_value_t = 0.015)]
     edge_length: f32,
 }
 

@@ -46,18 +46,20 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Perturb stiffness and density by up to ± this fraction per shard (e.g. 0.3).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, value_parser = super::parse_f64, default_value_t = 0.0)]
     perturb_material: f64,
     #[arg(long, default_value = "M", value_parser = parse_size)]
     size: Size,
     /// Mesh edge length of the drapes, metres (0.03 drapes about 4× faster than the default).
-    #[arg(long, default_value_t = 0.015)]
+    #[arg(long, value_parser = super::parse_f32, default_value_t = 0.015)]
     edge_length: f32,
-    /// Parallel shards (default: all cores).
-    #[arg(long)]
+    /// Parallel shards, 1 ..= 256 (default: all cores, at most 256).
+    #[arg(long, value_parser = parse_jobs)]
     jobs: Option<usize>,
-    /// Regenerate even if the directory holds a dataset of another configuration or solver
-    /// revision.
+    /// Regenerate every shard, even if the directory holds a dataset of another configuration
+    /// or solver revision, or a manifest that cannot be read. (To keep the shards instead,
+    /// remove manifest.json: a resumed run rebuilds it, checking each shard's own metadata
+    /// against the configuration and rewriting those that differ.)
     #[arg(long)]
     force: bool,
     /// Renderer.
@@ -125,6 +127,13 @@ impl Backend {
     }
 }
 
+fn parse_jobs(s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a whole number"))?;
+    drape::limits::check_jobs(n).map_err(|e| e.to_string())
+}
+
 pub fn run(a: Args) -> CliResult<()> {
     let vary = match a.vary {
         Vary::None => "none",
@@ -153,13 +162,7 @@ pub fn run(a: Args) -> CliResult<()> {
         },
         ..Default::default()
     };
-    let jobs = a.jobs.unwrap_or_else(all_cores);
+    let jobs = a.jobs.unwrap_or_else(drape::limits::all_cores);
     with_bars(|p| generate_noted(p, &a.out, &cfg, a.force, jobs, &a.backend.config()))?;
     Ok(())
-}
-
-fn all_cores() -> usize {
-    std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
 }

@@ -22,7 +22,7 @@ pub struct Args {
     out: PathBuf,
     #[arg(long, default_value = "M", value_parser = parse_size)]
     size: Size,
-    #[arg(long, default_value_t = 0.015)]
+    #[arg(long, value_parser = super::parse_f32, default_value_t = 0.015)]
     edge_length: f32,
     /// Largest number of simulation steps before giving up on rest.
     #[arg(long)]
@@ -32,11 +32,11 @@ pub struct Args {
     #[arg(long)]
     all_edge_pairs: bool,
     /// Tilt of the gripper's approach direction off the vertical, degrees (0–60).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, value_parser = super::parse_f64, default_value_t = 0.0)]
     tilt: f64,
     /// Direction of the tilt's horizontal axis, degrees from the jaws' closing axis (0 leans
     /// the gripper in the garment's plane, 90 towards one of its layers).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, value_parser = super::parse_f64, default_value_t = 0.0)]
     tilt_axis: f64,
 }
 

@@ -141,13 +141,43 @@ fn parse_size(s: &str) -> std::result::Result<Size, String> {
     }
 }
 
+/// A finite number: `1e400` parses to infinity, which validation would then report as
+/// `inf`, not as the value given.
+fn parse_f64(s: &str) -> std::result::Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{s} is not a finite number"))
+    }
+}
+
+/// A finite single-precision number: `1e300` would round to infinity.
+fn parse_f32(s: &str) -> std::result::Result<f32, String> {
+    let v = parse_f64(s)?;
+    if v.abs() > f32::MAX as f64 {
+        return Err(format!(
+            "{s} is beyond the largest single-precision value, {:e}",
+            f32::MAX
+        ));
+    }
+    Ok(v as f32)
+}
+
 /// Grasp point labels, e.g. `1,5,10-20`.
 #[derive(Clone, Debug)]
 struct Labels(Vec<u32>);
 
 fn parse_labels(s: &str) -> std::result::Result<Labels, String> {
     let mut out = Vec::new();
-    for part in s.split(',').filter(|p| !p.is_empty()) {
+    for part in s.split(',') {
+        // `1,,2` is a typo, not the list `1,2`.
+        if part.trim().is_empty() {
+            return Err(format!("an empty item in the label list {s:?}"));
+        }
         let num = |t: &str| {
             t.trim()
                 .parse::<u32>()

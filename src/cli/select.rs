@@ -24,13 +24,13 @@ pub struct Args {
     #[arg(long)]
     small: bool,
     /// Lasso λ values to try.
-    #[arg(long, value_delimiter = ',', default_value = "0.15,0.3")]
+    #[arg(long, value_parser = super::parse_f32, value_delimiter = ',', default_value = "0.15,0.3")]
     lambda: Vec<f32>,
     /// Metric-extent weights to try (0 = without the garment's metric size).
-    #[arg(long, value_delimiter = ',', default_value = "0,1,3")]
+    #[arg(long, value_parser = super::parse_f32, value_delimiter = ',', default_value = "0,1,3")]
     metric_weight: Vec<f32>,
     /// Vote thresholds to try.
-    #[arg(long, value_delimiter = ',', default_value = "0.5,0.6,0.7")]
+    #[arg(long, value_parser = super::parse_f64, value_delimiter = ',', default_value = "0.5,0.6,0.7")]
     vote_threshold: Vec<f64>,
     /// Grasp estimates to try: `label` (the paper: the label Algorithm 1 returns) and
     /// `continuous` (its mean of the labels it kept).

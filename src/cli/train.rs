@@ -23,7 +23,7 @@ pub struct Args {
     #[arg(long)]
     codebook_size: Option<usize>,
     /// Lasso λ (½‖x − Dᵀw‖² + λ‖w‖₁).
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_f32)]
     lambda: Option<f32>,
     /// Dense SIFT step, pixels of the resized crop.
     #[arg(long)]

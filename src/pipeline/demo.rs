@@ -45,6 +45,44 @@ impl Default for DemoConfig {
     }
 }
 
+/// The width of the synthetic demo's frames, pixels.
+const SYNTHETIC_WIDTH: u32 = 320;
+
+/// The labels the demo spreads its grasps over, 1 ..= this: every paper garment has them.
+pub const DEMO_LABEL_RANGE: u32 = 25;
+
+impl DemoConfig {
+    /// Checks the counts before any work: no clamp turns a request into another one.
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=DEMO_LABEL_RANGE).contains(&self.labels) {
+            return Err(crate::Error::InvalidParameter {
+                field: "labels".into(),
+                value: self.labels.to_string(),
+                requirement: format!(
+                    "labels per garment must be 1..={DEMO_LABEL_RANGE} (they are spread over labels 1–{DEMO_LABEL_RANGE})"
+                ),
+            });
+        }
+        // The frames the demo renders (synthetic ones are ¾ as high as wide).
+        let (w, h) = if self.synthetic {
+            (SYNTHETIC_WIDTH as usize, SYNTHETIC_WIDTH as usize * 3 / 4)
+        } else {
+            let i = depth_render::Intrinsics::default();
+            (i.width as usize, i.height as usize)
+        };
+        crate::limits::check_views(self.test_views, w, h).map_err(|e| match e {
+            crate::Error::InvalidParameter {
+                value, requirement, ..
+            } => crate::Error::InvalidParameter {
+                field: "test_views".into(),
+                value,
+                requirement,
+            },
+            e => e,
+        })
+    }
+}
+
 /// Where the demo's test report is, and how long the whole took.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DemoReport {
@@ -62,10 +100,9 @@ pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
         previews,
         synthetic,
     } = cfg.clone();
+    cfg.validate()?;
     let t0 = Instant::now();
-    let jobs = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
+    let jobs = crate::limits::all_cores();
     let data = out.join("dataset");
     let test = out.join("test");
     if synthetic {
@@ -77,7 +114,7 @@ pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
         ));
         let base = SyntheticConfig {
             labels,
-            width: 320,
+            width: SYNTHETIC_WIDTH,
             ..Default::default()
         };
         write_dataset(
@@ -117,7 +154,7 @@ pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
             seconds: t0.elapsed().as_secs_f64(),
         });
     }
-    let picked = spread_labels(labels, 25);
+    let picked = spread_labels(labels, DEMO_LABEL_RANGE);
     // Three disjoint sets, as the paper-scale experiment makes them: training drapes
     // varied as `--vary train` (seed 1), a validation set and a test set varied wider
     // (`--vary test`, seeds 2 and 3, Kinect noise, rotating and random-pose captures),

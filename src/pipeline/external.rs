@@ -32,7 +32,7 @@ use super::model::Model;
 use super::range::ObjectStats;
 use super::recognize::{Recognizer, StageTimes};
 use super::train::{FeatureSet, ViewMeta};
-use crate::error::{Error, IoContext, Result};
+use crate::error::{Error, Result};
 use crate::variation::{GraspTruth, nearest_label};
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -92,8 +92,8 @@ fn bad(path: &Path, field: String, message: impl Into<String>) -> Error {
 /// Reads and checks `dir/truth.json`.
 pub fn read_truth(dir: &Path) -> Result<TruthFile> {
     let path = dir.join(TRUTH_FILE);
-    let text = std::fs::read_to_string(&path).at(&path)?;
-    let t: TruthFile = serde_json::from_str(&text).map_err(|e| Error::Input {
+    let bytes = crate::integrity::read_regular(&path, crate::limits::MAX_LISTING_BYTES)?;
+    let t: TruthFile = serde_json::from_slice(&bytes).map_err(|e| Error::Input {
         path: path.clone(),
         reason: format!("not a valid truth file: {e}"),
     })?;

@@ -34,6 +34,10 @@ pub struct DepthImage {
     pub source: String,
 }
 
+/// Why a frame shows nothing: an all-inf image is named as such, not as "all NaN".
+pub const NO_VALID_DEPTH: &str =
+    "no pixel has a valid depth (each is NaN, infinite, zero or negative)";
+
 /// Smallest accepted frame side: a crop must hold dense SIFT descriptors.
 pub const MIN_SIDE: usize = 32;
 
@@ -42,10 +46,7 @@ impl DepthImage {
     pub fn validate(&self) -> Result<()> {
         self.validate_shape()?;
         if !self.has_valid_depth() {
-            return Err(input_err(
-                &self.source,
-                "no pixel has a valid depth (all NaN, zero or negative)",
-            ));
+            return Err(input_err(&self.source, NO_VALID_DEPTH));
         }
         Ok(())
     }
@@ -159,24 +160,40 @@ pub fn segment(width: usize, height: usize, depth: &[f32], cfg: &SegmentConfig) 
     )
 }
 
-/// Reads a `.npy` depth array (2-D, C order; `<f4`/`<f8` metres, `<u2` millimetres).
-pub fn read_npy(path: &Path) -> Result<DepthImage> {
-    let bytes = crate::integrity::read_regular(path, crate::limits::MAX_IMAGE_FILE_BYTES)?;
+/// The size of the largest `.npy` header read (numpy writes a few hundred bytes).
+const MAX_NPY_HEADER: usize = 1 << 16;
+
+/// What a `.npy` header says: element type, shape and where the data starts.
+struct NpyHeader {
+    descr: String,
+    width: usize,
+    height: usize,
+    start: usize,
+}
+
+/// Parses a `.npy` header from the file's first bytes (`head`), checking the shape against
+/// the pixel limit before any data is looked at.
+fn npy_header(head: &[u8], path: &Path) -> Result<NpyHeader> {
     let bad = |r: String| input_err(path, r);
-    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+    if head.len() < 10 || &head[..6] != b"\x93NUMPY" {
         return Err(bad("not a .npy file (no \\x93NUMPY magic)".into()));
     }
-    let (hlen, start) = match bytes[6] {
-        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        2 | 3 if bytes.len() >= 12 => (
-            u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize,
+    let (hlen, start) = match head[6] {
+        1 => (u16::from_le_bytes([head[8], head[9]]) as usize, 10),
+        2 | 3 if head.len() >= 12 => (
+            u32::from_le_bytes([head[8], head[9], head[10], head[11]]) as usize,
             12,
         ),
+        2 | 3 => return Err(bad("truncated .npy header".into())),
         v => return Err(bad(format!(".npy format version {v} is not 1, 2 or 3"))),
     };
+    if hlen > MAX_NPY_HEADER {
+        return Err(bad(format!(
+            "the .npy header declares {hlen} bytes; the limit is {MAX_NPY_HEADER}"
+        )));
+    }
     let header = std::str::from_utf8(
-        bytes
-            .get(start..start + hlen)
+        head.get(start..start + hlen)
             .ok_or_else(|| bad("truncated .npy header".into()))?,
     )
     .map_err(|_| bad("the .npy header is not text".into()))?;
@@ -209,26 +226,47 @@ pub fn read_npy(path: &Path) -> Result<DepthImage> {
             "array has shape ({shape_s}); a depth image is 2-D (height, width)"
         )));
     };
-    let data = &bytes[start + hlen..];
     // Checked: a product that wrapped around read as a tiny image.
-    let n = crate::limits::pixels(width, height).map_err(bad)?;
-    let depth: Vec<f32> = match descr {
+    crate::limits::pixels(width, height).map_err(bad)?;
+    Ok(NpyHeader {
+        descr: descr.to_string(),
+        width,
+        height,
+        start: start + hlen,
+    })
+}
+
+/// Reads a `.npy` depth array (2-D, C order; `<f4`/`<f8` metres, `<u2` millimetres).
+pub fn read_npy(path: &Path) -> Result<DepthImage> {
+    let bytes = crate::integrity::read_regular(path, crate::limits::MAX_IMAGE_FILE_BYTES)?;
+    let NpyHeader {
+        descr,
+        width,
+        height,
+        start,
+    } = npy_header(&bytes, path)?;
+    let data = &bytes[start..];
+    let n = width * height;
+    let depth: Vec<f32> = match descr.as_str() {
         "<f4" | "=f4" => check_len(data, n * 4, path)?
             .chunks_exact(4)
-            .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
             .collect(),
         "<f8" | "=f8" => check_len(data, n * 8, path)?
             .chunks_exact(8)
-            .map(|b| f64::from_le_bytes(b.try_into().unwrap()) as f32)
+            .map(|b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]) as f32)
             .collect(),
         "<u2" | "=u2" => check_len(data, n * 2, path)?
             .chunks_exact(2)
             .map(|b| mm(u16::from_le_bytes([b[0], b[1]])))
             .collect(),
         d => {
-            return Err(bad(format!(
-                "dtype {d:?} is not float32/float64 (metres) or uint16 (millimetres), little-endian"
-            )));
+            return Err(input_err(
+                path,
+                format!(
+                    "dtype {d:?} is not float32/float64 (metres) or uint16 (millimetres), little-endian"
+                ),
+            ));
         }
     };
     let depth = depth
@@ -248,6 +286,37 @@ pub fn read_npy(path: &Path) -> Result<DepthImage> {
         mask: None,
         source: path.display().to_string(),
     })
+}
+
+/// A depth image file's width and height from its header alone (`.npy` or PNG), each checked
+/// against the pixel limit: what a directory's frames will need, known before any is decoded.
+pub fn frame_dimensions(path: &Path) -> Result<(usize, usize)> {
+    crate::integrity::regular_file(path)?;
+    if has_extension(path, "npy") {
+        use std::io::Read;
+        let mut head = Vec::new();
+        std::fs::File::open(path)
+            .at(path)?
+            .take((12 + MAX_NPY_HEADER) as u64)
+            .read_to_end(&mut head)
+            .at(path)?;
+        let h = npy_header(&head, path)?;
+        return Ok((h.width, h.height));
+    }
+    png_dimensions(path)
+}
+
+/// A PNG's width and height from its header (IHDR), checked against the pixel limit.
+fn png_dimensions(path: &Path) -> Result<(usize, usize)> {
+    let (w, h) = image::ImageReader::open(path)
+        .at(path)?
+        .with_guessed_format()
+        .at(path)?
+        .into_dimensions()
+        .map_err(|e| input_err(path, format!("not a readable PNG: {e}")))?;
+    let (w, h) = (w as usize, h as usize);
+    crate::limits::pixels(w, h).map_err(|m| input_err(path, m))?;
+    Ok((w, h))
 }
 
 fn check_len<'a>(data: &'a [u8], need: usize, path: &Path) -> Result<&'a [u8]> {
@@ -281,13 +350,7 @@ pub fn read_png16(path: &Path) -> Result<DepthImage> {
         ));
     }
     // The header's size is checked before any pixel is decoded.
-    let (w, h) = image::ImageReader::open(path)
-        .at(path)?
-        .with_guessed_format()
-        .at(path)?
-        .into_dimensions()
-        .map_err(|e| input_err(path, format!("not a readable PNG: {e}")))?;
-    crate::limits::pixels(w as usize, h as usize).map_err(|m| input_err(path, m))?;
+    png_dimensions(path)?;
     let img = image::open(path).map_err(|e| input_err(path, format!("not a readable PNG: {e}")))?;
     match img {
         image::DynamicImage::ImageLuma16(g) => {
@@ -382,6 +445,7 @@ pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
         .map_err(|e| input_err(path, format!("not a readable MCAP file: {e}")))?;
     let mut topics = std::collections::BTreeSet::new();
     let mut out: Vec<(u64, DepthImage)> = Vec::new();
+    let mut pixels = 0usize;
     for (i, m) in stream.enumerate() {
         let m = m.map_err(|e| input_err(path, format!("MCAP message {i}: {e}")))?;
         if m.channel.topic != topic {
@@ -417,8 +481,28 @@ pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
             ));
         }
         let source = format!("{}#{topic}[{}]", path.display(), out.len());
+        if out.len() == crate::limits::MAX_FRAMES {
+            return Err(input_err(
+                path,
+                format!(
+                    "more than {0} depth images on topic {topic}; the limit for one grasp is {0} frames",
+                    crate::limits::MAX_FRAMES
+                ),
+            ));
+        }
         let img = Image::decode(&m.data)
             .map_err(|e| input_err(&source, format!("bad sensor_msgs/msg/Image: {e}")))?;
+        // The message's own size first: decoding allocates its pixels.
+        pixels += (img.width as usize).saturating_mul(img.height as usize);
+        if pixels > crate::limits::MAX_INPUT_PIXELS {
+            return Err(input_err(
+                &source,
+                format!(
+                    "the frames up to this one hold {pixels} pixels; the limit for one grasp is {}",
+                    crate::limits::MAX_INPUT_PIXELS
+                ),
+            ));
+        }
         out.push((m.log_time, decode_depth_message(&img, &source)?));
     }
     if out.is_empty() {
@@ -438,39 +522,22 @@ pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
     Ok(out.into_iter().map(|(_, d)| d).collect())
 }
 
+/// Whether `p`'s extension is `ext` (any case).
+fn has_extension(p: &Path, ext: &str) -> bool {
+    p.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+}
+
 fn is_image(p: &Path) -> bool {
-    matches!(
-        p.extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref(),
-        Some("npy" | "png")
-    )
+    has_extension(p, "npy") || has_extension(p, "png")
 }
 
 /// Reads INPUT: one `.npy` / `.png`, an `.mcap` (with `topic`), or a directory of `.npy`/`.png`
 /// files (sorted by name). The frames of one INPUT are one grasp.
 pub fn read_input(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
     let frames = if path.is_dir() {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(path)
-            .at(path)?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.is_file() && is_image(p))
-            .collect();
-        files.sort();
-        if files.is_empty() {
-            return Err(input_err(
-                path,
-                "the directory holds no .npy or .png depth image",
-            ));
-        }
-        files
-            .iter()
-            .map(|f| read_file(f, topic))
-            .collect::<Result<Vec<_>>>()?
-            .into_iter()
-            .flatten()
-            .collect()
+        read_directory(path)?
     } else {
         read_file(path, topic)?
     };
@@ -485,6 +552,58 @@ pub fn read_input(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
         }
     }
     Ok(frames)
+}
+
+/// The frames of a directory, one file at a time: the frame count and every file's header
+/// are checked against [`MAX_FRAMES`](crate::limits::MAX_FRAMES) and
+/// [`MAX_INPUT_PIXELS`](crate::limits::MAX_INPUT_PIXELS) before any frame is decoded.
+fn read_directory(path: &Path) -> Result<Vec<DepthImage>> {
+    use crate::limits::{MAX_FRAMES, MAX_INPUT_PIXELS};
+    let mut files: Vec<PathBuf> = Vec::new();
+    for e in std::fs::read_dir(path).at(path)? {
+        let p = e.at(path)?.path();
+        if p.is_file() && is_image(&p) {
+            files.push(p);
+            if files.len() > MAX_FRAMES {
+                return Err(input_err(
+                    path,
+                    format!(
+                        "more than {MAX_FRAMES} depth images; the limit for one grasp is {MAX_FRAMES} frames"
+                    ),
+                ));
+            }
+        }
+    }
+    files.sort();
+    if files.is_empty() {
+        return Err(input_err(
+            path,
+            "the directory holds no .npy or .png depth image",
+        ));
+    }
+    let mut total = 0usize;
+    for f in &files {
+        let (w, h) = frame_dimensions(f)?;
+        total += w * h;
+        if total > MAX_INPUT_PIXELS {
+            return Err(input_err(
+                f,
+                format!(
+                    "the frames up to this one hold {total} pixels; the limit for one grasp is {MAX_INPUT_PIXELS}"
+                ),
+            ));
+        }
+    }
+    files
+        .iter()
+        .map(|f| {
+            if has_extension(f, "npy") {
+                read_npy(f)
+            } else {
+                read_png16(f)
+            }
+        })
+        .collect()
 }
 
 fn read_file(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {

@@ -264,6 +264,7 @@ impl PipelineConfig {
         }
         self.sift.validate()?;
         self.dict.validate()?;
+        self.classifier.validate()?;
         Ok(())
     }
 }

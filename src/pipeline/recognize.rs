@@ -213,7 +213,8 @@ impl Recognizer {
         if frames.iter().all(|f| !f.has_valid_depth()) {
             // What a depth camera returns for an empty scene: nothing within its range.
             let r = nothing(format!(
-                "no garment: no pixel has a valid depth (all NaN, zero or negative) in any of {} frame(s)",
+                "no garment: {} in any of {} frame(s)",
+                super::input::NO_VALID_DEPTH,
                 frames.len()
             ));
             return Ok((r, t));

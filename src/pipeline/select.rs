@@ -51,6 +51,54 @@ impl Default for Grid {
     }
 }
 
+impl Grid {
+    /// Checks the grid before any work, by the checks `drape train --config` makes: every
+    /// candidate configuration is valid (so the one written is one `train` accepts), and no
+    /// list is empty or names a value twice.
+    pub fn validate(&self, base: &PipelineConfig) -> Result<()> {
+        let lists: [(&'static str, Vec<String>); 4] = [
+            (
+                "lambda",
+                self.lambda.iter().map(|v| v.to_string()).collect(),
+            ),
+            (
+                "metric_weight",
+                self.metric_weight.iter().map(|v| v.to_string()).collect(),
+            ),
+            (
+                "vote_threshold",
+                self.vote_threshold.iter().map(|v| v.to_string()).collect(),
+            ),
+            (
+                "estimate",
+                self.estimate.iter().map(|e| e.name().to_string()).collect(),
+            ),
+        ];
+        for (field, values) in &lists {
+            if values.is_empty() {
+                return Err(Error::InvalidParameter {
+                    field: field.to_string(),
+                    value: String::new(),
+                    requirement: "the grid needs at least one value".into(),
+                });
+            }
+            crate::limits::distinct(*field, values)?;
+        }
+        for &lambda in &self.lambda {
+            for &w in &self.metric_weight {
+                for &t in &self.vote_threshold {
+                    let mut c = base.clone();
+                    c.dict.lambda = lambda;
+                    c.metric_weight = w;
+                    c.classifier.vote_threshold = t;
+                    c.validate()?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One candidate's validation figures.
 #[derive(Clone, Debug, Serialize)]
 pub struct Candidate {
@@ -128,18 +176,14 @@ pub fn select(
     grid: &Grid,
     progress: Progress<'_>,
 ) -> Result<Selection> {
-    if validation.is_empty()
-        || grid.lambda.is_empty()
-        || grid.metric_weight.is_empty()
-        || grid.vote_threshold.is_empty()
-        || grid.estimate.is_empty()
-    {
+    if validation.is_empty() {
         return Err(Error::InvalidParameter {
-            field: "grid".into(),
-            value: format!("{grid:?} with {} validation sets", validation.len()),
-            requirement: "needs a validation set and at least one value per hyperparameter".into(),
+            field: "validation".into(),
+            value: String::new(),
+            requirement: "the selection needs a validation set".into(),
         });
     }
+    grid.validate(base)?;
     let ds = Dataset::open(train_dir)?;
     check_trainable(&ds)?;
     let garments = dataset_garments(&ds)?;

@@ -57,7 +57,8 @@ impl Default for TwoLayerConfig {
 }
 
 impl TwoLayerConfig {
-    pub(crate) fn validate(&self) -> Result<()> {
+    /// Checks every field (the pipeline checks a configuration file with it before training).
+    pub fn validate(&self) -> Result<()> {
         if !(self.vote_threshold > 0.0 && self.vote_threshold <= 1.0) {
             return Err(invalid("vote_threshold", self.vote_threshold, "in (0, 1]"));
         }

@@ -73,12 +73,21 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 /// Why bytes are not an intact envelope of the expected kind.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum Error {
-    /// Shorter than a header, or another magic: not this kind of file at all.
+    /// Another magic: not this kind of file at all.
     #[error("no {} header: not a {what}", String::from_utf8_lossy(.magic))]
     NotThisKind { magic: [u8; 8], what: String },
-    /// The payload is shorter or longer than the header says.
-    #[error("payload is {found} bytes, the header says {expected} (truncated?)")]
+    /// The file ends inside its header (what it holds of the magic matches).
+    #[error("truncated header: the file ends after {found} of the header's {HEADER_LEN} bytes")]
+    TruncatedHeader { found: usize },
+    /// The payload is shorter than the header says.
+    #[error("truncated: the payload is {found} bytes, the header says {expected}")]
     Length { found: u64, expected: u64 },
+    /// The payload is longer than the header says: bytes were appended after it.
+    #[error(
+        "{} trailing bytes after the payload (the header says {expected} bytes, the file holds {found})",
+        .found - .expected
+    )]
+    TrailingBytes { found: u64, expected: u64 },
     /// The payload's checksum is not the one written.
     #[error("checksum mismatch (the file is damaged)")]
     Checksum,
@@ -105,21 +114,26 @@ pub fn seal(magic: &[u8; 8], format: u32, payload: &[u8]) -> Vec<u8> {
 /// Checks `bytes` are an intact envelope with this `magic` (`what` names the kind of file in
 /// the error, e.g. "model written by `drape train`") and returns its format and payload.
 pub fn open<'a>(bytes: &'a [u8], magic: &[u8; 8], what: &str) -> Result<Opened<'a>, Error> {
-    if bytes.len() < HEADER_LEN || &bytes[..8] != magic {
+    let held = bytes.len().min(magic.len());
+    if bytes[..held] != magic[..held] || bytes.is_empty() {
         return Err(Error::NotThisKind {
             magic: *magic,
             what: what.into(),
         });
     }
+    if bytes.len() < HEADER_LEN {
+        return Err(Error::TruncatedHeader { found: bytes.len() });
+    }
     let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().expect("8 bytes"));
     let format = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
     let (expected, sum) = (u64_at(12), u64_at(20));
     let payload = &bytes[HEADER_LEN..];
-    if payload.len() as u64 != expected {
-        return Err(Error::Length {
-            found: payload.len() as u64,
-            expected,
-        });
+    let found = payload.len() as u64;
+    if found < expected {
+        return Err(Error::Length { found, expected });
+    }
+    if found > expected {
+        return Err(Error::TrailingBytes { found, expected });
     }
     if fnv1a64(payload) != sum {
         return Err(Error::Checksum);
@@ -184,10 +198,29 @@ mod tests {
 
         let e = open(&bytes, b"OTHERMAG", "model").unwrap_err();
         assert_eq!(e.to_string(), "no OTHERMAG header: not a model");
-        assert!(matches!(
+        assert_eq!(
             open(&bytes[..10], MAGIC, "x"),
+            Err(Error::TruncatedHeader { found: 10 })
+        );
+        assert_eq!(
+            open(&bytes[..5], MAGIC, "x"),
+            Err(Error::TruncatedHeader { found: 5 })
+        );
+        assert!(matches!(
+            open(b"", MAGIC, "x"),
             Err(Error::NotThisKind { .. })
         ));
+        let mut longer = bytes.clone();
+        longer.extend_from_slice(b"xyz");
+        let e = open(&longer, MAGIC, "x").unwrap_err();
+        assert_eq!(
+            e,
+            Error::TrailingBytes {
+                found: 16,
+                expected: 13
+            }
+        );
+        assert!(e.to_string().starts_with("3 trailing bytes"), "{e}");
         assert_eq!(
             open(&bytes[..bytes.len() - 1], MAGIC, "x"),
             Err(Error::Length {

@@ -387,7 +387,8 @@ pub fn generate_shard<'py>(
 
 /// Generates (or resumes) a dataset directory exactly as `drape generate` does: one MCAP shard
 /// per (garment, label) and `manifest.json`. `config` = `GenerateConfig` JSON, `render` =
-/// `RenderConfig` JSON, `jobs` = shards in parallel (0 = all cores). Returns the report dict
+/// `RenderConfig` JSON, `jobs` = shards in parallel (0 = all cores; at most
+/// `drape::limits::MAX_JOBS`). Returns the report dict
 /// (`written`, `skipped`, `not_at_rest`).
 #[pyfunction]
 #[pyo3(signature = (out_dir, config = "", render = "", force = false, jobs = 0))]
@@ -403,9 +404,7 @@ pub fn generate_dataset<'py>(
     let rcfg: RenderConfig = self::config(render)?;
     let report = heavy(py, move || {
         let jobs = if jobs == 0 {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
+            drape::limits::all_cores()
         } else {
             jobs
         };

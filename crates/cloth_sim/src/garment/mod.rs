@@ -179,6 +179,12 @@ pub fn catalogue() -> Vec<TemplateInfo> {
         .collect()
 }
 
+/// Shortest target edge length of a template mesh, metres (the vertex count grows as its
+/// inverse square).
+pub const MIN_EDGE_LENGTH: f32 = 0.004;
+/// Longest target edge length, metres: coarser meshes no longer resolve the garments' limbs.
+pub const MAX_EDGE_LENGTH: f32 = 0.05;
+
 /// How a built-in template is meshed.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -209,11 +215,13 @@ impl Default for TemplateConfig {
 impl TemplateConfig {
     pub fn validate(&self) -> Result<()> {
         let h = self.edge_length;
-        if !(h.is_finite() && (0.004..=0.05).contains(&h)) {
+        if !(h.is_finite() && (MIN_EDGE_LENGTH..=MAX_EDGE_LENGTH).contains(&h)) {
             return Err(Error::invalid(
                 "edge_length",
                 h,
-                "must lie in [0.004, 0.05] m (the default is 0.015 m = 1.5 cm)",
+                format!(
+                    "must lie in [{MIN_EDGE_LENGTH}, {MAX_EDGE_LENGTH}] m (the default is 0.015 m = 1.5 cm)"
+                ),
             ));
         }
         self.proportions.validate()?;
