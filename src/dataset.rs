@@ -74,6 +74,14 @@ pub struct ShardMeta {
     /// ([`GraspTruth`](crate::variation::GraspTruth) as JSON); absent in older shards.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp: Option<String>,
+    /// The file name the shard was made as: a copy under another name (one shard put in
+    /// another's place) says so. Absent in older and synthetic shards.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard_file: Option<String>,
+    /// SHA-256 of the generation configuration that made it
+    /// ([`config_digest`](crate::generate::config_digest)); absent in older and synthetic shards.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config_sha256: Option<String>,
 }
 
 impl ShardMeta {
@@ -117,6 +125,8 @@ impl ShardMeta {
             drape_stats: get("drape_stats")?,
             code_version: get("code_version")?,
             grasp: m.get("grasp").cloned(),
+            shard_file: m.get("shard_file").cloned(),
+            config_sha256: m.get("config_sha256").cloned(),
         })
     }
 }
@@ -278,6 +288,41 @@ fn write_shard_to(
     fs::rename(tmp, path).at(path)
 }
 
+/// Every metadata record of an MCAP file in memory, by name, with its summary.
+type Metadata = BTreeMap<String, BTreeMap<String, String>>;
+
+fn metadata_records(path: &Path, buf: &[u8]) -> Result<(mcap::Summary, Metadata)> {
+    let mcap_err = |source| Error::Mcap {
+        path: path.into(),
+        source,
+    };
+    let summary = mcap::Summary::read(buf)
+        .map_err(mcap_err)?
+        .ok_or_else(|| Error::Dataset {
+            path: path.into(),
+            message: "no summary section".into(),
+        })?;
+    let mut metas = BTreeMap::new();
+    for idx in &summary.metadata_indexes {
+        let m = mcap::read::metadata(buf, idx).map_err(mcap_err)?;
+        metas.insert(m.name.clone(), m.metadata);
+    }
+    Ok((summary, metas))
+}
+
+fn shard_meta_of(path: &Path, metas: &Metadata) -> Result<ShardMeta> {
+    let m = metas.get("drape.shard").ok_or_else(|| Error::Dataset {
+        path: path.into(),
+        message: "no drape.shard metadata record".into(),
+    })?;
+    ShardMeta::from_map(path, m)
+}
+
+/// A shard's own metadata from its bytes (already checked), without decoding its views.
+pub fn shard_meta(path: &Path, buf: &[u8]) -> Result<ShardMeta> {
+    shard_meta_of(path, &metadata_records(path, buf)?.1)
+}
+
 /// Reads a whole shard back, after checking every CRC in it.
 pub fn read_shard(path: &Path) -> Result<Shard> {
     read_shard_checked(path, None)
@@ -295,18 +340,8 @@ pub fn read_shard_checked(path: &Path, sha256: Option<&str>) -> Result<Shard> {
         path: path.into(),
         message,
     };
-    let summary = mcap::Summary::read(&buf)
-        .map_err(mcap_err)?
-        .ok_or_else(|| corrupt("no summary section".into()))?;
-    let mut metas = BTreeMap::new();
-    for idx in &summary.metadata_indexes {
-        let m = mcap::read::metadata(&buf, idx).map_err(mcap_err)?;
-        metas.insert(m.name.clone(), m.metadata);
-    }
-    let shard_meta = metas
-        .get("drape.shard")
-        .ok_or_else(|| corrupt("no drape.shard metadata record".into()))?;
-    let meta = ShardMeta::from_map(path, shard_meta)?;
+    let (summary, metas) = metadata_records(path, &buf)?;
+    let meta = shard_meta_of(path, &metas)?;
     let empty = BTreeMap::new();
     let view_meta = metas.get("drape.views").unwrap_or(&empty);
     let mut mesh_ply = None;
@@ -355,11 +390,13 @@ pub fn read_shard_checked(path: &Path, sha256: Option<&str>) -> Result<Shard> {
         let m = mask.remove(&seq).ok_or_else(|| missing(TOPIC_MASK))?;
         let ci = info.remove(&seq).ok_or_else(|| missing(TOPIC_INFO))?;
         let p = pose.remove(&seq).ok_or_else(|| missing(TOPIC_POSE))?;
-        if d.encoding != "32FC1" || d.data.len() != (d.width * d.height * 4) as usize {
+        let pixels = d.width as usize * d.height as usize;
+        if d.encoding != "32FC1" || d.data.len() != pixels * 4 || m.data.len() != pixels {
             return Err(corrupt(format!(
-                "view {seq}: depth encoding {:?} with {} bytes for {}×{}",
+                "view {seq}: depth encoding {:?} with {} bytes and a mask of {} for {}×{}",
                 d.encoding,
                 d.data.len(),
+                m.data.len(),
                 d.width,
                 d.height
             )));
@@ -467,7 +504,7 @@ pub struct Dataset {
 
 /// Reads and checks a manifest file.
 pub fn read_manifest(path: &Path) -> Result<Manifest> {
-    let bytes = crate::integrity::read_regular(path, crate::limits::MAX_CONFIG_BYTES * 64)?;
+    let bytes = crate::integrity::read_regular(path, crate::limits::MAX_LISTING_BYTES)?;
     let text = String::from_utf8_lossy(&bytes);
     let manifest: Manifest = serde_json::from_str(&text).map_err(|e| Error::Dataset {
         path: path.into(),

@@ -503,6 +503,8 @@ pub fn make_shard_at(
         .unwrap(),
         code_version: code_version(),
         grasp: Some(serde_json::to_string(&truth).expect("grasp truth serialises")),
+        shard_file: Some(id.file(&garment.name, var.drapes_per_label)),
+        config_sha256: Some(config_digest(cfg)),
     };
     Ok((
         meta,
@@ -532,8 +534,9 @@ pub fn code_version() -> String {
 /// capture, metadata): bumped with every change that alters a shard's bytes for the same
 /// configuration. 2: the dataset seed reaches the drape, the variation, the grasp truth.
 /// 3: the start's curl. 4: the drape's layer crossings in its statistics and the manifest.
-/// 5: the gripper's tilt (the presets tilt it).
-pub const GENERATOR_REVISION: u32 = 5;
+/// 5: the gripper's tilt (the presets tilt it). 6: each shard records the file it was made as
+/// and its configuration's digest (what a resumed run checks it against).
+pub const GENERATOR_REVISION: u32 = 6;
 
 /// Whether `out` holds a dataset begun by a build whose drapes differ (another
 /// [`code_version`]), which [`generate`] refuses to resume unless forced.
@@ -583,6 +586,7 @@ pub fn generate(
     progress: Progress<'_>,
 ) -> Result<GenerateReport> {
     cfg.validate()?;
+    let jobs = crate::limits::check_jobs(jobs)?;
     fs::create_dir_all(out).at(out)?;
     // Held until this function returns: one writer per dataset.
     let lock = crate::lock::DatasetLock::acquire(out)?;
@@ -605,11 +609,14 @@ pub fn generate(
     let results: Vec<Mutex<Option<Result<ShardOutcome>>>> =
         todo.iter().map(|_| Mutex::new(None)).collect();
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
+        .num_threads(jobs)
         .build()
-        .expect("thread pool");
+        .map_err(|e| Error::Threads {
+            threads: jobs,
+            reason: e.to_string(),
+        })?;
     pool.scope(|s| {
-        for _ in 0..jobs.max(1) {
+        for _ in 0..jobs {
             s.spawn(|_| {
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -623,7 +630,8 @@ pub fn generate(
                         &renderer,
                         Some(&phase),
                     );
-                    *results[k].lock().unwrap() = Some(r);
+                    // A slot is written once, by its one worker: never poisoned in use.
+                    *results[k].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
                 }
             });
         }
@@ -631,11 +639,13 @@ pub fn generate(
     let mut outcomes = Vec::with_capacity(todo.len());
     let mut first_error = None;
     for r in results {
-        match r.into_inner().unwrap().expect("every shard was run") {
-            Ok(o) => outcomes.push(o),
-            Err(e) => {
+        match r.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(Ok(o)) => outcomes.push(o),
+            Some(Err(e)) => {
                 first_error.get_or_insert(e);
             }
+            // A worker that ended without its result: `finish` names the shard as not written.
+            None => {}
         }
     }
     if let Some(e) = first_error {
@@ -678,6 +688,75 @@ pub struct ShardOutcome {
     pub drape: Option<dataset::DrapeRecord>,
 }
 
+/// An invalid manifest refused, with the two ways out: regenerate everything, or rebuild the
+/// manifest from the shards, which a resumed run checks one by one against the configuration.
+fn unreadable_manifest(e: Error) -> Error {
+    let hint = "rerun with --force to regenerate the dataset, or remove manifest.json to rebuild it from the shards (each is checked against the configuration, and a shard that is not the one planned is rewritten)";
+    match e {
+        Error::Dataset { path, message } => Error::Dataset {
+            path,
+            message: format!("{message}; {hint}"),
+        },
+        Error::InvalidParameter {
+            field,
+            value,
+            requirement,
+        } => Error::InvalidParameter {
+            field,
+            value,
+            requirement: format!("{requirement}; {hint}"),
+        },
+        e => e,
+    }
+}
+
+/// SHA-256 of a generation configuration's JSON, recorded in every shard it makes.
+pub fn config_digest(cfg: &GenerateConfig) -> String {
+    let json = serde_json::to_value(cfg).expect("config serialises");
+    crate::integrity::sha256_hex(json.to_string().as_bytes())
+}
+
+/// Why a finished shard's own metadata says it is not the plan's `shard` of `cfg` (whose
+/// [`config_digest`] is `digest`), if it does: a valid shard copied over another passes every
+/// CRC, and a manifest rebuilt from the files would list it under the wrong grasp.
+fn not_the_planned_shard(
+    meta: &ShardMeta,
+    shard: &PlannedShard,
+    cfg: &GenerateConfig,
+    digest: &str,
+) -> Option<String> {
+    let differs = |what: &str, found: &dyn std::fmt::Display, planned: &dyn std::fmt::Display| {
+        Some(format!(
+            "its own metadata says {what} {found} where the dataset plans {planned}"
+        ))
+    };
+    let unrecorded = "(none recorded)";
+    if meta.garment != shard.garment {
+        return differs("garment", &meta.garment, &shard.garment);
+    }
+    if let Grasp::Label(l) = shard.id.grasp
+        && meta.label != l
+    {
+        return differs("label", &meta.label, &l);
+    }
+    if meta.shard_file.as_deref() != Some(shard.file.as_str()) {
+        let made_as = meta.shard_file.as_deref().unwrap_or(unrecorded);
+        return differs("it was made as", &made_as, &shard.file);
+    }
+    if meta.seed != cfg.seed {
+        return differs("seed", &meta.seed, &cfg.seed);
+    }
+    if meta.config_sha256.as_deref() != Some(digest) {
+        let found = meta.config_sha256.as_deref().unwrap_or(unrecorded);
+        return differs("configuration digest", &found, &digest);
+    }
+    let code = code_version();
+    if meta.code_version != code {
+        return differs("code version", &meta.code_version, &code);
+    }
+    None
+}
+
 /// The first phase of [`generate`], run by the holder of the dataset's lock: validates the
 /// config, refuses a changed one unless `force`, plans the shards, removes partial files a
 /// killed run left, re-verifies finished shards (kept, or redone if damaged) and writes the
@@ -700,8 +779,14 @@ fn prepare_loaded(
         .unwrap_or_default();
     let config_json = serde_json::to_value(cfg).expect("config serialises");
     let code = code_version();
-    if manifest_path.exists() {
-        let old = dataset::read_manifest(&manifest_path)?;
+    let old = match dataset::read_manifest(&manifest_path) {
+        Ok(m) => Some(m),
+        Err(_) if !manifest_path.exists() => None,
+        // Regenerating rewrites every shard and the manifest: an unreadable one is replaced.
+        Err(_) if force => None,
+        Err(e) => return Err(unreadable_manifest(e)),
+    };
+    if let Some(old) = old {
         // Another solver revision drapes differently: resuming would mix the two.
         let changed = if old.code_version != code {
             Some(("code_version".into(), old.code_version, code.clone()))
@@ -763,6 +848,7 @@ fn prepare_loaded(
             fs::remove_file(e.path()).at(e.path())?;
         }
     }
+    let digest = config_digest(cfg);
     let mut todo = Vec::new();
     let mut skipped = 0;
     let mut rewritten = Vec::new();
@@ -773,6 +859,7 @@ fn prepare_loaded(
             match crate::integrity::existing_shard(
                 &path,
                 recorded.get(&shard.file).map(|s| s.as_str()),
+                |meta| not_the_planned_shard(meta, shard, cfg, &digest),
             )? {
                 crate::integrity::ShardState::Intact => {
                     skipped += 1;

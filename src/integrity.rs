@@ -174,12 +174,24 @@ pub enum ShardState {
     Damaged(String),
 }
 
-/// Re-verifies a finished shard before a resumed generation skips it.
-pub fn existing_shard(path: &Path, sha256: Option<&str>) -> Result<ShardState> {
+/// Re-verifies a finished shard before a resumed generation skips it: its bytes, then its own
+/// metadata, which `foreign` says is not the shard planned there (and why), if it is not.
+/// Every CRC of a valid shard copied over another passes, so only its metadata tells.
+pub fn existing_shard(
+    path: &Path,
+    sha256: Option<&str>,
+    foreign: impl FnOnce(&crate::dataset::ShardMeta) -> Option<String>,
+) -> Result<ShardState> {
     let bytes = read_regular(path, crate::limits::MAX_SHARD_BYTES)?;
-    Ok(match check_shard_bytes(path, &bytes, sha256) {
-        Ok(()) => ShardState::Intact,
+    if let Err(e) = check_shard_bytes(path, &bytes, sha256) {
+        return Ok(ShardState::Damaged(e.to_string()));
+    }
+    Ok(match crate::dataset::shard_meta(path, &bytes) {
         Err(e) => ShardState::Damaged(e.to_string()),
+        Ok(meta) => match foreign(&meta) {
+            Some(why) => ShardState::Damaged(damaged(path, &why).to_string()),
+            None => ShardState::Intact,
+        },
     })
 }
 

@@ -54,6 +54,8 @@ fn meta() -> ShardMeta {
         drape_stats: r#"{"steps":10}"#.into(),
         code_version: env!("CARGO_PKG_VERSION").into(),
         grasp: None,
+        shard_file: None,
+        config_sha256: None,
     }
 }
 

@@ -89,6 +89,8 @@ fn real_mcap() -> &'static Vec<u8> {
             drape_stats: "{}".into(),
             code_version: "test".into(),
             grasp: None,
+            shard_file: None,
+            config_sha256: None,
         };
         let p = dir().join("real.mcap");
         write_shard(&p, &meta, &[v.clone(), v], Some(b"ply")).unwrap();

@@ -58,6 +58,8 @@ fn small_shard(path: &Path) {
         drape_stats: "{}".into(),
         code_version: "test".into(),
         grasp: None,
+        shard_file: None,
+        config_sha256: None,
     };
     write_shard(
         path,
@@ -288,11 +290,11 @@ fn absurd_sizes_are_refused_within_4_gb() {
         ),
         (
             vec!["generate", "--out", &ds, "--labels", ","],
-            &["no label"],
+            &["empty item"],
         ),
         (
             vec!["generate", "--out", &ds, "--perturb-material", "NaN"],
-            &["perturb_material"],
+            &["perturb-material", "NaN", "finite"],
         ),
         (
             vec!["train", "--data", &ds, "--crop-size", "100000"],
@@ -422,6 +424,8 @@ fn failed_writes_remove_their_partial_files() {
         drape_stats: "{}".into(),
         code_version: "test".into(),
         grasp: None,
+        shard_file: None,
+        config_sha256: None,
     };
     assert!(write_shard(&dir.join("a.mcap"), &meta, &[bad], None).is_err());
     // /dev/full: every write fails as on a full disk (the rename is never reached).
@@ -460,4 +464,305 @@ fn a_closed_pipe_ends_the_command_quietly() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     // SIGPIPE is 13 on Linux and the BSDs.
     assert_eq!(out.status.signal(), Some(13), "{:?}: {stderr}", out.status);
+}
+
+/// Every count is bounded where it is parsed, and every list item checked: each request of
+/// the hostile-user probe that once panicked, hung, aborted, clamped or merged is refused with
+/// exit status 1, naming the option, the value and the bound, inside a 4 GB address space.
+#[test]
+fn counts_lists_and_numbers_are_refused_not_clamped() {
+    let dir = scratch("counts");
+    let ds = dir.join("ds").display().to_string();
+    let shard = dir.join("s.mcap");
+    small_shard(&shard);
+    let shard = shard.display().to_string();
+    let demo = dir.join("demo").display().to_string();
+    let cases: Vec<(Vec<&str>, &[&str])> = vec![
+        (
+            vec!["generate", "--out", &ds, "--jobs", "0"],
+            &["jobs", "256"],
+        ),
+        (
+            vec!["generate", "--out", &ds, "--jobs", "4000"],
+            &["jobs", "256"],
+        ),
+        (vec!["generate", "--out", &ds, "--jobs", "100000"], &["256"]),
+        (
+            vec!["generate", "--out", &ds, "--labels", "1,,2"],
+            &["empty item"],
+        ),
+        (
+            vec!["generate", "--out", &ds, "--labels", "1-3,2"],
+            &["labels = 2", "twice"],
+        ),
+        (
+            vec!["generate", "--out", &ds, "--garments", ","],
+            &["garments", "empty item"],
+        ),
+        (
+            vec![
+                "generate",
+                "--out",
+                &ds,
+                "--vary-set",
+                "tilt_deg=10,tilt_deg=20",
+            ],
+            &["vary-set = tilt_deg", "twice"],
+        ),
+        // One range, the templates' own, whatever the value.
+        (
+            vec!["generate", "--out", &ds, "--edge-length", "100"],
+            &["[0.004, 0.05]"],
+        ),
+        (
+            vec!["generate", "--out", &ds, "--edge-length", "0.5"],
+            &["[0.004, 0.05]"],
+        ),
+        (
+            vec!["generate", "--out", &ds, "--drapes-per-label", "0"],
+            &["drapes_per_label", "1000"],
+        ),
+        (
+            vec!["train", "--data", &ds, "--groups", "1,1"],
+            &["train_groups = 1", "twice"],
+        ),
+        (
+            vec!["train", "--data", &ds, "--lambda", "1e300"],
+            &["1e300", "single-precision"],
+        ),
+        (
+            vec![
+                "select",
+                "--data",
+                &ds,
+                "--validation",
+                &ds,
+                "--metric-weight=-1",
+            ],
+            &["metric_weight = -1", "[0, 1000]"],
+        ),
+        (
+            vec![
+                "select",
+                "--data",
+                &ds,
+                "--validation",
+                &ds,
+                "--lambda",
+                "0.1,0.1",
+            ],
+            &["lambda = 0.1", "twice"],
+        ),
+        (
+            vec![
+                "select",
+                "--data",
+                &ds,
+                "--validation",
+                &ds,
+                "--vote-threshold",
+                "0",
+            ],
+            &["vote_threshold", "(0, 1]"],
+        ),
+        (
+            vec!["demo", "--out", &demo, "--labels", "0"],
+            &["labels = 0", "1..=25"],
+        ),
+        (
+            vec!["demo", "--out", &demo, "--labels", "1000000000"],
+            &["1..=25"],
+        ),
+        (
+            vec![
+                "demo",
+                "--synthetic",
+                "--out",
+                &demo,
+                "--test-views=100000000",
+            ],
+            &["test_views = 100000000", "3600"],
+        ),
+        (
+            vec!["preview", &shard, "--tile", "0"],
+            &["tile = 0", "16..=24"],
+        ),
+        (
+            vec!["preview", &shard, "--tile", "1000000000"],
+            &["16..=24"],
+        ),
+    ];
+    for (args, words) in &cases {
+        let (code, err) = drape_limited(args);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        for w in *words {
+            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+        }
+    }
+    assert!(!dir.join("ds").exists() && !dir.join("demo").exists());
+    // The OS error of a missing file, once (it was printed again as the cause).
+    let (code, err) = drape_limited(&["recognize", "--model", "missing.drape", "x.npy"]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+    fs::remove_dir_all(&dir).ok();
+}
+
+/// A CRC-32 (IEEE, as PNG uses) of `bytes`, bit by bit.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in bytes {
+        c ^= b as u32;
+        for _ in 0..8 {
+            c = if c & 1 == 1 {
+                (c >> 1) ^ 0xedb8_8320
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+/// A 16-bit grayscale PNG whose header says `w × h` and whose image data is a few bytes: any
+/// attempt to decode it fails, so a refusal that names the size was made from the header.
+fn png_header_only(w: u32, h: u32) -> Vec<u8> {
+    let chunk = |kind: &[u8], data: &[u8]| {
+        let mut c = (data.len() as u32).to_be_bytes().to_vec();
+        let body: Vec<u8> = kind.iter().chain(data).copied().collect();
+        c.extend_from_slice(&body);
+        c.extend_from_slice(&crc32(&body).to_be_bytes());
+        c
+    };
+    let mut ihdr = w.to_be_bytes().to_vec();
+    ihdr.extend_from_slice(&h.to_be_bytes());
+    ihdr.extend_from_slice(&[16, 0, 0, 0, 0]);
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    png.extend(chunk(b"IHDR", &ihdr));
+    png.extend(chunk(b"IDAT", &[0x78, 0x9c, 0x03, 0x00]));
+    png.extend(chunk(b"IEND", &[]));
+    png
+}
+
+/// A directory input is read frame by frame: 32 links to one 8192 × 8192 PNG (64 Mpx each, 2³¹
+/// in all) are refused from their headers at the frame that passes the 2²⁸-pixel budget, and
+/// 3601 frames by their count, before anything is decoded; an all-inf image is named as such.
+#[test]
+fn a_directory_is_checked_frame_by_frame_before_decoding() {
+    let dir = scratch("frames");
+    let big = dir.join("big.png");
+    fs::write(&big, png_header_only(8192, 8192)).unwrap();
+    let grasp = dir.join("grasp");
+    fs::create_dir_all(&grasp).unwrap();
+    for i in 0..32 {
+        std::os::unix::fs::symlink(&big, grasp.join(format!("{i:02}.png"))).unwrap();
+    }
+    let e = input::read_input(&grasp, "").unwrap_err().to_string();
+    // 4 × 2²⁶ = 2²⁸ fit; the fifth frame (04.png) does not.
+    assert!(e.contains("04.png") && e.contains("268435456"), "{e}");
+
+    let many = dir.join("many");
+    fs::create_dir_all(&many).unwrap();
+    let small = dir.join("small.npy");
+    input::write_npy_f32(&small, 32, 32, &[1.0; 1024]).unwrap();
+    for i in 0..=drape::limits::MAX_FRAMES {
+        std::os::unix::fs::symlink(&small, many.join(format!("{i:04}.npy"))).unwrap();
+    }
+    let e = input::read_input(&many, "").unwrap_err().to_string();
+    assert!(e.contains("3600 frames"), "{e}");
+
+    let inf = dir.join("inf.npy");
+    input::write_npy_f32(&inf, 32, 32, &[f32::INFINITY; 1024]).unwrap();
+    let e = input::read_input(&inf, "").unwrap_err().to_string();
+    assert!(e.contains("infinite"), "{e}");
+    fs::remove_dir_all(&dir).ok();
+}
+
+/// The hostile-user case: with `manifest.json` deleted and `shorts_001.mcap` replaced by a copy
+/// of `shorts_002.mcap` (a valid shard: every CRC passes), a resumed run finds from the shard's
+/// own metadata that it is label 2's, rewrites it, and the manifest it rebuilds lists label 1's
+/// bytes under label 1. A shard of another seed is found the same way; an invalid manifest is
+/// refused with the two ways out, and `--force` takes the first.
+#[test]
+fn a_manifest_rebuilt_from_the_shards_checks_what_it_lists() {
+    let out = scratch("rebuild");
+    let cfg = GenerateConfig {
+        labels: Some(vec![1, 2]),
+        ..tiny()
+    };
+    generate(&out, &cfg, false, 1, &render(), Progress::NONE).unwrap();
+    let (one, two) = (
+        out.join(shard_file("shorts", 1)),
+        out.join(shard_file("shorts", 2)),
+    );
+    let good_one = fs::read(&one).unwrap();
+    assert_ne!(good_one, fs::read(&two).unwrap());
+    fs::remove_file(out.join(dataset::MANIFEST)).unwrap();
+    fs::copy(&two, &one).unwrap();
+    let r = generate(&out, &cfg, false, 1, &render(), Progress::NONE).unwrap();
+    assert_eq!((r.written, r.skipped), (1, 1), "{r:?}");
+    assert_eq!(r.rewritten.len(), 1, "{r:?}");
+    let (file, why) = &r.rewritten[0];
+    assert_eq!(file, "shorts_001.mcap");
+    assert!(why.contains("label 2") && why.contains("plans 1"), "{why}");
+    assert_eq!(
+        fs::read(&one).unwrap(),
+        good_one,
+        "label 1's shard, made again"
+    );
+    let ds = dataset::Dataset::open(&out).unwrap();
+    let listed = &ds.manifest.shards[0];
+    assert_eq!((listed.file.as_str(), listed.label), ("shorts_001.mcap", 1));
+    assert_eq!(
+        listed.sha256.as_deref(),
+        Some(drape::integrity::sha256_hex(&good_one).as_str())
+    );
+    assert_eq!(ds.read_shard(listed).unwrap().meta.label, 1);
+
+    // A shard another seed made, under the right name: its configuration digest tells.
+    fs::remove_file(out.join(dataset::MANIFEST)).unwrap();
+    let other = scratch("rebuild-seed");
+    let reseeded = GenerateConfig {
+        seed: 9,
+        ..cfg.clone()
+    };
+    generate(&other, &reseeded, false, 1, &render(), Progress::NONE).unwrap();
+    fs::copy(other.join(shard_file("shorts", 2)), &two).unwrap();
+    let r = generate(&out, &cfg, false, 1, &render(), Progress::NONE).unwrap();
+    assert_eq!(r.rewritten.len(), 1, "{r:?}");
+    assert!(r.rewritten[0].1.contains("seed 9"), "{:?}", r.rewritten);
+
+    fs::write(out.join(dataset::MANIFEST), b"{ not json").unwrap();
+    let e = generate(&out, &cfg, false, 1, &render(), Progress::NONE)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--force") && e.contains("remove manifest.json"),
+        "{e}"
+    );
+    let r = generate(&out, &cfg, true, 1, &render(), Progress::NONE).unwrap();
+    assert_eq!(r.written, 2);
+    assert!(dataset::Dataset::open(&out).unwrap().manifest.complete);
+    fs::remove_dir_all(&out).ok();
+    fs::remove_dir_all(&other).ok();
+}
+
+/// The library refuses what the command line refuses: a thread count outside 1..=256 is a
+/// typed error before any work (it was a panic at 4000 threads).
+#[test]
+fn worker_counts_are_bounded_in_the_library() {
+    let out = std::env::temp_dir().join(format!("drape-rel-jobs-{}", std::process::id()));
+    for jobs in [0, drape::limits::MAX_JOBS + 1, 100_000] {
+        match generate(&out, &tiny(), false, jobs, &render(), Progress::NONE) {
+            Err(Error::InvalidParameter {
+                field,
+                value,
+                requirement,
+            }) => {
+                assert_eq!((field.as_str(), value), ("jobs", jobs.to_string()));
+                assert!(requirement.contains("1..=256"), "{requirement}");
+            }
+            other => panic!("{jobs} jobs: {other:?}"),
+        }
+    }
+    assert!(!out.exists());
 }

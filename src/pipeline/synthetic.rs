@@ -51,6 +51,12 @@ impl Default for SyntheticConfig {
 
 /// Writes a synthetic dataset (manifest + one MCAP shard per garment and label) into `out`.
 pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
+    let views = match cfg.views {
+        ViewSpec::Dome => cfg.dome_cameras.iter().map(|&n| n as usize).sum(),
+        ViewSpec::Rotate(n) | ViewSpec::Random(n) => n,
+    };
+    // Before anything is made: a shard's views are held in memory until it is written.
+    crate::limits::check_views(views, cfg.width as usize, cfg.width as usize * 3 / 4)?;
     std::fs::create_dir_all(out).map_err(|source| crate::Error::Io {
         path: out.into(),
         source,
@@ -151,6 +157,8 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
                 drape_stats: "{\"synthetic\":true}".into(),
                 code_version: env!("CARGO_PKG_VERSION").into(),
                 grasp: None,
+                shard_file: None,
+                config_sha256: None,
             };
             let file = crate::generate::shard_file(name, label);
             dataset::write_shard(&out.join(&file), &meta, &records, None)?;
