@@ -45,11 +45,16 @@ pub fn verify_mcap(buf: &[u8]) -> std::result::Result<(), String> {
                 reader.notify_read(n);
                 pos += n;
             }
-            Ok(LinearReadEvent::Record { opcode, .. }) => match opcode {
-                mcap::records::op::FOOTER => footer = true,
-                mcap::records::op::DATA_END => data_end = true,
-                _ => {}
-            },
+            Ok(LinearReadEvent::Record { opcode, data }) => {
+                record_fields_fit(opcode, data).map_err(|m| {
+                    format!("malformed record (opcode {opcode:#04x}) near byte {pos}: {m}")
+                })?;
+                match opcode {
+                    mcap::records::op::FOOTER => footer = true,
+                    mcap::records::op::DATA_END => data_end = true,
+                    _ => {}
+                }
+            }
             Err(mcap::McapError::UnexpectedEof) => {
                 return Err(format!(
                     "truncated: the file ends after {} bytes, before its {}",
@@ -66,6 +71,86 @@ pub fn verify_mcap(buf: &[u8]) -> std::result::Result<(), String> {
     }
     if !footer {
         return Err(format!("truncated: no footer in {} bytes", buf.len()));
+    }
+    Ok(())
+}
+
+/// A field of an MCAP record, as the specification lays them out.
+#[derive(Clone, Copy)]
+enum Field {
+    /// A fixed number of bytes.
+    Fixed(usize),
+    /// A `u32` length, then that many bytes (strings, byte arrays).
+    Bytes32,
+    /// A `u64` length, then that many bytes (chunk records, attachment data).
+    Bytes64,
+    /// A `u32` byte length, then entries of two strings (metadata maps).
+    StringMap,
+}
+
+/// The fields of each record whose layout holds a length prefix (the others are fixed or end
+/// in data that runs to the record's end, and cannot declare more than they hold).
+fn layout(opcode: u8) -> &'static [Field] {
+    use Field::*;
+    use mcap::records::op;
+    match opcode {
+        op::HEADER => &[Bytes32, Bytes32],
+        op::SCHEMA => &[Fixed(2), Bytes32, Bytes32, Bytes32],
+        op::CHANNEL => &[Fixed(4), Bytes32, Bytes32, StringMap],
+        op::CHUNK => &[Fixed(28), Bytes32, Bytes64],
+        op::MESSAGE_INDEX => &[Fixed(2), Bytes32],
+        op::CHUNK_INDEX => &[Fixed(32), Bytes32, Fixed(8), Bytes32, Fixed(16)],
+        op::ATTACHMENT => &[Fixed(16), Bytes32, Bytes32, Bytes64, Fixed(4)],
+        op::ATTACHMENT_INDEX => &[Fixed(40), Bytes32, Bytes32],
+        op::STATISTICS => &[Fixed(42), Bytes32],
+        op::METADATA => &[Bytes32, StringMap],
+        op::METADATA_INDEX => &[Fixed(16), Bytes32],
+        _ => &[],
+    }
+}
+
+/// Checks that every length a record declares fits in the record: the MCAP parser allocates
+/// a declared string or byte-array length before it reads (a 4 GB allocation from one inflated
+/// schema-name length, in a file of 8 KB whose CRCs were not computed).
+fn record_fields_fit(opcode: u8, data: &[u8]) -> std::result::Result<(), String> {
+    fn take<'a>(d: &mut &'a [u8], n: u64, what: &str) -> std::result::Result<&'a [u8], String> {
+        if n > d.len() as u64 {
+            return Err(format!(
+                "{what} of {n} bytes, {} left in the record",
+                d.len()
+            ));
+        }
+        let (head, tail) = d.split_at(n as usize);
+        *d = tail;
+        Ok(head)
+    }
+    fn length(d: &mut &[u8], width: usize) -> std::result::Result<u64, String> {
+        let b = take(d, width as u64, "a length field")?;
+        Ok(b.iter().rev().fold(0u64, |a, &x| (a << 8) | x as u64))
+    }
+    let mut d = data;
+    for f in layout(opcode) {
+        match *f {
+            Field::Fixed(n) => drop(take(&mut d, n as u64, "a fixed field")?),
+            Field::Bytes32 => {
+                let n = length(&mut d, 4)?;
+                take(&mut d, n, "a string or array")?;
+            }
+            Field::Bytes64 => {
+                let n = length(&mut d, 8)?;
+                take(&mut d, n, "a byte array")?;
+            }
+            Field::StringMap => {
+                let n = length(&mut d, 4)?;
+                let mut map = take(&mut d, n, "a map")?;
+                while !map.is_empty() {
+                    for _ in 0..2 {
+                        let k = length(&mut map, 4)?;
+                        take(&mut map, k, "a map entry")?;
+                    }
+                }
+            }
+        }
     }
     Ok(())
 }
