@@ -1,5 +1,6 @@
-//! Timings and mesh-quality figures of the built-in templates (for BENCHMARKS.md; prints, never
-//! asserts). Run: `cargo test --release -p cloth_sim --test garment_timing -- --ignored --nocapture`.
+//! Timings and mesh-quality figures of the built-in templates, for BENCHMARKS.md: a bench that
+//! prints its tables (it asserts nothing, so it is not a test).
+//! Run: `cargo bench -p cloth_sim --bench templates`.
 
 use cloth_sim::garment::{self, GeometryTable, Size};
 use std::time::Instant;
@@ -9,8 +10,11 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-#[test]
-#[ignore]
+fn main() {
+    geodesic_overestimate_on_the_flat_towel();
+    template_build_times_and_mesh_quality();
+}
+
 fn geodesic_overestimate_on_the_flat_towel() {
     // Exact geodesic on the flat convex towel = the straight line.
     for h in [0.015f32, 0.0075] {
@@ -29,8 +33,6 @@ fn geodesic_overestimate_on_the_flat_towel() {
     }
 }
 
-#[test]
-#[ignore]
 fn template_build_times_and_mesh_quality() {
     println!(
         "| template | h (m) | vertices | faces | min angle (°) | angles < 25° | build (ms, median of 5) | geometry table (ms) |"

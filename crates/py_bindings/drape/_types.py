@@ -63,7 +63,9 @@ class ShardMeta(TypedDict):
     """A shard's metadata (``Shard["meta"]``); ``material``, ``drape_stats`` and ``grasp`` parsed.
     ``grasp`` records where the gripper really closed and what was drawn for the drape (the
     grasp vertex and point on the flat garment, the garment's proportions, ...); shards of older
-    generators lack it."""
+    generators lack it. ``shard_file`` (the file the shard was made as) and ``config_sha256`` (the
+    digest of its generation configuration) are what a resumed ``drape generate`` checks a
+    finished shard against; older and synthetic shards lack them."""
 
     garment: str
     category: str
@@ -75,6 +77,8 @@ class ShardMeta(TypedDict):
     drape_stats: Any
     code_version: str
     grasp: Any
+    shard_file: NotRequired[str]
+    config_sha256: NotRequired[str]
 
 
 class TrainingSummary(TypedDict, total=False):

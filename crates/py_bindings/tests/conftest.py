@@ -100,56 +100,88 @@ import drape
 call, names = sys.argv[1], sys.argv[2].split(",")
 log = io.StringIO()
 out = {}
+marks = []
+observer_running = threading.Event()
+call_returned = threading.Event()
+
+
+def observer():
+    # Never blocks: whenever the calling thread lets the GIL go, this thread is the one waiting
+    # for it. Each mark is one C call (StringIO.tell), made with the GIL held: where the calling
+    # thread's event log ended at that moment.
+    observer_running.set()
+    while not call_returned.is_set():
+        m = log.tell()
+        if not marks or marks[-1] != m:
+            marks.append(m)
 
 
 def rust_call():
+    observer_running.wait()
+    # The profile hook, called right before and after each call of a built-in function, is C
+    # code only (print into a StringIO), and no bytecode runs between it and the call, so no
+    # other thread can run between an event and its record.
+    sys.setprofile(functools.partial(print, sep="\t", file=log))
     try:
         out["value"] = eval(call, {"drape": drape, "np": np})
     except BaseException as e:  # reported below
         out["error"] = repr(e)
+    finally:
+        sys.setprofile(None)
+        call_returned.set()
 
 
-def inside():
-    # The last event of the calling thread: a call of the extension function not yet returned.
-    last = log.getvalue().rsplit("\n", 2)[-2:][0].split("\t")
-    return len(last) == 3 and last[1] == "c_call" and any(
-        last[2] == f"<built-in function {n}>" or last[2].startswith(f"<built-in method {n} ")
-        for n in names)
+def is_target(fn):
+    return any(fn == f"<built-in function {n}>" or fn.startswith(f"<built-in method {n} ") for n in names)
 
 
-# The profile hook, called by the interpreter in the calling thread right before and after each
-# call of a built-in function, is C code only (print into a StringIO): no bytecode runs in it,
-# so no other thread can be scheduled between an event and its record.
-threading.setprofile(functools.partial(print, sep="\t", file=log))
+o = threading.Thread(target=observer)
 t = threading.Thread(target=rust_call)
+o.start()
 t.start()
-threading.setprofile(None)
-seen = 0
-# Counts the polls this thread makes while the calling thread is inside the extension function,
-# which it can make only if the call released the GIL.
-while t.is_alive():
-    if inside():
-        seen += 1
 t.join()
+o.join()
+# The span of the log during the extension call: from the end of its c_call record to the start
+# of its c_return. The observer left a mark in that span only if it ran while the calling thread
+# was inside the extension function, which it can only if the call released the GIL.
+inside, offset = [], 0
+for line in log.getvalue().splitlines(keepends=True):
+    f = line.rstrip("\n").split("\t")
+    if len(f) == 3 and f[1] == "c_call" and is_target(f[2]):
+        inside.append([offset + len(line), None])
+    elif len(f) == 3 and f[1] in ("c_return", "c_exception") and is_target(f[2]) and inside and inside[-1][1] is None:
+        inside[-1][1] = offset
+    offset += len(line)
+seen = any(a <= m <= b for a, b in inside if b is not None for m in marks)
 print("error" if "error" in out else "ok", out.get("error", type(out.get("value")).__name__), seen)
 """
 
 
-def _gil_observed(call: str, names: str, timeout: float = 600):
+def _gil_observed(call: str, names: str, timeout: float = 600, attempts: int = 5):
     """Runs `call` (an expression of `drape` and `np`) in a worker thread of a fresh interpreter
-    while the main thread polls whether that thread is inside one of the built-in functions
-    `names` (comma-separated). Returns the call's result type name and how many polls saw it
-    inside: none when the call held the GIL throughout (no other thread can run then), one per
-    poll of the call's duration when it released it. A count, not a time."""
+    beside an observer thread that never blocks, synchronised by events: the observer starts
+    first, the call begins once it runs, and the observer stops when the call has returned.
+    Whether the observer ran while the calling thread was inside one of the built-in functions
+    `names` (comma-separated) is read afterwards from the calling thread's event log and the
+    observer's marks in it: a yes or no, not a count or a time.
+
+    It is never yes when the call holds the GIL (no other thread can run then). When the call
+    releases it, the observer runs unless the operating system leaves it off the CPU for the
+    whole call (a loaded machine, a call of milliseconds): up to `attempts` interpreters are
+    run, and one yes is the answer. Readers that accept a FIFO are tested by the deterministic
+    handshake instead (`_gil_handshake`); model files and datasets refuse FIFOs."""
     import subprocess
     import sys
 
-    r = subprocess.run([sys.executable, "-c", _OBSERVE, call, names], capture_output=True, text=True,
-                       timeout=timeout)
-    assert r.returncode == 0, r.stderr[-3000:]
-    status, what, seen = r.stdout.split()
-    assert status == "ok", what
-    return what, int(seen)
+    for _ in range(attempts):
+        r = subprocess.run([sys.executable, "-c", _OBSERVE, call, names], capture_output=True, text=True,
+                           timeout=timeout)
+        assert r.returncode == 0, r.stderr[-3000:]
+        status, what, seen = r.stdout.split()
+        assert status == "ok", what
+        if seen == "True":
+            return what, True
+    return what, False
 
 
 @pytest.fixture(scope="session")

@@ -216,5 +216,5 @@ def test_the_gil_observer_tells_a_held_gil_from_a_released_one():
     first from another thread, never the second."""
     from conftest import _gil_observed
 
-    assert _gil_observed("__import__('time').sleep(0.3)", "sleep")[1] > 0
-    assert _gil_observed("sum(range(30_000_000))", "sum") == ("int", 0)
+    assert _gil_observed("__import__('time').sleep(0.3)", "sleep") == ("NoneType", True)
+    assert _gil_observed("sum(range(30_000_000))", "sum") == ("int", False)

@@ -15,10 +15,12 @@ import pytest
 import drape
 from drape import distributed
 
-if os.environ.get("CI"):
-    import ray  # installed in CI (scripts/install-test-deps.sh): a missing Ray is a failure there
-else:
-    ray = pytest.importorskip("ray")
+try:
+    import ray
+except ImportError:
+    # A failure wherever the tests run, never a skip: the README's test command installs Ray.
+    pytest.fail("Ray is not installed: run scripts/install-test-deps.sh (drape.distributed's tests need it)",
+                pytrace=False)
 
 # A seconds-cheap dataset: coarse shorts, two labels, three small views each.
 CFG = {

@@ -208,11 +208,9 @@ def test_gil_is_released_while_loading_and_computing(fx, gil_observed):
     features (model files and manifests are refused when they are FIFOs, so the FIFO handshake
     of the smaller readers cannot be used here; see conftest's `_gil_observed`)."""
     model = str(fx["model"])
-    what, seen = gil_observed(f"drape.load_model({model!r})", "load")
-    assert what == "Recognizer" and seen > 0, (what, seen)
+    assert gil_observed(f"drape.load_model({model!r})", "load") == ("Recognizer", True)
     call = f"drape.load_model({model!r}).dataset_features({str(fx['test'])!r})"
-    what, seen = gil_observed(call, "dataset_features")
-    assert what == "dict" and seen > 0, (what, seen)
+    assert gil_observed(call, "dataset_features") == ("dict", True)
 
 
 def test_preview_and_fig7_curve(fx, tmp_path):
