@@ -810,7 +810,7 @@ fn prepare_loaded(
         .map(|spec| load_garment(spec, cfg, &Default::default()))
         .collect::<Result<_, _>>()?;
     let per_label = cfg.variation.drapes_per_label;
-    let mut plan: Vec<PlannedShard> = Vec::new();
+    let mut shards: Vec<PlannedShard> = Vec::new();
     for (gi, g) in garments.iter().enumerate() {
         let grasps: Vec<Grasp> = match cfg.grasps {
             GraspSpec::Labels => match &cfg.labels {
@@ -831,7 +831,7 @@ fn prepare_loaded(
                     grasp,
                     drape,
                 };
-                plan.push(PlannedShard {
+                shards.push(PlannedShard {
                     id,
                     file: id.file(&g.name, per_label),
                     garment: g.name.clone(),
@@ -848,14 +848,50 @@ fn prepare_loaded(
             fs::remove_file(e.path()).at(e.path())?;
         }
     }
+    let mut plan = if force {
+        Plan {
+            todo: shards.clone(),
+            shards,
+            skipped: 0,
+            rewritten: Vec::new(),
+        }
+    } else {
+        left_to_make(out, cfg, shards, &recorded)?
+    };
+    let manifest = Manifest {
+        format: dataset::MANIFEST_FORMAT,
+        code_version: code,
+        config: config_json,
+        shards: Vec::new(),
+        complete: false,
+    };
+    dataset::write_atomic(
+        &manifest_path,
+        serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
+    )?;
+    // Longest first, then each worker takes the next shard as it frees up (greedy LPT): a
+    // sweater drapes several times longer than a pair of shorts, and rayon's halving of the
+    // list left one worker finishing sweaters alone at the end. The drape's cost grows with
+    // the garment's vertex count.
+    plan.todo
+        .sort_by_key(|s| std::cmp::Reverse(garments[s.id.garment].vertices.len()));
+    Ok((plan, garments))
+}
+
+/// The plan of `shards` in `out`: those still to make, the finished ones kept and those found
+/// damaged (file and why). A finished shard is kept only if every CRC, the hash a complete
+/// manifest `recorded` for it, and its own metadata check out.
+fn left_to_make(
+    out: &Path,
+    cfg: &GenerateConfig,
+    shards: Vec<PlannedShard>,
+    recorded: &std::collections::BTreeMap<String, String>,
+) -> Result<Plan> {
     let digest = config_digest(cfg);
-    let mut todo = Vec::new();
-    let mut skipped = 0;
-    let mut rewritten = Vec::new();
-    for shard in &plan {
+    let (mut todo, mut skipped, mut rewritten) = (Vec::new(), 0, Vec::new());
+    for shard in &shards {
         let path = out.join(&shard.file);
-        if path.exists() && !force {
-            // Every CRC, and the hash a complete manifest recorded: a damaged shard is redone.
+        if path.exists() {
             match crate::integrity::existing_shard(
                 &path,
                 recorded.get(&shard.file).map(|s| s.as_str()),
@@ -872,31 +908,12 @@ fn prepare_loaded(
         }
         todo.push(shard.clone());
     }
-    let manifest = Manifest {
-        format: dataset::MANIFEST_FORMAT,
-        code_version: code,
-        config: config_json,
-        shards: Vec::new(),
-        complete: false,
-    };
-    dataset::write_atomic(
-        &manifest_path,
-        serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
-    )?;
-    // Longest first, then each worker takes the next shard as it frees up (greedy LPT): a
-    // sweater drapes several times longer than a pair of shorts, and rayon's halving of the
-    // list left one worker finishing sweaters alone at the end. The drape's cost grows with
-    // the garment's vertex count.
-    todo.sort_by_key(|s| std::cmp::Reverse(garments[s.id.garment].vertices.len()));
-    Ok((
-        Plan {
-            shards: plan,
-            todo,
-            skipped,
-            rewritten,
-        },
-        garments,
-    ))
+    Ok(Plan {
+        shards,
+        todo,
+        skipped,
+        rewritten,
+    })
 }
 
 /// The second phase of [`generate`] for one shard of a [`Plan`], in any process that sees the

@@ -114,6 +114,17 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
         }
         distinct("labels", labels)?;
     }
+    // A configuration file reaches here without the `random:N` parser's check.
+    if let crate::variation::GraspSpec::Random(n) = cfg.grasps {
+        let max = crate::variation::MAX_RANDOM_GRASPS;
+        if !(1..=max).contains(&n) {
+            return Err(invalid(
+                "grasps",
+                format!("random:{n}"),
+                format!("random:N needs N in 1..={max}"),
+            ));
+        }
+    }
     let p = cfg.perturb_material;
     if !(p.is_finite() && (0.0..1.0).contains(&p)) {
         return Err(invalid(

@@ -120,38 +120,29 @@ fn coherent_image(img: &input::DepthImage) -> Result<(), String> {
     Ok(())
 }
 
-fn check_npy(path: &Path, _: &[u8]) -> Result<(), String> {
+/// An image reader's value holds together, and its size is the one its header alone gave.
+fn check_image(
+    path: &Path,
+    read: fn(&Path) -> drape::Result<input::DepthImage>,
+) -> Result<(), String> {
     let head = input::frame_dimensions(path);
-    match input::read_npy(path) {
-        Ok(img) => {
-            coherent_image(&img)?;
-            match head {
-                Ok(d) if d == (img.width, img.height) => Ok(()),
-                h => Err(format!(
-                    "header read as {h:?}, the file as {}×{}",
-                    img.width, img.height
-                )),
-            }
-        }
-        Err(_) => Ok(()),
+    let Ok(img) = read(path) else { return Ok(()) };
+    coherent_image(&img)?;
+    match head {
+        Ok(d) if d == (img.width, img.height) => Ok(()),
+        h => Err(format!(
+            "header read as {h:?}, the file as {}×{}",
+            img.width, img.height
+        )),
     }
 }
 
+fn check_npy(path: &Path, _: &[u8]) -> Result<(), String> {
+    check_image(path, input::read_npy)
+}
+
 fn check_png(path: &Path, _: &[u8]) -> Result<(), String> {
-    let head = input::frame_dimensions(path);
-    match input::read_png16(path) {
-        Ok(img) => {
-            coherent_image(&img)?;
-            match head {
-                Ok(d) if d == (img.width, img.height) => Ok(()),
-                h => Err(format!(
-                    "header read as {h:?}, the file as {}×{}",
-                    img.width, img.height
-                )),
-            }
-        }
-        Err(_) => Ok(()),
-    }
+    check_image(path, input::read_png16)
 }
 
 fn check_mcap(path: &Path, bytes: &[u8]) -> Result<(), String> {
@@ -647,20 +638,12 @@ mod corpus {
     }
 
     fn meta() -> ShardMeta {
-        ShardMeta {
-            garment: "shorts".into(),
-            category: "shorts".into(),
-            label: 1,
-            size: "M".into(),
-            material: "{}".into(),
-            sensor: "ideal".into(),
-            seed: 0,
-            drape_stats: "{}".into(),
-            code_version: "corpus".into(),
-            grasp: None,
-            shard_file: Some("shorts_001.mcap".into()),
-            config_sha256: None,
-        }
+        serde_json::from_value(serde_json::json!({
+            "garment": "shorts", "category": "shorts", "label": 1, "size": "M",
+            "material": "{}", "sensor": "ideal", "seed": 0, "drape_stats": "{}",
+            "code_version": "corpus", "shard_file": "shorts_001.mcap",
+        }))
+        .unwrap()
     }
 
     /// A recording without CRCs and without compression (CRC 0 is "not computed" in MCAP),
@@ -711,24 +694,33 @@ mod corpus {
     }
 
     fn recordings(dir: &Path) {
-        let view = dataset::ViewRecord {
-            intrinsics: dataset::Pinhole {
-                width: 6,
-                height: 4,
-                fx: 5.0,
-                fy: 5.0,
-                cx: 3.0,
-                cy: 2.0,
-            },
-            depth: (0..24).map(|i| 1.0 + i as f32 * 0.01).collect(),
-            mask: vec![255; 24],
-            position: [0.0; 3],
-            orientation: [0.0, 0.0, 0.0, 1.0],
-            height_group: 1,
-            azimuth_deg: 0.0,
+        // Two views of the scene, 8 × 6, seen from two heights.
+        let (w, h) = (8u32, 6u32);
+        let depth = scene(w as usize, h as usize);
+        let intrinsics = dataset::Pinhole {
+            width: w,
+            height: h,
+            fx: 7.0,
+            fy: 7.0,
+            cx: 3.5,
+            cy: 2.5,
         };
+        let views: Vec<dataset::ViewRecord> = (1..=2u8)
+            .map(|g| dataset::ViewRecord {
+                intrinsics,
+                mask: depth
+                    .iter()
+                    .map(|&d| if d < 2.0 { 255 } else { 0 })
+                    .collect(),
+                depth: depth.clone(),
+                position: [0.0, -1.5, 0.4 * g as f64],
+                orientation: [0.0, 0.0, 0.0, 1.0],
+                height_group: g,
+                azimuth_deg: 0.0,
+            })
+            .collect();
         let shard = via_file("shard.mcap", |p| {
-            dataset::write_shard(p, &meta(), &[view.clone(), view], Some(b"ply")).unwrap()
+            dataset::write_shard(p, &meta(), &views, Some(b"ply")).unwrap()
         });
         put(dir, "mcap", "shard.mcap", &shard);
         put(dir, "mcap", "recording.mcap", &plain_recording(2));

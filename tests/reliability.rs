@@ -252,6 +252,16 @@ fn bad_generation_requests_are_refused_before_any_work() {
         },
         &["edge_length", "0.004"],
     );
+    // What a configuration file can say that the command line's parser refuses.
+    for n in [0, u32::MAX] {
+        refused(
+            GenerateConfig {
+                grasps: drape::variation::GraspSpec::Random(n),
+                ..base.clone()
+            },
+            &["grasps", "10000"],
+        );
+    }
 }
 
 /// Runs the CLI under a 4 GB address-space limit (what an absurd size used to exceed).
@@ -472,138 +482,84 @@ fn a_closed_pipe_ends_the_command_quietly() {
 #[test]
 fn counts_lists_and_numbers_are_refused_not_clamped() {
     let dir = scratch("counts");
-    let ds = dir.join("ds").display().to_string();
-    let shard = dir.join("s.mcap");
-    small_shard(&shard);
-    let shard = shard.display().to_string();
-    let demo = dir.join("demo").display().to_string();
-    let cases: Vec<(Vec<&str>, &[&str])> = vec![
+    small_shard(&dir.join("s.mcap"));
+    // Command lines split at spaces, DIR standing for the scratch directory.
+    let cases: [(&str, &[&str]); 21] = [
+        ("generate --out DIR/ds --jobs 0", &["jobs", "256"]),
+        ("generate --out DIR/ds --jobs 4000", &["jobs", "256"]),
+        ("generate --out DIR/ds --jobs 100000", &["256"]),
+        ("generate --out DIR/ds --labels 1,,2", &["empty item"]),
         (
-            vec!["generate", "--out", &ds, "--jobs", "0"],
-            &["jobs", "256"],
-        ),
-        (
-            vec!["generate", "--out", &ds, "--jobs", "4000"],
-            &["jobs", "256"],
-        ),
-        (vec!["generate", "--out", &ds, "--jobs", "100000"], &["256"]),
-        (
-            vec!["generate", "--out", &ds, "--labels", "1,,2"],
-            &["empty item"],
-        ),
-        (
-            vec!["generate", "--out", &ds, "--labels", "1-3,2"],
+            "generate --out DIR/ds --labels 1-3,2",
             &["labels = 2", "twice"],
         ),
         (
-            vec!["generate", "--out", &ds, "--garments", ","],
+            "generate --out DIR/ds --garments ,",
             &["garments", "empty item"],
         ),
         (
-            vec![
-                "generate",
-                "--out",
-                &ds,
-                "--vary-set",
-                "tilt_deg=10,tilt_deg=20",
-            ],
+            "generate --out DIR/ds --vary-set tilt_deg=10,tilt_deg=20",
             &["vary-set = tilt_deg", "twice"],
         ),
         // One range, the templates' own, whatever the value.
         (
-            vec!["generate", "--out", &ds, "--edge-length", "100"],
+            "generate --out DIR/ds --edge-length 100",
             &["[0.004, 0.05]"],
         ),
         (
-            vec!["generate", "--out", &ds, "--edge-length", "0.5"],
+            "generate --out DIR/ds --edge-length 0.5",
             &["[0.004, 0.05]"],
         ),
         (
-            vec!["generate", "--out", &ds, "--drapes-per-label", "0"],
+            "generate --out DIR/ds --drapes-per-label 0",
             &["drapes_per_label", "1000"],
         ),
         (
-            vec!["train", "--data", &ds, "--groups", "1,1"],
+            "train --data DIR/ds --groups 1,1",
             &["train_groups = 1", "twice"],
         ),
         (
-            vec!["train", "--data", &ds, "--lambda", "1e300"],
+            "train --data DIR/ds --lambda 1e300",
             &["1e300", "single-precision"],
         ),
         (
-            vec![
-                "select",
-                "--data",
-                &ds,
-                "--validation",
-                &ds,
-                "--metric-weight=-1",
-            ],
+            "select --data DIR/ds --validation DIR/ds --metric-weight=-1",
             &["metric_weight = -1", "[0, 1000]"],
         ),
         (
-            vec![
-                "select",
-                "--data",
-                &ds,
-                "--validation",
-                &ds,
-                "--lambda",
-                "0.1,0.1",
-            ],
+            "select --data DIR/ds --validation DIR/ds --lambda 0.1,0.1",
             &["lambda = 0.1", "twice"],
         ),
         (
-            vec![
-                "select",
-                "--data",
-                &ds,
-                "--validation",
-                &ds,
-                "--vote-threshold",
-                "0",
-            ],
+            "select --data DIR/ds --validation DIR/ds --vote-threshold 0",
             &["vote_threshold", "(0, 1]"],
         ),
+        ("demo --out DIR/demo --labels 0", &["labels = 0", "1..=25"]),
+        ("demo --out DIR/demo --labels 1000000000", &["1..=25"]),
         (
-            vec!["demo", "--out", &demo, "--labels", "0"],
-            &["labels = 0", "1..=25"],
-        ),
-        (
-            vec!["demo", "--out", &demo, "--labels", "1000000000"],
-            &["1..=25"],
-        ),
-        (
-            vec![
-                "demo",
-                "--synthetic",
-                "--out",
-                &demo,
-                "--test-views=100000000",
-            ],
+            "demo --synthetic --out DIR/demo --test-views=100000000",
             &["test_views = 100000000", "3600"],
         ),
+        ("preview DIR/s.mcap --tile 0", &["tile = 0", "16..=24"]),
+        ("preview DIR/s.mcap --tile 1000000000", &["16..=24"]),
+        // The OS error of a missing file, once (it was printed again as the cause).
         (
-            vec!["preview", &shard, "--tile", "0"],
-            &["tile = 0", "16..=24"],
-        ),
-        (
-            vec!["preview", &shard, "--tile", "1000000000"],
-            &["16..=24"],
+            "recognize --model DIR/missing.drape x.npy",
+            &["(os error 2)"],
         ),
     ];
-    for (args, words) in &cases {
-        let (code, err) = drape_limited(args);
-        assert_eq!(code, 1, "{args:?}: {err}");
-        for w in *words {
-            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+    let root = dir.display().to_string();
+    for (line, words) in cases {
+        let line = line.replace("DIR", &root);
+        let args: Vec<&str> = line.split(' ').collect();
+        let (code, err) = drape_limited(&args);
+        assert_eq!(code, 1, "{line}: {err}");
+        for w in words {
+            assert!(err.contains(w), "{line}: {w:?} not in {err}");
         }
+        assert!(err.matches("os error").count() <= 1, "{line}: {err}");
     }
     assert!(!dir.join("ds").exists() && !dir.join("demo").exists());
-    // The OS error of a missing file, once (it was printed again as the cause).
-    let (code, err) = drape_limited(&["recognize", "--model", "missing.drape", "x.npy"]);
-    assert_eq!(code, 1, "{err}");
-    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
     fs::remove_dir_all(&dir).ok();
 }
 

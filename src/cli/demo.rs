@@ -9,15 +9,16 @@ use std::path::PathBuf;
 pub struct Args {
     #[arg(long, default_value = "out/demo")]
     out: PathBuf,
-    /// Grasp point labels per garment, spread evenly over labels 1–25 (every paper garment
-    /// has at least 25).
+    /// Grasp point labels per garment, 1–25, spread evenly over labels 1–25 (every paper
+    /// garment has at least 25).
     #[arg(long, default_value_t = 6)]
     labels: u32,
     /// Mesh edge length of the drapes, metres: 0.02, the training resolution chosen on
     /// validation (`scripts/mesh-resolution.sh`); the garments' default is 0.015.
     #[arg(long, value_parser = super::parse_f32, default_value_t = 0.02)]
     edge_length: f32,
-    /// Views per turn of the rotating test capture (Kinect model, perturbed material, another seed).
+    /// Views per turn of the rotating test capture (Kinect model, perturbed material, another
+    /// seed), 1–3600 and within a shard's pixel budget.
     #[arg(long, default_value_t = 30)]
     test_views: usize,
     /// Also write PNG contact sheets of the training shards.

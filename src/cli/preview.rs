@@ -10,7 +10,7 @@ pub struct Args {
     /// Output PNG (default: the shard's name with .png).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Tile width in pixels.
+    /// Tile width in pixels, 16 up to the views' width (a tile downsamples its view).
     #[arg(long, default_value_t = 160)]
     tile: u32,
 }

@@ -82,7 +82,7 @@ impl Grid {
                     requirement: "the grid needs at least one value".into(),
                 });
             }
-            crate::limits::distinct(*field, values)?;
+            crate::limits::distinct(field, values)?;
         }
         for &lambda in &self.lambda {
             for &w in &self.metric_weight {
