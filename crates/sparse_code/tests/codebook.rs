@@ -40,7 +40,11 @@ fn wrong_version_corruption_and_truncation_are_reported() {
     v[40] ^= 0x10;
     check(&v, "checksum mismatch");
     check(&good[..good.len() - 3], "truncated");
-    check(&good[..10], "not a codebook file");
+    // Cut inside the header, after the magic: truncated, not another kind of file.
+    check(&good[..10], "truncated header");
+    let mut longer = good.clone();
+    longer.extend_from_slice(b"appended");
+    check(&longer, "8 trailing bytes");
     let mut v = good.clone();
     v[0] = b'X';
     check(&v, "not a codebook file");
