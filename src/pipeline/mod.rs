@@ -272,6 +272,7 @@ impl PipelineConfig {
         }
         self.sift.validate()?;
         self.dict.validate()?;
+        self.classifier.validate()?;
         self.point.validate()
     }
 }
