@@ -563,11 +563,13 @@ fn site_vertex(template: &Garment, g: &Garment, k: u32, cfg: &GenerateConfig) ->
         .unwrap_or(variation::DEFAULT_SITE_SPACING_M);
     let t = crate::surface::Surface::new(template)?;
     let sites = t.sites(spacing)?;
-    let site = *sites.get(k as usize).ok_or_else(|| Error::InvalidParameter {
-        field: "grasp site".into(),
-        value: k.to_string(),
-        requirement: format!("below {} sites of {}", sites.len(), template.name),
-    })?;
+    let site = *sites
+        .get(k as usize)
+        .ok_or_else(|| Error::InvalidParameter {
+            field: "grasp site".into(),
+            value: k.to_string(),
+            requirement: format!("below {} sites of {}", sites.len(), template.name),
+        })?;
     let s = crate::surface::Surface::new(g)?;
     Ok(s.nearest_vertex(t.extent.map_to(t.point(site), &s.extent)))
 }

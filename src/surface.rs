@@ -177,7 +177,11 @@ impl Extent {
     /// The flat point of this garment at relative coordinates `q` ([`Extent::to_unit`]).
     pub fn from_unit(&self, q: [f64; 3]) -> [f64; 3] {
         let (lo, hi) = self.y_span();
-        [q[0] * self.half_width, lo + q[1] * (hi - lo), q[2] * self.half_gap]
+        [
+            q[0] * self.half_width,
+            lo + q[1] * (hi - lo),
+            q[2] * self.half_gap,
+        ]
     }
 
     /// `p` of this garment at the same relative place of `other` (module docs).
@@ -282,10 +286,7 @@ impl Surface {
             return Err(Error::InvalidParameter {
                 field: "grasp site spacing".into(),
                 value: format!("{spacing_m} m"),
-                requirement: format!(
-                    "in [{}, {}] m",
-                    SITE_SPACING_M.0, SITE_SPACING_M.1
-                ),
+                requirement: format!("in [{}, {}] m", SITE_SPACING_M.0, SITE_SPACING_M.1),
             });
         }
         let quarter: Vec<usize> = (0..self.vertices.len())
@@ -433,7 +434,10 @@ mod tests {
             }
         }
         let worst = nearest.iter().copied().fold(0.0, f64::max);
-        assert!(worst <= spacing + 0.04, "a vertex {worst} m from every site");
+        assert!(
+            worst <= spacing + 0.04,
+            "a vertex {worst} m from every site"
+        );
         assert!(s.sites(0.001).is_err());
     }
 

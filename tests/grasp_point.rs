@@ -110,9 +110,19 @@ fn dense_grasps_cover_the_garment_and_record_where_they_were() {
     for (entry, shard) in ds.manifest.shards.iter().zip(ds.shards()) {
         let shard = shard.unwrap();
         let t = truth(&shard);
-        assert_eq!(t.site.is_some(), entry.file.contains("_s"), "{}", entry.file);
+        assert_eq!(
+            t.site.is_some(),
+            entry.file.contains("_s"),
+            "{}",
+            entry.file
+        );
         assert!(t.layer.is_some() && t.unit.is_some(), "{}", entry.file);
-        assert!(t.panel.is_some(), "{}: no panel for {:?}", entry.file, t.point);
+        assert!(
+            t.panel.is_some(),
+            "{}: no panel for {:?}",
+            entry.file,
+            t.point
+        );
     }
 }
 
@@ -133,8 +143,8 @@ fn the_answer_is_a_vertex_of_the_exported_garment_near_the_true_one() {
             continue;
         }
         let shard = shard.unwrap();
-        let g = cloth_sim::garment::template(&shard.meta.garment, cloth_sim::Size::M, EDGE)
-            .unwrap();
+        let g =
+            cloth_sim::garment::template(&shard.meta.garment, cloth_sim::Size::M, EDGE).unwrap();
         let (obj, labels) = cloth_sim::garment::io::export(&g, &export).unwrap();
         let exported = cloth_sim::garment::io::load(&obj, &labels).unwrap();
         let (r, _) = rec.recognize(&frames(&shard)).unwrap();
@@ -164,10 +174,16 @@ fn the_answer_is_a_vertex_of_the_exported_garment_near_the_true_one() {
         let d = s.geodesic_cm(t.vertex, a.flat_xyz);
         assert!(d < 100.0 * SPACING, "{}: {d} cm from the truth", entry.file);
         let nl = r.point_nearest_label.unwrap();
-        assert_eq!(r.point_nearest_label_xyz, Some(g.geometry.flat[nl as usize - 1]));
+        assert_eq!(
+            r.point_nearest_label_xyz,
+            Some(g.geometry.flat[nl as usize - 1])
+        );
         checked += 1;
     }
-    assert!(checked >= 4 && 2 * checked >= seen, "{checked} of {seen} site shards named");
+    assert!(
+        checked >= 4 && 2 * checked >= seen,
+        "{checked} of {seen} site shards named"
+    );
 }
 
 /// The evaluation scores every estimate along the cloth: the grasp point estimator's error
@@ -181,7 +197,12 @@ fn the_scorer_is_geodesic_and_the_estimator_fits_its_training_grasps() {
     let ev = drape::pipeline::eval::evaluate_model(&f.model, &fs).unwrap();
     let trials = &ev.test[0].trials;
     let scored: Vec<f64> = trials.iter().filter_map(|t| t.point_geodesic_cm).collect();
-    assert!(scored.len() >= trials.len() * 3 / 4, "{} of {}", scored.len(), trials.len());
+    assert!(
+        scored.len() >= trials.len() * 3 / 4,
+        "{} of {}",
+        scored.len(),
+        trials.len()
+    );
     let mut sorted = scored.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];

@@ -31,9 +31,9 @@ use super::model::{GarmentInfo, Model};
 use super::point::{PointEstimate, PointEstimator};
 use super::train::{FeatureSet, fit_classifier};
 use crate::error::Result;
+use crate::progress::Progress;
 use crate::surface::{Extent, Surface, SurfaceCache};
 use crate::variation::{GraspTruth, symmetric_distance};
-use crate::progress::Progress;
 use classifier::{LinearSvm, TwoLayerClassifier, label_pruning};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -374,7 +374,8 @@ fn score_on_garment(
         });
     };
     let surface = t.instance.as_ref().map(|i| cache.get(i)).transpose()?;
-    let point_euclidean = on_test(surface.as_deref()).map(|e| 100.0 * symmetric_distance(t.point, e));
+    let point_euclidean =
+        on_test(surface.as_deref()).map(|e| 100.0 * symmetric_distance(t.point, e));
     let Some(s) = surface else {
         return Ok(Scored {
             label: None,
@@ -611,7 +612,12 @@ pub fn evaluate_model(model: &Model, test: &FeatureSet) -> Result<Evaluation> {
         table1: Vec::new(),
         test: vec![TestResult {
             group: "All (as trained)".into(),
-            trials: test_trials(&model.classifier, model.point.as_ref(), test, &model.garments)?,
+            trials: test_trials(
+                &model.classifier,
+                model.point.as_ref(),
+                test,
+                &model.garments,
+            )?,
         }],
         unseen_test_set: true,
         train_views: model.training.views,

@@ -175,11 +175,20 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 impl CategorySites {
     /// The sites and snap targets of garment `g` at `spacing_m` (no classifier yet).
-    pub fn of(g: &Garment, spacing_m: f64, panel_of: impl Fn([f64; 3]) -> Option<String>) -> Result<Self> {
+    pub fn of(
+        g: &Garment,
+        spacing_m: f64,
+        panel_of: impl Fn([f64; 3]) -> Option<String>,
+    ) -> Result<Self> {
         let s = Surface::new(g)?;
         let extent = s.extent;
-        let sites: Vec<[f64; 3]> = s.sites(spacing_m)?.into_iter().map(|v| s.point(v)).collect();
-        let (mut quarter, mut quarter_ids, mut quarter_panel) = (Vec::new(), Vec::new(), Vec::new());
+        let sites: Vec<[f64; 3]> = s
+            .sites(spacing_m)?
+            .into_iter()
+            .map(|v| s.point(v))
+            .collect();
+        let (mut quarter, mut quarter_ids, mut quarter_panel) =
+            (Vec::new(), Vec::new(), Vec::new());
         let mut panels: Vec<String> = Vec::new();
         for v in 0..s.vertex_count() as u32 {
             let p = s.point(v);
@@ -293,20 +302,28 @@ impl PointEstimator {
         if category.len() != n || site.len() != n {
             return Err(Error::InvalidParameter {
                 field: "point estimator training".into(),
-                value: format!("{n} views, {} categories, {} sites", category.len(), site.len()),
+                value: format!(
+                    "{n} views, {} categories, {} sites",
+                    category.len(),
+                    site.len()
+                ),
                 requirement: "one category and one site per view".into(),
             });
         }
         let models: Vec<Result<SiteModel>> = (0..categories.len() as u32)
             .into_par_iter()
             .map(|c| {
-                let rows: Vec<usize> =
-                    (0..n).filter(|&i| category[i] == c && site[i] > 0).collect();
+                let rows: Vec<usize> = (0..n)
+                    .filter(|&i| category[i] == c && site[i] > 0)
+                    .collect();
                 let yc: Vec<u32> = rows.iter().map(|&i| site[i]).collect();
                 if yc.is_empty() || yc.iter().all(|&s| s == yc[0]) {
                     return Ok(SiteModel::Constant(yc.first().copied().unwrap_or(1)));
                 }
-                let xc: Vec<f32> = rows.iter().flat_map(|&i| x.row(i).iter().copied()).collect();
+                let xc: Vec<f32> = rows
+                    .iter()
+                    .flat_map(|&i| x.row(i).iter().copied())
+                    .collect();
                 let mut svm = LinearSvm::new(config.svm.clone());
                 svm.fit(MatrixView::with_shape(&xc, rows.len(), d)?, &yc)?;
                 Ok(SiteModel::Svm(svm))
@@ -366,7 +383,10 @@ impl PointEstimator {
         }
         for (i, c) in self.categories.iter().enumerate() {
             let n = c.quarter.len();
-            if c.sites.is_empty() || n == 0 || c.quarter_ids.len() != n || c.quarter_panel.len() != n
+            if c.sites.is_empty()
+                || n == 0
+                || c.quarter_ids.len() != n
+                || c.quarter_panel.len() != n
             {
                 return Err(bad(format!("category {i}: empty or mismatched tables")));
             }
@@ -401,7 +421,7 @@ mod tests {
         let c = sites();
         let cfg = PointConfig::default();
         for s in [1u32, 3, c.sites.len() as u32] {
-            let e = c.estimate(&vec![s; 10], &cfg).unwrap();
+            let e = c.estimate(&[s; 10], &cfg).unwrap();
             assert!(dist(e.flat_xyz, c.sites[s as usize - 1]) < 1e-9, "site {s}");
             // Algorithm 1 prunes a share of the views on its first pass, whatever they say.
             assert!(!e.kept_sites.is_empty() && e.kept_sites.iter().all(|&k| k == s));

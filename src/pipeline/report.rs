@@ -152,10 +152,19 @@ fn error_row(d: &[Option<f64>]) -> String {
 /// the geodesic error's median, mean and shares within 5, 10, 15 cm, the flat-plane share
 /// within 15 cm beside it, and the uncertainty radius's coverage.
 fn point_distance_section(md: &mut String, model: &Model, ev: &Evaluation) {
-    let Some(r) = ev.test.iter().find(|r| r.group.starts_with("All")).or(ev.test.last()) else {
+    let Some(r) = ev
+        .test
+        .iter()
+        .find(|r| r.group.starts_with("All"))
+        .or(ev.test.last())
+    else {
         return;
     };
-    if !r.trials.iter().any(|t| t.label_geodesic_cm.is_some() || t.point_euclidean_cm.is_some()) {
+    if !r
+        .trials
+        .iter()
+        .any(|t| t.label_geodesic_cm.is_some() || t.point_euclidean_cm.is_some())
+    {
         return;
     }
     let _ = writeln!(
@@ -192,7 +201,11 @@ fn point_distance_section(md: &mut String, model: &Model, ev: &Evaluation) {
     let covered: Vec<bool> = r
         .trials
         .iter()
-        .filter_map(|t| t.point_radius_cm.zip(t.point_geodesic_cm).map(|(rad, d)| d <= rad))
+        .filter_map(|t| {
+            t.point_radius_cm
+                .zip(t.point_geodesic_cm)
+                .map(|(rad, d)| d <= rad)
+        })
         .collect();
     if let Some(radius) = r.trials.iter().find_map(|t| t.point_radius_cm) {
         let _ = writeln!(
@@ -232,7 +245,10 @@ pub fn write_report(
         ev.train_views
     );
     if let Some(f) = &ev.test_fingerprint {
-        let _ = writeln!(md, "- test data content (SHA-256 of its shards or truth file): `{f}`");
+        let _ = writeln!(
+            md,
+            "- test data content (SHA-256 of its shards or truth file): `{f}`"
+        );
     }
     let _ = writeln!(
         md,

@@ -283,7 +283,10 @@ pub fn select(
                     ch.point.site_spacing_m = h;
                     ch.validate()?;
                     let sites = garment_sites(&templates, &gen_cfg, &ch)?;
-                    points.push((Some(h), fit_point_estimator(&tr, &garments, sites, &gen_cfg, &ch)?));
+                    points.push((
+                        Some(h),
+                        fit_point_estimator(&tr, &garments, sites, &gen_cfg, &ch)?,
+                    ));
                 }
             }
             for &t in &grid.vote_threshold {

@@ -247,11 +247,7 @@ fn category_ids(garments: &[GarmentInfo]) -> BTreeMap<&str, u32> {
 
 /// The garment instance a shard's grasp was on: its `--garments` entry at the dataset's size
 /// and mesh resolution and the shard's proportions (`None` where the entry is not found).
-fn shard_instance(
-    ds: &Dataset,
-    garment: &str,
-    t: &GraspTruth,
-) -> Option<crate::surface::Instance> {
+fn shard_instance(ds: &Dataset, garment: &str, t: &GraspTruth) -> Option<crate::surface::Instance> {
     let cfg = dataset_config(ds);
     let spec = cfg.garments.iter().find(|s| {
         if is_garment_file(s) {
@@ -672,8 +668,7 @@ pub fn fit_point_estimator(
     let category: Vec<u32> = fs.meta.iter().map(|m| m.category).collect();
     let mut pc = cfg.point.clone();
     pc.svm.seed = cfg.seed;
-    let mut est =
-        super::point::PointEstimator::fit(pc, sites, fs.matrix()?, &category, &classes)?;
+    let mut est = super::point::PointEstimator::fit(pc, sites, fs.matrix()?, &category, &classes)?;
     est.size = gen_cfg.size;
     est.edge_length = gen_cfg.edge_length;
     Ok(Some(est))

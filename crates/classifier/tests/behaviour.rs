@@ -414,9 +414,12 @@ fn label_zero_images_train_layer1_only() {
     let (xtr, d, ctr, ltr, xte, _, _, geometry) = garments();
     let n = ctr.len();
     // Every third image loses its label.
-    let masked: Vec<u32> = (0..n).map(|i| if i % 3 == 0 { 0 } else { ltr[i] }).collect();
+    let masked: Vec<u32> = (0..n)
+        .map(|i| if i % 3 == 0 { 0 } else { ltr[i] })
+        .collect();
     let mut clf = TwoLayerClassifier::new(TwoLayerConfig::default());
-    clf.fit(view(&xtr, d), &ctr, &masked, geometry.clone()).unwrap();
+    clf.fit(view(&xtr, d), &ctr, &masked, geometry.clone())
+        .unwrap();
     // Layer 2 of category 0 equals a linear SVM fitted on that category's labelled images.
     let rows: Vec<usize> = (0..n).filter(|&i| ctr[i] == 0 && masked[i] > 0).collect();
     let x0: Vec<f32> = rows
@@ -429,12 +432,15 @@ fn label_zero_images_train_layer1_only() {
     assert_eq!(clf.layer2(0).unwrap(), &own);
     // Layer 1 saw every image: the same as with the labels intact.
     let mut full = TwoLayerClassifier::new(TwoLayerConfig::default());
-    full.fit(view(&xtr, d), &ctr, &ltr, geometry.clone()).unwrap();
+    full.fit(view(&xtr, d), &ctr, &ltr, geometry.clone())
+        .unwrap();
     assert_eq!(clf.layer1(), full.layer1());
     let dec = clf.predict_group(view(&xte[..4 * d], d)).unwrap();
     assert!(dec.image_labels.iter().all(|&l| l > 0));
     // No labelled image of category 1 at all.
-    let none: Vec<u32> = (0..n).map(|i| if ctr[i] == 1 { 0 } else { ltr[i] }).collect();
+    let none: Vec<u32> = (0..n)
+        .map(|i| if ctr[i] == 1 { 0 } else { ltr[i] })
+        .collect();
     let e = TwoLayerClassifier::new(TwoLayerConfig::default())
         .fit(view(&xtr, d), &ctr, &none, geometry)
         .unwrap_err();

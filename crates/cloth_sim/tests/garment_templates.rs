@@ -659,7 +659,11 @@ fn panel_at_finds_each_labels_own_panel() {
             let found = cloth_sim::garment::panels_at(g.category, &cfg, p, 0.03);
             let (want, _) = l.panel.clone().unwrap();
             assert!(found.contains(&want), "{name} label {}: {found:?}", l.id);
-            assert!(found.len() <= 2 || found[..2].contains(&want), "{name} {}: {found:?}", l.id);
+            assert!(
+                found.len() <= 2 || found[..2].contains(&want),
+                "{name} {}: {found:?}",
+                l.id
+            );
         }
         let far = cloth_sim::garment::panel_at(g.category, &cfg, [5.0, 5.0, 0.0], 0.03);
         assert_eq!(far, None);
