@@ -37,15 +37,16 @@ pub(super) fn limit_stretch(
             return (false, false);
         }
         // Along the edge's direction at the substep's start (module docs of `solver`,
-        // "Momentum"), far enough to land on the limit to first order; an edge turned by more
-        // than a right angle within the substep is left for the next pass.
+        // "Momentum"), far enough to land on the limit to first order; along the current one
+        // if the edge turned by more than 60° within the substep.
+        let l = l2.sqrt();
         let dn = prev[j] - prev[i];
         let cos = d.dot(dn);
-        if cos <= 0.0 {
-            return (false, true);
-        }
-        let l = l2.sqrt();
-        let g = dn * ((l - c.limit) * l / cos);
+        let g = if cos > 0.0 && 4.0 * cos * cos >= l2 * dn.length_squared() {
+            dn * ((l - c.limit) * l / cos)
+        } else {
+            d * ((l - c.limit) / l)
+        };
         x[i] += g * c.ri;
         x[j] -= g * (1.0 - c.ri);
         (true, l > c.limit * (1.0 + LIMIT_TOL))

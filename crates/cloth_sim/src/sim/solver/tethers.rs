@@ -19,14 +19,17 @@ pub(super) fn project_tethers(tethers: &[Tether], prev: &[DVec3], x: &mut [DVec3
         let d = x[i] - x[a];
         let l2 = d.length_squared();
         if l2 > t.length * t.length {
+            let l = l2.sqrt();
             let dn = prev[i] - prev[a];
             let cos = d.dot(dn);
-            if cos <= 0.0 {
-                continue;
+            // Along the substep-start direction, far enough to land on the length to first
+            // order; along the current one if the tether turned by more than 60° within the
+            // substep (then the first-order step would overshoot).
+            if cos > 0.0 && 4.0 * cos * cos >= l2 * dn.length_squared() {
+                x[i] -= dn * ((l - t.length) * l / cos);
+            } else {
+                x[i] -= d * ((l - t.length) / l);
             }
-            let l = l2.sqrt();
-            // Along the substep-start direction, far enough to land on the length to first order.
-            x[i] -= dn * ((l - t.length) * l / cos);
         }
     }
 }
