@@ -258,12 +258,11 @@ fn the_gripper_acts_by_impulses_in_its_friction_cones() {
     let y = probe.project(Family::Gripper, &c.x0, &c.x, f64::INFINITY);
     let mu = probe.friction();
     let mut checked = 0;
-    for (k, &(i, n)) in normals.iter().enumerate() {
+    for &(i, n) in &normals {
         // One contact per vertex: its impulse alone moved the vertex.
         if normals.iter().filter(|(j, _)| *j == i).count() > 1 {
             continue;
         }
-        let _ = k;
         let d = y[i as usize] - c.x[i as usize];
         let normal = d.dot(n);
         let tangential = (d - n * normal).length();
