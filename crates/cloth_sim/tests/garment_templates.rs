@@ -644,8 +644,8 @@ fn invalid_field(e: &Error) -> &str {
 }
 
 /// Every label's vertex lies on the panel its site was defined on (the flat layout is the
-/// panels' own coordinates, each layer at its own z) — the only one, or one of the two a seam
-/// joins.
+/// panels' own coordinates, each layer at its own z) — the only one, or one of those its seam
+/// (or the corner where seams meet) joins.
 #[test]
 fn panel_at_finds_each_labels_own_panel() {
     for name in ["sweater", "jeans", "shorts", "tshirt", "towel"] {
@@ -659,11 +659,6 @@ fn panel_at_finds_each_labels_own_panel() {
             let found = cloth_sim::garment::panels_at(g.category, &cfg, p, 0.03);
             let (want, _) = l.panel.clone().unwrap();
             assert!(found.contains(&want), "{name} label {}: {found:?}", l.id);
-            assert!(
-                found.len() <= 2 || found[..2].contains(&want),
-                "{name} {}: {found:?}",
-                l.id
-            );
         }
         let far = cloth_sim::garment::panel_at(g.category, &cfg, [5.0, 5.0, 0.0], 0.03);
         assert_eq!(far, None);
