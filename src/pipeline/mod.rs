@@ -15,6 +15,8 @@
 //!   writes a Markdown report ([`report`], [`plot`]).
 //! * [`recognize`]: depth images (`.npy`, PNG16, a directory, an MCAP topic — [`input`]) → the
 //!   category, grasp label, its flat-garment coordinates and the vote share.
+//! * [`point`]: the grasp point estimator — a point of the whole garment from grasp sites
+//!   over every quarter, beside the paper's label classifier (beyond the paper).
 //! * [`range`]: what training saw of the garments' size and shape; outside it, recognition
 //!   answers "no garment" instead of a category.
 //! * [`external`]: test sets from outside drape (`truth.json` + depth frames), scored like a

@@ -425,7 +425,7 @@ pub fn write_report(
     );
     let _ = writeln!(
         md,
-        "Fraction of a garment's test grasps whose predicted grasp point (the model's `{}` estimate) lies within the tolerance (flat-garment distance) of the true one; discarded or mis-categorised grasps count as failures. Paper: about 70 % within 15 cm.\n",
+        "Fraction of a garment's test grasps whose predicted grasp point (the model's `{}` estimate) lies within the tolerance of the true one — along the cloth (geodesic) where the test set says on which garment each grasp was, else in the flat garment's plane; discarded or mis-categorised grasps count as failures. Paper: about 70 % within 15 cm.\n",
         model.config.grasp_estimate.name()
     );
     let _ = writeln!(md, "![Fig. 7](fig7.png)\n\nNumbers: `fig7.csv`.\n");

@@ -354,7 +354,7 @@ pub fn select(
 /// The selection as a Markdown table.
 pub fn markdown(sel: &Selection, train: &Path, validation: &[PathBuf]) -> String {
     let mut s = format!(
-        "# Hyperparameters chosen on the validation set\n\n- training set: `{}`\n- validation: `{}`\n- score: mean over garments of the fraction of validation grasps within 15 cm (discarded and mis-categorised grasps fail); ties: accuracy, then fewer discards, then the grid's order; the grasp estimate is the predicted label's point or (continuous) Algorithm 1's mean of the labels it kept\n\n| λ | metric weight | vote threshold | grasp estimate | within 15 cm | accuracy (decided) | discarded |\n|---|---|---|---|---|---|---|\n",
+        "# Hyperparameters chosen on the validation set\n\n- training set: `{}`\n- validation: `{}`\n- score: mean over garments of the fraction of validation grasps within 15 cm, along the cloth where the set says on which garment each grasp was (discarded and mis-categorised grasps fail); ties: accuracy, then fewer discards, then the grid's order; the grasp estimate is the predicted label's point, (continuous) Algorithm 1's mean of the labels it kept, or (point) the grasp point estimator's point at its site spacing\n\n| λ | metric weight | vote threshold | grasp estimate | within 15 cm | accuracy (decided) | discarded |\n|---|---|---|---|---|---|---|\n",
         train.display(),
         validation
             .iter()
