@@ -1,12 +1,10 @@
 //! Test fixtures (feature `testing`, off by default): simple generated cloths for tests,
 //! benches and the MuJoCo comparison — a rectangular grid, a narrow strip, and a closed
 //! two-layer "pillowcase" (a tube sewn shut along the bottom, open at the top) that exercises
-//! self-collision between layers like a real garment — and a [`Probe`] that projects one of
-//! the step's constraint families alone, for the tests of each family's momentum balance.
+//! self-collision between layers like a real garment.
 
 use crate::garment::{Category, Garment, GeometryTable, GraspLabel, Size};
 use crate::material::Material;
-pub use crate::sim::probe::{Family, Probe};
 
 /// A `nx × ny`-vertex grid of `width × height` metres in the z = 0 plane, corner at the origin,
 /// triangulated with alternating diagonals (no preferred shear direction). Vertex (i, j) is

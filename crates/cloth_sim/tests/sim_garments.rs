@@ -14,12 +14,7 @@ use cloth_sim::sim::{self, DrapeConfig, metrics};
 /// At rest within the material's locking strain, the centre of mass within 1 cm of straight
 /// below the hold, and no layer through another.
 fn assert_at_rest_apart(name: &str, label: u32, g: &garment::Garment, d: &sim::Drape) {
-    assert_at_rest_within(name, label, g, d, 0.01);
-    assert_apart(name, label, d);
-}
-
-/// No layer through another.
-fn assert_apart(name: &str, label: u32, d: &sim::Drape) {
+    assert_at_rest(name, label, g, d);
     let bad = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
     assert!(
         bad.is_empty(),
@@ -32,17 +27,6 @@ fn assert_apart(name: &str, label: u32, d: &sim::Drape) {
 /// At rest within the material's locking strain, the centre of mass within 1 cm of straight
 /// below the hold.
 fn assert_at_rest(name: &str, label: u32, g: &garment::Garment, d: &sim::Drape) {
-    assert_at_rest_within(name, label, g, d, 0.01);
-}
-
-/// [`assert_at_rest`] with the centre of mass within `off_max` (m) of straight below the hold.
-fn assert_at_rest_within(
-    name: &str,
-    label: u32,
-    g: &garment::Garment,
-    d: &sim::Drape,
-    off_max: f64,
-) {
     let s = &d.stats;
     assert!(s.rest_reached, "{name} label {label}: {s:?}");
     // The strain limit holds: no edge ends past the material's locking strain.
@@ -54,10 +38,7 @@ fn assert_at_rest_within(
     );
     let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
     let off = (com[0] * com[0] + com[1] * com[1]).sqrt();
-    assert!(
-        off < off_max,
-        "{name} label {label}: centre of mass {com:?}"
-    );
+    assert!(off < 0.01, "{name} label {label}: centre of mass {com:?}");
 }
 
 /// The default drape at `labels`; those in `folds` are known to end with layers crossing in a
@@ -105,29 +86,23 @@ fn check(name: &str, labels: &[u32], folds: &[u32]) {
     }
 }
 
-/// Which holds end with layers crossing in a fold moved with the torque-free solver (every
-/// family free of moment about the substep's start, contacts with a couple): sweater 12 ends
-/// with 4 crossing pairs, jeans 20 with 4 and shorts 13 with 6, none within 6 cm of the jaws,
-/// and none of the three with every edge in pairs; over all holds at 3 cm the share with
-/// crossings stayed (sweaters 35 → 37 of 50, shorts 6 → 7 of 25).
 #[test]
 fn sim_sweater_hangs_physically() {
-    check("sweater", &[1, 12], &[12]);
+    check("sweater", &[1, 12], &[]);
 }
 
 /// Jeans 21 ends with 8 crossing pairs in two folds, 1 and 10 cm from the fingers, since the
 /// gripper is projected before the layers (none before; at 3 cm 62 of the 115 default holds
 /// end with some, 59 before): with every edge in pairs it ends with none
-/// (`sim_all_edge_pairs_keep_the_layers_apart`). Jeans 20: see the sweater's test.
+/// (`sim_all_edge_pairs_keep_the_layers_apart`).
 #[test]
 fn sim_jeans_hang_physically() {
-    check("jeans", &[1, 20, 21], &[20, 21]);
+    check("jeans", &[1, 20, 21], &[21]);
 }
 
-/// Shorts 13: see the sweater's test.
 #[test]
 fn sim_shorts_hang_physically() {
-    check("shorts", &[1, 10, 13], &[13]);
+    check("shorts", &[1, 10, 13], &[]);
 }
 
 /// Where cloth bunches against a finger, the gripper and the layers' thickness cannot both be
@@ -156,13 +131,9 @@ fn sim_all_edge_pairs_keep_the_layers_apart() {
         all_edge_pairs: true,
         ..DrapeConfig::default()
     };
-    // Sweater 28, held in the middle of its front with its upper half fallen over the fingers,
-    // ends with its centre of mass 10.1 mm off the hold along the jaw axis, towards a finger
-    // (1.7 mm before the torque-free solver): within 12 mm.
-    for (name, label, off_max) in [("sweater", 28, 0.012), ("jeans", 21, 0.01)] {
+    for (name, label) in [("sweater", 28), ("jeans", 21)] {
         let g = garment::template(name, Size::M, 0.03).unwrap();
         let d = sim::drape(&g, label, &Gripper::default_two_finger(), &cfg).unwrap();
-        assert_at_rest_within(name, label, &g, &d, off_max);
-        assert_apart(name, label, &d);
+        assert_at_rest_apart(name, label, &g, &d);
     }
 }

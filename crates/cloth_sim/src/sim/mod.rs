@@ -96,8 +96,6 @@ mod start;
 pub use config::{DrapeConfig, InitialState, Rotation};
 pub use results::{Drape, DrapeStats, Energy, FreeStep, StepInfo};
 pub use simulation::{Simulation, StepOutcome};
-#[cfg(any(test, feature = "testing"))]
-pub(crate) use solver::probe;
 pub use start::Hold;
 
 use crate::error::{Error, Result};
@@ -110,9 +108,7 @@ use glam::DVec3;
 /// for the same garment, hold, configuration and seed). Datasets record it, so that resuming
 /// one refuses to mix drapes of two revisions. 9: the gripper's contacts are projected before
 /// the layers'. (A tilted gripper is new, not a change: untilted drapes keep their bits.)
-/// 10: every constraint family torque-free (linearised at the substep's start, contacts with a
-/// couple cancelling their moment, the travel cap giving back what it takes).
-pub const SOLVER_REVISION: u32 = 10;
+pub const SOLVER_REVISION: u32 = 9;
 
 /// Drapes `garment` held at grasp point label `label_id` (1-based).
 pub fn drape(

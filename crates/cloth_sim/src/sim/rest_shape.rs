@@ -41,17 +41,6 @@ pub fn v3(p: [f32; 3]) -> DVec3 {
 #[inline]
 pub fn dihedral(x: [DVec3; 4]) -> Option<(f64, [DVec3; 4])> {
     let e = x[1] - x[0];
-    let na = e.cross(x[2] - x[0]);
-    let nb = (x[3] - x[0]).cross(e);
-    let g = dihedral_gradient(x)?;
-    let theta = (na.cross(nb).dot(e) / e.length()).atan2(na.dot(nb));
-    Some((theta, g))
-}
-
-/// The gradient of the dihedral angle of [`dihedral`] alone (no angle: no `atan2`).
-#[inline]
-pub fn dihedral_gradient(x: [DVec3; 4]) -> Option<[DVec3; 4]> {
-    let e = x[1] - x[0];
     let el2 = e.length_squared();
     if el2 < 1e-24 {
         return None;
@@ -64,6 +53,7 @@ pub fn dihedral_gradient(x: [DVec3; 4]) -> Option<[DVec3; 4]> {
     if la2 < 1e-30 || lb2 < 1e-30 {
         return None;
     }
+    let theta = (na.cross(nb).dot(e) / el).atan2(na.dot(nb));
     // −n̂A/hA = −nA·el/|nA|² since |nA| = el·hA.
     let g2 = -na * (el / la2);
     let g3 = -nb * (el / lb2);
@@ -71,7 +61,7 @@ pub fn dihedral_gradient(x: [DVec3; 4]) -> Option<[DVec3; 4]> {
     let u3 = (x[3] - x[0]).dot(e) / el2;
     let g1 = -(g2 * u2 + g3 * u3);
     let g0 = -(g2 * (1.0 - u2) + g3 * (1.0 - u3));
-    Some([g0, g1, g2, g3])
+    Some((theta, [g0, g1, g2, g3]))
 }
 
 /// Wraps an angle difference into (−π, π].

@@ -1,12 +1,9 @@
 //! Bending. Hinges flat at rest use the isometric model (Bergou et al. 2006), `C = Σₖ Kₖ xₖ`;
 //! hinges folded at rest (the seams where two layers meet) `C = θ − θ₀` on the signed dihedral
-//! angle. Both correct along their gradient at the substep's start x₀ (module docs of
-//! `solver`, "Momentum"): a flat hinge removes the part of `C(x)` along `C(x₀)` (corrections
-//! `−wₖKₖ u` have the moment `−C(x₀) × u` about x₀, zero only for `u ∥ C(x₀)`), a folded one
-//! moves along the dihedral gradient at x₀.
+//! angle.
 
 use super::Constraints;
-use crate::sim::rest_shape::{RestShape, dihedral, dihedral_gradient, wrap_angle};
+use crate::sim::rest_shape::{RestShape, dihedral, wrap_angle};
 use glam::DVec3;
 
 /// An isometric bending constraint: `C = Σ K x`, `Δxₖ = −coefₖ C`.
@@ -102,17 +99,10 @@ pub(super) fn build(
 }
 
 #[inline(never)]
-pub(super) fn project_bending(cons: &Constraints, w: &[f64], prev: &[DVec3], x: &mut [DVec3]) {
+pub(super) fn project_bending(cons: &Constraints, w: &[f64], x: &mut [DVec3]) {
     for c in &cons.flat {
         let [a, b, cc, d] = c.v.map(|v| v as usize);
         let cv = x[a] * c.k[0] + x[b] * c.k[1] + x[cc] * c.k[2] + x[d] * c.k[3];
-        let cn = prev[a] * c.k[0] + prev[b] * c.k[1] + prev[cc] * c.k[2] + prev[d] * c.k[3];
-        let cn2 = cn.length_squared();
-        let cv = if cn2 > 0.0 {
-            cn * (cn.dot(cv) / cn2)
-        } else {
-            cv
-        };
         x[a] -= cv * c.coef[0];
         x[b] -= cv * c.coef[1];
         x[cc] -= cv * c.coef[2];
@@ -121,10 +111,7 @@ pub(super) fn project_bending(cons: &Constraints, w: &[f64], prev: &[DVec3], x: 
     for c in &cons.fold {
         let idx = c.v.map(|v| v as usize);
         let ws = idx.map(|v| w[v]);
-        let Some((theta, _)) = dihedral(idx.map(|v| x[v])) else {
-            continue;
-        };
-        let Some(g) = dihedral_gradient(idx.map(|v| prev[v])) else {
+        let Some((theta, g)) = dihedral(idx.map(|v| x[v])) else {
             continue;
         };
         let cval = wrap_angle(theta - c.rest);

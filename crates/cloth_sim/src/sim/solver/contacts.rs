@@ -1,6 +1,5 @@
 //! Vertex–triangle self-collision contacts, linearised once per step, with Coulomb friction.
 
-use super::moment::couple;
 use crate::sim::collision::{Pair, closest_on_triangle};
 use glam::DVec3;
 
@@ -11,12 +10,9 @@ pub struct Contact {
     b: [f64; 3],
     n: DVec3,
     thick: f64,
-    /// Correction factors `w_p/D` and `wₖbₖ/D`, `D = w_p + Σ bₖ² wₖ`, and `1/D`.
+    /// Correction factors `w_p/D` and `wₖbₖ/D`, `D = w_p + Σ bₖ² wₖ`.
     cp: f64,
     ct: [f64; 3],
-    inv_d: f64,
-    /// The triangle's inverse masses.
-    wt: [f64; 3],
 }
 
 /// Linearises the step's vertex–triangle pairs at the current positions. Pairs whose vertex
@@ -92,22 +88,10 @@ pub fn linearise_contacts(
                 w[b] * bw[1] / denom,
                 w[c] * bw[2] / denom,
             ],
-            inv_d: 1.0 / denom,
-            wt: [w[a], w[b], w[c]],
         });
     }
 }
 
-/// Each contact pushes its vertex along the normal `n` frozen for the step, away from the
-/// triangle's point `b` (the closest at the step's start), with Coulomb friction on the slip of
-/// this substep. The vertex and that point lie apart by the thickness along `n` and by however
-/// far the vertex has slid since the step's start across it, so the pair of impulses has a
-/// moment (the friction's alone is about thickness × slip); a couple on the triangle cancels
-/// it, taken about the substep's start positions (module docs of `solver`, "Momentum").
-/// (Letting the measuring point follow the vertex instead, or moving the reaction to where the
-/// line of the vertex's impulse meets the triangle, left no moment either but kept garments
-/// creeping at the gripper: shorts 10 drifted 0.3–2.8 mm in the second after rest, against
-/// 0.09 mm with the couple.)
 #[inline(never)]
 pub(super) fn project_contacts(
     contacts: &[Contact],
@@ -115,6 +99,7 @@ pub(super) fn project_contacts(
     prev: &[DVec3],
     x: &mut [DVec3],
 ) {
+    // Friction acts on the slip of this substep.
     for c in contacts {
         let pi = c.p as usize;
         let [a, b, cc] = c.t.map(|v| v as usize);
@@ -125,9 +110,8 @@ pub(super) fn project_contacts(
         }
         let depth = c.thick - dist;
         let mut corr = c.n * depth;
-        let tri = [prev[a], prev[b], prev[cc]];
-        let qp = tri[0] * c.b[0] + tri[1] * c.b[1] + tri[2] * c.b[2];
         if friction > 0.0 {
+            let qp = prev[a] * c.b[0] + prev[b] * c.b[1] + prev[cc] * c.b[2];
             let rel = (x[pi] - prev[pi]) - (q - qp);
             let slip = rel - c.n * c.n.dot(rel);
             let sl = slip.length();
@@ -138,11 +122,5 @@ pub(super) fn project_contacts(
         x[a] -= corr * c.ct[0];
         x[b] -= corr * c.ct[1];
         x[cc] -= corr * c.ct[2];
-        // The impulses are ±corr/D at the vertex and at b; their moment is cancelled.
-        if let Some(f) = couple(tri, (corr * c.inv_d).cross(prev[pi] - qp)) {
-            x[a] += f[0] * c.wt[0];
-            x[b] += f[1] * c.wt[1];
-            x[cc] += f[2] * c.wt[2];
-        }
     }
 }

@@ -1,6 +1,5 @@
 //! Edge–edge self-collision pairs: the closest points of two edges kept `thickness` apart.
 
-use super::moment::couple;
 use crate::sim::collision::{EdgePair, closest_segments, near_parallel};
 use glam::DVec3;
 
@@ -67,7 +66,6 @@ pub(super) fn project_edge_pairs(
     edge_pairs: &mut [EdgePair],
     thickness: &[f64],
     w: &[f64],
-    prev: &[DVec3],
     x: &mut [DVec3],
 ) {
     for ep in edge_pairs.iter_mut() {
@@ -97,16 +95,6 @@ pub(super) fn project_edge_pairs(
         let dl = -(d - thick) / denom;
         for m in 0..4 {
             x[idx[m]] += nv * (w[idx[m]] * wts[m] * dl);
-        }
-        // The impulses ±nv·dl act at the closest points, which lay off the line along nv at
-        // the substep's start: a couple on the four ends cancels their moment (module docs of
-        // `solver`, "Momentum").
-        let ends = idx.map(|v| prev[v]);
-        let arm = (0..4).map(|m| ends[m] * wts[m]).sum::<DVec3>();
-        if let Some(f) = couple(ends, nv.cross(arm) * dl) {
-            for m in 0..4 {
-                x[idx[m]] += f[m] * w[idx[m]];
-            }
         }
     }
 }

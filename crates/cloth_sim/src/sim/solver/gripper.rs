@@ -8,9 +8,9 @@ use parry3d::shape::SharedShape;
 /// A cloth vertex near a gripper surface, linearised for one step: `n·(x − q) ≥ gap`, with
 /// `q` the closest surface point and `n` the outward normal there.
 pub struct GripperContact {
-    pub(super) vertex: u32,
+    vertex: u32,
     q: DVec3,
-    pub(super) n: DVec3,
+    n: DVec3,
 }
 
 /// The step's gripper contacts: every free vertex in `near` whose distance to a collision

@@ -20,33 +20,19 @@ use glam::DVec3;
 /// have not moved since is within it still, so skipping it changes no bit of the result, and a
 /// repeated pass costs the few hundred edges around the locked chain instead of all of them.
 #[inline(never)]
-pub(super) fn limit_stretch(
-    cons: &Constraints,
-    sc: &mut LimitScratch,
-    prev: &[DVec3],
-    x: &mut [DVec3],
-) {
+pub(super) fn limit_stretch(cons: &Constraints, sc: &mut LimitScratch, x: &mut [DVec3]) {
     /// Projects the edge onto its locking length if it is past it: (moved, past the limit by
     /// more than the tolerance).
     #[inline]
-    fn project(c: &Stretch, prev: &[DVec3], x: &mut [DVec3]) -> (bool, bool) {
+    fn project(c: &Stretch, x: &mut [DVec3]) -> (bool, bool) {
         let (i, j) = (c.i as usize, c.j as usize);
         let d = x[j] - x[i];
         let l2 = d.length_squared();
         if l2 <= c.limit * c.limit {
             return (false, false);
         }
-        // Along the edge's direction at the substep's start (module docs of `solver`,
-        // "Momentum"), far enough to land on the limit to first order; along the current one
-        // if the edge turned by more than 60° within the substep.
         let l = l2.sqrt();
-        let dn = prev[j] - prev[i];
-        let cos = d.dot(dn);
-        let g = if cos > 0.0 && 4.0 * cos * cos >= l2 * dn.length_squared() {
-            dn * ((l - c.limit) * l / cos)
-        } else {
-            d * ((l - c.limit) / l)
-        };
+        let g = d * ((l - c.limit) / l);
         x[i] += g * c.ri;
         x[j] -= g * (1.0 - c.ri);
         (true, l > c.limit * (1.0 + LIMIT_TOL))
@@ -85,7 +71,7 @@ pub(super) fn limit_stretch(
                 }
                 cur[wi] = word & (word - 1);
                 let k = wi * 64 + word.trailing_zeros() as usize;
-                let (moved, past) = project(&cons.stretch[k], prev, x);
+                let (moved, past) = project(&cons.stretch[k], x);
                 if moved {
                     disturb(cons, k, k, cur, next);
                 }
@@ -99,7 +85,7 @@ pub(super) fn limit_stretch(
         }
         for _ in 0..LIMIT_SWEEPS {
             for &k in locked.iter() {
-                if project(&cons.stretch[k as usize], prev, x).0 {
+                if project(&cons.stretch[k as usize], x).0 {
                     // Outside a pass: every disturbed edge waits for the next one.
                     disturb(cons, k as usize, usize::MAX, cur, next);
                 }

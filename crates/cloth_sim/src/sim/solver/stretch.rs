@@ -1,7 +1,5 @@
 //! Stretch: `C = |xᵢ − xⱼ| − L` on every edge, compliance α_e, swept from the hold outwards
-//! and back; corrected along the edge's direction at the substep's start, so that the pair
-//! of corrections has no moment about the positions the velocity is measured from (module
-//! docs of `solver`, "Momentum").
+//! and back.
 
 use crate::sim::rest_shape::RestShape;
 use glam::DVec3;
@@ -49,26 +47,24 @@ pub(super) fn build(topo: &RestShape, w: &[f64], inv_h2: f64, strain_limit: f64)
 /// `μ² − 2τμ + τ = 0` has |μ|² = τ < 1: those modes decay. Alternating the direction from
 /// one substep to the next instead leaves a slow creep that never reaches rest.
 #[inline(never)]
-pub(super) fn project_stretch(cons: &[Stretch], prev: &[DVec3], x: &mut [DVec3]) {
+pub(super) fn project_stretch(cons: &[Stretch], x: &mut [DVec3]) {
     #[inline(always)]
-    fn project(c: &Stretch, prev: &[DVec3], x: &mut [DVec3]) {
+    fn project(c: &Stretch, x: &mut [DVec3]) {
         let (i, j) = (c.i as usize, c.j as usize);
         let d = x[j] - x[i];
         let l2 = d.length_squared();
-        let dn = prev[j] - prev[i];
-        let ln2 = dn.length_squared();
-        if l2 < 1e-24 || ln2 < 1e-24 {
+        if l2 < 1e-24 {
             return;
         }
         let l = l2.sqrt();
-        let g = dn * (c.k * (l - c.rest) / ln2.sqrt());
+        let g = d * (c.k * (l - c.rest) / l);
         x[i] += g * c.ri;
         x[j] -= g * (1.0 - c.ri);
     }
     for c in cons {
-        project(c, prev, x);
+        project(c, x);
     }
     for c in cons.iter().rev() {
-        project(c, prev, x);
+        project(c, x);
     }
 }
