@@ -17,7 +17,7 @@ use std::time::Instant;
 
 /// The demo's grasp-site spacing, millimetres: coarser than the paper-scale experiment's 8 cm,
 /// so that the demo stays a few minutes long.
-pub const DEMO_SITE_SPACING_MM: u32 = 150;
+pub const DEMO_SITE_SPACING_MM: u32 = 250;
 
 /// What the demo makes, and where.
 #[derive(Clone, Debug, PartialEq)]
