@@ -232,6 +232,14 @@ pub fn select(
     let garments = dataset_garments(&ds)?;
     let templates = dataset_templates(&ds)?;
     let gen_cfg = dataset_config(&ds);
+    // The grasp sites depend on the spacing alone: built once per spacing, not per candidate.
+    let mut site_sets = Vec::new();
+    let with_point = grid.estimate.contains(&Estimate::Point) && base.point.enabled;
+    for &h in grid.site_spacing.iter().filter(|_| with_point) {
+        let mut ch = base.clone();
+        ch.point.site_spacing_m = h;
+        site_sets.push(garment_sites(&templates, &gen_cfg, &ch)?);
+    }
     let m = super::METRIC_DIMS;
     let mut candidates = Vec::new();
     let mut configs = Vec::new();
@@ -278,11 +286,11 @@ pub fn select(
             let mut points = vec![(None, None)];
             if grid.estimate.contains(&Estimate::Point) && cw.point.enabled {
                 points.clear();
-                for &h in &grid.site_spacing {
+                for (&h, sites) in grid.site_spacing.iter().zip(&site_sets) {
                     let mut ch = cw.clone();
                     ch.point.site_spacing_m = h;
                     ch.validate()?;
-                    let sites = garment_sites(&templates, &gen_cfg, &ch)?;
+                    let sites = sites.clone();
                     points.push((
                         Some(h),
                         fit_point_estimator(&tr, &garments, sites, &gen_cfg, &ch)?,
