@@ -361,8 +361,19 @@ pub fn make_shard_at(
     let var = &cfg.variation;
     let mut rng =
         rand_chacha::ChaCha8Rng::seed_from_u64(fnv(&[b"variation", &cfg.seed.to_le_bytes(), &key]));
-    // Draws in a fixed order: garment, pose, grasp, capture, sensor.
-    let (proportions, bend_factor) = var.sample_garment(&mut rng);
+    // Draws in a fixed order: garment, family, cloth, pose, grasp, capture, sensor (the
+    // family and the cloth draw nothing where they do not vary: older datasets keep their
+    // bytes).
+    let (basic, bend_factor) = var.sample_garment(&mut rng);
+    let family = if is_garment_file(spec) {
+        None
+    } else {
+        var.sample_family(garment.category, &mut rng)?
+    };
+    let proportions = match &family {
+        Some((_, p)) => basic.then(p),
+        None => basic,
+    };
     let instance = if proportions != Default::default() && !is_garment_file(spec) {
         load_garment(spec, cfg, &proportions)?
     } else {
@@ -376,6 +387,10 @@ pub fn make_shard_at(
     };
     let mut g = perturbed(&instance, cfg, material_key);
     g.material.bend_compliance /= bend_factor;
+    let cloth = var.sample_cloth(g.category, &g.material, cfg.drape.thickness, &mut rng)?;
+    if let Some(c) = &cloth {
+        g.material = c.material.clone();
+    }
     let pose = var.sample_pose(&mut rng);
     let (start_roll_deg, yaw_deg) = (pose.start_roll_deg, pose.yaw_deg);
     let (vertex, other_layer, label) = match id.grasp {
@@ -429,6 +444,9 @@ pub fn make_shard_at(
             };
             cloth_sim::garment::panel_at(g.category, &tc, point, cfg.edge_length as f64)
         },
+        family: family.map(|(d, _)| d),
+        size: Some(instance.size.nearest(proportions.grade)),
+        cloth: cloth.clone(),
         instance: None,
     };
     let drape_cfg = sim::DrapeConfig {
@@ -438,6 +456,7 @@ pub fn make_shard_at(
         start_curl_axis_deg: pose.start_curl_axis_deg,
         gripper_tilt_deg: pose.tilt_deg,
         gripper_tilt_axis_deg: pose.tilt_axis_deg,
+        thickness: cloth.as_ref().map_or(cfg.drape.thickness, |c| c.thickness),
         ..cfg.drape.clone()
     };
     stage("drape");
@@ -591,8 +610,8 @@ pub fn code_version() -> String {
 /// 5: the gripper's tilt (the presets tilt it). 6: each shard records the file it was made as
 /// and its configuration's digest (what a resumed run checks it against), and its grasp truth
 /// the grasp point's layer, panel and place on its garment (and, for `--grasps dense`, its
-/// site).
-pub const GENERATOR_REVISION: u32 = 6;
+/// site). 7: the garment's family point, its cloth and its size in the grasp truth.
+pub const GENERATOR_REVISION: u32 = 7;
 
 /// Whether `out` holds a dataset begun by a build whose drapes differ (another
 /// [`code_version`]), which [`generate`] refuses to resume unless forced.

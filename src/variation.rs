@@ -17,8 +17,18 @@
 //!   a pile does not lie flat) with a curvature uniform in ±`start_curl` along a direction
 //!   uniform in the garment's plane ([`cloth_sim::sim::DrapeConfig::start_curl`]), and the
 //!   drape's jitter seeded.
-//! * **garment** — each of the four [`Proportions`] factors uniform in 1 ± `proportions`;
-//!   bending stiffness scaled by a log-uniform factor in [1/`bend_range`, `bend_range`].
+//! * **garment** — a point of the category's garment family
+//!   ([`cloth_sim::garment::family`]: size XS–XL, fit, sleeve or leg length and width,
+//!   shoulder, neck, armhole, rise, waist, hem): each cube coordinate uniform in
+//!   ±`family`; with probability `held_out` instead in the shell `family` < |u| ≤ 1 in every
+//!   coordinate — a garment outside every range a training set drawn with the same box saw.
+//!   Older knobs beside it: each of the four basic [`Proportions`] factors uniform in
+//!   1 ± `proportions`, bending stiffness scaled by a log-uniform factor in
+//!   [1/`bend_range`, `bend_range`].
+//! * **cloth** — likewise a point of the category's cloth cube
+//!   ([`cloth_sim::material::ClothRange`]: density, tensile stiffness, bending rigidity,
+//!   friction, damping, contact thickness, each log-uniform over its range) in ±`cloth`, or
+//!   (independently, with probability `held_out`) in the shell outside it.
 //! * **gripper** — its approach direction tilted off the vertical by up to `tilt_deg`, about a
 //!   horizontal axis in any direction ([`cloth_sim::sim::DrapeConfig::gripper_tilt_deg`]): the
 //!   garment swings into another rest against leaning fingers, and the camera sees them lean.
@@ -158,6 +168,49 @@ pub struct Variation {
     pub capture: bool,
     /// Relative half-range of the Kinect model's noise parameters.
     pub sensor: f64,
+    /// Half-width of the box of the garment family's cube each drape's garment is drawn
+    /// from (0 = the template; 1 = the whole family).
+    pub family: f64,
+    /// Half-width of the box of the cloth's cube (0 = the category's preset).
+    pub cloth: f64,
+    /// Probability that a drape's garment, and independently its cloth, is drawn from the
+    /// shell outside its box (every coordinate beyond it): held out from a training set
+    /// drawn with the same boxes.
+    pub held_out: f64,
+}
+
+/// Whether a drape's garment (or cloth) was drawn inside its box or from the shell outside.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Region {
+    Inside,
+    Outside,
+}
+
+impl Region {
+    pub fn name(self) -> &'static str {
+        match self {
+            Region::Inside => "inside",
+            Region::Outside => "outside",
+        }
+    }
+}
+
+/// A point of a family's (or cloth's) cube and the region it was drawn from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CubeDraw {
+    pub u: Vec<f64>,
+    pub region: Region,
+}
+
+/// The cloth a drape was draped with, and where in its category's cube it lies.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClothDraw {
+    pub u: Vec<f64>,
+    pub region: Region,
+    pub material: cloth_sim::Material,
+    /// Contact thickness, m.
+    pub thickness: f64,
 }
 
 impl Default for Variation {
@@ -181,12 +234,19 @@ impl Variation {
             bend_range: 1.0,
             capture: false,
             sensor: 0.0,
+            family: 0.0,
+            cloth: 0.0,
+            held_out: 0.0,
         }
     }
 
+    /// The box the training preset draws garments and cloths from; validation and test sets
+    /// draw half their drapes inside it and half from the shell outside.
+    pub const TRAINING_BOX: f64 = 0.6;
+
     /// For training sets: grasps within 3 cm of the labels and on either layer, starts turned
     /// up to 20° and curled to radii of 0.5 m or more, the gripper tilted up to 15°, any yaw,
-    /// proportions ±8 %, bending ×1/3–3.
+    /// garments and cloths from the inner box (0.6) of their families' cubes.
     pub fn train() -> Self {
         Variation {
             grasp_radius_m: 0.03,
@@ -195,16 +255,17 @@ impl Variation {
             start_curl: 2.0,
             yaw_deg: 180.0,
             tilt_deg: 15.0,
-            proportions: 0.08,
-            bend_range: 3.0,
+            family: Self::TRAINING_BOX,
+            cloth: Self::TRAINING_BOX,
             ..Self::none()
         }
     }
 
     /// For validation and test sets: wider than training everywhere (reality differs from
     /// the training set): grasps within 5 cm, half of them on the other layer, starts up to
-    /// 35° and curled to radii of 0.33 m or more, the gripper tilted up to 30°, proportions
-    /// ±12 %, bending ×1/4–4, random capture start, Kinect noise ±30 %.
+    /// 35° and curled to radii of 0.33 m or more, the gripper tilted up to 30°, garments and
+    /// cloths each half inside the training box and half from the shell outside it (held
+    /// out), random capture start, Kinect noise ±30 %.
     pub fn test() -> Self {
         Variation {
             grasp_radius_m: 0.05,
@@ -213,10 +274,11 @@ impl Variation {
             start_curl: 3.0,
             yaw_deg: 180.0,
             tilt_deg: 30.0,
-            proportions: 0.12,
-            bend_range: 4.0,
             capture: true,
             sensor: 0.3,
+            family: Self::TRAINING_BOX,
+            cloth: Self::TRAINING_BOX,
+            held_out: 0.5,
             ..Self::none()
         }
     }
@@ -250,7 +312,10 @@ impl Variation {
                 &format!("must lie in 1..={MAX_DRAPES_PER_LABEL}"),
             );
         }
-        let checks: [(&'static str, f64, f64, f64); 8] = [
+        let checks: [(&'static str, f64, f64, f64); 11] = [
+            ("family", self.family, 0.0, 1.0),
+            ("cloth", self.cloth, 0.0, 1.0),
+            ("held_out", self.held_out, 0.0, 1.0),
             ("grasp_radius_m", self.grasp_radius_m, 0.0, 0.5),
             ("other_layer", self.other_layer, 0.0, 1.0),
             ("start_roll_deg", self.start_roll_deg, 0.0, 90.0),
@@ -263,6 +328,15 @@ impl Variation {
         for (field, v, lo, hi) in checks {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
                 return bad(field, v.to_string(), &format!("must lie in [{lo}, {hi}]"));
+            }
+        }
+        for (field, b) in [("family", self.family), ("cloth", self.cloth)] {
+            if self.held_out > 0.0 && b >= 1.0 {
+                return bad(
+                    field,
+                    b.to_string(),
+                    "must be below 1 where held_out > 0 (the shell outside a box of 1 is empty)",
+                );
             }
         }
         if !(self.bend_range.is_finite() && (1.0..=100.0).contains(&self.bend_range)) {
@@ -290,6 +364,7 @@ impl Variation {
             length: f(),
             limb_length: f(),
             limb_width: f(),
+            ..Proportions::default()
         };
         let b = self.bend_range.ln();
         let bend = if b > 0.0 {
@@ -298,6 +373,75 @@ impl Variation {
             1.0
         };
         (prop, bend)
+    }
+
+    /// Draws a point of a `d`-dimensional cube: each coordinate uniform in ±`half`, or with
+    /// probability `held_out` uniform in the shell `half` < |u| ≤ 1 (a random sign each);
+    /// `None` (nothing drawn) where both are 0.
+    fn sample_cube(&self, half: f64, d: usize, rng: &mut ChaCha8Rng) -> Option<CubeDraw> {
+        if half == 0.0 && self.held_out == 0.0 {
+            return None;
+        }
+        let outside = self.held_out > 0.0 && rng.random_bool(self.held_out);
+        let u = (0..d)
+            .map(|_| {
+                if outside {
+                    let m: f64 = rng.random_range(half..=1.0);
+                    if rng.random_bool(0.5) { m } else { -m }
+                } else if half > 0.0 {
+                    rng.random_range(-half..=half)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let region = if outside {
+            Region::Outside
+        } else {
+            Region::Inside
+        };
+        Some(CubeDraw { u, region })
+    }
+
+    /// Draws the garment of a drape from its category's family (`None` where `family` and
+    /// `held_out` are 0): its cube point and its proportions.
+    pub fn sample_family(
+        &self,
+        category: cloth_sim::Category,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Option<(CubeDraw, Proportions)>> {
+        let d = cloth_sim::garment::family::parameters(category).len();
+        match self.sample_cube(self.family, d, rng) {
+            None => Ok(None),
+            Some(draw) => {
+                let p = cloth_sim::garment::family::proportions(category, &draw.u)?;
+                Ok(Some((draw, p)))
+            }
+        }
+    }
+
+    /// Draws the cloth of a drape around `preset` and the contact thickness `thickness`
+    /// (`None` where `cloth` and `held_out` are 0).
+    pub fn sample_cloth(
+        &self,
+        category: cloth_sim::Category,
+        preset: &cloth_sim::Material,
+        thickness: f64,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Option<ClothDraw>> {
+        let d = cloth_sim::material::CLOTH_PARAMETERS;
+        match self.sample_cube(self.cloth, d, rng) {
+            None => Ok(None),
+            Some(CubeDraw { u, region }) => {
+                let c = cloth_sim::material::ClothRange::of(category).at(preset, thickness, &u)?;
+                Ok(Some(ClothDraw {
+                    u,
+                    region,
+                    material: c.material,
+                    thickness: c.thickness,
+                }))
+            }
+        }
     }
 
     /// Draws the start roll, the scene yaw, the start's curl and the gripper's tilt (in this
@@ -583,6 +727,16 @@ pub struct GraspTruth {
     /// ([`crate::surface::Extent::to_unit`]): where it lies on any garment of the category.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<[f64; 3]>,
+    /// Where in its family's cube the garment was drawn, and from which region.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family: Option<CubeDraw>,
+    /// The cloth drawn for the drape (`None`: the category's preset, perturbed as
+    /// `perturb_material` and `bend_factor` say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cloth: Option<ClothDraw>,
+    /// The size the garment would be sold as (its configured size moved by its grade).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<cloth_sim::Size>,
     /// The garment instance the grasp was on, for scoring on its surface: set where the
     /// truth is read (from the dataset's configuration, or a `truth.json` entry), not stored.
     #[serde(skip)]
@@ -727,6 +881,69 @@ mod tests {
             let e = Variation::train().with_settings(&[s.into()]).unwrap_err();
             assert!(e.to_string().contains(needle), "{s}: {e}");
         }
+    }
+
+    #[test]
+    fn held_out_garments_and_cloths_lie_beyond_the_training_box_in_every_coordinate() {
+        let train = Variation::train();
+        let test = Variation::test();
+        assert_eq!((train.family, train.cloth), (test.family, test.cloth));
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let b = Variation::TRAINING_BOX;
+        for c in cloth_sim::Category::ALL {
+            let preset = cloth_sim::material::preset_for(c);
+            for _ in 0..50 {
+                let (f, _) = train.sample_family(c, &mut rng).unwrap().unwrap();
+                assert_eq!(f.region, Region::Inside);
+                assert!(f.u.iter().all(|u| u.abs() <= b), "{f:?}");
+                let k = train
+                    .sample_cloth(c, &preset, 0.003, &mut rng)
+                    .unwrap()
+                    .unwrap();
+                assert_eq!(k.region, Region::Inside);
+                assert!(k.u.iter().all(|u| u.abs() <= b), "{k:?}");
+            }
+        }
+        let (mut outside, n) = (0, 400);
+        for _ in 0..n {
+            let (f, p) = test
+                .sample_family(cloth_sim::Category::Jeans, &mut rng)
+                .unwrap()
+                .unwrap();
+            p.validate().unwrap();
+            match f.region {
+                Region::Outside => {
+                    outside += 1;
+                    assert!(f.u.iter().all(|u| u.abs() > b && u.abs() <= 1.0), "{f:?}");
+                }
+                Region::Inside => assert!(f.u.iter().all(|u| u.abs() <= b), "{f:?}"),
+            }
+        }
+        // Half held out: 200 of 400 within ±4 standard deviations (±40).
+        assert!((160..=240).contains(&outside), "{outside} of {n}");
+        // Nothing is drawn (and the generator's draws stay those of older datasets) where
+        // neither the family, the cloth nor held-out drapes vary.
+        let none = Variation::none();
+        let (mut a, b2) = (ChaCha8Rng::seed_from_u64(3), ChaCha8Rng::seed_from_u64(3));
+        assert!(
+            none.sample_family(cloth_sim::Category::Jeans, &mut a)
+                .unwrap()
+                .is_none()
+        );
+        let preset = cloth_sim::material::preset_for(cloth_sim::Category::Jeans);
+        assert!(
+            none.sample_cloth(cloth_sim::Category::Jeans, &preset, 0.003, &mut a)
+                .unwrap()
+                .is_none()
+        );
+        assert_eq!(a, b2);
+        // A shell needs room outside the box.
+        let bad = Variation {
+            family: 1.0,
+            ..Variation::test()
+        };
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains("family") && e.contains("held_out"), "{e}");
     }
 
     #[test]

@@ -291,6 +291,8 @@ fn varied_drapes_are_recorded_seeded_and_deterministic() {
     let cfg = GenerateConfig {
         labels: Some(vec![7]),
         variation: variation.clone(),
+        // The cloth is drawn around the preset (perturbed, it would be drawn around that).
+        perturb_material: 0.0,
         ..tiny()
     };
     let (a, b) = (scratch("vary-a"), scratch("vary-b"));
@@ -310,12 +312,28 @@ fn varied_drapes_are_recorded_seeded_and_deterministic() {
             d <= 100.0 * (variation.grasp_radius_m + 0.04) + 1e-9,
             "grasp {d:.1} cm from label 7: {t:?}"
         );
-        let p = t.proportions;
-        for f in [p.width, p.length, p.limb_length, p.limb_width] {
-            assert!((f - 1.0).abs() <= variation.proportions + 1e-12);
-        }
-        assert!(t.bend_factor >= 1.0 / variation.bend_range - 1e-12);
-        assert!(t.bend_factor <= variation.bend_range + 1e-12);
+        // The garment is a point of the shorts' family inside the training box, its cut is
+        // the family's at that point, and the size it is sold as is S, M or L.
+        let family = t.family.as_ref().expect("the family point is recorded");
+        assert_eq!(family.region, drape::variation::Region::Inside);
+        assert!(family.u.iter().all(|u| u.abs() <= variation.family));
+        assert_eq!(
+            t.proportions,
+            cloth_sim::garment::family::proportions(cloth_sim::Category::Shorts, &family.u)
+                .unwrap()
+        );
+        assert!(matches!(
+            t.size,
+            Some(cloth_sim::Size::S | cloth_sim::Size::M | cloth_sim::Size::L)
+        ));
+        // The cloth likewise, its material the twill range's at its point.
+        let cloth = t.cloth.as_ref().expect("the cloth is recorded");
+        assert_eq!(cloth.region, drape::variation::Region::Inside);
+        assert!(cloth.u.iter().all(|u| u.abs() <= variation.cloth));
+        let range = cloth_sim::material::ClothRange::of(cloth_sim::Category::Shorts);
+        assert!((range.density.0..=range.density.1).contains(&cloth.material.density));
+        assert!((range.thickness.0..=range.thickness.1).contains(&cloth.thickness));
+        assert_eq!(t.bend_factor, 1.0);
         assert!(t.start_roll_deg.abs() <= variation.start_roll_deg);
         assert!(t.start_curl != 0.0 && t.start_curl.abs() <= variation.start_curl);
         assert!(t.start_curl_axis_deg.abs() <= 90.0);
@@ -324,6 +342,36 @@ fn varied_drapes_are_recorded_seeded_and_deterministic() {
     }
     assert_ne!(t0.start_curl, t1.start_curl);
     assert_ne!(t0.tilt_axis_deg, t1.tilt_axis_deg);
+    assert_ne!(t0.cloth, t1.cloth);
+
+    // Held out: every coordinate of the cut and of the cloth beyond the training box.
+    let h = scratch("vary-held-out");
+    let held = GenerateConfig {
+        labels: Some(vec![7]),
+        variation: drape::variation::Variation {
+            held_out: 1.0,
+            ..drape::variation::Variation::test()
+        },
+        ..tiny()
+    };
+    generate(&h, &held, false, 2, &render(), Progress::NONE).unwrap();
+    let t = truth(&h, "shorts_007.mcap");
+    let (f, c) = (t.family.unwrap(), t.cloth.unwrap());
+    assert_eq!(
+        (f.region, c.region),
+        (
+            drape::variation::Region::Outside,
+            drape::variation::Region::Outside
+        )
+    );
+    let bx = drape::variation::Variation::TRAINING_BOX;
+    assert!(
+        f.u.iter()
+            .chain(&c.u)
+            .all(|u| u.abs() > bx && u.abs() <= 1.0),
+        "{f:?} {c:?}"
+    );
+    fs::remove_dir_all(h).ok();
     // The manifest says how each drape ended, as its shard's statistics do.
     let ds = drape::dataset::Dataset::open(&a).unwrap();
     for e in &ds.manifest.shards {

@@ -10,7 +10,7 @@ pub struct Args {
     /// Write each template as NAME.obj + NAME.labels.json into this directory.
     #[arg(long)]
     export: Option<PathBuf>,
-    /// Garment size (S, M or L).
+    /// Garment size (XS, S, M, L or XL).
     #[arg(long, default_value = "M", value_parser = parse_size)]
     size: Size,
     /// Target mesh edge length in metres.

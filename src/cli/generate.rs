@@ -36,8 +36,11 @@ pub struct Args {
     vary: Vary,
     /// Change the preset's ranges: comma-separated `KEY=VALUE` (e.g.
     /// `--vary-set bend_range=6,tilt_deg=0`). Keys: drapes_per_label, grasp_radius_m,
-    /// other_layer, start_roll_deg, start_curl (1/m), yaw_deg, tilt_deg, proportions,
-    /// bend_range, capture (true/false), sensor. Recorded in the manifest like the preset.
+    /// other_layer, start_roll_deg, start_curl (1/m), yaw_deg, tilt_deg, family (the box
+    /// of the garment family's cube, 0–1), cloth (the box of the cloth's cube, 0–1),
+    /// held_out (the share of garments, and of cloths, drawn outside their boxes),
+    /// proportions, bend_range, capture (true/false), sensor. Recorded in the manifest
+    /// like the preset.
     #[arg(long, value_delimiter = ',', value_name = "KEY=VALUE")]
     vary_set: Vec<String>,
     /// Drapes per grasp, each a different sample of the variation.
@@ -82,9 +85,13 @@ enum Vary {
     /// The same as `none`.
     Paper,
     /// Grasps within 3 cm of the label and on either layer, turned and curled starts, the
-    /// gripper tilted up to 15°, any yaw, proportions ±8 %, bending ×1/3–3.
+    /// gripper tilted up to 15°, any yaw; garments of the category's family (sizes S–L and
+    /// their fits and cuts) and cloths of its fabric class from the inner box (0.6) of their
+    /// ranges.
     Train,
-    /// Wider: 5 cm, tilts up to 30°, ±12 %, ×1/4–4, random capture start, Kinect noise ±30 %.
+    /// Wider: 5 cm, tilts up to 30°, random capture start, Kinect noise ±30 %; half the
+    /// garments (XS and XL among them) and, independently, half the cloths from outside the
+    /// training box (held out), half inside.
     Test,
 }
 

@@ -144,12 +144,7 @@ fn with_bars<T>(f: impl FnOnce(Progress<'_>) -> T) -> T {
 }
 
 fn parse_size(s: &str) -> std::result::Result<Size, String> {
-    match s.to_ascii_uppercase().as_str() {
-        "S" => Ok(Size::S),
-        "M" => Ok(Size::M),
-        "L" => Ok(Size::L),
-        _ => Err(format!("size {s:?} is not S, M or L")),
-    }
+    Size::from_name(s).ok_or_else(|| format!("size {s:?} is not XS, S, M, L or XL"))
 }
 
 /// A finite number: `1e400` parses to infinity, which validation would then report as

@@ -272,6 +272,12 @@ pub struct Trial {
     pub point_radius_cm: Option<f64>,
     /// The grasp was at a random point of the garment, not at (or near) a label.
     pub random_grasp: bool,
+    /// Whether the test garment's cut, and its cloth, were drawn inside the box of their
+    /// families' cubes or from the shell outside it ([`crate::variation::Region`]), and the
+    /// size it would be sold as, where the test set records them.
+    pub garment_region: Option<crate::variation::Region>,
+    pub cloth_region: Option<crate::variation::Region>,
+    pub size: Option<cloth_sim::Size>,
     /// Per-view layer-1 predictions.
     pub view_categories: Vec<u32>,
 }
@@ -488,6 +494,9 @@ pub fn test_trials(
                 point_euclidean_cm: sc.point_euclidean,
                 point_radius_cm: estimate.as_ref().and_then(|e| e.0.radius_cm),
                 random_grasp: truth.is_some_and(|t| t.random),
+                garment_region: truth.and_then(|t| t.family.as_ref().map(|f| f.region)),
+                cloth_region: truth.and_then(|t| t.cloth.as_ref().map(|c| c.region)),
+                size: truth.and_then(|t| t.size),
                 view_categories: d.image_categories,
             })
         })

@@ -179,7 +179,7 @@ fn grasp_truth(
             bad(
                 &path,
                 format!("grasps[{i}].size"),
-                format!("{s:?} is not S, M or L"),
+                format!("{s:?} is not XS, S, M, L or XL"),
             )
         })?,
         None => cloth_sim::Size::M,
@@ -244,6 +244,9 @@ fn grasp_truth(
         layer: Some(extent.layer(point)),
         unit: Some(extent.to_unit(point)),
         panel: None,
+        family: None,
+        cloth: None,
+        size: Some(size),
         instance: Some(crate::surface::Instance {
             spec: spec.clone(),
             size,

@@ -217,6 +217,106 @@ fn point_distance_section(md: &mut String, model: &Model, ev: &Evaluation) {
     }
 }
 
+/// The slices of a test set that held-out garments are judged by: its garments' cuts and its
+/// cloths inside or outside the training box, and its sizes.
+fn held_out_slices(trials: &[Trial]) -> Vec<(String, Vec<&Trial>)> {
+    use crate::variation::Region;
+    let mut slices: Vec<(String, Vec<&Trial>)> = Vec::new();
+    for region in [Region::Inside, Region::Outside] {
+        let name = region.name();
+        slices.push((
+            format!("cut {name} training's"),
+            trials
+                .iter()
+                .filter(|t| t.garment_region == Some(region))
+                .collect(),
+        ));
+        slices.push((
+            format!("cloth {name} training's"),
+            trials
+                .iter()
+                .filter(|t| t.cloth_region == Some(region))
+                .collect(),
+        ));
+    }
+    for size in cloth_sim::Size::ALL {
+        slices.push((
+            format!("size {}", size.name()),
+            trials.iter().filter(|t| t.size == Some(size)).collect(),
+        ));
+    }
+    slices.retain(|(_, ts)| !ts.is_empty());
+    slices
+}
+
+/// Results per region (the garment's cut and its cloth inside or outside what training drew)
+/// and per size, for each garment: category accuracy of decided grasps, the discarded share,
+/// and the share within 15 cm (the model's estimate for label grasps, the grasp point
+/// estimator's where there is one for random grasps).
+fn held_out_section(md: &mut String, model: &Model, ev: &Evaluation) {
+    let Some(r) = ev
+        .test
+        .iter()
+        .find(|r| r.group.starts_with("All"))
+        .or(ev.test.last())
+    else {
+        return;
+    };
+    let slices = held_out_slices(&r.trials);
+    if slices.is_empty() {
+        return;
+    }
+    let label_e = model.config.grasp_estimate;
+    let random_e = if model.point.is_some() {
+        Estimate::Point
+    } else {
+        label_e
+    };
+    let _ = writeln!(
+        md,
+        "\n## Held-out garments, cloths and sizes ({})\n\nEach test garment's cut and cloth were drawn inside the box of its family's and its fabric class's ranges that training draws from, or from the shell outside it (every parameter beyond what training saw); the size is the one the garment would be sold as. Label grasps scored by the {} estimate, random grasps by the {} estimate (geodesic where the test set says on which garment the grasp was).\n\n| slice | garment | grasps | category (decided) | discarded | label grasps ≤ 15 cm | random grasps ≤ 15 cm |\n|---|---|---|---|---|---|---|",
+        r.group,
+        label_e.name(),
+        random_e.name()
+    );
+    let names: Vec<&str> = model.garments.iter().map(|g| g.name.as_str()).collect();
+    for (slice, ts) in &slices {
+        for name in names.iter().copied().chain(["all"]) {
+            let ts: Vec<&&Trial> = ts
+                .iter()
+                .filter(|t| name == "all" || t.garment == name)
+                .collect();
+            if ts.is_empty() {
+                continue;
+            }
+            let pairs: Vec<(u32, Option<u32>)> =
+                ts.iter().map(|t| (t.true_category, t.category)).collect();
+            let (acc, discard, _, _) = category_accuracy(&pairs);
+            let within = |random: bool, e: Estimate| {
+                let d: Vec<Option<f64>> = ts
+                    .iter()
+                    .filter(|t| t.random_grasp == random)
+                    .map(|t| t.score_of(e))
+                    .collect();
+                if d.is_empty() {
+                    "–".to_string()
+                } else {
+                    format!("{} of {}", pct(cumulative_within(&d, &[15.0])[0]), d.len())
+                }
+            };
+            let _ = writeln!(
+                md,
+                "| {slice} | {name} | {} | {} | {} | {} | {} |",
+                ts.len(),
+                pct(acc),
+                pct(discard),
+                within(false, label_e),
+                within(true, random_e)
+            );
+        }
+    }
+}
+
 /// Writes `report.md`, `fig7.png`, `fig7.csv`, `table1.csv`, `table3.csv` and `evaluation.json`
 /// into `dir`; returns the report's path.
 pub fn write_report(
@@ -570,6 +670,7 @@ pub fn write_report(
     )?;
 
     point_distance_section(&mut md, model, ev);
+    held_out_section(&mut md, model, ev);
     // Table III and confusion, with the "All" training set (or the last one).
     if let Some(r) = ev.test.last() {
         let _ = writeln!(

@@ -212,6 +212,144 @@ pub fn preset_for(category: Category) -> Material {
     }
 }
 
+/// The plausible cloths of a category: each drawn parameter's range `[lo, hi]` around the
+/// category's preset, sampled log-uniformly from a cube coordinate `u` ∈ [−1, 1] (`u = 0`
+/// the preset, `u = ±1` the ends):
+///
+/// ```text
+///     x(u) = x₀ · (hi / x₀)^u   (u ≥ 0),     x(u) = x₀ · (x₀ / lo)^u   (u < 0)
+/// ```
+///
+/// so that a training set can draw an inner box and a held-out set the shell around it, as
+/// for the garment's cut ([`crate::garment::family`]).
+///
+/// # Sources of the ranges
+/// Areal densities: the fabric weights of each class (Kadolph, *Textiles*, ch. 13: jersey
+/// 110–220 g/m², knits 180–450, twill 180–320, denim 10–16 oz/yd² ≈ 340–540, terry 300–600).
+/// Bending rigidities: the spread of Kawabata KES-FB2 values within a class (≈ ×0.3–×3 of the
+/// class median; from a soft knit that crumples to a stiff felted knit that hangs in broad
+/// flat panels). Tensile stiffnesses: ×0.6–×2 of the preset (KES-FB1 initial moduli), never
+/// so soft that the strain limit carries the hanging weight alone. Friction: the
+/// fabric-on-fabric kinetic coefficients of Gupta's measurements (≈ 0.3–0.9). Thickness:
+/// the KES-FB3 thickness at 0.5 gf/cm² (jersey ≈ 0.6 mm to a heavy knit ≈ 4 mm; the solver's
+/// contact thickness). Damping shapes only the way to rest ([`Material::damping`]), drawn
+/// over ×0.6–×1.6 so that the path differs but every drape still settles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClothRange {
+    /// Areal density, kg/m².
+    pub density: (f64, f64),
+    /// Tensile stiffness per unit width, N/m (1 / stretch compliance).
+    pub stretch_stiffness: (f64, f64),
+    /// Bending rigidity, N·m (1 / bending compliance).
+    pub bending_rigidity: (f64, f64),
+    pub friction: (f64, f64),
+    /// Damping, 1/s.
+    pub damping: (f64, f64),
+    /// Contact thickness, m ([`crate::sim::DrapeConfig::thickness`]).
+    pub thickness: (f64, f64),
+}
+
+/// The number of cloth coordinates a draw takes ([`ClothRange::at`]).
+pub const CLOTH_PARAMETERS: usize = 6;
+
+/// The names of the cloth coordinates, in [`ClothRange::at`]'s order.
+pub const CLOTH_PARAMETER_NAMES: [&str; CLOTH_PARAMETERS] = [
+    "density",
+    "stretch_stiffness",
+    "bending_rigidity",
+    "friction",
+    "damping",
+    "thickness",
+];
+
+/// A drawn cloth: the material and the contact thickness it drapes with.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cloth {
+    pub material: Material,
+    /// Contact thickness, m.
+    pub thickness: f64,
+}
+
+/// `x0` carried log-linearly towards `lo` (u < 0) or `hi` (u > 0); exactly `x0` at u = 0.
+fn log_toward(x0: f64, (lo, hi): (f64, f64), u: f64) -> f64 {
+    if u == 0.0 {
+        x0
+    } else if u > 0.0 {
+        x0 * (hi / x0).powf(u)
+    } else {
+        x0 * (x0 / lo).powf(u)
+    }
+}
+
+impl ClothRange {
+    /// The range of a category's cloths, around [`preset_for`] and the default contact
+    /// thickness of 3 mm.
+    pub fn of(category: Category) -> ClothRange {
+        let b = |lo: f64, hi: f64| (kes_bending(lo), kes_bending(hi));
+        let common = |density, stretch, bending| ClothRange {
+            density,
+            stretch_stiffness: stretch,
+            bending_rigidity: bending,
+            friction: (0.3, 0.9),
+            damping: (2.5, 6.5),
+            thickness: (0.0015, 0.005),
+        };
+        match category {
+            Category::Sweater => common((0.18, 0.45), (1200.0, 4000.0), b(0.015, 0.45)),
+            Category::Jeans => common((0.34, 0.54), (5000.0, 16000.0), b(0.15, 1.2)),
+            Category::Shorts => common((0.18, 0.32), (3000.0, 10000.0), b(0.05, 0.5)),
+            Category::Tshirt => common((0.11, 0.22), (900.0, 3000.0), b(0.01, 0.1)),
+            Category::Towel => common((0.30, 0.60), (1800.0, 6000.0), b(0.07, 0.6)),
+        }
+    }
+
+    /// The cloth at cube point `u` (one coordinate per [`CLOTH_PARAMETER_NAMES`] entry, each
+    /// in [−1, 1]) around `preset` and the contact thickness `thickness`; the strain limit
+    /// stays the preset's (it is the fabric class's yarn jamming, not a garment's).
+    pub fn at(&self, preset: &Material, thickness: f64, u: &[f64]) -> Result<Cloth> {
+        if u.len() != CLOTH_PARAMETERS {
+            return Err(Error::invalid(
+                "cloth",
+                u.len(),
+                format!("a cloth draw takes {CLOTH_PARAMETERS} coordinates"),
+            ));
+        }
+        for (k, &uk) in u.iter().enumerate() {
+            if !(uk.is_finite() && (-1.0..=1.0).contains(&uk)) {
+                return Err(Error::invalid(
+                    format!("cloth[{k}] ({})", CLOTH_PARAMETER_NAMES[k]),
+                    uk,
+                    "must lie in [-1, 1]",
+                ));
+            }
+        }
+        let mut m = preset.clone();
+        m.density = log_toward(preset.density, self.density, u[0]);
+        m.stretch_compliance = if u[1] == 0.0 {
+            preset.stretch_compliance
+        } else {
+            1.0 / log_toward(
+                1.0 / preset.stretch_compliance,
+                self.stretch_stiffness,
+                u[1],
+            )
+        };
+        m.bend_compliance = if u[2] == 0.0 {
+            preset.bend_compliance
+        } else {
+            1.0 / log_toward(1.0 / preset.bend_compliance, self.bending_rigidity, u[2])
+        };
+        m.friction = log_toward(preset.friction, self.friction, u[3]);
+        m.damping = log_toward(preset.damping, self.damping, u[4]);
+        let thickness = log_toward(thickness, self.thickness, u[5]);
+        m.validate()?;
+        Ok(Cloth {
+            material: m,
+            thickness,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,5 +386,73 @@ mod tests {
             })
         ));
         assert!(Material::preset("silk").is_err());
+    }
+
+    #[test]
+    fn cloth_ranges_hold_their_presets_and_reach_their_ends() {
+        for c in Category::ALL {
+            let r = ClothRange::of(c);
+            let m = preset_for(c);
+            let at = |u: [f64; 6]| r.at(&m, 0.003, &u).unwrap();
+            let centre = at([0.0; 6]);
+            assert_eq!(
+                (centre.material.clone(), centre.thickness),
+                (m.clone(), 0.003)
+            );
+            let hi = at([1.0; 6]);
+            let lo = at([-1.0; 6]);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+            for (x, (l, h), x0) in [
+                (
+                    (lo.material.density, hi.material.density),
+                    r.density,
+                    m.density,
+                ),
+                (
+                    (
+                        1.0 / lo.material.stretch_compliance,
+                        1.0 / hi.material.stretch_compliance,
+                    ),
+                    r.stretch_stiffness,
+                    1.0 / m.stretch_compliance,
+                ),
+                (
+                    (
+                        1.0 / lo.material.bend_compliance,
+                        1.0 / hi.material.bend_compliance,
+                    ),
+                    r.bending_rigidity,
+                    1.0 / m.bend_compliance,
+                ),
+                (
+                    (lo.material.friction, hi.material.friction),
+                    r.friction,
+                    m.friction,
+                ),
+                (
+                    (lo.material.damping, hi.material.damping),
+                    r.damping,
+                    m.damping,
+                ),
+                ((lo.thickness, hi.thickness), r.thickness, 0.003),
+            ] {
+                assert!(
+                    l < x0 && x0 < h,
+                    "{c:?}: the preset {x0} lies inside ({l}, {h})"
+                );
+                assert!(close(x.0, l) && close(x.1, h), "{c:?}: {x:?} vs ({l}, {h})");
+            }
+            // Log-uniform: the midpoint of u's half-range is the geometric mean.
+            let half = at([0.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+            assert!(close(
+                half.material.density,
+                (m.density * r.density.1).sqrt()
+            ));
+        }
+        let e = ClothRange::of(Category::Jeans)
+            .at(&Material::denim(), 0.003, &[0.0, 0.0, 2.0, 0.0, 0.0, 0.0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bending_rigidity") && e.contains('2'), "{e}");
     }
 }

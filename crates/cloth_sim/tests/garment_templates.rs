@@ -54,7 +54,7 @@ fn catalogue_lists_the_five_templates_with_the_papers_label_counts() {
     );
     for t in &cat {
         assert_eq!(Category::from_name(t.name), Some(t.category));
-        assert_eq!(t.sizes, [Size::S, Size::M, Size::L]);
+        assert_eq!(t.sizes, [Size::XS, Size::S, Size::M, Size::L, Size::XL]);
     }
 }
 
@@ -589,6 +589,7 @@ fn every_proportion_within_twelve_percent_meshes_with_its_labels() {
                 length: f(1),
                 limb_length: f(2),
                 limb_width: f(3),
+                ..Proportions::default()
             };
             let cfg = TemplateConfig {
                 edge_length: 0.03,
@@ -662,5 +663,98 @@ fn panel_at_finds_each_labels_own_panel() {
         }
         let far = cloth_sim::garment::panel_at(g.category, &cfg, [5.0, 5.0, 0.0], 0.03);
         assert_eq!(far, None);
+    }
+}
+
+/// Every garment of every family — the two corners of its cube, each parameter alone at
+/// either end, and 24 further corners drawn by a fixed rule — meshes into a valid garment
+/// with every label on the panel its site names; at the grade's end the body is graded by
+/// the size steps (the flat width of the largest garment over the template's, to within two
+/// mesh edges).
+#[test]
+fn every_garment_of_every_family_meshes_with_its_labels_on_their_panels() {
+    use cloth_sim::garment::family;
+    for c in Category::ALL {
+        let d = family::parameters(c).len();
+        let mut corners: Vec<Vec<f64>> = vec![vec![1.0; d], vec![-1.0; d]];
+        for k in 0..d {
+            for s in [-1.0, 1.0] {
+                let mut u = vec![0.0; d];
+                u[k] = s;
+                corners.push(u);
+            }
+        }
+        for i in 0..24u64 {
+            // A fixed scramble of the corner bits (no RNG: the same corners on every run).
+            let bits = (i + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 17;
+            corners.push(
+                (0..d)
+                    .map(|k| if bits >> k & 1 == 1 { 1.0 } else { -1.0 })
+                    .collect(),
+            );
+        }
+        let template = garment::template(c.name(), Size::M, 0.03).unwrap();
+        for u in &corners {
+            let proportions = family::proportions(c, u).unwrap();
+            let cfg = TemplateConfig {
+                edge_length: 0.03,
+                proportions,
+                ..TemplateConfig::default()
+            };
+            let g =
+                garment::build(c.name(), &cfg).unwrap_or_else(|e| panic!("{c:?} at {u:?}: {e}"));
+            assert_eq!(g.labels.len(), template.labels.len());
+            for l in &g.labels {
+                let p = g.vertices[l.vertex as usize].map(|x| x as f64);
+                let (want, _) = l.panel.clone().unwrap();
+                let found = garment::panels_at(c, &cfg, p, 0.045);
+                assert!(
+                    found.contains(&want),
+                    "{c:?} at {u:?}: label {} on {found:?}",
+                    l.id
+                );
+            }
+        }
+        if c != Category::Towel {
+            let mut u = vec![0.0; d];
+            u[0] = 1.0; // the grade
+            let big = garment::build(
+                c.name(),
+                &TemplateConfig {
+                    edge_length: 0.03,
+                    proportions: family::proportions(c, &u).unwrap(),
+                    ..TemplateConfig::default()
+                },
+            )
+            .unwrap();
+            let width = |g: &Garment| {
+                let xs = g.vertices.iter().map(|v| v[0] as f64);
+                xs.clone().fold(f64::MIN, f64::max) - xs.fold(f64::MAX, f64::min)
+            };
+            let want = width(&template) * (1.0 + templates::WIDTH_STEP * 2.5);
+            assert!(
+                (width(&big) - want).abs() <= 0.06,
+                "{c:?}: {} vs {want}",
+                width(&big)
+            );
+        }
+    }
+}
+
+/// XS and XL grade like the other sizes: two steps either side of M.
+#[test]
+fn xs_and_xl_are_two_size_steps_from_m() {
+    let (w, l) = templates::grading(Size::XL);
+    assert!((w - (1.0 + 2.0 * templates::WIDTH_STEP)).abs() < 1e-12);
+    assert!((l - (1.0 + 2.0 * templates::LENGTH_STEP)).abs() < 1e-12);
+    let (w, l) = templates::grading(Size::XS);
+    assert!((w - (1.0 - 2.0 * templates::WIDTH_STEP)).abs() < 1e-12);
+    assert!((l - (1.0 - 2.0 * templates::LENGTH_STEP)).abs() < 1e-12);
+    assert_eq!(Size::M.nearest(1.6), Size::XL);
+    assert_eq!(Size::M.nearest(-0.4), Size::M);
+    assert_eq!(Size::S.nearest(-2.4), Size::XS);
+    for s in Size::ALL {
+        assert_eq!(Size::from_name(s.name()), Some(s));
+        build("jeans", s, 0.04);
     }
 }

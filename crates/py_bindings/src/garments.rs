@@ -38,7 +38,7 @@ pub struct PyGarment {
 
 #[pymethods]
 impl PyGarment {
-    /// The built-in garment `name` (see `catalogue()`) at `size` ("S", "M", "L"), meshed at
+    /// The built-in garment `name` (see `catalogue()`) at `size` ("XS", "S", "M", "L", "XL"), meshed at
     /// `edge_length` metres with `layer_gap` metres between its front and back layers.
     #[staticmethod]
     #[pyo3(signature = (name, size = "M", edge_length = 0.015, layer_gap = 0.005))]

@@ -362,7 +362,7 @@ fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
     let size = match obj.get("size") {
         None => Size::M,
         Some(Value::String(s)) => Size::from_name(s)
-            .ok_or_else(|| err("size", format!("unknown size {s:?} (S, M or L)")))?,
+            .ok_or_else(|| err("size", format!("unknown size {s:?} (XS, S, M, L or XL)")))?,
         Some(v) => return Err(err("size", format!("{v} must be \"S\", \"M\" or \"L\""))),
     };
     let scale = match obj.get("units").map(|u| u.as_str()) {

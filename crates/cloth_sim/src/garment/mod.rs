@@ -19,6 +19,7 @@
 //! the layers at z = 0; triangles counter-clockwise seen from outside. The towel is a single
 //! sheet at z = 0 centred on the origin (one boundary loop, its rim).
 
+pub mod family;
 pub mod geometry;
 pub mod io;
 pub mod panel;
@@ -42,13 +43,17 @@ pub enum Category {
     Towel,
 }
 
-/// Garment size; scales the template's proportions.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+/// Garment size; scales the template's proportions ([`templates::grading`]).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
 pub enum Size {
+    XS,
     S,
     #[default]
     M,
     L,
+    XL,
 }
 
 /// One grasp point label: where the robot may hold the garment.
@@ -123,14 +128,29 @@ impl Category {
 }
 
 impl Size {
-    pub const ALL: [Size; 3] = [Size::S, Size::M, Size::L];
+    pub const ALL: [Size; 5] = [Size::XS, Size::S, Size::M, Size::L, Size::XL];
 
     pub fn name(self) -> &'static str {
         match self {
+            Size::XS => "XS",
             Size::S => "S",
             Size::M => "M",
             Size::L => "L",
+            Size::XL => "XL",
         }
+    }
+
+    /// Size steps from M (XS = −2 … XL = +2).
+    pub fn steps(self) -> i32 {
+        self as i32 - Size::M as i32
+    }
+
+    /// The size `grade` steps from this one, rounded to the nearest size and clamped to
+    /// XS–XL: the size a continuously graded garment ([`templates::Proportions::grade`])
+    /// is sold as.
+    pub fn nearest(self, grade: f64) -> Size {
+        let k = (self.steps() as f64 + grade).round().clamp(-2.0, 2.0) as i32;
+        Size::ALL[(k + 2) as usize]
     }
 
     pub fn from_name(name: &str) -> Option<Size> {
@@ -151,7 +171,7 @@ pub struct TemplateInfo {
     /// The openings (one boundary loop each).
     pub openings: Vec<&'static str>,
     /// Sizes available.
-    pub sizes: [Size; 3],
+    pub sizes: [Size; 5],
     /// The paper's largest label distance (Fig. 7), cm, where it gives one.
     pub paper_max_label_distance_cm: Option<f64>,
 }

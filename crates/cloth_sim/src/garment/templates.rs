@@ -22,12 +22,20 @@ use super::panel::{
 use super::{Category, Size};
 use serde::{Deserialize, Serialize};
 
-/// Grading factors (width, length) of a size relative to M.
+/// Width grading per size step (a chest step of ≈ 8 cm on ≈ 104 cm).
+pub const WIDTH_STEP: f64 = 0.07;
+/// Length grading per size step (≈ 2.5–4 cm).
+pub const LENGTH_STEP: f64 = 0.04;
+
+/// Grading factors (width, length) of a size relative to M: [`WIDTH_STEP`] and
+/// [`LENGTH_STEP`] per size step.
 pub fn grading(size: Size) -> (f64, f64) {
     match size {
+        Size::XS => (0.86, 0.92),
         Size::S => (0.93, 0.96),
         Size::M => (1.0, 1.0),
         Size::L => (1.07, 1.04),
+        Size::XL => (1.14, 1.08),
     }
 }
 
@@ -44,7 +52,12 @@ pub(crate) fn pattern_with(
     size: Size,
     prop: &Proportions,
 ) -> (Pattern, Vec<([f64; 2], f64)>) {
-    let (sx, sy) = grading(size);
+    let (mut sx, mut sy) = grading(size);
+    // A continuous grade on top of the size (factors untouched at 0: the template's bytes).
+    if prop.grade != 0.0 {
+        sx *= 1.0 + WIDTH_STEP * prop.grade;
+        sy *= 1.0 + LENGTH_STEP * prop.grade;
+    }
     let (p, roi) = match category {
         Category::Sweater => (top(&SWEATER, prop), vec![([1.0, 0.0], 0.0)]),
         Category::Tshirt => (top(&TSHIRT, prop), vec![([1.0, 0.0], 0.0)]),
@@ -72,20 +85,38 @@ pub(crate) fn pattern_with(
 }
 
 /// Continuous proportions of a garment relative to its template, as factors (1 = the
-/// template): the body's width and length, and the sleeves' or legs' length and width. Real
-/// garments of one category differ in each of these independently (a slim-fit sweater, long
-/// sleeves, cropped trousers); labels keep their place relative to the panels they sit on.
+/// template), and a continuous size grade: the parameters a pattern maker varies between
+/// garments of one category (a slim-fit sweater, long sleeves, a deep neckline, cropped
+/// wide-leg trousers). Each acts on the pattern's construction points before the size
+/// grading; labels keep their place relative to the panels they sit on. Factors a category's
+/// pattern has no use for are ignored (the towel reads only `width` and `length`); the
+/// ranges a garment family draws them from are [`super::family`]'s.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Proportions {
     /// Body width (chest, waist and hips).
     pub width: f64,
-    /// Body length (hem to shoulder; waist to crotch).
+    /// Body length (hem to shoulder; for trousers the rise, waist to crotch).
     pub length: f64,
-    /// Sleeve or leg length (shoulder to cuff; crotch to hem).
+    /// Sleeve or leg length (shoulder to cuff; crotch to hem: the inseam).
     pub limb_length: f64,
     /// Sleeve or leg width (cuff, leg openings).
     pub limb_width: f64,
+    /// Size steps on top of the configured size, continuous (−1 = one size smaller),
+    /// graded like the sizes ([`WIDTH_STEP`], [`LENGTH_STEP`]).
+    pub grade: f64,
+    /// Tops: the shoulder point's distance from the centre line (narrow to dropped shoulders).
+    pub shoulder: f64,
+    /// Tops: the neck opening's width and depth (crew to scoop neck).
+    pub neck: f64,
+    /// Tops: the armhole's depth, shoulder to armpit.
+    pub armhole: f64,
+    /// Tops: the sleeve's angle below the horizontal.
+    pub sleeve_angle: f64,
+    /// Tops: the hem's width relative to the chest (fitted to boxy).
+    pub hem: f64,
+    /// Trousers: the waist's width relative to the hips.
+    pub waist: f64,
 }
 
 impl Default for Proportions {
@@ -95,28 +126,84 @@ impl Default for Proportions {
             length: 1.0,
             limb_length: 1.0,
             limb_width: 1.0,
+            grade: 0.0,
+            shoulder: 1.0,
+            neck: 1.0,
+            armhole: 1.0,
+            sleeve_angle: 1.0,
+            hem: 1.0,
+            waist: 1.0,
         }
     }
 }
 
+/// Most size steps a grade may take either way (XS−1 … XL+1 from M).
+pub const MAX_GRADE: f64 = 3.0;
+
 impl Proportions {
-    /// Each factor must lie in [0.5, 2] (outside that the panels are no longer the garment).
+    /// The factors by name, in declaration order (the grade is not a factor).
+    pub fn factors(&self) -> [(&'static str, f64); 10] {
+        [
+            ("width", self.width),
+            ("length", self.length),
+            ("limb_length", self.limb_length),
+            ("limb_width", self.limb_width),
+            ("shoulder", self.shoulder),
+            ("neck", self.neck),
+            ("armhole", self.armhole),
+            ("sleeve_angle", self.sleeve_angle),
+            ("hem", self.hem),
+            ("waist", self.waist),
+        ]
+    }
+
+    /// This garment's proportions followed by `other`'s: factors multiply, grades add.
+    pub fn then(&self, other: &Proportions) -> Proportions {
+        Proportions {
+            width: self.width * other.width,
+            length: self.length * other.length,
+            limb_length: self.limb_length * other.limb_length,
+            limb_width: self.limb_width * other.limb_width,
+            grade: self.grade + other.grade,
+            shoulder: self.shoulder * other.shoulder,
+            neck: self.neck * other.neck,
+            armhole: self.armhole * other.armhole,
+            sleeve_angle: self.sleeve_angle * other.sleeve_angle,
+            hem: self.hem * other.hem,
+            waist: self.waist * other.waist,
+        }
+    }
+
+    /// Each factor must lie in [0.5, 2] (outside that the panels are no longer the garment),
+    /// the grade in ±[`MAX_GRADE`].
     pub fn validate(&self) -> crate::error::Result<()> {
-        for (field, v) in [
-            ("proportions.width", self.width),
-            ("proportions.length", self.length),
-            ("proportions.limb_length", self.limb_length),
-            ("proportions.limb_width", self.limb_width),
-        ] {
+        for (name, v) in self.factors() {
             if !(v.is_finite() && (0.5..=2.0).contains(&v)) {
                 return Err(crate::error::Error::invalid(
-                    field,
+                    &format!("proportions.{name}"),
                     v,
                     "must be a factor in [0.5, 2] (1 = the template)",
                 ));
             }
         }
+        if !(self.grade.is_finite() && self.grade.abs() <= MAX_GRADE) {
+            return Err(crate::error::Error::invalid(
+                "proportions.grade",
+                self.grade,
+                &format!("must lie in [-{MAX_GRADE}, {MAX_GRADE}] size steps"),
+            ));
+        }
         Ok(())
+    }
+}
+
+/// `p` moved away from `anchor` by the factor `f`: exactly `p` at `f` = 1, so the template's
+/// own pattern keeps its bytes.
+fn stretch_from(anchor: f64, p: f64, f: f64) -> f64 {
+    if f == 1.0 {
+        p
+    } else {
+        anchor + (p - anchor) * f
     }
 }
 
@@ -197,14 +284,28 @@ fn mirror_x(p: [f64; 2]) -> [f64; 2] {
 fn top(s: &TopSpec, p: &Proportions) -> Pattern {
     let (pw, pl) = (p.width, p.length);
     let w = s.half_width * pw;
-    let a = [w, s.armpit_y * pl];
-    let sh = [s.shoulder[0] * pw, s.shoulder[1] * pl];
-    let n = [s.neck_side[0] * pw, s.neck_side[1] * pl];
-    let (front_neck_y, back_neck_y) = (s.front_neck_y * pl, s.back_neck_y * pl);
+    let sh = [s.shoulder[0] * pw * p.shoulder, s.shoulder[1] * pl];
+    // The armhole deepens from the shoulder down; the neck widens from the centre line and
+    // drops from the shoulder line.
+    let a = [w, stretch_from(sh[1], s.armpit_y * pl, p.armhole)];
+    let n = [s.neck_side[0] * pw * p.neck, s.neck_side[1] * pl];
+    let (front_neck_y, back_neck_y) = (
+        stretch_from(n[1], s.front_neck_y * pl, p.neck),
+        stretch_from(n[1], s.back_neck_y * pl, p.neck),
+    );
+    // The hem's half width; the side seam runs straight from it to the armpit.
+    let wh = w * p.hem;
+    let side_x = |y: f64| {
+        if p.hem == 1.0 {
+            w
+        } else {
+            wh + (w - wh) * (y / a[1]).min(1.0)
+        }
+    };
     let (sleeve_length, cuff_width) =
         (s.sleeve_length * p.limb_length, s.cuff_width * p.limb_width);
     let cap = s.cap * p.limb_width;
-    let th = s.sleeve_angle.to_radians();
+    let th = (s.sleeve_angle * p.sleeve_angle).to_radians();
     let ct = [
         sh[0] + sleeve_length * th.cos(),
         sh[1] - sleeve_length * th.sin(),
@@ -218,14 +319,14 @@ fn top(s: &TopSpec, p: &Proportions) -> Pattern {
     };
     let body_edges = |neck_y: f64| -> Vec<Edge> {
         vec![
-            line("hem", [-w, 0.0], [w, 0.0]),
-            line("side_right", [w, 0.0], a),
+            line("hem", [-wh, 0.0], [wh, 0.0]),
+            line("side_right", [wh, 0.0], a),
             line("armhole_right", a, sh),
             line("shoulder_right", sh, n),
             polyline("neck", &neck(neck_y)),
             line("shoulder_left", mirror_x(n), mirror_x(sh)),
             line("armhole_left", mirror_x(sh), mirror_x(a)),
-            line("side_left", mirror_x(a), [-w, 0.0]),
+            line("side_left", mirror_x(a), [-wh, 0.0]),
         ]
     };
     let front = Panel::new("front", Layer::Front, body_edges(front_neck_y));
@@ -291,7 +392,14 @@ fn top(s: &TopSpec, p: &Proportions) -> Pattern {
     let armhole_x = |y: f64| a[0] + (sh[0] - a[0]) * (y - a[1]) / (sh[1] - a[1]);
     let cols = s.body_cols;
     for &y in s.upper_rows {
-        let y = y * pl;
+        // The rows keep their place between the armpit and the front neck's lowest point
+        // when the armhole deepens or the neck drops (a row must not fall into the neck).
+        let y = if p.neck == 1.0 && p.armhole == 1.0 {
+            y * pl
+        } else {
+            let (a0, n0) = (s.armpit_y * pl, s.front_neck_y * pl);
+            a[1] + (front_neck_y - a[1]) * (y * pl - a0) / (n0 - a0)
+        };
         let xo = armhole_x(y);
         for c in 0..cols {
             site("front", [xo * c as f64 / (cols - 1) as f64, y]);
@@ -303,8 +411,9 @@ fn top(s: &TopSpec, p: &Proportions) -> Pattern {
     }
     for r in (0..s.body_rows).rev() {
         let y = a[1] * r as f64 / (s.body_rows - 1) as f64;
+        let xs = side_x(y);
         for c in 0..cols {
-            site("front", [w * c as f64 / (cols - 1) as f64, y]);
+            site("front", [xs * c as f64 / (cols - 1) as f64, y]);
         }
     }
     Pattern {
@@ -385,7 +494,7 @@ fn bottom(s: &BottomSpec, p: &Proportions) -> Pattern {
     let hi = [s.hem_inner * p.limb_width, 0.0];
     let ho = [s.hem_outer * p.limb_width, 0.0];
     let hip = [s.hip[1] * p.width, up(s.hip[0])];
-    let ws = [s.waist_half * p.width, waist_y];
+    let ws = [s.waist_half * p.width * p.waist, waist_y];
     let leg = |name: &str, layer: Layer, centre_y: f64| {
         let wc = [0.0, centre_y];
         Panel::new(
