@@ -87,6 +87,45 @@ for _m in MATERIALS.values():
     _m["stretch_stiffness_N_per_m"] = _m["young"] * _m["thickness"]
 
 
+def shell_from(stretch_N_per_m, bending_Nm, poisson=0.3):
+    """SVK shell thickness t and Young's modulus E that give a stretch stiffness E t and a bending
+    rigidity D = E t^3 / (12 (1 - nu^2)): t = sqrt(12 (1 - nu^2) D / (E t)), E = (E t) / t. The
+    shell thickness is then a fit parameter, not the fabric's measured thickness (a woven's
+    bending is much softer than a solid plate of its thickness would be)."""
+    t = float(np.sqrt(12 * (1 - poisson ** 2) * bending_Nm / stretch_N_per_m))
+    return t, stretch_N_per_m / t
+
+
+def _cloth(fabric, density, stretch, bending, friction, why):
+    t, e = shell_from(stretch, bending)
+    return dict(fabric=fabric, density=density, thickness=t, young=e, poisson=0.3, friction=friction,
+                stretch_stiffness_N_per_m=stretch, bending_rigidity_Nm=bending, outside_drape=why)
+
+
+# The external set's two cloths, deliberately outside every range drape draws from
+# (crates/cloth_sim/src/material.rs: the presets knit/denim/twill and ClothRange::of for
+# sweater, jeans, shorts: density 0.18-0.54 kg/m2 over the three, stretch stiffness 1200-16000
+# N/m, bending rigidity 1.47e-6 - 1.18e-4 N m (KES 0.015-1.2 gf cm2/cm), friction 0.3-0.9).
+# The same cloth is used for all three garments, so a sweater of canvas is far outside the
+# sweater's range (its bending x6.8 above the knit range's top) and jeans of voile far below the
+# denim range. Values: fabric weights as for the presets (Kadolph, Textiles, ch. 13), KES-FB2
+# bending of heavy canvas / felted wool (2-5 gf cm2/cm) and of voile/chiffon (< 0.01).
+CLOTHS = {
+    "canvas": _cloth(
+        "heavy cotton duck canvas / felted boiled-wool knit (~18 oz/yd2)", density=0.60,
+        stretch=20000.0, bending=3.0e-4, friction=0.6,
+        why="density 0.60 > 0.54 (denim top), stretch 20000 > 16000 N/m (denim top), bending "
+            "3.0e-4 > 1.18e-4 N m (denim top, KES 1.2) -- above every category's range; for the "
+            "sweater (knit top 4.4e-5 N m) x6.8: hangs in broad flat panels"),
+    "voile": _cloth(
+        "thin cotton voile / viscose chiffon (~80 g/m2)", density=0.08, stretch=500.0, bending=3.0e-7,
+        friction=0.25,
+        why="density 0.08 < 0.18 (knit/twill bottom), stretch 500 < 1200 N/m (knit bottom), bending "
+            "3.0e-7 < 1.47e-6 N m (knit bottom, KES 0.015), friction 0.25 < 0.3 -- below every "
+            "category's range: a soft thin cloth that crumples and clings"),
+}
+
+
 def load_garment(obj_path):
     v, f = meshcheck.read_obj(obj_path)
     lab_path = obj_path[:-4] + ".labels.json"
@@ -111,7 +150,8 @@ def hanging_pose(v, f, g):
     return w, float(area.sum())
 
 
-def build_xml(mesh_file, mat, mass, pins, dt, iterations, radius, solver_contacts, rayleigh, margin=0.0):
+def build_xml(mesh_file, mat, mass, pins, dt, iterations, radius, solver_contacts, rayleigh, margin=0.0,
+              friction=0.5):
     passive = "" if solver_contacts else ' passive="true"'
     pin_ids = " ".join(str(i) for i in pins)
     return f"""
@@ -124,7 +164,7 @@ def build_xml(mesh_file, mat, mass, pins, dt, iterations, radius, solver_contact
   <flexcomp name="cloth" type="mesh" file="{mesh_file}" dim="2" radius="{radius}" mass="{mass}">
    <elasticity young="{mat['young']}" poisson="{mat['poisson']}" thickness="{mat['thickness']}"
                damping="{rayleigh}" elastic2d="both"/>
-   <contact selfcollide="auto" condim="3" friction="0.5" margin="{margin}"{passive}/>
+   <contact selfcollide="auto" condim="3" friction="{friction}" margin="{margin}"{passive}/>
    <pin id="{pin_ids}"/>
   </flexcomp>
  </worldbody>
@@ -133,20 +173,33 @@ def build_xml(mesh_file, mat, mass, pins, dt, iterations, radius, solver_contact
 
 def simulate(obj_path, category, grasp_vertex, dt=0.005, max_steps=3000, pin_radius=0.02,
              air_tau=1.0, iterations=100, radius=0.0015, solver_contacts=True, rayleigh=0.002,
-             rest_speed=1e-3, window=30, window_s=None, margin=0.002, verbose=False):
+             rest_speed=1e-3, window=30, window_s=None, margin=0.002, verbose=False,
+             material=None, friction=0.5, settle_tau=None, verify_s=0.5):
     """window: consecutive calm steps for rest; window_s (optional): keep stepping until also
-    calm for this many simulated seconds (e.g. 0.5 s = drape's 30 x 1/60 s), recording both."""
+    calm for this many simulated seconds (e.g. 0.5 s = drape's 30 x 1/60 s), recording both.
+
+    material: a dict like MATERIALS' entries (default: MATERIALS[category]); friction: the
+    cloth-cloth friction coefficient.
+
+    settle_tau (optional, s): staged settling. The drape first runs with the heavier air damping
+    b = m / settle_tau until it is calm for ``window`` steps; then the damping goes back to the
+    nominal b = m / air_tau and rest is declared only once the garment stays calm under that
+    for ``verify_s`` simulated seconds (if it moves off again by more than 5x the rest speed it
+    goes back to settling). Damping changes only the path to a static equilibrium, not the
+    equilibrium, and the verification under nominal damping keeps a drape that was merely slowed
+    (still sliding, or swinging with a long period) from passing as rested."""
     import mujoco
 
     v0, f, labels = load_garment(obj_path)
-    mat = MATERIALS[category]
+    mat = dict(material) if material is not None else MATERIALS[category]
     w, area = hanging_pose(v0, f, grasp_vertex)
     mass = mat["density"] * area  # area of all triangles (both layers)
     pins = np.nonzero(np.linalg.norm(v0 - v0[grasp_vertex], axis=1) <= pin_radius)[0]
     with tempfile.TemporaryDirectory() as td:
         mf = os.path.join(td, "garment.obj")
         meshcheck.write_obj(mf, w, f)
-        xml = build_xml(mf, mat, mass, pins, dt, iterations, radius, solver_contacts, rayleigh, margin)
+        xml = build_xml(mf, mat, mass, pins, dt, iterations, radius, solver_contacts, rayleigh, margin,
+                        friction=friction)
         m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
@@ -155,34 +208,81 @@ def simulate(obj_path, category, grasp_vertex, dt=0.005, max_steps=3000, pin_rad
         raise RuntimeError(f"MuJoCo changed the vertex order/count ({m.nflexvert} vs {len(w)}, "
                            f"max diff {np.abs(x - w).max() if m.nflexvert == len(w) else 'n/a'})")
     # mass-proportional (air) damping on the vertex dofs: b = m / tau
-    if air_tau > 0:
-        for j in range(m.njnt):
-            dof = m.jnt_dofadr[j]
-            body = m.jnt_bodyid[j]
-            m.dof_damping[dof] = m.body_mass[body] / air_tau
+    dofs = np.array([m.jnt_dofadr[j] for j in range(m.njnt)], dtype=int)
+    dof_mass = np.array([m.body_mass[m.jnt_bodyid[j]] for j in range(m.njnt)])
+
+    def set_air(tau):
+        if tau and tau > 0:
+            m.dof_damping[dofs] = dof_mass / tau
+        else:
+            m.dof_damping[dofs] = 0.0
+
+    staged = bool(settle_tau) and settle_tau > 0
+    set_air(settle_tau if staged else air_tau)
+    verifying = not staged
+    # Rest test. "speed": drape's criterion, the per-step max vertex speed below rest_speed on
+    # `window` consecutive steps. "displacement" (staged settling): the max vertex displacement
+    # over the trailing window, divided by the window's duration, below rest_speed -- the mesh's
+    # shape is static to 1 mm/s on average over the window, while single vertices in contact
+    # may chatter by a few micrometres per step (a chattering vertex reads as a few mm/s of
+    # per-step speed and kept MuJoCo drapes from ever passing the per-step test).
+    settle_w = window
+    verify_w = max(int(np.ceil(verify_s / dt)), window) if staged else 0
+    ring = np.empty((max(settle_w, verify_w) + 1, len(w), 3))
+    ring[0] = x
     t0 = time.perf_counter()
     c0 = time.process_time()
     calm = 0
     steps = 0
+    since = 0  # steps since the current phase began (windows do not straddle a damping switch)
     vmax = np.inf
+    vwin = np.inf
     rest = False
     first_rest = None
+    settle_steps = None
+    resettles = 0
     need_s = int(np.ceil(window_s / dt)) if window_s else 0
     while steps < max_steps:
         mujoco.mj_step(m, d)
         steps += 1
+        since += 1
         xn = d.flexvert_xpos
         if not np.all(np.isfinite(xn)):
             raise RuntimeError(f"simulation diverged at step {steps}")
         vmax = float(np.linalg.norm(xn - x, axis=1).max() / dt)
         x = xn.copy()
+        ring[steps % len(ring)] = x
         calm = calm + 1 if vmax < rest_speed else 0
+        if staged:
+            wlen = verify_w if verifying else settle_w
+            if since >= wlen:
+                vwin = float(np.linalg.norm(x - ring[(steps - wlen) % len(ring)], axis=1).max() / (wlen * dt))
+            else:
+                vwin = np.inf
         if verbose and steps % 100 == 0:
-            print(f"  step {steps}  max speed {vmax:.4f} m/s  ncon {d.ncon}  "
-                  f"wall {time.perf_counter() - t0:.1f} s", flush=True)
-        if calm >= window and first_rest is None:
-            first_rest = (steps, time.perf_counter() - t0, time.process_time() - c0)
-        if calm >= max(window, need_s):
+            print(f"  step {steps}  max speed {vmax:.4f} m/s  window speed {vwin:.4f} m/s  ncon {d.ncon}  "
+                  f"{'verify' if verifying else 'settle'}  wall {time.perf_counter() - t0:.1f} s", flush=True)
+        if not staged:
+            if calm >= window and first_rest is None:
+                first_rest = (steps, time.perf_counter() - t0, time.process_time() - c0)
+            if calm >= max(window, need_s):
+                rest = True
+                break
+            continue
+        if not verifying:
+            if vwin < rest_speed:
+                verifying = True
+                settle_steps = steps if settle_steps is None else settle_steps
+                set_air(air_tau)
+                since = 0
+            continue
+        if vmax > 20 * rest_speed:  # moving off under nominal damping (not chatter): settle again
+            verifying = False
+            resettles += 1
+            set_air(settle_tau)
+            since = 0
+            continue
+        if vwin < rest_speed:
             rest = True
             break
     wall = time.perf_counter() - t0
@@ -195,7 +295,11 @@ def simulate(obj_path, category, grasp_vertex, dt=0.005, max_steps=3000, pin_rad
         rest_reached=rest, final_max_speed=vmax, wall_seconds=wall, cpu_seconds=cpu,
         max_strain=float(s.max()), max_compression=float(-s.min()), mean_abs_strain=float(np.abs(s).mean()),
         crossings=crossings, grasp_vertex=int(grasp_vertex), pinned_vertices=[int(i) for i in pins],
-        mass_kg=mass, area_m2=area, material=mat, air_tau_s=air_tau, rayleigh_damping_s=rayleigh,
+        mass_kg=mass, area_m2=area, material=mat, friction=friction, air_tau_s=air_tau,
+        settle_tau_s=settle_tau if staged else None, settle_steps=settle_steps, resettles=resettles,
+        verify_window_s=verify_s if staged else None, rest_speed_m_per_s=rest_speed,
+        rest_test="displacement" if staged else "speed", final_window_speed=vwin if staged else None,
+        rayleigh_damping_s=rayleigh,
         contact="solver" if solver_contacts else "passive", vertex_radius_m=radius, contact_margin_m=margin,
         rest_window_steps=window, rest_window_s=window_s,
         steps_at_30_step_window=first_rest[0] if first_rest else None,

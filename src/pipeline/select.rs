@@ -15,7 +15,7 @@
 //! grasp point estimator's point of the whole garment ([`super::Estimate`]), the label first
 //! (it wins a tie); distances are geodesic on the validation garment where the set says which
 //! it was. Each candidate's configuration carries the estimator's uncertainty radius: the
-//! distance that held 90 % of its validation errors ([`coverage_radius`]). The winner's
+//! split-conformal 90 % quantile of its validation errors ([`coverage_radius`]). The winner's
 //! configuration is written as JSON for `drape train --config`, with a Markdown table of every
 //! candidate.
 
@@ -163,20 +163,63 @@ fn within(trials: &[Trial], garments: usize, e: Estimate) -> f64 {
 pub const RADIUS_COVERAGE: f64 = 0.9;
 
 /// The radius (cm) that holds [`RADIUS_COVERAGE`] of the grasp point estimator's errors on
-/// the right-category trials (the smallest error at or above that quantile); `None` without
-/// any.
+/// the right-category trials; `None` without any. It is the split-conformal quantile: the
+/// ⌈(n + 1)·c⌉-th smallest of the n errors (the largest where that rank passes n), so that a
+/// new grasp drawn like the validation grasps falls within it with probability at least c
+/// (Vovk et al., *Algorithmic Learning in a Random World*, 2005; Lei et al. 2018, §2.2) —
+/// the plain empirical quantile holds less than c on new data, the more so on a small set.
 pub fn coverage_radius(trials: &[Trial]) -> Option<f64> {
-    let mut d: Vec<f64> = trials
+    let d: Vec<f64> = trials
         .iter()
         .filter_map(|t| t.score_of(Estimate::Point))
         .collect();
+    conformal_quantile(d, RADIUS_COVERAGE)
+}
+
+/// The ⌈(n + 1)·c⌉-th smallest of `d` (clamped to its rank range; `None` if empty), with a
+/// floor of one millimetre: a radius of zero would claim an exact answer.
+fn conformal_quantile(mut d: Vec<f64>, c: f64) -> Option<f64> {
     if d.is_empty() {
         return None;
     }
     d.sort_by(f64::total_cmp);
-    let k = ((RADIUS_COVERAGE * d.len() as f64).ceil() as usize).clamp(1, d.len());
-    // A radius of zero would claim an exact answer; one millimetre is the floor.
+    let k = (((d.len() + 1) as f64 * c).ceil() as usize).clamp(1, d.len());
     Some(d[k - 1].max(0.1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::conformal_quantile;
+
+    #[test]
+    fn the_conformal_radius_takes_the_rank_above_the_plain_quantile() {
+        let d: Vec<f64> = (1..=19).map(f64::from).collect();
+        // n = 19, c = 0.9: rank ⌈20·0.9⌉ = 18 (the plain quantile's rank is ⌈17.1⌉ = 18 too).
+        assert_eq!(conformal_quantile(d.clone(), 0.9), Some(18.0));
+        let d: Vec<f64> = (1..=10).map(f64::from).collect();
+        // n = 10: rank ⌈9.9⌉ = 10 where the plain quantile takes 9.
+        assert_eq!(conformal_quantile(d, 0.9), Some(10.0));
+        assert_eq!(conformal_quantile(vec![0.0], 0.9), Some(0.1));
+        assert_eq!(conformal_quantile(vec![], 0.9), None);
+        // Exchangeable draws: over many splits, a new draw falls within the radius at least
+        // 90 % of the time (a fixed pseudo-random sequence; the bound is c, the mean here
+        // ≈ 0.91 for n = 10).
+        let mut x: u64 = 1;
+        let mut next = || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut hit, trials) = (0, 20_000);
+        for _ in 0..trials {
+            let cal: Vec<f64> = (0..10).map(|_| next()).collect();
+            let r = conformal_quantile(cal, 0.9).unwrap();
+            if next() <= r {
+                hit += 1;
+            }
+        }
+        let share = hit as f64 / trials as f64;
+        assert!(share >= 0.895, "{share}");
+    }
 }
 
 fn score(trials: &[Trial], garments: usize, e: Estimate) -> (f64, f64, f64) {
