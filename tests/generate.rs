@@ -526,3 +526,35 @@ fn the_three_phases_by_hand_write_what_generate_writes() {
     fs::remove_dir_all(&a).ok();
     fs::remove_dir_all(&b).ok();
 }
+
+/// `drape garments --family` prints every category's family and cloth ranges with the part
+/// the training preset draws: the jeans' size grade ±2.5 steps, of which training sees ±1.5.
+#[test]
+fn the_cli_lists_the_garment_families_and_the_training_box() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["garments", "--family"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for c in cloth_sim::Category::ALL {
+        let rows = stdout.lines().filter(|l| l.starts_with(c.name())).count();
+        let want =
+            cloth_sim::garment::family::parameters(c).len() + cloth_sim::material::CLOTH_PARAMETERS;
+        assert_eq!(rows, want, "{}: {stdout}", c.name());
+    }
+    let grade = stdout
+        .lines()
+        .find(|l| l.starts_with("jeans") && l.contains(" grade "))
+        .unwrap();
+    let cols: Vec<&str> = grade.split_whitespace().collect();
+    assert_eq!(
+        &cols[2..],
+        &["-2.500", "0.000", "2.500", "-1.500", "–", "1.500"],
+        "{grade}"
+    );
+}

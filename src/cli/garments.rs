@@ -16,9 +16,91 @@ pub struct Args {
     /// Target mesh edge length in metres.
     #[arg(long, value_parser = super::parse_f32, default_value_t = 0.015)]
     edge_length: f32,
+    /// Print each category's garment family and cloth ranges instead: every parameter's
+    /// range, the part of it that `--vary train` draws (the training box), and the shell
+    /// beyond it that `--vary test` draws half its garments and cloths from (held out).
+    #[arg(long, conflicts_with = "export")]
+    family: bool,
+}
+
+/// The family and cloth ranges of every category, with the training box's part of each.
+fn print_families() {
+    let b = drape::variation::Variation::TRAINING_BOX;
+    println!(
+        "{:<9} {:<18} {:>10} {:>10} {:>10}   {:>21}",
+        "category", "parameter", "low", "template", "high", "training box"
+    );
+    for c in cloth_sim::Category::ALL {
+        for p in garment::family::parameters(c) {
+            println!(
+                "{:<9} {:<18} {:>10.3} {:>10.3} {:>10.3}   {:>10.3} – {:<10.3}",
+                c.name(),
+                p.name,
+                p.lo,
+                p.template(),
+                p.hi,
+                p.at(-b),
+                p.at(b)
+            );
+        }
+        let r = cloth_sim::material::ClothRange::of(c);
+        let m = cloth_sim::material::preset_for(c);
+        let thick = cloth_sim::DrapeConfig::default().thickness;
+        let box_end = |u: f64| r.at(&m, thick, &[u; cloth_sim::material::CLOTH_PARAMETERS]);
+        let (Ok(lo_box), Ok(hi_box)) = (box_end(-b), box_end(b)) else {
+            continue;
+        };
+        let values = |k: &cloth_sim::material::Cloth| {
+            [
+                k.material.density,
+                1.0 / k.material.stretch_compliance,
+                1.0 / k.material.bend_compliance,
+                k.material.friction,
+                k.material.damping,
+                k.thickness,
+            ]
+        };
+        let ranges = [
+            r.density,
+            r.stretch_stiffness,
+            r.bending_rigidity,
+            r.friction,
+            r.damping,
+            r.thickness,
+        ];
+        let names = [
+            "density kg/m²",
+            "stretch N/m",
+            "bending N·m",
+            "friction",
+            "damping 1/s",
+            "thickness m",
+        ];
+        let preset = cloth_sim::material::Cloth {
+            material: m.clone(),
+            thickness: thick,
+        };
+        let (x0, bl, bh) = (values(&preset), values(&lo_box), values(&hi_box));
+        for k in 0..names.len() {
+            println!(
+                "{:<9} {:<18} {:>10.3e} {:>10.3e} {:>10.3e}   {:>10.3e} – {:<10.3e}",
+                c.name(),
+                format!("cloth {}", names[k]),
+                ranges[k].0,
+                x0[k],
+                ranges[k].1,
+                bl[k],
+                bh[k]
+            );
+        }
+    }
 }
 
 pub fn run(a: Args) -> CliResult<()> {
+    if a.family {
+        print_families();
+        return Ok(());
+    }
     println!(
         "{:<10} {:<9} {:>6} {:>9} {:>9} {:>10} {:>16}",
         "garment", "category", "labels", "vertices", "faces", "max dist", "area > 15 cm off"

@@ -206,7 +206,9 @@ mod tests {
         // ≈ 0.91 for n = 10).
         let mut x: u64 = 1;
         let mut next = || {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (x >> 11) as f64 / (1u64 << 53) as f64
         };
         let (mut hit, trials) = (0, 20_000);
