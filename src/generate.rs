@@ -345,30 +345,35 @@ pub fn make_shard(
     make_shard_at(garment, &garment.name, id, cfg, gripper, renderer, stage)
 }
 
-/// One shard: the garment instance and grasp drawn for it ([`variation`]), drape, render,
-/// sense. `spec` is the garment's `--garments` entry (a template is rebuilt at the drawn
-/// proportions); `garment` is that entry at the template's proportions.
-pub fn make_shard_at(
+/// What a shard draws before its drape ([`variation`]): the garment instance in its cloth,
+/// the grasp on it and the start, and the truth that records them.
+struct Drawn {
+    garment: Garment,
+    vertex: u32,
+    label: u32,
+    pose: variation::Pose,
+    thickness: f64,
+    truth: GraspTruth,
+}
+
+/// The garment of a shard: its cut drawn from the family (a template is rebuilt at the drawn
+/// proportions), its cloth, then its start and its grasp — in this order from `rng` (the
+/// family and the cloth draw nothing where they do not vary: older datasets keep their
+/// bytes).
+fn draw_shard(
     garment: &Garment,
     spec: &str,
     id: ShardId,
     cfg: &GenerateConfig,
-    gripper: &Gripper,
-    renderer: &Renderer,
-    mut stage: impl FnMut(&'static str),
-) -> Result<(ShardMeta, Vec<ViewRecord>, Vec<u8>, bool)> {
-    let key = id.key(&garment.name);
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Result<Drawn> {
     let var = &cfg.variation;
-    let mut rng =
-        rand_chacha::ChaCha8Rng::seed_from_u64(fnv(&[b"variation", &cfg.seed.to_le_bytes(), &key]));
-    // Draws in a fixed order: garment, family, cloth, pose, grasp, capture, sensor (the
-    // family and the cloth draw nothing where they do not vary: older datasets keep their
-    // bytes).
-    let (basic, bend_factor) = var.sample_garment(&mut rng);
+    let key = id.key(&garment.name);
+    let (basic, bend_factor) = var.sample_garment(rng);
     let family = if is_garment_file(spec) {
         None
     } else {
-        var.sample_family(garment.category, &mut rng)?
+        var.sample_family(garment.category, rng)?
     };
     let proportions = match &family {
         Some((_, p)) => basic.then(p),
@@ -387,25 +392,24 @@ pub fn make_shard_at(
     };
     let mut g = perturbed(&instance, cfg, material_key);
     g.material.bend_compliance /= bend_factor;
-    let cloth = var.sample_cloth(g.category, &g.material, cfg.drape.thickness, &mut rng)?;
+    let cloth = var.sample_cloth(g.category, &g.material, cfg.drape.thickness, rng)?;
     if let Some(c) = &cloth {
         g.material = c.material.clone();
     }
-    let pose = var.sample_pose(&mut rng);
-    let (start_roll_deg, yaw_deg) = (pose.start_roll_deg, pose.yaw_deg);
+    let pose = var.sample_pose(rng);
     let (vertex, other_layer, label) = match id.grasp {
         Grasp::Label(l) => {
-            let (v, o) = var.sample_grasp_vertex(&g, g.label(l)?.vertex, &mut rng);
+            let (v, o) = var.sample_grasp_vertex(&g, g.label(l)?.vertex, rng);
             (v, o, l)
         }
         Grasp::Random(_) => {
-            let v = variation::random_surface_vertex(&g, &mut rng);
+            let v = variation::random_surface_vertex(&g, rng);
             let p = g.vertices[v as usize].map(|c| c as f64);
             (v, false, variation::nearest_label(&g.geometry.flat, p))
         }
         Grasp::Site(k) => {
             let site = site_vertex(garment, &g, k, cfg)?;
-            let (v, o) = var.sample_grasp_vertex(&g, site, &mut rng);
+            let (v, o) = var.sample_grasp_vertex(&g, site, rng);
             let p = g.vertices[v as usize].map(|c| c as f64);
             (v, o, variation::nearest_label(&g.geometry.flat, p))
         }
@@ -421,8 +425,8 @@ pub fn make_shard_at(
         other_layer,
         proportions,
         bend_factor,
-        start_roll_deg,
-        yaw_deg,
+        start_roll_deg: pose.start_roll_deg,
+        yaw_deg: pose.yaw_deg,
         start_curl: pose.start_curl,
         start_curl_axis_deg: pose.start_curl_axis_deg,
         tilt_deg: pose.tilt_deg,
@@ -449,22 +453,20 @@ pub fn make_shard_at(
         cloth: cloth.clone(),
         instance: None,
     };
-    let drape_cfg = sim::DrapeConfig {
-        seed: fnv(&[b"drape", &cfg.seed.to_le_bytes(), &key]),
-        start_roll_deg,
-        start_curl: pose.start_curl,
-        start_curl_axis_deg: pose.start_curl_axis_deg,
-        gripper_tilt_deg: pose.tilt_deg,
-        gripper_tilt_axis_deg: pose.tilt_axis_deg,
+    Ok(Drawn {
         thickness: cloth.as_ref().map_or(cfg.drape.thickness, |c| c.thickness),
-        ..cfg.drape.clone()
-    };
-    stage("drape");
-    let mut drape = sim::drape_at(&g, vertex, gripper, &drape_cfg, |_| {})?;
-    drape.label_id = label;
-    stage("render");
-    // The scene turned about the vertical through the hold: the same drape, seen from
-    // elsewhere (gravity is symmetric about the vertical).
+        garment: g,
+        vertex,
+        label,
+        pose,
+        truth,
+    })
+}
+
+/// The drape turned by `yaw_deg` about the vertical through the hold — the same drape, seen
+/// from elsewhere (gravity is symmetric about the vertical) — and the middle of its bounding
+/// box, where the cameras aim.
+fn turn_scene(drape: &mut sim::Drape, yaw_deg: f64) -> [f64; 3] {
     let turn = yaw_deg.to_radians();
     if turn != 0.0 {
         let (sn, cs) = turn.sin_cos();
@@ -474,7 +476,6 @@ pub fn make_shard_at(
             v[1] = (sn * x + cs * y) as f32;
         }
     }
-    // Aim the cameras at the middle of the hanging garment.
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for v in &drape.vertices {
         for k in 0..3 {
@@ -482,12 +483,17 @@ pub fn make_shard_at(
             hi[k] = hi[k].max(v[k] as f64);
         }
     }
-    let target = [
-        (lo[0] + hi[0]) / 2.0,
-        (lo[1] + hi[1]) / 2.0,
-        (lo[2] + hi[2]) / 2.0,
-    ];
-    let views: Vec<View> = match cfg.views {
+    [0, 1, 2].map(|k| (lo[k] + hi[k]) / 2.0)
+}
+
+/// The shard's camera views around `target` (the rotating capture's start drawn from `rng`
+/// where the variation says so; random poses likewise).
+fn shard_views(
+    cfg: &GenerateConfig,
+    target: [f64; 3],
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Result<Vec<View>> {
+    Ok(match cfg.views {
         ViewSpec::Dome => depth_render::dome(&cfg.dome, target)?,
         ViewSpec::Rotate(n) => {
             // The garment turns about the vertical axis through the grasp point (the origin).
@@ -495,15 +501,52 @@ pub fn make_shard_at(
                 views_per_turn: n as u32,
                 ..cfg.rotation.clone()
             };
-            if var.capture {
+            if cfg.variation.capture {
                 rc.start_azimuth_deg = rng.random_range(0.0..360.0);
             }
             depth_render::rotation_capture(&rc, [0.0, 0.0, target[2]])?
         }
-        ViewSpec::Random(n) => variation::random_views(n, cfg.dome.radius_m, target, &mut rng)?,
+        ViewSpec::Random(n) => variation::random_views(n, cfg.dome.radius_m, target, rng)?,
+    })
+}
+
+/// One shard: the garment instance and grasp drawn for it ([`draw_shard`]), drape, render,
+/// sense. `spec` is the garment's `--garments` entry (a template is rebuilt at the drawn
+/// proportions); `garment` is that entry at the template's proportions.
+pub fn make_shard_at(
+    garment: &Garment,
+    spec: &str,
+    id: ShardId,
+    cfg: &GenerateConfig,
+    gripper: &Gripper,
+    renderer: &Renderer,
+    mut stage: impl FnMut(&'static str),
+) -> Result<(ShardMeta, Vec<ViewRecord>, Vec<u8>, bool)> {
+    let key = id.key(&garment.name);
+    let var = &cfg.variation;
+    let mut rng =
+        rand_chacha::ChaCha8Rng::seed_from_u64(fnv(&[b"variation", &cfg.seed.to_le_bytes(), &key]));
+    // Draws in a fixed order: garment, family, cloth, pose, grasp, capture, sensor.
+    let drawn = draw_shard(garment, spec, id, cfg, &mut rng)?;
+    let (g, pose) = (&drawn.garment, drawn.pose);
+    let drape_cfg = sim::DrapeConfig {
+        seed: fnv(&[b"drape", &cfg.seed.to_le_bytes(), &key]),
+        start_roll_deg: pose.start_roll_deg,
+        start_curl: pose.start_curl,
+        start_curl_axis_deg: pose.start_curl_axis_deg,
+        gripper_tilt_deg: pose.tilt_deg,
+        gripper_tilt_axis_deg: pose.tilt_axis_deg,
+        thickness: drawn.thickness,
+        ..cfg.drape.clone()
     };
+    stage("drape");
+    let mut drape = sim::drape_at(g, drawn.vertex, gripper, &drape_cfg, |_| {})?;
+    drape.label_id = drawn.label;
+    stage("render");
+    let target = turn_scene(&mut drape, pose.yaw_deg);
+    let views = shard_views(cfg, target, &mut rng)?;
     let grip_meshes = gripper.visual_meshes_at(cloth_sim::ToolPose {
-        yaw: drape.yaw + turn,
+        yaw: drape.yaw + pose.yaw_deg.to_radians(),
         ..drape.tool_pose()
     });
     let mut meshes = vec![Mesh {
@@ -542,7 +585,7 @@ pub fn make_shard_at(
     let meta = ShardMeta {
         garment: g.name.clone(),
         category: g.category.name().to_string(),
-        label,
+        label: drawn.label,
         size: format!("{:?}", g.size),
         material: serde_json::to_string(&g.material).unwrap(),
         sensor: cfg.sensor.clone(),
@@ -554,7 +597,7 @@ pub fn make_shard_at(
         })
         .unwrap(),
         code_version: code_version(),
-        grasp: Some(serde_json::to_string(&truth).expect("grasp truth serialises")),
+        grasp: Some(serde_json::to_string(&drawn.truth).expect("grasp truth serialises")),
         shard_file: Some(id.file(&garment.name, var.drapes_per_label)),
         config_sha256: Some(config_digest(cfg)),
     };

@@ -1,34 +1,47 @@
 #!/usr/bin/env python3
 """Build an external test set for ``drape eval --test DIR``: MuJoCo drapes + Open3D depth renders.
 
-For each garment (sweater, jeans, shorts; size M, drape's export at ``--edge-length``, default
-3 cm) and each grasp — labels 1,4,8,11,15,18,22,25 (every garment has >= 25 labels) plus
-``--random`` (default 4) random grasp vertices per garment — the garment is hung in MuJoCo
-(``mujoco_drape.py``: its materials, pinning, rest criterion) and rendered as one rotating
-capture of 30 views (``render_depth.py``: its sensor model, gripper box, camera jitter).
+For each size (``--sizes``, default S and L: drape's exports at ``--edge-length``, default 3 cm),
+each cloth (``--cloths``, default ``canvas`` and ``voile``: mujoco_drape.CLOTHS, both outside
+every range drape draws its cloths from) and each garment (sweater, jeans, shorts), the grasps
+are labels 1,4,8,11,15,18,22,25 (every garment has >= 25 labels) plus ``--random`` (default 2)
+random grasp vertices: 2 sizes x 2 cloths x 3 garments x (8 + 2) = 120 grasps by default. Each
+is hung in MuJoCo (``mujoco_drape.simulate``: pinning, staged settling and its rest test) and
+rendered as one rotating capture of 30 views (``render_depth.py``: its sensor model, gripper
+box, camera jitter).
 
 Writes into ``--out DIR``:
 
-* ``garments/NAME.obj`` + ``NAME.labels.json``: the meshes used (copied from the export).
-* ``GRASPID/NNN.npy``: 30 float32 depth frames in metres, 0 = no return.
-* ``meshes/GRASPID.obj|.ply|.json``: the rested MuJoCo mesh and its statistics.
+* ``garments/SIZE/NAME.obj`` + ``NAME.labels.json``: the meshes used (copied from the export).
+* ``GRASPID/NNN.npy``: 30 float32 depth frames in metres, 0 = no return. GRASPID is
+  ``NAME_SIZE_CLOTH_Lnn`` (label grasp) or ``NAME_SIZE_CLOTH_vNNNN`` (random grasp vertex).
+* ``meshes/GRASPID.obj|.ply|.json``: the rested MuJoCo mesh and its statistics (rest reached,
+  steps, strain, layer crossings, size, cloth, the drape key); ``meshes/GRASPID.timing.json``
+  the machine-dependent timings.
 * ``truth.json``: ``{"grasps": [...]}``, one entry per grasp with ``frames``, ``category``,
-  ``garment`` (the copied OBJ), ``edge_length`` and ``label`` (label grasps) or
-  ``grasp_vertex`` (random grasps; vertex of the 3 cm mesh), ``fx`` (570 px). Rewritten after
-  every finished grasp, so a partial set can already be scored; reruns skip finished grasps.
-* ``capture.json``: per grasp, the capture parameters and the drape statistics.
+  ``garment`` (the copied OBJ), ``size``, ``edge_length`` and ``label`` (label grasps) or
+  ``grasp_vertex`` (random grasps; vertex of that size's mesh), ``fx`` (570 px). Rewritten
+  after every finished grasp, so a partial set can already be scored; reruns skip finished
+  grasps (the command resumes).
+* ``capture.json``: the cloths' parameters and, per grasp, the drape statistics, its size and
+  cloth (truth.json's reader rejects unknown fields, so the cloth is recorded here) and the
+  capture parameters. ``timing.json``: wall/CPU times (the only files that differ between two
+  runs of the same seed).
 
 Seeding: ``--seed S`` drives the random grasp vertices, the capture (start angle, distance,
-jitter) and the sensor noise. Random grasp vertices of seed S are drawn only among vertices with
-index parity S % 2 (and at least 5 cm in the flat garment from every label point used), so seeds
-1 and 2 never share a random grasp; label grasps recur in both sets with independent captures,
-as in drape's own validation/test split.
+jitter) and the sensor noise; the drapes themselves are deterministic (single-threaded MuJoCo).
+Random grasp vertices of seed S are drawn only among vertices with index parity S % 2 (and at
+least 5 cm in the flat garment from every label point used), so seeds 12 and 11 never share a
+random grasp; label grasps recur in both sets with independent captures, as in drape's own
+validation/test split. Their drapes are the same, so ``--reuse-drapes OTHER/meshes`` copies a
+rested mesh whose drape key (garment bytes, vertex, cloth, simulation settings) matches instead
+of simulating it again.
 
-  python3 scripts/external/make_testset.py --seed 2 --out out/ext/test-s2 --jobs 2
-  python3 scripts/external/make_testset.py --seed 1 --out out/ext/val-s1 --jobs 2
-  python3 scripts/external/make_testset.py --seed 2 --out out/ext/test-s2-fit \
-      --from-meshes out/ext/test-s2/meshes --fit     # same drapes, framing ablation
-  drape eval --test out/ext/test-s2 --model out/p2/model.drape --out out/ext/report-s2
+  python3 scripts/external/make_testset.py --seed 12 --out out/ext2/test-s12 --jobs 2
+  python3 scripts/external/make_testset.py --seed 11 --out out/ext2/val-s11 --jobs 2 \
+      --reuse-drapes out/ext2/test-s12/meshes          # the external validation set
+  python3 scripts/external/make_testset.py --seed 12 --out out/ext2/test-s12-fit \
+      --from-meshes out/ext2/test-s12/meshes --fit     # same drapes, framing ablation
 """
 import argparse
 import json

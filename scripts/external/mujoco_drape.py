@@ -34,10 +34,26 @@ Simulation setup (MuJoCo 4.0.0):
 * Start: the flat garment is rotated in its own plane about the grasp point so that its centroid
   is straight below the grasp point, then stood up vertically (plane = world x-z, layers along y)
   with the grasp point at the world origin. It then swings/falls into its drape under gravity.
-* Rest criterion (same as drape's): max vertex speed (finite difference of positions per step)
-  below 1 mm/s on every step of a window of 30 consecutive steps; step budget ``--max-steps``.
+* Rest criterion, legacy (same as drape's; ``settle_tau=None``): max vertex speed (finite
+  difference of positions per step) below 1 mm/s on every step of a window of 30 consecutive
+  steps; step budget ``--max-steps``. It reached rest on 11 of the first set's 36 drapes within
+  3000 steps: with tau = 1 s the garment swings for many seconds, and a few vertices in contact
+  chatter at a few mm/s per step while the shape is static.
+* Staged settling (``--settle-tau``, make_testset.py's default 0.15 s): the drape first falls
+  with the heavier air damping tau = 0.15 s (about critical for a 0.3-0.6 m garment's pendulum
+  swing, 1 / (2 sqrt(g / l)) = 0.09-0.12 s; drape's presets use 4/s = 0.25 s) until its shape is
+  calm over 30 steps; then the damping returns to the nominal tau = 1 s and rest is declared once
+  the shape stays calm for ``--verify-s`` (0.5 s = drape's 30 x 1/60 s) under that damping; if a
+  vertex moves faster than 2 cm/s meanwhile, it settles again (``resettles``). "Calm" is the max
+  vertex displacement over the window divided by its duration below 1 mm/s (the shape's mean
+  speed, immune to per-step chatter). Damping changes only the path to a static equilibrium, and
+  the verification under nominal damping keeps a drape that was merely slowed from passing.
+  Rejected while choosing it: a 10 ms step with 30 CG iterations (cost per simulated second
+  halved, but the sweater still moved at 1-1.7 m/s after 2-3 s simulated, 3400 contacts).
 
-Materials (chosen from cloth literature for realism, not from drape's presets):
+Materials (chosen from cloth literature for realism, not from drape's presets; the first set's
+cloths, one per category, ``MATERIALS``; make_testset.py now uses ``CLOTHS`` below for every
+garment, ``--cloth`` here):
 
 ============ =========== ========== ============ =========== ==========================
 category     fabric      areal mass thickness t  Young E     E*t (stretch) / D (bend)
@@ -332,6 +348,9 @@ def main():
     ap.add_argument("--window", type=int, default=30, help="rest window, steps")
     ap.add_argument("--margin", type=float, default=0.002, help="contact margin, m")
     ap.add_argument("--window-s", type=float, help="also require rest over this many simulated seconds")
+    ap.add_argument("--cloth", choices=sorted(CLOTHS), help="one of CLOTHS (default: the category's MATERIALS entry)")
+    ap.add_argument("--settle-tau", type=float, help="staged settling: air-damping time constant while settling, s")
+    ap.add_argument("--verify-s", type=float, default=0.5, help="staged settling: rest window under nominal damping, s")
     ap.add_argument("-v", "--verbose", action="store_true")
     a = ap.parse_args()
     _, _, labels = load_garment(a.garment)
@@ -340,7 +359,10 @@ def main():
     x, f, st = simulate(a.garment, cat, gv, dt=a.dt, max_steps=a.max_steps, pin_radius=a.pin_radius,
                         air_tau=a.air_tau, iterations=a.iterations, radius=a.radius,
                         solver_contacts=not a.passive_contacts, window=a.window, margin=a.margin,
-                        window_s=a.window_s, verbose=a.verbose)
+                        window_s=a.window_s, verbose=a.verbose,
+                        material=CLOTHS[a.cloth] if a.cloth else None,
+                        friction=CLOTHS[a.cloth]["friction"] if a.cloth else 0.5,
+                        settle_tau=a.settle_tau, verify_s=a.verify_s)
     st["label"] = a.label
     os.makedirs(a.out, exist_ok=True)
     stem = os.path.join(a.out, f"{labels['name']}_{a.label:03d}" if a.label is not None else f"{labels['name']}_v{gv}")
