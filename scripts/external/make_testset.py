@@ -250,7 +250,7 @@ def main():
                     help=f"comma-separated cloths of mujoco_drape.CLOTHS (default {','.join(CLOTHS)})")
     ap.add_argument("--random", type=int, default=2, help="random grasp vertices per garment, size and cloth")
     ap.add_argument("--jobs", type=int, default=1)
-    ap.add_argument("--max-steps", type=int, default=4000)
+    ap.add_argument("--max-steps", type=int, default=3000, help="step budget per drape (15 s simulated at 5 ms)")
     ap.add_argument("--dt", type=float, default=0.005)
     ap.add_argument("--settle-tau", type=float, default=0.15,
                     help="air-damping time constant while settling, s (0: no staged settling)")

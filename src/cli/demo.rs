@@ -13,9 +13,10 @@ pub struct Args {
     /// garment has at least 25).
     #[arg(long, default_value_t = 6)]
     labels: u32,
-    /// Mesh edge length of the drapes, metres: 0.02, the training resolution chosen on
-    /// validation (`scripts/mesh-resolution.sh`); the garments' default is 0.015.
-    #[arg(long, value_parser = super::parse_f32, default_value_t = 0.02)]
+    /// Mesh edge length of the drapes, metres: 0.03, for the demo's time (the protocol
+    /// trains at 0.02, the resolution `scripts/mesh-resolution.sh` chose; the garments'
+    /// default is 0.015).
+    #[arg(long, value_parser = super::parse_f32, default_value_t = drape::pipeline::demo::DEMO_EDGE_LENGTH)]
     edge_length: f32,
     /// Views per turn of the rotating test capture (Kinect model, perturbed material, another
     /// seed), 1–3600 and within a shard's pixel budget.

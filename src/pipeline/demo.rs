@@ -19,6 +19,11 @@ use std::time::Instant;
 /// so that the demo stays a few minutes long.
 pub const DEMO_SITE_SPACING_MM: u32 = 250;
 
+/// The demo's mesh edge length, metres: 3 cm drapes about 2.4 times faster than the
+/// protocol's 2 cm (the resolution `scripts/mesh-resolution.sh` chose), which keeps the demo
+/// within its three minutes.
+pub const DEMO_EDGE_LENGTH: f32 = 0.03;
+
 /// What the demo makes, and where.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DemoConfig {
@@ -41,7 +46,7 @@ impl Default for DemoConfig {
         Self {
             out: PathBuf::from("out/demo"),
             labels: 6,
-            edge_length: 0.02,
+            edge_length: DEMO_EDGE_LENGTH,
             test_views: 30,
             previews: false,
             synthetic: false,
