@@ -329,6 +329,38 @@ pub fn write_report(
 ) -> Result<PathBuf> {
     std::fs::create_dir_all(dir).at(dir)?;
     let mut md = String::new();
+    report_header(&mut md, model, ev, model_path, train_dir, test_dir);
+    table1_section(&mut md, model, ev, dir)?;
+    table2_section(&mut md, model, ev);
+    within_15cm_section(&mut md, model, ev);
+    label_ceiling_note(&mut md, model, ev);
+    fig7_plot(model, ev, dir)?;
+    point_distance_section(&mut md, model, ev);
+    held_out_section(&mut md, model, ev);
+    table3_and_confusion(&mut md, model, ev, dir)?;
+    configuration_section(&mut md, model);
+    let path = dir.join("report.md");
+    crate::dataset::write_atomic(&path, md.as_bytes())?;
+    let json = dir.join("evaluation.json");
+    crate::dataset::write_atomic(
+        &json,
+        serde_json::to_string_pretty(ev)
+            .unwrap_or_default()
+            .as_bytes(),
+    )?;
+    Ok(path)
+}
+
+/// The report's head: the model, the data (with the test set's content fingerprint), the
+/// garments, the "no garment" screening and the times.
+fn report_header(
+    md: &mut String,
+    model: &Model,
+    ev: &Evaluation,
+    model_path: &Path,
+    train_dir: &Path,
+    test_dir: &Path,
+) -> () {
     let g = &model.garments;
     let _ = writeln!(md, "# drape evaluation report\n");
     let _ = writeln!(
@@ -386,7 +418,11 @@ pub fn write_report(
         "- training time {:.1} s; evaluation {:.1} s\n",
         model.training.seconds_total, ev.seconds
     );
+}
 
+/// Table I (leave one grasp point out), with its trials written as `table1.csv`.
+fn table1_section(md: &mut String, model: &Model, ev: &Evaluation, dir: &Path) -> Result<()> {
+    let g = &model.garments;
     // Table I.
     let _ = writeln!(
         md,
@@ -476,7 +512,12 @@ pub fn write_report(
         let _ = writeln!(md);
     }
     crate::dataset::write_atomic(&dir.join("table1.csv"), t1csv.as_bytes())?;
+    Ok(())
+}
 
+/// Table II: category accuracy and discards per training set and garment.
+fn table2_section(md: &mut String, model: &Model, ev: &Evaluation) -> () {
+    let g = &model.garments;
     // Table II.
     let _ = writeln!(
         md,
@@ -517,7 +558,11 @@ pub fn write_report(
         let (a, d, dec, n) = category_accuracy(&pairs);
         let _ = writeln!(md, " {} ({dec}/{n} decided) | {} |", pct(a), pct(d));
     }
+}
 
+/// Fig. 7's text and the within-15-cm tables, one per estimate (the model's first).
+fn within_15cm_section(md: &mut String, model: &Model, ev: &Evaluation) -> () {
+    let g = &model.garments;
     // Within 15 cm and Fig. 7.
     let _ = writeln!(
         md,
@@ -540,11 +585,6 @@ pub fn write_report(
             "The test set records where each grasp really was: distances run from the true grasp point to the predicted label's point on the test garment laid flat (Euclidean in the flat garment's plane, to the nearest left/right or front/back symmetric image of the grasp point, since the labels cover one quarter of the garment), not between labels.\n"
         );
     }
-    let any_random = ev
-        .test
-        .iter()
-        .flat_map(|r| &r.trials)
-        .any(|t| t.random_grasp);
     let all = estimates(model);
     let first = all[0];
     let estimate_text = |e: Estimate| match e {
@@ -596,6 +636,11 @@ pub fn write_report(
             }
         }
     }
+}
+
+/// How many random grasps any estimate among the labels could place within 15 cm.
+fn label_ceiling_note(md: &mut String, model: &Model, ev: &Evaluation) -> () {
+    let g = &model.garments;
     // How many random grasps any estimate among the labels could place within 15 cm.
     if let Some(r) = ev.test.first() {
         let random: Vec<&Trial> = r.trials.iter().filter(|t| t.random_grasp).collect();
@@ -625,6 +670,18 @@ pub fn write_report(
             );
         }
     }
+}
+
+/// Fig. 7: the cumulative share within each tolerance per garment, as `fig7.png` and
+/// `fig7.csv`, scored by the model's estimate.
+fn fig7_plot(model: &Model, ev: &Evaluation, dir: &Path) -> Result<()> {
+    let g = &model.garments;
+    let first = estimates(model)[0];
+    let any_random = ev
+        .test
+        .iter()
+        .flat_map(|r| &r.trials)
+        .any(|t| t.random_grasp);
     let mut panels = Vec::new();
     for x in g {
         let max = x.max_distance_cm().ceil();
@@ -668,9 +725,12 @@ pub fn write_report(
         &dir.join("fig7.png"),
         &dir.join("fig7.csv"),
     )?;
+    Ok(())
+}
 
-    point_distance_section(&mut md, model, ev);
-    held_out_section(&mut md, model, ev);
+/// Table III and the confusion matrices, with the "All" training set (or the last one).
+fn table3_and_confusion(md: &mut String, model: &Model, ev: &Evaluation, dir: &Path) -> Result<()> {
+    let g = &model.garments;
     // Table III and confusion, with the "All" training set (or the last one).
     if let Some(r) = ev.test.last() {
         let _ = writeln!(
@@ -678,7 +738,7 @@ pub fn write_report(
             "\n## Table III — per-trial results (training set: {})\n",
             r.group
         );
-        table3(&mut md, r, model, dir)?;
+        table3(md, r, model, dir)?;
 
         let _ = writeln!(md, "\n## Confusion matrices (training set: {})\n", r.group);
         let _ = writeln!(md, "Per grasp (after voting; rows = true category):\n");
@@ -688,7 +748,7 @@ pub fn write_report(
             .map(|t| (t.true_category, t.category))
             .collect();
         write_confusion(
-            &mut md,
+            md,
             &confusion(&pairs, g.len()),
             g.iter().map(|x| x.name.as_str()).collect(),
             true,
@@ -704,13 +764,17 @@ pub fn write_report(
             })
             .collect();
         write_confusion(
-            &mut md,
+            md,
             &confusion(&views, g.len()),
             g.iter().map(|x| x.name.as_str()).collect(),
             false,
         );
     }
+    Ok(())
+}
 
+/// The model's configuration, its training summary and the "no garment" check's ranges.
+fn configuration_section(md: &mut String, model: &Model) -> () {
     let _ = writeln!(
         md,
         "\n## Configuration\n\n```json\n{}\n```",
@@ -735,16 +799,6 @@ pub fn write_report(
             let _ = writeln!(md, "| {name} | {lo:.3} – {hi:.3} |");
         }
     }
-    let path = dir.join("report.md");
-    crate::dataset::write_atomic(&path, md.as_bytes())?;
-    let json = dir.join("evaluation.json");
-    crate::dataset::write_atomic(
-        &json,
-        serde_json::to_string_pretty(ev)
-            .unwrap_or_default()
-            .as_bytes(),
-    )?;
-    Ok(path)
 }
 
 fn write_confusion(md: &mut String, m: &[Vec<usize>], names: Vec<&str>, undecided: bool) {
