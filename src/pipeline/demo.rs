@@ -101,68 +101,83 @@ pub struct DemoReport {
 
 /// Runs the demo (module docs).
 pub fn run(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
+    cfg.validate()?;
+    if cfg.synthetic {
+        run_synthetic(cfg, progress)
+    } else {
+        run_drapes(cfg, progress)
+    }
+}
+
+/// The demo on synthetic stand-in shapes (`--synthetic`): seconds, no drapes.
+fn run_synthetic(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
+    let (out, labels, test_views) = (&cfg.out, cfg.labels, cfg.test_views);
+    let t0 = Instant::now();
+    let data = out.join("dataset");
+    let test = out.join("test");
+    use super::synthetic::{SyntheticConfig, write_dataset};
+    let labels: Vec<u32> = (1..=labels).collect();
+    progress.note(&format!(
+        "1/4 synthetic training set: 3 garments × {} labels × 12 dome views",
+        labels.len()
+    ));
+    let base = SyntheticConfig {
+        labels,
+        width: SYNTHETIC_WIDTH,
+        ..Default::default()
+    };
+    write_dataset(
+        &data,
+        &SyntheticConfig {
+            seed: 1,
+            ..base.clone()
+        },
+    )?;
+    progress.note(&format!(
+        "2/4 synthetic unseen test set: seed 2, shape ± 10 %, Kinect noise, rotating capture of {test_views} views"
+    ));
+    write_dataset(
+        &test,
+        &SyntheticConfig {
+            seed: 2,
+            perturb: 0.1,
+            kinect: true,
+            views: ViewSpec::Rotate(test_views),
+            ..base
+        },
+    )?;
+    progress.note("3/4 training");
+    let model_path = out.join("model.drape");
+    train_noted(progress, &data, &model_path, &PipelineConfig::default())?;
+    progress.note("4/4 evaluation");
+    let report = eval_noted(
+        progress,
+        &model_path,
+        &data,
+        std::slice::from_ref(&test),
+        false,
+        &out.join("report"),
+    )?;
+    Ok(DemoReport {
+        report,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The demo on real drapes: the paper-scale protocol's three sets at a small scale.
+fn run_drapes(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
     let DemoConfig {
         out,
         labels,
         edge_length,
         test_views,
         previews,
-        synthetic,
+        ..
     } = cfg.clone();
-    cfg.validate()?;
     let t0 = Instant::now();
     let jobs = crate::limits::all_cores();
     let data = out.join("dataset");
     let test = out.join("test");
-    if synthetic {
-        use super::synthetic::{SyntheticConfig, write_dataset};
-        let labels: Vec<u32> = (1..=labels).collect();
-        progress.note(&format!(
-            "1/4 synthetic training set: 3 garments × {} labels × 12 dome views",
-            labels.len()
-        ));
-        let base = SyntheticConfig {
-            labels,
-            width: SYNTHETIC_WIDTH,
-            ..Default::default()
-        };
-        write_dataset(
-            &data,
-            &SyntheticConfig {
-                seed: 1,
-                ..base.clone()
-            },
-        )?;
-        progress.note(&format!(
-            "2/4 synthetic unseen test set: seed 2, shape ± 10 %, Kinect noise, rotating capture of {test_views} views"
-        ));
-        write_dataset(
-            &test,
-            &SyntheticConfig {
-                seed: 2,
-                perturb: 0.1,
-                kinect: true,
-                views: ViewSpec::Rotate(test_views),
-                ..base
-            },
-        )?;
-        progress.note("3/4 training");
-        let model_path = out.join("model.drape");
-        train_noted(progress, &data, &model_path, &PipelineConfig::default())?;
-        progress.note("4/4 evaluation");
-        let report = eval_noted(
-            progress,
-            &model_path,
-            &data,
-            std::slice::from_ref(&test),
-            false,
-            &out.join("report"),
-        )?;
-        return Ok(DemoReport {
-            report,
-            seconds: t0.elapsed().as_secs_f64(),
-        });
-    }
     let picked = spread_labels(labels, DEMO_LABEL_RANGE);
     // Three disjoint sets, as the paper-scale experiment makes them: training drapes
     // varied as `--vary train` (seed 1), a validation set and a test set varied wider
