@@ -47,7 +47,7 @@ enum Cmd {
     /// estimate (label, continuous, point) and grasp-site spacing is scored by the fraction of
     /// validation grasps within 15 cm along the cloth (mean over garments). Writes the winner
     /// as a `--config` file for `drape train`, with the grasp point estimator's uncertainty
-    /// radius calibrated on the same validation grasps (90 % of its errors), and a Markdown
+    /// radius calibrated on the same validation grasps (the split-conformal 90 % quantile of its errors), and a Markdown
     /// table of every candidate beside it. The test set takes no part.
     Select(select::Args),
     /// Evaluate a model: Table I (leave-one-grasp-point-out rank), Table II (category accuracy, discard rate), Table III, Fig. 7, confusion matrices; one Markdown report.

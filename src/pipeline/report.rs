@@ -210,7 +210,7 @@ fn point_distance_section(md: &mut String, model: &Model, ev: &Evaluation) {
     if let Some(radius) = r.trials.iter().find_map(|t| t.point_radius_cm) {
         let _ = writeln!(
             md,
-            "\nThe estimator's uncertainty radius, {radius:.1} cm (calibrated on validation: 90 % of its errors), holds {} of the {} right-category grasps' errors here.",
+            "\nThe estimator's uncertainty radius, {radius:.1} cm (calibrated on validation: the split-conformal 90 % quantile of its errors), holds {} of the {} right-category grasps' errors here.",
             pct(covered.iter().filter(|&&c| c).count() as f64 / covered.len().max(1) as f64),
             covered.len()
         );
