@@ -148,16 +148,19 @@ fn error_row(d: &[Option<f64>]) -> String {
     )
 }
 
+/// The results of the training set "All" (every height group), else the last one's.
+fn all_group(ev: &Evaluation) -> Option<&super::eval::TestResult> {
+    ev.test
+        .iter()
+        .find(|r| r.group.starts_with("All"))
+        .or(ev.test.last())
+}
+
 /// The grasp point's error along the cloth: for every estimate, per garment and kind of grasp,
 /// the geodesic error's median, mean and shares within 5, 10, 15 cm, the flat-plane share
 /// within 15 cm beside it, and the uncertainty radius's coverage.
 fn point_distance_section(md: &mut String, model: &Model, ev: &Evaluation) {
-    let Some(r) = ev
-        .test
-        .iter()
-        .find(|r| r.group.starts_with("All"))
-        .or(ev.test.last())
-    else {
+    let Some(r) = all_group(ev) else {
         return;
     };
     if !r
@@ -254,12 +257,7 @@ fn held_out_slices(trials: &[Trial]) -> Vec<(String, Vec<&Trial>)> {
 /// and the share within 15 cm (the model's estimate for label grasps, the grasp point
 /// estimator's where there is one for random grasps).
 fn held_out_section(md: &mut String, model: &Model, ev: &Evaluation) {
-    let Some(r) = ev
-        .test
-        .iter()
-        .find(|r| r.group.starts_with("All"))
-        .or(ev.test.last())
-    else {
+    let Some(r) = all_group(ev) else {
         return;
     };
     let slices = held_out_slices(&r.trials);
