@@ -69,6 +69,9 @@ fn frame() -> DepthImage {
         depth: f.depth,
         mask: None,
         source: "bench".into(),
+        camera: None,
+        stamp: None,
+        gripper: None,
     }
 }
 

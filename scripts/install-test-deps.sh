@@ -4,7 +4,7 @@
 set -euo pipefail
 
 APT_PKGS=(libvlfeat-dev mesa-vulkan-drivers libvulkan1 libusb-1.0-0)
-PIP_PKGS=(numpy scipy scikit-learn spams-bin liblinear-official libsvm-official mcap mcap-ros2-support matplotlib pytest maturin mypy ray==2.60.0)
+PIP_PKGS=(numpy scipy scikit-learn spams-bin liblinear-official libsvm-official mcap mcap-ros2-support matplotlib pytest maturin mypy ray==2.60.0 jsonschema foxglove-schemas-protobuf)
 
 missing_apt=()
 for p in "${APT_PKGS[@]}"; do

@@ -1,7 +1,8 @@
 //! ROS 2 messages in CDR, the encoding MCAP's `ros2msg` profile uses.
 //!
 //! A small serializer and parser for exactly the messages drape writes and reads
-//! (`sensor_msgs/msg/Image`, `sensor_msgs/msg/CameraInfo`, `geometry_msgs/msg/PoseStamped`),
+//! (`sensor_msgs/msg/Image`, `sensor_msgs/msg/CameraInfo`, `geometry_msgs/msg/PoseStamped`,
+//! `geometry_msgs/msg/PointStamped`, `tf2_msgs/msg/TFMessage`),
 //! following OMG XCDR1 as ROS 2's rmw implementations emit it: a 4-byte encapsulation header
 //! (`00 01 00 00`, little-endian CDR), then each primitive aligned to its own size relative to
 //! the end of that header; strings as a u32 length that counts the trailing NUL, then the bytes
@@ -20,6 +21,12 @@ pub enum CdrError {
     Encapsulation([u8; 2]),
     #[error("CDR string at byte {offset} is not valid UTF-8 or lacks its NUL")]
     BadString { offset: usize },
+    #[error("CDR sequence of {count} {what}: the limit is {limit}")]
+    TooMany {
+        what: &'static str,
+        count: u32,
+        limit: u32,
+    },
 }
 
 /// Little-endian CDR writer.
@@ -337,6 +344,83 @@ impl PoseStamped {
     }
 }
 
+/// `geometry_msgs/msg/PointStamped`: a point in a frame.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct PointStamped {
+    pub header: Header,
+    pub point: [f64; 3],
+}
+
+impl PointStamped {
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = CdrWriter::new();
+        self.header.write(&mut w);
+        w.f64_array(&self.point);
+        w.finish()
+    }
+    pub fn decode(buf: &[u8]) -> Result<Self, CdrError> {
+        let mut r = CdrReader::new(buf)?;
+        Ok(Self {
+            header: Header::read(&mut r)?,
+            point: r.f64_array()?,
+        })
+    }
+}
+
+/// One `geometry_msgs/msg/TransformStamped`: `child_frame_id`'s pose in `header.frame_id`,
+/// translation (m) and unit quaternion (x, y, z, w).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct TransformStamped {
+    pub header: Header,
+    pub child_frame_id: String,
+    pub translation: [f64; 3],
+    pub rotation: [f64; 4],
+}
+
+/// The most transforms one `tf2_msgs/msg/TFMessage` may hold here (a robot's tree has tens).
+pub const MAX_TRANSFORMS: u32 = 4096;
+
+/// `tf2_msgs/msg/TFMessage`: a list of transforms.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct TfMessage {
+    pub transforms: Vec<TransformStamped>,
+}
+
+impl TfMessage {
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = CdrWriter::new();
+        w.u32(self.transforms.len() as u32);
+        for t in &self.transforms {
+            t.header.write(&mut w);
+            w.string(&t.child_frame_id);
+            w.f64_array(&t.translation);
+            w.f64_array(&t.rotation);
+        }
+        w.finish()
+    }
+    pub fn decode(buf: &[u8]) -> Result<Self, CdrError> {
+        let mut r = CdrReader::new(buf)?;
+        let n = r.u32()?;
+        if n > MAX_TRANSFORMS {
+            return Err(CdrError::TooMany {
+                what: "transforms",
+                count: n,
+                limit: MAX_TRANSFORMS,
+            });
+        }
+        let mut transforms = Vec::with_capacity(n as usize);
+        for _ in 0..n {
+            transforms.push(TransformStamped {
+                header: Header::read(&mut r)?,
+                child_frame_id: r.string()?,
+                translation: r.f64_array()?,
+                rotation: r.f64_array()?,
+            });
+        }
+        Ok(Self { transforms })
+    }
+}
+
 const SEP: &str =
     "================================================================================\n";
 
@@ -384,6 +468,34 @@ pub fn schema(name: &str) -> Option<String> {
                     "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n",
                 ),
                 ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n"),
+                (
+                    "geometry_msgs/Quaternion",
+                    "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n",
+                ),
+            ],
+        ),
+        "geometry_msgs/msg/PointStamped" => deps(
+            "std_msgs/Header header\ngeometry_msgs/Point point\n",
+            &[
+                header[0],
+                header[1],
+                ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n"),
+            ],
+        ),
+        "tf2_msgs/msg/TFMessage" => deps(
+            "geometry_msgs/TransformStamped[] transforms\n",
+            &[
+                (
+                    "geometry_msgs/TransformStamped",
+                    "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n",
+                ),
+                header[0],
+                header[1],
+                (
+                    "geometry_msgs/Transform",
+                    "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n",
+                ),
+                ("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n"),
                 (
                     "geometry_msgs/Quaternion",
                     "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n",

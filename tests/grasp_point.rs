@@ -83,6 +83,9 @@ fn frames(shard: &drape::dataset::Shard) -> Vec<DepthImage> {
                 depth,
                 mask: None,
                 source: "view".into(),
+                camera: None,
+                stamp: None,
+                gripper: None,
             }
         })
         .collect()

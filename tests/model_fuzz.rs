@@ -145,6 +145,9 @@ fn base() -> Base {
         depth,
         mask: None,
         source: "frame".into(),
+        camera: None,
+        stamp: None,
+        gripper: None,
     }];
     // The unedited model loads and recognises.
     let m = Model::load(&path).unwrap();

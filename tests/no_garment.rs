@@ -71,6 +71,9 @@ fn image(f: &DepthFrame, source: &str) -> DepthImage {
         depth: f.depth.clone(),
         mask: None,
         source: source.into(),
+        camera: None,
+        stamp: None,
+        gripper: None,
     }
 }
 
@@ -187,6 +190,9 @@ fn walls_boxes_and_empty_scenes_are_no_garment_and_held_out_drapes_are_garments(
                 depth: v.depth.clone(),
                 mask: None,
                 source: format!("{}/{}[{i}]", shard.meta.garment, shard.meta.label),
+                camera: None,
+                stamp: None,
+                gripper: None,
             })
             .collect();
         let (rec, _) = r.recognize(&frames).unwrap();
@@ -272,6 +278,9 @@ fn walls_boxes_and_empty_scenes_are_no_garment_and_held_out_drapes_are_garments(
                     .collect(),
                 mask: None,
                 source: format!("against a wall[{i}]"),
+                camera: None,
+                stamp: None,
+                gripper: None,
             }
         })
         .collect();

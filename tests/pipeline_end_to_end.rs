@@ -264,6 +264,9 @@ fn first_view(dir: &Path) -> (drape::dataset::Shard, DepthImage) {
         depth: v.depth.clone(),
         mask: None,
         source: "view".into(),
+        camera: None,
+        stamp: None,
+        gripper: None,
     };
     (shard, img)
 }
@@ -409,6 +412,9 @@ fn bad_inputs_are_clear_errors() {
         depth: vec![9.0; 64 * 48],
         mask: None,
         source: "wall".into(),
+        camera: None,
+        stamp: None,
+        gripper: None,
     };
     let (none, _) = r.recognize(&[wall]).unwrap();
     assert_eq!(

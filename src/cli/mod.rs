@@ -56,7 +56,9 @@ enum Cmd {
     ///
     /// INPUT: a depth .npy (float32 metres or uint16 millimetres), a 16-bit PNG (millimetres),
     /// a directory of them (one grasp), or an MCAP file with a sensor_msgs/msg/Image depth topic
-    /// (16UC1 or 32FC1). The garment is segmented as the nearest connected object.
+    /// (16UC1 or 32FC1) and, beside it, the camera's sensor_msgs/msg/CameraInfo. The garment
+    /// is segmented as what hangs below the gripper (--gripper-xyz), else as the nearest
+    /// connected object, once floor and table planes are removed.
     ///
     /// The answer: the category, the paper's grasp point label (`flat_xyz`), Algorithm 1's
     /// mean of the labels it kept (`estimate_xyz`), and — for models trained with a grasp
@@ -66,6 +68,8 @@ enum Cmd {
     /// the model's size and edge length (metres; x across from the centre line, y up from the
     /// hem, front layer at z > 0; `vertex` indexes that OBJ), folded into the quarter x ≥ 0 on
     /// the front layer — a grasp there and one at its mirror image look alike.
+    /// `grasp_in_camera` is where the garment is held in the camera's optical frame (metres),
+    /// with the input message's frame id and time stamp.
     Recognize(recognize::Args),
     /// The README's main job: generate a small real dataset and an unseen noisy test set, train, evaluate, write the report.
     Demo(demo::Args),

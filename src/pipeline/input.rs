@@ -1,26 +1,29 @@
 //! Depth images from a real sensor: `.npy`, PNG16, a directory of them, or an MCAP recording —
-//! and the segmentation of the hanging garment.
+//! with the camera's intrinsics and the message's frame id and time stamp where the source has
+//! them.
 //!
 //! **Units.** `.npy` `float32`/`float64` arrays are metres; `uint16` arrays and 16-bit PNGs are
 //! millimetres (the TUM RGB-D / Kinect convention); in MCAP `sensor_msgs/msg/Image`, `32FC1` is
 //! metres and `16UC1` millimetres (REP 117). Zero, NaN and negative values are "no return".
 //!
-//! **Segmentation** ([`segment`]), used when the input carries no object mask: valid pixels
-//! within `[min_depth_m, max_depth_m]` are grouped into 4-connected components, two neighbours
-//! joining when their depths differ by less than `jump_m` (a depth discontinuity separates the
-//! garment from the background and from objects behind it); components smaller than
-//! `min_fraction` of the image are noise; the garment is the *nearest* remaining component (by
-//! median depth) — the garment hangs in front of the sensor, nearer than anything around it.
-//! The gripper holding it touches the garment, so it joins the garment's component when it is
-//! in view; only the top few rows of the crop are affected (in the training views the gripper
-//! is masked out by the renderer).
+//! **Intrinsics** ([`super::camera`]). An MCAP recording's `sensor_msgs/msg/CameraInfo` on the
+//! topic beside the image topic (`…/camera_info`), or on the topic [`ReadOptions::camera_info`]
+//! names, gives each image the intrinsics of the CameraInfo logged nearest before it (the first
+//! one for images logged before any). Plain files take them from [`ReadOptions::intrinsics`]
+//! (`--intrinsics fx,fy,cx,cy` or a calibration file), which also overrides a recording's.
+//! A frame left without is recognised with assumed intrinsics, and the answer says so.
 //!
-//! **Other resolutions and intrinsics** need no reprojection: the crop is resized to a fixed
-//! size before dense SIFT ([`super::view`]), so only the garment's shape in the image
-//! matters, and depth intensities use a metric mapping centred on the garment's median depth.
+//! **Segmentation** ([`super::segment`]) is used when the input carries no object mask.
+//!
+//! **Other resolutions** need no reprojection: the crop is resized to a fixed size before dense
+//! SIFT ([`super::view`]), and depth intensities use a metric mapping centred on the garment's
+//! median depth; the metric extent divides by the frame's own focal lengths.
 
+use super::camera::{Calibration, Pinhole};
+pub(crate) use super::segment::neighbours4;
+pub use super::segment::{SegmentConfig, segment};
 use crate::error::{Error, IoContext, Result, input_err};
-use crate::ros2::Image;
+use crate::ros2::{CameraInfo, Image};
 use std::path::{Path, PathBuf};
 
 /// One depth frame in metres (NaN = no return), with an object mask when the source has one.
@@ -32,6 +35,84 @@ pub struct DepthImage {
     pub mask: Option<Vec<u8>>,
     /// File (and message index) it came from.
     pub source: String,
+    /// The camera's intrinsics, when the source gave them.
+    pub camera: Option<FrameCamera>,
+    /// The message's frame id and time stamp (ROS inputs).
+    pub stamp: Option<Stamp>,
+    /// Where the gripper holds the garment, camera frame, metres, when known.
+    pub gripper: Option<[f64; 3]>,
+}
+
+/// A frame's intrinsics and where they came from.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FrameCamera {
+    #[serde(flatten)]
+    pub pinhole: Pinhole,
+    /// `"CameraInfo on TOPIC"`, `"--intrinsics"` or the calibration file's path.
+    pub source: String,
+}
+
+/// The `std_msgs/Header` of the message a frame came from.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Stamp {
+    pub frame_id: String,
+    /// Nanoseconds since the epoch (`sec · 10⁹ + nanosec`).
+    pub stamp_ns: i64,
+}
+
+impl Stamp {
+    fn of(h: &crate::ros2::Header) -> Self {
+        Self {
+            frame_id: h.frame_id.clone(),
+            stamp_ns: h.sec as i64 * 1_000_000_000 + h.nanosec as i64,
+        }
+    }
+}
+
+/// How INPUT is read: the topics of an MCAP recording and intrinsics given by hand.
+#[derive(Clone, Debug, Default)]
+pub struct ReadOptions {
+    /// The depth image topic of an MCAP input.
+    pub topic: String,
+    /// The CameraInfo topic (default: `camera_info` beside the image topic; a named topic must
+    /// be in the recording).
+    pub camera_info: Option<String>,
+    /// Intrinsics for every frame, with where they came from (overrides a recording's).
+    pub intrinsics: Option<(Calibration, String)>,
+}
+
+impl ReadOptions {
+    /// Reading `topic` with the recording's own CameraInfo.
+    pub fn topic(topic: &str) -> Self {
+        Self {
+            topic: topic.into(),
+            ..Self::default()
+        }
+    }
+}
+
+impl DepthImage {
+    /// A frame without intrinsics, header or gripper position.
+    pub fn new(width: usize, height: usize, depth: Vec<f32>, source: impl Into<String>) -> Self {
+        Self {
+            width,
+            height,
+            depth,
+            mask: None,
+            source: source.into(),
+            camera: None,
+            stamp: None,
+            gripper: None,
+        }
+    }
+
+    /// The frame's intrinsics, or those assumed for it ([`Pinhole::assumed`]) and `true`.
+    pub fn pinhole(&self) -> (Pinhole, bool) {
+        match &self.camera {
+            Some(c) => (c.pinhole, false),
+            None => (Pinhole::assumed(self.width, self.height), true),
+        }
+    }
 }
 
 /// Why a frame shows nothing: an all-inf image is named as such, not as "all NaN".
@@ -81,83 +162,6 @@ impl DepthImage {
         }
         Ok(())
     }
-}
-
-/// Segmentation parameters (see the module documentation).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SegmentConfig {
-    pub min_depth_m: f32,
-    pub max_depth_m: f32,
-    pub jump_m: f32,
-    pub min_fraction: f64,
-}
-
-impl Default for SegmentConfig {
-    fn default() -> Self {
-        Self {
-            min_depth_m: 0.3,
-            max_depth_m: 4.5,
-            jump_m: 0.05,
-            min_fraction: 0.002,
-        }
-    }
-}
-
-/// The 4-connected neighbours of pixel `i` in a `width × height` image (row-major).
-pub(crate) fn neighbours4(i: usize, width: usize, height: usize) -> impl Iterator<Item = usize> {
-    let (x, y) = (i % width, i / width);
-    [
-        (x > 0).then(|| i - 1),
-        (x + 1 < width).then(|| i + 1),
-        (y > 0).then(|| i - width),
-        (y + 1 < height).then(|| i + width),
-    ]
-    .into_iter()
-    .flatten()
-}
-
-/// The mask (255) of the nearest connected object; `None` when no component is large enough.
-pub fn segment(width: usize, height: usize, depth: &[f32], cfg: &SegmentConfig) -> Option<Vec<u8>> {
-    let n = width * height;
-    let ok = |i: usize| {
-        depth[i].is_finite() && depth[i] >= cfg.min_depth_m && depth[i] <= cfg.max_depth_m
-    };
-    let mut comp = vec![u32::MAX; n];
-    let min_px = ((cfg.min_fraction * n as f64).ceil() as usize).max(20);
-    let mut best: Option<(f32, u32)> = None;
-    let mut stack = Vec::new();
-    let mut id = 0u32;
-    for s in 0..n {
-        if comp[s] != u32::MAX || !ok(s) {
-            continue;
-        }
-        let mut members = Vec::new();
-        comp[s] = id;
-        stack.push(s);
-        while let Some(i) = stack.pop() {
-            members.push(depth[i]);
-            for j in neighbours4(i, width, height) {
-                if comp[j] == u32::MAX && ok(j) && (depth[j] - depth[i]).abs() < cfg.jump_m {
-                    comp[j] = id;
-                    stack.push(j);
-                }
-            }
-        }
-        if members.len() >= min_px {
-            let mid = members.len() / 2;
-            let (_, &mut med, _) = members.select_nth_unstable_by(mid, f32::total_cmp);
-            if best.is_none_or(|(b, _)| med < b) {
-                best = Some((med, id));
-            }
-        }
-        id += 1;
-    }
-    let (_, win) = best?;
-    Some(
-        comp.iter()
-            .map(|&c| if c == win { 255 } else { 0 })
-            .collect(),
-    )
 }
 
 /// The size of the largest `.npy` header read (numpy writes a few hundred bytes).
@@ -239,12 +243,66 @@ fn npy_header(head: &[u8], path: &Path) -> Result<NpyHeader> {
 /// Reads a `.npy` depth array (2-D, C order; `<f4`/`<f8` metres, `<u2` millimetres).
 pub fn read_npy(path: &Path) -> Result<DepthImage> {
     let bytes = crate::integrity::read_regular(path, crate::limits::MAX_IMAGE_FILE_BYTES)?;
+    decode_npy(&bytes, path, path.display().to_string())
+}
+
+/// Reads the next `.npy` array of a stream of them (complete files back to back, as
+/// `np.save` writes them one after another to one file object); `None` at the stream's end.
+/// The header's shape is checked against the pixel limit before the data is read.
+pub fn read_npy_from(r: &mut impl std::io::Read, source: &str) -> Result<Option<DepthImage>> {
+    let path = Path::new(source);
+    let mut head = vec![0u8; 10];
+    let mut got = 0;
+    while got < 10 {
+        match r.read(&mut head[got..]).at(path)? {
+            0 if got == 0 => return Ok(None),
+            0 => return Err(input_err(path, "the stream ends inside a .npy header")),
+            n => got += n,
+        }
+    }
+    let extra = match head[6] {
+        2 | 3 => 2,
+        _ => 0,
+    };
+    let mut rest = vec![0u8; extra];
+    r.read_exact(&mut rest).at(path)?;
+    head.extend_from_slice(&rest);
+    let hlen = if extra == 0 {
+        u16::from_le_bytes([head[8], head[9]]) as usize
+    } else {
+        u32::from_le_bytes([head[8], head[9], head[10], head[11]]) as usize
+    };
+    if hlen > MAX_NPY_HEADER {
+        return Err(input_err(
+            path,
+            format!("the .npy header declares {hlen} bytes; the limit is {MAX_NPY_HEADER}"),
+        ));
+    }
+    let mut h = vec![0u8; hlen];
+    r.read_exact(&mut h).at(path)?;
+    head.extend_from_slice(&h);
+    let hdr = npy_header(&head, path)?;
+    let item = match hdr.descr.as_str() {
+        "<f4" | "=f4" => 4,
+        "<f8" | "=f8" => 8,
+        "<u2" | "=u2" => 2,
+        _ => 1,
+    };
+    let mut data = vec![0u8; hdr.width * hdr.height * item];
+    r.read_exact(&mut data)
+        .map_err(|_| input_err(path, "the stream ends inside a .npy array"))?;
+    head.extend_from_slice(&data);
+    decode_npy(&head, path, source.to_string()).map(Some)
+}
+
+/// Decodes a whole `.npy` file's bytes.
+fn decode_npy(bytes: &[u8], path: &Path, source: String) -> Result<DepthImage> {
     let NpyHeader {
         descr,
         width,
         height,
         start,
-    } = npy_header(&bytes, path)?;
+    } = npy_header(bytes, path)?;
     let data = &bytes[start..];
     let n = width * height;
     let depth: Vec<f32> = match descr.as_str() {
@@ -284,7 +342,10 @@ pub fn read_npy(path: &Path) -> Result<DepthImage> {
         height,
         depth,
         mask: None,
-        source: path.display().to_string(),
+        source,
+        camera: None,
+        stamp: None,
+        gripper: None,
     })
 }
 
@@ -361,6 +422,9 @@ pub fn read_png16(path: &Path) -> Result<DepthImage> {
                 depth: g.into_raw().into_iter().map(mm).collect(),
                 mask: None,
                 source: path.display().to_string(),
+                camera: None,
+                stamp: None,
+                gripper: None,
             })
         }
         other => Err(input_err(
@@ -431,11 +495,64 @@ pub fn decode_depth_message(img: &Image, source: &str) -> Result<DepthImage> {
         depth,
         mask: None,
         source: source.into(),
+        camera: None,
+        stamp: Some(Stamp::of(&img.header)),
+        gripper: None,
     })
 }
 
-/// Reads every depth image on `topic` of an MCAP file (ROS 2 CDR), in log-time order.
+/// The CameraInfo topic beside an image topic: `/camera/depth/image_rect_raw` →
+/// `/camera/depth/camera_info`.
+pub fn sibling_camera_info(topic: &str) -> String {
+    match topic.rsplit_once('/') {
+        Some((parent, _)) => format!("{parent}/camera_info"),
+        None => "camera_info".into(),
+    }
+}
+
+/// Reads every depth image on `topic` of an MCAP file (ROS 2 CDR), in log-time order, each with
+/// the intrinsics of the recording's CameraInfo beside it.
 pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
+    read_mcap_with(path, &ReadOptions::topic(topic))
+}
+
+/// The schema name of a channel, for messages.
+fn schema_name<'a>(c: &'a mcap::Channel<'_>) -> &'a str {
+    c.schema
+        .as_ref()
+        .map(|s| s.name.as_str())
+        .unwrap_or("no schema")
+}
+
+/// Checks that `topic` carries ROS 2 CDR messages of type `want`.
+fn check_channel(path: &Path, c: &mcap::Channel<'_>, want: &str) -> Result<()> {
+    if let Some(s) = &c.schema
+        && s.name != want
+    {
+        return Err(input_err(
+            path,
+            format!("topic {} carries {}, not {want}", c.topic, s.name),
+        ));
+    }
+    if c.message_encoding != "cdr" {
+        return Err(input_err(
+            path,
+            format!(
+                "topic {} is encoded as {:?}, not ROS 2 CDR",
+                c.topic, c.message_encoding
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// [`read_mcap`] with the CameraInfo topic and intrinsics of `opts`.
+pub fn read_mcap_with(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>> {
+    let topic = opts.topic.as_str();
+    let info_topic = opts
+        .camera_info
+        .clone()
+        .unwrap_or_else(|| sibling_camera_info(topic));
     let buf = crate::integrity::read_regular(path, crate::limits::MAX_SHARD_BYTES)?;
     // Every CRC and declared size first: the message stream would allocate whatever size a
     // damaged chunk header declares.
@@ -445,41 +562,33 @@ pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
         .map_err(|e| input_err(path, format!("not a readable MCAP file: {e}")))?;
     let mut topics = std::collections::BTreeSet::new();
     let mut out: Vec<(u64, DepthImage)> = Vec::new();
+    let mut infos: Vec<(u64, Calibration)> = Vec::new();
     let mut pixels = 0usize;
     for (i, m) in stream.enumerate() {
         let m = m.map_err(|e| input_err(path, format!("MCAP message {i}: {e}")))?;
-        if m.channel.topic != topic {
-            topics.insert(format!(
-                "{} ({})",
-                m.channel.topic,
-                m.channel
-                    .schema
-                    .as_ref()
-                    .map(|s| s.name.as_str())
-                    .unwrap_or("no schema")
-            ));
+        if m.channel.topic == info_topic {
+            check_channel(path, &m.channel, "sensor_msgs/msg/CameraInfo")?;
+            let src = format!("{}#{info_topic}[{}]", path.display(), infos.len());
+            if infos.len() == crate::limits::MAX_FRAMES {
+                return Err(input_err(
+                    &src,
+                    format!(
+                        "more than {} CameraInfo messages; the limit is one per frame",
+                        crate::limits::MAX_FRAMES
+                    ),
+                ));
+            }
+            let info = CameraInfo::decode(&m.data)
+                .map_err(|e| input_err(&src, format!("bad sensor_msgs/msg/CameraInfo: {e}")))?;
+            let cal = super::camera::from_camera_info(&info).map_err(|e| input_err(&src, e))?;
+            infos.push((m.log_time, cal));
             continue;
         }
-        if let Some(s) = &m.channel.schema
-            && s.name != "sensor_msgs/msg/Image"
-        {
-            return Err(input_err(
-                path,
-                format!(
-                    "topic {topic} carries {}, not sensor_msgs/msg/Image",
-                    s.name
-                ),
-            ));
+        if m.channel.topic != topic {
+            topics.insert(format!("{} ({})", m.channel.topic, schema_name(&m.channel)));
+            continue;
         }
-        if m.channel.message_encoding != "cdr" {
-            return Err(input_err(
-                path,
-                format!(
-                    "topic {topic} is encoded as {:?}, not ROS 2 CDR",
-                    m.channel.message_encoding
-                ),
-            ));
-        }
+        check_channel(path, &m.channel, "sensor_msgs/msg/Image")?;
         let source = format!("{}#{topic}[{}]", path.display(), out.len());
         if out.len() == crate::limits::MAX_FRAMES {
             return Err(input_err(
@@ -518,8 +627,32 @@ pub fn read_mcap(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
             ),
         ));
     }
+    if infos.is_empty() && opts.camera_info.is_some() && opts.intrinsics.is_none() {
+        return Err(input_err(
+            path,
+            format!(
+                "no message on the CameraInfo topic {info_topic}; topics in the file: {}",
+                topics.into_iter().collect::<Vec<_>>().join(", ")
+            ),
+        ));
+    }
     out.sort_by_key(|(t, _)| *t);
-    Ok(out.into_iter().map(|(_, d)| d).collect())
+    infos.sort_by_key(|(t, _)| *t);
+    let mut frames = Vec::with_capacity(out.len());
+    for (t, mut f) in out {
+        // The CameraInfo logged last at or before the image, else the first after it.
+        let at = infos.partition_point(|(ti, _)| *ti <= t);
+        if let Some((_, cal)) = infos.get(at.saturating_sub(1)) {
+            let src = format!("CameraInfo on {info_topic}");
+            cal.check_frame(&src, &f.source, f.width, f.height)?;
+            f.camera = Some(FrameCamera {
+                pinhole: cal.pinhole,
+                source: src,
+            });
+        }
+        frames.push(f);
+    }
+    Ok(frames)
 }
 
 /// Whether `p`'s extension is `ext` (any case).
@@ -536,10 +669,15 @@ fn is_image(p: &Path) -> bool {
 /// Reads INPUT: one `.npy` / `.png`, an `.mcap` (with `topic`), or a directory of `.npy`/`.png`
 /// files (sorted by name). The frames of one INPUT are one grasp.
 pub fn read_input(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
-    let frames = if path.is_dir() {
+    read_input_with(path, &ReadOptions::topic(topic))
+}
+
+/// [`read_input`] with the CameraInfo topic and intrinsics of `opts`.
+pub fn read_input_with(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>> {
+    let mut frames = if path.is_dir() {
         read_directory(path)?
     } else {
-        read_file(path, topic)?
+        read_file(path, opts)?
     };
     // One frame must be usable; of several, those without any valid depth are skipped (with a
     // warning) by recognition, like those without a garment in range.
@@ -549,6 +687,15 @@ pub fn read_input(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
             for f in &frames {
                 f.validate_shape()?;
             }
+        }
+    }
+    if let Some((cal, src)) = &opts.intrinsics {
+        for f in &mut frames {
+            cal.check_frame(src, &f.source, f.width, f.height)?;
+            f.camera = Some(FrameCamera {
+                pinhole: cal.pinhole,
+                source: src.clone(),
+            });
         }
     }
     Ok(frames)
@@ -606,7 +753,7 @@ fn read_directory(path: &Path) -> Result<Vec<DepthImage>> {
         .collect()
 }
 
-fn read_file(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
+fn read_file(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>> {
     match path
         .extension()
         .and_then(|e| e.to_str())
@@ -615,7 +762,7 @@ fn read_file(path: &Path, topic: &str) -> Result<Vec<DepthImage>> {
     {
         Some("npy") => Ok(vec![read_npy(path)?]),
         Some("png") => Ok(vec![read_png16(path)?]),
-        Some("mcap") => read_mcap(path, topic),
+        Some("mcap") => read_mcap_with(path, opts),
         _ if !path.exists() => Err(Error::Io {
             path: path.into(),
             source: std::io::Error::from(std::io::ErrorKind::NotFound),
@@ -665,28 +812,6 @@ pub fn write_png16(path: &Path, width: usize, height: usize, depth: &[f32]) -> R
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn segmentation_picks_the_nearest_connected_object() {
-        let (w, h) = (40, 30);
-        // Background wall at 3 m, a near box at 1.0–1.02 m, a small nearer speck (noise).
-        let mut depth = vec![3.0f32; w * h];
-        for y in 5..25 {
-            for x in 10..20 {
-                depth[y * w + x] = 1.0 + 0.001 * y as f32;
-            }
-        }
-        depth[0] = 0.5;
-        depth[1] = f32::NAN;
-        let m = segment(w, h, &depth, &SegmentConfig::default()).unwrap();
-        let on: Vec<usize> = (0..w * h).filter(|&i| m[i] != 0).collect();
-        assert_eq!(on.len(), 200);
-        assert!(
-            on.iter()
-                .all(|&i| (10..20).contains(&(i % w)) && (5..25).contains(&(i / w)))
-        );
-        assert!(segment(w, h, &vec![f32::NAN; w * h], &SegmentConfig::default()).is_none());
-    }
 
     #[test]
     fn npy_and_png_round_trip_in_metres() {

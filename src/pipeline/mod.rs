@@ -24,16 +24,20 @@
 //! * [`synthetic`]: small stand-in datasets in the real format for tests, benches and
 //!   `drape demo --synthetic` (not draped garments).
 
+pub mod camera;
 pub mod demo;
 pub mod eval;
 pub mod external;
 pub mod input;
+pub mod locate;
 pub mod model;
 pub mod plot;
 pub mod point;
 pub mod range;
 pub mod recognize;
 pub mod report;
+pub mod results;
+pub mod segment;
 pub mod select;
 pub mod synthetic;
 pub mod train;

@@ -1,17 +1,19 @@
 //! `drape recognize`: depth frames of one grasp → category, grasp point label, its flat-garment
 //! coordinates and the vote share.
 //!
-//! Each frame is segmented ([`super::input::segment`], unless it carries a mask), then follows
+//! Each frame is segmented ([`super::segment`], unless it carries a mask), then follows
 //! the training path exactly ([`super::view`]); the frames' feature vectors go to the
 //! two-layer classifier as one group (layer-1 vote with the model's threshold, layer 2 and
 //! Algorithm 1). A grasp whose object is not garment-like for the model (a wall, a box, a
 //! garment merged with the wall behind it; [`super::range`]), or that shows no object at all,
 //! is answered with no category and the reason.
 
-use super::input::{DepthImage, SegmentConfig, segment};
+use super::camera::Pinhole;
+use super::input::{DepthImage, Stamp};
 use super::model::Model;
 use super::point::PointEstimate;
 use super::range::ObjectStats;
+use super::segment::{SceneHint, SegmentConfig, segment_scene};
 use super::view::{self, ViewCrop};
 use crate::error::{Error, Result, input_err};
 use ::features::DenseSift;
@@ -76,6 +78,16 @@ pub struct Recognition {
     /// training saw) or `"undecided: …"` (the vote is below the threshold — regrasp); `None`
     /// when a category is named.
     pub reason: Option<String>,
+    /// The intrinsics of the first frame (pixels) and where they came from.
+    pub intrinsics: Option<Pinhole>,
+    pub intrinsics_source: String,
+    /// Whether any frame was recognised with assumed intrinsics (a Kinect's 525 px at 640 px
+    /// wide, scaled to the width): its metric size is then only as right as that guess.
+    pub intrinsics_assumed: bool,
+    /// Frame id and stamp of the last frame used (ROS inputs).
+    pub stamp: Option<Stamp>,
+    /// Where, in the last used frame, the garment is held ([`super::locate`]).
+    pub grasp_in_camera: Option<super::locate::Located>,
 }
 
 impl Recognizer {
@@ -94,36 +106,63 @@ impl Recognizer {
         })
     }
 
-    /// The garment crop of a frame (its mask, else the segmentation).
-    pub fn crop(&self, f: &DepthImage, t: &mut StageTimes) -> Option<ViewCrop> {
-        let s = Instant::now();
-        let seg;
-        let mask = match &f.mask {
-            Some(m) => m,
+    /// The garment's mask in a frame: its own, else the segmentation's; `Err` says why there
+    /// is none.
+    pub fn mask(&self, f: &DepthImage) -> std::result::Result<std::borrow::Cow<'_, [u8]>, String> {
+        match &f.mask {
+            Some(m) => Ok(std::borrow::Cow::Owned(m.clone())),
             None => {
-                seg = segment(f.width, f.height, &f.depth, &self.segment)?;
-                &seg
+                let hint = SceneHint {
+                    gripper: f.gripper,
+                    down: None,
+                };
+                segment_scene(
+                    f.width,
+                    f.height,
+                    &f.depth,
+                    &f.pinhole().0,
+                    &hint,
+                    &self.segment,
+                )
+                .map(std::borrow::Cow::Owned)
             }
-        };
+        }
+    }
+
+    /// The garment crop of a frame (its mask, else the segmentation); `Err` says why none.
+    pub fn crop_or_why(
+        &self,
+        f: &DepthImage,
+        t: &mut StageTimes,
+    ) -> std::result::Result<ViewCrop, String> {
+        let s = Instant::now();
+        let mask = self.mask(f);
         t.segment += s.elapsed();
+        let mask = mask?;
         let s = Instant::now();
         let c = view::crop_and_resize(
             f.width,
             f.height,
             &f.depth,
-            mask,
+            &mask,
             self.model.config.crop_margin_px,
             self.model.config.crop_size_px,
         );
         t.crop += s.elapsed();
-        c
+        c.ok_or_else(|| "the garment's mask is empty".into())
+    }
+
+    /// The garment crop of a frame (its mask, else the segmentation).
+    pub fn crop(&self, f: &DepthImage, t: &mut StageTimes) -> Option<ViewCrop> {
+        self.crop_or_why(f, t).ok()
     }
 
     /// The feature vector of one frame; `None` when no garment or no descriptor is found. The
-    /// focal length, needed for the metric extent, is a Kinect's scaled to the frame's width
-    /// ([`view::default_focal_px`]).
+    /// metric extent divides by the frame's own focal lengths (assumed ones when it has none,
+    /// [`DepthImage::pinhole`]).
     pub fn frame_feature(&self, f: &DepthImage, t: &mut StageTimes) -> Result<Option<Vec<f32>>> {
-        self.frame_feature_at(f, view::default_focal_px(f.width), t)
+        let cam = f.pinhole().0;
+        Ok(self.frame_feature_with(f, &cam, t)?.ok().map(|(v, _)| v))
     }
 
     /// [`Self::frame_feature`] for a sensor of focal length `focal_px` (pixels).
@@ -143,8 +182,25 @@ impl Recognizer {
         focal_px: f64,
         t: &mut StageTimes,
     ) -> Result<Option<(Vec<f32>, ObjectStats)>> {
-        let Some(crop) = self.crop(f, t) else {
-            return Ok(None);
+        let cam = Pinhole {
+            fx: focal_px,
+            fy: focal_px,
+            ..f.pinhole().0
+        };
+        Ok(self.frame_feature_with(f, &cam, t)?.ok())
+    }
+
+    /// The feature vector and object statistics of one frame seen by `cam`; `Ok(Err(why))`
+    /// when the frame has no garment or no descriptor on it.
+    pub fn frame_feature_with(
+        &self,
+        f: &DepthImage,
+        cam: &Pinhole,
+        t: &mut StageTimes,
+    ) -> Result<std::result::Result<(Vec<f32>, ObjectStats), String>> {
+        let mut crop = match self.crop_or_why(f, t) {
+            Ok(c) => c,
+            Err(why) => return Ok(Err(why)),
         };
         let s = Instant::now();
         let d = match view::sift(&self.dsift, &crop) {
@@ -152,7 +208,7 @@ impl Recognizer {
             Ok(_)
             | Err(Error::Features(
                 ::features::Error::TooSmall { .. } | ::features::Error::EmptyObject { .. },
-            )) => return Ok(None),
+            )) => return Ok(Err("no dense SIFT descriptor on the garment".into())),
             Err(e) => return Err(e),
         };
         t.sift += s.elapsed();
@@ -166,9 +222,10 @@ impl Recognizer {
             &self.model.config.pyramid,
         )?;
         t.pool += s.elapsed();
-        Ok(Some((
-            self.model.config.feature(&crop, focal_px, v),
-            ObjectStats::of(&crop, focal_px),
+        let focal = crop.to_one_focal(cam);
+        Ok(Ok((
+            self.model.config.feature(&crop, focal, v),
+            ObjectStats::of(&crop, focal),
         )))
     }
 
@@ -186,24 +243,39 @@ impl Recognizer {
         let mut skipped = Vec::new();
         // Frames whose object is not garment-like, with the first reason.
         let mut unlike = Vec::new();
+        let mut assumed = false;
+        let mut last_used: Option<&DepthImage> = None;
         for f in frames {
             f.validate_shape()?;
             if !f.has_valid_depth() {
                 skipped.push(format!("{}: no pixel has a valid depth", f.source));
                 continue;
             }
-            match self.frame_feature_stats(f, view::default_focal_px(f.width), &mut t)? {
-                Some((v, stats)) => {
+            let (cam, guessed) = f.pinhole();
+            if let Some(c) = &f.camera {
+                c.pinhole.validate(&c.source, f.width, f.height)?;
+            }
+            assumed |= guessed;
+            match self.frame_feature_with(f, &cam, &mut t)? {
+                Ok((v, stats)) => {
                     x.extend(v);
                     used += 1;
+                    last_used = Some(f);
                     if let Some(o) = self.model.range.check(&stats) {
                         let why: Vec<String> = o.iter().map(|o| o.to_string()).collect();
                         unlike.push(why.join(", "));
                     }
                 }
-                None => skipped.push(format!("{}: no garment in range", f.source)),
+                Err(why) => skipped.push(format!("{}: {why}", f.source)),
             }
         }
+        let first = frames.first();
+        let intrinsics = first.map(|f| f.pinhole().0);
+        let intrinsics_source = match first.and_then(|f| f.camera.as_ref()) {
+            Some(c) => c.source.clone(),
+            None => "assumed: a Kinect v1's 525 px focal length at 640 px wide, scaled to the frame's width; principal point at the centre".into(),
+        };
+        let stamp = last_used.or(first).and_then(|f| f.stamp.clone());
         let nothing = |reason: String| Recognition {
             category: None,
             garment: None,
@@ -222,6 +294,11 @@ impl Recognizer {
             frame_labels: Vec::new(),
             skipped: skipped.clone(),
             reason: Some(reason),
+            intrinsics,
+            intrinsics_source: intrinsics_source.clone(),
+            intrinsics_assumed: assumed,
+            stamp: stamp.clone(),
+            grasp_in_camera: None,
         };
         if frames.is_empty() {
             return Err(input_err("", "no frame to recognise".to_string()));
@@ -237,10 +314,11 @@ impl Recognizer {
         }
         if used == 0 {
             let r = nothing(format!(
-                "no garment: no object with dense SIFT descriptors within {}–{} m in any of {} frame(s)",
+                "no garment: no object with dense SIFT descriptors within {}–{} m in any of {} frame(s) (first: {})",
                 self.segment.min_depth_m,
                 self.segment.max_depth_m,
-                frames.len()
+                frames.len(),
+                skipped.first().map(String::as_str).unwrap_or("-")
             ));
             return Ok((r, t));
         }
@@ -306,6 +384,14 @@ impl Recognizer {
                 frame_labels: d.image_labels.clone(),
                 skipped,
                 reason,
+                intrinsics,
+                intrinsics_source,
+                intrinsics_assumed: assumed,
+                stamp,
+                grasp_in_camera: last_used.and_then(|f| {
+                    let mask = self.mask(f).ok()?;
+                    super::locate::grasp_point(f, &mask)
+                }),
             },
             t,
         ))

@@ -54,6 +54,16 @@ impl ViewCrop {
         let f = focal_px as f32;
         self.extent.map(|e| e / f)
     }
+
+    /// Brings [`Self::extent`] to one focal length for a camera whose `fx` and `fy` may differ,
+    /// and returns that focal length (their geometric mean): the height in rows is then as if
+    /// over `fy`, the width in columns as if over `fx`, the √area over `√(fx·fy)`.
+    pub fn to_one_focal(&mut self, cam: &super::camera::Pinhole) -> f64 {
+        let focal = (cam.fx * cam.fy).sqrt();
+        self.extent[0] *= (focal / cam.fy) as f32;
+        self.extent[1] *= (focal / cam.fx) as f32;
+        focal
+    }
 }
 
 /// The focal length assumed for a frame of `width` pixels whose intrinsics are unknown: a

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import TYPE_CHECKING, Any, Iterator, Mapping, Optional, Sequence, Union, cast
+from typing import TYPE_CHECKING, Any, Iterable, Iterator, Mapping, Optional, Sequence, Union, cast
 
 import numpy as np
 
@@ -57,7 +57,7 @@ __all__ = [
     "generate_shard", "generate_dataset", "read_shard", "write_shard", "Dataset",
     "DenseSift", "dense_sift", "depth_to_intensity",
     "encode", "load_codebook", "save_codebook", "spatial_pyramid_pool", "label_pruning",
-    "Recognizer", "load_model", "recognize", "train", "synthetic_dataset", "demo", "preview", "fig7_curve",
+    "Recognizer", "load_model", "recognize", "recognize_stream", "train", "synthetic_dataset", "demo", "preview", "fig7_curve",
     "types", "SparseCoder", "DictionaryLearner", "SpatialPyramidPooling", "LinearSVC", "SVC",
     "TwoLayerClassifier",
 ]
@@ -481,7 +481,13 @@ def _depth_frames(depth: Any) -> np.ndarray:
     return _as(a, np.float32, "depth", (2, 3))
 
 
-def recognize(model: Union[Recognizer, str, os.PathLike[str]], depth: Any, mask: Any = None) -> Recognition:
+def recognize(
+    model: Union[Recognizer, str, os.PathLike[str]],
+    depth: Any,
+    mask: Any = None,
+    intrinsics: Union[Sequence[float], str, os.PathLike[str], None] = None,
+    gripper_xyz: Optional[Sequence[float]] = None,
+) -> Recognition:
     """Garment category, grasp point label and vote share of one grasp, exactly as
     ``drape recognize --model MODEL INPUT --json`` computes them.
 
@@ -490,7 +496,11 @@ def recognize(model: Union[Recognizer, str, os.PathLike[str]], depth: Any, mask:
     ``[n, h, w]``, voted together as the CLI votes the frames of one INPUT: float metres or
     ``uint16`` millimetres; zero, negative and NaN values are "no return". ``mask`` (uint8,
     255 on the garment, same shape) is optional: without it each frame is segmented as the
-    nearest connected object, as the CLI does.
+    CLI does. ``intrinsics`` is the depth camera's ``(fx, fy, cx, cy)`` in pixels or the path
+    of a calibration file (a ROS ``camera_calibration`` YAML or CameraInfo-like JSON), as
+    ``--intrinsics`` takes; without it a Kinect's are assumed and ``intrinsics_assumed`` says
+    so. ``gripper_xyz`` is where the gripper holds the garment in the camera frame (metres),
+    as ``--gripper-xyz``: the garment is then what hangs below it.
 
     Returns the CLI's JSON object as a dict: ``category`` (name; None: see ``reason``),
     ``garment``, ``vote_share``, ``label`` (1-based grasp point label), ``flat_xyz`` (its
@@ -499,13 +509,18 @@ def recognize(model: Union[Recognizer, str, os.PathLike[str]], depth: Any, mask:
     ``frame_labels``, ``skipped`` (the skipped frames and why), ``reason`` (``"no garment: …"``
     when no frame holds an object, none has a valid depth, or the object is unlike every
     garment training saw — a wall, a box —; ``"undecided: …"`` when the vote is below the
-    threshold; None when a category is named). Frames without an object are skipped.
+    threshold; None when a category is named), ``intrinsics`` / ``intrinsics_source`` /
+    ``intrinsics_assumed``, ``stamp`` and ``grasp_in_camera`` (where the garment is held in
+    the camera frame). Frames without an object are skipped.
     """
     if not isinstance(model, Recognizer):
         model = load_model(model)
     d = _depth_frames(depth)
     m = None if mask is None else _as(mask, np.uint8, "mask", (2, 3))
-    return model.recognize(d, m)
+    if intrinsics is not None and not isinstance(intrinsics, (str, os.PathLike)):
+        intrinsics = tuple(float(v) for v in intrinsics)
+    g = None if gripper_xyz is None else [float(v) for v in gripper_xyz]
+    return model.recognize(d, m, intrinsics, g)
 
 
 def train(data: Union[str, os.PathLike[str]], out: Union[str, os.PathLike[str], None] = None,
@@ -594,3 +609,23 @@ def fig7_curve(distances_cm: Any, tolerances_cm: Any = None) -> Fig7Curve:
         tolerances_cm = np.linspace(0.0, top, 101)
     t = _as(tolerances_cm, np.float64, "tolerances_cm", 1, finite=True)
     return Fig7Curve(tolerance_cm=t, fraction=_drape.within_tolerance(d, t))
+
+
+def recognize_stream(
+    model: Union[Recognizer, str, os.PathLike[str]],
+    frames: Iterable[Any],
+    intrinsics: Union[Sequence[float], str, os.PathLike[str], None] = None,
+    gripper_xyz: Optional[Sequence[float]] = None,
+) -> Iterator[Recognition]:
+    """Answers each depth frame of ``frames`` (an iterable of ``[h, w]`` arrays, e.g. a camera
+    callback's queue) on its own as it arrives, as ``drape recognize --each`` does: a robot
+    loop. The model is loaded once; the arguments are :func:`recognize`'s. An item may also
+    be a pair ``(depth, gripper_xyz)`` for a gripper that moves between frames."""
+    if not isinstance(model, Recognizer):
+        model = load_model(model)
+    for item in frames:
+        depth, grip = item if isinstance(item, tuple) else (item, gripper_xyz)
+        d = _depth_frames(depth)
+        if d.ndim != 2:
+            raise ValueError(f"recognize_stream takes one frame [h, w] at a time, got shape {d.shape}")
+        yield recognize(model, d, None, intrinsics, grip)

@@ -217,6 +217,33 @@ class PointEstimate(TypedDict):
     kept_sites: List[int]
 
 
+class CameraIntrinsics(TypedDict):
+    """A frame's pinhole intrinsics, pixels (``Recognition.intrinsics``)."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+
+class Stamp(TypedDict):
+    """The input message's ``std_msgs/Header``: ``frame_id`` and ``stamp_ns`` (since the epoch)."""
+
+    frame_id: str
+    stamp_ns: int
+
+
+class Located(TypedDict):
+    """A point of the observed frame: ``pixel`` (u, v), ``camera_xyz`` (metres, the optical
+    frame), the input message's ``frame_id`` and ``stamp_ns``, and the ``method`` that found it."""
+
+    pixel: List[float]
+    camera_xyz: List[float]
+    frame_id: Optional[str]
+    stamp_ns: Optional[int]
+    method: str
+
+
 class Recognition(TypedDict):
     """The answer of ``drape recognize --json`` for one grasp, key for key: ``category`` (None:
     see ``reason``), ``garment``, ``vote_share``, ``label`` (1-based grasp point label),
@@ -228,7 +255,10 @@ class Recognition(TypedDict):
     an object), ``frame_categories``, ``frame_labels``, ``skipped`` (each skipped frame's source
     and why), ``reason`` (why no category is named:
     ``"no garment: …"`` — no object, or one unlike every garment training saw — or
-    ``"undecided: …"`` — the vote is below the model's threshold, regrasp; None otherwise)."""
+    ``"undecided: …"`` — the vote is below the model's threshold, regrasp; None otherwise),
+    ``intrinsics`` (the first frame's, pixels), ``intrinsics_source`` (where they came from),
+    ``intrinsics_assumed`` (a frame had none: a Kinect's were assumed), ``stamp`` (the input
+    message's header) and ``grasp_in_camera`` (where the garment is held, camera frame)."""
 
     category: Optional[str]
     garment: Optional[str]
@@ -247,6 +277,11 @@ class Recognition(TypedDict):
     frame_labels: List[int]
     skipped: List[str]
     reason: Optional[str]
+    intrinsics: Optional[CameraIntrinsics]
+    intrinsics_source: str
+    intrinsics_assumed: bool
+    stamp: Optional[Stamp]
+    grasp_in_camera: Optional[Located]
 
 
 class ModelGarment(TypedDict):

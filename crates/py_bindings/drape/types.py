@@ -2,6 +2,7 @@
 ``from drape.types import Recognition``."""
 
 from ._types import (
+    CameraIntrinsics,
     CatalogueEntry,
     DatasetFeatures,
     DrapeResult,
@@ -10,6 +11,7 @@ from ._types import (
     GenerateReport,
     Geometry,
     Intrinsics,
+    Located,
     Manifest,
     ManifestShard,
     Material,
@@ -19,6 +21,7 @@ from ._types import (
     Recognition,
     Shard,
     ShardMeta,
+    Stamp,
     TrainingSummary,
     Views,
 )
@@ -26,5 +29,5 @@ from ._types import (
 __all__ = [
     "CatalogueEntry", "GarmentLabel", "Material", "ShardMeta", "TrainingSummary", "Geometry", "DrapeResult", "Views",
     "Intrinsics", "Shard", "ManifestShard", "Manifest", "GenerateReport", "Recognition", "ModelGarment",
-    "DatasetFeatures", "Fig7Curve", "PointEstimate", "PointHypothesis",
+    "DatasetFeatures", "Fig7Curve", "PointEstimate", "PointHypothesis", "CameraIntrinsics", "Stamp", "Located",
 ]

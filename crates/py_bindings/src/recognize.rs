@@ -17,7 +17,8 @@ use drape::progress::Progress;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use drape::pipeline::input::DepthImage;
+use drape::pipeline::camera::{Calibration, Pinhole, read_calibration};
+use drape::pipeline::input::{DepthImage, FrameCamera};
 use drape::pipeline::recognize::{Recognition, Recognizer, StageTimes};
 use drape::pipeline::{Model, PipelineConfig};
 use pyo3::exceptions::PyValueError;
@@ -85,6 +86,9 @@ fn depth_images(
                 } else {
                     format!("depth[{i}]")
                 },
+                camera: None,
+                stamp: None,
+                gripper: None,
             }
         })
         .collect()
@@ -135,8 +139,91 @@ fn recognition_to_py(py: Python<'_>, r: Recognition) -> PyResult<Bound<'_, PyDic
             ("frame_labels", r.frame_labels.into_pyobject(py)?.into_any()),
             ("skipped", r.skipped.into_pyobject(py)?.into_any()),
             ("reason", r.reason.into_pyobject(py)?.into_any()),
+            ("intrinsics", via_json(py, &r.intrinsics)?),
+            (
+                "intrinsics_source",
+                r.intrinsics_source.into_pyobject(py)?.into_any(),
+            ),
+            (
+                "intrinsics_assumed",
+                r.intrinsics_assumed
+                    .into_pyobject(py)?
+                    .to_owned()
+                    .into_any(),
+            ),
+            ("stamp", via_json(py, &r.stamp)?),
+            ("grasp_in_camera", via_json(py, &r.grasp_in_camera)?),
         ],
     )
+}
+
+/// A small nested value as `json.loads` of the CLI's JSON gives it, key for key.
+fn via_json<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
+    let json = serde_json::to_string(v)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (json,))
+}
+
+/// `intrinsics=`: `(fx, fy, cx, cy)` pixels, or the path of a calibration file (a ROS
+/// camera_calibration YAML or CameraInfo-like JSON), as `drape recognize --intrinsics` takes.
+fn intrinsics_arg(v: &Bound<'_, PyAny>) -> PyResult<(Calibration, String)> {
+    if let Ok(p) = v.extract::<PathBuf>()
+        && !v.is_instance_of::<pyo3::types::PyTuple>()
+        && !v.is_instance_of::<pyo3::types::PyList>()
+    {
+        let cal = read_calibration(&p).map_err(|e| PyErr::from(crate::errors::Failure::from(e)))?;
+        return Ok((cal, p.display().to_string()));
+    }
+    let k: Vec<f64> = v.extract().map_err(|_| {
+        PyValueError::new_err(
+            "intrinsics must be (fx, fy, cx, cy) in pixels or the path of a calibration file",
+        )
+    })?;
+    let [fx, fy, cx, cy] = k[..] else {
+        return Err(PyValueError::new_err(format!(
+            "intrinsics must hold 4 numbers (fx, fy, cx, cy), got {}",
+            k.len()
+        )));
+    };
+    Ok((
+        Calibration {
+            pinhole: Pinhole { fx, fy, cx, cy },
+            size: None,
+        },
+        "intrinsics=".into(),
+    ))
+}
+
+/// Gives every frame the intrinsics and gripper position of the keyword arguments, checked
+/// against each frame's size.
+fn with_camera(
+    imgs: &mut [DepthImage],
+    cal: &Option<(Calibration, String)>,
+    gripper: Option<[f64; 3]>,
+) -> drape::Result<()> {
+    for f in imgs.iter_mut() {
+        if let Some((c, src)) = cal {
+            c.check_frame(src, &f.source, f.width, f.height)?;
+            f.camera = Some(FrameCamera {
+                pinhole: c.pinhole,
+                source: src.clone(),
+            });
+        }
+        f.gripper = gripper;
+    }
+    Ok(())
+}
+
+/// `gripper_xyz=`: three finite numbers, metres.
+fn gripper_arg(v: Option<[f64; 3]>) -> PyResult<Option<[f64; 3]>> {
+    match v {
+        Some(g) if !g.iter().all(|c| c.is_finite() && c.abs() <= 100.0) => {
+            Err(PyValueError::new_err(format!(
+                "gripper_xyz must be three finite numbers within ±100 m (camera frame), got {g:?}"
+            )))
+        }
+        g => Ok(g),
+    }
 }
 
 type Frames<'py> = (In<'py, f32>, Option<In<'py, u8>>, usize, usize, usize);
@@ -196,18 +283,29 @@ impl PyRecognizer {
     /// Recognises one grasp from its frames, exactly as `drape recognize` does: `depth` float32
     /// metres `[h, w]` (one frame) or `[n, h, w]` (the frames of one grasp, voted together);
     /// `mask` uint8 of the same shape (255 on the garment) or None to segment each frame as the
-    /// nearest connected object. Returns the dict `drape recognize --json` prints.
-    #[pyo3(signature = (depth, mask = None))]
+    /// nearest connected object. `intrinsics`: `(fx, fy, cx, cy)` pixels or a calibration
+    /// file's path (assumed a Kinect's when None, and the answer says so); `gripper_xyz`: where
+    /// the gripper holds the garment, camera frame, metres. Returns the dict
+    /// `drape recognize --json` prints.
+    #[pyo3(signature = (depth, mask = None, intrinsics = None, gripper_xyz = None))]
     fn recognize<'py>(
         &self,
         py: Python<'py>,
         depth: &Bound<'py, PyAny>,
         mask: Option<&Bound<'py, PyAny>>,
+        intrinsics: Option<&Bound<'py, PyAny>>,
+        gripper_xyz: Option<[f64; 3]>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let (d, m, n, h, w) = frames(depth, mask)?;
+        let cal = intrinsics
+            .filter(|v| !v.is_none())
+            .map(intrinsics_arg)
+            .transpose()?;
+        let gripper = gripper_arg(gripper_xyz)?;
         let (ds, ms) = (d.slice(), m.as_ref().map(|m| m.slice()));
         let rec: Recognition = heavy(py, move || {
-            let imgs = depth_images(ds, ms, n, h, w);
+            let mut imgs = depth_images(ds, ms, n, h, w);
+            with_camera(&mut imgs, &cal, gripper)?;
             Ok(self.rec.recognize(&imgs)?.0)
         })?;
         Ok(recognition_to_py(py, rec)?.into_any())

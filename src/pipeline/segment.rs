@@ -1,0 +1,552 @@
+//! Segmentation of the hanging garment in a depth frame without an object mask, in a scene with
+//! a robot arm, a table, a wall and other objects.
+//!
+//! 1. **Range.** Valid pixels within `[min_depth_m, max_depth_m]`, back-projected to camera-frame
+//!    points with the frame's own intrinsics.
+//! 2. **Support planes.** Floors and table tops are found by RANSAC (3-point planes scored on a
+//!    subsample, then refit by least squares on every inlier) and removed: a plane is a support
+//!    plane when its normal is within `plane_max_tilt_deg` of the "down" direction and its
+//!    inliers cover at least `plane_min_area_m2`. Only near-horizontal planes are removed: a
+//!    hanging garment is never horizontal, and a vertical wall is kept so that a garment merged
+//!    with it is seen for what it is (the model's [`super::range`] check answers "no garment").
+//!    "Down" is the image's +y (a camera held about level) unless the caller knows it (a TF tree).
+//! 3. **Gripper and arm.** With the gripper's position known (its jaws' centre, where the cloth is
+//!    held, in the camera frame), every point higher than `gripper_clearance_m` above it along
+//!    "up" is the gripper or the arm that carries it, and is removed: the garment hangs below.
+//! 4. **Components.** The remaining pixels are grouped 4-connected, two neighbours joining when
+//!    their depths differ by less than `jump_m`; components under `min_fraction` of the image are
+//!    noise. With a gripper, the garment grows from the components within `gripper_reach_m`
+//!    of it, whatever their size, by what hangs with them (`grow`: a sleeve in front of the body
+//!    is a component of its own, a thin part seen edge-on breaks into specks); when that is
+//!    smaller than `min_fraction` of the image, nothing hangs there and the frame has no garment.
+//!    Without a gripper, the garment is the nearest component by median depth (the garment
+//!    hangs in front of the sensor), grown alike from its highest point. The gripper, which
+//!    touches the garment, is then part of it: give its position where it is in view.
+
+use super::camera::Pinhole;
+use serde::{Deserialize, Serialize};
+
+/// Segmentation parameters (see the module documentation).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SegmentConfig {
+    pub min_depth_m: f32,
+    pub max_depth_m: f32,
+    pub jump_m: f32,
+    pub min_fraction: f64,
+    /// Distance of a point from a plane for it to be the plane's, metres.
+    #[serde(default = "d_plane_tol")]
+    pub plane_tol_m: f64,
+    /// Smallest area of a support plane's inliers, m².
+    #[serde(default = "d_plane_area")]
+    pub plane_min_area_m2: f64,
+    /// Largest angle between a support plane's normal and "down", degrees.
+    #[serde(default = "d_plane_tilt")]
+    pub plane_max_tilt_deg: f64,
+    /// RANSAC hypotheses per plane.
+    #[serde(default = "d_ransac")]
+    pub ransac_iterations: usize,
+    /// Height above the gripper's jaws from which points are the gripper and arm, metres.
+    #[serde(default = "d_clearance")]
+    pub gripper_clearance_m: f64,
+    /// Farthest the garment's nearest point may be from the gripper, metres.
+    #[serde(default = "d_reach")]
+    pub gripper_reach_m: f64,
+}
+
+fn d_plane_tol() -> f64 {
+    0.012
+}
+fn d_plane_area() -> f64 {
+    0.04
+}
+fn d_plane_tilt() -> f64 {
+    20.0
+}
+fn d_ransac() -> usize {
+    150
+}
+fn d_clearance() -> f64 {
+    0.0
+}
+fn d_reach() -> f64 {
+    0.05
+}
+
+impl Default for SegmentConfig {
+    fn default() -> Self {
+        Self {
+            min_depth_m: 0.3,
+            max_depth_m: 4.5,
+            jump_m: 0.05,
+            min_fraction: 0.002,
+            plane_tol_m: d_plane_tol(),
+            plane_min_area_m2: d_plane_area(),
+            plane_max_tilt_deg: d_plane_tilt(),
+            ransac_iterations: d_ransac(),
+            gripper_clearance_m: d_clearance(),
+            gripper_reach_m: d_reach(),
+        }
+    }
+}
+
+/// What is known of the scene besides the frame, in the camera frame (metres).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SceneHint {
+    /// Where the gripper holds the cloth (its jaws' centre).
+    pub gripper: Option<[f64; 3]>,
+    /// The direction of gravity, any length (default: the image's +y).
+    pub down: Option<[f64; 3]>,
+}
+
+/// The 4-connected neighbours of pixel `i` in a `width × height` image (row-major).
+pub(crate) fn neighbours4(i: usize, width: usize, height: usize) -> impl Iterator<Item = usize> {
+    let (x, y) = (i % width, i / width);
+    [
+        (x > 0).then(|| i - 1),
+        (x + 1 < width).then(|| i + 1),
+        (y > 0).then(|| i - width),
+        (y + 1 < height).then(|| i + width),
+    ]
+    .into_iter()
+    .flatten()
+}
+
+/// The garment's mask (255) in a frame, or why there is none.
+pub fn segment_scene(
+    width: usize,
+    height: usize,
+    depth: &[f32],
+    camera: &Pinhole,
+    hint: &SceneHint,
+    cfg: &SegmentConfig,
+) -> std::result::Result<Vec<u8>, String> {
+    let n = width * height;
+    if depth.len() != n {
+        return Err(format!(
+            "{} depth values for a {width} × {height} image",
+            depth.len()
+        ));
+    }
+    let down = unit(hint.down.unwrap_or([0.0, 1.0, 0.0]))
+        .ok_or("the direction of gravity is a zero or non-finite vector")?;
+    let mut keep: Vec<bool> = depth
+        .iter()
+        .map(|d| d.is_finite() && *d >= cfg.min_depth_m && *d <= cfg.max_depth_m)
+        .collect();
+    let point =
+        |i: usize| camera.back_project((i % width) as f64, (i / width) as f64, depth[i] as f64);
+    remove_support_planes(width, height, &mut keep, &point, depth, camera, down, cfg);
+    if let Some(g) = hint.gripper {
+        for (i, k) in keep.iter_mut().enumerate() {
+            // Height above the jaws: minus the component along "down".
+            if *k && -dot(sub(point(i), g), down) > cfg.gripper_clearance_m {
+                *k = false;
+            }
+        }
+    }
+    let (all, label) = components(width, height, depth, &keep, cfg);
+    let min_px = ((cfg.min_fraction * n as f64).ceil() as usize).max(20);
+    let big: Vec<usize> = (0..all.len()).filter(|&c| all[c].len() >= min_px).collect();
+    let comps: Vec<&Vec<usize>> = big.iter().map(|&c| &all[c]).collect();
+    if comps.is_empty() {
+        return Err(format!(
+            "no object within {}–{} m (after removing floor and table planes{})",
+            cfg.min_depth_m,
+            cfg.max_depth_m,
+            if hint.gripper.is_some() {
+                " and what is above the gripper"
+            } else {
+                ""
+            }
+        ));
+    }
+    let members = match hint.gripper {
+        Some(g) => {
+            // Every part within reach of the gripper seeds the garment, however small: the
+            // sensor drops a thin part seen edge-on, and its pieces are specks.
+            // Also what hangs straight below it within `HANG_GAP_M`: a garment seen edge-on
+            // can be missing from the frame for a stretch under the jaws.
+            let near = |c: &Vec<usize>| {
+                c.iter().any(|&i| {
+                    let d = sub(point(i), g);
+                    let below = dot(d, down);
+                    let aside = norm(sub(d, down.map(|x| x * below)));
+                    norm(d) <= cfg.gripper_reach_m
+                        || (below > 0.0 && below < HANG_GAP_M && aside < HANG_RADIUS_M)
+                })
+            };
+            let seeds: Vec<usize> = (0..all.len()).filter(|&c| near(&all[c])).collect();
+            let m = grow(width, height, depth, &all, &label, &seeds, g, &point);
+            if m.len() < min_px {
+                let dist = comps
+                    .iter()
+                    .flat_map(|c| c.iter())
+                    .map(|&i| norm(sub(point(i), g)))
+                    .fold(f64::INFINITY, f64::min);
+                return Err(format!(
+                    "nothing hangs from the gripper at ({:.3}, {:.3}, {:.3}) m: {} pixels within {} m of it, and the nearest object is {:.2} m away",
+                    g[0],
+                    g[1],
+                    g[2],
+                    m.len(),
+                    cfg.gripper_reach_m,
+                    dist
+                ));
+            }
+            m
+        }
+        None => {
+            let mut best = (f32::INFINITY, 0);
+            for (c, m) in comps.iter().enumerate() {
+                let mut z: Vec<f32> = m.iter().map(|&i| depth[i]).collect();
+                let mid = z.len() / 2;
+                let (_, &mut med, _) = z.select_nth_unstable_by(mid, f32::total_cmp);
+                if med < best.0 {
+                    best = (med, c);
+                }
+            }
+            // Grown like a held garment's, from its highest point: the parts the sensor cut
+            // off it (a sleeve seen edge-on) join it again.
+            let top = comps[best.1]
+                .iter()
+                .map(|&i| point(i))
+                .max_by(|a, b| (-dot(*a, down)).total_cmp(&-dot(*b, down)))
+                .expect("components are not empty");
+            grow(
+                width,
+                height,
+                depth,
+                &all,
+                &label,
+                &[big[best.1]],
+                top,
+                &point,
+            )
+        }
+    };
+    let mut mask = vec![0u8; n];
+    for &i in &members {
+        mask[i] = 255;
+    }
+    Ok(mask)
+}
+
+/// The mask (255) of the garment in a frame seen by an unknown camera (assumed intrinsics,
+/// no gripper); `None` when there is none.
+pub fn segment(width: usize, height: usize, depth: &[f32], cfg: &SegmentConfig) -> Option<Vec<u8>> {
+    let cam = Pinhole::assumed(width, height);
+    segment_scene(width, height, depth, &cam, &SceneHint::default(), cfg).ok()
+}
+
+/// The kept pixels' depth-connected components: every one, and each pixel's component
+/// (`u32::MAX` where not kept).
+fn components(
+    width: usize,
+    height: usize,
+    depth: &[f32],
+    keep: &[bool],
+    cfg: &SegmentConfig,
+) -> (Vec<Vec<usize>>, Vec<u32>) {
+    let n = width * height;
+    let mut label = vec![u32::MAX; n];
+    let mut out = Vec::new();
+    let mut stack = Vec::new();
+    for s in 0..n {
+        if label[s] != u32::MAX || !keep[s] {
+            continue;
+        }
+        let id = out.len() as u32;
+        label[s] = id;
+        stack.push(s);
+        let mut members = Vec::new();
+        while let Some(i) = stack.pop() {
+            members.push(i);
+            for j in neighbours4(i, width, height) {
+                if label[j] == u32::MAX && keep[j] && (depth[j] - depth[i]).abs() < cfg.jump_m {
+                    label[j] = id;
+                    stack.push(j);
+                }
+            }
+        }
+        out.push(members);
+    }
+    (out, label)
+}
+
+/// The garment grown from the components `seeds` (held at `g`): those touching it in the
+/// image (within `GAP_PX` pixels) across a depth step under `MERGE_M` — a sleeve or a fold hanging in front of the body,
+/// a speck the sensor cut out — whose points all lie within `REACH_M` of the gripper (a
+/// sweater held at a cuff hangs 1.3 m). A wall behind or an object in front is farther in
+/// depth; an object beside, or standing on the floor, reaches beyond.
+#[allow(clippy::too_many_arguments)]
+fn grow(
+    width: usize,
+    height: usize,
+    depth: &[f32],
+    comps: &[Vec<usize>],
+    label: &[u32],
+    seeds: &[usize],
+    g: [f64; 3],
+    point: &dyn Fn(usize) -> [f64; 3],
+) -> Vec<usize> {
+    const MERGE_M: f32 = 0.25;
+    const REACH_M: f64 = 1.6;
+    // Parts apart by a few pixels the sensor returned nothing for touch.
+    const GAP_PX: usize = 4;
+    let mut taken = vec![false; comps.len()];
+    let mut out = Vec::new();
+    for &c in seeds {
+        taken[c] = true;
+        out.extend_from_slice(&comps[c]);
+    }
+    let mut frontier = out.clone();
+    let r = GAP_PX as isize;
+    while let Some(i) = frontier.pop() {
+        let (x, y) = ((i % width) as isize, (i / width) as isize);
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= width as isize || ny >= height as isize {
+                    continue;
+                }
+                let j = ny as usize * width + nx as usize;
+                let c = label[j];
+                if c == u32::MAX || taken[c as usize] || (depth[j] - depth[i]).abs() >= MERGE_M {
+                    continue;
+                }
+                let c = c as usize;
+                taken[c] = true;
+                if comps[c].iter().all(|&k| norm(sub(point(k), g)) < REACH_M) {
+                    out.extend_from_slice(&comps[c]);
+                    frontier.extend_from_slice(&comps[c]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// How far below the gripper, and how near the vertical through it, the garment may first be
+/// seen, metres.
+const HANG_GAP_M: f64 = 0.45;
+const HANG_RADIUS_M: f64 = 0.12;
+
+/// How much thicker than the inlier tolerance the slab removed with a support plane is.
+const SLAB: f64 = 3.0;
+
+/// Removes the support planes (module documentation, step 2) from `keep`: up to two (a floor
+/// and a table).
+fn remove_support_planes(
+    width: usize,
+    height: usize,
+    keep: &mut [bool],
+    point: &dyn Fn(usize) -> [f64; 3],
+    depth: &[f32],
+    camera: &Pinhole,
+    down: [f64; 3],
+    cfg: &SegmentConfig,
+) {
+    // A point is the plane's only where the surface is: near the plane *and* facing along its
+    // normal. Without the second test a horizontal slab through a wall or a hanging garment
+    // would count that surface's strip as plane.
+    let local_normal = |i: usize| -> Option<[f64; 3]> {
+        let (x, y) = (i % width, i / width);
+        if x == 0 || y == 0 || x + 1 == width || y + 1 == height {
+            return None;
+        }
+        let ok = |j: usize| depth[j].is_finite() && (depth[j] - depth[i]).abs() < cfg.jump_m;
+        let (l, r, u, d) = (i - 1, i + 1, i - width, i + width);
+        if !(ok(l) && ok(r) && ok(u) && ok(d)) {
+            return None;
+        }
+        unit(cross(sub(point(r), point(l)), sub(point(d), point(u))))
+    };
+    let on_plane = |i: usize, nrm: [f64; 3], off: f64| {
+        (dot(nrm, point(i)) - off).abs() < cfg.plane_tol_m
+            && local_normal(i).is_some_and(|n| dot(n, nrm).abs() > 0.8)
+    };
+    use rand::{Rng, SeedableRng};
+    // A fixed seed: the same frame is always segmented alike.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5e9);
+    let cos_tilt = cfg.plane_max_tilt_deg.to_radians().cos();
+    let step = ((width * height) as f64 / 20_000.0).sqrt().ceil().max(1.0) as usize;
+    for _ in 0..2 {
+        let sample: Vec<usize> = (0..height)
+            .step_by(step)
+            .flat_map(|y| (0..width).step_by(step).map(move |x| y * width + x))
+            .filter(|&i| keep[i])
+            .collect();
+        if sample.len() < 3 {
+            return;
+        }
+        let mut best: Option<([f64; 3], f64, usize)> = None;
+        for _ in 0..cfg.ransac_iterations {
+            let [a, b, c] = [0; 3].map(|_| point(sample[rng.random_range(0..sample.len())]));
+            let Some(nrm) = unit(cross(sub(b, a), sub(c, a))) else {
+                continue;
+            };
+            // Only near-horizontal planes are hypotheses worth scoring.
+            if dot(nrm, down).abs() < cos_tilt {
+                continue;
+            }
+            let off = dot(nrm, a);
+            let count = sample.iter().filter(|&&i| on_plane(i, nrm, off)).count();
+            if best.is_none_or(|b| count > b.2) {
+                best = Some((nrm, off, count));
+            }
+        }
+        let Some((nrm, off, _)) = best else { return };
+        let Some((nrm, off)) = refit(width * height, keep, point, &|i| on_plane(i, nrm, off))
+        else {
+            return;
+        };
+        if dot(nrm, down).abs() < cos_tilt {
+            return;
+        }
+        // Each inlier pixel covers (z/fx)·(z/fy) m² of a fronto-parallel surface, over the
+        // cosine of the plane's inclination to the ray: its area on the plane.
+        let mut area = 0.0;
+        for i in 0..width * height {
+            if keep[i] && on_plane(i, nrm, off) {
+                let p = point(i);
+                let cos = (dot(nrm, p) / norm(p)).abs().max(0.2);
+                area += p[2] * p[2] / (camera.fx * camera.fy) / cos;
+            }
+        }
+        if area < cfg.plane_min_area_m2 {
+            return;
+        }
+        // Removed: everything near the plane, whichever way it faces — the sensor's noise on a
+        // table top (specks off the fitted plane, tilted local normals) included. Only cloth
+        // lying on the table goes with it.
+        let inliers: Vec<usize> = (0..width * height)
+            .filter(|&i| keep[i] && (dot(nrm, point(i)) - off).abs() < SLAB * cfg.plane_tol_m)
+            .collect();
+        for i in inliers {
+            keep[i] = false;
+        }
+    }
+}
+
+/// The least-squares plane of the kept pixels that are `inlier`: the smallest eigenvector of
+/// their scatter about the centroid.
+fn refit(
+    n: usize,
+    keep: &[bool],
+    point: &dyn Fn(usize) -> [f64; 3],
+    inlier: &dyn Fn(usize) -> bool,
+) -> Option<([f64; 3], f64)> {
+    let pts: Vec<[f64; 3]> = (0..n)
+        .filter(|&i| keep[i] && inlier(i))
+        .map(point)
+        .collect();
+    if pts.len() < 3 {
+        return None;
+    }
+    let m = pts.len() as f64;
+    let c = [0, 1, 2].map(|k| pts.iter().map(|p| p[k]).sum::<f64>() / m);
+    let mut s = nalgebra::Matrix3::<f64>::zeros();
+    for p in &pts {
+        let d = nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+        s += d * d.transpose();
+    }
+    let e = s.symmetric_eigen();
+    let k = e.eigenvalues.imin();
+    let v = e.eigenvectors.column(k);
+    let nn = unit([v[0], v[1], v[2]])?;
+    Some((nn, dot(nn, c)))
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
+    let n = norm(a);
+    (n.is_finite() && n > 1e-12).then(|| a.map(|x| x / n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segmentation_picks_the_nearest_connected_object() {
+        let (w, h) = (40, 30);
+        // Background wall at 3 m, a near box at 1.0–1.02 m, a small nearer speck (noise).
+        let mut depth = vec![3.0f32; w * h];
+        for y in 5..25 {
+            for x in 10..20 {
+                depth[y * w + x] = 1.0 + 0.001 * y as f32;
+            }
+        }
+        depth[0] = 0.5;
+        depth[1] = f32::NAN;
+        let m = segment(w, h, &depth, &SegmentConfig::default()).unwrap();
+        let on: Vec<usize> = (0..w * h).filter(|&i| m[i] != 0).collect();
+        assert_eq!(on.len(), 200);
+        assert!(
+            on.iter()
+                .all(|&i| (10..20).contains(&(i % w)) && (5..25).contains(&(i / w)))
+        );
+        assert!(segment(w, h, &vec![f32::NAN; w * h], &SegmentConfig::default()).is_none());
+    }
+
+    /// A floor seen by a level camera 1 m above it, analytically: the row's ray meets the plane
+    /// y = 1 m; it is removed, and a vertical board standing in front of it is kept.
+    #[test]
+    fn a_floor_is_removed_and_a_board_standing_on_it_is_kept() {
+        let (w, h) = (160, 120);
+        let cam = Pinhole::assumed(w, h);
+        let mut depth = vec![f32::NAN; w * h];
+        for v in 0..h {
+            let ray_y = (v as f64 - cam.cy) / cam.fy;
+            for u in 0..w {
+                let i = v * w + u;
+                if ray_y > 0.05 {
+                    depth[i] = (1.0 / ray_y).min(4.4) as f32;
+                }
+                // The board: 1.5 m away, across the middle columns, from the floor up.
+                let y_at_board = ray_y * 1.5;
+                if (60..100).contains(&u) && y_at_board < 1.0 && y_at_board > -0.5 {
+                    depth[i] = 1.5;
+                }
+            }
+        }
+        let m = segment_scene(
+            w,
+            h,
+            &depth,
+            &cam,
+            &SceneHint::default(),
+            &SegmentConfig::default(),
+        )
+        .unwrap();
+        for v in 0..h {
+            let y_at_board = (v as f64 - cam.cy) / cam.fy * 1.5;
+            for u in 0..w {
+                let i = v * w + u;
+                if depth[i] == 1.5 {
+                    // The board's lowest rows lie within the plane tolerance of the floor.
+                    if y_at_board < 1.0 - 0.02 {
+                        assert!(m[i] != 0, "board pixel ({u}, {v}) removed");
+                    }
+                } else {
+                    assert_eq!(m[i], 0, "floor pixel ({u}, {v}) kept");
+                }
+            }
+        }
+    }
+}
