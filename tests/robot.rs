@@ -371,11 +371,19 @@ fn the_grasp_point_is_located_in_the_camera_frame() {
             .sum::<f64>()
             .sqrt();
         worst = worst.max(err);
+        // The top of the segmented object is the top of the gripper holding the garment, which
+        // is in view: at most its height (14 cm) above the hold, never below it.
         assert!(
-            err < 0.05,
+            err < 0.15,
             "frame {i}: {:?} vs {truth:?} ({err:.3} m)",
             at.camera_xyz
         );
+        assert!(at.camera_xyz[1] <= truth[1] + 0.02, "frame {i}: below the hold");
+        // With the gripper's position known (the robot's TF tree), the answer is the hold.
+        let mut held = img.clone();
+        held.gripper = Some(truth);
+        let at_held = drape::pipeline::locate::grasp_point(&held, &m).unwrap();
+        assert_eq!(at_held.camera_xyz, truth);
         // Its pixel is its projection, analytically.
         let p = Pinhole::from(&intr);
         let uv = [
@@ -385,7 +393,7 @@ fn the_grasp_point_is_located_in_the_camera_frame() {
         assert!((uv[0] - at.pixel[0]).abs() < 1e-9 && (uv[1] - at.pixel[1]).abs() < 1e-9);
     }
     eprintln!(
-        "grasp point without the gripper's position: worst error {:.1} cm",
+        "grasp point without the gripper's position: worst error {:.1} cm (the gripper's top)",
         100.0 * worst
     );
 }
