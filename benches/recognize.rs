@@ -72,6 +72,7 @@ fn frame() -> DepthImage {
         camera: None,
         stamp: None,
         gripper: None,
+        tf: None,
     }
 }
 

@@ -86,6 +86,7 @@ fn frames(shard: &drape::dataset::Shard) -> Vec<DepthImage> {
                 camera: None,
                 stamp: None,
                 gripper: None,
+                tf: None,
             }
         })
         .collect()

@@ -148,6 +148,7 @@ fn base() -> Base {
         camera: None,
         stamp: None,
         gripper: None,
+        tf: None,
     }];
     // The unedited model loads and recognises.
     let m = Model::load(&path).unwrap();

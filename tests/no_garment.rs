@@ -74,6 +74,7 @@ fn image(f: &DepthFrame, source: &str) -> DepthImage {
         camera: None,
         stamp: None,
         gripper: None,
+        tf: None,
     }
 }
 
@@ -193,6 +194,7 @@ fn walls_boxes_and_empty_scenes_are_no_garment_and_held_out_drapes_are_garments(
                 camera: None,
                 stamp: None,
                 gripper: None,
+                tf: None,
             })
             .collect();
         let (rec, _) = r.recognize(&frames).unwrap();
@@ -281,6 +283,7 @@ fn walls_boxes_and_empty_scenes_are_no_garment_and_held_out_drapes_are_garments(
                 camera: None,
                 stamp: None,
                 gripper: None,
+                tf: None,
             }
         })
         .collect();

@@ -267,6 +267,7 @@ fn first_view(dir: &Path) -> (drape::dataset::Shard, DepthImage) {
         camera: None,
         stamp: None,
         gripper: None,
+        tf: None,
     };
     (shard, img)
 }
@@ -415,6 +416,7 @@ fn bad_inputs_are_clear_errors() {
         camera: None,
         stamp: None,
         gripper: None,
+        tf: None,
     };
     let (none, _) = r.recognize(&[wall]).unwrap();
     assert_eq!(

@@ -272,6 +272,7 @@ fn lab_frames(h: &Hanging, frames: usize, seed: u64) -> Vec<(f64, f64)> {
                 .map_or(0.0, |m| iou(&m, &clean));
             let free = SceneHint {
                 gripper: None,
+                tf: None,
                 down,
             };
             let q0 = segment_scene(f.width, f.height, &f.depth, &cam, &free, &cfg)
@@ -378,7 +379,10 @@ fn the_grasp_point_is_located_in_the_camera_frame() {
             "frame {i}: {:?} vs {truth:?} ({err:.3} m)",
             at.camera_xyz
         );
-        assert!(at.camera_xyz[1] <= truth[1] + 0.02, "frame {i}: below the hold");
+        assert!(
+            at.camera_xyz[1] <= truth[1] + 0.02,
+            "frame {i}: below the hold"
+        );
         // With the gripper's position known (the robot's TF tree), the answer is the hold.
         let mut held = img.clone();
         held.gripper = Some(truth);

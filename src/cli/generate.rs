@@ -46,6 +46,12 @@ pub struct Args {
     /// Sensor model.
     #[arg(long, value_enum, default_value_t = Sensor::Ideal)]
     sensor: Sensor,
+    /// The depth camera every view is rendered through: kinect (640 × 480, 525 px), d435
+    /// (RealSense D435: 848 × 480, 87° horizontal field of view), azure-nfov (Azure Kinect
+    /// narrow mode: 640 × 576, 75°), or W,H,FX,FY,CX,CY in pixels. Recorded in every view's
+    /// CameraInfo; training uses each view's own focal length.
+    #[arg(long, default_value = "kinect", value_parser = parse_camera)]
+    camera: depth_render::Intrinsics,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Perturb stiffness and density by up to ± this fraction per shard (e.g. 0.3).
@@ -137,6 +143,10 @@ fn parse_jobs(s: &str) -> Result<usize, String> {
     drape::limits::check_jobs(n).map_err(|e| e.to_string())
 }
 
+fn parse_camera(s: &str) -> Result<depth_render::Intrinsics, String> {
+    drape::pipeline::camera::parse_camera(s).map_err(|e| e.to_string())
+}
+
 pub fn run(a: Args) -> CliResult<()> {
     let vary = match a.vary {
         Vary::None => "none",
@@ -159,6 +169,7 @@ pub fn run(a: Args) -> CliResult<()> {
         sensor: a.sensor.name().into(),
         seed: a.seed,
         perturb_material: a.perturb_material,
+        intrinsics: a.camera,
         drape: sim::DrapeConfig {
             all_edge_pairs: a.all_edge_pairs,
             ..sim::DrapeConfig::default()

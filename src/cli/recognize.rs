@@ -38,6 +38,15 @@ pub struct Args {
     /// above it are cut away.
     #[arg(long, value_name = "X,Y,Z")]
     gripper_xyz: Option<String>,
+    /// The TF frame of the gripper's jaws in an MCAP recording with /tf (tf2_msgs/msg/TFMessage):
+    /// its position in each image's frame, at the image's time, is --gripper-xyz for that
+    /// frame (a moving gripper). The TF tree's root also gives gravity (its −z).
+    #[arg(long, value_name = "FRAME")]
+    gripper_frame: Option<String>,
+    /// A TF frame (the robot's base) in which the answer's grasp point is also given
+    /// (`grasp_in_camera.target_xyz`).
+    #[arg(long, value_name = "FRAME")]
+    target_frame: Option<String>,
     /// Print JSON instead of text (with --each: one JSON object a line).
     #[arg(long)]
     json: bool,
@@ -181,6 +190,8 @@ pub fn run(a: Args) -> CliResult<()> {
         topic: a.topic.clone(),
         camera_info: a.camera_info.clone(),
         intrinsics: a.intrinsics.as_deref().map(intrinsics).transpose()?,
+        gripper_frame: a.gripper_frame.clone(),
+        target_frame: a.target_frame.clone(),
     };
     let gripper = a
         .gripper_xyz

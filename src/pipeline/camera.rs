@@ -108,6 +108,59 @@ impl From<&depth_render::Intrinsics> for Pinhole {
     }
 }
 
+/// The depth cameras `--camera` names, with their image size and intrinsics (principal point at
+/// the centre): a Kinect v1 (640 × 480, 525 px), a RealSense D435 (848 × 480, 87° horizontal
+/// field of view) and an Azure Kinect in its narrow mode (640 × 576, 75° × 65°).
+pub const CAMERAS: [(&str, u32, u32, f64); 3] = [
+    ("kinect", 640, 480, 525.0),
+    // 424 / tan(43.5°)
+    ("d435", 848, 480, 446.79),
+    // 320 / tan(37.5°)
+    ("azure-nfov", 640, 576, 417.03),
+];
+
+/// A camera `--camera` takes: a name of [`CAMERAS`] or `W,H,FX,FY,CX,CY`.
+pub fn parse_camera(s: &str) -> Result<depth_render::Intrinsics> {
+    let bad = |why: String| input_err("--camera", why);
+    if let Some(&(_, w, h, f)) = CAMERAS.iter().find(|c| c.0 == s) {
+        return Ok(depth_render::Intrinsics {
+            width: w,
+            height: h,
+            fx: f,
+            fy: f,
+            cx: (w as f64 - 1.0) / 2.0,
+            cy: (h as f64 - 1.0) / 2.0,
+        });
+    }
+    let v: Vec<&str> = s.split(',').map(str::trim).collect();
+    let names: Vec<&str> = CAMERAS.iter().map(|c| c.0).collect();
+    let [w, h, fx, fy, cx, cy] = v[..] else {
+        return Err(bad(format!(
+            "{s:?} is neither a camera ({}) nor W,H,FX,FY,CX,CY",
+            names.join(", ")
+        )));
+    };
+    let side = |n: &str, x: &str| {
+        x.parse::<u32>()
+            .ok()
+            .filter(|&v| {
+                (crate::pipeline::input::MIN_SIDE as u32..=crate::limits::MAX_SIDE as u32)
+                    .contains(&v)
+            })
+            .ok_or_else(|| {
+                bad(format!(
+                    "{n} = {x:?} must be an integer in [{}, {}]",
+                    crate::pipeline::input::MIN_SIDE,
+                    crate::limits::MAX_SIDE
+                ))
+            })
+    };
+    let (w, h) = (side("W", w)?, side("H", h)?);
+    let p = parse_intrinsics(&[fx, fy, cx, cy].join(","))?;
+    p.validate("--camera", w as usize, h as usize)?;
+    Ok(p.for_render(w, h))
+}
+
 /// Intrinsics with the image size they were calibrated for, when the source names one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Calibration {
@@ -406,6 +459,22 @@ mod tests {
                 .to_string()
                 .contains("fx")
         );
+    }
+
+    #[test]
+    fn cameras_by_name_and_by_numbers() {
+        let d = parse_camera("d435").unwrap();
+        assert_eq!((d.width, d.height), (848, 480));
+        // 87° horizontal field of view.
+        let hfov = 2.0 * (424.0 / d.fx).atan();
+        assert!((hfov.to_degrees() - 87.0).abs() < 0.01);
+        let a = parse_camera("azure-nfov").unwrap();
+        assert!((2.0 * (320.0 / a.fx).atan().to_degrees() - 75.0).abs() < 0.01);
+        let c = parse_camera("320,240,262.5,262.5,159.5,119.5").unwrap();
+        assert_eq!((c.width, c.fx), (320, 262.5));
+        assert!(parse_camera("realsense").is_err());
+        assert!(parse_camera("8,240,262.5,262.5,159.5,119.5").is_err());
+        assert!(parse_camera("320,240,-1,262.5,159.5,119.5").is_err());
     }
 
     #[test]

@@ -41,6 +41,17 @@ pub struct DepthImage {
     pub stamp: Option<Stamp>,
     /// Where the gripper holds the garment, camera frame, metres, when known.
     pub gripper: Option<[f64; 3]>,
+    /// What the recording's TF tree says of this frame's camera.
+    pub tf: Option<FrameTf>,
+}
+
+/// A frame's camera in the recording's TF tree.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameTf {
+    /// Gravity in the camera frame: the tree root's −z (REP 103: z up).
+    pub down: [f64; 3],
+    /// The frame answers are also given in, and the transform from the camera frame to it.
+    pub target: Option<(String, super::tf::Rigid)>,
 }
 
 /// A frame's intrinsics and where they came from.
@@ -79,6 +90,11 @@ pub struct ReadOptions {
     pub camera_info: Option<String>,
     /// Intrinsics for every frame, with where they came from (overrides a recording's).
     pub intrinsics: Option<(Calibration, String)>,
+    /// The TF frame of the gripper's jaws in a recording with `/tf`: the gripper's position
+    /// in each image's frame at its time.
+    pub gripper_frame: Option<String>,
+    /// A TF frame to give the answer in as well (the robot's base).
+    pub target_frame: Option<String>,
 }
 
 impl ReadOptions {
@@ -103,6 +119,7 @@ impl DepthImage {
             camera: None,
             stamp: None,
             gripper: None,
+            tf: None,
         }
     }
 
@@ -346,6 +363,7 @@ fn decode_npy(bytes: &[u8], path: &Path, source: String) -> Result<DepthImage> {
         camera: None,
         stamp: None,
         gripper: None,
+        tf: None,
     })
 }
 
@@ -425,6 +443,7 @@ pub fn read_png16(path: &Path) -> Result<DepthImage> {
                 camera: None,
                 stamp: None,
                 gripper: None,
+                tf: None,
             })
         }
         other => Err(input_err(
@@ -498,6 +517,7 @@ pub fn decode_depth_message(img: &Image, source: &str) -> Result<DepthImage> {
         camera: None,
         stamp: Some(Stamp::of(&img.header)),
         gripper: None,
+        tf: None,
     })
 }
 
@@ -546,6 +566,57 @@ fn check_channel(path: &Path, c: &mcap::Channel<'_>, want: &str) -> Result<()> {
     Ok(())
 }
 
+/// Gives frame `f` (logged at `t`) its gripper position, gravity and target frame from the
+/// recording's TF tree, when it has one.
+fn place_in_tree(
+    f: &mut DepthImage,
+    tree: &super::tf::TfTree,
+    t: u64,
+    opts: &ReadOptions,
+) -> Result<()> {
+    if tree.is_empty() {
+        if opts.gripper_frame.is_some() || opts.target_frame.is_some() {
+            return Err(input_err(
+                &f.source,
+                "--gripper-frame / --target-frame need a TF tree: the recording has no /tf or /tf_static",
+            ));
+        }
+        return Ok(());
+    }
+    let cam = f
+        .stamp
+        .as_ref()
+        .map(|s| s.frame_id.clone())
+        .unwrap_or_default();
+    let missing = |frame: &str| {
+        input_err(
+            &f.source,
+            format!(
+                "TF has no transform between the image's frame {cam:?} and {frame:?} at {t} ns"
+            ),
+        )
+    };
+    if let Some(g) = &opts.gripper_frame {
+        let r = tree.lookup(&cam, g, t).ok_or_else(|| missing(g))?;
+        f.gripper = Some(r.apply([0.0; 3]));
+    }
+    let target = match &opts.target_frame {
+        Some(name) => Some((
+            name.clone(),
+            tree.lookup(name, &cam, t).ok_or_else(|| missing(name))?,
+        )),
+        None => None,
+    };
+    // Gravity: the root's −z, wherever the camera's chain ends.
+    let down = tree
+        .root_of(&cam, t)
+        .map(|to_root| to_root.inverse().rotate([0.0, 0.0, -1.0]));
+    if let Some(down) = down {
+        f.tf = Some(FrameTf { down, target });
+    }
+    Ok(())
+}
+
 /// [`read_mcap`] with the CameraInfo topic and intrinsics of `opts`.
 pub fn read_mcap_with(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>> {
     let topic = opts.topic.as_str();
@@ -563,9 +634,21 @@ pub fn read_mcap_with(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>
     let mut topics = std::collections::BTreeSet::new();
     let mut out: Vec<(u64, DepthImage)> = Vec::new();
     let mut infos: Vec<(u64, Calibration)> = Vec::new();
+    let mut tree = super::tf::TfTree::default();
     let mut pixels = 0usize;
     for (i, m) in stream.enumerate() {
         let m = m.map_err(|e| input_err(path, format!("MCAP message {i}: {e}")))?;
+        if m.channel.topic == "/tf" || m.channel.topic == "/tf_static" {
+            check_channel(path, &m.channel, "tf2_msgs/msg/TFMessage")?;
+            let src = format!("{}#{}[{i}]", path.display(), m.channel.topic);
+            let msg = crate::ros2::TfMessage::decode(&m.data)
+                .map_err(|e| input_err(&src, format!("bad tf2_msgs/msg/TFMessage: {e}")))?;
+            for t in &msg.transforms {
+                tree.add(m.log_time, t, m.channel.topic == "/tf_static")
+                    .map_err(|e| input_err(&src, e))?;
+            }
+            continue;
+        }
         if m.channel.topic == info_topic {
             check_channel(path, &m.channel, "sensor_msgs/msg/CameraInfo")?;
             let src = format!("{}#{info_topic}[{}]", path.display(), infos.len());
@@ -638,8 +721,10 @@ pub fn read_mcap_with(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>
     }
     out.sort_by_key(|(t, _)| *t);
     infos.sort_by_key(|(t, _)| *t);
+    tree.finish();
     let mut frames = Vec::with_capacity(out.len());
     for (t, mut f) in out {
+        place_in_tree(&mut f, &tree, t, opts)?;
         // The CameraInfo logged last at or before the image, else the first after it.
         let at = infos.partition_point(|(ti, _)| *ti <= t);
         if let Some((_, cal)) = infos.get(at.saturating_sub(1)) {

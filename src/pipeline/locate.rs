@@ -53,6 +53,20 @@ pub struct Located {
     pub stamp_ns: Option<i64>,
     /// How the point was found.
     pub method: String,
+    /// The TF frame asked for (`--target-frame`) and the point in it, metres.
+    pub target_frame: Option<String>,
+    pub target_xyz: Option<[f64; 3]>,
+}
+
+impl Located {
+    /// The point also in the frame's TF target frame, when it has one.
+    fn in_target(mut self, f: &DepthImage) -> Self {
+        if let Some((name, r)) = f.tf.as_ref().and_then(|t| t.target.as_ref()) {
+            self.target_frame = Some(name.clone());
+            self.target_xyz = Some(r.apply(self.camera_xyz));
+        }
+        self
+    }
 }
 
 /// The grasp point of a frame whose garment mask is `mask`; `None` when the mask has no valid
@@ -64,13 +78,18 @@ pub fn grasp_point(f: &DepthImage, mask: &[u8]) -> Option<Located> {
         None => (None, None),
     };
     if let Some(g) = f.gripper {
-        return Some(Located {
-            pixel: cam.project(g)?,
-            camera_xyz: g,
-            frame_id,
-            stamp_ns,
-            method: "the gripper's position, given".into(),
-        });
+        return Some(
+            Located {
+                pixel: cam.project(g)?,
+                camera_xyz: g,
+                frame_id,
+                stamp_ns,
+                method: "the gripper's position, given".into(),
+                target_frame: None,
+                target_xyz: None,
+            }
+            .in_target(f),
+        );
     }
     let pts = mask_points(f, mask);
     // Up is −y: the highest point has the least y.
@@ -92,5 +111,8 @@ pub fn grasp_point(f: &DepthImage, mask: &[u8]) -> Option<Located> {
             "the top of the segmented object (the gripper's top when the gripper is in view): the median of its points within {} cm of its highest",
             TOP_BAND_M * 100.0
         ),
-    })
+        target_frame: None,
+        target_xyz: None,
+    }
+    .in_target(f))
 }

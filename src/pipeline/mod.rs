@@ -40,6 +40,7 @@ pub mod results;
 pub mod segment;
 pub mod select;
 pub mod synthetic;
+pub mod tf;
 pub mod train;
 pub mod view;
 

@@ -114,7 +114,7 @@ impl Recognizer {
             None => {
                 let hint = SceneHint {
                     gripper: f.gripper,
-                    down: None,
+                    down: f.tf.as_ref().map(|t| t.down),
                 };
                 segment_scene(
                     f.width,

@@ -235,13 +235,16 @@ class Stamp(TypedDict):
 
 class Located(TypedDict):
     """A point of the observed frame: ``pixel`` (u, v), ``camera_xyz`` (metres, the optical
-    frame), the input message's ``frame_id`` and ``stamp_ns``, and the ``method`` that found it."""
+    frame), the input message's ``frame_id`` and ``stamp_ns``, the ``method`` that found it, and
+    the point in the TF ``target_frame`` asked for (``target_xyz``, metres)."""
 
     pixel: List[float]
     camera_xyz: List[float]
     frame_id: Optional[str]
     stamp_ns: Optional[int]
     method: str
+    target_frame: Optional[str]
+    target_xyz: Optional[List[float]]
 
 
 class Recognition(TypedDict):

@@ -89,6 +89,7 @@ fn depth_images(
                 camera: None,
                 stamp: None,
                 gripper: None,
+                tf: None,
             }
         })
         .collect()

@@ -129,7 +129,9 @@ def test_intrinsics_and_the_live_paths_agree(fx, tmp_path):  # noqa: F811
     assert via_numbers["intrinsics"] == via_file["intrinsics"] == dict(zip(["fx", "fy", "cx", "cy"], k))
     assert not via_numbers["intrinsics_assumed"]
     py = drape.recognize(fx["model"], frames[0], intrinsics=k)
-    assert py == via_numbers
+    # The same answer; only where the intrinsics came from is named after the keyword.
+    assert py["intrinsics_source"] == "intrinsics=" and via_numbers["intrinsics_source"] == "--intrinsics"
+    assert {**py, "intrinsics_source": None} == {**via_numbers, "intrinsics_source": None}
     bare = drape.recognize(fx["model"], frames[0])
     assert bare["intrinsics_assumed"] and bare["intrinsics_source"].startswith("assumed")
     with pytest.raises(ValueError, match="4 numbers"):
