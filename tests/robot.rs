@@ -217,6 +217,7 @@ fn the_same_drape_through_two_cameras_has_the_same_metric_extent() {
     // Far enough for the whole garment to be in both fields of view.
     let v = camera(2.2);
     let (k, r) = (kinect(), realsense());
+    let mut worst = 0.0f32;
     for yaw in [0.0f64, 50.0, 100.0, 150.0] {
         let g = turned(&h.garment, yaw.to_radians());
         let fk = render(Some(&g), &h.gripper, &v, &k, 0);
@@ -227,6 +228,7 @@ fn the_same_drape_through_two_cameras_has_the_same_metric_extent() {
         let ea = metric_extent(&fr, &Pinhole::assumed(848, 480));
         for i in 0..3 {
             let rel = (er[i] / ek[i] - 1.0).abs();
+            worst = worst.max(rel);
             assert!(
                 rel < 0.02,
                 "yaw {yaw}: extent {i} {} (RealSense) vs {} (Kinect)",
@@ -242,6 +244,10 @@ fn the_same_drape_through_two_cameras_has_the_same_metric_extent() {
             );
         }
     }
+    eprintln!(
+        "metric extent, RealSense-like vs Kinect-like: largest difference {:.2} %",
+        100.0 * worst
+    );
 }
 
 /// Segments every frame of a garment turned through a full circle in the lab; returns the IoU
@@ -272,7 +278,6 @@ fn lab_frames(h: &Hanging, frames: usize, seed: u64) -> Vec<(f64, f64)> {
                 .map_or(0.0, |m| iou(&m, &clean));
             let free = SceneHint {
                 gripper: None,
-                tf: None,
                 down,
             };
             let q0 = segment_scene(f.width, f.height, &f.depth, &cam, &free, &cfg)

@@ -278,6 +278,8 @@ fn components(
 /// a speck the sensor cut out — whose points all lie within `REACH_M` of the gripper (a
 /// sweater held at a cuff hangs 1.3 m). A wall behind or an object in front is farther in
 /// depth; an object beside, or standing on the floor, reaches beyond.
+// The frame's size and depths, its components and their labels, the seeds, the gripper and
+// the points: each a separate input of the growth.
 #[allow(clippy::too_many_arguments)]
 fn grow(
     width: usize,
@@ -336,6 +338,9 @@ const SLAB: f64 = 3.0;
 
 /// Removes the support planes (module documentation, step 2) from `keep`: up to two (a floor
 /// and a table).
+// The frame's size, kept pixels, points, depths and camera, gravity and the settings: each a
+// separate input of the plane search.
+#[allow(clippy::too_many_arguments)]
 fn remove_support_planes(
     width: usize,
     height: usize,

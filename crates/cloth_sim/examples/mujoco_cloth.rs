@@ -45,7 +45,6 @@ fn main() {
         vertex: pin,
         radius: 0.0,
         gripper: None,
-        tf: None,
     };
     let every: usize = std::env::var("EVERY")
         .ok()

@@ -64,7 +64,6 @@ fn sim_hanging_strip_matches_the_analytic_straight_hang() {
         vertex: 1,
         radius: 0.0105,
         gripper: None,
-        tf: None,
     };
     let d = sim::drape_mesh(&v, &f, &m, hold, &cfg, |_| {}).unwrap();
     assert!(d.stats.rest_reached, "{:?}", d.stats);
@@ -116,7 +115,6 @@ fn sim_soft_strip_locks_at_the_strain_limit() {
         vertex: 1,
         radius: 0.0105,
         gripper: None,
-        tf: None,
     };
     let d = sim::drape_mesh(&v, &f, &m, hold, &cfg, |_| {}).unwrap();
     assert!(d.stats.rest_reached, "{:?}", d.stats);
@@ -164,7 +162,6 @@ fn sim_square_energy_decreases_monotonically_after_release() {
         vertex: 255,
         radius: 0.0,
         gripper: None,
-        tf: None,
     };
     let d = sim::drape_mesh(&v, &f, &Material::knit(), hold, &cfg, |s| {
         e.push(s.energy.unwrap().total())

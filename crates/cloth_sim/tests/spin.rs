@@ -26,7 +26,6 @@ fn largest_turn_rate(self_collision: bool, label: u32, steps: usize) -> f64 {
         vertex,
         radius: 0.0,
         gripper: None,
-        tf: None,
     };
     let mut sim = Simulation::new(&g.vertices, &g.faces, &g.material, hold, &cfg).unwrap();
     let mut worst: f64 = 0.0;

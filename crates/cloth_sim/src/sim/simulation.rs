@@ -699,7 +699,6 @@ mod tests {
             vertex: 4,
             radius: 0.0,
             gripper: None,
-            tf: None,
         };
         let mut seen = Vec::new();
         let run = Simulation::new(&v, &f, &m, hold(), &cfg)
