@@ -135,10 +135,19 @@ impl Recognizer {
         f: &DepthImage,
         t: &mut StageTimes,
     ) -> std::result::Result<ViewCrop, String> {
+        self.crop_and_mask(f, t).map(|(c, _)| c)
+    }
+
+    /// [`Self::crop_or_why`] with the garment's mask in the full frame.
+    fn crop_and_mask(
+        &self,
+        f: &DepthImage,
+        t: &mut StageTimes,
+    ) -> std::result::Result<(ViewCrop, Vec<u8>), String> {
         let s = Instant::now();
         let mask = self.mask(f);
         t.segment += s.elapsed();
-        let mask = mask?;
+        let mask = mask?.into_owned();
         let s = Instant::now();
         let c = view::crop_and_resize(
             f.width,
@@ -149,7 +158,8 @@ impl Recognizer {
             self.model.config.crop_size_px,
         );
         t.crop += s.elapsed();
-        c.ok_or_else(|| "the garment's mask is empty".into())
+        c.map(|c| (c, mask))
+            .ok_or_else(|| "the garment's mask is empty".into())
     }
 
     /// The garment crop of a frame (its mask, else the segmentation).
@@ -198,7 +208,18 @@ impl Recognizer {
         cam: &Pinhole,
         t: &mut StageTimes,
     ) -> Result<std::result::Result<(Vec<f32>, ObjectStats), String>> {
-        let mut crop = match self.crop_or_why(f, t) {
+        Ok(self.frame_feature_mask(f, cam, t)?.map(|(v, s, _)| (v, s)))
+    }
+
+    /// [`Self::frame_feature_with`] with the garment's mask.
+    #[allow(clippy::type_complexity)]
+    fn frame_feature_mask(
+        &self,
+        f: &DepthImage,
+        cam: &Pinhole,
+        t: &mut StageTimes,
+    ) -> Result<std::result::Result<(Vec<f32>, ObjectStats, Vec<u8>), String>> {
+        let (mut crop, mask) = match self.crop_and_mask(f, t) {
             Ok(c) => c,
             Err(why) => return Ok(Err(why)),
         };
@@ -226,6 +247,7 @@ impl Recognizer {
         Ok(Ok((
             self.model.config.feature(&crop, focal, v),
             ObjectStats::of(&crop, focal),
+            mask,
         )))
     }
 
@@ -244,7 +266,7 @@ impl Recognizer {
         // Frames whose object is not garment-like, with the first reason.
         let mut unlike = Vec::new();
         let mut assumed = false;
-        let mut last_used: Option<&DepthImage> = None;
+        let mut last_used: Option<(&DepthImage, Vec<u8>)> = None;
         for f in frames {
             f.validate_shape()?;
             if !f.has_valid_depth() {
@@ -256,11 +278,11 @@ impl Recognizer {
                 c.pinhole.validate(&c.source, f.width, f.height)?;
             }
             assumed |= guessed;
-            match self.frame_feature_with(f, &cam, &mut t)? {
-                Ok((v, stats)) => {
+            match self.frame_feature_mask(f, &cam, &mut t)? {
+                Ok((v, stats, mask)) => {
                     x.extend(v);
                     used += 1;
-                    last_used = Some(f);
+                    last_used = Some((f, mask));
                     if let Some(o) = self.model.range.check(&stats) {
                         let why: Vec<String> = o.iter().map(|o| o.to_string()).collect();
                         unlike.push(why.join(", "));
@@ -275,7 +297,11 @@ impl Recognizer {
             Some(c) => c.source.clone(),
             None => "assumed: a Kinect v1's 525 px focal length at 640 px wide, scaled to the frame's width; principal point at the centre".into(),
         };
-        let stamp = last_used.or(first).and_then(|f| f.stamp.clone());
+        let stamp = last_used
+            .as_ref()
+            .map(|u| u.0)
+            .or(first)
+            .and_then(|f| f.stamp.clone());
         let nothing = |reason: String| Recognition {
             category: None,
             garment: None,
@@ -388,10 +414,9 @@ impl Recognizer {
                 intrinsics_source,
                 intrinsics_assumed: assumed,
                 stamp,
-                grasp_in_camera: last_used.and_then(|f| {
-                    let mask = self.mask(f).ok()?;
-                    super::locate::grasp_point(f, &mask)
-                }),
+                grasp_in_camera: last_used
+                    .as_ref()
+                    .and_then(|(f, mask)| super::locate::grasp_point(f, mask)),
             },
             t,
         ))

@@ -167,7 +167,12 @@ pub fn segment_scene(
             // Also what hangs straight below it within `HANG_GAP_M`: a garment seen edge-on
             // can be missing from the frame for a stretch under the jaws.
             let near = |c: &Vec<usize>| {
+                // Depth first: a point farther in depth than the reach is not near.
+                let span = (cfg.gripper_reach_m.max(HANG_GAP_M) + HANG_RADIUS_M) as f32;
                 c.iter().any(|&i| {
+                    if (depth[i] - g[2] as f32).abs() > span {
+                        return false;
+                    }
                     let d = sub(point(i), g);
                     let below = dot(d, down);
                     let aside = norm(sub(d, down.map(|x| x * below)));
@@ -304,6 +309,12 @@ fn grow(
     let mut frontier = out.clone();
     let r = GAP_PX as isize;
     while let Some(i) = frontier.pop() {
+        // A pixel whose four neighbours are all of its own component borders nothing new.
+        if neighbours4(i, width, height).count() == 4
+            && neighbours4(i, width, height).all(|j| label[j] == label[i])
+        {
+            continue;
+        }
         let (x, y) = ((i % width) as isize, (i / width) as isize);
         for dy in -r..=r {
             for dx in -r..=r {
@@ -366,27 +377,29 @@ fn remove_support_planes(
         }
         unit(cross(sub(point(r), point(l)), sub(point(d), point(u))))
     };
-    let on_plane = |i: usize, nrm: [f64; 3], off: f64| {
-        (dot(nrm, point(i)) - off).abs() < cfg.plane_tol_m
-            && local_normal(i).is_some_and(|n| dot(n, nrm).abs() > 0.8)
-    };
     use rand::{Rng, SeedableRng};
     // A fixed seed: the same frame is always segmented alike.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5e9);
     let cos_tilt = cfg.plane_max_tilt_deg.to_radians().cos();
-    let step = ((width * height) as f64 / 20_000.0).sqrt().ceil().max(1.0) as usize;
+    let step = ((width * height) as f64 / 10_000.0).sqrt().ceil().max(1.0) as usize;
     for _ in 0..2 {
-        let sample: Vec<usize> = (0..height)
+        // The hypotheses and their scores come from a subsample of the pixels that face along
+        // "down" within the tilt: only they can lie on a support plane.
+        let cand: Vec<([f64; 3], [f64; 3])> = (0..height)
             .step_by(step)
             .flat_map(|y| (0..width).step_by(step).map(move |x| y * width + x))
             .filter(|&i| keep[i])
+            .filter_map(|i| {
+                let n = local_normal(i)?;
+                (dot(n, down).abs() >= cos_tilt).then(|| (point(i), n))
+            })
             .collect();
-        if sample.len() < 3 {
+        if cand.len() < 3 {
             return;
         }
         let mut best: Option<([f64; 3], f64, usize)> = None;
         for _ in 0..cfg.ransac_iterations {
-            let [a, b, c] = [0; 3].map(|_| point(sample[rng.random_range(0..sample.len())]));
+            let [a, b, c] = [0; 3].map(|_| cand[rng.random_range(0..cand.len())].0);
             let Some(nrm) = unit(cross(sub(b, a), sub(c, a))) else {
                 continue;
             };
@@ -395,29 +408,37 @@ fn remove_support_planes(
                 continue;
             }
             let off = dot(nrm, a);
-            let count = sample.iter().filter(|&&i| on_plane(i, nrm, off)).count();
+            let count = cand
+                .iter()
+                .filter(|(p, n)| {
+                    (dot(nrm, *p) - off).abs() < cfg.plane_tol_m && dot(*n, nrm).abs() > 0.8
+                })
+                .count();
             if best.is_none_or(|b| count > b.2) {
                 best = Some((nrm, off, count));
             }
         }
         let Some((nrm, off, _)) = best else { return };
-        let Some((nrm, off)) = refit(width * height, keep, point, &|i| on_plane(i, nrm, off))
-        else {
+        let inlier = |(p, n): &&([f64; 3], [f64; 3])| {
+            (dot(nrm, *p) - off).abs() < cfg.plane_tol_m && dot(*n, nrm).abs() > 0.8
+        };
+        let pts: Vec<[f64; 3]> = cand.iter().filter(inlier).map(|c| c.0).collect();
+        let Some((nrm, off)) = refit(&pts) else {
             return;
         };
         if dot(nrm, down).abs() < cos_tilt {
             return;
         }
-        // Each inlier pixel covers (z/fx)·(z/fy) m² of a fronto-parallel surface, over the
-        // cosine of the plane's inclination to the ray: its area on the plane.
-        let mut area = 0.0;
-        for i in 0..width * height {
-            if keep[i] && on_plane(i, nrm, off) {
-                let p = point(i);
-                let cos = (dot(nrm, p) / norm(p)).abs().max(0.2);
-                area += p[2] * p[2] / (camera.fx * camera.fy) / cos;
-            }
-        }
+        // Each subsampled inlier stands for step² pixels, each covering (z/fx)·(z/fy) m² of a
+        // fronto-parallel surface, over the cosine of the plane's inclination to the ray: its
+        // area on the plane.
+        let area: f64 = pts
+            .iter()
+            .map(|p| {
+                let cos = (dot(nrm, *p) / norm(*p)).abs().max(0.2);
+                (step * step) as f64 * p[2] * p[2] / (camera.fx * camera.fy) / cos
+            })
+            .sum();
         if area < cfg.plane_min_area_m2 {
             return;
         }
@@ -433,25 +454,16 @@ fn remove_support_planes(
     }
 }
 
-/// The least-squares plane of the kept pixels that are `inlier`: the smallest eigenvector of
-/// their scatter about the centroid.
-fn refit(
-    n: usize,
-    keep: &[bool],
-    point: &dyn Fn(usize) -> [f64; 3],
-    inlier: &dyn Fn(usize) -> bool,
-) -> Option<([f64; 3], f64)> {
-    let pts: Vec<[f64; 3]> = (0..n)
-        .filter(|&i| keep[i] && inlier(i))
-        .map(point)
-        .collect();
+/// The least-squares plane of `pts`: the smallest eigenvector of their scatter about the
+/// centroid.
+fn refit(pts: &[[f64; 3]]) -> Option<([f64; 3], f64)> {
     if pts.len() < 3 {
         return None;
     }
     let m = pts.len() as f64;
     let c = [0, 1, 2].map(|k| pts.iter().map(|p| p[k]).sum::<f64>() / m);
     let mut s = nalgebra::Matrix3::<f64>::zeros();
-    for p in &pts {
+    for p in pts {
         let d = nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
         s += d * d.transpose();
     }
