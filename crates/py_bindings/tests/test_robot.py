@@ -19,10 +19,9 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from google.protobuf import json_format
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from test_recognize_cli import cli, fx, run_cli  # noqa: F401  (the shared model fixture)
 
 import drape
-
-from test_recognize_cli import cli, fx, run_cli  # noqa: F401  (the shared model fixture)
 
 
 def results(path):
@@ -86,13 +85,13 @@ def test_results_mcap_reads_back_with_the_official_readers(fx, tmp_path):  # noq
         assert [p.point.x, p.point.y, p.point.z] == pytest.approx(g["camera_xyz"], abs=1e-12)
         assert p.header.frame_id == g["frame_id"] == a["stamp"]["frame_id"]
         assert p.header.stamp.sec * 10**9 + p.header.stamp.nanosec == g["stamp_ns"] == t
-    for name, enc, (schema, value), t in by_topic["/drape/recognition"]:
-        assert (name, schema.encoding) == ("drape.Recognition", "jsonschema")
+    for name, enc, (schema, value), _ in by_topic["/drape/recognition"]:
+        assert (name, enc, schema.encoding) == ("drape.Recognition", "json", "jsonschema")
         jsonschema.validate(value, json.loads(schema.data))
     assert [v for _, _, (_, v), _ in by_topic["/drape/recognition"]] == answers
     for topic, cls in [("/drape/scene", SceneUpdate), ("/drape/annotations", ImageAnnotations)]:
         for name, enc, (schema, value), t in by_topic[topic]:
-            assert name == cls.DESCRIPTOR.full_name and schema.encoding == "jsonschema"
+            assert (name, enc, schema.encoding) == (cls.DESCRIPTOR.full_name, "json", "jsonschema")
             jsonschema.validate(value, json.loads(schema.data))
             # Foxglove's own definition: an unknown field or a wrong type fails to parse.
             msg = json_format.ParseDict(to_protobuf_json(value), cls())
