@@ -5,7 +5,7 @@ the ``drape`` package builds it from keyword arguments. Checked against the buil
 ``mypy.stubtest`` (scripts/test-python.sh)."""
 
 import os
-from typing import Any, Literal, Optional, Sequence, Tuple, Union, final
+from typing import Any, Literal, Optional, Sequence, Union, final
 
 import numpy.typing as npt
 from typing_extensions import Self
@@ -234,7 +234,7 @@ class Recognizer:
         self,
         depth: F32,
         mask: Optional[U8] = None,
-        intrinsics: Union[Tuple[float, float, float, float], str, os.PathLike[str], None] = None,
+        intrinsics: Union[Sequence[float], str, os.PathLike[str], None] = None,
         gripper_xyz: Optional[Sequence[float]] = None,
     ) -> Recognition: ...
     def features(self, depth: F32, mask: Optional[U8] = None) -> tuple[F32, I64]: ...
