@@ -899,6 +899,38 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_stream_of_npy_frames_reads_frame_by_frame() {
+        let dir = std::env::temp_dir().join(format!("drape-stream-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut stream = Vec::new();
+        for k in 0..3 {
+            let p = dir.join(format!("{k}.npy"));
+            let depth: Vec<f32> = (0..40 * 33).map(|i| 0.5 + (i + k) as f32 * 1e-3).collect();
+            write_npy_f32(&p, 40, 33, &depth).unwrap();
+            stream.extend(std::fs::read(&p).unwrap());
+        }
+        let mut r = std::io::Cursor::new(&stream);
+        for k in 0..3 {
+            let f = read_npy_from(&mut r, &format!("stdin[{k}]"))
+                .unwrap()
+                .unwrap();
+            assert_eq!(
+                (f.width, f.height, f.source.as_str()),
+                (40, 33, format!("stdin[{k}]").as_str())
+            );
+            assert_eq!(f.depth[0], 0.5 + k as f32 * 1e-3);
+        }
+        assert!(read_npy_from(&mut r, "end").unwrap().is_none());
+        // A stream cut inside a frame's data or header is an error, not a shorter frame.
+        let mut cut = std::io::Cursor::new(&stream[..stream.len() - 7]);
+        read_npy_from(&mut cut, "a").unwrap();
+        read_npy_from(&mut cut, "b").unwrap();
+        assert!(read_npy_from(&mut cut, "c").is_err());
+        assert!(read_npy_from(&mut std::io::Cursor::new(&stream[..5]), "d").is_err());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
     fn npy_and_png_round_trip_in_metres() {
         let dir = std::env::temp_dir().join(format!("drape-input-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
