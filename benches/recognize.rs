@@ -69,6 +69,10 @@ fn frame() -> DepthImage {
         depth: f.depth,
         mask: None,
         source: "bench".into(),
+        camera: None,
+        stamp: None,
+        gripper: None,
+        tf: None,
     }
 }
 

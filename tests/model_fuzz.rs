@@ -145,6 +145,10 @@ fn base() -> Base {
         depth,
         mask: None,
         source: "frame".into(),
+        camera: None,
+        stamp: None,
+        gripper: None,
+        tf: None,
     }];
     // The unedited model loads and recognises.
     let m = Model::load(&path).unwrap();
