@@ -93,7 +93,14 @@ pub struct GenerateConfig {
     /// What varies from drape to drape ([`variation`]).
     #[serde(default)]
     pub variation: Variation,
+    /// Cameras to draw from, one per shard (uniformly, seeded by the shard), so that a model
+    /// is trained for more than one camera; empty: every shard through `intrinsics`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cameras: Vec<Intrinsics>,
 }
+
+/// Most cameras a dataset draws from.
+pub const MAX_CAMERAS: usize = 16;
 
 impl Default for GenerateConfig {
     fn default() -> Self {
@@ -112,6 +119,7 @@ impl Default for GenerateConfig {
             rotation: depth_render::RotationConfig::default(),
             grasps: GraspSpec::Labels,
             variation: Variation::none(),
+            cameras: Vec::new(),
         }
     }
 }
@@ -122,6 +130,16 @@ impl GenerateConfig {
         self.sensor_model()?;
         self.variation.validate()?;
         crate::limits::check_generate(self)
+    }
+
+    /// The camera shard `key` is rendered through: drawn from `cameras` by its own seed
+    /// (the variation's draws stay as they are), else `intrinsics`.
+    fn shard_camera(&self, key: &[u8]) -> Intrinsics {
+        if self.cameras.is_empty() {
+            return self.intrinsics;
+        }
+        let k = fnv(&[b"camera", &self.seed.to_le_bytes(), key]) % self.cameras.len() as u64;
+        self.cameras[k as usize]
     }
 
     pub fn sensor_model(&self) -> Result<SensorModel> {
@@ -561,7 +579,8 @@ pub fn make_shard_at(
             is_object: false,
         });
     }
-    let mut frames: Vec<DepthFrame> = renderer.render(&meshes, &views, &cfg.intrinsics)?;
+    let intrinsics = cfg.shard_camera(&key);
+    let mut frames: Vec<DepthFrame> = renderer.render(&meshes, &views, &intrinsics)?;
     stage("sensor");
     let sensor = match cfg.sensor_model()? {
         SensorModel::Kinect(k) if var.sensor > 0.0 => {
@@ -579,9 +598,9 @@ pub fn make_shard_at(
         _ => fnv(&[b"sensor", &cfg.seed.to_le_bytes(), &key]),
     };
     for (i, f) in frames.iter_mut().enumerate() {
-        sensor.apply(f, &cfg.intrinsics, base.wrapping_add(i as u64))?;
+        sensor.apply(f, &intrinsics, base.wrapping_add(i as u64))?;
     }
-    let records = view_records(frames, &views, &cfg.intrinsics);
+    let records = view_records(frames, &views, &intrinsics);
     let meta = ShardMeta {
         garment: g.name.clone(),
         category: g.category.name().to_string(),

@@ -151,11 +151,17 @@ pub fn check_generate(cfg: &GenerateConfig) -> Result<()> {
         ViewSpec::Rotate(n) => n.saturating_mul(cfg.rotation.turns as usize),
         ViewSpec::Random(n) => n,
     };
-    check_views(
-        views,
-        cfg.intrinsics.width as usize,
-        cfg.intrinsics.height as usize,
-    )
+    if cfg.cameras.len() > crate::generate::MAX_CAMERAS {
+        return Err(invalid(
+            "cameras",
+            cfg.cameras.len(),
+            format!("at most {} cameras", crate::generate::MAX_CAMERAS),
+        ));
+    }
+    for c in std::iter::once(&cfg.intrinsics).chain(&cfg.cameras) {
+        check_views(views, c.width as usize, c.height as usize)?;
+    }
+    Ok(())
 }
 
 /// Checks that a shard of `views` views of `w × h` pixels can be held while it is made.

@@ -558,3 +558,56 @@ fn the_cli_lists_the_garment_families_and_the_training_box() {
         "{grade}"
     );
 }
+
+/// A dataset drawn through several cameras: each shard is rendered through one of them
+/// (every view of a shard the same, recorded in its CameraInfo), both appear, and the draw is
+/// the same for the same seed.
+#[test]
+fn each_shard_draws_its_camera_from_the_dataset_s_cameras() {
+    let small = Intrinsics {
+        width: 64,
+        height: 48,
+        fx: 52.8,
+        fy: 52.8,
+        cx: 31.5,
+        cy: 23.5,
+    };
+    let cfg = GenerateConfig {
+        labels: Some(vec![1, 4, 7, 10, 13, 16]),
+        cameras: vec![tiny().intrinsics, small],
+        ..tiny()
+    };
+    let (a, b) = (scratch("cameras-a"), scratch("cameras-b"));
+    generate(&a, &cfg, false, 2, &render(), Progress::NONE).unwrap();
+    generate(&b, &cfg, false, 1, &render(), Progress::NONE).unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    for l in [1, 4, 7, 10, 13, 16] {
+        let f = shard_file("shorts", l);
+        assert_eq!(bytes(&a, &f), bytes(&b, &f), "{f}");
+        let shard = dataset::read_shard(&a.join(&f)).unwrap();
+        let first = shard.views[0].intrinsics;
+        assert!(cfg.cameras.contains(&first), "{first:?}");
+        for v in &shard.views {
+            assert_eq!(v.intrinsics, first);
+            assert_eq!(v.depth.len(), (first.width * first.height) as usize);
+        }
+        seen.insert(first.width);
+    }
+    assert_eq!(seen.len(), 2, "six shards drew one camera only: {seen:?}");
+    let mut too_many = cfg.clone();
+    too_many.cameras = vec![small; drape::generate::MAX_CAMERAS + 1];
+    let e = generate(
+        &scratch("cameras-bad"),
+        &too_many,
+        false,
+        1,
+        &render(),
+        Progress::NONE,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("cameras"), "{e}");
+    for d in [a, b] {
+        fs::remove_dir_all(d).ok();
+    }
+}

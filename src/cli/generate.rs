@@ -52,9 +52,11 @@ pub struct Args {
     /// The depth camera every view is rendered through: kinect (640 × 480, 525 px), d435
     /// (RealSense D435: 848 × 480, 87° horizontal field of view), azure-nfov (Azure Kinect
     /// narrow mode: 640 × 576, 75°), or W,H,FX,FY,CX,CY in pixels. Recorded in every view's
-    /// CameraInfo; training uses each view's own focal length.
+    /// CameraInfo; training uses each view's own focal length. Given more than once
+    /// (`--camera kinect --camera d435`), each shard draws one of them (seeded by the shard),
+    /// so that a model is trained for more than one camera.
     #[arg(long, default_value = "kinect", value_parser = parse_camera)]
-    camera: depth_render::Intrinsics,
+    camera: Vec<depth_render::Intrinsics>,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Perturb stiffness and density by up to ± this fraction per shard (e.g. 0.3).
@@ -176,7 +178,12 @@ pub fn run(a: Args) -> CliResult<()> {
         sensor: a.sensor.name().into(),
         seed: a.seed,
         perturb_material: a.perturb_material,
-        intrinsics: a.camera,
+        intrinsics: a.camera.first().copied().unwrap_or_default(),
+        cameras: if a.camera.len() > 1 {
+            a.camera.clone()
+        } else {
+            Vec::new()
+        },
         drape: sim::DrapeConfig {
             all_edge_pairs: a.all_edge_pairs,
             ..sim::DrapeConfig::default()
