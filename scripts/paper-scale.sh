@@ -31,6 +31,8 @@ if [[ -z "${DRAPE_BIN:-}" ]]; then
 fi
 bin=${DRAPE_BIN:-$CARGO_TARGET_DIR/release/drape}
 out=${1:-out/paper}
+# The commit the run starts from (the checkout may move while it runs).
+commit=$(git rev-parse HEAD 2>/dev/null || echo unknown)
 edge=${EDGE:-0.02}; drapes=${DRAPES:-2}; spacing=${SPACING:-0.08}; seed=${SEED:-100}
 gen=("$bin" generate --garments sweater,jeans,shorts --edge-length "$edge" --sensor kinect)
 "${gen[@]}" --vary train --drapes-per-label "$drapes" --grasps "labels+dense:$spacing" \
@@ -48,7 +50,7 @@ gen=("$bin" generate --garments sweater,jeans,shorts --edge-length "$edge" --sen
   echo
   echo "## Provenance"
   echo
-  echo "- commit: $(git rev-parse HEAD 2>/dev/null || echo unknown)"
+  echo "- commit: $commit (where the run started)"
   echo "- $("$bin" --version); datasets: $(grep -m1 '"code_version"' "$out/train/manifest.json" | sed 's/^ *//')"
   echo "- Table I: training set \`train\`; Tables II, III, Fig. 7: test sets \`test\`, \`test-random\` (used for no choice)"
   echo "- hyperparameters chosen on \`val\`, \`val-random\` (\`chosen.md\`)"

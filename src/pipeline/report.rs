@@ -358,7 +358,7 @@ fn report_header(
     model_path: &Path,
     train_dir: &Path,
     test_dir: &Path,
-) -> () {
+) {
     let g = &model.garments;
     let _ = writeln!(md, "# drape evaluation report\n");
     let _ = writeln!(
@@ -514,7 +514,7 @@ fn table1_section(md: &mut String, model: &Model, ev: &Evaluation, dir: &Path) -
 }
 
 /// Table II: category accuracy and discards per training set and garment.
-fn table2_section(md: &mut String, model: &Model, ev: &Evaluation) -> () {
+fn table2_section(md: &mut String, model: &Model, ev: &Evaluation) {
     let g = &model.garments;
     // Table II.
     let _ = writeln!(
@@ -559,7 +559,7 @@ fn table2_section(md: &mut String, model: &Model, ev: &Evaluation) -> () {
 }
 
 /// Fig. 7's text and the within-15-cm tables, one per estimate (the model's first).
-fn within_15cm_section(md: &mut String, model: &Model, ev: &Evaluation) -> () {
+fn within_15cm_section(md: &mut String, model: &Model, ev: &Evaluation) {
     let g = &model.garments;
     // Within 15 cm and Fig. 7.
     let _ = writeln!(
@@ -637,7 +637,7 @@ fn within_15cm_section(md: &mut String, model: &Model, ev: &Evaluation) -> () {
 }
 
 /// How many random grasps any estimate among the labels could place within 15 cm.
-fn label_ceiling_note(md: &mut String, model: &Model, ev: &Evaluation) -> () {
+fn label_ceiling_note(md: &mut String, model: &Model, ev: &Evaluation) {
     let g = &model.garments;
     // How many random grasps any estimate among the labels could place within 15 cm.
     if let Some(r) = ev.test.first() {
@@ -772,7 +772,7 @@ fn table3_and_confusion(md: &mut String, model: &Model, ev: &Evaluation, dir: &P
 }
 
 /// The model's configuration, its training summary and the "no garment" check's ranges.
-fn configuration_section(md: &mut String, model: &Model) -> () {
+fn configuration_section(md: &mut String, model: &Model) {
     let _ = writeln!(
         md,
         "\n## Configuration\n\n```json\n{}\n```",

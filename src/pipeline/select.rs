@@ -187,43 +187,6 @@ fn conformal_quantile(mut d: Vec<f64>, c: f64) -> Option<f64> {
     Some(d[k - 1].max(0.1))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::conformal_quantile;
-
-    #[test]
-    fn the_conformal_radius_takes_the_rank_above_the_plain_quantile() {
-        let d: Vec<f64> = (1..=19).map(f64::from).collect();
-        // n = 19, c = 0.9: rank ⌈20·0.9⌉ = 18 (the plain quantile's rank is ⌈17.1⌉ = 18 too).
-        assert_eq!(conformal_quantile(d.clone(), 0.9), Some(18.0));
-        let d: Vec<f64> = (1..=10).map(f64::from).collect();
-        // n = 10: rank ⌈9.9⌉ = 10 where the plain quantile takes 9.
-        assert_eq!(conformal_quantile(d, 0.9), Some(10.0));
-        assert_eq!(conformal_quantile(vec![0.0], 0.9), Some(0.1));
-        assert_eq!(conformal_quantile(vec![], 0.9), None);
-        // Exchangeable draws: over many splits, a new draw falls within the radius at least
-        // 90 % of the time (a fixed pseudo-random sequence; the bound is c, the mean here
-        // ≈ 0.91 for n = 10).
-        let mut x: u64 = 1;
-        let mut next = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let (mut hit, trials) = (0, 20_000);
-        for _ in 0..trials {
-            let cal: Vec<f64> = (0..10).map(|_| next()).collect();
-            let r = conformal_quantile(cal, 0.9).unwrap();
-            if next() <= r {
-                hit += 1;
-            }
-        }
-        let share = hit as f64 / trials as f64;
-        assert!(share >= 0.895, "{share}");
-    }
-}
-
 fn score(trials: &[Trial], garments: usize, e: Estimate) -> (f64, f64, f64) {
     let s = within(trials, garments, e);
     let pairs: Vec<_> = trials
@@ -432,4 +395,41 @@ pub fn markdown(sel: &Selection, train: &Path, validation: &[PathBuf]) -> String
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::conformal_quantile;
+
+    #[test]
+    fn the_conformal_radius_takes_the_rank_above_the_plain_quantile() {
+        let d: Vec<f64> = (1..=19).map(f64::from).collect();
+        // n = 19, c = 0.9: rank ⌈20·0.9⌉ = 18 (the plain quantile's rank is ⌈17.1⌉ = 18 too).
+        assert_eq!(conformal_quantile(d.clone(), 0.9), Some(18.0));
+        let d: Vec<f64> = (1..=10).map(f64::from).collect();
+        // n = 10: rank ⌈9.9⌉ = 10 where the plain quantile takes 9.
+        assert_eq!(conformal_quantile(d, 0.9), Some(10.0));
+        assert_eq!(conformal_quantile(vec![0.0], 0.9), Some(0.1));
+        assert_eq!(conformal_quantile(vec![], 0.9), None);
+        // Exchangeable draws: over many splits, a new draw falls within the radius at least
+        // 90 % of the time (a fixed pseudo-random sequence; the bound is c, the mean here
+        // ≈ 0.91 for n = 10).
+        let mut x: u64 = 1;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut hit, trials) = (0, 20_000);
+        for _ in 0..trials {
+            let cal: Vec<f64> = (0..10).map(|_| next()).collect();
+            let r = conformal_quantile(cal, 0.9).unwrap();
+            if next() <= r {
+                hit += 1;
+            }
+        }
+        let share = hit as f64 / trials as f64;
+        assert!(share >= 0.895, "{share}");
+    }
 }

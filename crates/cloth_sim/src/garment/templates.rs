@@ -180,7 +180,7 @@ impl Proportions {
         for (name, v) in self.factors() {
             if !(v.is_finite() && (0.5..=2.0).contains(&v)) {
                 return Err(crate::error::Error::invalid(
-                    &format!("proportions.{name}"),
+                    format!("proportions.{name}"),
                     v,
                     "must be a factor in [0.5, 2] (1 = the template)",
                 ));
@@ -190,7 +190,7 @@ impl Proportions {
             return Err(crate::error::Error::invalid(
                 "proportions.grade",
                 self.grade,
-                &format!("must lie in [-{MAX_GRADE}, {MAX_GRADE}] size steps"),
+                format!("must lie in [-{MAX_GRADE}, {MAX_GRADE}] size steps"),
             ));
         }
         Ok(())
