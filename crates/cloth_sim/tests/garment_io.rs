@@ -302,7 +302,7 @@ fn bad_labels_files_name_the_field() {
             "unknown field",
         ),
         (
-            r#"{"category": "towel", "size": "XL", "labels": {"1": {"vertex": 0}}}"#,
+            r#"{"category": "towel", "size": "XXL", "labels": {"1": {"vertex": 0}}}"#,
             "size",
             "unknown size",
         ),
