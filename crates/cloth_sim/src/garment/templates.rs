@@ -295,13 +295,6 @@ fn top(s: &TopSpec, p: &Proportions) -> Pattern {
     );
     // The hem's half width; the side seam runs straight from it to the armpit.
     let wh = w * p.hem;
-    let side_x = |y: f64| {
-        if p.hem == 1.0 {
-            w
-        } else {
-            wh + (w - wh) * (y / a[1]).min(1.0)
-        }
-    };
     let (sleeve_length, cuff_width) =
         (s.sleeve_length * p.limb_length, s.cuff_width * p.limb_width);
     let cap = s.cap * p.limb_width;
@@ -371,7 +364,54 @@ fn top(s: &TopSpec, p: &Proportions) -> Pattern {
         seams.push(seam(&sf, "top", &sb, "top"));
     }
 
-    // Labels: sleeve (cuff → armhole), shoulder (neck → shoulder point), body (top → hem).
+    let frame = TopFrame {
+        w,
+        wh,
+        a,
+        sh,
+        n,
+        cb,
+        front_neck_y,
+    };
+    let labels = top_labels(s, p, &frame, &top_fold);
+    Pattern {
+        panels: vec![front, back, sleeve_rf, sleeve_rb, sleeve_lf, sleeve_lb],
+        seams,
+        openings: vec!["neck", "hem", "right cuff", "left cuff"],
+        labels,
+    }
+}
+
+/// The construction points of a top that its labels are placed by.
+struct TopFrame {
+    /// Half the chest width and half the hem width.
+    w: f64,
+    wh: f64,
+    /// Armpit, shoulder point, neck side, the cuff's bottom corner.
+    a: [f64; 2],
+    sh: [f64; 2],
+    n: [f64; 2],
+    cb: [f64; 2],
+    /// Height of the front neckline's lowest point.
+    front_neck_y: f64,
+}
+
+impl TopFrame {
+    /// The side seam's distance from the centre line at height `y` (straight from the hem to
+    /// the armpit).
+    fn side_x(&self, y: f64, p: &Proportions) -> f64 {
+        if p.hem == 1.0 {
+            self.w
+        } else {
+            self.wh + (self.w - self.wh) * (y / self.a[1]).min(1.0)
+        }
+    }
+}
+
+/// A top's labels: sleeve (cuff → armhole), shoulder (neck → shoulder point), body (top →
+/// hem), on the right front panels.
+fn top_labels(s: &TopSpec, p: &Proportions, f: &TopFrame, top_fold: &[[f64; 2]]) -> Vec<LabelSite> {
+    let (a, sh, n, cb, front_neck_y, pl) = (f.a, f.sh, f.n, f.cb, f.front_neck_y, p.length);
     let mut labels = Vec::new();
     let mut site = |panel: &str, at: [f64; 2]| {
         labels.push(LabelSite {
@@ -380,7 +420,7 @@ fn top(s: &TopSpec, p: &Proportions) -> Pattern {
         })
     };
     for &t in s.sleeve_stations {
-        let upper = point_along(&top_fold, t);
+        let upper = point_along(top_fold, t);
         let lower = lerp(a, cb, t);
         site("sleeve_right_front", upper);
         site("sleeve_right_front", lerp(upper, lower, 0.5));
@@ -411,17 +451,12 @@ fn top(s: &TopSpec, p: &Proportions) -> Pattern {
     }
     for r in (0..s.body_rows).rev() {
         let y = a[1] * r as f64 / (s.body_rows - 1) as f64;
-        let xs = side_x(y);
+        let xs = f.side_x(y, p);
         for c in 0..cols {
             site("front", [xs * c as f64 / (cols - 1) as f64, y]);
         }
     }
-    Pattern {
-        panels: vec![front, back, sleeve_rf, sleeve_rb, sleeve_lf, sleeve_lb],
-        seams,
-        openings: vec!["neck", "hem", "right cuff", "left cuff"],
-        labels,
-    }
+    labels
 }
 
 /// Trousers (jeans, shorts) laid flat, size M, metres; x across (0 = centre seams), y up from
