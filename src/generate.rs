@@ -108,7 +108,7 @@ impl Default for GenerateConfig {
             garments: vec!["sweater".into(), "jeans".into(), "shorts".into()],
             labels: None,
             size: Size::M,
-            edge_length: 0.015,
+            edge_length: cloth_sim::garment::DEFAULT_EDGE_LENGTH,
             views: ViewSpec::Dome,
             sensor: "ideal".into(),
             seed: 0,

@@ -15,7 +15,7 @@ pub struct Args {
     labels: u32,
     /// Mesh edge length of the drapes, metres: 0.03, for the demo's time (the protocol
     /// trains at 0.02, the resolution `scripts/mesh-resolution.sh` chose; the garments'
-    /// default is 0.015).
+    /// default is `cloth_sim::garment::DEFAULT_EDGE_LENGTH`).
     #[arg(long, value_parser = super::parse_f32, default_value_t = drape::pipeline::demo::DEMO_EDGE_LENGTH)]
     edge_length: f32,
     /// Views per turn of the rotating test capture (Kinect model, perturbed material, another

@@ -14,7 +14,7 @@ pub struct Args {
     #[arg(long, default_value = "M", value_parser = parse_size)]
     size: Size,
     /// Target mesh edge length in metres.
-    #[arg(long, value_parser = super::parse_f32, default_value_t = 0.015)]
+    #[arg(long, value_parser = super::parse_f32, default_value_t = cloth_sim::garment::DEFAULT_EDGE_LENGTH)]
     edge_length: f32,
     /// Print each category's garment family and cloth ranges instead: every parameter's
     /// range, the part of it that `--vary train` draws (the training box), and the shell

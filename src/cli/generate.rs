@@ -65,7 +65,7 @@ pub struct Args {
     #[arg(long, default_value = "M", value_parser = parse_size)]
     size: Size,
     /// Mesh edge length of the drapes, metres (0.03 drapes about 4× faster than the default).
-    #[arg(long, value_parser = super::parse_f32, default_value_t = 0.015)]
+    #[arg(long, value_parser = super::parse_f32, default_value_t = cloth_sim::garment::DEFAULT_EDGE_LENGTH)]
     edge_length: f32,
     /// Parallel shards, 1 ..= 256 (default: all cores, at most 256).
     #[arg(long, value_parser = parse_jobs)]

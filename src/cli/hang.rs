@@ -22,7 +22,7 @@ pub struct Args {
     out: PathBuf,
     #[arg(long, default_value = "M", value_parser = parse_size)]
     size: Size,
-    #[arg(long, value_parser = super::parse_f32, default_value_t = 0.015)]
+    #[arg(long, value_parser = super::parse_f32, default_value_t = cloth_sim::garment::DEFAULT_EDGE_LENGTH)]
     edge_length: f32,
     /// Largest number of simulation steps before giving up on rest.
     #[arg(long)]

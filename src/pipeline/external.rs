@@ -17,7 +17,7 @@
 //! * `category`: the true category (one the model knows).
 //! * `garment` (default: the category's built-in template): a built-in template name or a
 //!   garment file `PATH.obj` with `PATH.labels.json` beside it (relative paths from the
-//!   directory); `size` (S/M/L, default M) and `edge_length` (metres, default 0.015) give the
+//!   directory); `size` (S/M/L, default M) and `edge_length` (metres, default `cloth_sim::garment::DEFAULT_EDGE_LENGTH`) give the
 //!   template's mesh, which `grasp_vertex` indexes.
 //! * where the grasp was, one of: `label` (a grasp point label id), `grasp_vertex` (a vertex
 //!   of that garment's mesh) or `grasp_point` (flat-garment coordinates in metres, `[x, y]` or
@@ -186,7 +186,9 @@ fn grasp_truth(
     };
     let cfg = crate::generate::GenerateConfig {
         size,
-        edge_length: g.edge_length.unwrap_or(0.015),
+        edge_length: g
+            .edge_length
+            .unwrap_or(cloth_sim::garment::DEFAULT_EDGE_LENGTH),
         ..Default::default()
     };
     let spec = if crate::generate::is_garment_file(&spec) {

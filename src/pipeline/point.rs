@@ -336,7 +336,7 @@ impl PointEstimator {
             config,
             categories,
             size: cloth_sim::Size::M,
-            edge_length: 0.015,
+            edge_length: cloth_sim::garment::DEFAULT_EDGE_LENGTH,
         })
     }
 

@@ -76,7 +76,11 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
     })?;
     let mut shards = Vec::new();
     for name in &cfg.garments {
-        let g = cloth_sim::garment::template(name, cloth_sim::Size::M, 0.015)?;
+        let g = cloth_sim::garment::template(
+            name,
+            cloth_sim::Size::M,
+            cloth_sim::garment::DEFAULT_EDGE_LENGTH,
+        )?;
         let (width, length) = match name.as_str() {
             "sweater" => (0.55, 0.65),
             "jeans" => (0.35, 0.95),

@@ -160,7 +160,7 @@ impl FeatureSet {
 pub fn dataset_config(ds: &Dataset) -> GenerateConfig {
     serde_json::from_value(ds.manifest.config.clone()).unwrap_or_else(|_| GenerateConfig {
         size: cloth_sim::Size::M,
-        edge_length: 0.015,
+        edge_length: cloth_sim::garment::DEFAULT_EDGE_LENGTH,
         ..Default::default()
     })
 }

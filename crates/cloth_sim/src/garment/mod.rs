@@ -204,6 +204,11 @@ pub fn catalogue() -> Vec<TemplateInfo> {
 pub const MIN_EDGE_LENGTH: f32 = 0.004;
 /// Longest target edge length, metres: coarser meshes no longer resolve the garments' limbs.
 pub const MAX_EDGE_LENGTH: f32 = 0.05;
+/// The default target edge length, metres: the mesh resolution the protocol trains at (the CLI,
+/// the Python bindings and every default configuration take it from here).
+pub const DEFAULT_EDGE_LENGTH: f32 = 0.015;
+/// The default distance between the front and back layers of the flat rest state, metres.
+pub const DEFAULT_LAYER_GAP: f32 = 0.005;
 
 /// How a built-in template is meshed.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -225,8 +230,8 @@ impl Default for TemplateConfig {
     fn default() -> Self {
         TemplateConfig {
             size: Size::M,
-            edge_length: 0.015,
-            layer_gap: 0.005,
+            edge_length: DEFAULT_EDGE_LENGTH,
+            layer_gap: DEFAULT_LAYER_GAP,
             proportions: templates::Proportions::default(),
         }
     }
@@ -240,7 +245,7 @@ impl TemplateConfig {
                 "edge_length",
                 h,
                 format!(
-                    "must lie in [{MIN_EDGE_LENGTH}, {MAX_EDGE_LENGTH}] m (the default is 0.015 m = 1.5 cm)"
+                    "must lie in [{MIN_EDGE_LENGTH}, {MAX_EDGE_LENGTH}] m (the default is {DEFAULT_EDGE_LENGTH} m)"
                 ),
             ));
         }
