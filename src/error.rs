@@ -28,7 +28,7 @@ pub enum Error {
         topic: String,
         index: usize,
         #[source]
-        source: crate::ros2::CdrError,
+        source: crate::dataset::ros2::CdrError,
     },
     /// A dataset file (manifest or shard) that is damaged or contradicts its manifest.
     #[error("{}: {message}", path.display())]
@@ -96,6 +96,22 @@ pub enum Error {
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// The bad-input error of every crate of the workspace: `field` = `value` breaks
+    /// `requirement` (which says the bound).
+    pub fn invalid(
+        field: impl Into<String>,
+        value: impl ToString,
+        requirement: impl Into<String>,
+    ) -> Self {
+        Error::InvalidParameter {
+            field: field.into(),
+            value: value.to_string(),
+            requirement: requirement.into(),
+        }
+    }
+}
 
 /// An unreadable input file, with the reason.
 pub(crate) fn input_err(path: impl Into<PathBuf>, reason: impl Into<String>) -> Error {

@@ -21,15 +21,12 @@
 pub mod config_check;
 pub mod dataset;
 pub mod error;
-pub mod generate;
-pub mod integrity;
 pub mod limits;
-pub mod lock;
 pub mod pipeline;
-pub mod preview;
 pub mod progress;
-pub mod ros2;
-pub mod surface;
-pub mod variation;
+
+// The dataset wing's modules at their earlier paths (`drape::generate`, ...), for code written
+// against them.
+pub use dataset::{generate, integrity, lock, preview, ros2, surface, variation};
 
 pub use error::{Error, Result};

@@ -1,7 +1,7 @@
 //! `drape eval`: Tables I–III, Fig. 7 and the confusion matrices of a model, one Markdown report.
 
 use super::{CliResult, with_bars};
-use drape::pipeline::demo::eval_noted;
+use drape::pipeline::run::eval_noted;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]

@@ -4,7 +4,7 @@ use super::{CliResult, Labels, parse_labels, parse_size, with_bars};
 use clap::ValueEnum;
 use cloth_sim::{Size, sim};
 use drape::generate::{GenerateConfig, ViewSpec};
-use drape::pipeline::demo::generate_noted;
+use drape::pipeline::run::generate_noted;
 use drape::variation::{GraspSpec, Variation};
 use std::path::PathBuf;
 
@@ -149,7 +149,7 @@ fn parse_jobs(s: &str) -> Result<usize, String> {
     let n: usize = s
         .parse()
         .map_err(|_| format!("{s:?} is not a whole number"))?;
-    drape::limits::check_jobs(n).map_err(|e| e.to_string())
+    drape::config_check::check_jobs(n).map_err(|e| e.to_string())
 }
 
 fn parse_camera(s: &str) -> Result<depth_render::Intrinsics, String> {
@@ -190,7 +190,7 @@ pub fn run(a: Args) -> CliResult<()> {
         },
         ..Default::default()
     };
-    let jobs = a.jobs.unwrap_or_else(drape::limits::all_cores);
+    let jobs = a.jobs.unwrap_or_else(drape::config_check::all_cores);
     with_bars(|p| generate_noted(p, &a.out, &cfg, a.force, jobs, &a.backend.config()))?;
     Ok(())
 }

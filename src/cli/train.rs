@@ -1,7 +1,7 @@
 //! `drape train`: dataset → model file.
 
 use super::{CliResult, with_bars};
-use drape::pipeline::demo::train_noted;
+use drape::pipeline::run::train_noted;
 use drape::pipeline::train::TrainOptions;
 use std::path::PathBuf;
 

@@ -23,6 +23,15 @@ pub struct Pinhole {
     pub cy: f64,
 }
 
+/// Smallest accepted frame side: a crop must hold dense SIFT descriptors.
+pub const MIN_SIDE: usize = 32;
+
+/// The focal length assumed for a frame of `width` pixels whose intrinsics are unknown: a
+/// Kinect's (525 px at 640 px wide), scaled to the width.
+pub fn default_focal_px(width: usize) -> f64 {
+    525.0 * width as f64 / 640.0
+}
+
 /// The largest focal length accepted, pixels (a 16 384-pixel-wide frame at a 1° field of view).
 const MAX_FOCAL_PX: f64 = 1.0e6;
 
@@ -30,7 +39,7 @@ impl Pinhole {
     /// What is assumed for a `width × height` frame without intrinsics: a Kinect v1's focal
     /// length (525 px at 640 px wide) scaled to the width, the principal point at the centre.
     pub fn assumed(width: usize, height: usize) -> Self {
-        let f = super::view::default_focal_px(width);
+        let f = default_focal_px(width);
         Self {
             fx: f,
             fy: f,
@@ -143,14 +152,11 @@ pub fn parse_camera(s: &str) -> Result<depth_render::Intrinsics> {
     let side = |n: &str, x: &str| {
         x.parse::<u32>()
             .ok()
-            .filter(|&v| {
-                (crate::pipeline::input::MIN_SIDE as u32..=crate::limits::MAX_SIDE as u32)
-                    .contains(&v)
-            })
+            .filter(|&v| (MIN_SIDE as u32..=crate::limits::MAX_SIDE as u32).contains(&v))
             .ok_or_else(|| {
                 bad(format!(
                     "{n} = {x:?} must be an integer in [{}, {}]",
-                    crate::pipeline::input::MIN_SIDE,
+                    MIN_SIDE,
                     crate::limits::MAX_SIDE
                 ))
             })
@@ -215,7 +221,7 @@ const MAX_CALIBRATION_BYTES: u64 = 1 << 16;
 /// (`width`, `height`, `k` — also `K` — a row-major 3 × 3 matrix), or plain `fx`, `fy`, `cx`,
 /// `cy` keys.
 pub fn read_calibration(path: &Path) -> Result<Calibration> {
-    let bytes = crate::integrity::read_regular(path, MAX_CALIBRATION_BYTES)?;
+    let bytes = crate::dataset::integrity::read_regular(path, MAX_CALIBRATION_BYTES)?;
     let text = std::str::from_utf8(&bytes)
         .map_err(|_| input_err(path, "a calibration file must be UTF-8 text"))?;
     if text.trim_start().starts_with('{') {
@@ -404,7 +410,7 @@ fn calibration_from_yaml(text: &str) -> std::result::Result<Calibration, String>
 
 /// The CameraInfo message as intrinsics: its `K` and its image size.
 pub fn from_camera_info(
-    info: &crate::ros2::CameraInfo,
+    info: &crate::dataset::ros2::CameraInfo,
 ) -> std::result::Result<Calibration, String> {
     Ok(Calibration {
         pinhole: from_k(&info.k).map_err(|e| format!("CameraInfo k: {e}"))?,

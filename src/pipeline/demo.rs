@@ -6,11 +6,12 @@
 //! I–III, Fig. 7). With `synthetic`, stand-in shapes replace the drapes (seconds, not a minute).
 //! What each step did is reported as [`Progress`] notes.
 
-use super::{PipelineConfig, eval, train};
+use super::PipelineConfig;
+pub use super::run::{eval_noted, generate_noted, train_noted};
+use crate::dataset::generate::{GenerateConfig, ViewSpec};
+use crate::dataset::{self, preview};
 use crate::error::Result;
-use crate::generate::{GenerateConfig, ViewSpec, generate};
 use crate::progress::Progress;
-use crate::{dataset, preview};
 use depth_render::RenderConfig;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -64,13 +65,13 @@ impl DemoConfig {
     /// Checks the counts before any work: no clamp turns a request into another one.
     pub fn validate(&self) -> Result<()> {
         if !(1..=DEMO_LABEL_RANGE).contains(&self.labels) {
-            return Err(crate::Error::InvalidParameter {
-                field: "labels".into(),
-                value: self.labels.to_string(),
-                requirement: format!(
+            return Err(crate::Error::invalid(
+                "labels",
+                self.labels,
+                format!(
                     "labels per garment must be 1..={DEMO_LABEL_RANGE} (they are spread over labels 1–{DEMO_LABEL_RANGE})"
                 ),
-            });
+            ));
         }
         // The frames the demo renders (synthetic ones are ¾ as high as wide).
         let (w, h) = if self.synthetic {
@@ -79,7 +80,7 @@ impl DemoConfig {
             let i = depth_render::Intrinsics::default();
             (i.width as usize, i.height as usize)
         };
-        crate::limits::check_views(self.test_views, w, h).map_err(|e| match e {
+        crate::config_check::check_views(self.test_views, w, h).map_err(|e| match e {
             crate::Error::InvalidParameter {
                 value, requirement, ..
             } => crate::Error::InvalidParameter {
@@ -175,7 +176,7 @@ fn run_drapes(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
         ..
     } = cfg.clone();
     let t0 = Instant::now();
-    let jobs = crate::limits::all_cores();
+    let jobs = crate::config_check::all_cores();
     let data = out.join("dataset");
     let test = out.join("test");
     let picked = spread_labels(labels, DEMO_LABEL_RANGE);
@@ -185,11 +186,11 @@ fn run_drapes(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
     // the test set with grasps at random points besides the labels.
     let cfg = GenerateConfig {
         labels: Some(picked.clone()),
-        grasps: crate::variation::GraspSpec::LabelsAndDense(DEMO_SITE_SPACING_MM),
+        grasps: crate::dataset::variation::GraspSpec::LabelsAndDense(DEMO_SITE_SPACING_MM),
         edge_length,
         seed: 1,
         sensor: "kinect".into(),
-        variation: crate::variation::Variation::train(),
+        variation: crate::dataset::variation::Variation::train(),
         ..Default::default()
     };
     progress.note(&format!(
@@ -201,7 +202,7 @@ fn run_drapes(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
     // The demo's own datasets are regenerated when an older build made them (resuming
     // would be refused: their drapes differ).
     let make = |dir: &Path, c: &GenerateConfig| {
-        let stale = crate::generate::made_by_another_build(dir);
+        let stale = crate::dataset::generate::made_by_another_build(dir);
         if stale {
             progress.note(&format!(
                 "   ({} was made by another build: regenerating it)",
@@ -218,7 +219,7 @@ fn run_drapes(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
         sensor: "kinect".into(),
         views,
         grasps,
-        variation: crate::variation::Variation::test(),
+        variation: crate::dataset::variation::Variation::test(),
         ..Default::default()
     };
     let val = out.join("validation");
@@ -242,7 +243,7 @@ fn run_drapes(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
         &held_out(
             4,
             ViewSpec::Random(test_views),
-            crate::variation::GraspSpec::Random(2),
+            crate::dataset::variation::GraspSpec::Random(2),
         ),
     )?;
     if previews {
@@ -277,55 +278,6 @@ fn run_drapes(cfg: &DemoConfig, progress: Progress<'_>) -> Result<DemoReport> {
         report,
         seconds: t0.elapsed().as_secs_f64(),
     })
-}
-
-/// [`generate`], then what it did as a note (the lines `drape generate` prints).
-pub fn generate_noted(
-    progress: Progress<'_>,
-    out: &Path,
-    cfg: &GenerateConfig,
-    force: bool,
-    jobs: usize,
-    render: &RenderConfig,
-) -> Result<()> {
-    let t = Instant::now();
-    let report = generate(out, cfg, force, jobs, render, progress)?;
-    progress.note(&report.describe(out, t.elapsed().as_secs_f64()));
-    Ok(())
-}
-
-/// [`train::train_to_file`], then what training saw as a note (the line `drape train` prints).
-pub fn train_noted(
-    progress: Progress<'_>,
-    data: &Path,
-    out: &Path,
-    cfg: &PipelineConfig,
-) -> Result<super::Model> {
-    let model = train::train_to_file(data, out, cfg, progress)?;
-    progress.note(&model.training.describe(out));
-    Ok(model)
-}
-
-/// [`eval::evaluate_dirs`], then its headline figures and the report's path as a note (what
-/// `drape eval` prints).
-pub fn eval_noted(
-    progress: Progress<'_>,
-    model_path: &Path,
-    data: &Path,
-    test: &[PathBuf],
-    model_only: bool,
-    out: &Path,
-) -> Result<PathBuf> {
-    let t = Instant::now();
-    let (model, ev, report) =
-        eval::evaluate_dirs(model_path, data, test, model_only, out, progress)?;
-    progress.note(&format!(
-        "evaluation in {:.1} s\n{}report: {}",
-        t.elapsed().as_secs_f64(),
-        eval::summary(&model, &ev),
-        report.display()
-    ));
-    Ok(report)
 }
 
 /// `n` labels spread evenly over 1..=max (all of them when n ≥ max).

@@ -23,17 +23,17 @@
 //! garment itself — its cut, size and proportions — to each estimate: the predicted label's
 //! point, Algorithm 1's continuous mean, the grasp point estimator's point. The headline
 //! distance is **geodesic** (along the cloth, both layers joined at the seams as sewn, to the
-//! estimate's nearest symmetric image; [`crate::surface`]), since a regrasp travels the cloth;
+//! estimate's nearest symmetric image; [`crate::dataset::surface`]), since a regrasp travels the cloth;
 //! the flat-plane distance of the paper is kept beside it.
 
 use super::PipelineConfig;
 use super::model::{GarmentInfo, Model};
 use super::point::{PointEstimate, PointEstimator};
 use super::train::{FeatureSet, fit_classifier};
+use crate::dataset::surface::{Extent, Surface, SurfaceCache};
+use crate::dataset::variation::{GraspTruth, symmetric_distance};
 use crate::error::Result;
 use crate::progress::Progress;
-use crate::surface::{Extent, Surface, SurfaceCache};
-use crate::variation::{GraspTruth, symmetric_distance};
 use classifier::{LinearSvm, TwoLayerClassifier, label_pruning};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -259,7 +259,7 @@ pub struct Trial {
     /// much nearer.
     pub nearest_label_cm: Option<f64>,
     /// Geodesic distances (cm, along the test garment's cloth, to the nearest symmetric
-    /// image; [`crate::surface`]) from the true grasp point to the predicted label's point,
+    /// image; [`crate::dataset::surface`]) from the true grasp point to the predicted label's point,
     /// to Algorithm 1's continuous mean of the kept labels, and to the grasp point
     /// estimator's point (carried to the test garment by the extents' correspondence), when
     /// the category is right and the test set says on which garment the grasp was.
@@ -273,10 +273,10 @@ pub struct Trial {
     /// The grasp was at a random point of the garment, not at (or near) a label.
     pub random_grasp: bool,
     /// Whether the test garment's cut, and its cloth, were drawn inside the box of their
-    /// families' cubes or from the shell outside it ([`crate::variation::Region`]), and the
+    /// families' cubes or from the shell outside it ([`crate::dataset::variation::Region`]), and the
     /// size it would be sold as, where the test set records them.
-    pub garment_region: Option<crate::variation::Region>,
-    pub cloth_region: Option<crate::variation::Region>,
+    pub garment_region: Option<crate::dataset::variation::Region>,
+    pub cloth_region: Option<crate::dataset::variation::Region>,
     pub size: Option<cloth_sim::Size>,
     /// Per-view layer-1 predictions.
     pub view_categories: Vec<u32>,
@@ -342,7 +342,7 @@ fn mean_point(points: &[[f64; 3]], labels: &[u32]) -> Option<[f64; 3]> {
 }
 
 /// The distances of one right-category trial from its true grasp point on the test garment
-/// ([`crate::surface`]): `(label, continuous, point)` geodesic, and the point's flat-plane
+/// ([`crate::dataset::surface`]): `(label, continuous, point)` geodesic, and the point's flat-plane
 /// distance.
 struct Scored {
     label: Option<f64>,
@@ -449,7 +449,7 @@ pub fn test_trials(
             let estimate_distance_cm = if right {
                 match truth {
                     Some(t) => mean_point(&t.label_points, &d.kept_labels)
-                        .map(|c| 100.0 * crate::variation::symmetric_distance(t.point, c)),
+                        .map(|c| 100.0 * crate::dataset::variation::symmetric_distance(t.point, c)),
                     None => {
                         let c = mean_point(&g.flat, &d.kept_labels);
                         let p = g.flat.get((m.label as usize).wrapping_sub(1));
@@ -574,7 +574,10 @@ pub fn content_fingerprint(dirs: &[std::path::PathBuf]) -> Result<String> {
                 path: truth.clone(),
                 source,
             })?;
-            text += &format!("external {}\n", crate::integrity::sha256_hex(&bytes));
+            text += &format!(
+                "external {}\n",
+                crate::dataset::integrity::sha256_hex(&bytes)
+            );
             let mut files: Vec<(String, u64)> = walk_sizes(d);
             files.sort();
             for (f, n) in files {
@@ -587,7 +590,7 @@ pub fn content_fingerprint(dirs: &[std::path::PathBuf]) -> Result<String> {
             }
         }
     }
-    Ok(crate::integrity::sha256_hex(text.as_bytes()))
+    Ok(crate::dataset::integrity::sha256_hex(text.as_bytes()))
 }
 
 /// Relative paths and sizes of the files under `dir` (links not followed).
@@ -710,70 +713,7 @@ pub fn evaluate(
     })
 }
 
-/// `drape eval` as a library call: scores the model file `model_path` on its test sets (drape
-/// datasets or external directories, [`super::external`]; none = `data` itself, flagged in the
-/// report), Table I on `data` unless `model_only` (then `data` may be empty), and writes the
-/// report into `out`. Returns
-/// the model, the evaluation and the report's path.
-pub fn evaluate_dirs(
-    model_path: &std::path::Path,
-    data: &std::path::Path,
-    test: &[std::path::PathBuf],
-    model_only: bool,
-    out: &std::path::Path,
-    progress: Progress<'_>,
-) -> Result<(Model, Evaluation, std::path::PathBuf)> {
-    let model = Model::load(model_path)?;
-    let mut sets = Vec::new();
-    for p in test {
-        sets.push(if super::external::is_external(p) {
-            super::external::external_features(p, &model)?
-        } else {
-            super::train::dataset_features(p, &model, progress)?.1
-        });
-    }
-    let test_names = if test.is_empty() {
-        data.display().to_string()
-    } else {
-        test.iter()
-            .map(|p| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join("`, `")
-    };
-    let mut ev = if model_only {
-        if sets.is_empty() {
-            return Err(crate::Error::InvalidParameter {
-                field: "model-only".into(),
-                value: "set".into(),
-                requirement: "needs at least one --test set".into(),
-            });
-        }
-        evaluate_model(&model, &concat(sets))?
-    } else {
-        let (_, train) = super::train::dataset_features(data, &model, progress)?;
-        let unseen = !sets.is_empty();
-        let testf = if unseen { concat(sets) } else { train.clone() };
-        evaluate(&model, &train, &testf, unseen, progress)?
-    };
-    if !test.is_empty() {
-        ev.test_fingerprint = Some(content_fingerprint(test)?);
-    }
-    // An empty `data` (only with `model_only`): the dataset the model was trained on.
-    let data = if data.as_os_str().is_empty() {
-        std::path::PathBuf::from(&model.training.dataset)
-    } else {
-        data.to_path_buf()
-    };
-    let report = super::report::write_report(
-        out,
-        &model,
-        &ev,
-        model_path,
-        &data,
-        std::path::Path::new(&test_names),
-    )?;
-    Ok((model, ev, report))
-}
+pub use super::run::evaluate_dirs;
 
 /// The headline figures of an evaluation, a line each: Table I's best rank per garment, then
 /// each Table II group's category accuracy, discard rate and grasps within 15 cm.

@@ -32,8 +32,8 @@ use super::model::Model;
 use super::range::ObjectStats;
 use super::recognize::{Recognizer, StageTimes};
 use super::train::{FeatureSet, ViewMeta};
+use crate::dataset::variation::{GraspTruth, nearest_label};
 use crate::error::{Error, Result};
-use crate::variation::{GraspTruth, nearest_label};
 use rayon::prelude::*;
 use serde::Deserialize;
 use std::path::Path;
@@ -92,7 +92,7 @@ fn bad(path: &Path, field: String, message: impl Into<String>) -> Error {
 /// Reads and checks `dir/truth.json`.
 pub fn read_truth(dir: &Path) -> Result<TruthFile> {
     let path = dir.join(TRUTH_FILE);
-    let bytes = crate::integrity::read_regular(&path, crate::limits::MAX_LISTING_BYTES)?;
+    let bytes = crate::dataset::integrity::read_regular(&path, crate::limits::MAX_LISTING_BYTES)?;
     let t: TruthFile = serde_json::from_slice(&bytes).map_err(|e| Error::Input {
         path: path.clone(),
         reason: format!("not a valid truth file: {e}"),
@@ -184,19 +184,19 @@ fn grasp_truth(
         })?,
         None => cloth_sim::Size::M,
     };
-    let cfg = crate::generate::GenerateConfig {
+    let cfg = crate::dataset::generate::GenerateConfig {
         size,
         edge_length: g
             .edge_length
             .unwrap_or(cloth_sim::garment::DEFAULT_EDGE_LENGTH),
         ..Default::default()
     };
-    let spec = if crate::generate::is_garment_file(&spec) {
+    let spec = if crate::dataset::generate::is_garment_file(&spec) {
         dir.join(&spec).display().to_string()
     } else {
         spec
     };
-    let garment = crate::generate::load_garment(&spec, &cfg, &Default::default())?;
+    let garment = crate::dataset::generate::load_garment(&spec, &cfg, &Default::default())?;
     let flat = garment.geometry.flat.clone();
     let (point, vertex, random) = match (g.label, g.grasp_vertex, &g.grasp_point) {
         (Some(l), _, _) => {
@@ -226,7 +226,7 @@ fn grasp_truth(
         _ => unreachable!("read_truth checks that one is given"),
     };
     let label = g.label.unwrap_or_else(|| nearest_label(&flat, point));
-    let extent = crate::surface::Extent::of(&garment)?;
+    let extent = crate::dataset::surface::Extent::of(&garment)?;
     let truth = GraspTruth {
         random,
         drape: 0,
@@ -249,7 +249,7 @@ fn grasp_truth(
         family: None,
         cloth: None,
         size: Some(size),
-        instance: Some(crate::surface::Instance {
+        instance: Some(crate::dataset::surface::Instance {
             spec: spec.clone(),
             size,
             edge_length: cfg.edge_length,

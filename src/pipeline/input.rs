@@ -20,10 +20,9 @@
 //! median depth; the metric extent divides by the frame's own focal lengths.
 
 use super::camera::{Calibration, Pinhole};
-pub(crate) use super::segment::neighbours4;
 pub use super::segment::{SegmentConfig, segment};
+use crate::dataset::ros2::{CameraInfo, Image};
 use crate::error::{Error, IoContext, Result, input_err};
-use crate::ros2::{CameraInfo, Image};
 use std::path::{Path, PathBuf};
 
 /// One depth frame in metres (NaN = no return), with an object mask when the source has one.
@@ -72,7 +71,7 @@ pub struct Stamp {
 }
 
 impl Stamp {
-    fn of(h: &crate::ros2::Header) -> Self {
+    fn of(h: &crate::dataset::ros2::Header) -> Self {
         Self {
             frame_id: h.frame_id.clone(),
             stamp_ns: h.sec as i64 * 1_000_000_000 + h.nanosec as i64,
@@ -136,8 +135,7 @@ impl DepthImage {
 pub const NO_VALID_DEPTH: &str =
     "no pixel has a valid depth (each is NaN, infinite, zero or negative)";
 
-/// Smallest accepted frame side: a crop must hold dense SIFT descriptors.
-pub const MIN_SIDE: usize = 32;
+pub use super::camera::MIN_SIDE;
 
 impl DepthImage {
     /// Checks the size and that some depth is valid.
@@ -248,7 +246,7 @@ fn npy_header(head: &[u8], path: &Path) -> Result<NpyHeader> {
         )));
     };
     // Checked: a product that wrapped around read as a tiny image.
-    crate::limits::pixels(width, height).map_err(bad)?;
+    crate::config_check::pixels(width, height).map_err(bad)?;
     Ok(NpyHeader {
         descr: descr.to_string(),
         width,
@@ -259,7 +257,7 @@ fn npy_header(head: &[u8], path: &Path) -> Result<NpyHeader> {
 
 /// Reads a `.npy` depth array (2-D, C order; `<f4`/`<f8` metres, `<u2` millimetres).
 pub fn read_npy(path: &Path) -> Result<DepthImage> {
-    let bytes = crate::integrity::read_regular(path, crate::limits::MAX_IMAGE_FILE_BYTES)?;
+    let bytes = crate::dataset::integrity::read_regular(path, crate::limits::MAX_IMAGE_FILE_BYTES)?;
     decode_npy(&bytes, path, path.display().to_string())
 }
 
@@ -370,7 +368,7 @@ fn decode_npy(bytes: &[u8], path: &Path, source: String) -> Result<DepthImage> {
 /// A depth image file's width and height from its header alone (`.npy` or PNG), each checked
 /// against the pixel limit: what a directory's frames will need, known before any is decoded.
 pub fn frame_dimensions(path: &Path) -> Result<(usize, usize)> {
-    crate::integrity::regular_file(path)?;
+    crate::dataset::integrity::regular_file(path)?;
     if has_extension(path, "npy") {
         use std::io::Read;
         let mut head = Vec::new();
@@ -394,7 +392,7 @@ fn png_dimensions(path: &Path) -> Result<(usize, usize)> {
         .into_dimensions()
         .map_err(|e| input_err(path, format!("not a readable PNG: {e}")))?;
     let (w, h) = (w as usize, h as usize);
-    crate::limits::pixels(w, h).map_err(|m| input_err(path, m))?;
+    crate::config_check::pixels(w, h).map_err(|m| input_err(path, m))?;
     Ok((w, h))
 }
 
@@ -417,7 +415,7 @@ fn mm(v: u16) -> f32 {
 
 /// Reads a 16-bit grayscale PNG in millimetres.
 pub fn read_png16(path: &Path) -> Result<DepthImage> {
-    let md = crate::integrity::regular_file(path)?;
+    let md = crate::dataset::integrity::regular_file(path)?;
     if md.len() > crate::limits::MAX_IMAGE_FILE_BYTES {
         return Err(input_err(
             path,
@@ -459,7 +457,7 @@ pub fn read_png16(path: &Path) -> Result<DepthImage> {
 /// Decodes one `sensor_msgs/msg/Image` depth message.
 pub fn decode_depth_message(img: &Image, source: &str) -> Result<DepthImage> {
     let (w, h, step) = (img.width as usize, img.height as usize, img.step as usize);
-    crate::limits::pixels(w, h).map_err(|m| input_err(source, m))?;
+    crate::config_check::pixels(w, h).map_err(|m| input_err(source, m))?;
     let bpp = match img.encoding.as_str() {
         "16UC1" | "mono16" => 2,
         "32FC1" => 4,
@@ -624,10 +622,10 @@ pub fn read_mcap_with(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>
         .camera_info
         .clone()
         .unwrap_or_else(|| sibling_camera_info(topic));
-    let buf = crate::integrity::read_regular(path, crate::limits::MAX_SHARD_BYTES)?;
+    let buf = crate::dataset::integrity::read_regular(path, crate::limits::MAX_SHARD_BYTES)?;
     // Every CRC and declared size first: the message stream would allocate whatever size a
     // damaged chunk header declares.
-    crate::integrity::verify_mcap(&buf)
+    crate::dataset::integrity::verify_mcap(&buf)
         .map_err(|e| input_err(path, format!("not a readable MCAP file: {e}")))?;
     let stream = mcap::MessageStream::new(&buf)
         .map_err(|e| input_err(path, format!("not a readable MCAP file: {e}")))?;
@@ -641,7 +639,7 @@ pub fn read_mcap_with(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>
         if m.channel.topic == "/tf" || m.channel.topic == "/tf_static" {
             check_channel(path, &m.channel, "tf2_msgs/msg/TFMessage")?;
             let src = format!("{}#{}[{i}]", path.display(), m.channel.topic);
-            let msg = crate::ros2::TfMessage::decode(&m.data)
+            let msg = crate::dataset::ros2::TfMessage::decode(&m.data)
                 .map_err(|e| input_err(&src, format!("bad tf2_msgs/msg/TFMessage: {e}")))?;
             for t in &msg.transforms {
                 tree.add(m.log_time, t, m.channel.topic == "/tf_static")

@@ -37,6 +37,7 @@ pub mod range;
 pub mod recognize;
 pub mod report;
 pub mod results;
+pub mod run;
 pub mod segment;
 pub mod select;
 pub mod synthetic;
@@ -242,7 +243,7 @@ impl PipelineConfig {
                 requirement: message.into(),
             })
         };
-        crate::limits::check_pipeline(self)?;
+        check_sizes(self)?;
         if self.crop_size_px < 3 * self.sift.bin_size + 1 {
             return bad(
                 "crop_size_px",
@@ -282,4 +283,114 @@ impl PipelineConfig {
         self.classifier.validate()?;
         self.point.validate()
     }
+}
+
+/// The sizes of a training configuration, against [`crate::limits`], before any data is read.
+fn check_sizes(cfg: &PipelineConfig) -> Result<()> {
+    use crate::limits::{
+        MAX_CODEBOOK, MAX_CODEBOOK_SAMPLES, MAX_CROP_PX, MAX_ITERATIONS, MAX_POOLED_DIM, MAX_SCALES,
+    };
+    let bad = |field: &'static str, value: String, message: String| {
+        Err(Error::invalid(field, value, message))
+    };
+    let within = |field: &'static str, v: usize, lo: usize, hi: usize| {
+        if (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            bad(field, v.to_string(), format!("must lie in {lo}..={hi}"))
+        }
+    };
+    within("crop_size_px", cfg.crop_size_px, 1, MAX_CROP_PX)?;
+    within("crop_margin_px", cfg.crop_margin_px, 0, MAX_CROP_PX)?;
+    within("sift.step", cfg.sift.step, 1, MAX_CROP_PX)?;
+    within("sift.bin_size", cfg.sift.bin_size, 1, MAX_CROP_PX)?;
+    within("dict.n_atoms", cfg.dict.n_atoms, 1, MAX_CODEBOOK)?;
+    within(
+        "dict.batch_size",
+        cfg.dict.batch_size,
+        1,
+        MAX_CODEBOOK_SAMPLES,
+    )?;
+    // Iteration counts bound time, not memory, but a loaded model's coding step runs on every
+    // recognition: an absurd cap must not turn one frame into hours.
+    within("dict.max_iter", cfg.dict.max_iter, 1, MAX_ITERATIONS)?;
+    within("dict.n_passes", cfg.dict.n_passes, 1, MAX_ITERATIONS)?;
+    within("dict.sweeps", cfg.dict.sweeps, 1, MAX_ITERATIONS)?;
+    within(
+        "max_codebook_samples",
+        cfg.max_codebook_samples,
+        1,
+        MAX_CODEBOOK_SAMPLES,
+    )?;
+    within(
+        "descriptors_per_view",
+        cfg.descriptors_per_view,
+        1,
+        MAX_CODEBOOK_SAMPLES,
+    )?;
+    // The Gaussian pre-smoothing allocates 6σ + 1 taps: a σ wider than any crop is absurd.
+    let sigma_ok = |s: f32| s.is_finite() && (0.0..=MAX_CROP_PX as f32).contains(&s);
+    if !sigma_ok(cfg.sift.smoothing_sigma) {
+        return bad(
+            "sift.smoothing_sigma",
+            cfg.sift.smoothing_sigma.to_string(),
+            format!("must lie in [0, {MAX_CROP_PX}] pixels"),
+        );
+    }
+    if let Some(ms) = &cfg.sift.multiscale {
+        if ms.sizes.is_empty() || ms.sizes.len() > MAX_SCALES {
+            return bad(
+                "sift.multiscale.sizes",
+                format!("{:?}", ms.sizes),
+                format!("1..={MAX_SCALES} bin sizes"),
+            );
+        }
+        for &b in &ms.sizes {
+            within("sift.multiscale.sizes[i]", b, 1, MAX_CROP_PX)?;
+            if !sigma_ok(b as f32 / ms.magnif) {
+                return bad(
+                    "sift.multiscale.magnif",
+                    ms.magnif.to_string(),
+                    format!(
+                        "bin size {b} / magnif must lie in [0, {MAX_CROP_PX}] pixels (the smoothing σ)"
+                    ),
+                );
+            }
+        }
+    }
+    let levels = &cfg.pyramid.levels;
+    if levels.is_empty() || levels.iter().any(|&l| l == 0 || l as usize > MAX_CROP_PX) {
+        return bad(
+            "pyramid.levels",
+            format!("{levels:?}"),
+            format!("each level has 1..={MAX_CROP_PX} cells a side"),
+        );
+    }
+    let cells = levels
+        .iter()
+        .try_fold(0usize, |a, &l| a.checked_add((l as usize).pow(2)));
+    let dim = cells.and_then(|c| c.checked_mul(cfg.dict.n_atoms));
+    if dim.is_none_or(|d| d > MAX_POOLED_DIM) {
+        return bad(
+            "pyramid.levels",
+            format!("{levels:?}"),
+            format!(
+                "pooled vector of {} × {} values exceeds the limit of {MAX_POOLED_DIM}",
+                cells.map_or("too many".into(), |c| c.to_string()),
+                cfg.dict.n_atoms
+            ),
+        );
+    }
+    if let Some(g) = &cfg.train_groups {
+        // Height groups: 1–5 on the dome, 0 the rotating capture.
+        if g.is_empty() || g.iter().any(|&x| x > 5) {
+            return bad(
+                "train_groups",
+                format!("{g:?}"),
+                "height groups are 1–5 (dome) and 0 (rotating capture)".into(),
+            );
+        }
+        crate::config_check::distinct("train_groups", g)?;
+    }
+    Ok(())
 }

@@ -129,7 +129,7 @@ impl Model {
         );
         // Serialising plain data to memory does not fail.
         let bytes = serde_json::to_vec(&content).unwrap_or_default();
-        crate::integrity::sha256_hex(&bytes)
+        crate::dataset::integrity::sha256_hex(&bytes)
     }
 
     pub fn save(&self, path: &Path) -> Result<()> {
@@ -145,7 +145,7 @@ impl Model {
     }
 
     pub fn load(path: &Path) -> Result<Self> {
-        let bytes = crate::integrity::read_regular(path, crate::limits::MAX_MODEL_BYTES)?;
+        let bytes = crate::dataset::integrity::read_regular(path, crate::limits::MAX_MODEL_BYTES)?;
         let bad = |reason: String| Error::ModelFile {
             path: path.into(),
             reason,
@@ -194,11 +194,7 @@ impl Model {
 
     /// Checks that the parts of a model agree (see the module documentation).
     pub fn check(&self) -> Result<()> {
-        let bad = |reason: String| Error::InvalidParameter {
-            field: "model".into(),
-            value: "(loaded)".into(),
-            requirement: reason,
-        };
+        let bad = |reason: String| Error::invalid("model", "(loaded)", reason);
         self.config.validate()?;
         self.codebook.check()?;
         if self.codebook.d != 128 {

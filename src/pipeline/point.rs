@@ -4,11 +4,11 @@
 //! each garment; a robot grasps anywhere. The estimator answers a point of the whole garment:
 //!
 //! * **sites** — per category, the grasp sites of its garment at spacing `h`
-//!   ([`crate::surface::Surface::sites`]): a farthest-point sample of the folded quarter, so
+//!   ([`crate::dataset::surface::Surface::sites`]): a farthest-point sample of the folded quarter, so
 //!   that every point of the garment lies within about `h` of a site's symmetric image;
 //! * **classes** — each training view is labelled with the site nearest its grasp's true
 //!   point, carried from its garment instance to the model's garment by the flat extents'
-//!   correspondence ([`crate::surface::Extent`]) and folded into the quarter;
+//!   correspondence ([`crate::dataset::surface::Extent`]) and folded into the quarter;
 //! * **per-view sites** — a linear SVM per category over the site classes (one-vs-rest, as
 //!   layer 2) names a site for each view of the grasp;
 //! * **the grasp's point** — Algorithm 1 ([`classifier::label_pruning_trace`]) with the sites'
@@ -25,8 +25,8 @@
 //! and cloth that training saw; the paper's label classifier is unchanged beside it.
 
 use super::Result;
+use crate::dataset::surface::{Extent, Layer, Surface};
 use crate::error::Error;
-use crate::surface::{Extent, Layer, Surface};
 use classifier::{LinearSvm, LinearSvmConfig, label_pruning_trace};
 use cloth_sim::Garment;
 use matrix::MatrixView;
@@ -56,7 +56,7 @@ impl Default for PointConfig {
     fn default() -> Self {
         PointConfig {
             enabled: true,
-            site_spacing_m: crate::variation::DEFAULT_SITE_SPACING_M,
+            site_spacing_m: crate::dataset::variation::DEFAULT_SITE_SPACING_M,
             svm: LinearSvmConfig::default(),
             xi: 0.01,
             radius_cm: None,
@@ -66,29 +66,21 @@ impl Default for PointConfig {
 
 impl PointConfig {
     pub fn validate(&self) -> Result<()> {
-        let (lo, hi) = crate::surface::SITE_SPACING_M;
+        let (lo, hi) = crate::dataset::surface::SITE_SPACING_M;
         if !(lo..=hi).contains(&self.site_spacing_m) {
-            return Err(Error::InvalidParameter {
-                field: "point.site_spacing_m".into(),
-                value: self.site_spacing_m.to_string(),
-                requirement: format!("in [{lo}, {hi}] m"),
-            });
+            return Err(Error::invalid(
+                "point.site_spacing_m",
+                self.site_spacing_m,
+                format!("in [{lo}, {hi}] m"),
+            ));
         }
         if !(self.xi >= 0.0 && self.xi.is_finite()) {
-            return Err(Error::InvalidParameter {
-                field: "point.xi".into(),
-                value: self.xi.to_string(),
-                requirement: "finite and ≥ 0".into(),
-            });
+            return Err(Error::invalid("point.xi", self.xi, "finite and ≥ 0"));
         }
         if let Some(r) = self.radius_cm
             && !(r > 0.0 && r.is_finite())
         {
-            return Err(Error::InvalidParameter {
-                field: "point.radius_cm".into(),
-                value: r.to_string(),
-                requirement: "finite and > 0".into(),
-            });
+            return Err(Error::invalid("point.radius_cm", r, "finite and > 0"));
         }
         Ok(())
     }
@@ -300,15 +292,15 @@ impl PointEstimator {
         config.validate()?;
         let (n, d) = (x.rows(), x.cols());
         if category.len() != n || site.len() != n {
-            return Err(Error::InvalidParameter {
-                field: "point estimator training".into(),
-                value: format!(
+            return Err(Error::invalid(
+                "point estimator training",
+                format!(
                     "{n} views, {} categories, {} sites",
                     category.len(),
                     site.len()
                 ),
-                requirement: "one category and one site per view".into(),
-            });
+                "one category and one site per view",
+            ));
         }
         let models: Vec<Result<SiteModel>> = (0..categories.len() as u32)
             .into_par_iter()
@@ -342,14 +334,13 @@ impl PointEstimator {
 
     /// The answer for one grasp of category `category` from its views' features.
     pub fn estimate(&self, category: u32, x: MatrixView<'_>) -> Result<PointEstimate> {
-        let c = self
-            .categories
-            .get(category as usize)
-            .ok_or_else(|| Error::InvalidParameter {
-                field: "category".into(),
-                value: category.to_string(),
-                requirement: format!("below {} categories", self.categories.len()),
-            })?;
+        let c = self.categories.get(category as usize).ok_or_else(|| {
+            Error::invalid(
+                "category",
+                category,
+                format!("below {} categories", self.categories.len()),
+            )
+        })?;
         let predicted = match &c.svm {
             SiteModel::Constant(s) => vec![*s; x.rows().max(1)],
             SiteModel::Svm(svm) => svm.predict(x)?,
@@ -370,11 +361,7 @@ impl PointEstimator {
 
     /// Checks the tables agree with each other (a model file's claim).
     pub fn check(&self, n_categories: usize) -> Result<()> {
-        let bad = |what: String| Error::InvalidParameter {
-            field: "point estimator".into(),
-            value: what,
-            requirement: "consistent site tables".into(),
-        };
+        let bad = |what: String| Error::invalid("point estimator", what, "consistent site tables");
         if self.categories.len() != n_categories {
             return Err(bad(format!(
                 "{} categories for {n_categories} garments",

@@ -383,7 +383,7 @@ impl Recognizer {
             _ => None,
         };
         let nearest = g.zip(point.as_ref()).map(|(g, p)| {
-            let l = crate::variation::nearest_label(&g.flat, p.flat_xyz);
+            let l = crate::dataset::variation::nearest_label(&g.flat, p.flat_xyz);
             (l, g.flat.get(l as usize - 1).copied())
         });
         Ok((

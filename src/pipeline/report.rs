@@ -223,7 +223,7 @@ fn point_distance_section(md: &mut String, model: &Model, ev: &Evaluation) {
 /// The slices of a test set that held-out garments are judged by: its garments' cuts and its
 /// cloths inside or outside the training box, and its sizes.
 fn held_out_slices(trials: &[Trial]) -> Vec<(String, Vec<&Trial>)> {
-    use crate::variation::Region;
+    use crate::dataset::variation::Region;
     let mut slices: Vec<(String, Vec<&Trial>)> = Vec::new();
     for region in [Region::Inside, Region::Outside] {
         let name = region.name();

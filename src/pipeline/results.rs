@@ -18,8 +18,8 @@
 
 use super::input::DepthImage;
 use super::recognize::Recognition;
+use crate::dataset::ros2::{Header, PointStamped};
 use crate::error::{Error, IoContext, Result};
-use crate::ros2::{Header, PointStamped};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -77,7 +77,7 @@ impl ResultsWriter {
         )?;
         let result = json_channel("drape.Recognition", recognition_schema(), TOPIC_RESULT)?;
         let ty = "geometry_msgs/msg/PointStamped";
-        let def = crate::ros2::schema(ty).expect("a known message");
+        let def = crate::dataset::ros2::schema(ty).expect("a known message");
         let id = w.add_schema(ty, "ros2msg", def.as_bytes()).map_err(&e)?;
         let grasp = w
             .add_channel(id, TOPIC_GRASP, "cdr", &BTreeMap::new())

@@ -92,13 +92,13 @@ impl Grid {
                 continue;
             }
             if values.is_empty() {
-                return Err(Error::InvalidParameter {
-                    field: field.to_string(),
-                    value: String::new(),
-                    requirement: "the grid needs at least one value".into(),
-                });
+                return Err(Error::invalid(
+                    *field,
+                    String::new(),
+                    "the grid needs at least one value",
+                ));
             }
-            crate::limits::distinct(field, values)?;
+            crate::config_check::distinct(field, values)?;
         }
         for &lambda in &self.lambda {
             for &w in &self.metric_weight {
@@ -228,11 +228,11 @@ pub fn select(
     progress: Progress<'_>,
 ) -> Result<Selection> {
     if validation.is_empty() {
-        return Err(Error::InvalidParameter {
-            field: "validation".into(),
-            value: String::new(),
-            requirement: "the selection needs a validation set".into(),
-        });
+        return Err(Error::invalid(
+            "validation",
+            String::new(),
+            "the selection needs a validation set",
+        ));
     }
     grid.validate(base)?;
     let ds = Dataset::open(train_dir)?;

@@ -9,9 +9,9 @@
 //! rasterizer at a reduced resolution, with the Kinect model when asked. The garments' geometry
 //! tables are the built-in templates', so every protocol (ranks, distances) runs unchanged.
 
+use crate::dataset::generate::{GenerateConfig, ViewSpec};
 use crate::dataset::{self, Manifest, ManifestShard, ShardMeta};
 use crate::error::Result;
-use crate::generate::{GenerateConfig, ViewSpec};
 use depth_render::{
     Backend, DomeConfig, Intrinsics, RenderConfig, Renderer, RotationConfig, SensorModel,
 };
@@ -56,7 +56,7 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
         ViewSpec::Rotate(n) | ViewSpec::Random(n) => n,
     };
     // Before anything is made: a shard's views are held in memory until it is written.
-    crate::limits::check_views(views, cfg.width as usize, cfg.width as usize * 3 / 4)?;
+    crate::config_check::check_views(views, cfg.width as usize, cfg.width as usize * 3 / 4)?;
     std::fs::create_dir_all(out).map_err(|source| crate::Error::Io {
         path: out.into(),
         source,
@@ -134,7 +134,9 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
                     },
                     target,
                 )?,
-                ViewSpec::Random(n) => crate::variation::random_views(n, 1.5, target, &mut rng)?,
+                ViewSpec::Random(n) => {
+                    crate::dataset::variation::random_views(n, 1.5, target, &mut rng)?
+                }
             };
             let mut frames = renderer.render(&[mesh.as_mesh(true)], &views, &intr)?;
             if cfg.kinect {
@@ -149,7 +151,7 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
                     )?;
                 }
             }
-            let records = crate::generate::view_records(frames, &views, &intr);
+            let records = crate::dataset::generate::view_records(frames, &views, &intr);
             let meta = ShardMeta {
                 garment: name.clone(),
                 category: g.category.name().into(),
@@ -164,7 +166,7 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
                 shard_file: None,
                 config_sha256: None,
             };
-            let file = crate::generate::shard_file(name, label);
+            let file = crate::dataset::generate::shard_file(name, label);
             dataset::write_shard(&out.join(&file), &meta, &records, None)?;
             shards.push(ManifestShard {
                 file,
@@ -193,7 +195,7 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
         shards,
         complete: true,
     };
-    crate::integrity::record_hashes(out, &mut manifest)?;
+    crate::dataset::integrity::record_hashes(out, &mut manifest)?;
     dataset::write_atomic(
         &out.join(dataset::MANIFEST),
         serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),

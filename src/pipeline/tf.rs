@@ -5,7 +5,7 @@
 //! the chain of the latest transforms at or before that time (static ones at any time) up to
 //! the tree's root; two frames are related through the root they share.
 
-use crate::ros2::TransformStamped;
+use crate::dataset::ros2::TransformStamped;
 use std::collections::HashMap;
 
 /// A rigid transform: `p ↦ R p + t`, `R` from the unit quaternion `(x, y, z, w)`.
@@ -171,7 +171,7 @@ impl TfTree {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros2::Header;
+    use crate::dataset::ros2::Header;
 
     fn tr(parent: &str, child: &str, t: [f64; 3], q: [f64; 4]) -> TransformStamped {
         TransformStamped {

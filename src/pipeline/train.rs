@@ -17,10 +17,10 @@ use super::model::{CODE_VERSION, GarmentInfo, MODEL_FORMAT, Model, TrainingSumma
 use super::range::{ObjectStats, TrainingRange};
 use super::view::{self, ViewCrop};
 use crate::dataset::Dataset;
+use crate::dataset::generate::{GenerateConfig, is_garment_file, load_garment};
+use crate::dataset::variation::GraspTruth;
 use crate::error::{Error, Result};
-use crate::generate::{GenerateConfig, is_garment_file, load_garment};
 use crate::progress::Progress;
-use crate::variation::GraspTruth;
 use ::features::DenseSift;
 use classifier::TwoLayerClassifier;
 use matrix::MatrixView;
@@ -247,7 +247,11 @@ fn category_ids(garments: &[GarmentInfo]) -> BTreeMap<&str, u32> {
 
 /// The garment instance a shard's grasp was on: its `--garments` entry at the dataset's size
 /// and mesh resolution and the shard's proportions (`None` where the entry is not found).
-fn shard_instance(ds: &Dataset, garment: &str, t: &GraspTruth) -> Option<crate::surface::Instance> {
+fn shard_instance(
+    ds: &Dataset,
+    garment: &str,
+    t: &GraspTruth,
+) -> Option<crate::dataset::surface::Instance> {
     let cfg = dataset_config(ds);
     let spec = cfg.garments.iter().find(|s| {
         if is_garment_file(s) {
@@ -256,7 +260,7 @@ fn shard_instance(ds: &Dataset, garment: &str, t: &GraspTruth) -> Option<crate::
             s.as_str() == garment
         }
     })?;
-    Some(crate::surface::Instance {
+    Some(crate::dataset::surface::Instance {
         spec: spec.clone(),
         size: cfg.size,
         edge_length: cfg.edge_length,
@@ -746,12 +750,9 @@ impl TrainOptions {
             PipelineConfig::default()
         };
         if let Some(p) = &self.config {
-            let bad = |message: String| Error::InvalidParameter {
-                field: "config".into(),
-                value: p.display().to_string(),
-                requirement: message,
-            };
-            let bytes = crate::integrity::read_regular(p, crate::limits::MAX_CONFIG_BYTES)?;
+            let bad = |message: String| Error::invalid("config", p.display().to_string(), message);
+            let bytes =
+                crate::dataset::integrity::read_regular(p, crate::limits::MAX_CONFIG_BYTES)?;
             let text = String::from_utf8_lossy(&bytes);
             let over: serde_json::Value =
                 serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;

@@ -66,11 +66,7 @@ impl ViewCrop {
     }
 }
 
-/// The focal length assumed for a frame of `width` pixels whose intrinsics are unknown: a
-/// Kinect's (525 px at 640 px wide), scaled to the width.
-pub fn default_focal_px(width: usize) -> f64 {
-    525.0 * width as f64 / 640.0
-}
+pub use super::camera::default_focal_px;
 
 /// Crops a frame to its mask and resizes the crop (longer side = `size`); `None` when the mask
 /// is empty.
@@ -213,7 +209,7 @@ fn fill_holes(w: usize, h: usize, mask: &[u8]) -> Vec<u8> {
         outside[i] = true;
     }
     while let Some(i) = stack.pop() {
-        for j in super::input::neighbours4(i, w, h) {
+        for j in super::segment::neighbours4(i, w, h) {
             if !outside[j] && mask[j] == 0 {
                 outside[j] = true;
                 stack.push(j);

@@ -404,7 +404,7 @@ pub fn generate_dataset<'py>(
     let rcfg: RenderConfig = self::config(render)?;
     let report = heavy(py, move || {
         let jobs = if jobs == 0 {
-            drape::limits::all_cores()
+            drape::config_check::all_cores()
         } else {
             jobs
         };

@@ -81,11 +81,11 @@ impl Extent {
     /// The extent of `g`'s flat mesh.
     pub fn of(g: &Garment) -> Result<Self> {
         if g.vertices.is_empty() {
-            return Err(Error::InvalidParameter {
-                field: "garment".into(),
-                value: g.name.clone(),
-                requirement: "a mesh with vertices".into(),
-            });
+            return Err(Error::invalid(
+                "garment",
+                g.name.clone(),
+                "a mesh with vertices",
+            ));
         }
         let (mut hw, mut lo, mut hi, mut hz) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
         for v in &g.vertices {
@@ -283,11 +283,11 @@ impl Surface {
     /// farthest from every site so far, until none is farther than the spacing.
     pub fn sites(&self, spacing_m: f64) -> Result<Vec<u32>> {
         if !(SITE_SPACING_M.0..=SITE_SPACING_M.1).contains(&spacing_m) {
-            return Err(Error::InvalidParameter {
-                field: "grasp site spacing".into(),
-                value: format!("{spacing_m} m"),
-                requirement: format!("in [{}, {}] m", SITE_SPACING_M.0, SITE_SPACING_M.1),
-            });
+            return Err(Error::invalid(
+                "grasp site spacing",
+                format!("{spacing_m} m"),
+                format!("in [{}, {}] m", SITE_SPACING_M.0, SITE_SPACING_M.1),
+            ));
         }
         let quarter: Vec<usize> = (0..self.vertices.len())
             .filter(|&v| self.in_quarter(v))
@@ -300,10 +300,12 @@ impl Surface {
                     .then(p[0].total_cmp(&q[0]))
                     .then(a.cmp(&b))
             })
-            .ok_or_else(|| Error::InvalidParameter {
-                field: "garment".into(),
-                value: format!("{:?}", self.extent.category),
-                requirement: "vertices in the folded quarter".into(),
+            .ok_or_else(|| {
+                Error::invalid(
+                    "garment",
+                    format!("{:?}", self.extent.category),
+                    "vertices in the folded quarter",
+                )
             })?;
         let mut sites = vec![first as u32];
         let mut nearest = vec![f64::INFINITY; self.vertices.len()];
@@ -322,18 +324,25 @@ impl Surface {
                 return Ok(sites);
             }
             if sites.len() >= MAX_SITES {
-                return Err(Error::InvalidParameter {
-                    field: "grasp site spacing".into(),
-                    value: format!("{spacing_m} m"),
-                    requirement: format!(
+                return Err(Error::invalid(
+                    "grasp site spacing",
+                    format!("{spacing_m} m"),
+                    format!(
                         "coarse enough for at most {MAX_SITES} sites on {:?}",
                         self.extent.category
                     ),
-                });
+                ));
             }
             sites.push(v as u32);
         }
     }
+}
+
+/// Whether a `--garments` entry names a garment file (`PATH.obj`, with its labels in
+/// `PATH.labels.json` beside it, as `drape garments --export` writes them) rather than a
+/// built-in template.
+pub fn is_garment_file(spec: &str) -> bool {
+    spec.ends_with(".obj") || spec.contains('/') || spec.contains(std::path::MAIN_SEPARATOR)
 }
 
 /// How to rebuild the garment instance a grasp was on: its `--garments` entry (a built-in
@@ -347,14 +356,26 @@ pub struct Instance {
 }
 
 impl Instance {
-    /// The instance's mesh.
+    /// The instance's mesh: a built-in template at the size, mesh resolution and proportions,
+    /// or a user's OBJ + labels file (used as it is: its proportions cannot be varied).
     pub fn garment(&self) -> Result<Garment> {
-        let cfg = crate::generate::GenerateConfig {
-            size: self.size,
-            edge_length: self.edge_length,
-            ..Default::default()
-        };
-        crate::generate::load_garment(&self.spec, &cfg, &self.proportions)
+        if is_garment_file(&self.spec) {
+            let stem = self.spec.strip_suffix(".obj").unwrap_or(&self.spec);
+            let labels = std::path::PathBuf::from(format!("{stem}.labels.json"));
+            return Ok(cloth_sim::garment::io::load(
+                std::path::Path::new(&self.spec),
+                &labels,
+            )?);
+        }
+        Ok(cloth_sim::garment::build(
+            &self.spec,
+            &cloth_sim::garment::TemplateConfig {
+                size: self.size,
+                edge_length: self.edge_length,
+                proportions: self.proportions,
+                ..Default::default()
+            },
+        )?)
     }
 
     /// A key naming the instance (equal keys, equal meshes).

@@ -18,18 +18,18 @@
 //!
 //! Files are written to a temporary name and renamed when complete, so a killed run never leaves
 //! a half-written shard under a final name; a failed write (a full disk) removes its temporary
-//! file. Every read checks all of a shard's CRCs first ([`crate::integrity`]), and
-//! [`Dataset::shards`] also the SHA-256 its manifest recorded, so a damaged shard is refused,
+//! file. Every read checks all of a shard's CRCs first ([`crate::dataset::integrity`]), and
+//! [`super::Dataset::shards`] also the SHA-256 its manifest recorded, so a damaged shard is refused,
 //! named, before any of it is used.
 
+use crate::dataset::ros2::{CameraInfo, Header, Image, PoseStamped, schema};
 use crate::error::{Error, IoContext, Result};
-use crate::ros2::{CameraInfo, Header, Image, PoseStamped, schema};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs;
 use std::io::BufWriter;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 pub const TOPIC_DEPTH: &str = "/camera/depth/image";
 pub const TOPIC_MASK: &str = "/camera/depth/mask";
@@ -71,7 +71,7 @@ pub struct ShardMeta {
     pub drape_stats: String,
     pub code_version: String,
     /// Where the grasp really was and what was drawn for it
-    /// ([`GraspTruth`](crate::variation::GraspTruth) as JSON); absent in older shards.
+    /// ([`GraspTruth`](crate::dataset::variation::GraspTruth) as JSON); absent in older shards.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp: Option<String>,
     /// The file name the shard was made as: a copy under another name (one shard put in
@@ -79,7 +79,7 @@ pub struct ShardMeta {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard_file: Option<String>,
     /// SHA-256 of the generation configuration that made it
-    /// ([`config_digest`](crate::generate::config_digest)); absent in older and synthetic shards.
+    /// ([`config_digest`](crate::dataset::generate::config_digest)); absent in older and synthetic shards.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config_sha256: Option<String>,
 }
@@ -204,11 +204,11 @@ fn write_shard_to(
             let (wd, ht) = (v.intrinsics.width, v.intrinsics.height);
             let n = (wd * ht) as usize;
             if v.depth.len() != n || v.mask.len() != n {
-                return Err(Error::InvalidParameter {
-                    field: "view.depth".into(),
-                    value: format!("{} depth / {} mask values", v.depth.len(), v.mask.len()),
-                    requirement: format!("view {i} must hold {wd}×{ht} = {n} pixels"),
-                });
+                return Err(Error::invalid(
+                    "view.depth",
+                    format!("{} depth / {} mask values", v.depth.len(), v.mask.len()),
+                    format!("view {i} must hold {wd}×{ht} = {n} pixels"),
+                ));
             }
             let header = Header::at(t, "camera_depth_optical_frame");
             let depth = Image {
@@ -330,8 +330,8 @@ pub fn read_shard(path: &Path) -> Result<Shard> {
 
 /// Reads a whole shard back after checking every CRC in it and, when given, its SHA-256.
 pub fn read_shard_checked(path: &Path, sha256: Option<&str>) -> Result<Shard> {
-    let buf = crate::integrity::read_regular(path, crate::limits::MAX_SHARD_BYTES)?;
-    crate::integrity::check_shard_bytes(path, &buf, sha256)?;
+    let buf = crate::dataset::integrity::read_regular(path, crate::limits::MAX_SHARD_BYTES)?;
+    crate::dataset::integrity::check_shard_bytes(path, &buf, sha256)?;
     let mcap_err = |source| Error::Mcap {
         path: path.into(),
         source,
@@ -431,112 +431,4 @@ pub fn read_shard_checked(path: &Path, sha256: Option<&str>) -> Result<Shard> {
         views,
         mesh_ply,
     })
-}
-
-/// The manifest of a dataset directory (`manifest.json`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Manifest {
-    /// Manifest format version; readers refuse others.
-    pub format: u32,
-    pub code_version: String,
-    /// The generation config, as JSON; a rerun with another config is refused unless forced.
-    pub config: serde_json::Value,
-    pub shards: Vec<ManifestShard>,
-    /// False while a generation is under way (or was killed); the listed shards are complete.
-    pub complete: bool,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ManifestShard {
-    /// File name relative to the dataset directory.
-    pub file: String,
-    pub garment: String,
-    pub category: String,
-    pub label: u32,
-    pub views: usize,
-    /// SHA-256 of the finished file (lower-case hex), checked whenever the shard is read.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sha256: Option<String>,
-    /// How its drape ended (shards of a drape; not synthetic ones).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub drape: Option<DrapeRecord>,
-}
-
-/// How a shard's drape ended, as the manifest lists it (from its [`ShardMeta::drape_stats`]),
-/// so that a dataset's drapes can be judged without opening its shards.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DrapeRecord {
-    /// The rest criterion was met (not the step budget).
-    pub at_rest: bool,
-    pub steps: usize,
-    /// Largest edge stretch l/L − 1 at the end.
-    pub max_strain: f64,
-    /// Layer crossings at the end ([`cloth_sim::sim::metrics::nonlocal_self_intersections`]).
-    pub crossings: usize,
-}
-
-impl DrapeRecord {
-    pub fn of(s: &cloth_sim::DrapeStats) -> Self {
-        Self {
-            at_rest: s.rest_reached,
-            steps: s.steps,
-            max_strain: s.max_strain,
-            crossings: s.crossings,
-        }
-    }
-
-    /// The record of a shard's metadata (`None` where it holds no drape statistics).
-    pub fn of_meta(meta: &ShardMeta) -> Option<Self> {
-        serde_json::from_str::<cloth_sim::DrapeStats>(&meta.drape_stats)
-            .ok()
-            .map(|s| Self::of(&s))
-    }
-}
-
-pub const MANIFEST_FORMAT: u32 = 1;
-pub const MANIFEST: &str = "manifest.json";
-
-/// A dataset directory: its manifest, and shards streamed one at a time.
-pub struct Dataset {
-    pub dir: PathBuf,
-    pub manifest: Manifest,
-}
-
-/// Reads and checks a manifest file.
-pub fn read_manifest(path: &Path) -> Result<Manifest> {
-    let bytes = crate::integrity::read_regular(path, crate::limits::MAX_LISTING_BYTES)?;
-    let text = String::from_utf8_lossy(&bytes);
-    let manifest: Manifest = serde_json::from_str(&text).map_err(|e| Error::Dataset {
-        path: path.into(),
-        message: format!("manifest is not valid: {e}"),
-    })?;
-    if manifest.format != MANIFEST_FORMAT {
-        return Err(Error::Dataset {
-            path: path.into(),
-            message: format!(
-                "manifest format {} (this drape reads format {MANIFEST_FORMAT})",
-                manifest.format
-            ),
-        });
-    }
-    Ok(manifest)
-}
-
-impl Dataset {
-    pub fn open(dir: &Path) -> Result<Self> {
-        Ok(Self {
-            dir: dir.into(),
-            manifest: read_manifest(&dir.join(MANIFEST))?,
-        })
-    }
-
-    /// Streams the shards in manifest order; only one is in memory at a time.
-    pub fn shards(&self) -> impl Iterator<Item = Result<Shard>> + '_ {
-        self.manifest.shards.iter().map(|s| self.read_shard(s))
-    }
-
-    /// Reads one shard of the manifest, checked against its recorded hash.
-    pub fn read_shard(&self, entry: &ManifestShard) -> Result<Shard> {
-        read_shard_checked(&self.dir.join(&entry.file), entry.sha256.as_deref())
-    }
 }

@@ -79,23 +79,25 @@ fn object_range(v: &crate::dataset::ViewRecord) -> (f32, f32) {
 
 /// Renders the contact sheet of `shard` with tiles `tile_width` pixels wide.
 pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
-    let first = shard.views.first().ok_or_else(|| Error::InvalidParameter {
-        field: "shard".into(),
-        value: shard.meta.garment.clone(),
-        requirement: "the shard has no views".into(),
+    let first = shard.views.first().ok_or_else(|| {
+        Error::invalid(
+            "shard",
+            shard.meta.garment.clone(),
+            "the shard has no views",
+        )
     })?;
     let (w, h) = (first.intrinsics.width, first.intrinsics.height);
     let min = crate::limits::MIN_TILE_PX;
     // A tile downsamples its view: wider than the view would only repeat pixels.
     if !(min..=w.max(min)).contains(&tile_width) {
-        return Err(Error::InvalidParameter {
-            field: "tile".into(),
-            value: tile_width.to_string(),
-            requirement: format!(
+        return Err(Error::invalid(
+            "tile",
+            tile_width,
+            format!(
                 "tile width must be {min}..={} pixels (the views are {w} pixels wide)",
                 w.max(min)
             ),
-        });
+        ));
     }
     let tw = tile_width;
     let th = (h as u64 * tw as u64 / w.max(1) as u64).max(1) as u32;
@@ -103,12 +105,12 @@ pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
     let rows = (shard.views.len() as u32).div_ceil(cols);
     let pad = 2;
     let (sheet_w, sheet_h) = (cols * (tw + pad) + pad, rows * (th + pad) + pad);
-    crate::limits::pixels(sheet_w as usize, sheet_h as usize).map_err(|m| {
-        Error::InvalidParameter {
-            field: "tile".into(),
-            value: tile_width.to_string(),
-            requirement: format!("the contact sheet would be too large: {m}"),
-        }
+    crate::config_check::pixels(sheet_w as usize, sheet_h as usize).map_err(|m| {
+        Error::invalid(
+            "tile",
+            tile_width,
+            format!("the contact sheet would be too large: {m}"),
+        )
     })?;
     let mut img = RgbImage::from_pixel(sheet_w, sheet_h, Rgb([40, 40, 40]));
     for (i, v) in shard.views.iter().enumerate() {
@@ -158,10 +160,6 @@ pub fn write_preview(shard: &Shard, out: &Path, tile_width: u32) -> Result<()> {
         &mut std::io::Cursor::new(&mut bytes),
         image::ImageFormat::Png,
     )
-    .map_err(|e| Error::InvalidParameter {
-        field: "preview".into(),
-        value: out.display().to_string(),
-        requirement: e.to_string(),
-    })?;
+    .map_err(|e| Error::invalid("preview", out.display().to_string(), e.to_string()))?;
     crate::dataset::write_atomic(out, &bytes)
 }

@@ -35,7 +35,7 @@
 //! * **scene** — the gripper (and the garment on it) turned about the vertical by up to
 //!   ±`yaw_deg` (physically the same drape, seen from elsewhere).
 //! * **capture** — with `capture`, the rotating capture starts at a random angle; with
-//!   [`ViewSpec::Random`](crate::generate::ViewSpec) every camera pose is random; Kinect
+//!   [`ViewSpec::Random`](crate::dataset::generate::ViewSpec) every camera pose is random; Kinect
 //!   noise parameters scaled by 1 ± `sensor` per shard.
 //!
 //! The truth of each shard ([`GraspTruth`]) records what was drawn, including the grasp point
@@ -62,7 +62,7 @@ pub enum GraspSpec {
     /// between and beyond the labels).
     Random(u32),
     /// One shard per grasp site: a farthest-point sample of the whole (folded) garment at
-    /// this geodesic spacing, millimetres ([`crate::surface::Surface::sites`]) — training
+    /// this geodesic spacing, millimetres ([`crate::dataset::surface::Surface::sites`]) — training
     /// grasps everywhere, for the grasp point estimator.
     Dense(u32),
     /// The labels' shards and the dense shards in one dataset (`labels+dense[:SPACING]`): the
@@ -87,42 +87,39 @@ impl std::str::FromStr for GraspSpec {
             }
             _ if s.starts_with("dense:") => match s["dense:".len()..].parse::<f64>() {
                 Ok(m) => GraspSpec::dense(m, s),
-                Err(_) => Err(Error::InvalidParameter {
-                    field: "grasps".into(),
-                    value: s.into(),
-                    requirement: "dense:SPACING needs the spacing in metres (e.g. dense:0.08)"
-                        .into(),
-                }),
+                Err(_) => Err(Error::invalid(
+                    "grasps",
+                    s,
+                    "dense:SPACING needs the spacing in metres (e.g. dense:0.08)",
+                )),
             },
             _ => match s.strip_prefix("random:").map(str::parse::<u32>) {
                 Some(Ok(n)) if (1..=MAX_RANDOM_GRASPS).contains(&n) => Ok(GraspSpec::Random(n)),
-                Some(_) => Err(Error::InvalidParameter {
-                    field: "grasps".into(),
-                    value: s.into(),
-                    requirement: format!("random:N needs N in 1..={MAX_RANDOM_GRASPS}"),
-                }),
-                None => Err(Error::InvalidParameter {
-                    field: "grasps".into(),
-                    value: s.into(),
-                    requirement:
-                        "expected `labels`, `random:N`, `dense[:SPACING]` or `labels+dense[:SPACING]`"
-                            .into(),
-                }),
+                Some(_) => Err(Error::invalid(
+                    "grasps",
+                    s,
+                    format!("random:N needs N in 1..={MAX_RANDOM_GRASPS}"),
+                )),
+                None => Err(Error::invalid(
+                    "grasps",
+                    s,
+                    "expected `labels`, `random:N`, `dense[:SPACING]` or `labels+dense[:SPACING]`",
+                )),
             },
         }
     }
 }
 
 impl GraspSpec {
-    /// `dense` at `spacing_m` metres, within [`crate::surface::SITE_SPACING_M`].
+    /// `dense` at `spacing_m` metres, within [`crate::dataset::surface::SITE_SPACING_M`].
     fn dense(spacing_m: f64, given: &str) -> Result<Self> {
-        let (lo, hi) = crate::surface::SITE_SPACING_M;
+        let (lo, hi) = crate::dataset::surface::SITE_SPACING_M;
         if !(lo..=hi).contains(&spacing_m) {
-            return Err(Error::InvalidParameter {
-                field: "grasps".into(),
-                value: given.into(),
-                requirement: format!("the dense spacing must lie in [{lo}, {hi}] m"),
-            });
+            return Err(Error::invalid(
+                "grasps",
+                given,
+                format!("the dense spacing must lie in [{lo}, {hi}] m"),
+            ));
         }
         Ok(GraspSpec::Dense((spacing_m * 1000.0).round() as u32))
     }
@@ -289,11 +286,11 @@ impl Variation {
             "none" | "paper" => Ok(Self::none()),
             "train" => Ok(Self::train()),
             "test" => Ok(Self::test()),
-            _ => Err(Error::InvalidParameter {
-                field: "vary".into(),
-                value: name.into(),
-                requirement: "expected `none`, `train` or `test`".into(),
-            }),
+            _ => Err(Error::invalid(
+                "vary",
+                name,
+                "expected `none`, `train` or `test`",
+            )),
         }
     }
 
@@ -491,7 +488,7 @@ impl Variation {
             .map(|s| s.split_once('=').map_or(s.as_str(), |(k, _)| k.trim()))
             .collect();
         // `tilt_deg=10,tilt_deg=20` is a mistake, not "the last one wins".
-        crate::limits::distinct("vary-set", &keys)?;
+        crate::config_check::distinct("vary-set", &keys)?;
         for s in settings {
             let bad = |requirement: String| Error::InvalidParameter {
                 field: "vary-set".into(),
@@ -720,11 +717,11 @@ pub struct GraspTruth {
     pub site: Option<u32>,
     /// The layer and sewing-pattern panel the grasp point lies on (where known).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub layer: Option<crate::surface::Layer>,
+    pub layer: Option<crate::dataset::surface::Layer>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub panel: Option<String>,
     /// The grasp point relative to this garment instance's flat extent
-    /// ([`crate::surface::Extent::to_unit`]): where it lies on any garment of the category.
+    /// ([`crate::dataset::surface::Extent::to_unit`]): where it lies on any garment of the category.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<[f64; 3]>,
     /// Where in its family's cube the garment was drawn, and from which region.
@@ -740,7 +737,7 @@ pub struct GraspTruth {
     /// The garment instance the grasp was on, for scoring on its surface: set where the
     /// truth is read (from the dataset's configuration, or a `truth.json` entry), not stored.
     #[serde(skip)]
-    pub instance: Option<crate::surface::Instance>,
+    pub instance: Option<crate::dataset::surface::Instance>,
 }
 
 impl GraspTruth {

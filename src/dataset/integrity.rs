@@ -199,11 +199,11 @@ pub fn regular_file(path: &Path) -> Result<std::fs::Metadata> {
         } else {
             "not a regular file"
         };
-        return Err(Error::InvalidParameter {
-            field: "path".into(),
-            value: path.display().to_string(),
-            requirement: format!("is {kind}; a regular file is needed"),
-        });
+        return Err(Error::invalid(
+            "path",
+            path.display().to_string(),
+            format!("is {kind}; a regular file is needed"),
+        ));
     }
     Ok(md)
 }
@@ -212,11 +212,11 @@ pub fn regular_file(path: &Path) -> Result<std::fs::Metadata> {
 pub fn read_regular(path: &Path, limit: u64) -> Result<Vec<u8>> {
     let md = regular_file(path)?;
     if md.len() > limit {
-        return Err(Error::InvalidParameter {
-            field: "file size".into(),
-            value: format!("{} ({} bytes)", path.display(), md.len()),
-            requirement: format!("larger than the {limit}-byte limit for this kind of file"),
-        });
+        return Err(Error::invalid(
+            "file size",
+            format!("{} ({} bytes)", path.display(), md.len()),
+            format!("larger than the {limit}-byte limit for this kind of file"),
+        ));
     }
     std::fs::read(path).at(path)
 }
