@@ -637,32 +637,11 @@ pub fn read_mcap_with(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>
     for (i, m) in stream.enumerate() {
         let m = m.map_err(|e| input_err(path, format!("MCAP message {i}: {e}")))?;
         if m.channel.topic == "/tf" || m.channel.topic == "/tf_static" {
-            check_channel(path, &m.channel, "tf2_msgs/msg/TFMessage")?;
-            let src = format!("{}#{}[{i}]", path.display(), m.channel.topic);
-            let msg = crate::dataset::ros2::TfMessage::decode(&m.data)
-                .map_err(|e| input_err(&src, format!("bad tf2_msgs/msg/TFMessage: {e}")))?;
-            for t in &msg.transforms {
-                tree.add(m.log_time, t, m.channel.topic == "/tf_static")
-                    .map_err(|e| input_err(&src, e))?;
-            }
+            read_tf(path, &m, i, &mut tree)?;
             continue;
         }
         if m.channel.topic == info_topic {
-            check_channel(path, &m.channel, "sensor_msgs/msg/CameraInfo")?;
-            let src = format!("{}#{info_topic}[{}]", path.display(), infos.len());
-            if infos.len() == crate::limits::MAX_FRAMES {
-                return Err(input_err(
-                    &src,
-                    format!(
-                        "more than {} CameraInfo messages; the limit is one per frame",
-                        crate::limits::MAX_FRAMES
-                    ),
-                ));
-            }
-            let info = CameraInfo::decode(&m.data)
-                .map_err(|e| input_err(&src, format!("bad sensor_msgs/msg/CameraInfo: {e}")))?;
-            let cal = super::camera::from_camera_info(&info).map_err(|e| input_err(&src, e))?;
-            infos.push((m.log_time, cal));
+            read_camera_info(path, &m, &mut infos)?;
             continue;
         }
         if m.channel.topic != topic {
@@ -736,6 +715,48 @@ pub fn read_mcap_with(path: &Path, opts: &ReadOptions) -> Result<Vec<DepthImage>
         frames.push(f);
     }
     Ok(frames)
+}
+
+/// A `/tf` or `/tf_static` message (message `i` of the file) added to the TF tree.
+fn read_tf(
+    path: &Path,
+    m: &mcap::Message<'_>,
+    i: usize,
+    tree: &mut super::tf::TfTree,
+) -> Result<()> {
+    check_channel(path, &m.channel, "tf2_msgs/msg/TFMessage")?;
+    let src = format!("{}#{}[{i}]", path.display(), m.channel.topic);
+    let msg = crate::dataset::ros2::TfMessage::decode(&m.data)
+        .map_err(|e| input_err(&src, format!("bad tf2_msgs/msg/TFMessage: {e}")))?;
+    for t in &msg.transforms {
+        tree.add(m.log_time, t, m.channel.topic == "/tf_static")
+            .map_err(|e| input_err(&src, e))?;
+    }
+    Ok(())
+}
+
+/// A CameraInfo message read as a calibration, stamped with its log time.
+fn read_camera_info(
+    path: &Path,
+    m: &mcap::Message<'_>,
+    infos: &mut Vec<(u64, Calibration)>,
+) -> Result<()> {
+    check_channel(path, &m.channel, "sensor_msgs/msg/CameraInfo")?;
+    let src = format!("{}#{}[{}]", path.display(), m.channel.topic, infos.len());
+    if infos.len() == crate::limits::MAX_FRAMES {
+        return Err(input_err(
+            &src,
+            format!(
+                "more than {} CameraInfo messages; the limit is one per frame",
+                crate::limits::MAX_FRAMES
+            ),
+        ));
+    }
+    let info = CameraInfo::decode(&m.data)
+        .map_err(|e| input_err(&src, format!("bad sensor_msgs/msg/CameraInfo: {e}")))?;
+    let cal = super::camera::from_camera_info(&info).map_err(|e| input_err(&src, e))?;
+    infos.push((m.log_time, cal));
+    Ok(())
 }
 
 /// Whether `p`'s extension is `ext` (any case).

@@ -252,6 +252,14 @@ impl Recognizer {
     }
 
     /// Classifies the pooled features of one grasp (`m × d`).
+    /// The category name of class `c` (its number where the model has no such garment).
+    fn category_name(&self, c: u32) -> String {
+        self.model
+            .garment(c)
+            .map(|g| g.category.clone())
+            .unwrap_or_else(|| format!("category {c}"))
+    }
+
     pub fn classify(&self, x: &[f32]) -> Result<Decision> {
         let x = MatrixView::new(x, self.model.classifier_dim())?;
         Ok(self.model.classifier.predict_group(x)?)
@@ -260,49 +268,174 @@ impl Recognizer {
     /// Recognises one grasp from its frames.
     pub fn recognize(&self, frames: &[DepthImage]) -> Result<(Recognition, StageTimes)> {
         let mut t = StageTimes::default();
-        let mut x = Vec::new();
-        let mut used = 0;
-        let mut skipped = Vec::new();
-        // Frames whose object is not garment-like, with the first reason.
-        let mut unlike = Vec::new();
-        let mut assumed = false;
-        let mut last_used: Option<(&DepthImage, Vec<u8>)> = None;
+        let seen = self.see_frames(frames, &mut t)?;
+        if frames.is_empty() {
+            return Err(input_err("", "no frame to recognise".to_string()));
+        }
+        let base = seen.unanswered(frames);
+        let nothing = |reason: String| Recognition {
+            reason: Some(reason),
+            ..base.clone()
+        };
+        if frames.iter().all(|f| !f.has_valid_depth()) {
+            // What a depth camera returns for an empty scene: nothing within its range.
+            let r = nothing(format!(
+                "no garment: {} in any of {} frame(s)",
+                super::input::NO_VALID_DEPTH,
+                frames.len()
+            ));
+            return Ok((r, t));
+        }
+        let used = seen.used;
+        if used == 0 {
+            let r = nothing(format!(
+                "no garment: no object with dense SIFT descriptors within {}–{} m in any of {} frame(s) (first: {})",
+                self.segment.min_depth_m,
+                self.segment.max_depth_m,
+                frames.len(),
+                seen.skipped.first().map(String::as_str).unwrap_or("-")
+            ));
+            return Ok((r, t));
+        }
+        let d = self.classify(&seen.x)?;
+        let frame_categories: Vec<String> = d
+            .image_categories
+            .iter()
+            .map(|&c| self.category_name(c))
+            .collect();
+        if super::range::grasp_is_unlike(seen.unlike.len(), used) {
+            let mut r = nothing(format!(
+                "no garment: in {} of {used} frame(s) the object is unlike every garment training saw \
+                 (first: {})",
+                seen.unlike.len(),
+                seen.unlike[0]
+            ));
+            r.frame_categories = frame_categories;
+            r.frame_labels = d.image_labels.clone();
+            return Ok((r, t));
+        }
+        let r = self.answer(&seen, &d, frame_categories, base)?;
+        Ok((r, t))
+    }
+
+    /// Every frame validated, segmented and pooled: what the frames of one grasp give before
+    /// classification.
+    fn see_frames<'a>(
+        &self,
+        frames: &'a [DepthImage],
+        t: &mut StageTimes,
+    ) -> Result<FramesSeen<'a>> {
+        let mut seen = FramesSeen::default();
         for f in frames {
             f.validate_shape()?;
             if !f.has_valid_depth() {
-                skipped.push(format!("{}: no pixel has a valid depth", f.source));
+                seen.skipped
+                    .push(format!("{}: no pixel has a valid depth", f.source));
                 continue;
             }
             let (cam, guessed) = f.pinhole();
             if let Some(c) = &f.camera {
                 c.pinhole.validate(&c.source, f.width, f.height)?;
             }
-            assumed |= guessed;
-            match self.frame_feature_mask(f, &cam, &mut t)? {
+            seen.assumed |= guessed;
+            match self.frame_feature_mask(f, &cam, t)? {
                 Ok((v, stats, mask)) => {
-                    x.extend(v);
-                    used += 1;
-                    last_used = Some((f, mask));
+                    seen.x.extend(v);
+                    seen.used += 1;
+                    seen.last_used = Some((f, mask));
                     if let Some(o) = self.model.range.check(&stats) {
                         let why: Vec<String> = o.iter().map(|o| o.to_string()).collect();
-                        unlike.push(why.join(", "));
+                        seen.unlike.push(why.join(", "));
                     }
                 }
-                Err(why) => skipped.push(format!("{}: {why}", f.source)),
+                Err(why) => seen.skipped.push(format!("{}: {why}", f.source)),
             }
         }
+        Ok(seen)
+    }
+
+    /// The answer of a classified grasp: category, label (paper mode), the point estimate with
+    /// its nearest label, and the grasp point located in the last frame used.
+    fn answer(
+        &self,
+        seen: &FramesSeen<'_>,
+        d: &Decision,
+        frame_categories: Vec<String>,
+        base: Recognition,
+    ) -> Result<Recognition> {
+        let g = d.category.and_then(|c| self.model.garment(c));
+        let reason = d.category.is_none().then(|| {
+            format!(
+                "undecided: the leading category has {:.0} % of the votes, below the threshold {:.0} % — regrasp",
+                100.0 * d.vote_share,
+                100.0 * self.model.classifier.config.vote_threshold
+            )
+        });
+        let point = match (&self.model.point, d.category) {
+            (Some(p), Some(c)) => {
+                let xm = MatrixView::new(&seen.x, self.model.classifier_dim())?;
+                Some(p.estimate(c, xm)?)
+            }
+            _ => None,
+        };
+        let nearest = g.zip(point.as_ref()).map(|(g, p)| {
+            let l = crate::dataset::variation::nearest_label(&g.flat, p.flat_xyz);
+            (l, g.flat.get(l as usize - 1).copied())
+        });
+        Ok(Recognition {
+            category: d.category.map(|c| self.category_name(c)),
+            garment: g.map(|g| g.name.clone()),
+            vote_share: d.vote_share,
+            label: d.label,
+            flat_xyz: g
+                .zip(d.label)
+                .and_then(|(g, l)| g.flat.get(l as usize - 1).copied()),
+            estimate_xyz: d.center,
+            kept_labels: d.kept_labels.clone(),
+            point_frame: point
+                .as_ref()
+                .and(self.model.point.as_ref())
+                .map(|p| p.frame()),
+            point,
+            point_nearest_label: nearest.map(|n| n.0),
+            point_nearest_label_xyz: nearest.and_then(|n| n.1),
+            frame_categories,
+            frame_labels: d.image_labels.clone(),
+            reason,
+            grasp_in_camera: seen
+                .last_used
+                .as_ref()
+                .and_then(|(f, mask)| super::locate::grasp_point(f, mask)),
+            ..base
+        })
+    }
+}
+
+/// What the frames of one grasp gave before classification.
+#[derive(Default)]
+struct FramesSeen<'a> {
+    /// The used frames' pooled features, a row each.
+    x: Vec<f32>,
+    used: usize,
+    skipped: Vec<String>,
+    /// Frames whose object is not garment-like, with the first reason.
+    unlike: Vec<String>,
+    /// Some frame's intrinsics were assumed.
+    assumed: bool,
+    /// The last frame used and its garment mask (where the answer is located).
+    last_used: Option<(&'a DepthImage, Vec<u8>)>,
+}
+
+impl FramesSeen<'_> {
+    /// The answer that says nothing yet: every field of the frames filled (intrinsics, time
+    /// stamp, skipped frames), none of the garment's.
+    fn unanswered(&self, frames: &[DepthImage]) -> Recognition {
         let first = frames.first();
-        let intrinsics = first.map(|f| f.pinhole().0);
         let intrinsics_source = match first.and_then(|f| f.camera.as_ref()) {
             Some(c) => c.source.clone(),
             None => "assumed: a Kinect v1's 525 px focal length at 640 px wide, scaled to the frame's width; principal point at the centre".into(),
         };
-        let stamp = last_used
-            .as_ref()
-            .map(|u| u.0)
-            .or(first)
-            .and_then(|f| f.stamp.clone());
-        let nothing = |reason: String| Recognition {
+        Recognition {
             category: None,
             garment: None,
             vote_share: 0.0,
@@ -315,111 +448,22 @@ impl Recognizer {
             point_nearest_label_xyz: None,
             point_frame: None,
             frames: frames.len(),
-            frames_used: used,
+            frames_used: self.used,
             frame_categories: Vec::new(),
             frame_labels: Vec::new(),
-            skipped: skipped.clone(),
-            reason: Some(reason),
-            intrinsics,
-            intrinsics_source: intrinsics_source.clone(),
-            intrinsics_assumed: assumed,
-            stamp: stamp.clone(),
+            skipped: self.skipped.clone(),
+            reason: None,
+            intrinsics: first.map(|f| f.pinhole().0),
+            intrinsics_source,
+            intrinsics_assumed: self.assumed,
+            stamp: self
+                .last_used
+                .as_ref()
+                .map(|u| u.0)
+                .or(first)
+                .and_then(|f| f.stamp.clone()),
             grasp_in_camera: None,
-        };
-        if frames.is_empty() {
-            return Err(input_err("", "no frame to recognise".to_string()));
         }
-        if frames.iter().all(|f| !f.has_valid_depth()) {
-            // What a depth camera returns for an empty scene: nothing within its range.
-            let r = nothing(format!(
-                "no garment: {} in any of {} frame(s)",
-                super::input::NO_VALID_DEPTH,
-                frames.len()
-            ));
-            return Ok((r, t));
-        }
-        if used == 0 {
-            let r = nothing(format!(
-                "no garment: no object with dense SIFT descriptors within {}–{} m in any of {} frame(s) (first: {})",
-                self.segment.min_depth_m,
-                self.segment.max_depth_m,
-                frames.len(),
-                skipped.first().map(String::as_str).unwrap_or("-")
-            ));
-            return Ok((r, t));
-        }
-        let d = self.classify(&x)?;
-        let name = |c: u32| {
-            self.model
-                .garment(c)
-                .map(|g| g.category.clone())
-                .unwrap_or_else(|| format!("category {c}"))
-        };
-        let frame_categories: Vec<String> = d.image_categories.iter().map(|&c| name(c)).collect();
-        if super::range::grasp_is_unlike(unlike.len(), used) {
-            let mut r = nothing(format!(
-                "no garment: in {} of {used} frame(s) the object is unlike every garment training saw \
-                 (first: {})",
-                unlike.len(),
-                unlike[0]
-            ));
-            r.frame_categories = frame_categories;
-            r.frame_labels = d.image_labels.clone();
-            return Ok((r, t));
-        }
-        let g = d.category.and_then(|c| self.model.garment(c));
-        let reason = d.category.is_none().then(|| {
-            format!(
-                "undecided: the leading category has {:.0} % of the votes, below the threshold {:.0} % — regrasp",
-                100.0 * d.vote_share,
-                100.0 * self.model.classifier.config.vote_threshold
-            )
-        });
-        let point = match (&self.model.point, d.category) {
-            (Some(p), Some(c)) => {
-                let xm = MatrixView::new(&x, self.model.classifier_dim())?;
-                Some(p.estimate(c, xm)?)
-            }
-            _ => None,
-        };
-        let nearest = g.zip(point.as_ref()).map(|(g, p)| {
-            let l = crate::dataset::variation::nearest_label(&g.flat, p.flat_xyz);
-            (l, g.flat.get(l as usize - 1).copied())
-        });
-        Ok((
-            Recognition {
-                category: d.category.map(name),
-                garment: g.map(|g| g.name.clone()),
-                vote_share: d.vote_share,
-                label: d.label,
-                flat_xyz: g
-                    .zip(d.label)
-                    .and_then(|(g, l)| g.flat.get(l as usize - 1).copied()),
-                estimate_xyz: d.center,
-                kept_labels: d.kept_labels.clone(),
-                point_frame: point
-                    .as_ref()
-                    .and(self.model.point.as_ref())
-                    .map(|p| p.frame()),
-                point,
-                point_nearest_label: nearest.map(|n| n.0),
-                point_nearest_label_xyz: nearest.and_then(|n| n.1),
-                frames: frames.len(),
-                frames_used: used,
-                frame_categories,
-                frame_labels: d.image_labels.clone(),
-                skipped,
-                reason,
-                intrinsics,
-                intrinsics_source,
-                intrinsics_assumed: assumed,
-                stamp,
-                grasp_in_camera: last_used
-                    .as_ref()
-                    .and_then(|(f, mask)| super::locate::grasp_point(f, mask)),
-            },
-            t,
-        ))
     }
 }
 

@@ -201,18 +201,10 @@ pub fn segment_scene(
             m
         }
         None => {
-            let mut best = (f32::INFINITY, 0);
-            for (c, m) in comps.iter().enumerate() {
-                let mut z: Vec<f32> = m.iter().map(|&i| depth[i]).collect();
-                let mid = z.len() / 2;
-                let (_, &mut med, _) = z.select_nth_unstable_by(mid, f32::total_cmp);
-                if med < best.0 {
-                    best = (med, c);
-                }
-            }
+            let best = nearest_component(&comps, depth);
             // Grown like a held garment's, from its highest point: the parts the sensor cut
             // off it (a sleeve seen edge-on) join it again.
-            let top = comps[best.1]
+            let top = comps[best]
                 .iter()
                 .map(|&i| point(i))
                 .max_by(|a, b| (-dot(*a, down)).total_cmp(&-dot(*b, down)))
@@ -223,7 +215,7 @@ pub fn segment_scene(
                 depth,
                 &all,
                 &label,
-                &[big[best.1]],
+                &[big[best]],
                 top,
                 &point,
             )
@@ -234,6 +226,20 @@ pub fn segment_scene(
         mask[i] = 255;
     }
     Ok(mask)
+}
+
+/// The component nearest the camera by its median depth (the first of equals).
+fn nearest_component(comps: &[&Vec<usize>], depth: &[f32]) -> usize {
+    let mut best = (f32::INFINITY, 0);
+    for (c, m) in comps.iter().enumerate() {
+        let mut z: Vec<f32> = m.iter().map(|&i| depth[i]).collect();
+        let mid = z.len() / 2;
+        let (_, &mut med, _) = z.select_nth_unstable_by(mid, f32::total_cmp);
+        if med < best.0 {
+            best = (med, c);
+        }
+    }
+    best.1
 }
 
 /// The mask (255) of the garment in a frame seen by an unknown camera (assumed intrinsics,

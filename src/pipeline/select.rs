@@ -257,33 +257,7 @@ pub fn select(
         cfg.dict.lambda = lambda;
         cfg.metric_weight = 1.0;
         cfg.validate()?;
-        let dsift = DenseSift::new(cfg.sift.clone())?;
-        let views = load_views(&ds, &garments, &cfg, progress)?;
-        let sample = sample_descriptors(
-            &views,
-            &dsift,
-            cfg.descriptors_per_view,
-            cfg.max_codebook_samples,
-            cfg.seed,
-            progress,
-        )?;
-        let mut learner = DictionaryLearner::new(sparse_code::DictConfig {
-            seed: cfg.seed,
-            ..cfg.dict.clone()
-        })?;
-        let codebook = learner.fit(MatrixView::new(&sample, 128)?)?.clone();
-        let encoder = Encoder::new(&codebook, &cfg.dict.lasso_config())?;
-        let train = pooled_features(&views, &dsift, &encoder, &cfg, codebook.k, progress)?;
-        drop(views);
-        let mut vals = Vec::new();
-        for v in validation {
-            let vds = Dataset::open(v)?;
-            let vv = load_views(&vds, &garments, &cfg.every_group(), progress)?;
-            vals.push(pooled_features(
-                &vv, &dsift, &encoder, &cfg, codebook.k, progress,
-            )?);
-        }
-        let val = concat(vals);
+        let (train, val) = lambda_features(&ds, validation, &garments, &cfg, progress)?;
         for &w in &grid.metric_weight {
             let mut cw = cfg.clone();
             cw.metric_weight = w;
@@ -349,7 +323,56 @@ pub fn select(
             }
         }
     }
-    let best = (0..candidates.len())
+    let best = best_candidate(&candidates);
+    Ok(Selection {
+        config: configs[best].clone(),
+        candidates,
+        best,
+    })
+}
+
+/// The training and validation features of one λ: a codebook learned at that λ from the
+/// training views, both sets coded with it and pooled (metric extent at weight 1).
+fn lambda_features(
+    ds: &Dataset,
+    validation: &[PathBuf],
+    garments: &[super::GarmentInfo],
+    cfg: &PipelineConfig,
+    progress: Progress<'_>,
+) -> Result<(FeatureSet, FeatureSet)> {
+    let dsift = DenseSift::new(cfg.sift.clone())?;
+    let views = load_views(&ds, &garments, &cfg, progress)?;
+    let sample = sample_descriptors(
+        &views,
+        &dsift,
+        cfg.descriptors_per_view,
+        cfg.max_codebook_samples,
+        cfg.seed,
+        progress,
+    )?;
+    let mut learner = DictionaryLearner::new(sparse_code::DictConfig {
+        seed: cfg.seed,
+        ..cfg.dict.clone()
+    })?;
+    let codebook = learner.fit(MatrixView::new(&sample, 128)?)?.clone();
+    let encoder = Encoder::new(&codebook, &cfg.dict.lasso_config())?;
+    let train = pooled_features(&views, &dsift, &encoder, &cfg, codebook.k, progress)?;
+    drop(views);
+    let mut vals = Vec::new();
+    for v in validation {
+        let vds = Dataset::open(v)?;
+        let vv = load_views(&vds, &garments, &cfg.every_group(), progress)?;
+        vals.push(pooled_features(
+            &vv, &dsift, &encoder, &cfg, codebook.k, progress,
+        )?);
+    }
+    Ok((train, concat(vals)))
+}
+
+/// The best candidate: the highest score, then the higher accuracy, then the fewer discarded;
+/// the earlier candidate wins a full tie.
+fn best_candidate(candidates: &[Candidate]) -> usize {
+    (0..candidates.len())
         .max_by(|&a, &b| {
             let (x, y) = (&candidates[a], &candidates[b]);
             x.score
@@ -359,12 +382,7 @@ pub fn select(
                 // The earlier candidate wins a full tie.
                 .then(b.cmp(&a))
         })
-        .expect("the grid is not empty");
-    Ok(Selection {
-        config: configs[best].clone(),
-        candidates,
-        best,
-    })
+        .expect("the grid is not empty")
 }
 
 /// The selection as a Markdown table.

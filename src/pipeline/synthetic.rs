@@ -81,12 +81,6 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
             cloth_sim::Size::M,
             cloth_sim::garment::DEFAULT_EDGE_LENGTH,
         )?;
-        let (width, length) = match name.as_str() {
-            "sweater" => (0.55, 0.65),
-            "jeans" => (0.35, 0.95),
-            "shorts" => (0.45, 0.45),
-            _ => (0.5, 0.6),
-        };
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         for p in &g.geometry.flat {
             for k in 0..2 {
@@ -95,90 +89,129 @@ pub fn write_dataset(out: &Path, cfg: &SyntheticConfig) -> Result<()> {
             }
         }
         for &label in &cfg.labels {
-            g.label(label)?;
-            let p = g.geometry.flat[label as usize - 1];
-            let u = [
-                (p[0] - lo[0]) / (hi[0] - lo[0]).max(1e-9) - 0.5,
-                (p[1] - lo[1]) / (hi[1] - lo[1]).max(1e-9) - 0.5,
-            ];
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(
-                cfg.seed ^ (label as u64) << 8 ^ name.len() as u64,
-            );
-            let mut jitter = || {
-                if cfg.perturb > 0.0 {
-                    1.0 + rng.random_range(-cfg.perturb..=cfg.perturb)
-                } else {
-                    1.0
-                }
-            };
-            let (w, l) = (width * jitter(), length * (1.0 + 0.4 * u[1]) * jitter());
-            let mut mesh = depth_render::synthetic::folded_cloth(41, w, l);
-            for v in &mut mesh.vertices {
-                let t = (-v[2] as f64 / l).clamp(0.0, 1.0);
-                v[0] += (0.35 * u[0] * l * t) as f32;
-                v[1] += (0.08 * u[1] * (std::f64::consts::PI * t).sin()) as f32;
-            }
-            let target = [0.0, 0.0, -l / 2.0];
-            let views = match cfg.views {
-                ViewSpec::Dome => depth_render::dome(
-                    &DomeConfig {
-                        ring_cameras: cfg.dome_cameras.clone(),
-                        ..Default::default()
-                    },
-                    target,
-                )?,
-                ViewSpec::Rotate(n) => depth_render::rotation_capture(
-                    &RotationConfig {
-                        views_per_turn: n as u32,
-                        ..Default::default()
-                    },
-                    target,
-                )?,
-                ViewSpec::Random(n) => {
-                    crate::dataset::variation::random_views(n, 1.5, target, &mut rng)?
-                }
-            };
-            let mut frames = renderer.render(&[mesh.as_mesh(true)], &views, &intr)?;
-            if cfg.kinect {
-                let s = SensorModel::Kinect(Default::default());
-                for (i, f) in frames.iter_mut().enumerate() {
-                    s.apply(
-                        f,
-                        &intr,
-                        cfg.seed
-                            .wrapping_mul(1000)
-                            .wrapping_add(i as u64 + 7 * label as u64),
-                    )?;
-                }
-            }
-            let records = crate::dataset::generate::view_records(frames, &views, &intr);
-            let meta = ShardMeta {
-                garment: name.clone(),
-                category: g.category.name().into(),
+            shards.push(write_shard(
+                out,
+                cfg,
+                &renderer,
+                &intr,
+                name,
+                &g,
+                (lo, hi),
                 label,
-                size: "M".into(),
-                material: "{}".into(),
-                sensor: if cfg.kinect { "kinect" } else { "ideal" }.into(),
-                seed: cfg.seed,
-                drape_stats: "{\"synthetic\":true}".into(),
-                code_version: env!("CARGO_PKG_VERSION").into(),
-                grasp: None,
-                shard_file: None,
-                config_sha256: None,
-            };
-            let file = crate::dataset::generate::shard_file(name, label);
-            dataset::write_shard(&out.join(&file), &meta, &records, None)?;
-            shards.push(ManifestShard {
-                file,
-                garment: name.clone(),
-                category: g.category.name().into(),
-                label,
-                views: records.len(),
-                sha256: None,
-                drape: None,
-            });
+            )?);
         }
     }
+    write_manifest(out, cfg, intr, shards)
+}
+
+/// One stand-in shard: a folded cloth whose proportions and lean follow where `label` lies on
+/// the garment's flat extent (`lo`–`hi`), photographed as the configuration says.
+#[allow(clippy::too_many_arguments)] // the dataset's fixed context, then the shard's own
+fn write_shard(
+    out: &Path,
+    cfg: &SyntheticConfig,
+    renderer: &Renderer,
+    intr: &Intrinsics,
+    name: &str,
+    g: &cloth_sim::Garment,
+    (lo, hi): ([f64; 2], [f64; 2]),
+    label: u32,
+) -> Result<ManifestShard> {
+    let (width, length) = match name {
+        "sweater" => (0.55, 0.65),
+        "jeans" => (0.35, 0.95),
+        "shorts" => (0.45, 0.45),
+        _ => (0.5, 0.6),
+    };
+    g.label(label)?;
+    let p = g.geometry.flat[label as usize - 1];
+    let u = [
+        (p[0] - lo[0]) / (hi[0] - lo[0]).max(1e-9) - 0.5,
+        (p[1] - lo[1]) / (hi[1] - lo[1]).max(1e-9) - 0.5,
+    ];
+    let mut rng =
+        rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed ^ (label as u64) << 8 ^ name.len() as u64);
+    let mut jitter = || {
+        if cfg.perturb > 0.0 {
+            1.0 + rng.random_range(-cfg.perturb..=cfg.perturb)
+        } else {
+            1.0
+        }
+    };
+    let (w, l) = (width * jitter(), length * (1.0 + 0.4 * u[1]) * jitter());
+    let mut mesh = depth_render::synthetic::folded_cloth(41, w, l);
+    for v in &mut mesh.vertices {
+        let t = (-v[2] as f64 / l).clamp(0.0, 1.0);
+        v[0] += (0.35 * u[0] * l * t) as f32;
+        v[1] += (0.08 * u[1] * (std::f64::consts::PI * t).sin()) as f32;
+    }
+    let target = [0.0, 0.0, -l / 2.0];
+    let views = match cfg.views {
+        ViewSpec::Dome => depth_render::dome(
+            &DomeConfig {
+                ring_cameras: cfg.dome_cameras.clone(),
+                ..Default::default()
+            },
+            target,
+        )?,
+        ViewSpec::Rotate(n) => depth_render::rotation_capture(
+            &RotationConfig {
+                views_per_turn: n as u32,
+                ..Default::default()
+            },
+            target,
+        )?,
+        ViewSpec::Random(n) => crate::dataset::variation::random_views(n, 1.5, target, &mut rng)?,
+    };
+    let mut frames = renderer.render(&[mesh.as_mesh(true)], &views, &intr)?;
+    if cfg.kinect {
+        let s = SensorModel::Kinect(Default::default());
+        for (i, f) in frames.iter_mut().enumerate() {
+            s.apply(
+                f,
+                &intr,
+                cfg.seed
+                    .wrapping_mul(1000)
+                    .wrapping_add(i as u64 + 7 * label as u64),
+            )?;
+        }
+    }
+    let records = crate::dataset::generate::view_records(frames, &views, &intr);
+    let meta = ShardMeta {
+        garment: name.to_string(),
+        category: g.category.name().into(),
+        label,
+        size: "M".into(),
+        material: "{}".into(),
+        sensor: if cfg.kinect { "kinect" } else { "ideal" }.into(),
+        seed: cfg.seed,
+        drape_stats: "{\"synthetic\":true}".into(),
+        code_version: env!("CARGO_PKG_VERSION").into(),
+        grasp: None,
+        shard_file: None,
+        config_sha256: None,
+    };
+    let file = crate::dataset::generate::shard_file(name, label);
+    dataset::write_shard(&out.join(&file), &meta, &records, None)?;
+    Ok(ManifestShard {
+        file,
+        garment: name.to_string(),
+        category: g.category.name().into(),
+        label,
+        views: records.len(),
+        sha256: None,
+        drape: None,
+    })
+}
+
+/// The manifest of a synthetic dataset: a generation config that says what it holds (so that
+/// training reads it as it reads a drape's), every shard's hash, complete.
+fn write_manifest(
+    out: &Path,
+    cfg: &SyntheticConfig,
+    intr: Intrinsics,
+    shards: Vec<ManifestShard>,
+) -> Result<()> {
     let gen_cfg = GenerateConfig {
         garments: cfg.garments.clone(),
         labels: Some(cfg.labels.clone()),

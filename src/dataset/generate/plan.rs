@@ -159,29 +159,83 @@ pub(super) fn prepare_loaded(
         Err(_) if force => None,
         Err(e) => return Err(unreadable_manifest(e)),
     };
-    if let Some(old) = old {
-        // Another solver revision drapes differently: resuming would mix the two.
-        let changed = if old.code_version != code {
-            Some(("code_version".into(), old.code_version, code.clone()))
-        } else {
-            first_difference(&old.config, &config_json, "")
-        };
-        if let Some((field, old, new)) = changed
-            && !force
-        {
-            return Err(Error::ConfigChanged {
-                path: manifest_path,
-                field,
-                old,
-                new,
-            });
-        }
+    if let Some(old) = old
+        && !force
+    {
+        refuse_changed(&manifest_path, old, &config_json, &code)?;
     }
     let garments: Vec<Garment> = cfg
         .garments
         .iter()
         .map(|spec| load_garment(spec, cfg, &Default::default()))
         .collect::<Result<_, _>>()?;
+    let shards = planned_shards(cfg, &garments)?;
+    // Remove partial files a killed run left; they are redone.
+    for e in fs::read_dir(out).at(out)? {
+        let e = e.at(out)?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.ends_with(".partial") {
+            fs::remove_file(e.path()).at(e.path())?;
+        }
+    }
+    let mut plan = if force {
+        Plan {
+            todo: shards.clone(),
+            shards,
+            skipped: 0,
+            rewritten: Vec::new(),
+        }
+    } else {
+        left_to_make(out, cfg, shards, &recorded)?
+    };
+    let manifest = Manifest {
+        format: dataset::MANIFEST_FORMAT,
+        code_version: code,
+        config: config_json,
+        shards: Vec::new(),
+        complete: false,
+    };
+    dataset::write_atomic(
+        &manifest_path,
+        serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
+    )?;
+    // Longest first, then each worker takes the next shard as it frees up (greedy LPT): a
+    // sweater drapes several times longer than a pair of shorts, and rayon's halving of the
+    // list left one worker finishing sweaters alone at the end. The drape's cost grows with
+    // the garment's vertex count.
+    plan.todo
+        .sort_by_key(|s| std::cmp::Reverse(garments[s.id.garment].vertices.len()));
+    Ok((plan, garments))
+}
+
+/// The refusal to resume a dataset whose manifest `old` records another configuration or
+/// another build than `config_json` and `code`.
+fn refuse_changed(
+    manifest_path: &Path,
+    old: Manifest,
+    config_json: &serde_json::Value,
+    code: &str,
+) -> Result<()> {
+    // Another solver revision drapes differently: resuming would mix the two.
+    let changed = if old.code_version != code {
+        Some(("code_version".into(), old.code_version, code.to_string()))
+    } else {
+        first_difference(&old.config, config_json, "")
+    };
+    match changed {
+        Some((field, old, new)) => Err(Error::ConfigChanged {
+            path: manifest_path.into(),
+            field,
+            old,
+            new,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Every shard of the configuration, in the manifest's order: per garment, its grasps (labels,
+/// random points or grasp sites) times the drapes per grasp.
+fn planned_shards(cfg: &GenerateConfig, garments: &[Garment]) -> Result<Vec<PlannedShard>> {
     let per_label = cfg.variation.drapes_per_label;
     let mut shards: Vec<PlannedShard> = Vec::new();
     for (gi, g) in garments.iter().enumerate() {
@@ -228,42 +282,7 @@ pub(super) fn prepare_loaded(
             }
         }
     }
-    // Remove partial files a killed run left; they are redone.
-    for e in fs::read_dir(out).at(out)? {
-        let e = e.at(out)?;
-        let name = e.file_name().to_string_lossy().into_owned();
-        if name.starts_with('.') && name.ends_with(".partial") {
-            fs::remove_file(e.path()).at(e.path())?;
-        }
-    }
-    let mut plan = if force {
-        Plan {
-            todo: shards.clone(),
-            shards,
-            skipped: 0,
-            rewritten: Vec::new(),
-        }
-    } else {
-        left_to_make(out, cfg, shards, &recorded)?
-    };
-    let manifest = Manifest {
-        format: dataset::MANIFEST_FORMAT,
-        code_version: code,
-        config: config_json,
-        shards: Vec::new(),
-        complete: false,
-    };
-    dataset::write_atomic(
-        &manifest_path,
-        serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
-    )?;
-    // Longest first, then each worker takes the next shard as it frees up (greedy LPT): a
-    // sweater drapes several times longer than a pair of shorts, and rayon's halving of the
-    // list left one worker finishing sweaters alone at the end. The drape's cost grows with
-    // the garment's vertex count.
-    plan.todo
-        .sort_by_key(|s| std::cmp::Reverse(garments[s.id.garment].vertices.len()));
-    Ok((plan, garments))
+    Ok(shards)
 }
 
 /// The plan of `shards` in `out`: those still to make, the finished ones kept and those found
