@@ -42,10 +42,14 @@ impl Intrinsics {
     /// Checks that the image is non-empty and the focal lengths positive and finite.
     pub fn validate(&self) -> Result<()> {
         if self.width == 0 {
-            return Err(Error::param("intrinsics.width", self.width, "must be ≥ 1"));
+            return Err(Error::invalid(
+                "intrinsics.width",
+                self.width,
+                "must be ≥ 1",
+            ));
         }
         if self.height == 0 {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 "intrinsics.height",
                 self.height,
                 "must be ≥ 1",
@@ -53,12 +57,12 @@ impl Intrinsics {
         }
         for (name, v) in [("intrinsics.fx", self.fx), ("intrinsics.fy", self.fy)] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::param(name, v, "must be finite and > 0"));
+                return Err(Error::invalid(name, v, "must be finite and > 0"));
             }
         }
         for (name, v) in [("intrinsics.cx", self.cx), ("intrinsics.cy", self.cy)] {
             if !v.is_finite() {
-                return Err(Error::param(name, v, "must be finite"));
+                return Err(Error::invalid(name, v, "must be finite"));
             }
         }
         Ok(())
@@ -145,7 +149,7 @@ pub fn look_at(eye: [f64; 3], target: [f64; 3]) -> Result<([[f64; 3]; 3], [f64; 
     let f = sub(target, eye);
     let n = norm(f);
     if !(n > 1e-9) {
-        return Err(Error::param(
+        return Err(Error::invalid(
             "eye",
             format!("{eye:?} (target {target:?})"),
             "must differ from the target",
@@ -155,7 +159,7 @@ pub fn look_at(eye: [f64; 3], target: [f64; 3]) -> Result<([[f64; 3]; 3], [f64; 
     let right = cross(f, [0.0, 0.0, 1.0]);
     let rn = norm(right);
     if rn < 1e-9 {
-        return Err(Error::param(
+        return Err(Error::invalid(
             "eye",
             format!("{eye:?} (target {target:?})"),
             "must not be straight above or below the target (image roll undefined)",
@@ -212,21 +216,21 @@ pub fn dome(cfg: &DomeConfig, target: [f64; 3]) -> Result<Vec<View>> {
     check_target(target)?;
     check_radius("dome.radius_m", cfg.radius_m)?;
     if cfg.ring_elevations_deg.len() != cfg.ring_cameras.len() {
-        return Err(Error::param(
+        return Err(Error::invalid(
             "dome.ring_cameras.len()",
             cfg.ring_cameras.len(),
             "must equal dome.ring_elevations_deg.len()",
         ));
     }
     if cfg.ring_cameras.is_empty() || cfg.ring_cameras.len() > 255 {
-        return Err(Error::param(
+        return Err(Error::invalid(
             "dome.ring_cameras.len()",
             cfg.ring_cameras.len(),
             "must be in 1..=255",
         ));
     }
     if !cfg.azimuth_offset_deg.is_finite() {
-        return Err(Error::param(
+        return Err(Error::invalid(
             "dome.azimuth_offset_deg",
             cfg.azimuth_offset_deg,
             "must be finite",
@@ -240,14 +244,14 @@ pub fn dome(cfg: &DomeConfig, target: [f64; 3]) -> Result<Vec<View>> {
         .enumerate()
     {
         if !(elev.is_finite() && elev.abs() < 90.0) {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 format!("dome.ring_elevations_deg[{ring}]"),
                 elev,
                 "must be in (−90, 90)",
             ));
         }
         if n == 0 {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 format!("dome.ring_cameras[{ring}]"),
                 n,
                 "must be ≥ 1",
@@ -305,24 +309,24 @@ pub fn rotation_capture(cfg: &RotationConfig, target: [f64; 3]) -> Result<Vec<Vi
     check_target(target)?;
     check_radius("rotation.radius_m", cfg.radius_m)?;
     if !cfg.height_m.is_finite() {
-        return Err(Error::param(
+        return Err(Error::invalid(
             "rotation.height_m",
             cfg.height_m,
             "must be finite",
         ));
     }
     if cfg.views_per_turn == 0 {
-        return Err(Error::param(
+        return Err(Error::invalid(
             "rotation.views_per_turn",
             cfg.views_per_turn,
             "must be ≥ 1",
         ));
     }
     if cfg.turns == 0 {
-        return Err(Error::param("rotation.turns", cfg.turns, "must be ≥ 1"));
+        return Err(Error::invalid("rotation.turns", cfg.turns, "must be ≥ 1"));
     }
     if !cfg.start_azimuth_deg.is_finite() {
-        return Err(Error::param(
+        return Err(Error::invalid(
             "rotation.start_azimuth_deg",
             cfg.start_azimuth_deg,
             "must be finite",
@@ -363,7 +367,7 @@ fn orbit_view(
 
 fn check_target(target: [f64; 3]) -> Result<()> {
     if target.iter().any(|v| !v.is_finite()) {
-        return Err(Error::param(
+        return Err(Error::invalid(
             "target",
             format!("{target:?}"),
             "must be finite",
@@ -374,7 +378,7 @@ fn check_target(target: [f64; 3]) -> Result<()> {
 
 fn check_radius(field: &str, r: f64) -> Result<()> {
     if !(r.is_finite() && r > 0.0) {
-        return Err(Error::param(field, r, "must be finite and > 0"));
+        return Err(Error::invalid(field, r, "must be finite and > 0"));
     }
     Ok(())
 }

@@ -61,7 +61,9 @@ pub enum Error {
 }
 
 impl Error {
-    pub(crate) fn param(
+    /// [`Error::InvalidParameter`] of `field` at `value`: the one bad-input helper of the
+    /// project (cloth_sim's `Error::invalid` takes the same `(field, value, bound)`).
+    pub(crate) fn invalid(
         field: impl Into<String>,
         value: impl std::fmt::Display,
         requirement: &'static str,

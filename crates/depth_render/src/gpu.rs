@@ -90,6 +90,19 @@ struct State {
     slots: Vec<Slot>,
 }
 
+/// Hears when a read-back buffer is mapped (or that mapping failed).
+type MapReceiver = mpsc::Receiver<std::result::Result<(), wgpu::BufferAsyncError>>;
+
+/// What every view's render pass binds: the scene's buffers and the cameras' uniforms.
+struct Scene<'a> {
+    vertices: &'a wgpu::Buffer,
+    indices: &'a wgpu::Buffer,
+    n_indices: u32,
+    cameras: &'a wgpu::BindGroup,
+    /// Bytes between two views' camera uniforms (their dynamic offsets).
+    stride: u64,
+}
+
 /// Render targets and read-back buffer for one batch of views.
 struct Slot {
     width: u32,
@@ -241,6 +254,11 @@ impl GpuRenderer {
 
     /// Renders `views[i]` into `frames[i]` (already `width × height`): the read-back is
     /// decoded straight into the caller's buffers.
+    ///
+    /// Phases: check the size against the adapter, pack the scene, upload it and the cameras,
+    /// make sure the two batch slots fit, then the pipelined loop — encode and submit batch
+    /// `k` on slot `k mod 2`, and while the GPU renders it, wait for batch `k − 1` and decode
+    /// it. Validation errors of the whole call are gathered in one error scope.
     pub(crate) fn render_into(
         &self,
         meshes: &[Mesh],
@@ -250,22 +268,8 @@ impl GpuRenderer {
         frames: &mut [DepthFrame],
     ) -> Result<()> {
         let (w, h) = (intr.width, intr.height);
-        let max_dim = self.limits.max_texture_dimension_2d;
-        if w > max_dim || h > max_dim {
-            return Err(Error::AdapterLimit {
-                adapter: self.info.name.clone(),
-                problem: format!("renders at most {max_dim} × {max_dim} pixels, asked {w} × {h}"),
-            });
-        }
-        // Vertex w carries the object flag (flat-interpolated into the fragment's low bit).
-        let mut vertices: Vec<[f32; 4]> = Vec::new();
-        let mut indices: Vec<u32> = Vec::new();
-        for m in meshes {
-            let base = vertices.len() as u32;
-            let flag = if m.is_object { 1.0 } else { 0.0 };
-            vertices.extend(m.vertices.iter().map(|p| [p[0], p[1], p[2], flag]));
-            indices.extend(m.faces.iter().flatten().map(|&i| base + i));
-        }
+        self.check_image_size(w, h)?;
+        let (vertices, indices) = pack_scene(meshes);
         if views.is_empty() || indices.is_empty() {
             for f in frames.iter_mut() {
                 f.depth.fill(f32::NAN);
@@ -273,8 +277,9 @@ impl GpuRenderer {
             }
             return Ok(());
         }
-        let n_indices = u32::try_from(indices.len())
-            .map_err(|_| Error::param("total face count", indices.len() / 3, "must be < 2³²/3"))?;
+        let n_indices = u32::try_from(indices.len()).map_err(|_| {
+            Error::invalid("total face count", indices.len() / 3, "must be < 2³²/3")
+        })?;
 
         let mut guard = self
             .state
@@ -293,6 +298,70 @@ impl GpuRenderer {
             bytemuck::cast_slice(&indices),
             wgpu::BufferUsages::INDEX,
         )?;
+        let stride = self.upload_cameras(&mut state.uniforms, views, intr, near);
+        let (_, _, cameras) = state.uniforms.as_ref().expect("uniforms allocated above");
+        let scene = Scene {
+            vertices: &vbuf,
+            indices: &ibuf,
+            n_indices,
+            cameras,
+            stride,
+        };
+
+        let batch = self.views_per_submission.min(views.len() as u32);
+        let slots_needed = if views.len() as u32 > batch { 2 } else { 1 };
+        self.fit_slots(&mut state.slots, slots_needed, w, h, batch);
+        let slots = &state.slots;
+
+        // (slot, first view, view count, submission, map-complete receiver)
+        let mut pending: Option<(usize, usize, u32, wgpu::SubmissionIndex, MapReceiver)> = None;
+        let mut first = 0usize;
+        let mut k = 0usize;
+        while first < views.len() || pending.is_some() {
+            let mut next = None;
+            if first < views.len() {
+                let slot_i = k % slots.len();
+                let count = (views.len() - first).min(batch as usize) as u32;
+                let (submission, rx) =
+                    self.submit_batch(&slots[slot_i], &scene, first, count, w, h);
+                next = Some((slot_i, first, count, submission, rx));
+                first += count as usize;
+                k += 1;
+            }
+            if let Some((slot_i, done, count, submission, rx)) = pending.take() {
+                let out = &mut frames[done..done + count as usize];
+                self.read_batch(&slots[slot_i], submission, &rx, h, out)?;
+            }
+            pending = next;
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!("rendering on {}: {e}", self.info.name)));
+        }
+        Ok(())
+    }
+
+    /// Refuses images larger than the adapter's 2-D textures.
+    fn check_image_size(&self, w: u32, h: u32) -> Result<()> {
+        let max_dim = self.limits.max_texture_dimension_2d;
+        if w > max_dim || h > max_dim {
+            return Err(Error::AdapterLimit {
+                adapter: self.info.name.clone(),
+                problem: format!("renders at most {max_dim} × {max_dim} pixels, asked {w} × {h}"),
+            });
+        }
+        Ok(())
+    }
+
+    /// Writes every view's camera uniforms at its dynamic offset into the persistent uniform
+    /// buffer (growing it, and its bind group, when too small); returns the offset stride,
+    /// [`CAMERA_BYTES`] rounded up to the adapter's uniform offset alignment.
+    fn upload_cameras(
+        &self,
+        uniforms: &mut Option<(wgpu::Buffer, u64, wgpu::BindGroup)>,
+        views: &[View],
+        intr: &Intrinsics,
+        near: f64,
+    ) -> u64 {
         let stride = (CAMERA_BYTES)
             .div_ceil(self.limits.min_uniform_buffer_offset_alignment as u64)
             * self.limits.min_uniform_buffer_offset_alignment as u64;
@@ -303,11 +372,7 @@ impl GpuRenderer {
                 .copy_from_slice(bytemuck::cast_slice(&cam));
         }
         let need = uniform_bytes.len() as u64;
-        if state
-            .uniforms
-            .as_ref()
-            .is_none_or(|(_, cap, _)| *cap < need)
-        {
+        if uniforms.as_ref().is_none_or(|(_, cap, _)| *cap < need) {
             let cap = need.next_power_of_two().max(stride);
             let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("cameras"),
@@ -327,132 +392,128 @@ impl GpuRenderer {
                     }),
                 }],
             });
-            state.uniforms = Some((buffer, cap, bind));
+            *uniforms = Some((buffer, cap, bind));
         }
-        let (ubuf, _, bind_group) = state.uniforms.as_ref().expect("uniforms allocated above");
+        let (ubuf, _, _) = uniforms.as_ref().expect("uniforms allocated above");
         self.queue.write_buffer(ubuf, 0, &uniform_bytes);
+        stride
+    }
 
-        let batch = self.views_per_submission.min(views.len() as u32);
-        let slots_needed = if views.len() as u32 > batch { 2 } else { 1 };
-        if state.slots.len() < slots_needed
-            || state
-                .slots
+    /// Keeps the batch slots when there are enough of them and every one is `w × h` with room
+    /// for `batch` layers; makes new ones otherwise.
+    fn fit_slots(&self, slots: &mut Vec<Slot>, needed: usize, w: u32, h: u32, batch: u32) {
+        if slots.len() < needed
+            || slots
                 .iter()
                 .any(|s| s.width != w || s.height != h || s.layers < batch)
         {
-            state.slots = (0..slots_needed)
-                .map(|_| self.make_slot(w, h, batch))
-                .collect();
+            *slots = (0..needed).map(|_| self.make_slot(w, h, batch)).collect();
         }
-        let vbuf = &vbuf;
-        let ibuf = &ibuf;
+    }
 
-        // (slot, first view, view count, submission, map-complete receiver)
-        let mut pending: Option<(usize, usize, u32, wgpu::SubmissionIndex, mpsc::Receiver<_>)> =
-            None;
-        let mut first = 0usize;
-        let mut k = 0usize;
-        while first < views.len() || pending.is_some() {
-            let mut next = None;
-            if first < views.len() {
-                let slot_i = k % state.slots.len();
-                let count = (views.len() - first).min(batch as usize) as u32;
-                let slot = &state.slots[slot_i];
-                let mut enc = self
-                    .device
-                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                        label: Some("depth views"),
-                    });
-                for layer in 0..count {
-                    let view_i = first + layer as usize;
-                    let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                        label: Some("depth view"),
-                        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                            view: &slot.color_layers[layer as usize],
-                            depth_slice: None,
-                            resolve_target: None,
-                            ops: wgpu::Operations {
-                                load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                                store: wgpu::StoreOp::Store,
-                            },
-                        })],
-                        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                            view: &slot.depth_view,
-                            depth_ops: Some(wgpu::Operations {
-                                load: wgpu::LoadOp::Clear(0.0),
-                                store: wgpu::StoreOp::Discard,
-                            }),
-                            stencil_ops: None,
-                        }),
-                        ..Default::default()
-                    });
-                    pass.set_pipeline(&self.pipeline);
-                    pass.set_bind_group(0, bind_group, &[(view_i as u64 * stride) as u32]);
-                    pass.set_vertex_buffer(0, vbuf.slice(..));
-                    pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.draw_indexed(0..n_indices, 0, 0..1);
-                }
-                enc.copy_texture_to_buffer(
-                    wgpu::TexelCopyTextureInfo {
-                        texture: &slot.color,
-                        mip_level: 0,
-                        origin: wgpu::Origin3d::ZERO,
-                        aspect: wgpu::TextureAspect::All,
+    /// Encodes one render pass per view of the batch `first..first + count` (view `i` on
+    /// layer `i − first`), the copy of all layers into the slot's read-back buffer, submits
+    /// them and asks for the buffer's mapping; the receiver hears when it is mapped.
+    fn submit_batch(
+        &self,
+        slot: &Slot,
+        scene: &Scene,
+        first: usize,
+        count: u32,
+        w: u32,
+        h: u32,
+    ) -> (wgpu::SubmissionIndex, MapReceiver) {
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("depth views"),
+            });
+        for layer in 0..count {
+            let view_i = first + layer as usize;
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("depth view"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &slot.color_layers[layer as usize],
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
                     },
-                    wgpu::TexelCopyBufferInfo {
-                        buffer: &slot.readback,
-                        layout: wgpu::TexelCopyBufferLayout {
-                            offset: 0,
-                            bytes_per_row: Some(slot.padded_row),
-                            rows_per_image: Some(h),
-                        },
-                    },
-                    wgpu::Extent3d {
-                        width: w,
-                        height: h,
-                        depth_or_array_layers: count,
-                    },
-                );
-                let submission = self.queue.submit([enc.finish()]);
-                let (tx, rx) = mpsc::channel();
-                let bytes = slot.padded_row as u64 * h as u64 * count as u64;
-                slot.readback
-                    .slice(..bytes)
-                    .map_async(wgpu::MapMode::Read, move |r| {
-                        let _ = tx.send(r);
-                    });
-                next = Some((slot_i, first, count, submission, rx));
-                first += count as usize;
-                k += 1;
-            }
-            if let Some((slot_i, done, count, submission, rx)) = pending.take() {
-                let slot = &state.slots[slot_i];
-                self.wait_map(submission, &rx)?;
-                let bytes = slot.padded_row as u64 * h as u64 * count as u64;
-                {
-                    let data = slot
-                        .readback
-                        .slice(..bytes)
-                        .get_mapped_range()
-                        .map_err(|e| Error::Gpu(format!("read-back mapping: {e}")))?;
-                    let out = &mut frames[done..done + count as usize];
-                    decode(&data, w, h, slot.padded_row, out);
-                }
-                slot.readback.unmap();
-            }
-            pending = next;
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &slot.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, scene.cameras, &[(view_i as u64 * scene.stride) as u32]);
+            pass.set_vertex_buffer(0, scene.vertices.slice(..));
+            pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..scene.n_indices, 0, 0..1);
         }
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("rendering on {}: {e}", self.info.name)));
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &slot.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &slot.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(slot.padded_row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: count,
+            },
+        );
+        let submission = self.queue.submit([enc.finish()]);
+        let (tx, rx) = mpsc::channel();
+        let bytes = slot.padded_row as u64 * h as u64 * count as u64;
+        slot.readback
+            .slice(..bytes)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx.send(r);
+            });
+        (submission, rx)
+    }
+
+    /// Waits for a submitted batch's read-back, decodes its `out.len()` layers into `out`
+    /// and unmaps the buffer for the slot's next batch.
+    fn read_batch(
+        &self,
+        slot: &Slot,
+        submission: wgpu::SubmissionIndex,
+        rx: &MapReceiver,
+        h: u32,
+        out: &mut [DepthFrame],
+    ) -> Result<()> {
+        self.wait_map(submission, rx)?;
+        let bytes = slot.padded_row as u64 * h as u64 * out.len() as u64;
+        {
+            let data = slot
+                .readback
+                .slice(..bytes)
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("read-back mapping: {e}")))?;
+            decode(&data, slot.width, h, slot.padded_row, out);
         }
+        slot.readback.unmap();
         Ok(())
     }
 
-    fn wait_map(
-        &self,
-        submission: wgpu::SubmissionIndex,
-        rx: &mpsc::Receiver<std::result::Result<(), wgpu::BufferAsyncError>>,
-    ) -> Result<()> {
+    fn wait_map(&self, submission: wgpu::SubmissionIndex, rx: &MapReceiver) -> Result<()> {
         self.device
             .poll(wgpu::PollType::Wait {
                 submission_index: Some(submission),
@@ -576,6 +637,20 @@ impl GpuRenderer {
             padded_row,
         }
     }
+}
+
+/// All meshes in one vertex and one index buffer; vertex w carries the object flag
+/// (flat-interpolated into the fragment's low bit).
+fn pack_scene(meshes: &[Mesh]) -> (Vec<[f32; 4]>, Vec<u32>) {
+    let mut vertices: Vec<[f32; 4]> = Vec::new();
+    let mut indices: Vec<u32> = Vec::new();
+    for m in meshes {
+        let base = vertices.len() as u32;
+        let flag = if m.is_object { 1.0 } else { 0.0 };
+        vertices.extend(m.vertices.iter().map(|p| [p[0], p[1], p[2], flag]));
+        indices.extend(m.faces.iter().flatten().map(|&i| base + i));
+    }
+    (vertices, indices)
 }
 
 fn camera_uniform(v: &View, intr: &Intrinsics, near: f64) -> [f32; 20] {

@@ -103,6 +103,7 @@ fn render_view(
     }
 }
 
+/// The instruction sets the per-view function is compiled for, best first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Level {
     Avx512,
@@ -110,6 +111,9 @@ enum Level {
     Base,
 }
 
+/// The crate's one runtime SIMD detection: the best [`Level`] this CPU runs, detected on the
+/// first call and kept (a `OnceLock`); [`render_view`] is the one place that dispatches on it.
+/// Nothing else in depth_render detects CPU features.
 fn level() -> Level {
     static LEVEL: std::sync::OnceLock<Level> = std::sync::OnceLock::new();
     *LEVEL.get_or_init(|| {

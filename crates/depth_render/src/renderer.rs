@@ -88,14 +88,14 @@ impl RenderConfig {
     /// Checks the renderer's own fields (camera layouts are checked when views are made).
     pub fn validate(&self) -> Result<()> {
         if !(self.near_m.is_finite() && self.near_m > 0.0) {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 "near_m",
                 self.near_m,
                 "must be finite and > 0",
             ));
         }
         if self.views_per_submission == 0 {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 "views_per_submission",
                 self.views_per_submission,
                 "must be ≥ 1",

@@ -113,46 +113,46 @@ impl KinectConfig {
         ];
         for (name, v) in nonneg {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::param(name, v, "must be finite and ≥ 0"));
+                return Err(Error::invalid(name, v, "must be finite and ≥ 0"));
             }
         }
         if !self.axial_sigma_z0_m.is_finite() {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 "kinect.axial_sigma_z0_m",
                 self.axial_sigma_z0_m,
                 "must be finite",
             ));
         }
         if !(self.baseline_m.is_finite() && self.baseline_m > 0.0) {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 "kinect.baseline_m",
                 self.baseline_m,
                 "must be finite and > 0",
             ));
         }
         if !(0.0..=1.0).contains(&self.discontinuity_dropout) {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 "kinect.discontinuity_dropout",
                 self.discontinuity_dropout,
                 "must be in [0, 1]",
             ));
         }
         if !(self.grazing_start_deg >= 0.0 && self.grazing_start_deg < self.grazing_full_deg) {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 "kinect.grazing_start_deg",
                 self.grazing_start_deg,
                 "must be ≥ 0 and < kinect.grazing_full_deg",
             ));
         }
         if !(self.grazing_full_deg <= 90.0) {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 "kinect.grazing_full_deg",
                 self.grazing_full_deg,
                 "must be ≤ 90",
             ));
         }
         if !(self.max_range_m > self.min_range_m && self.max_range_m.is_finite()) {
-            return Err(Error::param(
+            return Err(Error::invalid(
                 "kinect.max_range_m",
                 self.max_range_m,
                 "must be finite and > kinect.min_range_m",
