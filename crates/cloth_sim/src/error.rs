@@ -67,4 +67,13 @@ impl Error {
             requirement: requirement.into(),
         }
     }
+
+    /// [`Error::Urdf`] at `path`: the gripper's URDF and its mesh files report through it,
+    /// so that neither `gripper::urdf` nor `gripper::mesh` imports the other for it.
+    pub(crate) fn urdf(path: &std::path::Path, message: impl Into<String>) -> Self {
+        Error::Urdf {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
 }

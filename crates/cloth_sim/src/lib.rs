@@ -21,6 +21,7 @@
 //! Module layout (one idea each):
 //! - [`garment`]: panels, templates, meshing, stitching, grasp point labels, geometry tables,
 //!   mesh checks (`garment::topology`), OBJ + labels import/export (`garment::io`).
+//! - [`category`]: the garment categories, beneath `garment` and `material` (both use them).
 //! - [`material`]: per-material compliance and areal density presets.
 //! - [`sim`]: the drape to rest — configuration, [`Simulation`] and its parts (start, pick-up,
 //!   rest test), the XPBD step (one file per constraint family), self-collision, the rest
@@ -32,6 +33,7 @@
 //! - [`error`]: the crate's one error type.
 //! - `testing` (feature `testing`): generated cloths for tests and benches.
 
+pub mod category;
 pub mod error;
 pub mod garment;
 pub mod gripper;

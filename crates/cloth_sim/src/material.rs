@@ -25,8 +25,8 @@
 //! grasp point, stays below 3 % on average — the spec's realism bound — because real knits
 //! would stretch more than the XPBD mesh can represent without wrinkling artefacts.
 
+use crate::category::Category;
 use crate::error::{Error, Result};
-use crate::garment::Category;
 use serde::{Deserialize, Serialize};
 
 /// Per-material parameters of the XPBD drape.

@@ -28,20 +28,12 @@ pub mod templates;
 pub mod topology;
 mod triangulate;
 
+// `Category` lives below both `garment` and `material` (the material presets are per
+// category), so that neither imports the other for it; its public path stays here.
+pub use crate::category::Category;
 use crate::error::{Error, Result};
 use crate::material::{Material, preset_for};
 use serde::{Deserialize, Serialize};
-
-/// Garment category (the first layer's classes).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Category {
-    Sweater,
-    Jeans,
-    Shorts,
-    Tshirt,
-    Towel,
-}
 
 /// Garment size; scales the template's proportions ([`templates::grading`]).
 #[derive(
@@ -96,35 +88,6 @@ pub struct Garment {
     pub labels: Vec<GraspLabel>,
     pub material: Material,
     pub geometry: GeometryTable,
-}
-
-impl Category {
-    pub const ALL: [Category; 5] = [
-        Category::Sweater,
-        Category::Jeans,
-        Category::Shorts,
-        Category::Tshirt,
-        Category::Towel,
-    ];
-
-    /// Lower-case name, as in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Category::Sweater => "sweater",
-            Category::Jeans => "jeans",
-            Category::Shorts => "shorts",
-            Category::Tshirt => "tshirt",
-            Category::Towel => "towel",
-        }
-    }
-
-    /// Parses a category name (`t-shirt` is accepted for `tshirt`).
-    pub fn from_name(name: &str) -> Option<Category> {
-        let n = name.to_ascii_lowercase();
-        Category::ALL
-            .into_iter()
-            .find(|c| c.name() == n || (n == "t-shirt" && *c == Category::Tshirt))
-    }
 }
 
 impl Size {

@@ -1,7 +1,6 @@
 //! The gripper's meshes: mesh files of URDF geometry (OBJ through the crate's one reader,
 //! [`crate::obj`]; STL, binary or ASCII) and the tessellation of the primitives.
 
-use super::urdf::urdf_err;
 use crate::error::{Error, Result};
 use std::path::Path;
 
@@ -112,7 +111,7 @@ pub(super) fn read(path: &Path) -> Result<Mesh> {
     match ext.as_str() {
         "obj" => crate::obj::parse(&String::from_utf8_lossy(&bytes), path),
         "stl" => read_stl(path, &bytes),
-        _ => Err(urdf_err(
+        _ => Err(Error::urdf(
             path,
             format!("unsupported mesh format {ext:?} (use .obj or .stl)"),
         )),
@@ -151,7 +150,7 @@ fn read_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
             if it.next() == Some("vertex") {
                 let c: Vec<f64> = it.filter_map(|t| t.parse().ok()).collect();
                 if c.len() != 3 {
-                    return Err(urdf_err(path, "ASCII STL vertex needs 3 numbers"));
+                    return Err(Error::urdf(path, "ASCII STL vertex needs 3 numbers"));
                 }
                 cur.push(vs.len() as u32);
                 vs.push([c[0], c[1], c[2]]);
@@ -163,7 +162,7 @@ fn read_stl(path: &Path, bytes: &[u8]) -> Result<Mesh> {
         }
     }
     if vs.iter().flatten().any(|x| !x.is_finite()) {
-        return Err(urdf_err(path, "STL has non-finite coordinates"));
+        return Err(Error::urdf(path, "STL has non-finite coordinates"));
     }
     Ok((vs, fs))
 }

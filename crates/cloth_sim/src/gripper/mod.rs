@@ -155,7 +155,7 @@ impl Gripper {
             source,
         })?;
         let robot =
-            urdf_rs::read_from_string(&text).map_err(|e| urdf::urdf_err(path, e.to_string()))?;
+            urdf_rs::read_from_string(&text).map_err(|e| Error::urdf(path, e.to_string()))?;
         let dir = path.parent().map(Path::to_path_buf);
         urdf::from_robot(&robot, tool_link, path, dir.as_deref(), package_root)
     }

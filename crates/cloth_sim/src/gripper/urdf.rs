@@ -11,13 +11,6 @@ use parry3d::shape::SharedShape;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-pub(super) fn urdf_err(path: &Path, message: impl Into<String>) -> Error {
-    Error::Urdf {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
-}
-
 fn pose_of(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;
@@ -36,11 +29,11 @@ pub(super) fn from_robot(
     package_root: Option<&Path>,
 ) -> Result<Gripper> {
     if robot.links.is_empty() {
-        return Err(urdf_err(path, "robot has no links"));
+        return Err(Error::urdf(path, "robot has no links"));
     }
     let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
     if !names.contains(&tool_link) {
-        return Err(urdf_err(
+        return Err(Error::urdf(
             path,
             format!(
                 "tool link {tool_link:?} not found (links: {})",
@@ -54,14 +47,17 @@ pub(super) fn from_robot(
         let (p, c) = (j.parent.link.as_str(), j.child.link.as_str());
         for l in [p, c] {
             if !names.contains(&l) {
-                return Err(urdf_err(
+                return Err(Error::urdf(
                     path,
                     format!("joint {:?} names unknown link {l:?}", j.name),
                 ));
             }
         }
         if parent_of.insert(c, (p, pose_of(&j.origin))).is_some() {
-            return Err(urdf_err(path, format!("link {c:?} has two parent joints")));
+            return Err(Error::urdf(
+                path,
+                format!("link {c:?} has two parent joints"),
+            ));
         }
     }
     let root_from = |link: &str| -> Result<Isometry3<f64>> {
@@ -76,7 +72,7 @@ pub(super) fn from_robot(
                 }
             }
         }
-        Err(urdf_err(
+        Err(Error::urdf(
             path,
             format!("kinematic loop through link {link:?}"),
         ))
@@ -99,7 +95,7 @@ pub(super) fn from_robot(
             r = p;
         }
         if r != tool_root {
-            return Err(urdf_err(
+            return Err(Error::urdf(
                 path,
                 format!("link {:?} is not connected to the tool link", link.name),
             ));
@@ -154,7 +150,7 @@ fn resolve_mesh_path(
 ) -> Result<PathBuf> {
     let tried: Vec<PathBuf> = if let Some(rest) = uri.strip_prefix("package://") {
         let Some(root) = package_root else {
-            return Err(urdf_err(
+            return Err(Error::urdf(
                 urdf_path,
                 format!("mesh {uri:?} uses package:// but no package root was given"),
             ));
@@ -179,7 +175,7 @@ fn resolve_mesh_path(
     };
     tried.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
         let list: Vec<String> = tried.iter().map(|p| p.display().to_string()).collect();
-        urdf_err(
+        Error::urdf(
             urdf_path,
             format!("mesh {uri:?} not found (tried {})", list.join(", ")),
         )
@@ -197,7 +193,7 @@ impl Geometry {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
             } else {
-                Err(urdf_err(
+                Err(Error::urdf(
                     urdf_path,
                     format!("{what} = {v} must be positive"),
                 ))
@@ -230,7 +226,7 @@ impl Geometry {
                     }
                 }
                 if vs.len() < 4 || fs.is_empty() {
-                    return Err(urdf_err(
+                    return Err(Error::urdf(
                         &file,
                         "mesh has fewer than 4 vertices or no faces",
                     ));
@@ -265,7 +261,7 @@ impl Geometry {
                     .map(|v| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32))
                     .collect();
                 let hull = SharedShape::convex_hull(&pts).ok_or_else(|| {
-                    urdf_err(path, "collision mesh is degenerate (no convex hull)")
+                    Error::urdf(path, "collision mesh is degenerate (no convex hull)")
                 })?;
                 (hull, id)
             }
