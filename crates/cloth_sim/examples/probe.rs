@@ -1,54 +1,119 @@
-//! Quick look at a drape of a generated cloth: `cargo run --release --example probe -- KIND W H EDGE LABEL SUBSTEPS SELFCOLL`.
+//! Quick look at a drape of a generated cloth:
+//! `cargo run --release -p cloth_sim --example probe -- KIND W H EDGE LABEL SUBSTEPS SELFCOLL [OUT.obj]`
+//! (`--help` prints the usage line).
+//!
+//! KIND is a template (`sweater`, `jeans`, `shorts`, `tshirt`, `towel`: W and H unused), `pillow`
+//! (a W × H pillowcase) or anything else (a W × H square grid held by a corner or its centre);
+//! EDGE is the edge length (m), SELFCOLL > 0 turns self-collision on. The draped mesh is
+//! written to OUT.obj (default `out/probe.obj`, its folder created).
 //!
 //! Environment knobs, for experiments: GC, TE (gripper collision, tethers: 0 = off), EE (1:
 //! every edge in edge–edge pairs), DT,
 //! MAXSTEPS, TRAVEL (max step travel), FLAT, JAW; material DAMP, SL (strain limit), FRIC, STR
 //! (stretch compliance), RHO (density), BEND (bend compliance); EVERY (progress period, steps),
-//! ENERGY (record energies), ONCE (skip the second run that finds the fastest vertices).
+//! ENERGY (record energies), ONCE (skip the second run that finds the fastest vertices, and
+//! everything after it: the OBJ is not written then).
+//!
 //! Prints the drape statistics, the stretch / flat-bend / fold-bend energy split at the end,
 //! the vertices that moved most over the last step and the most strained edges.
+//!
+//! The energies are XPBD's constraint potentials, `E = ½ C² / α` per constraint with `C` the
+//! constraint value (stretch: `|x_j − x_i| − L`; bend: the dihedral angle's change from rest,
+//! wrapped to (−π, π]) and `α` its compliance; a hinge counts as "flat" when its rest angle
+//! is under 0.05 rad and as a fold (a seam's crease) otherwise.
+use cloth_sim::Garment;
 use cloth_sim::gripper::Gripper;
 use cloth_sim::material::Material;
-use cloth_sim::sim::{self, DrapeConfig, metrics};
+use cloth_sim::sim::{self, Drape, DrapeConfig, metrics};
 use cloth_sim::testing as fixtures;
+use std::path::PathBuf;
 
-fn main() {
+const USAGE: &str =
+    "usage: probe KIND W H EDGE LABEL SUBSTEPS SELFCOLL [OUT.obj]   (default OUT: out/probe.obj)";
+
+/// The command line: the cloth, the hold, the solver switches and where the drape goes.
+struct Args {
+    kind: String,
+    width: f64,
+    height: f64,
+    edge: f64,
+    label: u32,
+    substeps: usize,
+    self_collision: bool,
+    out: PathBuf,
+}
+
+/// Parses the command line, or prints the usage line and exits (status 0 for `--help`, 2
+/// for a malformed line).
+fn parse_args() -> Args {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let a: Vec<f64> = args[1..].iter().map(|s| s.parse().unwrap()).collect();
-    let (w, h, e, label) = (a[0], a[1], a[2], a[3] as u32);
-    let g = if args[0] == "sweater"
-        || args[0] == "jeans"
-        || args[0] == "shorts"
-        || args[0] == "tshirt"
-        || args[0] == "towel"
-    {
-        cloth_sim::garment::template(&args[0], cloth_sim::Size::M, e as f32).unwrap()
-    } else if args[0] == "pillow" {
-        fixtures::pillowcase_garment(w, h, e, 0.006, Material::knit())
-    } else {
-        let nx = (w / e).round() as usize + 1;
-        let ny = (h / e).round() as usize + 1;
-        let (v, f) = fixtures::grid(w, h, nx, ny);
-        let corner = (ny * nx - 1) as u32;
-        fixtures::garment(
-            "sq",
-            cloth_sim::Category::Towel,
-            v,
-            f,
-            &[corner, (nx / 2 + nx * (ny / 2)) as u32],
-            Material::knit(),
-        )
+    if args.iter().any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        std::process::exit(0);
+    }
+    if !(7..=8).contains(&args.len()) {
+        eprintln!("{USAGE}");
+        std::process::exit(2);
+    }
+    let num = |i: usize| -> f64 {
+        args[i].parse().unwrap_or_else(|_| {
+            eprintln!("argument {i} ({:?}) is not a number\n{USAGE}", args[i]);
+            std::process::exit(2)
+        })
     };
-    println!(
-        "rest selfint {}",
-        metrics::count_self_intersections(&g.vertices, &g.faces)
-    );
+    Args {
+        kind: args[0].clone(),
+        width: num(1),
+        height: num(2),
+        edge: num(3),
+        label: num(4) as u32,
+        substeps: num(5) as usize,
+        self_collision: num(6) > 0.0,
+        out: args
+            .get(7)
+            .map_or_else(|| PathBuf::from("out/probe.obj"), PathBuf::from),
+    }
+}
+
+/// An experiment knob from the environment (unset or unparsable: `None`).
+fn env(k: &str) -> Option<f64> {
+    std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok())
+}
+
+/// The cloth to drape: a template, a pillowcase or a square grid (held by a corner, label 1,
+/// or its centre, label 2).
+fn build_cloth(a: &Args) -> Garment {
+    let (w, h, e) = (a.width, a.height, a.edge);
+    match a.kind.as_str() {
+        "sweater" | "jeans" | "shorts" | "tshirt" | "towel" => {
+            cloth_sim::garment::template(&a.kind, cloth_sim::Size::M, e as f32).unwrap()
+        }
+        "pillow" => fixtures::pillowcase_garment(w, h, e, 0.006, Material::knit()),
+        _ => {
+            let nx = (w / e).round() as usize + 1;
+            let ny = (h / e).round() as usize + 1;
+            let (v, f) = fixtures::grid(w, h, nx, ny);
+            let corner = (ny * nx - 1) as u32;
+            fixtures::garment(
+                "sq",
+                cloth_sim::Category::Towel,
+                v,
+                f,
+                &[corner, (nx / 2 + nx * (ny / 2)) as u32],
+                Material::knit(),
+            )
+        }
+    }
+}
+
+/// The solver configuration: the command line's substeps and self-collision, then the
+/// environment's knobs.
+fn drape_config(a: &Args) -> DrapeConfig {
     let mut cfg = DrapeConfig {
-        substeps: a[4] as usize,
-        self_collision: a[5] > 0.0,
+        substeps: a.substeps,
+        self_collision: a.self_collision,
         ..DrapeConfig::default()
     };
-    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
     if let Some(v) = env("GC") {
         cfg.gripper_collision = v > 0.0;
     }
@@ -73,7 +138,11 @@ fn main() {
     {
         cfg.initial = sim::InitialState::Flat;
     }
-    let mut g = g;
+    cfg
+}
+
+/// The environment's material knobs, over the cloth's own material.
+fn override_material(g: &mut Garment) {
     if let Some(v) = env("DAMP") {
         g.material.damping = v;
     }
@@ -92,11 +161,11 @@ fn main() {
     if let Some(v) = env("BEND") {
         g.material.bend_compliance = v;
     }
-    let mut grip = Gripper::default_two_finger();
-    if let Some(v) = env("JAW") {
-        grip = grip.with_jaw_depth(v).unwrap();
-    }
-    let d = sim::drape_with_progress(&g, label, &grip, &cfg, |s| {
+}
+
+/// The drape, with a progress line every EVERY steps (default 60) on stderr.
+fn drape_with_progress(g: &Garment, a: &Args, grip: &Gripper, cfg: &DrapeConfig) -> Drape {
+    sim::drape_with_progress(g, a.label, grip, cfg, |s| {
         if s.step
             % std::env::var("EVERY")
                 .ok()
@@ -113,7 +182,11 @@ fn main() {
             )
         }
     })
-    .unwrap();
+    .unwrap()
+}
+
+/// One line of drape statistics.
+fn print_stats(g: &Garment, d: &Drape) {
     let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
     let si = metrics::count_self_intersections(&d.vertices, &d.faces);
     println!(
@@ -128,81 +201,81 @@ fn main() {
         si,
         d.held.len()
     );
-    {
-        use cloth_sim::sim::rest_shape::{RestShape, dihedral, v3, wrap_angle};
-        let topo = RestShape::new(&g.vertices, &g.faces, &g.material).unwrap();
-        let x: Vec<glam::DVec3> = d.vertices.iter().map(|&p| v3(p)).collect();
-        let mut es = 0.0;
-        for (k, e) in topo.edges.iter().enumerate() {
-            let c = (x[e[1] as usize] - x[e[0] as usize]).length() - topo.edge_rest[k];
-            es += 0.5 * c * c / topo.edge_compliance[k];
-        }
-        let mut hb: Vec<(f64, usize, f64, f64)> = Vec::new();
-        let (mut ef, mut efold) = (0.0, 0.0);
-        for (k, h) in topo.hinges.iter().enumerate() {
-            if let Some((t, _)) = dihedral(h.map(|i| x[i as usize])) {
-                let c = wrap_angle(t - topo.hinge_rest[k]);
-                let e = 0.5 * c * c / topo.hinge_compliance[k];
-                if topo.hinge_rest[k].abs() < 0.05 {
-                    ef += e
-                } else {
-                    efold += e
-                }
-                hb.push((e, k, topo.hinge_rest[k], t));
+}
+
+/// The elastic energy at the end split into stretch, flat bending and fold bending (the
+/// module header's `½ C² / α`), and the 12 hinges holding the most of it.
+fn print_energy_split(g: &Garment, d: &Drape) {
+    use cloth_sim::sim::rest_shape::{RestShape, dihedral, v3, wrap_angle};
+    let topo = RestShape::new(&g.vertices, &g.faces, &g.material).unwrap();
+    let x: Vec<glam::DVec3> = d.vertices.iter().map(|&p| v3(p)).collect();
+    let mut es = 0.0;
+    for (k, e) in topo.edges.iter().enumerate() {
+        let c = (x[e[1] as usize] - x[e[0] as usize]).length() - topo.edge_rest[k];
+        es += 0.5 * c * c / topo.edge_compliance[k];
+    }
+    let mut hb: Vec<(f64, usize, f64, f64)> = Vec::new();
+    let (mut ef, mut efold) = (0.0, 0.0);
+    for (k, h) in topo.hinges.iter().enumerate() {
+        if let Some((t, _)) = dihedral(h.map(|i| x[i as usize])) {
+            let c = wrap_angle(t - topo.hinge_rest[k]);
+            let e = 0.5 * c * c / topo.hinge_compliance[k];
+            if topo.hinge_rest[k].abs() < 0.05 {
+                ef += e
+            } else {
+                efold += e
             }
-        }
-        hb.sort_by(|a, b| b.0.total_cmp(&a.0));
-        println!("E stretch {es:.4} flat-bend {ef:.4} fold-bend {efold:.4}");
-        for (e, k, r, t) in hb.iter().take(12) {
-            let h = topo.hinges[*k];
-            println!(
-                "  hinge {k} {:?} E {e:.4} rest {r:.3} now {t:.3} at {:?} restpos {:?}",
-                h, d.vertices[h[0] as usize], g.vertices[h[0] as usize]
-            );
+            hb.push((e, k, topo.hinge_rest[k], t));
         }
     }
-    if std::env::var("ONCE").is_ok() {
-        return;
+    hb.sort_by(|a, b| b.0.total_cmp(&a.0));
+    println!("E stretch {es:.4} flat-bend {ef:.4} fold-bend {efold:.4}");
+    for (e, k, r, t) in hb.iter().take(12) {
+        let h = topo.hinges[*k];
+        println!(
+            "  hinge {k} {:?} E {e:.4} rest {r:.3} now {t:.3} at {:?} restpos {:?}",
+            h, d.vertices[h[0] as usize], g.vertices[h[0] as usize]
+        );
     }
-    let mut c2 = cfg.clone();
-    c2.max_steps = d.stats.steps - 1;
-    let d2 = sim::drape(&g, label, &grip, &c2).unwrap();
-    let mut best = (0.0f32, 0usize);
-    for i in 0..d.vertices.len() {
-        let dd: f32 = (0..3)
+}
+
+/// The vertices that still moved over the last step: the drape is run again one step
+/// shorter (`d2`) and compared with `d` vertex by vertex — the places that keep the drape
+/// from resting.
+fn print_fastest_vertices(g: &Garment, d: &Drape, d2: &Drape) {
+    let moved = |i: usize| -> f32 {
+        (0..3)
             .map(|k| (d.vertices[i][k] - d2.vertices[i][k]).powi(2))
             .sum::<f32>()
-            .sqrt();
+            .sqrt()
+    };
+    let mut best = (0.0f32, 0usize);
+    for i in 0..d.vertices.len() {
+        let dd = moved(i);
         if dd > best.0 {
             best = (dd, i);
         }
     }
-    {
-        let mut fast: Vec<(f32, usize)> = (0..d.vertices.len())
-            .map(|i| {
-                (
-                    (0..3)
-                        .map(|k| (d.vertices[i][k] - d2.vertices[i][k]).powi(2))
-                        .sum::<f32>()
-                        .sqrt(),
-                    i,
-                )
-            })
-            .filter(|p| p.0 > 0.002)
-            .collect();
-        fast.sort_by(|a, b| b.0.total_cmp(&a.0));
-        println!("{} vertices moved > 2 mm in the last step", fast.len());
-        for (dd, i) in fast.iter().take(40) {
-            println!(
-                "  v {i} {dd:.4} rest {:?} now {:?}",
-                g.vertices[*i], d.vertices[*i]
-            );
-        }
+    let mut fast: Vec<(f32, usize)> = (0..d.vertices.len())
+        .map(|i| (moved(i), i))
+        .filter(|p| p.0 > 0.002)
+        .collect();
+    fast.sort_by(|a, b| b.0.total_cmp(&a.0));
+    println!("{} vertices moved > 2 mm in the last step", fast.len());
+    for (dd, i) in fast.iter().take(40) {
+        println!(
+            "  v {i} {dd:.4} rest {:?} now {:?}",
+            g.vertices[*i], d.vertices[*i]
+        );
     }
     println!(
         "fastest vertex {} moved {:.5} at {:?} rest {:?}",
         best.1, best.0, d.vertices[best.1], g.vertices[best.1]
     );
+}
+
+/// The 5 most strained edges (`length / rest length − 1`, every face's three edges).
+fn print_most_strained_edges(g: &Garment, d: &Drape) {
     let mut es: Vec<(f64, [u32; 2])> = Vec::new();
     for f in &d.faces {
         for k in 0..3 {
@@ -224,6 +297,11 @@ fn main() {
             d.held.contains(&e[0]) || d.held.contains(&e[1])
         );
     }
+}
+
+/// The non-local self-intersections (layers through layers), the first 8 pairs, and
+/// parry's distance between the first pair's triangles as a cross-check.
+fn print_self_intersections(g: &Garment, d: &Drape) {
     println!(
         "nonlocal {}",
         metrics::nonlocal_self_intersections(&d.vertices, &d.faces).len()
@@ -258,5 +336,41 @@ fn main() {
         );
         println!("A {:?}\nB {:?}", ta, tb);
     }
-    d.write_obj(std::path::Path::new("/tmp/probe.obj")).unwrap();
+}
+
+/// The draped mesh as OBJ, its folder created first.
+fn write_drape(d: &Drape, out: &std::path::Path) {
+    if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).unwrap();
+    }
+    d.write_obj(out).unwrap();
+    eprintln!("wrote {}", out.display());
+}
+
+fn main() {
+    let a = parse_args();
+    let mut g = build_cloth(&a);
+    println!(
+        "rest selfint {}",
+        metrics::count_self_intersections(&g.vertices, &g.faces)
+    );
+    let cfg = drape_config(&a);
+    override_material(&mut g);
+    let mut grip = Gripper::default_two_finger();
+    if let Some(v) = env("JAW") {
+        grip = grip.with_jaw_depth(v).unwrap();
+    }
+    let d = drape_with_progress(&g, &a, &grip, &cfg);
+    print_stats(&g, &d);
+    print_energy_split(&g, &d);
+    if std::env::var("ONCE").is_ok() {
+        return;
+    }
+    let mut c2 = cfg.clone();
+    c2.max_steps = d.stats.steps - 1;
+    let d2 = sim::drape(&g, a.label, &grip, &c2).unwrap();
+    print_fastest_vertices(&g, &d, &d2);
+    print_most_strained_edges(&g, &d);
+    print_self_intersections(&g, &d);
+    write_drape(&d, &a.out);
 }

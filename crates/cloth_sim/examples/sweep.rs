@@ -10,14 +10,8 @@ fn env<T: std::str::FromStr>(name: &str) -> Option<T> {
     std::env::var(name).ok().and_then(|v| v.parse().ok())
 }
 
-fn main() {
-    let a: Vec<String> = std::env::args().skip(1).collect();
-    if a.len() < 2 {
-        eprintln!("usage: sweep GARMENT EDGE_M [LABEL,LABEL,…]");
-        std::process::exit(2);
-    }
-    let edge: f32 = a[1].parse().expect("edge length in metres");
-    let mut g = cloth_sim::garment::template(&a[0], cloth_sim::Size::M, edge).expect("template");
+/// The template's material with the environment's knobs over it.
+fn override_material(g: &mut cloth_sim::Garment) {
     // BEND=compliance (1/(N·m)): the material's bending compliance, for experiments.
     if let Some(b) = env::<f64>("BEND") {
         g.material.bend_compliance = b;
@@ -30,10 +24,10 @@ fn main() {
     if let Some(f) = env::<f64>("FRIC") {
         g.material.friction = f;
     }
-    let labels: Vec<u32> = match a.get(2) {
-        Some(l) => l.split(',').map(|s| s.parse().expect("label id")).collect(),
-        None => g.labels.iter().map(|l| l.id).collect(),
-    };
+}
+
+/// The gripper: the default two-finger one, or the environment's.
+fn gripper_from_env() -> Gripper {
     // URDF=path: another gripper (tool link `tool0`), for experiments.
     let mut grip = match std::env::var("URDF") {
         Ok(p) => Gripper::from_urdf(std::path::Path::new(&p), "tool0", None).expect("gripper"),
@@ -43,6 +37,11 @@ fn main() {
     if let Some(j) = env::<f64>("JAW") {
         grip = grip.with_jaw_depth(j).expect("jaw depth");
     }
+    grip
+}
+
+/// The solver's defaults with the environment's knobs over them.
+fn drape_config_from_env() -> DrapeConfig {
     let mut cfg = DrapeConfig::default();
     // REST_STEPS=n: the rest window, for experiments.
     if let Some(r) = env("REST_STEPS") {
@@ -75,10 +74,89 @@ fn main() {
     if std::env::var("GC").is_ok_and(|v| v == "0") {
         cfg.gripper_collision = false;
     }
+    cfg
+}
+
+/// The sweep's running totals, for the summary line.
+#[derive(Default)]
+struct Totals {
+    at_rest: usize,
+    cpu: f64,
+    worst_strain: f64,
+    with_isect: usize,
+}
+
+/// One drape's line of statistics; adds it to the totals.
+fn report_drape(l: u32, d: &sim::Drape, g: &cloth_sim::Garment, grip: &Gripper, t: &mut Totals) {
+    let si = metrics::count_self_intersections(&d.vertices, &d.faces);
+    // Layers through layers (metrics::nonlocal_self_intersections: crease grazing at the
+    // seams left out); those within 6 cm of the hold are in the jaws.
+    let pairs = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
+    // Intersections within 6 cm of the hold (the jaws) are told apart from the rest.
+    let nonlocal = pairs.len();
+    // …and those above the hold (cloth that stood above the grasp point and fell over the
+    // gripper).
+    let above = pairs
+        .iter()
+        .filter(|&&(a, b)| {
+            [a, b].iter().all(|&t| {
+                d.faces[t as usize]
+                    .iter()
+                    .all(|&v| d.vertices[v as usize][2] > 0.0)
+            })
+        })
+        .count();
+    let near = pairs
+        .iter()
+        .filter(|&&(a, b)| {
+            [a, b].iter().any(|&t| {
+                d.faces[t as usize].iter().any(|&v| {
+                    let p = d.vertices[v as usize];
+                    (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() < 0.06
+                })
+            })
+        })
+        .count();
+    // Cloth inside the gripper's fingers (mm).
+    let sunk = grip.penetration(&d.vertices, d.tool_pose()) * 1e3;
+    let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
+    println!(
+        "label {l:3} steps {:4} joined {:>4} rest {:5} wall {:6.2}s strain max {:.3} mean {:.4} com_xy {:.1} mm selfint {si}, non-local {nonlocal} ({near} at the jaws, {above} above the hold) in fingers {sunk:.2} mm",
+        d.stats.steps,
+        d.stats
+            .gripper_joined_step
+            .map_or("-".to_string(), |k| k.to_string()),
+        d.stats.rest_reached,
+        d.stats.wall_seconds,
+        d.stats.max_strain,
+        d.stats.mean_strain,
+        1e3 * com[0].hypot(com[1]),
+    );
+    t.at_rest += d.stats.rest_reached as usize;
+    t.cpu += d.stats.wall_seconds;
+    t.worst_strain = t.worst_strain.max(d.stats.max_strain);
+    t.with_isect += (!pairs.is_empty()) as usize;
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().skip(1).collect();
+    if a.len() < 2 {
+        eprintln!("usage: sweep GARMENT EDGE_M [LABEL,LABEL,…]");
+        std::process::exit(2);
+    }
+    let edge: f32 = a[1].parse().expect("edge length in metres");
+    let mut g = cloth_sim::garment::template(&a[0], cloth_sim::Size::M, edge).expect("template");
+    override_material(&mut g);
+    let labels: Vec<u32> = match a.get(2) {
+        Some(l) => l.split(',').map(|s| s.parse().expect("label id")).collect(),
+        None => g.labels.iter().map(|l| l.id).collect(),
+    };
+    let grip = gripper_from_env();
+    let cfg = drape_config_from_env();
     let t = std::time::Instant::now();
     let drapes = sim::drape_labels(&g, &labels, &grip, &cfg);
     let wall = t.elapsed().as_secs_f64();
-    let (mut at_rest, mut cpu, mut worst_strain, mut with_isect) = (0, 0.0, 0.0f64, 0);
+    let mut totals = Totals::default();
     for (l, d) in labels.iter().zip(drapes) {
         let d = d.expect("drape");
         // OUT=dir: also write each draped mesh as OBJ.
@@ -86,55 +164,14 @@ fn main() {
             let path = std::path::Path::new(&dir).join(format!("{}_{l:03}.obj", a[0]));
             d.write_obj(&path).expect("write OBJ");
         }
-        let si = metrics::count_self_intersections(&d.vertices, &d.faces);
-        // Layers through layers (metrics::nonlocal_self_intersections: crease grazing at the
-        // seams left out); those within 6 cm of the hold are in the jaws.
-        let pairs = metrics::nonlocal_self_intersections(&d.vertices, &d.faces);
-        // Intersections within 6 cm of the hold (the jaws) are told apart from the rest.
-        let nonlocal = pairs.len();
-        // …and those above the hold (cloth that stood above the grasp point and fell over the
-        // gripper).
-        let above = pairs
-            .iter()
-            .filter(|&&(a, b)| {
-                [a, b].iter().all(|&t| {
-                    d.faces[t as usize]
-                        .iter()
-                        .all(|&v| d.vertices[v as usize][2] > 0.0)
-                })
-            })
-            .count();
-        let near = pairs
-            .iter()
-            .filter(|&&(a, b)| {
-                [a, b].iter().any(|&t| {
-                    d.faces[t as usize].iter().any(|&v| {
-                        let p = d.vertices[v as usize];
-                        (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() < 0.06
-                    })
-                })
-            })
-            .count();
-        // Cloth inside the gripper's fingers (mm).
-        let sunk = grip.penetration(&d.vertices, d.tool_pose()) * 1e3;
-        let com = metrics::center_of_mass(&d.vertices, &d.faces, &g.vertices);
-        println!(
-            "label {l:3} steps {:4} joined {:>4} rest {:5} wall {:6.2}s strain max {:.3} mean {:.4} com_xy {:.1} mm selfint {si}, non-local {nonlocal} ({near} at the jaws, {above} above the hold) in fingers {sunk:.2} mm",
-            d.stats.steps,
-            d.stats
-                .gripper_joined_step
-                .map_or("-".to_string(), |k| k.to_string()),
-            d.stats.rest_reached,
-            d.stats.wall_seconds,
-            d.stats.max_strain,
-            d.stats.mean_strain,
-            1e3 * com[0].hypot(com[1]),
-        );
-        at_rest += d.stats.rest_reached as usize;
-        cpu += d.stats.wall_seconds;
-        worst_strain = worst_strain.max(d.stats.max_strain);
-        with_isect += (!pairs.is_empty()) as usize;
+        report_drape(*l, &d, &g, &grip, &mut totals);
     }
+    let Totals {
+        at_rest,
+        cpu,
+        worst_strain,
+        with_isect,
+    } = totals;
     println!(
         "{} {} labels: {at_rest} at rest, {with_isect} with non-local self-intersections, worst strain {worst_strain:.3}, \
          {cpu:.1} s of drape time, {wall:.1} s wall",

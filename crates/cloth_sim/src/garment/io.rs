@@ -302,17 +302,83 @@ const TOP_FIELDS: [&str; 8] = [
 ];
 
 /// Parses and checks a labels file (everything but the mesh-dependent checks).
+///
+/// Phases, in the order their errors are reported: the top level (a JSON object of known
+/// fields, this format and version), then each top-level field, then every label, then the
+/// label ids (1..=n without gaps).
 fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
-    let err = |field: &str, message: String| Error::Labels {
-        path: path.to_path_buf(),
-        field: field.to_string(),
-        message,
-    };
+    let err = |field: &str, message: String| labels_err(path, field, message);
     let root: Value =
         serde_json::from_str(json).map_err(|e| err("(file)", format!("not valid JSON: {e}")))?;
     let obj = root
         .as_object()
         .ok_or_else(|| err("(file)", "the top level must be a JSON object".into()))?;
+    check_top_level(obj, path)?;
+    let name = match obj.get("name") {
+        None => None,
+        Some(Value::String(s)) if !s.is_empty() => Some(s.clone()),
+        Some(v) => return Err(err("name", format!("{v} must be a non-empty string"))),
+    };
+    let category = parse_category(obj.get("category"), path)?;
+    let size = match obj.get("size") {
+        None => Size::M,
+        Some(Value::String(s)) => Size::from_name(s)
+            .ok_or_else(|| err("size", format!("unknown size {s:?} (XS, S, M, L or XL)")))?,
+        Some(v) => return Err(err("size", format!("{v} must be \"S\", \"M\" or \"L\""))),
+    };
+    let scale = match obj.get("units").map(|u| u.as_str()) {
+        None | Some(Some("m")) => 1.0,
+        Some(Some("cm")) => 0.01,
+        Some(Some("mm")) => 0.001,
+        Some(_) => {
+            return Err(err(
+                "units",
+                format!("{} must be \"m\", \"cm\" or \"mm\"", obj["units"]),
+            ));
+        }
+    };
+    let material = parse_material(obj.get("material"), path)?;
+    let entries = match obj.get("labels") {
+        Some(Value::Object(m)) => m,
+        Some(v) => {
+            return Err(err(
+                "labels",
+                format!("must be an object mapping label ids to labels, not {v}"),
+            ));
+        }
+        None => return Err(err("labels", "missing".into())),
+    };
+    if entries.is_empty() {
+        return Err(err("labels", "no grasp point labels".into()));
+    }
+    let mut labels = entries
+        .iter()
+        .map(|(key, v)| parse_label(key, v, scale, path))
+        .collect::<Result<Vec<_>>>()?;
+    labels.sort_by_key(|l| l.0);
+    check_label_ids(&labels, path)?;
+    Ok(LabelsSpec {
+        name,
+        category,
+        size,
+        scale,
+        material,
+        labels,
+    })
+}
+
+/// [`Error::Labels`] of the labels file at `path`, at `field`.
+fn labels_err(path: &Path, field: &str, message: String) -> Error {
+    Error::Labels {
+        path: path.to_path_buf(),
+        field: field.to_string(),
+        message,
+    }
+}
+
+/// The top level: only known fields, and `format` and `version` (optional) this file's.
+fn check_top_level(obj: &serde_json::Map<String, Value>, path: &Path) -> Result<()> {
+    let err = |field: &str, message: String| labels_err(path, field, message);
     for k in obj.keys() {
         if !TOP_FIELDS.contains(&k.as_str()) {
             return Err(err(
@@ -334,136 +400,104 @@ fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
             format!("{v} is not supported (this is version {VERSION})"),
         ));
     }
-    let name = match obj.get("name") {
-        None => None,
-        Some(Value::String(s)) if !s.is_empty() => Some(s.clone()),
-        Some(v) => return Err(err("name", format!("{v} must be a non-empty string"))),
-    };
+    Ok(())
+}
+
+/// The required `category`: one of the category names.
+fn parse_category(v: Option<&Value>, path: &Path) -> Result<Category> {
+    let err = |message: String| labels_err(path, "category", message);
     let known = Category::ALL
         .iter()
         .map(|c| c.name())
         .collect::<Vec<_>>()
         .join(", ");
-    let category = match obj.get("category") {
-        None => return Err(err("category", format!("missing (one of: {known})"))),
-        Some(Value::String(s)) => Category::from_name(s).ok_or_else(|| {
-            err(
-                "category",
-                format!("unknown category {s:?} (known: {known})"),
-            )
-        })?,
-        Some(v) => {
-            return Err(err(
-                "category",
-                format!("{v} must be a string (one of: {known})"),
-            ));
-        }
-    };
-    let size = match obj.get("size") {
-        None => Size::M,
-        Some(Value::String(s)) => Size::from_name(s)
-            .ok_or_else(|| err("size", format!("unknown size {s:?} (XS, S, M, L or XL)")))?,
-        Some(v) => return Err(err("size", format!("{v} must be \"S\", \"M\" or \"L\""))),
-    };
-    let scale = match obj.get("units").map(|u| u.as_str()) {
-        None | Some(Some("m")) => 1.0,
-        Some(Some("cm")) => 0.01,
-        Some(Some("mm")) => 0.001,
-        Some(_) => {
-            return Err(err(
-                "units",
-                format!("{} must be \"m\", \"cm\" or \"mm\"", obj["units"]),
-            ));
-        }
-    };
-    let material = match obj.get("material") {
-        None => None,
-        Some(Value::String(s)) => {
-            Some(Material::preset(s).map_err(|e| err("material", e.to_string()))?)
-        }
-        Some(v @ Value::Object(_)) => Some(
+    match v {
+        None => Err(err(format!("missing (one of: {known})"))),
+        Some(Value::String(s)) => Category::from_name(s)
+            .ok_or_else(|| err(format!("unknown category {s:?} (known: {known})"))),
+        Some(v) => Err(err(format!("{v} must be a string (one of: {known})"))),
+    }
+}
+
+/// The optional `material`: a preset name or a full material object.
+fn parse_material(v: Option<&Value>, path: &Path) -> Result<Option<Material>> {
+    let err = |message: String| labels_err(path, "material", message);
+    match v {
+        None => Ok(None),
+        Some(Value::String(s)) => Ok(Some(Material::preset(s).map_err(|e| err(e.to_string()))?)),
+        Some(v @ Value::Object(_)) => Ok(Some(
             serde_json::from_value::<Material>(v.clone())
-                .map_err(|e| err("material", format!("not a material: {e}")))?,
+                .map_err(|e| err(format!("not a material: {e}")))?,
+        )),
+        Some(v) => Err(err(format!(
+            "{v} must be a preset name or a material object"
+        ))),
+    }
+}
+
+/// One entry `key: v` of `labels`: an id ≥ 1, exactly one of `vertex` or `point` (scaled to
+/// metres by `scale`), and optionally the `panel` and `at` it was defined at.
+fn parse_label(key: &str, v: &Value, scale: f64, path: &Path) -> Result<LabelSpec> {
+    let err = |field: &str, message: String| labels_err(path, field, message);
+    let id: u32 = key.parse().ok().filter(|&i| i >= 1).ok_or_else(|| {
+        err(
+            &format!("labels.{key}"),
+            "label ids must be integers ≥ 1".into(),
+        )
+    })?;
+    let field = |f: &str| format!("labels.{id}{f}");
+    let o = v
+        .as_object()
+        .ok_or_else(|| err(&field(""), format!("{v} must be an object")))?;
+    for k in o.keys() {
+        if !["vertex", "point", "panel", "at"].contains(&k.as_str()) {
+            return Err(err(
+                &field(&format!(".{k}")),
+                "unknown field (known: vertex, point, panel, at)".into(),
+            ));
+        }
+    }
+    let target = match (o.get("vertex"), o.get("point")) {
+        (Some(x), None) => Target::Vertex(
+            x.as_u64()
+                .filter(|&i| i <= u32::MAX as u64)
+                .ok_or_else(|| err(&field(".vertex"), format!("{x} must be a vertex index ≥ 0")))?
+                as u32,
         ),
-        Some(v) => {
+        (None, Some(p)) => Target::Point(
+            point3(p)
+                .ok_or_else(|| err(&field(".point"), format!("{p} must be [x, y, z]")))?
+                .map(|c| c * scale),
+        ),
+        _ => {
             return Err(err(
-                "material",
-                format!("{v} must be a preset name or a material object"),
+                &field(""),
+                "needs exactly one of \"vertex\" or \"point\"".into(),
             ));
         }
     };
-    let entries = match obj.get("labels") {
-        Some(Value::Object(m)) => m,
-        Some(v) => {
+    let panel = match (o.get("panel"), o.get("at")) {
+        (None, None) => None,
+        (Some(Value::String(p)), Some(a)) => {
+            let at = point2(a).ok_or_else(|| err(&field(".at"), format!("{a} must be [x, y]")))?;
+            Some((p.clone(), at))
+        }
+        _ => {
             return Err(err(
-                "labels",
-                format!("must be an object mapping label ids to labels, not {v}"),
+                &field(".panel"),
+                "\"panel\" (a string) and \"at\" ([x, y]) go together".into(),
             ));
         }
-        None => return Err(err("labels", "missing".into())),
     };
-    if entries.is_empty() {
-        return Err(err("labels", "no grasp point labels".into()));
-    }
-    let mut labels = Vec::with_capacity(entries.len());
-    for (key, v) in entries {
-        let id: u32 = key.parse().ok().filter(|&i| i >= 1).ok_or_else(|| {
-            err(
-                &format!("labels.{key}"),
-                "label ids must be integers ≥ 1".into(),
-            )
-        })?;
-        let field = |f: &str| format!("labels.{id}{f}");
-        let o = v
-            .as_object()
-            .ok_or_else(|| err(&field(""), format!("{v} must be an object")))?;
-        for k in o.keys() {
-            if !["vertex", "point", "panel", "at"].contains(&k.as_str()) {
-                return Err(err(
-                    &field(&format!(".{k}")),
-                    "unknown field (known: vertex, point, panel, at)".into(),
-                ));
-            }
-        }
-        let target =
-            match (o.get("vertex"), o.get("point")) {
-                (Some(x), None) => {
-                    Target::Vertex(x.as_u64().filter(|&i| i <= u32::MAX as u64).ok_or_else(
-                        || err(&field(".vertex"), format!("{x} must be a vertex index ≥ 0")),
-                    )? as u32)
-                }
-                (None, Some(p)) => Target::Point(
-                    point3(p)
-                        .ok_or_else(|| err(&field(".point"), format!("{p} must be [x, y, z]")))?
-                        .map(|c| c * scale),
-                ),
-                _ => {
-                    return Err(err(
-                        &field(""),
-                        "needs exactly one of \"vertex\" or \"point\"".into(),
-                    ));
-                }
-            };
-        let panel = match (o.get("panel"), o.get("at")) {
-            (None, None) => None,
-            (Some(Value::String(p)), Some(a)) => {
-                let at =
-                    point2(a).ok_or_else(|| err(&field(".at"), format!("{a} must be [x, y]")))?;
-                Some((p.clone(), at))
-            }
-            _ => {
-                return Err(err(
-                    &field(".panel"),
-                    "\"panel\" (a string) and \"at\" ([x, y]) go together".into(),
-                ));
-            }
-        };
-        labels.push((id, target, panel));
-    }
-    labels.sort_by_key(|l| l.0);
+    Ok((id, target, panel))
+}
+
+/// Sorted label ids must be exactly 1..=n.
+fn check_label_ids(labels: &[LabelSpec], path: &Path) -> Result<()> {
     for (i, l) in labels.iter().enumerate() {
         if l.0 as usize != i + 1 {
-            return Err(err(
+            return Err(labels_err(
+                path,
                 "labels",
                 format!(
                     "label ids must be 1..={} without gaps; label {} is missing",
@@ -473,14 +507,7 @@ fn parse_labels(json: &str, path: &Path) -> Result<LabelsSpec> {
             ));
         }
     }
-    Ok(LabelsSpec {
-        name,
-        category,
-        size,
-        scale,
-        material,
-        labels,
-    })
+    Ok(())
 }
 
 fn point3(v: &Value) -> Option<[f64; 3]> {

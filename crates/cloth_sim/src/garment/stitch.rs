@@ -38,10 +38,40 @@ fn find(p: &mut [usize], mut x: usize) -> usize {
 }
 
 /// Meshes and stitches `pattern` at edge length `h` (m) with the layers `gap` (m) apart.
+///
+/// Phases: check the pattern, count every edge's segments (a seam's two edges share theirs),
+/// mesh the panels, weld the seams' samples (union–find), then number the welded classes
+/// and place each at its members' mean.
 pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
     assert!(pattern.panels.len() <= 64, "at most 64 panels");
-    let panel_index = |name: &str| pattern.panels.iter().position(|p| p.name == name);
-    // Pattern consistency (a template bug if it fails).
+    check_pattern(pattern)?;
+    let (counts, seams) = segment_counts(pattern, h)?;
+    let meshed = mesh_panels(pattern, &counts, h)?;
+    let mut parent = weld_seams(pattern, &meshed, &seams)?;
+    let (index, members) = welded_classes(&mut parent);
+    let (vertices, planar, panels) = place_vertices(pattern, &meshed, &members, gap);
+    let faces = meshed
+        .faces
+        .iter()
+        .map(|t| t.map(|i| index[i] as u32))
+        .collect();
+    Ok(Stitched {
+        vertices,
+        faces,
+        planar,
+        panels,
+    })
+}
+
+/// A panel edge: (panel index, edge index).
+type EdgeRef = (usize, usize);
+
+/// A seam: the two panel edges it joins.
+type Seam = (EdgeRef, EdgeRef);
+
+/// Pattern consistency (a template bug if it fails): every panel counter-clockwise and
+/// closed, each edge ending where the next starts.
+fn check_pattern(pattern: &Pattern) -> Result<()> {
     for p in &pattern.panels {
         if p.area() <= 0.0 {
             return Err(pattern_bug(format!(
@@ -59,7 +89,14 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
             }
         }
     }
-    // Segment count of every edge; seams share theirs.
+    Ok(())
+}
+
+/// Segment count of every edge, ⌈length / h⌉; a seam's two edges (which must be equally
+/// long, and each in one seam only) take the larger of their counts, so that their samples
+/// pair up. Returns the counts per panel and edge, and the seams as edge pairs.
+fn segment_counts(pattern: &Pattern, h: f64) -> Result<(Vec<Vec<usize>>, Vec<Seam>)> {
+    let panel_index = |name: &str| pattern.panels.iter().position(|p| p.name == name);
     let mut counts: Vec<Vec<usize>> = pattern
         .panels
         .iter()
@@ -106,13 +143,30 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
         counts[b.0][b.1] = n;
         seam_refs.push((a, b));
     }
+    Ok((counts, seam_refs))
+}
 
-    // Mesh every panel; remember the local indices of each edge's samples.
-    let mut offsets = Vec::new();
-    let mut planar: Vec<[f64; 2]> = Vec::new();
-    let mut owner: Vec<usize> = Vec::new();
-    let mut local_faces: Vec<[usize; 3]> = Vec::new();
-    let mut edge_samples: Vec<Vec<Vec<usize>>> = Vec::new();
+/// Every panel meshed, in one index space (panel after panel) before welding.
+struct Meshed {
+    /// Panel coordinates of every panel vertex, metres.
+    planar: Vec<[f64; 2]>,
+    /// The panel each vertex belongs to.
+    owner: Vec<usize>,
+    /// Triangles, back-layer ones reversed so that every normal points out of the garment.
+    faces: Vec<[usize; 3]>,
+    /// Per panel and edge, the indices of the edge's samples, first to last.
+    edge_samples: Vec<Vec<Vec<usize>>>,
+}
+
+/// Meshes every panel at edge length `h` with its edges resampled at `counts`, and gathers
+/// the meshes in panel order.
+fn mesh_panels(pattern: &Pattern, counts: &[Vec<usize>], h: f64) -> Result<Meshed> {
+    let mut out = Meshed {
+        planar: Vec::new(),
+        owner: Vec::new(),
+        faces: Vec::new(),
+        edge_samples: Vec::new(),
+    };
     // Panels mesh independently (in parallel; collected in panel order, so deterministic).
     let meshed: Vec<Result<_>> = pattern
         .panels
@@ -145,31 +199,35 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
         .collect();
     for (pi, (p, res)) in pattern.panels.iter().zip(meshed).enumerate() {
         let (samples, mesh) = res?;
-        let off = planar.len();
-        offsets.push(off);
-        planar.extend_from_slice(&mesh.points);
-        owner.extend(std::iter::repeat_n(pi, mesh.points.len()));
+        let off = out.planar.len();
+        out.planar.extend_from_slice(&mesh.points);
+        out.owner.extend(std::iter::repeat_n(pi, mesh.points.len()));
         for t in &mesh.triangles {
             let t = [t[0] + off, t[1] + off, t[2] + off];
-            local_faces.push(if p.layer == Layer::Back {
+            out.faces.push(if p.layer == Layer::Back {
                 [t[0], t[2], t[1]]
             } else {
                 t
             });
         }
-        edge_samples.push(
+        out.edge_samples.push(
             samples
                 .into_iter()
                 .map(|s| s.into_iter().map(|i| i + off).collect())
                 .collect(),
         );
     }
+    Ok(out)
+}
 
-    // Weld the seams.
-    let total = planar.len();
-    let mut parent: Vec<usize> = (0..total).collect();
-    for &((a_p, a_e), (b_p, b_e)) in &seam_refs {
-        let (sa, sb) = (&edge_samples[a_p][a_e], &edge_samples[b_p][b_e]);
+/// Unites each seam's samples pairwise (the second edge run backwards when its first sample
+/// is not the first edge's); the samples must coincide in the flat layout. Returns the
+/// union–find forest, each class rooted at its smallest index.
+fn weld_seams(pattern: &Pattern, m: &Meshed, seams: &[(EdgeRef, EdgeRef)]) -> Result<Vec<usize>> {
+    let planar = &m.planar;
+    let mut parent: Vec<usize> = (0..planar.len()).collect();
+    for &((a_p, a_e), (b_p, b_e)) in seams {
+        let (sa, sb) = (&m.edge_samples[a_p][a_e], &m.edge_samples[b_p][b_e]);
         let n = sa.len() - 1;
         let same = super::panel::dist2(planar[sa[0]], planar[sb[0]]) < 1e-9;
         for k in 0..=n {
@@ -191,10 +249,17 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
             }
         }
     }
+    Ok(parent)
+}
+
+/// Numbers the welded classes in order of their first member: the garment vertex of every
+/// panel vertex, and each garment vertex's panel vertices.
+fn welded_classes(parent: &mut [usize]) -> (Vec<usize>, Vec<Vec<usize>>) {
+    let total = parent.len();
     let mut index = vec![usize::MAX; total];
     let mut members: Vec<Vec<usize>> = Vec::new();
     for i in 0..total {
-        let r = find(&mut parent, i);
+        let r = find(parent, i);
         if index[r] == usize::MAX {
             index[r] = members.len();
             members.push(Vec::new());
@@ -202,10 +267,23 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
         index[i] = index[r];
         members[index[r]].push(i);
     }
+    (index, members)
+}
+
+/// Each garment vertex at its members' mean in the flat layout, at z = gap/2 times the mean
+/// of its panels' layer signs (the module header's rest state), with its panel bit mask.
+/// Returns the rest positions, the flat-layout coordinates and the masks.
+fn place_vertices(
+    pattern: &Pattern,
+    m: &Meshed,
+    members: &[Vec<usize>],
+    gap: f64,
+) -> (Vec<[f32; 3]>, Vec<[f64; 2]>, Vec<u64>) {
+    let (planar, owner) = (&m.planar, &m.owner);
     let mut vertices = Vec::with_capacity(members.len());
     let mut flat = Vec::with_capacity(members.len());
     let mut panels = Vec::with_capacity(members.len());
-    for m in &members {
+    for m in members {
         let k = m.len() as f64;
         // Snap rounding residue (arc-length resampling of a mirrored curve) onto the centre
         // line and the hem, so that x ≥ 0 exactly decides the region of interest.
@@ -225,16 +303,7 @@ pub fn stitch(pattern: &Pattern, h: f64, gap: f64) -> Result<Stitched> {
         flat.push([x, y]);
         panels.push(mask);
     }
-    let faces = local_faces
-        .iter()
-        .map(|t| t.map(|i| index[i] as u32))
-        .collect();
-    Ok(Stitched {
-        vertices,
-        faces,
-        planar: flat,
-        panels,
-    })
+    (vertices, flat, panels)
 }
 
 /// Maps every label site of the pattern to the nearest vertex of its panel that lies in the

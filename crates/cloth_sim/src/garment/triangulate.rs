@@ -133,35 +133,85 @@ fn incircle(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
 
 /// Delaunay triangulation (Bowyer–Watson with triangle adjacency and walking point location),
 /// counter-clockwise triangles over the input indices.
+///
+/// Bowyer–Watson inserts the points one at a time into a triangulation that starts as one
+/// super triangle holding them all: the triangles whose circumcircle contains the new point
+/// p are no longer Delaunay; they form a star-shaped cavity around p, which is replaced by
+/// the fan of triangles joining p to the cavity's rim edges. At the end the triangles that
+/// touch a super-triangle corner are dropped.
 pub fn delaunay(input: &[[f64; 2]]) -> Vec<[usize; 3]> {
     let n = input.len();
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in input {
-        for k in 0..2 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
+    let mut tri = Triangulation::around(input);
+    let mut last = 0usize;
+    for (pi, &p) in input.iter().enumerate() {
+        let t = tri.locate(p, last);
+        // Stamps unique to this insertion mark the cavity's triangles.
+        tri.grow_cavity(t, p, pi + 1);
+        last = tri.fill_cavity(pi);
+    }
+    let Triangulation { verts, alive, .. } = tri;
+    (0..verts.len())
+        .filter(|&t| alive[t] && verts[t].iter().all(|&v| v < n))
+        .map(|t| verts[t])
+        .collect()
+}
+
+/// Bowyer–Watson's working triangulation: triangle `t` has corners `verts[t]`
+/// (counter-clockwise) and across the edge opposite corner `k`, `(verts[t][k+1],
+/// verts[t][k+2])`, the neighbour `nbrs[t][k]` (`NONE` on the super triangle's hull). Dead
+/// triangles' slots are reused from `free`.
+struct Triangulation {
+    /// The input points, then the super triangle's three corners.
+    pts: Vec<[f64; 2]>,
+    verts: Vec<[usize; 3]>,
+    nbrs: Vec<[usize; 3]>,
+    alive: Vec<bool>,
+    /// The last insertion that put the triangle in its cavity.
+    stamp: Vec<usize>,
+    free: Vec<usize>,
+    /// The current insertion's cavity and its rim edges (a, b, the triangle outside).
+    cavity: Vec<usize>,
+    rim: Vec<(usize, usize, usize)>,
+    /// The triangles of the current insertion's fan.
+    created: Vec<usize>,
+}
+
+impl Triangulation {
+    /// One super triangle around the bounding box's centre, its size 20 × the box's, so that
+    /// every point lies well inside it.
+    fn around(input: &[[f64; 2]]) -> Self {
+        let n = input.len();
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in input {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let c = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
+        let r = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9) * 20.0;
+        let mut pts = input.to_vec();
+        pts.push([c[0] - 2.0 * r, c[1] - r]);
+        pts.push([c[0] + 2.0 * r, c[1] - r]);
+        pts.push([c[0], c[1] + 2.0 * r]);
+        Triangulation {
+            pts,
+            verts: vec![[n, n + 1, n + 2]],
+            nbrs: vec![[NONE; 3]],
+            alive: vec![true],
+            stamp: vec![0],
+            free: Vec::new(),
+            cavity: Vec::new(),
+            rim: Vec::new(),
+            created: Vec::new(),
         }
     }
-    let c = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
-    let r = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9) * 20.0;
-    let mut pts = input.to_vec();
-    pts.push([c[0] - 2.0 * r, c[1] - r]);
-    pts.push([c[0] + 2.0 * r, c[1] - r]);
-    pts.push([c[0], c[1] + 2.0 * r]);
 
-    let mut verts: Vec<[usize; 3]> = vec![[n, n + 1, n + 2]];
-    let mut nbrs: Vec<[usize; 3]> = vec![[NONE; 3]];
-    let mut alive: Vec<bool> = vec![true];
-    let mut stamp: Vec<usize> = vec![0];
-    let mut free: Vec<usize> = Vec::new();
-    let mut last = 0usize;
-    let mut cavity: Vec<usize> = Vec::new();
-    let mut rim: Vec<(usize, usize, usize)> = Vec::new();
-    let mut created: Vec<usize> = Vec::new();
-
-    for (pi, &p) in input.iter().enumerate() {
-        // Walk towards p from the last created triangle.
-        let mut t = last;
+    /// The triangle containing `p`: a walk from `start` across every edge `p` lies outside
+    /// of, with a fallback when the walk cycles.
+    fn locate(&self, p: [f64; 2], start: usize) -> usize {
+        let (pts, verts, nbrs) = (&self.pts, &self.verts, &self.nbrs);
+        let mut t = start;
         let mut steps = 0usize;
         'walk: loop {
             steps += 1;
@@ -170,8 +220,8 @@ pub fn delaunay(input: &[[f64; 2]]) -> Vec<[usize; 3]> {
                 // do for a point on (or within rounding of) an edge. Take the triangle the
                 // point is least outside of: it contains the point up to rounding (every point
                 // lies inside the super triangle, so some triangle contains it exactly).
-                t = (0..verts.len())
-                    .filter(|&t| alive[t])
+                return (0..verts.len())
+                    .filter(|&t| self.alive[t])
                     .map(|t| {
                         let inside = (0..3)
                             .map(|k| {
@@ -182,8 +232,7 @@ pub fn delaunay(input: &[[f64; 2]]) -> Vec<[usize; 3]> {
                     })
                     .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)))
                     .map(|(_, t)| t)
-                    .unwrap_or(last);
-                break;
+                    .unwrap_or(start);
             }
             for k in 0..3 {
                 let (a, b) = (verts[t][(k + 1) % 3], verts[t][(k + 2) % 3]);
@@ -192,84 +241,91 @@ pub fn delaunay(input: &[[f64; 2]]) -> Vec<[usize; 3]> {
                     continue 'walk;
                 }
             }
-            break;
+            return t;
         }
-        // Cavity: triangles whose circumcircle contains p, grown from the containing one.
-        let mark = pi + 1;
-        cavity.clear();
-        rim.clear();
-        cavity.push(t);
-        stamp[t] = mark;
+    }
+
+    /// Cavity: the triangles whose circumcircle contains `p`, grown breadth-first from the
+    /// containing one `t` (they are connected); each edge to a triangle outside is a rim edge.
+    fn grow_cavity(&mut self, t: usize, p: [f64; 2], mark: usize) {
+        self.cavity.clear();
+        self.rim.clear();
+        self.cavity.push(t);
+        self.stamp[t] = mark;
         let mut head = 0;
-        while head < cavity.len() {
-            let ct = cavity[head];
+        while head < self.cavity.len() {
+            let ct = self.cavity[head];
             head += 1;
             for k in 0..3 {
-                let nb = nbrs[ct][k];
-                if nb != NONE && stamp[nb] != mark {
-                    let v = verts[nb];
-                    if incircle(pts[v[0]], pts[v[1]], pts[v[2]], p) > 0.0 {
-                        stamp[nb] = mark;
-                        cavity.push(nb);
+                let nb = self.nbrs[ct][k];
+                if nb != NONE && self.stamp[nb] != mark {
+                    let v = self.verts[nb];
+                    if incircle(self.pts[v[0]], self.pts[v[1]], self.pts[v[2]], p) > 0.0 {
+                        self.stamp[nb] = mark;
+                        self.cavity.push(nb);
                         continue;
                     }
                 }
                 // Not in the cavity (the incircle test is deterministic, so a neighbour
                 // rejected once is never added later): a rim edge.
-                if nb == NONE || stamp[nb] != mark {
-                    rim.push((verts[ct][(k + 1) % 3], verts[ct][(k + 2) % 3], nb));
+                if nb == NONE || self.stamp[nb] != mark {
+                    let v = self.verts[ct];
+                    self.rim.push((v[(k + 1) % 3], v[(k + 2) % 3], nb));
                 }
             }
         }
-        for &ct in &cavity {
-            alive[ct] = false;
-            free.push(ct);
+    }
+
+    /// Replaces the cavity by the fan joining point `pi` to its rim edges, linked to the
+    /// triangles outside and to each other; returns the fan's first triangle (where the next
+    /// walk starts).
+    fn fill_cavity(&mut self, pi: usize) -> usize {
+        for &ct in &self.cavity {
+            self.alive[ct] = false;
+            self.free.push(ct);
         }
-        created.clear();
-        for &(a, b, outside) in &rim {
-            let id = if let Some(id) = free.pop() {
+        self.created.clear();
+        for &(a, b, outside) in &self.rim {
+            let id = if let Some(id) = self.free.pop() {
                 id
             } else {
-                verts.push([0; 3]);
-                nbrs.push([NONE; 3]);
-                alive.push(false);
-                stamp.push(0);
-                verts.len() - 1
+                self.verts.push([0; 3]);
+                self.nbrs.push([NONE; 3]);
+                self.alive.push(false);
+                self.stamp.push(0);
+                self.verts.len() - 1
             };
-            verts[id] = [a, b, pi];
-            nbrs[id] = [NONE, NONE, outside];
-            alive[id] = true;
-            stamp[id] = 0;
+            self.verts[id] = [a, b, pi];
+            self.nbrs[id] = [NONE, NONE, outside];
+            self.alive[id] = true;
+            self.stamp[id] = 0;
             if outside != NONE {
                 for k in 0..3 {
-                    let (x, y) = (verts[outside][(k + 1) % 3], verts[outside][(k + 2) % 3]);
+                    let o = self.verts[outside];
+                    let (x, y) = (o[(k + 1) % 3], o[(k + 2) % 3]);
                     if x == b && y == a {
-                        nbrs[outside][k] = id;
+                        self.nbrs[outside][k] = id;
                     }
                 }
             }
-            created.push(id);
+            self.created.push(id);
         }
         // Link the fan around p: triangle (a, b, p) meets (b, c, p) across (b, p) and
         // (z, a, p) across (p, a).
-        for &id in &created {
-            let [a, b, _] = verts[id];
-            for &other in &created {
-                let [oa, ob, _] = verts[other];
+        for &id in &self.created {
+            let [a, b, _] = self.verts[id];
+            for &other in &self.created {
+                let [oa, ob, _] = self.verts[other];
                 if oa == b {
-                    nbrs[id][0] = other;
+                    self.nbrs[id][0] = other;
                 }
                 if ob == a {
-                    nbrs[id][1] = other;
+                    self.nbrs[id][1] = other;
                 }
             }
         }
-        last = *created.first().expect("cavity has a rim");
+        *self.created.first().expect("cavity has a rim")
     }
-    (0..verts.len())
-        .filter(|&t| alive[t] && verts[t].iter().all(|&v| v < n))
-        .map(|t| verts[t])
-        .collect()
 }
 
 #[cfg(test)]
