@@ -2,6 +2,15 @@
 //! with their rest angles, lumped masses and the per-constraint compliances derived from the
 //! material (see [`crate::material`]), plus the geodesic distances along the edges. (The
 //! combinatorial checks a garment mesh must pass are [`crate::garment::topology`].)
+//!
+//! With ρ the areal density, α_s the material's stretch and α_b its bending compliance, and
+//! A_f the rest area of face f:
+//! - vertex mass `m_v = Σ_{f ∋ v} ρ A_f / 3` (lumped: a third of each face to each corner);
+//! - edge (i, j) of rest length `l`: stretch compliance `α_s · l² / A_e` with
+//!   `A_e = Σ_{f ∋ (i, j)} A_f / 3`, so that the stretch energy is that of a membrane whatever
+//!   the mesh resolution;
+//! - hinge over edge (i, j) between faces 1 and 2: the rest dihedral angle ([`dihedral`]) and
+//!   bending compliance `α_b · (A₁ + A₂) / (3 l²)`.
 
 use crate::error::{Error, Result};
 use crate::material::Material;
@@ -78,6 +87,9 @@ pub fn wrap_angle(a: f64) -> f64 {
 }
 
 impl RestShape {
+    /// The rest shape of a triangle mesh in `material`: checks the mesh (finite vertices,
+    /// faces of three distinct in-range vertices with area, no unused vertex), then the
+    /// masses, the edges and hinges, and the edge adjacency (the module header's formulas).
     pub fn new(
         vertices: &[[f32; 3]],
         faces: &[[u32; 3]],
@@ -98,92 +110,17 @@ impl RestShape {
             return Err(Error::Mesh(format!("vertex {i} = {p:?} is not finite")));
         }
         let x: Vec<DVec3> = vertices.iter().map(|&p| v3(p)).collect();
-        let mut mass = vec![0.0; n];
-        let mut area = Vec::with_capacity(faces.len());
-        for (fi, f) in faces.iter().enumerate() {
-            if f.iter().any(|&i| i as usize >= n) {
-                return Err(Error::Mesh(format!(
-                    "face {fi} = {f:?} indexes past {n} vertices"
-                )));
-            }
-            if f[0] == f[1] || f[1] == f[2] || f[0] == f[2] {
-                return Err(Error::Mesh(format!("face {fi} = {f:?} repeats a vertex")));
-            }
-            let a = 0.5
-                * (x[f[1] as usize] - x[f[0] as usize])
-                    .cross(x[f[2] as usize] - x[f[0] as usize])
-                    .length();
-            if a < 1e-12 {
-                return Err(Error::Mesh(format!(
-                    "face {fi} = {f:?} has zero area ({a:e} m²)"
-                )));
-            }
-            area.push(a);
-            for &i in f {
-                mass[i as usize] += material.density * a / 3.0;
-            }
-        }
-        if let Some(i) = mass.iter().position(|&m| m <= 0.0) {
-            return Err(Error::Mesh(format!("vertex {i} belongs to no face")));
-        }
-        // (i, j, face, opposite vertex), sorted: deterministic edge order.
-        let mut half: Vec<(u32, u32, u32, u32)> = Vec::with_capacity(faces.len() * 3);
-        for (fi, f) in faces.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b, o) = (f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
-                half.push((a.min(b), a.max(b), fi as u32, o));
-            }
-        }
-        half.sort_unstable();
-        let mut edges = Vec::new();
-        let mut edge_rest = Vec::new();
-        let mut edge_compliance = Vec::new();
-        let mut hinges = Vec::new();
-        let mut hinge_rest = Vec::new();
-        let mut hinge_compliance = Vec::new();
-        let mut k = 0;
-        while k < half.len() {
-            let mut m = k;
-            while m < half.len() && half[m].0 == half[k].0 && half[m].1 == half[k].1 {
-                m += 1;
-            }
-            let (i, j) = (half[k].0, half[k].1);
-            let l = (x[j as usize] - x[i as usize]).length();
-            let a_e: f64 = half[k..m].iter().map(|h| area[h.2 as usize] / 3.0).sum();
-            edges.push([i, j]);
-            edge_rest.push(l);
-            edge_compliance.push(material.stretch_compliance * l * l / a_e);
-            if m - k == 2 {
-                let h = [i, j, half[k].3, half[k + 1].3];
-                if h[2] != h[3] {
-                    let p = h.map(|v| x[v as usize]);
-                    if let Some((theta, _)) = dihedral(p) {
-                        let a2 = area[half[k].2 as usize] + area[half[k + 1].2 as usize];
-                        hinges.push(h);
-                        hinge_rest.push(theta);
-                        hinge_compliance.push(material.bend_compliance * a2 / (3.0 * l * l));
-                    }
-                }
-            }
-            k = m;
-        }
-        let mut deg = vec![0u32; n + 1];
-        for e in &edges {
-            deg[e[0] as usize + 1] += 1;
-            deg[e[1] as usize + 1] += 1;
-        }
-        for v in 0..n {
-            deg[v + 1] += deg[v];
-        }
-        let adj_start = deg.clone();
-        let mut fill = deg;
-        let mut adj = vec![(0u32, 0.0); edges.len() * 2];
-        for (e, &l) in edges.iter().zip(&edge_rest) {
-            for (a, b) in [(e[0], e[1]), (e[1], e[0])] {
-                adj[fill[a as usize] as usize] = (b, l);
-                fill[a as usize] += 1;
-            }
-        }
+        let (area, mass) = areas_and_masses(&x, faces, material)?;
+        let constraints = edges_and_hinges(&x, faces, &area, material);
+        let (adj_start, adj) = adjacency(n, &constraints.edges, &constraints.edge_rest);
+        let Constraints {
+            edges,
+            edge_rest,
+            edge_compliance,
+            hinges,
+            hinge_rest,
+            hinge_compliance,
+        } = constraints;
         Ok(RestShape {
             edges,
             edge_rest,
@@ -259,6 +196,136 @@ impl RestShape {
         }
         (dist, src)
     }
+}
+
+/// Every face's area and the lumped vertex masses (a third of each face's mass to each of its
+/// corners); errors on a face that is out of range, repeats a vertex or has no area, and on a
+/// vertex in no face.
+fn areas_and_masses(
+    x: &[DVec3],
+    faces: &[[u32; 3]],
+    material: &Material,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let n = x.len();
+    let mut mass = vec![0.0; n];
+    let mut area = Vec::with_capacity(faces.len());
+    for (fi, f) in faces.iter().enumerate() {
+        if f.iter().any(|&i| i as usize >= n) {
+            return Err(Error::Mesh(format!(
+                "face {fi} = {f:?} indexes past {n} vertices"
+            )));
+        }
+        if f[0] == f[1] || f[1] == f[2] || f[0] == f[2] {
+            return Err(Error::Mesh(format!("face {fi} = {f:?} repeats a vertex")));
+        }
+        let a = 0.5
+            * (x[f[1] as usize] - x[f[0] as usize])
+                .cross(x[f[2] as usize] - x[f[0] as usize])
+                .length();
+        if a < 1e-12 {
+            return Err(Error::Mesh(format!(
+                "face {fi} = {f:?} has zero area ({a:e} m²)"
+            )));
+        }
+        area.push(a);
+        for &i in f {
+            mass[i as usize] += material.density * a / 3.0;
+        }
+    }
+    if let Some(i) = mass.iter().position(|&m| m <= 0.0) {
+        return Err(Error::Mesh(format!("vertex {i} belongs to no face")));
+    }
+    Ok((area, mass))
+}
+
+/// The stretch and bending constraints of a [`RestShape`], before the adjacency.
+struct Constraints {
+    edges: Vec<[u32; 2]>,
+    edge_rest: Vec<f64>,
+    edge_compliance: Vec<f64>,
+    hinges: Vec<[u32; 4]>,
+    hinge_rest: Vec<f64>,
+    hinge_compliance: Vec<f64>,
+}
+
+/// The unique edges, from the faces' half-edges sorted by (i, j, face, opposite vertex) so
+/// that the order is deterministic, each with its rest length and stretch compliance
+/// `α_s · l² / A_e`; every interior edge between two distinct opposite vertices whose
+/// dihedral angle is defined is also a hinge, with its rest angle and bending compliance
+/// `α_b · (A₁ + A₂) / (3 l²)`.
+fn edges_and_hinges(
+    x: &[DVec3],
+    faces: &[[u32; 3]],
+    area: &[f64],
+    material: &Material,
+) -> Constraints {
+    let mut half: Vec<(u32, u32, u32, u32)> = Vec::with_capacity(faces.len() * 3);
+    for (fi, f) in faces.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b, o) = (f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
+            half.push((a.min(b), a.max(b), fi as u32, o));
+        }
+    }
+    half.sort_unstable();
+    let mut c = Constraints {
+        edges: Vec::new(),
+        edge_rest: Vec::new(),
+        edge_compliance: Vec::new(),
+        hinges: Vec::new(),
+        hinge_rest: Vec::new(),
+        hinge_compliance: Vec::new(),
+    };
+    let mut k = 0;
+    while k < half.len() {
+        let mut m = k;
+        while m < half.len() && half[m].0 == half[k].0 && half[m].1 == half[k].1 {
+            m += 1;
+        }
+        let (i, j) = (half[k].0, half[k].1);
+        let l = (x[j as usize] - x[i as usize]).length();
+        let a_e: f64 = half[k..m].iter().map(|h| area[h.2 as usize] / 3.0).sum();
+        c.edges.push([i, j]);
+        c.edge_rest.push(l);
+        c.edge_compliance
+            .push(material.stretch_compliance * l * l / a_e);
+        if m - k == 2 {
+            let h = [i, j, half[k].3, half[k + 1].3];
+            if h[2] != h[3] {
+                let p = h.map(|v| x[v as usize]);
+                if let Some((theta, _)) = dihedral(p) {
+                    let a2 = area[half[k].2 as usize] + area[half[k + 1].2 as usize];
+                    c.hinges.push(h);
+                    c.hinge_rest.push(theta);
+                    c.hinge_compliance
+                        .push(material.bend_compliance * a2 / (3.0 * l * l));
+                }
+            }
+        }
+        k = m;
+    }
+    c
+}
+
+/// The edges as a CSR adjacency with rest lengths: `(adj_start, adj)` as in [`RestShape`].
+fn adjacency(n: usize, edges: &[[u32; 2]], edge_rest: &[f64]) -> (Vec<u32>, Vec<(u32, f64)>) {
+    let mut deg = vec![0u32; n + 1];
+    for e in edges {
+        deg[e[0] as usize + 1] += 1;
+        deg[e[1] as usize + 1] += 1;
+    }
+    for v in 0..n {
+        deg[v + 1] += deg[v];
+    }
+    let adj_start = deg.clone();
+    let mut fill = deg;
+    let mut adj = vec![(0u32, 0.0); edges.len() * 2];
+    for (e, &l) in edges.iter().zip(edge_rest) {
+        for (a, b) in [(e[0], e[1]), (e[1], e[0])] {
+            adj[fill[a as usize] as usize] = (b, l);
+            fill[a as usize] += 1;
+        }
+    }
+    (adj_start, adj)
 }
 
 #[cfg(test)]

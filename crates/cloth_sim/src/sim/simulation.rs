@@ -97,6 +97,45 @@ struct GripperSurfaces<'a> {
     contacts: Vec<GripperContact>,
 }
 
+impl SelfCollision {
+    /// Empty lists for `n` vertices: the hash grid's cells hold a vertex's reach over a step
+    /// on both sides (twice the thickness plus the step's travel bound, at least 5 mm).
+    fn new(cfg: &DrapeConfig, faces: &[[u32; 3]], n: usize) -> Self {
+        SelfCollision {
+            grid: HashGrid::new((2.0 * (cfg.thickness + cfg.max_step_travel)).max(0.005)),
+            stamp: Vec::new(),
+            pairs: Vec::new(),
+            contacts: Vec::new(),
+            x_search: Vec::new(),
+            skin: 0.0,
+            travel: Vec::with_capacity(n),
+            boundary: if cfg.all_edge_pairs {
+                Vec::new()
+            } else {
+                boundary_edges(faces)
+            },
+            edge_pairs: Vec::new(),
+            active: Vec::new(),
+            stepped_pairs: Vec::new(),
+        }
+    }
+}
+
+impl<'a> GripperSurfaces<'a> {
+    /// The gripper at the configuration's tool pose, not yet placed (see [`Self::place`]).
+    fn new(gripper: Option<&'a Gripper>, cfg: &DrapeConfig) -> Self {
+        GripperSurfaces {
+            gripper,
+            pose: cfg.tool_pose(),
+            colliders: Vec::new(),
+            reach: 0.0,
+            gap: 0.5 * cfg.thickness,
+            near: Vec::new(),
+            contacts: Vec::new(),
+        }
+    }
+}
+
 impl GripperSurfaces<'_> {
     fn place(&mut self, yaw: f64) {
         self.pose.yaw = yaw;
@@ -250,32 +289,8 @@ impl<'a> Simulation<'a> {
             cfg.dt / cfg.substeps as f64,
             material.strain_limit,
         );
-        let collide = SelfCollision {
-            grid: HashGrid::new((2.0 * (cfg.thickness + cfg.max_step_travel)).max(0.005)),
-            stamp: Vec::new(),
-            pairs: Vec::new(),
-            contacts: Vec::new(),
-            x_search: Vec::new(),
-            skin: 0.0,
-            travel: Vec::with_capacity(n),
-            boundary: if cfg.all_edge_pairs {
-                Vec::new()
-            } else {
-                boundary_edges(faces)
-            },
-            edge_pairs: Vec::new(),
-            active: Vec::new(),
-            stepped_pairs: Vec::new(),
-        };
-        let mut grip = GripperSurfaces {
-            gripper,
-            pose: cfg.tool_pose(),
-            colliders: Vec::new(),
-            reach: 0.0,
-            gap: 0.5 * cfg.thickness,
-            near: Vec::new(),
-            contacts: Vec::new(),
-        };
+        let collide = SelfCollision::new(cfg, faces, n);
+        let mut grip = GripperSurfaces::new(gripper, cfg);
         grip.place(0.0);
         // The step's speed cap follows the last step's largest speed: start it from the initial
         // velocities (zero for the drape) so that a cloth started moving is not braked.
