@@ -256,9 +256,10 @@ impl GpuRenderer {
     /// decoded straight into the caller's buffers.
     ///
     /// Phases: check the size against the adapter, pack the scene, upload it and the cameras,
-    /// make sure the two batch slots fit, then the pipelined loop — encode and submit batch
-    /// `k` on slot `k mod 2`, and while the GPU renders it, wait for batch `k − 1` and decode
-    /// it. Validation errors of the whole call are gathered in one error scope.
+    /// make sure the batch slots fit, then the pipelined loop — encode and submit batch `k` on
+    /// slot `k mod 2` (a single slot when one batch holds every view), and while the GPU
+    /// renders it, wait for batch `k − 1` and decode it. Validation errors of the whole call
+    /// are gathered in one error scope.
     pub(crate) fn render_into(
         &self,
         meshes: &[Mesh],
