@@ -78,6 +78,90 @@ fn quaternion(r: &[[f64; 3]; 3]) -> [f64; 4] {
     }
 }
 
+fn owned(o: depth_render::synthetic::OwnedMesh) -> Arrays {
+    (o.vertices, o.faces)
+}
+
+/// The lab around the garment: a table just below its hem, the floor, a wall behind it and a
+/// person-sized box beside it.
+fn room(lowest: f64) -> Vec<Arrays> {
+    vec![
+        owned(cuboid([0.0, -0.2, lowest - 0.14], [0.7, 0.6, 0.02])),
+        owned(plane(
+            [-3.0, -3.0, -1.6],
+            [6.0, 0.0, 0.0],
+            [0.0, 6.0, 0.0],
+            4,
+        )),
+        owned(plane(
+            [-3.0, 1.2, -2.0],
+            [6.0, 0.0, 0.0],
+            [0.0, 0.0, 4.0],
+            4,
+        )),
+        owned(cuboid([0.85, -0.35, -0.7], [0.2, 0.15, 0.9])),
+    ]
+}
+
+/// What the camera sees: the draped garment and the gripper (moved together), the arm above
+/// the gripper, the room.
+struct Scene<'a> {
+    cloth: &'a Arrays,
+    gripper: &'a [Arrays],
+    room: &'a [Arrays],
+}
+
+impl Scene<'_> {
+    /// One frame with the garment turned by `yaw` and held at `hold`, with Kinect noise.
+    fn frame(
+        &self,
+        renderer: &Renderer,
+        view: &View,
+        intr: &depth_render::Intrinsics,
+        yaw: f64,
+        hold: [f64; 3],
+        seed: u64,
+    ) -> Result<depth_render::DepthFrame, Box<dyn std::error::Error>> {
+        let arm = owned(cuboid(
+            [hold[0], hold[1], hold[2] + 0.36],
+            [0.035, 0.035, 0.3],
+        ));
+        let mut scene: Vec<Arrays> = vec![placed(self.cloth, yaw, hold)];
+        scene.extend(self.gripper.iter().map(|g| placed(g, yaw, hold)));
+        scene.push(arm);
+        scene.extend(self.room.iter().cloned());
+        let meshes: Vec<Mesh> = scene
+            .iter()
+            .enumerate()
+            .map(|(k, (v, f))| Mesh {
+                vertices: v,
+                faces: f,
+                is_object: k == 0,
+            })
+            .collect();
+        let mut f = renderer.render(&meshes, &[*view], intr)?.remove(0);
+        SensorModel::Kinect(KinectConfig::default()).apply(&mut f, intr, seed)?;
+        Ok(f)
+    }
+}
+
+/// One message on channel `ch`, logged and published at `t`.
+fn put<W: std::io::Write + std::io::Seek>(
+    w: &mut mcap::Writer<W>,
+    ch: u16,
+    seq: u32,
+    t: u64,
+    data: &[u8],
+) -> Result<(), mcap::McapError> {
+    let header = mcap::records::MessageHeader {
+        channel_id: ch,
+        sequence: seq,
+        log_time: t,
+        publish_time: t,
+    };
+    w.write_to_known_channel(&header, data)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let out = args
@@ -110,23 +194,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         backend: Backend::Reference,
         ..Default::default()
     })?;
-    let m = |o: depth_render::synthetic::OwnedMesh| (o.vertices, o.faces);
-    let room: Vec<Arrays> = vec![
-        m(cuboid([0.0, -0.2, lowest - 0.14], [0.7, 0.6, 0.02])),
-        m(plane(
-            [-3.0, -3.0, -1.6],
-            [6.0, 0.0, 0.0],
-            [0.0, 6.0, 0.0],
-            4,
-        )),
-        m(plane(
-            [-3.0, 1.2, -2.0],
-            [6.0, 0.0, 0.0],
-            [0.0, 0.0, 4.0],
-            4,
-        )),
-        m(cuboid([0.85, -0.35, -0.7], [0.2, 0.15, 0.9])),
-    ];
+    let room = room(lowest);
 
     let file = std::io::BufWriter::new(std::fs::File::create(out)?);
     let mut w = mcap::WriteOptions::new().profile("ros2").create(file)?;
@@ -148,17 +216,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             rotation: quaternion(&r),
         }],
     };
-    let put = |w: &mut mcap::Writer<_>, ch: u16, seq: u32, t: u64, data: &[u8]| {
-        w.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: ch,
-                sequence: seq,
-                log_time: t,
-                publish_time: t,
-            },
-            data,
-        )
-    };
     put(&mut w, c_static, 0, t0, &camera_tf.encode())?;
     let mut truth = Vec::new();
     for i in 0..frames {
@@ -170,25 +227,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             0.05 * (i as f64 * 0.5).cos(),
             0.02 * (i as f64 * 0.9).sin(),
         ];
-        let arm = m(cuboid(
-            [hold[0], hold[1], hold[2] + 0.36],
-            [0.035, 0.035, 0.3],
-        ));
-        let mut scene: Vec<Arrays> = vec![placed(&cloth, yaw, hold)];
-        scene.extend(grip_meshes.iter().map(|g| placed(g, yaw, hold)));
-        scene.push(arm);
-        scene.extend(room.iter().cloned());
-        let meshes: Vec<Mesh> = scene
-            .iter()
-            .enumerate()
-            .map(|(k, (v, f))| Mesh {
-                vertices: v,
-                faces: f,
-                is_object: k == 0,
-            })
-            .collect();
-        let mut f = renderer.render(&meshes, &[view], &intr)?.remove(0);
-        SensorModel::Kinect(KinectConfig::default()).apply(&mut f, &intr, 1000 + i as u64)?;
+        let scene = Scene {
+            cloth: &cloth,
+            gripper: &grip_meshes,
+            room: &room,
+        };
+        let f = scene.frame(&renderer, &view, &intr, yaw, hold, 1000 + i as u64)?;
         let header = Header::at(tn, CAMERA_FRAME);
         let img = Image {
             header: header.clone(),

@@ -201,47 +201,8 @@ fn write_shard_to(
         let mut view_meta = BTreeMap::new();
         for (i, v) in views.iter().enumerate() {
             let t = i as u64 * VIEW_PERIOD_NS;
-            let (wd, ht) = (v.intrinsics.width, v.intrinsics.height);
-            let n = (wd * ht) as usize;
-            if v.depth.len() != n || v.mask.len() != n {
-                return Err(Error::invalid(
-                    "view.depth",
-                    format!("{} depth / {} mask values", v.depth.len(), v.mask.len()),
-                    format!("view {i} must hold {wd}×{ht} = {n} pixels"),
-                ));
-            }
-            let header = Header::at(t, "camera_depth_optical_frame");
-            let depth = Image {
-                header: header.clone(),
-                height: ht,
-                width: wd,
-                encoding: "32FC1".into(),
-                is_bigendian: 0,
-                step: wd * 4,
-                data: v.depth.iter().flat_map(|d| d.to_le_bytes()).collect(),
-            };
-            let mask = Image {
-                header: header.clone(),
-                height: ht,
-                width: wd,
-                encoding: "mono8".into(),
-                is_bigendian: 0,
-                step: wd,
-                data: v.mask.clone(),
-            };
-            let p = v.intrinsics;
-            let info = CameraInfo::pinhole(header, wd, ht, p.fx, p.fy, p.cx, p.cy);
-            let pose = PoseStamped {
-                header: Header::at(t, "world"),
-                position: v.position,
-                orientation: v.orientation,
-            };
-            for (ch, data) in [
-                (c_depth, depth.encode()),
-                (c_mask, mask.encode()),
-                (c_info, info.encode()),
-                (c_pose, pose.encode()),
-            ] {
+            let messages = view_messages(i, v, t)?;
+            for (ch, data) in [c_depth, c_mask, c_info, c_pose].into_iter().zip(messages) {
                 let h = mcap::records::MessageHeader {
                     channel_id: ch,
                     sequence: i as u32,
@@ -286,6 +247,46 @@ fn write_shard_to(
             .at(tmp)?;
     }
     fs::rename(tmp, path).at(path)
+}
+
+/// View `i`'s four messages at time `t`, encoded: depth image, mask, camera info, camera pose.
+fn view_messages(i: usize, v: &ViewRecord, t: u64) -> Result<[Vec<u8>; 4]> {
+    let (wd, ht) = (v.intrinsics.width, v.intrinsics.height);
+    let n = (wd * ht) as usize;
+    if v.depth.len() != n || v.mask.len() != n {
+        return Err(Error::invalid(
+            "view.depth",
+            format!("{} depth / {} mask values", v.depth.len(), v.mask.len()),
+            format!("view {i} must hold {wd}×{ht} = {n} pixels"),
+        ));
+    }
+    let header = Header::at(t, "camera_depth_optical_frame");
+    let depth = Image {
+        header: header.clone(),
+        height: ht,
+        width: wd,
+        encoding: "32FC1".into(),
+        is_bigendian: 0,
+        step: wd * 4,
+        data: v.depth.iter().flat_map(|d| d.to_le_bytes()).collect(),
+    };
+    let mask = Image {
+        header: header.clone(),
+        height: ht,
+        width: wd,
+        encoding: "mono8".into(),
+        is_bigendian: 0,
+        step: wd,
+        data: v.mask.clone(),
+    };
+    let p = v.intrinsics;
+    let info = CameraInfo::pinhole(header, wd, ht, p.fx, p.fy, p.cx, p.cy);
+    let pose = PoseStamped {
+        header: Header::at(t, "world"),
+        position: v.position,
+        orientation: v.orientation,
+    };
+    Ok([depth.encode(), mask.encode(), info.encode(), pose.encode()])
 }
 
 /// Every metadata record of an MCAP file in memory, by name, with its summary.
