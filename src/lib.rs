@@ -7,16 +7,15 @@
 //! ([`sparse_code`]) and the two-layer SVM classifier ([`classifier`]) then learn category and
 //! pose from them.
 //!
-//! Modules:
-//! - [`ros2`]: CDR encoding of the ROS 2 messages in a shard.
-//! - [`dataset`]: shards (one MCAP file per garment and grasp point label) and the manifest.
-//! - [`generate`]: the batch job behind `drape generate`: drape, render, add sensor noise, write.
-//! - [`variation`]: what varies from drape to drape (grasp point, start, garment, capture).
-//! - [`surface`]: a garment's flat surface: geodesic distances, symmetries, grasp sites.
-//! - [`integrity`]: every shard's CRCs checked when read; SHA-256s in the manifest.
-//! - [`limits`]: bounds on every size that reaches an allocation.
-//! - [`lock`]: one writer per dataset directory.
-//! - [`progress`]: long work reports its progress to a callback (the CLI draws the bars).
+//! Two wings and what they share:
+//! - [`dataset`]: what drape simulates and stores — generation, variation, the garment surface,
+//!   MCAP shards and the manifest, integrity, the dataset lock, ROS 2 messages, previews.
+//! - [`pipeline`]: what it learns and answers — inputs, segmentation, views, training,
+//!   selection, evaluation and its report, recognition, results in ROS 2, the demo. The
+//!   pipeline reads datasets; the dataset wing never reaches into the pipeline.
+//! - [`limits`]: bounds on every size that reaches an allocation (constants only).
+//! - [`config_check`]: the checks several configurations share, against those bounds.
+//! - [`error`]: the error type; [`progress`]: long work reports its progress to a callback.
 
 pub mod config_check;
 pub mod dataset;

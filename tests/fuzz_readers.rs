@@ -1,5 +1,6 @@
-//! A mutation fuzzer over every reader of outside data — `.npy`, PNG16, MCAP (recordings and
-//! shards), model and classifier files, the manifest, `truth.json` and garment labels JSON —
+//! A mutation fuzzer over every reader of outside data — `.npy`, PNG16, MCAP (recordings, robot
+//! recordings with CameraInfo and TF, and shards), model and classifier files, the manifest,
+//! `truth.json`, garment labels JSON and camera calibration files (YAML and JSON) —
 //! that runs on stable Rust (cargo-fuzz needs a nightly compiler). Each case is a seed of the
 //! committed corpus (`tests/fuzz-corpus/READER/`) changed by one to four mutations: bit flips,
 //! interesting bytes, truncation, splices from other seeds, insertions, deletions, duplicated
@@ -55,7 +56,7 @@ struct Reader {
     sealed: Option<&'static [u8; 8]>,
 }
 
-const READERS: [Reader; 8] = [
+const READERS: [Reader; 9] = [
     Reader {
         name: "npy",
         file: "case.npy",
@@ -102,6 +103,12 @@ const READERS: [Reader; 8] = [
         name: "labels",
         file: "case.labels.json",
         check: check_labels,
+        sealed: None,
+    },
+    Reader {
+        name: "calibration",
+        file: "case.calibration",
+        check: check_calibration,
         sealed: None,
     },
 ];
@@ -153,6 +160,25 @@ fn check_mcap(path: &Path, bytes: &[u8]) -> Result<(), String> {
         }
         frames.iter().try_for_each(coherent_image)?;
     }
+    // A robot's recording: its CameraInfo, the gripper's place from TF, the answer's frame.
+    let robot = input::ReadOptions {
+        gripper_frame: Some("gripper".into()),
+        target_frame: Some("world".into()),
+        ..input::ReadOptions::topic(TOPIC_DEPTH)
+    };
+    if let Ok(frames) = input::read_mcap_with(path, &robot) {
+        if frames.len() > drape::limits::MAX_FRAMES {
+            return Err(format!("{} frames", frames.len()));
+        }
+        for f in &frames {
+            coherent_image(f)?;
+            if let Some(c) = &f.camera
+                && !(c.pinhole.fx.is_finite() && c.pinhole.fx > 0.0)
+            {
+                return Err(format!("a frame's focal length {}", c.pinhole.fx));
+            }
+        }
+    }
     if let Ok(shard) = dataset::read_shard(path) {
         for v in &shard.views {
             let n = v.intrinsics.width as usize * v.intrinsics.height as usize;
@@ -182,6 +208,21 @@ fn check_classifier(path: &Path, _: &[u8]) -> Result<(), String> {
     let _ = classifier::TwoLayerClassifier::load(path);
     let _ = classifier::LinearSvm::load(path);
     let _ = classifier::RbfSvm::load(path);
+    Ok(())
+}
+
+/// A calibration that reads holds a pinhole camera a frame can use, or is refused by it.
+fn check_calibration(path: &Path, _: &[u8]) -> Result<(), String> {
+    use drape::pipeline::camera::read_calibration;
+    if let Ok(c) = read_calibration(path) {
+        let (w, h) = c.size.unwrap_or((640, 480));
+        if w == 0 || h == 0 || w > drape::limits::MAX_SIDE || h > drape::limits::MAX_SIDE {
+            return Err(format!("a calibration of {w} × {h} pixels"));
+        }
+        // Either the frame accepts it, or a typed error says why.
+        let _ = c.check_frame("case", "frame", w, h);
+        let _ = c.pinhole.validate("case", w, h);
+    }
     Ok(())
 }
 
@@ -724,6 +765,68 @@ mod corpus {
         });
         put(dir, "mcap", "shard.mcap", &shard);
         put(dir, "mcap", "recording.mcap", &plain_recording(2));
+        put(dir, "mcap", "robot.mcap", &robot_recording());
+    }
+
+    /// A robot's recording, plain like [`plain_recording`]: a depth image, its CameraInfo,
+    /// the gripper on `/tf` and the camera on `/tf_static`, two frames.
+    fn robot_recording() -> Vec<u8> {
+        use drape::ros2::{CameraInfo, Header, Image, TfMessage, TransformStamped};
+        let mut out = std::io::Cursor::new(Vec::new());
+        let opts = mcap::WriteOptions::new()
+            .compression(None)
+            .calculate_chunk_crcs(false)
+            .calculate_data_section_crc(false)
+            .calculate_summary_section_crc(false);
+        let mut w = opts.create(&mut out).unwrap();
+        let mut channel = |topic: &str, ty: &str| {
+            let sid = w.add_schema(ty, "ros2msg", b"").unwrap();
+            w.add_channel(sid, topic, "cdr", &Default::default())
+                .unwrap()
+        };
+        let c_img = channel(TOPIC_DEPTH, "sensor_msgs/msg/Image");
+        let c_info = channel(dataset::TOPIC_INFO, "sensor_msgs/msg/CameraInfo");
+        let c_tf = channel("/tf", "tf2_msgs/msg/TFMessage");
+        let c_static = channel("/tf_static", "tf2_msgs/msg/TFMessage");
+        let (width, height) = (36u32, 32u32);
+        let d = scene(width as usize, height as usize);
+        let tf = |t: u64, parent: &str, child: &str, xyz: [f64; 3]| TfMessage {
+            transforms: vec![TransformStamped {
+                header: Header::at(t, parent),
+                child_frame_id: child.into(),
+                translation: xyz,
+                rotation: [0.0, 0.0, 0.0, 1.0],
+            }],
+        };
+        let mut messages = vec![(c_static, 0, tf(0, "world", "camera", [0.0, -1.5, 0.0]).encode())];
+        for k in 0..2u64 {
+            let header = Header::at(k, "camera");
+            let img = Image {
+                header: header.clone(),
+                height,
+                width,
+                encoding: "32FC1".into(),
+                is_bigendian: 0,
+                step: width * 4,
+                data: d.iter().flat_map(|v| v.to_le_bytes()).collect(),
+            };
+            let info = CameraInfo::pinhole(header, width, height, 30.0, 30.0, 17.5, 15.5);
+            messages.push((c_tf, k, tf(k, "world", "gripper", [0.0, 0.0, 0.05]).encode()));
+            messages.push((c_info, k, info.encode()));
+            messages.push((c_img, k, img.encode()));
+        }
+        for (seq, (ch, t, data)) in messages.iter().enumerate() {
+            let header = mcap::records::MessageHeader {
+                channel_id: *ch,
+                sequence: seq as u32,
+                log_time: *t,
+                publish_time: *t,
+            };
+            w.write_to_known_channel(&header, data).unwrap();
+        }
+        w.finish().unwrap();
+        drop(w);
+        out.into_inner()
     }
 
     fn trained(dir: &Path) {
@@ -770,6 +873,13 @@ mod corpus {
   {"frames": "g2.mcap", "topic": "/camera/depth", "category": "sweater", "grasp_point": [0.1, -0.2, 0.0]}
 ]}"#;
         put(dir, "truth", "truth.json", truth.as_bytes());
+        // The three calibration layouts `--intrinsics FILE` reads.
+        let yaml = "image_width: 848\nimage_height: 480\ncamera_name: depth\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [430.0, 0.0, 423.5, 0.0, 430.0, 239.5, 0.0, 0.0, 1.0]\ndistortion_model: plumb_bob\n";
+        put(dir, "calibration", "ros.yaml", yaml.as_bytes());
+        let info = r#"{"width": 640, "height": 576, "k": [504.0, 0, 319.5, 0, 504.0, 287.5, 0, 0, 1]}"#;
+        put(dir, "calibration", "camera_info.json", info.as_bytes());
+        let plain = r#"{"fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5}"#;
+        put(dir, "calibration", "plain.json", plain.as_bytes());
         let g = cloth_sim::garment::build(
             "shorts",
             &cloth_sim::garment::TemplateConfig {

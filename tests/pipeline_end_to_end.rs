@@ -1,6 +1,6 @@
 //! The whole pipeline on tiny synthetic datasets in the real on-disk format: train, save/load,
 //! determinism, every evaluation protocol and the report, recognition from `.npy`, PNG16 and
-//! MCAP inputs, and the bad inputs the issue lists.
+//! MCAP inputs, and bad inputs.
 
 use drape::generate::ViewSpec;
 use drape::pipeline::PipelineConfig;

@@ -11,7 +11,7 @@ pub struct Args {
     out: PathBuf,
     /// Grasp point labels per garment, 1–25, spread evenly over labels 1–25 (every paper
     /// garment has at least 25).
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = drape::pipeline::demo::DEMO_LABELS)]
     labels: u32,
     /// Mesh edge length of the drapes, metres: 0.03, for the demo's time (the protocol
     /// trains at 0.02, the resolution `scripts/mesh-resolution.sh` chose; the garments'
@@ -20,7 +20,7 @@ pub struct Args {
     edge_length: f32,
     /// Views per turn of the rotating test capture (Kinect model, perturbed material, another
     /// seed), 1–3600 and within a shard's pixel budget.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = drape::pipeline::demo::DEMO_TEST_VIEWS)]
     test_views: usize,
     /// Also write PNG contact sheets of the training shards.
     #[arg(long)]

@@ -11,7 +11,7 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Tile width in pixels, 16 up to the views' width (a tile downsamples its view).
-    #[arg(long, default_value_t = 160)]
+    #[arg(long, default_value_t = drape::dataset::preview::DEFAULT_TILE_PX)]
     tile: u32,
 }
 

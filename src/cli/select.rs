@@ -24,13 +24,13 @@ pub struct Args {
     #[arg(long)]
     small: bool,
     /// Lasso λ values to try.
-    #[arg(long, value_parser = super::parse_f32, value_delimiter = ',', default_value = "0.15,0.3")]
+    #[arg(long, value_parser = super::parse_f32, value_delimiter = ',', default_values_t = pipeline::select::Grid::default().lambda)]
     lambda: Vec<f32>,
     /// Metric-extent weights to try (0 = without the garment's metric size).
-    #[arg(long, value_parser = super::parse_f32, value_delimiter = ',', default_value = "0,1,3")]
+    #[arg(long, value_parser = super::parse_f32, value_delimiter = ',', default_values_t = pipeline::select::Grid::default().metric_weight)]
     metric_weight: Vec<f32>,
     /// Vote thresholds to try.
-    #[arg(long, value_parser = super::parse_f64, value_delimiter = ',', default_value = "0.5,0.6,0.7")]
+    #[arg(long, value_parser = super::parse_f64, value_delimiter = ',', default_values_t = pipeline::select::Grid::default().vote_threshold)]
     vote_threshold: Vec<f64>,
     /// Grasp estimates to try: `label` (the paper: the label Algorithm 1 returns),
     /// `continuous` (its mean of the labels it kept) and `point` (the grasp point estimator's
@@ -40,7 +40,7 @@ pub struct Args {
     estimate: Vec<pipeline::Estimate>,
     /// Site spacings (metres along the cloth) of the grasp point estimator's classes to try
     /// with the `point` estimate.
-    #[arg(long, value_delimiter = ',', default_value = "0.08,0.12")]
+    #[arg(long, value_delimiter = ',', default_values_t = pipeline::select::Grid::default().site_spacing)]
     site_spacing: Vec<f64>,
 }
 

@@ -77,6 +77,9 @@ fn object_range(v: &crate::dataset::ViewRecord) -> (f32, f32) {
     if !(hi > lo) { (lo, lo + 1.0) } else { (lo, hi) }
 }
 
+/// The default tile width of a contact sheet, pixels.
+pub const DEFAULT_TILE_PX: u32 = 160;
+
 /// Renders the contact sheet of `shard` with tiles `tile_width` pixels wide.
 pub fn contact_sheet(shard: &Shard, tile_width: u32) -> Result<RgbImage> {
     let first = shard.views.first().ok_or_else(|| {

@@ -25,6 +25,12 @@ pub const DEMO_SITE_SPACING_MM: u32 = 250;
 /// within its three minutes.
 pub const DEMO_EDGE_LENGTH: f32 = 0.03;
 
+/// The demo's grasp point labels per garment, spread over labels 1–25.
+pub const DEMO_LABELS: u32 = 6;
+
+/// The demo's views per turn of the rotating test capture.
+pub const DEMO_TEST_VIEWS: usize = 30;
+
 /// What the demo makes, and where.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DemoConfig {
@@ -46,9 +52,9 @@ impl Default for DemoConfig {
     fn default() -> Self {
         Self {
             out: PathBuf::from("out/demo"),
-            labels: 6,
+            labels: DEMO_LABELS,
             edge_length: DEMO_EDGE_LENGTH,
-            test_views: 30,
+            test_views: DEMO_TEST_VIEWS,
             previews: false,
             synthetic: false,
         }

@@ -23,6 +23,12 @@
 //!   drape test set.
 //! * [`synthetic`]: small stand-in datasets in the real format for tests, benches and
 //!   `drape demo --synthetic` (not draped garments).
+//! * [`camera`]: a frame's intrinsics (CameraInfo, calibration files, or assumed);
+//!   [`segment`]: the garment hanging below the gripper, in a lab's clutter; [`tf`]: the TF
+//!   tree of a recording; [`locate`]: the answer back-projected into the camera's frame;
+//!   [`results`]: the answers as ROS 2 / Foxglove messages in an MCAP file.
+//! * [`select`]: hyperparameters chosen on a validation set; [`run`]: the commands as library
+//!   calls; [`demo`]: `drape demo`.
 
 pub mod camera;
 pub mod demo;
