@@ -67,64 +67,19 @@ pub(crate) fn solve(
             let ak = active_k[i];
             let (al, ai_idx) = (i * k, i * k);
             if ai > 0.0 {
-                for v in g[..ak].iter_mut() {
-                    *v = 1.0;
-                }
-                if y_index[i] < ak {
-                    g[y_index[i]] = 0.0;
-                }
                 let idx = &alpha_index[ai_idx..ai_idx + k];
-                x.for_each_nz(i, |j, v| {
-                    let wj = &w[j * k..(j + 1) * k];
-                    for m in 0..ak {
-                        g[m] += wj[idx[m]] * v;
-                    }
-                });
-                if let Some(bv) = bias {
-                    let wj = &w[d * k..(d + 1) * k];
-                    for m in 0..ak {
-                        g[m] += wj[idx[m]] * bv;
-                    }
-                }
-                let (mut min_g, mut max_g) = (f64::INFINITY, f64::NEG_INFINITY);
-                for m in 0..ak {
-                    if alpha[al + idx[m]] < 0.0 && g[m] < min_g {
-                        min_g = g[m];
-                    }
-                    if g[m] > max_g {
-                        max_g = g[m];
-                    }
-                }
-                if y_index[i] < ak && alpha[al + y[i]] < c && g[y_index[i]] < min_g {
-                    min_g = g[y_index[i]];
-                }
-                // Shrink classes at their bound whose gradient keeps them there.
-                let be_shrunk = |m: usize, a: f64, gm: f64, yi: usize| {
-                    let bound = if m == yi { c } else { 0.0 };
-                    a == bound && gm < min_g
-                };
-                let mut m = 0;
-                while m < active_k[i] {
-                    if be_shrunk(m, alpha[al + alpha_index[ai_idx + m]], g[m], y_index[i]) {
-                        active_k[i] -= 1;
-                        while active_k[i] > m {
-                            let t = active_k[i];
-                            if !be_shrunk(t, alpha[al + alpha_index[ai_idx + t]], g[t], y_index[i])
-                            {
-                                alpha_index.swap(ai_idx + m, ai_idx + t);
-                                g.swap(m, t);
-                                if y_index[i] == t {
-                                    y_index[i] = m;
-                                } else if y_index[i] == m {
-                                    y_index[i] = t;
-                                }
-                                break;
-                            }
-                            active_k[i] -= 1;
-                        }
-                    }
-                    m += 1;
-                }
+                gradient(x, &w, bias, i, idx, y_index[i], &mut g[..ak]);
+                let (min_g, max_g) =
+                    gradient_range(&g[..ak], &alpha[al..al + k], idx, y_index[i], y[i], c);
+                shrink_classes(
+                    &mut alpha_index[ai_idx..ai_idx + k],
+                    &mut active_k[i],
+                    &mut y_index[i],
+                    &mut g,
+                    &alpha[al..al + k],
+                    c,
+                    min_g,
+                );
                 let ak = active_k[i];
                 if ak <= 1 {
                     active -= 1;
@@ -157,18 +112,7 @@ pub(crate) fn solve(
                         nz += 1;
                     }
                 }
-                x.for_each_nz(i, |j, v| {
-                    let wj = &mut w[j * k..(j + 1) * k];
-                    for t in 0..nz {
-                        wj[d_ind[t]] += d_val[t] * v;
-                    }
-                });
-                if let Some(bv) = bias {
-                    let wj = &mut w[d * k..(d + 1) * k];
-                    for t in 0..nz {
-                        wj[d_ind[t]] += d_val[t] * bv;
-                    }
-                }
+                update_w(x, &mut w, bias, i, &d_ind[..nz], &d_val[..nz]);
             }
             s += 1;
         }
@@ -185,6 +129,141 @@ pub(crate) fn solve(
             start_from_all = false;
         }
     }
+    solution(&w, &alpha, y, k, dw, iter)
+}
+
+/// The k-class weights of feature `j` (`w` is feature-major; row `d` is the bias feature).
+#[inline(always)]
+fn w_of(w: &[f64], j: usize, k: usize) -> &[f64] {
+    &w[j * k..(j + 1) * k]
+}
+
+/// `g_m = e_i^m + w_{idx[m]}ᵀx_i` for the active classes `m < g.len()` of sample `i`
+/// (`idx` maps active positions to classes; the true class, at `y_pos`, has `e = 0`).
+fn gradient(
+    x: FeatureMatrix<'_>,
+    w: &[f64],
+    bias: Option<f64>,
+    i: usize,
+    idx: &[usize],
+    y_pos: usize,
+    g: &mut [f64],
+) {
+    let (ak, k, d) = (g.len(), idx.len(), x.n_features());
+    for v in g.iter_mut() {
+        *v = 1.0;
+    }
+    if y_pos < ak {
+        g[y_pos] = 0.0;
+    }
+    x.for_each_nz(i, |j, v| {
+        let wj = w_of(w, j, k);
+        for m in 0..ak {
+            g[m] += wj[idx[m]] * v;
+        }
+    });
+    if let Some(bv) = bias {
+        let wj = w_of(w, d, k);
+        for m in 0..ak {
+            g[m] += wj[idx[m]] * bv;
+        }
+    }
+}
+
+/// `(min, max)` of the gradient over the classes that may still move down (`α < 0`, or
+/// the true class below `C`) and over all active classes: the sub-problem's violation.
+fn gradient_range(
+    g: &[f64],
+    alpha_i: &[f64],
+    idx: &[usize],
+    y_pos: usize,
+    y: usize,
+    c: f64,
+) -> (f64, f64) {
+    let ak = g.len();
+    let (mut min_g, mut max_g) = (f64::INFINITY, f64::NEG_INFINITY);
+    for m in 0..ak {
+        if alpha_i[idx[m]] < 0.0 && g[m] < min_g {
+            min_g = g[m];
+        }
+        if g[m] > max_g {
+            max_g = g[m];
+        }
+    }
+    if y_pos < ak && alpha_i[y] < c && g[y_pos] < min_g {
+        min_g = g[y_pos];
+    }
+    (min_g, max_g)
+}
+
+/// Shrinks one sample's classes (its active ones are `index[..active]`, its true class
+/// at position `y_pos`) that sit at their bound with a gradient that keeps them there
+/// (below `min_g`), swapping each with the last class that stays (LIBLINEAR's order, so the same steps).
+#[allow(clippy::too_many_arguments)]
+fn shrink_classes(
+    index: &mut [usize],
+    active: &mut usize,
+    y_pos: &mut usize,
+    g: &mut [f64],
+    alpha_i: &[f64],
+    c: f64,
+    min_g: f64,
+) {
+    let be_shrunk = |m: usize, a: f64, gm: f64, yi: usize| {
+        let bound = if m == yi { c } else { 0.0 };
+        a == bound && gm < min_g
+    };
+    let mut m = 0;
+    while m < *active {
+        if be_shrunk(m, alpha_i[index[m]], g[m], *y_pos) {
+            *active -= 1;
+            while *active > m {
+                let t = *active;
+                if !be_shrunk(t, alpha_i[index[t]], g[t], *y_pos) {
+                    index.swap(m, t);
+                    g.swap(m, t);
+                    if *y_pos == t {
+                        *y_pos = m;
+                    } else if *y_pos == m {
+                        *y_pos = t;
+                    }
+                    break;
+                }
+                *active -= 1;
+            }
+        }
+        m += 1;
+    }
+}
+
+/// `w_{cls} += δ x_i` for the changed classes of sample `i`.
+fn update_w(
+    x: FeatureMatrix<'_>,
+    w: &mut [f64],
+    bias: Option<f64>,
+    i: usize,
+    cls: &[usize],
+    delta: &[f64],
+) {
+    let k = w.len() / (x.n_features() + usize::from(bias.is_some()));
+    let d = x.n_features();
+    x.for_each_nz(i, |j, v| {
+        let wj = &mut w[j * k..(j + 1) * k];
+        for t in 0..cls.len() {
+            wj[cls[t]] += delta[t] * v;
+        }
+    });
+    if let Some(bv) = bias {
+        let wj = &mut w[d * k..(d + 1) * k];
+        for t in 0..cls.len() {
+            wj[cls[t]] += delta[t] * bv;
+        }
+    }
+}
+
+/// Class-major weights, dual objective `½ Σ‖w_m‖² + Σ_i Σ_{m≠y_i} α_i^m` and support.
+fn solution(w: &[f64], alpha: &[f64], y: &[usize], k: usize, dw: usize, iter: usize) -> CsSolution {
+    let l = y.len();
     let ww: f64 = w.iter().map(|v| v * v).sum();
     let lin: f64 = (0..l)
         .map(|i| {

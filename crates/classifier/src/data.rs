@@ -35,7 +35,7 @@ impl<'a> FeatureMatrix<'a> {
         d: usize,
     ) -> Result<Self> {
         if d == 0 {
-            return Err(crate::error::invalid("d", d, "≥ 1"));
+            return Err(crate::error::Error::invalid("d", d, "≥ 1"));
         }
         if indptr.is_empty() || indptr[0] != 0 {
             return Err(Error::MalformedCsr("indptr must start with 0".into()));

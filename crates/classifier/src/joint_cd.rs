@@ -28,7 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::data::FeatureMatrix;
-use crate::linear::{BinaryMachine, LinearSvmConfig, dual_objective_from_w, loss_terms};
+use crate::linear_config::{BinaryMachine, LinearSvmConfig, dual_objective_from_w, loss_terms};
 
 /// Classes per joint group. Per visited non-zero the fixed cost (its index and value,
 /// the row of `W` it addresses) outweighs the `G`-wide arithmetic, so wider groups
@@ -143,89 +143,24 @@ struct ClassState {
     iterations: usize,
 }
 
-/// The per-epoch row kernel, compiled for the best vector ISA of this machine. All
-/// paths run the same per-lane f32 multiplies and adds in the same order (no fused
-/// multiply-add: it measured no faster; the per-non-zero loads, not the arithmetic,
-/// bound the kernel),
-/// so they give bit-identical results.
-#[allow(clippy::too_many_arguments)]
-fn epoch<const G: usize>(
-    p: &GroupProblem<'_>,
-    order: &[u32],
-    w: &mut [f32],
-    alpha: &mut [f64],
-    masks: &mut [u64],
-    state: &mut [ClassState; G],
-    qd: &[f64],
-    diag: f64,
-    upper: f64,
-    shrinking: bool,
-    buf: &mut RowBuf,
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports the enabled features (checked just above).
-            return unsafe {
-                epoch_avx512::<G>(
-                    p, order, w, alpha, masks, state, qd, diag, upper, shrinking, buf,
-                )
-            };
-        }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: as above.
-            return unsafe {
-                epoch_avx2::<G>(
-                    p, order, w, alpha, masks, state, qd, diag, upper, shrinking, buf,
-                )
-            };
-        }
-    }
-    epoch_generic::<G>(
-        p, order, w, alpha, masks, state, qd, diag, upper, shrinking, buf,
-    )
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn epoch_avx512<const G: usize>(
-    p: &GroupProblem<'_>,
-    order: &[u32],
-    w: &mut [f32],
-    alpha: &mut [f64],
-    masks: &mut [u64],
-    state: &mut [ClassState; G],
-    qd: &[f64],
-    diag: f64,
-    upper: f64,
-    shrinking: bool,
-    buf: &mut RowBuf,
-) {
-    epoch_generic::<G>(
-        p, order, w, alpha, masks, state, qd, diag, upper, shrinking, buf,
-    )
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn epoch_avx2<const G: usize>(
-    p: &GroupProblem<'_>,
-    order: &[u32],
-    w: &mut [f32],
-    alpha: &mut [f64],
-    masks: &mut [u64],
-    state: &mut [ClassState; G],
-    qd: &[f64],
-    diag: f64,
-    upper: f64,
-    shrinking: bool,
-    buf: &mut RowBuf,
-) {
-    epoch_generic::<G>(
-        p, order, w, alpha, masks, state, qd, diag, upper, shrinking, buf,
-    )
+matrix::simd_dispatch! {
+    /// The per-epoch row kernel, compiled for the best vector ISA of this machine
+    /// ([`matrix::simd`]). All paths run the same per-lane f32 multiplies and adds in the
+    /// same order (no fused multiply-add: it measured no faster; the per-non-zero loads,
+    /// not the arithmetic, bound the kernel), so they give bit-identical results.
+    fn epoch<const G: usize>(
+        p: &GroupProblem<'_>,
+        order: &[u32],
+        w: &mut [f32],
+        alpha: &mut [f64],
+        masks: &mut [u64],
+        state: &mut [ClassState; G],
+        qd: &[f64],
+        diag: f64,
+        upper: f64,
+        shrinking: bool,
+        buf: &mut RowBuf,
+    ) = epoch_generic;
 }
 
 /// `out[c] = Σ_j x_ij W[j][c]` over the row's non-zeros (f32 lanes, four partial
@@ -501,23 +436,7 @@ fn finish<const G: usize>(
     let k = state.len();
     let w_len = d + usize::from(p.bias.is_some());
     let mut wt = vec![0.0f64; (d + 1) * G];
-    #[cfg(target_arch = "x86_64")]
-    let done = if std::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU supports the enabled features (checked just above).
-        unsafe { primal_avx512::<G>(p, alpha, &mut wt) };
-        true
-    } else if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: as above.
-        unsafe { primal_avx2::<G>(p, alpha, &mut wt) };
-        true
-    } else {
-        false
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let done = false;
-    if !done {
-        primal_generic::<G>(p, alpha, &mut wt);
-    }
+    primal::<G>(p, alpha, &mut wt);
     (0..k)
         .map(|c| {
             let w: Vec<f64> = (0..w_len).map(|j| wt[j * G + c]).collect();
@@ -532,16 +451,8 @@ fn finish<const G: usize>(
         .collect()
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn primal_avx512<const G: usize>(p: &GroupProblem<'_>, alpha: &[f64], wt: &mut [f64]) {
-    primal_generic::<G>(p, alpha, wt)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn primal_avx2<const G: usize>(p: &GroupProblem<'_>, alpha: &[f64], wt: &mut [f64]) {
-    primal_generic::<G>(p, alpha, wt)
+matrix::simd_dispatch! {
+    fn primal<const G: usize>(p: &GroupProblem<'_>, alpha: &[f64], wt: &mut [f64]) = primal_generic;
 }
 
 /// `wt[j][c] = Σ_i α_ic y_ic x_ij` (row `d`: the bias feature), in f64, for the

@@ -43,9 +43,11 @@ mod consistency;
 mod crammer_singer;
 mod data;
 mod error;
+mod estimator;
 mod joint_cd;
 mod linalg;
 mod linear;
+mod linear_config;
 mod persist;
 mod platt;
 mod pruning;
@@ -57,9 +59,10 @@ mod two_layer;
 
 pub use data::{Csr, FeatureMatrix};
 pub use error::{Error, Result};
-pub use linear::{
-    BinaryMachine, LinearModel, LinearSolver, LinearSvm, LinearSvmConfig, Loss, Multiclass,
-};
+pub use estimator::GraspTargets;
+pub use linear::{LinearModel, LinearSvm};
+pub use linear_config::{BinaryMachine, LinearSolver, LinearSvmConfig, Loss, Multiclass};
+pub use matrix::estimator::{Decide, Estimator, Predict, Supervised};
 pub use matrix::{MatrixView, ShapeError};
 pub use persist::{FORMAT_VERSION, MAGIC};
 pub use pruning::{PRUNED_PER_ITERATION, PruningTrace, label_pruning, label_pruning_trace};

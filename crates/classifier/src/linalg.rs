@@ -1,19 +1,13 @@
 //! Small dense kernels. Several independent accumulators let the compiler vectorise
 //! the reductions; sums are carried in f64 so long (21·k-dimensional) rows keep
-//! the precision the dual solvers' stopping rules need.
+//! the precision the dual solvers' stopping rules need. The AVX2 + FMA variants are
+//! chosen by the one runtime dispatch of [`matrix::simd`] (on AVX2 and AVX-512 CPUs).
 
-/// `Σ x_i w_i` of an f32 row against f64 weights (AVX2 + FMA when the CPU has them;
-/// the choice is fixed per machine, so results stay deterministic on it).
-#[inline]
-pub(crate) fn dot_f32_f64(x: &[f32], w: &[f64]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports the enabled features (checked just above).
-            return unsafe { dot_f32_f64_avx2(x, w) };
-        }
-    }
-    dot_f32_f64_generic(x, w)
+matrix::simd_dispatch! {
+    /// `Σ x_i w_i` of an f32 row against f64 weights (AVX2 + FMA when the CPU has them;
+    /// the choice is fixed per machine, so results stay deterministic on it).
+    pub(crate) fn dot_f32_f64(x: &[f32], w: &[f64]) -> f64 = dot_f32_f64_generic;
+    avx2 = dot_f32_f64_avx2;
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -63,17 +57,10 @@ fn dot_f32_f64_generic(x: &[f32], w: &[f64]) -> f64 {
     s
 }
 
-/// `w += a x`.
-#[inline]
-pub(crate) fn axpy_f32_f64(a: f64, x: &[f32], w: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports the enabled features (checked just above).
-            return unsafe { axpy_avx2(a, x, w) };
-        }
-    }
-    axpy_generic(a, x, w)
+matrix::simd_dispatch! {
+    /// `w += a x`.
+    pub(crate) fn axpy_f32_f64(a: f64, x: &[f32], w: &mut [f64]) = axpy_generic;
+    avx2 = axpy_avx2;
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -90,18 +77,11 @@ fn axpy_generic(a: f64, x: &[f32], w: &mut [f64]) {
     }
 }
 
-/// `Σ x_i y_i` of two f32 rows, products in f32 lanes, partial sums flushed to f64
-/// every block so rounding error stays ~1e-7 relative regardless of length.
-#[inline]
-pub(crate) fn dot_f32(x: &[f32], y: &[f32]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports the enabled features (checked just above).
-            return unsafe { dot_f32_avx2(x, y) };
-        }
-    }
-    dot_f32_generic(x, y)
+matrix::simd_dispatch! {
+    /// `Σ x_i y_i` of two f32 rows, products in f32 lanes, partial sums flushed to f64
+    /// every block so rounding error stays ~1e-7 relative regardless of length.
+    pub(crate) fn dot_f32(x: &[f32], y: &[f32]) -> f64 = dot_f32_generic;
+    avx2 = dot_f32_avx2;
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -6,6 +6,10 @@
 //! class probabilities by `min_p ½ Σ_i Σ_{j≠i} (r_ji p_i − r_ij p_j)²`, `Σ p = 1`
 //! (Wu, Lin, Weng 2004, method 2), solved by LIBSVM's fixed-point iteration.
 
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+
 use crate::error::Result;
 
 const N_FOLDS: usize = 5;
@@ -23,7 +27,7 @@ where
     De: Fn(&F, &[usize], &[f64], usize) -> f64,
 {
     let l = idx.len();
-    let fold = crate::rbf::folds(l, N_FOLDS, seed);
+    let fold = folds(l, N_FOLDS, seed);
     let mut dec = vec![0.0; l];
     for f in 0..N_FOLDS {
         let tr: Vec<usize> = (0..l).filter(|&t| fold[t] != f).collect();
@@ -164,6 +168,17 @@ pub(crate) fn couple(r: &[f64], k: usize) -> Vec<f64> {
         }
     }
     p
+}
+
+/// Deterministic fold assignment: a seeded shuffle of positions, dealt round-robin.
+pub(crate) fn folds(l: usize, n_folds: usize, seed: u64) -> Vec<usize> {
+    let mut perm: Vec<usize> = (0..l).collect();
+    perm.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
+    let mut fold = vec![0; l];
+    for (r, &p) in perm.iter().enumerate() {
+        fold[p] = r % n_folds;
+    }
+    fold
 }
 
 #[cfg(test)]

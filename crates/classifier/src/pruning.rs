@@ -11,7 +11,7 @@
 //! ties in distance are broken by position in the input (the later prediction goes
 //! first; for the final lookup the lower label id wins).
 
-use crate::error::{Error, Result, invalid};
+use crate::error::{Error, Result};
 
 /// Labels removed per iteration (the paper's 5).
 pub const PRUNED_PER_ITERATION: usize = 5;
@@ -67,7 +67,7 @@ pub fn label_pruning_trace(
         });
     }
     if !(xi >= 0.0 && xi.is_finite()) {
-        return Err(invalid("xi", xi, "finite and ≥ 0"));
+        return Err(Error::invalid("xi", xi, "finite and ≥ 0"));
     }
     for (i, c) in coords.iter().enumerate() {
         if let Some(k) = (0..3).find(|&k| !c[k].is_finite()) {

@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result, invalid};
+use crate::error::{Error, Result};
 use matrix::MatrixView;
 
 /// A borrowed n × k matrix of sparse codes (one row per descriptor).
@@ -68,15 +68,71 @@ pub fn spatial_pyramid_pool(
     positions: &[[f32; 2]],
     cfg: &PyramidConfig,
 ) -> Result<Vec<f32>> {
+    let k = check_pool_input(codes, positions, cfg)?;
+    // Cell offset (in units of k) of each descriptor at each level.
+    let mut level_base = Vec::with_capacity(cfg.levels.len());
+    let mut base = 0usize;
+    for &l in &cfg.levels {
+        level_base.push(base);
+        base += (l * l) as usize;
+    }
+    let mut out = vec![0.0f32; base * k];
+    let cell_of = |p: [f32; 2], l: u32| -> usize {
+        let cx = ((p[0] * l as f32) as u32).min(l - 1);
+        let cy = ((p[1] * l as f32) as u32).min(l - 1);
+        (cy * l + cx) as usize
+    };
+    for (i, &p) in positions.iter().enumerate() {
+        for (li, &l) in cfg.levels.iter().enumerate() {
+            let off = (level_base[li] + cell_of(p, l)) * k;
+            let cell = &mut out[off..off + k];
+            match codes {
+                CodesView::Dense(m) => max_abs_into(cell, i, m.row(i).iter().copied().enumerate())?,
+                CodesView::Csr {
+                    indptr,
+                    indices,
+                    values,
+                    ..
+                } => max_abs_into(
+                    cell,
+                    i,
+                    (indptr[i]..indptr[i + 1]).map(|t| (indices[t] as usize, values[t])),
+                )?,
+            }
+        }
+    }
+    if cfg.normalize {
+        let norm = out
+            .iter()
+            .map(|v| (*v as f64) * (*v as f64))
+            .sum::<f64>()
+            .sqrt();
+        if norm > 0.0 {
+            let inv = 1.0 / norm;
+            for v in &mut out {
+                *v = (*v as f64 * inv) as f32;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Checks the levels, the codes' structure and the positions (one per code row, inside the
+/// crop); returns `k`.
+fn check_pool_input(
+    codes: CodesView<'_>,
+    positions: &[[f32; 2]],
+    cfg: &PyramidConfig,
+) -> Result<usize> {
     if cfg.levels.is_empty() {
-        return Err(invalid(
+        return Err(Error::invalid(
             "levels",
             "[]",
             "a non-empty list of cells per side",
         ));
     }
     if let Some(&l) = cfg.levels.iter().find(|&&l| l == 0) {
-        return Err(invalid("levels", l, "≥ 1 cells per side"));
+        return Err(Error::invalid("levels", l, "≥ 1 cells per side"));
     }
     let (n, k) = match codes {
         CodesView::Dense(m) => (m.rows(), m.cols()),
@@ -87,7 +143,7 @@ pub fn spatial_pyramid_pool(
             k,
         } => {
             if k == 0 {
-                return Err(invalid("k", k, "≥ 1"));
+                return Err(Error::invalid("k", k, "≥ 1"));
             }
             crate::data::FeatureMatrix::csr(indptr, indices, values, k)?;
             (indptr.len() - 1, k)
@@ -109,77 +165,25 @@ pub fn spatial_pyramid_pool(
             });
         }
     }
-    // Cell offset (in units of k) of each descriptor at each level.
-    let mut level_base = Vec::with_capacity(cfg.levels.len());
-    let mut base = 0usize;
-    for &l in &cfg.levels {
-        level_base.push(base);
-        base += (l * l) as usize;
-    }
-    let mut out = vec![0.0f32; base * k];
-    let cell_of = |p: [f32; 2], l: u32| -> usize {
-        let cx = ((p[0] * l as f32) as u32).min(l - 1);
-        let cy = ((p[1] * l as f32) as u32).min(l - 1);
-        (cy * l + cx) as usize
-    };
-    for (i, &p) in positions.iter().enumerate() {
-        for (li, &l) in cfg.levels.iter().enumerate() {
-            let off = (level_base[li] + cell_of(p, l)) * k;
-            let cell = &mut out[off..off + k];
-            match codes {
-                CodesView::Dense(m) => {
-                    for (j, v) in m.row(i).iter().enumerate() {
-                        if !v.is_finite() {
-                            return Err(Error::NonFinite {
-                                what: "codes",
-                                row: i,
-                                col: j,
-                                value: *v as f64,
-                            });
-                        }
-                        let a = v.abs();
-                        if a > cell[j] {
-                            cell[j] = a;
-                        }
-                    }
-                }
-                CodesView::Csr {
-                    indptr,
-                    indices,
-                    values,
-                    ..
-                } => {
-                    for t in indptr[i]..indptr[i + 1] {
-                        let (j, v) = (indices[t] as usize, values[t]);
-                        if !v.is_finite() {
-                            return Err(Error::NonFinite {
-                                what: "codes",
-                                row: i,
-                                col: j,
-                                value: v as f64,
-                            });
-                        }
-                        let a = v.abs();
-                        if a > cell[j] {
-                            cell[j] = a;
-                        }
-                    }
-                }
-            }
+    Ok(k)
+}
+
+/// `cell_j ← max(cell_j, |v|)` for the `(j, v)` of code row `i`; a non-finite code is an error.
+#[inline]
+fn max_abs_into(cell: &mut [f32], i: usize, row: impl Iterator<Item = (usize, f32)>) -> Result<()> {
+    for (j, v) in row {
+        if !v.is_finite() {
+            return Err(Error::NonFinite {
+                what: "codes",
+                row: i,
+                col: j,
+                value: v as f64,
+            });
+        }
+        let a = v.abs();
+        if a > cell[j] {
+            cell[j] = a;
         }
     }
-    if cfg.normalize {
-        let norm = out
-            .iter()
-            .map(|v| (*v as f64) * (*v as f64))
-            .sum::<f64>()
-            .sqrt();
-        if norm > 0.0 {
-            let inv = 1.0 / norm;
-            for v in &mut out {
-                *v = (*v as f64 * inv) as f32;
-            }
-        }
-    }
-    Ok(out)
+    Ok(())
 }

@@ -108,3 +108,18 @@ pub(crate) fn solve_svm_dual(
         })
         .collect())
 }
+
+/// Largest binary problem the clarabel path accepts.
+pub(crate) const MAX_EXACT_SAMPLES: usize = 4000;
+
+/// The exact path forms the dense l × l dual; refuse sizes where that is unreasonable.
+pub(crate) fn check_exact_size(l: usize) -> Result<()> {
+    if l > MAX_EXACT_SAMPLES {
+        return Err(Error::invalid(
+            "solver",
+            format!("Clarabel with {l} samples in one binary problem"),
+            "used for at most 4000 samples (it forms the dense dual); use the iterative solver",
+        ));
+    }
+    Ok(())
+}

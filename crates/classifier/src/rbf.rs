@@ -15,15 +15,12 @@
 
 use std::sync::Arc;
 
-use rand::SeedableRng;
-use rand::seq::SliceRandom;
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::cache::RowCache;
 use crate::data::{Csr, encode_labels};
-use crate::error::{Error, Result, invalid};
+use crate::error::{Error, Result};
 use crate::linalg;
 use crate::smo::{self, QMatrix};
 use matrix::MatrixView;
@@ -76,16 +73,16 @@ impl Default for RbfSvmConfig {
 impl RbfSvmConfig {
     pub(crate) fn validate(&self) -> Result<()> {
         if !(self.c > 0.0 && self.c.is_finite()) {
-            return Err(invalid("c", self.c, "finite and > 0"));
+            return Err(Error::invalid("c", self.c, "finite and > 0"));
         }
         if !(self.gamma > 0.0 && self.gamma.is_finite()) {
-            return Err(invalid("gamma", self.gamma, "finite and > 0"));
+            return Err(Error::invalid("gamma", self.gamma, "finite and > 0"));
         }
         if !(self.cache_mb > 0.0 && self.cache_mb.is_finite()) {
-            return Err(invalid("cache_mb", self.cache_mb, "finite and > 0"));
+            return Err(Error::invalid("cache_mb", self.cache_mb, "finite and > 0"));
         }
         if !(self.tol > 0.0 && self.tol.is_finite()) {
-            return Err(invalid("tol", self.tol, "finite and > 0"));
+            return Err(Error::invalid("tol", self.tol, "finite and > 0"));
         }
         Ok(())
     }
@@ -264,7 +261,7 @@ fn fit_binary(
             })
         }
         RbfSolver::Clarabel => {
-            check_exact_size(l)?;
+            crate::qp::check_exact_size(l)?;
             let mut qm = vec![0.0; l * l];
             for i in 0..l {
                 for j in i..l {
@@ -295,21 +292,6 @@ fn fit_binary(
         }
     }
 }
-
-/// The exact path forms the dense l × l dual; refuse sizes where that is unreasonable.
-pub(crate) fn check_exact_size(l: usize) -> Result<()> {
-    if l > MAX_EXACT_SAMPLES {
-        return Err(invalid(
-            "solver",
-            format!("Clarabel with {l} samples in one binary problem"),
-            "used for at most 4000 samples (it forms the dense dual); use the iterative solver",
-        ));
-    }
-    Ok(())
-}
-
-/// Largest binary problem the clarabel path accepts.
-pub(crate) const MAX_EXACT_SAMPLES: usize = 4000;
 
 /// Decision value of a binary fit at training-matrix row `t` (for cross-validation).
 #[allow(clippy::too_many_arguments)]
@@ -485,7 +467,7 @@ impl RbfSvm {
     pub fn predict_proba(&self, x: MatrixView<'_>) -> Result<Vec<f64>> {
         let m = self.fitted()?;
         if m.pairs.iter().any(|p| p.platt.is_none()) {
-            return Err(invalid(
+            return Err(Error::invalid(
                 "probability",
                 false,
                 "true at fit time to predict probabilities",
@@ -577,15 +559,4 @@ impl RbfModel {
             })
             .collect()
     }
-}
-
-/// Deterministic fold assignment: a seeded shuffle of positions, dealt round-robin.
-pub(crate) fn folds(l: usize, n_folds: usize, seed: u64) -> Vec<usize> {
-    let mut perm: Vec<usize> = (0..l).collect();
-    perm.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
-    let mut fold = vec![0; l];
-    for (r, &p) in perm.iter().enumerate() {
-        fold[p] = r % n_folds;
-    }
-    fold
 }

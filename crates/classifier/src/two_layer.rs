@@ -13,8 +13,9 @@ use std::path::Path;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result, invalid};
-use crate::linear::{LinearSvm, LinearSvmConfig};
+use crate::error::{Error, Result};
+use crate::linear::LinearSvm;
+use crate::linear_config::LinearSvmConfig;
 use crate::pruning::label_pruning_trace;
 use crate::rbf::{RbfSvm, RbfSvmConfig};
 use matrix::MatrixView;
@@ -60,10 +61,14 @@ impl TwoLayerConfig {
     /// Checks every field (the pipeline checks a configuration file with it before training).
     pub fn validate(&self) -> Result<()> {
         if !(self.vote_threshold > 0.0 && self.vote_threshold <= 1.0) {
-            return Err(invalid("vote_threshold", self.vote_threshold, "in (0, 1]"));
+            return Err(Error::invalid(
+                "vote_threshold",
+                self.vote_threshold,
+                "in (0, 1]",
+            ));
         }
         if !(self.xi >= 0.0 && self.xi.is_finite()) {
-            return Err(invalid("xi", self.xi, "finite and ≥ 0"));
+            return Err(Error::invalid("xi", self.xi, "finite and ≥ 0"));
         }
         self.layer1.validate()?;
         self.layer2.validate()
@@ -91,7 +96,7 @@ pub fn vote(predictions: &[u32], threshold: f64) -> Result<Vote> {
         });
     }
     if !(threshold > 0.0 && threshold <= 1.0) {
-        return Err(invalid("vote_threshold", threshold, "in (0, 1]"));
+        return Err(Error::invalid("vote_threshold", threshold, "in (0, 1]"));
     }
     let mut counts: Vec<(u32, usize)> = Vec::new();
     let mut sorted = predictions.to_vec();
@@ -178,7 +183,7 @@ impl TwoLayerClassifier {
             Layer1Features::Same => Ok((Cow::Borrowed(x.as_slice()), d)),
             Layer1Features::Columns { start, len } => {
                 if len == 0 || start + len > d {
-                    return Err(invalid(
+                    return Err(Error::invalid(
                         "layer1_features",
                         format!("columns {start}..{} of d = {d}", start + len),
                         "a non-empty column range inside the feature vector",

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::depth::DepthMapping;
-use crate::error::{Result, invalid};
+use crate::error::{Error, Result};
 
 /// Multi-scale extraction as `vl_phow` does it (VLFeat `toolbox/sift/vl_phow.m`).
 ///
@@ -84,16 +84,20 @@ impl DsiftConfig {
     /// Checks every field's domain.
     pub fn validate(&self) -> Result<()> {
         if self.bin_size == 0 {
-            return Err(invalid("bin_size", self.bin_size, "≥ 1"));
+            return Err(Error::invalid("bin_size", self.bin_size, "≥ 1"));
         }
         if self.step == 0 {
-            return Err(invalid("step", self.step, "≥ 1"));
+            return Err(Error::invalid("step", self.step, "≥ 1"));
         }
         if !(self.window_size.is_finite() && self.window_size > 0.0) {
-            return Err(invalid("window_size", self.window_size, "finite and > 0"));
+            return Err(Error::invalid(
+                "window_size",
+                self.window_size,
+                "finite and > 0",
+            ));
         }
         if !(self.smoothing_sigma.is_finite() && self.smoothing_sigma >= 0.0) {
-            return Err(invalid(
+            return Err(Error::invalid(
                 "smoothing_sigma",
                 self.smoothing_sigma,
                 "finite and ≥ 0",
@@ -102,27 +106,35 @@ impl DsiftConfig {
         if let Some(b) = self.bounds
             && (b[0] > b[2] || b[1] > b[3])
         {
-            return Err(invalid(
+            return Err(Error::invalid(
                 "bounds",
                 format!("{b:?}"),
                 "[min_x, min_y, max_x, max_y] with min ≤ max",
             ));
         }
         if !(0.0..=1.0).contains(&self.min_coverage) {
-            return Err(invalid("min_coverage", self.min_coverage, "in [0, 1]"));
+            return Err(Error::invalid(
+                "min_coverage",
+                self.min_coverage,
+                "in [0, 1]",
+            ));
         }
         if let Some(ms) = &self.multiscale {
             if ms.sizes.is_empty() {
-                return Err(invalid("multiscale.sizes", "[]", "non-empty"));
+                return Err(Error::invalid("multiscale.sizes", "[]", "non-empty"));
             }
             if let Some(&s) = ms.sizes.iter().find(|&&s| s == 0) {
-                return Err(invalid("multiscale.sizes[i]", s, "≥ 1"));
+                return Err(Error::invalid("multiscale.sizes[i]", s, "≥ 1"));
             }
             if !(ms.magnif.is_finite() && ms.magnif > 0.0) {
-                return Err(invalid("multiscale.magnif", ms.magnif, "finite and > 0"));
+                return Err(Error::invalid(
+                    "multiscale.magnif",
+                    ms.magnif,
+                    "finite and > 0",
+                ));
             }
             if !(ms.contrast_threshold.is_finite() && ms.contrast_threshold >= 0.0) {
-                return Err(invalid(
+                return Err(Error::invalid(
                     "multiscale.contrast_threshold",
                     ms.contrast_threshold,
                     "finite and ≥ 0",

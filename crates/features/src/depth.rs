@@ -22,7 +22,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result, invalid};
+use crate::error::{Error, Result};
 
 /// How on-object metric depth becomes intensity (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -72,12 +72,16 @@ pub fn depth_to_intensity(
         DepthMapping::MinMax => {}
         DepthMapping::MedianCentred { range_m } => {
             if !(range_m.is_finite() && range_m > 0.0) {
-                return Err(invalid("MedianCentred.range_m", range_m, "finite and > 0"));
+                return Err(Error::invalid(
+                    "MedianCentred.range_m",
+                    range_m,
+                    "finite and > 0",
+                ));
             }
         }
         DepthMapping::FixedRange { near_m, far_m } => {
             if !(near_m.is_finite() && far_m.is_finite() && near_m < far_m) {
-                return Err(invalid(
+                return Err(Error::invalid(
                     "FixedRange (near_m, far_m)",
                     format!("({near_m}, {far_m})"),
                     "finite with near_m < far_m",
@@ -118,13 +122,28 @@ pub fn depth_to_intensity(
 
     let mut out = vec![0.0f32; n];
     let mut filled = vec![false; n];
-    let mut frontier = Vec::new();
     for i in 0..n {
         if valid(i) {
             out[i] = map(depth[i]);
             filled[i] = true;
         }
     }
+    diffuse_into_holes(&mut out, &mut filled, mask, width, height);
+    Ok(out)
+}
+
+/// Fills the masked pixels without a reading (`filled` false) from their filled 4-neighbours,
+/// layer by layer inwards: each pixel of a layer takes the mean of its neighbours filled in
+/// earlier layers.
+fn diffuse_into_holes(
+    out: &mut [f32],
+    filled: &mut [bool],
+    mask: &[u8],
+    width: usize,
+    height: usize,
+) {
+    let n = out.len();
+    let mut frontier = Vec::new();
     for i in 0..n {
         if mask[i] != 0 && !filled[i] && neighbours(i, width, height).any(|j| filled[j]) {
             frontier.push(i);
@@ -155,7 +174,6 @@ pub fn depth_to_intensity(
         next.dedup();
         frontier = next;
     }
-    Ok(out)
 }
 
 fn neighbours(i: usize, width: usize, height: usize) -> impl Iterator<Item = usize> {

@@ -9,7 +9,7 @@ use crate::config::DsiftConfig;
 use crate::depth::depth_to_intensity;
 use crate::descriptors::{Descriptors, DescriptorsU8};
 use crate::dsift::{DESCRIPTOR_SIZE, Geometry, NUM_BIN_XY, dsift_into};
-use crate::error::{Error, Result, invalid};
+use crate::error::{Error, Result};
 use crate::smooth::smooth_unchecked;
 
 /// A borrowed row-major image (`pixels[y · width + x]`).
@@ -152,7 +152,7 @@ impl DenseSift {
         min_coverage: f32,
     ) -> Result<Descriptors> {
         if !(0.0..=1.0).contains(&min_coverage) {
-            return Err(invalid("min_coverage", min_coverage, "in [0, 1]"));
+            return Err(Error::invalid("min_coverage", min_coverage, "in [0, 1]"));
         }
         check_len("mask", mask.len(), width, height)?;
         let mut d = self.extract(image, width, height)?;
@@ -240,7 +240,7 @@ impl DenseSift {
 
 fn check_len(what: &'static str, len: usize, width: usize, height: usize) -> Result<()> {
     let expected = width.checked_mul(height).ok_or_else(|| {
-        invalid(
+        Error::invalid(
             "width · height",
             format!("{width} · {height}"),
             "representable",

@@ -2,7 +2,7 @@
 //! Gaussian of half-width `ceil(3σ)`, normalised to unit sum in float32, applied separably
 //! (columns, then rows) with replicate ("continuity") padding.
 
-use crate::error::{Error, Result, invalid};
+use crate::error::{Error, Result};
 
 /// `_vl_new_gaussian_fitler_f`: taps `g_i = exp(−½ (i/σ)²)` (double, stored as float), divided
 /// by their float32 sum accumulated from the centre outwards.
@@ -40,7 +40,7 @@ pub fn smooth(image: &[f32], width: usize, height: usize, sigma: f32) -> Result<
         });
     }
     if !(sigma.is_finite() && sigma > 0.0) {
-        return Err(invalid("sigma", sigma, "finite and > 0"));
+        return Err(Error::invalid("sigma", sigma, "finite and > 0"));
     }
     Ok(smooth_unchecked(image, width, height, sigma))
 }

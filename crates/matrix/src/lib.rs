@@ -17,6 +17,9 @@
 //! assert!(MatrixView::new(&x, 4).is_err());
 //! ```
 
+pub mod estimator;
+pub mod simd;
+
 /// Why a slice is not a matrix of the asked shape.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum ShapeError {

@@ -38,7 +38,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::codebook::Codebook;
 use crate::codes::Codes;
-use crate::error::{Error, Result, check_rows, invalid};
+use crate::error::{Error, Result, check_rows};
 use crate::lasso::{Encoder, LassoConfig, Solver};
 use matrix::MatrixView;
 
@@ -115,24 +115,24 @@ impl DictConfig {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<()> {
         if self.n_atoms == 0 {
-            return Err(invalid("n_atoms", self.n_atoms, "≥ 1"));
+            return Err(Error::invalid("n_atoms", self.n_atoms, "≥ 1"));
         }
         if self.batch_size == 0 {
-            return Err(invalid("batch_size", self.batch_size, "≥ 1"));
+            return Err(Error::invalid("batch_size", self.batch_size, "≥ 1"));
         }
         if self.sweeps == 0 {
-            return Err(invalid("sweeps", self.sweeps, "≥ 1"));
+            return Err(Error::invalid("sweeps", self.sweeps, "≥ 1"));
         }
         if self.n_passes == 0 {
-            return Err(invalid("n_passes", self.n_passes, "≥ 1"));
+            return Err(Error::invalid("n_passes", self.n_passes, "≥ 1"));
         }
         if let Some(b) = self.forgetting_factor
             && !(b > 0.0 && b <= 1.0)
         {
-            return Err(invalid("forgetting_factor", b, "in (0, 1]"));
+            return Err(Error::invalid("forgetting_factor", b, "in (0, 1]"));
         }
         if !(self.resample_threshold >= 0.0 && self.resample_threshold.is_finite()) {
-            return Err(invalid(
+            return Err(Error::invalid(
                 "resample_threshold",
                 self.resample_threshold,
                 "finite and ≥ 0",
@@ -303,10 +303,18 @@ impl DictionaryLearner {
         self.step_batch(batch, d)
     }
 
-    /// Codes descriptors against the current codebook with the learner's Lasso settings.
-    pub fn transform(&self, x: &[f32]) -> Result<Codes> {
+    /// Codes the rows of `x` (descriptors of the codebook's length d) against the current
+    /// codebook with the learner's Lasso settings — the same view [`Self::fit`] takes.
+    pub fn transform(&self, x: MatrixView<'_>) -> Result<Codes> {
         let cb = self.codebook()?;
-        crate::lasso::encode(cb, x, &self.cfg.lasso_config())
+        if x.cols() != cb.d {
+            return Err(Error::DimensionMismatch {
+                what: "descriptor dimension vs codebook d",
+                got: x.cols(),
+                expected: cb.d,
+            });
+        }
+        crate::lasso::encode(cb, x.as_slice(), &self.cfg.lasso_config())
     }
 
     fn init_from_samples(&mut self, x: &[f32], d: usize) -> Result<Codebook> {
@@ -519,4 +527,21 @@ fn noisy_copy(row: &[f32], rng: &mut ChaCha8Rng) -> Vec<f32> {
     let std = if var > 0.0 { var.sqrt() } else { 1.0 };
     let normal = Normal::new(0.0, 0.01 * std).expect("positive std");
     row.iter().map(|&v| v + normal.sample(rng) as f32).collect()
+}
+
+impl matrix::estimator::Estimator for DictionaryLearner {
+    type Error = Error;
+}
+
+impl matrix::estimator::Unsupervised for DictionaryLearner {
+    fn fit(&mut self, x: MatrixView<'_>) -> Result<()> {
+        DictionaryLearner::fit(self, x).map(|_| ())
+    }
+}
+
+impl matrix::estimator::Transform for DictionaryLearner {
+    type Output = Codes;
+    fn transform(&self, x: MatrixView<'_>) -> Result<Codes> {
+        DictionaryLearner::transform(self, x)
+    }
 }

@@ -53,15 +53,20 @@ pub enum Error {
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, Error>;
 
-pub(crate) fn invalid(
-    field: impl Into<String>,
-    value: impl ToString,
-    requirement: impl Into<String>,
-) -> Error {
-    Error::InvalidParameter {
-        field: field.into(),
-        value: value.to_string(),
-        requirement: requirement.into(),
+impl Error {
+    /// [`Error::InvalidParameter`] of `field` at `value`; `requirement` reads like "≥ 1" (the
+    /// message puts "must be" before it); the project's one bad-input constructor, with
+    /// `cloth_sim::Error::invalid`'s name and argument order.
+    pub(crate) fn invalid(
+        field: impl Into<String>,
+        value: impl ToString,
+        requirement: impl Into<String>,
+    ) -> Self {
+        Error::InvalidParameter {
+            field: field.into(),
+            value: value.to_string(),
+            requirement: requirement.into(),
+        }
     }
 }
 

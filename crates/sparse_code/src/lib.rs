@@ -61,4 +61,5 @@ pub use codes::Codes;
 pub use dictionary::{DictConfig, DictionaryLearner, ResampleRule};
 pub use error::{Error, Result};
 pub use lasso::{Encoder, LassoConfig, Solver, duality_gap, encode, encode_warm};
+pub use matrix::estimator::{Estimator, Transform, Unsupervised};
 pub use matrix::{MatrixView, ShapeError};

@@ -38,7 +38,7 @@ fn objective_decreases_over_passes_and_atoms_stay_unit_norm() {
                 learner.partial_fit(MatrixView::new(b, D).unwrap()).unwrap();
             }
         }
-        let codes = learner.transform(&x).unwrap();
+        let codes = learner.transform(MatrixView::new(&x, D).unwrap()).unwrap();
         objectives.push(codes.mean_objective(learner.codebook().unwrap(), &x, 0.15));
     }
     for w in objectives.windows(2) {
@@ -248,7 +248,7 @@ fn bad_input_is_rejected() {
     );
     let mut l = DictionaryLearner::new(cfg(8)).unwrap();
     assert!(matches!(l.codebook(), Err(Error::NotFitted)));
-    assert!(l.transform(&[0.0; D]).is_err());
+    assert!(l.transform(MatrixView::new(&[0.0; D], D).unwrap()).is_err());
     assert!(
         l.partial_fit(MatrixView::new(&[], D).unwrap())
             .unwrap_err()

@@ -1,6 +1,7 @@
 //! The O(k) inner loop of the active-set solver — the update of the residual correlations
 //! fused with the optimality scan — compiled for AVX-512/AVX2 when the CPU has them
-//! (runtime detection; the portable build targets baseline x86-64, which has only SSE2).
+//! (the one runtime dispatch of [`matrix::simd`]; the portable build targets baseline
+//! x86-64, which has only SSE2).
 //! Lanes are independent, so every variant computes bit-identical results.
 
 const LANES: usize = 8;
@@ -123,115 +124,26 @@ fn dot_generic(a: &[f32], b: &[f32]) -> f64 {
 /// Entries of `c` updated and scanned per fused block (a multiple of `LANES`).
 const FUSE_BLOCK: usize = 64;
 
-#[cfg(target_arch = "x86_64")]
-mod x86 {
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn axpy_512(c: &mut [f64], a: f64, g: &[f32]) {
-        super::axpy_generic(c, a, g)
-    }
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn axpy_avx2(c: &mut [f64], a: f64, g: &[f32]) {
-        super::axpy_generic(c, a, g)
-    }
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn dot_512(a: &[f32], b: &[f32]) -> f64 {
-        super::dot_generic(a, b)
-    }
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn dot_avx2(a: &[f32], b: &[f32]) -> f64 {
-        super::dot_generic(a, b)
-    }
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn update_scan_512(
+matrix::simd_dispatch! {
+    /// `c ← c − a·g` (g in f32, accumulated in f64), for the CPU's best vector ISA
+    /// ([`matrix::simd`]; every level rounds identically).
+    pub(crate) fn axpy_sub(c: &mut [f64], a: f64, g: &[f32]) = axpy_generic;
+}
+
+matrix::simd_dispatch! {
+    /// f64 dot product of two f32 vectors (see `dot_generic`).
+    pub(crate) fn dot(a: &[f32], b: &[f32]) -> f64 = dot_generic;
+}
+
+matrix::simd_dispatch! {
+    /// See `update_scan_generic`; with no rows it is a plain scan.
+    pub(crate) fn update_scan(
         c: &mut [f64],
         free: &[f64],
         rows: &[&[f32]],
         deltas: &[f64],
         signed: bool,
-    ) -> (f64, f64, usize) {
-        super::update_scan_generic(c, free, rows, deltas, signed)
-    }
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn update_scan_avx2(
-        c: &mut [f64],
-        free: &[f64],
-        rows: &[&[f32]],
-        deltas: &[f64],
-        signed: bool,
-    ) -> (f64, f64, usize) {
-        super::update_scan_generic(c, free, rows, deltas, signed)
-    }
-}
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Level {
-    Avx512,
-    Avx2,
-    Base,
-}
-
-fn level() -> Level {
-    static LEVEL: std::sync::OnceLock<Level> = std::sync::OnceLock::new();
-    *LEVEL.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                return Level::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                return Level::Avx2;
-            }
-        }
-        Level::Base
-    })
-}
-
-/// `c ← c − a·g` (g in f32, accumulated in f64). FMA contraction is not enabled, so all
-/// dispatch levels round identically.
-#[inline]
-pub(crate) fn axpy_sub(c: &mut [f64], a: f64, g: &[f32]) {
-    match level() {
-        // SAFETY: the features were detected at runtime.
-        #[cfg(target_arch = "x86_64")]
-        Level::Avx512 => unsafe { x86::axpy_512(c, a, g) },
-        #[cfg(target_arch = "x86_64")]
-        Level::Avx2 => unsafe { x86::axpy_avx2(c, a, g) },
-        _ => axpy_generic(c, a, g),
-    }
-}
-
-/// f64 dot product of two f32 vectors (see `dot_generic`).
-#[inline]
-pub(crate) fn dot(a: &[f32], b: &[f32]) -> f64 {
-    match level() {
-        // SAFETY: the features were detected at runtime.
-        #[cfg(target_arch = "x86_64")]
-        Level::Avx512 => unsafe { x86::dot_512(a, b) },
-        #[cfg(target_arch = "x86_64")]
-        Level::Avx2 => unsafe { x86::dot_avx2(a, b) },
-        _ => dot_generic(a, b),
-    }
-}
-
-/// See `update_scan_generic`; with no rows it is a plain scan.
-#[inline]
-pub(crate) fn update_scan(
-    c: &mut [f64],
-    free: &[f64],
-    rows: &[&[f32]],
-    deltas: &[f64],
-    signed: bool,
-) -> (f64, f64, usize) {
-    match level() {
-        // SAFETY: the features were detected at runtime.
-        #[cfg(target_arch = "x86_64")]
-        Level::Avx512 => unsafe { x86::update_scan_512(c, free, rows, deltas, signed) },
-        #[cfg(target_arch = "x86_64")]
-        Level::Avx2 => unsafe { x86::update_scan_avx2(c, free, rows, deltas, signed) },
-        _ => update_scan_generic(c, free, rows, deltas, signed),
-    }
+    ) -> (f64, f64, usize) = update_scan_generic;
 }
 
 #[cfg(test)]

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::codebook::Codebook;
 use crate::codes::Codes;
-use crate::error::{Error, Result, check_rows, invalid};
+use crate::error::{Error, Result, check_rows};
 
 /// Lasso solver.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -80,16 +80,16 @@ impl LassoConfig {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<()> {
         if !(self.lambda > 0.0 && self.lambda.is_finite()) {
-            return Err(invalid("lambda", self.lambda, "finite and > 0"));
+            return Err(Error::invalid("lambda", self.lambda, "finite and > 0"));
         }
         if !(self.tol > 0.0 && self.tol.is_finite()) {
-            return Err(invalid("tol", self.tol, "finite and > 0"));
+            return Err(Error::invalid("tol", self.tol, "finite and > 0"));
         }
         if self.max_iter == 0 {
-            return Err(invalid("max_iter", self.max_iter, "≥ 1"));
+            return Err(Error::invalid("max_iter", self.max_iter, "≥ 1"));
         }
         if self.batch_size == 0 {
-            return Err(invalid("batch_size", self.batch_size, "≥ 1"));
+            return Err(Error::invalid("batch_size", self.batch_size, "≥ 1"));
         }
         Ok(())
     }
