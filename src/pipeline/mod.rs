@@ -26,6 +26,7 @@
 
 pub mod camera;
 pub mod demo;
+pub mod distributed;
 pub mod eval;
 pub mod external;
 pub mod input;

@@ -87,3 +87,71 @@ impl Predict for TwoLayerClassifier {
         self.predict_group(x)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linear_config::LinearSvmConfig;
+    use crate::rbf::RbfSvmConfig;
+
+    /// Three classes at the corners of a triangle, four points each.
+    fn blobs() -> (Vec<f32>, Vec<u32>) {
+        let centres = [[0.0f32, 0.0], [3.0, 0.0], [0.0, 3.0]];
+        let offsets = [[0.1f32, 0.2], [-0.2, 0.1], [0.15, -0.1], [-0.1, -0.2]];
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        for (c, centre) in centres.iter().enumerate() {
+            for o in &offsets {
+                x.extend_from_slice(&[centre[0] + o[0], centre[1] + o[1]]);
+                y.push(c as u32 * 2 + 1);
+            }
+        }
+        (x, y)
+    }
+
+    /// What a caller that knows only the contract does.
+    fn fit_decide_predict<E>(e: &mut E, x: MatrixView<'_>, y: &[u32]) -> (Vec<f64>, Vec<u32>)
+    where
+        E: for<'t> Supervised<Target<'t> = &'t [u32]> + Decide + Predict<Output = Vec<u32>>,
+        E::Error: std::fmt::Debug,
+    {
+        Supervised::fit(e, x, y).unwrap();
+        (e.decision(x).unwrap(), Predict::predict(e, x).unwrap())
+    }
+
+    #[test]
+    fn the_svms_under_the_contract_are_their_inherent_methods() {
+        let (x, y) = blobs();
+        let m = MatrixView::new(&x, 2).unwrap();
+
+        let mut lin = LinearSvm::new(LinearSvmConfig::default());
+        let (d, p) = fit_decide_predict(&mut lin, m, &y);
+        assert_eq!(p, y);
+        // One-vs-rest over 3 classes: 3 machines per row.
+        assert_eq!(d.len(), 12 * 3);
+        let mut direct = LinearSvm::new(LinearSvmConfig::default());
+        direct.fit(m, &y).unwrap();
+        assert_eq!(direct.decision_function(m).unwrap(), d);
+
+        let mut rbf = RbfSvm::new(RbfSvmConfig::default());
+        let (d, p) = fit_decide_predict(&mut rbf, m, &y);
+        assert_eq!(p, y);
+        // One-vs-one over 3 classes: 3 pairs per row.
+        assert_eq!(d.len(), 12 * 3);
+        assert_eq!(rbf.decision_function(m).unwrap(), d);
+    }
+
+    #[test]
+    fn an_unfitted_estimator_says_so_through_the_contract() {
+        let x = [0.0f32, 1.0];
+        let m = MatrixView::new(&x, 2).unwrap();
+        assert!(matches!(
+            Decide::decision(&LinearSvm::new(LinearSvmConfig::default()), m),
+            Err(Error::NotFitted)
+        ));
+        assert!(matches!(
+            Predict::predict(&TwoLayerClassifier::new(Default::default()), m),
+            Err(Error::NotFitted)
+        ));
+    }
+}

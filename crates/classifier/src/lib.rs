@@ -30,6 +30,11 @@
 //! image's grasp point label and Algorithm 1 ([`label_pruning`]) reduces them to one
 //! using the category's geometry table.
 //!
+//! **One contract**: the SVMs and the two-layer classifier implement the estimator traits of
+//! [`matrix::estimator`] ([`Supervised`], [`Decide`], [`Predict`]; the two-layer classifier
+//! learns from [`GraspTargets`]), which the dictionary learner of `sparse_code` shares, so a
+//! caller drives any of them through one generic path.
+//!
 //! Inputs are plain data: feature matrices (n × d) as a borrowed row-major
 //! [`MatrixView`] (shape checked where it is made) or, for the linear SVM, CSR triples
 //! ([`FeatureMatrix`]),

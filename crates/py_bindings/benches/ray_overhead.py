@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import heapq
-import json
 import os
 import pathlib
 import shutil
@@ -79,13 +78,13 @@ def main() -> None:
     seq = a.out / "sequential"
     times: list[float] = []
     with _drape.DatasetLock(os.fspath(seq)) as lock:
-        plan_json = _drape.generate_plan(lock, c, False)
+        plan = bytes(_drape.generate_plan(lock, c, False))
         results = []
-        for s in json.loads(plan_json)["todo"]:
+        for _file, s in _drape.plan_todo(plan)[0]:
             t = time.monotonic()
-            results.append(dict(_drape.generate_one(os.fspath(seq), c, json.dumps(s), r)))
+            results.append(bytes(_drape.generate_one(os.fspath(seq), c, s, r)))
             times.append(time.monotonic() - t)
-        _drape.generate_finish(lock, c, plan_json, json.dumps(results))
+        _drape.generate_finish(lock, c, plan, results)
     total = sum(times)
 
     print(f"shards: {len(times)}; byte-identical (generate vs Ray): {same}")

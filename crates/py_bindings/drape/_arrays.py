@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
@@ -40,3 +40,8 @@ def as_array(x: Any, dtype: Any, name: str, ndim: Sequence[int] | int | None = N
         bad = np.argwhere(~np.isfinite(a))[0]
         raise ValueError(f"{name} contains NaN or infinity (first at index {tuple(int(i) for i in bad)})")
     return a
+
+
+def as_list(v: Optional[Sequence[Any]], kind: Any) -> Optional[list[Any]]:
+    """``v`` with each element converted by ``kind`` (None stays None)."""
+    return None if v is None else [kind(x) for x in v]

@@ -79,7 +79,7 @@ def _ray() -> Any:
     return ray
 
 
-def _kill_once(out: str, shard: Mapping[str, Any]) -> None:
+def _kill_once(out: str, file: str) -> None:
     armed = os.environ.get(_KILL_ONCE)
     if not armed or not os.path.isdir(armed):
         return
@@ -87,17 +87,18 @@ def _kill_once(out: str, shard: Mapping[str, Any]) -> None:
         fd = os.open(os.path.join(armed, "killed"), os.O_CREAT | os.O_EXCL | os.O_WRONLY)
     except FileExistsError:
         return
-    os.write(fd, str(shard["file"]).encode())
+    os.write(fd, file.encode())
     os.close(fd)
-    with open(os.path.join(out, f".{shard['file']}.partial"), "wb") as f:
+    with open(os.path.join(out, f".{file}.partial"), "wb") as f:
         f.write(b"half a shard")
     os._exit(1)
 
 
-def _shard_task(out: str, config: str, render: str, shard: str) -> dict[str, Any]:
-    """One shard, in a Ray worker: what ``_drape.generate_one`` returns."""
-    _kill_once(out, json.loads(shard))
-    return dict(_drape.generate_one(out, config, shard, render))
+def _shard_task(out: str, config: str, render: str, shard: bytes, file: str) -> bytes:
+    """One shard (``file``, a message of ``_drape.plan_todo``), in a Ray worker: its outcome, as
+    the message ``_drape.generate_one`` returns."""
+    _kill_once(out, file)
+    return bytes(_drape.generate_one(out, config, shard, render))
 
 
 def _sample_task(data: str, config: str, shard: int, garments: list[str]) -> bytes:
@@ -192,19 +193,17 @@ def generate(config: Optional[Mapping[str, Any]], out: Union[str, os.PathLike[st
     task = _task(ray, int(max_retries))
     started = time.monotonic()
     with _drape.DatasetLock(out_dir) as lock:
-        plan_json = _drape.generate_plan(lock, cfg, bool(force))
-        plan = json.loads(plan_json)
-        todo = plan["todo"]
-        total = len(plan["shards"])
-        skipped = int(plan["skipped"])
-        refs = {task.remote(out_dir, cfg, rcfg, json.dumps(s)): s["file"] for s in todo}
-        results: list[dict[str, Any]] = []
+        # The plan, its shards and their outcomes cross as the core's checksummed messages.
+        plan = bytes(_drape.generate_plan(lock, cfg, bool(force)))
+        todo, total, skipped = _drape.plan_todo(plan)
+        refs = {task.remote(out_dir, cfg, rcfg, bytes(s), f): f for f, s in todo}
+        results: list[bytes] = []
         say = _sayer(progress, "shards", len(todo), started,
                      f" ({skipped} of {total} kept from an earlier run)")
         failures = _gather(ray, refs, lambda _f, r: results.append(r), say)
         if failures:
             raise GenerationFailed(out_dir, failures)
-        return _drape.generate_finish(lock, cfg, plan_json, json.dumps(results))
+        return _drape.generate_finish(lock, cfg, plan, results)
 
 
 def _connect(ray: Any, address: Optional[str]) -> None:
@@ -376,7 +375,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     g.add_argument("--seed", type=int)
     g.add_argument("--perturb-material", type=float, help="± fraction of stiffness and density per shard")
     g.add_argument("--size", help="garment size (default: M)")
-    g.add_argument("--edge-length", type=float, help="mesh edge length, metres (default: 0.015)")
+    g.add_argument("--edge-length", type=float, help=f"mesh edge length, metres (default: {_drape.DEFAULT_EDGE_LENGTH})")
     g.add_argument("--all-edge-pairs", action="store_true", help="edge–edge contacts between every two edges")
     g.add_argument("--backend", help="renderer: auto, wgpu or reference (default: auto)")
     g.add_argument("--force", action="store_true",

@@ -7,8 +7,8 @@
 use std::path::PathBuf;
 
 use classifier::{
-    CodesView, LinearSvm, LinearSvmConfig, PyramidConfig, RbfSvm, RbfSvmConfig, TwoLayerClassifier,
-    TwoLayerConfig,
+    CodesView, Decide, GraspTargets, LinearSvm, LinearSvmConfig, Predict, PyramidConfig, RbfSvm,
+    RbfSvmConfig, Supervised, TwoLayerClassifier, TwoLayerConfig,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -16,7 +16,7 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::arrays::{In, out, rows};
 use crate::convert::{dict, to_py};
-use crate::errors::{config, guarded, heavy};
+use crate::errors::{Failure, config, guarded, heavy};
 
 fn matrix<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<(In<'py, f32>, usize, usize)> {
     let a = In::<f32>::new(obj, name, Some(2))?;
@@ -106,200 +106,216 @@ pub fn spatial_pyramid_pool_csr<'py>(
     Ok(out(py, v, &[len])?.into_any())
 }
 
-/// Linear SVM (`LinearSvmConfig` JSON: c, loss "L1"/"L2", bias, tol, max_iter, seed,
-/// shrinking, solver, multiclass). Class ids are uint32.
-#[pyclass(name = "LinearSvm", module = "drape._drape")]
-pub struct PyLinearSvm {
-    inner: LinearSvm,
+/// The estimators' Python classes, each a thin wrapper of one Rust estimator (its
+/// `inner`). Every class gets `__new__(config = "")` from its JSON configuration, `to_json` /
+/// `from_json` and `save` / `load`; a `classifier` section adds the class-id estimator's
+/// `fit(x, y)`, `decision_function`, `predict` and `model` (through the
+/// [`matrix::estimator`] traits, so one body serves every SVM); `methods` are the class's
+/// own. Docstrings are passed as tokens (`[/// …]`) so they reach pyo3 as written.
+macro_rules! estimator_class {
+    (
+        $(#$cattr:tt)*
+        $py:ident as $name:literal wraps $rust:ident($cfg:ty);
+        $(classifier {
+            decision: [$($ddoc:tt)*]
+            predict: [$($pdoc:tt)*]
+            model: [$($mdoc:tt)*]
+        })?
+        methods { $($extra:tt)* }
+    ) => {
+        $(#$cattr)*
+        #[pyclass(name = $name, module = "drape._drape")]
+        pub struct $py {
+            inner: $rust,
+        }
+
+        #[pymethods]
+        impl $py {
+            #[new]
+            #[pyo3(signature = (config = ""))]
+            fn new(config: &str) -> PyResult<Self> {
+                let cfg: $cfg = self::config(config)?;
+                Ok($py {
+                    inner: $rust::new(cfg),
+                })
+            }
+
+            $(
+            /// Trains on float32 `x [n, d]` with uint32 class ids `y [n]`.
+            fn fit(
+                &mut self,
+                py: Python<'_>,
+                x: &Bound<'_, PyAny>,
+                y: &Bound<'_, PyAny>,
+            ) -> PyResult<()> {
+                fit_classes(py, &mut self.inner, x, y)
+            }
+
+            $($ddoc)*
+            fn decision_function<'py>(
+                &self,
+                py: Python<'py>,
+                x: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyAny>> {
+                decision(py, &self.inner, x)
+            }
+
+            $($pdoc)*
+            fn predict<'py>(
+                &self,
+                py: Python<'py>,
+                x: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyAny>> {
+                predict_classes(py, &self.inner, x)
+            }
+
+            $($mdoc)*
+            fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                to_py(py, &self.inner.model())
+            }
+            )?
+
+            $($extra)*
+
+            /// The estimator (configuration and model) as JSON.
+            fn to_json(&self) -> PyResult<String> {
+                Ok(guarded(|| Ok(serde_json::to_string(&self.inner)?))?)
+            }
+
+            /// The estimator from `to_json()`'s text.
+            #[staticmethod]
+            fn from_json(text: &str) -> PyResult<Self> {
+                Ok($py {
+                    inner: guarded(|| Ok(serde_json::from_str(text)?))?,
+                })
+            }
+
+            /// Writes the model to drape's versioned, checksummed model file.
+            fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+                let m = &self.inner;
+                heavy(py, move || Ok(m.save(&path)?))
+            }
+
+            /// Reads a model file written by `save` (a corrupt file raises DrapeError).
+            #[staticmethod]
+            fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+                Ok($py {
+                    inner: heavy(py, move || Ok($rust::load(&path)?))?,
+                })
+            }
+        }
+    };
 }
 
-#[pymethods]
-impl PyLinearSvm {
-    #[new]
-    #[pyo3(signature = (config = ""))]
-    fn new(config: &str) -> PyResult<Self> {
-        let cfg: LinearSvmConfig = self::config(config)?;
-        Ok(PyLinearSvm {
-            inner: LinearSvm::new(cfg),
-        })
-    }
-
-    /// Trains on float32 `x [n, d]` with uint32 class ids `y [n]`.
-    fn fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (a, n, _) = matrix(x, "x")?;
-        let y = labels(y, "y", n)?;
-        let (m, xs, ys) = (&mut self.inner, a.matrix()?, y.slice());
-        heavy(py, move || Ok(m.fit(xs, ys)?))
-    }
-
-    /// Decision values float64 `[n, machines]` (one machine for two classes: > 0 ⇒ the
-    /// larger class id).
-    fn decision_function<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, _) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.matrix()?);
-        let v = heavy(py, move || Ok(m.decision_function(xs)?))?;
-        let cols = v.len().checked_div(n).unwrap_or(0);
-        Ok(out(py, v, &[n, cols])?.into_any())
-    }
-
-    /// Predicted class ids, uint32 `[n]`.
-    fn predict<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, _) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.matrix()?);
-        let v = heavy(py, move || Ok(m.predict(xs)?))?;
-        Ok(out(py, v, &[n])?.into_any())
-    }
-
-    /// The trained model as a dict (`classes`, `n_features`, `bias`, `machines` with `w`,
-    /// `dual_objective`, `iterations`, `n_support`), or None before `fit`.
-    fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.inner.model())
-    }
-
-    /// The estimator (configuration and model) as JSON.
-    fn to_json(&self) -> PyResult<String> {
-        Ok(guarded(|| Ok(serde_json::to_string(&self.inner)?))?)
-    }
-
-    /// The estimator from `to_json()`'s text.
-    #[staticmethod]
-    fn from_json(text: &str) -> PyResult<Self> {
-        Ok(PyLinearSvm {
-            inner: guarded(|| Ok(serde_json::from_str(text)?))?,
-        })
-    }
-
-    /// Writes the model to drape's versioned, checksummed model file.
-    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let m = &self.inner;
-        heavy(py, move || Ok(m.save(&path)?))
-    }
-
-    /// Reads a model file written by `save`.
-    #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        Ok(PyLinearSvm {
-            inner: heavy(py, move || Ok(LinearSvm::load(&path)?))?,
-        })
-    }
+/// `fit(x, y)` of an estimator on class ids: float32 `x [n, d]`, uint32 `y [n]`.
+fn fit_classes<E>(
+    py: Python<'_>,
+    est: &mut E,
+    x: &Bound<'_, PyAny>,
+    y: &Bound<'_, PyAny>,
+) -> PyResult<()>
+where
+    E: for<'t> Supervised<Target<'t> = &'t [u32]> + Send,
+    Failure: From<E::Error>,
+{
+    let (a, n, _) = matrix(x, "x")?;
+    let y = labels(y, "y", n)?;
+    let (xs, ys) = (a.matrix()?, y.slice());
+    heavy(py, move || Ok(est.fit(xs, ys)?))
 }
 
-/// RBF-kernel SVM (`RbfSvmConfig` JSON: c, gamma, cache_mb, tol, shrinking, probability,
-/// seed, solver), one-vs-one.
-#[pyclass(name = "RbfSvm", module = "drape._drape")]
-pub struct PyRbfSvm {
-    inner: RbfSvm,
+/// Decision values of float32 `x [n, d]` as float64 `[n, m]`.
+fn decision<'py, E>(py: Python<'py>, est: &E, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>>
+where
+    E: Decide + Sync,
+    Failure: From<E::Error>,
+{
+    let (a, n, _) = matrix(x, "x")?;
+    let xs = a.matrix()?;
+    let v = heavy(py, move || Ok(est.decision(xs)?))?;
+    let cols = v.len().checked_div(n).unwrap_or(0);
+    Ok(out(py, v, &[n, cols])?.into_any())
 }
 
-#[pymethods]
-impl PyRbfSvm {
-    #[new]
-    #[pyo3(signature = (config = ""))]
-    fn new(config: &str) -> PyResult<Self> {
-        let cfg: RbfSvmConfig = self::config(config)?;
-        Ok(PyRbfSvm {
-            inner: RbfSvm::new(cfg),
-        })
-    }
+/// Predicted class ids of float32 `x [n, d]`, uint32 `[n]`.
+fn predict_classes<'py, E>(
+    py: Python<'py>,
+    est: &E,
+    x: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>>
+where
+    E: Predict<Output = Vec<u32>> + Sync,
+    Failure: From<E::Error>,
+{
+    let (a, n, _) = matrix(x, "x")?;
+    let xs = a.matrix()?;
+    let v = heavy(py, move || Ok(est.predict(xs)?))?;
+    Ok(out(py, v, &[n])?.into_any())
+}
 
-    /// Trains on float32 `x [n, d]` with uint32 class ids `y [n]`.
-    fn fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (a, n, _) = matrix(x, "x")?;
-        let y = labels(y, "y", n)?;
-        let (m, xs, ys) = (&mut self.inner, a.matrix()?, y.slice());
-        heavy(py, move || Ok(m.fit(xs, ys)?))
+estimator_class! {
+    /// Linear SVM (`LinearSvmConfig` JSON: c, loss "L1"/"L2", bias, tol, max_iter, seed,
+    /// shrinking, solver, multiclass). Class ids are uint32.
+    PyLinearSvm as "LinearSvm" wraps LinearSvm(LinearSvmConfig);
+    classifier {
+        decision: [
+            /// Decision values float64 `[n, machines]` (one machine for two classes: > 0 ⇒ the
+            /// larger class id).
+        ]
+        predict: [
+            /// Predicted class ids, uint32 `[n]`.
+        ]
+        model: [
+            /// The trained model as a dict (`classes`, `n_features`, `bias`, `machines` with `w`,
+            /// `dual_objective`, `iterations`, `n_support`), or None before `fit`.
+        ]
     }
+    methods {}
+}
 
-    /// Pairwise decision values float64 `[n, pairs]`, pairs (0,1), (0,2), …, (1,2), … over
-    /// the sorted classes; > 0 votes for the first class of the pair.
-    fn decision_function<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, _) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.matrix()?);
-        let v = heavy(py, move || Ok(m.decision_function(xs)?))?;
-        let cols = v.len().checked_div(n).unwrap_or(0);
-        Ok(out(py, v, &[n, cols])?.into_any())
+estimator_class! {
+    /// RBF-kernel SVM (`RbfSvmConfig` JSON: c, gamma, cache_mb, tol, shrinking, probability,
+    /// seed, solver), one-vs-one.
+    PyRbfSvm as "RbfSvm" wraps RbfSvm(RbfSvmConfig);
+    classifier {
+        decision: [
+            /// Pairwise decision values float64 `[n, pairs]`, pairs (0,1), (0,2), …, (1,2), … over
+            /// the sorted classes; > 0 votes for the first class of the pair.
+        ]
+        predict: [
+            /// Predicted class ids by one-vs-one voting, uint32 `[n]`.
+        ]
+        model: [
+            /// The trained model as a dict (classes, support vectors, pairs with coef and rho), or
+            /// None before `fit`.
+        ]
     }
+    methods {
+        /// Class probabilities float64 `[n, classes]` (needs `probability = true` at fit).
+        fn predict_proba<'py>(
+            &self,
+            py: Python<'py>,
+            x: &Bound<'py, PyAny>,
+        ) -> PyResult<Bound<'py, PyAny>> {
+            let (a, n, _) = matrix(x, "x")?;
+            let (m, xs) = (&self.inner, a.matrix()?);
+            let v = heavy(py, move || Ok(m.predict_proba(xs)?))?;
+            let cols = v.len().checked_div(n).unwrap_or(0);
+            Ok(out(py, v, &[n, cols])?.into_any())
+        }
 
-    /// Predicted class ids by one-vs-one voting, uint32 `[n]`.
-    fn predict<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, _) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.matrix()?);
-        let v = heavy(py, move || Ok(m.predict(xs)?))?;
-        Ok(out(py, v, &[n])?.into_any())
-    }
-
-    /// Class probabilities float64 `[n, classes]` (needs `probability = true` at fit).
-    fn predict_proba<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (a, n, _) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.matrix()?);
-        let v = heavy(py, move || Ok(m.predict_proba(xs)?))?;
-        let cols = v.len().checked_div(n).unwrap_or(0);
-        Ok(out(py, v, &[n, cols])?.into_any())
-    }
-
-    /// The trained model as a dict (classes, support vectors, pairs with coef and rho), or
-    /// None before `fit`.
-    fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.inner.model())
-    }
-
-    /// Indices of the support vectors in the training set (int64), or None before `fit`.
-    fn support_indices<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
-        match self.inner.model() {
-            None => Ok(None),
-            Some(m) => {
-                let v: Vec<i64> = m.support_indices.iter().map(|&i| i as i64).collect();
-                let n = v.len();
-                Ok(Some(out(py, v, &[n])?.into_any()))
+        /// Indices of the support vectors in the training set (int64), or None before `fit`.
+        fn support_indices<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+            match self.inner.model() {
+                None => Ok(None),
+                Some(m) => {
+                    let v: Vec<i64> = m.support_indices.iter().map(|&i| i as i64).collect();
+                    let n = v.len();
+                    Ok(Some(out(py, v, &[n])?.into_any()))
+                }
             }
         }
     }
-
-    /// The estimator (configuration and model) as JSON.
-    fn to_json(&self) -> PyResult<String> {
-        Ok(guarded(|| Ok(serde_json::to_string(&self.inner)?))?)
-    }
-
-    /// The estimator from `to_json()`'s text.
-    #[staticmethod]
-    fn from_json(text: &str) -> PyResult<Self> {
-        Ok(PyRbfSvm {
-            inner: guarded(|| Ok(serde_json::from_str(text)?))?,
-        })
-    }
-
-    /// Writes the model to drape's versioned, checksummed model file.
-    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let m = &self.inner;
-        heavy(py, move || Ok(m.save(&path)?))
-    }
-
-    /// Reads a model file written by `save`.
-    #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        Ok(PyRbfSvm {
-            inner: heavy(py, move || Ok(RbfSvm::load(&path)?))?,
-        })
-    }
-}
-
-/// The two-layer classifier of Fig. 5 (`TwoLayerConfig` JSON: layer1 RBF SVM, layer2 linear
-/// SVM, vote_threshold, xi, layer1_features).
-#[pyclass(name = "TwoLayer", module = "drape._drape")]
-pub struct PyTwoLayer {
-    pub inner: TwoLayerClassifier,
 }
 
 pub fn decision_to_py<'py>(
@@ -326,148 +342,138 @@ pub fn decision_to_py<'py>(
     )
 }
 
-#[pymethods]
-impl PyTwoLayer {
-    #[new]
-    #[pyo3(signature = (config = ""))]
-    fn new(config: &str) -> PyResult<Self> {
-        let cfg: TwoLayerConfig = self::config(config)?;
-        Ok(PyTwoLayer {
-            inner: TwoLayerClassifier::new(cfg),
-        })
-    }
-
-    /// Trains both layers: float32 `x [n, d]` image features, uint32 `category [n]`
-    /// (0-based ids), uint32 `label [n]` (1-based grasp point labels), `geometry` a list
-    /// (index = category id) of float64 `[L, 3]` label coordinates.
-    fn fit(
-        &mut self,
-        py: Python<'_>,
-        x: &Bound<'_, PyAny>,
-        category: &Bound<'_, PyAny>,
-        label: &Bound<'_, PyAny>,
-        geometry: &Bound<'_, PyList>,
-    ) -> PyResult<()> {
-        let (a, n, _) = matrix(x, "x")?;
-        let c = labels(category, "category", n)?;
-        let l = labels(label, "label", n)?;
-        let mut geo = Vec::new();
-        for (i, g) in geometry.iter().enumerate() {
-            let g = In::<f64>::new(&g, &format!("geometry[{i}]"), Some(2))?;
-            geo.push(rows::<f64, 3>(&g, "geometry")?);
+estimator_class! {
+    /// The two-layer classifier of Fig. 5 (`TwoLayerConfig` JSON: layer1 RBF SVM, layer2 linear
+    /// SVM, vote_threshold, xi, layer1_features).
+    PyTwoLayer as "TwoLayer" wraps TwoLayerClassifier(TwoLayerConfig);
+    methods {
+        /// Trains both layers: float32 `x [n, d]` image features, uint32 `category [n]`
+        /// (0-based ids), uint32 `label [n]` (1-based grasp point labels), `geometry` a list
+        /// (index = category id) of float64 `[L, 3]` label coordinates.
+        fn fit(
+            &mut self,
+            py: Python<'_>,
+            x: &Bound<'_, PyAny>,
+            category: &Bound<'_, PyAny>,
+            label: &Bound<'_, PyAny>,
+            geometry: &Bound<'_, PyList>,
+        ) -> PyResult<()> {
+            let (a, n, _) = matrix(x, "x")?;
+            let c = labels(category, "category", n)?;
+            let l = labels(label, "label", n)?;
+            let mut geo = Vec::new();
+            for (i, g) in geometry.iter().enumerate() {
+                let g = In::<f64>::new(&g, &format!("geometry[{i}]"), Some(2))?;
+                geo.push(rows::<f64, 3>(&g, "geometry")?);
+            }
+            let (m, xs) = (&mut self.inner, a.matrix()?);
+            let y = GraspTargets {
+                category: c.slice(),
+                label: l.slice(),
+                geometry: &geo,
+            };
+            heavy(py, move || Ok(Supervised::fit(m, xs, y)?))
         }
-        let (m, xs, cs, ls) = (&mut self.inner, a.matrix()?, c.slice(), l.slice());
-        heavy(py, move || Ok(m.fit(xs, cs, ls, geo)?))
-    }
 
-    /// Classifies one grasp from its `m` images' features (float32 `[m, d]`): dict of
-    /// `category` (None = undecided, regrasp), `label` (None when undecided), `vote_share`,
-    /// `image_categories`, `image_labels`.
-    fn predict_group<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        let (a, _, _) = matrix(x, "x")?;
-        let (m, xs) = (&self.inner, a.matrix()?);
-        let dec = heavy(py, move || Ok(m.predict_group(xs)?))?;
-        decision_to_py(py, &dec)
-    }
-
-    /// Classifies many grasps: `x` float32 `[n, d]` holds the images of grasp `j` in rows
-    /// `offsets[j]..offsets[j + 1]` (`offsets` int64 `[g + 1]`, from 0 to n). Returns
-    /// `(category int64 [g] (−1 = undecided), label int64 [g] (0 = undecided), vote_share
-    /// float64 [g], image_categories uint32 [n], image_labels uint32 [n])`, the per-image layer-2
-    /// labels being those of the decided category (0 for undecided grasps).
-    #[allow(clippy::type_complexity)]
-    fn predict_groups<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        offsets: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        Bound<'py, PyAny>,
-        Bound<'py, PyAny>,
-        Bound<'py, PyAny>,
-        Bound<'py, PyAny>,
-    )> {
-        let (a, n, _) = matrix(x, "x")?;
-        let o = In::<i64>::new(offsets, "offsets", Some(1))?;
-        let os = o.slice();
-        let ok = os.first() == Some(&0)
-            && os.last() == Some(&(n as i64))
-            && os.windows(2).all(|w| w[0] < w[1]);
-        if !ok {
-            return Err(PyValueError::new_err(format!(
-                "offsets must rise strictly from 0 to the {n} rows of x"
-            )));
+        /// Classifies one grasp from its `m` images' features (float32 `[m, d]`): dict of
+        /// `category` (None = undecided, regrasp), `label` (None when undecided), `vote_share`,
+        /// `image_categories`, `image_labels`.
+        fn predict_group<'py>(
+            &self,
+            py: Python<'py>,
+            x: &Bound<'py, PyAny>,
+        ) -> PyResult<Bound<'py, PyDict>> {
+            let (a, _, _) = matrix(x, "x")?;
+            let (m, xs) = (&self.inner, a.matrix()?);
+            let dec = heavy(py, move || Ok(Predict::predict(m, xs)?))?;
+            decision_to_py(py, &dec)
         }
-        let bounds: Vec<(usize, usize)> = os
-            .windows(2)
-            .map(|w| (w[0] as usize, w[1] as usize))
-            .collect();
-        let (m, xs, bs) = (&self.inner, a.matrix()?, &bounds);
-        let decisions = heavy(py, move || {
-            use rayon::prelude::*;
-            bs.par_iter()
-                .map(|&(s, e)| Ok(m.predict_group(xs.slice_rows(s, e))?))
-                .collect::<crate::errors::Res<Vec<classifier::Decision>>>()
-        })?;
-        let g = decisions.len();
-        let mut img_cat = Vec::with_capacity(n);
-        let mut img_lab = Vec::with_capacity(n);
-        for (dec, &(_, e)) in decisions.iter().zip(&bounds) {
-            img_cat.extend_from_slice(&dec.image_categories);
-            img_cat.resize(e, 0);
-            // An undecided grasp has no layer-2 labels.
-            img_lab.extend_from_slice(&dec.image_labels);
-            img_lab.resize(e, 0);
+
+        /// Classifies many grasps: `x` float32 `[n, d]` holds the images of grasp `j` in rows
+        /// `offsets[j]..offsets[j + 1]` (`offsets` int64 `[g + 1]`, from 0 to n). Returns
+        /// `(category int64 [g] (−1 = undecided), label int64 [g] (0 = undecided), vote_share
+        /// float64 [g], image_categories uint32 [n], image_labels uint32 [n])`, the per-image layer-2
+        /// labels being those of the decided category (0 for undecided grasps).
+        #[allow(clippy::type_complexity)]
+        fn predict_groups<'py>(
+            &self,
+            py: Python<'py>,
+            x: &Bound<'py, PyAny>,
+            offsets: &Bound<'py, PyAny>,
+        ) -> PyResult<(
+            Bound<'py, PyAny>,
+            Bound<'py, PyAny>,
+            Bound<'py, PyAny>,
+            Bound<'py, PyAny>,
+            Bound<'py, PyAny>,
+        )> {
+            predict_groups(py, &self.inner, x, offsets)
         }
-        let cat: Vec<i64> = decisions
-            .iter()
-            .map(|d| d.category.map_or(-1, i64::from))
-            .collect();
-        let lab: Vec<i64> = decisions
-            .iter()
-            .map(|d| d.label.map_or(0, i64::from))
-            .collect();
-        let share: Vec<f64> = decisions.iter().map(|d| d.vote_share).collect();
-        Ok((
-            out(py, cat, &[g])?.into_any(),
-            out(py, lab, &[g])?.into_any(),
-            out(py, share, &[g])?.into_any(),
-            out(py, img_cat, &[n])?.into_any(),
-            out(py, img_lab, &[n])?.into_any(),
-        ))
     }
+}
 
-    /// The estimator as JSON.
-    fn to_json(&self) -> PyResult<String> {
-        Ok(guarded(|| Ok(serde_json::to_string(&self.inner)?))?)
+/// [`PyTwoLayer::predict_groups`]'s body.
+#[allow(clippy::type_complexity)]
+fn predict_groups<'py>(
+    py: Python<'py>,
+    m: &TwoLayerClassifier,
+    x: &Bound<'py, PyAny>,
+    offsets: &Bound<'py, PyAny>,
+) -> PyResult<(
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+)> {
+    let (a, n, _) = matrix(x, "x")?;
+    let o = In::<i64>::new(offsets, "offsets", Some(1))?;
+    let os = o.slice();
+    let ok = os.first() == Some(&0)
+        && os.last() == Some(&(n as i64))
+        && os.windows(2).all(|w| w[0] < w[1]);
+    if !ok {
+        return Err(PyValueError::new_err(format!(
+            "offsets must rise strictly from 0 to the {n} rows of x"
+        )));
     }
-
-    /// The estimator from `to_json()`'s text.
-    #[staticmethod]
-    fn from_json(text: &str) -> PyResult<Self> {
-        Ok(PyTwoLayer {
-            inner: guarded(|| Ok(serde_json::from_str(text)?))?,
-        })
+    let bounds: Vec<(usize, usize)> = os
+        .windows(2)
+        .map(|w| (w[0] as usize, w[1] as usize))
+        .collect();
+    let (xs, bs) = (a.matrix()?, &bounds);
+    let decisions = heavy(py, move || {
+        use rayon::prelude::*;
+        bs.par_iter()
+            .map(|&(s, e)| Ok(m.predict_group(xs.slice_rows(s, e))?))
+            .collect::<crate::errors::Res<Vec<classifier::Decision>>>()
+    })?;
+    let g = decisions.len();
+    let mut img_cat = Vec::with_capacity(n);
+    let mut img_lab = Vec::with_capacity(n);
+    for (dec, &(_, e)) in decisions.iter().zip(&bounds) {
+        img_cat.extend_from_slice(&dec.image_categories);
+        img_cat.resize(e, 0);
+        // An undecided grasp has no layer-2 labels.
+        img_lab.extend_from_slice(&dec.image_labels);
+        img_lab.resize(e, 0);
     }
-
-    /// Writes the trained classifier to drape's versioned, checksummed model file.
-    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let m = &self.inner;
-        heavy(py, move || Ok(m.save(&path)?))
-    }
-
-    /// Reads a classifier file written by `save` (a corrupt file raises DrapeError).
-    #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        Ok(PyTwoLayer {
-            inner: heavy(py, move || Ok(TwoLayerClassifier::load(&path)?))?,
-        })
-    }
+    let cat: Vec<i64> = decisions
+        .iter()
+        .map(|d| d.category.map_or(-1, i64::from))
+        .collect();
+    let lab: Vec<i64> = decisions
+        .iter()
+        .map(|d| d.label.map_or(0, i64::from))
+        .collect();
+    let share: Vec<f64> = decisions.iter().map(|d| d.vote_share).collect();
+    Ok((
+        out(py, cat, &[g])?.into_any(),
+        out(py, lab, &[g])?.into_any(),
+        out(py, share, &[g])?.into_any(),
+        out(py, img_cat, &[n])?.into_any(),
+        out(py, img_lab, &[n])?.into_any(),
+    ))
 }
 
 /// Algorithm 1 (label pruning): reduces the grasp point labels predicted for the images of

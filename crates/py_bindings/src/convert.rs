@@ -39,3 +39,18 @@ pub fn dict<'py>(
     }
     Ok(d)
 }
+
+/// PLY bytes helper for Python (`bytes` or None).
+pub fn bytes_or_none<'py>(py: Python<'py>, b: Option<Vec<u8>>) -> Bound<'py, PyAny> {
+    match b {
+        Some(b) => pyo3::types::PyBytes::new(py, &b).into_any(),
+        None => py.None().into_bound(py),
+    }
+}
+
+/// An `f32` constant as the Python float a user would write for it: the shortest decimal that
+/// reads back as the same `f32` (`0.015`, not `0.014999999664723873`), so that passing it back
+/// gives the same bits.
+pub fn f32_as_py(v: f32) -> f64 {
+    v.to_string().parse().unwrap_or(f64::from(v))
+}

@@ -10,9 +10,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use crate::arrays::{In, out, out_rows, rows};
+use crate::convert::bytes_or_none;
 use crate::convert::{dict, to_py};
 use crate::errors::{Failure, heavy};
-use crate::scene::bytes_or_none;
 
 /// Shard content as a dict: `meta` (dict; `material`, `drape_stats` and `grasp` parsed from JSON),
 /// `depth` float32 `[n, h, w]`, `mask` uint8 `[n, h, w]`, `position` float64 `[n, 3]`,

@@ -1,7 +1,10 @@
-//! The phases of `drape generate` one by one, for a coordinator that runs the shards in other
-//! processes (`drape.distributed`, on Ray): the dataset lock, the plan, one shard, the final
-//! manifest. `generate_dataset` runs the same phases in one process, so both write the same
-//! bytes.
+//! The phases of `drape generate` and `drape train` one by one, for a coordinator that runs the
+//! shards in other processes (`drape.distributed`, on Ray): the dataset lock, the plan, one
+//! shard, the final manifest; training's shard tasks and the `Training` that gathers them.
+//! `generate_dataset` and `train` run the same phases in one process, so both write the same
+//! bytes. What crosses between the processes is the core's wire format
+//! (`drape::pipeline::distributed`: checksummed CBOR messages); this module only moves the
+//! messages between Python bytes and the Rust phases.
 
 use drape::progress::Progress;
 use std::path::PathBuf;
@@ -10,11 +13,21 @@ use std::sync::{Arc, Mutex};
 use depth_render::{RenderConfig, Renderer};
 use drape::generate::{self, GenerateConfig, Plan, PlannedShard, ShardOutcome};
 use drape::lock;
-use pyo3::exceptions::PyValueError;
+use drape::pipeline::distributed as wire;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 
 use crate::errors::{Failure, Res, config, guarded, heavy};
+
+/// A message as Python bytes.
+fn encode<M: wire::Message>(m: &M) -> Res<Vec<u8>> {
+    Ok(wire::encode(m)?)
+}
+
+/// The message in a Python buffer (decoded as it is, no copy first).
+fn decode<M: wire::Message>(b: &[u8]) -> Res<M> {
+    Ok(wire::decode(b)?)
+}
 
 /// The lock of a dataset directory (created if missing): one writer at a time, as `drape
 /// generate` takes it. Held from construction until `release()` or the end of a `with` block;
@@ -95,24 +108,43 @@ impl PyDatasetLock {
 
 /// The first phase of `generate_dataset`, under `lock`: checks the config (`GenerateConfig`
 /// JSON) against the manifest (a changed one is refused unless `force`), removes partial
-/// files, re-verifies finished shards and writes the incomplete manifest. Returns the plan as
-/// JSON: `shards` (every shard: `id`, `file`, `garment`, `category`), `todo` (the shards to make,
-/// longest first), `skipped`, `rewritten`.
+/// files, re-verifies finished shards and writes the incomplete manifest. Returns the plan as a
+/// message of the core's wire format (`drape::pipeline::distributed`), for `plan_todo` and
+/// `generate_finish`.
 #[pyfunction]
 #[pyo3(signature = (lock, config = "", force = false))]
-pub fn generate_plan(
-    py: Python<'_>,
+pub fn generate_plan<'py>(
+    py: Python<'py>,
     lock: Py<PyDatasetLock>,
     config: &str,
     force: bool,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyBytes>> {
     let cfg: GenerateConfig = self::config(config)?;
-    heavy(py, move || {
+    let b = heavy(py, move || {
         let plan = lock
             .get()
             .with(|l| Ok(generate::prepare(l, &cfg, force)?))?;
-        Ok(serde_json::to_string(&plan)?)
-    })
+        encode(&plan)
+    })?;
+    Ok(PyBytes::new(py, &b))
+}
+
+/// What a coordinator hands out of a plan (`generate_plan`'s bytes): the shards to make, longest
+/// first, each as `(file, message for generate_one)`; the number of shards of the dataset; and
+/// how many finished ones an earlier run left.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub fn plan_todo<'py>(
+    py: Python<'py>,
+    plan: &[u8],
+) -> PyResult<(Vec<(String, Bound<'py, PyBytes>)>, usize, usize)> {
+    let plan: Plan = guarded(|| decode(plan))?;
+    let todo = plan
+        .todo
+        .iter()
+        .map(|s| Ok((s.file.clone(), PyBytes::new(py, &encode(s)?))))
+        .collect::<Res<Vec<_>>>()?;
+    Ok((todo, plan.shards.len(), plan.skipped))
 }
 
 /// The renderer of the last `generate_one` call in this process, kept for the next one with the
@@ -132,45 +164,48 @@ fn renderer(json: &str) -> Res<Arc<Renderer>> {
     Ok(r)
 }
 
-/// Makes and writes one shard of a plan (`shard`: one element of its `todo`, as JSON) into
-/// `out_dir`, as `generate_dataset` does; takes no lock (the coordinator holds it), so it runs in
-/// any process that sees the directory. The file is written atomically. Returns `file`,
-/// `rest_reached` and `drape` (how the drape ended, for the manifest).
+/// Makes and writes one shard of a plan (`shard`: one of `plan_todo`'s messages) into `out_dir`,
+/// as `generate_dataset` does; takes no lock (the coordinator holds it), so it runs in any
+/// process that sees the directory. The file is written atomically. Returns the shard's outcome
+/// (its file, whether the drape came to rest and how it ended) as a message for
+/// `generate_finish`.
 #[pyfunction]
 #[pyo3(signature = (out_dir, config, shard, render = ""))]
 pub fn generate_one<'py>(
     py: Python<'py>,
     out_dir: PathBuf,
     config: &str,
-    shard: &str,
+    shard: &[u8],
     render: &str,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> PyResult<Bound<'py, PyBytes>> {
     let cfg: GenerateConfig = self::config(config)?;
-    let shard: PlannedShard = serde_json::from_str(shard).map_err(Failure::from)?;
+    let shard: PlannedShard = guarded(|| decode(shard))?;
     let render = render.to_string();
     let o = heavy(py, move || {
         let r = renderer(&render)?;
-        Ok(generate::make_planned_shard(&out_dir, &cfg, &shard, &r)?)
+        encode(&generate::make_planned_shard(&out_dir, &cfg, &shard, &r)?)
     })?;
-    crate::convert::to_py(py, &o)
+    Ok(PyBytes::new(py, &o))
 }
 
-/// The last phase of `generate_dataset`, under `lock`, once every shard of the plan's `todo` is
-/// written: `results` = JSON list of what `generate_one` returned, one per shard. Verifies and
-/// hashes the shards and writes the complete manifest; refuses (leaving it incomplete) while a
-/// shard is missing. Returns the report as `generate_dataset` does.
+/// The last phase of `generate_dataset`, under `lock`, once every shard of the plan's todo is
+/// written: `plan` = `generate_plan`'s bytes, `results` = what `generate_one` returned, one per
+/// shard. Verifies and hashes the shards and writes the complete manifest; refuses (leaving it
+/// incomplete) while a shard is missing. Returns the report as `generate_dataset` does.
 #[pyfunction]
 pub fn generate_finish<'py>(
     py: Python<'py>,
     lock: Py<PyDatasetLock>,
     config: &str,
-    plan: &str,
-    results: &str,
+    plan: &[u8],
+    results: Vec<Vec<u8>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cfg: GenerateConfig = self::config(config)?;
-    let plan: Plan = guarded(|| Ok(serde_json::from_str(plan)?))?;
-    let outcomes: Vec<ShardOutcome> = serde_json::from_str(results)
-        .map_err(|e| PyValueError::new_err(format!("invalid results: {e}")))?;
+    let plan: Plan = guarded(|| decode(plan))?;
+    let outcomes = results
+        .iter()
+        .map(|r| decode::<ShardOutcome>(r))
+        .collect::<Res<Vec<_>>>()?;
     let report = heavy(py, move || {
         lock.get()
             .with(|l| Ok(generate::finish(l, &cfg, &plan, &outcomes)?))
@@ -180,16 +215,14 @@ pub fn generate_finish<'py>(
 
 // --- training shard by shard (`drape::pipeline::train::Training`) --------------------------
 //
-// The shard tasks hand their parts back as opaque bytes: a JSON header (counts, view metadata,
-// truth) followed by the arrays' raw little-endian values, so floats cross process boundaries
-// exactly and Ray moves one buffer.
+// The shard tasks hand their parts back as opaque bytes in the core's wire format
+// (`drape::pipeline::distributed`: a checksummed envelope around CBOR, floats bit for bit, one
+// buffer for Ray to move); this side only moves them between Python and Rust.
 
 use drape::dataset::Dataset;
 use drape::pipeline::PipelineConfig;
 use drape::pipeline::model::GarmentInfo;
-use drape::pipeline::range::ObjectStats;
-use drape::pipeline::train::{self, FeatureSet, ShardSample, Training, ViewMeta};
-use pyo3::types::PyBytes;
+use drape::pipeline::train::{self, FeatureSet, Training};
 
 fn garment_names(names: &[String]) -> Vec<GarmentInfo> {
     names
@@ -202,148 +235,6 @@ fn garment_names(names: &[String]) -> Vec<GarmentInfo> {
             euclidean_cm: Vec::new(),
         })
         .collect()
-}
-
-fn part(header: serde_json::Value, f32s: &[f32], f64s: &[f64]) -> Vec<u8> {
-    let h = header.to_string().into_bytes();
-    let mut b = Vec::with_capacity(8 + h.len() + 4 * f32s.len() + 8 * f64s.len());
-    b.extend_from_slice(&(h.len() as u64).to_le_bytes());
-    b.extend_from_slice(&h);
-    b.extend(f32s.iter().flat_map(|v| v.to_le_bytes()));
-    b.extend(f64s.iter().flat_map(|v| v.to_le_bytes()));
-    b
-}
-
-/// Splits a part into its header and the raw values that follow: `n32` f32s, then f64s to the
-/// end.
-fn unpart(b: &[u8], n32: impl FnOnce(&serde_json::Value) -> Res<usize>) -> Res<Unparted> {
-    let bad = |m: &str| Failure::Value(format!("not a part of a drape training task: {m}"));
-    let len = b
-        .get(..8)
-        .map(|h| u64::from_le_bytes(h.try_into().unwrap()) as usize)
-        .ok_or_else(|| bad("shorter than its header"))?;
-    let header: serde_json::Value = b
-        .get(8..8 + len)
-        .and_then(|h| serde_json::from_slice(h).ok())
-        .ok_or_else(|| bad("unreadable header"))?;
-    let rest = &b[8 + len..];
-    let n = n32(&header)?;
-    if rest.len() < 4 * n || !(rest.len() - 4 * n).is_multiple_of(8) {
-        return Err(bad("array lengths disagree with the header"));
-    }
-    let (a, c) = rest.split_at(4 * n);
-    Ok(Unparted {
-        header,
-        f32s: a
-            .chunks_exact(4)
-            .map(|v| f32::from_le_bytes(v.try_into().unwrap()))
-            .collect(),
-        f64s: c
-            .chunks_exact(8)
-            .map(|v| f64::from_le_bytes(v.try_into().unwrap()))
-            .collect(),
-    })
-}
-
-struct Unparted {
-    header: serde_json::Value,
-    f32s: Vec<f32>,
-    f64s: Vec<f64>,
-}
-
-fn field<T: serde::de::DeserializeOwned>(h: &serde_json::Value, k: &str) -> Res<T> {
-    serde_json::from_value(h.get(k).cloned().unwrap_or_default()).map_err(|e| {
-        Failure::Value(format!(
-            "not a part of a drape training task: field {k}: {e}"
-        ))
-    })
-}
-
-fn stats_of(v: &[f64]) -> Vec<ObjectStats> {
-    v.chunks_exact(7)
-        .map(|c| ObjectStats {
-            values: c.try_into().unwrap(),
-        })
-        .collect()
-}
-
-fn flat_stats(s: &[ObjectStats]) -> Vec<f64> {
-    s.iter().flat_map(|s| s.values).collect()
-}
-
-fn encode_sample(s: &ShardSample) -> Vec<u8> {
-    part(
-        serde_json::json!({"descriptors": s.descriptors.len()}),
-        &s.descriptors,
-        &flat_stats(&s.stats),
-    )
-}
-
-fn decode_sample(b: &[u8]) -> Res<ShardSample> {
-    let u = unpart(b, |h| field(h, "descriptors"))?;
-    Ok(ShardSample {
-        descriptors: u.f32s,
-        stats: stats_of(&u.f64s),
-    })
-}
-
-fn encode_features(f: &FeatureSet) -> Vec<u8> {
-    let meta: Vec<(usize, u32, u32, u8)> = f
-        .meta
-        .iter()
-        .map(|m| (m.shard, m.category, m.label, m.height_group))
-        .collect();
-    part(
-        serde_json::json!({
-            "d": f.d, "x": f.x.len(), "meta": meta, "truth": f.truth, "skipped": f.skipped,
-            "descriptors": f.descriptors, "nonzeros": f.nonzeros,
-        }),
-        &f.x,
-        &flat_stats(&f.stats),
-    )
-}
-
-fn decode_features(b: &[u8]) -> Res<FeatureSet> {
-    let u = unpart(b, |h| field(h, "x"))?;
-    let h = &u.header;
-    let meta: Vec<(usize, u32, u32, u8)> = field(h, "meta")?;
-    let d: usize = field(h, "d")?;
-    if u.f32s.len() != meta.len() * d {
-        return Err(Failure::Value(
-            "not a part of a drape training task: rows disagree with the header".into(),
-        ));
-    }
-    Ok(FeatureSet {
-        x: u.f32s,
-        d,
-        meta: meta
-            .into_iter()
-            .map(|(shard, category, label, height_group)| ViewMeta {
-                shard,
-                category,
-                label,
-                height_group,
-            })
-            .collect(),
-        truth: field(h, "truth")?,
-        stats: stats_of(&u.f64s),
-        skipped: field(h, "skipped")?,
-        descriptors: field(h, "descriptors")?,
-        nonzeros: field(h, "nonzeros")?,
-    })
-}
-
-fn encode_codebook(c: &sparse_code::Codebook) -> Vec<u8> {
-    part(serde_json::json!({"k": c.k, "d": c.d}), &c.atoms, &[])
-}
-
-fn decode_codebook(b: &[u8]) -> Res<sparse_code::Codebook> {
-    let u = unpart(b, |h| Ok(field::<usize>(h, "k")? * field::<usize>(h, "d")?))?;
-    Ok(sparse_code::Codebook::new(
-        field(&u.header, "k")?,
-        field(&u.header, "d")?,
-        u.f32s,
-    )?)
 }
 
 /// Training's first pass over shard `shard` of the dataset in `data` alone, as a task for any
@@ -361,7 +252,7 @@ pub fn train_sample_shard<'py>(
     let b = heavy(py, move || {
         let ds = Dataset::open(&data)?;
         let s = train::shard_sample(&ds, shard, &garment_names(&garments), &cfg)?;
-        Ok(encode_sample(&s))
+        encode(&s)
     })?;
     Ok(PyBytes::new(py, &b))
 }
@@ -380,10 +271,10 @@ pub fn train_features_shard<'py>(
     let cfg: PipelineConfig = self::config(config)?;
     // The parts are decoded from Python's buffers as they are (no copy first).
     let b = heavy(py, move || {
-        let cb = decode_codebook(codebook)?;
+        let cb: sparse_code::Codebook = decode(codebook)?;
         let ds = Dataset::open(&data)?;
         let f = train::shard_features(&ds, shard, &garment_names(&garments), &cfg, &cb)?;
-        Ok(encode_features(&f))
+        encode(&f)
     })?;
     Ok(PyBytes::new(py, &b))
 }
@@ -433,14 +324,14 @@ impl PyTraining {
     /// Adds shard `shard`'s `train_sample_shard` bytes (shards in manifest order).
     fn add_sample(&self, py: Python<'_>, shard: usize, part: &[u8]) -> PyResult<()> {
         heavy(py, || {
-            self.with(|t| Ok(t.add_sample(shard, decode_sample(part)?)?))
+            self.with(|t| Ok(t.add_sample(shard, decode(part)?)?))
         })
     }
 
     /// Learns the codebook once every sample is in; returns it as bytes for the feature tasks.
     fn learn_codebook<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
         let b = heavy(py, || {
-            self.with(|t| Ok(encode_codebook(t.learn_codebook(Progress::NONE)?)))
+            self.with(|t| encode(t.learn_codebook(Progress::NONE)?))
         })?;
         Ok(PyBytes::new(py, &b))
     }
@@ -448,7 +339,7 @@ impl PyTraining {
     /// Adds shard `shard`'s `train_features_shard` bytes (shards in manifest order).
     fn add_features(&self, py: Python<'_>, shard: usize, part: &[u8]) -> PyResult<()> {
         heavy(py, || {
-            self.with(|t| Ok(t.add_features(shard, decode_features(part)?)?))
+            self.with(|t| Ok(t.add_features(shard, decode(part)?)?))
         })
     }
 
@@ -483,7 +374,7 @@ pub fn merge_features<'py>(py: Python<'py>, parts: Vec<Vec<u8>>) -> PyResult<Bou
     let fs = heavy(py, move || {
         let mut fs = FeatureSet::default();
         for p in &parts {
-            fs.append(decode_features(p)?);
+            fs.append(decode(p)?);
         }
         Ok(fs)
     })?;
@@ -503,7 +394,7 @@ pub fn features_task_args<'py>(
     Ok((
         serde_json::to_string(&cfg).map_err(Failure::from)?,
         m.garments.iter().map(|g| g.name.clone()).collect(),
-        PyBytes::new(py, &encode_codebook(&m.codebook)),
+        PyBytes::new(py, &encode(&m.codebook)?),
     ))
 }
 

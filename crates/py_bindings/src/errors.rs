@@ -124,6 +124,18 @@ impl From<drape::Error> for Failure {
     }
 }
 
+impl From<drape::pipeline::distributed::Error> for Failure {
+    fn from(e: drape::pipeline::distributed::Error) -> Self {
+        // Bytes that are not this kind of message at all: the caller handed the wrong thing;
+        // otherwise damaged, cut short, another drape's format, or contradicting itself.
+        if e.is_another_kind() {
+            Failure::Value(e.to_string())
+        } else {
+            Failure::Drape(e.to_string())
+        }
+    }
+}
+
 impl From<serde_json::Error> for Failure {
     fn from(e: serde_json::Error) -> Self {
         Failure::Value(format!("invalid configuration: {e}"))

@@ -41,7 +41,7 @@ impl PyGarment {
     /// The built-in garment `name` (see `catalogue()`) at `size` ("XS", "S", "M", "L", "XL"), meshed at
     /// `edge_length` metres with `layer_gap` metres between its front and back layers.
     #[staticmethod]
-    #[pyo3(signature = (name, size = "M", edge_length = 0.015, layer_gap = 0.005))]
+    #[pyo3(signature = (name, size = "M", edge_length = garment::DEFAULT_EDGE_LENGTH, layer_gap = garment::DEFAULT_LAYER_GAP))]
     fn template(
         py: Python<'_>,
         name: &str,

@@ -53,6 +53,19 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("DrapeError", py.get_type::<errors::DrapeError>())?;
+    // The Rust defaults, for the Python wrappers' signatures (one home for each number).
+    m.add(
+        "DEFAULT_EDGE_LENGTH",
+        convert::f32_as_py(cloth_sim::garment::DEFAULT_EDGE_LENGTH),
+    )?;
+    m.add(
+        "DEFAULT_LAYER_GAP",
+        convert::f32_as_py(cloth_sim::garment::DEFAULT_LAYER_GAP),
+    )?;
+    m.add(
+        "DEMO_EDGE_LENGTH",
+        convert::f32_as_py(drape::pipeline::demo::DEMO_EDGE_LENGTH),
+    )?;
     m.add_function(wrap_pyfunction!(garments::catalogue, m)?)?;
     m.add_class::<garments::PyGarment>()?;
     m.add_function(wrap_pyfunction!(scene::drape_garment, m)?)?;
@@ -66,6 +79,7 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scene::default_config, m)?)?;
     m.add_class::<distributed::PyDatasetLock>()?;
     m.add_function(wrap_pyfunction!(distributed::generate_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::plan_todo, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::generate_one, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::generate_finish, m)?)?;
     m.add_class::<distributed::PyTraining>()?;

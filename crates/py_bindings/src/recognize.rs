@@ -645,7 +645,7 @@ pub(crate) fn features_to_py(
 /// `out`; with `verbose`, what each step did is printed as it goes. Returns `report` (the test
 /// report's path) and `seconds`.
 #[pyfunction]
-#[pyo3(signature = (out = PathBuf::from("out/demo"), labels = 6, edge_length = 0.02, test_views = 30, previews = false, synthetic = false, verbose = true))]
+#[pyo3(signature = (out = PathBuf::from("out/demo"), labels = 6, edge_length = drape::pipeline::demo::DEMO_EDGE_LENGTH, test_views = 30, previews = false, synthetic = false, verbose = true))]
 #[allow(clippy::too_many_arguments)]
 pub fn demo<'py>(
     py: Python<'py>,

@@ -18,7 +18,7 @@ use depth_render::{
 use drape::generate::{self, GenerateConfig};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyList};
+use pyo3::types::{PyDict, PyList};
 
 use crate::arrays::{In, out, out_rows, rows};
 use crate::convert::{dict, to_py};
@@ -473,12 +473,4 @@ pub fn default_config(stage: &str) -> PyResult<String> {
              pipeline, pipeline_small, segment"
         ))),
     }?)
-}
-
-/// PLY bytes helper for Python (`bytes` or None).
-pub fn bytes_or_none<'py>(py: Python<'py>, b: Option<Vec<u8>>) -> Bound<'py, PyAny> {
-    match b {
-        Some(b) => PyBytes::new(py, &b).into_any(),
-        None => py.None().into_bound(py),
-    }
 }

@@ -6,7 +6,9 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use sparse_code::{Codebook, Codes, DictConfig, DictionaryLearner, LassoConfig};
+use sparse_code::{
+    Codebook, Codes, DictConfig, DictionaryLearner, LassoConfig, Transform, Unsupervised,
+};
 
 use crate::arrays::{In, out};
 use crate::errors::{Failure, config, guarded, heavy};
@@ -108,10 +110,7 @@ impl PyDictionaryLearner {
     fn fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<()> {
         let (a, _, _) = matrix(x, "x")?;
         let (l, xs) = (&mut self.inner, a.matrix()?);
-        heavy(py, move || {
-            l.fit(xs)?;
-            Ok(())
-        })
+        heavy(py, move || Ok(Unsupervised::fit(l, xs)?))
     }
 
     /// One online step on a mini-batch (float32 `[b, d]`); returns its mean objective.
@@ -131,8 +130,8 @@ impl PyDictionaryLearner {
             ))
             .into());
         }
-        let (l, xs) = (&self.inner, a.slice());
-        let c = heavy(py, move || Ok(l.transform(xs)?))?;
+        let (l, xs) = (&self.inner, a.matrix()?);
+        let c = heavy(py, move || Ok(Transform::transform(l, xs)?))?;
         codes_to_py(py, c)
     }
 

@@ -211,3 +211,27 @@ def test_the_train_cli_writes_what_drape_train_writes(synthetic, tmp_path):
     assert want.n_atoms == 48
     assert json.loads(r.stdout.strip().splitlines()[-1])["fingerprint"] == want.fingerprint
     assert drape.load_model(b).fingerprint == want.fingerprint
+
+
+def test_a_damaged_or_mismatched_part_is_a_typed_error(synthetic):
+    """The parts cross in the core's checksummed wire format: a flipped byte is DrapeError naming
+    what was read, another kind of part ValueError naming the kind expected."""
+    from drape import _drape
+
+    rec = drape.train(synthetic, small=True)
+    cfg, garments, codebook = _drape.features_task_args(rec)
+    part = bytes(_drape.train_features_shard(synthetic, cfg, 0, garments, codebook))
+    assert part[:8] == b"DRAPEFTR" and bytes(codebook)[:8] == b"DRAPECBK"
+    # A good part decodes; the same part with one payload byte flipped does not.
+    assert len(_drape.merge_features([part])["x"]) > 0
+    bad = bytearray(part)
+    bad[-3] ^= 0x40
+    with pytest.raises(drape.DrapeError, match="feature part of a drape training task: checksum mismatch"):
+        _drape.merge_features([bytes(bad)])
+    cb = bytearray(codebook)
+    cb[-1] ^= 0x01
+    with pytest.raises(drape.DrapeError, match="codebook of a drape training task: checksum mismatch"):
+        _drape.train_features_shard(synthetic, cfg, 0, garments, bytes(cb))
+    # A codebook where a feature part is expected: refused before anything is decoded.
+    with pytest.raises(ValueError, match="feature part of a drape training task"):
+        _drape.merge_features([bytes(codebook)])

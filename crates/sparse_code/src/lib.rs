@@ -32,11 +32,12 @@
 //! * [`synth`] — SIFT-like synthetic descriptors and raw f32 descriptor files.
 //!
 //! ## Data layout
-//! Descriptors are `n × d` row-major `f32` data. Where the caller sets `d` (learning a codebook:
-//! [`DictionaryLearner::fit`], [`DictionaryLearner::partial_fit`]) they come as a
-//! [`MatrixView`], whose shape is checked where it is made; where `d` is the codebook's
-//! ([`Encoder::encode`], [`encode`], [`DictionaryLearner::transform`]) they are a plain slice of
-//! whole rows, checked against it. Codes are CSR rows over the k atoms.
+//! Descriptors are `n × d` row-major `f32` data. The dictionary learner takes them as a
+//! [`MatrixView`] (shape checked where it is made) in all of [`DictionaryLearner::fit`],
+//! [`DictionaryLearner::partial_fit`] and [`DictionaryLearner::transform`] — the estimator
+//! contract of [`matrix::estimator`], which it implements ([`Unsupervised`], [`Transform`]);
+//! the lower-level coders ([`Encoder::encode`], [`encode`]), whose `d` is the codebook's, take a
+//! plain slice of whole rows, checked against it. Codes are CSR rows over the k atoms.
 //! Coding parallelises over blocks of descriptors with rayon; results are bit-identical for any
 //! thread count. Dictionary learning is deterministic for a given seed and thread count.
 //!

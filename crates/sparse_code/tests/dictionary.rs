@@ -285,3 +285,38 @@ fn bad_input_is_rejected() {
             .contains("dimension")
     );
 }
+
+#[test]
+fn the_learner_under_the_estimator_contract_is_its_inherent_methods() {
+    use sparse_code::{Transform, Unsupervised};
+    let x = sift_like(
+        600,
+        &SiftLikeConfig {
+            seed: 5,
+            n_clusters: 16,
+            ..Default::default()
+        },
+    );
+    let m = MatrixView::new(&x, D).unwrap();
+    let mut a = DictionaryLearner::new(cfg(16)).unwrap();
+    Unsupervised::fit(&mut a, m).unwrap();
+    let mut b = DictionaryLearner::new(cfg(16)).unwrap();
+    b.fit(m).unwrap();
+    assert_eq!(a.codebook().unwrap(), b.codebook().unwrap());
+    let (ca, cb) = (
+        Transform::transform(&a, m.slice_rows(0, 50)).unwrap(),
+        b.transform(m.slice_rows(0, 50)).unwrap(),
+    );
+    assert_eq!(ca, cb);
+    assert_eq!(ca.n, 50);
+    // Rows of another length than the atoms' are refused, naming both.
+    let short = vec![0.5f32; 64];
+    assert!(matches!(
+        a.transform(MatrixView::new(&short, 64).unwrap()),
+        Err(Error::DimensionMismatch {
+            got: 64,
+            expected: 128,
+            ..
+        })
+    ));
+}
