@@ -47,6 +47,8 @@ __all__ = [
     "TwoLayer", "label_pruning", "Recognizer", "train", "demo", "synthetic_dataset", "within_tolerance",
 ]
 
+# The Rust defaults (cloth_sim::garment, drape::pipeline::demo); the signatures below name them
+# rather than copy their values.
 DEFAULT_EDGE_LENGTH: float
 DEFAULT_LAYER_GAP: float
 DEMO_EDGE_LENGTH: float
@@ -60,7 +62,8 @@ def default_config(stage: str) -> str: ...
 @final
 class Garment:
     @staticmethod
-    def template(name: str, size: str = "M", edge_length: float = 0.015, layer_gap: float = 0.005) -> Garment: ...
+    def template(name: str, size: str = "M", edge_length: float = DEFAULT_EDGE_LENGTH,
+                 layer_gap: float = DEFAULT_LAYER_GAP) -> Garment: ...
     @staticmethod
     def load(obj: _Path, labels: _Path) -> Garment: ...
     @staticmethod
@@ -265,7 +268,7 @@ class Recognizer:
     def code_version(self) -> str: ...
 
 def train(data: _Path, config: str = "", out: Optional[_Path] = None) -> Recognizer: ...
-def demo(out: _Path = ..., labels: int = 6, edge_length: float = 0.03, test_views: int = 30, previews: bool = False,
+def demo(out: _Path = ..., labels: int = 6, edge_length: float = DEMO_EDGE_LENGTH, test_views: int = 30, previews: bool = False,
          synthetic: bool = False, verbose: bool = True) -> dict[str, Any]: ...
 def within_tolerance(distances: F64, tolerances: F64) -> F64: ...
 def synthetic_dataset(out: _Path, garments: list[str], labels: list[int], views: str = "dome",

@@ -43,16 +43,27 @@ def test_the_wrappers_defaults_are_the_constants() -> None:
 
 
 def _stub_defaults(cls: str | None, fn: str) -> dict[str, float]:
+    """The defaults of ``fn`` in the stubs: a literal, or the name of one of ``_drape``'s constants
+    (how the stubs spell a Rust default), resolved to its value."""
     tree = ast.parse((PKG / "_drape.pyi").read_text())
     scope: list[ast.stmt] = tree.body
     if cls is not None:
         scope = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == cls).body
     f = next(n for n in scope if isinstance(n, ast.FunctionDef) and n.name == fn)
     args = f.args.args[len(f.args.args) - len(f.args.defaults):]
-    return {a.arg: d.value for a, d in zip(args, f.args.defaults) if isinstance(d, ast.Constant)}
+    out: dict[str, float] = {}
+    for a, d in zip(args, f.args.defaults):
+        if isinstance(d, ast.Name):
+            out[a.arg] = getattr(_drape, d.id)
+        elif isinstance(d, ast.Constant) and isinstance(d.value, float):
+            out[a.arg] = d.value
+    return out
 
 
 def test_the_stubs_defaults_are_the_constants() -> None:
+    # The stubs name the constants (a literal copy could drift; stubtest cannot see pyo3's
+    # non-literal defaults to catch it).
+    assert "0.015" not in (PKG / "_drape.pyi").read_text()
     t = _stub_defaults("Garment", "template")
     assert t["edge_length"] == drape.DEFAULT_EDGE_LENGTH
     assert t["layer_gap"] == drape.DEFAULT_LAYER_GAP
