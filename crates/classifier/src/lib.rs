@@ -30,6 +30,11 @@
 //! image's grasp point label and Algorithm 1 ([`label_pruning`]) reduces them to one
 //! using the category's geometry table.
 //!
+//! **One contract**: the SVMs and the two-layer classifier implement the estimator traits of
+//! [`matrix::estimator`] ([`Supervised`], [`Decide`], [`Predict`]; the two-layer classifier
+//! learns from [`GraspTargets`]), which the dictionary learner of `sparse_code` shares, so a
+//! caller drives any of them through one generic path.
+//!
 //! Inputs are plain data: feature matrices (n × d) as a borrowed row-major
 //! [`MatrixView`] (shape checked where it is made) or, for the linear SVM, CSR triples
 //! ([`FeatureMatrix`]),
@@ -43,9 +48,11 @@ mod consistency;
 mod crammer_singer;
 mod data;
 mod error;
+mod estimator;
 mod joint_cd;
 mod linalg;
 mod linear;
+mod linear_config;
 mod persist;
 mod platt;
 mod pruning;
@@ -57,9 +64,10 @@ mod two_layer;
 
 pub use data::{Csr, FeatureMatrix};
 pub use error::{Error, Result};
-pub use linear::{
-    BinaryMachine, LinearModel, LinearSolver, LinearSvm, LinearSvmConfig, Loss, Multiclass,
-};
+pub use estimator::GraspTargets;
+pub use linear::{LinearModel, LinearSvm};
+pub use linear_config::{BinaryMachine, LinearSolver, LinearSvmConfig, Loss, Multiclass};
+pub use matrix::estimator::{Decide, Estimator, Predict, Supervised};
 pub use matrix::{MatrixView, ShapeError};
 pub use persist::{FORMAT_VERSION, MAGIC};
 pub use pruning::{PRUNED_PER_ITERATION, PruningTrace, label_pruning, label_pruning_trace};

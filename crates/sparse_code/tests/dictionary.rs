@@ -38,7 +38,7 @@ fn objective_decreases_over_passes_and_atoms_stay_unit_norm() {
                 learner.partial_fit(MatrixView::new(b, D).unwrap()).unwrap();
             }
         }
-        let codes = learner.transform(&x).unwrap();
+        let codes = learner.transform(MatrixView::new(&x, D).unwrap()).unwrap();
         objectives.push(codes.mean_objective(learner.codebook().unwrap(), &x, 0.15));
     }
     for w in objectives.windows(2) {
@@ -248,7 +248,7 @@ fn bad_input_is_rejected() {
     );
     let mut l = DictionaryLearner::new(cfg(8)).unwrap();
     assert!(matches!(l.codebook(), Err(Error::NotFitted)));
-    assert!(l.transform(&[0.0; D]).is_err());
+    assert!(l.transform(MatrixView::new(&[0.0; D], D).unwrap()).is_err());
     assert!(
         l.partial_fit(MatrixView::new(&[], D).unwrap())
             .unwrap_err()
@@ -284,4 +284,39 @@ fn bad_input_is_rejected() {
             .to_string()
             .contains("dimension")
     );
+}
+
+#[test]
+fn the_learner_under_the_estimator_contract_is_its_inherent_methods() {
+    use sparse_code::{Transform, Unsupervised};
+    let x = sift_like(
+        600,
+        &SiftLikeConfig {
+            seed: 5,
+            n_clusters: 16,
+            ..Default::default()
+        },
+    );
+    let m = MatrixView::new(&x, D).unwrap();
+    let mut a = DictionaryLearner::new(cfg(16)).unwrap();
+    Unsupervised::fit(&mut a, m).unwrap();
+    let mut b = DictionaryLearner::new(cfg(16)).unwrap();
+    b.fit(m).unwrap();
+    assert_eq!(a.codebook().unwrap(), b.codebook().unwrap());
+    let (ca, cb) = (
+        Transform::transform(&a, m.slice_rows(0, 50)).unwrap(),
+        b.transform(m.slice_rows(0, 50)).unwrap(),
+    );
+    assert_eq!(ca, cb);
+    assert_eq!(ca.n, 50);
+    // Rows of another length than the atoms' are refused, naming both.
+    let short = vec![0.5f32; 64];
+    assert!(matches!(
+        a.transform(MatrixView::new(&short, 64).unwrap()),
+        Err(Error::DimensionMismatch {
+            got: 64,
+            expected: 128,
+            ..
+        })
+    ));
 }
