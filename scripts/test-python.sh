@@ -3,7 +3,8 @@
 # builds the Rust reference tool the bit-for-bit dense SIFT test compares against and the drape
 # CLI the recognition tests compare against (DRAPE_CLI), and runs the Python test suite
 # (crates/py_bindings/tests: scikit-learn's estimator checks, the CLI comparisons, the install of
-# the built wheel into a fresh venv, ...) and mypy's stubtest of the extension against its stubs.
+# the built wheel into a fresh venv, ...), mypy over the package and mypy's stubtest of the
+# extension against its stubs.
 # Idempotent; exits non-zero on any failure.
 # Uses CARGO_TARGET_DIR when set (the same directory as scripts/test.sh, so the stages are not
 # rebuilt). PYTHON selects the interpreter (default python3).
@@ -34,6 +35,8 @@ cargo build --release --bin drape
 export DRAPE_CLI="$CARGO_TARGET_DIR/release/drape"
 
 "$PY" -m ruff check crates/py_bindings
+# The package's annotations type-check (its extension through the stubs).
+"$PY" -m mypy crates/py_bindings/drape --config-file crates/py_bindings/pyproject.toml
 # Run from the repository root so that `import drape` finds the installed wheel, not the
 # source folder.
 "$PY" -m pytest -q crates/py_bindings/tests "$@"

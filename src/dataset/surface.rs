@@ -6,7 +6,7 @@
 //! garment is the geodesic distance on its flat mesh — both layers joined along the seams as
 //! sewn, since the stitched mesh is one closed surface ([`cloth_sim::garment`]) — taken by
 //! Dijkstra over the mesh edges and the across-edge links of
-//! [`SurfaceGraph`](cloth_sim::garment::geometry::SurfaceGraph) (within a few per cent of the
+//! [`SurfaceGraph`] (within a few per cent of the
 //! exact geodesic on these meshes, its own oracle test). A point off the mesh's vertices is
 //! taken at its nearest vertex.
 //!
@@ -16,7 +16,7 @@
 //! point under it on the other layer (−z); the towel is also symmetric top/bottom (−y). The
 //! distance from a true grasp point to an estimate is the shortest to any of the estimate's
 //! symmetric images ([`Surface::images`]), as the paper's quarter-garment labelling implies.
-//! [`Surface::fold`] maps a point to its image in the folded quarter (x ≥ 0, front layer;
+//! [`Extent::fold`] maps a point to its image in the folded quarter (x ≥ 0, front layer;
 //! the towel's quadrant x ≥ 0, y ≥ 0), where the grasp sites lie.
 //!
 //! **Grasp sites.** [`Surface::sites`]: a farthest-point sample of the folded quarter's

@@ -264,7 +264,7 @@ fn image_annotations(rec: &Recognition, t_ns: u64, outline: &[[f64; 2]]) -> Valu
 }
 
 /// The outer boundary of the largest 8-connected region of `mask`, traced clockwise (Moore
-/// neighbour tracing) through pixel centres, thinned to at most [`MAX_OUTLINE`] vertices.
+/// neighbour tracing) through pixel centres, thinned to at most `MAX_OUTLINE` vertices.
 pub fn outline(width: usize, height: usize, mask: &[u8]) -> Vec<[f64; 2]> {
     if mask.len() != width * height {
         return Vec::new();

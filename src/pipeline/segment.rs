@@ -98,18 +98,7 @@ pub struct SceneHint {
     pub down: Option<[f64; 3]>,
 }
 
-/// The 4-connected neighbours of pixel `i` in a `width × height` image (row-major).
-pub(crate) fn neighbours4(i: usize, width: usize, height: usize) -> impl Iterator<Item = usize> {
-    let (x, y) = (i % width, i / width);
-    [
-        (x > 0).then(|| i - 1),
-        (x + 1 < width).then(|| i + 1),
-        (y > 0).then(|| i - width),
-        (y + 1 < height).then(|| i + width),
-    ]
-    .into_iter()
-    .flatten()
-}
+pub(crate) use features::neighbours4;
 
 /// The garment's mask (255) in a frame, or why there is none.
 pub fn segment_scene(

@@ -341,7 +341,7 @@ fn lambda_features(
     progress: Progress<'_>,
 ) -> Result<(FeatureSet, FeatureSet)> {
     let dsift = DenseSift::new(cfg.sift.clone())?;
-    let views = load_views(&ds, &garments, &cfg, progress)?;
+    let views = load_views(ds, garments, cfg, progress)?;
     let sample = sample_descriptors(
         &views,
         &dsift,
@@ -356,14 +356,14 @@ fn lambda_features(
     })?;
     let codebook = learner.fit(MatrixView::new(&sample, 128)?)?.clone();
     let encoder = Encoder::new(&codebook, &cfg.dict.lasso_config())?;
-    let train = pooled_features(&views, &dsift, &encoder, &cfg, codebook.k, progress)?;
+    let train = pooled_features(&views, &dsift, &encoder, cfg, codebook.k, progress)?;
     drop(views);
     let mut vals = Vec::new();
     for v in validation {
         let vds = Dataset::open(v)?;
-        let vv = load_views(&vds, &garments, &cfg.every_group(), progress)?;
+        let vv = load_views(&vds, garments, &cfg.every_group(), progress)?;
         vals.push(pooled_features(
-            &vv, &dsift, &encoder, &cfg, codebook.k, progress,
+            &vv, &dsift, &encoder, cfg, codebook.k, progress,
         )?);
     }
     Ok((train, concat(vals)))

@@ -163,20 +163,20 @@ fn write_shard(
         )?,
         ViewSpec::Random(n) => crate::dataset::variation::random_views(n, 1.5, target, &mut rng)?,
     };
-    let mut frames = renderer.render(&[mesh.as_mesh(true)], &views, &intr)?;
+    let mut frames = renderer.render(&[mesh.as_mesh(true)], &views, intr)?;
     if cfg.kinect {
         let s = SensorModel::Kinect(Default::default());
         for (i, f) in frames.iter_mut().enumerate() {
             s.apply(
                 f,
-                &intr,
+                intr,
                 cfg.seed
                     .wrapping_mul(1000)
                     .wrapping_add(i as u64 + 7 * label as u64),
             )?;
         }
     }
-    let records = crate::dataset::generate::view_records(frames, &views, &intr);
+    let records = crate::dataset::generate::view_records(frames, &views, intr);
     let meta = ShardMeta {
         garment: name.to_string(),
         category: g.category.name().into(),

@@ -94,7 +94,7 @@ fn bench(c: &mut Criterion) {
             s
         })
     });
-    // One-vs-rest over 50 classes (the class count): the joint solver (default)
+    // One-vs-rest over 50 classes (a large label set's class count): the joint solver (default)
     // against the one-class-at-a-time loop, side by side.
     let (x50, y50, _) = images(1000, 50, 1024, 150);
     for (name, solver) in [
@@ -121,7 +121,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| lin.predict(MatrixView::new(xte, d).unwrap()).unwrap())
     });
 
-    // RBF: 300 images × 21,504 dims, 3 classes (the RBF shape, halved).
+    // RBF: 300 images × 21,504 dims, 3 classes (the paper-scale RBF shape, halved).
     let (x3, y3, _) = images(400, 3, 1024, 150);
     let (xtr3, ytr3, xte3) = (&x3[..300 * d], &y3[..300], &x3[300 * d..]);
     g.bench_function("rbf_fit_300x21504_3cls", |b| {

@@ -143,7 +143,7 @@ def digits_reports(binary, dg, n_test, rbf_only=False):
 
 
 def scspm_reports(binary, tmp, big, rbf_only=False):
-    # ScSPM-shaped: k = 1024 atoms -> 21,504 dims. --big: the 3,000 images x 50
+    # ScSPM-shaped: k = 1024 atoms -> 21,504 dims. --big: the paper-scale 3,000 images x 50
     # classes (linear) and 600 x 3 classes (RBF); default: a third of the images.
     n_tr, n_cls = (60, 50) if big else (20, 50)
     reps = 3

@@ -145,7 +145,7 @@ fn diffuse_into_holes(
     let n = out.len();
     let mut frontier = Vec::new();
     for i in 0..n {
-        if mask[i] != 0 && !filled[i] && neighbours(i, width, height).any(|j| filled[j]) {
+        if mask[i] != 0 && !filled[i] && neighbours4(i, width, height).any(|j| filled[j]) {
             frontier.push(i);
         }
     }
@@ -155,7 +155,7 @@ fn diffuse_into_holes(
         let values: Vec<f32> = frontier
             .iter()
             .map(|&i| {
-                let (s, c) = neighbours(i, width, height)
+                let (s, c) = neighbours4(i, width, height)
                     .filter(|&j| filled[j])
                     .fold((0.0f32, 0u32), |(s, c), j| (s + out[j], c + 1));
                 s / c as f32
@@ -167,7 +167,7 @@ fn diffuse_into_holes(
         }
         let mut next: Vec<usize> = frontier
             .iter()
-            .flat_map(|&i| neighbours(i, width, height))
+            .flat_map(|&i| neighbours4(i, width, height))
             .filter(|&j| mask[j] != 0 && !filled[j])
             .collect();
         next.sort_unstable();
@@ -176,7 +176,9 @@ fn diffuse_into_holes(
     }
 }
 
-fn neighbours(i: usize, width: usize, height: usize) -> impl Iterator<Item = usize> {
+/// The 4-connected neighbours of pixel `i` in a `width × height` image (row-major), the
+/// pixel grid's connectivity wherever a mask is grown or eroded.
+pub fn neighbours4(i: usize, width: usize, height: usize) -> impl Iterator<Item = usize> {
     let (x, y) = (i % width, i / width);
     [
         (x > 0).then(|| i - 1),

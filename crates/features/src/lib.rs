@@ -65,7 +65,7 @@ mod smooth;
 mod vlmath;
 
 pub use config::{DsiftConfig, MultiScale};
-pub use depth::{DepthMapping, depth_to_intensity};
+pub use depth::{DepthMapping, depth_to_intensity, neighbours4};
 pub use descriptors::{DescriptorSet, Descriptors, DescriptorsU8, quantize, transpose_descriptor};
 pub use dsift::{DESCRIPTOR_SIZE, NUM_BIN_T, NUM_BIN_XY};
 pub use error::{Error, Result};

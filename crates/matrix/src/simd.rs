@@ -2,7 +2,7 @@
 //!
 //! The portable build targets baseline x86-64 (SSE2 only), so a kernel that should use
 //! AVX2 or AVX-512 is compiled a second and third time with those target features enabled
-//! and chosen at run time. The CPU is asked once ([`level`], cached); [`simd_dispatch!`]
+//! and chosen at run time. The CPU is asked once ([`level`], cached); [`simd_dispatch!`](crate::simd_dispatch)
 //! writes the per-level copies and the choice, so a kernel crate holds only the portable
 //! body (and, where it has one, a hand-written AVX2 variant).
 //!

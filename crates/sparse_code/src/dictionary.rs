@@ -1,5 +1,5 @@
 //! Online dictionary learning (Mairal, Bach, Ponce & Sapiro, JMLR 2010, Algorithms 1–2; the
-//! paper's refs [13], [14]).
+//! paper's refs \[13\], \[14\]).
 //!
 //! The codebook minimises the expected Lasso loss `E_x[min_w ½‖x − Dᵀw‖² + λ‖w‖₁]` over
 //! unit-norm atoms. Mini-batch t of b descriptors is coded against `D_{t−1}` (exact Lasso,
@@ -46,7 +46,7 @@ use matrix::MatrixView;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct DictConfig {
-    /// Codebook size k (default 1024, the setting).
+    /// Codebook size k (default 1024, ScSPM's codebook size).
     pub n_atoms: usize,
     /// Lasso λ in `½‖x − Dᵀw‖² + λ‖w‖₁` (see [`LassoConfig::lambda`] for other conventions).
     pub lambda: f32,

@@ -10,7 +10,7 @@
 //! ```
 //!
 //! and the codebook is learned online from a large training set (Mairal et al. 2009/2010, the
-//! paper's refs [13], [14]) by minimising `(1/N) Σ_i ½‖x_i − Dᵀw_i‖² + λ‖w_i‖₁` over unit-norm
+//! paper's refs \[13\], \[14\]) by minimising `(1/N) Σ_i ½‖x_i − Dᵀw_i‖² + λ‖w_i‖₁` over unit-norm
 //! atoms.
 //!
 //! **λ convention.** The ½ form above is SPAMS' `lasso(mode=2)` (`lambda1 = λ`) and

@@ -328,7 +328,7 @@ fn shard_views(
     })
 }
 
-/// One shard: the garment instance and grasp drawn for it ([`draw_shard`]), drape, render,
+/// One shard: the garment instance and grasp drawn for it (`draw_shard`), drape, render,
 /// sense. `spec` is the garment's `--garments` entry (a template is rebuilt at the drawn
 /// proportions); `garment` is that entry at the template's proportions.
 pub fn make_shard_at(

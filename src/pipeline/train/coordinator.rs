@@ -26,7 +26,7 @@ pub struct ShardSample {
 ///
 /// The shard tasks are [`shard_sample`] and [`shard_features`]; they take the dataset, the
 /// shard and (the second) the codebook, and nothing of the others, so they can run anywhere
-/// that sees the dataset. Each view's draw is seeded by its shard and rank ([`view_seed`]) and
+/// that sees the dataset. Each view's draw is seeded by its shard and rank (`view_seed`) and
 /// every view is coded alone, so the model equals [`train`]'s (compare
 /// [`Model::fingerprint`]; only the timings differ).
 pub struct Training {

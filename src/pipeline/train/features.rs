@@ -30,7 +30,7 @@ pub struct ViewSet {
 }
 
 impl ViewSet {
-    /// The size and shape statistics of every crop ([`super::range`]).
+    /// The size and shape statistics of every crop ([`crate::pipeline::range`]).
     pub fn stats(&self) -> Vec<ObjectStats> {
         self.crops
             .iter()
@@ -49,7 +49,7 @@ pub struct FeatureSet {
     pub meta: Vec<ViewMeta>,
     /// Per shard, as [`ViewSet::truth`].
     pub truth: Vec<Option<GraspTruth>>,
-    /// Per row, the object's size and shape ([`super::range`]); empty where not computed.
+    /// Per row, the object's size and shape ([`crate::pipeline::range`]); empty where not computed.
     pub stats: Vec<ObjectStats>,
     pub skipped: usize,
     /// Descriptors coded over all rows (for the mean per view).
@@ -348,7 +348,7 @@ fn view_seed(seed: u64, shard: usize, rank: usize) -> u64 {
     seed ^ key.wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15)
 }
 
-/// Draws `per_view` descriptors from every crop, each view seeded by [`view_seed`] (the whole
+/// Draws `per_view` descriptors from every crop, each view seeded by `view_seed` (the whole
 /// draw, before the cap of [`cap_sample`]).
 pub fn sample_views(
     views: &ViewSet,

@@ -48,7 +48,7 @@ pub enum Solver {
 #[serde(default)]
 pub struct LassoConfig {
     /// λ of `½‖x − Dᵀw‖² + λ‖w‖₁` (SPAMS `lambda1`, scikit-learn `alpha`; the paper's eq. 3
-    /// λ and ScSPM's γ are 2λ). Default 0.15, the value of the reference benchmark;
+    /// λ and ScSPM's γ are 2λ). Default 0.15, the value of the reference benchmark ([`crate`]'s benches);
     /// the pipeline's value is to be chosen by validation of the classifier.
     pub lambda: f32,
     pub solver: Solver,
