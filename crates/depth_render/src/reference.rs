@@ -103,34 +103,9 @@ fn render_view(
     }
 }
 
-/// The instruction sets the per-view function is compiled for, best first.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Level {
-    Avx512,
-    Avx2,
-    Base,
-}
-
-/// The crate's one runtime SIMD detection: the best [`Level`] this CPU runs, detected on the
-/// first call and kept (a `OnceLock`); [`render_view`] is the one place that dispatches on it.
-/// Nothing else in depth_render detects CPU features.
-fn level() -> Level {
-    static LEVEL: std::sync::OnceLock<Level> = std::sync::OnceLock::new();
-    *LEVEL.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-            {
-                return Level::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Level::Avx2;
-            }
-        }
-        Level::Base
-    })
-}
+// The workspace's one runtime SIMD detection ([`matrix::simd::level`], asked once and
+// cached): [`render_view`] is the one place here that dispatches on it.
+use matrix::simd::{Level, level};
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {

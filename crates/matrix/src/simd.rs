@@ -1,4 +1,5 @@
-//! One runtime SIMD dispatch for the dense kernels of the coding and SVM stages.
+//! One runtime SIMD dispatch for the dense kernels of the coding and SVM stages and the
+//! reference rasterizer.
 //!
 //! The portable build targets baseline x86-64 (SSE2 only), so a kernel that should use
 //! AVX2 or AVX-512 is compiled a second and third time with those target features enabled
@@ -19,7 +20,8 @@ pub enum Level {
     Base,
     /// AVX2 and FMA.
     Avx2,
-    /// AVX-512F, with AVX2 and FMA (every AVX-512 CPU has both).
+    /// AVX-512F and AVX-512VL (the 256-bit forms the renderer uses), with AVX2 and FMA
+    /// (every AVX-512 CPU has both).
     Avx512,
 }
 
@@ -34,7 +36,10 @@ fn detect() -> Level {
     {
         let avx2 = std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma");
-        if avx2 && std::arch::is_x86_feature_detected!("avx512f") {
+        if avx2
+            && std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+        {
             return Level::Avx512;
         }
         if avx2 {

@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 
 use classifier::{
-    CodesView, Decide, GraspTargets, LinearSvm, LinearSvmConfig, Predict, PyramidConfig, RbfSvm,
+    CodesView, GraspTargets, LinearSvm, LinearSvmConfig, Predict, PyramidConfig, RbfSvm,
     RbfSvmConfig, Supervised, TwoLayerClassifier, TwoLayerConfig,
 };
 use pyo3::exceptions::PyValueError;
@@ -15,25 +15,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::arrays::{In, out, rows};
-use crate::convert::{dict, to_py};
-use crate::errors::{Failure, config, guarded, heavy};
-
-fn matrix<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<(In<'py, f32>, usize, usize)> {
-    let a = In::<f32>::new(obj, name, Some(2))?;
-    let (n, d) = (a.shape()[0], a.shape()[1]);
-    Ok((a, n, d))
-}
-
-fn labels<'py>(obj: &Bound<'py, PyAny>, name: &str, n: usize) -> PyResult<In<'py, u32>> {
-    let y = In::<u32>::new(obj, name, Some(1))?;
-    if y.shape()[0] != n {
-        return Err(PyValueError::new_err(format!(
-            "{name} has {} entries but x has {n} rows",
-            y.shape()[0]
-        )));
-    }
-    Ok(y)
-}
+use crate::convert::dict;
+use crate::errors::{config, guarded, heavy};
+use crate::estimator::{estimator_class, labels, matrix};
 
 /// Max-pools `|codes|` (dense float32 `[n, k]`) at crop positions (float32 `[n, 2]` in
 /// [0, 1]²) over the pyramid (`PyramidConfig` JSON; default levels 1, 2, 4, L2-normalised).
@@ -106,153 +90,6 @@ pub fn spatial_pyramid_pool_csr<'py>(
     Ok(out(py, v, &[len])?.into_any())
 }
 
-/// The estimators' Python classes, each a thin wrapper of one Rust estimator (its
-/// `inner`). Every class gets `__new__(config = "")` from its JSON configuration, `to_json` /
-/// `from_json` and `save` / `load`; a `classifier` section adds the class-id estimator's
-/// `fit(x, y)`, `decision_function`, `predict` and `model` (through the
-/// [`matrix::estimator`] traits, so one body serves every SVM); `methods` are the class's
-/// own. Docstrings are passed as tokens (`[/// …]`) so they reach pyo3 as written.
-macro_rules! estimator_class {
-    (
-        $(#$cattr:tt)*
-        $py:ident as $name:literal wraps $rust:ident($cfg:ty);
-        $(classifier {
-            decision: [$($ddoc:tt)*]
-            predict: [$($pdoc:tt)*]
-            model: [$($mdoc:tt)*]
-        })?
-        methods { $($extra:tt)* }
-    ) => {
-        $(#$cattr)*
-        #[pyclass(name = $name, module = "drape._drape")]
-        pub struct $py {
-            inner: $rust,
-        }
-
-        #[pymethods]
-        impl $py {
-            #[new]
-            #[pyo3(signature = (config = ""))]
-            fn new(config: &str) -> PyResult<Self> {
-                let cfg: $cfg = self::config(config)?;
-                Ok($py {
-                    inner: $rust::new(cfg),
-                })
-            }
-
-            $(
-            /// Trains on float32 `x [n, d]` with uint32 class ids `y [n]`.
-            fn fit(
-                &mut self,
-                py: Python<'_>,
-                x: &Bound<'_, PyAny>,
-                y: &Bound<'_, PyAny>,
-            ) -> PyResult<()> {
-                fit_classes(py, &mut self.inner, x, y)
-            }
-
-            $($ddoc)*
-            fn decision_function<'py>(
-                &self,
-                py: Python<'py>,
-                x: &Bound<'py, PyAny>,
-            ) -> PyResult<Bound<'py, PyAny>> {
-                decision(py, &self.inner, x)
-            }
-
-            $($pdoc)*
-            fn predict<'py>(
-                &self,
-                py: Python<'py>,
-                x: &Bound<'py, PyAny>,
-            ) -> PyResult<Bound<'py, PyAny>> {
-                predict_classes(py, &self.inner, x)
-            }
-
-            $($mdoc)*
-            fn model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-                to_py(py, &self.inner.model())
-            }
-            )?
-
-            $($extra)*
-
-            /// The estimator (configuration and model) as JSON.
-            fn to_json(&self) -> PyResult<String> {
-                Ok(guarded(|| Ok(serde_json::to_string(&self.inner)?))?)
-            }
-
-            /// The estimator from `to_json()`'s text.
-            #[staticmethod]
-            fn from_json(text: &str) -> PyResult<Self> {
-                Ok($py {
-                    inner: guarded(|| Ok(serde_json::from_str(text)?))?,
-                })
-            }
-
-            /// Writes the model to drape's versioned, checksummed model file.
-            fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-                let m = &self.inner;
-                heavy(py, move || Ok(m.save(&path)?))
-            }
-
-            /// Reads a model file written by `save` (a corrupt file raises DrapeError).
-            #[staticmethod]
-            fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-                Ok($py {
-                    inner: heavy(py, move || Ok($rust::load(&path)?))?,
-                })
-            }
-        }
-    };
-}
-
-/// `fit(x, y)` of an estimator on class ids: float32 `x [n, d]`, uint32 `y [n]`.
-fn fit_classes<E>(
-    py: Python<'_>,
-    est: &mut E,
-    x: &Bound<'_, PyAny>,
-    y: &Bound<'_, PyAny>,
-) -> PyResult<()>
-where
-    E: for<'t> Supervised<Target<'t> = &'t [u32]> + Send,
-    Failure: From<E::Error>,
-{
-    let (a, n, _) = matrix(x, "x")?;
-    let y = labels(y, "y", n)?;
-    let (xs, ys) = (a.matrix()?, y.slice());
-    heavy(py, move || Ok(est.fit(xs, ys)?))
-}
-
-/// Decision values of float32 `x [n, d]` as float64 `[n, m]`.
-fn decision<'py, E>(py: Python<'py>, est: &E, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>>
-where
-    E: Decide + Sync,
-    Failure: From<E::Error>,
-{
-    let (a, n, _) = matrix(x, "x")?;
-    let xs = a.matrix()?;
-    let v = heavy(py, move || Ok(est.decision(xs)?))?;
-    let cols = v.len().checked_div(n).unwrap_or(0);
-    Ok(out(py, v, &[n, cols])?.into_any())
-}
-
-/// Predicted class ids of float32 `x [n, d]`, uint32 `[n]`.
-fn predict_classes<'py, E>(
-    py: Python<'py>,
-    est: &E,
-    x: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyAny>>
-where
-    E: Predict<Output = Vec<u32>> + Sync,
-    Failure: From<E::Error>,
-{
-    let (a, n, _) = matrix(x, "x")?;
-    let xs = a.matrix()?;
-    let v = heavy(py, move || Ok(est.predict(xs)?))?;
-    Ok(out(py, v, &[n])?.into_any())
-}
-
 estimator_class! {
     /// Linear SVM (`LinearSvmConfig` JSON: c, loss "L1"/"L2", bias, tol, max_iter, seed,
     /// shrinking, solver, multiclass). Class ids are uint32.
@@ -270,6 +107,7 @@ estimator_class! {
             /// `dual_objective`, `iterations`, `n_support`), or None before `fit`.
         ]
     }
+    persistent {}
     methods {}
 }
 
@@ -290,6 +128,7 @@ estimator_class! {
             /// None before `fit`.
         ]
     }
+    persistent {}
     methods {
         /// Class probabilities float64 `[n, classes]` (needs `probability = true` at fit).
         fn predict_proba<'py>(
@@ -346,6 +185,7 @@ estimator_class! {
     /// The two-layer classifier of Fig. 5 (`TwoLayerConfig` JSON: layer1 RBF SVM, layer2 linear
     /// SVM, vote_threshold, xi, layer1_features).
     PyTwoLayer as "TwoLayer" wraps TwoLayerClassifier(TwoLayerConfig);
+    persistent {}
     methods {
         /// Trains both layers: float32 `x [n, d]` image features, uint32 `category [n]`
         /// (0-based ids), uint32 `label [n]` (1-based grasp point labels), `geometry` a list

@@ -39,6 +39,7 @@ mod convert;
 mod dataset;
 mod distributed;
 mod errors;
+mod estimator;
 mod features;
 mod garments;
 mod recognize;

@@ -6,12 +6,11 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use sparse_code::{
-    Codebook, Codes, DictConfig, DictionaryLearner, LassoConfig, Transform, Unsupervised,
-};
+use sparse_code::{Codebook, Codes, DictConfig, DictionaryLearner, LassoConfig};
 
-use crate::arrays::{In, out};
+use crate::arrays::out;
 use crate::errors::{Failure, config, guarded, heavy};
+use crate::estimator::{estimator_class, matrix};
 
 type Csr<'py> = (
     Bound<'py, PyAny>,
@@ -29,12 +28,6 @@ fn codes_to_py(py: Python<'_>, c: Codes) -> PyResult<Csr<'_>> {
         out(py, c.values, &[nnz])?.into_any(),
         out(py, c.gap, &[n])?.into_any(),
     ))
-}
-
-fn matrix<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<(In<'py, f32>, usize, usize)> {
-    let a = In::<f32>::new(obj, name, Some(2))?;
-    let (n, d) = (a.shape()[0], a.shape()[1]);
-    Ok((a, n, d))
 }
 
 fn codebook_from(atoms: &Bound<'_, PyAny>) -> PyResult<Codebook> {
@@ -83,56 +76,39 @@ pub fn save_codebook(py: Python<'_>, path: PathBuf, dictionary: &Bound<'_, PyAny
     heavy(py, move || Ok(cb.save(&path)?))
 }
 
-/// Online dictionary learner (`DictConfig` as JSON), optionally started from `init`
-/// (float32 `[k, d]`).
-#[pyclass(name = "DictionaryLearner", module = "drape._drape")]
-pub struct PyDictionaryLearner {
-    inner: DictionaryLearner,
-}
-
-#[pymethods]
-impl PyDictionaryLearner {
-    #[new]
-    #[pyo3(signature = (config = "", init = None))]
-    fn new(config: &str, init: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let cfg: DictConfig = self::config(config)?;
-        let inner = match init {
-            None => guarded(|| Ok(DictionaryLearner::new(cfg)?))?,
-            Some(a) => {
-                let cb = codebook_from(a)?;
-                guarded(|| Ok(DictionaryLearner::with_init(cfg, cb)?))?
-            }
-        };
-        Ok(PyDictionaryLearner { inner })
+estimator_class! {
+    /// Online dictionary learner (`DictConfig` as JSON), optionally started from `init`
+    /// (float32 `[k, d]`).
+    PyDictionaryLearner as "DictionaryLearner" wraps DictionaryLearner;
+    constructor {
+        #[new]
+        #[pyo3(signature = (config = "", init = None))]
+        fn new(config: &str, init: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+            let cfg: DictConfig = self::config(config)?;
+            let inner = match init {
+                None => guarded(|| Ok(DictionaryLearner::new(cfg)?))?,
+                Some(a) => {
+                    let cb = codebook_from(a)?;
+                    guarded(|| Ok(DictionaryLearner::with_init(cfg, cb)?))?
+                }
+            };
+            Ok(PyDictionaryLearner { inner })
+        }
     }
-
-    /// Learns the codebook from `x` (float32 `[n, d]`) with the configured passes.
-    fn fit(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (a, _, _) = matrix(x, "x")?;
-        let (l, xs) = (&mut self.inner, a.matrix()?);
-        heavy(py, move || Ok(Unsupervised::fit(l, xs)?))
+    unsupervised {
+        fit: [
+            /// Learns the codebook from `x` (float32 `[n, d]`) with the configured passes.
+        ]
+        transform: [
+            /// Codes `x` against the current codebook (CSR parts).
+        ] check atoms_match => codes_to_py
     }
-
+    methods {
     /// One online step on a mini-batch (float32 `[b, d]`); returns its mean objective.
     fn partial_fit(&mut self, py: Python<'_>, batch: &Bound<'_, PyAny>) -> PyResult<f64> {
         let (a, _, _) = matrix(batch, "batch")?;
         let (l, xs) = (&mut self.inner, a.matrix()?);
         heavy(py, move || Ok(l.partial_fit(xs)?))
-    }
-
-    /// Codes `x` against the current codebook (CSR parts).
-    fn transform<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Csr<'py>> {
-        let (a, _, d) = matrix(x, "x")?;
-        let cbd = self.inner.codebook().map_err(Failure::from)?.d;
-        if d != cbd {
-            return Err(Failure::Value(format!(
-                "x has {d} features per row but the codebook atoms have {cbd}"
-            ))
-            .into());
-        }
-        let (l, xs) = (&self.inner, a.matrix()?);
-        let c = heavy(py, move || Ok(Transform::transform(l, xs)?))?;
-        codes_to_py(py, c)
     }
 
     /// The current codebook, float32 `[k, d]`.
@@ -158,4 +134,17 @@ impl PyDictionaryLearner {
     fn batch_costs(&self) -> Vec<f64> {
         self.inner.batch_costs().to_vec()
     }
+    }
+}
+
+/// Refuses rows whose width is not the codebook atoms' (before any coding).
+fn atoms_match(l: &DictionaryLearner, d: usize) -> PyResult<()> {
+    let cbd = l.codebook().map_err(Failure::from)?.d;
+    if d != cbd {
+        return Err(Failure::Value(format!(
+            "x has {d} features per row but the codebook atoms have {cbd}"
+        ))
+        .into());
+    }
+    Ok(())
 }
