@@ -798,7 +798,11 @@ mod corpus {
                 rotation: [0.0, 0.0, 0.0, 1.0],
             }],
         };
-        let mut messages = vec![(c_static, 0, tf(0, "world", "camera", [0.0, -1.5, 0.0]).encode())];
+        let mut messages = vec![(
+            c_static,
+            0,
+            tf(0, "world", "camera", [0.0, -1.5, 0.0]).encode(),
+        )];
         for k in 0..2u64 {
             let header = Header::at(k, "camera");
             let img = Image {
@@ -811,7 +815,11 @@ mod corpus {
                 data: d.iter().flat_map(|v| v.to_le_bytes()).collect(),
             };
             let info = CameraInfo::pinhole(header, width, height, 30.0, 30.0, 17.5, 15.5);
-            messages.push((c_tf, k, tf(k, "world", "gripper", [0.0, 0.0, 0.05]).encode()));
+            messages.push((
+                c_tf,
+                k,
+                tf(k, "world", "gripper", [0.0, 0.0, 0.05]).encode(),
+            ));
             messages.push((c_info, k, info.encode()));
             messages.push((c_img, k, img.encode()));
         }
@@ -876,7 +884,8 @@ mod corpus {
         // The three calibration layouts `--intrinsics FILE` reads.
         let yaml = "image_width: 848\nimage_height: 480\ncamera_name: depth\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [430.0, 0.0, 423.5, 0.0, 430.0, 239.5, 0.0, 0.0, 1.0]\ndistortion_model: plumb_bob\n";
         put(dir, "calibration", "ros.yaml", yaml.as_bytes());
-        let info = r#"{"width": 640, "height": 576, "k": [504.0, 0, 319.5, 0, 504.0, 287.5, 0, 0, 1]}"#;
+        let info =
+            r#"{"width": 640, "height": 576, "k": [504.0, 0, 319.5, 0, 504.0, 287.5, 0, 0, 1]}"#;
         put(dir, "calibration", "camera_info.json", info.as_bytes());
         let plain = r#"{"fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5}"#;
         put(dir, "calibration", "plain.json", plain.as_bytes());
