@@ -126,9 +126,11 @@ pub fn segment_scene(
         |i: usize| camera.back_project((i % width) as f64, (i / width) as f64, depth[i] as f64);
     remove_support_planes(width, height, &mut keep, &point, depth, camera, down, cfg);
     if let Some(g) = hint.gripper {
+        let along = RayDot::new(camera, width, height, down);
+        let g_down = dot(g, down);
         for (i, k) in keep.iter_mut().enumerate() {
             // Height above the jaws: minus the component along "down".
-            if *k && -dot(sub(point(i), g), down) > cfg.gripper_clearance_m {
+            if *k && -(along.at(i, depth[i]) - g_down) > cfg.gripper_clearance_m {
                 *k = false;
             }
         }
@@ -261,8 +263,20 @@ fn components(
         let mut members = Vec::new();
         while let Some(i) = stack.pop() {
             members.push(i);
-            for j in neighbours4(i, width, height) {
-                if label[j] == u32::MAX && keep[j] && (depth[j] - depth[i]).abs() < cfg.jump_m {
+            let (x, y) = (i % width, i / width);
+            // The 4-neighbours written out: this loop visits every pixel of the frame, and the
+            // iterator's bounds checks were a third of its time.
+            for (inside, j) in [
+                (x > 0, i.wrapping_sub(1)),
+                (x + 1 < width, i + 1),
+                (y > 0, i.wrapping_sub(width)),
+                (y + 1 < height, i + width),
+            ] {
+                if inside
+                    && label[j] == u32::MAX
+                    && keep[j]
+                    && (depth[j] - depth[i]).abs() < cfg.jump_m
+                {
                     label[j] = id;
                     stack.push(j);
                 }
@@ -440,11 +454,11 @@ fn remove_support_planes(
         // Removed: everything near the plane, whichever way it faces — the sensor's noise on a
         // table top (specks off the fitted plane, tilted local normals) included. Only cloth
         // lying on the table goes with it.
-        let inliers: Vec<usize> = (0..width * height)
-            .filter(|&i| keep[i] && (dot(nrm, point(i)) - off).abs() < SLAB * cfg.plane_tol_m)
-            .collect();
-        for i in inliers {
-            keep[i] = false;
+        let along = RayDot::new(camera, width, height, nrm);
+        for (i, k) in keep.iter_mut().enumerate() {
+            if *k && (along.at(i, depth[i]) - off).abs() < SLAB * cfg.plane_tol_m {
+                *k = false;
+            }
         }
     }
 }
@@ -467,6 +481,35 @@ fn refit(pts: &[[f64; 3]]) -> Option<([f64; 3], f64)> {
     let v = e.eigenvectors.column(k);
     let nn = unit([v[0], v[1], v[2]])?;
     Some((nn, dot(nn, c)))
+}
+
+/// `n · p(i)` for every pixel's back-projected point at once: `p = d · r(x, y)` with the ray
+/// `r = ((x − cx)/fx, (y − cy)/fy, 1)`, so `n · p = d · (a_x + b_y)` from one table per column
+/// and one per row — a multiply and an add a pixel where the point itself took a closure call,
+/// two divisions and a dot product (the whole-frame passes were most of segmentation's time).
+struct RayDot {
+    width: usize,
+    col: Vec<f64>,
+    row: Vec<f64>,
+}
+
+impl RayDot {
+    fn new(camera: &Pinhole, width: usize, height: usize, n: [f64; 3]) -> Self {
+        Self {
+            width,
+            col: (0..width)
+                .map(|x| n[0] * ((x as f64 - camera.cx) / camera.fx))
+                .collect(),
+            row: (0..height)
+                .map(|y| n[1] * ((y as f64 - camera.cy) / camera.fy) + n[2])
+                .collect(),
+        }
+    }
+
+    /// `n · p` of pixel `i` at depth `d`.
+    fn at(&self, i: usize, d: f32) -> f64 {
+        d as f64 * (self.col[i % self.width] + self.row[i / self.width])
+    }
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
