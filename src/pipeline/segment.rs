@@ -318,13 +318,22 @@ fn grow(
     let mut frontier = out.clone();
     let r = GAP_PX as isize;
     while let Some(i) = frontier.pop() {
-        // A pixel whose four neighbours are all of its own component borders nothing new.
-        if neighbours4(i, width, height).count() == 4
-            && neighbours4(i, width, height).all(|j| label[j] == label[i])
+        // A pixel whose four neighbours are all of its own component borders nothing new
+        // (written out: every pixel of the garment passes here).
+        let (ux, uy) = (i % width, i / width);
+        let own = label[i];
+        if ux > 0
+            && uy > 0
+            && ux + 1 < width
+            && uy + 1 < height
+            && label[i - 1] == own
+            && label[i + 1] == own
+            && label[i - width] == own
+            && label[i + width] == own
         {
             continue;
         }
-        let (x, y) = ((i % width) as isize, (i / width) as isize);
+        let (x, y) = (ux as isize, uy as isize);
         for dy in -r..=r {
             for dx in -r..=r {
                 let (nx, ny) = (x + dx, y + dy);
