@@ -7,7 +7,7 @@
 //! What each step did is reported as [`Progress`] notes.
 
 use super::PipelineConfig;
-pub use super::run::{eval_noted, generate_noted, train_noted};
+use super::run::{eval_noted, generate_noted, train_noted};
 use crate::dataset::generate::{GenerateConfig, ViewSpec};
 use crate::dataset::{self, preview};
 use crate::error::Result;

@@ -713,8 +713,6 @@ pub fn evaluate(
     })
 }
 
-pub use super::run::evaluate_dirs;
-
 /// The headline figures of an evaluation, a line each: Table I's best rank per garment, then
 /// each Table II group's category accuracy, discard rate and grasps within 15 cm.
 pub fn summary(model: &Model, ev: &Evaluation) -> String {

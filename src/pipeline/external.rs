@@ -279,7 +279,7 @@ pub fn external_features(dir: &Path, model: &Model) -> Result<FeatureSet> {
             .par_iter()
             .map(|f| {
                 let focal =
-                    g.fx.unwrap_or_else(|| super::view::default_focal_px(f.width));
+                    g.fx.unwrap_or_else(|| super::camera::default_focal_px(f.width));
                 rec.frame_feature_stats(f, focal, &mut StageTimes::default())
             })
             .collect::<Result<_>>()?;

@@ -19,7 +19,7 @@
 //! SIFT ([`super::view`]), and depth intensities use a metric mapping centred on the garment's
 //! median depth; the metric extent divides by the frame's own focal lengths.
 
-use super::camera::{Calibration, Pinhole};
+use super::camera::{Calibration, MIN_SIDE, Pinhole};
 pub use super::segment::{SegmentConfig, segment};
 use crate::dataset::ros2::{CameraInfo, Image};
 use crate::error::{Error, IoContext, Result, input_err};
@@ -134,8 +134,6 @@ impl DepthImage {
 /// Why a frame shows nothing: an all-inf image is named as such, not as "all NaN".
 pub const NO_VALID_DEPTH: &str =
     "no pixel has a valid depth (each is NaN, infinite, zero or negative)";
-
-pub use super::camera::MIN_SIDE;
 
 impl DepthImage {
     /// Checks the size and that some depth is valid.

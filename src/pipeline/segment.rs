@@ -98,8 +98,6 @@ pub struct SceneHint {
     pub down: Option<[f64; 3]>,
 }
 
-pub(crate) use features::neighbours4;
-
 /// The garment's mask (255) in a frame, or why there is none.
 pub fn segment_scene(
     width: usize,

@@ -66,8 +66,6 @@ impl ViewCrop {
     }
 }
 
-pub use super::camera::default_focal_px;
-
 /// Crops a frame to its mask and resizes the crop (longer side = `size`); `None` when the mask
 /// is empty.
 pub fn crop_and_resize(
@@ -209,7 +207,7 @@ fn fill_holes(w: usize, h: usize, mask: &[u8]) -> Vec<u8> {
         outside[i] = true;
     }
     while let Some(i) = stack.pop() {
-        for j in super::segment::neighbours4(i, w, h) {
+        for j in ::features::neighbours4(i, w, h) {
             if !outside[j] && mask[j] == 0 {
                 outside[j] = true;
                 stack.push(j);

@@ -20,6 +20,9 @@ fn pose_of(p: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
+/// Each link's parent joint: `parent_of[child] = (parent, parent_from_child at q = 0)`.
+type Parents<'a> = HashMap<&'a str, (&'a str, Isometry3<f64>)>;
+
 /// The gripper of a parsed URDF (see [`Gripper::from_urdf`]).
 pub(super) fn from_robot(
     robot: &urdf_rs::Robot,
@@ -41,66 +44,21 @@ pub(super) fn from_robot(
             ),
         ));
     }
-    // parent_of[child] = (parent, parent_from_child at q = 0)
-    let mut parent_of: HashMap<&str, (&str, Isometry3<f64>)> = HashMap::new();
-    for j in &robot.joints {
-        let (p, c) = (j.parent.link.as_str(), j.child.link.as_str());
-        for l in [p, c] {
-            if !names.contains(&l) {
-                return Err(Error::urdf(
-                    path,
-                    format!("joint {:?} names unknown link {l:?}", j.name),
-                ));
-            }
-        }
-        if parent_of.insert(c, (p, pose_of(&j.origin))).is_some() {
-            return Err(Error::urdf(
-                path,
-                format!("link {c:?} has two parent joints"),
-            ));
-        }
-    }
-    let root_from = |link: &str| -> Result<Isometry3<f64>> {
-        let mut iso = Isometry3::identity();
-        let mut cur = link;
-        for _ in 0..=robot.links.len() {
-            match parent_of.get(cur) {
-                None => return Ok(iso),
-                Some((p, t)) => {
-                    iso = t * iso;
-                    cur = p;
-                }
-            }
-        }
-        Err(Error::urdf(
-            path,
-            format!("kinematic loop through link {link:?}"),
-        ))
-    };
-    let root_from_tool = root_from(tool_link)?;
-    // All links must hang off the tool link's tree.
-    let tool_root = {
-        let mut cur = tool_link;
-        while let Some((p, _)) = parent_of.get(cur) {
-            cur = p;
-        }
-        cur
-    };
+    let parent_of = parents(robot, &names, path)?;
+    let (tool_root, root_from_tool) = to_root(&parent_of, tool_link, names.len(), path)?;
     let tool_from_root = root_from_tool.inverse();
     let mut colliders = Vec::new();
     let mut visuals = Vec::new();
     for link in &robot.links {
-        let mut r = link.name.as_str();
-        while let Some((p, _)) = parent_of.get(r) {
-            r = p;
-        }
-        if r != tool_root {
+        // All links must hang off the tool link's tree.
+        let (root, root_from_link) = to_root(&parent_of, &link.name, names.len(), path)?;
+        if root != tool_root {
             return Err(Error::urdf(
                 path,
                 format!("link {:?} is not connected to the tool link", link.name),
             ));
         }
-        let tool_from_link = tool_from_root * root_from(&link.name)?;
+        let tool_from_link = tool_from_root * root_from_link;
         for c in &link.collision {
             let geo = Geometry::load(&c.geometry, path, urdf_dir, package_root)?;
             let (shape, shape_from_geo) = geo.parry_shape(path)?;
@@ -130,6 +88,55 @@ pub(super) fn from_robot(
         jaw_radius: DEFAULT_JAW_RADIUS,
         jaw_depth: DEFAULT_JAW_DEPTH,
     })
+}
+
+/// The joints as each child link's parent, checked: every joint names known links, and no
+/// link has two parent joints.
+fn parents<'a>(robot: &'a urdf_rs::Robot, names: &[&str], path: &Path) -> Result<Parents<'a>> {
+    let mut parent_of = Parents::new();
+    for j in &robot.joints {
+        let (p, c) = (j.parent.link.as_str(), j.child.link.as_str());
+        for l in [p, c] {
+            if !names.contains(&l) {
+                return Err(Error::urdf(
+                    path,
+                    format!("joint {:?} names unknown link {l:?}", j.name),
+                ));
+            }
+        }
+        if parent_of.insert(c, (p, pose_of(&j.origin))).is_some() {
+            return Err(Error::urdf(
+                path,
+                format!("link {c:?} has two parent joints"),
+            ));
+        }
+    }
+    Ok(parent_of)
+}
+
+/// The root of `link`'s tree and the root-from-link pose at q = 0, walking up at most
+/// `n_links` joints: a longer walk goes round a kinematic loop.
+fn to_root<'a>(
+    parent_of: &Parents<'a>,
+    link: &'a str,
+    n_links: usize,
+    path: &Path,
+) -> Result<(&'a str, Isometry3<f64>)> {
+    let mut iso = Isometry3::identity();
+    let mut cur = link;
+    for _ in 0..=n_links {
+        match parent_of.get(cur) {
+            None => return Ok((cur, iso)),
+            Some((p, t)) => {
+                iso = t * iso;
+                cur = p;
+            }
+        }
+    }
+    Err(Error::urdf(
+        path,
+        format!("kinematic loop through link {link:?}"),
+    ))
 }
 
 /// A URDF geometry with its mesh (if any) loaded.
