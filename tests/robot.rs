@@ -464,7 +464,12 @@ mod accuracy {
         }
     }
 
-    fn model() -> Model {
+    fn model() -> &'static Model {
+        static MODEL: OnceLock<Model> = OnceLock::new();
+        MODEL.get_or_init(trained)
+    }
+
+    fn trained() -> Model {
         let dir = scratch("train");
         let cfg = config(
             21,
@@ -543,8 +548,7 @@ mod accuracy {
 
     #[test]
     fn a_realsense_with_its_camera_info_answers_as_the_kinect_does() {
-        let m = model();
-        let r = Recognizer::new(&m).unwrap();
+        let r = Recognizer::new(model()).unwrap();
         let kin = grasps(small_kinect(), true);
         let rs = grasps(realsense(), true);
         let rs_bare = grasps(realsense(), false);
@@ -566,5 +570,163 @@ mod accuracy {
         let (bare, _) = r.recognize(&rs_bare[0].0).unwrap();
         let (given, _) = r.recognize(&rs[0].0).unwrap();
         assert!(bare.intrinsics_assumed && !given.intrinsics_assumed);
+    }
+
+    /// A held-out grasp's frames as a robot gives them — intrinsics, the gripper's position and
+    /// gravity in each camera's frame (the hold is the shard's world origin) — with, per
+    /// target label, the camera-frame positions of the label and its symmetric images on the
+    /// drape at rest, per frame.
+    struct Held {
+        frames: Vec<DepthImage>,
+        /// `truth[frame][label index]`: the images' camera-frame positions.
+        truth: Vec<Vec<Vec<[f64; 3]>>>,
+    }
+
+    fn held_grasps(labels: &[u32]) -> Vec<Held> {
+        use drape::dataset::shard::drape_vertices;
+        use drape::pipeline::input::FrameTf;
+        use drape::pipeline::tf::Rigid;
+        use drape::surface::{Instance, Surface};
+        use drape::variation::GraspTruth;
+        let intr = small_kinect();
+        let dir = scratch("held");
+        generate(
+            &dir,
+            &config(22, ViewSpec::Rotate(8), Variation::test(), intr),
+            false,
+            2,
+            &render_cfg(),
+            Progress::NONE,
+        )
+        .unwrap();
+        let ds = Dataset::open(&dir).unwrap();
+        let out = ds
+            .shards()
+            .map(|s| {
+                let s = s.unwrap();
+                let t: GraspTruth = serde_json::from_str(s.meta.grasp.as_deref().unwrap()).unwrap();
+                let instance = Instance {
+                    spec: s.meta.garment.clone(),
+                    size: cloth_sim::Size::M,
+                    edge_length: 0.04,
+                    proportions: t.proportions,
+                };
+                let surface = Surface::new(&instance.garment().unwrap()).unwrap();
+                let rest = drape_vertices(
+                    std::path::Path::new("drape.ply"),
+                    s.mesh_ply.as_deref().unwrap(),
+                    surface.vertex_count(),
+                )
+                .unwrap();
+                let images: Vec<Vec<u32>> = labels
+                    .iter()
+                    .map(|&l| surface.images(t.label_points[l as usize - 1]))
+                    .collect();
+                let (mut frames, mut truth) = (Vec::new(), Vec::new());
+                for (i, v) in s.views.iter().enumerate() {
+                    let to_cam = Rigid::from_quaternion(v.position, v.orientation)
+                        .unwrap()
+                        .inverse();
+                    let mut d = DepthImage::new(
+                        v.intrinsics.width as usize,
+                        v.intrinsics.height as usize,
+                        v.depth.clone(),
+                        format!("{}[{i}]", s.meta.garment),
+                    );
+                    d.camera = Some(FrameCamera {
+                        pinhole: Pinhole::from(&v.intrinsics),
+                        source: "shard".into(),
+                    });
+                    d.gripper = Some(to_cam.apply([0.0; 3]));
+                    d.tf = Some(FrameTf {
+                        down: to_cam.rotate([0.0, 0.0, -1.0]),
+                        target: None,
+                    });
+                    frames.push(d);
+                    truth.push(
+                        images
+                            .iter()
+                            .map(|im| {
+                                im.iter()
+                                    .map(|&k| to_cam.apply(rest[k as usize].map(|c| c as f64)))
+                                    .collect()
+                            })
+                            .collect(),
+                    );
+                }
+                Held { frames, truth }
+            })
+            .collect();
+        std::fs::remove_dir_all(&dir).ok();
+        out
+    }
+
+    #[test]
+    fn a_regrasp_target_is_located_near_the_label_on_the_drape() {
+        use drape::pipeline::shape::TargetSpec;
+        let labels = [1u32, 8, 15];
+        let held = held_grasps(&labels);
+        let r = Recognizer::new(model()).unwrap();
+        let (mut errors, mut visible, mut decided) = (Vec::new(), 0usize, 0usize);
+        for (li, &l) in labels.iter().enumerate() {
+            let spec = TargetSpec::Label(l);
+            for h in &held {
+                let (a, _) = r.recognize_with(&h.frames, Some(&spec)).unwrap();
+                if a.category.is_none() {
+                    assert!(a.regrasp.is_none() && a.regrasp_unavailable.is_some());
+                    continue;
+                }
+                decided += 1;
+                let t = a
+                    .regrasp
+                    .as_ref()
+                    .unwrap_or_else(|| panic!("{:?}", a.regrasp_unavailable));
+                // The frame it was located in: the one whose gripper the answer holds.
+                let g = a.grasp_in_camera.as_ref().unwrap().camera_xyz;
+                let fi = h.frames.iter().position(|f| f.gripper == Some(g)).unwrap();
+                let e = h.truth[fi][li]
+                    .iter()
+                    .map(|p| {
+                        (0..3)
+                            .map(|k| (p[k] - t.located.camera_xyz[k]).powi(2))
+                            .sum::<f64>()
+                            .sqrt()
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                errors.push(100.0 * e);
+                visible += t.visible as usize;
+                assert_eq!(t.located.pixel, {
+                    let c = h.frames[fi].pinhole().0;
+                    let [u, v] = c
+                        .project(
+                            t.images
+                                .iter()
+                                .find(|i| i.flat_xyz == t.flat_xyz)
+                                .unwrap()
+                                .predicted_xyz,
+                        )
+                        .unwrap();
+                    [u, v]
+                });
+            }
+        }
+        errors.sort_by(f64::total_cmp);
+        let median = errors[errors.len() / 2];
+        let within = |cm: f64| {
+            100.0 * errors.iter().filter(|&&e| e <= cm).count() as f64 / errors.len() as f64
+        };
+        eprintln!(
+            "regrasp target (labels {labels:?} on {} held-out grasps, {decided} decided): median {median:.1} cm from the label's nearest symmetric image on the drape, {:.0} % within 10 cm, {:.0} % within 20 cm, {visible} of {} visible",
+            held.len(),
+            within(10.0),
+            within(20.0),
+            errors.len()
+        );
+        assert!(
+            decided >= 2 * held.len(),
+            "{decided} decided of {}",
+            3 * held.len()
+        );
+        assert!(median <= 10.0, "median {median:.1} cm: {errors:?}");
     }
 }

@@ -47,14 +47,25 @@ pub struct Args {
     /// (`grasp_in_camera.target_xyz`).
     #[arg(long, value_name = "FRAME")]
     target_frame: Option<String>,
+    /// A regrasp target to locate in each answer: `label:N` (grasp point label N of the
+    /// recognised garment) or `X,Y[,front|back]` (metres on its flat garment, the frame of
+    /// `drape garments --export` at the model's size and edge length). The answer's `regrasp`
+    /// gives its pixel, its camera-frame point (and in --target-frame) and whether the camera
+    /// sees it: the hanging shape of a training drape held near the estimated grasp point,
+    /// turned about the vertical to fit the frame. Give the gripper's position
+    /// (--gripper-xyz, --gripper-frame) where you can: it pins the shape's hold; without it
+    /// the shape's place is fitted too, less reliably (a garment seen edge-on).
+    #[arg(long, value_name = "label:N|X,Y[,front|back]")]
+    regrasp: Option<String>,
     /// Print JSON instead of text (with --each: one JSON object a line).
     #[arg(long)]
     json: bool,
     /// Write the answers as an MCAP file to open beside the recording in Foxglove:
     /// foxglove.SceneUpdate on /drape/scene (the grasp point in the camera frame),
     /// foxglove.ImageAnnotations on /drape/annotations (grasp point and the segmented outline
-    /// on the depth image), geometry_msgs/msg/PointStamped on /drape/grasp_point and the whole
-    /// answer on /drape/recognition, each at the time stamp of the frame it is about.
+    /// on the depth image), geometry_msgs/msg/PointStamped on /drape/grasp_point (and the
+    /// regrasp target's on /drape/regrasp_target) and the whole answer on /drape/recognition,
+    /// each at the time stamp of the frame it is about.
     #[arg(long, value_name = "FILE.mcap")]
     out: Option<PathBuf>,
     /// Answer every frame on its own, as a robot loop does (a live camera, a recording of
@@ -141,8 +152,13 @@ fn answer(
     } else {
         vec![frames]
     };
+    let regrasp = a
+        .regrasp
+        .as_deref()
+        .map(drape::pipeline::shape::TargetSpec::parse)
+        .transpose()?;
     for g in groups {
-        let (rec, _) = r.recognize(g)?;
+        let (rec, _) = r.recognize_with(g, regrasp.as_ref())?;
         let label = if a.each {
             g[0].source.clone()
         } else {

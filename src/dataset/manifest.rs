@@ -2,7 +2,7 @@
 //! its SHA-256 and how its drape ended, and whether the generation completed. A [`Dataset`] is a
 //! directory read through its manifest, one shard at a time, each checked against its hash.
 
-use super::shard::{Shard, ShardMeta, read_shard_checked};
+use super::shard::{Shard, ShardMeta, read_shard_checked, read_shard_mesh};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -112,5 +112,10 @@ impl Dataset {
     /// Reads one shard of the manifest, checked against its recorded hash.
     pub fn read_shard(&self, entry: &ManifestShard) -> Result<Shard> {
         read_shard_checked(&self.dir.join(&entry.file), entry.sha256.as_deref())
+    }
+
+    /// One shard's draped mesh alone (PLY bytes), checked like [`Self::read_shard`].
+    pub fn read_mesh(&self, entry: &ManifestShard) -> Result<Option<Vec<u8>>> {
+        read_shard_mesh(&self.dir.join(&entry.file), entry.sha256.as_deref())
     }
 }

@@ -324,6 +324,74 @@ pub fn shard_meta(path: &Path, buf: &[u8]) -> Result<ShardMeta> {
     shard_meta_of(path, &metadata_records(path, buf)?.1)
 }
 
+/// The draped mesh of a shard (its `drape.ply` attachment), after checking every CRC in the
+/// file and, when given, its SHA-256; `None` when the shard carries no mesh. The views are not
+/// decoded.
+pub fn read_shard_mesh(path: &Path, sha256: Option<&str>) -> Result<Option<Vec<u8>>> {
+    let buf = crate::dataset::integrity::read_regular(path, crate::limits::MAX_SHARD_BYTES)?;
+    crate::dataset::integrity::check_shard_bytes(path, &buf, sha256)?;
+    let (summary, _) = metadata_records(path, &buf)?;
+    for idx in &summary.attachment_indexes {
+        if idx.name == "drape.ply" {
+            let a = mcap::read::attachment(&buf, idx).map_err(|source| Error::Mcap {
+                path: path.into(),
+                source,
+            })?;
+            return Ok(Some(a.data.into_owned()));
+        }
+    }
+    Ok(None)
+}
+
+/// The vertex positions of a drape's PLY (the binary little-endian layout that
+/// `cloth_sim::Drape::write_ply_to` writes: x, y, z float and a uint label per vertex),
+/// metres in the shard's world frame. `expected` is the garment instance's vertex count: a
+/// file that claims another is refused before anything is read from it.
+pub fn drape_vertices(path: &Path, ply: &[u8], expected: usize) -> Result<Vec<[f32; 3]>> {
+    let bad = |message: String| Error::Dataset {
+        path: path.into(),
+        message: format!("drape.ply: {message}"),
+    };
+    const END: &[u8] = b"end_header\n";
+    let head_len = ply
+        .windows(END.len())
+        .take(4096)
+        .position(|w| w == END)
+        .ok_or_else(|| bad("no end_header within its first 4 KiB".into()))?;
+    let head = std::str::from_utf8(&ply[..head_len])
+        .map_err(|_| bad("a header that is not text".into()))?;
+    if !head.starts_with("ply\nformat binary_little_endian 1.0\n") {
+        return Err(bad("not a binary little-endian PLY".into()));
+    }
+    let n: usize = head
+        .lines()
+        .find_map(|l| l.strip_prefix("element vertex "))
+        .and_then(|v| v.trim().parse().ok())
+        .ok_or_else(|| bad("no vertex count".into()))?;
+    if n != expected {
+        return Err(bad(format!(
+            "{n} vertices where the garment instance has {expected}"
+        )));
+    }
+    const STRIDE: usize = 16;
+    let body = &ply[head_len + END.len()..];
+    if body.len() < n * STRIDE {
+        return Err(bad(format!(
+            "{} bytes of vertices for {n} vertices of {STRIDE} bytes",
+            body.len()
+        )));
+    }
+    let f = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+    let v: Vec<[f32; 3]> = body[..n * STRIDE]
+        .chunks_exact(STRIDE)
+        .map(|c| [f(&c[0..4]), f(&c[4..8]), f(&c[8..12])])
+        .collect();
+    if v.iter().flatten().any(|c| !c.is_finite()) {
+        return Err(bad("a vertex that is not finite".into()));
+    }
+    Ok(v)
+}
+
 /// Reads a whole shard back, after checking every CRC in it.
 pub fn read_shard(path: &Path) -> Result<Shard> {
     read_shard_checked(path, None)

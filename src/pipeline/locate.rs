@@ -59,13 +59,26 @@ pub struct Located {
 }
 
 impl Located {
-    /// The point also in the frame's TF target frame, when it has one.
-    fn in_target(mut self, f: &DepthImage) -> Self {
-        if let Some((name, r)) = f.tf.as_ref().and_then(|t| t.target.as_ref()) {
-            self.target_frame = Some(name.clone());
-            self.target_xyz = Some(r.apply(self.camera_xyz));
+    /// The point `xyz` (camera frame) of frame `f` at `pixel`, found by `method`: with the
+    /// frame's message id and time stamp, and in the frame's TF target frame when it has one.
+    pub fn at(f: &DepthImage, pixel: [f64; 2], xyz: [f64; 3], method: String) -> Self {
+        let (frame_id, stamp_ns) = match &f.stamp {
+            Some(s) => (Some(s.frame_id.clone()), Some(s.stamp_ns)),
+            None => (None, None),
+        };
+        let (target_frame, target_xyz) = match f.tf.as_ref().and_then(|t| t.target.as_ref()) {
+            Some((name, r)) => (Some(name.clone()), Some(r.apply(xyz))),
+            None => (None, None),
+        };
+        Located {
+            pixel,
+            camera_xyz: xyz,
+            frame_id,
+            stamp_ns,
+            method,
+            target_frame,
+            target_xyz,
         }
-        self
     }
 }
 
@@ -73,23 +86,9 @@ impl Located {
 /// depth.
 pub fn grasp_point(f: &DepthImage, mask: &[u8]) -> Option<Located> {
     let (cam, _) = f.pinhole();
-    let (frame_id, stamp_ns) = match &f.stamp {
-        Some(s) => (Some(s.frame_id.clone()), Some(s.stamp_ns)),
-        None => (None, None),
-    };
     if let Some(g) = f.gripper {
-        return Some(
-            Located {
-                pixel: cam.project(g)?,
-                camera_xyz: g,
-                frame_id,
-                stamp_ns,
-                method: "the gripper's position, given".into(),
-                target_frame: None,
-                target_xyz: None,
-            }
-            .in_target(f),
-        );
+        let method = "the gripper's position, given".to_string();
+        return Some(Located::at(f, cam.project(g)?, g, method));
     }
     let pts = mask_points(f, mask);
     // Up is −y: the highest point has the least y.
@@ -102,17 +101,9 @@ pub fn grasp_point(f: &DepthImage, mask: &[u8]) -> Option<Located> {
         .filter(|p| p[1] <= top + TOP_BAND_M)
         .collect();
     let xyz = median3(&band);
-    Some(Located {
-        pixel: cam.project(xyz)?,
-        camera_xyz: xyz,
-        frame_id,
-        stamp_ns,
-        method: format!(
-            "the top of the segmented object (the gripper's top when the gripper is in view): the median of its points within {} cm of its highest",
-            TOP_BAND_M * 100.0
-        ),
-        target_frame: None,
-        target_xyz: None,
-    }
-    .in_target(f))
+    let method = format!(
+        "the top of the segmented object (the gripper's top when the gripper is in view): the median of its points within {} cm of its highest",
+        TOP_BAND_M * 100.0
+    );
+    Some(Located::at(f, cam.project(xyz)?, xyz, method))
 }

@@ -103,6 +103,9 @@ pub struct Model {
     /// The grasp point estimator over the whole garment (`None`: trained without one).
     #[serde(default)]
     pub point: Option<super::point::PointEstimator>,
+    /// The hanging shapes that place regrasp targets (empty: trained without them).
+    #[serde(default)]
+    pub shapes: super::shape::Shapes,
 }
 
 #[derive(Deserialize)]
@@ -126,6 +129,7 @@ impl Model {
             &self.garments,
             &self.range,
             &self.point,
+            &self.shapes,
         );
         // Serialising plain data to memory does not fail.
         let bytes = serde_json::to_vec(&content).unwrap_or_default();
@@ -245,8 +249,16 @@ impl Model {
                 return Err(bad(format!("garment {}: geometry value {v}", g.name)));
             }
         }
-        if let Some(p) = &self.point {
-            p.check(self.garments.len())?;
+        match &self.point {
+            Some(p) => {
+                p.check(self.garments.len())?;
+                let sites: Vec<usize> = p.categories.iter().map(|c| c.sites.len()).collect();
+                self.shapes.check(&sites)?;
+            }
+            None if !self.shapes.categories.is_empty() => {
+                return Err(bad("hanging shapes without a point estimator".into()));
+            }
+            None => {}
         }
         Ok(())
     }

@@ -153,7 +153,7 @@ pub struct PointEstimate {
 }
 
 /// The site nearest flat point `p` (already folded), 1-based.
-fn nearest_site(sites: &[[f64; 3]], p: [f64; 3]) -> u32 {
+pub(crate) fn nearest_site(sites: &[[f64; 3]], p: [f64; 3]) -> u32 {
     let d2 = |q: &[f64; 3]| (0..3).map(|k| (q[k] - p[k]).powi(2)).sum::<f64>();
     (0..sites.len())
         .min_by(|&a, &b| d2(&sites[a]).total_cmp(&d2(&sites[b])).then(a.cmp(&b)))

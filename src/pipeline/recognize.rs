@@ -88,6 +88,10 @@ pub struct Recognition {
     pub stamp: Option<Stamp>,
     /// Where, in the last used frame, the garment is held ([`super::locate`]).
     pub grasp_in_camera: Option<super::locate::Located>,
+    /// The regrasp target asked for, located in the last used frame ([`super::regrasp`]).
+    pub regrasp: Option<super::shape::RegraspTarget>,
+    /// Why the regrasp target asked for could not be located.
+    pub regrasp_unavailable: Option<String>,
 }
 
 impl Recognizer {
@@ -267,6 +271,16 @@ impl Recognizer {
 
     /// Recognises one grasp from its frames.
     pub fn recognize(&self, frames: &[DepthImage]) -> Result<(Recognition, StageTimes)> {
+        self.recognize_with(frames, None)
+    }
+
+    /// [`Self::recognize`], with the regrasp target `regrasp` located in the answer
+    /// ([`super::regrasp`]).
+    pub fn recognize_with(
+        &self,
+        frames: &[DepthImage],
+        regrasp: Option<&super::shape::TargetSpec>,
+    ) -> Result<(Recognition, StageTimes)> {
         let mut t = StageTimes::default();
         let seen = self.see_frames(frames, &mut t)?;
         if frames.is_empty() {
@@ -314,7 +328,11 @@ impl Recognizer {
             r.frame_labels = d.image_labels.clone();
             return Ok((r, t));
         }
-        let r = self.answer(&seen, &d, frame_categories, base)?;
+        let mut r = self.answer(&seen, &d, frame_categories, base)?;
+        if let Some(spec) = regrasp {
+            (r.regrasp, r.regrasp_unavailable) =
+                self.regrasp_target(spec, &seen, d.category, r.point.as_ref());
+        }
         Ok((r, t))
     }
 
@@ -409,6 +427,30 @@ impl Recognizer {
             ..base
         })
     }
+
+    /// The regrasp target asked for, located in the last used frame, or why it cannot be.
+    fn regrasp_target(
+        &self,
+        spec: &super::shape::TargetSpec,
+        seen: &FramesSeen<'_>,
+        category: Option<u32>,
+        point: Option<&PointEstimate>,
+    ) -> (Option<super::shape::RegraspTarget>, Option<String>) {
+        let located = match (category, point, &seen.last_used) {
+            (None, ..) => Err("no category was decided".to_string()),
+            (_, None, _) => {
+                Err("no grasp point was estimated (the model has no point estimator)".into())
+            }
+            (Some(c), Some(p), Some((f, mask))) => {
+                super::regrasp::locate(&self.model, spec, c, p, f, mask)
+            }
+            (_, _, None) => Err("no frame was used".into()),
+        };
+        match located {
+            Ok(t) => (Some(t), None),
+            Err(why) => (None, Some(why)),
+        }
+    }
 }
 
 /// What the frames of one grasp gave before classification.
@@ -463,6 +505,8 @@ impl FramesSeen<'_> {
                 .or(first)
                 .and_then(|f| f.stamp.clone()),
             grasp_in_camera: None,
+            regrasp: None,
+            regrasp_unavailable: None,
         }
     }
 }
@@ -505,9 +549,10 @@ impl Recognition {
                     None => xyz,
                 };
                 format!(
-                    "category {c} ({}, vote share {:.0} %), grasp point label {l}{xyz}; {} of {} frames used",
+                    "category {c} ({}, vote share {:.0} %), grasp point label {l}{xyz}{}; {} of {} frames used",
                     self.garment.as_deref().unwrap_or("?"),
                     100.0 * self.vote_share,
+                    self.regrasp_text(),
                     self.frames_used,
                     self.frames
                 )
@@ -518,6 +563,33 @@ impl Recognition {
                 self.frames_used,
                 self.frames
             ),
+        }
+    }
+
+    /// The regrasp target's part of [`Self::text`].
+    fn regrasp_text(&self) -> String {
+        match (&self.regrasp, &self.regrasp_unavailable) {
+            (Some(t), _) => {
+                let p = t.located.camera_xyz;
+                format!(
+                    "; regrasp target ({}) at pixel ({:.0}, {:.0}), ({:.3}, {:.3}, {:.3}) m in the camera frame{} ({}, shape fit {:.1} cm)",
+                    t.target,
+                    t.located.pixel[0],
+                    t.located.pixel[1],
+                    p[0],
+                    p[1],
+                    p[2],
+                    match (&t.located.target_frame, t.located.target_xyz) {
+                        (Some(n), Some(q)) =>
+                            format!(", ({:.3}, {:.3}, {:.3}) m in {n}", q[0], q[1], q[2]),
+                        _ => String::new(),
+                    },
+                    if t.visible { "visible" } else { "hidden" },
+                    t.fit_cm
+                )
+            }
+            (None, Some(why)) => format!("; regrasp target not located: {why}"),
+            (None, None) => String::new(),
         }
     }
 }

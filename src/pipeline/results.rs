@@ -1,14 +1,16 @@
 //! Recognition results as an MCAP file a robot's tools read beside the recording: Foxglove's
 //! `foxglove.SceneUpdate` (the grasp point as a sphere with the answer as text, in the camera's
 //! frame) and `foxglove.ImageAnnotations` (the grasp point and the segmented garment's outline
-//! on the depth image), a ROS 2 `geometry_msgs/msg/PointStamped` of the grasp point, and the
-//! whole answer on a `drape.Recognition` topic.
+//! on the depth image), ROS 2 `geometry_msgs/msg/PointStamped`s of the grasp point and the
+//! regrasp target (when one was asked for), and the whole answer on a `drape.Recognition`
+//! topic. The regrasp target is drawn beside the grasp point in blue.
 //!
 //! | topic | schema | encoding |
 //! |---|---|---|
 //! | [`TOPIC_SCENE`] | `foxglove.SceneUpdate` (JSON Schema) | `json` |
 //! | [`TOPIC_ANNOTATIONS`] | `foxglove.ImageAnnotations` (JSON Schema) | `json` |
 //! | [`TOPIC_GRASP`] | `geometry_msgs/msg/PointStamped` (`ros2msg`) | `cdr` |
+//! | [`TOPIC_REGRASP`] | `geometry_msgs/msg/PointStamped` (`ros2msg`) | `cdr` |
 //! | [`TOPIC_RESULT`] | `drape.Recognition` (JSON Schema) | `json` |
 //!
 //! Each answer is logged at the time stamp of the frame it is about (the input message's, or
@@ -28,6 +30,7 @@ use std::path::{Path, PathBuf};
 pub const TOPIC_SCENE: &str = "/drape/scene";
 pub const TOPIC_ANNOTATIONS: &str = "/drape/annotations";
 pub const TOPIC_GRASP: &str = "/drape/grasp_point";
+pub const TOPIC_REGRASP: &str = "/drape/regrasp_target";
 pub const TOPIC_RESULT: &str = "/drape/recognition";
 
 /// The frame id of frames that came without one.
@@ -43,6 +46,7 @@ pub struct ResultsWriter {
     scene: u16,
     annotations: u16,
     grasp: u16,
+    regrasp: u16,
     result: u16,
     sequence: u32,
 }
@@ -82,12 +86,16 @@ impl ResultsWriter {
         let grasp = w
             .add_channel(id, TOPIC_GRASP, "cdr", &BTreeMap::new())
             .map_err(&e)?;
+        let regrasp = w
+            .add_channel(id, TOPIC_REGRASP, "cdr", &BTreeMap::new())
+            .map_err(&e)?;
         Ok(Self {
             path: path.into(),
             w,
             scene,
             annotations,
             grasp,
+            regrasp,
             result,
             sequence: 0,
         })
@@ -133,12 +141,18 @@ impl ResultsWriter {
         put(self.scene, &serde_json::to_vec(&scene).unwrap(), seq)?;
         put(self.annotations, &serde_json::to_vec(&ann).unwrap(), seq)?;
         put(self.result, &result, seq)?;
-        if let Some(g) = &rec.grasp_in_camera {
-            let msg = PointStamped {
-                header: Header::at(t_ns, &frame_id),
-                point: g.camera_xyz,
-            };
-            put(self.grasp, &msg.encode(), seq)?;
+        let points = [
+            (self.grasp, rec.grasp_in_camera.as_ref()),
+            (self.regrasp, rec.regrasp.as_ref().map(|t| &t.located)),
+        ];
+        for (ch, p) in points {
+            if let Some(p) = p {
+                let msg = PointStamped {
+                    header: Header::at(t_ns, &frame_id),
+                    point: p.camera_xyz,
+                };
+                put(ch, &msg.encode(), seq)?;
+            }
         }
         self.sequence += 1;
         Ok(())
@@ -176,8 +190,18 @@ fn caption(rec: &Recognition) -> String {
     }
 }
 
+/// The regrasp target in words, for its label.
+fn regrasp_caption(t: &super::shape::RegraspTarget) -> String {
+    format!(
+        "regrasp {} ({})",
+        t.target,
+        if t.visible { "visible" } else { "hidden" }
+    )
+}
+
 /// One `foxglove.SceneUpdate`: entity `drape` in the camera's frame, a sphere at the grasp
-/// point and the answer as text above it; no grasp point, no primitives.
+/// point and the answer as text above it, the regrasp target likewise in blue; no grasp
+/// point, no primitives.
 fn scene_update(rec: &Recognition, t_ns: u64, frame_id: &str) -> Value {
     let pose = |p: [f64; 3]| {
         json!({"position": {"x": p[0], "y": p[1], "z": p[2]},
@@ -201,6 +225,19 @@ fn scene_update(rec: &Recognition, t_ns: u64, frame_id: &str) -> Value {
         }
         None => (Vec::new(), Vec::new()),
     };
+    let (mut spheres, mut texts) = (spheres, texts);
+    if let Some(t) = &rec.regrasp {
+        let p = t.located.camera_xyz;
+        spheres.push(
+            json!({"pose": pose(p), "size": {"x": 0.04, "y": 0.04, "z": 0.04},
+                            "color": colour(0.2, 0.5, 1.0, 0.9)}),
+        );
+        texts.push(
+            json!({"pose": pose([p[0], p[1] - 0.06, p[2]]), "billboard": true,
+                          "font_size": 14.0, "scale_invariant": true,
+                          "color": colour(0.6, 0.8, 1.0, 1.0), "text": regrasp_caption(t)}),
+        );
+    }
     let metadata: Vec<Value> = [
         ("category", rec.category.clone().unwrap_or_default()),
         (
@@ -260,6 +297,21 @@ fn image_annotations(rec: &Recognition, t_ns: u64, outline: &[[f64; 2]]) -> Valu
         ),
         None => (Vec::new(), Vec::new()),
     };
+    let (mut circles, mut texts) = (circles, texts);
+    if let Some(t) = &rec.regrasp {
+        let q = t.located.pixel;
+        circles.push(json!({
+            "timestamp": time(t_ns), "position": pt(q), "diameter": 12.0,
+            "thickness": 3.0, "fill_color": colour(0.2, 0.5, 1.0, 0.5),
+            "outline_color": colour(0.2, 0.5, 1.0, 1.0)
+        }));
+        texts.push(json!({
+            "timestamp": time(t_ns), "position": pt([q[0] + 10.0, q[1]]),
+            "text": regrasp_caption(t), "font_size": 14.0,
+            "text_color": colour(0.6, 0.8, 1.0, 1.0),
+            "background_color": colour(0.0, 0.0, 0.0, 0.6)
+        }));
+    }
     json!({"circles": circles, "points": points, "texts": texts})
 }
 
@@ -381,6 +433,13 @@ fn image_annotations_schema() -> Value {
 fn recognition_schema() -> Value {
     let opt = |t: &str| json!({"type": [t, "null"]});
     let xyz = json!({"type": ["array", "null"], "items": {"type": "number"}, "minItems": 3, "maxItems": 3});
+    // Apart: one json! literal of the whole schema passes the macro's recursion limit.
+    let regrasp = json!({"type": ["object", "null"], "properties": {
+        "target": {"type": "string"}, "flat_xyz": xyz, "visible": {"type": "boolean"},
+        "located": {"type": "object"}, "images": {"type": "array"},
+        "yaw_deg": {"type": "number"}, "mirrored": {"type": "boolean"},
+        "scale": {"type": "number"}, "fit_cm": {"type": "number"},
+        "shape": {"type": "string"}}});
     json!({
         "title": "drape.Recognition",
         "description": "drape's answer for one grasp: category, grasp point label, grasp point and where it is held in the camera frame",
@@ -411,7 +470,9 @@ fn recognition_schema() -> Value {
                 "pixel": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
                 "camera_xyz": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
                 "frame_id": opt("string"), "stamp_ns": opt("integer"),
-                "method": {"type": "string"}}}
+                "method": {"type": "string"}}},
+            "regrasp": regrasp,
+            "regrasp_unavailable": opt("string")
         }
     })
 }

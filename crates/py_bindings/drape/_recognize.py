@@ -39,6 +39,7 @@ def recognize(
     mask: Any = None,
     intrinsics: Union[Sequence[float], str, os.PathLike[str], None] = None,
     gripper_xyz: Optional[Sequence[float]] = None,
+    regrasp: Optional[str] = None,
 ) -> Recognition:
     """Garment category, grasp point label and vote share of one grasp, exactly as
     ``drape recognize --model MODEL INPUT --json`` computes them.
@@ -52,7 +53,9 @@ def recognize(
     of a calibration file (a ROS ``camera_calibration`` YAML or CameraInfo-like JSON), as
     ``--intrinsics`` takes; without it a Kinect's are assumed and ``intrinsics_assumed`` says
     so. ``gripper_xyz`` is where the gripper holds the garment in the camera frame (metres),
-    as ``--gripper-xyz``: the garment is then what hangs below it.
+    as ``--gripper-xyz``: the garment is then what hangs below it. ``regrasp`` is a regrasp
+    target to locate, as ``--regrasp`` takes it: ``"label:N"`` or ``"X,Y[,front|back]"``
+    (metres on the model's flat garment).
 
     Returns the CLI's JSON object as a dict: ``category`` (name; None: see ``reason``),
     ``garment``, ``vote_share``, ``label`` (1-based grasp point label), ``flat_xyz`` (its
@@ -62,8 +65,11 @@ def recognize(
     when no frame holds an object, none has a valid depth, or the object is unlike every
     garment training saw — a wall, a box —; ``"undecided: …"`` when the vote is below the
     threshold; None when a category is named), ``intrinsics`` / ``intrinsics_source`` /
-    ``intrinsics_assumed``, ``stamp`` and ``grasp_in_camera`` (where the garment is held in
-    the camera frame). Frames without an object are skipped.
+    ``intrinsics_assumed``, ``stamp``, ``grasp_in_camera`` (where the garment is held in
+    the camera frame) and, when ``regrasp`` is given, ``regrasp`` (the target's pixel and
+    camera-frame point in ``located``, whether the camera sees it, every symmetric image, the
+    registration's yaw, mirror, scale and fit) or ``regrasp_unavailable`` (why not). Frames
+    without an object are skipped.
     """
     if not isinstance(model, Recognizer):
         model = load_model(model)
@@ -72,7 +78,7 @@ def recognize(
     if intrinsics is not None and not isinstance(intrinsics, (str, os.PathLike)):
         intrinsics = tuple(float(v) for v in intrinsics)
     g = None if gripper_xyz is None else [float(v) for v in gripper_xyz]
-    return model.recognize(d, m, intrinsics, g)
+    return model.recognize(d, m, intrinsics, g, None if regrasp is None else str(regrasp))
 
 
 def train(data: Union[str, os.PathLike[str]], out: Union[str, os.PathLike[str], None] = None,
@@ -166,6 +172,7 @@ def recognize_stream(
     frames: Iterable[Any],
     intrinsics: Union[Sequence[float], str, os.PathLike[str], None] = None,
     gripper_xyz: Optional[Sequence[float]] = None,
+    regrasp: Optional[str] = None,
 ) -> Iterator[Recognition]:
     """Answers each depth frame of ``frames`` (an iterable of ``[h, w]`` arrays, e.g. a camera
     callback's queue) on its own as it arrives, as ``drape recognize --each`` does: a robot
@@ -178,4 +185,4 @@ def recognize_stream(
         d = _depth_frames(depth)
         if d.ndim != 2:
             raise ValueError(f"recognize_stream takes one frame [h, w] at a time, got shape {d.shape}")
-        yield recognize(model, d, None, intrinsics, grip)
+        yield recognize(model, d, None, intrinsics, grip, regrasp)

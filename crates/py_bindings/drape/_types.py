@@ -17,7 +17,8 @@ else:  # pragma: no cover
 
 __all__ = [
     "CatalogueEntry", "GarmentLabel", "Material", "ShardMeta", "TrainingSummary", "Geometry", "DrapeResult", "Views", "Intrinsics", "Shard", "ManifestShard",
-    "Manifest", "GenerateReport", "Recognition", "ModelGarment", "DatasetFeatures", "Fig7Curve",
+    "Manifest", "GenerateReport", "Recognition", "RegraspTarget", "TargetImage", "ModelGarment", "DatasetFeatures",
+    "Fig7Curve",
 ]
 
 F32 = npt.NDArray[np.float32]
@@ -247,6 +248,36 @@ class Located(TypedDict):
     target_xyz: Optional[List[float]]
 
 
+class TargetImage(TypedDict):
+    """One symmetric image of a regrasp target: its ``flat_xyz`` (model's flat garment,
+    metres), ``pixel``, ``predicted_xyz`` (where the registered shape puts it, camera frame)
+    and whether it is ``visible`` (on the observed surface)."""
+
+    flat_xyz: List[float]
+    pixel: Optional[List[float]]
+    predicted_xyz: List[float]
+    visible: bool
+
+
+class RegraspTarget(TypedDict):
+    """A regrasp target located in the frame: ``target`` (what was asked, in words), the chosen
+    image's ``flat_xyz`` and ``located`` point (pixel, camera frame, TF target frame), whether
+    it is ``visible`` (else hidden behind the garment: the predicted point), every symmetric
+    image (``images``), the registration (``yaw_deg``, ``mirrored``, ``scale``, ``fit_cm``) and
+    the training shard whose hanging shape was registered (``shape``)."""
+
+    target: str
+    flat_xyz: List[float]
+    located: Located
+    visible: bool
+    images: List[TargetImage]
+    yaw_deg: float
+    mirrored: bool
+    scale: float
+    fit_cm: float
+    shape: str
+
+
 class Recognition(TypedDict):
     """The answer of ``drape recognize --json`` for one grasp, key for key: ``category`` (None:
     see ``reason``), ``garment``, ``vote_share``, ``label`` (1-based grasp point label),
@@ -261,7 +292,9 @@ class Recognition(TypedDict):
     ``"undecided: …"`` — the vote is below the model's threshold, regrasp; None otherwise),
     ``intrinsics`` (the first frame's, pixels), ``intrinsics_source`` (where they came from),
     ``intrinsics_assumed`` (a frame had none: a Kinect's were assumed), ``stamp`` (the input
-    message's header) and ``grasp_in_camera`` (where the garment is held, camera frame)."""
+    message's header), ``grasp_in_camera`` (where the garment is held, camera frame),
+    ``regrasp`` (the regrasp target asked for, a ``RegraspTarget``) and
+    ``regrasp_unavailable`` (why it could not be located)."""
 
     category: Optional[str]
     garment: Optional[str]
@@ -285,6 +318,8 @@ class Recognition(TypedDict):
     intrinsics_assumed: bool
     stamp: Optional[Stamp]
     grasp_in_camera: Optional[Located]
+    regrasp: Optional[RegraspTarget]
+    regrasp_unavailable: Optional[str]
 
 
 class ModelGarment(TypedDict):

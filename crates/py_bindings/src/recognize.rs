@@ -154,6 +154,11 @@ fn recognition_to_py(py: Python<'_>, r: Recognition) -> PyResult<Bound<'_, PyDic
             ),
             ("stamp", via_json(py, &r.stamp)?),
             ("grasp_in_camera", via_json(py, &r.grasp_in_camera)?),
+            ("regrasp", via_json(py, &r.regrasp)?),
+            (
+                "regrasp_unavailable",
+                r.regrasp_unavailable.into_pyobject(py)?.into_any(),
+            ),
         ],
     )
 }
@@ -286,9 +291,10 @@ impl PyRecognizer {
     /// `mask` uint8 of the same shape (255 on the garment) or None to segment each frame as the
     /// nearest connected object. `intrinsics`: `(fx, fy, cx, cy)` pixels or a calibration
     /// file's path (assumed a Kinect's when None, and the answer says so); `gripper_xyz`: where
-    /// the gripper holds the garment, camera frame, metres. Returns the dict
+    /// the gripper holds the garment, camera frame, metres; `regrasp`: a regrasp target to
+    /// locate, as `--regrasp` takes it (`"label:N"` or `"X,Y[,front|back]"`). Returns the dict
     /// `drape recognize --json` prints.
-    #[pyo3(signature = (depth, mask = None, intrinsics = None, gripper_xyz = None))]
+    #[pyo3(signature = (depth, mask = None, intrinsics = None, gripper_xyz = None, regrasp = None))]
     fn recognize<'py>(
         &self,
         py: Python<'py>,
@@ -296,7 +302,12 @@ impl PyRecognizer {
         mask: Option<&Bound<'py, PyAny>>,
         intrinsics: Option<&Bound<'py, PyAny>>,
         gripper_xyz: Option<[f64; 3]>,
+        regrasp: Option<&str>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let spec = regrasp
+            .map(drape::pipeline::shape::TargetSpec::parse)
+            .transpose()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let (d, m, n, h, w) = frames(depth, mask)?;
         let cal = intrinsics
             .filter(|v| !v.is_none())
@@ -307,7 +318,7 @@ impl PyRecognizer {
         let rec: Recognition = heavy(py, move || {
             let mut imgs = depth_images(ds, ms, n, h, w);
             with_camera(&mut imgs, &cal, gripper)?;
-            Ok(self.rec.recognize(&imgs)?.0)
+            Ok(self.rec.recognize_with(&imgs, spec.as_ref())?.0)
         })?;
         Ok(recognition_to_py(py, rec)?.into_any())
     }

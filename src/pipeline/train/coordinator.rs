@@ -195,6 +195,10 @@ impl Training {
             None
         };
         drop(pb);
+        let shapes = match &point {
+            Some(p) => super::fit_shapes(&self.ds, &fs, &self.garments, p, progress)?,
+            None => Default::default(),
+        };
         let training = TrainingSummary {
             dataset: self.data.display().to_string(),
             shards: self.ds.manifest.shards.len(),
@@ -219,6 +223,7 @@ impl Training {
             training,
             range: TrainingRange::from_stats(&self.stats),
             point,
+            shapes,
         })
     }
 }

@@ -209,7 +209,7 @@ impl ViewSet {
 }
 
 /// Category ids by garment name, as the model numbers them.
-fn category_ids(garments: &[GarmentInfo]) -> BTreeMap<&str, u32> {
+pub(crate) fn category_ids(garments: &[GarmentInfo]) -> BTreeMap<&str, u32> {
     garments
         .iter()
         .enumerate()

@@ -36,10 +36,12 @@ use std::time::Instant;
 mod coordinator;
 mod features;
 mod options;
+mod shapes;
 
 pub use coordinator::*;
 pub use features::*;
 pub use options::*;
+pub use shapes::fit_shapes;
 
 /// Whether view `m`'s grasp was at (or near) a grasp point label — not at a random point or a
 /// grasp site, whose `label` is only the label nearest it.
