@@ -8,8 +8,9 @@
 //! `/tf_static` (`world` → `camera_depth_optical_frame`).
 //!
 //! `cargo run --release --example robot_recording -- OUT.mcap [FRAMES] [GARMENT] [LABEL]`
-//! (defaults: 12 frames, the sweater held at label 1). The truth (garment, label, the hold in
-//! the world frame per frame) is printed as JSON on stdout.
+//! (defaults: 12 frames, the sweater held at label 1). The truth (garment, label, per frame the
+//! hold and every grasp point label's position with its symmetric images on the drape, in the
+//! world frame) is printed as JSON on stdout.
 
 use cloth_sim::Gripper;
 use depth_render::{
@@ -195,6 +196,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     })?;
     let room = room(lowest);
+    // Each label's vertex and its symmetric images: where a regrasp target is, on the drape.
+    let surface = drape::surface::Surface::new(&g)?;
+    let images: Vec<(u32, Vec<u32>)> = g
+        .labels
+        .iter()
+        .map(|l| (l.id, surface.images(surface.point(l.vertex))))
+        .collect();
 
     let file = std::io::BufWriter::new(std::fs::File::create(out)?);
     let mut w = mcap::WriteOptions::new().profile("ros2").create(file)?;
@@ -264,7 +272,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         put(&mut w, c_tf, seq, tn, &tf.encode())?;
         put(&mut w, c_info, seq, tn, &info.encode())?;
         put(&mut w, c_img, seq, tn, &img.encode())?;
-        truth.push(serde_json::json!({"stamp_ns": tn, "hold_world": hold}));
+        let on_drape = placed(&cloth, yaw, hold).0;
+        let labels: BTreeMap<String, Vec<[f32; 3]>> = images
+            .iter()
+            .map(|(id, im)| {
+                (
+                    id.to_string(),
+                    im.iter().map(|&v| on_drape[v as usize]).collect(),
+                )
+            })
+            .collect();
+        truth.push(serde_json::json!({"stamp_ns": tn, "hold_world": hold, "labels_world": labels}));
     }
     w.finish()?;
     println!(

@@ -501,3 +501,34 @@ pub fn read_shard_checked(path: &Path, sha256: Option<&str>) -> Result<Shard> {
         mesh_ply,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_drape_ply_reads_back_its_vertices_or_is_refused_by_name() {
+        let g = cloth_sim::garment::template("towel", cloth_sim::Size::M, 0.05).unwrap();
+        let cfg = cloth_sim::DrapeConfig {
+            max_steps: 1,
+            ..Default::default()
+        };
+        let d = cloth_sim::drape(&g, 1, &cloth_sim::Gripper::default_two_finger(), &cfg).unwrap();
+        let mut good = Vec::new();
+        d.write_ply_to(&mut good).unwrap();
+        let (p, n) = (Path::new("s.mcap"), d.vertices.len());
+        assert_eq!(drape_vertices(p, &good, n).unwrap(), d.vertices);
+        let err = |b: &[u8], n: usize| drape_vertices(p, b, n).unwrap_err().to_string();
+        let want = format!("{n} vertices where the garment instance has {}", n + 1);
+        assert!(err(&good, n + 1).contains(&want));
+        let head = good.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+        assert!(err(&good[..head + 16 * n - 1], n).contains("bytes of vertices"));
+        let ascii = b"ply\nformat ascii 1.0\nend_header\n";
+        assert!(err(ascii, n).contains("not a binary little-endian PLY"));
+        assert!(err(&[b'x'; 5000], n).contains("no end_header"));
+        let mut nan = good.clone();
+        nan[head..head + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+        let e = err(&nan, n);
+        assert!(e.contains("not finite") && e.contains("s.mcap"), "{e}");
+    }
+}

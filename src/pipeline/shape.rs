@@ -861,6 +861,33 @@ mod tests {
     }
 
     #[test]
+    fn shape_tables_are_checked_against_the_sites_and_the_nearest_stands_in() {
+        let (rest, flat) = sheet();
+        let shape = HangingShape::of(&rest, &flat, "a".into()).unwrap();
+        let shapes = Shapes {
+            categories: vec![vec![None, Some(shape.clone()), None]],
+        };
+        shapes.check(&[3]).unwrap();
+        assert!(Shapes::default().check(&[3, 4]).is_ok());
+        for (bad, sites) in [(shapes.clone(), vec![3, 1]), (shapes.clone(), vec![2])] {
+            assert!(
+                bad.check(&sites)
+                    .unwrap_err()
+                    .to_string()
+                    .contains("hanging shapes")
+            );
+        }
+        let mut nan = shapes.clone();
+        nan.categories[0][1].as_mut().unwrap().points[0][0] = f32::NAN;
+        assert!(nan.check(&[3]).is_err());
+        // Site 3 has no shape: site 2's, the nearest that has one, stands in.
+        let sites = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.3, 0.0, 0.0]];
+        assert_eq!(shapes.nearest(0, 3, &sites), Some(&shape));
+        assert_eq!(shapes.nearest(1, 1, &sites), None);
+        assert!(HangingShape::of(&rest[..3], &flat[..2], "b".into()).is_err());
+    }
+
+    #[test]
     fn farthest_points_spread_and_repeat() {
         let pts: Vec<[f64; 3]> = (0..100).map(|i| [i as f64, 0.0, 0.0]).collect();
         let k = farthest_points(&pts, 3);

@@ -30,7 +30,7 @@ def results(path):
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for schema, channel, message, decoded in reader.iter_decoded_messages(
-            topics=["/drape/grasp_point"]
+            topics=["/drape/grasp_point", "/drape/regrasp_target"]
         ):
             out.append((channel.topic, schema.name, channel.message_encoding, decoded, message.log_time))
     with open(path, "rb") as f:
@@ -151,3 +151,68 @@ def test_intrinsics_and_the_live_paths_agree(fx, tmp_path):  # noqa: F811
         s = {k: v for k, v in s.items() if k != "skipped"}
         assert s == {k: v for k, v in o.items() if k != "skipped"}
         assert lv == o
+
+
+@pytest.fixture(scope="module")
+def drapes(tmp_path_factory):
+    """Real drapes (4 cm meshes, sweater and jeans at labels 1, 8, 15, 8 rotating views of
+    160 × 120), a small model trained on them by the CLI, and a held-out grasp of each garment
+    at label 8 (other cuts and cloths)."""
+    root = tmp_path_factory.mktemp("drapes")
+    gen = ("generate", "--garments", "sweater,jeans", "--views", "rotate:8", "--edge-length", "0.04",
+           "--camera", "160,120,131.25,131.25,79.5,59.5")
+    run_cli(*gen, "--labels", "1,8,15", "--seed", "3", "--out", str(root / "train"))
+    model = root / "model.drape"
+    run_cli("train", "--data", str(root / "train"), "--out", str(model), "--small")
+    run_cli(*gen, "--labels", "8", "--vary", "test", "--seed", "4", "--out", str(root / "test"))
+    return {"model": model, "test": root / "test"}
+
+
+def test_a_regrasp_target_reaches_the_results_file(drapes, tmp_path):
+    shards = sorted(p for p in os.listdir(drapes["test"]) if p.endswith(".mcap"))
+    assert len(shards) == 2
+    shard = os.path.join(drapes["test"], shards[0])
+    out = tmp_path / "results.mcap"
+    a = json.loads(run_cli("recognize", "--model", str(drapes["model"]), shard, "--regrasp", "label:1",
+                           "--json", "--out", str(out)))
+    assert a["category"] is not None, a["reason"]
+    t = a["regrasp"]
+    assert a["regrasp_unavailable"] is None and t is not None
+    assert t["target"] == "label 1" and t["flat_xyz"] in [i["flat_xyz"] for i in t["images"]]
+    assert 0.75 <= t["scale"] <= 1.33 and 0.0 <= t["yaw_deg"] < 360.0
+    # Python answers as the CLI does on the same frames (as .npy files) and intrinsics.
+    s = drape.Dataset(drapes["test"])[0]
+    frames_dir = tmp_path / "frames"
+    frames_dir.mkdir()
+    for j, f in enumerate(s["depth"]):
+        np.save(frames_dir / f"frame{j}.npy", f)
+    k = (131.25, 131.25, 79.5, 59.5)
+    on_files = json.loads(run_cli("recognize", "--model", str(drapes["model"]), str(frames_dir), "--json",
+                                  "--intrinsics", ",".join(map(str, k)), "--regrasp", "label:1"))
+    py = drape.recognize(drapes["model"], s["depth"], intrinsics=k, regrasp="label:1")
+    assert py["regrasp"] == on_files["regrasp"] and py["regrasp"] is not None
+    by_topic = {}
+    for topic, name, enc, decoded, _ in results(out):
+        by_topic.setdefault(topic, []).append((name, enc, decoded))
+    (name, enc, p), = by_topic["/drape/regrasp_target"]
+    assert (name, enc) == ("geometry_msgs/msg/PointStamped", "cdr")
+    assert [p.point.x, p.point.y, p.point.z] == pytest.approx(t["located"]["camera_xyz"], abs=1e-12)
+    (_, _, (schema, rec)), = by_topic["/drape/recognition"]
+    jsonschema.validate(rec, json.loads(schema.data))
+    (_, _, (schema, ann)), = by_topic["/drape/annotations"]
+    msg = json_format.ParseDict(to_protobuf_json(ann), ImageAnnotations())
+    # The grasp point's circle, then the target's, at its pixel.
+    assert len(msg.circles) == 2
+    assert [msg.circles[1].position.x, msg.circles[1].position.y] == pytest.approx(t["located"]["pixel"])
+    (_, _, (schema, scene)), = by_topic["/drape/scene"]
+    sc = json_format.ParseDict(to_protobuf_json(scene), SceneUpdate())
+    assert len(sc.entities[0].spheres) == 2
+    # A target that is not one is refused, naming the forms it takes.
+    r = subprocess.run([cli(), "recognize", "--model", str(drapes["model"]), shard, "--regrasp", "label:0"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode != 0 and "label:N" in r.stderr
+    with pytest.raises(ValueError, match="label:N"):
+        drape.recognize(drapes["model"], s["depth"], regrasp="1,2,sideways")
+    # A label the garment does not have is not located, and the answer says why.
+    far = drape.recognize(drapes["model"], s["depth"], regrasp="label:99")
+    assert far["regrasp"] is None and "has labels 1–" in far["regrasp_unavailable"]
