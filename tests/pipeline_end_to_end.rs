@@ -84,7 +84,14 @@ fn training_reports_its_phases_to_the_callback() {
     let phases: Vec<&str> = seen.iter().map(|p| p.0).collect();
     assert_eq!(
         phases,
-        ["read+crop", "sample", "codebook", "features", "svm"]
+        [
+            "read+crop",
+            "sample",
+            "codebook",
+            "features",
+            "svm",
+            "shapes"
+        ]
     );
     assert_eq!(seen[0].1, 12, "one unit a shard");
     // One unit a view with a garment pixel.
@@ -493,20 +500,12 @@ fn cli_recognize_prints_json_and_reports_errors() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/m.drape"));
 }
 
-/// An external test set (`truth.json` + `.npy` frames, as another simulator or a real
-/// recording would provide) is scored like the drape dataset it was exported from: the same
-/// grasps, the same truth and (up to segmentation) the same categories; a grasp given by its
-/// vertex or point is scored from that point.
-#[test]
-fn external_test_sets_score_like_drape_test_sets() {
-    use drape::pipeline::eval::evaluate_model;
-    use drape::pipeline::external::{TRUTH_FILE, external_features, is_external};
-    let f = fixture();
-    let dir = f.dir.join("external");
-    let _ = std::fs::remove_dir_all(&dir);
-    // The ideal-sensor training shards: their depth is valid on the whole mask, so segmenting
-    // the exported frames recovers the masks and the features are the shards' own.
-    let ds = drape::dataset::Dataset::open(&f.train_dir).unwrap();
+/// Writes dataset `src` as an external set in `dir`: each shard's views as `.npy` frames (only
+/// the garment's depth: what a segmentation of a real frame would keep) and a `truth.json` giving
+/// half the grasps by label, a quarter by vertex, a quarter by flat-garment point.
+fn export_as_external(src: &Path, dir: &Path) {
+    use drape::pipeline::external::TRUTH_FILE;
+    let ds = drape::dataset::Dataset::open(src).unwrap();
     let mut grasps = Vec::new();
     for (i, shard) in ds.shards().enumerate() {
         let shard = shard.unwrap();
@@ -552,6 +551,22 @@ fn external_test_sets_score_like_drape_test_sets() {
         serde_json::to_vec(&serde_json::json!({ "grasps": grasps })).unwrap(),
     )
     .unwrap();
+}
+
+/// An external test set (`truth.json` + `.npy` frames, as another simulator or a real
+/// recording would provide) is scored like the drape dataset it was exported from: the same
+/// grasps, the same truth and (up to segmentation) the same categories; a grasp given by its
+/// vertex or point is scored from that point.
+#[test]
+fn external_test_sets_score_like_drape_test_sets() {
+    use drape::pipeline::eval::evaluate_model;
+    use drape::pipeline::external::{TRUTH_FILE, external_features, is_external};
+    let f = fixture();
+    let dir = f.dir.join("external");
+    let _ = std::fs::remove_dir_all(&dir);
+    // The ideal-sensor training shards: their depth is valid on the whole mask, so segmenting
+    // the exported frames recovers the masks and the features are the shards' own.
+    export_as_external(&f.train_dir, &dir);
     assert!(is_external(&dir) && !is_external(&f.test_dir));
     let ext = evaluate_model(&f.model, &external_features(&dir, &f.model).unwrap()).unwrap();
     let (_, testf) = dataset_features(&f.train_dir, &f.model, Progress::NONE).unwrap();
@@ -740,4 +755,68 @@ fn selection_scores_both_estimates_and_its_choice_reproduces() {
         md.contains("| continuous |") && md.contains("| label |"),
         "{md}"
     );
+}
+
+/// `drape select` takes an external set as its validation set: its frames take recognition's
+/// path with each λ's codebook, and a candidate's score is what the model trained with its
+/// configuration scores on the external set.
+#[test]
+fn selection_on_an_external_validation_set_scores_what_its_model_scores() {
+    use drape::pipeline::Estimate;
+    use drape::pipeline::eval::{cumulative_within, evaluate_model};
+    use drape::pipeline::external::external_features;
+    use drape::pipeline::select::{Grid, select};
+    let f = fixture();
+    let dir = f.dir.join("external-validation");
+    let _ = std::fs::remove_dir_all(&dir);
+    export_as_external(&f.test_dir, &dir);
+    let grid = Grid {
+        lambda: vec![0.15],
+        metric_weight: vec![1.0],
+        vote_threshold: vec![0.5, 0.6],
+        estimate: vec![Estimate::Label, Estimate::Continuous],
+        site_spacing: vec![0.08],
+    };
+    let val = vec![dir.clone()];
+    let sel = select(
+        &f.train_dir,
+        &val,
+        &PipelineConfig::small(),
+        &grid,
+        Progress::NONE,
+    )
+    .unwrap();
+    assert_eq!(sel.candidates.len(), 4);
+    let model = train(&f.train_dir, &sel.config, Progress::NONE).unwrap();
+    let ev = evaluate_model(&model, &external_features(&dir, &model).unwrap()).unwrap();
+    let trials = &ev.test[0].trials;
+    assert_eq!(
+        trials.len(),
+        drape::dataset::Dataset::open(&f.test_dir)
+            .unwrap()
+            .manifest
+            .shards
+            .len()
+    );
+    let best = &sel.candidates[sel.best];
+    for e in [Estimate::Label, Estimate::Continuous] {
+        let per: Vec<f64> = (0..model.garments.len() as u32)
+            .map(|c| {
+                let d: Vec<Option<f64>> = trials
+                    .iter()
+                    .filter(|t| t.true_category == c)
+                    .map(|t| t.score_of(e))
+                    .collect();
+                cumulative_within(&d, &[15.0])[0]
+            })
+            .collect();
+        let s = per.iter().sum::<f64>() / per.len() as f64;
+        let c = sel
+            .candidates
+            .iter()
+            .find(|c| c.estimate == e && c.vote_threshold == best.vote_threshold)
+            .unwrap();
+        assert!((s - c.score).abs() < 1e-12, "{e:?}: {s} vs {}", c.score);
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -11,7 +11,9 @@ pub struct Args {
     /// Training dataset.
     #[arg(long)]
     data: PathBuf,
-    /// Validation set(s), disjoint from the training and test sets (repeatable).
+    /// Validation set(s), disjoint from the training and test sets (repeatable): a drape
+    /// dataset, or an external set — a directory with a `truth.json` and depth frames, as
+    /// `drape eval --test` takes (another simulator's renders, a robot's recordings).
     #[arg(long, required = true)]
     validation: Vec<PathBuf>,
     /// Configuration file to write (the Markdown table goes beside it, `.md`).

@@ -1,5 +1,10 @@
 //! `drape select`: hyperparameters chosen on a validation set, never on the test set.
 //!
+//! A validation set is a drape dataset or an external set (a directory with a `truth.json`,
+//! [`super::external`]: another simulator's drapes and renders, a robot's recordings), whose
+//! frames take recognition's path — segmentation included — with each λ's codebook: a choice
+//! can be made on data drape did not make.
+//!
 //! For each Lasso λ of the grid the codebook is learned and every training and validation view
 //! is coded and pooled once (as [`train`](super::train::train) does); for each metric-extent
 //! weight the two layers are fitted on the training features, and each vote threshold is
@@ -360,6 +365,13 @@ fn lambda_features(
     drop(views);
     let mut vals = Vec::new();
     for v in validation {
+        if super::external::is_external(v) {
+            vals.push(super::external::external_features(
+                v,
+                &provisional(cfg, &codebook, garments),
+            )?);
+            continue;
+        }
         let vds = Dataset::open(v)?;
         let vv = load_views(&vds, garments, &cfg.every_group(), progress)?;
         vals.push(pooled_features(
@@ -367,6 +379,28 @@ fn lambda_features(
         )?);
     }
     Ok((train, concat(vals)))
+}
+
+/// A model of one λ's codebook and configuration before its classifiers are fitted: what
+/// recognition's path needs to code and pool an external set's frames exactly as the trained
+/// model will.
+fn provisional(
+    cfg: &PipelineConfig,
+    codebook: &sparse_code::Codebook,
+    garments: &[super::GarmentInfo],
+) -> super::Model {
+    super::Model {
+        format: super::model::MODEL_FORMAT,
+        code_version: super::model::CODE_VERSION.into(),
+        config: cfg.clone(),
+        codebook: codebook.clone(),
+        classifier: classifier::TwoLayerClassifier::new(cfg.classifier.clone()),
+        garments: garments.to_vec(),
+        training: Default::default(),
+        range: Default::default(),
+        point: None,
+        shapes: Default::default(),
+    }
 }
 
 /// The best candidate: the highest score, then the higher accuracy, then the fewer discarded;
