@@ -694,7 +694,7 @@ fn external_test_sets_score_like_drape_test_sets() {
 #[test]
 fn selection_scores_both_estimates_and_its_choice_reproduces() {
     use drape::pipeline::Estimate;
-    use drape::pipeline::eval::{cumulative_within, evaluate_model};
+    use drape::pipeline::eval::evaluate_model;
     use drape::pipeline::select::{Grid, markdown, select};
     let f = fixture();
     let grid = Grid {
@@ -731,25 +731,7 @@ fn selection_scores_both_estimates_and_its_choice_reproduces() {
     let (_, vf) = dataset_features(&f.test_dir, &model, Progress::NONE).unwrap();
     let ev = evaluate_model(&model, &vf).unwrap();
     let trials = &ev.test[0].trials;
-    for e in [Estimate::Label, Estimate::Continuous] {
-        let per: Vec<f64> = (0..model.garments.len() as u32)
-            .map(|c| {
-                let d: Vec<Option<f64>> = trials
-                    .iter()
-                    .filter(|t| t.true_category == c)
-                    .map(|t| t.score_of(e))
-                    .collect();
-                cumulative_within(&d, &[15.0])[0]
-            })
-            .collect();
-        let s = per.iter().sum::<f64>() / per.len() as f64;
-        let c = sel
-            .candidates
-            .iter()
-            .find(|c| c.estimate == e && c.vote_threshold == best.vote_threshold)
-            .unwrap();
-        assert!((s - c.score).abs() < 1e-12, "{e:?}: {s} vs {}", c.score);
-    }
+    scores_match_the_candidates(&sel, trials, model.garments.len() as u32);
     let md = markdown(&sel, &f.train_dir, &val);
     assert!(
         md.contains("| continuous |") && md.contains("| label |"),
@@ -763,7 +745,7 @@ fn selection_scores_both_estimates_and_its_choice_reproduces() {
 #[test]
 fn selection_on_an_external_validation_set_scores_what_its_model_scores() {
     use drape::pipeline::Estimate;
-    use drape::pipeline::eval::{cumulative_within, evaluate_model};
+    use drape::pipeline::eval::evaluate_model;
     use drape::pipeline::external::external_features;
     use drape::pipeline::select::{Grid, select};
     let f = fixture();
@@ -798,9 +780,22 @@ fn selection_on_an_external_validation_set_scores_what_its_model_scores() {
             .shards
             .len()
     );
+    scores_match_the_candidates(&sel, trials, model.garments.len() as u32);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Each estimate's candidate at the chosen vote threshold scored what the trials say: the mean
+/// over garments of the share within 15 cm.
+fn scores_match_the_candidates(
+    sel: &drape::pipeline::select::Selection,
+    trials: &[drape::pipeline::eval::Trial],
+    garments: u32,
+) {
+    use drape::pipeline::Estimate;
+    use drape::pipeline::eval::cumulative_within;
     let best = &sel.candidates[sel.best];
     for e in [Estimate::Label, Estimate::Continuous] {
-        let per: Vec<f64> = (0..model.garments.len() as u32)
+        let per: Vec<f64> = (0..garments)
             .map(|c| {
                 let d: Vec<Option<f64>> = trials
                     .iter()
@@ -818,5 +813,4 @@ fn selection_on_an_external_validation_set_scores_what_its_model_scores() {
             .unwrap();
         assert!((s - c.score).abs() < 1e-12, "{e:?}: {s} vs {}", c.score);
     }
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -486,9 +486,10 @@ mod accuracy {
         m
     }
 
-    /// Each held-out grasp's frames (with the camera's intrinsics when `given`) and category.
-    fn grasps(intr: Intrinsics, given: bool) -> Vec<(Vec<DepthImage>, String)> {
-        let dir = scratch(&format!("test-{}", intr.width));
+    /// The held-out grasps (seed 22: other cuts and cloths, 8 rotating views) rendered
+    /// through `intr`, in scratch directory `name`.
+    fn held_out(name: &str, intr: Intrinsics) -> (PathBuf, Dataset) {
+        let dir = scratch(name);
         generate(
             &dir,
             &config(22, ViewSpec::Rotate(8), Variation::test(), intr),
@@ -499,6 +500,29 @@ mod accuracy {
         )
         .unwrap();
         let ds = Dataset::open(&dir).unwrap();
+        (dir, ds)
+    }
+
+    /// A shard's view as a frame (with the camera's intrinsics when `given`).
+    fn shard_frame(v: &drape::dataset::ViewRecord, source: &str, given: bool) -> DepthImage {
+        let mut d = DepthImage::new(
+            v.intrinsics.width as usize,
+            v.intrinsics.height as usize,
+            v.depth.clone(),
+            source,
+        );
+        if given {
+            d.camera = Some(FrameCamera {
+                pinhole: Pinhole::from(&v.intrinsics),
+                source: "shard".into(),
+            });
+        }
+        d
+    }
+
+    /// Each held-out grasp's frames (with the camera's intrinsics when `given`) and category.
+    fn grasps(intr: Intrinsics, given: bool) -> Vec<(Vec<DepthImage>, String)> {
+        let (dir, ds) = held_out(&format!("test-{}", intr.width), intr);
         let out = ds
             .shards()
             .map(|s| {
@@ -507,21 +531,7 @@ mod accuracy {
                     .views
                     .iter()
                     .enumerate()
-                    .map(|(i, v)| {
-                        let mut d = DepthImage::new(
-                            v.intrinsics.width as usize,
-                            v.intrinsics.height as usize,
-                            v.depth.clone(),
-                            format!("{}[{i}]", s.meta.garment),
-                        );
-                        if given {
-                            d.camera = Some(FrameCamera {
-                                pinhole: Pinhole::from(&v.intrinsics),
-                                source: "shard".into(),
-                            });
-                        }
-                        d
-                    })
+                    .map(|(i, v)| shard_frame(v, &format!("{}[{i}]", s.meta.garment), given))
                     .collect();
                 (frames, s.meta.category.clone())
             })
@@ -589,17 +599,7 @@ mod accuracy {
         use drape::surface::{Instance, Surface};
         use drape::variation::GraspTruth;
         let intr = small_kinect();
-        let dir = scratch("held");
-        generate(
-            &dir,
-            &config(22, ViewSpec::Rotate(8), Variation::test(), intr),
-            false,
-            2,
-            &render_cfg(),
-            Progress::NONE,
-        )
-        .unwrap();
-        let ds = Dataset::open(&dir).unwrap();
+        let (dir, ds) = held_out("held", intr);
         let out = ds
             .shards()
             .map(|s| {
@@ -627,16 +627,7 @@ mod accuracy {
                     let to_cam = Rigid::from_quaternion(v.position, v.orientation)
                         .unwrap()
                         .inverse();
-                    let mut d = DepthImage::new(
-                        v.intrinsics.width as usize,
-                        v.intrinsics.height as usize,
-                        v.depth.clone(),
-                        format!("{}[{i}]", s.meta.garment),
-                    );
-                    d.camera = Some(FrameCamera {
-                        pinhole: Pinhole::from(&v.intrinsics),
-                        source: "shard".into(),
-                    });
+                    let mut d = shard_frame(v, &format!("{}[{i}]", s.meta.garment), true);
                     d.gripper = Some(to_cam.apply([0.0; 3]));
                     d.tf = Some(FrameTf {
                         down: to_cam.rotate([0.0, 0.0, -1.0]),

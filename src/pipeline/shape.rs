@@ -53,6 +53,7 @@ use super::input::DepthImage;
 use super::locate::{Located, mask_points};
 use crate::dataset::surface::{Extent, Layer};
 use crate::error::Error;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Most points a hanging shape keeps: enough that neighbouring points of a garment lie a few
@@ -241,25 +242,15 @@ impl Shapes {
     }
 }
 
+/// A camera-frame or world point.
+type V3 = Vector3<f64>;
+
+fn v3(a: [f64; 3]) -> V3 {
+    V3::from(a)
+}
+
 fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum()
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
-    let n = dot(a, a).sqrt();
-    (n > 1e-9).then(|| a.map(|c| c / n))
+    (v3(a) - v3(b)).norm_squared()
 }
 
 /// A registration of a hanging shape against a frame (module docs).
@@ -269,8 +260,8 @@ pub struct Registration {
     pub mirrored: bool,
     pub scale: f64,
     /// Camera-frame rotation times scale: `c(p) = translation + linear · p`.
-    pub linear: [[f64; 3]; 3],
-    pub translation: [f64; 3],
+    pub linear: Matrix3<f64>,
+    pub translation: V3,
     /// The cost `E` at the answer, metres.
     pub cost: f64,
     /// Mean truncated distance of the observed points to the registered shape, metres.
@@ -278,9 +269,9 @@ pub struct Registration {
 }
 
 impl Registration {
+    /// Where the registration puts shape point `p` (world frame), camera frame.
     pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
-        let l = &self.linear;
-        [0, 1, 2].map(|r| self.translation[r] + l[r][0] * p[0] + l[r][1] * p[1] + l[r][2] * p[2])
+        (self.translation + self.linear * v3(p)).into()
     }
 }
 
@@ -292,11 +283,11 @@ pub struct Observed<'a> {
     pub depth: &'a [f32],
     pub mask: &'a [u8],
     /// Camera-frame points of the mask (at most [`OBSERVED_POINTS`]).
-    pub points: Vec<[f64; 3]>,
+    pub points: Vec<V3>,
     /// Gravity in the camera frame, unit.
-    pub down: [f64; 3],
+    pub down: V3,
     /// Where the gripper holds the garment (camera frame), when the frame says.
-    pub hold: Option<[f64; 3]>,
+    pub hold: Option<V3>,
 }
 
 impl<'a> Observed<'a> {
@@ -309,31 +300,31 @@ impl<'a> Observed<'a> {
         let stride = all.len().div_ceil(OBSERVED_POINTS).max(1);
         let down =
             f.tf.as_ref()
-                .and_then(|t| unit(t.down))
-                .unwrap_or([0.0, 1.0, 0.0]);
+                .and_then(|t| v3(t.down).try_normalize(1e-9))
+                .unwrap_or(V3::y());
         Some(Observed {
             camera: f.pinhole().0,
             width: f.width,
             height: f.height,
             depth: &f.depth,
             mask,
-            points: all.into_iter().step_by(stride).collect(),
+            points: all.into_iter().step_by(stride).map(v3).collect(),
             down,
-            hold: f.gripper,
+            hold: f.gripper.map(v3),
         })
     }
 
     /// The observed surface point at the pixel `c` projects to, when that pixel is on the
     /// mask.
-    fn surface_point(&self, c: [f64; 3]) -> Option<[f64; 3]> {
-        let [u, v] = self.camera.project(c)?;
+    fn surface_point(&self, c: &V3) -> Option<V3> {
+        let [u, v] = self.camera.project((*c).into())?;
         let z = self.surface_depth(c)?;
-        Some(self.camera.back_project(u.round(), v.round(), z))
+        Some(v3(self.camera.back_project(u.round(), v.round(), z)))
     }
 
     /// The observed depth at the pixel `c` projects to, when that pixel is on the mask.
-    fn surface_depth(&self, c: [f64; 3]) -> Option<f64> {
-        let [u, v] = self.camera.project(c)?;
+    fn surface_depth(&self, c: &V3) -> Option<f64> {
+        let [u, v] = self.camera.project((*c).into())?;
         let (u, v) = (u.round(), v.round());
         if u < 0.0 || v < 0.0 || u >= self.width as f64 || v >= self.height as f64 {
             return None;
@@ -343,61 +334,55 @@ impl<'a> Observed<'a> {
         (self.mask[i] != 0 && z.is_finite() && z > 0.0).then_some(z as f64)
     }
 
-    /// The horizontal basis `(e₁, e₂, u)` of the module docs.
-    fn basis(&self) -> [[f64; 3]; 3] {
-        let u = self.down.map(|c| -c);
-        let horizontal = |a: [f64; 3]| unit([0, 1, 2].map(|k| a[k] - dot(a, u) * u[k]));
-        let e1 = horizontal([1.0, 0.0, 0.0])
-            .or_else(|| horizontal([0.0, 0.0, 1.0]))
-            .unwrap_or([1.0, 0.0, 0.0]);
-        [e1, cross(u, e1), u]
+    /// The horizontal basis `[e₁ e₂ u]` of the module docs, as columns.
+    fn basis(&self) -> Matrix3<f64> {
+        let u = -self.down;
+        let horizontal = |a: V3| (a - a.dot(&u) * u).try_normalize(1e-9);
+        let e1 = horizontal(V3::x())
+            .or_else(|| horizontal(V3::z()))
+            .unwrap_or(V3::x());
+        Matrix3::from_columns(&[e1, u.cross(&e1), u])
     }
 }
 
 /// The points of `c` (camera frame) a camera would see: per cell of [`VISIBILITY_CELL_PX`]
 /// pixels, those within [`SLACK_M`] of the cell's nearest.
-fn visible(obs: &Observed<'_>, c: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    let cell = |p: [f64; 3]| {
-        let [u, v] = obs.camera.project(p)?;
+fn visible(obs: &Observed<'_>, c: &[V3]) -> Vec<V3> {
+    let cell = |p: &V3| {
+        let [u, v] = obs.camera.project((*p).into())?;
         let (cu, cv) = (u / VISIBILITY_CELL_PX, v / VISIBILITY_CELL_PX);
         (cu.abs() < 1e6 && cv.abs() < 1e6).then(|| (cu.floor() as i64, cv.floor() as i64))
     };
     let mut nearest = std::collections::HashMap::new();
     for p in c {
-        if let Some(k) = cell(*p) {
+        if let Some(k) = cell(p) {
             let z = nearest.entry(k).or_insert(f64::INFINITY);
-            *z = p[2].min(*z);
+            *z = p.z.min(*z);
         }
     }
-    let out: Vec<[f64; 3]> = c
+    let out: Vec<V3> = c
         .iter()
         .filter(|p| {
-            cell(**p)
+            cell(p)
                 .and_then(|k| nearest.get(&k))
-                .is_some_and(|z| p[2] <= z + SLACK_M)
+                .is_some_and(|z| p.z <= z + SLACK_M)
         })
         .copied()
         .collect();
     if out.is_empty() { c.to_vec() } else { out }
 }
 
-/// The camera-frame linear map of yaw `theta`, mirror `m` and scale `s` in basis `b`.
-fn linear(b: &[[f64; 3]; 3], theta: f64, mirrored: bool, s: f64) -> [[f64; 3]; 3] {
-    let (sn, cs) = theta.sin_cos();
+/// The camera-frame linear map `σ · [e₁ e₂ u] · Rz(θ) · diag(m, 1, 1)` (module docs).
+fn linear(basis: &Matrix3<f64>, theta: f64, mirrored: bool, s: f64) -> Matrix3<f64> {
     let m = if mirrored { -1.0 } else { 1.0 };
-    // Columns: where world x, y, z go.
-    let cols = [
-        [0, 1, 2].map(|k| s * m * (cs * b[0][k] + sn * b[1][k])),
-        [0, 1, 2].map(|k| s * (-sn * b[0][k] + cs * b[1][k])),
-        [0, 1, 2].map(|k| s * b[2][k]),
-    ];
-    [0, 1, 2].map(|r| [cols[0][r], cols[1][r], cols[2][r]])
+    let rz = nalgebra::Rotation3::from_axis_angle(&V3::z_axis(), theta);
+    basis * rz.matrix() * Matrix3::from_diagonal(&V3::new(m, 1.0, 1.0)) * s
 }
 
-fn nearest_dist2(o: [f64; 3], c: &[[f64; 3]]) -> (f64, usize) {
+fn nearest_dist2(o: &V3, c: &[V3]) -> (f64, usize) {
     let mut best = (f64::INFINITY, 0);
     for (j, p) in c.iter().enumerate() {
-        let d = dist2(o, *p);
+        let d = (o - p).norm_squared();
         if d < best.0 {
             best = (d, j);
         }
@@ -405,17 +390,21 @@ fn nearest_dist2(o: [f64; 3], c: &[[f64; 3]]) -> (f64, usize) {
     best
 }
 
+fn mean(v: &[V3]) -> V3 {
+    v.iter().sum::<V3>() / v.len().max(1) as f64
+}
+
 /// The scale σ: the observed garment's vertical extent over the shape's, clamped.
 fn scale_of(obs: &Observed<'_>, shape: &HangingShape) -> f64 {
-    let u = obs.down.map(|c| -c);
-    let span = |v: &mut dyn Iterator<Item = f64>| {
-        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+    let up = -obs.down;
+    let (lo, hi) = obs
+        .points
+        .iter()
+        .map(|p| p.dot(&up))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
             (l.min(x), h.max(x))
         });
-        hi - lo
-    };
-    let seen = span(&mut obs.points.iter().map(|p| dot(*p, u)));
-    let held = shape.height_m as f64;
+    let (seen, held) = (hi - lo, shape.height_m as f64);
     if held > 1e-6 && seen.is_finite() {
         (seen / held).clamp(SCALE_RANGE.0, SCALE_RANGE.1)
     } else {
@@ -424,72 +413,62 @@ fn scale_of(obs: &Observed<'_>, shape: &HangingShape) -> f64 {
 }
 
 /// Mean of `to[nearest] − from` over the pairs nearer than `tau` (`None`: no pair).
-fn mean_shift(from: &[[f64; 3]], to: &[[f64; 3]], tau: f64) -> Option<[f64; 3]> {
-    let (mut shift, mut n) = ([0.0; 3], 0usize);
-    for o in from {
-        let (d2, j) = nearest_dist2(*o, to);
-        if d2 < tau * tau {
-            for k in 0..3 {
-                shift[k] += to[j][k] - o[k];
-            }
-            n += 1;
-        }
-    }
-    (n > 0).then(|| shift.map(|s| s / n as f64))
+fn mean_shift(from: &[V3], to: &[V3], tau: f64) -> Option<V3> {
+    let pulls: Vec<V3> = from
+        .iter()
+        .filter_map(|o| {
+            let (d2, j) = nearest_dist2(o, to);
+            (d2 < tau * tau).then(|| to[j] - o)
+        })
+        .collect();
+    (!pulls.is_empty()).then(|| mean(&pulls))
 }
 
 /// Mean of `o − c` over the points `c` whose pixel shows the garment at `o`, nearer than
 /// `tau`: the depth image's own correspondence (`None`: no pair).
-fn projective_shift(obs: &Observed<'_>, c: &[[f64; 3]], tau: f64) -> Option<[f64; 3]> {
-    let (mut shift, mut n) = ([0.0; 3], 0usize);
-    for p in c {
-        if let Some(o) = obs.surface_point(*p)
-            && dist2(o, *p) < tau * tau
-        {
-            for k in 0..3 {
-                shift[k] += o[k] - p[k];
-            }
-            n += 1;
-        }
-    }
-    (n > 0).then(|| shift.map(|s| s / n as f64))
+fn projective_shift(obs: &Observed<'_>, c: &[V3], tau: f64) -> Option<V3> {
+    let pulls: Vec<V3> = c
+        .iter()
+        .filter_map(|p| {
+            let o = obs.surface_point(p)?;
+            ((o - p).norm_squared() < tau * tau).then(|| o - p)
+        })
+        .collect();
+    (!pulls.is_empty()).then(|| mean(&pulls))
 }
 
 /// Translation-only ICP of the rotated shape `moved` from `t` ([`ICP_TRUNCATION_M`]): each
 /// step averages the pull of the observed points on their nearest shape points and that of
 /// the observed surface on the shape's visible points at their pixels (the nearest-point pull
 /// alone lets a shape seen edge-on slide in depth).
-fn icp(obs: &Observed<'_>, moved: &[[f64; 3]], mut t: [f64; 3]) -> [f64; 3] {
+fn icp(obs: &Observed<'_>, moved: &[V3], mut t: V3) -> V3 {
     for tau in ICP_TRUNCATION_M {
-        let c: Vec<[f64; 3]> = moved
-            .iter()
-            .map(|p| [0, 1, 2].map(|k| p[k] + t[k]))
-            .collect();
-        let fwd = mean_shift(&obs.points, &c, tau).map(|s| s.map(|v| -v));
+        let c: Vec<V3> = moved.iter().map(|p| p + t).collect();
+        let fwd = mean_shift(&obs.points, &c, tau).map(|s| -s);
         let rev = projective_shift(obs, &visible(obs, &c), tau);
         let step = match (fwd, rev) {
-            (Some(a), Some(b)) => [0, 1, 2].map(|k| (a[k] + b[k]) / 2.0),
+            (Some(a), Some(b)) => (a + b) / 2.0,
             (Some(a), None) | (None, Some(a)) => a,
             (None, None) => break,
         };
-        t = [0, 1, 2].map(|k| t[k] + step[k]);
+        t += step;
     }
     t
 }
 
 /// The cost `E` and the fit term of the shape placed at `c` (module docs).
-fn cost_of(obs: &Observed<'_>, c: &[[f64; 3]]) -> (f64, f64) {
+fn cost_of(obs: &Observed<'_>, c: &[V3]) -> (f64, f64) {
     let fit = obs
         .points
         .iter()
-        .map(|o| nearest_dist2(*o, c).0.sqrt().min(TRUNCATE_M))
+        .map(|o| nearest_dist2(o, c).0.sqrt().min(TRUNCATE_M))
         .sum::<f64>()
         / obs.points.len().max(1) as f64;
     let contradicted = c
         .iter()
-        .filter(|p| match obs.surface_depth(**p) {
+        .filter(|p| match obs.surface_depth(p) {
             None => true,
-            Some(z) => p[2] < z - SLACK_M,
+            Some(z) => p.z < z - SLACK_M,
         })
         .count();
     (
@@ -500,41 +479,21 @@ fn cost_of(obs: &Observed<'_>, c: &[[f64; 3]]) -> (f64, f64) {
 
 /// The registration at one rotation: the translation by ICP from each start (module docs),
 /// the best one's cost.
-fn fit_at(obs: &Observed<'_>, shape: &HangingShape, lin: [[f64; 3]; 3]) -> (f64, f64, [f64; 3]) {
-    let moved: Vec<[f64; 3]> = (0..shape.points.len())
-        .map(|i| {
-            let p = shape.point(i);
-            [0, 1, 2].map(|r| lin[r][0] * p[0] + lin[r][1] * p[1] + lin[r][2] * p[2])
-        })
+fn fit_at(obs: &Observed<'_>, shape: &HangingShape, lin: &Matrix3<f64>) -> (f64, f64, V3) {
+    let moved: Vec<V3> = (0..shape.points.len())
+        .map(|i| lin * v3(shape.point(i)))
         .collect();
-    let mean = |v: &[[f64; 3]]| {
-        let n = v.len().max(1) as f64;
-        [0, 1, 2].map(|k| v.iter().map(|p| p[k]).sum::<f64>() / n)
-    };
-    let (mo, mc) = (mean(&obs.points), mean(&moved));
-    let centroids = [0, 1, 2].map(|k| mo[k] - mc[k]);
-    let placed: Vec<[f64; 3]> = moved
-        .iter()
-        .map(|p| [0, 1, 2].map(|k| p[k] + centroids[k]))
-        .collect();
-    let mv = mean(&visible(obs, &placed));
-    let seen = [0, 1, 2].map(|k| centroids[k] + mo[k] - mv[k]);
-    let mut best = (f64::INFINITY, f64::INFINITY, centroids);
+    let centroids = mean(&obs.points) - mean(&moved);
+    let placed: Vec<V3> = moved.iter().map(|p| p + centroids).collect();
+    let seen = centroids + mean(&obs.points) - mean(&visible(obs, &placed));
     // The given hold is the shape's origin: the translation, not a start.
-    let starts: Vec<[f64; 3]> = match obs.hold {
+    let translations: Vec<V3> = match obs.hold {
         Some(h) => vec![h],
-        None => vec![seen, centroids],
+        None => vec![icp(obs, &moved, seen), icp(obs, &moved, centroids)],
     };
-    for start in starts {
-        let t = if obs.hold.is_some() {
-            start
-        } else {
-            icp(obs, &moved, start)
-        };
-        let c: Vec<[f64; 3]> = moved
-            .iter()
-            .map(|p| [0, 1, 2].map(|k| p[k] + t[k]))
-            .collect();
+    let mut best = (f64::INFINITY, f64::INFINITY, centroids);
+    for t in translations {
+        let c: Vec<V3> = moved.iter().map(|p| p + t).collect();
         let (cost, fit) = cost_of(obs, &c);
         if cost < best.0 {
             best = (cost, fit, t);
@@ -549,7 +508,7 @@ pub fn register(obs: &Observed<'_>, shape: &HangingShape) -> Registration {
     let s = scale_of(obs, shape);
     let at = |deg: f64, mirrored: bool| {
         let lin = linear(&b, deg.to_radians(), mirrored, s);
-        let (cost, fit, t) = fit_at(obs, shape, lin);
+        let (cost, fit, t) = fit_at(obs, shape, &lin);
         Registration {
             yaw_deg: deg.rem_euclid(360.0),
             mirrored,
@@ -685,7 +644,7 @@ pub fn locate_images(
             let c = reg.apply(shape.hanging_at(q, extent)?);
             let pixel = obs.camera.project(c);
             let visible = obs
-                .surface_depth(c)
+                .surface_depth(&v3(c))
                 .is_some_and(|z| (c[2] - z).abs() <= SLACK_M);
             Some(TargetImage {
                 flat_xyz: q,
@@ -766,7 +725,15 @@ mod tests {
 
     /// Renders points (world) seen by a level camera 1.4 m away after `yaw` into a depth map
     /// (a point splat z-buffer) and its mask.
-    fn observe(rest: &[[f32; 3]], yaw: f64) -> (DepthImage, Vec<u8>, [[f64; 3]; 3], [f64; 3]) {
+    /// World point `p` turned by `yaw` about the vertical and seen by a level camera at
+    /// `t`: the camera's x is the world's x, its y the world's −z (down), its z the world's y.
+    fn seen(p: [f64; 3], yaw: f64, t: [f64; 3]) -> [f64; 3] {
+        let (sn, cs) = yaw.sin_cos();
+        let (x, y) = (cs * p[0] - sn * p[1], sn * p[0] + cs * p[1]);
+        [t[0] + x, t[1] - p[2], t[2] + y]
+    }
+
+    fn observe(rest: &[[f32; 3]], yaw: f64) -> (DepthImage, Vec<u8>, [f64; 3]) {
         let (w, h) = (320usize, 240usize);
         let cam = Pinhole {
             fx: 260.0,
@@ -774,14 +741,10 @@ mod tests {
             cx: 159.5,
             cy: 119.5,
         };
-        let obs_basis = [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]];
-        let lin = linear(&obs_basis, yaw, false, 1.0);
         let t = [0.0, -0.4, 1.4];
         let mut depth = vec![f32::NAN; w * h];
         for p in rest {
-            let p = p.map(|c| c as f64);
-            let c =
-                [0, 1, 2].map(|r| t[r] + lin[r][0] * p[0] + lin[r][1] * p[1] + lin[r][2] * p[2]);
+            let c = seen(p.map(|c| c as f64), yaw, t);
             let Some([u, v]) = cam.project(c) else {
                 continue;
             };
@@ -806,7 +769,7 @@ mod tests {
             pinhole: cam,
             source: "test".into(),
         });
-        (f, mask, lin, t)
+        (f, mask, t)
     }
 
     #[test]
@@ -827,7 +790,7 @@ mod tests {
             (200.0, false),
         ];
         for (yaw_deg, held) in cases {
-            let (mut f, mask, lin, t) = observe(&rest, yaw_deg.to_radians());
+            let (mut f, mask, t) = observe(&rest, yaw_deg.to_radians());
             if held {
                 f.gripper = Some(t);
             }
@@ -847,9 +810,7 @@ mod tests {
             // the shape put them.
             for q in [[0.45, 0.8, 0.005], [-0.2, 0.1, 0.005], [0.0, 0.4, -0.005]] {
                 let i = flat.iter().position(|p| dist2(*p, q) < 1e-12).unwrap();
-                let p = rest[i].map(|c| c as f64);
-                let truth = [0, 1, 2]
-                    .map(|r| t[r] + lin[r][0] * p[0] + lin[r][1] * p[1] + lin[r][2] * p[2]);
+                let truth = seen(rest[i].map(|c| c as f64), yaw_deg.to_radians(), t);
                 let got = &locate_images(&obs, &shape, &reg, &ext, &[q])[0];
                 let e = dist2(got.predicted_xyz, truth).sqrt();
                 assert!(
