@@ -21,6 +21,9 @@
 # EDGE (mesh edge length, default 0.02), DRAPES (drapes per label and site, default 2),
 # SPACING (grasp-site spacing, default 0.08), SEED (the sets' seeds are SEED+1 … SEED+7,
 # default 100), NO_COPY=1 (leave docs/paper-scale/ alone).
+# EXT_VAL: external validation sets (directories with a truth.json, space-separated; e.g. the
+# fresh-drape grasps of scripts/external/fresh_subset.py) that `drape select` scores beside
+# drape's own, so that the choice also reads other software's cloth.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/drape/target}
@@ -41,8 +44,10 @@ gen=("$bin" generate --garments sweater,jeans,shorts --edge-length "$edge" --sen
 "${gen[@]}" --vary test --views random:30 --grasps random:8 --seed $((seed + 3)) --out "$out/val-random"
 "${gen[@]}" --vary test --views random:30 --seed $((seed + 6)) --out "$out/test"
 "${gen[@]}" --vary test --views random:30 --grasps random:16 --seed $((seed + 7)) --out "$out/test-random"
+ext=()
+for v in ${EXT_VAL:-}; do ext+=(--validation "$v"); done
 "$bin" select --data "$out/train" --validation "$out/val" --validation "$out/val-random" \
-  --out "$out/chosen.json"
+  "${ext[@]}" --out "$out/chosen.json"
 "$bin" train --data "$out/train" --config "$out/chosen.json" --out "$out/model.drape"
 "$bin" eval --model "$out/model.drape" --data "$out/train" --test "$out/test" \
   --test "$out/test-random" --out "$out/report"
@@ -53,7 +58,7 @@ gen=("$bin" generate --garments sweater,jeans,shorts --edge-length "$edge" --sen
   echo "- commit: $commit (where the run started)"
   echo "- $("$bin" --version); datasets: $(grep -m1 '"code_version"' "$out/train/manifest.json" | sed 's/^ *//')"
   echo "- Table I: training set \`train\`; Tables II, III, Fig. 7: test sets \`test\`, \`test-random\` (used for no choice)"
-  echo "- hyperparameters chosen on \`val\`, \`val-random\` (\`chosen.md\`)"
+  echo "- hyperparameters chosen on \`val\`, \`val-random\`${EXT_VAL:+ and the external ${EXT_VAL}} (\`chosen.md\`)"
 } >> "$out/report/report.md"
 [[ -n "${NO_COPY:-}" ]] && { echo "paper-scale: report in $out/report/report.md"; exit 0; }
 mkdir -p docs/paper-scale
