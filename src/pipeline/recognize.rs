@@ -275,8 +275,25 @@ impl Recognizer {
     }
 
     /// [`Self::recognize`], with the regrasp target `regrasp` located in the answer
-    /// ([`super::regrasp`]).
+    /// ([`super::regrasp`]); where it cannot be, `regrasp_unavailable` says why (an answer
+    /// without a garment: its reason).
     pub fn recognize_with(
+        &self,
+        frames: &[DepthImage],
+        regrasp: Option<&super::shape::TargetSpec>,
+    ) -> Result<(Recognition, StageTimes)> {
+        let (mut r, t) = self.answer_with(frames, regrasp)?;
+        if regrasp.is_some() && r.regrasp.is_none() && r.regrasp_unavailable.is_none() {
+            r.regrasp_unavailable = Some(
+                r.reason
+                    .clone()
+                    .unwrap_or_else(|| "no category was decided".into()),
+            );
+        }
+        Ok((r, t))
+    }
+
+    fn answer_with(
         &self,
         frames: &[DepthImage],
         regrasp: Option<&super::shape::TargetSpec>,

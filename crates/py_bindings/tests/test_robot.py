@@ -213,6 +213,9 @@ def test_a_regrasp_target_reaches_the_results_file(drapes, tmp_path):
     assert r.returncode != 0 and "label:N" in r.stderr
     with pytest.raises(ValueError, match="label:N"):
         drape.recognize(drapes["model"], s["depth"], regrasp="1,2,sideways")
+    # Without a garment in view there is no target, and the answer says why.
+    empty = drape.recognize(drapes["model"], np.full((120, 160), np.nan, np.float32), regrasp="label:1")
+    assert empty["regrasp"] is None and empty["regrasp_unavailable"].startswith("no garment")
     # A label the garment does not have is not located, and the answer says why.
     far = drape.recognize(drapes["model"], s["depth"], regrasp="label:99")
     assert far["regrasp"] is None and "has labels 1–" in far["regrasp_unavailable"]
