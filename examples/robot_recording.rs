@@ -15,7 +15,7 @@
 use cloth_sim::Gripper;
 use depth_render::{
     Backend, KinectConfig, Mesh, RenderConfig, Renderer, SensorModel, View, look_at,
-    synthetic::{cuboid, plane},
+    synthetic::cuboid,
 };
 use drape::pipeline::camera::parse_camera;
 use drape::ros2::{CameraInfo, Header, Image, TfMessage, TransformStamped, schema};
@@ -86,22 +86,10 @@ fn owned(o: depth_render::synthetic::OwnedMesh) -> Arrays {
 /// The lab around the garment: a table just below its hem, the floor, a wall behind it and a
 /// person-sized box beside it.
 fn room(lowest: f64) -> Vec<Arrays> {
-    vec![
-        owned(cuboid([0.0, -0.2, lowest - 0.14], [0.7, 0.6, 0.02])),
-        owned(plane(
-            [-3.0, -3.0, -1.6],
-            [6.0, 0.0, 0.0],
-            [0.0, 6.0, 0.0],
-            4,
-        )),
-        owned(plane(
-            [-3.0, 1.2, -2.0],
-            [6.0, 0.0, 0.0],
-            [0.0, 0.0, 4.0],
-            4,
-        )),
-        owned(cuboid([0.85, -0.35, -0.7], [0.2, 0.15, 0.9])),
-    ]
+    depth_render::synthetic::lab(lowest - 0.12)
+        .into_iter()
+        .map(owned)
+        .collect()
 }
 
 /// What the camera sees: the draped garment and the gripper (moved together), the arm above

@@ -10,7 +10,7 @@
 use cloth_sim::Gripper;
 use depth_render::{
     Backend, DepthFrame, Intrinsics, KinectConfig, Mesh, RenderConfig, Renderer, SensorModel, View,
-    look_at, synthetic::cuboid, synthetic::plane,
+    look_at, synthetic::cuboid,
 };
 use drape::pipeline::camera::Pinhole;
 use drape::pipeline::input::{DepthImage, FrameCamera};
@@ -116,25 +116,15 @@ fn to_camera(v: &View, p: [f64; 3]) -> [f64; 3] {
 /// The lab around the garment: an arm carrying the gripper from above, a table under the
 /// garment, the floor, a wall behind and a person-sized box beside it, nearer the camera.
 fn lab(lowest_z: f32) -> Vec<Arrays> {
-    let table_top = lowest_z as f64 - 0.12;
     let m = |o: depth_render::synthetic::OwnedMesh| (o.vertices, o.faces);
-    vec![
-        m(cuboid([0.0, 0.0, 0.36], [0.035, 0.035, 0.3])),
-        m(cuboid([0.0, -0.2, table_top - 0.02], [0.7, 0.6, 0.02])),
-        m(plane(
-            [-3.0, -3.0, -1.6],
-            [6.0, 0.0, 0.0],
-            [0.0, 6.0, 0.0],
-            4,
-        )),
-        m(plane(
-            [-3.0, 1.2, -2.0],
-            [6.0, 0.0, 0.0],
-            [0.0, 0.0, 4.0],
-            4,
-        )),
-        m(cuboid([0.85, -0.35, -0.7], [0.2, 0.15, 0.9])),
-    ]
+    // The arm above the gripper, then the room with the table 12 cm below the hem.
+    let mut scene = vec![m(cuboid([0.0, 0.0, 0.36], [0.035, 0.035, 0.3]))];
+    scene.extend(
+        depth_render::synthetic::lab(lowest_z as f64 - 0.12)
+            .into_iter()
+            .map(m),
+    );
+    scene
 }
 
 /// Renders the meshes (garment first, the only object when `garment` is set) through `intr`,

@@ -1,5 +1,6 @@
 //! Synthetic meshes with known geometry, for tests, benchmarks and examples: a folded hanging
-//! cloth (a stand-in for a draped garment), spheres, planes and boxes (a gripper stand-in).
+//! cloth (a stand-in for a draped garment), spheres, planes and boxes (a gripper stand-in), and
+//! a lab around a hanging garment.
 
 use std::f64::consts::PI;
 
@@ -155,4 +156,16 @@ pub fn cuboid(centre: [f64; 3], half: [f64; 3]) -> OwnedMesh {
         .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
         .collect();
     OwnedMesh { vertices, faces }
+}
+
+/// The lab around a garment held above the origin (world frame, z up): a table 1.4 × 1.2 m
+/// whose top is at height `table_top` (just below the hem), the floor at −1.6 m, a wall 1.2 m
+/// behind (+y) and a person-sized box 0.85 m beside it — the clutter a robot's camera sees.
+pub fn lab(table_top: f64) -> Vec<OwnedMesh> {
+    vec![
+        cuboid([0.0, -0.2, table_top - 0.02], [0.7, 0.6, 0.02]),
+        plane([-3.0, -3.0, -1.6], [6.0, 0.0, 0.0], [0.0, 6.0, 0.0], 4),
+        plane([-3.0, 1.2, -2.0], [6.0, 0.0, 0.0], [0.0, 0.0, 4.0], 4),
+        cuboid([0.85, -0.35, -0.7], [0.2, 0.15, 0.9]),
+    ]
 }
