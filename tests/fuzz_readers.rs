@@ -1,6 +1,7 @@
 //! A mutation fuzzer over every reader of outside data — `.npy`, PNG16, MCAP (recordings, robot
 //! recordings with CameraInfo and TF, and shards), model and classifier files, the manifest,
-//! `truth.json`, garment labels JSON and camera calibration files (YAML and JSON) —
+//! `truth.json`, garment labels JSON, camera calibration files (YAML and JSON) and a shard's
+//! draped mesh (its `drape.ply` attachment, which training reads for the hanging shapes) —
 //! that runs on stable Rust (cargo-fuzz needs a nightly compiler). Each case is a seed of the
 //! committed corpus (`tests/fuzz-corpus/READER/`) changed by one to four mutations: bit flips,
 //! interesting bytes, truncation, splices from other seeds, insertions, deletions, duplicated
@@ -42,7 +43,7 @@ use std::time::{Duration, Instant};
 const MEMORY_CAP: u64 = 4 << 30;
 /// The longest a single case may run before it counts as a hang (the machine is shared).
 const CASE_LIMIT: Duration = Duration::from_secs(60);
-/// CI's budget per reader, seconds (all eight readers: about a minute).
+/// CI's budget per reader, seconds (all ten readers: about a minute).
 const CI_SECONDS: u64 = 6;
 
 type Check = fn(&Path, &[u8]) -> Result<(), String>;
@@ -56,7 +57,7 @@ struct Reader {
     sealed: Option<&'static [u8; 8]>,
 }
 
-const READERS: [Reader; 9] = [
+const READERS: [Reader; 10] = [
     Reader {
         name: "npy",
         file: "case.npy",
@@ -111,7 +112,26 @@ const READERS: [Reader; 9] = [
         check: check_calibration,
         sealed: None,
     },
+    Reader {
+        name: "ply",
+        file: "drape.ply",
+        check: check_ply,
+        sealed: None,
+    },
 ];
+
+/// The vertex count of the corpus's drape PLY (the towel at the coarsest mesh): the garment
+/// instance a shard's mesh must match.
+const PLY_VERTICES: usize = 217;
+
+fn check_ply(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    if let Ok(v) = dataset::shard::drape_vertices(path, bytes, PLY_VERTICES) {
+        if v.len() != PLY_VERTICES || v.iter().flatten().any(|c| !c.is_finite()) {
+            return Err(format!("{} vertices read, or one not finite", v.len()));
+        }
+    }
+    Ok(())
+}
 
 fn coherent_image(img: &input::DepthImage) -> Result<(), String> {
     if img.depth.len() != img.width * img.height
@@ -910,7 +930,27 @@ mod corpus {
         std::fs::remove_dir_all(&out).unwrap();
     }
 
+    /// A real drape's PLY, as a shard's `drape.ply` attachment holds it.
+    fn meshes(dir: &Path) {
+        let g = cloth_sim::garment::template(
+            "towel",
+            cloth_sim::Size::M,
+            cloth_sim::garment::MAX_EDGE_LENGTH,
+        )
+        .unwrap();
+        let cfg = cloth_sim::DrapeConfig {
+            max_steps: 5,
+            ..Default::default()
+        };
+        let d = cloth_sim::drape(&g, 1, &cloth_sim::Gripper::default_two_finger(), &cfg).unwrap();
+        assert_eq!(d.vertices.len(), super::PLY_VERTICES);
+        let mut ply = Vec::new();
+        d.write_ply_to(&mut ply).unwrap();
+        put(dir, "ply", "towel.ply", &ply);
+    }
+
     pub fn write(dir: &Path) {
+        meshes(dir);
         images(dir);
         recordings(dir);
         texts(dir);
