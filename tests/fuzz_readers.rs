@@ -125,10 +125,10 @@ const READERS: [Reader; 10] = [
 const PLY_VERTICES: usize = 217;
 
 fn check_ply(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    if let Ok(v) = dataset::shard::drape_vertices(path, bytes, PLY_VERTICES) {
-        if v.len() != PLY_VERTICES || v.iter().flatten().any(|c| !c.is_finite()) {
-            return Err(format!("{} vertices read, or one not finite", v.len()));
-        }
+    if let Ok(v) = dataset::shard::drape_vertices(path, bytes, PLY_VERTICES)
+        && (v.len() != PLY_VERTICES || v.iter().flatten().any(|c| !c.is_finite()))
+    {
+        return Err(format!("{} vertices read, or one not finite", v.len()));
     }
     Ok(())
 }
