@@ -242,7 +242,9 @@ fn the_same_drape_through_two_cameras_has_the_same_metric_extent() {
 
 /// Segments every frame of a garment turned through a full circle in the lab; returns the IoU
 /// with the clean mask of each, with and without the gripper's position.
-fn lab_frames(h: &Hanging, frames: usize, seed: u64) -> Vec<(f64, f64)> {
+/// Per frame, the IoU with the clean mask: with the gripper's position, without it (the
+/// nearest object), and without it with the hold found in the frame.
+fn lab_frames(h: &Hanging, frames: usize, seed: u64) -> Vec<(f64, f64, f64)> {
     // A robot's head camera, looking down at the garment (about 10°).
     let v = camera_at(2.2, -0.2);
     let intr = realsense();
@@ -272,7 +274,13 @@ fn lab_frames(h: &Hanging, frames: usize, seed: u64) -> Vec<(f64, f64)> {
             };
             let q0 = segment_scene(f.width, f.height, &f.depth, &cam, &free, &cfg)
                 .map_or(0.0, |m| iou(&m, &clean));
-            (q, q0)
+            let found = SegmentConfig {
+                hold_from_frame: true,
+                ..cfg.clone()
+            };
+            let qf = segment_scene(f.width, f.height, &f.depth, &cam, &free, &found)
+                .map_or(0.0, |m| iou(&m, &clean));
+            (q, q0, qf)
         })
         .collect()
 }
@@ -282,27 +290,28 @@ fn a_cluttered_lab_is_segmented_like_the_clean_garment() {
     let mut all = Vec::new();
     for (name, h) in [("sweater", sweater()), ("jeans", jeans())] {
         let q = lab_frames(h, 24, 100);
-        let good = q.iter().filter(|(a, _)| *a >= 0.95).count();
-        let good0 = q.iter().filter(|(_, b)| *b >= 0.95).count();
+        let within = |k: fn(&(f64, f64, f64)) -> f64| q.iter().filter(|x| k(x) >= 0.95).count();
+        let (good, good0, goodf) = (within(|x| x.0), within(|x| x.1), within(|x| x.2));
         let worst = q.iter().map(|x| x.0).fold(1.0, f64::min);
         eprintln!(
-            "segmentation ({name}): {good} of {} cluttered frames within 5 % IoU of the clean mask with the gripper's position (worst {worst:.3}); {good0} without it",
+            "segmentation ({name}): {good} of {} cluttered frames within 5 % IoU of the clean mask with the gripper's position (worst {worst:.3}); without it {good0} (the nearest object), {goodf} (the hold found in the frame)",
             q.len()
         );
         all.extend(q);
     }
-    let good = all.iter().filter(|(a, _)| *a >= 0.95).count();
+    let within = |k: fn(&(f64, f64, f64)) -> f64| all.iter().filter(|x| k(x) >= 0.95).count();
+    let (good, good0, goodf) = (within(|x| x.0), within(|x| x.1), within(|x| x.2));
     assert!(
         good * 100 >= 95 * all.len(),
         "{good} of {} frames",
         all.len()
     );
     // Without the gripper's position the nearest object is often the box beside the garment:
-    // the scene tells the two rules apart.
-    let good0 = all.iter().filter(|(_, b)| *b >= 0.95).count();
+    // the scene tells the two rules apart. The hold found in the frame (the topmost object that
+    // hangs, below the arm) gets about half of them.
     assert!(
-        good0 < good,
-        "{good0} of {} frames without the gripper",
+        good0 < good && goodf > good0 && goodf * 3 >= all.len(),
+        "{good0} (nearest), {goodf} (hold found) of {} frames without the gripper",
         all.len()
     );
 

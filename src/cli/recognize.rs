@@ -43,6 +43,14 @@ pub struct Args {
     /// frame (a moving gripper). The TF tree's root also gives gravity (its −z).
     #[arg(long, value_name = "FRAME")]
     gripper_frame: Option<String>,
+    /// Without --gripper-xyz or --gripper-frame, look for where the garment is held in each
+    /// frame — the topmost object that hangs, below the narrow reach of an arm and gripper —
+    /// and segment it as if the gripper were there (else the nearest object is the garment,
+    /// which in a cluttered scene is often something else). Measured on a cluttered lab: 25 of
+    /// 48 frames within 5 % IoU of the clean mask, against 0 for the nearest object and 48
+    /// with the gripper's position.
+    #[arg(long)]
+    hold_from_frame: bool,
     /// A TF frame (the robot's base) in which the answer's grasp point is also given
     /// (`grasp_in_camera.target_xyz`).
     #[arg(long, value_name = "FRAME")]
@@ -214,7 +222,8 @@ pub fn run(a: Args) -> CliResult<()> {
         .as_deref()
         .map(|v| parse_xyz("--gripper-xyz", v))
         .transpose()?;
-    let r = pipeline::recognize::Recognizer::new(&m)?;
+    let mut r = pipeline::recognize::Recognizer::new(&m)?;
+    r.segment.hold_from_frame = a.hold_from_frame;
     let mut out = a.out.as_deref().map(ResultsWriter::create).transpose()?;
     if a.input.as_os_str() == "-" {
         if !a.each {

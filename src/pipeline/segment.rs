@@ -21,7 +21,10 @@
 //!    smaller than `min_fraction` of the image, nothing hangs there and the frame has no garment.
 //!    Without a gripper, the garment is the nearest component by median depth (the garment
 //!    hangs in front of the sensor), grown alike from its highest point. The gripper, which
-//!    touches the garment, is then part of it: give its position where it is in view.
+//!    touches the garment, is then part of it: give its position where it is in view. With
+//!    `hold_from_frame`, the hold is first looked for in the frame ([`hold_in_frame`]: the
+//!    topmost object that hangs, below the narrow reach of an arm and gripper) and the frame
+//!    segmented as if the gripper were there; where that finds nothing, the nearest component.
 
 use super::camera::Pinhole;
 use serde::{Deserialize, Serialize};
@@ -51,6 +54,10 @@ pub struct SegmentConfig {
     /// Farthest the garment's nearest point may be from the gripper, metres.
     #[serde(default = "d_reach")]
     pub gripper_reach_m: f64,
+    /// Without the gripper's position, find where the garment is held in the frame
+    /// ([`hold_in_frame`]) before falling back to the nearest object.
+    #[serde(default)]
+    pub hold_from_frame: bool,
 }
 
 fn d_plane_tol() -> f64 {
@@ -85,6 +92,7 @@ impl Default for SegmentConfig {
             ransac_iterations: d_ransac(),
             gripper_clearance_m: d_clearance(),
             gripper_reach_m: d_reach(),
+            hold_from_frame: false,
         }
     }
 }
@@ -190,6 +198,19 @@ pub fn segment_scene(
             m
         }
         None => {
+            // The hold found in the frame, then the frame segmented as if the gripper were there.
+            let found = cfg
+                .hold_from_frame
+                .then(|| hold_in_frame(&comps, &point, down));
+            if let Some(hold) = found.flatten() {
+                let held = SceneHint {
+                    gripper: Some(hold),
+                    down: Some(down),
+                };
+                if let Ok(m) = segment_scene(width, height, depth, camera, &held, cfg) {
+                    return Ok(m);
+                }
+            }
             let best = nearest_component(&comps, depth);
             // Grown like a held garment's, from its highest point: the parts the sensor cut
             // off it (a sleeve seen edge-on) join it again.
@@ -215,6 +236,74 @@ pub fn segment_scene(
         mask[i] = 255;
     }
     Ok(mask)
+}
+
+/// Widest a hanging garment is across, metres: a wider object is a wall, a shelf, a table.
+const MAX_HANGING_WIDTH_M: f64 = 1.0;
+/// Shortest a hanging garment is, metres.
+const MIN_HANGING_HEIGHT_M: f64 = 0.15;
+/// Height of the slabs a hanging object's width is measured in, metres.
+const SLAB_M: f64 = 0.02;
+/// Widest an arm and a gripper are across, metres: below them the garment is wider.
+const NECK_WIDTH_M: f64 = 0.12;
+
+/// Without the gripper's position, where the garment is held, from the frame alone (module
+/// docs, step 4): the topmost component that hangs — no wider than [`MAX_HANGING_WIDTH_M`]
+/// across and taller than [`MIN_HANGING_HEIGHT_M`] — and in it, from the top down, the first
+/// [`SLAB_M`] slab wider than [`NECK_WIDTH_M`]: the garment's top, under the arm and gripper
+/// that reach down to it (at its very top where none is in view). The hold is the point of the
+/// narrow slab above it nearest that slab's middle. `None` when nothing hangs.
+fn hold_in_frame(
+    comps: &[&Vec<usize>],
+    point: &impl Fn(usize) -> [f64; 3],
+    down: [f64; 3],
+) -> Option<[f64; 3]> {
+    let up = down.map(|c| -c);
+    let x = [1.0, 0.0, 0.0];
+    let across = unit(sub(x, down.map(|d| d * dot(x, down))))?;
+    let mut best: Option<(f64, Vec<[f64; 3]>)> = None;
+    for c in comps {
+        let pts: Vec<[f64; 3]> = c
+            .iter()
+            .step_by((c.len() / 4000).max(1))
+            .map(|&i| point(i))
+            .collect();
+        let (lo_h, hi_h) = span(pts.iter().map(|p| dot(*p, up)));
+        let (lo_a, hi_a) = span(pts.iter().map(|p| dot(*p, across)));
+        let hangs = hi_a - lo_a <= MAX_HANGING_WIDTH_M && hi_h - lo_h >= MIN_HANGING_HEIGHT_M;
+        if hangs && best.as_ref().is_none_or(|(top, _)| hi_h > *top) {
+            best = Some((hi_h, pts));
+        }
+    }
+    let (top, pts) = best?;
+    let slab = |k: usize| -> Vec<[f64; 3]> {
+        let hi = top - k as f64 * SLAB_M;
+        pts.iter()
+            .filter(|p| {
+                let h = dot(**p, up);
+                h <= hi && h > hi - SLAB_M
+            })
+            .copied()
+            .collect()
+    };
+    let width = |s: &[[f64; 3]]| {
+        let (lo, hi) = span(s.iter().map(|p| dot(*p, across)));
+        hi - lo
+    };
+    let slabs = (MIN_HANGING_HEIGHT_M / SLAB_M).ceil() as usize * 8;
+    let k = (0..slabs).find(|&k| width(&slab(k)) > NECK_WIDTH_M)?;
+    let neck = slab(k.saturating_sub(1));
+    let n = neck.len().max(1) as f64;
+    let mid = [0, 1, 2].map(|j| neck.iter().map(|p| p[j]).sum::<f64>() / n);
+    neck.into_iter()
+        .min_by(|a, b| norm(sub(*a, mid)).total_cmp(&norm(sub(*b, mid))))
+}
+
+/// The least and greatest of `v` (infinite bounds when empty).
+fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+        (l.min(x), h.max(x))
+    })
 }
 
 /// The component nearest the camera by its median depth (the first of equals).
