@@ -22,7 +22,7 @@
 //!    Without a gripper, the garment is the nearest component by median depth (the garment
 //!    hangs in front of the sensor), grown alike from its highest point. The gripper, which
 //!    touches the garment, is then part of it: give its position where it is in view. With
-//!    `hold_from_frame`, the hold is first looked for in the frame ([`hold_in_frame`]: the
+//!    `hold_from_frame`, the hold is first looked for in the frame (`hold_in_frame`: the
 //!    topmost object that hangs, below the narrow reach of an arm and gripper) and the frame
 //!    segmented as if the gripper were there; where that finds nothing, the nearest component.
 
@@ -55,7 +55,8 @@ pub struct SegmentConfig {
     #[serde(default = "d_reach")]
     pub gripper_reach_m: f64,
     /// Without the gripper's position, find where the garment is held in the frame
-    /// ([`hold_in_frame`]) before falling back to the nearest object.
+    /// (the topmost object that hangs, below an arm and gripper: module docs, step 4) before
+    /// falling back to the nearest object.
     #[serde(default)]
     pub hold_from_frame: bool,
 }
