@@ -40,6 +40,7 @@ def recognize(
     intrinsics: Union[Sequence[float], str, os.PathLike[str], None] = None,
     gripper_xyz: Optional[Sequence[float]] = None,
     regrasp: Optional[str] = None,
+    hold_from_frame: bool = False,
 ) -> Recognition:
     """Garment category, grasp point label and vote share of one grasp, exactly as
     ``drape recognize --model MODEL INPUT --json`` computes them.
@@ -55,7 +56,9 @@ def recognize(
     so. ``gripper_xyz`` is where the gripper holds the garment in the camera frame (metres),
     as ``--gripper-xyz``: the garment is then what hangs below it. ``regrasp`` is a regrasp
     target to locate, as ``--regrasp`` takes it: ``"label:N"`` or ``"X,Y[,front|back]"``
-    (metres on the model's flat garment).
+    (metres on the model's flat garment). ``hold_from_frame`` is ``--hold-from-frame``: without
+    ``gripper_xyz``, the hold is looked for in the frame (the topmost object that hangs, below
+    an arm's narrow reach) before the nearest object is taken for the garment.
 
     Returns the CLI's JSON object as a dict: ``category`` (name; None: see ``reason``),
     ``garment``, ``vote_share``, ``label`` (1-based grasp point label), ``flat_xyz`` (its
@@ -78,7 +81,7 @@ def recognize(
     if intrinsics is not None and not isinstance(intrinsics, (str, os.PathLike)):
         intrinsics = tuple(float(v) for v in intrinsics)
     g = None if gripper_xyz is None else [float(v) for v in gripper_xyz]
-    return model.recognize(d, m, intrinsics, g, None if regrasp is None else str(regrasp))
+    return model.recognize(d, m, intrinsics, g, None if regrasp is None else str(regrasp), bool(hold_from_frame))
 
 
 def train(data: Union[str, os.PathLike[str]], out: Union[str, os.PathLike[str], None] = None,
@@ -173,6 +176,7 @@ def recognize_stream(
     intrinsics: Union[Sequence[float], str, os.PathLike[str], None] = None,
     gripper_xyz: Optional[Sequence[float]] = None,
     regrasp: Optional[str] = None,
+    hold_from_frame: bool = False,
 ) -> Iterator[Recognition]:
     """Answers each depth frame of ``frames`` (an iterable of ``[h, w]`` arrays, e.g. a camera
     callback's queue) on its own as it arrives, as ``drape recognize --each`` does: a robot
@@ -185,4 +189,4 @@ def recognize_stream(
         d = _depth_frames(depth)
         if d.ndim != 2:
             raise ValueError(f"recognize_stream takes one frame [h, w] at a time, got shape {d.shape}")
-        yield recognize(model, d, None, intrinsics, grip, regrasp)
+        yield recognize(model, d, None, intrinsics, grip, regrasp, hold_from_frame)

@@ -35,6 +35,9 @@ use crate::errors::{Res, heavy};
 #[pyclass(name = "Recognizer", module = "drape._drape", frozen)]
 pub struct PyRecognizer {
     rec: Recognizer,
+    /// The same model segmenting with the hold found in the frame (`hold_from_frame=True`),
+    /// prepared on first use.
+    held: std::sync::OnceLock<Recognizer>,
 }
 
 impl PyRecognizer {
@@ -45,11 +48,25 @@ impl PyRecognizer {
     fn new(model: Model) -> Res<Self> {
         Ok(PyRecognizer {
             rec: Recognizer::shared(Arc::new(model))?,
+            held: std::sync::OnceLock::new(),
         })
     }
 
     pub(crate) fn model(&self) -> &Model {
         &self.rec.model
+    }
+
+    /// The recogniser that segments as `hold_from_frame` asks.
+    fn recognizer(&self, hold_from_frame: bool) -> Res<&Recognizer> {
+        if !hold_from_frame {
+            return Ok(&self.rec);
+        }
+        if let Some(r) = self.held.get() {
+            return Ok(r);
+        }
+        let mut r = Recognizer::shared(self.rec.model.clone())?;
+        r.segment.hold_from_frame = true;
+        Ok(self.held.get_or_init(|| r))
     }
 }
 
@@ -292,9 +309,11 @@ impl PyRecognizer {
     /// nearest connected object. `intrinsics`: `(fx, fy, cx, cy)` pixels or a calibration
     /// file's path (assumed a Kinect's when None, and the answer says so); `gripper_xyz`: where
     /// the gripper holds the garment, camera frame, metres; `regrasp`: a regrasp target to
-    /// locate, as `--regrasp` takes it (`"label:N"` or `"X,Y[,front|back]"`). Returns the dict
-    /// `drape recognize --json` prints.
-    #[pyo3(signature = (depth, mask = None, intrinsics = None, gripper_xyz = None, regrasp = None))]
+    /// locate, as `--regrasp` takes it (`"label:N"` or `"X,Y[,front|back]"`);
+    /// `hold_from_frame`: `--hold-from-frame`. Returns the dict `drape recognize --json` prints.
+    #[pyo3(signature = (depth, mask = None, intrinsics = None, gripper_xyz = None, regrasp = None, hold_from_frame = false))]
+    // Python's keyword arguments, one each: the CLI's options.
+    #[allow(clippy::too_many_arguments)]
     fn recognize<'py>(
         &self,
         py: Python<'py>,
@@ -303,6 +322,7 @@ impl PyRecognizer {
         intrinsics: Option<&Bound<'py, PyAny>>,
         gripper_xyz: Option<[f64; 3]>,
         regrasp: Option<&str>,
+        hold_from_frame: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let spec = regrasp
             .map(drape::pipeline::shape::TargetSpec::parse)
@@ -318,7 +338,8 @@ impl PyRecognizer {
         let rec: Recognition = heavy(py, move || {
             let mut imgs = depth_images(ds, ms, n, h, w);
             with_camera(&mut imgs, &cal, gripper)?;
-            Ok(self.rec.recognize_with(&imgs, spec.as_ref())?.0)
+            let rec = self.recognizer(hold_from_frame)?;
+            Ok(rec.recognize_with(&imgs, spec.as_ref())?.0)
         })?;
         Ok(recognition_to_py(py, rec)?.into_any())
     }

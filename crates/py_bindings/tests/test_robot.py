@@ -213,6 +213,11 @@ def test_a_regrasp_target_reaches_the_results_file(drapes, tmp_path):
     assert r.returncode != 0 and "label:N" in r.stderr
     with pytest.raises(ValueError, match="label:N"):
         drape.recognize(drapes["model"], s["depth"], regrasp="1,2,sideways")
+    # The hold found in the frame: Python as the CLI.
+    held_cli = json.loads(run_cli("recognize", "--model", str(drapes["model"]), str(frames_dir), "--json",
+                                  "--intrinsics", ",".join(map(str, k)), "--hold-from-frame"))
+    held_py = drape.recognize(drapes["model"], s["depth"], intrinsics=k, hold_from_frame=True)
+    assert {**held_py, "intrinsics_source": None} == {**held_cli, "intrinsics_source": None}
     # Without a garment in view there is no target, and the answer says why.
     empty = drape.recognize(drapes["model"], np.full((120, 160), np.nan, np.float32), regrasp="label:1")
     assert empty["regrasp"] is None and empty["regrasp_unavailable"].startswith("no garment")
