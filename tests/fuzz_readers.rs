@@ -707,16 +707,21 @@ mod corpus {
         .unwrap()
     }
 
+    /// MCAP options without CRCs and without compression (CRC 0 is "not computed"), so that
+    /// mutations reach the records rather than stop at a checksum.
+    fn plain_options() -> mcap::WriteOptions {
+        mcap::WriteOptions::new()
+            .compression(None)
+            .calculate_chunk_crcs(false)
+            .calculate_data_section_crc(false)
+            .calculate_summary_section_crc(false)
+    }
+
     /// A recording without CRCs and without compression (CRC 0 is "not computed" in MCAP),
     /// so that mutations reach the records rather than stop at a checksum.
     fn plain_recording(frames: usize) -> Vec<u8> {
         let mut out = std::io::Cursor::new(Vec::new());
-        let opts = mcap::WriteOptions::new()
-            .compression(None)
-            .calculate_chunk_crcs(false)
-            .calculate_data_section_crc(false)
-            .calculate_summary_section_crc(false);
-        let mut w = opts.create(&mut out).unwrap();
+        let mut w = plain_options().create(&mut out).unwrap();
         let sid = w
             .add_schema("sensor_msgs/msg/Image", "ros2msg", b"")
             .unwrap();
@@ -793,12 +798,7 @@ mod corpus {
     fn robot_recording() -> Vec<u8> {
         use drape::ros2::{CameraInfo, Header, Image, TfMessage, TransformStamped};
         let mut out = std::io::Cursor::new(Vec::new());
-        let opts = mcap::WriteOptions::new()
-            .compression(None)
-            .calculate_chunk_crcs(false)
-            .calculate_data_section_crc(false)
-            .calculate_summary_section_crc(false);
-        let mut w = opts.create(&mut out).unwrap();
+        let mut w = plain_options().create(&mut out).unwrap();
         let mut channel = |topic: &str, ty: &str| {
             let sid = w.add_schema(ty, "ros2msg", b"").unwrap();
             w.add_channel(sid, topic, "cdr", &Default::default())

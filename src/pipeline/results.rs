@@ -207,7 +207,7 @@ fn scene_update(rec: &Recognition, t_ns: u64, frame_id: &str) -> Value {
         json!({"position": {"x": p[0], "y": p[1], "z": p[2]},
                "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}})
     };
-    let (spheres, texts) = match &rec.grasp_in_camera {
+    let (mut spheres, mut texts) = match &rec.grasp_in_camera {
         Some(g) => {
             let p = g.camera_xyz;
             (
@@ -225,7 +225,6 @@ fn scene_update(rec: &Recognition, t_ns: u64, frame_id: &str) -> Value {
         }
         None => (Vec::new(), Vec::new()),
     };
-    let (mut spheres, mut texts) = (spheres, texts);
     if let Some(t) = &rec.regrasp {
         let p = t.located.camera_xyz;
         spheres.push(
@@ -281,7 +280,7 @@ fn image_annotations(rec: &Recognition, t_ns: u64, outline: &[[f64; 2]]) -> Valu
             "thickness": 2.0
         }));
     }
-    let (circles, texts) = match &rec.grasp_in_camera {
+    let (mut circles, mut texts) = match &rec.grasp_in_camera {
         Some(g) => (
             vec![json!({
                 "timestamp": time(t_ns), "position": pt(g.pixel), "diameter": 12.0,
@@ -297,7 +296,6 @@ fn image_annotations(rec: &Recognition, t_ns: u64, outline: &[[f64; 2]]) -> Valu
         ),
         None => (Vec::new(), Vec::new()),
     };
-    let (mut circles, mut texts) = (circles, texts);
     if let Some(t) = &rec.regrasp {
         let q = t.located.pixel;
         circles.push(json!({

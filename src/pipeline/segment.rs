@@ -125,118 +125,174 @@ pub fn segment_scene(
     }
     let down = unit(hint.down.unwrap_or([0.0, 1.0, 0.0]))
         .ok_or("the direction of gravity is a zero or non-finite vector")?;
+    let fr = Frame {
+        width,
+        height,
+        depth,
+        camera,
+        down,
+        cfg,
+        min_px: ((cfg.min_fraction * n as f64).ceil() as usize).max(20),
+    };
     let mut keep: Vec<bool> = depth
         .iter()
         .map(|d| d.is_finite() && *d >= cfg.min_depth_m && *d <= cfg.max_depth_m)
         .collect();
-    let point =
-        |i: usize| camera.back_project((i % width) as f64, (i / width) as f64, depth[i] as f64);
+    let point = |i: usize| fr.point(i);
     remove_support_planes(width, height, &mut keep, &point, depth, camera, down, cfg);
-    if let Some(g) = hint.gripper {
-        let along = RayDot::new(camera, width, height, down);
-        let g_down = dot(g, down);
-        for (i, k) in keep.iter_mut().enumerate() {
-            // Height above the jaws: minus the component along "down".
-            if *k && -(along.at(i, depth[i]) - g_down) > cfg.gripper_clearance_m {
-                *k = false;
-            }
-        }
-    }
-    let (all, label) = components(width, height, depth, &keep, cfg);
-    let min_px = ((cfg.min_fraction * n as f64).ceil() as usize).max(20);
-    let big: Vec<usize> = (0..all.len()).filter(|&c| all[c].len() >= min_px).collect();
-    let comps: Vec<&Vec<usize>> = big.iter().map(|&c| &all[c]).collect();
-    if comps.is_empty() {
-        return Err(format!(
-            "no object within {}–{} m (after removing floor and table planes{})",
-            cfg.min_depth_m,
-            cfg.max_depth_m,
-            if hint.gripper.is_some() {
-                " and what is above the gripper"
-            } else {
-                ""
-            }
-        ));
-    }
     let members = match hint.gripper {
-        Some(g) => {
-            // Every part within reach of the gripper seeds the garment, however small: the
-            // sensor drops a thin part seen edge-on, and its pieces are specks.
-            // Also what hangs straight below it within `HANG_GAP_M`: a garment seen edge-on
-            // can be missing from the frame for a stretch under the jaws.
-            let near = |c: &Vec<usize>| {
-                // Depth first: a point farther in depth than the reach is not near.
-                let span = (cfg.gripper_reach_m.max(HANG_GAP_M) + HANG_RADIUS_M) as f32;
-                c.iter().any(|&i| {
-                    if (depth[i] - g[2] as f32).abs() > span {
-                        return false;
-                    }
-                    let d = sub(point(i), g);
-                    let below = dot(d, down);
-                    let aside = norm(sub(d, down.map(|x| x * below)));
-                    norm(d) <= cfg.gripper_reach_m
-                        || (below > 0.0 && below < HANG_GAP_M && aside < HANG_RADIUS_M)
-                })
-            };
-            let seeds: Vec<usize> = (0..all.len()).filter(|&c| near(&all[c])).collect();
-            let m = grow(width, height, depth, &all, &label, &seeds, g, &point);
-            if m.len() < min_px {
-                let dist = comps
-                    .iter()
-                    .flat_map(|c| c.iter())
-                    .map(|&i| norm(sub(point(i), g)))
-                    .fold(f64::INFINITY, f64::min);
-                return Err(format!(
-                    "nothing hangs from the gripper at ({:.3}, {:.3}, {:.3}) m: {} pixels within {} m of it, and the nearest object is {:.2} m away",
-                    g[0],
-                    g[1],
-                    g[2],
-                    m.len(),
-                    cfg.gripper_reach_m,
-                    dist
-                ));
-            }
-            m
-        }
-        None => {
-            // The hold found in the frame, then the frame segmented as if the gripper were there.
-            let found = cfg
-                .hold_from_frame
-                .then(|| hold_in_frame(&comps, &point, down));
-            if let Some(hold) = found.flatten() {
-                let held = SceneHint {
-                    gripper: Some(hold),
-                    down: Some(down),
-                };
-                if let Ok(m) = segment_scene(width, height, depth, camera, &held, cfg) {
-                    return Ok(m);
-                }
-            }
-            let best = nearest_component(&comps, depth);
-            // Grown like a held garment's, from its highest point: the parts the sensor cut
-            // off it (a sleeve seen edge-on) join it again.
-            let top = comps[best]
-                .iter()
-                .map(|&i| point(i))
-                .max_by(|a, b| (-dot(*a, down)).total_cmp(&-dot(*b, down)))
-                .expect("components are not empty");
-            grow(
-                width,
-                height,
-                depth,
-                &all,
-                &label,
-                &[big[best]],
-                top,
-                &point,
-            )
-        }
+        Some(g) => held_garment(&fr, keep, g)?,
+        None => free_garment(&fr, keep)?,
     };
     let mut mask = vec![0u8; n];
     for &i in &members {
         mask[i] = 255;
     }
     Ok(mask)
+}
+
+/// A frame as segmentation sees it, once its range is known.
+struct Frame<'a> {
+    width: usize,
+    height: usize,
+    depth: &'a [f32],
+    camera: &'a Pinhole,
+    /// Gravity, unit.
+    down: [f64; 3],
+    cfg: &'a SegmentConfig,
+    /// Fewest pixels of a component that is not noise.
+    min_px: usize,
+}
+
+impl Frame<'_> {
+    /// Pixel `i` back-projected.
+    fn point(&self, i: usize) -> [f64; 3] {
+        let w = self.width;
+        self.camera
+            .back_project((i % w) as f64, (i / w) as f64, self.depth[i] as f64)
+    }
+
+    /// The kept pixels' components, and those that are not noise (indices into the first).
+    fn components(&self, keep: &[bool]) -> (Vec<Vec<usize>>, Vec<u32>, Vec<usize>) {
+        let (all, label) = components(self.width, self.height, self.depth, keep, self.cfg);
+        let big = (0..all.len())
+            .filter(|&c| all[c].len() >= self.min_px)
+            .collect();
+        (all, label, big)
+    }
+
+    fn nothing_in_range(&self, above_gripper: bool) -> String {
+        format!(
+            "no object within {}–{} m (after removing floor and table planes{})",
+            self.cfg.min_depth_m,
+            self.cfg.max_depth_m,
+            if above_gripper {
+                " and what is above the gripper"
+            } else {
+                ""
+            }
+        )
+    }
+}
+
+/// Step 4 with the gripper at `g` (module docs): what is above it cut away, the garment grown
+/// from what hangs within its reach.
+fn held_garment(
+    fr: &Frame<'_>,
+    mut keep: Vec<bool>,
+    g: [f64; 3],
+) -> std::result::Result<Vec<usize>, String> {
+    let (cfg, depth, down) = (fr.cfg, fr.depth, fr.down);
+    let along = RayDot::new(fr.camera, fr.width, fr.height, down);
+    let g_down = dot(g, down);
+    for (i, k) in keep.iter_mut().enumerate() {
+        // Height above the jaws: minus the component along "down".
+        if *k && -(along.at(i, depth[i]) - g_down) > cfg.gripper_clearance_m {
+            *k = false;
+        }
+    }
+    let (all, label, big) = fr.components(&keep);
+    if big.is_empty() {
+        return Err(fr.nothing_in_range(true));
+    }
+    // Every part within reach of the gripper seeds the garment, however small: the sensor
+    // drops a thin part seen edge-on, and its pieces are specks. Also what hangs straight below
+    // it within `HANG_GAP_M`: a garment seen edge-on can be missing from the frame for a
+    // stretch under the jaws.
+    let near = |c: &Vec<usize>| {
+        // Depth first: a point farther in depth than the reach is not near.
+        let span = (cfg.gripper_reach_m.max(HANG_GAP_M) + HANG_RADIUS_M) as f32;
+        c.iter().any(|&i| {
+            if (depth[i] - g[2] as f32).abs() > span {
+                return false;
+            }
+            let d = sub(fr.point(i), g);
+            let below = dot(d, down);
+            let aside = norm(sub(d, down.map(|x| x * below)));
+            norm(d) <= cfg.gripper_reach_m
+                || (below > 0.0 && below < HANG_GAP_M && aside < HANG_RADIUS_M)
+        })
+    };
+    let seeds: Vec<usize> = (0..all.len()).filter(|&c| near(&all[c])).collect();
+    let point = |i: usize| fr.point(i);
+    let m = grow(fr.width, fr.height, depth, &all, &label, &seeds, g, &point);
+    if m.len() < fr.min_px {
+        let dist = big
+            .iter()
+            .flat_map(|&c| all[c].iter())
+            .map(|&i| norm(sub(fr.point(i), g)))
+            .fold(f64::INFINITY, f64::min);
+        return Err(format!(
+            "nothing hangs from the gripper at ({:.3}, {:.3}, {:.3}) m: {} pixels within {} m of it, and the nearest object is {:.2} m away",
+            g[0],
+            g[1],
+            g[2],
+            m.len(),
+            cfg.gripper_reach_m,
+            dist
+        ));
+    }
+    Ok(m)
+}
+
+/// Step 4 without the gripper's position (module docs): the hold found in the frame when the
+/// configuration asks, the frame then segmented as if the gripper were there; else the
+/// nearest component, grown from its highest point.
+fn free_garment(fr: &Frame<'_>, keep: Vec<bool>) -> std::result::Result<Vec<usize>, String> {
+    let (all, label, big) = fr.components(&keep);
+    if big.is_empty() {
+        return Err(fr.nothing_in_range(false));
+    }
+    let comps: Vec<&Vec<usize>> = big.iter().map(|&c| &all[c]).collect();
+    let point = |i: usize| fr.point(i);
+    let found = fr
+        .cfg
+        .hold_from_frame
+        .then(|| hold_in_frame(&comps, &point, fr.down));
+    if let Some(hold) = found.flatten()
+        && let Ok(m) = held_garment(fr, keep, hold)
+    {
+        return Ok(m);
+    }
+    let best = nearest_component(&comps, fr.depth);
+    // Grown like a held garment's, from its highest point: the parts the sensor cut off it
+    // (a sleeve seen edge-on) join it again.
+    let down = fr.down;
+    let top = comps[best]
+        .iter()
+        .map(|&i| fr.point(i))
+        .max_by(|a, b| (-dot(*a, down)).total_cmp(&-dot(*b, down)))
+        .expect("components are not empty");
+    Ok(grow(
+        fr.width,
+        fr.height,
+        fr.depth,
+        &all,
+        &label,
+        &[big[best]],
+        top,
+        &point,
+    ))
 }
 
 /// Widest a hanging garment is across, metres: a wider object is a wall, a shelf, a table.

@@ -483,9 +483,10 @@ fn fit_at(obs: &Observed<'_>, shape: &HangingShape, lin: &Matrix3<f64>) -> (f64,
     let moved: Vec<V3> = (0..shape.points.len())
         .map(|i| lin * v3(shape.point(i)))
         .collect();
-    let centroids = mean(&obs.points) - mean(&moved);
+    let observed = mean(&obs.points);
+    let centroids = observed - mean(&moved);
     let placed: Vec<V3> = moved.iter().map(|p| p + centroids).collect();
-    let seen = centroids + mean(&obs.points) - mean(&visible(obs, &placed));
+    let seen = centroids + observed - mean(&visible(obs, &placed));
     // The given hold is the shape's origin: the translation, not a start.
     let translations: Vec<V3> = match obs.hold {
         Some(h) => vec![h],
